@@ -1,0 +1,59 @@
+# Helper functions: one per artifact kind (library, test, benchmark, experiment).
+
+# Warnings on every hosmid target; -Werror unless HOSMID_WERROR is OFF.
+function(hosmid_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow
+    -Wnon-virtual-dtor -Wcast-align -Wunused -Woverloaded-virtual -Wnull-dereference
+    -Wdouble-promotion -Wimplicit-fallthrough)
+  if(HOSMID_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(HOSMID_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+  target_compile_features(${target} PUBLIC cxx_std_20)
+endfunction()
+
+# hosmid_add_library(<layer> SOURCES ... ) -> target hosmid_<layer>, alias hosmid::<layer>.
+function(hosmid_add_library layer)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(hosmid_${layer} STATIC ${ARG_SOURCES})
+  add_library(hosmid::${layer} ALIAS hosmid_${layer})
+  target_include_directories(hosmid_${layer} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(hosmid_${layer} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  hosmid_set_warnings(hosmid_${layer})
+endfunction()
+
+# hosmid_add_test(<name> SOURCES ... DEPS ...) -> one GoogleTest binary, tests discovered.
+function(hosmid_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
+  hosmid_set_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "HOSMID_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+# hosmid_add_benchmark(<name> SOURCES ...) -> build/bin/<name>, smoke-run under ctest
+# with a tiny minimum time so that it cannot rot.
+function(hosmid_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
+  hosmid_set_warnings(${name})
+  if(HOSMID_BUILD_TESTS)
+    add_test(NAME smoke.${name}
+      COMMAND ${name} --benchmark_min_time=0.001 --benchmark_filter=.
+              --benchmark_repetitions=1)
+    set_tests_properties(smoke.${name} PROPERTIES LABELS smoke TIMEOUT 300)
+  endif()
+endfunction()
+
+# hosmid_add_experiment(<name> SOURCES ...) -> build/bin/<name>.
+function(hosmid_add_experiment name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  hosmid_set_warnings(${name})
+endfunction()

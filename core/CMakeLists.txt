@@ -1,0 +1,8 @@
+# core: the model, recordings, excitations, noise, differentiators, the differentiated
+# dataset, metrics. No solver library headers here (STYLE.md layering).
+file(GLOB HOSMID_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
+     ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
+hosmid_add_library(core
+  SOURCES ${HOSMID_CORE_SOURCES}
+  PUBLIC_DEPS Eigen3::Eigen
+  PRIVATE_DEPS nlohmann_json::nlohmann_json fmt::fmt)

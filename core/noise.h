@@ -1,0 +1,21 @@
+#ifndef HOSMID_CORE_NOISE_H_
+#define HOSMID_CORE_NOISE_H_
+
+// Measurement corruption of the angle channels: Gaussian noise and potentiometer
+// quantization. Randomness only from explicitly seeded local generators.
+
+#include <random>
+#include <vector>
+
+namespace hosmid {
+
+/// Adds N(0, sigma²) to every sample, drawing from `generator` (a caller-owned,
+/// explicitly seeded std::mt19937_64). sigma = 0 leaves data and generator untouched.
+void AddGaussianNoise(double sigma, std::mt19937_64* generator, std::vector<double>* samples);
+
+/// Rounds every sample to the nearest multiple of `step` (a no-op when step = 0).
+void Quantize(double step, std::vector<double>* samples);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_CORE_NOISE_H_

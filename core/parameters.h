@@ -1,0 +1,61 @@
+#ifndef HOSMID_CORE_PARAMETERS_H_
+#define HOSMID_CORE_PARAMETERS_H_
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+
+namespace hosmid {
+
+/// Physical parameters of the yaw-pitch gimbaled gyroscope (SPEC §1), SI units.
+struct Parameters {
+  double h = 0.0;   // spin angular momentum of the rotor, N·m·s
+  double Jy = 0.0;  // total moment of inertia, pitch channel, kg·m²
+  double Jz = 0.0;  // total moment of inertia, yaw channel, kg·m²
+  double k1 = 0.0;  // pitch spring constant, N·m/rad
+  double k2 = 0.0;  // pitch viscous friction constant, N·m·s/rad
+  double k3 = 0.0;  // yaw spring constant, N·m/rad
+  double k4 = 0.0;  // yaw viscous friction constant, N·m·s/rad
+  // Inertia difference in the large-angle terms, kg·m²; D = Jy when not given.
+  std::optional<double> D;
+
+  /// D if given, else Jy (SPEC §1).
+  double inertia_difference() const { return D.value_or(Jy); }
+
+  /// The paper's gyroscope (Eq. 35, Table 1).
+  static Parameters Paper();
+
+  /// Positive, finite h, Jy, Jz; finite k1..k4; finite D with Jz − D > 0 if given.
+  bool IsValid(std::string* why) const;
+  /// Throws std::invalid_argument with the reason if !IsValid.
+  void Validate() const;
+};
+
+/// Names of the seven identified parameters, in the canonical order
+/// [h, Jy, Jz, k1, k2, k3, k4] used by every vector form.
+inline constexpr std::array<std::string_view, 7> kParameterNames = {"h",  "Jy", "Jz", "k1",
+                                                                    "k2", "k3", "k4"};
+using ParameterVector = Eigen::Matrix<double, 7, 1>;
+
+/// [h, Jy, Jz, k1, k2, k3, k4]; D is not part of the vector.
+ParameterVector ToVector(const Parameters& p);
+/// Inverse of ToVector; D is left unset (D = Jy).
+Parameters FromVector(const ParameterVector& v);
+/// The parameter by name (one of kParameterNames, or "D"); throws on an unknown name.
+double ParameterByName(const Parameters& p, std::string_view name);
+
+/// Parses a JSON object with keys h, Jy, Jz, k1..k4 and optionally D, at top level or
+/// under "parameters" (so an identify result can be fed back). Unknown keys inside the
+/// parameter object are rejected. Throws std::invalid_argument naming the problem.
+Parameters ParametersFromJson(std::string_view json_text);
+Parameters ReadParametersJson(const std::filesystem::path& path);
+/// {"h": …, …, "D": … (only if set)} with round-trip precision.
+std::string ParametersToJson(const Parameters& p);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_CORE_PARAMETERS_H_

@@ -1,0 +1,226 @@
+#include "core/recording.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+
+#include <fmt/format.h>
+
+namespace hosmid {
+namespace {
+
+std::string Trim(std::string_view s) {
+  std::size_t b = 0;
+  std::size_t e = s.size();
+  while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r' || s[b] == '"')) ++b;
+  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r' || s[e - 1] == '"')) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> cells;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    cells.push_back(Trim(std::string_view(line).substr(
+        start, comma == std::string::npos ? std::string::npos : comma - start)));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return cells;
+}
+
+// Parses a whole cell as a double; false if it is not a number.
+bool ParseDouble(const std::string& cell, double* value) {
+  if (cell.empty()) return false;
+  const char* first = cell.data();
+  const char* last = cell.data() + cell.size();
+  if (*first == '+') ++first;
+  const auto [ptr, ec] = std::from_chars(first, last, *value);
+  return ec == std::errc() && ptr == last;
+}
+
+std::string FormatDouble(double v) { return fmt::format("{}", v); }  // shortest round trip
+
+}  // namespace
+
+double Recording::sample_time_s() const {
+  if (t.size() < 2) throw std::invalid_argument("recording needs at least 2 samples");
+  return (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+}
+
+void Recording::Validate() const {
+  const std::size_t n = t.size();
+  if (theta.size() != n || psi.size() != n || tau1.size() != n || tau2.size() != n) {
+    throw std::invalid_argument("recording columns t, theta, psi, tau1, tau2 differ in length");
+  }
+  for (const ExtraColumn& c : extra) {
+    if (c.cells.size() != n) {
+      throw std::invalid_argument(fmt::format("extra column '{}' differs in length", c.name));
+    }
+  }
+  if (n < 2) {
+    throw std::invalid_argument(
+        fmt::format("too few samples: {} (at least 2 needed)", n));
+  }
+  const std::vector<double>* columns[5] = {&t, &theta, &psi, &tau1, &tau2};
+  const char* names[5] = {"t", "theta", "psi", "tau1", "tau2"};
+  for (std::size_t k = 0; k < n; ++k) {
+    for (int c = 0; c < 5; ++c) {
+      const double v = (*columns[c])[k];
+      if (!std::isfinite(v)) {
+        throw std::invalid_argument(
+            fmt::format("row {}: column '{}' is not finite ({})", k + 1, names[c], v));
+      }
+    }
+  }
+  for (std::size_t k = 1; k < n; ++k) {
+    if (!(t[k] > t[k - 1])) {
+      throw std::invalid_argument(fmt::format(
+          "row {}: time is not strictly increasing (t = {} after {})", k + 1, t[k], t[k - 1]));
+    }
+  }
+  const double dt = sample_time_s();
+  // Round-off of the printed times is allowed on top of the relative jitter.
+  const double round_off = 8.0 * 2.220446049250313e-16 * std::max(std::abs(t.front()),
+                                                                   std::abs(t.back()));
+  const double tolerance = kMaxRelativeJitter * dt + round_off;
+  for (std::size_t k = 1; k < n; ++k) {
+    const double step = t[k] - t[k - 1];
+    if (std::abs(step - dt) > tolerance) {
+      throw std::invalid_argument(fmt::format(
+          "row {}: non-uniform sampling (step {:.9g} s, the record's mean step is {:.9g} s)",
+          k + 1, step, dt));
+    }
+  }
+}
+
+Recording ReadRecordingCsv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw std::invalid_argument(fmt::format("cannot open recording '{}'", path.string()));
+  }
+  auto fail = [&path](const std::string& what) {
+    return std::invalid_argument(fmt::format("{}: {}", path.string(), what));
+  };
+  std::string line;
+  if (!std::getline(in, line)) throw fail("empty file (a header row is required)");
+  const std::vector<std::string> header = SplitCsvLine(line);
+  const char* required[5] = {"t", "theta", "psi", "tau1", "tau2"};
+  int index[5] = {-1, -1, -1, -1, -1};
+  std::vector<int> extra_index;
+  Recording rec;
+  for (int i = 0; i < static_cast<int>(header.size()); ++i) {
+    bool is_required = false;
+    for (int c = 0; c < 5; ++c) {
+      if (header[i] == required[c]) {
+        if (index[c] >= 0) throw fail(fmt::format("column '{}' appears twice", required[c]));
+        index[c] = i;
+        is_required = true;
+      }
+    }
+    if (!is_required) {
+      extra_index.push_back(i);
+      rec.extra.push_back({header[i], {}});
+    }
+  }
+  for (int c = 0; c < 5; ++c) {
+    if (index[c] < 0) throw fail(fmt::format("missing column '{}'", required[c]));
+  }
+  std::vector<double>* columns[5] = {&rec.t, &rec.theta, &rec.psi, &rec.tau1, &rec.tau2};
+  std::size_t row = 0;
+  while (std::getline(in, line)) {
+    if (Trim(line).empty()) continue;
+    ++row;
+    const std::vector<std::string> cells = SplitCsvLine(line);
+    if (cells.size() != header.size()) {
+      throw fail(fmt::format("row {}: {} cells, the header has {}", row, cells.size(),
+                             header.size()));
+    }
+    for (int c = 0; c < 5; ++c) {
+      double v = 0.0;
+      const std::string& cell = cells[static_cast<std::size_t>(index[c])];
+      if (!ParseDouble(cell, &v)) {
+        throw fail(fmt::format("row {}: column '{}' is not a number ('{}')", row, required[c],
+                               cell));
+      }
+      columns[c]->push_back(v);
+    }
+    for (std::size_t e = 0; e < extra_index.size(); ++e) {
+      rec.extra[e].cells.push_back(cells[static_cast<std::size_t>(extra_index[e])]);
+    }
+  }
+  try {
+    rec.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw fail(e.what());
+  }
+  return rec;
+}
+
+void WriteFileAtomically(const std::filesystem::path& path, const std::string& contents) {
+  std::filesystem::path temporary = path;
+  temporary += ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) {
+      throw std::runtime_error(fmt::format("cannot write '{}'", temporary.string()));
+    }
+    out << contents;
+    out.flush();
+    if (!out) {
+      std::error_code ignored;
+      std::filesystem::remove(temporary, ignored);
+      throw std::runtime_error(fmt::format("cannot write '{}'", temporary.string()));
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, path, ec);
+  if (ec) {
+    std::filesystem::remove(temporary, ec);
+    throw std::runtime_error(fmt::format("cannot rename to '{}'", path.string()));
+  }
+}
+
+void WriteRecordingCsv(const std::filesystem::path& path, const Recording& recording) {
+  recording.Validate();
+  std::string out = "t,theta,psi,tau1,tau2";
+  for (const ExtraColumn& c : recording.extra) out += "," + c.name;
+  out += '\n';
+  for (std::size_t k = 0; k < recording.size(); ++k) {
+    out += FormatDouble(recording.t[k]) + ',' + FormatDouble(recording.theta[k]) + ',' +
+           FormatDouble(recording.psi[k]) + ',' + FormatDouble(recording.tau1[k]) + ',' +
+           FormatDouble(recording.tau2[k]);
+    for (const ExtraColumn& c : recording.extra) out += ',' + c.cells[k];
+    out += '\n';
+  }
+  WriteFileAtomically(path, out);
+}
+
+void WriteCsvColumns(const std::filesystem::path& path, const std::vector<std::string>& names,
+                     const std::vector<const std::vector<double>*>& columns) {
+  if (names.size() != columns.size() || columns.empty()) {
+    throw std::invalid_argument("WriteCsvColumns: names and columns must match and be non-empty");
+  }
+  const std::size_t n = columns.front()->size();
+  for (const auto* c : columns) {
+    if (c->size() != n) throw std::invalid_argument("WriteCsvColumns: columns differ in length");
+  }
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) out += (i ? "," : "") + names[i];
+  out += '\n';
+  for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t i = 0; i < columns.size(); ++i) {
+      if (i) out += ',';
+      out += FormatDouble((*columns[i])[k]);
+    }
+    out += '\n';
+  }
+  WriteFileAtomically(path, out);
+}
+
+}  // namespace hosmid

@@ -1,0 +1,20 @@
+#ifndef HOSMID_EXPERIMENTS_HOSMID_COMMANDS_H_
+#define HOSMID_EXPERIMENTS_HOSMID_COMMANDS_H_
+
+// Subcommands of the `hosmid` program (SPEC §5). Each Add*Command registers its
+// options on `app` and sets a callback that runs it; errors are thrown as
+// std::invalid_argument (bad input) or std::runtime_error, and main() turns them into
+// one stderr line and a non-zero exit.
+
+#include <CLI/CLI.hpp>
+
+namespace hosmid::cli {
+
+void AddSimulateCommand(CLI::App& app);
+void AddDifferentiateCommand(CLI::App& app);
+void AddIdentifyCommand(CLI::App& app);
+void AddListCommand(CLI::App& app);
+
+}  // namespace hosmid::cli
+
+#endif  // HOSMID_EXPERIMENTS_HOSMID_COMMANDS_H_

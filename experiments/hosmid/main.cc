@@ -1,0 +1,34 @@
+// hosmid: simulate, differentiate and identify gimbaled gyroscopes (SPEC §5).
+//   hosmid simulate --output FILE.csv [...]
+//   hosmid differentiate --input FILE.csv --output FILE.csv [...]
+//   hosmid identify --input FILE.csv --output FILE.json [...]
+//   hosmid list
+// Any error ends with one line on stderr and exit code 1 (2 for command-line misuse).
+
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "experiments/hosmid/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"hosmid: identification of gimbaled gyroscopes with higher-order sliding-mode "
+               "differentiators"};
+  app.require_subcommand(1);
+  hosmid::cli::AddSimulateCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "hosmid: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "hosmid: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
