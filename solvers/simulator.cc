@@ -1,6 +1,7 @@
 #include "solvers/simulator.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <random>
 #include <stdexcept>
@@ -12,30 +13,46 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include "core/noise.h"
+#include "core/taylor_expansion.h"
 
 namespace hosmid {
 namespace {
 
+// The interval being integrated: its held torque and the Taylor polynomial p_k.
 struct RhsData {
   ModelParameters<double> model;
   double tau1 = 0.0;
   double tau2 = 0.0;
+  TaylorExpansion<double> polynomial;
+  std::int64_t evaluations = 0;
 };
 
-int Rhs(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
-  const auto* data = static_cast<const RhsData*>(user_data);
-  const double* x = N_VGetArrayPointer(y);
-  double* xdot = N_VGetArrayPointer(ydot);
-  const State4d state(x[0], x[1], x[2], x[3]);
-  const State4d d = StateDerivative(state, data->tau1, data->tau2, data->model);
-  for (int i = 0; i < 4; ++i) xdot[i] = d[i];
+// ė = f(p_k(s) + e, u_k) − p_k'(s), s = t − t_k (see simulator.h).
+int Rhs(sunrealtype s, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* data = static_cast<RhsData*>(user_data);
+  ++data->evaluations;
+  const double* e = N_VGetArrayPointer(y);
+  double* e_d = N_VGetArrayPointer(ydot);
+  State4d p, p_d;
+  data->polynomial.Evaluate(s, &p, &p_d);
+  const State4d x(p[0] + e[0], p[1] + e[1], p[2] + e[2], p[3] + e[3]);
+  const State4d f = StateDerivative(x, data->tau1, data->tau2, data->model);
+  for (int i = 0; i < 4; ++i) e_d[i] = f[i] - p_d[i];
   return 0;
+}
+
+// CVODE's name of a return flag (the library mallocs the string).
+std::string FlagName(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string copy = name != nullptr ? name : "unknown";
+  std::free(name);
+  return copy;
 }
 
 void Check(int flag, const char* call) {
   if (flag < 0) {
-    throw std::runtime_error(fmt::format("CVODE {} failed with code {} ({})", call, flag,
-                                         CVodeGetReturnFlagName(flag)));
+    throw std::runtime_error(
+        fmt::format("CVODE {} failed with code {} ({})", call, flag, FlagName(flag)));
   }
 }
 
@@ -69,6 +86,10 @@ bool SimulationOptions::IsValid(std::string* why) const {
   if (!(absolute_tolerance > 0.0 && std::isfinite(absolute_tolerance))) {
     return fail(fmt::format("absolute_tolerance must be positive, got {}", absolute_tolerance));
   }
+  if (taylor_order < 0 || taylor_order > kMaxTaylorOrder) {
+    return fail(fmt::format("taylor_order must be in [0, {}], got {}", kMaxTaylorOrder,
+                            taylor_order));
+  }
   if (!initial_state.allFinite()) return fail("initial_state must be finite");
   if (!(noise_sigma_rad >= 0.0 && std::isfinite(noise_sigma_rad))) {
     return fail(fmt::format("noise sigma must be finite and >= 0, got {}", noise_sigma_rad));
@@ -99,21 +120,29 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
     }
   }
 
-  RhsData data{ToModel(p), u.tau1[0], u.tau2[0]};
+  RhsData data;
+  data.model = ToModel(p);
   std::unique_ptr<SUNContext, ContextDeleter> context(new SUNContext);
   Check(SUNContext_Create(nullptr, context.get()), "SUNContext_Create");
+  // e: the deviation from the interval's Taylor polynomial; weights: the vector of
+  // absolute tolerances rtol·|x(t_k)| + atol.
   std::unique_ptr<_generic_N_Vector, VectorDeleter> y(N_VNew_Serial(4, *context));
-  if (!y) throw std::runtime_error("CVODE: cannot allocate the state vector");
-  double* x = N_VGetArrayPointer(y.get());
-  for (int i = 0; i < 4; ++i) x[i] = options.initial_state[i];
+  std::unique_ptr<_generic_N_Vector, VectorDeleter> weights(N_VNew_Serial(4, *context));
+  if (!y || !weights) throw std::runtime_error("CVODE: cannot allocate the state vectors");
+  double* e = N_VGetArrayPointer(y.get());
+  double* w = N_VGetArrayPointer(weights.get());
+  for (int i = 0; i < 4; ++i) {
+    e[i] = 0.0;
+    w[i] = options.absolute_tolerance;
+  }
 
   // Adams–Moulton with fixed-point iteration: the system is not stiff (its fastest
   // mode is the nutation, h/√(Jy Jz) ≈ 554 rad/s, lightly damped).
   std::unique_ptr<void, CvodeDeleter> cvode(CVodeCreate(CV_ADAMS, *context));
   if (!cvode) throw std::runtime_error("CVODE: CVodeCreate failed");
-  Check(CVodeInit(cvode.get(), Rhs, u.t[0], y.get()), "CVodeInit");
-  Check(CVodeSStolerances(cvode.get(), options.relative_tolerance, options.absolute_tolerance),
-        "CVodeSStolerances");
+  Check(CVodeInit(cvode.get(), Rhs, 0.0, y.get()), "CVodeInit");
+  Check(CVodeSVtolerances(cvode.get(), options.relative_tolerance, weights.get()),
+        "CVodeSVtolerances");
   Check(CVodeSetUserData(cvode.get(), &data), "CVodeSetUserData");
   Check(CVodeSetMaxNumSteps(cvode.get(), 100000), "CVodeSetMaxNumSteps");
   std::unique_ptr<_generic_SUNNonlinearSolver, SolverDeleter> solver(
@@ -140,16 +169,40 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
     rec.theta[k] = state[0];
     rec.psi[k] = state[2];
     if (k + 1 == n) break;
-    // Restart at the torque discontinuity: the multistep history must not straddle it.
-    if (k > 0) Check(CVodeReInit(cvode.get(), u.t[k], y.get()), "CVodeReInit");
-    Check(CVodeSetStopTime(cvode.get(), u.t[k + 1]), "CVodeSetStopTime");
-    sunrealtype reached = u.t[k];
-    Check(CVode(cvode.get(), u.t[k + 1], y.get(), &reached, CV_NORMAL), "CVode");
-    for (int i = 0; i < 4; ++i) state[i] = x[i];
+    // Interval [t_k, t_{k+1}) in local time s ∈ [0, Δt_k], restarted because the torque
+    // jumps at t_k: the multistep history must not straddle it.
+    const double dt = u.t[k + 1] - u.t[k];
+    data.polynomial = ExpandSolution<double>(state, data.tau1, data.tau2, data.model,
+                                             options.taylor_order);
+    for (int i = 0; i < 4; ++i) {
+      e[i] = 0.0;
+      w[i] = options.relative_tolerance * std::abs(state[i]) + options.absolute_tolerance;
+    }
+    Check(CVodeReInit(cvode.get(), 0.0, y.get()), "CVodeReInit");
+    Check(CVodeSVtolerances(cvode.get(), options.relative_tolerance, weights.get()),
+          "CVodeSVtolerances");
+    // With a Taylor polynomial the deviation is O(s^{Q+1}): try the whole interval first
+    // (CVODE's error test shrinks it if needed). Without one, let CVODE estimate h0.
+    Check(CVodeSetInitStep(cvode.get(), options.taylor_order > 0 ? dt : 0.0),
+          "CVodeSetInitStep");
+    Check(CVodeSetStopTime(cvode.get(), dt), "CVodeSetStopTime");
+    sunrealtype reached = 0.0;
+    const int flag = CVode(cvode.get(), dt, y.get(), &reached, CV_NORMAL);
+    if (flag < 0) {
+      throw std::runtime_error(fmt::format("CVODE failed with code {} ({}) in [{}, {}] s", flag,
+                                           FlagName(flag), u.t[k], u.t[k + 1]));
+    }
+    long steps = 0;
+    Check(CVodeGetNumSteps(cvode.get(), &steps), "CVodeGetNumSteps");
+    result.cvode_steps += steps;
+    State4d p_end, p_end_d;
+    data.polynomial.Evaluate(dt, &p_end, &p_end_d);
+    for (int i = 0; i < 4; ++i) state[i] = p_end[i] + e[i];
     if (!state.allFinite()) {
       throw std::runtime_error(fmt::format("simulation diverged at t = {} s", u.t[k + 1]));
     }
   }
+  result.rhs_evaluations = data.evaluations;
 
   std::mt19937_64 generator(options.seed);
   AddGaussianNoise(options.noise_sigma_rad, &generator, &rec.theta);

@@ -1,9 +1,47 @@
 #ifndef HOSMID_SOLVERS_SIMULATOR_H_
 #define HOSMID_SOLVERS_SIMULATOR_H_
 
-// Truth simulation of the nonlinear model (SPEC §1) with SUNDIALS CVODE. Each sample
-// interval [t_k, t_{k+1}) is integrated with its zero-order-held torque u_k, the
-// integrator restarted at every sample boundary (the torque jumps there).
+// Truth simulation of the nonlinear model (SPEC §1) with SUNDIALS CVODE.
+//
+// Zero-order hold. Torque sample u_k acts over [t_k, t_{k+1}) (SPEC §1), so the
+// right-hand side jumps at every sample time. Each interval is therefore integrated on
+// its own with its held torque, CVODE re-initialized at t_k: no multistep history ever
+// straddles a torque jump, and the ZOH is honoured exactly (up to the tolerance).
+//
+// Deviation (Encke-type) formulation. A CVODE restart begins at order 1 with a tiny
+// step, and climbing back to order 4–5 costs ~15–20 steps per interval: integrating x
+// itself took ~0.7–1.0 s for 10 s at 3 kHz (the measurements below). Instead, on each
+// interval, with s = t − t_k,
+//
+//   x(t_k + s) = p_k(s) + e(s),   p_k(s) = Σ_{j=0..Q} x_j s^j,
+//   ė = f(p_k(s) + e, u_k) − p_k'(s),   e(0) = 0,
+//
+// where p_k is the exact order-Q Taylor polynomial of the solution at x(t_k) under u_k
+// (core/taylor_expansion.h). This is an exact change of variables, not an
+// approximation: CVODE integrates the deviation e = O(s^{Q+1}) under its own error
+// control, with the same error weights as for x (rtol·|x(t_k)| + atol per component).
+// Because e is tiny and smooth, CVODE usually covers the interval in one step; where it
+// is not (sharp torque pulses exciting the nutation) CVODE's error test takes more
+// steps. taylor_order = 0 reduces this to plain integration of x restarted per interval.
+//
+// Measured (Release, 10 s at 3 kHz, paper gyroscope, rtol 1e-12, atol 1e-15; error =
+// max |θ, ψ| deviation from RK4 with 64/128 substeps per interval and Richardson
+// extrapolation; steps and right-hand-side evaluations per sample interval):
+//
+//   excitation        Q   time     steps  rhs    error (rad)
+//   multisine         0   780 ms   20.0   55.6   2.4e-15
+//   multisine         8    49 ms    1.0    2.1   8.0e-16
+//   large-deflection  0   274 ms    5.8   16.3   4.8e-13
+//   large-deflection  8    48 ms    1.0    2.0   1.4e-13
+//   pulses            0   900 ms   18.0   50.3   3.7e-11
+//   pulses            8    92 ms    2.05   4.7   1.4e-14
+//
+// Plain integration of x without the per-interval restart (CVodeSetStopTime only) was
+// both slower and wrong: 1.3e-10 rad at rtol 1e-12, 2e-9 rad at rtol 1e-10, because the
+// multistep history straddles the torque jumps. An initial-step hint or a lower maximum
+// order did not help the plain restart (the order ramp dominates). Q = 8 is the default:
+// the fastest setting where CVODE still does real work on the deviation (|e| reaches
+// ~1e-14 rad, at the tolerance); Q ≥ 10 leaves e below 1e-16 and saves only ~20%.
 
 #include <cstdint>
 #include <string>
@@ -19,10 +57,13 @@
 namespace hosmid {
 
 struct SimulationOptions {
-  // CVODE relative tolerance (SPEC §4 asks ≤ 1e-10).
+  // CVODE relative tolerance (the issue asks ≤ 1e-10), applied to |x(t_k)|.
   double relative_tolerance = 1e-12;
   // CVODE absolute tolerance on every state component, rad or rad/s.
   double absolute_tolerance = 1e-15;
+  // Order Q of the per-interval Taylor polynomial whose deviation CVODE integrates
+  // (0 … kMaxTaylorOrder; 0 = integrate x itself). See the header comment.
+  int taylor_order = 8;
   // x(t_0) = [θ, θ̇, ψ, ψ̇], rad and rad/s.
   Eigen::Vector4d initial_state = Eigen::Vector4d::Zero();
   // 1σ of additive Gaussian noise on θ and ψ, rad (0 = noiseless).
@@ -42,11 +83,15 @@ struct SimulationResult {
   std::vector<State4d> states;
   // True [θ̈, ψ̈] at t_k under the torque held from t_k (the right limit).
   std::vector<Input2d> accelerations;
+  // CVODE statistics summed over the sample intervals.
+  std::int64_t cvode_steps = 0;
+  std::int64_t rhs_evaluations = 0;
 };
 
 /// Simulates `p` under `u` from options.initial_state. Throws std::invalid_argument on
-/// invalid parameters, options or torque profile (fewer than 2 samples, non-increasing
-/// time), std::runtime_error if CVODE fails (a message with its return code).
+/// invalid parameters, options or torque profile (fewer than 2 samples, non-finite
+/// values, non-increasing time), std::runtime_error if CVODE fails (a message with its
+/// return code and the time).
 SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
                           const SimulationOptions& options = {});
 
