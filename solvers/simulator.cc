@@ -1,5 +1,6 @@
 #include "solvers/simulator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
@@ -17,6 +18,9 @@
 
 namespace hosmid {
 namespace {
+
+// Largest phase ω·(segment length) of the fastest motion over one Taylor segment, rad.
+constexpr double kMaxSegmentPhase = 0.5;
 
 // The interval being integrated: its held torque and the Taylor polynomial p_k.
 struct RhsData {
@@ -160,6 +164,9 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
   result.states.resize(n);
   result.accelerations.resize(n);
 
+  // Upper bound of the nutation frequency h / √(Jy (Jz − D sin²θ)) over θ, rad/s.
+  const double nutation_bound =
+      p.h / std::sqrt(p.Jy * std::max(p.Jz - std::max(data.model.D, 0.0), 0.1 * p.Jz));
   State4d state = options.initial_state;
   for (std::size_t k = 0; k < n; ++k) {
     data.tau1 = u.tau1[k];
@@ -169,35 +176,49 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
     rec.theta[k] = state[0];
     rec.psi[k] = state[2];
     if (k + 1 == n) break;
-    // Interval [t_k, t_{k+1}) in local time s ∈ [0, Δt_k], restarted because the torque
-    // jumps at t_k: the multistep history must not straddle it.
+    // Interval [t_k, t_{k+1}), restarted because the torque jumps at t_k: the multistep
+    // history must not straddle it. The interval is cut into m equal segments short
+    // enough for the Taylor polynomial (ω Δt / m ≤ kMaxSegmentPhase, ω the fastest
+    // time scale: the nutation plus the gimbal rates); m = 1 at the usual kHz rates.
     const double dt = u.t[k + 1] - u.t[k];
-    data.polynomial = ExpandSolution<double>(state, data.tau1, data.tau2, data.model,
-                                             options.taylor_order);
-    for (int i = 0; i < 4; ++i) {
-      e[i] = 0.0;
-      w[i] = options.relative_tolerance * std::abs(state[i]) + options.absolute_tolerance;
+    const double omega = nutation_bound + std::abs(state[1]) + std::abs(state[3]);
+    const double segments = std::max(1.0, std::ceil(omega * dt / kMaxSegmentPhase));
+    if (!(segments < 1e6)) {
+      throw std::runtime_error(fmt::format(
+          "simulation diverged at t = {} s (gimbal rates {} and {} rad/s)", u.t[k], state[1],
+          state[3]));
     }
-    Check(CVodeReInit(cvode.get(), 0.0, y.get()), "CVodeReInit");
-    Check(CVodeSVtolerances(cvode.get(), options.relative_tolerance, weights.get()),
-          "CVodeSVtolerances");
-    // With a Taylor polynomial the deviation is O(s^{Q+1}): try the whole interval first
-    // (CVODE's error test shrinks it if needed). Without one, let CVODE estimate h0.
-    Check(CVodeSetInitStep(cvode.get(), options.taylor_order > 0 ? dt : 0.0),
-          "CVodeSetInitStep");
-    Check(CVodeSetStopTime(cvode.get(), dt), "CVodeSetStopTime");
-    sunrealtype reached = 0.0;
-    const int flag = CVode(cvode.get(), dt, y.get(), &reached, CV_NORMAL);
-    if (flag < 0) {
-      throw std::runtime_error(fmt::format("CVODE failed with code {} ({}) in [{}, {}] s", flag,
-                                           FlagName(flag), u.t[k], u.t[k + 1]));
+    const int m = static_cast<int>(segments);
+    const double segment = dt / m;
+    for (int j = 0; j < m; ++j) {
+      // Local time s ∈ [0, segment]; the last segment ends exactly at t_{k+1}.
+      data.polynomial = ExpandSolution<double>(state, data.tau1, data.tau2, data.model,
+                                               options.taylor_order);
+      for (int i = 0; i < 4; ++i) {
+        e[i] = 0.0;
+        w[i] = options.relative_tolerance * std::abs(state[i]) + options.absolute_tolerance;
+      }
+      Check(CVodeReInit(cvode.get(), 0.0, y.get()), "CVodeReInit");
+      Check(CVodeSVtolerances(cvode.get(), options.relative_tolerance, weights.get()),
+            "CVodeSVtolerances");
+      // With a Taylor polynomial the deviation is O(s^{Q+1}): try the whole segment first
+      // (CVODE's error test shrinks the step if needed). Without one, CVODE estimates h0.
+      Check(CVodeSetInitStep(cvode.get(), options.taylor_order > 0 ? segment : 0.0),
+            "CVodeSetInitStep");
+      Check(CVodeSetStopTime(cvode.get(), segment), "CVodeSetStopTime");
+      sunrealtype reached = 0.0;
+      const int flag = CVode(cvode.get(), segment, y.get(), &reached, CV_NORMAL);
+      if (flag < 0) {
+        throw std::runtime_error(fmt::format("CVODE failed with code {} ({}) in [{}, {}] s",
+                                             flag, FlagName(flag), u.t[k], u.t[k + 1]));
+      }
+      long steps = 0;
+      Check(CVodeGetNumSteps(cvode.get(), &steps), "CVodeGetNumSteps");
+      result.cvode_steps += steps;
+      State4d p_end, p_end_d;
+      data.polynomial.Evaluate(segment, &p_end, &p_end_d);
+      for (int i = 0; i < 4; ++i) state[i] = p_end[i] + e[i];
     }
-    long steps = 0;
-    Check(CVodeGetNumSteps(cvode.get(), &steps), "CVodeGetNumSteps");
-    result.cvode_steps += steps;
-    State4d p_end, p_end_d;
-    data.polynomial.Evaluate(dt, &p_end, &p_end_d);
-    for (int i = 0; i < 4; ++i) state[i] = p_end[i] + e[i];
     if (!state.allFinite()) {
       throw std::runtime_error(fmt::format("simulation diverged at t = {} s", u.t[k + 1]));
     }

@@ -63,7 +63,7 @@ struct SimulationOptions {
   double absolute_tolerance = 1e-15;
   // Order Q of the per-interval Taylor polynomial whose deviation CVODE integrates
   // (0 … kMaxTaylorOrder; 0 = integrate x itself). See the header comment.
-  int taylor_order = 8;
+  int taylor_order = 12;
   // x(t_0) = [θ, θ̇, ψ, ψ̇], rad and rad/s.
   Eigen::Vector4d initial_state = Eigen::Vector4d::Zero();
   // 1σ of additive Gaussian noise on θ and ψ, rad (0 = noiseless).

@@ -1,0 +1,84 @@
+#include "tests/support/reference_integrator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <system_error>
+
+#include <gtest/gtest.h>
+
+namespace hosmid::testing {
+namespace {
+
+ReferenceState Axpy(const ReferenceState& x, double a, const ReferenceState& d) {
+  return {x[0] + a * d[0], x[1] + a * d[1], x[2] + a * d[2], x[3] + a * d[3]};
+}
+
+std::vector<ReferenceState> Rk4(const ReferenceGyroscope& g, const std::vector<double>& t,
+                                const std::vector<double>& tau1,
+                                const std::vector<double>& tau2, ReferenceState x,
+                                int substeps) {
+  std::vector<ReferenceState> out;
+  out.reserve(t.size());
+  out.push_back(x);
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
+    const double h = (t[k + 1] - t[k]) / substeps;
+    for (int j = 0; j < substeps; ++j) {
+      const ReferenceState d1 = ReferenceDerivative(x, tau1[k], tau2[k], g);
+      const ReferenceState d2 = ReferenceDerivative(Axpy(x, 0.5 * h, d1), tau1[k], tau2[k], g);
+      const ReferenceState d3 = ReferenceDerivative(Axpy(x, 0.5 * h, d2), tau1[k], tau2[k], g);
+      const ReferenceState d4 = ReferenceDerivative(Axpy(x, h, d3), tau1[k], tau2[k], g);
+      for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (d1[i] + 2.0 * d2[i] + 2.0 * d3[i] + d4[i]);
+    }
+    out.push_back(x);
+  }
+  return out;
+}
+
+}  // namespace
+
+ReferenceState ReferenceDerivative(const ReferenceState& x, double tau1, double tau2,
+                                   const ReferenceGyroscope& g) {
+  // SPEC §1:
+  //   Jy θ̈ + h ψ̇ cos θ + D ψ̇² sin θ cos θ = τ1 − k1 θ − k2 θ̇
+  //   (Jz − D sin²θ) ψ̈ − h θ̇ cos θ − 2 D sin θ cos θ θ̇ ψ̇ = τ2 − k3 ψ − k4 ψ̇
+  const double theta = x[0], theta_rate = x[1], psi = x[2], psi_rate = x[3];
+  const double sin_theta = std::sin(theta), cos_theta = std::cos(theta);
+  const double pitch_torque = tau1 - g.k1 * theta - g.k2 * theta_rate -
+                              g.h * psi_rate * cos_theta -
+                              g.D * psi_rate * psi_rate * sin_theta * cos_theta;
+  const double yaw_torque = tau2 - g.k3 * psi - g.k4 * psi_rate + g.h * theta_rate * cos_theta +
+                            2.0 * g.D * sin_theta * cos_theta * theta_rate * psi_rate;
+  return {theta_rate, pitch_torque / g.Jy, psi_rate,
+          yaw_torque / (g.Jz - g.D * sin_theta * sin_theta)};
+}
+
+std::vector<ReferenceState> ReferenceSolution(const ReferenceGyroscope& g,
+                                              const std::vector<double>& t,
+                                              const std::vector<double>& tau1,
+                                              const std::vector<double>& tau2,
+                                              const ReferenceState& x0, int substeps,
+                                              double* richardson_gap) {
+  const std::vector<ReferenceState> coarse = Rk4(g, t, tau1, tau2, x0, substeps);
+  const std::vector<ReferenceState> fine = Rk4(g, t, tau1, tau2, x0, 2 * substeps);
+  std::vector<ReferenceState> out;
+  out.reserve(t.size());
+  double gap = 0.0;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    ReferenceState x;
+    for (int i = 0; i < 4; ++i) x[i] = (16.0 * fine[k][i] - coarse[k][i]) / 15.0;
+    out.push_back(x);
+    gap = std::max({gap, std::abs(fine[k][0] - coarse[k][0]), std::abs(fine[k][2] - coarse[k][2])});
+  }
+  if (richardson_gap != nullptr) *richardson_gap = gap;
+  return out;
+}
+
+std::filesystem::path ScratchDirectory(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / ("hosmid_" + name);
+  std::error_code ignored;
+  std::filesystem::remove_all(dir, ignored);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace hosmid::testing
