@@ -1,5 +1,6 @@
 #include "core/recording.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -84,7 +85,13 @@ void Recording::Validate() const {
           "row {}: time is not strictly increasing (t = {} after {})", k + 1, t[k], t[k - 1]));
     }
   }
-  const double dt = sample_time_s();
+  // The reference step is the median step, so that one gap or glitch is reported at its
+  // own row (the mean would shift by it and flag the first row instead).
+  std::vector<double> steps(n - 1);
+  for (std::size_t k = 1; k < n; ++k) steps[k - 1] = t[k] - t[k - 1];
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
+                   steps.end());
+  const double dt = steps[steps.size() / 2];
   // Round-off of the printed times is allowed on top of the relative jitter.
   const double round_off = 8.0 * 2.220446049250313e-16 * std::max(std::abs(t.front()),
                                                                    std::abs(t.back()));
@@ -93,13 +100,17 @@ void Recording::Validate() const {
     const double step = t[k] - t[k - 1];
     if (std::abs(step - dt) > tolerance) {
       throw std::invalid_argument(fmt::format(
-          "row {}: non-uniform sampling (step {:.9g} s, the record's mean step is {:.9g} s)",
+          "row {}: non-uniform sampling (step {:.9g} s, the record's usual step is {:.9g} s)",
           k + 1, step, dt));
     }
   }
 }
 
-Recording ReadRecordingCsv(const std::filesystem::path& path) {
+namespace {
+
+// Reads the CSV; with torques_only, only t, tau1, tau2 are required and read (theta and
+// psi are then ignored if present and left zero).
+Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
   std::ifstream in(path);
   if (!in) {
     throw std::invalid_argument(fmt::format("cannot open recording '{}'", path.string()));
@@ -110,26 +121,27 @@ Recording ReadRecordingCsv(const std::filesystem::path& path) {
   std::string line;
   if (!std::getline(in, line)) throw fail("empty file (a header row is required)");
   const std::vector<std::string> header = SplitCsvLine(line);
-  const char* required[5] = {"t", "theta", "psi", "tau1", "tau2"};
+  const char* names[5] = {"t", "theta", "psi", "tau1", "tau2"};
+  const bool required[5] = {true, !torques_only, !torques_only, true, true};
   int index[5] = {-1, -1, -1, -1, -1};
   std::vector<int> extra_index;
   Recording rec;
   for (int i = 0; i < static_cast<int>(header.size()); ++i) {
-    bool is_required = false;
+    bool known = false;
     for (int c = 0; c < 5; ++c) {
-      if (header[i] == required[c]) {
-        if (index[c] >= 0) throw fail(fmt::format("column '{}' appears twice", required[c]));
+      if (header[i] == names[c]) {
+        if (index[c] >= 0) throw fail(fmt::format("column '{}' appears twice", names[c]));
         index[c] = i;
-        is_required = true;
+        known = true;
       }
     }
-    if (!is_required) {
+    if (!known && !torques_only) {
       extra_index.push_back(i);
       rec.extra.push_back({header[i], {}});
     }
   }
   for (int c = 0; c < 5; ++c) {
-    if (index[c] < 0) throw fail(fmt::format("missing column '{}'", required[c]));
+    if (required[c] && index[c] < 0) throw fail(fmt::format("missing column '{}'", names[c]));
   }
   std::vector<double>* columns[5] = {&rec.t, &rec.theta, &rec.psi, &rec.tau1, &rec.tau2};
   std::size_t row = 0;
@@ -142,10 +154,14 @@ Recording ReadRecordingCsv(const std::filesystem::path& path) {
                              header.size()));
     }
     for (int c = 0; c < 5; ++c) {
+      if (!required[c]) {
+        columns[c]->push_back(0.0);
+        continue;
+      }
       double v = 0.0;
       const std::string& cell = cells[static_cast<std::size_t>(index[c])];
       if (!ParseDouble(cell, &v)) {
-        throw fail(fmt::format("row {}: column '{}' is not a number ('{}')", row, required[c],
+        throw fail(fmt::format("row {}: column '{}' is not a number ('{}')", row, names[c],
                                cell));
       }
       columns[c]->push_back(v);
@@ -161,6 +177,12 @@ Recording ReadRecordingCsv(const std::filesystem::path& path) {
   }
   return rec;
 }
+
+}  // namespace
+
+Recording ReadRecordingCsv(const std::filesystem::path& path) { return ReadCsv(path, false); }
+
+Recording ReadTorqueCsv(const std::filesystem::path& path) { return ReadCsv(path, true); }
 
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& contents) {
   std::filesystem::path temporary = path;

@@ -43,6 +43,11 @@ inline constexpr double kMaxRelativeJitter = 1e-9;
 /// Throws std::invalid_argument naming the file, the problem and the row.
 Recording ReadRecordingCsv(const std::filesystem::path& path);
 
+/// Reads only the time grid and the torques of a CSV: columns t, tau1, tau2 required
+/// (theta, psi and any other columns may be present and are ignored; theta and psi of
+/// the result are zero). Same checks and messages as ReadRecordingCsv.
+Recording ReadTorqueCsv(const std::filesystem::path& path);
+
 /// Writes t, theta, psi, tau1, tau2, then the extra columns, with round-trip precision.
 /// The file appears atomically (written to a temporary, then renamed).
 void WriteRecordingCsv(const std::filesystem::path& path, const Recording& recording);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
 #include <gtest/gtest.h>
@@ -71,6 +73,13 @@ std::vector<ReferenceState> ReferenceSolution(const ReferenceGyroscope& g,
   }
   if (richardson_gap != nullptr) *richardson_gap = gap;
   return out;
+}
+
+std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  if (in) buffer << in.rdbuf();
+  return buffer.str();
 }
 
 std::filesystem::path ScratchDirectory(const std::string& name) {

@@ -34,6 +34,9 @@ std::vector<ReferenceState> ReferenceSolution(const ReferenceGyroscope& g,
                                               const ReferenceState& x0, int substeps,
                                               double* richardson_gap = nullptr);
 
+/// The whole contents of a text file ("" if it cannot be opened).
+std::string ReadText(const std::filesystem::path& path);
+
 /// A fresh, empty directory for one test, under ::testing::TempDir().
 std::filesystem::path ScratchDirectory(const std::string& name);
 
