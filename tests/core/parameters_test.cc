@@ -1,5 +1,7 @@
 #include "core/parameters.h"
 
+#include <cmath>
+#include <fstream>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
@@ -46,6 +48,80 @@ TEST(ParametersTest, JsonRejectsUnknownAndMissingKeys) {
                std::invalid_argument);
   EXPECT_THROW(ParametersFromJson(R"({"h": 0.5, "Jy": 1e-3})"), std::invalid_argument);
   EXPECT_THROW(ParametersFromJson("not json"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hosmid
+
+namespace hosmid {
+namespace {
+
+TEST(ParametersTest, ValidatesDAndFiniteness) {
+  Parameters p = Parameters::Paper();
+  p.D = 9e-4;  // Jz − D = 0: the yaw inertia vanishes at 90°
+  std::string why;
+  EXPECT_FALSE(p.IsValid(&why));
+  EXPECT_NE(why.find("Jz - D"), std::string::npos) << why;
+  p.D = 3e-4;
+  EXPECT_TRUE(p.IsValid(&why));
+  EXPECT_EQ(p.inertia_difference(), 3e-4);
+  p.k3 = std::nan("");
+  EXPECT_FALSE(p.IsValid(&why));
+  EXPECT_NE(why.find("k3"), std::string::npos) << why;
+  p = Parameters::Paper();
+  p.h = 0.0;
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+}
+
+TEST(ParametersTest, JsonMessagesNameTheProblem) {
+  auto message = [](const std::string& json) {
+    try {
+      ParametersFromJson(json);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(R"({"h": "big", "Jy": 1e-3})").find("parameter 'h' must be a number"),
+            std::string::npos);
+  EXPECT_NE(message(R"([1, 2])").find("must be an object"), std::string::npos);
+  EXPECT_NE(message(R"({"h": 0.5, "Jy": 1e-3, "Jz": 2e-3, "k1": 1, "k2": 2, "k3": 3})")
+                .find("lacks the key 'k4'"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"h": -0.5, "Jy": 1e-3, "Jz": 2e-3, "k1": 1, "k2": 2, "k3": 3, "k4": 4})")
+                .find("h must be positive"),
+            std::string::npos);
+  EXPECT_NE(message("{").find("does not parse"), std::string::npos);
+}
+
+TEST(ParametersTest, VectorFormAndNames) {
+  Parameters p = Parameters::Paper();
+  const ParameterVector v = ToVector(p);
+  EXPECT_EQ(v[1], 7e-4);
+  EXPECT_EQ(ToVector(FromVector(v)), v);
+  EXPECT_EQ(ParameterByName(p, "k4"), 3.1e-3);
+  EXPECT_EQ(ParameterByName(p, "D"), 7e-4);
+  EXPECT_THROW(ParameterByName(p, "k9"), std::invalid_argument);
+}
+
+TEST(ParametersTest, ReadsAFileAndNamesAMissingOne) {
+  const std::filesystem::path path =
+      std::filesystem::path(::testing::TempDir()) / "hosmid_parameters_test.json";
+  Parameters p = Parameters::Paper();
+  p.D = 6e-4;
+  {
+    std::ofstream(path) << ParametersToJson(p);
+  }
+  const Parameters q = ReadParametersJson(path);
+  EXPECT_EQ(ToVector(q), ToVector(p));
+  EXPECT_EQ(q.D, p.D);
+  try {
+    ReadParametersJson("/nonexistent/p.json");
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open parameters file '/nonexistent/p.json'"),
+              std::string::npos);
+  }
 }
 
 }  // namespace
