@@ -1,8 +1,20 @@
 // hosmid simulate: truth simulation of a gyroscope to a recording CSV (SPEC §5).
+//
+//   hosmid simulate --output FILE.csv [--params paper|FILE.json]
+//     [--excitation multisine|pulses|large-deflection|FILE.csv] [--duration S] [--rate HZ]
+//     [--start S] [--noise SIGMA] [--seed N] [--quantization STEP]
+//     [--initial-state THETA,THETA_D,PSI,PSI_D] [--with-states]
+//
+// Every option is checked before anything runs; a bad one throws std::invalid_argument
+// naming the option, and main() prints it as one stderr line with a non-zero exit. The
+// output file is written atomically at the end, so it never exists half-written.
 
+#include <charconv>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -19,42 +31,165 @@
 namespace hosmid::cli {
 namespace {
 
+// Raw option text; parsed and checked in RunSimulate so that every message is ours.
 struct SimulateArguments {
   std::string output;
   std::string params = "paper";
   std::string excitation = "multisine";
-  double duration_s = 10.0;
-  double rate_hz = 3000.0;
-  double noise_sigma_rad = 0.0;
-  std::uint64_t seed = 1;
-  double quantization_rad = 0.0;
-  std::vector<double> initial_state;
+  std::string duration_s = "10";
+  std::string rate_hz = "3000";
+  std::string start_s = "0";
+  std::string noise_sigma_rad = "0";
+  std::string seed = "1";
+  std::string quantization_rad = "0";
+  std::string initial_state;
   bool with_states = false;
-  double start_s = 0.0;
+  // Whether the time-grid options were given (they conflict with --excitation FILE.csv).
+  CLI::Option* duration_option = nullptr;
+  CLI::Option* rate_option = nullptr;
+  CLI::Option* start_option = nullptr;
 };
 
+// The whole of `text` as a finite double, or nullopt.
+std::optional<double> ParseNumber(std::string_view text) {
+  while (!text.empty() && text.front() == ' ') text.remove_prefix(1);
+  while (!text.empty() && text.back() == ' ') text.remove_suffix(1);
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  double value = 0.0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size() ||
+      !std::isfinite(value)) {
+    return std::nullopt;
+  }
+  return value;
+}
+
+double Positive(const std::string& option, const std::string& text, const char* unit) {
+  const std::optional<double> v = ParseNumber(text);
+  if (!v || *v <= 0.0) {
+    throw std::invalid_argument(
+        fmt::format("{} must be a positive number ({}), got '{}'", option, unit, text));
+  }
+  return *v;
+}
+
+double NonNegative(const std::string& option, const std::string& text, const char* unit) {
+  const std::optional<double> v = ParseNumber(text);
+  if (!v || *v < 0.0) {
+    throw std::invalid_argument(
+        fmt::format("{} must be a non-negative number ({}), got '{}'", option, unit, text));
+  }
+  return *v;
+}
+
+std::uint64_t Seed(const std::string& text) {
+  std::uint64_t value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size()) {
+    throw std::invalid_argument(
+        fmt::format("--seed must be a non-negative integer below 2^64, got '{}'", text));
+  }
+  return value;
+}
+
+Eigen::Vector4d InitialState(const std::string& text) {
+  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  if (text.empty()) return x;
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    parts.push_back(text.substr(start, comma == std::string::npos ? comma : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  bool ok = parts.size() == 4;
+  for (std::size_t i = 0; ok && i < 4; ++i) {
+    const std::optional<double> v = ParseNumber(parts[i]);
+    ok = v.has_value();
+    if (ok) x[static_cast<int>(i)] = *v;
+  }
+  if (!ok) {
+    throw std::invalid_argument(fmt::format(
+        "--initial-state takes four comma-separated numbers THETA,THETA_D,PSI,PSI_D (rad, "
+        "rad/s), got '{}'",
+        text));
+  }
+  return x;
+}
+
+bool IsFileExcitation(const std::string& name) {
+  return name.ends_with(".csv") || name.find('/') != std::string::npos ||
+         std::filesystem::exists(name);
+}
+
 void RunSimulate(const SimulateArguments& a) {
-  const Parameters p = a.params == "paper" ? Parameters::Paper() : ReadParametersJson(a.params);
-  TorqueProfile u;
-  const bool from_file = a.excitation.ends_with(".csv") || std::filesystem::exists(a.excitation);
-  if (from_file) {
-    u = ExcitationFromRecording(ReadRecordingCsv(a.excitation));
-  } else {
-    u = MakeExcitation(a.excitation, UniformTimeGrid(a.duration_s, a.rate_hz, a.start_s), p);
+  // 1. Check every option before doing anything.
+  const std::filesystem::path output(a.output);
+  if (output.empty() || std::filesystem::is_directory(output)) {
+    throw std::invalid_argument(fmt::format("--output must name a file, got '{}'", a.output));
+  }
+  const std::filesystem::path folder =
+      output.has_parent_path() ? output.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(folder)) {
+    throw std::invalid_argument(
+        fmt::format("--output: the folder '{}' does not exist", folder.string()));
+  }
+  const bool from_file = IsFileExcitation(a.excitation);
+  if (!from_file) {
+    const std::vector<std::string> known = KnownExcitationNames();
+    if (std::find(known.begin(), known.end(), a.excitation) == known.end()) {
+      throw std::invalid_argument(fmt::format(
+          "--excitation: unknown excitation '{}' (known: {}, or a torque CSV file)",
+          a.excitation, fmt::join(known, ", ")));
+    }
+  } else if (a.duration_option->count() + a.rate_option->count() + a.start_option->count() > 0) {
+    throw std::invalid_argument(
+        "--duration, --rate and --start do not apply with --excitation FILE.csv (the file "
+        "gives the time grid)");
+  }
+  const double duration_s = Positive("--duration", a.duration_s, "s");
+  const double rate_hz = Positive("--rate", a.rate_hz, "Hz");
+  const std::optional<double> start_s = ParseNumber(a.start_s);
+  if (!start_s) {
+    throw std::invalid_argument(
+        fmt::format("--start must be a finite number (s), got '{}'", a.start_s));
   }
   SimulationOptions options;
-  options.noise_sigma_rad = a.noise_sigma_rad;
-  options.seed = a.seed;
-  options.quantization_step_rad = a.quantization_rad;
-  if (!a.initial_state.empty()) {
-    if (a.initial_state.size() != 4) {
-      throw std::invalid_argument(
-          "--initial-state takes four numbers THETA,THETA_D,PSI,PSI_D (rad, rad/s)");
-    }
-    options.initial_state = Eigen::Vector4d(a.initial_state[0], a.initial_state[1],
-                                            a.initial_state[2], a.initial_state[3]);
+  options.noise_sigma_rad = NonNegative("--noise", a.noise_sigma_rad, "rad");
+  options.quantization_step_rad = NonNegative("--quantization", a.quantization_rad, "rad");
+  options.seed = Seed(a.seed);
+  options.initial_state = InitialState(a.initial_state);
+
+  // 2. Parameters and torques (their readers name the problem and the row).
+  Parameters p;
+  try {
+    p = a.params == "paper" ? Parameters::Paper() : ReadParametersJson(a.params);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("--params: {}", e.what()));
   }
+  std::vector<double> grid;
+  if (!from_file) {
+    try {
+      grid = UniformTimeGrid(duration_s, rate_hz, *start_s);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("--duration, --rate: {}", e.what()));
+    }
+  }
+  TorqueProfile u;
+  try {
+    u = from_file ? ExcitationFromRecording(ReadTorqueCsv(a.excitation))
+                  : MakeExcitation(a.excitation, grid, p);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("--excitation: {}", e.what()));
+  }
+
+  // 3. Simulate and write.
+  const auto started = std::chrono::steady_clock::now();
   const SimulationResult result = Simulate(p, u, options);
+  const double elapsed_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
+          .count();
   Recording rec = result.recording;
   if (a.with_states) {
     const char* names[4] = {"theta_d", "psi_d", "theta_dd", "psi_dd"};
@@ -70,20 +205,25 @@ void RunSimulate(const SimulateArguments& a) {
       rec.extra.push_back(std::move(column));
     }
   }
-  WriteRecordingCsv(a.output, rec);
+  WriteRecordingCsv(output, rec);
 
   double max_theta = 0.0, max_psi = 0.0;
   for (std::size_t k = 0; k < rec.size(); ++k) {
     max_theta = std::max(max_theta, std::abs(result.states[k][0]));
     max_psi = std::max(max_psi, std::abs(result.states[k][2]));
   }
+  constexpr double kDegree = std::numbers::pi / 180.0;
   std::cout << fmt::format(
-      "simulated {} samples, {:.6g} s at {:.6g} Hz, excitation {}, noise {:g} rad\n"
+      "simulated {} samples, {:.6g} s at {:.6g} Hz from t = {:.6g} s, excitation {}, noise {:g} "
+      "rad\n"
       "  nutation frequency {:.1f} rad/s ({:.1f} Hz); max |theta| {:.4g} deg, max |psi| "
-      "{:.4g} deg\n  wrote {}\n",
-      rec.size(), rec.t.back() - rec.t.front(), 1.0 / rec.sample_time_s(), a.excitation,
-      a.noise_sigma_rad, NutationFrequency(p), NutationFrequency(p) / (2 * M_PI),
-      max_theta * 180 / M_PI, max_psi * 180 / M_PI, a.output);
+      "{:.4g} deg\n"
+      "  CVODE: {} steps, {} right-hand sides, {:.1f} ms\n"
+      "  wrote {}\n",
+      rec.size(), rec.t.back() - rec.t.front(), 1.0 / rec.sample_time_s(), rec.t.front(),
+      a.excitation, options.noise_sigma_rad, NutationFrequency(p),
+      NutationFrequency(p) / (2.0 * std::numbers::pi), max_theta / kDegree, max_psi / kDegree,
+      result.cvode_steps, result.rhs_evaluations, elapsed_ms, output.string());
 }
 
 }  // namespace
@@ -91,30 +231,35 @@ void RunSimulate(const SimulateArguments& a) {
 void AddSimulateCommand(CLI::App& app) {
   auto args = std::make_shared<SimulateArguments>();
   CLI::App* cmd = app.add_subcommand("simulate", "Simulate the gyroscope to a recording CSV");
-  cmd->add_option("--output", args->output, "Recording CSV to write")->required();
+  cmd->add_option("--output", args->output, "Recording CSV to write (t, theta, psi, tau1, tau2)")
+      ->required();
   cmd->add_option("--params", args->params,
-                  "Parameters: 'paper' (Eq. 35) or a JSON file (keys h, Jy, Jz, k1..k4, D)")
+                  "Parameters: 'paper' (Eq. 35) or a JSON file (keys h, Jy, Jz, k1..k4, "
+                  "optionally D; at top level or under \"parameters\")")
       ->capture_default_str();
   cmd->add_option("--excitation", args->excitation,
                   "multisine | pulses | large-deflection | FILE.csv (time grid and torques "
-                  "from a recording)")
+                  "from the columns t, tau1, tau2 of a CSV)")
       ->capture_default_str();
-  cmd->add_option("--duration", args->duration_s, "Duration, s")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--rate", args->rate_hz, "Sample rate, Hz")
-      ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--start", args->start_s, "Time of the first sample, s")->capture_default_str();
-  cmd->add_option("--noise", args->noise_sigma_rad, "1-sigma Gaussian angle noise, rad")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  args->duration_option =
+      cmd->add_option("--duration", args->duration_s, "Duration, s")->capture_default_str();
+  args->rate_option =
+      cmd->add_option("--rate", args->rate_hz, "Sample rate, Hz")->capture_default_str();
+  args->start_option =
+      cmd->add_option("--start", args->start_s, "Time of the first sample, s")
+          ->capture_default_str();
+  cmd->add_option("--noise", args->noise_sigma_rad,
+                  "1-sigma Gaussian noise added to theta and psi, rad")
+      ->capture_default_str();
   cmd->add_option("--seed", args->seed, "Seed of the noise generator")->capture_default_str();
   cmd->add_option("--quantization", args->quantization_rad,
-                  "Potentiometer quantization step, rad (0 = none)")
-      ->capture_default_str()->check(CLI::NonNegativeNumber);
+                  "Potentiometer quantization step of theta and psi, rad (0 = none)")
+      ->capture_default_str();
   cmd->add_option("--initial-state", args->initial_state,
-                  "x(t0) = THETA,THETA_D,PSI,PSI_D (rad, rad/s)")
-      ->delimiter(',')->expected(4);
+                  "x(t0) = THETA,THETA_D,PSI,PSI_D (rad, rad/s); default at rest");
   cmd->add_flag("--with-states", args->with_states,
-                "Add true theta_d, psi_d, theta_dd, psi_dd columns");
+                "Add the true (noiseless) theta_d, psi_d (rad/s) and theta_dd, psi_dd "
+                "(rad/s^2, under the torque held from each sample) columns");
   cmd->callback([args] { RunSimulate(*args); });
 }
 
