@@ -10,3 +10,8 @@ foreach(layer core solvers estimators experiments)
       HOSMID_BINARY_DIR="${CMAKE_BINARY_DIR}" HOSMID_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
+
+# The CLI tests run the real build/bin/hosmid.
+if(TARGET hosmid_experiments_tests AND TARGET hosmid)
+  add_dependencies(hosmid_experiments_tests hosmid)
+endif()
