@@ -7,6 +7,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -205,11 +206,16 @@ struct BadCase {
   std::string message;
 };
 
+void PrintTo(const BadCase& c, std::ostream* os) { *os << "hosmid " << c.arguments; }
+
 class SimulateBadOptionTest : public ::testing::TestWithParam<BadCase> {};
 
 // Every bad option: one clear stderr line, a non-zero exit, no output file.
 TEST_P(SimulateBadOptionTest, EndsWithOneClearLineAndNoOutput) {
-  const std::filesystem::path dir = testing::ScratchDirectory("simulate_bad");
+  // One folder per case: ctest runs the cases in parallel.
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::replace(name.begin(), name.end(), '/', '_');
+  const std::filesystem::path dir = testing::ScratchDirectory("simulate_bad_" + name);
   std::ofstream(dir / "bad_torques.csv") << "t,tau1,tau2\n0,0,0\n0.001,0,nan\n0.002,0,0\n";
   std::ofstream(dir / "gap_torques.csv") << "t,tau1,tau2\n0,0,0\n1,0,0\n2,0,0\n4,0,0\n";
   std::ofstream(dir / "bad.json") << R"({"h": 0.44, "Jy": -7e-4, "Jz": 9e-4, "k1": 0, "k2": 0,
@@ -248,7 +254,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"simulate --output out.csv --params missing.json", "--params: cannot open parameters file 'missing.json'"},
         BadCase{"simulate --output out.csv --params bad.json", "Jy must be positive"},
         BadCase{"simulate --output no/such/folder/out.csv", "the folder 'no/such/folder' does not exist"},
-        BadCase{"simulate --output out.csv --bogus 1", "--bogus"}));
+        BadCase{"simulate --output out.csv --bogus 1", "--bogus"}),
+    [](const ::testing::TestParamInfo<BadCase>& param) { return "case" + std::to_string(param.index); });
 
 }  // namespace
 }  // namespace hosmid

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <system_error>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 namespace hosmid::testing {
@@ -83,7 +85,9 @@ std::string ReadText(const std::filesystem::path& path) {
 }
 
 std::filesystem::path ScratchDirectory(const std::string& name) {
-  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / ("hosmid_" + name);
+  // The process id keeps concurrent test runs (ctest -j, several worktrees) apart.
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
+                                    ("hosmid_" + std::to_string(::getpid()) + "_" + name);
   std::error_code ignored;
   std::filesystem::remove_all(dir, ignored);
   std::filesystem::create_directories(dir);

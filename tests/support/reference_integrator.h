@@ -37,7 +37,8 @@ std::vector<ReferenceState> ReferenceSolution(const ReferenceGyroscope& g,
 /// The whole contents of a text file ("" if it cannot be opened).
 std::string ReadText(const std::filesystem::path& path);
 
-/// A fresh, empty directory for one test, under ::testing::TempDir().
+/// A fresh, empty directory for one test, under ::testing::TempDir(), unique to the
+/// process.
 std::filesystem::path ScratchDirectory(const std::string& name);
 
 }  // namespace hosmid::testing
