@@ -1,0 +1,85 @@
+#ifndef HOSMID_CORE_ZOH_INTEGRATOR_H_
+#define HOSMID_CORE_ZOH_INTEGRATOR_H_
+
+// Fixed-step integration of the nonlinear model of SPEC §1 (core/dynamics.h) under
+// zero-order-held torques, templated on the scalar so that ceres::Jet can flow through
+// it (the output-error fit differentiates the whole trajectory this way).
+//
+// Torque sample k acts over [t_k, t_{k+1}) (SPEC §1). Each such interval is split into
+// `substeps` equal steps of the classical fourth-order Runge–Kutta method; the torque
+// is constant inside the interval, so the right-hand side is smooth there and RK4 keeps
+// its full order. No step ever straddles a torque jump.
+//
+// Accuracy (measured, docs/output_error.md): against the CVODE truth of
+// solvers/simulator.h (rtol 1e-12), 10 s at 3 kHz of the multisine excitation, the
+// worst angle error is below 1e-9 rad with 2 substeps; for the paper's gyroscope the
+// global RK4 error is dominated by the phase error of the 554 rad/s nutation,
+// ≈ N (ω Δt)^5 / (120 m^4) rad per rad of nutation amplitude.
+
+#include <cstddef>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/dynamics.h"
+#include "core/excitation.h"
+#include "core/parameters.h"
+
+namespace hosmid {
+
+/// One classical RK4 step of length step_s under constant torques [τ1, τ2].
+template <typename T>
+State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const T& tau2,
+                         const ModelParameters<T>& p, double step_s) {
+  const T h(step_s);
+  const T half(0.5 * step_s);
+  const State<T> k1 = StateDerivative(x, tau1, tau2, p);
+  const State<T> k2 = StateDerivative<T>(x + half * k1, tau1, tau2, p);
+  const State<T> k3 = StateDerivative<T>(x + half * k2, tau1, tau2, p);
+  const State<T> k4 = StateDerivative<T>(x + h * k3, tau1, tau2, p);
+  return x + T(step_s / 6.0) * (k1 + T(2.0) * (k2 + k3) + k4);
+}
+
+/// x(t_k + interval_s) from x(t_k) with torques held over the interval, `substeps`
+/// RK4 steps of interval_s / substeps each.
+template <typename T>
+State<T> PropagateHeldInterval(const State<T>& x, double tau1, double tau2,
+                               const ModelParameters<T>& p, double interval_s, int substeps) {
+  const double step_s = interval_s / static_cast<double>(substeps);
+  const T u1(tau1);
+  const T u2(tau2);
+  State<T> y = x;
+  for (int i = 0; i < substeps; ++i) y = RungeKutta4Step(y, u1, u2, p, step_s);
+  return y;
+}
+
+/// Integrates from x(t_0) = x0 over the grid t (N samples) with torque[k] held over
+/// [t_k, t_{k+1}); calls visit(k, x(t_k)) for k = 0 … N−1 in order. Stops early (and
+/// returns false) as soon as a state is not finite, after visiting it; true otherwise.
+/// `is_finite(const State<T>&)` decides finiteness for the scalar type.
+template <typename T, typename Visitor, typename FiniteTest>
+bool IntegrateHeldTorques(const ModelParameters<T>& p, const State<T>& x0,
+                          const std::vector<double>& t,
+                          const std::vector<Eigen::Vector2d>& torque, int substeps,
+                          Visitor&& visit, FiniteTest&& is_finite) {
+  State<T> x = x0;
+  const std::size_t n = t.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    visit(k, x);
+    if (!is_finite(x)) return false;
+    if (k + 1 == n) break;
+    x = PropagateHeldInterval(x, torque[k][0], torque[k][1], p, t[k + 1] - t[k], substeps);
+  }
+  return true;
+}
+
+/// The states x(t_k) of the nonlinear model for `p` under the zero-order-held profile
+/// `u` from x(t_0) = x0, in double precision. The result stops at the first non-finite
+/// state (so it may be shorter than u when the model diverges). Throws
+/// std::invalid_argument on invalid parameters, substeps < 1 or a malformed profile.
+std::vector<State4d> IntegrateHeldTorques(const Parameters& p, const TorqueProfile& u,
+                                          const State4d& x0, int substeps);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_CORE_ZOH_INTEGRATOR_H_

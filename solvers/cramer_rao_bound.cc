@@ -1,0 +1,103 @@
+#include "solvers/cramer_rao_bound.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+#include <fmt/format.h>
+
+#include "solvers/output_sensitivities.h"
+
+namespace hosmid {
+
+bool CramerRaoOptions::IsValid(std::string* why) const {
+  if (substeps < 1 || substeps > 64) {
+    if (why != nullptr) *why = fmt::format("substeps must be in [1, 64], got {}", substeps);
+    return false;
+  }
+  return true;
+}
+
+bool InverseFisherInformation(const Eigen::Ref<const Eigen::MatrixXd>& sensitivities,
+                              double sigma_rad, Eigen::MatrixXd* covariance,
+                              double* reciprocal_condition) {
+  const Eigen::Index m = sensitivities.cols();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  covariance->setConstant(m, m, nan);
+  *reciprocal_condition = 0.0;
+  if (!sensitivities.allFinite()) return false;
+  // Equilibrate: F = D (Ŝᵀ Ŝ) D / σ² with Ŝ = S D⁻¹ of unit columns.
+  const Eigen::VectorXd norms = sensitivities.colwise().norm().transpose();
+  if ((norms.array() <= 0.0).any()) return false;
+  const Eigen::MatrixXd scaled = sensitivities * norms.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd normal = scaled.transpose() * scaled;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(normal);
+  const Eigen::VectorXd lambda = eigen.eigenvalues();
+  // Eigenvalues come sorted ascending.
+  const double largest = lambda[m - 1];
+  *reciprocal_condition = largest > 0.0 ? lambda[0] / largest : 0.0;
+  // Below ~1e-15 the smallest eigenvalue is rounding noise: the bound is unbounded.
+  if (!(*reciprocal_condition > 1e-15)) return false;
+  const Eigen::MatrixXd inverse = eigen.eigenvectors() * lambda.cwiseInverse().asDiagonal() *
+                                  eigen.eigenvectors().transpose();
+  *covariance = sigma_rad * sigma_rad * norms.cwiseInverse().asDiagonal() * inverse *
+                norms.cwiseInverse().asDiagonal();
+  return true;
+}
+
+CramerRaoBoundResult CramerRaoBound(const Parameters& p, const std::vector<double>& t,
+                                    const std::vector<Eigen::Vector2d>& torque,
+                                    const State4d& initial_state, double sigma_rad,
+                                    const CramerRaoOptions& options) {
+  p.Validate();
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("Cramér–Rao options: " + why);
+  if (!(sigma_rad > 0.0 && std::isfinite(sigma_rad))) {
+    throw std::invalid_argument(fmt::format("noise sigma must be positive, got {}", sigma_rad));
+  }
+  if (t.size() < 2 || torque.size() != t.size()) {
+    throw std::invalid_argument("Cramér–Rao bound needs >= 2 samples and one torque per sample");
+  }
+  if (!initial_state.allFinite()) throw std::invalid_argument("initial state must be finite");
+  SensitivityLayout layout;
+  layout.with_initial_state = options.estimate_initial_state;
+  layout.with_inertia_difference = options.estimate_inertia_difference;
+  layout.inertia_difference_is_Jy = !p.D.has_value();
+  const OutputTrajectory trajectory = ComputeOutputTrajectory(
+      ToModel(p), initial_state, t, torque, options.substeps, layout, /*with_jacobian=*/true);
+
+  CramerRaoBoundResult result;
+  if (!trajectory.finite) return result;
+  result.regular = InverseFisherInformation(trajectory.jacobian, sigma_rad, &result.covariance,
+                                            &result.reciprocal_condition_number);
+  if (!result.regular) return result;
+  const ParameterVector values = ToVector(p);
+  for (int i = 0; i < 7; ++i) {
+    result.standard_deviations[i] = std::sqrt(result.covariance(i, i));
+    result.relative_standard_deviations[i] = result.standard_deviations[i] / std::abs(values[i]);
+  }
+  if (layout.with_inertia_difference) {
+    result.inertia_difference_standard_deviation = std::sqrt(result.covariance(7, 7));
+  }
+  if (layout.with_initial_state) {
+    State4d sd;
+    const int o = layout.initial_state_offset();
+    for (int i = 0; i < 4; ++i) sd[i] = std::sqrt(result.covariance(o + i, o + i));
+    result.initial_state_standard_deviations = sd;
+  }
+  return result;
+}
+
+CramerRaoBoundResult CramerRaoBound(const Parameters& p, const TorqueProfile& u,
+                                    const State4d& initial_state, double sigma_rad,
+                                    const CramerRaoOptions& options) {
+  if (u.tau1.size() != u.size() || u.tau2.size() != u.size()) {
+    throw std::invalid_argument("torque profile columns differ in length");
+  }
+  std::vector<Eigen::Vector2d> torque(u.size());
+  for (std::size_t k = 0; k < u.size(); ++k) torque[k] = {u.tau1[k], u.tau2[k]};
+  return CramerRaoBound(p, u.t, torque, initial_state, sigma_rad, options);
+}
+
+}  // namespace hosmid

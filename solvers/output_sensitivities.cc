@@ -1,0 +1,87 @@
+#include "solvers/output_sensitivities.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+#include <ceres/jet.h>
+
+#include "core/zoh_integrator.h"
+
+namespace hosmid {
+namespace {
+
+using Jet = ceres::Jet<double, kMaxSensitivityColumns>;
+
+void CheckOrDie(bool condition, const char* what) {
+  if (!condition) {
+    std::fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, what);
+    std::abort();
+  }
+}
+
+}  // namespace
+
+OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
+                                         const State4d& x0, const std::vector<double>& t,
+                                         const std::vector<Eigen::Vector2d>& torque,
+                                         int substeps, const SensitivityLayout& layout,
+                                         bool with_jacobian) {
+  CheckOrDie(t.size() == torque.size(), "t and torque have equal lengths");
+  CheckOrDie(substeps >= 1, "substeps >= 1");
+  const std::size_t n = t.size();
+  OutputTrajectory result;
+  result.outputs.setConstant(static_cast<Eigen::Index>(2 * n),
+                             std::numeric_limits<double>::quiet_NaN());
+  if (!with_jacobian) {
+    result.finite = IntegrateHeldTorques<double>(
+        model, x0, t, torque, substeps,
+        [&result](std::size_t k, const State4d& x) {
+          result.outputs[static_cast<Eigen::Index>(2 * k)] = x[0];
+          result.outputs[static_cast<Eigen::Index>(2 * k + 1)] = x[2];
+        },
+        [](const State4d& x) { return x.allFinite(); });
+    return result;
+  }
+
+  const int columns = layout.size();
+  result.jacobian.setZero(static_cast<Eigen::Index>(2 * n), columns);
+  // Seed the dual parts: column i of the Jacobian is the derivative along e_i.
+  const double values[8] = {model.h, model.Jy, model.Jz, model.k1,
+                            model.k2, model.k3, model.k4, model.D};
+  Jet q[8];
+  for (int i = 0; i < 7; ++i) q[i] = Jet(values[i], i);
+  if (layout.with_inertia_difference) {
+    q[7] = Jet(values[7], 7);
+  } else if (layout.inertia_difference_is_Jy) {
+    CheckOrDie(model.D == model.Jy, "D = Jy when tied to Jy");
+    q[7] = q[1];
+  } else {
+    q[7] = Jet(values[7]);
+  }
+  const ModelParameters<Jet> p{q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]};
+  State<Jet> x;
+  for (int i = 0; i < 4; ++i) {
+    x[i] = layout.with_initial_state ? Jet(x0[i], layout.initial_state_offset() + i)
+                                     : Jet(x0[i]);
+  }
+  result.finite = IntegrateHeldTorques<Jet>(
+      p, x, t, torque, substeps,
+      [&result, columns](std::size_t k, const State<Jet>& state) {
+        const auto row = static_cast<Eigen::Index>(2 * k);
+        result.outputs[row] = state[0].a;
+        result.outputs[row + 1] = state[2].a;
+        result.jacobian.row(row) = state[0].v.head(columns).transpose();
+        result.jacobian.row(row + 1) = state[2].v.head(columns).transpose();
+      },
+      [](const State<Jet>& state) {
+        for (int i = 0; i < 4; ++i) {
+          if (!std::isfinite(state[i].a)) return false;
+        }
+        return true;
+      });
+  return result;
+}
+
+}  // namespace hosmid

@@ -1,0 +1,61 @@
+#ifndef HOSMID_SOLVERS_OUTPUT_SENSITIVITIES_H_
+#define HOSMID_SOLVERS_OUTPUT_SENSITIVITIES_H_
+
+// The model outputs y_k = [θ(t_k), ψ(t_k)] of the nonlinear model (SPEC §1) under
+// zero-order-held torques, and their sensitivities S_k = ∂y_k/∂q with respect to the
+// physical parameters and the initial state, by forward-mode automatic
+// differentiation (ceres::Jet, inside the .cc only) through the fixed-step RK4
+// integrator of core/zoh_integrator.h. This is the Jacobian of the output-error fit
+// and the input of the Cramér–Rao bound.
+
+#include <cstddef>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/dynamics.h"
+#include "core/parameters.h"
+
+namespace hosmid {
+
+/// Which quantities the sensitivities are taken with respect to. Column order of the
+/// Jacobian: h, Jy, Jz, k1, k2, k3, k4, then D (if with_inertia_difference), then
+/// θ0, θ̇0, ψ0, ψ̇0 (if with_initial_state). Physical units (no log scaling).
+struct SensitivityLayout {
+  bool with_inertia_difference = false;
+  bool with_initial_state = true;
+  // When D is not a column: true ties D to Jy (SPEC §1, D = Jy unless estimated), so
+  // ∂/∂Jy includes the large-angle terms; false holds model.D fixed.
+  bool inertia_difference_is_Jy = true;
+
+  int size() const { return 7 + (with_inertia_difference ? 1 : 0) + (with_initial_state ? 4 : 0); }
+  int initial_state_offset() const { return 7 + (with_inertia_difference ? 1 : 0); }
+};
+
+/// The largest number of columns (7 parameters + D + 4 initial states).
+inline constexpr int kMaxSensitivityColumns = 12;
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct OutputTrajectory {
+  // [θ_0, ψ_0, θ_1, ψ_1, …], rad; 2N entries.
+  Eigen::VectorXd outputs;
+  // 2N × layout.size(), row 2k = ∂θ_k/∂q, row 2k+1 = ∂ψ_k/∂q (empty if not asked).
+  RowMajorMatrix jacobian;
+  // False if the integration produced a non-finite state (the model diverged); the
+  // outputs after that point are NaN.
+  bool finite = true;
+};
+
+/// Outputs (and, if with_jacobian, sensitivities) of the model `model` (D explicit)
+/// from x(t_0) = x0 on the grid t with torque[k] held over [t_k, t_{k+1}), RK4 with
+/// `substeps` steps per interval. CHECKs equal lengths and substeps ≥ 1.
+OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
+                                         const State4d& x0, const std::vector<double>& t,
+                                         const std::vector<Eigen::Vector2d>& torque,
+                                         int substeps, const SensitivityLayout& layout,
+                                         bool with_jacobian);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_SOLVERS_OUTPUT_SENSITIVITIES_H_
