@@ -31,13 +31,22 @@ namespace hosmid {
 template <typename T>
 State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const T& tau2,
                          const ModelParameters<T>& p, double step_s) {
-  const T h(step_s);
-  const T half(0.5 * step_s);
+  // Combinations with double coefficients: for T = ceres::Jet, scalar × Jet costs N
+  // multiplications where Jet × Jet costs 2N.
+  const double half = 0.5 * step_s;
+  const double sixth = step_s / 6.0;
+  auto axpy = [](const State<T>& base, double a, const State<T>& d) {
+    State<T> y;
+    for (int i = 0; i < 4; ++i) y[i] = base[i] + a * d[i];
+    return y;
+  };
   const State<T> k1 = StateDerivative(x, tau1, tau2, p);
-  const State<T> k2 = StateDerivative<T>(x + half * k1, tau1, tau2, p);
-  const State<T> k3 = StateDerivative<T>(x + half * k2, tau1, tau2, p);
-  const State<T> k4 = StateDerivative<T>(x + h * k3, tau1, tau2, p);
-  return x + T(step_s / 6.0) * (k1 + T(2.0) * (k2 + k3) + k4);
+  const State<T> k2 = StateDerivative(axpy(x, half, k1), tau1, tau2, p);
+  const State<T> k3 = StateDerivative(axpy(x, half, k2), tau1, tau2, p);
+  const State<T> k4 = StateDerivative(axpy(x, step_s, k3), tau1, tau2, p);
+  State<T> y;
+  for (int i = 0; i < 4; ++i) y[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+  return y;
 }
 
 /// x(t_k + interval_s) from x(t_k) with torques held over the interval, `substeps`

@@ -1,0 +1,388 @@
+#include "solvers/output_error_fit.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+
+#include <ceres/ceres.h>
+#include <fmt/format.h>
+
+#include "solvers/cramer_rao_bound.h"
+#include "solvers/output_sensitivities.h"
+
+namespace hosmid {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The fitted coordinates z and their map to the physical q of SensitivityLayout order:
+//   q_i = exp(z_i) for h, Jy, Jz (and D),   q_i = s_i z_i (z_i ≥ 0) for k1..k4,
+//   x(t_0) = z (identity).
+struct Coordinates {
+  SensitivityLayout layout;
+  Eigen::Matrix<double, 4, 1> k_scale = Eigen::Matrix<double, 4, 1>::Ones();  // s_i
+
+  int size() const { return layout.size(); }
+  bool IsLogarithmic(int i) const { return i < 3 || (layout.with_inertia_difference && i == 7); }
+
+  Eigen::VectorXd ToZ(const Parameters& p, const State4d& x0) const {
+    Eigen::VectorXd z(size());
+    z[0] = std::log(p.h);
+    z[1] = std::log(p.Jy);
+    z[2] = std::log(p.Jz);
+    const double k[4] = {p.k1, p.k2, p.k3, p.k4};
+    for (int i = 0; i < 4; ++i) z[3 + i] = k[i] / k_scale[i];
+    if (layout.with_inertia_difference) z[7] = std::log(p.inertia_difference());
+    z.segment<4>(layout.initial_state_offset()) = x0;
+    return z;
+  }
+  // Physical q (layout order) and dq/dz (diagonal).
+  void ToPhysical(const double* z, Eigen::VectorXd* q, Eigen::VectorXd* dq_dz) const {
+    q->resize(size());
+    dq_dz->resize(size());
+    for (int i = 0; i < size(); ++i) {
+      if (IsLogarithmic(i)) {
+        (*q)[i] = std::exp(z[i]);
+        (*dq_dz)[i] = (*q)[i];
+      } else if (i >= 3 && i < 7) {
+        (*q)[i] = k_scale[i - 3] * z[i];
+        (*dq_dz)[i] = k_scale[i - 3];
+      } else {
+        (*q)[i] = z[i];
+        (*dq_dz)[i] = 1.0;
+      }
+    }
+  }
+  ModelParameters<double> Model(const Eigen::VectorXd& q) const {
+    const double d = layout.with_inertia_difference ? q[7] : q[1];
+    return {q[0], q[1], q[2], q[3], q[4], q[5], q[6], d};
+  }
+  State4d InitialState(const Eigen::VectorXd& q) const {
+    return q.segment<4>(layout.initial_state_offset());
+  }
+  Parameters ToParameters(const Eigen::VectorXd& q) const {
+    Parameters p;
+    p.h = q[0];
+    p.Jy = q[1];
+    p.Jz = q[2];
+    p.k1 = q[3];
+    p.k2 = q[4];
+    p.k3 = q[5];
+    p.k4 = q[6];
+    if (layout.with_inertia_difference) p.D = q[7];
+    return p;
+  }
+};
+
+// One residual block over the whole (prefix of the) record: r_k = w (y_k(q) − ỹ_k),
+// w = residual_weight (1/σ̂ when whitened). The last Jacobian, in physical units and
+// unweighted, is kept with the z it was taken at, so that the covariance and the CRLB
+// at the solution reuse it.
+class TrajectoryCost final : public ceres::CostFunction {
+ public:
+  TrajectoryCost(const OutputErrorData& data, std::size_t samples, const Coordinates& coordinates,
+                 int substeps)
+      : coordinates_(coordinates), substeps_(substeps) {
+    t_.assign(data.t.begin(), data.t.begin() + static_cast<std::ptrdiff_t>(samples));
+    torque_.assign(data.torque.begin(), data.torque.begin() + static_cast<std::ptrdiff_t>(samples));
+    measured_.resize(static_cast<Eigen::Index>(2 * samples));
+    for (std::size_t k = 0; k < samples; ++k) {
+      measured_[static_cast<Eigen::Index>(2 * k)] = data.theta_measured[k];
+      measured_[static_cast<Eigen::Index>(2 * k + 1)] = data.psi_measured[k];
+    }
+    set_num_residuals(static_cast<int>(2 * samples));
+    mutable_parameter_block_sizes()->push_back(coordinates.size());
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const double* z = parameters[0];
+    const int m = coordinates_.size();
+    const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
+    if (want_jacobian && !IsCachedAt(z)) {
+      Eigen::VectorXd q, dq_dz;
+      coordinates_.ToPhysical(z, &q, &dq_dz);
+      OutputTrajectory trajectory =
+          ComputeOutputTrajectory(coordinates_.Model(q), coordinates_.InitialState(q), t_,
+                                  torque_, substeps_, coordinates_.layout, true);
+      ++jet_passes_;
+      if (!trajectory.finite) return false;
+      cached_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+      cached_dq_dz_ = dq_dz;
+      cached_outputs_ = std::move(trajectory.outputs);
+      cached_jacobian_ = std::move(trajectory.jacobian);
+    }
+    const Eigen::Index rows = measured_.size();
+    Eigen::Map<Eigen::VectorXd> r(residuals, rows);
+    if (want_jacobian) {
+      r = residual_weight_ * (cached_outputs_ - measured_);
+      Eigen::Map<RowMajorMatrix> j(jacobians[0], rows, m);
+      j = residual_weight_ * cached_jacobian_ * cached_dq_dz_.asDiagonal();
+      return true;
+    }
+    if (IsCachedAt(z)) {
+      r = residual_weight_ * (cached_outputs_ - measured_);
+      return true;
+    }
+    Eigen::VectorXd q, dq_dz;
+    coordinates_.ToPhysical(z, &q, &dq_dz);
+    const OutputTrajectory trajectory =
+        ComputeOutputTrajectory(coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_,
+                                substeps_, coordinates_.layout, false);
+    ++double_passes_;
+    if (!trajectory.finite) return false;
+    r = residual_weight_ * (trajectory.outputs - measured_);
+    return r.allFinite();
+  }
+
+  void set_residual_weight(double w) { residual_weight_ = w; }
+  int jet_passes() const { return jet_passes_; }
+  int double_passes() const { return double_passes_; }
+  // The unweighted physical-unit Jacobian at z (computed if not cached); empty if the
+  // model diverges there.
+  const RowMajorMatrix& PhysicalJacobianAt(const Eigen::VectorXd& z) const {
+    if (!IsCachedAt(z.data())) {
+      const double* blocks[1] = {z.data()};
+      Eigen::VectorXd r(measured_.size());
+      RowMajorMatrix j(measured_.size(), coordinates_.size());
+      double* jac[1] = {j.data()};
+      if (!Evaluate(blocks, r.data(), jac)) cached_jacobian_.resize(0, 0);
+    }
+    return cached_jacobian_;
+  }
+
+ private:
+  bool IsCachedAt(const double* z) const {
+    if (cached_z_.size() != coordinates_.size()) return false;
+    for (int i = 0; i < coordinates_.size(); ++i) {
+      if (cached_z_[i] != z[i]) return false;
+    }
+    return true;
+  }
+
+  Coordinates coordinates_;
+  int substeps_;
+  std::vector<double> t_;
+  std::vector<Eigen::Vector2d> torque_;
+  Eigen::VectorXd measured_;
+  double residual_weight_ = 1.0;
+  mutable int jet_passes_ = 0;
+  mutable int double_passes_ = 0;
+  mutable Eigen::VectorXd cached_z_;
+  mutable Eigen::VectorXd cached_dq_dz_;
+  mutable Eigen::VectorXd cached_outputs_;
+  mutable RowMajorMatrix cached_jacobian_;
+};
+
+std::vector<std::size_t> HorizonStages(const OutputErrorData& data, const OutputErrorFitOptions& o) {
+  const std::size_t n = data.size();
+  std::vector<std::size_t> stages;
+  if (o.initial_horizon_s > 0.0) {
+    double horizon = o.initial_horizon_s;
+    while (true) {
+      std::size_t samples = 0;
+      while (samples < n && data.t[samples] - data.t[0] <= horizon * (1.0 + 1e-12)) ++samples;
+      if (samples >= n) break;
+      if (samples >= 16 && (stages.empty() || samples > stages.back())) stages.push_back(samples);
+      horizon *= o.horizon_growth;
+    }
+  }
+  stages.push_back(n);
+  return stages;
+}
+
+}  // namespace
+
+void OutputErrorData::Validate() const {
+  const std::size_t n = t.size();
+  if (n < 2) throw std::invalid_argument(fmt::format("output-error needs >= 2 samples, got {}", n));
+  if (torque.size() != n || theta_measured.size() != n || psi_measured.size() != n) {
+    throw std::invalid_argument("output-error data columns differ in length");
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(t[k]) || !torque[k].allFinite() || !std::isfinite(theta_measured[k]) ||
+        !std::isfinite(psi_measured[k])) {
+      throw std::invalid_argument(fmt::format("output-error data sample {} is not finite", k));
+    }
+    if (k > 0 && !(t[k] > t[k - 1])) {
+      throw std::invalid_argument(fmt::format("output-error data sample {}: time not increasing", k));
+    }
+  }
+}
+
+bool OutputErrorFitOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& m) {
+    if (why != nullptr) *why = m;
+    return false;
+  };
+  if (substeps < 1 || substeps > 64) return fail(fmt::format("substeps must be in [1, 64], got {}", substeps));
+  if (max_iterations < 1) return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
+  if (!(function_tolerance >= 0.0 && function_tolerance < 1.0)) {
+    return fail(fmt::format("function_tolerance must be in [0, 1), got {}", function_tolerance));
+  }
+  if (!(parameter_tolerance >= 0.0 && parameter_tolerance < 1.0)) {
+    return fail(fmt::format("parameter_tolerance must be in [0, 1), got {}", parameter_tolerance));
+  }
+  if (!(initial_horizon_s >= 0.0 && std::isfinite(initial_horizon_s))) {
+    return fail(fmt::format("initial_horizon_s must be finite and >= 0, got {}", initial_horizon_s));
+  }
+  if (!(horizon_growth > 1.0 && std::isfinite(horizon_growth))) {
+    return fail(fmt::format("horizon_growth must be > 1, got {}", horizon_growth));
+  }
+  return true;
+}
+
+double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, const State4d& x0,
+                              int substeps, std::size_t samples) {
+  const std::size_t n = samples == 0 ? data.size() : std::min(samples, data.size());
+  if (n == 0 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 1) return kInf;
+  const std::vector<double> t(data.t.begin(), data.t.begin() + static_cast<std::ptrdiff_t>(n));
+  const std::vector<Eigen::Vector2d> u(data.torque.begin(),
+                                       data.torque.begin() + static_cast<std::ptrdiff_t>(n));
+  const OutputTrajectory y =
+      ComputeOutputTrajectory(ToModel(p), x0, t, u, substeps, SensitivityLayout{}, false);
+  if (!y.finite) return kInf;
+  double sum = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double e1 = y.outputs[static_cast<Eigen::Index>(2 * k)] - data.theta_measured[k];
+    const double e2 = y.outputs[static_cast<Eigen::Index>(2 * k + 1)] - data.psi_measured[k];
+    sum += e1 * e1 + e2 * e2;
+  }
+  const double rms = std::sqrt(sum / static_cast<double>(2 * n));
+  return std::isfinite(rms) ? rms : kInf;
+}
+
+OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,
+                                    const State4d& start_state,
+                                    const OutputErrorFitOptions& options) {
+  data.Validate();
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("output-error fit options: " + why);
+  if (!start.IsValid(&why)) throw std::invalid_argument("output-error start: " + why);
+  if (!start_state.allFinite()) throw std::invalid_argument("output-error start state is not finite");
+
+  Coordinates coordinates;
+  coordinates.layout.with_inertia_difference = options.estimate_inertia_difference;
+  coordinates.layout.with_initial_state = true;
+  coordinates.layout.inertia_difference_is_Jy = true;
+  // k1..k4 start: a non-positive (or tiny) equation-error value is lifted to 1% of the
+  // largest |k| (or 1e-2 h N·m·s/rad if all vanish) so that the bound z ≥ 0 holds and
+  // the coordinate scale s_i is sensible.
+  Parameters p0 = start;
+  double* k[4] = {&p0.k1, &p0.k2, &p0.k3, &p0.k4};
+  double k_max = 0.0;
+  for (double* v : k) k_max = std::max(k_max, std::abs(*v));
+  const double k_floor = k_max > 0.0 ? 1e-2 * k_max : 1e-2 * p0.h;
+  for (int i = 0; i < 4; ++i) {
+    if (!(*k[i] > k_floor)) *k[i] = k_floor;
+    coordinates.k_scale[i] = *k[i];
+  }
+  if (options.estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
+  if (!options.estimate_inertia_difference) p0.D.reset();
+  Eigen::VectorXd z = coordinates.ToZ(p0, start_state);
+
+  OutputErrorFitResult result;
+  const std::vector<std::size_t> stages = HorizonStages(data, options);
+  TrajectoryCost* final_cost = nullptr;
+  std::unique_ptr<ceres::Problem> problem;
+  ceres::Solver::Summary summary;
+  for (std::size_t s = 0; s < stages.size(); ++s) {
+    auto* cost = new TrajectoryCost(data, stages[s], coordinates, options.substeps);
+    ceres::Problem::Options problem_options;
+    problem = std::make_unique<ceres::Problem>(problem_options);
+    problem->AddResidualBlock(cost, nullptr, z.data());
+    for (int i = 3; i < 7; ++i) problem->SetParameterLowerBound(z.data(), i, 0.0);
+
+    ceres::Solver::Options solver_options;
+    solver_options.minimizer_type = ceres::TRUST_REGION;
+    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.max_num_iterations = options.max_iterations;
+    solver_options.function_tolerance = options.function_tolerance;
+    solver_options.parameter_tolerance = options.parameter_tolerance;
+    solver_options.gradient_tolerance = 0.0;
+    solver_options.num_threads = 1;
+    solver_options.logging_type = ceres::SILENT;
+    solver_options.minimizer_progress_to_stdout = false;
+    ceres::Solve(solver_options, problem.get(), &summary);
+    if (s == 0) result.initial_cost = summary.initial_cost;
+    result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+    result.jacobian_evaluations += cost->jet_passes();
+    result.residual_evaluations += cost->double_passes();
+    result.solver_time_s += summary.total_time_in_seconds;
+    result.jacobian_time_s += summary.jacobian_evaluation_time_in_seconds;
+    ++result.horizon_stages;
+    final_cost = cost;
+    if (!summary.IsSolutionUsable() || !z.allFinite()) break;
+  }
+
+  result.termination = ceres::TerminationTypeToString(summary.termination_type);
+  result.message = summary.message;
+  result.final_cost = summary.final_cost;
+  Eigen::VectorXd q, dq_dz;
+  coordinates.ToPhysical(z.data(), &q, &dq_dz);
+  result.parameters = coordinates.ToParameters(q);
+  result.initial_state = coordinates.InitialState(q);
+  result.converged = summary.termination_type == ceres::CONVERGENCE &&
+                     result.horizon_stages == static_cast<int>(stages.size());
+  result.usable = summary.IsSolutionUsable() && q.allFinite() &&
+                  result.parameters.IsValid(nullptr) &&
+                  result.horizon_stages == static_cast<int>(stages.size());
+  if (!result.usable) return result;
+
+  const double n_residuals = 2.0 * static_cast<double>(data.size());
+  const int m = coordinates.size();
+  result.residual_rms_rad = std::sqrt(2.0 * summary.final_cost / n_residuals);
+  result.noise_sigma_rad = std::sqrt(2.0 * summary.final_cost / (n_residuals - m));
+  if (!options.compute_uncertainty) return result;
+  if (!(result.noise_sigma_rad > 0.0)) {
+    result.covariance_message = "zero residual: noise sigma is 0, no standard errors";
+    return result;
+  }
+
+  const auto covariance_begin = std::chrono::steady_clock::now();
+  // Standard errors: whiten by σ̂, Cov(z) = (JᵀJ)⁻¹ from ceres::Covariance, then
+  // Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz).
+  final_cost->set_residual_weight(1.0 / result.noise_sigma_rad);
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.num_threads = 1;
+  ceres::Covariance covariance(covariance_options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{z.data(), z.data()}};
+  if (covariance.Compute(blocks, problem.get())) {
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_z(m, m);
+    covariance.GetCovarianceBlock(z.data(), z.data(), cov_z.data());
+    const Eigen::MatrixXd cov_q = dq_dz.asDiagonal() * cov_z * dq_dz.asDiagonal();
+    ParameterVector se;
+    for (int i = 0; i < 7; ++i) se[i] = std::sqrt(cov_q(i, i));
+    result.standard_errors = se;
+    if (options.estimate_inertia_difference) result.inertia_difference_standard_error = std::sqrt(cov_q(7, 7));
+    State4d sx;
+    const int o = coordinates.layout.initial_state_offset();
+    for (int i = 0; i < 4; ++i) sx[i] = std::sqrt(cov_q(o + i, o + i));
+    result.initial_state_standard_errors = sx;
+  } else {
+    result.covariance_message = "ceres::Covariance failed: the Jacobian is rank deficient";
+  }
+  final_cost->set_residual_weight(1.0);
+
+  // Cramér–Rao bound at the estimate: F = Σ S_kᵀ S_k / σ̂² (solvers/cramer_rao_bound.h).
+  const RowMajorMatrix& s_physical = final_cost->PhysicalJacobianAt(z);
+  Eigen::MatrixXd crlb;
+  double rcond = 0.0;
+  if (s_physical.size() > 0 &&
+      InverseFisherInformation(s_physical, result.noise_sigma_rad, &crlb, &rcond)) {
+    ParameterVector sd;
+    for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
+    result.crlb_standard_deviations = sd;
+  }
+  result.crlb_reciprocal_condition = rcond;
+  result.covariance_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_begin).count();
+  return result;
+}
+
+}  // namespace hosmid

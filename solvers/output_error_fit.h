@@ -1,0 +1,114 @@
+#ifndef HOSMID_SOLVERS_OUTPUT_ERROR_FIT_H_
+#define HOSMID_SOLVERS_OUTPUT_ERROR_FIT_H_
+
+// Output-error least squares (SPEC §4) with Ceres (inside the .cc only):
+//
+//   min over q = (h, Jy, Jz, k1..k4, [D], x(t_0)) of
+//       ½ Σ_k ‖y_k(q) − ỹ_k‖²,   y_k = [θ(t_k), ψ(t_k)] of the nonlinear model (SPEC §1)
+//
+// with the torque sample k zero-order held over [t_k, t_{k+1}), y_k from the RK4
+// integrator of core/zoh_integrator.h and its Jacobian from the Jet sensitivities of
+// solvers/output_sensitivities.h (one residual block over the whole record).
+// Positivity: h, Jy, Jz (and D) are fitted as logarithms, k1..k4 as scaled values
+// bounded below by 0. After the fit the noise σ̂² = 2 cost / (2N − dim q) is taken
+// from the final residual, the residuals are whitened by σ̂, and ceres::Covariance
+// gives the standard errors (the Gauss–Newton covariance (JᵀJ)⁻¹ of the whitened
+// problem, mapped back to physical units). The Cramér–Rao bound at the estimate
+// (solvers/cramer_rao_bound.h) is reported beside it.
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/dynamics.h"
+#include "core/parameters.h"
+
+namespace hosmid {
+
+/// What is fitted: the measured angles and the held torques on the sample grid.
+struct OutputErrorData {
+  std::vector<double> t;                 // s, strictly increasing
+  std::vector<Eigen::Vector2d> torque;   // [τ1, τ2] held over [t_k, t_{k+1}), N·m
+  std::vector<double> theta_measured;    // rad
+  std::vector<double> psi_measured;      // rad
+
+  std::size_t size() const { return t.size(); }
+  /// Equal lengths, ≥ 2 samples, finite values, increasing time; throws
+  /// std::invalid_argument naming the problem.
+  void Validate() const;
+};
+
+struct OutputErrorFitOptions {
+  // RK4 steps per zero-order-hold interval (3 keeps the integrator within 1e-9 rad of
+  // the CVODE truth over 10 s at 3 kHz, also for records starting in motion).
+  int substeps = 3;
+  // Fit D (SPEC §1) too; else D = Jy.
+  bool estimate_inertia_difference = false;
+  // Levenberg–Marquardt iteration limit.
+  int max_iterations = 50;
+  // Relative cost decrease below which Ceres stops.
+  double function_tolerance = 1e-10;
+  // Relative step size below which Ceres stops.
+  double parameter_tolerance = 1e-10;
+  // Fit the first horizon_s seconds first, then grow the horizon by horizon_growth
+  // until the whole record is fitted (continuation against local minima when the
+  // start is poor). 0 = fit the whole record at once.
+  double initial_horizon_s = 0.0;
+  // Factor by which the horizon grows per stage (> 1).
+  double horizon_growth = 4.0;
+  // Compute the standard errors (ceres::Covariance) and the CRLB at the estimate.
+  bool compute_uncertainty = true;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct OutputErrorFitResult {
+  // Ceres returned a solution (converged or iteration limit) with finite parameters.
+  bool usable = false;
+  // Ceres reported CONVERGENCE.
+  bool converged = false;
+  std::string termination;  // Ceres termination type, e.g. "CONVERGENCE"
+  std::string message;      // Ceres' message, or what failed
+  int iterations = 0;       // LM steps, all horizon stages
+  int horizon_stages = 0;   // fits run (1 without continuation)
+  int jacobian_evaluations = 0;  // Jet passes over the record (the dominant cost)
+  int residual_evaluations = 0;  // double passes over the record
+  double solver_time_s = 0.0;    // inside ceres::Solve, all stages
+  double jacobian_time_s = 0.0;  // of which evaluating Jacobians
+  double covariance_time_s = 0.0;  // ceres::Covariance and the CRLB at the estimate
+  double initial_cost = std::nan("");  // ½ Σ r² at the start, rad²
+  double final_cost = std::nan("");    // ½ Σ r² at the solution, rad²
+  double residual_rms_rad = std::nan("");  // √(2 cost / 2N)
+  double noise_sigma_rad = std::nan("");   // √(2 cost / (2N − dim q))
+
+  Parameters parameters;
+  State4d initial_state = State4d::Zero();
+
+  // 1σ standard errors of [h, Jy, Jz, k1..k4] (ceres::Covariance, σ̂-whitened).
+  std::optional<ParameterVector> standard_errors;
+  std::optional<double> inertia_difference_standard_error;
+  std::optional<State4d> initial_state_standard_errors;
+  // Cramér–Rao bound √diag(F⁻¹) at the estimate with σ = σ̂.
+  std::optional<ParameterVector> crlb_standard_deviations;
+  double crlb_reciprocal_condition = std::nan("");
+  std::string covariance_message;  // why the standard errors are missing, if they are
+};
+
+/// Fits from (start, start_state). Throws std::invalid_argument on invalid data,
+/// options, or a start that is not valid Parameters / not finite; numerical outcomes
+/// (divergence, no convergence, singular covariance) are reported in the result.
+OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,
+                                    const State4d& start_state,
+                                    const OutputErrorFitOptions& options = {});
+
+/// RMS of y_k(p, x0) − ỹ_k over the first `samples` samples (all if 0), rad; +∞ if
+/// the model diverges.
+double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p,
+                              const State4d& x0, int substeps, std::size_t samples = 0);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_SOLVERS_OUTPUT_ERROR_FIT_H_
