@@ -1,0 +1,45 @@
+#include "core/differentiate_recording.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace hosmid {
+
+DifferentiatedDataset DifferentiateRecording(const Recording& recording,
+                                             const DifferentiatorOptions& options) {
+  recording.Validate();
+  const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(options);
+  const double tau = recording.sample_time_s();
+  const DerivativeEstimates theta = differentiator->Differentiate(recording.theta, tau);
+  const DerivativeEstimates psi = differentiator->Differentiate(recording.psi, tau);
+  const std::size_t n = recording.size();
+  DifferentiatedDataset d;
+  d.t = recording.t;
+  d.x.resize(n);
+  d.acceleration.resize(n);
+  d.torque.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    d.x[k] = State4d(theta.value[k], theta.first[k], psi.value[k], psi.first[k]);
+    d.acceleration[k] = Eigen::Vector2d(theta.second[k], psi.second[k]);
+    d.torque[k] = Eigen::Vector2d(recording.tau1[k], recording.tau2[k]);
+  }
+  d.theta_measured = recording.theta;
+  d.psi_measured = recording.psi;
+  d.valid_begin = std::max({theta.valid_begin, psi.valid_begin, FirstIndexAfter(d.t, options.skip_s)});
+  d.valid_end = std::min(theta.valid_end, psi.valid_end);
+  if (d.valid_end <= d.valid_begin) d.valid_begin = d.valid_end = 0;
+  d.differentiator = differentiator->Describe();
+  if (!std::isnan(theta.lipschitz)) {
+    d.differentiator += fmt::format(" (L theta {:.4g}, psi {:.4g})", theta.lipschitz, psi.lipschitz);
+  }
+  if (theta.half_width > 0) {
+    d.differentiator += fmt::format(" (window {} theta, {} psi)", 2 * theta.half_width + 1,
+                                    2 * psi.half_width + 1);
+  }
+  d.Validate();
+  return d;
+}
+
+}  // namespace hosmid

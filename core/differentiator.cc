@@ -1,0 +1,525 @@
+#include "core/differentiator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "core/filtering_differentiator.h"
+#include "core/levant_differentiator.h"
+#include "core/savitzky_golay.h"
+
+namespace hosmid {
+
+// ---------------------------------------------------------------------------------------
+// Small helpers declared in core/levant_differentiator.h.
+
+std::string_view ToString(Discretization discretization) {
+  return discretization == Discretization::kEuler ? "euler" : "taylor";
+}
+
+Discretization DiscretizationFromString(std::string_view name) {
+  if (name == "euler") return Discretization::kEuler;
+  if (name == "taylor") return Discretization::kTaylor;
+  throw std::invalid_argument(
+      fmt::format("unknown discretization '{}'; known: euler, taylor", name));
+}
+
+namespace internal {
+std::vector<double> ResolveGains(GainSet set, const std::vector<double>& user_gains, int order) {
+  if (set != GainSet::kUser) return NonRecursiveGains(set, order);
+  std::string why;
+  if (!ValidGains(user_gains, order, &why)) throw std::invalid_argument(why);
+  return user_gains;
+}
+}  // namespace internal
+
+std::string_view ToString(DifferentiationMode mode) {
+  return mode == DifferentiationMode::kCausal ? "causal" : "forward-backward";
+}
+
+DifferentiationMode DifferentiationModeFromString(std::string_view name) {
+  if (name == "causal") return DifferentiationMode::kCausal;
+  if (name == "forward-backward") return DifferentiationMode::kForwardBackward;
+  throw std::invalid_argument(
+      fmt::format("unknown differentiation mode '{}'; known: causal, forward-backward", name));
+}
+
+// ---------------------------------------------------------------------------------------
+// Options.
+
+namespace {
+
+bool IsHosm(const std::string& name) { return name == "levant" || name == "filtering"; }
+
+}  // namespace
+
+bool DifferentiatorOptions::IsValid(std::string* why) const {
+  auto fail = [why](std::string message) {
+    if (why != nullptr) *why = std::move(message);
+    return false;
+  };
+  const std::vector<std::string> known = KnownDifferentiatorNames();
+  if (std::find(known.begin(), known.end(), name) == known.end()) {
+    return fail(fmt::format("unknown differentiator '{}'; known: {}", name,
+                            fmt::join(known, ", ")));
+  }
+  if (!std::isfinite(skip_s) || skip_s < 0.0) {
+    return fail(fmt::format("skip must be finite and non-negative, got {} s", skip_s));
+  }
+  if (IsHosm(name)) {
+    if (order < 2 || order > kMaxDifferentiatorOrder) {
+      return fail(fmt::format("{} order must be 2 to {} (accelerations need n >= 2), got {}",
+                              name, kMaxDifferentiatorOrder, order));
+    }
+    if (!std::isnan(lipschitz) && !(std::isfinite(lipschitz) && lipschitz > 0.0)) {
+      return fail(fmt::format("Lipschitz constant L must be positive and finite (or automatic), "
+                              "got {}", lipschitz));
+    }
+    if (!(std::isfinite(lipschitz_safety_factor) && lipschitz_safety_factor > 0.0)) {
+      return fail(fmt::format("Lipschitz safety factor must be positive, got {}",
+                              lipschitz_safety_factor));
+    }
+    int total = order;
+    if (name == "filtering") {
+      if (filtering_order < 1) {
+        return fail(fmt::format("filtering order must be at least 1, got {}", filtering_order));
+      }
+      total = order + filtering_order;
+    }
+    if (total > MaxOrder(gain_set)) {
+      return fail(fmt::format("{} order {}{} exceeds {} supported by gain set {}", name, order,
+                              name == "filtering" ? fmt::format(" + filtering order {}",
+                                                                filtering_order)
+                                                  : std::string(),
+                              MaxOrder(gain_set), ToString(gain_set)));
+    }
+    if (gain_set == GainSet::kUser) {
+      std::string reason;
+      if (!ValidGains(user_gains, total, &reason)) return fail("user gains: " + reason);
+    } else if (!user_gains.empty()) {
+      return fail(fmt::format("user gains given but the gain set is {}", ToString(gain_set)));
+    }
+  } else if (mode != DifferentiationMode::kCausal) {
+    return fail(fmt::format("mode {} applies to levant and filtering only; {} is already "
+                            "non-causal (centred windows)",
+                            ToString(mode), name));
+  }
+  if (name == "savitzky-golay") {
+    const int p = savitzky_golay_polynomial_order;
+    if (p < 2 || p > 12) {
+      return fail(fmt::format("Savitzky-Golay polynomial order must be 2 to 12, got {}", p));
+    }
+    const int w = savitzky_golay_window;
+    if (w != 0 && (w < 0 || w % 2 == 0 || w <= p)) {
+      return fail(fmt::format("Savitzky-Golay window must be odd and larger than the "
+                              "polynomial order {} (or 0 = automatic), got {}",
+                              p, w));
+    }
+  }
+  return true;
+}
+
+void DifferentiatorOptions::Validate() const {
+  std::string why;
+  if (!IsValid(&why)) throw std::invalid_argument(why);
+}
+
+// ---------------------------------------------------------------------------------------
+// Shared functions.
+
+double AutomaticLipschitz(std::span<const double> samples, double sample_time_s, int order,
+                          double safety_factor) {
+  const DerivativeBound bound = EstimateDerivativeBound(samples, sample_time_s, order + 1);
+  double peak = 0.0;
+  for (double v : samples) peak = std::max(peak, std::abs(v));
+  const double floor = 1e-12 * peak * std::pow(sample_time_s, -(order + 1.0));
+  return std::max({safety_factor * bound.bound, floor, std::numeric_limits<double>::min()});
+}
+
+std::size_t ConvergenceIndex(std::span<const double> output_error, int order) {
+  const std::size_t n = output_error.size();
+  if (n < static_cast<std::size_t>(8 * (order + 1))) return n;
+  const std::size_t tail_begin = n - n / 4;
+  double tail_peak = 0.0;
+  for (std::size_t k = tail_begin; k < n; ++k) {
+    tail_peak = std::max(tail_peak, std::abs(output_error[k]));
+  }
+  const double threshold = 4.0 * tail_peak;
+  std::size_t last = 0;
+  bool exceeded = false;
+  for (std::size_t k = 0; k < tail_begin; ++k) {
+    if (std::abs(output_error[k]) > threshold) {
+      last = k;
+      exceeded = true;
+    }
+  }
+  const std::size_t settled = exceeded ? last + 1 : 0;
+  const std::size_t margin = settled / 10 + static_cast<std::size_t>(order + 1);
+  return std::min(n, settled + margin);
+}
+
+// ---------------------------------------------------------------------------------------
+// The interface.
+
+DerivativeEstimates Differentiator::Differentiate(std::span<const double> samples,
+                                                  double sample_time_s) const {
+  if (!(std::isfinite(sample_time_s) && sample_time_s > 0.0)) {
+    throw std::invalid_argument(
+        fmt::format("{}: sample time must be positive and finite, got {}", name(), sample_time_s));
+  }
+  if (samples.size() < MinimumSamples()) {
+    throw std::invalid_argument(fmt::format("{}: needs at least {} samples, got {}", name(),
+                                            MinimumSamples(), samples.size()));
+  }
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    if (!std::isfinite(samples[k])) {
+      throw std::invalid_argument(
+          fmt::format("{}: sample {} is not finite ({})", name(), k, samples[k]));
+    }
+  }
+  DerivativeEstimates out = DoDifferentiate(samples, sample_time_s);
+  if (out.value.size() != samples.size() || out.first.size() != samples.size() ||
+      out.second.size() != samples.size() || out.valid_begin > out.valid_end ||
+      out.valid_end > samples.size()) {
+    // A broken invariant of an implementation: a bug, not bad input.
+    fmt::print(stderr, "{}:{}: differentiator {} returned inconsistent estimates\n", __FILE__,
+               __LINE__, name());
+    std::abort();
+  }
+  return out;
+}
+
+namespace {
+
+// One causal pass: the estimates z0, z1, z2 at each sample and the output error.
+struct Pass {
+  std::vector<double> value, first, second, error;
+};
+
+template <class Hosm>
+void RunPass(Hosm& d, std::span<const double> f, double tau, Pass* out) {
+  const std::size_t n = f.size();
+  out->value.resize(n);
+  out->first.resize(n);
+  out->second.resize(n);
+  out->error.resize(n);
+  d.Reset(f[0]);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& z = d.state();
+    out->value[k] = z[0];
+    out->first[k] = z[1];
+    out->second[k] = z[2];
+    out->error[k] = z[0] - f[k];
+    d.Update(f[k], tau);
+  }
+}
+
+using PassFunction = void (*)(const DifferentiatorOptions&, double, std::span<const double>,
+                              double, Pass*);
+
+template <int Order>
+void LevantPass(const DifferentiatorOptions& o, double lipschitz, std::span<const double> f,
+                double tau, Pass* out) {
+  typename LevantDifferentiator<Order>::Options options;
+  options.lipschitz = lipschitz;
+  options.discretization = o.discretization;
+  options.gain_set = o.gain_set;
+  options.user_gains = o.user_gains;
+  LevantDifferentiator<Order> d(options);
+  RunPass(d, f, tau, out);
+}
+
+template <int Order, int FilteringOrder>
+void FilteringPass(const DifferentiatorOptions& o, double lipschitz, std::span<const double> f,
+                   double tau, Pass* out) {
+  typename FilteringDifferentiator<Order, FilteringOrder>::Options options;
+  options.lipschitz = lipschitz;
+  options.discretization = o.discretization;
+  options.gain_set = o.gain_set;
+  options.user_gains = o.user_gains;
+  FilteringDifferentiator<Order, FilteringOrder> d(options);
+  RunPass(d, f, tau, out);
+}
+
+PassFunction LevantPassFor(int order) {
+  switch (order) {
+    case 2: return &LevantPass<2>;
+    case 3: return &LevantPass<3>;
+    case 4: return &LevantPass<4>;
+    case 5: return &LevantPass<5>;
+    case 6: return &LevantPass<6>;
+    case 7: return &LevantPass<7>;
+    default: return nullptr;
+  }
+}
+
+template <int Order, int FilteringOrder>
+PassFunction FilteringEntry() {
+  if constexpr (Order + FilteringOrder <= kMaxDifferentiatorOrder) {
+    return &FilteringPass<Order, FilteringOrder>;
+  } else {
+    return nullptr;
+  }
+}
+
+template <int Order>
+PassFunction FilteringForOrder(int filtering_order) {
+  switch (filtering_order) {
+    case 1: return FilteringEntry<Order, 1>();
+    case 2: return FilteringEntry<Order, 2>();
+    case 3: return FilteringEntry<Order, 3>();
+    case 4: return FilteringEntry<Order, 4>();
+    case 5: return FilteringEntry<Order, 5>();
+    default: return nullptr;
+  }
+}
+
+PassFunction FilteringPassFor(int order, int filtering_order) {
+  switch (order) {
+    case 2: return FilteringForOrder<2>(filtering_order);
+    case 3: return FilteringForOrder<3>(filtering_order);
+    case 4: return FilteringForOrder<4>(filtering_order);
+    case 5: return FilteringForOrder<5>(filtering_order);
+    default: return nullptr;
+  }
+}
+
+// Raised-cosine ramp from 0 at `start` to 1 at start + length.
+double Ramp(double k, double start, double length) {
+  if (k <= start) return 0.0;
+  if (k >= start + length) return 1.0;
+  return 0.5 * (1.0 - std::cos(M_PI * (k - start) / length));
+}
+
+// Longest run of `covered` samples, as [begin, end).
+std::pair<std::size_t, std::size_t> LongestRun(const std::vector<bool>& covered) {
+  std::size_t best_begin = 0, best_end = 0, begin = 0;
+  for (std::size_t k = 0; k <= covered.size(); ++k) {
+    if (k == covered.size() || !covered[k]) {
+      if (k > begin && k - begin > best_end - best_begin) {
+        best_begin = begin;
+        best_end = k;
+      }
+      begin = k + 1;
+    }
+  }
+  return {best_begin, best_end};
+}
+
+class HosmDifferentiator final : public Differentiator {
+ public:
+  explicit HosmDifferentiator(DifferentiatorOptions options) : options_(std::move(options)) {
+    pass_ = options_.name == "levant" ? LevantPassFor(options_.order)
+                                      : FilteringPassFor(options_.order, options_.filtering_order);
+    if (pass_ == nullptr) {
+      fmt::print(stderr, "{}:{}: no instantiation for validated options\n", __FILE__, __LINE__);
+      std::abort();
+    }
+  }
+
+  std::string_view name() const override { return options_.name; }
+
+  std::string Describe() const override {
+    std::string s = fmt::format("{} order {}", options_.name, options_.order);
+    if (options_.name == "filtering") s += fmt::format(" filtering order {}", options_.filtering_order);
+    s += fmt::format(" {} {} gains {}", ToString(options_.discretization), ToString(options_.mode),
+                     ToString(options_.gain_set));
+    if (std::isnan(options_.lipschitz)) {
+      s += fmt::format(" L auto x{:g}{}", options_.lipschitz_safety_factor,
+                       options_.refine_lipschitz ? " refined" : "");
+    } else {
+      s += fmt::format(" L {:g}", options_.lipschitz);
+    }
+    return s;
+  }
+
+  std::size_t MinimumSamples() const override {
+    const std::size_t n = static_cast<std::size_t>(options_.order + 1);
+    return std::max<std::size_t>(8 * n, 4 * (n + 4));
+  }
+
+ private:
+  DerivativeEstimates DoDifferentiate(std::span<const double> f, double tau) const override {
+    DerivativeEstimates out;
+    const std::size_t n = f.size();
+    std::vector<double> reversed(f.rbegin(), f.rend());
+    out.lipschitz = std::isnan(options_.lipschitz) ? ChooseLipschitz(f, reversed, tau)
+                                                   : options_.lipschitz;
+    Pass forward;
+    pass_(options_, out.lipschitz, f, tau, &forward);
+    const std::size_t forward_converged = ConvergenceIndex(forward.error, options_.order);
+    if (options_.mode == DifferentiationMode::kCausal) {
+      out.value = std::move(forward.value);
+      out.first = std::move(forward.first);
+      out.second = std::move(forward.second);
+      out.valid_begin = forward_converged;
+      out.valid_end = n;
+      return out;
+    }
+    // Forward–backward: g_k = f_{N−1−k} has g^(i) = (−1)^i f^(i) at the mirrored time.
+    Pass backward;
+    pass_(options_, out.lipschitz, reversed, tau, &backward);
+    const std::size_t backward_converged = ConvergenceIndex(backward.error, options_.order);
+    // Each pass enters with a raised-cosine ramp after its own convergence; where both
+    // cover a sample they average (which also cancels Euler's ±iτ/2 shifts to first order).
+    const double ramp = static_cast<double>(
+        std::max({forward_converged, backward_converged, static_cast<std::size_t>(options_.order + 1)}));
+    out.value.resize(n);
+    out.first.resize(n);
+    out.second.resize(n);
+    std::vector<bool> covered(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t r = n - 1 - k;
+      const double a = Ramp(static_cast<double>(k), static_cast<double>(forward_converged) - 1.0, ramp);
+      const double b = Ramp(static_cast<double>(r), static_cast<double>(backward_converged) - 1.0, ramp);
+      covered[k] = a + b > 0.0;
+      const double wa = covered[k] ? a / (a + b) : 0.5;
+      const double wb = 1.0 - wa;
+      out.value[k] = wa * forward.value[k] + wb * backward.value[r];
+      out.first[k] = wa * forward.first[k] - wb * backward.first[r];
+      out.second[k] = wa * forward.second[k] + wb * backward.second[r];
+    }
+    std::tie(out.valid_begin, out.valid_end) = LongestRun(covered);
+    return out;
+  }
+
+  // The automatic L: L0 = safety × EstimateDerivativeBound (AutomaticLipschitz), then,
+  // if refine_lipschitz, the L among L0 · 3^j (j = 1, 0, −1, …, −8) whose forward and
+  // time-reversed passes agree best on f' and f'' where both have converged. Their
+  // errors are of opposite sign for lag (L too small) and independent for chattering
+  // and noise (L too large), so the disagreement is a truth-free proxy of the error.
+  double ChooseLipschitz(std::span<const double> f, std::span<const double> reversed,
+                         double tau) const {
+    const double initial =
+        AutomaticLipschitz(f, tau, options_.order, options_.lipschitz_safety_factor);
+    if (!options_.refine_lipschitz) return initial;
+    const std::size_t n = f.size();
+    double best = initial;
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (int j = 1; j >= -8; --j) {
+      const double lipschitz = initial * std::pow(3.0, j);
+      Pass forward, backward;
+      pass_(options_, lipschitz, f, tau, &forward);
+      pass_(options_, lipschitz, reversed, tau, &backward);
+      const std::size_t begin = ConvergenceIndex(forward.error, options_.order);
+      const std::size_t backward_begin = ConvergenceIndex(backward.error, options_.order);
+      if (begin + backward_begin + 8 >= n) continue;
+      const std::size_t end = n - backward_begin;
+      double d1 = 0, d2 = 0, s1 = 0, s2 = 0;
+      for (std::size_t k = begin; k < end; ++k) {
+        const std::size_t r = n - 1 - k;
+        d1 += std::pow(forward.first[k] + backward.first[r], 2);
+        d2 += std::pow(forward.second[k] - backward.second[r], 2);
+        s1 += std::pow(forward.first[k], 2);
+        s2 += std::pow(forward.second[k], 2);
+      }
+      if (!(s1 > 0.0 && s2 > 0.0)) continue;
+      // Converging late is penalized through the share of samples left out.
+      const double covered = static_cast<double>(end - begin) / static_cast<double>(n);
+      const double cost = (std::sqrt(d1 / s1) + std::sqrt(d2 / s2)) / covered;
+      if (std::isfinite(cost) && cost < best_cost) {
+        best_cost = cost;
+        best = lipschitz;
+      }
+    }
+    return best;
+  }
+
+  DifferentiatorOptions options_;
+  PassFunction pass_ = nullptr;
+};
+
+class CentralDifferenceDifferentiator final : public Differentiator {
+ public:
+  std::string_view name() const override { return "central-difference"; }
+  std::string Describe() const override { return "central-difference 3-point"; }
+  std::size_t MinimumSamples() const override { return 4; }
+
+ private:
+  // f'_k ≈ (f_{k+1} − f_{k−1}) / 2τ, f''_k ≈ (f_{k+1} − 2f_k + f_{k−1}) / τ²; the end
+  // samples use the one-sided second-order stencils.
+  DerivativeEstimates DoDifferentiate(std::span<const double> f, double tau) const override {
+    const std::size_t n = f.size();
+    DerivativeEstimates out;
+    out.value.assign(f.begin(), f.end());
+    out.first.resize(n);
+    out.second.resize(n);
+    for (std::size_t k = 1; k + 1 < n; ++k) {
+      out.first[k] = (f[k + 1] - f[k - 1]) / (2.0 * tau);
+      out.second[k] = (f[k + 1] - 2.0 * f[k] + f[k - 1]) / (tau * tau);
+    }
+    out.first[0] = (-3.0 * f[0] + 4.0 * f[1] - f[2]) / (2.0 * tau);
+    out.first[n - 1] = (3.0 * f[n - 1] - 4.0 * f[n - 2] + f[n - 3]) / (2.0 * tau);
+    out.second[0] = (2.0 * f[0] - 5.0 * f[1] + 4.0 * f[2] - f[3]) / (tau * tau);
+    out.second[n - 1] = (2.0 * f[n - 1] - 5.0 * f[n - 2] + 4.0 * f[n - 3] - f[n - 4]) / (tau * tau);
+    out.valid_begin = 1;
+    out.valid_end = n - 1;
+    return out;
+  }
+};
+
+class SavitzkyGolayDifferentiator final : public Differentiator {
+ public:
+  explicit SavitzkyGolayDifferentiator(const DifferentiatorOptions& options)
+      : window_(options.savitzky_golay_window),
+        polynomial_order_(options.savitzky_golay_polynomial_order) {}
+  std::string_view name() const override { return "savitzky-golay"; }
+  std::string Describe() const override {
+    return window_ == 0 ? fmt::format("savitzky-golay order {} window auto", polynomial_order_)
+                        : fmt::format("savitzky-golay order {} window {}", polynomial_order_,
+                                      window_);
+  }
+  std::size_t MinimumSamples() const override {
+    if (window_ > 0) return static_cast<std::size_t>(window_);
+    // The automatic window bounds a derivative of order ≤ p + 2 (EstimateDerivativeBound).
+    return static_cast<std::size_t>(4 * (polynomial_order_ + 6) + 1);
+  }
+
+ private:
+  DerivativeEstimates DoDifferentiate(std::span<const double> f, double tau) const override {
+    const int half = window_ > 0 ? (window_ - 1) / 2
+                                 : AutomaticSavitzkyGolayHalfWidth(f, tau, polynomial_order_);
+    SavitzkyGolayResult r = SavitzkyGolayDifferentiate(f, tau, half, polynomial_order_);
+    DerivativeEstimates out;
+    out.value = std::move(r.value);
+    out.first = std::move(r.first);
+    out.second = std::move(r.second);
+    out.half_width = half;
+    out.valid_begin = static_cast<std::size_t>(half);
+    out.valid_end = f.size() - static_cast<std::size_t>(half);
+    return out;
+  }
+
+  int window_;
+  int polynomial_order_;
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+// The factory table.
+
+std::vector<std::string> KnownDifferentiatorNames() {
+  return {"levant", "filtering", "savitzky-golay", "central-difference"};
+}
+
+std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options) {
+  options.Validate();
+  if (options.name == "levant" || options.name == "filtering") {
+    return std::make_unique<HosmDifferentiator>(options);
+  }
+  if (options.name == "savitzky-golay") {
+    return std::make_unique<SavitzkyGolayDifferentiator>(options);
+  }
+  if (options.name == "central-difference") {
+    return std::make_unique<CentralDifferenceDifferentiator>();
+  }
+  // Validate() accepted only the names above.
+  fmt::print(stderr, "{}:{}: differentiator table out of sync\n", __FILE__, __LINE__);
+  std::abort();
+}
+
+}  // namespace hosmid

@@ -1,0 +1,135 @@
+#ifndef HOSMID_CORE_DIFFERENTIATOR_H_
+#define HOSMID_CORE_DIFFERENTIATOR_H_
+
+// The runtime interface to every differentiator (STYLE.md: the templated hot loops of
+// core/levant_differentiator.h and core/filtering_differentiator.h wrapped once), and
+// the explicit factory table. Names: levant, filtering, savitzky-golay,
+// central-difference.
+
+#include <cstddef>
+#include <limits>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/differentiator_gains.h"
+#include "core/levant_differentiator.h"
+
+namespace hosmid {
+
+enum class DifferentiationMode {
+  kCausal,           // one pass forward in time (what runs on-line)
+  kForwardBackward,  // offline: forward pass and a pass on the time-reversed record, blended
+};
+std::string_view ToString(DifferentiationMode mode);
+/// "causal" | "forward-backward"; throws std::invalid_argument otherwise.
+DifferentiationMode DifferentiationModeFromString(std::string_view name);
+
+struct DifferentiatorOptions {
+  // levant | filtering | savitzky-golay | central-difference (KnownDifferentiatorNames).
+  std::string name = "levant";
+  // HOSM order n: z0 … zn estimate f … f^(n); 2 … 7 (accelerations need n ≥ 2), Eq. 18.
+  // Use n above the number of derivatives needed (SPEC §3).
+  int order = 5;
+  // Livne–Levant Taylor terms (default) or the paper's explicit Euler (SPEC §3).
+  Discretization discretization = Discretization::kTaylor;
+  // L ≥ sup |f^(n+1)|, rad/s^(n+1) (Eq. 21). NaN = automatic: lipschitz_safety_factor ×
+  // the bound estimated from the record (EstimateDerivativeBound), per channel.
+  double lipschitz = std::numeric_limits<double>::quiet_NaN();
+  // Factor on the estimated sup |f^(n+1)| for the automatic L; about 3 is best under
+  // noise, below 0.3 does not converge (SPEC §4).
+  double lipschitz_safety_factor = 3.0;
+  // Automatic L only: refine L0 = factor × bound over L0 · 3^j, j = 1 … −8, by the
+  // agreement of the forward and time-reversed passes (docs/differentiators.md). The
+  // bound of a record's f^(n+1) is often set by content the estimates do not need
+  // (lightly excited nutation, integrator or quantization noise), so L0 alone can be
+  // far too large for a noiseless record.
+  bool refine_lipschitz = true;
+  // Causal, or forward–backward (non-causal, offline records).
+  DifferentiationMode mode = DifferentiationMode::kCausal;
+  // Filtering order n_f ≥ 1 of the filtering differentiator; n + n_f ≤ 7.
+  int filtering_order = 2;
+  // Gains for L = 1 (SPEC §3): levant-yu2018 (default), levant2003, or user.
+  GainSet gain_set = GainSet::kLevantYu2018;
+  // Non-recursive λ̃0 … λ̃N (N = n, or n + n_f when filtering) when gain_set is user.
+  std::vector<double> user_gains;
+  // Savitzky–Golay window, samples (odd, > polynomial order); 0 = automatic
+  // (AutomaticSavitzkyGolayHalfWidth).
+  int savitzky_golay_window = 0;
+  // Savitzky–Golay polynomial degree, ≥ 2.
+  int savitzky_golay_polynomial_order = 4;
+  // Minimum time excluded from the start of the valid window, s (the convergence
+  // transient is always excluded). On the SPEC §4 multisine, equation-error regressions
+  // should skip the 2.5 s fade-in; that is the estimator's choice, so the default is 0.
+  double skip_s = 0.0;
+
+  bool IsValid(std::string* why) const;
+  /// Throws std::invalid_argument with the reason when !IsValid.
+  void Validate() const;
+};
+
+/// Estimates at every sample of a uniformly sampled signal.
+struct DerivativeEstimates {
+  std::vector<double> value;   // ẑ0 ≈ f(t_k)
+  std::vector<double> first;   // ẑ1 ≈ f'(t_k)
+  std::vector<double> second;  // ẑ2 ≈ f''(t_k)
+  // [valid_begin, valid_end): converged samples (for forward–backward: where at least
+  // one converged pass covers the sample; for the baselines: full, centred windows).
+  std::size_t valid_begin = 0;
+  std::size_t valid_end = 0;
+  // The L used, rad/s^(n+1) (NaN for the baselines).
+  double lipschitz = std::numeric_limits<double>::quiet_NaN();
+  // Savitzky–Golay half-width used, samples (0 otherwise).
+  int half_width = 0;
+  std::size_t size() const { return value.size(); }
+};
+
+class Differentiator {
+ public:
+  virtual ~Differentiator() = default;
+  Differentiator() = default;
+  Differentiator(const Differentiator&) = delete;
+  Differentiator& operator=(const Differentiator&) = delete;
+
+  /// Differentiates samples f_k = f(t_0 + kτ), τ = sample_time_s. Throws
+  /// std::invalid_argument on a non-positive τ, non-finite samples, or too few samples
+  /// (MinimumSamples).
+  DerivativeEstimates Differentiate(std::span<const double> samples, double sample_time_s) const;
+
+  /// The registered name (levant, filtering, savitzky-golay, central-difference).
+  virtual std::string_view name() const = 0;
+  /// One line with the settings, e.g. "levant order 5 taylor causal L auto×3".
+  virtual std::string Describe() const = 0;
+  /// Fewest samples Differentiate accepts.
+  virtual std::size_t MinimumSamples() const = 0;
+
+ private:
+  virtual DerivativeEstimates DoDifferentiate(std::span<const double> samples,
+                                              double sample_time_s) const = 0;
+};
+
+/// The explicit factory table. Validates the options; an unknown name throws
+/// std::invalid_argument listing the known ones.
+std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options);
+
+/// levant, filtering, savitzky-golay, central-difference.
+std::vector<std::string> KnownDifferentiatorNames();
+
+/// The automatic L of DifferentiatorOptions: safety_factor × EstimateDerivativeBound of
+/// order n+1, rad/s^(n+1); never below a floor of 1e-12 × (peak |f| / τ^(n+1)) so that
+/// a constant record still gets a positive L.
+double AutomaticLipschitz(std::span<const double> samples, double sample_time_s, int order,
+                          double safety_factor);
+
+/// First sample after the convergence transient of a causal HOSM pass, from its output
+/// error e_k = z0(k) − f_k: one past the last sample, before the final quarter of the
+/// record, where |e_k| exceeds 4 × the largest |e| of that final quarter, plus a margin
+/// of 10 % and n + 1 samples. Returns size() when the record is too short to tell
+/// (fewer than 8 (n + 1) samples).
+std::size_t ConvergenceIndex(std::span<const double> output_error, int order);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_CORE_DIFFERENTIATOR_H_
