@@ -14,6 +14,7 @@ void AddSimulateCommand(CLI::App& app);
 void AddDifferentiateCommand(CLI::App& app);
 void AddIdentifyCommand(CLI::App& app);
 void AddListCommand(CLI::App& app);
+void AddTuneDifferentiatorCommand(CLI::App& app);
 
 }  // namespace hosmid::cli
 

@@ -3,6 +3,7 @@
 //   hosmid differentiate --input FILE.csv --output FILE.csv [...]
 //   hosmid identify --input FILE.csv --output FILE.json [...]
 //   hosmid list
+//   hosmid tune-differentiator [...]
 // Any error ends with one line on stderr and exit code 1 (2 for command-line misuse).
 
 #include <exception>
@@ -17,6 +18,9 @@ int main(int argc, char** argv) {
                "differentiators"};
   app.require_subcommand(1);
   hosmid::cli::AddSimulateCommand(app);
+  hosmid::cli::AddDifferentiateCommand(app);
+  hosmid::cli::AddListCommand(app);
+  hosmid::cli::AddTuneDifferentiatorCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

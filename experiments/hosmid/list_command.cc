@@ -1,0 +1,30 @@
+// hosmid list: the registered differentiators (and, once added, estimators).
+
+#include <iostream>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "core/differentiator.h"
+#include "experiments/hosmid/commands.h"
+
+namespace hosmid::cli {
+namespace {
+
+void RunList() {
+  std::cout << "differentiators:\n";
+  for (const std::string& name : KnownDifferentiatorNames()) {
+    DifferentiatorOptions options;
+    options.name = name;
+    std::cout << fmt::format("  {:<20} {}\n", name, MakeDifferentiator(options)->Describe());
+  }
+}
+
+}  // namespace
+
+void AddListCommand(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand("list", "List the registered differentiators and estimators");
+  cmd->callback([] { RunList(); });
+}
+
+}  // namespace hosmid::cli
