@@ -1,0 +1,16 @@
+#ifndef HOSMID_ESTIMATORS_CHECK_H_
+#define HOSMID_ESTIMATORS_CHECK_H_
+
+// Always-on invariant checks (STYLE.md, error kind 1): a broken invariant is a bug and
+// aborts with file and line, in Release too.
+
+namespace hosmid::internal {
+[[noreturn]] void CheckFailed(const char* condition, const char* file, int line);
+}  // namespace hosmid::internal
+
+#define HOSMID_CHECK(condition)                                                      \
+  do {                                                                               \
+    if (!(condition)) ::hosmid::internal::CheckFailed(#condition, __FILE__, __LINE__); \
+  } while (false)
+
+#endif  // HOSMID_ESTIMATORS_CHECK_H_

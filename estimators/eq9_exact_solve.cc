@@ -1,0 +1,82 @@
+#include "estimators/eq9_exact_solve.h"
+
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "estimators/equation_error_data.h"
+#include "estimators/paper_stages.h"
+#include "estimators/state_matrix.h"
+
+namespace hosmid {
+
+bool Eq9ExactSolve::Options::IsValid(std::string* why) const {
+  if (!law_of_gyroscope.IsValid(why) || !newton_raphson.IsValid(why) || !joint.IsValid(why)) {
+    return false;
+  }
+  if (!(max_condition_number > 1.0)) {
+    if (why != nullptr) {
+      *why = fmt::format("eq9.max_condition_number must be > 1, got {}", max_condition_number);
+    }
+    return false;
+  }
+  return true;
+}
+
+Eq9ExactSolve::Eq9ExactSolve() : Eq9ExactSolve(Options()) {}
+
+Eq9ExactSolve::Eq9ExactSolve(const Options& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
+}
+
+Summary Eq9ExactSolve::DoEstimate(const DifferentiatedDataset& data,
+                                  const hosmid::Estimate* start) const {
+  const EquationErrorData w = ExtractValidWindow(data);
+  if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
+    return FailedSummary(problem->status, problem->message);
+  }
+  Summary s;
+  const LargeParameters large = IdentifyLargeParameters(
+      w, options_.large_parameters, {options_.law_of_gyroscope, options_.newton_raphson},
+      options_.joint, start, &s);
+  if (!large.ok()) {
+    s.status = large.status;
+    s.message = large.message;
+    return s;
+  }
+  const double h = large.h;
+  const double Jy = large.Jy;
+  const double Jz = large.Jz;
+  const std::array<Eigen::Index, 4> samples = SelectWellConditionedSamples(w);
+  const StateMatrixSolution a =
+      SolveStateMatrixExact(w, InputMatrix(Jy, Jz), samples, options_.max_condition_number);
+  s.condition_number = a.condition_number;
+  s.samples_used = 4;
+  s.diagnostics["condition_number_eq9"] = a.condition_number;
+  s.diagnostics["condition_number_eq9_unscaled"] = a.condition_number_unscaled;
+  for (std::size_t i = 0; i < 4; ++i) {
+    s.diagnostics[fmt::format("eq9_sample_{}", i)] =
+        static_cast<double>(w.first_index + static_cast<std::size_t>(samples[i]));
+  }
+  if (!a.well_conditioned) {
+    s.status = a.zero_state >= 0 ? EstimatorStatus::kInsufficientExcitation
+                                 : EstimatorStatus::kIllConditioned;
+    s.message = fmt::format("Eq. 9: the 4x4 state matrix X is singular (condition number {:.3g})",
+                            a.condition_number);
+    return s;
+  }
+  s.estimate.parameters = ParametersFromStateMatrix(a.A, h, Jy, Jz);
+  std::string why;
+  if (!s.estimate.parameters.IsValid(&why)) {
+    s.status = EstimatorStatus::kFailure;
+    s.message = "Eq. 9 gives unphysical parameters: " + why;
+    return s;
+  }
+  s.stages.emplace_back("eq9", s.estimate);
+  s.status = large.status;
+  s.message = large.message;
+  return s;
+}
+
+}  // namespace hosmid

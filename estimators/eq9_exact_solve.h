@@ -1,0 +1,49 @@
+#ifndef HOSMID_ESTIMATORS_EQ9_EXACT_SOLVE_H_
+#define HOSMID_ESTIMATORS_EQ9_EXACT_SOLVE_H_
+
+// Registry name "eq9": the paper's exact solve.
+//   1. h from the law of the gyroscope (Eq. 28) [or, by default, h, Jy, Jz from the
+//      exact-model joint regression; the paper's stages still run and are reported] over the valid window;
+//   2. Jy, Jz by Newton–Raphson on Eq. 31 over the valid window (B = InputMatrix(Jy, Jz));
+//   3. A = (Ẋ − B U) X⁻¹ from n = 4 samples (Eq. 9), chosen by column-pivoted QR on the
+//      unit-RMS-scaled states so that X is as well conditioned as the record allows;
+//   4. k1 = −a21 Jy, k2 = −a22 Jy, k3 = −a43 Jz, k4 = −a44 Jz (Eq. 7).
+// Four samples carry no averaging: any derivative error or large-angle term at those
+// instants enters A directly. The condition number of the (scaled) 4×4 X is reported.
+
+#include <string>
+
+#include "estimators/estimator.h"
+#include "estimators/inertia_newton_raphson.h"
+#include "estimators/joint_regression.h"
+#include "estimators/law_of_gyroscope.h"
+#include "estimators/paper_stages.h"
+
+namespace hosmid {
+
+class Eq9ExactSolve final : public Estimator {
+ public:
+  struct Options {
+    LawOfGyroscope::Options law_of_gyroscope;      // stage 1, Eq. 28
+    InertiaNewtonRaphson::Options newton_raphson;  // stage 2, Eq. 31
+    // Source of h, Jy, Jz, hence B (paper_stages.h). The paper's stages are ill-conditioned
+    // on smooth excitation, so the exact-model joint regression is the default.
+    LargeParameterSource large_parameters = LargeParameterSource::kJoint;
+    JointRegression::Options joint;  // used when large_parameters = joint
+    // A 4×4 X (rows scaled to unit norm) with a larger condition number is singular (1).
+    double max_condition_number = 1e8;
+    bool IsValid(std::string* why) const;
+  };
+
+  Eq9ExactSolve();
+  explicit Eq9ExactSolve(const Options& options);
+  std::string_view name() const override { return "eq9"; }
+
+ private:
+  Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
+  Options options_;
+};
+
+}  // namespace hosmid
+
+#endif  // HOSMID_ESTIMATORS_EQ9_EXACT_SOLVE_H_

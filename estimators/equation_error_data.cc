@@ -1,0 +1,73 @@
+#include "estimators/equation_error_data.h"
+
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace hosmid {
+
+Eigen::MatrixXd EquationErrorData::States() const {
+  Eigen::MatrixXd x(size(), 4);
+  x << theta, theta_d, psi, psi_d;
+  return x;
+}
+
+EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data) {
+  EquationErrorData w;
+  const Eigen::Index n = static_cast<Eigen::Index>(data.valid_size());
+  w.first_index = data.valid_begin;
+  for (Eigen::VectorXd* v : {&w.theta, &w.theta_d, &w.psi, &w.psi_d, &w.theta_dd, &w.psi_dd,
+                             &w.tau1, &w.tau2}) {
+    v->resize(n);
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::size_t k = data.valid_begin + static_cast<std::size_t>(i);
+    w.theta[i] = data.x[k][0];
+    w.theta_d[i] = data.x[k][1];
+    w.psi[i] = data.x[k][2];
+    w.psi_d[i] = data.x[k][3];
+    w.theta_dd[i] = data.acceleration[k][0];
+    w.psi_dd[i] = data.acceleration[k][1];
+    w.tau1[i] = data.torque[k][0];
+    w.tau2[i] = data.torque[k][1];
+  }
+  return w;
+}
+
+std::optional<DataProblem> CheckEquationErrorData(const EquationErrorData& w,
+                                                  std::size_t min_samples) {
+  const auto n = static_cast<std::size_t>(w.size());
+  if (n < min_samples) {
+    return DataProblem{EstimatorStatus::kInvalidData,
+                       fmt::format("too few valid samples: {} (at least {} needed)", n,
+                                   min_samples)};
+  }
+  if (w.tau1.cwiseAbs().maxCoeff() == 0.0 && w.tau2.cwiseAbs().maxCoeff() == 0.0) {
+    return DataProblem{EstimatorStatus::kInsufficientExcitation,
+                       "the torques do not excite the system: tau1 and tau2 are zero over "
+                       "the valid window"};
+  }
+  const double rate_peak =
+      std::max(w.theta_d.cwiseAbs().maxCoeff(), w.psi_d.cwiseAbs().maxCoeff());
+  if (rate_peak == 0.0) {
+    return DataProblem{EstimatorStatus::kInsufficientExcitation,
+                       "the gimbals do not move: the rates are zero over the valid window"};
+  }
+  return std::nullopt;
+}
+
+Parameters UnknownParameters() {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  Parameters p;
+  p.h = p.Jy = p.Jz = p.k1 = p.k2 = p.k3 = p.k4 = kNaN;
+  return p;
+}
+
+Summary FailedSummary(EstimatorStatus status, std::string message) {
+  Summary s;
+  s.status = status;
+  s.message = std::move(message);
+  return s;
+}
+
+}  // namespace hosmid

@@ -1,0 +1,56 @@
+#ifndef HOSMID_ESTIMATORS_EQUATION_ERROR_DATA_H_
+#define HOSMID_ESTIMATORS_EQUATION_ERROR_DATA_H_
+
+// The valid window of a differentiated dataset as column vectors, the raw material of
+// every equation-error regression (Eqs. 9, 11, 28, 31, 34), and the checks shared by
+// the equation-error estimators (enough samples, the torques and the states excited).
+
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "core/differentiated_dataset.h"
+#include "core/parameters.h"
+#include "estimators/estimator.h"
+
+namespace hosmid {
+
+/// Samples [valid_begin, valid_end) of a dataset, one Eigen column per signal.
+struct EquationErrorData {
+  Eigen::VectorXd theta, theta_d, psi, psi_d;  // x̂ = [θ, θ̇, ψ, ψ̇], rad and rad/s
+  Eigen::VectorXd theta_dd, psi_dd;            // θ̈, ψ̈, rad/s²
+  Eigen::VectorXd tau1, tau2;                  // held torques, N·m
+  std::size_t first_index = 0;                 // dataset index of row 0
+
+  Eigen::Index size() const { return theta.size(); }
+  /// X = [θ θ̇ ψ ψ̇] as an N×4 matrix (the transpose of the paper's 4×N X).
+  Eigen::MatrixXd States() const;
+};
+
+/// Fewest valid samples an equation-error estimator accepts (more than its unknowns).
+inline constexpr std::size_t kMinEquationErrorSamples = 16;
+
+EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data);
+
+/// Why the window cannot support an equation-error estimate, if it cannot: fewer than
+/// `min_samples` valid samples (kInvalidData), both torques identically zero or the
+/// states not moving (kInsufficientExcitation). nullopt when it can.
+struct DataProblem {
+  EstimatorStatus status;
+  std::string message;
+};
+std::optional<DataProblem> CheckEquationErrorData(const EquationErrorData& w,
+                                                  std::size_t min_samples);
+
+/// Parameters with every value NaN: a stage fills in what it identifies.
+Parameters UnknownParameters();
+
+/// A Summary carrying a failure status and message (estimate left empty).
+Summary FailedSummary(EstimatorStatus status, std::string message);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_ESTIMATORS_EQUATION_ERROR_DATA_H_

@@ -1,0 +1,83 @@
+#ifndef HOSMID_ESTIMATORS_PAPER_STAGES_H_
+#define HOSMID_ESTIMATORS_PAPER_STAGES_H_
+
+// The paper's first two stages chained (SPEC §2, steps 3–4): h from the law of the
+// gyroscope (Eq. 28), then Jy, Jz by Newton–Raphson on Eq. 31 with that h. Shared by
+// eq9, eq11 and separated; each stage's estimate and figures go into the Summary.
+
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "estimators/equation_error_data.h"
+#include "estimators/estimator.h"
+#include "estimators/inertia_newton_raphson.h"
+#include "estimators/joint_regression.h"
+#include "estimators/law_of_gyroscope.h"
+
+namespace hosmid {
+
+struct PaperStagesOptions {
+  LawOfGyroscope::Options law_of_gyroscope;    // Eqs. 26–28
+  InertiaNewtonRaphson::Options newton_raphson;  // Eqs. 29–31
+  bool IsValid(std::string* why) const {
+    return law_of_gyroscope.IsValid(why) && newton_raphson.IsValid(why);
+  }
+};
+
+struct PaperStagesResult {
+  LawOfGyroscope::Result law_of_gyroscope;
+  InertiaNewtonRaphson::Result newton_raphson;  // not run if the law of the gyroscope failed
+  /// Worst status of the two stages, and the failing stage's message.
+  EstimatorStatus status = EstimatorStatus::kFailure;
+  std::string message;
+  bool ok() const {
+    return status == EstimatorStatus::kSuccess || status == EstimatorStatus::kNotConverged;
+  }
+};
+
+/// Runs both stages. `start`, if given, supplies Newton's starting inertias.
+PaperStagesResult RunPaperStages(const EquationErrorData& window, const PaperStagesOptions& options,
+                                 const hosmid::Estimate* start);
+
+/// Appends the stages' estimates ("law-of-gyroscope": h; "newton-raphson": h, Jy, Jz;
+/// the rest NaN) and their figures (law_of_gyroscope_samples, newton_iterations_Jy, …) to
+/// `summary`; Summary::iterations becomes the Newton steps on Jy plus those on Jz.
+void ReportPaperStages(const PaperStagesResult& stages, Summary* summary);
+
+/// Where an estimator takes h, Jy, Jz from before it identifies the small parameters.
+enum class LargeParameterSource {
+  // The exact-model joint regression (joint_regression.h): accurate to the derivative
+  // error. The paper's stages still run and are reported.
+  kJoint,
+  // The paper's stages: h from Eq. 28, then Jy, Jz from Eq. 31. On smooth excitation
+  // Eq. 31 is ill-conditioned in h: the row-2 identification of τ1 alone gives a ψ̇
+  // coefficient β ≈ h (τ1 ≈ h ψ̇), so the root Jy = (β − h)/a24 is a small difference of
+  // nearly equal numbers and a relative error δ in h becomes ≈ δ·h/(β − h) in Jy.
+  kPaper,
+};
+
+struct LargeParameters {
+  EstimatorStatus status = EstimatorStatus::kFailure;
+  std::string message;
+  double h = std::numeric_limits<double>::quiet_NaN();   // N·m·s
+  double Jy = std::numeric_limits<double>::quiet_NaN();  // kg·m²
+  double Jz = std::numeric_limits<double>::quiet_NaN();  // kg·m²
+  bool ok() const {
+    return status == EstimatorStatus::kSuccess || status == EstimatorStatus::kNotConverged;
+  }
+};
+
+/// Runs (and reports into `summary`) the paper's stages, then, for kJoint, the joint
+/// regression (stage "joint", diagnostics condition_number_joint); returns the chosen
+/// h, Jy, Jz. With kJoint a failure of the paper's stages is only reported
+/// (diagnostics paper_stages_failed = 1).
+LargeParameters IdentifyLargeParameters(const EquationErrorData& window,
+                                        LargeParameterSource source,
+                                        const PaperStagesOptions& paper,
+                                        const JointRegression::Options& joint,
+                                        const hosmid::Estimate* start, Summary* summary);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_ESTIMATORS_PAPER_STAGES_H_

@@ -1,0 +1,129 @@
+#include "estimators/separated_regression.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "estimators/equation_error_data.h"
+#include "estimators/least_squares.h"
+#include "estimators/paper_stages.h"
+
+namespace hosmid {
+
+bool SeparatedRegression::Options::IsValid(std::string* why) const {
+  if (!law_of_gyroscope.IsValid(why) || !newton_raphson.IsValid(why) || !joint.IsValid(why)) {
+    return false;
+  }
+  if (!(max_condition_number > 1.0)) {
+    if (why != nullptr) {
+      *why = fmt::format("separated.max_condition_number must be > 1, got {}",
+                         max_condition_number);
+    }
+    return false;
+  }
+  if (joint.estimate_D) {
+    if (why != nullptr) {
+      *why = "separated.joint.estimate_D is not supported: Eq. 34 assumes D = Jy";
+    }
+    return false;
+  }
+  return true;
+}
+
+SeparatedRegression::SeparatedRegression() : SeparatedRegression(Options()) {}
+
+SeparatedRegression::SeparatedRegression(const Options& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
+}
+
+Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
+                                        const hosmid::Estimate* start) const {
+  const EquationErrorData w = ExtractValidWindow(data);
+  if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
+    return FailedSummary(problem->status, problem->message);
+  }
+  Summary s;
+  s.samples_used = static_cast<std::size_t>(w.size());
+  const LargeParameters large = IdentifyLargeParameters(
+      w, options_.large_parameters, {options_.law_of_gyroscope, options_.newton_raphson},
+      options_.joint, start, &s);
+  if (!large.ok()) {
+    s.status = large.status;
+    s.message = large.message;
+    return s;
+  }
+  const double h = large.h;
+  const double Jy = large.Jy;
+  const double Jz = large.Jz;
+
+  // Eq. 34: per channel, known terms on the left, two small parameters regressed.
+  const Eigen::Index n = w.size();
+  Eigen::MatrixXd pitch_x(n, 2), yaw_x(n, 2);
+  pitch_x << w.theta, w.theta_d;
+  yaw_x << w.psi, w.psi_d;
+  Eigen::VectorXd pitch_y(n), yaw_y(n);
+  const bool exact = options_.regressors == Regressors::kExact;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (exact) {
+      const double c = std::cos(w.theta[k]);
+      const double sn = std::sin(w.theta[k]);
+      pitch_y[k] = w.tau1[k] - h * w.psi_d[k] * c -
+                   Jy * (w.theta_dd[k] + w.psi_d[k] * w.psi_d[k] * sn * c);
+      yaw_y[k] = w.tau2[k] + h * w.theta_d[k] * c - Jz * w.psi_dd[k] +
+                 Jy * (sn * sn * w.psi_dd[k] + 2.0 * sn * c * w.theta_d[k] * w.psi_d[k]);
+    } else {
+      // θ̈ − a24 ψ̇ − b21 τ1 and ψ̈ − a42 θ̇ − b42 τ2 (Eq. 34), A-row units (1/s²·rad).
+      pitch_y[k] = w.theta_dd[k] + (h / Jy) * w.psi_d[k] - w.tau1[k] / Jy;
+      yaw_y[k] = w.psi_dd[k] - (h / Jz) * w.theta_d[k] - w.tau2[k] / Jz;
+    }
+  }
+  const LeastSquaresSolution pitch =
+      SolveScaledLeastSquares(pitch_x, pitch_y, options_.max_condition_number);
+  const LeastSquaresSolution yaw =
+      SolveScaledLeastSquares(yaw_x, yaw_y, options_.max_condition_number);
+  s.diagnostics["condition_number_separated_pitch"] = pitch.condition_number;
+  s.diagnostics["condition_number_separated_yaw"] = yaw.condition_number;
+  s.condition_number = std::max(pitch.condition_number, yaw.condition_number);
+  if (pitch.zero_column >= 0 || yaw.zero_column >= 0) {
+    s.status = EstimatorStatus::kInsufficientExcitation;
+    s.message = "Eq. 34: a regressor (theta, theta_d, psi or psi_d) is identically zero";
+    return s;
+  }
+  if (!pitch.usable() || !yaw.usable()) {
+    s.status = EstimatorStatus::kIllConditioned;
+    s.message = fmt::format("Eq. 34: singular regressor (condition numbers {:.3g}, {:.3g})",
+                            pitch.condition_number, yaw.condition_number);
+    return s;
+  }
+  Parameters p;
+  p.h = h;
+  p.Jy = Jy;
+  p.Jz = Jz;
+  if (exact) {
+    p.k1 = pitch.coefficients[0];
+    p.k2 = pitch.coefficients[1];
+    p.k3 = yaw.coefficients[0];
+    p.k4 = yaw.coefficients[1];
+  } else {
+    // The regression gave [a21, a22] and [a43, a44].
+    p.k1 = -pitch.coefficients[0] * Jy;
+    p.k2 = -pitch.coefficients[1] * Jy;
+    p.k3 = -yaw.coefficients[0] * Jz;
+    p.k4 = -yaw.coefficients[1] * Jz;
+  }
+  std::string why;
+  if (!p.IsValid(&why)) {
+    s.status = EstimatorStatus::kFailure;
+    s.message = "Eq. 34 gives unphysical parameters: " + why;
+    return s;
+  }
+  s.estimate.parameters = p;
+  s.stages.emplace_back("separated", s.estimate);
+  s.status = large.status;
+  s.message = large.message;
+  return s;
+}
+
+}  // namespace hosmid
