@@ -46,9 +46,10 @@ LawOfGyroscope::Result LawOfGyroscope::Run(const EquationErrorData& w) const {
     r.h = numerator / denominator;
     r.samples_used = static_cast<long>(w.size()) * ((pitch ? 1 : 0) + (yaw ? 1 : 0));
   } else {
-    // Eq. 28: mean of the guarded per-sample ratios.
-    double sum = 0.0;
-    double sum_squares = 0.0;
+    // Eq. 28: mean of the guarded per-sample ratios (Welford's running mean and variance,
+    // accurate to round-off however many samples enter).
+    double mean = 0.0;
+    double squared_deviations = 0.0;
     long count = 0;
     auto accumulate = [&](const Eigen::VectorXd& torque, const Eigen::VectorXd& rate,
                           double sign) {
@@ -60,9 +61,10 @@ LawOfGyroscope::Result LawOfGyroscope::Run(const EquationErrorData& w) const {
       for (Eigen::Index k = 0; k < rate.size(); ++k) {
         if (std::abs(rate[k]) < rate_floor || std::abs(torque[k]) < torque_floor) continue;
         const double ratio = sign * torque[k] / rate[k];
-        sum += ratio;
-        sum_squares += ratio * ratio;
         ++count;
+        const double delta = ratio - mean;
+        mean += delta / static_cast<double>(count);
+        squared_deviations += delta * (ratio - mean);
       }
     };
     if (pitch) accumulate(w.tau1, w.psi_d, 1.0);   // Eq. 27: h ≈ τ1 / ψ̇
@@ -73,9 +75,8 @@ LawOfGyroscope::Result LawOfGyroscope::Run(const EquationErrorData& w) const {
                   "above the guards";
       return r;
     }
-    r.h = sum / static_cast<double>(count);
-    const double variance = sum_squares / static_cast<double>(count) - r.h * r.h;
-    r.ratio_spread = std::sqrt(std::max(variance, 0.0));
+    r.h = mean;
+    r.ratio_spread = std::sqrt(squared_deviations / static_cast<double>(count));
     r.samples_used = count;
   }
   if (!(std::isfinite(r.h) && r.h > 0.0)) {

@@ -7,6 +7,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "core/excitation.h"
 
@@ -49,6 +50,35 @@ const ReferenceProblem& OtherGyroscopePulses() {
                                       problem->simulation.accelerations, 0.5);
   }
   return *problem;
+}
+
+DifferentiatedDataset LinearModelDataset(const Parameters& p, const TorqueProfile& u,
+                                         const Eigen::Vector4d& initial_state) {
+  const LinearModel model = Linearize(p);
+  const double dt = (u.t.back() - u.t.front()) / static_cast<double>(u.size() - 1);
+  Eigen::Matrix<double, 6, 6> augmented = Eigen::Matrix<double, 6, 6>::Zero();
+  augmented.topLeftCorner<4, 4>() = model.A * dt;
+  augmented.topRightCorner<4, 2>() = model.B * dt;
+  const Eigen::Matrix<double, 6, 6> transition = augmented.exp();
+  const Eigen::Matrix4d phi = transition.topLeftCorner<4, 4>();
+  const Eigen::Matrix<double, 4, 2> gamma = transition.topRightCorner<4, 2>();
+  Recording recording;
+  recording.t = u.t;
+  recording.tau1 = u.tau1;
+  recording.tau2 = u.tau2;
+  std::vector<State4d> states(u.size());
+  std::vector<Eigen::Vector2d> accelerations(u.size());
+  State4d x = initial_state;
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    const Eigen::Vector2d torque(u.tau1[k], u.tau2[k]);
+    states[k] = x;
+    const State4d xdot = model.A * x + model.B * torque;
+    accelerations[k] = Eigen::Vector2d(xdot[1], xdot[3]);
+    recording.theta.push_back(x[0]);
+    recording.psi.push_back(x[2]);
+    x = phi * x + gamma * torque;
+  }
+  return DatasetFromStates(recording, states, accelerations, 0.0);
 }
 
 DifferentiatedDataset WithDerivativeNoise(const DifferentiatedDataset& data, double angle_sigma_rad,

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/differentiated_dataset.h"
+#include "core/excitation.h"
 #include "core/parameters.h"
 #include "solvers/simulator.h"
 
@@ -28,6 +29,13 @@ const ReferenceProblem& PaperMultisine(double duration_s = 10.0, double rate_hz 
 /// Another gyroscope (h 0.3, Jy 1.1e-3, Jz 8e-4, k's different), pulses, 2 kHz, 6 s,
 /// started in motion. Cached.
 const ReferenceProblem& OtherGyroscopePulses();
+
+/// The small-angle linear model of Eq. 7 simulated exactly: x_{k+1} = Φ x_k + Γ u_k with
+/// [Φ Γ; 0 I] = exp([A B; 0 0] τ) (zero-order-held torques), and the exact derivatives
+/// ẋ_k = A x_k + B u_k. The dataset is valid from the first sample; its measured angles
+/// are the exact ones.
+DifferentiatedDataset LinearModelDataset(const Parameters& p, const TorqueProfile& u,
+                                         const Eigen::Vector4d& initial_state);
 
 /// The same dataset with N(0, σ²) added to every θ̇, ψ̇, θ̈, ψ̈ (and θ, ψ), from a
 /// std::mt19937_64 seeded with `seed`: a stand-in for differentiator error.
