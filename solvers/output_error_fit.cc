@@ -20,10 +20,15 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The fitted coordinates z and their map to the physical q of SensitivityLayout order:
 //   q_i = exp(z_i) for h, Jy, Jz (and D),   q_i = s_i z_i (z_i ≥ 0) for k1..k4,
-//   x(t_0) = z (identity).
+//   x_i(t_0) = c_i z_i.
+// The scales make the Jacobian columns comparable (so that ceres::Covariance's rank
+// test is not fooled by units): a relative change of a parameter moves the outputs by
+// about the motion amplitude a; so do an angle offset of a and a rate offset of a ω_n
+// (an initial rate excites the nutation with amplitude θ̇0/ω_n).
 struct Coordinates {
   SensitivityLayout layout;
-  Eigen::Matrix<double, 4, 1> k_scale = Eigen::Matrix<double, 4, 1>::Ones();  // s_i
+  Eigen::Matrix<double, 4, 1> k_scale = Eigen::Matrix<double, 4, 1>::Ones();      // s_i
+  Eigen::Matrix<double, 4, 1> state_scale = Eigen::Matrix<double, 4, 1>::Ones();  // c_i
 
   int size() const { return layout.size(); }
   bool IsLogarithmic(int i) const { return i < 3 || (layout.with_inertia_difference && i == 7); }
@@ -36,7 +41,7 @@ struct Coordinates {
     const double k[4] = {p.k1, p.k2, p.k3, p.k4};
     for (int i = 0; i < 4; ++i) z[3 + i] = k[i] / k_scale[i];
     if (layout.with_inertia_difference) z[7] = std::log(p.inertia_difference());
-    z.segment<4>(layout.initial_state_offset()) = x0;
+    z.segment<4>(layout.initial_state_offset()) = x0.cwiseQuotient(state_scale);
     return z;
   }
   // Physical q (layout order) and dq/dz (diagonal).
@@ -51,8 +56,9 @@ struct Coordinates {
         (*q)[i] = k_scale[i - 3] * z[i];
         (*dq_dz)[i] = k_scale[i - 3];
       } else {
-        (*q)[i] = z[i];
-        (*dq_dz)[i] = 1.0;
+        const double c = state_scale[i - layout.initial_state_offset()];
+        (*q)[i] = c * z[i];
+        (*dq_dz)[i] = c;
       }
     }
   }
@@ -280,6 +286,16 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     if (!(*k[i] > k_floor)) *k[i] = k_floor;
     coordinates.k_scale[i] = *k[i];
   }
+  {
+    double motion = 0.0;
+    for (std::size_t j = 0; j < data.size(); ++j) {
+      motion = std::max({motion, std::abs(data.theta_measured[j] - data.theta_measured[0]),
+                         std::abs(data.psi_measured[j] - data.psi_measured[0])});
+    }
+    if (!(motion > 0.0)) motion = 1e-3;
+    const double nutation = p0.h / std::sqrt(p0.Jy * p0.Jz);
+    coordinates.state_scale << motion, motion * nutation, motion, motion * nutation;
+  }
   if (options.estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
   if (!options.estimate_inertia_difference) p0.D.reset();
   Eigen::VectorXd z = coordinates.ToZ(p0, start_state);
@@ -344,6 +360,18 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   }
 
   const auto covariance_begin = std::chrono::steady_clock::now();
+  // Cramér–Rao bound at the estimate: F = Σ S_kᵀ S_k / σ̂² (solvers/cramer_rao_bound.h).
+  const RowMajorMatrix& s_physical = final_cost->PhysicalJacobianAt(z);
+  Eigen::MatrixXd crlb;
+  double rcond = 0.0;
+  if (s_physical.size() > 0 &&
+      InverseFisherInformation(s_physical, result.noise_sigma_rad, &crlb, &rcond)) {
+    ParameterVector sd;
+    for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
+    result.crlb_standard_deviations = sd;
+  }
+  result.crlb_reciprocal_condition = rcond;
+
   // Standard errors: whiten by σ̂, Cov(z) = (JᵀJ)⁻¹ from ceres::Covariance, then
   // Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz).
   final_cost->set_residual_weight(1.0 / result.noise_sigma_rad);
@@ -352,7 +380,11 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   covariance_options.num_threads = 1;
   ceres::Covariance covariance(covariance_options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{z.data(), z.data()}};
-  if (covariance.Compute(blocks, problem.get())) {
+  if (!(rcond >= 1e-14)) {
+    // Skip ceres::Covariance: it would fail its own rank test (and log it).
+    result.covariance_message = fmt::format(
+        "the Fisher information is rank deficient (reciprocal condition {:.2g})", rcond);
+  } else if (covariance.Compute(blocks, problem.get())) {
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_z(m, m);
     covariance.GetCovarianceBlock(z.data(), z.data(), cov_z.data());
     const Eigen::MatrixXd cov_q = dq_dz.asDiagonal() * cov_z * dq_dz.asDiagonal();
@@ -369,17 +401,6 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   }
   final_cost->set_residual_weight(1.0);
 
-  // Cramér–Rao bound at the estimate: F = Σ S_kᵀ S_k / σ̂² (solvers/cramer_rao_bound.h).
-  const RowMajorMatrix& s_physical = final_cost->PhysicalJacobianAt(z);
-  Eigen::MatrixXd crlb;
-  double rcond = 0.0;
-  if (s_physical.size() > 0 &&
-      InverseFisherInformation(s_physical, result.noise_sigma_rad, &crlb, &rcond)) {
-    ParameterVector sd;
-    for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
-    result.crlb_standard_deviations = sd;
-  }
-  result.crlb_reciprocal_condition = rcond;
   result.covariance_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_begin).count();
   return result;

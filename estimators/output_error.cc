@@ -1,0 +1,273 @@
+#include "estimators/output_error.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "solvers/global_search.h"
+#include "solvers/output_error_fit.h"
+
+namespace hosmid {
+namespace {
+
+OutputErrorData FitData(const DifferentiatedDataset& data) {
+  OutputErrorData d;
+  d.t = data.t;
+  d.torque = data.torque;
+  d.theta_measured = data.theta_measured;
+  d.psi_measured = data.psi_measured;
+  return d;
+}
+
+// RMS of the angles about their first sample, rad: the residual of a model that
+// predicts no motion at all.
+double MotionRms(const OutputErrorData& d) {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    const double a = d.theta_measured[k] - d.theta_measured[0];
+    const double b = d.psi_measured[k] - d.psi_measured[0];
+    sum += a * a + b * b;
+  }
+  return std::sqrt(sum / static_cast<double>(2 * d.size()));
+}
+
+struct GlobalStart {
+  bool found = false;
+  Parameters parameters;
+  std::string message;
+};
+
+// Global search on z = log q, q = [h, Jy, Jz, k1..k4], minimizing log RMS(y(q) − ỹ)
+// over the first global_search_duration_s seconds with x(t_0) held at x0.
+GlobalStart RunGlobalSearch(const OutputErrorData& data, const State4d& x0,
+                            const OutputErrorEstimator::Options& o, Summary* summary) {
+  std::size_t samples = 0;
+  while (samples < data.size() && data.t[samples] - data.t[0] <= o.global_search_duration_s) ++samples;
+  samples = std::max<std::size_t>(samples, std::min<std::size_t>(data.size(), 16));
+  const ParameterVector lower = ToVector(o.global_lower).array().log();
+  const ParameterVector upper = ToVector(o.global_upper).array().log();
+  const GlobalObjective objective = [&](const Eigen::VectorXd& z) {
+    const Parameters p = FromVector(ParameterVector(z.array().exp()));
+    return std::log(OutputErrorResidualRms(data, p, x0, o.global_search_substeps, samples));
+  };
+  GlobalSearchOptions go;
+  go.starts = o.global_search_starts;
+  go.evaluations_per_start = o.global_search_evaluations_per_start;
+  go.seed = o.global_search_seed;
+  go.non_finite_value = 1e3;  // log-RMS: far above any real residual
+  const GlobalSearchResult g = MinimizeGlobally(objective, lower, upper, go);
+  summary->diagnostics["global_search_evaluations"] = g.evaluations;
+  summary->diagnostics["global_search_samples"] = static_cast<double>(samples);
+  summary->diagnostics["global_search_best_start"] = g.best_start;
+  GlobalStart result;
+  result.found = g.found;
+  result.message = g.status;
+  if (!g.found) return result;
+  summary->diagnostics["global_search_residual_rms_rad"] = std::exp(g.value);
+  result.parameters = FromVector(ParameterVector(g.x.array().exp()));
+  return result;
+}
+
+}  // namespace
+
+bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& m) {
+    if (why != nullptr) *why = m;
+    return false;
+  };
+  OutputErrorFitOptions fit;
+  fit.substeps = substeps;
+  fit.max_iterations = max_iterations;
+  fit.function_tolerance = function_tolerance;
+  fit.parameter_tolerance = parameter_tolerance;
+  fit.initial_horizon_s = initial_horizon_s;
+  fit.horizon_growth = horizon_growth;
+  if (!fit.IsValid(why)) return false;
+  if (!(max_start_residual_ratio > 0.0)) {
+    return fail(fmt::format("max_start_residual_ratio must be > 0, got {}", max_start_residual_ratio));
+  }
+  if (!(max_relative_standard_error > 0.0)) {
+    return fail(fmt::format("max_relative_standard_error must be > 0, got {}",
+                            max_relative_standard_error));
+  }
+  const ParameterVector lo = ToVector(global_lower);
+  const ParameterVector hi = ToVector(global_upper);
+  for (int i = 0; i < 7; ++i) {
+    if (!(lo[i] > 0.0 && hi[i] > lo[i] && std::isfinite(hi[i]))) {
+      return fail(fmt::format("global search bounds of {} must satisfy 0 < lower < upper < inf, got [{}, {}]",
+                              kParameterNames[i], lo[i], hi[i]));
+    }
+  }
+  if (!(global_search_duration_s > 0.0)) {
+    return fail(fmt::format("global_search_duration_s must be > 0, got {}", global_search_duration_s));
+  }
+  if (global_search_substeps < 1 || global_search_substeps > 64) {
+    return fail(fmt::format("global_search_substeps must be in [1, 64], got {}", global_search_substeps));
+  }
+  GlobalSearchOptions global;
+  global.starts = global_search_starts;
+  global.evaluations_per_start = global_search_evaluations_per_start;
+  return global.IsValid(why);
+}
+
+OutputErrorEstimator::OutputErrorEstimator(const Options& options) : options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
+}
+
+Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
+                                         const hosmid::Estimate* start) const {
+  const Options& o = options_;
+  Summary summary;
+  const OutputErrorData data = FitData(dataset);
+  summary.samples_used = data.size();
+  if (data.size() < 16) {
+    summary.status = EstimatorStatus::kInvalidData;
+    summary.message = fmt::format("output-error needs at least 16 samples, got {}", data.size());
+    return summary;
+  }
+  double max_torque = 0.0;
+  for (const Eigen::Vector2d& u : data.torque) max_torque = std::max(max_torque, u.cwiseAbs().maxCoeff());
+  const double motion_rms = MotionRms(data);
+  if (!(max_torque > 0.0) || !(motion_rms > 0.0)) {
+    summary.status = EstimatorStatus::kInsufficientExcitation;
+    summary.message = max_torque > 0.0 ? "the measured angles do not move"
+                                       : "the torques are zero: nothing excites the parameters";
+    return summary;
+  }
+  summary.diagnostics["motion_rms_rad"] = motion_rms;
+
+  // The start: the given estimate if its simulated response is usable.
+  State4d x0 = dataset.x[0];
+  Parameters start_parameters;
+  std::string start_problem;
+  if (start == nullptr) {
+    start_problem = "no start estimate";
+  } else {
+    summary.stages.emplace_back("start", *start);
+    std::string why;
+    if (!start->parameters.IsValid(&why)) {
+      start_problem = "start estimate is invalid: " + why;
+    } else {
+      if (start->initial_state && start->initial_state->allFinite()) x0 = *start->initial_state;
+      start_parameters = start->parameters;
+      if (!o.estimate_inertia_difference) start_parameters.D.reset();
+      const double rms = OutputErrorResidualRms(data, start_parameters, x0, o.substeps);
+      summary.diagnostics["start_residual_rms_rad"] = rms;
+      summary.diagnostics["start_residual_ratio"] = rms / motion_rms;
+      if (!std::isfinite(rms)) {
+        start_problem = "the start model diverges";
+      } else if (rms > o.max_start_residual_ratio * motion_rms) {
+        start_problem = fmt::format("the start's residual RMS {:.3g} rad exceeds {} × the motion RMS {:.3g} rad",
+                                    rms, o.max_start_residual_ratio, motion_rms);
+      }
+    }
+  }
+
+  OutputErrorFitOptions fit_options;
+  fit_options.substeps = o.substeps;
+  fit_options.estimate_inertia_difference = o.estimate_inertia_difference;
+  fit_options.max_iterations = o.max_iterations;
+  fit_options.function_tolerance = o.function_tolerance;
+  fit_options.parameter_tolerance = o.parameter_tolerance;
+  fit_options.initial_horizon_s = o.initial_horizon_s;
+  fit_options.horizon_growth = o.horizon_growth;
+  fit_options.compute_uncertainty = o.compute_uncertainty;
+
+  bool used_global_search = false;
+  auto global_start = [&]() {
+    used_global_search = true;
+    const GlobalStart g = RunGlobalSearch(data, dataset.x[0], o, &summary);
+    if (!g.found) return false;
+    hosmid::Estimate e;
+    e.parameters = g.parameters;
+    e.initial_state = dataset.x[0];
+    summary.stages.emplace_back("global-search", e);
+    start_parameters = g.parameters;
+    x0 = dataset.x[0];
+    // Grow the horizon from the prefix the global search fitted.
+    fit_options.initial_horizon_s = std::max(o.initial_horizon_s, o.global_search_duration_s);
+    return true;
+  };
+
+  if (!start_problem.empty() || o.force_global_search) {
+    if (!global_start()) {
+      summary.status = EstimatorStatus::kFailure;
+      summary.message = fmt::format("{}; the global search found no finite residual", 
+                                    start_problem.empty() ? "global search forced" : start_problem);
+      summary.diagnostics["used_global_search"] = 1.0;
+      return summary;
+    }
+  }
+  OutputErrorFitResult fit = FitOutputError(data, start_parameters, x0, fit_options);
+  if (!fit.usable && !used_global_search) {
+    // The local fit from the given start failed: fall back to the global search.
+    start_problem = "the fit from the start failed (" + fit.message + ")";
+    if (global_start()) fit = FitOutputError(data, start_parameters, x0, fit_options);
+  }
+  summary.diagnostics["used_global_search"] = used_global_search ? 1.0 : 0.0;
+  summary.diagnostics["cost_initial"] = fit.initial_cost;
+  summary.diagnostics["cost_final"] = fit.final_cost;
+  summary.diagnostics["jacobian_evaluations"] = fit.jacobian_evaluations;
+  summary.diagnostics["horizon_stages"] = fit.horizon_stages;
+  summary.diagnostics["solver_time_s"] = fit.solver_time_s;
+  summary.diagnostics["covariance_time_s"] = fit.covariance_time_s;
+  summary.diagnostics["ceres_converged"] = fit.converged ? 1.0 : 0.0;
+  summary.iterations = fit.iterations;
+  const std::string how = used_global_search
+                              ? fmt::format("global search ({}), then ", start_problem.empty() ? "forced" : start_problem)
+                              : std::string();
+  if (!fit.usable) {
+    summary.status = EstimatorStatus::kFailure;
+    summary.message = fmt::format("{}Levenberg–Marquardt failed: {} ({})", how, fit.termination, fit.message);
+    return summary;
+  }
+
+  summary.residual_rms_rad = fit.residual_rms_rad;
+  summary.noise_sigma_rad = fit.noise_sigma_rad;
+  hosmid::Estimate& e = summary.estimate;
+  e.parameters = fit.parameters;
+  e.initial_state = fit.initial_state;
+  e.standard_errors = fit.standard_errors;
+  e.crlb_standard_deviations = fit.crlb_standard_deviations;
+  if (fit.inertia_difference_standard_error) {
+    summary.diagnostics["inertia_difference_standard_error"] = *fit.inertia_difference_standard_error;
+  }
+  if (fit.initial_state_standard_errors) {
+    static constexpr const char* kStateNames[4] = {"theta0", "theta_rate0", "psi0", "psi_rate0"};
+    for (int i = 0; i < 4; ++i) {
+      summary.diagnostics[fmt::format("initial_state_standard_error_{}", kStateNames[i])] =
+          (*fit.initial_state_standard_errors)[i];
+    }
+  }
+  if (std::isfinite(fit.crlb_reciprocal_condition)) {
+    summary.diagnostics["crlb_reciprocal_condition"] = fit.crlb_reciprocal_condition;
+  }
+  summary.stages.emplace_back("output-error", e);
+
+  summary.status = fit.converged ? EstimatorStatus::kSuccess : EstimatorStatus::kNotConverged;
+  summary.message = fmt::format("{}Levenberg–Marquardt: {}", how, fit.message);
+  if (o.compute_uncertainty && fit.noise_sigma_rad > 0.0) {
+    if (!fit.standard_errors) {
+      summary.status = EstimatorStatus::kIllConditioned;
+      summary.message = fmt::format("{}; {}", summary.message, fit.covariance_message);
+      return summary;
+    }
+    const ParameterVector value = ToVector(fit.parameters);
+    for (int i = 0; i < 7; ++i) {
+      const double relative = (*fit.standard_errors)[i] / std::abs(value[i]);
+      if (!(relative <= o.max_relative_standard_error)) {
+        summary.status = EstimatorStatus::kInsufficientExcitation;
+        summary.message = fmt::format(
+            "{} is not identified by these data: standard error {:.3g} is {:.3g} × its value",
+            kParameterNames[i], (*fit.standard_errors)[i], relative);
+        return summary;
+      }
+    }
+  }
+  return summary;
+}
+
+}  // namespace hosmid

@@ -1,0 +1,81 @@
+#ifndef HOSMID_ESTIMATORS_OUTPUT_ERROR_H_
+#define HOSMID_ESTIMATORS_OUTPUT_ERROR_H_
+
+// Output-error refinement (SPEC §4, beyond the paper): the nonlinear model of SPEC §1
+// is integrated under the zero-order-held torques and fitted to the measured θ, ψ by
+// Levenberg–Marquardt (solvers/output_error_fit.h): the seven parameters, x(t_0) and
+// optionally D. Standard errors from ceres::Covariance on σ̂-whitened residuals; the
+// Cramér–Rao bound at the estimate. Started from the given estimate; when that is
+// missing or unusable (non-finite, invalid, or its simulated response is no better
+// than predicting no motion at all), from a bounded NLopt global search on
+// log-parameters (solvers/global_search.h) on a prefix of the record.
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "estimators/estimator.h"
+
+namespace hosmid {
+
+class OutputErrorEstimator final : public Estimator {
+ public:
+  struct Options {
+    // RK4 steps per zero-order-hold interval; 3 keeps the model within 1e-9 rad of the
+    // CVODE truth over 10 s at 3 kHz (docs/output_error.md).
+    int substeps = 3;
+    // Fit D (SPEC §1) as well; else D = Jy.
+    bool estimate_inertia_difference = false;
+    // Levenberg–Marquardt iteration limit.
+    int max_iterations = 50;
+    // Relative cost decrease at which Levenberg–Marquardt stops.
+    double function_tolerance = 1e-10;
+    // Relative step at which Levenberg–Marquardt stops.
+    double parameter_tolerance = 1e-10;
+    // Continuation: fit the first initial_horizon_s seconds first, then ×horizon_growth
+    // until the whole record (0 = whole record at once), s.
+    double initial_horizon_s = 0.0;
+    double horizon_growth = 4.0;
+    // Standard errors and Cramér–Rao bound.
+    bool compute_uncertainty = true;
+    // A start whose residual RMS exceeds this fraction of the RMS motion of the angles
+    // (about their first sample) is unusable: the global search is run instead.
+    double max_start_residual_ratio = 1.0;
+    // A parameter whose standard error exceeds this fraction of its value is not
+    // identified by the data: status kInsufficientExcitation.
+    double max_relative_standard_error = 1.0;
+    // Run the global search even when the start is usable.
+    bool force_global_search = false;
+    // Global search box (log-uniform), SI units; D is not searched (D = Jy).
+    Parameters global_lower{1e-3, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, 1e-6, std::nullopt};
+    Parameters global_upper{1e1, 1e-1, 1e-1, 1e0, 1e0, 1e0, 1e0, std::nullopt};
+    // Prefix of the record the global search fits, s (the whole record if shorter).
+    double global_search_duration_s = 1.0;
+    // RK4 steps per interval inside the global search (accuracy is not needed there).
+    int global_search_substeps = 1;
+    // Local BOBYQA runs and evaluations per run of the global search.
+    int global_search_starts = 6;
+    int global_search_evaluations_per_start = 400;
+    // Seed of the global search's Latin-hypercube start points.
+    std::uint64_t global_search_seed = 1;
+
+    bool IsValid(std::string* why) const;
+  };
+
+  OutputErrorEstimator() : OutputErrorEstimator(Options{}) {}
+  /// Throws std::invalid_argument if !options.IsValid.
+  explicit OutputErrorEstimator(const Options& options);
+
+  std::string_view name() const override { return "output-error"; }
+  const Options& options() const { return options_; }
+
+ private:
+  Summary DoEstimate(const DifferentiatedDataset& data,
+                     const hosmid::Estimate* start) const override;
+
+  Options options_;
+};
+
+}  // namespace hosmid
+
+#endif  // HOSMID_ESTIMATORS_OUTPUT_ERROR_H_
