@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
@@ -15,8 +14,8 @@ namespace {
 
 // Worst |θ − θ_truth|, |ψ − ψ_truth| over the record, rad.
 double WorstAngleError(const std::vector<State4d>& states, const SimulationResult& truth) {
-  double worst = 0.0;
   EXPECT_EQ(states.size(), truth.states.size());
+  double worst = 0.0;
   for (std::size_t k = 0; k < std::min(states.size(), truth.states.size()); ++k) {
     worst = std::max({worst, std::abs(states[k][0] - truth.states[k][0]),
                       std::abs(states[k][2] - truth.states[k][2])});
@@ -24,30 +23,97 @@ double WorstAngleError(const std::vector<State4d>& states, const SimulationResul
   return worst;
 }
 
-struct Case {
+struct AccuracyCase {
   const char* name;
-  TorqueProfile profile;
-  Parameters parameters;
+  const char* excitation;
   State4d x0;
 };
 
-TEST(ZohIntegratorTest, MeasureAccuracyAgainstCvode) {
+class ZohIntegratorAccuracyTest : public ::testing::TestWithParam<AccuracyCase> {};
+
+// The default 3 RK4 substeps per ZOH interval stay within 1e-9 rad of the CVODE truth
+// (rtol 1e-12) over 10 s at 3 kHz, and the error falls with the fourth power of the
+// substep count. Measured worst errors (rad) for substeps 1, 2, 3, 4:
+//   multisine at rest     5.5e-12  3.4e-13  6.7e-14  2.2e-14
+//   multisine in motion   6.9e-08  4.3e-09  8.5e-10  2.7e-10
+//   large deflection      3.2e-11  1.9e-12  3.6e-13  2.7e-13
+//   pulses                2.0e-08  1.3e-09  2.5e-10  7.8e-11
+TEST_P(ZohIntegratorAccuracyTest, MatchesCvodeTruth) {
+  const AccuracyCase& c = GetParam();
   const std::vector<double> t = UniformTimeGrid(10.0, 3000.0);
   const Parameters p = Parameters::Paper();
-  std::vector<Case> cases;
-  cases.push_back({"multisine-rest", MultisineExcitation(t), p, State4d::Zero()});
-  cases.push_back({"multisine-moving", MultisineExcitation(t), p, State4d(0.01, 0.05, -0.02, -0.05)});
-  cases.push_back({"large-deflection", LargeDeflectionExcitation(t, p), p, State4d::Zero()});
-  cases.push_back({"pulses", PulseExcitation(t), p, State4d::Zero()});
-  for (const Case& c : cases) {
-    SimulationOptions so;
-    so.initial_state = c.x0;
-    const SimulationResult truth = Simulate(c.parameters, c.profile, so);
-    for (int m = 1; m <= 4; ++m) {
-      const double e = WorstAngleError(IntegrateHeldTorques(c.parameters, c.profile, c.x0, m), truth);
-      std::printf("%s substeps=%d worst=%.3e\n", c.name, m, e);
-    }
+  const TorqueProfile u = MakeExcitation(c.excitation, t, p);
+  SimulationOptions so;
+  so.initial_state = c.x0;
+  const SimulationResult truth = Simulate(p, u, so);
+  const double e3 = WorstAngleError(IntegrateHeldTorques(p, u, c.x0, 3), truth);
+  EXPECT_LE(e3, 1e-9) << c.name;
+  const double e1 = WorstAngleError(IntegrateHeldTorques(p, u, c.x0, 1), truth);
+  // Fourth order: 3 substeps are 81× better than 1, unless both sit at CVODE's floor.
+  if (e1 > 1e-11) {
+    EXPECT_GT(e1 / e3, 30.0) << c.name << " e1 " << e1 << " e3 " << e3;
   }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Excitations, ZohIntegratorAccuracyTest,
+    ::testing::Values(AccuracyCase{"multisine-rest", "multisine", State4d::Zero()},
+                      AccuracyCase{"multisine-moving", "multisine", State4d(0.01, 0.05, -0.02, -0.05)},
+                      AccuracyCase{"large-deflection", "large-deflection", State4d::Zero()},
+                      AccuracyCase{"pulses", "pulses", State4d::Zero()}),
+    [](const ::testing::TestParamInfo<AccuracyCase>& param_info) {
+      std::string n = param_info.param.name;
+      std::replace(n.begin(), n.end(), '-', '_');
+      return n;
+    });
+
+// The torque of sample k acts over [t_k, t_{k+1}) only: a single torque pulse in
+// sample 0 leaves x(t_0) untouched and moves x(t_1); shifting the pulse by one sample
+// shifts the response by one sample.
+TEST(ZohIntegratorTest, TorqueIsHeldFromItsOwnSample) {
+  TorqueProfile u;
+  u.t = UniformTimeGrid(0.01, 3000.0);
+  u.tau1.assign(u.size(), 0.0);
+  u.tau2.assign(u.size(), 0.0);
+  u.tau1[0] = 1e-3;
+  const Parameters p = Parameters::Paper();
+  const std::vector<State4d> x = IntegrateHeldTorques(p, u, State4d::Zero(), 3);
+  EXPECT_EQ(x[0], State4d::Zero());
+  // Over one interval of Δt: θ̇(t_1) ≈ τ1 Δt / Jy.
+  const double dt = u.t[1] - u.t[0];
+  EXPECT_NEAR(x[1][1] / (1e-3 * dt / p.Jy), 1.0, 0.05);
+  TorqueProfile shifted = u;
+  shifted.tau1[0] = 0.0;
+  shifted.tau1[1] = 1e-3;
+  const std::vector<State4d> y = IntegrateHeldTorques(p, shifted, State4d::Zero(), 3);
+  EXPECT_EQ(y[1], State4d::Zero());
+  for (std::size_t k = 1; k + 1 < u.size(); ++k) {
+    EXPECT_NEAR((y[k + 1] - x[k]).cwiseAbs().maxCoeff(), 0.0, 1e-15) << k;
+  }
+}
+
+TEST(ZohIntegratorTest, RejectsBadArguments) {
+  TorqueProfile u = MultisineExcitation(UniformTimeGrid(0.01, 3000.0));
+  EXPECT_THROW(IntegrateHeldTorques(Parameters::Paper(), u, State4d::Zero(), 0),
+               std::invalid_argument);
+  Parameters bad = Parameters::Paper();
+  bad.Jy = -1.0;
+  EXPECT_THROW(IntegrateHeldTorques(bad, u, State4d::Zero(), 3), std::invalid_argument);
+  u.t[3] = u.t[2];
+  EXPECT_THROW(IntegrateHeldTorques(Parameters::Paper(), u, State4d::Zero(), 3),
+               std::invalid_argument);
+}
+
+// A diverging model (RK4 far beyond its stability limit, ω Δt ≫ 2.8) ends the states
+// at the first non-finite one instead of returning garbage.
+TEST(ZohIntegratorTest, StopsAtDivergence) {
+  Parameters fast = Parameters::Paper();
+  fast.Jy = 1e-9;
+  fast.Jz = 1e-9;
+  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(1.0, 3000.0));
+  const std::vector<State4d> x = IntegrateHeldTorques(fast, u, State4d(0.0, 1.0, 0.0, 0.0), 1);
+  EXPECT_LT(x.size(), u.size());
+  for (const State4d& s : x) EXPECT_TRUE(s.allFinite());
 }
 
 }  // namespace

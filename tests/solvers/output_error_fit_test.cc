@@ -1,15 +1,12 @@
 #include "solvers/output_error_fit.h"
 
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
+#include <cmath>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
 #include "core/excitation.h"
-#include "solvers/output_sensitivities.h"
 #include "solvers/simulator.h"
-#include <ctime>
 
 namespace hosmid {
 namespace {
@@ -19,60 +16,90 @@ OutputErrorData FromSimulation(const SimulationResult& sim) {
   d.t = sim.recording.t;
   d.theta_measured = sim.recording.theta;
   d.psi_measured = sim.recording.psi;
-  for (std::size_t k = 0; k < d.t.size(); ++k) d.torque.push_back({sim.recording.tau1[k], sim.recording.tau2[k]});
+  for (std::size_t k = 0; k < d.t.size(); ++k) {
+    d.torque.push_back({sim.recording.tau1[k], sim.recording.tau2[k]});
+  }
   return d;
 }
 
-TEST(OutputErrorFitTest, Explore) {
-  const std::vector<double> t = UniformTimeGrid(10.0, 3000.0);
-  const Parameters truth = Parameters::Paper();
-  for (double noise : {0.0, 1e-6}) {
-    SimulationOptions so;
-    so.noise_sigma_rad = noise;
-    const SimulationResult sim = Simulate(truth, MultisineExcitation(t), so);
-    const OutputErrorData data = FromSimulation(sim);
-    ParameterVector v = ToVector(truth);
-    const double f[7] = {1.2, 0.8, 1.2, 0.8, 1.2, 0.8, 1.2};
-    for (int i = 0; i < 7; ++i) v[i] *= f[i];
-    const auto begin = std::chrono::steady_clock::now();
-    OutputErrorFitOptions fo;
-    if (const char* ft = std::getenv("FT")) fo.function_tolerance = std::atof(ft);
-    if (const char* pt = std::getenv("PT")) fo.parameter_tolerance = std::atof(pt);
-    const OutputErrorFitResult r = FitOutputError(data, FromVector(v), State4d::Zero(), fo);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-    std::printf("noise %g: %s %s it=%d time=%.3f cost %.3e -> %.3e sigma %.3e\n", noise, r.termination.c_str(), r.message.c_str(), r.iterations, s, r.initial_cost, r.final_cost, r.noise_sigma_rad);
-    std::printf("  jac %d res %d solver %.3f jac %.3f cov %.3f\n", r.jacobian_evaluations, r.residual_evaluations, r.solver_time_s, r.jacobian_time_s, r.covariance_time_s);
-    const ParameterVector e = ToVector(r.parameters);
-    for (int i = 0; i < 7; ++i) {
-      std::printf("  %s rel err %.3e", std::string(kParameterNames[i]).c_str(), e[i] / ToVector(truth)[i] - 1);
-      if (r.standard_errors) std::printf(" se %.3e crlb %.3e  err/se %.2f", (*r.standard_errors)[i], (*r.crlb_standard_deviations)[i], (e[i] - ToVector(truth)[i]) / (*r.standard_errors)[i]);
-      std::printf("\n");
-    }
-  }
+Parameters Scaled(const Parameters& p, const double (&f)[7]) {
+  ParameterVector v = ToVector(p);
+  for (int i = 0; i < 7; ++i) v[i] *= f[i];
+  return FromVector(v);
 }
 
-}  // namespace
-}  // namespace hosmid
-namespace hosmid {
-namespace {
-TEST(OutputErrorFitTest, PassTiming) {
-  const std::vector<double> t = UniformTimeGrid(10.0, 3000.0);
-  const TorqueProfile u = MultisineExcitation(t);
-  std::vector<Eigen::Vector2d> torque;
-  for (std::size_t k = 0; k < t.size(); ++k) torque.push_back({u.tau1[k], u.tau2[k]});
-  for (int m = 2; m <= 3; ++m) {
-    for (bool d : {false, true}) {
-      SensitivityLayout l;
-      l.with_inertia_difference = d;
-      l.inertia_difference_is_Jy = true;
-      const std::clock_t c0 = std::clock();
-      for (int r = 0; r < 5; ++r) ComputeOutputTrajectory(ToModel(Parameters::Paper()), State4d::Zero(), t, torque, m, l, true);
-      const std::clock_t c1 = std::clock();
-      for (int r = 0; r < 5; ++r) ComputeOutputTrajectory(ToModel(Parameters::Paper()), State4d::Zero(), t, torque, m, l, false);
-      const std::clock_t c2 = std::clock();
-      std::printf("m=%d N=%d jet %.4f s double %.4f s\n", m, l.size(), double(c1 - c0) / CLOCKS_PER_SEC / 5, double(c2 - c1) / CLOCKS_PER_SEC / 5);
-    }
-  }
+// 10 s noiseless multisine from ±20%: Levenberg–Marquardt reaches the truth to
+// rounding (measured worst ≈ 4e-11 in 6 iterations, ~30 ms per Jacobian pass).
+TEST(OutputErrorFitTest, NoiselessConvergesToTruth) {
+  const Parameters truth = Parameters::Paper();
+  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(10.0, 3000.0)));
+  const OutputErrorData data = FromSimulation(sim);
+  const OutputErrorFitResult r =
+      FitOutputError(data, Scaled(truth, {1.2, 0.8, 1.2, 0.8, 1.2, 0.8, 1.2}), State4d::Zero());
+  ASSERT_TRUE(r.usable) << r.message;
+  EXPECT_TRUE(r.converged) << r.termination << " " << r.message;
+  const ParameterVector e = ToVector(r.parameters);
+  const ParameterVector t = ToVector(truth);
+  EXPECT_LT(((e - t).array() / t.array()).abs().maxCoeff(), 1e-8);
+  EXPECT_LT(r.iterations, 20);
+  EXPECT_LT(r.residual_rms_rad, 1e-11);
+  EXPECT_GT(r.initial_cost, 1e10 * r.final_cost);
+  EXPECT_EQ(r.horizon_stages, 1);
 }
+
+// The continuation (growing horizon) reaches the same optimum.
+TEST(OutputErrorFitTest, HorizonContinuationReachesTheSameOptimum) {
+  const Parameters truth = Parameters::Paper();
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-6;
+  so.initial_state = State4d(0.0, 0.02, 0.0, -0.02);
+  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(2.0, 3000.0)), so);
+  const OutputErrorData data = FromSimulation(sim);
+  const Parameters start = Scaled(truth, {1.1, 0.9, 1.1, 0.9, 1.1, 0.9, 1.1});
+  OutputErrorFitOptions grow;
+  grow.initial_horizon_s = 0.1;
+  const OutputErrorFitResult a = FitOutputError(data, start, State4d::Zero());
+  const OutputErrorFitResult b = FitOutputError(data, start, State4d::Zero(), grow);
+  ASSERT_TRUE(a.usable && b.usable) << a.message << " / " << b.message;
+  EXPECT_EQ(b.horizon_stages, 4);  // 0.1 s, 0.4 s, 1.6 s, 2 s
+  ASSERT_TRUE(a.standard_errors.has_value());
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_NEAR(ToVector(a.parameters)[i], ToVector(b.parameters)[i], 1e-3 * (*a.standard_errors)[i]);
+  }
+  EXPECT_NEAR(a.noise_sigma_rad / 1e-6, 1.0, 0.05);
+}
+
+// Positivity: the start's non-positive spring constant is lifted, the fit stays ≥ 0.
+TEST(OutputErrorFitTest, NonPositiveStartSpringIsLifted) {
+  const Parameters truth = Parameters::Paper();
+  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(2.0, 3000.0)));
+  Parameters start = truth;
+  start.k3 = -2e-3;
+  const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero());
+  ASSERT_TRUE(r.usable) << r.message;
+  EXPECT_NEAR(r.parameters.k3 / truth.k3, 1.0, 1e-6);
+}
+
+TEST(OutputErrorFitTest, RejectsBadInput) {
+  const SimulationResult sim = Simulate(Parameters::Paper(), MultisineExcitation(UniformTimeGrid(0.1, 3000.0)));
+  OutputErrorData data = FromSimulation(sim);
+  OutputErrorFitOptions o;
+  o.substeps = 0;
+  EXPECT_THROW(FitOutputError(data, Parameters::Paper(), State4d::Zero(), o), std::invalid_argument);
+  Parameters bad = Parameters::Paper();
+  bad.Jz = 0.0;
+  EXPECT_THROW(FitOutputError(data, bad, State4d::Zero()), std::invalid_argument);
+  data.psi_measured.pop_back();
+  EXPECT_THROW(FitOutputError(data, Parameters::Paper(), State4d::Zero()), std::invalid_argument);
+}
+
+TEST(OutputErrorFitTest, ResidualRmsOfDivergingModelIsInfinite) {
+  const SimulationResult sim = Simulate(Parameters::Paper(), MultisineExcitation(UniformTimeGrid(0.5, 3000.0)));
+  Parameters fast = Parameters::Paper();
+  fast.Jy = fast.Jz = 1e-9;
+  EXPECT_TRUE(std::isinf(OutputErrorResidualRms(FromSimulation(sim), fast, State4d(0, 1, 0, 0), 1)));
+  EXPECT_LT(OutputErrorResidualRms(FromSimulation(sim), Parameters::Paper(), State4d::Zero(), 3), 1e-12);
+}
+
 }  // namespace
 }  // namespace hosmid
