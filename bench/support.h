@@ -1,0 +1,223 @@
+#ifndef HOSMID_BENCH_SUPPORT_H_
+#define HOSMID_BENCH_SUPPORT_H_
+
+// Shared pieces of the bench/bench_*.cc binaries (header-only: every bench_*.cc is its
+// own executable, see bench/CMakeLists.txt):
+//
+//  - BenchmarkMain: the main() of every binary. It decides between the full argument
+//    ranges and a reduced "smoke" set, registers the benchmarks with the matching
+//    ranges, adds the build to the JSON context, and runs Google Benchmark.
+//    Smoke mode is on when --benchmark_min_time is below 0.01 s (the ctest smoke run of
+//    cmake/HosmidHelpers.cmake passes 0.001) or when HOSMID_BENCH_SMOKE is set to a
+//    value other than "0"; HOSMID_BENCH_SMOKE=0 forces the full set.
+//  - ReferenceSimulation: the simulated reference records (paper gyroscope, SPEC §4
+//    multisine, fixed seeds), cached per process so setup is paid once.
+//  - Relative-error counters err_h … err_k4, err_max for the accuracy benchmarks.
+//  - Peak resident-set measurement (Linux /proc) for the memory figures.
+
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <spawn.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include "core/dynamics.h"
+#include "core/excitation.h"
+#include "core/parameters.h"
+#include "core/recording.h"
+#include "solvers/simulator.h"
+
+extern char** environ;
+
+namespace hosmid::bench {
+
+/// What the registration functions of a binary may depend on.
+struct BenchConfig {
+  // Reduced argument ranges (ctest smoke run): every benchmark still runs once.
+  bool smoke = false;
+};
+
+/// Smoke mode from the command line and the environment (see the header comment).
+inline bool DetectSmokeMode(int argc, char** argv) {
+  if (const char* env = std::getenv("HOSMID_BENCH_SMOKE"); env != nullptr && *env != '\0') {
+    return std::string_view(env) != "0";
+  }
+  constexpr std::string_view kFlag = "--benchmark_min_time=";
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg(argv[i]);
+    if (arg.substr(0, kFlag.size()) == kFlag) {
+      // Accepts "0.001" and the newer "0.001s" spelling; an iteration count ("10x")
+      // is not a time and leaves the full set.
+      std::string value(arg.substr(kFlag.size()));
+      if (!value.empty() && value.back() == 'x') return false;
+      if (!value.empty() && value.back() == 's') value.pop_back();
+      char* end = nullptr;
+      const double seconds = std::strtod(value.c_str(), &end);
+      if (end != value.c_str() && seconds < 0.01) return true;
+    }
+  }
+  return false;
+}
+
+/// The main() of every bench binary: registers through `register_all` with the ranges
+/// of the detected mode, then runs the benchmarks selected on the command line.
+inline int BenchmarkMain(int argc, char** argv, void (*register_all)(const BenchConfig&)) {
+  BenchConfig config;
+  config.smoke = DetectSmokeMode(argc, argv);
+  benchmark::AddCustomContext("hosmid_mode", config.smoke ? "smoke" : "full");
+  benchmark::AddCustomContext("hosmid_compiler", __VERSION__);
+#ifdef NDEBUG
+  benchmark::AddCustomContext("hosmid_assertions", "off (NDEBUG)");
+#else
+  benchmark::AddCustomContext("hosmid_assertions", "on");
+#endif
+  register_all(config);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------
+// Reference problems.
+
+/// The SPEC §4 sample rate and record length.
+inline constexpr double kRateHz = 3000.0;
+inline constexpr double kDurationS = 10.0;
+/// SPEC §4: equation-error regressions skip the fade-in.
+inline constexpr double kSkipS = 2.5;
+
+/// Duration (s) of a record of `samples` samples at kRateHz (both ends included).
+inline double DurationForSamples(std::int64_t samples) {
+  return static_cast<double>(samples - 1) / kRateHz;
+}
+
+/// The paper's gyroscope under the SPEC §4 multisine, simulated by CVODE for
+/// duration_s at kRateHz with noise 1σ = sigma_rad (seed `seed`), cached: the same
+/// arguments return the same object for the life of the process.
+inline const SimulationResult& ReferenceSimulation(double duration_s, double sigma_rad = 0.0,
+                                                   std::uint64_t seed = 1) {
+  using Key = std::tuple<double, double, std::uint64_t>;
+  static std::map<Key, std::unique_ptr<SimulationResult>> cache;
+  const Key key{duration_s, sigma_rad, seed};
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    const std::vector<double> t = UniformTimeGrid(duration_s, kRateHz);
+    SimulationOptions options;
+    options.noise_sigma_rad = sigma_rad;
+    options.seed = seed;
+    auto result = std::make_unique<SimulationResult>(
+        Simulate(Parameters::Paper(), MultisineExcitation(t), options));
+    it = cache.emplace(key, std::move(result)).first;
+  }
+  return *it->second;
+}
+
+/// [τ1, τ2] per sample of a recording (held over [t_k, t_{k+1}), SPEC §1).
+inline std::vector<Eigen::Vector2d> TorqueSamples(const Recording& recording) {
+  std::vector<Eigen::Vector2d> torque(recording.size());
+  for (std::size_t k = 0; k < recording.size(); ++k) {
+    torque[k] = {recording.tau1[k], recording.tau2[k]};
+  }
+  return torque;
+}
+
+// ---------------------------------------------------------------------------------
+// Accuracy counters.
+
+/// err_<name> = |p̂ − p| / |p| for the seven parameters and err_max their maximum
+/// (dimensionless; 1e-2 = 1 %). A non-finite estimate gives +∞.
+inline void SetRelativeErrorCounters(benchmark::State& state, const Parameters& estimated,
+                                     const Parameters& truth) {
+  const ParameterVector p = ToVector(estimated);
+  const ParameterVector q = ToVector(truth);
+  double worst = 0.0;
+  for (int i = 0; i < 7; ++i) {
+    double error = std::abs(p[i] - q[i]) / std::abs(q[i]);
+    if (!std::isfinite(error)) error = std::numeric_limits<double>::infinity();
+    state.counters["err_" + std::string(kParameterNames[i])] = error;
+    worst = std::max(worst, error);
+  }
+  state.counters["err_max"] = worst;
+}
+
+// ---------------------------------------------------------------------------------
+// Memory.
+
+/// A "VmXXX:   1234 kB" field of /proc/self/status, bytes; −1 if unavailable.
+inline double ProcStatusBytes(std::string_view field) {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.compare(0, field.size(), field) == 0 && line.size() > field.size() &&
+        line[field.size()] == ':') {
+      return 1024.0 * std::strtod(line.c_str() + field.size() + 1, nullptr);
+    }
+  }
+  return -1.0;
+}
+
+/// Resets the process's peak resident set (VmHWM) to the current one (Linux ≥ 4.0:
+/// writing "5" to /proc/self/clear_refs). Returns false if not permitted.
+inline bool ResetPeakResidentSet() {
+  std::ofstream clear("/proc/self/clear_refs");
+  clear << "5";
+  clear.flush();
+  return static_cast<bool>(clear);
+}
+
+/// Peak resident set since the last reset, bytes (VmHWM).
+inline double PeakResidentSetBytes() { return ProcStatusBytes("VmHWM"); }
+/// Current resident set, bytes (VmRSS).
+inline double ResidentSetBytes() { return ProcStatusBytes("VmRSS"); }
+
+/// Runs `arguments` (argv[0] = the program path) as a child with stdout and stderr
+/// discarded; returns its exit status (or −1 if it could not be started) and its peak
+/// resident set in bytes (wait4's ru_maxrss) in *peak_bytes.
+inline int RunChildMeasuringPeak(const std::vector<std::string>& arguments, double* peak_bytes) {
+  std::vector<char*> argv;
+  for (const std::string& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return -1;
+  int status = 0;
+  rusage usage{};
+  if (wait4(pid, &status, 0, &usage) != pid) return -1;
+  *peak_bytes = 1024.0 * static_cast<double>(usage.ru_maxrss);  // ru_maxrss is in KiB
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// The folder of the running binary (build/bin/), where the hosmid CLI lives too.
+inline std::filesystem::path BinaryFolder() {
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  return error ? std::filesystem::current_path() : self.parent_path();
+}
+
+}  // namespace hosmid::bench
+
+#endif  // HOSMID_BENCH_SUPPORT_H_
