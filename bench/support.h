@@ -35,6 +35,7 @@
 #include <string>
 #include <string_view>
 #include <tuple>
+#include <type_traits>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -126,6 +127,44 @@ inline const SimulationResult& ReferenceSimulation(double duration_s, double sig
     options.seed = seed;
     auto result = std::make_unique<SimulationResult>(
         Simulate(Parameters::Paper(), MultisineExcitation(t), options));
+    it = cache.emplace(key, std::move(result)).first;
+  }
+  return *it->second;
+}
+
+/// Samples of the 2.5 s multisine fade-in, skipped by ReferenceSlice.
+inline constexpr std::int64_t kFadeInSamples = 7'500;
+
+/// `samples` consecutive samples of the reference gyroscope (as ReferenceSimulation)
+/// starting after the fade-in: a record that does not start at rest (SPEC §5) and is
+/// excited throughout, for the scaling benchmarks. Cached like ReferenceSimulation.
+inline const SimulationResult& ReferenceSlice(std::int64_t samples, double sigma_rad = 0.0,
+                                              std::uint64_t seed = 1) {
+  using Key = std::tuple<std::int64_t, double, std::uint64_t>;
+  static std::map<Key, std::unique_ptr<SimulationResult>> cache;
+  const Key key{samples, sigma_rad, seed};
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    const SimulationResult full = [&] {
+      const std::vector<double> t = UniformTimeGrid(DurationForSamples(samples + kFadeInSamples), kRateHz);
+      SimulationOptions options;
+      options.noise_sigma_rad = sigma_rad;
+      options.seed = seed;
+      return Simulate(Parameters::Paper(), MultisineExcitation(t), options);
+    }();
+    const auto begin = static_cast<std::ptrdiff_t>(kFadeInSamples);
+    const auto end = begin + static_cast<std::ptrdiff_t>(samples);
+    auto slice = [&](const auto& v) {
+      return std::decay_t<decltype(v)>(v.begin() + begin, v.begin() + end);
+    };
+    auto result = std::make_unique<SimulationResult>();
+    result->recording.t = slice(full.recording.t);
+    result->recording.theta = slice(full.recording.theta);
+    result->recording.psi = slice(full.recording.psi);
+    result->recording.tau1 = slice(full.recording.tau1);
+    result->recording.tau2 = slice(full.recording.tau2);
+    result->states = slice(full.states);
+    result->accelerations = slice(full.accelerations);
     it = cache.emplace(key, std::move(result)).first;
   }
   return *it->second;
