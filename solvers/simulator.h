@@ -10,7 +10,7 @@
 //
 // Deviation (Encke-type) formulation. A CVODE restart begins at order 1 with a tiny
 // step, and climbing back to order 4–5 costs ~15–20 steps per interval: integrating x
-// itself took ~0.7–1.0 s for 10 s at 3 kHz (the measurements below). Instead, on each
+// itself took 0.3–1.3 s for 10 s at 3 kHz (the measurements below). Instead, on each
 // interval, with s = t − t_k,
 //
 //   x(t_k + s) = p_k(s) + e(s),   p_k(s) = Σ_{j=0..Q} x_j s^j,
@@ -21,27 +21,36 @@
 // approximation: CVODE integrates the deviation e = O(s^{Q+1}) under its own error
 // control, with the same error weights as for x (rtol·|x(t_k)| + atol per component).
 // Because e is tiny and smooth, CVODE usually covers the interval in one step; where it
-// is not (sharp torque pulses exciting the nutation) CVODE's error test takes more
-// steps. taylor_order = 0 reduces this to plain integration of x restarted per interval.
+// is not, CVODE's error test takes more steps — correctness never depends on p_k, a poor
+// p_k only costs steps. taylor_order = 0 reduces this to plain integration of x,
+// restarted per interval. Where Δt is long against the fastest time scale
+// (ω = h/√(Jy (Jz − D)) + |θ̇| + |ψ̇|) the interval is cut into m equal segments with
+// ω Δt / m ≤ 0.5, each with its own polynomial (m = 1 at kHz rates, 12 at 200 Hz).
 //
 // Measured (Release, 10 s at 3 kHz, paper gyroscope, rtol 1e-12, atol 1e-15; error =
-// max |θ, ψ| deviation from RK4 with 64/128 substeps per interval and Richardson
-// extrapolation; steps and right-hand-side evaluations per sample interval):
+// max |θ, ψ| deviation from RK4 with 48/96 substeps per interval and Richardson
+// extrapolation; CVODE steps and right-hand sides per sample interval; best of 3 on a
+// shared, loaded 2-core machine, so times are upper bounds):
 //
-//   excitation        Q   time     steps  rhs    error (rad)
-//   multisine         0   780 ms   20.0   55.6   2.4e-15
-//   multisine         8    49 ms    1.0    2.1   8.0e-16
-//   large-deflection  0   274 ms    5.8   16.3   4.8e-13
-//   large-deflection  8    48 ms    1.0    2.0   1.4e-13
-//   pulses            0   900 ms   18.0   50.3   3.7e-11
-//   pulses            8    92 ms    2.05   4.7   1.4e-14
+//   excitation        Q   time        steps  rhs    error (rad)
+//   multisine         0   780–1270 ms  19.9  34.8   8e-16
+//   multisine         8     49–63 ms    1.0   2.1   9e-16
+//   multisine        12     38–80 ms    1.0   2.0   6e-16
+//   large-deflection  0   270–390 ms    6.9  12.3   5e-14
+//   large-deflection 12     38–77 ms    1.0   2.0   7e-14   (the reference's own gap)
+//   pulses            0   900–1150 ms  19.0  34.1   3e-14
+//   pulses            8    92–130 ms    2.05  4.7   1e-14
+//   pulses           12     41–74 ms    1.0   2.0   2e-15
+//   energetic record (no springs, θ̇(0) = 2, ψ̇(0) = 5 rad/s, 2 s): Q = 0: 1.6e-10 rad,
+//   27 steps per interval; Q = 8: 3.6e-11 rad, 6.8 steps; Q = 12: 2.1e-14 rad, 1 step.
 //
-// Plain integration of x without the per-interval restart (CVodeSetStopTime only) was
-// both slower and wrong: 1.3e-10 rad at rtol 1e-12, 2e-9 rad at rtol 1e-10, because the
-// multistep history straddles the torque jumps. An initial-step hint or a lower maximum
-// order did not help the plain restart (the order ramp dominates). Q = 8 is the default:
-// the fastest setting where CVODE still does real work on the deviation (|e| reaches
-// ~1e-14 rad, at the tolerance); Q ≥ 10 leaves e below 1e-16 and saves only ~20%.
+// Integrating x without the per-interval restart (CVodeSetStopTime only) was both slower
+// and wrong: 1.3e-10 rad at rtol 1e-12, 2e-9 rad at rtol 1e-10, because the multistep
+// history straddles the torque jumps. An initial-step hint (CVodeSetInitStep), a lower
+// maximum order (CVodeSetMaxOrd 2–4) or rtol 1e-10 did not help the plain restart by more
+// than ~30%: the order ramp after each restart dominates. Q = 12 is the default: the most
+// accurate and, with one step per interval, the fastest; Q = 8 keeps CVODE correcting
+// ~1e-14 rad per interval but loses accuracy on energetic motion.
 
 #include <cstdint>
 #include <string>

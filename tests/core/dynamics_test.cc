@@ -1,6 +1,9 @@
 #include "core/dynamics.h"
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
@@ -71,6 +74,23 @@ TEST(DynamicsTest, NutationFrequencyIsTheOscillationOfTheUndampedLinearModel) {
   double largest = 0.0;
   for (int i = 0; i < 4; ++i) largest = std::max(largest, std::abs(solver.eigenvalues()[i].imag()));
   EXPECT_NEAR(largest, NutationFrequency(p), 1e-9 * largest);
+}
+
+// The two modes of docs/model.md §2: nutation ≈ h/√(Jy Jz) damped at ½(k2/Jy + k4/Jz),
+// precession ≈ √(k1 k3)/h.
+TEST(DynamicsTest, LinearModesAreNutationAndPrecession) {
+  const Parameters p = Parameters::Paper();
+  const Eigen::EigenSolver<Eigen::Matrix4d> solver(Linearize(p).A);
+  std::vector<std::complex<double>> roots;
+  for (int i = 0; i < 4; ++i) roots.push_back(solver.eigenvalues()[i]);
+  std::sort(roots.begin(), roots.end(),
+            [](auto a, auto b) { return std::abs(a.imag()) < std::abs(b.imag()); });
+  EXPECT_NEAR(std::abs(roots[3].imag()), NutationFrequency(p), 1e-3 * NutationFrequency(p));
+  EXPECT_NEAR(roots[3].real(), -0.5 * (p.k2 / p.Jy + p.k4 / p.Jz), 0.05);
+  const double precession = std::sqrt(p.k1 * p.k3) / p.h;
+  EXPECT_NEAR(std::abs(roots[0].imag()), precession, 1e-3 * precession);
+  EXPECT_LT(roots[0].real(), 0.0);
+  EXPECT_GT(roots[0].real(), -1e-3);
 }
 
 TEST(DynamicsTest, AccelerationsMatchTheIndependentlyTypedModel) {
