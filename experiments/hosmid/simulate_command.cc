@@ -9,6 +9,7 @@
 // naming the option, and main() prints it as one stderr line with a non-zero exit. The
 // output file is written atomically at the end, so it never exists half-written.
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -118,7 +119,10 @@ Eigen::Vector4d InitialState(const std::string& text) {
   return x;
 }
 
+// A known excitation name wins; anything else that looks like a file is one.
 bool IsFileExcitation(const std::string& name) {
+  const std::vector<std::string> known = KnownExcitationNames();
+  if (std::find(known.begin(), known.end(), name) != known.end()) return false;
   return name.ends_with(".csv") || name.find('/') != std::string::npos ||
          std::filesystem::exists(name);
 }
@@ -136,14 +140,14 @@ void RunSimulate(const SimulateArguments& a) {
         fmt::format("--output: the folder '{}' does not exist", folder.string()));
   }
   const bool from_file = IsFileExcitation(a.excitation);
-  if (!from_file) {
-    const std::vector<std::string> known = KnownExcitationNames();
-    if (std::find(known.begin(), known.end(), a.excitation) == known.end()) {
-      throw std::invalid_argument(fmt::format(
-          "--excitation: unknown excitation '{}' (known: {}, or a torque CSV file)",
-          a.excitation, fmt::join(known, ", ")));
-    }
-  } else if (a.duration_option->count() + a.rate_option->count() + a.start_option->count() > 0) {
+  const std::vector<std::string> known = KnownExcitationNames();
+  if (!from_file && std::find(known.begin(), known.end(), a.excitation) == known.end()) {
+    throw std::invalid_argument(
+        fmt::format("--excitation: unknown excitation '{}' (known: {}, or a torque CSV file)",
+                    a.excitation, fmt::join(known, ", ")));
+  }
+  if (from_file &&
+      a.duration_option->count() + a.rate_option->count() + a.start_option->count() > 0) {
     throw std::invalid_argument(
         "--duration, --rate and --start do not apply with --excitation FILE.csv (the file "
         "gives the time grid)");

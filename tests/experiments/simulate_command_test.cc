@@ -217,6 +217,7 @@ TEST_P(SimulateBadOptionTest, EndsWithOneClearLineAndNoOutput) {
   std::replace(name.begin(), name.end(), '/', '_');
   const std::filesystem::path dir = testing::ScratchDirectory("simulate_bad_" + name);
   std::ofstream(dir / "bad_torques.csv") << "t,tau1,tau2\n0,0,0\n0.001,0,nan\n0.002,0,0\n";
+  std::ofstream(dir / "one_row.csv") << "t,tau1,tau2\n0,0,0\n";
   std::ofstream(dir / "gap_torques.csv") << "t,tau1,tau2\n0,0,0\n1,0,0\n2,0,0\n4,0,0\n";
   std::ofstream(dir / "bad.json") << R"({"h": 0.44, "Jy": -7e-4, "Jz": 9e-4, "k1": 0, "k2": 0,
                                           "k3": 0, "k4": 0})";
@@ -250,6 +251,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"simulate --output out.csv --excitation missing.csv", "cannot open recording 'missing.csv'"},
         BadCase{"simulate --output out.csv --excitation bad_torques.csv", "row 2: column 'tau2' is not finite"},
         BadCase{"simulate --output out.csv --excitation gap_torques.csv", "row 4: non-uniform sampling"},
+        BadCase{"simulate --output out.csv --excitation one_row.csv", "too few samples: 1"},
         BadCase{"simulate --output out.csv --excitation gap_torques.csv --rate 10", "do not apply with --excitation FILE.csv"},
         BadCase{"simulate --output out.csv --params missing.json", "--params: cannot open parameters file 'missing.json'"},
         BadCase{"simulate --output out.csv --params bad.json", "Jy must be positive"},
