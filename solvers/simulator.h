@@ -27,20 +27,22 @@
 // (ω = h/√(Jy (Jz − D)) + |θ̇| + |ψ̇|) the interval is cut into m equal segments with
 // ω Δt / m ≤ 0.5, each with its own polynomial (m = 1 at kHz rates, 12 at 200 Hz).
 //
-// Measured (Release, 10 s at 3 kHz, paper gyroscope, rtol 1e-12, atol 1e-15; error =
-// max |θ, ψ| deviation from RK4 with 48/96 substeps per interval and Richardson
-// extrapolation; CVODE steps and right-hand sides per sample interval; best of 3 on a
-// shared, loaded 2-core machine, so times are upper bounds):
+// Measured (Release, 10 s at 3 kHz = 30 000 intervals, paper gyroscope, rtol 1e-12,
+// atol 1e-15). CPU time from bench_simulation (BM_Simulate, BM_SimulateTaylorOrder) on
+// the shared 2-core machine; error = max |θ, ψ| deviation from RK4 with 48/96 substeps
+// per interval and Richardson extrapolation; CVODE steps and right-hand sides per
+// sample interval:
 //
-//   excitation        Q   time        steps  rhs    error (rad)
-//   multisine         0   780–1270 ms  19.9  34.8   8e-16
-//   multisine         8     49–63 ms    1.0   2.1   9e-16
-//   multisine        12     38–80 ms    1.0   2.0   6e-16
-//   large-deflection  0   270–390 ms    6.9  12.3   5e-14
-//   large-deflection 12     38–77 ms    1.0   2.0   7e-14   (the reference's own gap)
-//   pulses            0   900–1150 ms  19.0  34.1   3e-14
-//   pulses            8    92–130 ms    2.05  4.7   1e-14
-//   pulses           12     41–74 ms    1.0   2.0   2e-15
+//   excitation        Q   CPU time  steps  rhs    error (rad)
+//   multisine         0    766 ms   19.9   34.8   8e-16
+//   multisine         4   1050 ms   28.0   63.0   —
+//   multisine         8     44 ms    1.0    2.1   9e-16
+//   multisine        12     56 ms    1.0    2.0   6e-16
+//   large-deflection  0      —       6.9   12.3   5e-14
+//   large-deflection 12     54 ms    1.0    2.0   7e-14   (the reference's own gap)
+//   pulses            0      —      19.0   34.1   3e-14
+//   pulses            8      —       2.05   4.7   1e-14
+//   pulses           12     54 ms    1.0    2.0   2e-15
 //   energetic record (no springs, θ̇(0) = 2, ψ̇(0) = 5 rad/s, 2 s): Q = 0: 1.6e-10 rad,
 //   27 steps per interval; Q = 8: 3.6e-11 rad, 6.8 steps; Q = 12: 2.1e-14 rad, 1 step.
 //
