@@ -20,8 +20,8 @@
 //
 // The output at sample k is z(k), computed from f(t_0) … f(t_{k−1}); Update(f_k, τ_k)
 // then produces z(k+1). The hot loop has no allocation, no branch on the order, and a
-// single fractional power per step: r = |e|^{1/(n+1)} (by sqrt/cbrt where the exponent
-// allows, else one log and one exp), then |e|^{(n−i)/(n+1)} = r^{n−i} by products.
+// single fractional power per step: r = |e|^{1/(n+1)} (by square roots where the
+// exponent allows, else one log and one exp), then |e|^{(n−i)/(n+1)} = r^{n−i} by products.
 
 #include <array>
 #include <cmath>
@@ -47,18 +47,15 @@ Discretization DiscretizationFromString(std::string_view name);
 
 namespace internal {
 
-/// |a|^{1/N} for a ≥ 0, with the cheapest exact form for each N (N = 2 … 8).
+/// |a|^{1/N} for a ≥ 0, with the cheapest form for each N (N = 2 … 8): square roots for
+/// N = 2, 4, 8, else one log and one exp (measured faster than glibc's cbrt).
 template <int N>
 inline double RootOfMagnitude(double a) {
   static_assert(N >= 2 && N <= kMaxDifferentiatorOrder + 1);
   if constexpr (N == 2) {
     return std::sqrt(a);
-  } else if constexpr (N == 3) {
-    return std::cbrt(a);
   } else if constexpr (N == 4) {
     return std::sqrt(std::sqrt(a));
-  } else if constexpr (N == 6) {
-    return std::cbrt(std::sqrt(a));
   } else if constexpr (N == 8) {
     return std::sqrt(std::sqrt(std::sqrt(a)));
   } else {
