@@ -387,42 +387,58 @@ class HosmDifferentiator final : public Differentiator {
   }
 
   // The automatic L: L0 = safety × EstimateDerivativeBound (AutomaticLipschitz), then,
-  // if refine_lipschitz, the L among L0 · 3^j (j = 1, 0, −1, …, −8) whose forward and
-  // time-reversed passes agree best on f' and f'' where both have converged. Their
-  // errors are of opposite sign for lag (L too small) and independent for chattering
-  // and noise (L too large), so the disagreement is a truth-free proxy of the error.
+  // if refine_lipschitz, the L among L0 · 3^j (j = 6, 5, …, −16; stopped three steps
+  // past the best) whose forward and time-reversed passes agree best on f' and f'' over
+  // the middle half of the record, where both must have converged (RMS disagreement
+  // relative to fixed Savitzky–Golay scales of f' and f''). Their errors are of
+  // opposite sign for lag (L too small) and independent for chattering and noise (L too
+  // large), so the disagreement is a truth-free proxy of the error.
   double ChooseLipschitz(std::span<const double> f, std::span<const double> reversed,
                          double tau) const {
     const double initial =
         AutomaticLipschitz(f, tau, options_.order, options_.lipschitz_safety_factor);
     if (!options_.refine_lipschitz) return initial;
     const std::size_t n = f.size();
+    const std::size_t begin = n / 4;
+    const std::size_t end = n - n / 4;
+    // Fixed scales of f' and f'' for the relative disagreements (the same for every
+    // candidate, so a diverging candidate cannot normalize itself away): a Savitzky–Golay
+    // fit of order 4 over 20 (n + 1) + 1 samples.
+    const int half = std::max(3, std::min(10 * (options_.order + 1), static_cast<int>((n - 1) / 4)));
+    const SavitzkyGolayResult smooth = SavitzkyGolayDifferentiate(f, tau, half, 4);
+    double s1 = 0, s2 = 0;
+    for (std::size_t k = begin; k < end; ++k) {
+      s1 += smooth.first[k] * smooth.first[k];
+      s2 += smooth.second[k] * smooth.second[k];
+    }
+    if (!(s1 > 0.0 && s2 > 0.0)) return initial;
     double best = initial;
     double best_cost = std::numeric_limits<double>::infinity();
-    for (int j = 1; j >= -8; --j) {
+    int worse_in_a_row = 0;
+    for (int j = 6; j >= -16 && worse_in_a_row < 3; --j) {
       const double lipschitz = initial * std::pow(3.0, j);
       Pass forward, backward;
       pass_(options_, lipschitz, f, tau, &forward);
       pass_(options_, lipschitz, reversed, tau, &backward);
-      const std::size_t begin = ConvergenceIndex(forward.error, options_.order);
-      const std::size_t backward_begin = ConvergenceIndex(backward.error, options_.order);
-      if (begin + backward_begin + 8 >= n) continue;
-      const std::size_t end = n - backward_begin;
-      double d1 = 0, d2 = 0, s1 = 0, s2 = 0;
+      if (ConvergenceIndex(forward.error, options_.order) > begin ||
+          ConvergenceIndex(backward.error, options_.order) > n - end) {
+        // Too slow to converge within a quarter of the record: smaller L only get slower.
+        if (std::isfinite(best_cost)) break;
+        continue;
+      }
+      double d1 = 0, d2 = 0;
       for (std::size_t k = begin; k < end; ++k) {
         const std::size_t r = n - 1 - k;
         d1 += std::pow(forward.first[k] + backward.first[r], 2);
         d2 += std::pow(forward.second[k] - backward.second[r], 2);
-        s1 += std::pow(forward.first[k], 2);
-        s2 += std::pow(forward.second[k], 2);
       }
-      if (!(s1 > 0.0 && s2 > 0.0)) continue;
-      // Converging late is penalized through the share of samples left out.
-      const double covered = static_cast<double>(end - begin) / static_cast<double>(n);
-      const double cost = (std::sqrt(d1 / s1) + std::sqrt(d2 / s2)) / covered;
+      const double cost = std::sqrt(d1 / s1) + std::sqrt(d2 / s2);
       if (std::isfinite(cost) && cost < best_cost) {
         best_cost = cost;
         best = lipschitz;
+        worse_in_a_row = 0;
+      } else {
+        ++worse_in_a_row;
       }
     }
     return best;

@@ -41,7 +41,7 @@ struct DifferentiatorOptions {
   // Factor on the estimated sup |f^(n+1)| for the automatic L; about 3 is best under
   // noise, below 0.3 does not converge (SPEC §4).
   double lipschitz_safety_factor = 3.0;
-  // Automatic L only: refine L0 = factor × bound over L0 · 3^j, j = 1 … −8, by the
+  // Automatic L only: refine L0 = factor × bound over L0 · 3^j, j = 6 … −16, by the
   // agreement of the forward and time-reversed passes (docs/differentiators.md). The
   // bound of a record's f^(n+1) is often set by content the estimates do not need
   // (lightly excited nutation, integrator or quantization noise), so L0 alone can be

@@ -134,25 +134,27 @@ TEST(DifferentiatorAccuracyTest, NoisyOrder3MeetsTargetsAndOfflineModesDoBetter)
   EXPECT_LT(filtered.acceleration, causal.acceleration);
 }
 
-// Records the automatic L was not developed on: other excitations, rates, lengths and a
-// start away from rest.
+// Records the automatic L was not developed on: other excitations, rates, lengths, start
+// times and starts away from rest. Scored like the default record: over the valid window
+// from t0 + 2.5 s for the multisines (the regressions' window, SPEC §4), over the whole
+// valid window for the large-deflection manoeuvre (it is at rest after 1.5 s).
 TEST(DifferentiatorAccuracyTest, UnseenRecordsWithAutomaticLipschitz) {
   struct Case {
     std::string excitation;
     double rate_hz, duration_s, start_s;
     Eigen::Vector4d initial_state;
+    double skip_s;
     double rate_bound;  // the target is 1e-5
   };
   const std::vector<Case> cases = {
-      // Deflected but at rest: the springs start a slow motion. (A start with rates out
-      // of gyroscopic balance rings the 88 Hz nutation at large amplitude; see
-      // docs/differentiators.md for that case, where no setting here reaches 1e-5.)
-      // Target missed here: 2.9e-5 (the 88 Hz nutation rung by the deflected start is
-      // only 23 samples per period at 2 kHz). Kept at the measured level so that it
-      // cannot silently get worse.
-      {"multisine", 2000.0, 6.0, 1.7, Eigen::Vector4d(5e-3, 0.0, -3e-3, 0.0), 4e-5},
-      {"multisine", 5000.0, 4.0, 0.0, Eigen::Vector4d::Zero(), 1e-5},
-      {"large-deflection", 3000.0, 4.0, 0.0, Eigen::Vector4d::Zero(), 1e-5},
+      // Deflected but at rest: the springs start a slow motion.
+      {"multisine", 2000.0, 6.0, 1.7, Eigen::Vector4d(5e-3, 0.0, -3e-3, 0.0), 2.5, 1e-5},
+      // Rates out of gyroscopic balance ring the 88 Hz nutation at ~4e-5 rad, decaying
+      // over seconds: one L cannot serve both the ringing and the smooth rest. Target
+      // missed (7.5e-5); kept at the measured level so that it cannot get worse unseen.
+      {"multisine", 3000.0, 8.0, 0.0, Eigen::Vector4d(2e-3, -1e-2, -1e-3, 2e-2), 2.5, 1e-4},
+      {"multisine", 5000.0, 4.0, 0.0, Eigen::Vector4d::Zero(), 2.5, 1e-5},
+      {"large-deflection", 3000.0, 4.0, 0.0, Eigen::Vector4d::Zero(), 0.0, 1e-5},
   };
   const Parameters p = Parameters::Paper();
   for (const Case& c : cases) {
@@ -164,12 +166,14 @@ TEST(DifferentiatorAccuracyTest, UnseenRecordsWithAutomaticLipschitz) {
     const DifferentiatedDataset taylor = DifferentiateRecording(truth.recording, Levant(5));
     const DifferentiatedDataset euler =
         DifferentiateRecording(truth.recording, Levant(5, Discretization::kEuler));
-    const Errors et = RelativeErrors(taylor, truth, 0.0);
-    const Errors ee = RelativeErrors(euler, truth, 0.0);
-    std::cout << fmt::format("  {} {} Hz {} s from {} s: Taylor rates {:.3e} acc {:.3e} (valid from {}); "
-                             "Euler rates {:.3e} acc {:.3e}; {}\n",
-                             c.excitation, c.rate_hz, c.duration_s, c.start_s, et.rate, et.acceleration,
-                             taylor.valid_begin, ee.rate, ee.acceleration, taylor.differentiator);
+    const Errors et = RelativeErrors(taylor, truth, c.skip_s);
+    const Errors ee = RelativeErrors(euler, truth, c.skip_s);
+    std::cout << fmt::format("  {} {} Hz {} s from {} s, x0 = [{:g}, {:g}, {:g}, {:g}]: Taylor rates "
+                             "{:.3e} acc {:.3e} (valid from {}); Euler rates {:.3e} acc {:.3e}; {}\n",
+                             c.excitation, c.rate_hz, c.duration_s, c.start_s, c.initial_state[0],
+                             c.initial_state[1], c.initial_state[2], c.initial_state[3], et.rate,
+                             et.acceleration, taylor.valid_begin, ee.rate, ee.acceleration,
+                             taylor.differentiator);
     EXPECT_LE(et.rate, c.rate_bound) << c.excitation << " " << c.rate_hz;
     EXPECT_GE(ee.rate, 10 * et.rate) << c.excitation << " " << c.rate_hz;
   }

@@ -1,0 +1,119 @@
+// Tests of `hosmid differentiate`, `hosmid list` and `hosmid tune-differentiator` through
+// the real binary (build/bin/hosmid).
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/recording.h"
+#include "tests/support/reference_integrator.h"
+
+namespace hosmid {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct CommandRun {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+CommandRun RunHosmid(const std::filesystem::path& dir, const std::string& arguments) {
+  const std::string binary = std::string(HOSMID_BINARY_DIR) + "/bin/hosmid";
+  const std::string command = fmt::format("cd '{}' && '{}' {} > stdout.txt 2> stderr.txt",
+                                          dir.string(), binary, arguments);
+  const int status = std::system(command.c_str());
+  CommandRun run;
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  run.out = testing::ReadText(dir / "stdout.txt");
+  run.err = testing::ReadText(dir / "stderr.txt");
+  return run;
+}
+
+// θ = sin(3t), ψ = 1e-2 t² on 2 s at 1 kHz (torques zero: differentiate does not need them).
+void WriteRecording(const std::filesystem::path& path) {
+  Recording r;
+  for (int k = 0; k <= 2000; ++k) {
+    const double t = 0.5 + k * 1e-3;
+    r.t.push_back(t);
+    r.theta.push_back(std::sin(3 * t));
+    r.psi.push_back(1e-2 * t * t);
+    r.tau1.push_back(0.0);
+    r.tau2.push_back(0.0);
+  }
+  WriteRecordingCsv(path, r);
+}
+
+TEST(DifferentiateCommandTest, WritesTheSevenColumnsWithAccurateEstimates) {
+  const std::filesystem::path dir = testing::ScratchDirectory("differentiate_columns");
+  WriteRecording(dir / "in.csv");
+  for (const std::string flags :
+       {"", "--order 3 --mode forward-backward", "--differentiator filtering --order 3",
+        "--differentiator savitzky-golay", "--differentiator central-difference",
+        "--discretization euler --lipschitz 300 --order 4"}) {
+    const CommandRun run = RunHosmid(dir, "differentiate --input in.csv --output out.csv " + flags);
+    ASSERT_EQ(run.exit_code, 0) << flags << ": " << run.err;
+    EXPECT_THAT(run.out, HasSubstr("valid window")) << flags;
+    const std::string text = testing::ReadText(dir / "out.csv");
+    ASSERT_THAT(text, ::testing::StartsWith("t,theta,theta_d,theta_dd,psi,psi_d,psi_dd\n"));
+    // Row 1500 (t = 2.0 s): θ̇ = 3 cos 6, ψ̈ = 0.02.
+    std::size_t line_start = 0;
+    for (int line = 0; line < 1501; ++line) line_start = text.find('\n', line_start) + 1;
+    double v[7];
+    ASSERT_EQ(std::sscanf(text.c_str() + line_start, "%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1],
+                          &v[2], &v[3], &v[4], &v[5], &v[6]),
+              7);
+    EXPECT_NEAR(v[0], 2.0, 1e-12);
+    EXPECT_NEAR(v[2], 3 * std::cos(6.0), 2e-3) << flags;
+    EXPECT_NEAR(v[6], 0.02, 2e-3) << flags;
+  }
+}
+
+TEST(DifferentiateCommandTest, BadInputFailsWithOneLineAndNoOutput) {
+  const std::filesystem::path dir = testing::ScratchDirectory("differentiate_bad");
+  WriteRecording(dir / "in.csv");
+  const CommandRun missing = RunHosmid(dir, "differentiate --input nowhere.csv --output out.csv");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_THAT(missing.err, HasSubstr("nowhere.csv"));
+  const CommandRun unknown = RunHosmid(dir, "differentiate --input in.csv --output out.csv --differentiator magic");
+  EXPECT_NE(unknown.exit_code, 0);
+  const CommandRun too_high =
+      RunHosmid(dir, "differentiate --input in.csv --output out.csv --differentiator filtering --order 6");
+  EXPECT_NE(too_high.exit_code, 0);
+  EXPECT_THAT(too_high.err, HasSubstr("exceeds"));
+  EXPECT_EQ(std::count(too_high.err.begin(), too_high.err.end(), '\n'), 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.csv"));
+}
+
+TEST(ListCommandTest, NamesEveryDifferentiator) {
+  const std::filesystem::path dir = testing::ScratchDirectory("list");
+  const CommandRun run = RunHosmid(dir, "list");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const char* name : {"levant", "filtering", "savitzky-golay", "central-difference"}) {
+    EXPECT_THAT(run.out, HasSubstr(name));
+  }
+}
+
+TEST(TuneDifferentiatorCommandTest, ReportsTunedGainsNextToPublished) {
+  const std::filesystem::path dir = testing::ScratchDirectory("tune");
+  const CommandRun run =
+      RunHosmid(dir, "tune-differentiator --order 2 --signals 2 --duration 30 --skip 10 "
+               "--max-evaluations 30 --output tuned.json");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("published levant-yu2018"));
+  EXPECT_THAT(run.out, HasSubstr("tuned"));
+  EXPECT_THAT(testing::ReadText(dir / "tuned.json"), HasSubstr("\"non_recursive\""));
+}
+
+}  // namespace
+}  // namespace hosmid
