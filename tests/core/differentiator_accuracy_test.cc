@@ -134,6 +134,23 @@ TEST(DifferentiatorAccuracyTest, NoisyOrder3MeetsTargetsAndOfflineModesDoBetter)
   EXPECT_LT(filtered.acceleration, causal.acceleration);
 }
 
+TEST(DifferentiatorAccuracyTest, BaselinesForComparison) {
+  DifferentiatorOptions savitzky_golay;
+  savitzky_golay.name = "savitzky-golay";
+  DifferentiatorOptions central;
+  central.name = "central-difference";
+  const Errors sg_clean = RunOnDefault(savitzky_golay, 0.0);
+  const Errors sg_noisy = RunOnDefault(savitzky_golay, 1e-6);
+  const Errors cd_clean = RunOnDefault(central, 0.0);
+  const Errors cd_noisy = RunOnDefault(central, 1e-6);
+  EXPECT_LT(sg_clean.rate, 1e-6);
+  EXPECT_LT(cd_clean.rate, 1e-5);
+  // Central differences amplify 1e-6 rad by 1/τ² in the accelerations.
+  EXPECT_GT(cd_noisy.acceleration, 10.0);
+  // The automatic window widens under noise and keeps accelerations usable.
+  EXPECT_LT(sg_noisy.acceleration, 0.05);
+}
+
 // Records the automatic L was not developed on: other excitations, rates, lengths, start
 // times and starts away from rest. Scored like the default record: over the valid window
 // from t0 + 2.5 s for the multisines (the regressions' window, SPEC §4), over the whole
