@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "estimators/check.h"
+
 namespace hosmid {
 
 Eigen::MatrixXd EquationErrorData::States() const {
@@ -16,6 +18,7 @@ EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data) {
   EquationErrorData w;
   const Eigen::Index n = static_cast<Eigen::Index>(data.valid_size());
   w.first_index = data.valid_begin;
+  w.sample_time_s = data.size() >= 2 ? data.sample_time_s() : 0.0;
   for (Eigen::VectorXd* v : {&w.theta, &w.theta_d, &w.psi, &w.psi_d, &w.theta_dd, &w.psi_dd,
                              &w.tau1, &w.tau2}) {
     v->resize(n);
@@ -54,6 +57,31 @@ std::optional<DataProblem> CheckEquationErrorData(const EquationErrorData& w,
                        "the gimbals do not move: the rates are zero over the valid window"};
   }
   return std::nullopt;
+}
+
+void ZeroPhaseLowPass(double cutoff_hz, double sample_time_s, Eigen::Ref<Eigen::VectorXd> signal) {
+  HOSMID_CHECK(cutoff_hz > 0.0 && sample_time_s > 0.0 && cutoff_hz * sample_time_s < 0.5);
+  const double k = std::tan(M_PI * cutoff_hz * sample_time_s);
+  const double norm = 1.0 / (1.0 + std::sqrt(2.0) * k + k * k);
+  const double b0 = k * k * norm;
+  const double b1 = 2.0 * b0;
+  const double b2 = b0;
+  const double a1 = 2.0 * (k * k - 1.0) * norm;
+  const double a2 = (1.0 - std::sqrt(2.0) * k + k * k) * norm;
+  auto pass = [&](auto index) {
+    double x1 = 0.0, x2 = 0.0, y1 = 0.0, y2 = 0.0;
+    for (Eigen::Index i = 0; i < signal.size(); ++i) {
+      double& v = signal[index(i)];
+      const double y = b0 * v + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+      x2 = x1;
+      x1 = v;
+      y2 = y1;
+      y1 = y;
+      v = y;
+    }
+  };
+  pass([](Eigen::Index i) { return i; });
+  pass([&](Eigen::Index i) { return signal.size() - 1 - i; });
 }
 
 Parameters UnknownParameters() {

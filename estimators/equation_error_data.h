@@ -24,6 +24,7 @@ struct EquationErrorData {
   Eigen::VectorXd theta_dd, psi_dd;            // θ̈, ψ̈, rad/s²
   Eigen::VectorXd tau1, tau2;                  // held torques, N·m
   std::size_t first_index = 0;                 // dataset index of row 0
+  double sample_time_s = 0.0;                  // τ, s
 
   Eigen::Index size() const { return theta.size(); }
   /// X = [θ θ̇ ψ ψ̇] as an N×4 matrix (the transpose of the paper's 4×N X).
@@ -44,6 +45,14 @@ struct DataProblem {
 };
 std::optional<DataProblem> CheckEquationErrorData(const EquationErrorData& w,
                                                   std::size_t min_samples);
+
+/// Zero-phase low-pass: a second-order Butterworth section (bilinear transform, cutoff
+/// `cutoff_hz`) run forward, then backward, from zero initial conditions. It is linear
+/// and time-invariant, so applying it to every regressor column and to the torque of a
+/// linear-in-parameters equation Φ p = τ leaves the equation exact (F[Φ] p = F[τ],
+/// transients included) while removing the derivative noise above the cutoff. Requires
+/// 0 < cutoff_hz < the Nyquist frequency (a CHECK).
+void ZeroPhaseLowPass(double cutoff_hz, double sample_time_s, Eigen::Ref<Eigen::VectorXd> signal);
 
 /// Parameters with every value NaN: a stage fills in what it identifies.
 Parameters UnknownParameters();

@@ -146,6 +146,7 @@ void Fields(V& v, JointRegression::Options& o) {
   v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
   v.Boolean("reweight_channels", o.reweight_channels);
   v.Boolean("estimate_D", o.estimate_D);
+  v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
   v.Number("max_condition_number", o.max_condition_number);
 }
 
@@ -181,6 +182,7 @@ void Fields(V& v, SeparatedRegression::Options& o) {
   v.Object("law_of_gyroscope", o.law_of_gyroscope);
   v.Object("newton_raphson", o.newton_raphson);
   v.Object("joint", o.joint);
+  v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
   v.Number("max_condition_number", o.max_condition_number);
 }
 

@@ -16,6 +16,13 @@ bool JointRegression::Options::IsValid(std::string* why) const {
     }
     return false;
   }
+  if (!(prefilter_cutoff_hz >= 0.0) || !std::isfinite(prefilter_cutoff_hz)) {
+    if (why != nullptr) {
+      *why = fmt::format("joint.prefilter_cutoff_hz must be ≥ 0 (0 = off), got {}",
+                         prefilter_cutoff_hz);
+    }
+    return false;
+  }
   return true;
 }
 
@@ -56,6 +63,21 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
     if (o.estimate_D) {
       phi(k, 7) = pitch_large_angle;
       phi(m, 7) = yaw_large_angle;
+    }
+  }
+  if (o.prefilter_cutoff_hz > 0.0) {
+    if (!(o.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
+      r.status = EstimatorStatus::kInvalidData;
+      r.message = fmt::format("joint.prefilter_cutoff_hz {} is above the Nyquist frequency {} Hz",
+                              o.prefilter_cutoff_hz, 0.5 / w.sample_time_s);
+      return r;
+    }
+    // Each channel's rows are one time series per column.
+    for (Eigen::Index begin : {Eigen::Index{0}, n}) {
+      for (int j = 0; j < columns; ++j) {
+        ZeroPhaseLowPass(o.prefilter_cutoff_hz, w.sample_time_s, phi.col(j).segment(begin, n));
+      }
+      ZeroPhaseLowPass(o.prefilter_cutoff_hz, w.sample_time_s, tau.segment(begin, n));
     }
   }
   LeastSquaresSolution ls = SolveScaledLeastSquares(phi, tau, o.max_condition_number);

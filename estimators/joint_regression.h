@@ -38,6 +38,10 @@ class JointRegression final : public Estimator {
     bool reweight_channels = true;
     // Estimate D as an eighth parameter (SPEC §1); otherwise D = Jy.
     bool estimate_D = false;
+    // Cutoff of the zero-phase low-pass applied to every column of Φ and to τ, Hz;
+    // 0 = none. Exact for any cutoff (the equation is linear in p); it removes derivative
+    // noise above the excitation band. Must stay below the Nyquist frequency.
+    double prefilter_cutoff_hz = 0.0;
     // Larger column-scaled condition numbers of Φ count as singular (1).
     double max_condition_number = 1e12;
     bool IsValid(std::string* why) const;

@@ -22,6 +22,13 @@ bool SeparatedRegression::Options::IsValid(std::string* why) const {
     }
     return false;
   }
+  if (!(prefilter_cutoff_hz >= 0.0) || !std::isfinite(prefilter_cutoff_hz)) {
+    if (why != nullptr) {
+      *why = fmt::format("separated.prefilter_cutoff_hz must be ≥ 0 (0 = off), got {}",
+                         prefilter_cutoff_hz);
+    }
+    return false;
+  }
   if (joint.estimate_D) {
     if (why != nullptr) {
       *why = "separated.joint.estimate_D is not supported: Eq. 34 assumes D = Jy";
@@ -77,6 +84,20 @@ Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
       // θ̈ − a24 ψ̇ − b21 τ1 and ψ̈ − a42 θ̇ − b42 τ2 (Eq. 34), A-row units (1/s²·rad).
       pitch_y[k] = w.theta_dd[k] + (h / Jy) * w.psi_d[k] - w.tau1[k] / Jy;
       yaw_y[k] = w.psi_dd[k] - (h / Jz) * w.theta_d[k] - w.tau2[k] / Jz;
+    }
+  }
+  if (options_.prefilter_cutoff_hz > 0.0) {
+    if (!(options_.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
+      s.status = EstimatorStatus::kInvalidData;
+      s.message = fmt::format("separated.prefilter_cutoff_hz {} is above the Nyquist frequency",
+                              options_.prefilter_cutoff_hz);
+      return s;
+    }
+    for (Eigen::VectorXd* v : {&pitch_y, &yaw_y}) {
+      ZeroPhaseLowPass(options_.prefilter_cutoff_hz, w.sample_time_s, *v);
+    }
+    for (Eigen::MatrixXd* m : {&pitch_x, &yaw_x}) {
+      for (int j = 0; j < 2; ++j) ZeroPhaseLowPass(options_.prefilter_cutoff_hz, w.sample_time_s, m->col(j));
     }
   }
   const LeastSquaresSolution pitch =

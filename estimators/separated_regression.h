@@ -43,6 +43,9 @@ class SeparatedRegression final : public Estimator {
     LawOfGyroscope::Options law_of_gyroscope;      // Eq. 28 (always run, reported)
     InertiaNewtonRaphson::Options newton_raphson;  // Eq. 31 (always run, reported)
     JointRegression::Options joint;                // used when large_parameters = joint
+    // Cutoff of the zero-phase low-pass applied to both sides of Eq. 34, Hz; 0 = none.
+    // Exact (Eq. 34 is linear in the k's); the joint stage has its own, joint.prefilter_cutoff_hz.
+    double prefilter_cutoff_hz = 0.0;
     // [θ θ̇] or [ψ ψ̇] (columns scaled) with a larger condition number is singular (1).
     double max_condition_number = 1e10;
     bool IsValid(std::string* why) const;
