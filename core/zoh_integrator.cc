@@ -1,10 +1,21 @@
 #include "core/zoh_integrator.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
 namespace hosmid {
+
+int AutomaticSubsteps(const Parameters& p, double sample_time_s) {
+  p.Validate();
+  if (!(sample_time_s > 0.0 && std::isfinite(sample_time_s))) {
+    throw std::invalid_argument(fmt::format("sample time must be positive, got {}", sample_time_s));
+  }
+  const double phase = NutationFrequency(p) * sample_time_s;
+  return std::clamp(static_cast<int>(std::ceil(phase / kMaxNutationPhasePerStepRad)), 1, 64);
+}
 
 std::vector<State4d> IntegrateHeldTorques(const Parameters& p, const TorqueProfile& u,
                                           const State4d& x0, int substeps) {

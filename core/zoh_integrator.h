@@ -82,6 +82,18 @@ bool IntegrateHeldTorques(const ModelParameters<T>& p, const State<T>& x0,
   return true;
 }
 
+/// Largest nutation phase advance per RK4 step, ω_n Δt / m, rad, that AutomaticSubsteps
+/// allows: the paper's gyroscope at 3 kHz (ω_n Δt = 0.185) gets the 3 substeps that
+/// keep it within 1e-9 rad of the CVODE truth over 10 s, also when started in motion.
+inline constexpr double kMaxNutationPhasePerStepRad = 1.0 / 16.0;
+
+/// Substeps per ZOH interval of length sample_time_s for a model with parameters p:
+/// ⌈ω_n Δt / kMaxNutationPhasePerStepRad⌉ (at least 1), ω_n = h/√(Jy Jz), so that the
+/// RK4 phase error of the nutation, the fastest mode, stays at the level measured for
+/// the paper's record whatever the gyroscope or the sample rate. Throws
+/// std::invalid_argument on invalid parameters or a non-positive sample time.
+int AutomaticSubsteps(const Parameters& p, double sample_time_s);
+
 /// The states x(t_k) of the nonlinear model for `p` under the zero-order-held profile
 /// `u` from x(t_0) = x0, in double precision. The result stops at the first non-finite
 /// state (so it may be shorter than u when the model diverges). Throws

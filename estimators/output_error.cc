@@ -212,6 +212,7 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
   summary.diagnostics["cost_final"] = fit.final_cost;
   summary.diagnostics["jacobian_evaluations"] = fit.jacobian_evaluations;
   summary.diagnostics["horizon_stages"] = fit.horizon_stages;
+  summary.diagnostics["substeps"] = fit.substeps;
   summary.diagnostics["solver_time_s"] = fit.solver_time_s;
   summary.diagnostics["covariance_time_s"] = fit.covariance_time_s;
   summary.diagnostics["ceres_converged"] = fit.converged ? 1.0 : 0.0;

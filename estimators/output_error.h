@@ -21,9 +21,10 @@ namespace hosmid {
 class OutputErrorEstimator final : public Estimator {
  public:
   struct Options {
-    // RK4 steps per zero-order-hold interval; 3 keeps the model within 1e-9 rad of the
-    // CVODE truth over 10 s at 3 kHz (docs/output_error.md).
-    int substeps = 3;
+    // RK4 steps per zero-order-hold interval; 0 = automatic (AutomaticSubsteps in
+    // core/zoh_integrator.h: 3 for the paper's gyroscope at 3 kHz, which keeps the model
+    // within 1e-9 rad of the CVODE truth over 10 s; docs/output_error.md).
+    int substeps = 0;
     // Fit D (SPEC §1) as well; else D = Jy.
     bool estimate_inertia_difference = false;
     // Levenberg–Marquardt iteration limit.

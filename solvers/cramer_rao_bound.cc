@@ -7,13 +7,14 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
+#include "core/zoh_integrator.h"
 #include "solvers/output_sensitivities.h"
 
 namespace hosmid {
 
 bool CramerRaoOptions::IsValid(std::string* why) const {
-  if (substeps < 1 || substeps > 64) {
-    if (why != nullptr) *why = fmt::format("substeps must be in [1, 64], got {}", substeps);
+  if (substeps < 0 || substeps > 64) {
+    if (why != nullptr) *why = fmt::format("substeps must be in [0, 64] (0 = automatic), got {}", substeps);
     return false;
   }
   return true;
@@ -65,7 +66,10 @@ CramerRaoBoundResult CramerRaoBound(const Parameters& p, const std::vector<doubl
   layout.with_inertia_difference = options.estimate_inertia_difference;
   layout.inertia_difference_is_Jy = !p.D.has_value();
   const OutputTrajectory trajectory = ComputeOutputTrajectory(
-      ToModel(p), initial_state, t, torque, options.substeps, layout, /*with_jacobian=*/true);
+      ToModel(p), initial_state, t, torque,
+      options.substeps > 0 ? options.substeps
+                           : AutomaticSubsteps(p, (t.back() - t.front()) / static_cast<double>(t.size() - 1)),
+      layout, /*with_jacobian=*/true);
 
   CramerRaoBoundResult result;
   if (!trajectory.finite) return result;

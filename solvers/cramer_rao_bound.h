@@ -23,8 +23,9 @@
 namespace hosmid {
 
 struct CramerRaoOptions {
-  // RK4 steps per zero-order-hold interval of the sensitivity integration.
-  int substeps = 3;
+  // RK4 steps per zero-order-hold interval of the sensitivity integration; 0 =
+  // AutomaticSubsteps (core/zoh_integrator.h), 3 for the paper's gyroscope at 3 kHz.
+  int substeps = 0;
   // Treat x(t_0) as unknown (nuisance parameters), as the output-error fit does.
   bool estimate_initial_state = true;
   // Include D as an unknown (else D = Jy, SPEC §1).

@@ -10,6 +10,7 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include "core/zoh_integrator.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/output_sensitivities.h"
 
@@ -224,7 +225,9 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
     if (why != nullptr) *why = m;
     return false;
   };
-  if (substeps < 1 || substeps > 64) return fail(fmt::format("substeps must be in [1, 64], got {}", substeps));
+  if (substeps < 0 || substeps > 64) {
+    return fail(fmt::format("substeps must be in [0, 64] (0 = automatic), got {}", substeps));
+  }
   if (max_iterations < 1) return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
   if (!(function_tolerance >= 0.0 && function_tolerance < 1.0)) {
     return fail(fmt::format("function_tolerance must be in [0, 1), got {}", function_tolerance));
@@ -244,7 +247,8 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, const State4d& x0,
                               int substeps, std::size_t samples) {
   const std::size_t n = samples == 0 ? data.size() : std::min(samples, data.size());
-  if (n == 0 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 1) return kInf;
+  if (n == 0 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return kInf;
+  if (substeps == 0) substeps = AutomaticSubsteps(p, data.t[1] - data.t[0]);
   const std::vector<double> t(data.t.begin(), data.t.begin() + static_cast<std::ptrdiff_t>(n));
   const std::vector<Eigen::Vector2d> u(data.torque.begin(),
                                        data.torque.begin() + static_cast<std::ptrdiff_t>(n));
@@ -301,12 +305,15 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   Eigen::VectorXd z = coordinates.ToZ(p0, start_state);
 
   OutputErrorFitResult result;
+  result.substeps = options.substeps > 0 ? options.substeps
+                                         : AutomaticSubsteps(p0, (data.t.back() - data.t.front()) /
+                                                                     static_cast<double>(data.size() - 1));
   const std::vector<std::size_t> stages = HorizonStages(data, options);
   TrajectoryCost* final_cost = nullptr;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
   for (std::size_t s = 0; s < stages.size(); ++s) {
-    auto* cost = new TrajectoryCost(data, stages[s], coordinates, options.substeps);
+    auto* cost = new TrajectoryCost(data, stages[s], coordinates, result.substeps);
     ceres::Problem::Options problem_options;
     problem = std::make_unique<ceres::Problem>(problem_options);
     problem->AddResidualBlock(cost, nullptr, z.data());

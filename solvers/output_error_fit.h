@@ -42,9 +42,10 @@ struct OutputErrorData {
 };
 
 struct OutputErrorFitOptions {
-  // RK4 steps per zero-order-hold interval (3 keeps the integrator within 1e-9 rad of
-  // the CVODE truth over 10 s at 3 kHz, also for records starting in motion).
-  int substeps = 3;
+  // RK4 steps per zero-order-hold interval; 0 = AutomaticSubsteps (core/
+  // zoh_integrator.h) for the start parameters: 3 for the paper's gyroscope at 3 kHz,
+  // which keeps the integrator within 1e-9 rad of the CVODE truth over 10 s.
+  int substeps = 0;
   // Fit D (SPEC §1) too; else D = Jy.
   bool estimate_inertia_difference = false;
   // Levenberg–Marquardt iteration limit.
@@ -74,6 +75,7 @@ struct OutputErrorFitResult {
   std::string message;      // Ceres' message, or what failed
   int iterations = 0;       // LM steps, all horizon stages
   int horizon_stages = 0;   // fits run (1 without continuation)
+  int substeps = 0;         // RK4 steps per interval used
   int jacobian_evaluations = 0;  // Jet passes over the record (the dominant cost)
   int residual_evaluations = 0;  // double passes over the record
   double solver_time_s = 0.0;    // inside ceres::Solve, all stages
@@ -105,7 +107,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
                                     const OutputErrorFitOptions& options = {});
 
 /// RMS of y_k(p, x0) − ỹ_k over the first `samples` samples (all if 0), rad; +∞ if
-/// the model diverges.
+/// the model diverges. substeps = 0: AutomaticSubsteps.
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p,
                               const State4d& x0, int substeps, std::size_t samples = 0);
 

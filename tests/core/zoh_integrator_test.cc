@@ -92,6 +92,29 @@ TEST(ZohIntegratorTest, TorqueIsHeldFromItsOwnSample) {
   }
 }
 
+TEST(ZohIntegratorTest, AutomaticSubstepsFollowNutationPhasePerSample) {
+  const Parameters p = Parameters::Paper();
+  EXPECT_EQ(AutomaticSubsteps(p, 1.0 / 3000.0), 3);  // ω_n Δt = 0.185 rad
+  EXPECT_EQ(AutomaticSubsteps(p, 1.0 / 1000.0), 9);  // 0.554 rad
+  EXPECT_EQ(AutomaticSubsteps(p, 1.0 / 20000.0), 1);
+  EXPECT_THROW(AutomaticSubsteps(p, 0.0), std::invalid_argument);
+}
+
+// Another gyroscope at another sample rate, started in motion: the automatic substep
+// count keeps the integrator within 1e-9 rad of the truth (10 s at 1 kHz). The error
+// is proportional to the nutation amplitude: initial rates of 0.05 rad/s (a 4e-5 rad
+// lightly damped nutation here) give 1.3e-9 rad.
+TEST(ZohIntegratorTest, AutomaticSubstepsAreAccurateForAnotherGyroscope) {
+  const Parameters p{0.8, 1.2e-3, 1.5e-3, 6e-3, 2e-3, 5e-3, 4e-3, std::nullopt};
+  const std::vector<double> t = UniformTimeGrid(10.0, 1000.0);
+  const TorqueProfile u = MultisineExcitation(t);
+  SimulationOptions so;
+  so.initial_state = State4d(0.005, 0.02, -0.01, -0.02);
+  const SimulationResult truth = Simulate(p, u, so);
+  const int m = AutomaticSubsteps(p, 1e-3);
+  EXPECT_LE(WorstAngleError(IntegrateHeldTorques(p, u, so.initial_state, m), truth), 1e-9) << m;
+}
+
 TEST(ZohIntegratorTest, RejectsBadArguments) {
   TorqueProfile u = MultisineExcitation(UniformTimeGrid(0.01, 3000.0));
   EXPECT_THROW(IntegrateHeldTorques(Parameters::Paper(), u, State4d::Zero(), 0),

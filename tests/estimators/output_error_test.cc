@@ -277,7 +277,7 @@ TEST(OutputErrorEstimatorTest, OptionsAreValidated) {
   std::string why;
   EXPECT_TRUE(OutputErrorEstimator::Options{}.IsValid(&why)) << why;
   OutputErrorEstimator::Options o;
-  o.substeps = 0;
+  o.substeps = -1;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("substeps"), std::string::npos) << why;
   EXPECT_THROW(OutputErrorEstimator{o}, std::invalid_argument);

@@ -84,7 +84,7 @@ TEST(OutputErrorFitTest, RejectsBadInput) {
   const SimulationResult sim = Simulate(Parameters::Paper(), MultisineExcitation(UniformTimeGrid(0.1, 3000.0)));
   OutputErrorData data = FromSimulation(sim);
   OutputErrorFitOptions o;
-  o.substeps = 0;
+  o.substeps = -1;
   EXPECT_THROW(FitOutputError(data, Parameters::Paper(), State4d::Zero(), o), std::invalid_argument);
   Parameters bad = Parameters::Paper();
   bad.Jz = 0.0;
