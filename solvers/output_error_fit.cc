@@ -109,7 +109,10 @@ class TrajectoryCost final : public ceres::CostFunction {
     const double* z = parameters[0];
     const int m = coordinates_.size();
     const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
-    if (want_jacobian && !IsCachedAt(z)) {
+    const Eigen::Index rows = measured_.size();
+    Eigen::Map<Eigen::VectorXd> r(residuals, rows);
+    const CacheEntry* hit = Find(z);
+    if (hit == nullptr && want_jacobian) {
       Eigen::VectorXd q, dq_dz;
       coordinates_.ToPhysical(z, &q, &dq_dz);
       OutputTrajectory trajectory =
@@ -117,21 +120,22 @@ class TrajectoryCost final : public ceres::CostFunction {
                                   torque_, substeps_, coordinates_.layout, true);
       ++jet_passes_;
       if (!trajectory.finite) return false;
-      cached_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-      cached_dq_dz_ = dq_dz;
-      cached_outputs_ = std::move(trajectory.outputs);
-      cached_jacobian_ = std::move(trajectory.jacobian);
+      // Replace the older entry: Ceres may return to the previous point (a step
+      // rejected by the function tolerance), so two entries are kept.
+      CacheEntry& slot = cache_[next_slot_];
+      next_slot_ = 1 - next_slot_;
+      slot.z = Eigen::Map<const Eigen::VectorXd>(z, m);
+      slot.dq_dz = dq_dz;
+      slot.outputs = std::move(trajectory.outputs);
+      slot.jacobian = std::move(trajectory.jacobian);
+      hit = &slot;
     }
-    const Eigen::Index rows = measured_.size();
-    Eigen::Map<Eigen::VectorXd> r(residuals, rows);
-    if (want_jacobian) {
-      r = residual_weight_ * (cached_outputs_ - measured_);
-      Eigen::Map<RowMajorMatrix> j(jacobians[0], rows, m);
-      j = residual_weight_ * cached_jacobian_ * cached_dq_dz_.asDiagonal();
-      return true;
-    }
-    if (IsCachedAt(z)) {
-      r = residual_weight_ * (cached_outputs_ - measured_);
+    if (hit != nullptr) {
+      r = residual_weight_ * (hit->outputs - measured_);
+      if (want_jacobian) {
+        Eigen::Map<RowMajorMatrix> j(jacobians[0], rows, m);
+        j = residual_weight_ * hit->jacobian * hit->dq_dz.asDiagonal();
+      }
       return true;
     }
     Eigen::VectorXd q, dq_dz;
@@ -150,24 +154,31 @@ class TrajectoryCost final : public ceres::CostFunction {
   int double_passes() const { return double_passes_; }
   // The unweighted physical-unit Jacobian at z (computed if not cached); empty if the
   // model diverges there.
-  const RowMajorMatrix& PhysicalJacobianAt(const Eigen::VectorXd& z) const {
-    if (!IsCachedAt(z.data())) {
-      const double* blocks[1] = {z.data()};
-      Eigen::VectorXd r(measured_.size());
-      RowMajorMatrix j(measured_.size(), coordinates_.size());
-      double* jac[1] = {j.data()};
-      if (!Evaluate(blocks, r.data(), jac)) cached_jacobian_.resize(0, 0);
-    }
-    return cached_jacobian_;
+  RowMajorMatrix PhysicalJacobianAt(const Eigen::VectorXd& z) const {
+    if (const CacheEntry* hit = Find(z.data())) return hit->jacobian;
+    const double* blocks[1] = {z.data()};
+    Eigen::VectorXd r(measured_.size());
+    RowMajorMatrix j(measured_.size(), coordinates_.size());
+    double* jac[1] = {j.data()};
+    if (!Evaluate(blocks, r.data(), jac)) return RowMajorMatrix();
+    return Find(z.data())->jacobian;
   }
 
  private:
-  bool IsCachedAt(const double* z) const {
-    if (cached_z_.size() != coordinates_.size()) return false;
-    for (int i = 0; i < coordinates_.size(); ++i) {
-      if (cached_z_[i] != z[i]) return false;
+  struct CacheEntry {
+    Eigen::VectorXd z;
+    Eigen::VectorXd dq_dz;
+    Eigen::VectorXd outputs;
+    RowMajorMatrix jacobian;  // physical units, unweighted
+  };
+  const CacheEntry* Find(const double* z) const {
+    for (const CacheEntry& e : cache_) {
+      if (e.z.size() == coordinates_.size() &&
+          std::equal(e.z.data(), e.z.data() + e.z.size(), z)) {
+        return &e;
+      }
     }
-    return true;
+    return nullptr;
   }
 
   Coordinates coordinates_;
@@ -178,10 +189,8 @@ class TrajectoryCost final : public ceres::CostFunction {
   double residual_weight_ = 1.0;
   mutable int jet_passes_ = 0;
   mutable int double_passes_ = 0;
-  mutable Eigen::VectorXd cached_z_;
-  mutable Eigen::VectorXd cached_dq_dz_;
-  mutable Eigen::VectorXd cached_outputs_;
-  mutable RowMajorMatrix cached_jacobian_;
+  mutable CacheEntry cache_[2];
+  mutable int next_slot_ = 0;
 };
 
 std::vector<std::size_t> HorizonStages(const OutputErrorData& data, const OutputErrorFitOptions& o) {
@@ -368,7 +377,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
 
   const auto covariance_begin = std::chrono::steady_clock::now();
   // Cramér–Rao bound at the estimate: F = Σ S_kᵀ S_k / σ̂² (solvers/cramer_rao_bound.h).
-  const RowMajorMatrix& s_physical = final_cost->PhysicalJacobianAt(z);
+  const RowMajorMatrix s_physical = final_cost->PhysicalJacobianAt(z);
   Eigen::MatrixXd crlb;
   double rcond = 0.0;
   if (s_physical.size() > 0 &&
@@ -383,7 +392,9 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   // Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz).
   final_cost->set_residual_weight(1.0 / result.noise_sigma_rad);
   ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  // SPARSE_QR (SuiteSparseQR, rank-revealing) measured ~2× faster than DENSE_SVD on the
+  // 60000 × 11 Jacobian of 10 s at 3 kHz.
+  covariance_options.algorithm_type = ceres::SPARSE_QR;
   covariance_options.num_threads = 1;
   ceres::Covariance covariance(covariance_options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{z.data(), z.data()}};
