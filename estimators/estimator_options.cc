@@ -46,6 +46,12 @@ class Reader {
       value = v->get<bool>();
     }
   }
+  void String(const char* key, std::string& value) {
+    if (const json* v = Claim(key)) {
+      if (!v->is_string()) throw TypeError(key, "a string");
+      value = v->get<std::string>();
+    }
+  }
   template <typename E>
   void Enum(const char* key, E& value, EnumNames<E> names) {
     if (const json* v = Claim(key)) {
@@ -101,6 +107,7 @@ class Writer {
   void Number(const char* key, double& value) { object_[key] = value; }
   void Integer(const char* key, int& value) { object_[key] = value; }
   void Boolean(const char* key, bool& value) { object_[key] = value; }
+  void String(const char* key, std::string& value) { object_[key] = value; }
   template <typename E>
   void Enum(const char* key, E& value, EnumNames<E> names) {
     for (const auto& [name, e] : names) {
@@ -184,6 +191,41 @@ void Fields(V& v, SeparatedRegression::Options& o) {
   v.Number("max_condition_number", o.max_condition_number);
 }
 
+// A box of the seven parameters (D is not part of it), SI units.
+template <typename V>
+void Fields(V& v, Parameters& p) {
+  v.Number("h", p.h);
+  v.Number("Jy", p.Jy);
+  v.Number("Jz", p.Jz);
+  v.Number("k1", p.k1);
+  v.Number("k2", p.k2);
+  v.Number("k3", p.k3);
+  v.Number("k4", p.k4);
+}
+
+template <typename V>
+void Fields(V& v, OutputErrorEstimator::Options& o) {
+  v.Integer("substeps", o.substeps);
+  v.Boolean("estimate_D", o.estimate_inertia_difference);
+  v.Integer("max_iterations", o.max_iterations);
+  v.Number("function_tolerance", o.function_tolerance);
+  v.Number("parameter_tolerance", o.parameter_tolerance);
+  v.Number("initial_horizon_s", o.initial_horizon_s);
+  v.Number("horizon_growth", o.horizon_growth);
+  v.Boolean("compute_uncertainty", o.compute_uncertainty);
+  v.Number("max_start_residual_ratio", o.max_start_residual_ratio);
+  v.Number("max_relative_standard_error", o.max_relative_standard_error);
+  v.Boolean("force_global_search", o.force_global_search);
+  v.Object("global_lower", o.global_lower);
+  v.Object("global_upper", o.global_upper);
+  v.Number("global_search_duration_s", o.global_search_duration_s);
+  v.Integer("global_search_substeps", o.global_search_substeps);
+  v.Integer("global_search_starts", o.global_search_starts);
+  v.Integer("global_search_evaluations_per_start", o.global_search_evaluations_per_start);
+  v.Integer("global_search_seed", o.global_search_seed);
+  v.String("start_estimator", o.start_estimator);
+}
+
 // The top level: one entry per EstimatorOptions field (add a strategy's line here).
 template <typename V>
 void Fields(V& v, EstimatorOptions& o) {
@@ -191,6 +233,7 @@ void Fields(V& v, EstimatorOptions& o) {
   v.Object("eq11", o.eq11);
   v.Object("separated", o.separated);
   v.Object("joint", o.joint);
+  v.Object("output_error", o.output_error);
 }
 
 template <typename T>
@@ -212,7 +255,8 @@ void Writer::Object(const char* key, T& value) {
 }  // namespace
 
 bool EstimatorOptions::IsValid(std::string* why) const {
-  return eq9.IsValid(why) && eq11.IsValid(why) && separated.IsValid(why) && joint.IsValid(why);
+  return eq9.IsValid(why) && eq11.IsValid(why) && separated.IsValid(why) && joint.IsValid(why) &&
+         output_error.IsValid(why);
 }
 
 EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text) {

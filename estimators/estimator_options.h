@@ -15,6 +15,7 @@
 #include "estimators/eq11_pseudo_inverse.h"
 #include "estimators/eq9_exact_solve.h"
 #include "estimators/joint_regression.h"
+#include "estimators/output_error.h"
 #include "estimators/separated_regression.h"
 
 namespace hosmid {
@@ -24,8 +25,9 @@ struct EstimatorOptions {
   Eq11PseudoInverse::Options eq11;         // "eq11": Eq. 11, Moore–Penrose over the window
   SeparatedRegression::Options separated;  // "separated": Eqs. 33–34
   JointRegression::Options joint;          // "joint": exact model, all seven at once
-  // A strategy added to the registry adds its Options here (e.g. `output_error`, the
-  // nonlinear output-error fit), plus one Fields() overload in estimator_options.cc.
+  OutputErrorEstimator::Options output_error;  // "output-error": nonlinear fit (SPEC §4)
+  // A strategy added to the registry adds its Options here, plus one Fields() overload
+  // in estimator_options.cc.
 
   /// Every strategy's options valid; `why` names the first bad field.
   bool IsValid(std::string* why) const;

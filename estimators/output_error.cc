@@ -55,7 +55,7 @@ GlobalStart RunGlobalSearch(const OutputErrorData& data, const State4d& x0,
   GlobalSearchOptions go;
   go.starts = o.global_search_starts;
   go.evaluations_per_start = o.global_search_evaluations_per_start;
-  go.seed = o.global_search_seed;
+  go.seed = static_cast<std::uint64_t>(o.global_search_seed);
   go.non_finite_value = 1e3;  // log-RMS: far above any real residual
   const GlobalSearchResult g = MinimizeGlobally(objective, lower, upper, go);
   summary->diagnostics["global_search_evaluations"] = g.evaluations;
@@ -106,13 +106,21 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   if (global_search_substeps < 1 || global_search_substeps > 64) {
     return fail(fmt::format("global_search_substeps must be in [1, 64], got {}", global_search_substeps));
   }
+  if (global_search_seed < 0) {
+    return fail(fmt::format("global_search_seed must be >= 0, got {}", global_search_seed));
+  }
+  if (start_estimator == "output-error") {
+    return fail("start_estimator cannot be output-error itself");
+  }
   GlobalSearchOptions global;
   global.starts = global_search_starts;
   global.evaluations_per_start = global_search_evaluations_per_start;
   return global.IsValid(why);
 }
 
-OutputErrorEstimator::OutputErrorEstimator(const Options& options) : options_(options) {
+OutputErrorEstimator::OutputErrorEstimator(const Options& options,
+                                           std::unique_ptr<Estimator> start_estimator)
+    : options_(options), start_estimator_(std::move(start_estimator)) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
 }
@@ -123,9 +131,13 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
   Summary summary;
   const OutputErrorData data = FitData(dataset);
   summary.samples_used = data.size();
-  if (data.size() < 16) {
+  // The fit itself uses every sample, but a dataset whose derivative estimates never
+  // converged (or that is simply too short) is rejected like everywhere else.
+  if (data.size() < 16 || dataset.valid_size() < 16) {
     summary.status = EstimatorStatus::kInvalidData;
-    summary.message = fmt::format("output-error needs at least 16 samples, got {}", data.size());
+    summary.message = fmt::format(
+        "output-error needs at least 16 samples ({} valid of {} given)", dataset.valid_size(),
+        data.size());
     return summary;
   }
   double max_torque = 0.0;
@@ -143,10 +155,22 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
   State4d x0 = dataset.x[0];
   Parameters start_parameters;
   std::string start_problem;
+  Summary chained;  // the start estimator's result, if it ran
+  if (start == nullptr && start_estimator_ != nullptr) {
+    chained = start_estimator_->Estimate(dataset, nullptr);
+    for (const auto& stage : chained.stages) summary.stages.push_back(stage);
+    summary.diagnostics["start_estimator_wall_time_s"] = chained.wall_time_s;
+    if (chained.IsUsable()) {
+      start = &chained.estimate;
+    } else {
+      start_problem = fmt::format("the start estimator {} failed ({}: {})", chained.estimator,
+                                  ToString(chained.status), chained.message);
+    }
+  }
   if (start == nullptr) {
-    start_problem = "no start estimate";
+    if (start_problem.empty()) start_problem = "no start estimate";
   } else {
-    summary.stages.emplace_back("start", *start);
+    if (start != &chained.estimate) summary.stages.emplace_back("start", *start);
     std::string why;
     if (!start->parameters.IsValid(&why)) {
       start_problem = "start estimate is invalid: " + why;

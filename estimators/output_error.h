@@ -5,12 +5,13 @@
 // is integrated under the zero-order-held torques and fitted to the measured θ, ψ by
 // Levenberg–Marquardt (solvers/output_error_fit.h): the seven parameters, x(t_0) and
 // optionally D. Standard errors from ceres::Covariance on σ̂-whitened residuals; the
-// Cramér–Rao bound at the estimate. Started from the given estimate; when that is
+// Cramér–Rao bound at the estimate. Started from the given estimate, else from the
+// estimate of the start estimator (the registry's "separated" by default); when that is
 // missing or unusable (non-finite, invalid, or its simulated response is no better
 // than predicting no motion at all), from a bounded NLopt global search on
 // log-parameters (solvers/global_search.h) on a prefix of the record.
 
-#include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -57,15 +58,22 @@ class OutputErrorEstimator final : public Estimator {
     // Local BOBYQA runs and evaluations per run of the global search.
     int global_search_starts = 6;
     int global_search_evaluations_per_start = 400;
-    // Seed of the global search's Latin-hypercube start points.
-    std::uint64_t global_search_seed = 1;
+    // Seed of the global search's Latin-hypercube start points (≥ 0).
+    int global_search_seed = 1;
+    // Registry name of the estimator run for a start when none is given ("" = none:
+    // go straight to the global search). Not "output-error" itself.
+    std::string start_estimator = "separated";
 
     bool IsValid(std::string* why) const;
   };
 
+  /// Without a start estimator: a missing start goes straight to the global search.
   OutputErrorEstimator() : OutputErrorEstimator(Options{}) {}
-  /// Throws std::invalid_argument if !options.IsValid.
-  explicit OutputErrorEstimator(const Options& options);
+  /// `start_estimator` (may be null) provides the start when Estimate gets none; the
+  /// registry passes MakeEstimator(options.start_estimator). Throws
+  /// std::invalid_argument if !options.IsValid.
+  explicit OutputErrorEstimator(const Options& options,
+                                std::unique_ptr<Estimator> start_estimator = nullptr);
 
   std::string_view name() const override { return "output-error"; }
   const Options& options() const { return options_; }
@@ -75,6 +83,7 @@ class OutputErrorEstimator final : public Estimator {
                      const hosmid::Estimate* start) const override;
 
   Options options_;
+  std::unique_ptr<Estimator> start_estimator_;
 };
 
 }  // namespace hosmid

@@ -8,6 +8,7 @@
 #include "estimators/eq11_pseudo_inverse.h"
 #include "estimators/eq9_exact_solve.h"
 #include "estimators/joint_regression.h"
+#include "estimators/output_error.h"
 #include "estimators/separated_regression.h"
 
 namespace hosmid {
@@ -38,6 +39,13 @@ constexpr std::array kTable = {
                    "least-squares solve",
           [](const EstimatorOptions& o) -> std::unique_ptr<Estimator> {
             return std::make_unique<JointRegression>(o.joint);
+          }},
+    Entry{"output-error", "nonlinear model fitted to the measured angles (Ceres), started from "
+                          "separated, NLopt global fallback; standard errors and Cramér–Rao bound",
+          [](const EstimatorOptions& o) -> std::unique_ptr<Estimator> {
+            const std::string& start = o.output_error.start_estimator;
+            return std::make_unique<OutputErrorEstimator>(
+                o.output_error, start.empty() ? nullptr : MakeEstimator(start, o));
           }},
 };
 
