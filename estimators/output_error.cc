@@ -175,10 +175,23 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
     if (!start->parameters.IsValid(&why)) {
       start_problem = "start estimate is invalid: " + why;
     } else {
-      if (start->initial_state && start->initial_state->allFinite()) x0 = *start->initial_state;
       start_parameters = start->parameters;
       if (!o.estimate_inertia_difference) start_parameters.D.reset();
-      const double rms = OutputErrorResidualRms(data, start_parameters, x0, o.substeps);
+      double rms = 0.0;
+      if (start->initial_state && start->initial_state->allFinite()) {
+        x0 = *start->initial_state;
+        rms = OutputErrorResidualRms(data, start_parameters, x0, o.substeps);
+      } else {
+        // x̂(t_0) of a causal differentiator is its initial guess, not an estimate: take
+        // the better of it and "at rest at the measured angles".
+        const State4d at_rest(data.theta_measured[0], 0.0, data.psi_measured[0], 0.0);
+        rms = OutputErrorResidualRms(data, start_parameters, x0, o.substeps);
+        const double rms_rest = OutputErrorResidualRms(data, start_parameters, at_rest, o.substeps);
+        if (!(rms <= rms_rest)) {
+          x0 = at_rest;
+          rms = rms_rest;
+        }
+      }
       summary.diagnostics["start_residual_rms_rad"] = rms;
       summary.diagnostics["start_residual_ratio"] = rms / motion_rms;
       if (!std::isfinite(rms)) {

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <stdexcept>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -43,6 +44,12 @@ constexpr std::array kTable = {
     Entry{"output-error", "nonlinear model fitted to the measured angles (Ceres), started from "
                           "separated, NLopt global fallback; standard errors and Cramér–Rao bound",
           [](const EstimatorOptions& o) -> std::unique_ptr<Estimator> {
+            // Validate first: the start estimator is made through this table, and
+            // start_estimator = "output-error" would recurse.
+            std::string why;
+            if (!o.output_error.IsValid(&why)) {
+              throw std::invalid_argument("output-error options: " + why);
+            }
             const std::string& start = o.output_error.start_estimator;
             return std::make_unique<OutputErrorEstimator>(
                 o.output_error, start.empty() ? nullptr : MakeEstimator(start, o));

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/differentiated_dataset.h"
+#include "estimators/registry.h"
 #include "core/excitation.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/simulator.h"
@@ -271,6 +272,52 @@ TEST(OutputErrorEstimatorTest, NonFiniteDataIsInvalid) {
   const Estimate start = Perturbed(p.truth, 0.1);
   const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
   EXPECT_EQ(s.status, EstimatorStatus::kInvalidData);
+}
+
+// The registry's pipeline: no start given, so `separated` runs first on the same
+// dataset; its stages come first in the Summary; the result is CRLB-efficient.
+TEST(OutputErrorEstimatorTest, RegistryPipelineStartsFromSeparated) {
+  const double sigma = 1e-6;
+  Problem p = MakeProblem(10.0, sigma, 11);
+  p.data.valid_begin = FirstIndexAfter(p.data.t, 2.5);  // SPEC §4: skip 2.5 s in regressions
+  const std::unique_ptr<Estimator> estimator = MakeEstimator("output-error");
+  const Summary s = estimator->Estimate(p.data);
+  ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+  EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0) << s.message;
+  ASSERT_GE(s.stages.size(), 2u);
+  EXPECT_EQ(s.stages[s.stages.size() - 2].first, "separated");
+  EXPECT_EQ(s.stages.back().first, "output-error");
+  const CramerRaoBoundResult bound = CramerRaoBound(p.truth, p.excitation, p.x0, sigma);
+  const ParameterVector e = ToVector(s.estimate.parameters);
+  const ParameterVector t = ToVector(p.truth);
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_LE(std::abs(e[i] - t[i]), 3.0 * bound.standard_deviations[i]) << kParameterNames[i];
+  }
+}
+
+TEST(OutputErrorEstimatorTest, NoStartEstimatorGoesToGlobalSearch) {
+  const Problem p = MakeProblem(1.0, 0.0, 1);
+  EstimatorOptions options;
+  options.output_error.start_estimator = "";
+  const Summary s = MakeEstimator("output-error", options)->Estimate(p.data);
+  ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
+  EXPECT_EQ(s.diagnostics.at("used_global_search"), 1.0);
+  options.output_error.start_estimator = "output-error";
+  EXPECT_THROW(MakeEstimator("output-error", options), std::invalid_argument);
+  options.output_error.start_estimator = "no-such-estimator";
+  EXPECT_THROW(MakeEstimator("output-error", options), std::invalid_argument);
+}
+
+// A causal differentiator's x̂(t_0) is its initial guess: wild rates there must not
+// make a good start look absurd.
+TEST(OutputErrorEstimatorTest, WildFirstSampleRatesAreIgnored) {
+  Problem p = MakeProblem(2.0, 1e-6, 5);
+  p.data.x[0][1] = 3.0;
+  p.data.x[0][3] = -3.0;
+  const Estimate start = Perturbed(p.truth, 0.05);
+  const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
+  ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+  EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0);
 }
 
 TEST(OutputErrorEstimatorTest, OptionsAreValidated) {
