@@ -176,8 +176,10 @@ TEST(OutputErrorEstimatorTest, UnusableStartsFallBackToGlobalSearch) {
   nan_start.parameters.Jy = std::numeric_limits<double>::quiet_NaN();
   Estimate absurd = Perturbed(p.truth, 0.0);
   absurd.parameters.h *= 1e-2;
+  OutputErrorEstimator::Options o;
+  o.global_search_duration_s = 0.3;  // keeps the test quick; the polish grows the horizon
   for (const Estimate* start : {&nan_start, &absurd}) {
-    const Summary s = OutputErrorEstimator().Estimate(p.data, start);
+    const Summary s = OutputErrorEstimator(o).Estimate(p.data, start);
     ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
     EXPECT_EQ(s.diagnostics.at("used_global_search"), 1.0) << s.BriefReport();
     EXPECT_LE(WorstRelativeError(s.estimate.parameters, p.truth), 1e-2) << s.BriefReport();
@@ -188,6 +190,7 @@ TEST(OutputErrorEstimatorTest, ForcedGlobalSearchIsReported) {
   const Problem p = MakeProblem(1.0, 0.0, 1);
   OutputErrorEstimator::Options o;
   o.force_global_search = true;
+  o.global_search_duration_s = 0.3;
   const Estimate start = Perturbed(p.truth, 0.01);
   const Summary s = OutputErrorEstimator(o).Estimate(p.data, &start);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
@@ -299,6 +302,7 @@ TEST(OutputErrorEstimatorTest, NoStartEstimatorGoesToGlobalSearch) {
   const Problem p = MakeProblem(1.0, 0.0, 1);
   EstimatorOptions options;
   options.output_error.start_estimator = "";
+  options.output_error.global_search_duration_s = 0.3;
   const Summary s = MakeEstimator("output-error", options)->Estimate(p.data);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
   EXPECT_EQ(s.diagnostics.at("used_global_search"), 1.0);
