@@ -216,14 +216,15 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
   bool used_global_search = false;
   auto global_start = [&]() {
     used_global_search = true;
-    const GlobalStart g = RunGlobalSearch(data, dataset.x[0], o, &summary);
+    // x(t_0) held during the search: the start check's choice if a start was
+    // examined (x̂(t_0) or at rest, whichever fitted better), else x̂(t_0).
+    const GlobalStart g = RunGlobalSearch(data, x0, o, &summary);
     if (!g.found) return false;
     hosmid::Estimate e;
     e.parameters = g.parameters;
-    e.initial_state = dataset.x[0];
+    e.initial_state = x0;
     summary.stages.emplace_back("global-search", e);
     start_parameters = g.parameters;
-    x0 = dataset.x[0];
     // Grow the horizon from the prefix the global search fitted.
     fit_options.initial_horizon_s = std::max(o.initial_horizon_s, o.global_search_duration_s);
     return true;

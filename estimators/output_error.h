@@ -28,17 +28,18 @@ class OutputErrorEstimator final : public Estimator {
     int substeps = 0;
     // Fit D (SPEC §1) as well; else D = Jy.
     bool estimate_inertia_difference = false;
-    // Levenberg–Marquardt iteration limit.
+    // Levenberg–Marquardt iteration limit (all horizon stages each).
     int max_iterations = 50;
-    // Relative cost decrease at which Levenberg–Marquardt stops.
+    // Relative cost decrease at which Levenberg–Marquardt stops (dimensionless).
     double function_tolerance = 1e-10;
-    // Relative step at which Levenberg–Marquardt stops.
+    // Relative step at which Levenberg–Marquardt stops (dimensionless).
     double parameter_tolerance = 1e-10;
-    // Continuation: fit the first initial_horizon_s seconds first, then ×horizon_growth
-    // until the whole record (0 = whole record at once), s.
+    // Continuation: fit the first initial_horizon_s seconds first, then longer
+    // prefixes until the whole record (0 = whole record at once), s.
     double initial_horizon_s = 0.0;
+    // Factor by which the continuation horizon grows per stage (> 1).
     double horizon_growth = 4.0;
-    // Standard errors and Cramér–Rao bound.
+    // Compute the standard errors (ceres::Covariance) and the Cramér–Rao bound.
     bool compute_uncertainty = true;
     // A start whose residual RMS exceeds this fraction of the RMS motion of the angles
     // (about their first sample) is unusable: the global search is run instead.
@@ -55,8 +56,9 @@ class OutputErrorEstimator final : public Estimator {
     double global_search_duration_s = 1.0;
     // RK4 steps per interval inside the global search (accuracy is not needed there).
     int global_search_substeps = 1;
-    // Local BOBYQA runs and evaluations per run of the global search.
+    // Local BOBYQA runs of the global search (box centre + Latin hypercube).
     int global_search_starts = 6;
+    // Objective evaluations per BOBYQA run (each one simulation of the prefix).
     int global_search_evaluations_per_start = 400;
     // Seed of the global search's Latin-hypercube start points (≥ 0).
     int global_search_seed = 1;
