@@ -1,25 +1,48 @@
 // Speed of the estimators on the SPEC §4 reference problem (paper gyroscope, multisine,
 // 10 s at 3 kHz = 30 001 samples, noise 1σ = 1e-6 rad, seed 1), the output-error fit
-// alone, and its peak memory.
+// alone, the whole identify pipeline, their scaling and peak memory.
 //
-//   BM_OutputErrorFit/uncertainty:<0|1>  FitOutputError (solvers/output_error_fit.h)
-//                                        from every parameter 20 % off, x(t_0) = 0;
-//                                        1 = with ceres::Covariance and the CRLB at the
-//                                        estimate. Target ≤ 0.5 s.
-//   BM_OutputErrorFitPeakMemory          peak resident set during that fit (30k samples)
+//   BM_Estimator/<name>                 MakeEstimator(name)->Estimate on the reference
+//                                       dataset (levant order 5 Taylor, automatic L,
+//                                       2.5 s skipped), one per registered name;
+//                                       output-error refines the separated estimate
+//                                       (computed outside the timing), as identify does
+//   BM_Estimator/output-error/no-start  output-error alone: its global search first
+//   BM_OutputErrorFit/start:<s>/uncertainty:<0|1>
+//                                       FitOutputError (solvers/output_error_fit.h)
+//                                       alone, from the separated estimate or from
+//                                       every parameter 20 % off; 1 = with
+//                                       ceres::Covariance and the CRLB. Target ≤ 0.5 s.
+//   BM_IdentifyPipeline                 DifferentiateRecording + the default estimator
+//                                       (+ its start, as above). Target ≤ 1 s.
+//   BM_EstimatorScaling/<name>/<N>      N = 1e3 … 1e6 samples (excited throughout, true
+//                                       derivatives, so only the estimator is timed),
+//                                       complexity fit O(N)
+//   BM_IdentifyPeakMemory               peak resident set of the pipeline on 30 001
+//                                       samples, in this process
+//   BM_IdentifyCliPeakMemory            peak resident set of `build/bin/hosmid identify`
+//                                       on the same record as a CSV (wait4 ru_maxrss).
+//                                       Target ≤ 50 MB.
 //
-// Counters: iterations (LM steps), jacobian_evaluations, err_max (largest relative
-// parameter error), peak_rss_MB / delta_rss_MB (bytes of resident memory above the
-// process's own before the call). Smoke mode (bench/support.h) runs the same set once.
+// Counters: err_h … err_k4, err_max (relative errors against the truth), converged,
+// usable, iterations, samples_used; peak_rss_MB (whole process), delta_rss_MB (above the
+// process's resident set before the call). items_per_second = samples per second.
+// Smoke mode (bench/support.h): N ∈ {1e3, 1e4}, everything else once.
 
 #include <cstdint>
+#include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
+#include "bench/datasets.h"
 #include "bench/support.h"
+#include "core/differentiate_recording.h"
 #include "core/parameters.h"
+#include "core/recording.h"
+#include "estimators/registry.h"
 #include "solvers/output_error_fit.h"
 #include "solvers/simulator.h"
 
@@ -28,6 +51,27 @@ namespace {
 
 // SPEC §4 reference noise level, rad (the paper's Table 2).
 constexpr double kReferenceSigmaRad = 1e-6;
+
+const DifferentiatedDataset& Dataset() {
+  const DifferentiatorOptions defaults;
+  return ReferenceDataset(kReferenceSigmaRad, defaults.order, defaults.discretization);
+}
+
+void BM_Estimator(benchmark::State& state, const std::string& name, bool with_start) {
+  const DifferentiatedDataset& data = Dataset();
+  const std::unique_ptr<Estimator> estimator = MakeEstimator(name);
+  std::optional<Estimate> start;
+  if (with_start) start = StartEstimate(data);
+  Summary summary;
+  for (auto _ : state) {
+    summary = estimator->Estimate(data, start ? &*start : nullptr);
+    KeepAlive(summary);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(data.size()));
+  SetSummaryCounters(state, summary);
+  SetRelativeErrorCounters(state, summary.estimate.parameters, Parameters::Paper());
+  state.SetLabel(std::string(ToString(summary.status)));
+}
 
 OutputErrorData OutputErrorDataFrom(const Recording& recording) {
   OutputErrorData data;
@@ -38,24 +82,33 @@ OutputErrorData OutputErrorDataFrom(const Recording& recording) {
   return data;
 }
 
-// Every parameter 20 % off the truth, alternately high and low: a poor start, as an
-// equation-error estimate under heavy noise would be.
+// Every parameter 20 % off the truth, alternately high and low: a poor start.
 Parameters PerturbedStart() {
   ParameterVector v = ToVector(Parameters::Paper());
   for (int i = 0; i < 7; ++i) v[i] *= (i % 2 == 0) ? 1.2 : 0.8;
   return FromVector(v);
 }
 
+// start_kind 0: the separated estimate on the reference dataset; 1: PerturbedStart().
 void BM_OutputErrorFit(benchmark::State& state) {
   const SimulationResult& sim = ReferenceSimulation(kDurationS, kReferenceSigmaRad);
   const OutputErrorData data = OutputErrorDataFrom(sim.recording);
   OutputErrorFitOptions options;
-  options.compute_uncertainty = state.range(0) != 0;
-  const Parameters start = PerturbedStart();
+  options.compute_uncertainty = state.range(1) != 0;
+  Parameters start = PerturbedStart();
+  State4d start_state = State4d::Zero();
+  if (state.range(0) == 0) {
+    const std::optional<Estimate> estimate = StartEstimate(Dataset());
+    if (!estimate) {
+      state.SkipWithError("no usable separated estimate to start from");
+      return;
+    }
+    start = estimate->parameters;
+  }
   OutputErrorFitResult result;
   for (auto _ : state) {
-    result = FitOutputError(data, start, State4d::Zero(), options);
-    benchmark::DoNotOptimize(result.final_cost);
+    result = FitOutputError(data, start, start_state, options);
+    KeepAlive(result);
   }
   if (!result.usable) state.SkipWithError(("fit not usable: " + result.message).c_str());
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(data.size()));
@@ -66,36 +119,129 @@ void BM_OutputErrorFit(benchmark::State& state) {
   SetRelativeErrorCounters(state, result.parameters, Parameters::Paper());
 }
 
-void BM_OutputErrorFitPeakMemory(benchmark::State& state) {
-  const SimulationResult& sim = ReferenceSimulation(kDurationS, kReferenceSigmaRad);
-  const Parameters start = PerturbedStart();
-  double peak = -1.0;
+// The pipeline of `hosmid identify` with its defaults: differentiate, then the default
+// estimator (refining the separated estimate when it is output-error).
+Summary RunPipeline(const Recording& recording) {
+  const DifferentiatedDataset data =
+      DifferentiateRecording(recording, ReferenceDifferentiatorOptions());
+  const std::string name = DefaultEstimatorName();
+  std::optional<Estimate> start;
+  if (RefinesStart(name)) start = StartEstimate(data);
+  return MakeEstimator(name)->Estimate(data, start ? &*start : nullptr);
+}
+
+void BM_IdentifyPipeline(benchmark::State& state) {
+  const Recording& recording = ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording;
+  Summary summary;
+  for (auto _ : state) {
+    summary = RunPipeline(recording);
+    KeepAlive(summary);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(recording.size()));
+  SetSummaryCounters(state, summary);
+  SetRelativeErrorCounters(state, summary.estimate.parameters, Parameters::Paper());
+  state.SetLabel(summary.estimator);
+}
+
+void BM_EstimatorScaling(benchmark::State& state, const std::string& name) {
+  const SimulationResult& sim = ReferenceSlice(state.range(0), kReferenceSigmaRad);
+  const DifferentiatedDataset data =
+      DatasetFromStates(sim.recording, sim.states, sim.accelerations);
+  const std::unique_ptr<Estimator> estimator = MakeEstimator(name);
+  Summary summary;
+  for (auto _ : state) {
+    summary = estimator->Estimate(data);
+    KeepAlive(summary);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(data.size()));
+  state.SetComplexityN(static_cast<std::int64_t>(data.size()));
+  state.counters["usable"] = summary.IsUsable() ? 1.0 : 0.0;
+}
+
+void BM_IdentifyPeakMemory(benchmark::State& state) {
+  const Recording& recording = ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording;
   double before = -1.0;
+  double peak = -1.0;
   for (auto _ : state) {
     before = ResidentSetBytes();
     if (!ResetPeakResidentSet()) {
       state.SkipWithError("cannot reset the peak resident set (/proc/self/clear_refs)");
       break;
     }
-    // The data copy is part of what the pipeline holds.
-    const OutputErrorData data = OutputErrorDataFrom(sim.recording);
-    const OutputErrorFitResult result = FitOutputError(data, start, State4d::Zero());
-    benchmark::DoNotOptimize(result.final_cost);
+    const Summary summary = RunPipeline(recording);
+    KeepAlive(summary);
     peak = PeakResidentSetBytes();
   }
-  state.counters["samples"] = static_cast<double>(sim.recording.size());
+  state.counters["samples"] = static_cast<double>(recording.size());
   state.counters["peak_rss_MB"] = peak / 1e6;
   state.counters["delta_rss_MB"] = (peak - before) / 1e6;
 }
 
-void RegisterAll(const BenchConfig& /*config*/) {
+void BM_IdentifyCliPeakMemory(benchmark::State& state) {
+  const std::filesystem::path hosmid = BinaryFolder() / "hosmid";
+  if (!std::filesystem::exists(hosmid)) {
+    state.SkipWithError(("no " + hosmid.string() + " (build the hosmid target)").c_str());
+    return;
+  }
+  const Recording& recording = ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording;
+  const std::filesystem::path folder =
+      std::filesystem::temp_directory_path() / ("hosmid_bench_" + std::to_string(getpid()));
+  std::filesystem::create_directories(folder);
+  const std::filesystem::path input = folder / "record.csv";
+  const std::filesystem::path output = folder / "result.json";
+  WriteRecordingCsv(input, recording);
+  double peak = -1.0;
+  int status = 0;
+  for (auto _ : state) {
+    status = RunChildMeasuringPeak(
+        {hosmid.string(), "identify", "--input", input.string(), "--output", output.string()},
+        &peak);
+  }
+  std::filesystem::remove_all(folder);
+  if (status != 0) {
+    state.SkipWithError(("hosmid identify exited with " + std::to_string(status)).c_str());
+    return;
+  }
+  state.counters["samples"] = static_cast<double>(recording.size());
+  state.counters["peak_rss_MB"] = peak / 1e6;
+}
+
+void RegisterAll(const BenchConfig& config) {
+  for (const std::string& name : KnownEstimatorNames()) {
+    benchmark::RegisterBenchmark(("BM_Estimator/" + name).c_str(), BM_Estimator, name,
+                                 RefinesStart(name))
+        ->Unit(benchmark::kMillisecond);
+    if (RefinesStart(name)) {
+      benchmark::RegisterBenchmark(("BM_Estimator/" + name + "/no-start").c_str(), BM_Estimator,
+                                   name, false)
+          ->Unit(benchmark::kMillisecond);
+    }
+  }
   benchmark::RegisterBenchmark("BM_OutputErrorFit", BM_OutputErrorFit)
-      ->ArgName("uncertainty")
-      ->Arg(0)
-      ->Arg(1)
+      ->ArgNames({"start", "uncertainty"})
+      ->Args({0, 0})
+      ->Args({0, 1})
+      ->Args({1, 0})
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("BM_OutputErrorFitPeakMemory", BM_OutputErrorFitPeakMemory)
+  benchmark::RegisterBenchmark("BM_IdentifyPipeline", BM_IdentifyPipeline)
+      ->Unit(benchmark::kMillisecond);
+
+  const std::int64_t largest = config.smoke ? 10'000 : 1'000'000;
+  for (const std::string name : {"separated", "eq11"}) {
+    if (!IsRegistered(name)) continue;
+    benchmark::RegisterBenchmark(("BM_EstimatorScaling/" + name).c_str(), BM_EstimatorScaling,
+                                 name)
+        ->RangeMultiplier(10)
+        ->Range(1'000, largest)
+        ->Complexity(benchmark::oN)
+        ->Unit(benchmark::kMillisecond);
+  }
+  benchmark::RegisterBenchmark("BM_IdentifyPeakMemory", BM_IdentifyPeakMemory)
       ->Iterations(1)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_IdentifyCliPeakMemory", BM_IdentifyCliPeakMemory)
+      ->Iterations(1)
+      ->UseRealTime()
       ->Unit(benchmark::kMillisecond);
 }
 

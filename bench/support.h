@@ -97,6 +97,16 @@ inline int BenchmarkMain(int argc, char** argv, void (*register_all)(const Bench
   return 0;
 }
 
+/// Keeps `value` observable by the optimizer. Never call benchmark::DoNotOptimize on a
+/// scalar lvalue here: with GCC 12 and Google Benchmark 1.7.1 its "+m,r" constraint can
+/// hand back garbage for a double held in an SSE register (google/benchmark#903; seen in
+/// this project as h = 6.9e-310 read back from a Summary). Passing the address is safe.
+template <typename T>
+inline void KeepAlive(const T& value) {
+  benchmark::DoNotOptimize(&value);
+  benchmark::ClobberMemory();
+}
+
 // ---------------------------------------------------------------------------------
 // Reference problems.
 
