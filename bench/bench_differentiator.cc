@@ -18,6 +18,8 @@
 //   BM_Differentiate/<name>/order:<n>[/<mode>]
 //       the runtime interface MakeDifferentiator(options)->Differentiate on one channel:
 //       the step plus automatic L, convergence detection and the output vectors
+//   BM_Differentiate/levant/order:5/L:<auto-unrefined|fixed>, BM_AutomaticLipschitz
+//       the same without the refinement of L, with L given, and the automatic L alone
 //   BM_DifferentiateRecording/order:<n>
 //       DifferentiateRecording: both channels into a DifferentiatedDataset
 //   BM_DifferentiatorScaling/<N>
@@ -246,6 +248,25 @@ void BM_Differentiate(benchmark::State& state, DifferentiatorOptions options) {
   state.counters["valid_begin_s"] = static_cast<double>(estimates.valid_begin) * tau;
 }
 
+// AutomaticLipschitz of the reference θ: the L the unrefined automatic mode uses.
+double FixedLipschitz(int order) {
+  return AutomaticLipschitz(ReferenceRecording().theta, ReferenceRecording().sample_time_s(),
+                            order, DifferentiatorOptions().lipschitz_safety_factor);
+}
+
+void BM_AutomaticLipschitz(benchmark::State& state) {
+  const Recording& r = ReferenceRecording();
+  const double tau = r.sample_time_s();
+  const DifferentiatorOptions defaults;
+  double lipschitz = 0.0;
+  for (auto _ : state) {
+    lipschitz = AutomaticLipschitz(r.theta, tau, defaults.order, defaults.lipschitz_safety_factor);
+    KeepAlive(lipschitz);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.size()));
+  state.counters["L"] = lipschitz;
+}
+
 void BM_DifferentiateRecording(benchmark::State& state) {
   const Recording& r = ReferenceRecording();
   DifferentiatorOptions options;
@@ -377,6 +398,22 @@ void RegisterAll(const BenchConfig& config) {
       benchmark::RegisterBenchmark(name.c_str(), BM_Differentiate, options)
           ->Unit(benchmark::kMicrosecond);
     }
+  }
+  // Where the runtime interface spends its time beyond the step: the automatic L
+  // (EstimateDerivativeBound) and its refinement (forward and time-reversed passes over
+  // L0 · 3^j, j = 1 … −8).
+  {
+    DifferentiatorOptions options;
+    options.refine_lipschitz = false;
+    benchmark::RegisterBenchmark("BM_Differentiate/levant/order:5/L:auto-unrefined",
+                                 BM_Differentiate, options)
+        ->Unit(benchmark::kMicrosecond);
+    options.lipschitz = FixedLipschitz(options.order);
+    benchmark::RegisterBenchmark("BM_Differentiate/levant/order:5/L:fixed", BM_Differentiate,
+                                 options)
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark("BM_AutomaticLipschitz/order:5", BM_AutomaticLipschitz)
+        ->Unit(benchmark::kMicrosecond);
   }
   auto* recording = benchmark::RegisterBenchmark("BM_DifferentiateRecording",
                                                  BM_DifferentiateRecording)
