@@ -375,7 +375,7 @@ void RegisterAll(const BenchConfig& config) {
     RegisterLevant(std::integer_sequence<int, 1, 2, 3, 4, 5, 6, 7>());
     RegisterFiltering(std::integer_sequence<int, 1, 2, 3, 4, 5>());
     RegisterTwoChannelOrders(std::integer_sequence<int, 3, 5>());
-    RegisterPowerOrders(std::integer_sequence<int, 3, 4, 5, 6, 7>());
+    RegisterPowerOrders(std::integer_sequence<int, 1, 2, 3, 4, 5, 6, 7>());
   }
 
   // The runtime interface: every registered differentiator at its defaults, then the
