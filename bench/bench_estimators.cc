@@ -18,15 +18,17 @@
 //   BM_EstimatorScaling/<name>/<N>      N = 1e3 … 1e6 samples (excited throughout, true
 //                                       derivatives, so only the estimator is timed),
 //                                       complexity fit O(N)
-//   BM_IdentifyPeakMemory               peak resident set of the pipeline on 30 001
-//                                       samples, in this process
+//   BM_IdentifyPeakMemory               peak resident set of a fresh process that
+//                                       simulates the 30 001-sample record and runs the
+//                                       pipeline on it (this binary re-run, wait4
+//                                       ru_maxrss), and of one that only simulates it
 //   BM_IdentifyCliPeakMemory            peak resident set of `build/bin/hosmid identify`
 //                                       on the same record as a CSV (wait4 ru_maxrss).
 //                                       Target ≤ 50 MB.
 //
 // Counters: err_h … err_k4, err_max (relative errors against the truth), converged,
-// usable, iterations, samples_used; peak_rss_MB (whole process), delta_rss_MB (above the
-// process's resident set before the call). items_per_second = samples per second.
+// usable, iterations, samples_used; peak_rss_MB (whole child process: binary, shared
+// libraries, data), record_only_rss_MB, pipeline_rss_MB (the difference). items_per_second = samples per second.
 // Smoke mode (bench/support.h): N ∈ {1e3, 1e4}, everything else once.
 
 #include <cstdint>
@@ -158,23 +160,33 @@ void BM_EstimatorScaling(benchmark::State& state, const std::string& name) {
   state.counters["usable"] = summary.IsUsable() ? 1.0 : 0.0;
 }
 
-void BM_IdentifyPeakMemory(benchmark::State& state) {
+// Child tasks (a fresh process each, see RunSelfMeasuringPeak): "record" simulates the
+// reference record only; "identify" simulates it and runs the pipeline on it. Exit 0 if
+// the pipeline's result is usable.
+int RunChildTask(std::string_view task) {
   const Recording& recording = ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording;
-  double before = -1.0;
+  if (task == "record") return recording.size() > 0 ? 0 : 1;
+  if (task == "identify") return RunPipeline(recording).IsUsable() ? 0 : 2;
+  return 3;
+}
+
+void BM_IdentifyPeakMemory(benchmark::State& state) {
   double peak = -1.0;
+  double record_only = -1.0;
+  int status = 0;
   for (auto _ : state) {
-    before = ResidentSetBytes();
-    if (!ResetPeakResidentSet()) {
-      state.SkipWithError("cannot reset the peak resident set (/proc/self/clear_refs)");
-      break;
-    }
-    const Summary summary = RunPipeline(recording);
-    KeepAlive(summary);
-    peak = PeakResidentSetBytes();
+    status = RunSelfMeasuringPeak("identify", &peak);
+    if (status == 0) status = RunSelfMeasuringPeak("record", &record_only);
   }
-  state.counters["samples"] = static_cast<double>(recording.size());
+  if (status != 0) {
+    state.SkipWithError(("child process failed with status " + std::to_string(status)).c_str());
+    return;
+  }
+  state.counters["samples"] = static_cast<double>(
+      ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording.size());
   state.counters["peak_rss_MB"] = peak / 1e6;
-  state.counters["delta_rss_MB"] = (peak - before) / 1e6;
+  state.counters["record_only_rss_MB"] = record_only / 1e6;
+  state.counters["pipeline_rss_MB"] = (peak - record_only) / 1e6;
 }
 
 void BM_IdentifyCliPeakMemory(benchmark::State& state) {
@@ -238,6 +250,7 @@ void RegisterAll(const BenchConfig& config) {
   }
   benchmark::RegisterBenchmark("BM_IdentifyPeakMemory", BM_IdentifyPeakMemory)
       ->Iterations(1)
+      ->UseRealTime()
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_IdentifyCliPeakMemory", BM_IdentifyCliPeakMemory)
       ->Iterations(1)
@@ -249,5 +262,6 @@ void RegisterAll(const BenchConfig& config) {
 }  // namespace hosmid::bench
 
 int main(int argc, char** argv) {
-  return hosmid::bench::BenchmarkMain(argc, argv, hosmid::bench::RegisterAll);
+  return hosmid::bench::BenchmarkMain(argc, argv, hosmid::bench::RegisterAll,
+                                      hosmid::bench::RunChildTask);
 }

@@ -13,7 +13,8 @@
 //  - ReferenceSimulation: the simulated reference records (paper gyroscope, SPEC §4
 //    multisine, fixed seeds), cached per process so setup is paid once.
 //  - Relative-error counters err_h … err_k4, err_max for the accuracy benchmarks.
-//  - Peak resident-set measurement (Linux /proc) for the memory figures.
+//  - Peak resident-set measurement for the memory figures, of a child process (wait4's
+//    ru_maxrss): this binary re-run with HOSMID_BENCH_CHILD=<task>, or the hosmid CLI.
 
 #include <fcntl.h>
 #include <sys/resource.h>
@@ -28,7 +29,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -77,9 +77,18 @@ inline bool DetectSmokeMode(int argc, char** argv) {
   return false;
 }
 
+/// A task run instead of the benchmarks when the binary is started with
+/// HOSMID_BENCH_CHILD=<task> (see RunSelfMeasuringPeak); returns the exit code.
+using ChildTask = int (*)(std::string_view task);
+
 /// The main() of every bench binary: registers through `register_all` with the ranges
-/// of the detected mode, then runs the benchmarks selected on the command line.
-inline int BenchmarkMain(int argc, char** argv, void (*register_all)(const BenchConfig&)) {
+/// of the detected mode, then runs the benchmarks selected on the command line. With
+/// HOSMID_BENCH_CHILD set, runs child(task) instead and returns its code.
+inline int BenchmarkMain(int argc, char** argv, void (*register_all)(const BenchConfig&),
+                         ChildTask child = nullptr) {
+  if (const char* task = std::getenv("HOSMID_BENCH_CHILD"); task != nullptr && child != nullptr) {
+    return child(task);
+  }
   BenchConfig config;
   config.smoke = DetectSmokeMode(argc, argv);
   benchmark::AddCustomContext("hosmid_mode", config.smoke ? "smoke" : "full");
@@ -211,46 +220,35 @@ inline void SetRelativeErrorCounters(benchmark::State& state, const Parameters& 
 // ---------------------------------------------------------------------------------
 // Memory.
 
-/// A "VmXXX:   1234 kB" field of /proc/self/status, bytes; −1 if unavailable.
-inline double ProcStatusBytes(std::string_view field) {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line)) {
-    if (line.compare(0, field.size(), field) == 0 && line.size() > field.size() &&
-        line[field.size()] == ':') {
-      return 1024.0 * std::strtod(line.c_str() + field.size() + 1, nullptr);
-    }
-  }
-  return -1.0;
-}
-
-/// Resets the process's peak resident set (VmHWM) to the current one (Linux ≥ 4.0:
-/// writing "5" to /proc/self/clear_refs). Returns false if not permitted.
-inline bool ResetPeakResidentSet() {
-  std::ofstream clear("/proc/self/clear_refs");
-  clear << "5";
-  clear.flush();
-  return static_cast<bool>(clear);
-}
-
-/// Peak resident set since the last reset, bytes (VmHWM).
-inline double PeakResidentSetBytes() { return ProcStatusBytes("VmHWM"); }
-/// Current resident set, bytes (VmRSS).
-inline double ResidentSetBytes() { return ProcStatusBytes("VmRSS"); }
-
 /// Runs `arguments` (argv[0] = the program path) as a child with stdout and stderr
-/// discarded; returns its exit status (or −1 if it could not be started) and its peak
+/// discarded and `extra_environment` ("NAME=value") added to this process's; returns
+/// its exit status (or −1 if it could not be started or did not exit) and its peak
 /// resident set in bytes (wait4's ru_maxrss) in *peak_bytes.
-inline int RunChildMeasuringPeak(const std::vector<std::string>& arguments, double* peak_bytes) {
+inline int RunChildMeasuringPeak(const std::vector<std::string>& arguments, double* peak_bytes,
+                                 const std::vector<std::string>& extra_environment = {}) {
   std::vector<char*> argv;
   for (const std::string& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  std::vector<std::string> environment_strings;
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string_view entry(*e);
+    bool overridden = false;
+    for (const std::string& extra : extra_environment) {
+      const std::size_t name_end = extra.find('=');
+      overridden |= entry.substr(0, name_end + 1) == std::string_view(extra).substr(0, name_end + 1);
+    }
+    if (!overridden) environment_strings.emplace_back(entry);
+  }
+  for (const std::string& extra : extra_environment) environment_strings.push_back(extra);
+  std::vector<char*> envp;
+  for (std::string& e : environment_strings) envp.push_back(e.data());
+  envp.push_back(nullptr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
   pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&actions);
   if (spawned != 0) return -1;
   int status = 0;
@@ -258,6 +256,17 @@ inline int RunChildMeasuringPeak(const std::vector<std::string>& arguments, doub
   if (wait4(pid, &status, 0, &usage) != pid) return -1;
   *peak_bytes = 1024.0 * static_cast<double>(usage.ru_maxrss);  // ru_maxrss is in KiB
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// Runs this binary again as a child with HOSMID_BENCH_CHILD=task (so BenchmarkMain
+/// runs its ChildTask in a fresh process, whose peak is not inflated by what earlier
+/// benchmarks left allocated); returns its exit status and peak resident set in bytes.
+inline int RunSelfMeasuringPeak(std::string_view task, double* peak_bytes) {
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (error) return -1;
+  return RunChildMeasuringPeak({self.string()}, peak_bytes,
+                               {"HOSMID_BENCH_CHILD=" + std::string(task)});
 }
 
 /// The folder of the running binary (build/bin/), where the hosmid CLI lives too.
