@@ -5,6 +5,13 @@
 // skipped), then every registered estimator:
 //
 //   BM_Accuracy/<estimator>/sigma:<σ>/order:<n>/<taylor|euler>
+//   BM_Accuracy/<estimator>/sigma:<σ>/true-derivatives   the simulator's states and
+//                                       accelerations instead of a differentiator
+//   BM_DifferentiatorAccuracy/sigma:<σ>/order:<n>/<taylor|euler>   the dataset itself:
+//                                       rel_rms_rate, rel_rms_acceleration (relative RMS
+//                                       error of θ̇, ψ̇ and θ̈, ψ̈ over the valid window,
+//                                       worse channel), valid_samples; the time shown
+//                                       is DifferentiateRecording's (first run only)
 //
 // Each runs once (Iterations(1): the result is deterministic; the time shown is the
 // estimator's alone). Counters, all dimensionless:
@@ -19,7 +26,11 @@
 // The paper's Table 1 (noiseless) and Table 2 (σ = 1e-6, explicit Euler) are the
 // baseline: err_k3 = 9.5 there. Smoke mode (bench/support.h): σ = 1e-6, order 5, Taylor.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
+#include <map>
+#include <memory>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -34,6 +45,7 @@
 #include "core/parameters.h"
 #include "estimators/registry.h"
 #include "solvers/cramer_rao_bound.h"
+#include "solvers/simulator.h"
 
 namespace hosmid::bench {
 namespace {
@@ -43,7 +55,25 @@ struct Case {
   double sigma_rad = 0.0;
   int order = 5;
   Discretization discretization = Discretization::kTaylor;
+  // The simulator's true states and accelerations instead of a differentiator (the
+  // measured angles stay noisy): separates the estimator's own error from the
+  // differentiator's.
+  bool true_derivatives = false;
 };
+
+// The reference record of noise sigma_rad with the true derivatives, 2.5 s skipped.
+const DifferentiatedDataset& TrueDerivativeDataset(double sigma_rad) {
+  static std::map<double, std::unique_ptr<DifferentiatedDataset>> cache;
+  auto it = cache.find(sigma_rad);
+  if (it == cache.end()) {
+    const SimulationResult& sim = ReferenceSimulation(kDurationS, sigma_rad);
+    it = cache
+             .emplace(sigma_rad, std::make_unique<DifferentiatedDataset>(DatasetFromStates(
+                                     sim.recording, sim.states, sim.accelerations, kSkipS)))
+             .first;
+  }
+  return *it->second;
+}
 
 // Relative CRLB standard deviations per rad of σ (they are linear in σ), computed once
 // for the reference record with x(t_0) unknown, as the output-error fit has it.
@@ -58,7 +88,9 @@ const ParameterVector& RelativeCrlbPerSigma() {
 }
 
 void BM_Accuracy(benchmark::State& state, const Case& c) {
-  const DifferentiatedDataset& data = ReferenceDataset(c.sigma_rad, c.order, c.discretization);
+  const DifferentiatedDataset& data =
+      c.true_derivatives ? TrueDerivativeDataset(c.sigma_rad)
+                         : ReferenceDataset(c.sigma_rad, c.order, c.discretization);
   const std::unique_ptr<Estimator> estimator = MakeEstimator(c.estimator);
   std::optional<Estimate> start;
   if (RefinesStart(c.estimator)) start = StartEstimate(data);
@@ -81,6 +113,37 @@ void BM_Accuracy(benchmark::State& state, const Case& c) {
   state.SetLabel(std::string(ToString(summary.status)));
 }
 
+// The differentiator alone: relative RMS error of the rates [θ̇, ψ̇] and accelerations
+// [θ̈, ψ̈] against the simulator's, over the dataset's valid window (‖error‖ / ‖truth‖
+// per channel, the larger of the two channels reported).
+void BM_DifferentiatorAccuracy(benchmark::State& state, const Case& c) {
+  const SimulationResult& sim = ReferenceSimulation(kDurationS, c.sigma_rad);
+  const DifferentiatedDataset* data = nullptr;
+  for (auto _ : state) {
+    data = &ReferenceDataset(c.sigma_rad, c.order, c.discretization);
+    KeepAlive(data);
+  }
+  double rate_error[2] = {0, 0}, rate_norm[2] = {0, 0};
+  double acc_error[2] = {0, 0}, acc_norm[2] = {0, 0};
+  for (std::size_t k = data->valid_begin; k < data->valid_end; ++k) {
+    for (int channel = 0; channel < 2; ++channel) {
+      const double rate = sim.states[k][2 * channel + 1];
+      rate_error[channel] += std::pow(data->x[k][2 * channel + 1] - rate, 2);
+      rate_norm[channel] += rate * rate;
+      const double acc = sim.accelerations[k][channel];
+      acc_error[channel] += std::pow(data->acceleration[k][channel] - acc, 2);
+      acc_norm[channel] += acc * acc;
+    }
+  }
+  auto worst = [](const double* e, const double* n) {
+    return std::max(std::sqrt(e[0] / n[0]), std::sqrt(e[1] / n[1]));
+  };
+  state.counters["rel_rms_rate"] = worst(rate_error, rate_norm);
+  state.counters["rel_rms_acceleration"] = worst(acc_error, acc_norm);
+  state.counters["valid_samples"] = static_cast<double>(data->valid_size());
+  state.SetLabel(data->differentiator);
+}
+
 void RegisterAll(const BenchConfig& config) {
   std::vector<double> sigmas = {0.0, 1e-7, 1e-6, 1e-5};
   std::vector<int> orders = {2, 3, 4, 5, 6, 7};
@@ -94,6 +157,14 @@ void RegisterAll(const BenchConfig& config) {
   for (const std::string& estimator : KnownEstimatorNames()) {
     for (double sigma : sigmas) {
       auto add = [&](int order, Discretization discretization) {
+        if (estimator == KnownEstimatorNames().front()) {
+          const Case d{"", sigma, order, discretization};
+          const std::string dname = fmt::format("BM_DifferentiatorAccuracy/sigma:{:g}/order:{}/{}",
+                                                sigma, order, ToString(discretization));
+          benchmark::RegisterBenchmark(dname.c_str(), BM_DifferentiatorAccuracy, d)
+              ->Iterations(1)
+              ->Unit(benchmark::kMillisecond);
+        }
         const Case c{estimator, sigma, order, discretization};
         const std::string name = fmt::format("BM_Accuracy/{}/sigma:{:g}/order:{}/{}", estimator,
                                              sigma, order, ToString(discretization));
@@ -103,6 +174,14 @@ void RegisterAll(const BenchConfig& config) {
       };
       for (int order : orders) add(order, Discretization::kTaylor);
       for (int order : euler_orders) add(order, Discretization::kEuler);
+      if (!config.smoke) {
+        Case c{estimator, sigma, 0, Discretization::kTaylor, true};
+        const std::string name =
+            fmt::format("BM_Accuracy/{}/sigma:{:g}/true-derivatives", estimator, sigma);
+        benchmark::RegisterBenchmark(name.c_str(), BM_Accuracy, c)
+            ->Iterations(1)
+            ->Unit(benchmark::kMillisecond);
+      }
     }
   }
 }
