@@ -15,3 +15,27 @@ endforeach()
 if(TARGET hosmid_experiments_tests AND TARGET hosmid)
   add_dependencies(hosmid_experiments_tests hosmid)
 endif()
+
+# Smoke tests of the experiment binaries (issue 5): each runs with --quick into
+# build/smoke/<name>/ and must produce its JSON, CSV, Markdown and PNG outputs.
+if(HOSMID_BUILD_EXPERIMENTS)
+  set(expected_exp_paper_tables tables.md table1.csv table2.csv trials.csv table1_bars.png
+      table2_bars.png)
+  set(expected_exp_differentiator errors.md errors.csv series_noiseless.csv series_noisy.csv
+      derivatives_noiseless.png derivatives_noisy.png error_history.png)
+  set(expected_exp_model_validation deviations.md deviations.csv trajectories_noiseless.csv
+      validation_noiseless.png validation_noisy.png)
+  set(expected_exp_noise_sweep summary.md summary.csv trials.csv rmse_vs_noise.csv
+      rmse_vs_noise.png efficiency.png)
+  set(expected_exp_order_sweep order_sweep.md derivatives.csv parameters.csv order_sweep.csv
+      order_sweep.png)
+  foreach(name IN LISTS HOSMID_EXPERIMENT_NAMES)
+    # Commas: a ';' list would be split into separate arguments by add_test.
+    string(REPLACE ";" "," expected "${expected_${name}}")
+    add_test(NAME smoke.${name}
+      COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:${name}> -DNAME=${name}
+              -DOUT=${CMAKE_BINARY_DIR}/smoke/${name} -DEXPECTED=${expected}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/experiments/check_experiment.cmake)
+    set_tests_properties(smoke.${name} PROPERTIES LABELS smoke TIMEOUT 300)
+  endforeach()
+endif()

@@ -1,0 +1,237 @@
+#include "experiments/support/pipelines.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "core/differentiate_recording.h"
+#include "core/dynamics.h"
+#include "core/noise.h"
+#include "estimators/registry.h"
+
+namespace hosmid::experiments {
+
+ParameterVector PaperTable1RelativeErrors() {
+  ParameterVector v;
+  v << 0.00023, 0.0, 0.00013, 0.125, 0.032, 0.200, 0.355;
+  return v;
+}
+
+ParameterVector PaperTable2RelativeErrors() {
+  ParameterVector v;
+  v << 0.00025, 0.371, 0.778, 0.275, 0.129, 9.50, 0.581;
+  return v;
+}
+
+ParameterVector RelativeErrors(const Parameters& estimate, const Parameters& truth) {
+  const ParameterVector e = ToVector(estimate);
+  const ParameterVector t = ToVector(truth);
+  ParameterVector r;
+  for (int i = 0; i < 7; ++i) {
+    r[i] = std::isfinite(e[i]) ? std::abs(e[i] - t[i]) / std::abs(t[i]) : std::nan("");
+  }
+  return r;
+}
+
+SimulationResult SimulateTruth(const Parameters& p, const TorqueProfile& u) {
+  return Simulate(p, u, SimulationOptions{});
+}
+
+SmoothDerivatives SmoothDerivativeTruth(const SimulationResult& truth, const Parameters& p) {
+  const Recording& r = truth.recording;
+  const ModelParameters<double> m = ToModel(p);
+  const double tau = r.sample_time_s();
+  const std::size_t n = r.size();
+  SmoothDerivatives s;
+  s.theta_d.reserve(n);
+  s.psi_d.reserve(n);
+  s.theta_dd.reserve(n);
+  s.psi_dd.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const State4d& x = truth.states[k];
+    const Eigen::Vector2d right = truth.accelerations[k];
+    const Eigen::Vector2d left = k == 0 ? right : Accelerations(x, r.tau1[k - 1], r.tau2[k - 1], m);
+    // The jerk jumps by the directional derivative of the accelerations along the jump of
+    // ẋ = [θ̇, θ̈, ψ̇, ψ̈] (only θ̈, ψ̈ jump); the accelerations are affine in θ̇, ψ̇ up to the
+    // small quadratic terms, so a central difference with unit step is exact enough.
+    const State4d jump(0.0, right[0] - left[0], 0.0, right[1] - left[1]);
+    const Eigen::Vector2d jerk_jump =
+        0.5 * (Accelerations<double>(x + jump, r.tau1[k], r.tau2[k], m) -
+               Accelerations<double>(x - jump, r.tau1[k], r.tau2[k], m));
+    s.theta_d.push_back(x[1] + tau / 12.0 * (right[0] - left[0]));
+    s.psi_d.push_back(x[3] + tau / 12.0 * (right[1] - left[1]));
+    s.theta_dd.push_back(0.5 * (left[0] + right[0]) + tau / 12.0 * jerk_jump[0]);
+    s.psi_dd.push_back(0.5 * (left[1] + right[1]) + tau / 12.0 * jerk_jump[1]);
+  }
+  return s;
+}
+
+Recording AddNoise(const Recording& clean, double sigma_rad, std::uint64_t seed) {
+  Recording noisy = clean;
+  std::mt19937_64 generator(seed);
+  AddGaussianNoise(sigma_rad, &generator, &noisy.theta);
+  AddGaussianNoise(sigma_rad, &generator, &noisy.psi);
+  return noisy;
+}
+
+DifferentiatorOptions PaperDifferentiator() {
+  DifferentiatorOptions d;
+  d.name = "levant";
+  d.order = 5;
+  d.discretization = Discretization::kEuler;
+  d.mode = DifferentiationMode::kCausal;
+  d.skip_s = kSkipSeconds;
+  return d;
+}
+
+DifferentiatorOptions TaylorDifferentiator(DifferentiationMode mode) {
+  DifferentiatorOptions d = PaperDifferentiator();
+  d.discretization = Discretization::kTaylor;
+  d.mode = mode;
+  return d;
+}
+
+Pipeline PaperPipeline() {
+  Pipeline p;
+  p.key = "paper";
+  p.label = "paper: Euler HOSM, Eq. 28, Eq. 31, Eq. 11";
+  p.differentiator = PaperDifferentiator();
+  p.estimator = "eq11";
+  p.options.eq11.large_parameters = LargeParameterSource::kPaper;
+  return p;
+}
+
+Pipeline PaperTaylorPipeline() {
+  Pipeline p = PaperPipeline();
+  p.key = "paper-taylor";
+  p.label = "paper's estimator on Taylor HOSM";
+  p.differentiator = TaylorDifferentiator();
+  return p;
+}
+
+namespace {
+Pipeline RegistryPipeline(std::string name, std::string label) {
+  Pipeline p;
+  p.key = name;
+  p.label = std::move(label);
+  p.differentiator = TaylorDifferentiator();
+  p.estimator = std::move(name);
+  return p;
+}
+}  // namespace
+
+Pipeline Eq9Pipeline() { return RegistryPipeline("eq9", "eq9 (Taylor HOSM, joint h/Jy/Jz)"); }
+Pipeline Eq11Pipeline() { return RegistryPipeline("eq11", "eq11 (Taylor HOSM, joint h/Jy/Jz)"); }
+Pipeline SeparatedPipeline() {
+  return RegistryPipeline("separated", "separated, exact regressors (Taylor HOSM)");
+}
+Pipeline JointPipeline() { return RegistryPipeline("joint", "joint exact-model regression (Taylor HOSM)"); }
+
+Pipeline OutputErrorPipeline(const std::string& start_from) {
+  Pipeline p = RegistryPipeline("output-error", "output-error fit from " + start_from);
+  p.start_from = start_from;
+  return p;
+}
+
+OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty) {
+  OutputErrorEstimator::Options o;
+  o.compute_uncertainty = compute_uncertainty;
+  return o;
+}
+
+namespace {
+
+bool SameDifferentiator(const DifferentiatorOptions& a, const DifferentiatorOptions& b) {
+  return a.name == b.name && a.order == b.order && a.discretization == b.discretization &&
+         a.mode == b.mode && a.skip_s == b.skip_s && a.refine_lipschitz == b.refine_lipschitz &&
+         a.lipschitz_safety_factor == b.lipschitz_safety_factor &&
+         ((std::isnan(a.lipschitz) && std::isnan(b.lipschitz)) || a.lipschitz == b.lipschitz) &&
+         a.filtering_order == b.filtering_order && a.gain_set == b.gain_set &&
+         a.savitzky_golay_window == b.savitzky_golay_window &&
+         a.savitzky_golay_polynomial_order == b.savitzky_golay_polynomial_order;
+}
+
+// The registry has no "output-error" row yet on main; this is the one place that builds
+// it directly (the registry is preferred as soon as it lists the name).
+std::unique_ptr<Estimator> MakePipelineEstimator(const Pipeline& pipeline,
+                                                 const OutputErrorEstimator::Options& output_error) {
+  if (pipeline.estimator == "output-error") {
+    return std::make_unique<OutputErrorEstimator>(output_error);
+  }
+  return MakeEstimator(pipeline.estimator, pipeline.options);
+}
+
+}  // namespace
+
+DifferentiatedDataset Differentiate(const Pipeline& pipeline, const Recording& recording) {
+  return DifferentiateRecording(recording, pipeline.differentiator);
+}
+
+std::vector<PipelineRun> RunPipelines(const std::vector<Pipeline>& pipelines,
+                                      const Recording& recording, const Parameters& truth,
+                                      const OutputErrorEstimator::Options& output_error) {
+  struct Cached {
+    DifferentiatorOptions options;
+    DifferentiatedDataset data;
+  };
+  std::vector<Cached> cache;
+  std::vector<PipelineRun> runs;
+  runs.reserve(pipelines.size());
+  for (const Pipeline& pipeline : pipelines) {
+    const auto begin = std::chrono::steady_clock::now();
+    const DifferentiatedDataset* data = nullptr;
+    for (const Cached& c : cache) {
+      if (SameDifferentiator(c.options, pipeline.differentiator)) data = &c.data;
+    }
+    if (data == nullptr) {
+      cache.push_back({pipeline.differentiator, Differentiate(pipeline, recording)});
+      data = &cache.back().data;
+    }
+    const hosmid::Estimate* start = nullptr;
+    if (!pipeline.start_from.empty()) {
+      for (const PipelineRun& r : runs) {
+        if (r.key == pipeline.start_from && r.usable) start = &r.summary.estimate;
+      }
+    }
+    const std::unique_ptr<Estimator> estimator = MakePipelineEstimator(pipeline, output_error);
+    PipelineRun run;
+    run.key = pipeline.key;
+    run.summary = estimator->Estimate(*data, start);
+    run.usable = run.summary.IsUsable();
+    // A usable-but-poor estimate is still scored: the paper's pipeline reports whatever
+    // its numbers are. Non-finite values stay NaN.
+    if (run.summary.status == EstimatorStatus::kSuccess ||
+        run.summary.status == EstimatorStatus::kNotConverged) {
+      run.relative_error = RelativeErrors(run.summary.estimate.parameters, truth);
+    }
+    run.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    runs.push_back(std::move(run));
+  }
+  return runs;
+}
+
+double Median(std::vector<double> values) {
+  std::erase_if(values, [](double v) { return !std::isfinite(v); });
+  if (values.empty()) return std::nan("");
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+double RootMeanSquare(const std::vector<double>& values) {
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (double v : values) {
+    if (!std::isfinite(v)) continue;
+    sum += v * v;
+    ++n;
+  }
+  return n == 0 ? std::nan("") : std::sqrt(sum / static_cast<double>(n));
+}
+
+}  // namespace hosmid::experiments

@@ -1,0 +1,123 @@
+#ifndef HOSMID_EXPERIMENTS_SUPPORT_PIPELINES_H_
+#define HOSMID_EXPERIMENTS_SUPPORT_PIPELINES_H_
+
+// The identification pipelines the experiments compare, from recording to parameters:
+// differentiator (SPEC §3) + estimator (SPEC §2, §4). The paper's pipeline is the method
+// as the paper describes it: explicit-Euler HOSM (order 5, causal), h from the law of the
+// gyroscope (Eq. 28), Jy, Jz by Newton–Raphson on Eq. 31, A by the pseudo-inverse of
+// Eq. 11. Our variants change one thing at a time so that each gain can be attributed.
+
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/differentiated_dataset.h"
+#include "core/differentiator.h"
+#include "core/excitation.h"
+#include "core/parameters.h"
+#include "core/recording.h"
+#include "estimators/estimator.h"
+#include "estimators/estimator_options.h"
+#include "estimators/output_error.h"
+#include "solvers/simulator.h"
+
+namespace hosmid::experiments {
+
+/// The paper's published relative errors (SPEC §2), [h, Jy, Jz, k1..k4], as fractions.
+ParameterVector PaperTable1RelativeErrors();  // noiseless
+ParameterVector PaperTable2RelativeErrors();  // 1e-6 rad 1σ Gaussian noise
+
+/// |p̂ − p| / |p| per parameter; NaN where p̂ is not finite.
+ParameterVector RelativeErrors(const Parameters& estimate, const Parameters& truth);
+
+/// Start of the equation-error window on the SPEC §4 multisine (skip the fade-in), s.
+inline constexpr double kSkipSeconds = 2.5;
+
+/// A noiseless truth simulation of `p` under `u` (CVODE, SPEC §4 defaults), plus the
+/// true states for derivative scoring.
+SimulationResult SimulateTruth(const Parameters& p, const TorqueProfile& u);
+
+/// The derivatives a differentiator of the sampled angles can see. With zero-order-held
+/// torques θ̈ jumps by J_k = θ̈(t_k+) − θ̈(t_k−) = Δτ_k / J at every sample, and the samples
+/// lie on a smooth curve with θ̇_s(t_k) = θ̇(t_k) + (τ/12) J_k and
+/// θ̈_s(t_k) = ½(θ̈(t_k−) + θ̈(t_k+)) + (τ/12) × (jump of the jerk) (the double-integrator
+/// analysis of docs/differentiators.md, as in tests/core/differentiator_accuracy_test.cc).
+/// Scoring against the one-sided θ̈(t_k+) instead would show a spurious ½ J_k error
+/// (≈ 1e-2 rad/s² on the SPEC §4 multisine), far above any differentiator's.
+struct SmoothDerivatives {
+  std::vector<double> theta_d, psi_d;    // rad/s
+  std::vector<double> theta_dd, psi_dd;  // rad/s²
+};
+SmoothDerivatives SmoothDerivativeTruth(const SimulationResult& truth, const Parameters& p);
+
+/// `clean` with N(0, σ²) added to θ then ψ from std::mt19937_64(seed), as the simulator
+/// does (solvers/simulator.h), without re-integrating.
+Recording AddNoise(const Recording& clean, double sigma_rad, std::uint64_t seed);
+
+/// One pipeline: how to differentiate, which estimator, and how it is configured.
+struct Pipeline {
+  std::string key;     // short id used in CSV/JSON, e.g. "paper"
+  std::string label;   // for tables and legends
+  DifferentiatorOptions differentiator;
+  std::string estimator;  // registry name, or "output-error"
+  EstimatorOptions options;
+  // output-error only: the pipeline (key) whose estimate starts the fit.
+  std::string start_from;
+};
+
+/// The paper's differentiator: Levant order 5, explicit Euler, causal, automatic L.
+DifferentiatorOptions PaperDifferentiator();
+/// Ours: Levant order 5, Taylor terms, `mode`, automatic L.
+DifferentiatorOptions TaylorDifferentiator(
+    DifferentiationMode mode = DifferentiationMode::kCausal);
+
+/// paper: Euler HOSM + Eq. 28 + Eq. 31 + Eq. 11 (large parameters from the paper's stages).
+Pipeline PaperPipeline();
+/// paper-taylor: the paper's estimator on Taylor HOSM derivatives.
+Pipeline PaperTaylorPipeline();
+/// eq9: the registry's eq9 (its defaults) on Taylor HOSM derivatives.
+Pipeline Eq9Pipeline();
+/// eq11: the registry's eq11 (its defaults: h, Jy, Jz from the joint regression).
+Pipeline Eq11Pipeline();
+/// separated: Eqs. 33–34 with exact regressors (registry defaults), Taylor HOSM.
+Pipeline SeparatedPipeline();
+/// joint: exact-model joint regression, Taylor HOSM.
+Pipeline JointPipeline();
+/// output-error: the nonlinear output-error fit started from `start_from`.
+Pipeline OutputErrorPipeline(const std::string& start_from = "separated");
+
+/// Output-error options used by the experiments (uncertainty optional: it costs time).
+OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty);
+
+/// The outcome of one pipeline on one record.
+struct PipelineRun {
+  std::string key;
+  Summary summary;
+  bool usable = false;  // summary.IsUsable()
+  ParameterVector relative_error = ParameterVector::Constant(std::nan(""));
+  double wall_time_s = 0.0;  // differentiation (first use) + estimation
+};
+
+/// Runs `pipelines` in order on `recording` (differentiating once per distinct
+/// differentiator, with skip_s = kSkipSeconds unless the pipeline sets it), scoring against
+/// `truth`. An output-error pipeline starts from the earlier run named by start_from
+/// (which must come before it). Numerical failures are recorded, never thrown.
+std::vector<PipelineRun> RunPipelines(const std::vector<Pipeline>& pipelines,
+                                      const Recording& recording, const Parameters& truth,
+                                      const OutputErrorEstimator::Options& output_error);
+
+/// The dataset the pipeline's differentiator produces on `recording`.
+DifferentiatedDataset Differentiate(const Pipeline& pipeline, const Recording& recording);
+
+/// Median of the finite values (NaN if none).
+double Median(std::vector<double> values);
+/// √(mean of squares) of the finite values (NaN if none).
+double RootMeanSquare(const std::vector<double>& values);
+
+}  // namespace hosmid::experiments
+
+#endif  // HOSMID_EXPERIMENTS_SUPPORT_PIPELINES_H_
