@@ -27,6 +27,14 @@ find_package(Threads REQUIRED)
 
 include(cmake/HosmidHelpers.cmake)
 
+# Enabled before any subdirectory so that every add_test (benchmark and experiment
+# smoke runs included) is registered.
+if(HOSMID_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
 add_subdirectory(core)
 add_subdirectory(solvers)
 add_subdirectory(estimators)
@@ -38,8 +46,5 @@ if(HOSMID_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 if(HOSMID_BUILD_TESTS)
-  enable_testing()
-  find_package(GTest REQUIRED)
-  include(GoogleTest)
   add_subdirectory(tests)
 endif()

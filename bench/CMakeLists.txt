@@ -1,9 +1,4 @@
 # bench: Google Benchmark binaries, one per bench/bench_*.cc, each smoke-run under ctest.
-# The smoke tests of hosmid_add_benchmark use add_test(), which only takes effect in a
-# directory where testing is enabled; the top level enables it after adding this one.
-if(HOSMID_BUILD_TESTS)
-  enable_testing()
-endif()
 file(GLOB HOSMID_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cc)
 foreach(source ${HOSMID_BENCH_SOURCES})
   get_filename_component(name ${source} NAME_WE)
