@@ -184,15 +184,22 @@ int Run(int argc, char** argv) {
     }
     const std::string file = "trajectories_" + tag(s) + ".csv";
     WriteCsvColumns(common.out / file, names, columns);
+    std::string missing;
+    for (std::size_t p = 0; p < pipelines.size(); ++p) {
+      const Validation& v = validations[s * pipelines.size() + p];
+      if (v.simulated) continue;
+      missing += fmt::format("{}{} ({})", missing.empty() ? "" : ", ", pipelines[p].key,
+                             runs[s][p].usable ? "diverged" : "no usable estimate");
+    }
     const std::string stem = "validation_" + tag(s);
     std::string script = GnuplotPreamble(stem, 1400, 900);
     script += fmt::format(
         "file = '{}'\n"
         "set multiplot layout 2,2 title \"Identified nonlinear models at large deflection, "
-        "identification {} (paper Figs. {})\"\n"
+        "identification {} (paper Figs. {}){}\"\n"
         "set xlabel 't (s)'\nset key font ',9'\n",
         file, s == 0 ? std::string("noiseless") : fmt::format("with {:g} rad noise", sigmas[s]),
-        s == 0 ? "4-5" : "11-12");
+        s == 0 ? "4-5" : "11-12", missing.empty() ? "" : "\\nnot shown: " + missing);
     for (int channel = 0; channel < 2; ++channel) {
       script += fmt::format("unset logscale y\nset format y '%g'\nset ylabel '{} (deg)'\nset key {}\n",
                             channel == 0 ? "pitch {/Symbol q}" : "yaw {/Symbol y}",

@@ -74,7 +74,7 @@ int Run(int argc, char** argv) {
   if (common.quick) {
     duration_s = 4.0;
     sigmas = {0.0, 1e-6, 1e-4};
-    common.seeds = std::min(common.seeds, 2);
+    common.seeds = 1;
   }
   FinishCommonOptions(&common);
   for (double s : sigmas) {

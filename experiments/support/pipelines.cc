@@ -110,7 +110,16 @@ Pipeline PaperTaylorPipeline() {
   p.key = "paper-taylor";
   p.label = "paper's estimator on Taylor HOSM";
   p.differentiator = TaylorDifferentiator();
+  p.centre_torque = true;
   return p;
+}
+
+DifferentiatedDataset CentreTorques(const DifferentiatedDataset& data) {
+  DifferentiatedDataset centred = data;
+  for (std::size_t k = 1; k < data.size(); ++k) {
+    centred.torque[k] = 0.5 * (data.torque[k - 1] + data.torque[k]);
+  }
+  return centred;
 }
 
 namespace {
@@ -120,6 +129,7 @@ Pipeline RegistryPipeline(std::string name, std::string label) {
   p.label = std::move(label);
   p.differentiator = TaylorDifferentiator();
   p.estimator = std::move(name);
+  p.centre_torque = true;
   return p;
 }
 }  // namespace
@@ -134,12 +144,18 @@ Pipeline JointPipeline() { return RegistryPipeline("joint", "joint exact-model r
 Pipeline OutputErrorPipeline(const std::string& start_from) {
   Pipeline p = RegistryPipeline("output-error", "output-error fit from " + start_from);
   p.start_from = start_from;
+  p.centre_torque = false;  // the fit simulates the torques as held
   return p;
 }
 
 OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty) {
   OutputErrorEstimator::Options o;
   o.compute_uncertainty = compute_uncertainty;
+  // RK4 substeps fixed at 3: within 1e-9 rad of the CVODE truth for the paper's gyroscope
+  // at 3 kHz (docs/output_error.md). The automatic choice follows the START's nutation
+  // frequency, and a noisy equation-error start with a small Jz (h/√(Jy Jz) several times
+  // the truth's) made it pick 19 substeps and the fit 6× slower.
+  o.substeps = 3;
   return o;
 }
 
@@ -155,8 +171,9 @@ bool SameDifferentiator(const DifferentiatorOptions& a, const DifferentiatorOpti
          a.savitzky_golay_polynomial_order == b.savitzky_golay_polynomial_order;
 }
 
-// The registry has no "output-error" row yet on main; this is the one place that builds
-// it directly (the registry is preferred as soon as it lists the name).
+// The output-error fit is built directly with the experiment's options and no start
+// estimator of its own: its start is the earlier pipeline's estimate (start_from), made on
+// the same record with that pipeline's torque pairing.
 std::unique_ptr<Estimator> MakePipelineEstimator(const Pipeline& pipeline,
                                                  const OutputErrorEstimator::Options& output_error) {
   if (pipeline.estimator == "output-error") {
@@ -200,7 +217,8 @@ std::vector<PipelineRun> RunPipelines(const std::vector<Pipeline>& pipelines,
     const std::unique_ptr<Estimator> estimator = MakePipelineEstimator(pipeline, output_error);
     PipelineRun run;
     run.key = pipeline.key;
-    run.summary = estimator->Estimate(*data, start);
+    run.summary = pipeline.centre_torque ? estimator->Estimate(CentreTorques(*data), start)
+                                         : estimator->Estimate(*data, start);
     run.usable = run.summary.IsUsable();
     // A usable-but-poor estimate is still scored: the paper's pipeline reports whatever
     // its numbers are. Non-finite values stay NaN.

@@ -67,11 +67,25 @@ struct Pipeline {
   EstimatorOptions options;
   // output-error only: the pipeline (key) whose estimate starts the fit.
   std::string start_from;
+  // Equation-error only: pair each sample's derivative estimates with the torque centred
+  // on it, ½(τ_{k−1} + τ_k), instead of the torque held from t_k (CentreTorques).
+  bool centre_torque = false;
 };
+
+/// The dataset with torque[k] = ½(torque[k−1] + torque[k]) (k ≥ 1). A differentiator of
+/// the sampled angles that is accurate to O(τ²) (Taylor HOSM) estimates the smooth
+/// equivalent θ̈_s(t_k) = ½(θ̈(t_k−) + θ̈(t_k+)) (SmoothDerivativeTruth), which balances the
+/// MEAN of the torques held before and after t_k, not τ_k alone; pairing it with τ_k is a
+/// half-sample timing error that biases Jy, Jz by ≈1e-2 and k1..k4 by ≈2 % on noiseless
+/// data (docs/experiments.md). The explicit-Euler estimates lag by i·τ/2 per order (SPEC
+/// §3) and happen to suit τ_k. Never used for the output-error fit, which simulates the
+/// held torques.
+DifferentiatedDataset CentreTorques(const DifferentiatedDataset& data);
 
 /// The paper's differentiator: Levant order 5, explicit Euler, causal, automatic L.
 DifferentiatorOptions PaperDifferentiator();
-/// Ours: Levant order 5, Taylor terms, `mode`, automatic L.
+/// Ours: Levant order 5, Taylor terms, `mode`, automatic L (equation-error pipelines on
+/// it centre the torques, Pipeline::centre_torque).
 DifferentiatorOptions TaylorDifferentiator(
     DifferentiationMode mode = DifferentiationMode::kCausal);
 
@@ -90,7 +104,8 @@ Pipeline JointPipeline();
 /// output-error: the nonlinear output-error fit started from `start_from`.
 Pipeline OutputErrorPipeline(const std::string& start_from = "separated");
 
-/// Output-error options used by the experiments (uncertainty optional: it costs time).
+/// Output-error options used by the experiments (uncertainty optional: it costs time;
+/// 3 RK4 substeps per sample interval, see pipelines.cc).
 OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty);
 
 /// The outcome of one pipeline on one record.
