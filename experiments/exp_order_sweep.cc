@@ -291,7 +291,7 @@ int Run(int argc, char** argv) {
         "file = 'order_sweep.csv'\n"
         "set multiplot layout 2,2 title \"HOSM order sweep ({:g} s at {:g} Hz; noisy: {:g} rad, median of {} seeds)\"\n"
         "set logscale y\nset format y '10^{{%L}}'\nset xlabel 'differentiator order n'\nset xrange [0.7:7.3]\n"
-        "set xtics 1\nset key font ',9' bottom left\n",
+        "set xtics 1\nset key below horizontal font ',9'\n",
         duration_s, rate_hz, sigma, common.seeds);
     const char* titles[] = {"rate error (θ̇, ψ̇ pooled)", "acceleration error (θ̈, ψ̈ pooled)",
                             "paper's estimator (Eqs. 28, 31, 11): worst parameter",
@@ -299,7 +299,7 @@ int Run(int argc, char** argv) {
     const char* ylabels[] = {"relative RMS error", "relative RMS error", "relative error",
                              "relative error"};
     for (int panel = 0; panel < 4; ++panel) {
-      script += fmt::format("set title '{}'\nset ylabel '{}'\nplot ", titles[panel], ylabels[panel]);
+      script += fmt::format("set title \"{}\"\nset ylabel '{}'\nplot ", titles[panel], ylabels[panel]);
       int series = 0;
       for (std::size_t di = 0; di < discretizations.size(); ++di) {
         for (std::size_t s = 0; s < sigmas.size(); ++s) {

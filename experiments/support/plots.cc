@@ -27,7 +27,15 @@ void WriteRelativeErrorBarChart(const std::filesystem::path& dir, const std::str
   }
   WriteText(dir / (stem + ".csv"), csv.ToCsv());
 
-  // Gnuplot reads the CSV; values at or below the floor are drawn at the floor.
+  // Gnuplot reads the CSV; values at or below the floor are drawn at the floor, which is
+  // half a decade below the smallest positive value (never above floor_percent).
+  for (const BarSeries& s : series) {
+    for (int i = 0; i < 7; ++i) {
+      const double v = 100.0 * s.relative[i];
+      if (std::isfinite(v) && v > 0.0) floor_percent = std::min(floor_percent, v / 3.0);
+    }
+  }
+  floor_percent = std::pow(10.0, std::floor(std::log10(floor_percent)));
   std::string script = GnuplotPreamble(stem, 1100, 620);
   script += fmt::format(
       "set title \"{}\" noenhanced\n"
@@ -40,7 +48,7 @@ void WriteRelativeErrorBarChart(const std::filesystem::path& dir, const std::str
       "set style histogram clustered gap 1\n"
       "set style fill solid 0.85 border rgb '#404040'\n"
       "set boxwidth 0.9\n"
-      "set key outside right top vertical noenhanced\n"
+      "set key outside right top vertical\n"
       "set grid ytics mytics\n"
       "floor = {}\n"
       "clip(v) = (v != v) ? 1/0 : (v < floor ? floor : v)\n"
@@ -55,8 +63,10 @@ void WriteRelativeErrorBarChart(const std::filesystem::path& dir, const std::str
   bool first = true;
   for (std::size_t s = 0; s < series.size(); ++s) {
     if (!series[s].relative.array().isFinite().any()) continue;
-    script += fmt::format("{}'{}.csv' using (clip(${})):xtic(1) title columnhead({}) lt {}",
-                          first ? "" : ", ", stem, s + 2, s + 2, s + 1);
+    // Titles from here, not columnhead(): a title with a comma would be split by the
+    // CSV separator.
+    script += fmt::format("{}'{}.csv' using (clip(${})):xtic(1) title \"{}\" noenhanced lt {}",
+                          first ? "" : ", ", stem, s + 2, series[s].title, s + 1);
     first = false;
   }
   script += "\n";
