@@ -85,7 +85,7 @@ int Run(int argc, char** argv) {
   }
   if (common.quick) {
     duration_s = 5.0;
-    common.seeds = std::min(common.seeds, 2);
+    common.seeds = 1;
   }
   FinishCommonOptions(&common);
 

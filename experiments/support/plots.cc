@@ -44,6 +44,7 @@ void WriteRelativeErrorBarChart(const std::filesystem::path& dir, const std::str
       "set logscale y\n"
       "set format y '10^{{%L}}'\n"
       "set yrange [{}:*]\n"
+      "set key autotitle columnhead\n"  // the CSV's header row is not data
       "set style data histograms\n"
       "set style histogram clustered gap 1\n"
       "set style fill solid 0.85 border rgb '#404040'\n"
