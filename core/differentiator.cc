@@ -365,18 +365,36 @@ class HosmDifferentiator final : public Differentiator {
     const std::size_t backward_converged = ConvergenceIndex(backward.error, options_.order);
     // Each pass enters with a raised-cosine ramp after its own convergence; where both
     // cover a sample they average (which also cancels Euler's ±iτ/2 shifts to first order).
+    // Ramp length: 2 % of the record (at least n + 1 samples), short so that the middle,
+    // where both passes are averaged, is as long as the convergence allows.
     const double ramp = static_cast<double>(
-        std::max({forward_converged, backward_converged, static_cast<std::size_t>(options_.order + 1)}));
+        std::max(n / 50, static_cast<std::size_t>(options_.order + 1)));
+    // A pass enters the average only well after its detected convergence (1.5 × its
+    // index), where the other pass covers: its last transient error is still above the
+    // other pass's steady state just after the detected index. Where the other pass does
+    // not cover the sample, the pass is used from its convergence index on.
+    const double forward_start = static_cast<double>(forward_converged) * 1.5 - 1.0;
+    const double backward_start = static_cast<double>(backward_converged) * 1.5 - 1.0;
+    const double forward_alone = static_cast<double>(forward_converged) - 1.0;
+    const double backward_alone = static_cast<double>(backward_converged) - 1.0;
     out.value.resize(n);
     out.first.resize(n);
     out.second.resize(n);
     std::vector<bool> covered(n);
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t r = n - 1 - k;
-      const double a = Ramp(static_cast<double>(k), static_cast<double>(forward_converged) - 1.0, ramp);
-      const double b = Ramp(static_cast<double>(r), static_cast<double>(backward_converged) - 1.0, ramp);
-      covered[k] = a + b > 0.0;
-      const double wa = covered[k] ? a / (a + b) : 0.5;
+      const double a = Ramp(static_cast<double>(k), forward_start, ramp);
+      const double b = Ramp(static_cast<double>(r), backward_start, ramp);
+      covered[k] = a + b > 0.0 || static_cast<double>(k) > forward_alone ||
+                   static_cast<double>(r) > backward_alone;
+      double wa = 0.5;
+      if (a + b > 0.0) {
+        wa = a / (a + b);
+      } else if (static_cast<double>(k) > forward_alone) {
+        wa = 1.0;
+      } else if (static_cast<double>(r) > backward_alone) {
+        wa = 0.0;
+      }
       const double wb = 1.0 - wa;
       out.value[k] = wa * forward.value[k] + wb * backward.value[r];
       out.first[k] = wa * forward.first[k] - wb * backward.first[r];
