@@ -32,7 +32,7 @@ Eq11PseudoInverse::Eq11PseudoInverse(const Options& options) : options_(options)
 
 Summary Eq11PseudoInverse::DoEstimate(const DifferentiatedDataset& data,
                                       const hosmid::Estimate* start) const {
-  const EquationErrorData w = ExtractValidWindow(data);
+  const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
   if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
     return FailedSummary(problem->status, problem->message);
   }

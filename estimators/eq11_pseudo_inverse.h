@@ -14,6 +14,7 @@
 
 #include <string>
 
+#include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
 #include "estimators/inertia_newton_raphson.h"
 #include "estimators/joint_regression.h"
@@ -33,6 +34,9 @@ class Eq11PseudoInverse final : public Estimator {
     JointRegression::Options joint;  // used when large_parameters = joint
     // X (N×4, columns scaled to unit norm) with a larger condition number is singular (1).
     double max_condition_number = 1e10;
+    // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
+    // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones.
+    TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
     bool IsValid(std::string* why) const;
   };
 

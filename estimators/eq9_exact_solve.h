@@ -13,6 +13,7 @@
 
 #include <string>
 
+#include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
 #include "estimators/inertia_newton_raphson.h"
 #include "estimators/joint_regression.h"
@@ -32,6 +33,9 @@ class Eq9ExactSolve final : public Estimator {
     JointRegression::Options joint;  // used when large_parameters = joint
     // A 4×4 X (rows scaled to unit norm) with a larger condition number is singular (1).
     double max_condition_number = 1e8;
+    // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
+    // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones.
+    TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
     bool IsValid(std::string* why) const;
   };
 

@@ -14,7 +14,10 @@ Eigen::MatrixXd EquationErrorData::States() const {
   return x;
 }
 
-EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data) {
+EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data, TorqueAlignment alignment) {
+  if (alignment == TorqueAlignment::kAutomatic) {
+    alignment = data.differentiator == "truth" ? TorqueAlignment::kHeld : TorqueAlignment::kMidpoint;
+  }
   EquationErrorData w;
   const Eigen::Index n = static_cast<Eigen::Index>(data.valid_size());
   w.first_index = data.valid_begin;
@@ -31,8 +34,13 @@ EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data) {
     w.psi_d[i] = data.x[k][3];
     w.theta_dd[i] = data.acceleration[k][0];
     w.psi_dd[i] = data.acceleration[k][1];
-    w.tau1[i] = data.torque[k][0];
-    w.tau2[i] = data.torque[k][1];
+    if (alignment == TorqueAlignment::kMidpoint && k > 0) {
+      w.tau1[i] = 0.5 * (data.torque[k - 1][0] + data.torque[k][0]);
+      w.tau2[i] = 0.5 * (data.torque[k - 1][1] + data.torque[k][1]);
+    } else {
+      w.tau1[i] = data.torque[k][0];
+      w.tau2[i] = data.torque[k][1];
+    }
   }
   return w;
 }

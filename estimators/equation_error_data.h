@@ -31,10 +31,27 @@ struct EquationErrorData {
   Eigen::MatrixXd States() const;
 };
 
+/// Which torque to pair with the derivative estimates at t_k (SPEC §1: torque sample k
+/// is held over [t_k, t_{k+1}), so θ̈ jumps at every t_k).
+enum class TorqueAlignment {
+  // Smooth derivative estimates (any differentiator) see the held torque's smooth part,
+  // which lags the samples by half a step: pair them with ½ (τ_{k−1} + τ_k). Using τ_k
+  // instead is a half-sample timing error, ≈3 % in the k's on the SPEC §4 multisine.
+  kMidpoint,
+  // Exact right-limit accelerations (the simulator's, DatasetFromStates): τ_k.
+  kHeld,
+  // kHeld for datasets whose differentiator is "truth" (DatasetFromStates), else
+  // kMidpoint.
+  kAutomatic,
+};
+
 /// Fewest valid samples an equation-error estimator accepts (more than its unknowns).
 inline constexpr std::size_t kMinEquationErrorSamples = 16;
 
-EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data);
+/// The valid window, torques aligned as asked (kMidpoint at the first sample of the
+/// record uses τ_0).
+EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data,
+                                     TorqueAlignment alignment = TorqueAlignment::kAutomatic);
 
 /// Why the window cannot support an equation-error estimate, if it cannot: fewer than
 /// `min_samples` valid samples (kInvalidData), both torques identically zero or the

@@ -143,6 +143,7 @@ void Fields(V& v, InertiaNewtonRaphson::Options& o) {
 template <typename V>
 void Fields(V& v, JointRegression::Options& o) {
   using R = JointRegression::Regressors;
+  TorqueAlignmentField(v, o.torque_alignment);
   v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
   v.Boolean("reweight_channels", o.reweight_channels);
   v.Boolean("estimate_D", o.estimate_D);
@@ -157,7 +158,15 @@ void LargeParameterSourceField(V& v, LargeParameterSource& source) {
 }
 
 template <typename V>
+void TorqueAlignmentField(V& v, TorqueAlignment& alignment) {
+  using T = TorqueAlignment;
+  v.Enum("torque_alignment", alignment,
+         EnumNames<T>{{"automatic", T::kAutomatic}, {"midpoint", T::kMidpoint}, {"held", T::kHeld}});
+}
+
+template <typename V>
 void Fields(V& v, Eq9ExactSolve::Options& o) {
+  TorqueAlignmentField(v, o.torque_alignment);
   LargeParameterSourceField(v, o.large_parameters);
   v.Object("law_of_gyroscope", o.law_of_gyroscope);
   v.Object("newton_raphson", o.newton_raphson);
@@ -167,6 +176,7 @@ void Fields(V& v, Eq9ExactSolve::Options& o) {
 
 template <typename V>
 void Fields(V& v, Eq11PseudoInverse::Options& o) {
+  TorqueAlignmentField(v, o.torque_alignment);
   LargeParameterSourceField(v, o.large_parameters);
   v.Object("law_of_gyroscope", o.law_of_gyroscope);
   v.Object("newton_raphson", o.newton_raphson);
@@ -177,6 +187,7 @@ void Fields(V& v, Eq11PseudoInverse::Options& o) {
 template <typename V>
 void Fields(V& v, SeparatedRegression::Options& o) {
   using R = SeparatedRegression::Regressors;
+  TorqueAlignmentField(v, o.torque_alignment);
   v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
   LargeParameterSourceField(v, o.large_parameters);
   v.Object("law_of_gyroscope", o.law_of_gyroscope);

@@ -135,7 +135,7 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
 
 Summary JointRegression::DoEstimate(const DifferentiatedDataset& data,
                                     const hosmid::Estimate* /*start*/) const {
-  const EquationErrorData w = ExtractValidWindow(data);
+  const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
   if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
     return FailedSummary(problem->status, problem->message);
   }

@@ -44,6 +44,9 @@ class JointRegression final : public Estimator {
     double prefilter_cutoff_hz = 0.0;
     // Larger column-scaled condition numbers of Φ count as singular (1).
     double max_condition_number = 1e12;
+    // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
+    // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones.
+    TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
     bool IsValid(std::string* why) const;
   };
 

@@ -47,7 +47,7 @@ SeparatedRegression::SeparatedRegression(const Options& options) : options_(opti
 
 Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
                                         const hosmid::Estimate* start) const {
-  const EquationErrorData w = ExtractValidWindow(data);
+  const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
   if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
     return FailedSummary(problem->status, problem->message);
   }

@@ -22,6 +22,7 @@
 
 #include <string>
 
+#include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
 #include "estimators/inertia_newton_raphson.h"
 #include "estimators/joint_regression.h"
@@ -48,6 +49,9 @@ class SeparatedRegression final : public Estimator {
     double prefilter_cutoff_hz = 0.0;
     // [θ θ̇] or [ψ ψ̇] (columns scaled) with a larger condition number is singular (1).
     double max_condition_number = 1e10;
+    // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
+    // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones.
+    TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
     bool IsValid(std::string* why) const;
   };
 

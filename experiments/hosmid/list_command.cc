@@ -1,4 +1,4 @@
-// hosmid list: the registered differentiators (and, once added, estimators).
+// hosmid list: the registered differentiators and estimators.
 
 #include <iostream>
 #include <string>
@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "core/differentiator.h"
+#include "estimators/registry.h"
 #include "experiments/hosmid/commands.h"
 
 namespace hosmid::cli {
@@ -17,6 +18,12 @@ void RunList() {
     DifferentiatorOptions options;
     options.name = name;
     std::cout << fmt::format("  {:<20} {}\n", name, MakeDifferentiator(options)->Describe());
+  }
+  std::cout << "estimators:\n";
+  const std::string default_estimator = DefaultEstimatorName();
+  for (const std::string& name : KnownEstimatorNames()) {
+    std::cout << fmt::format("  {:<20} {}{}\n", name, EstimatorDescription(name),
+                             name == default_estimator ? " (default)" : "");
   }
 }
 

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   hosmid::cli::AddSimulateCommand(app);
   hosmid::cli::AddDifferentiateCommand(app);
+  hosmid::cli::AddIdentifyCommand(app);
   hosmid::cli::AddListCommand(app);
   hosmid::cli::AddTuneDifferentiatorCommand(app);
   try {

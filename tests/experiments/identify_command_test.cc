@@ -1,0 +1,224 @@
+// `hosmid identify` end to end (SPEC §5): every bad-input case ends with a non-zero exit,
+// one stderr line naming the problem (and the row), and no output file; a good record
+// gives a result JSON that ParametersFromJson reads back, close to the truth.
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "core/parameters.h"
+#include "tests/support/estimator_reference_problems.h"
+
+namespace hosmid {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandRun {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class IdentifyCommandTest : public ::testing::Test {
+ protected:
+  static fs::path Directory() {
+    return fs::temp_directory_path() / fmt::format("hosmid_identify_test_{}", ::getpid());
+  }
+  // A noiseless 10 s recording of the paper's gyroscope under the default multisine.
+  static fs::path GoodCsv() { return Directory() / "good.csv"; }
+
+  static void SetUpTestSuite() {
+    fs::create_directories(Directory());
+    const CommandRun r = Hosmid(fmt::format("simulate --output {}", GoodCsv().string()));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { fs::remove_all(Directory()); }
+
+  static CommandRun Hosmid(const std::string& arguments) {
+    static int counter = 0;
+    const fs::path out = Directory() / fmt::format("stdout_{}.txt", counter);
+    const fs::path err = Directory() / fmt::format("stderr_{}.txt", counter++);
+    const std::string command = fmt::format("{}/bin/hosmid {} >{} 2>{}", HOSMID_BINARY_DIR,
+                                            arguments, out.string(), err.string());
+    const int status = std::system(command.c_str());
+    CommandRun r;
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = ReadText(out);
+    r.err = ReadText(err);
+    return r;
+  }
+
+  // The good recording's lines (0 = header), to be edited into bad ones.
+  static std::vector<std::string> GoodLines() {
+    std::vector<std::string> lines;
+    std::ifstream in(GoodCsv());
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    return lines;
+  }
+  static fs::path WriteLines(const std::string& name, const std::vector<std::string>& lines) {
+    const fs::path path = Directory() / name;
+    std::ofstream out(path);
+    for (const std::string& line : lines) out << line << "\n";
+    return path;
+  }
+  // Replaces cell `column` (0-based) of `line`.
+  static std::string WithCell(const std::string& line, int column, const std::string& value) {
+    std::vector<std::string> cells;
+    std::stringstream s(line);
+    for (std::string cell; std::getline(s, cell, ',');) cells.push_back(cell);
+    cells.at(static_cast<std::size_t>(column)) = value;
+    std::string joined;
+    for (std::size_t i = 0; i < cells.size(); ++i) joined += (i ? "," : "") + cells[i];
+    return joined;
+  }
+
+  // Runs identify on `input` and checks the SPEC §5 bad-input contract.
+  static void ExpectRejected(const fs::path& input, const std::vector<std::string>& fragments,
+                             const std::string& extra = "") {
+    const fs::path output = Directory() / (input.stem().string() + "_result.json");
+    const CommandRun r = Hosmid(fmt::format("identify --input {} --output {} {}", input.string(),
+                                     output.string(), extra));
+    EXPECT_NE(r.exit_code, 0) << input;
+    EXPECT_NE(r.exit_code, -1) << "crashed: " << input;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "stderr: " << r.err;
+    for (const std::string& fragment : fragments) {
+      EXPECT_NE(r.err.find(fragment), std::string::npos)
+          << "stderr lacks '" << fragment << "': " << r.err;
+    }
+    EXPECT_FALSE(fs::exists(output)) << output;
+    // No temporary left behind either.
+    for (const auto& entry : fs::directory_iterator(Directory())) {
+      EXPECT_EQ(entry.path().string().find(output.filename().string()), std::string::npos)
+          << entry.path();
+    }
+  }
+};
+
+TEST_F(IdentifyCommandTest, MissingFile) {
+  ExpectRejected(Directory() / "does_not_exist.csv", {"cannot open", "does_not_exist.csv"});
+}
+
+TEST_F(IdentifyCommandTest, MissingColumn) {
+  std::vector<std::string> lines = GoodLines();
+  for (std::string& line : lines) line = line.substr(0, line.rfind(','));  // drop the last column
+  ASSERT_EQ(lines[0], "t,theta,psi,tau1");
+  ExpectRejected(WriteLines("missing_column.csv", lines), {"missing column 'tau2'"});
+}
+
+TEST_F(IdentifyCommandTest, NonNumericCell) {
+  std::vector<std::string> lines = GoodLines();
+  lines[5] = WithCell(lines[5], 1, "abc");
+  ExpectRejected(WriteLines("non_numeric.csv", lines), {"row 5", "theta", "not a number"});
+}
+
+TEST_F(IdentifyCommandTest, NotANumber) {
+  std::vector<std::string> lines = GoodLines();
+  lines[7] = WithCell(lines[7], 2, "nan");
+  ExpectRejected(WriteLines("nan.csv", lines), {"row 7", "psi", "not finite"});
+}
+
+TEST_F(IdentifyCommandTest, Infinity) {
+  std::vector<std::string> lines = GoodLines();
+  lines[12] = WithCell(lines[12], 3, "inf");
+  ExpectRejected(WriteLines("inf.csv", lines), {"row 12", "tau1", "not finite"});
+}
+
+TEST_F(IdentifyCommandTest, TimeNotIncreasing) {
+  std::vector<std::string> lines = GoodLines();
+  lines[10] = WithCell(lines[10], 0, lines[9].substr(0, lines[9].find(',')));
+  ExpectRejected(WriteLines("time_repeats.csv", lines), {"row 10", "not strictly increasing"});
+}
+
+TEST_F(IdentifyCommandTest, GapInSampling) {
+  std::vector<std::string> lines = GoodLines();
+  lines.erase(lines.begin() + 20);  // data row 20 goes: row 20 now follows a double step
+  ExpectRejected(WriteLines("gap.csv", lines), {"row 20", "non-uniform sampling"});
+}
+
+TEST_F(IdentifyCommandTest, TooFewSamples) {
+  std::vector<std::string> lines = GoodLines();
+  lines.resize(6);  // header + 5 rows
+  ExpectRejected(WriteLines("too_few.csv", lines), {"too few samples"});
+}
+
+TEST_F(IdentifyCommandTest, TorquesThatDoNotExcite) {
+  std::vector<std::string> lines = GoodLines();
+  for (std::size_t k = 1; k < lines.size(); ++k) lines[k] = WithCell(WithCell(lines[k], 3, "0"), 4, "0");
+  ExpectRejected(WriteLines("zero_torque.csv", lines), {"torques do not excite the system"});
+}
+
+TEST_F(IdentifyCommandTest, UnknownEstimator) {
+  ExpectRejected(GoodCsv(), {"unknown estimator 'eq12'", "separated"}, "--estimator eq12");
+}
+
+TEST_F(IdentifyCommandTest, ConfigWithAnUnknownKey) {
+  const fs::path config = WriteLines("bad_config.json", {R"({"separated": {"regresors": "exact"}})"});
+  ExpectRejected(GoodCsv(), {"unknown key 'separated.regresors'"},
+                 "--config " + config.string());
+}
+
+TEST_F(IdentifyCommandTest, GoodRecordGivesAResultCloseToTheTruth) {
+  const fs::path output = Directory() / "good_result.json";
+  const CommandRun r = Hosmid(fmt::format("identify --input {} --output {} --estimator separated",
+                                   GoodCsv().string(), output.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(output));
+  const std::string json = ReadText(output);
+  for (const char* key : {"\"estimator\": \"separated\"", "\"standard_errors\"", "\"diagnostics\"",
+                          "\"converged\": true", "\"stages\"", "\"wall_time_s\"",
+                          "\"newton_iterations_Jy\"", "\"residual_rms_rad\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " missing in " << json;
+  }
+  const Parameters p = ParametersFromJson(json);
+  EXPECT_LT(testing::WorstRelativeError(p, Parameters::Paper()), 1e-3)
+      << testing::RelativeErrors(p, Parameters::Paper());
+  // The human table names every parameter.
+  for (std::string_view name : kParameterNames) {
+    EXPECT_NE(r.out.find(fmt::format("  {} ", name)), std::string::npos) << r.out;
+  }
+}
+
+TEST_F(IdentifyCommandTest, NoisyRecordSeparatedBeatsThePaperByFar) {
+  // SPEC §4 target at the paper's Table 2 noise (1e-6 rad): separated worst ≤ 30 %
+  // (the paper: 950 %), with identify's default differentiator.
+  const fs::path noisy = Directory() / "noisy.csv";
+  ASSERT_EQ(Hosmid(fmt::format("simulate --output {} --noise 1e-6 --seed 3", noisy.string())).exit_code, 0);
+  const fs::path output = Directory() / "noisy_result.json";
+  const CommandRun r = Hosmid(fmt::format("identify --input {} --output {} --estimator separated",
+                                   noisy.string(), output.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Parameters p = ParametersFromJson(ReadText(output));
+  EXPECT_LT(testing::WorstRelativeError(p, Parameters::Paper()), 0.3)
+      << testing::RelativeErrors(p, Parameters::Paper());
+}
+
+TEST_F(IdentifyCommandTest, EveryEstimatorRunsFromTheCommandLine) {
+  for (const char* name : {"eq9", "eq11", "joint"}) {
+    const fs::path output = Directory() / fmt::format("result_{}.json", name);
+    const CommandRun r = Hosmid(fmt::format("identify --input {} --output {} --estimator {}",
+                                     GoodCsv().string(), output.string(), name));
+    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    EXPECT_TRUE(fs::exists(output)) << name;
+  }
+}
+
+}  // namespace
+}  // namespace hosmid
