@@ -85,6 +85,19 @@ InertiaNewtonRaphson::Result InertiaNewtonRaphson::Run(const EquationErrorData& 
   const Eigen::Vector4d alpha4 = ls.coefficients.col(2);
   const Eigen::Vector4d beta4 = ls.coefficients.col(3);
 
+  // a(J) is affine in 1/J, so f has a positive root only if J* = (β4 − h)/α4 > 0 (pitch)
+  // and (β'2 + h)/α'2 > 0 (yaw). Otherwise Newton would run to infinity: report it.
+  const double root_Jy = (beta2[3] - h) / alpha2[3];
+  const double root_Jz = (beta4[1] + h) / alpha4[1];
+  if (!(root_Jy > 0.0) || !(root_Jz > 0.0) || !std::isfinite(root_Jy) || !std::isfinite(root_Jz)) {
+    r.status = EstimatorStatus::kIllConditioned;
+    r.message = fmt::format(
+        "Eq. 31 has no positive root for h = {:.9g} (pitch root {:.3g}, yaw root {:.3g}): the "
+        "row identification of the torque alone gives a gyroscopic coefficient ≈ h, so Eq. 31 "
+        "needs h far more accurately than Eq. 28 provides on this record",
+        h, root_Jy, root_Jz);
+    return r;
+  }
   auto pick_start = [&](double option, double from_start, const Eigen::VectorXd& acc,
                         const Eigen::VectorXd& torque, const Eigen::VectorXd& cross_rate) {
     if (option > 0.0) return option;
