@@ -5,12 +5,13 @@
 // is integrated under the zero-order-held torques and fitted to the measured θ, ψ by
 // Levenberg–Marquardt (solvers/output_error_fit.h): the seven parameters, x(t_0) and
 // optionally D. Standard errors from ceres::Covariance on σ̂-whitened residuals; the
-// Cramér–Rao bound at the estimate. Started from the given estimate; when that is
+// Cramér–Rao bound at the estimate. Started from the given estimate, else from the
+// estimate of the start estimator (the registry's "separated" by default); when that is
 // missing or unusable (non-finite, invalid, or its simulated response is no better
 // than predicting no motion at all), from a bounded NLopt global search on
 // log-parameters (solvers/global_search.h) on a prefix of the record.
 
-#include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -21,22 +22,24 @@ namespace hosmid {
 class OutputErrorEstimator final : public Estimator {
  public:
   struct Options {
-    // RK4 steps per zero-order-hold interval; 3 keeps the model within 1e-9 rad of the
-    // CVODE truth over 10 s at 3 kHz (docs/output_error.md).
-    int substeps = 3;
+    // RK4 steps per zero-order-hold interval; 0 = automatic (AutomaticSubsteps in
+    // core/zoh_integrator.h: 3 for the paper's gyroscope at 3 kHz, which keeps the model
+    // within 1e-9 rad of the CVODE truth over 10 s; docs/output_error.md).
+    int substeps = 0;
     // Fit D (SPEC §1) as well; else D = Jy.
     bool estimate_inertia_difference = false;
-    // Levenberg–Marquardt iteration limit.
+    // Levenberg–Marquardt iteration limit (all horizon stages each).
     int max_iterations = 50;
-    // Relative cost decrease at which Levenberg–Marquardt stops.
+    // Relative cost decrease at which Levenberg–Marquardt stops (dimensionless).
     double function_tolerance = 1e-10;
-    // Relative step at which Levenberg–Marquardt stops.
+    // Relative step at which Levenberg–Marquardt stops (dimensionless).
     double parameter_tolerance = 1e-10;
-    // Continuation: fit the first initial_horizon_s seconds first, then ×horizon_growth
-    // until the whole record (0 = whole record at once), s.
+    // Continuation: fit the first initial_horizon_s seconds first, then longer
+    // prefixes until the whole record (0 = whole record at once), s.
     double initial_horizon_s = 0.0;
+    // Factor by which the continuation horizon grows per stage (> 1).
     double horizon_growth = 4.0;
-    // Standard errors and Cramér–Rao bound.
+    // Compute the standard errors (ceres::Covariance) and the Cramér–Rao bound.
     bool compute_uncertainty = true;
     // A start whose residual RMS exceeds this fraction of the RMS motion of the angles
     // (about their first sample) is unusable: the global search is run instead.
@@ -53,18 +56,26 @@ class OutputErrorEstimator final : public Estimator {
     double global_search_duration_s = 1.0;
     // RK4 steps per interval inside the global search (accuracy is not needed there).
     int global_search_substeps = 1;
-    // Local BOBYQA runs and evaluations per run of the global search.
+    // Local BOBYQA runs of the global search (box centre + Latin hypercube).
     int global_search_starts = 6;
+    // Objective evaluations per BOBYQA run (each one simulation of the prefix).
     int global_search_evaluations_per_start = 400;
-    // Seed of the global search's Latin-hypercube start points.
-    std::uint64_t global_search_seed = 1;
+    // Seed of the global search's Latin-hypercube start points (≥ 0).
+    int global_search_seed = 1;
+    // Registry name of the estimator run for a start when none is given ("" = none:
+    // go straight to the global search). Not "output-error" itself.
+    std::string start_estimator = "separated";
 
     bool IsValid(std::string* why) const;
   };
 
+  /// Without a start estimator: a missing start goes straight to the global search.
   OutputErrorEstimator() : OutputErrorEstimator(Options{}) {}
-  /// Throws std::invalid_argument if !options.IsValid.
-  explicit OutputErrorEstimator(const Options& options);
+  /// `start_estimator` (may be null) provides the start when Estimate gets none; the
+  /// registry passes MakeEstimator(options.start_estimator). Throws
+  /// std::invalid_argument if !options.IsValid.
+  explicit OutputErrorEstimator(const Options& options,
+                                std::unique_ptr<Estimator> start_estimator = nullptr);
 
   std::string_view name() const override { return "output-error"; }
   const Options& options() const { return options_; }
@@ -74,6 +85,7 @@ class OutputErrorEstimator final : public Estimator {
                      const hosmid::Estimate* start) const override;
 
   Options options_;
+  std::unique_ptr<Estimator> start_estimator_;
 };
 
 }  // namespace hosmid

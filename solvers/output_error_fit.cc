@@ -10,6 +10,7 @@
 #include <ceres/ceres.h>
 #include <fmt/format.h>
 
+#include "core/zoh_integrator.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/output_sensitivities.h"
 
@@ -108,7 +109,10 @@ class TrajectoryCost final : public ceres::CostFunction {
     const double* z = parameters[0];
     const int m = coordinates_.size();
     const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
-    if (want_jacobian && !IsCachedAt(z)) {
+    const Eigen::Index rows = measured_.size();
+    Eigen::Map<Eigen::VectorXd> r(residuals, rows);
+    const CacheEntry* hit = Find(z);
+    if (hit == nullptr && want_jacobian) {
       Eigen::VectorXd q, dq_dz;
       coordinates_.ToPhysical(z, &q, &dq_dz);
       OutputTrajectory trajectory =
@@ -116,21 +120,22 @@ class TrajectoryCost final : public ceres::CostFunction {
                                   torque_, substeps_, coordinates_.layout, true);
       ++jet_passes_;
       if (!trajectory.finite) return false;
-      cached_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-      cached_dq_dz_ = dq_dz;
-      cached_outputs_ = std::move(trajectory.outputs);
-      cached_jacobian_ = std::move(trajectory.jacobian);
+      // Replace the older entry: Ceres may return to the previous point (a step
+      // rejected by the function tolerance), so two entries are kept.
+      CacheEntry& slot = cache_[next_slot_];
+      next_slot_ = 1 - next_slot_;
+      slot.z = Eigen::Map<const Eigen::VectorXd>(z, m);
+      slot.dq_dz = dq_dz;
+      slot.outputs = std::move(trajectory.outputs);
+      slot.jacobian = std::move(trajectory.jacobian);
+      hit = &slot;
     }
-    const Eigen::Index rows = measured_.size();
-    Eigen::Map<Eigen::VectorXd> r(residuals, rows);
-    if (want_jacobian) {
-      r = residual_weight_ * (cached_outputs_ - measured_);
-      Eigen::Map<RowMajorMatrix> j(jacobians[0], rows, m);
-      j = residual_weight_ * cached_jacobian_ * cached_dq_dz_.asDiagonal();
-      return true;
-    }
-    if (IsCachedAt(z)) {
-      r = residual_weight_ * (cached_outputs_ - measured_);
+    if (hit != nullptr) {
+      r = residual_weight_ * (hit->outputs - measured_);
+      if (want_jacobian) {
+        Eigen::Map<RowMajorMatrix> j(jacobians[0], rows, m);
+        j = residual_weight_ * hit->jacobian * hit->dq_dz.asDiagonal();
+      }
       return true;
     }
     Eigen::VectorXd q, dq_dz;
@@ -149,24 +154,31 @@ class TrajectoryCost final : public ceres::CostFunction {
   int double_passes() const { return double_passes_; }
   // The unweighted physical-unit Jacobian at z (computed if not cached); empty if the
   // model diverges there.
-  const RowMajorMatrix& PhysicalJacobianAt(const Eigen::VectorXd& z) const {
-    if (!IsCachedAt(z.data())) {
-      const double* blocks[1] = {z.data()};
-      Eigen::VectorXd r(measured_.size());
-      RowMajorMatrix j(measured_.size(), coordinates_.size());
-      double* jac[1] = {j.data()};
-      if (!Evaluate(blocks, r.data(), jac)) cached_jacobian_.resize(0, 0);
-    }
-    return cached_jacobian_;
+  RowMajorMatrix PhysicalJacobianAt(const Eigen::VectorXd& z) const {
+    if (const CacheEntry* hit = Find(z.data())) return hit->jacobian;
+    const double* blocks[1] = {z.data()};
+    Eigen::VectorXd r(measured_.size());
+    RowMajorMatrix j(measured_.size(), coordinates_.size());
+    double* jac[1] = {j.data()};
+    if (!Evaluate(blocks, r.data(), jac)) return RowMajorMatrix();
+    return Find(z.data())->jacobian;
   }
 
  private:
-  bool IsCachedAt(const double* z) const {
-    if (cached_z_.size() != coordinates_.size()) return false;
-    for (int i = 0; i < coordinates_.size(); ++i) {
-      if (cached_z_[i] != z[i]) return false;
+  struct CacheEntry {
+    Eigen::VectorXd z;
+    Eigen::VectorXd dq_dz;
+    Eigen::VectorXd outputs;
+    RowMajorMatrix jacobian;  // physical units, unweighted
+  };
+  const CacheEntry* Find(const double* z) const {
+    for (const CacheEntry& e : cache_) {
+      if (e.z.size() == coordinates_.size() &&
+          std::equal(e.z.data(), e.z.data() + e.z.size(), z)) {
+        return &e;
+      }
     }
-    return true;
+    return nullptr;
   }
 
   Coordinates coordinates_;
@@ -177,10 +189,8 @@ class TrajectoryCost final : public ceres::CostFunction {
   double residual_weight_ = 1.0;
   mutable int jet_passes_ = 0;
   mutable int double_passes_ = 0;
-  mutable Eigen::VectorXd cached_z_;
-  mutable Eigen::VectorXd cached_dq_dz_;
-  mutable Eigen::VectorXd cached_outputs_;
-  mutable RowMajorMatrix cached_jacobian_;
+  mutable CacheEntry cache_[2];
+  mutable int next_slot_ = 0;
 };
 
 std::vector<std::size_t> HorizonStages(const OutputErrorData& data, const OutputErrorFitOptions& o) {
@@ -224,7 +234,9 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
     if (why != nullptr) *why = m;
     return false;
   };
-  if (substeps < 1 || substeps > 64) return fail(fmt::format("substeps must be in [1, 64], got {}", substeps));
+  if (substeps < 0 || substeps > 64) {
+    return fail(fmt::format("substeps must be in [0, 64] (0 = automatic), got {}", substeps));
+  }
   if (max_iterations < 1) return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
   if (!(function_tolerance >= 0.0 && function_tolerance < 1.0)) {
     return fail(fmt::format("function_tolerance must be in [0, 1), got {}", function_tolerance));
@@ -244,7 +256,8 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, const State4d& x0,
                               int substeps, std::size_t samples) {
   const std::size_t n = samples == 0 ? data.size() : std::min(samples, data.size());
-  if (n == 0 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 1) return kInf;
+  if (n == 0 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return kInf;
+  if (substeps == 0) substeps = AutomaticSubsteps(p, data.t[1] - data.t[0]);
   const std::vector<double> t(data.t.begin(), data.t.begin() + static_cast<std::ptrdiff_t>(n));
   const std::vector<Eigen::Vector2d> u(data.torque.begin(),
                                        data.torque.begin() + static_cast<std::ptrdiff_t>(n));
@@ -301,12 +314,15 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   Eigen::VectorXd z = coordinates.ToZ(p0, start_state);
 
   OutputErrorFitResult result;
+  result.substeps = options.substeps > 0 ? options.substeps
+                                         : AutomaticSubsteps(p0, (data.t.back() - data.t.front()) /
+                                                                     static_cast<double>(data.size() - 1));
   const std::vector<std::size_t> stages = HorizonStages(data, options);
   TrajectoryCost* final_cost = nullptr;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
   for (std::size_t s = 0; s < stages.size(); ++s) {
-    auto* cost = new TrajectoryCost(data, stages[s], coordinates, options.substeps);
+    auto* cost = new TrajectoryCost(data, stages[s], coordinates, result.substeps);
     ceres::Problem::Options problem_options;
     problem = std::make_unique<ceres::Problem>(problem_options);
     problem->AddResidualBlock(cost, nullptr, z.data());
@@ -361,7 +377,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
 
   const auto covariance_begin = std::chrono::steady_clock::now();
   // Cramér–Rao bound at the estimate: F = Σ S_kᵀ S_k / σ̂² (solvers/cramer_rao_bound.h).
-  const RowMajorMatrix& s_physical = final_cost->PhysicalJacobianAt(z);
+  const RowMajorMatrix s_physical = final_cost->PhysicalJacobianAt(z);
   Eigen::MatrixXd crlb;
   double rcond = 0.0;
   if (s_physical.size() > 0 &&
@@ -376,7 +392,9 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   // Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz).
   final_cost->set_residual_weight(1.0 / result.noise_sigma_rad);
   ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  // SPARSE_QR (SuiteSparseQR, rank-revealing) measured ~2× faster than DENSE_SVD on the
+  // 60000 × 11 Jacobian of 10 s at 3 kHz.
+  covariance_options.algorithm_type = ceres::SPARSE_QR;
   covariance_options.num_threads = 1;
   ceres::Covariance covariance(covariance_options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{z.data(), z.data()}};
