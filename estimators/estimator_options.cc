@@ -208,6 +208,9 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.Integer("substeps", o.substeps);
   v.Boolean("estimate_D", o.estimate_inertia_difference);
   v.Integer("max_iterations", o.max_iterations);
+  v.Integer("direct_fit_max_iterations", o.direct_fit_max_iterations);
+  v.Boolean("inertia_restarts", o.inertia_restarts);
+  v.Number("inertia_restart_horizon_s", o.inertia_restart_horizon_s);
   v.Number("function_tolerance", o.function_tolerance);
   v.Number("parameter_tolerance", o.parameter_tolerance);
   v.Number("initial_horizon_s", o.initial_horizon_s);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -85,6 +86,12 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   fit.initial_horizon_s = initial_horizon_s;
   fit.horizon_growth = horizon_growth;
   if (!fit.IsValid(why)) return false;
+  if (direct_fit_max_iterations < 1) {
+    return fail(fmt::format("direct_fit_max_iterations must be >= 1, got {}", direct_fit_max_iterations));
+  }
+  if (!(inertia_restart_horizon_s > 0.0)) {
+    return fail(fmt::format("inertia_restart_horizon_s must be > 0, got {}", inertia_restart_horizon_s));
+  }
   if (!(max_start_residual_ratio > 0.0)) {
     return fail(fmt::format("max_start_residual_ratio must be > 0, got {}", max_start_residual_ratio));
   }
@@ -239,7 +246,60 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
       return summary;
     }
   }
-  OutputErrorFitResult fit = FitOutputError(data, start_parameters, x0, fit_options);
+  // First attempt: Levenberg–Marquardt from the start on the whole record, with a
+  // short iteration budget (from a good start it converges in well under 10).
+  OutputErrorFitOptions first_options = fit_options;
+  first_options.max_iterations = std::min(o.max_iterations, o.direct_fit_max_iterations);
+  OutputErrorFitResult fit = FitOutputError(data, start_parameters, x0, first_options);
+  int iterations_spent = 0;
+  if (!used_global_search && !(fit.usable && fit.converged) && o.inertia_restarts) {
+    // Equation-error inertias can be off by several times (the nutation they predict
+    // is then far from the recorded one and the whole-record fit crawls between local
+    // minima). Refit a short prefix from the start with Jy, Jz scaled by ×/÷ 2 and 4,
+    // keep the best, and grow the horizon from there to the whole record.
+    iterations_spent = fit.iterations;
+    const double horizon = o.inertia_restart_horizon_s;
+    std::size_t samples = 0;
+    while (samples < data.size() && data.t[samples] - data.t[0] <= horizon) ++samples;
+    OutputErrorData prefix;
+    prefix.t.assign(data.t.begin(), data.t.begin() + static_cast<std::ptrdiff_t>(samples));
+    prefix.torque.assign(data.torque.begin(), data.torque.begin() + static_cast<std::ptrdiff_t>(samples));
+    prefix.theta_measured.assign(data.theta_measured.begin(),
+                                 data.theta_measured.begin() + static_cast<std::ptrdiff_t>(samples));
+    prefix.psi_measured.assign(data.psi_measured.begin(),
+                               data.psi_measured.begin() + static_cast<std::ptrdiff_t>(samples));
+    OutputErrorFitOptions prefix_options = fit_options;
+    prefix_options.compute_uncertainty = false;
+    prefix_options.initial_horizon_s = 0.0;
+    // Only the basin matters here: loose tolerances, few iterations.
+    prefix_options.max_iterations = 15;
+    prefix_options.function_tolerance = std::max(fit_options.function_tolerance, 1e-6);
+    prefix_options.parameter_tolerance = std::max(fit_options.parameter_tolerance, 1e-6);
+    prefix_options.substeps = fit.substeps > 0 ? fit.substeps : fit_options.substeps;
+    double best_cost = std::numeric_limits<double>::infinity();
+    OutputErrorFitResult best;
+    for (double factor : {1.0, 0.5, 2.0, 0.25, 4.0}) {
+      Parameters p = start_parameters;
+      p.Jy *= factor;
+      p.Jz *= factor;
+      if (p.D) *p.D *= factor;
+      const OutputErrorFitResult r = FitOutputError(prefix, p, x0, prefix_options);
+      iterations_spent += r.iterations;
+      if (r.usable && r.final_cost < best_cost) {
+        best_cost = r.final_cost;
+        best = r;
+      }
+    }
+    summary.diagnostics["inertia_restarts"] = 5;
+    if (std::isfinite(best_cost)) {
+      OutputErrorFitOptions grow = fit_options;
+      grow.initial_horizon_s = std::max(grow.initial_horizon_s, horizon);
+      const OutputErrorFitResult second =
+          FitOutputError(data, best.parameters, best.initial_state, grow);
+      if (second.usable && (!fit.usable || second.final_cost < fit.final_cost)) fit = second;
+    }
+    fit.iterations += iterations_spent;
+  }
   if (!fit.usable && !used_global_search) {
     // The local fit from the given start failed: fall back to the global search.
     start_problem = "the fit from the start failed (" + fit.message + ")";

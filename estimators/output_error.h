@@ -30,6 +30,14 @@ class OutputErrorEstimator final : public Estimator {
     bool estimate_inertia_difference = false;
     // Levenberg–Marquardt iteration limit (all horizon stages each).
     int max_iterations = 50;
+    // Iteration budget of the first, direct fit from the start; if it does not converge
+    // within it, the inertia restarts run (from a good start it takes 3–8).
+    int direct_fit_max_iterations = 15;
+    // Inertia restarts: refit the first inertia_restart_horizon_s seconds with Jy, Jz
+    // ×1, ×/÷2, ×/÷4, keep the best, grow the horizon to the whole record.
+    bool inertia_restarts = true;
+    // Prefix of the inertia restarts, s.
+    double inertia_restart_horizon_s = 0.5;
     // Relative cost decrease at which Levenberg–Marquardt stops (dimensionless).
     double function_tolerance = 1e-10;
     // Relative step at which Levenberg–Marquardt stops (dimensionless).

@@ -335,6 +335,13 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     solver_options.max_num_iterations = options.max_iterations;
     solver_options.function_tolerance = options.function_tolerance;
     solver_options.parameter_tolerance = options.parameter_tolerance;
+    if (s + 1 < stages.size()) {
+      // Intermediate horizons only have to land in the basin of the next one: loose
+      // tolerances (a short prefix leaves flat directions LM would crawl along).
+      solver_options.max_num_iterations = std::min(options.max_iterations, 20);
+      solver_options.function_tolerance = std::max(options.function_tolerance, 1e-6);
+      solver_options.parameter_tolerance = std::max(options.parameter_tolerance, 1e-6);
+    }
     solver_options.gradient_tolerance = 0.0;
     solver_options.num_threads = 1;
     solver_options.logging_type = ceres::SILENT;

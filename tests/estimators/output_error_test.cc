@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/differentiate_recording.h"
 #include "core/differentiated_dataset.h"
 #include "estimators/registry.h"
 #include "core/excitation.h"
@@ -295,6 +296,41 @@ TEST(OutputErrorEstimatorTest, RegistryPipelineStartsFromSeparated) {
   const ParameterVector t = ToVector(p.truth);
   for (int i = 0; i < 7; ++i) {
     EXPECT_LE(std::abs(e[i] - t[i]), 3.0 * bound.standard_deviations[i]) << kParameterNames[i];
+  }
+}
+
+// The whole default pipeline on a recording: the default HOSM differentiator, then
+// the registry's output-error (separated start). 1e-6 rad noise, 10 s at 3 kHz, also
+// for a record that starts in motion: every parameter within 3 CRLB σ, standard errors
+// within 1.5× the bound. In motion, separated's Jy, Jz come out 4–6× too small (the
+// differentiator's start transient), the direct fit does not converge in its budget,
+// and the inertia restarts find the basin.
+TEST(OutputErrorEstimatorTest, DefaultPipelineFromARecording) {
+  const double sigma = 1e-6;
+  const Parameters truth = Parameters::Paper();
+  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(10.0, 3000.0));
+  for (const State4d& x0 : {State4d(State4d::Zero()), State4d(0.005, 0.01, -0.004, -0.01)}) {
+    SimulationOptions so;
+    so.noise_sigma_rad = sigma;
+    so.seed = 21;
+    so.initial_state = x0;
+    const SimulationResult sim = Simulate(truth, u, so);
+    DifferentiatorOptions d;
+    d.skip_s = 2.5;
+    const DifferentiatedDataset data = DifferentiateRecording(sim.recording, d);
+    const Summary s = MakeEstimator("output-error")->Estimate(data);
+    ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+    EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0) << s.message;
+    const CramerRaoBoundResult bound = CramerRaoBound(truth, u, x0, sigma);
+    ASSERT_TRUE(s.estimate.standard_errors.has_value());
+    const ParameterVector e = ToVector(s.estimate.parameters);
+    const ParameterVector t = ToVector(truth);
+    for (int i = 0; i < 7; ++i) {
+      EXPECT_LE(std::abs(e[i] - t[i]), 3.0 * bound.standard_deviations[i])
+          << kParameterNames[i] << " x0 " << x0.transpose();
+      EXPECT_LE((*s.estimate.standard_errors)[i], 1.5 * bound.standard_deviations[i]);
+      EXPECT_GE((*s.estimate.standard_errors)[i], bound.standard_deviations[i] / 1.5);
+    }
   }
 }
 
