@@ -29,6 +29,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -77,15 +78,21 @@ inline bool DetectSmokeMode(int argc, char** argv) {
   return false;
 }
 
+inline int RunSpawner(int argc, char** argv, const std::string& result_path);
+
 /// A task run instead of the benchmarks when the binary is started with
 /// HOSMID_BENCH_CHILD=<task> (see RunSelfMeasuringPeak); returns the exit code.
 using ChildTask = int (*)(std::string_view task);
 
 /// The main() of every bench binary: registers through `register_all` with the ranges
 /// of the detected mode, then runs the benchmarks selected on the command line. With
-/// HOSMID_BENCH_CHILD set, runs child(task) instead and returns its code.
+/// HOSMID_BENCH_CHILD set, runs child(task) instead and returns its code; with
+/// HOSMID_BENCH_SPAWN_RESULT set, acts as the spawner of RunChildMeasuringPeak.
 inline int BenchmarkMain(int argc, char** argv, void (*register_all)(const BenchConfig&),
                          ChildTask child = nullptr) {
+  if (const char* result = std::getenv("HOSMID_BENCH_SPAWN_RESULT"); result != nullptr) {
+    return RunSpawner(argc, argv, result);
+  }
   if (const char* task = std::getenv("HOSMID_BENCH_CHILD"); task != nullptr && child != nullptr) {
     return child(task);
   }
@@ -220,28 +227,17 @@ inline void SetRelativeErrorCounters(benchmark::State& state, const Parameters& 
 // ---------------------------------------------------------------------------------
 // Memory.
 
-/// Runs `arguments` (argv[0] = the program path) as a child with stdout and stderr
-/// discarded and `extra_environment` ("NAME=value") added to this process's; returns
-/// its exit status (or −1 if it could not be started or did not exit) and its peak
-/// resident set in bytes (wait4's ru_maxrss) in *peak_bytes.
-inline int RunChildMeasuringPeak(const std::vector<std::string>& arguments, double* peak_bytes,
-                                 const std::vector<std::string>& extra_environment = {}) {
+/// Spawns `arguments` (argv[0] = the program path) with stdout and stderr discarded and
+/// the environment `environment` ("NAME=value" each), waits for it; returns its exit
+/// status (or −1 if it could not be started or did not exit) and its wait4 ru_maxrss
+/// in bytes in *peak_bytes.
+inline int SpawnAndWait(const std::vector<std::string>& arguments,
+                        const std::vector<std::string>& environment, double* peak_bytes) {
   std::vector<char*> argv;
   for (const std::string& a : arguments) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
-  std::vector<std::string> environment_strings;
-  for (char** e = environ; *e != nullptr; ++e) {
-    const std::string_view entry(*e);
-    bool overridden = false;
-    for (const std::string& extra : extra_environment) {
-      const std::size_t name_end = extra.find('=');
-      overridden |= entry.substr(0, name_end + 1) == std::string_view(extra).substr(0, name_end + 1);
-    }
-    if (!overridden) environment_strings.emplace_back(entry);
-  }
-  for (const std::string& extra : extra_environment) environment_strings.push_back(extra);
   std::vector<char*> envp;
-  for (std::string& e : environment_strings) envp.push_back(e.data());
+  for (const std::string& e : environment) envp.push_back(const_cast<char*>(e.c_str()));
   envp.push_back(nullptr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -258,14 +254,80 @@ inline int RunChildMeasuringPeak(const std::vector<std::string>& arguments, doub
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+/// This process's environment without the variables named in `drop` (names with '='),
+/// plus `extra` ("NAME=value").
+inline std::vector<std::string> Environment(const std::vector<std::string>& drop,
+                                            const std::vector<std::string>& extra) {
+  std::vector<std::string> environment;
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string_view entry(*e);
+    bool dropped = false;
+    for (const std::string& name : drop) dropped |= entry.substr(0, name.size()) == name;
+    if (!dropped) environment.emplace_back(entry);
+  }
+  environment.insert(environment.end(), extra.begin(), extra.end());
+  return environment;
+}
+
+/// The running binary's path ("" if unknown).
+inline std::string SelfPath() {
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  return error ? std::string() : self.string();
+}
+
+inline constexpr std::string_view kSpawnResultVariable = "HOSMID_BENCH_SPAWN_RESULT=";
+
+/// Runs `arguments` as a grandchild with `extra_environment` added, and returns its exit
+/// status and its own peak resident set in bytes.
+///
+/// Why a grandchild: Linux charges a child's ru_maxrss with the peak of the memory image
+/// it had before exec — for posix_spawn (vfork) or fork, the parent's. A benchmark
+/// process that has allocated 800 MB would report 800 MB for every child. So this binary
+/// is first re-executed as a small "spawner" (see BenchmarkMain), which starts the real
+/// command from its own fresh image of a few MB, and passes back the status and
+/// ru_maxrss through a file.
+inline int RunChildMeasuringPeak(const std::vector<std::string>& arguments, double* peak_bytes,
+                                 const std::vector<std::string>& extra_environment = {}) {
+  const std::string self = SelfPath();
+  if (self.empty()) return -1;
+  const std::filesystem::path result_path =
+      std::filesystem::temp_directory_path() /
+      ("hosmid_bench_spawn_" + std::to_string(getpid()) + ".txt");
+  std::vector<std::string> spawner_arguments = {self};
+  spawner_arguments.insert(spawner_arguments.end(), arguments.begin(), arguments.end());
+  std::vector<std::string> extra = extra_environment;
+  extra.push_back(std::string(kSpawnResultVariable) + result_path.string());
+  double spawner_peak = 0.0;
+  const int spawner_status = SpawnAndWait(
+      spawner_arguments, Environment({std::string(kSpawnResultVariable)}, extra), &spawner_peak);
+  int status = -1;
+  std::ifstream result(result_path);
+  if (spawner_status != 0 || !(result >> status >> *peak_bytes)) status = -1;
+  result.close();
+  std::filesystem::remove(result_path);
+  return status;
+}
+
+/// The spawner side of RunChildMeasuringPeak: runs argv[1 …] with the environment minus
+/// HOSMID_BENCH_SPAWN_RESULT and writes "<status> <peak bytes>" to `result_path`.
+inline int RunSpawner(int argc, char** argv, const std::string& result_path) {
+  const std::vector<std::string> arguments(argv + 1, argv + argc);
+  double peak = -1.0;
+  const int status =
+      arguments.empty()
+          ? -1
+          : SpawnAndWait(arguments, Environment({std::string(kSpawnResultVariable)}, {}), &peak);
+  std::ofstream result(result_path);
+  result << status << ' ' << peak << '\n';
+  return result ? 0 : 1;
+}
+
 /// Runs this binary again as a child with HOSMID_BENCH_CHILD=task (so BenchmarkMain
 /// runs its ChildTask in a fresh process, whose peak is not inflated by what earlier
 /// benchmarks left allocated); returns its exit status and peak resident set in bytes.
 inline int RunSelfMeasuringPeak(std::string_view task, double* peak_bytes) {
-  std::error_code error;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
-  if (error) return -1;
-  return RunChildMeasuringPeak({self.string()}, peak_bytes,
+  return RunChildMeasuringPeak({SelfPath()}, peak_bytes,
                                {"HOSMID_BENCH_CHILD=" + std::string(task)});
 }
 
