@@ -2,12 +2,14 @@
 
 #include <array>
 #include <stdexcept>
+#include <string>
 
 #include <fmt/format.h>
 
 #include "estimators/eq11_pseudo_inverse.h"
 #include "estimators/eq9_exact_solve.h"
 #include "estimators/joint_regression.h"
+#include "estimators/output_error.h"
 #include "estimators/separated_regression.h"
 
 namespace hosmid {
@@ -38,6 +40,19 @@ constexpr std::array kTable = {
                    "least-squares solve",
           [](const EstimatorOptions& o) -> std::unique_ptr<Estimator> {
             return std::make_unique<JointRegression>(o.joint);
+          }},
+    Entry{"output-error", "nonlinear model fitted to the measured angles (Ceres), started from "
+                          "separated, NLopt global fallback; standard errors and Cramér–Rao bound",
+          [](const EstimatorOptions& o) -> std::unique_ptr<Estimator> {
+            // Validate first: the start estimator is made through this table, and
+            // start_estimator = "output-error" would recurse.
+            std::string why;
+            if (!o.output_error.IsValid(&why)) {
+              throw std::invalid_argument("output-error options: " + why);
+            }
+            const std::string& start = o.output_error.start_estimator;
+            return std::make_unique<OutputErrorEstimator>(
+                o.output_error, start.empty() ? nullptr : MakeEstimator(start, o));
           }},
 };
 
