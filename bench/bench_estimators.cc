@@ -21,7 +21,9 @@
 //   BM_IdentifyPeakMemory               peak resident set of a fresh process that
 //                                       simulates the 30 001-sample record and runs the
 //                                       pipeline on it (this binary re-run, wait4
-//                                       ru_maxrss), and of one that only simulates it
+//                                       ru_maxrss), and of one that only simulates it;
+//                                       fit_rss_MB, fit_uncertainty_rss_MB: FitOutputError
+//                                       alone without/with uncertainty, above that
 //   BM_IdentifyCliPeakMemory            peak resident set of `build/bin/hosmid identify`
 //                                       on the same record as a CSV (wait4 ru_maxrss).
 //                                       Target ≤ 50 MB.
@@ -161,22 +163,31 @@ void BM_EstimatorScaling(benchmark::State& state, const std::string& name) {
 }
 
 // Child tasks (a fresh process each, see RunSelfMeasuringPeak): "record" simulates the
-// reference record only; "identify" simulates it and runs the pipeline on it. Exit 0 if
-// the pipeline's result is usable.
+// reference record only; "identify" simulates it and runs the pipeline on it; "fit" and
+// "fit-uncertainty" run FitOutputError alone on it (from every parameter 20 % off)
+// without and with the standard errors and CRLB. Exit 0 if the result is usable.
 int RunChildTask(std::string_view task) {
   const Recording& recording = ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording;
   if (task == "record") return recording.size() > 0 ? 0 : 1;
   if (task == "identify") return RunPipeline(recording).IsUsable() ? 0 : 2;
+  if (task == "fit" || task == "fit-uncertainty") {
+    OutputErrorFitOptions options;
+    options.compute_uncertainty = task == "fit-uncertainty";
+    const OutputErrorFitResult result = FitOutputError(
+        OutputErrorDataFrom(recording), PerturbedStart(), State4d::Zero(), options);
+    return result.usable ? 0 : 2;
+  }
   return 3;
 }
 
 void BM_IdentifyPeakMemory(benchmark::State& state) {
-  double peak = -1.0;
-  double record_only = -1.0;
+  const std::vector<std::string> tasks = {"identify", "record", "fit", "fit-uncertainty"};
+  std::vector<double> peaks(tasks.size(), -1.0);
   int status = 0;
   for (auto _ : state) {
-    status = RunSelfMeasuringPeak("identify", &peak);
-    if (status == 0) status = RunSelfMeasuringPeak("record", &record_only);
+    for (std::size_t i = 0; i < tasks.size() && status == 0; ++i) {
+      status = RunSelfMeasuringPeak(tasks[i], &peaks[i]);
+    }
   }
   if (status != 0) {
     state.SkipWithError(("child process failed with status " + std::to_string(status)).c_str());
@@ -184,9 +195,11 @@ void BM_IdentifyPeakMemory(benchmark::State& state) {
   }
   state.counters["samples"] = static_cast<double>(
       ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording.size());
-  state.counters["peak_rss_MB"] = peak / 1e6;
-  state.counters["record_only_rss_MB"] = record_only / 1e6;
-  state.counters["pipeline_rss_MB"] = (peak - record_only) / 1e6;
+  state.counters["peak_rss_MB"] = peaks[0] / 1e6;
+  state.counters["record_only_rss_MB"] = peaks[1] / 1e6;
+  state.counters["pipeline_rss_MB"] = (peaks[0] - peaks[1]) / 1e6;
+  state.counters["fit_rss_MB"] = (peaks[2] - peaks[1]) / 1e6;
+  state.counters["fit_uncertainty_rss_MB"] = (peaks[3] - peaks[1]) / 1e6;
 }
 
 void BM_IdentifyCliPeakMemory(benchmark::State& state) {
