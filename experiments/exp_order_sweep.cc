@@ -9,6 +9,8 @@
 // Parameters (n ≥ 2 only: n = 1 gives no acceleration) from two estimators on those
 // derivatives: the paper's (Eqs. 28, 31, 11) and separated (Eqs. 33–34, exact regressors);
 // with noise, the median over --seeds seeds (default 5) of each parameter's relative error.
+// Both estimators pair Taylor derivatives with centred torques and Euler ones with
+// held torques (each discretization's consistent pairing, support/pipelines.h).
 // n = 1 runs the super-twisting differentiator directly (its Euler and Taylor forms coincide).
 //
 // Pass criterion (SPEC §3–4): noiseless, the Taylor acceleration error at the best order
@@ -159,8 +161,11 @@ int Run(int argc, char** argv) {
           Pipeline paper = PaperPipeline();
           paper.differentiator.order = c.order;
           paper.differentiator.discretization = c.discretization;
+          paper.centre_torque = c.discretization == Discretization::kTaylor;
           Pipeline separated = SeparatedPipeline();
           separated.differentiator = paper.differentiator;
+          // Centred torques suit the Taylor estimates only (pipelines.h, CentreTorques).
+          separated.centre_torque = c.discretization == Discretization::kTaylor;
           const DifferentiatedDataset data = Differentiate(paper, record);
           std::vector<double> theta_d(data.size()), psi_d(data.size()), theta_dd(data.size()),
               psi_dd(data.size());
@@ -286,7 +291,7 @@ int Run(int argc, char** argv) {
         "file = 'order_sweep.csv'\n"
         "set multiplot layout 2,2 title \"HOSM order sweep ({:g} s at {:g} Hz; noisy: {:g} rad, median of {} seeds)\"\n"
         "set logscale y\nset format y '10^{{%L}}'\nset xlabel 'differentiator order n'\nset xrange [0.7:7.3]\n"
-        "set xtics 1\nset key font ',9' bottom left\n",
+        "set xtics 1\nset key below horizontal font ',9'\n",
         duration_s, rate_hz, sigma, common.seeds);
     const char* titles[] = {"rate error (θ̇, ψ̇ pooled)", "acceleration error (θ̈, ψ̈ pooled)",
                             "paper's estimator (Eqs. 28, 31, 11): worst parameter",
@@ -294,7 +299,7 @@ int Run(int argc, char** argv) {
     const char* ylabels[] = {"relative RMS error", "relative RMS error", "relative error",
                              "relative error"};
     for (int panel = 0; panel < 4; ++panel) {
-      script += fmt::format("set title '{}'\nset ylabel '{}'\nplot ", titles[panel], ylabels[panel]);
+      script += fmt::format("set title \"{}\"\nset ylabel '{}'\nplot ", titles[panel], ylabels[panel]);
       int series = 0;
       for (std::size_t di = 0; di < discretizations.size(); ++di) {
         for (std::size_t s = 0; s < sigmas.size(); ++s) {
