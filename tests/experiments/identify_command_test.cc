@@ -184,7 +184,7 @@ TEST_F(IdentifyCommandTest, GoodRecordGivesAResultCloseToTheTruth) {
   const std::string json = ReadText(output);
   for (const char* key : {"\"estimator\": \"separated\"", "\"standard_errors\"", "\"diagnostics\"",
                           "\"converged\": true", "\"stages\"", "\"wall_time_s\"",
-                          "\"newton_iterations_Jy\"", "\"residual_rms_rad\""}) {
+                          "\"law_of_gyroscope_h\"", "\"condition_number_joint\"", "\"residual_rms_rad\""}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " missing in " << json;
   }
   const Parameters p = ParametersFromJson(json);
