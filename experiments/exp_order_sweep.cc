@@ -9,8 +9,8 @@
 // Parameters (n ≥ 2 only: n = 1 gives no acceleration) from two estimators on those
 // derivatives: the paper's (Eqs. 28, 31, 11) and separated (Eqs. 33–34, exact regressors);
 // with noise, the median over --seeds seeds (default 5) of each parameter's relative error.
-// Both estimators pair Taylor derivatives with centred torques and Euler ones with
-// held torques (each discretization's consistent pairing, support/pipelines.h).
+// Both estimators pair Taylor derivatives with the midpoint torques ½(τ_{k−1} + τ_k) and
+// Euler ones with the held τ_k (each discretization's consistent pairing, pipelines.h).
 // n = 1 runs the super-twisting differentiator directly (its Euler and Taylor forms coincide).
 //
 // Pass criterion (SPEC §3–4): noiseless, the Taylor acceleration error at the best order
@@ -161,11 +161,14 @@ int Run(int argc, char** argv) {
           Pipeline paper = PaperPipeline();
           paper.differentiator.order = c.order;
           paper.differentiator.discretization = c.discretization;
-          paper.centre_torque = c.discretization == Discretization::kTaylor;
+          // Each discretization's consistent torque pairing (support/pipelines.h).
+          const TorqueAlignment alignment = c.discretization == Discretization::kTaylor
+                                                ? TorqueAlignment::kMidpoint
+                                                : TorqueAlignment::kHeld;
+          SetTorqueAlignment(alignment, &paper.options);
           Pipeline separated = SeparatedPipeline();
           separated.differentiator = paper.differentiator;
-          // Centred torques suit the Taylor estimates only (pipelines.h, CentreTorques).
-          separated.centre_torque = c.discretization == Discretization::kTaylor;
+          SetTorqueAlignment(alignment, &separated.options);
           const DifferentiatedDataset data = Differentiate(paper, record);
           std::vector<double> theta_d(data.size()), psi_d(data.size()), theta_dd(data.size()),
               psi_dd(data.size());

@@ -45,6 +45,7 @@ void FinishCommonOptions(CommonOptions* options) {
     options->threads = std::max(1u, std::thread::hardware_concurrency());
   }
   if (options->out.empty()) options->out = std::filesystem::path("results") / options->name;
+  options->git_revision = GitRevision();
   std::filesystem::create_directories(options->out);
 }
 
@@ -67,7 +68,7 @@ nlohmann::json CommonConfigJson(const CommonOptions& options) {
   const std::time_t now = std::time(nullptr);
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  return {{"experiment", options.name}, {"git_revision", GitRevision()},
+  return {{"experiment", options.name}, {"git_revision", options.git_revision},
           {"quick", options.quick},     {"seeds", options.seeds},
           {"threads", options.threads}, {"base_seed", options.base_seed},
           {"date_utc", date}};

@@ -34,13 +34,15 @@ struct CommonOptions {
   int seeds = 1;                   // Monte Carlo seeds
   int threads = 0;                 // 0 = std::thread::hardware_concurrency()
   std::uint64_t base_seed = 1;     // seed of trial i is base_seed + i
+  std::string git_revision;        // GitRevision() when the run started
 };
 
 /// Adds --out, --quick, --seeds, --threads, --seed to `app`; `options` receives them with
 /// `default_seeds` as the default of --seeds. Call FinishCommonOptions after parsing.
 void AddCommonOptions(CLI::App* app, CommonOptions* options, int default_seeds);
 
-/// Resolves the defaults (out = results/<name>/, threads = all cores), validates
+/// Resolves the defaults (out = results/<name>/, threads = all cores), records the git
+/// revision at the start of the run, validates
 /// (seeds ≥ 1, threads ≥ 1; std::invalid_argument otherwise) and creates the folder.
 void FinishCommonOptions(CommonOptions* options);
 

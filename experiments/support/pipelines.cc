@@ -102,6 +102,8 @@ Pipeline PaperPipeline() {
   p.differentiator = PaperDifferentiator();
   p.estimator = "eq11";
   p.options.eq11.large_parameters = LargeParameterSource::kPaper;
+  p.torque_alignment = TorqueAlignment::kHeld;  // x̂(t_k) with u(t_k), as Eq. 11 reads
+  SetTorqueAlignment(p.torque_alignment, &p.options);
   return p;
 }
 
@@ -110,16 +112,19 @@ Pipeline PaperTaylorPipeline() {
   p.key = "paper-taylor";
   p.label = "paper's estimator on Taylor HOSM";
   p.differentiator = TaylorDifferentiator();
-  p.centre_torque = true;
+  p.torque_alignment = TorqueAlignment::kMidpoint;
+  SetTorqueAlignment(p.torque_alignment, &p.options);
   return p;
 }
 
-DifferentiatedDataset CentreTorques(const DifferentiatedDataset& data) {
-  DifferentiatedDataset centred = data;
-  for (std::size_t k = 1; k < data.size(); ++k) {
-    centred.torque[k] = 0.5 * (data.torque[k - 1] + data.torque[k]);
-  }
-  return centred;
+void SetTorqueAlignment(TorqueAlignment alignment, EstimatorOptions* options) {
+  options->eq9.torque_alignment = alignment;
+  options->eq9.joint.torque_alignment = alignment;
+  options->eq11.torque_alignment = alignment;
+  options->eq11.joint.torque_alignment = alignment;
+  options->separated.torque_alignment = alignment;
+  options->separated.joint.torque_alignment = alignment;
+  options->joint.torque_alignment = alignment;
 }
 
 namespace {
@@ -129,7 +134,8 @@ Pipeline RegistryPipeline(std::string name, std::string label) {
   p.label = std::move(label);
   p.differentiator = TaylorDifferentiator();
   p.estimator = std::move(name);
-  p.centre_torque = true;
+  p.torque_alignment = TorqueAlignment::kMidpoint;
+  SetTorqueAlignment(p.torque_alignment, &p.options);
   return p;
 }
 }  // namespace
@@ -143,8 +149,7 @@ Pipeline JointPipeline() { return RegistryPipeline("joint", "joint exact-model r
 
 Pipeline OutputErrorPipeline(const std::string& start_from) {
   Pipeline p = RegistryPipeline("output-error", "output-error fit from " + start_from);
-  p.start_from = start_from;
-  p.centre_torque = false;  // the fit simulates the torques as held
+  p.start_from = start_from;  // the fit itself always simulates the held torques
   return p;
 }
 
@@ -217,8 +222,7 @@ std::vector<PipelineRun> RunPipelines(const std::vector<Pipeline>& pipelines,
     const std::unique_ptr<Estimator> estimator = MakePipelineEstimator(pipeline, output_error);
     PipelineRun run;
     run.key = pipeline.key;
-    run.summary = pipeline.centre_torque ? estimator->Estimate(CentreTorques(*data), start)
-                                         : estimator->Estimate(*data, start);
+    run.summary = estimator->Estimate(*data, start);
     run.usable = run.summary.IsUsable();
     // A usable-but-poor estimate is still scored: the paper's pipeline reports whatever
     // its numbers are. Non-finite values stay NaN.

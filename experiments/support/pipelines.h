@@ -20,6 +20,7 @@
 #include "core/excitation.h"
 #include "core/parameters.h"
 #include "core/recording.h"
+#include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
 #include "estimators/estimator_options.h"
 #include "estimators/output_error.h"
@@ -67,25 +68,26 @@ struct Pipeline {
   EstimatorOptions options;
   // output-error only: the pipeline (key) whose estimate starts the fit.
   std::string start_from;
-  // Equation-error only: pair each sample's derivative estimates with the torque centred
-  // on it, ½(τ_{k−1} + τ_k), instead of the torque held from t_k (CentreTorques).
-  bool centre_torque = false;
+  // Equation-error only: the torque paired with sample k's derivative estimates
+  // (estimators/equation_error_data.h). A differentiator of the sampled angles that is
+  // accurate to O(τ²) (Taylor HOSM) estimates the smooth equivalent
+  // θ̈_s(t_k) = ½(θ̈(t_k−) + θ̈(t_k+)) (SmoothDerivativeTruth), which balances the MEAN of
+  // the torques held before and after t_k (kMidpoint, the estimators' automatic choice
+  // for differentiated data); pairing it with τ_k alone (kHeld) is a half-sample timing
+  // error, ≈1e-2 in Jy, Jz and ≈2 % in k1..k4 on noiseless data. The explicit-Euler
+  // estimates lag by i·τ/2 per order (SPEC §3) and suit τ_k: the paper's pipeline pairs
+  // x̂(t_k) with u(t_k) as Eq. 11 is written (kHeld).
+  TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
 };
 
-/// The dataset with torque[k] = ½(torque[k−1] + torque[k]) (k ≥ 1). A differentiator of
-/// the sampled angles that is accurate to O(τ²) (Taylor HOSM) estimates the smooth
-/// equivalent θ̈_s(t_k) = ½(θ̈(t_k−) + θ̈(t_k+)) (SmoothDerivativeTruth), which balances the
-/// MEAN of the torques held before and after t_k, not τ_k alone; pairing it with τ_k is a
-/// half-sample timing error that biases Jy, Jz by ≈1e-2 and k1..k4 by ≈2 % on noiseless
-/// data (docs/experiments.md). The explicit-Euler estimates lag by i·τ/2 per order (SPEC
-/// §3) and happen to suit τ_k. Never used for the output-error fit, which simulates the
-/// held torques.
-DifferentiatedDataset CentreTorques(const DifferentiatedDataset& data);
+/// Sets the torque alignment of every equation-error strategy in `options` (including
+/// the joint regression nested in eq9, eq11 and separated).
+void SetTorqueAlignment(TorqueAlignment alignment, EstimatorOptions* options);
 
 /// The paper's differentiator: Levant order 5, explicit Euler, causal, automatic L.
 DifferentiatorOptions PaperDifferentiator();
 /// Ours: Levant order 5, Taylor terms, `mode`, automatic L (equation-error pipelines on
-/// it centre the torques, Pipeline::centre_torque).
+/// it pair the midpoint torques, Pipeline::torque_alignment).
 DifferentiatorOptions TaylorDifferentiator(
     DifferentiationMode mode = DifferentiationMode::kCausal);
 
