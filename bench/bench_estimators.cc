@@ -31,7 +31,8 @@
 // Counters: err_h … err_k4, err_max (relative errors against the truth), converged,
 // usable, iterations, samples_used; peak_rss_MB (whole child process: binary, shared
 // libraries, data), record_only_rss_MB, pipeline_rss_MB (the difference). items_per_second = samples per second.
-// Smoke mode (bench/support.h): N ∈ {1e3, 1e4}, everything else once.
+// Smoke mode (bench/support.h): N ∈ {1e3, 1e4}, one BM_OutputErrorFit variant, no
+// output-error/no-start and no memory breakdown of the fit; everything else once.
 
 #include <cstdint>
 #include <filesystem>
@@ -180,8 +181,9 @@ int RunChildTask(std::string_view task) {
   return 3;
 }
 
-void BM_IdentifyPeakMemory(benchmark::State& state) {
-  const std::vector<std::string> tasks = {"identify", "record", "fit", "fit-uncertainty"};
+void BM_IdentifyPeakMemory(benchmark::State& state, bool with_fit_breakdown) {
+  std::vector<std::string> tasks = {"identify", "record"};
+  if (with_fit_breakdown) tasks.insert(tasks.end(), {"fit", "fit-uncertainty"});
   std::vector<double> peaks(tasks.size(), -1.0);
   int status = 0;
   for (auto _ : state) {
@@ -198,8 +200,10 @@ void BM_IdentifyPeakMemory(benchmark::State& state) {
   state.counters["peak_rss_MB"] = peaks[0] / 1e6;
   state.counters["record_only_rss_MB"] = peaks[1] / 1e6;
   state.counters["pipeline_rss_MB"] = (peaks[0] - peaks[1]) / 1e6;
-  state.counters["fit_rss_MB"] = (peaks[2] - peaks[1]) / 1e6;
-  state.counters["fit_uncertainty_rss_MB"] = (peaks[3] - peaks[1]) / 1e6;
+  if (with_fit_breakdown) {
+    state.counters["fit_rss_MB"] = (peaks[2] - peaks[1]) / 1e6;
+    state.counters["fit_uncertainty_rss_MB"] = (peaks[3] - peaks[1]) / 1e6;
+  }
 }
 
 void BM_IdentifyCliPeakMemory(benchmark::State& state) {
@@ -236,18 +240,17 @@ void RegisterAll(const BenchConfig& config) {
     benchmark::RegisterBenchmark(("BM_Estimator/" + name).c_str(), BM_Estimator, name,
                                  RefinesStart(name))
         ->Unit(benchmark::kMillisecond);
-    if (RefinesStart(name)) {
+    if (RefinesStart(name) && !config.smoke) {
       benchmark::RegisterBenchmark(("BM_Estimator/" + name + "/no-start").c_str(), BM_Estimator,
                                    name, false)
           ->Unit(benchmark::kMillisecond);
     }
   }
-  benchmark::RegisterBenchmark("BM_OutputErrorFit", BM_OutputErrorFit)
-      ->ArgNames({"start", "uncertainty"})
-      ->Args({0, 0})
-      ->Args({0, 1})
-      ->Args({1, 0})
-      ->Unit(benchmark::kMillisecond);
+  auto* fit = benchmark::RegisterBenchmark("BM_OutputErrorFit", BM_OutputErrorFit)
+                  ->ArgNames({"start", "uncertainty"})
+                  ->Args({0, 1})
+                  ->Unit(benchmark::kMillisecond);
+  if (!config.smoke) fit->Args({0, 0})->Args({1, 0});
   benchmark::RegisterBenchmark("BM_IdentifyPipeline", BM_IdentifyPipeline)
       ->Unit(benchmark::kMillisecond);
 
@@ -261,7 +264,7 @@ void RegisterAll(const BenchConfig& config) {
         ->Complexity(benchmark::oN)
         ->Unit(benchmark::kMillisecond);
   }
-  benchmark::RegisterBenchmark("BM_IdentifyPeakMemory", BM_IdentifyPeakMemory)
+  benchmark::RegisterBenchmark("BM_IdentifyPeakMemory", BM_IdentifyPeakMemory, !config.smoke)
       ->Iterations(1)
       ->UseRealTime()
       ->Unit(benchmark::kMillisecond);
