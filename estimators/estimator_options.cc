@@ -150,6 +150,7 @@ void Fields(V& v, InertiaNewtonRaphson::Options& o) {
 template <typename V>
 void Fields(V& v, JointRegression::Options& o) {
   using R = JointRegression::Regressors;
+  TorqueAlignmentField(v, o.torque_alignment);
   v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
   v.Boolean("reweight_channels", o.reweight_channels);
   v.Boolean("estimate_D", o.estimate_D);
@@ -164,7 +165,15 @@ void LargeParameterSourceField(V& v, LargeParameterSource& source) {
 }
 
 template <typename V>
+void TorqueAlignmentField(V& v, TorqueAlignment& alignment) {
+  using T = TorqueAlignment;
+  v.Enum("torque_alignment", alignment,
+         EnumNames<T>{{"automatic", T::kAutomatic}, {"midpoint", T::kMidpoint}, {"held", T::kHeld}});
+}
+
+template <typename V>
 void Fields(V& v, Eq9ExactSolve::Options& o) {
+  TorqueAlignmentField(v, o.torque_alignment);
   LargeParameterSourceField(v, o.large_parameters);
   v.Object("law_of_gyroscope", o.law_of_gyroscope);
   v.Object("newton_raphson", o.newton_raphson);
@@ -174,6 +183,7 @@ void Fields(V& v, Eq9ExactSolve::Options& o) {
 
 template <typename V>
 void Fields(V& v, Eq11PseudoInverse::Options& o) {
+  TorqueAlignmentField(v, o.torque_alignment);
   LargeParameterSourceField(v, o.large_parameters);
   v.Object("law_of_gyroscope", o.law_of_gyroscope);
   v.Object("newton_raphson", o.newton_raphson);
@@ -184,6 +194,7 @@ void Fields(V& v, Eq11PseudoInverse::Options& o) {
 template <typename V>
 void Fields(V& v, SeparatedRegression::Options& o) {
   using R = SeparatedRegression::Regressors;
+  TorqueAlignmentField(v, o.torque_alignment);
   v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
   LargeParameterSourceField(v, o.large_parameters);
   v.Object("law_of_gyroscope", o.law_of_gyroscope);
@@ -210,6 +221,9 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.Integer("substeps", o.substeps);
   v.Boolean("estimate_D", o.estimate_inertia_difference);
   v.Integer("max_iterations", o.max_iterations);
+  v.Integer("direct_fit_max_iterations", o.direct_fit_max_iterations);
+  v.Boolean("inertia_restarts", o.inertia_restarts);
+  v.Number("inertia_restart_horizon_s", o.inertia_restart_horizon_s);
   v.Number("function_tolerance", o.function_tolerance);
   v.Number("parameter_tolerance", o.parameter_tolerance);
   v.Number("initial_horizon_s", o.initial_horizon_s);
