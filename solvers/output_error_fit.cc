@@ -331,7 +331,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     ceres::Solver::Options solver_options;
     solver_options.minimizer_type = ceres::TRUST_REGION;
     solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     solver_options.max_num_iterations = options.max_iterations;
     solver_options.function_tolerance = options.function_tolerance;
     solver_options.parameter_tolerance = options.parameter_tolerance;
@@ -384,14 +384,17 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
 
   const auto covariance_begin = std::chrono::steady_clock::now();
   // Cramér–Rao bound at the estimate: F = Σ S_kᵀ S_k / σ̂² (solvers/cramer_rao_bound.h).
-  const RowMajorMatrix s_physical = final_cost->PhysicalJacobianAt(z);
-  Eigen::MatrixXd crlb;
   double rcond = 0.0;
-  if (s_physical.size() > 0 &&
-      InverseFisherInformation(s_physical, result.noise_sigma_rad, &crlb, &rcond)) {
-    ParameterVector sd;
-    for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
-    result.crlb_standard_deviations = sd;
+  {
+    // Scoped: the 2N × m sensitivity matrix is freed before ceres::Covariance runs.
+    const RowMajorMatrix s_physical = final_cost->PhysicalJacobianAt(z);
+    Eigen::MatrixXd crlb;
+    if (s_physical.size() > 0 &&
+        InverseFisherInformation(s_physical, result.noise_sigma_rad, &crlb, &rcond)) {
+      ParameterVector sd;
+      for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
+      result.crlb_standard_deviations = sd;
+    }
   }
   result.crlb_reciprocal_condition = rcond;
 
@@ -399,9 +402,10 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   // Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz).
   final_cost->set_residual_weight(1.0 / result.noise_sigma_rad);
   ceres::Covariance::Options covariance_options;
-  // SPARSE_QR (SuiteSparseQR, rank-revealing) measured ~2× faster than DENSE_SVD on the
-  // 60000 × 11 Jacobian of 10 s at 3 kHz.
-  covariance_options.algorithm_type = ceres::SPARSE_QR;
+  // DENSE_SVD (Eigen, rank-revealing): SPARSE_QR measured ~2× faster on the 60000 × 11
+  // Jacobian of 10 s at 3 kHz, but SuiteSparseQR's symbolic analysis of that dense-in-
+  // effect matrix peaked at ~20 MB, DENSE_SVD at half that (bench_estimators peak RSS).
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
   covariance_options.num_threads = 1;
   ceres::Covariance covariance(covariance_options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{z.data(), z.data()}};
