@@ -22,6 +22,7 @@
 #include <stdexcept>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -327,13 +328,7 @@ int Run(int argc, char** argv) {
   json["config"]["score_from_s"] = kSkipSeconds;
   json["config"]["zoom_s"] = {zoom_start_s, zoom_end_s};
   json["results"] = results;
-  json["verdict"] = verdict.ToJson();
-  WriteJson(common.out / "results.json", json);
-
-  std::cout << markdown.substr(0, markdown.find("## Pass criterion"));
-  verdict.Print(common.name);
-  std::cout << "results in " << common.out.string() << "\n";
-  return 0;
+  return FinishExperiment(common, std::move(json), verdict, markdown);
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <iostream>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -299,13 +300,7 @@ int Run(int argc, char** argv) {
   json["config"]["validation_duration_s"] = validation_s;
   json["config"]["validation_peak_deg"] = {peak_theta, peak_psi};
   json["results"] = results;
-  json["verdict"] = verdict.ToJson();
-  WriteJson(common.out / "results.json", json);
-
-  std::cout << markdown.substr(0, markdown.find("## Pass criterion"));
-  verdict.Print(common.name);
-  std::cout << "results in " << common.out.string() << "\n";
-  return 0;
+  return FinishExperiment(common, std::move(json), verdict, markdown);
 }
 
 }  // namespace

@@ -25,6 +25,7 @@
 #include <iostream>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -321,13 +322,7 @@ int Run(int argc, char** argv) {
       json["results"]["cells"].push_back(j);
     }
   }
-  json["verdict"] = verdict.ToJson();
-  WriteJson(common.out / "results.json", json);
-
-  std::cout << markdown.substr(0, markdown.find("## Pass criterion"));
-  verdict.Print(common.name);
-  std::cout << "results in " << common.out.string() << "\n";
-  return 0;
+  return FinishExperiment(common, std::move(json), verdict, markdown);
 }
 
 }  // namespace

@@ -27,6 +27,7 @@
 #include <stdexcept>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -372,13 +373,7 @@ int Run(int argc, char** argv) {
     }
     json["results"].push_back(j);
   }
-  json["verdict"] = verdict.ToJson();
-  WriteJson(common.out / "results.json", json);
-
-  std::cout << markdown.substr(0, markdown.find("## Pass criterion"));
-  verdict.Print(common.name);
-  std::cout << "results in " << common.out.string() << "\n";
-  return 0;
+  return FinishExperiment(common, std::move(json), verdict, markdown);
 }
 
 }  // namespace

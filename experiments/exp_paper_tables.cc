@@ -22,6 +22,7 @@
 #include <cmath>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -252,13 +253,7 @@ int Run(int argc, char** argv) {
     j["table2_rms_relative_error"] = VectorJson(table2_rms[p]);
     j["table2_usable"] = table2_usable[p];
   }
-  json["verdict"] = verdict.ToJson();
-  WriteJson(common.out / "results.json", json);
-
-  std::cout << markdown.substr(0, markdown.find("## Pass criterion"));
-  verdict.Print(common.name);
-  std::cout << "results in " << common.out.string() << "\n";
-  return 0;
+  return FinishExperiment(common, std::move(json), verdict, markdown);
 }
 
 }  // namespace

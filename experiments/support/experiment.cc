@@ -262,6 +262,16 @@ void Verdict::Print(std::string_view experiment) const {
   std::cout << fmt::format("{}: {}\n", experiment, passed() ? "PASS" : "FAIL");
 }
 
+int FinishExperiment(const CommonOptions& common, nlohmann::json json, const Verdict& verdict,
+                     const std::string& markdown) {
+  json["verdict"] = verdict.ToJson();
+  WriteJson(common.out / "results.json", json);
+  std::cout << markdown.substr(0, markdown.find("## Pass criterion"));
+  verdict.Print(common.name);
+  std::cout << "results in " << common.out.string() << "\n";
+  return 0;
+}
+
 int RunMain(std::string_view name, const std::function<int()>& body) {
   try {
     return body();

@@ -127,6 +127,12 @@ class Verdict {
   std::vector<Item> items_;
 };
 
+/// The common end of every experiment: adds the verdict to `json` and writes it to
+/// <out>/results.json, prints `markdown` up to its "## Pass criterion" section, then
+/// every check, PASS/FAIL and where the results are. Returns the exit code (0).
+int FinishExperiment(const CommonOptions& common, nlohmann::json json, const Verdict& verdict,
+                     const std::string& markdown);
+
 /// Runs `body` and turns std::invalid_argument into one stderr line and exit code 2, and
 /// any other exception into one stderr line and exit code 1.
 int RunMain(std::string_view name, const std::function<int()>& body);
