@@ -1,6 +1,7 @@
 #include "estimators/eq11_pseudo_inverse.h"
 
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -11,16 +12,8 @@
 namespace hosmid {
 
 bool Eq11PseudoInverse::Options::IsValid(std::string* why) const {
-  if (!law_of_gyroscope.IsValid(why) || !newton_raphson.IsValid(why) || !joint.IsValid(why)) {
-    return false;
-  }
-  if (!(max_condition_number > 1.0)) {
-    if (why != nullptr) {
-      *why = fmt::format("eq11.max_condition_number must be > 1, got {}", max_condition_number);
-    }
-    return false;
-  }
-  return true;
+  return SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
+                                    "eq11", why);
 }
 
 Eq11PseudoInverse::Eq11PseudoInverse() : Eq11PseudoInverse(Options()) {}
@@ -45,33 +38,16 @@ Summary Eq11PseudoInverse::DoEstimate(const DifferentiatedDataset& data,
     s.message = large.message;
     return s;
   }
-  const double h = large.h;
-  const double Jy = large.Jy;
-  const double Jz = large.Jz;
   const StateMatrixSolution a =
-      SolveStateMatrixPseudoInverse(w, InputMatrix(Jy, Jz), options_.max_condition_number);
+      SolveStateMatrixPseudoInverse(w, InputMatrix(large.Jy, large.Jz),
+                                    options_.max_condition_number);
   s.condition_number = a.condition_number;
   s.samples_used = static_cast<std::size_t>(w.size());
   s.diagnostics["condition_number_eq11"] = a.condition_number;
   s.diagnostics["condition_number_eq11_unscaled"] = a.condition_number_unscaled;
-  if (!a.well_conditioned) {
-    s.status = a.zero_state >= 0 ? EstimatorStatus::kInsufficientExcitation
-                                 : EstimatorStatus::kIllConditioned;
-    s.message = fmt::format("Eq. 11: X Xᵀ is singular (condition number of X {:.3g})",
-                            a.condition_number);
-    return s;
-  }
-  s.estimate.parameters = ParametersFromStateMatrix(a.A, h, Jy, Jz);
-  std::string why;
-  if (!s.estimate.parameters.IsValid(&why)) {
-    s.status = EstimatorStatus::kFailure;
-    s.message = "Eq. 11 gives unphysical parameters: " + why;
-    return s;
-  }
-  s.stages.emplace_back("eq11", s.estimate);
-  s.status = large.status;
-  s.message = large.message;
-  return s;
+  const std::string singular = fmt::format(
+      "Eq. 11: X Xᵀ is singular (condition number of X {:.3g})", a.condition_number);
+  return FinishStateMatrixEstimate(a, large, "eq11", "Eq. 11", singular, std::move(s));
 }
 
 }  // namespace hosmid

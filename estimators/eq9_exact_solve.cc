@@ -1,6 +1,7 @@
 #include "estimators/eq9_exact_solve.h"
 
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -11,16 +12,8 @@
 namespace hosmid {
 
 bool Eq9ExactSolve::Options::IsValid(std::string* why) const {
-  if (!law_of_gyroscope.IsValid(why) || !newton_raphson.IsValid(why) || !joint.IsValid(why)) {
-    return false;
-  }
-  if (!(max_condition_number > 1.0)) {
-    if (why != nullptr) {
-      *why = fmt::format("eq9.max_condition_number must be > 1, got {}", max_condition_number);
-    }
-    return false;
-  }
-  return true;
+  return SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
+                                    "eq9", why);
 }
 
 Eq9ExactSolve::Eq9ExactSolve() : Eq9ExactSolve(Options()) {}
@@ -45,12 +38,10 @@ Summary Eq9ExactSolve::DoEstimate(const DifferentiatedDataset& data,
     s.message = large.message;
     return s;
   }
-  const double h = large.h;
-  const double Jy = large.Jy;
-  const double Jz = large.Jz;
   const std::array<Eigen::Index, 4> samples = SelectWellConditionedSamples(w);
   const StateMatrixSolution a =
-      SolveStateMatrixExact(w, InputMatrix(Jy, Jz), samples, options_.max_condition_number);
+      SolveStateMatrixExact(w, InputMatrix(large.Jy, large.Jz), samples,
+                            options_.max_condition_number);
   s.condition_number = a.condition_number;
   s.samples_used = 4;
   s.diagnostics["condition_number_eq9"] = a.condition_number;
@@ -59,24 +50,9 @@ Summary Eq9ExactSolve::DoEstimate(const DifferentiatedDataset& data,
     s.diagnostics[fmt::format("eq9_sample_{}", i)] =
         static_cast<double>(w.first_index + static_cast<std::size_t>(samples[i]));
   }
-  if (!a.well_conditioned) {
-    s.status = a.zero_state >= 0 ? EstimatorStatus::kInsufficientExcitation
-                                 : EstimatorStatus::kIllConditioned;
-    s.message = fmt::format("Eq. 9: the 4x4 state matrix X is singular (condition number {:.3g})",
-                            a.condition_number);
-    return s;
-  }
-  s.estimate.parameters = ParametersFromStateMatrix(a.A, h, Jy, Jz);
-  std::string why;
-  if (!s.estimate.parameters.IsValid(&why)) {
-    s.status = EstimatorStatus::kFailure;
-    s.message = "Eq. 9 gives unphysical parameters: " + why;
-    return s;
-  }
-  s.stages.emplace_back("eq9", s.estimate);
-  s.status = large.status;
-  s.message = large.message;
-  return s;
+  const std::string singular = fmt::format(
+      "Eq. 9: the 4x4 state matrix X is singular (condition number {:.3g})", a.condition_number);
+  return FinishStateMatrixEstimate(a, large, "eq9", "Eq. 9", singular, std::move(s));
 }
 
 }  // namespace hosmid

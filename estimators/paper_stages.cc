@@ -1,5 +1,10 @@
 #include "estimators/paper_stages.h"
 
+#include <string>
+#include <string_view>
+
+#include <fmt/format.h>
+
 namespace hosmid {
 
 PaperStagesResult RunPaperStages(const EquationErrorData& w, const PaperStagesOptions& options,
@@ -81,6 +86,46 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& w, LargeParamet
     summary->stages.emplace_back("joint", joint_estimate);
   }
   return r;
+}
+
+bool SharedStageOptionsAreValid(const LawOfGyroscope::Options& law_of_gyroscope,
+                                const InertiaNewtonRaphson::Options& newton_raphson,
+                                const JointRegression::Options& joint,
+                                double max_condition_number, std::string_view strategy,
+                                std::string* why) {
+  if (!law_of_gyroscope.IsValid(why) || !newton_raphson.IsValid(why) || !joint.IsValid(why)) {
+    return false;
+  }
+  if (!(max_condition_number > 1.0)) {
+    if (why != nullptr) {
+      *why = fmt::format("{}.max_condition_number must be > 1, got {}", strategy,
+                         max_condition_number);
+    }
+    return false;
+  }
+  return true;
+}
+
+Summary FinishStateMatrixEstimate(const StateMatrixSolution& a, const LargeParameters& large,
+                                  std::string_view strategy, std::string_view equation,
+                                  const std::string& singular_message, Summary s) {
+  if (!a.well_conditioned) {
+    s.status = a.zero_state >= 0 ? EstimatorStatus::kInsufficientExcitation
+                                 : EstimatorStatus::kIllConditioned;
+    s.message = singular_message;
+    return s;
+  }
+  s.estimate.parameters = ParametersFromStateMatrix(a.A, large.h, large.Jy, large.Jz);
+  std::string why;
+  if (!s.estimate.parameters.IsValid(&why)) {
+    s.status = EstimatorStatus::kFailure;
+    s.message = fmt::format("{} gives unphysical parameters: {}", equation, why);
+    return s;
+  }
+  s.stages.emplace_back(std::string(strategy), s.estimate);
+  s.status = large.status;
+  s.message = large.message;
+  return s;
 }
 
 }  // namespace hosmid

@@ -8,12 +8,14 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
 #include "estimators/inertia_newton_raphson.h"
 #include "estimators/joint_regression.h"
 #include "estimators/law_of_gyroscope.h"
+#include "estimators/state_matrix.h"
 
 namespace hosmid {
 
@@ -77,6 +79,22 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& window,
                                         const PaperStagesOptions& paper,
                                         const JointRegression::Options& joint,
                                         const hosmid::Estimate* start, Summary* summary);
+
+/// Checks the options every equation-error strategy shares: its stage options and
+/// max_condition_number > 1 (the message names "<strategy>.max_condition_number").
+bool SharedStageOptionsAreValid(const LawOfGyroscope::Options& law_of_gyroscope,
+                                const InertiaNewtonRaphson::Options& newton_raphson,
+                                const JointRegression::Options& joint,
+                                double max_condition_number, std::string_view strategy,
+                                std::string* why);
+
+/// The common end of the state-matrix strategies (Eqs. 9 and 11): a solved A becomes
+/// k1..k4 with the large parameters (SPEC §2 step 6) and the last stage `strategy`; a
+/// singular X gives kInsufficientExcitation (a state never moves) or kIllConditioned
+/// with `singular_message`, unphysical parameters give kFailure.
+Summary FinishStateMatrixEstimate(const StateMatrixSolution& a, const LargeParameters& large,
+                                  std::string_view strategy, std::string_view equation,
+                                  const std::string& singular_message, Summary s);
 
 }  // namespace hosmid
 

@@ -12,14 +12,8 @@
 namespace hosmid {
 
 bool SeparatedRegression::Options::IsValid(std::string* why) const {
-  if (!law_of_gyroscope.IsValid(why) || !newton_raphson.IsValid(why) || !joint.IsValid(why)) {
-    return false;
-  }
-  if (!(max_condition_number > 1.0)) {
-    if (why != nullptr) {
-      *why = fmt::format("separated.max_condition_number must be > 1, got {}",
-                         max_condition_number);
-    }
+  if (!SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
+                                  "separated", why)) {
     return false;
   }
   if (!(prefilter_cutoff_hz >= 0.0) || !std::isfinite(prefilter_cutoff_hz)) {
