@@ -9,12 +9,14 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include <Eigen/Core>
 
 #include "core/differentiated_dataset.h"
 #include "core/parameters.h"
 #include "estimators/estimator.h"
+#include "estimators/least_squares.h"
 
 namespace hosmid {
 
@@ -70,6 +72,37 @@ std::optional<DataProblem> CheckEquationErrorData(const EquationErrorData& w,
 /// transients included) while removing the derivative noise above the cutoff. Requires
 /// 0 < cutoff_hz < the Nyquist frequency (a CHECK).
 void ZeroPhaseLowPass(double cutoff_hz, double sample_time_s, Eigen::Ref<Eigen::VectorXd> signal);
+
+/// The triangular factors (estimators/least_squares.h) of the pitch and yaw channels'
+/// augmented rows [φ_k y_k], `columns` values each, filled by fill(k, pitch_row, yaw_row)
+/// for k ∈ [0, rows). With cutoff_hz > 0 each channel's columns are time series
+/// zero-phase low-passed (ZeroPhaseLowPass) before the factorization; otherwise the rows
+/// stream into the factors and no regressor matrix is ever held.
+template <typename Fill>
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(Eigen::Index rows, int columns,
+                                                          double cutoff_hz, double sample_time_s,
+                                                          Fill fill) {
+  if (cutoff_hz > 0.0) {
+    Eigen::MatrixXd pitch(rows, columns), yaw(rows, columns);
+    for (Eigen::Index k = 0; k < rows; ++k) {
+      auto pitch_row = pitch.row(k);
+      auto yaw_row = yaw.row(k);
+      fill(k, pitch_row, yaw_row);
+    }
+    for (Eigen::MatrixXd* channel : {&pitch, &yaw}) {
+      for (int j = 0; j < columns; ++j) ZeroPhaseLowPass(cutoff_hz, sample_time_s, channel->col(j));
+    }
+    return {AugmentedFactor(pitch.leftCols(columns - 1), pitch.rightCols(1)),
+            AugmentedFactor(yaw.leftCols(columns - 1), yaw.rightCols(1))};
+  }
+  Eigen::RowVectorXd yaw_row(columns);
+  RowBlockQr yaw_qr(columns);
+  Eigen::MatrixXd pitch_factor = StreamedFactor(rows, columns, [&](Eigen::Index k, auto& pitch_row) {
+    fill(k, pitch_row, yaw_row);
+    yaw_qr.AddRow(yaw_row);
+  });
+  return {std::move(pitch_factor), yaw_qr.R()};
+}
 
 /// Parameters with every value NaN: a stage fills in what it identifies.
 Parameters UnknownParameters();

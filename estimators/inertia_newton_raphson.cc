@@ -40,12 +40,15 @@ namespace {
 // A positive starting inertia for a channel: the unconstrained identification
 // rate_dd = X a + b τ (B free) gives J0 = 1/b; if that is not positive (collinear τ and
 // gyroscopic rate under noise), the gyroscopic balance J θ̈ ~ h ψ̇ gives a scale.
-double AutomaticStart(const Eigen::MatrixXd& x, const Eigen::VectorXd& acceleration,
+double AutomaticStart(const EquationErrorData& w, const Eigen::VectorXd& acceleration,
                       const Eigen::VectorXd& torque, const Eigen::VectorXd& cross_rate,
                       double h, double max_condition) {
-  Eigen::MatrixXd xb(x.rows(), 5);
-  xb << x, torque;
-  const LeastSquaresSolution free = SolveScaledLeastSquares(xb, acceleration, max_condition * 1e3);
+  // Rows [x(t_k)ᵀ τ_k | rate_dd_k].
+  const Eigen::MatrixXd factor = StreamedFactor(w.size(), 6, [&](Eigen::Index k, auto& row) {
+    row << w.theta[k], w.theta_d[k], w.psi[k], w.psi_d[k], torque[k], acceleration[k];
+  });
+  const LeastSquaresSolution free =
+      FirstSolution(SolveScaledLeastSquaresFromFactor(factor, 5, max_condition * 1e3), w.size());
   if (free.zero_column < 0 && free.coefficients.allFinite() && free.coefficients[4] > 0.0) {
     return 1.0 / free.coefficients[4];
   }
@@ -60,11 +63,13 @@ double AutomaticStart(const Eigen::MatrixXd& x, const Eigen::VectorXd& accelerat
 InertiaNewtonRaphson::Result InertiaNewtonRaphson::Run(const EquationErrorData& w, double h,
                                                        const std::optional<Parameters>& start) const {
   Result r;
-  const Eigen::MatrixXd x = w.States();
-  Eigen::MatrixXd rhs(w.size(), 4);
-  rhs << w.theta_dd, w.tau1, w.psi_dd, w.tau2;
+  // Rows [x(t_k)ᵀ | θ̈_k τ1_k ψ̈_k τ2_k]: four right-hand sides, one factorization.
+  const Eigen::MatrixXd factor = StreamedFactor(w.size(), 8, [&](Eigen::Index k, auto& row) {
+    row << w.theta[k], w.theta_d[k], w.psi[k], w.psi_d[k], w.theta_dd[k], w.tau1[k], w.psi_dd[k],
+        w.tau2[k];
+  });
   const MultiLeastSquaresSolution ls =
-      SolveScaledLeastSquaresMulti(x, rhs, options_.max_condition_number);
+      SolveScaledLeastSquaresFromFactor(factor, 4, options_.max_condition_number);
   r.condition_number = ls.condition_number;
   if (ls.zero_column >= 0) {
     r.status = EstimatorStatus::kInsufficientExcitation;
@@ -102,7 +107,7 @@ InertiaNewtonRaphson::Result InertiaNewtonRaphson::Run(const EquationErrorData& 
                         const Eigen::VectorXd& torque, const Eigen::VectorXd& cross_rate) {
     if (option > 0.0) return option;
     if (std::isfinite(from_start) && from_start > 0.0) return from_start;
-    return AutomaticStart(x, acc, torque, cross_rate, h, options_.max_condition_number);
+    return AutomaticStart(w, acc, torque, cross_rate, h, options_.max_condition_number);
   };
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r.initial_Jy = pick_start(options_.initial_Jy_kg_m2, start ? start->Jy : nan, w.theta_dd,

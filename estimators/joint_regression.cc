@@ -5,7 +5,9 @@
 
 #include <fmt/format.h>
 
+#include "estimators/equation_error_data.h"
 #include "estimators/least_squares.h"
+#include "solvers/row_block_qr.h"
 
 namespace hosmid {
 
@@ -37,50 +39,51 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
   Result r;
   const Eigen::Index n = w.size();
   const int columns = o.estimate_D ? 8 : 7;
-  // Φ: rows [0, n) pitch, [n, 2n) yaw; columns h, Jy, Jz, k1, k2, k3, k4 (, D).
-  Eigen::MatrixXd phi = Eigen::MatrixXd::Zero(2 * n, columns);
-  Eigen::VectorXd tau(2 * n);
   const bool exact = o.regressors == Regressors::kExact;
-  for (Eigen::Index k = 0; k < n; ++k) {
+  // Row k of each channel of [Φ τ]; columns h, Jy, Jz, k1, k2, k3, k4 (, D), then τ.
+  auto fill = [&](Eigen::Index k, auto& pitch, auto& yaw) {
     const double c = exact ? std::cos(w.theta[k]) : 1.0;
     const double s = exact ? std::sin(w.theta[k]) : 0.0;
     const double pitch_large_angle = w.psi_d[k] * w.psi_d[k] * s * c;             // ψ̇² s c
     const double yaw_large_angle = -s * s * w.psi_dd[k] - 2.0 * s * c * w.theta_d[k] * w.psi_d[k];
+    pitch.setZero();
+    yaw.setZero();
     // Pitch: h ψ̇ c + Jy θ̈ + D ψ̇² s c + k1 θ + k2 θ̇ = τ1.
-    phi(k, 0) = w.psi_d[k] * c;
-    phi(k, 1) = w.theta_dd[k] + (o.estimate_D ? 0.0 : pitch_large_angle);
-    phi(k, 3) = w.theta[k];
-    phi(k, 4) = w.theta_d[k];
-    tau[k] = w.tau1[k];
+    pitch[0] = w.psi_d[k] * c;
+    pitch[1] = w.theta_dd[k] + (o.estimate_D ? 0.0 : pitch_large_angle);
+    pitch[3] = w.theta[k];
+    pitch[4] = w.theta_d[k];
+    pitch[columns] = w.tau1[k];
     // Yaw: −h θ̇ c + D (−s² ψ̈ − 2 s c θ̇ ψ̇) + Jz ψ̈ + k3 ψ + k4 ψ̇ = τ2.
-    const Eigen::Index m = n + k;
-    phi(m, 0) = -w.theta_d[k] * c;
-    phi(m, 1) = o.estimate_D ? 0.0 : yaw_large_angle;
-    phi(m, 2) = w.psi_dd[k];
-    phi(m, 5) = w.psi[k];
-    phi(m, 6) = w.psi_d[k];
-    tau[m] = w.tau2[k];
+    yaw[0] = -w.theta_d[k] * c;
+    yaw[1] = o.estimate_D ? 0.0 : yaw_large_angle;
+    yaw[2] = w.psi_dd[k];
+    yaw[5] = w.psi[k];
+    yaw[6] = w.psi_d[k];
+    yaw[columns] = w.tau2[k];
     if (o.estimate_D) {
-      phi(k, 7) = pitch_large_angle;
-      phi(m, 7) = yaw_large_angle;
+      pitch[7] = pitch_large_angle;
+      yaw[7] = yaw_large_angle;
     }
+  };
+  // One triangular factor of [Φ τ] per channel (estimators/equation_error_data.h): the
+  // joint fit is the factor of both stacked, the reweighted fit that of both scaled.
+  if (o.prefilter_cutoff_hz > 0.0 && !(o.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
+    r.status = EstimatorStatus::kInvalidData;
+    r.message = fmt::format("joint.prefilter_cutoff_hz {} is above the Nyquist frequency {} Hz",
+                            o.prefilter_cutoff_hz, 0.5 / w.sample_time_s);
+    return r;
   }
-  if (o.prefilter_cutoff_hz > 0.0) {
-    if (!(o.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
-      r.status = EstimatorStatus::kInvalidData;
-      r.message = fmt::format("joint.prefilter_cutoff_hz {} is above the Nyquist frequency {} Hz",
-                              o.prefilter_cutoff_hz, 0.5 / w.sample_time_s);
-      return r;
-    }
-    // Each channel's rows are one time series per column.
-    for (Eigen::Index begin : {Eigen::Index{0}, n}) {
-      for (int j = 0; j < columns; ++j) {
-        ZeroPhaseLowPass(o.prefilter_cutoff_hz, w.sample_time_s, phi.col(j).segment(begin, n));
-      }
-      ZeroPhaseLowPass(o.prefilter_cutoff_hz, w.sample_time_s, tau.segment(begin, n));
-    }
-  }
-  LeastSquaresSolution ls = SolveScaledLeastSquares(phi, tau, o.max_condition_number);
+  const auto [pitch_factor, yaw_factor] =
+      ChannelFactors(n, columns + 1, o.prefilter_cutoff_hz, w.sample_time_s, fill);
+  auto solve = [&](double pitch_weight, double yaw_weight) {
+    RowBlockQr both(columns + 1);
+    both.AddRows(pitch_weight * pitch_factor);
+    both.AddRows(yaw_weight * yaw_factor);
+    return FirstSolution(SolveScaledLeastSquaresFromFactor(both.R(), columns, o.max_condition_number),
+                         2 * n);
+  };
+  LeastSquaresSolution ls = solve(1.0, 1.0);
   static constexpr const char* kColumnNames[8] = {"h", "Jy", "Jz", "k1", "k2", "k3", "k4", "D"};
   if (ls.zero_column >= 0) {
     r.status = EstimatorStatus::kInsufficientExcitation;
@@ -88,21 +91,14 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
                             kColumnNames[ls.zero_column]);
     return r;
   }
-  auto channel_rms = [&](const Eigen::VectorXd& p, Eigen::Index begin) {
-    return (phi.middleRows(begin, n) * p - tau.segment(begin, n)).norm() /
-           std::sqrt(static_cast<double>(n));
+  auto channel_rms = [&](const Eigen::VectorXd& p, const Eigen::MatrixXd& factor) {
+    return ResidualNormFromFactor(factor, p) / std::sqrt(static_cast<double>(n));
   };
   if (o.reweight_channels && ls.coefficients.allFinite()) {
-    const double rms_pitch = channel_rms(ls.coefficients, 0);
-    const double rms_yaw = channel_rms(ls.coefficients, n);
+    const double rms_pitch = channel_rms(ls.coefficients, pitch_factor);
+    const double rms_yaw = channel_rms(ls.coefficients, yaw_factor);
     if (rms_pitch > 0.0 && rms_yaw > 0.0 && std::isfinite(rms_pitch) && std::isfinite(rms_yaw)) {
-      Eigen::MatrixXd weighted = phi;
-      Eigen::VectorXd weighted_tau = tau;
-      weighted.topRows(n) /= rms_pitch;
-      weighted_tau.head(n) /= rms_pitch;
-      weighted.bottomRows(n) /= rms_yaw;
-      weighted_tau.tail(n) /= rms_yaw;
-      ls = SolveScaledLeastSquares(weighted, weighted_tau, o.max_condition_number);
+      ls = solve(1.0 / rms_pitch, 1.0 / rms_yaw);
     }
   }
   r.condition_number = ls.condition_number;
@@ -121,8 +117,8 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
   r.parameters.k3 = p[5];
   r.parameters.k4 = p[6];
   if (o.estimate_D) r.parameters.D = p[7];
-  r.residual_rms_pitch = channel_rms(p, 0);
-  r.residual_rms_yaw = channel_rms(p, n);
+  r.residual_rms_pitch = channel_rms(p, pitch_factor);
+  r.residual_rms_yaw = channel_rms(p, yaw_factor);
   std::string why;
   if (!r.parameters.IsValid(&why)) {
     r.status = EstimatorStatus::kInsufficientExcitation;

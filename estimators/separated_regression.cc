@@ -59,45 +59,37 @@ Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
   const double Jy = large.Jy;
   const double Jz = large.Jz;
 
-  // Eq. 34: per channel, known terms on the left, two small parameters regressed.
+  // Eq. 34: per channel, known terms on the left, two small parameters regressed:
+  // rows [θ θ̇ | y_pitch] and [ψ ψ̇ | y_yaw].
   const Eigen::Index n = w.size();
-  Eigen::MatrixXd pitch_x(n, 2), yaw_x(n, 2);
-  pitch_x << w.theta, w.theta_d;
-  yaw_x << w.psi, w.psi_d;
-  Eigen::VectorXd pitch_y(n), yaw_y(n);
   const bool exact = options_.regressors == Regressors::kExact;
-  for (Eigen::Index k = 0; k < n; ++k) {
+  auto fill = [&](Eigen::Index k, auto& pitch, auto& yaw) {
+    pitch << w.theta[k], w.theta_d[k], 0.0;
+    yaw << w.psi[k], w.psi_d[k], 0.0;
     if (exact) {
       const double c = std::cos(w.theta[k]);
       const double sn = std::sin(w.theta[k]);
-      pitch_y[k] = w.tau1[k] - h * w.psi_d[k] * c -
-                   Jy * (w.theta_dd[k] + w.psi_d[k] * w.psi_d[k] * sn * c);
-      yaw_y[k] = w.tau2[k] + h * w.theta_d[k] * c - Jz * w.psi_dd[k] +
-                 Jy * (sn * sn * w.psi_dd[k] + 2.0 * sn * c * w.theta_d[k] * w.psi_d[k]);
+      pitch[2] = w.tau1[k] - h * w.psi_d[k] * c - Jy * (w.theta_dd[k] + w.psi_d[k] * w.psi_d[k] * sn * c);
+      yaw[2] = w.tau2[k] + h * w.theta_d[k] * c - Jz * w.psi_dd[k] +
+               Jy * (sn * sn * w.psi_dd[k] + 2.0 * sn * c * w.theta_d[k] * w.psi_d[k]);
     } else {
       // θ̈ − a24 ψ̇ − b21 τ1 and ψ̈ − a42 θ̇ − b42 τ2 (Eq. 34), A-row units (1/s²·rad).
-      pitch_y[k] = w.theta_dd[k] + (h / Jy) * w.psi_d[k] - w.tau1[k] / Jy;
-      yaw_y[k] = w.psi_dd[k] - (h / Jz) * w.theta_d[k] - w.tau2[k] / Jz;
+      pitch[2] = w.theta_dd[k] + (h / Jy) * w.psi_d[k] - w.tau1[k] / Jy;
+      yaw[2] = w.psi_dd[k] - (h / Jz) * w.theta_d[k] - w.tau2[k] / Jz;
     }
+  };
+  if (options_.prefilter_cutoff_hz > 0.0 && !(options_.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
+    s.status = EstimatorStatus::kInvalidData;
+    s.message = fmt::format("separated.prefilter_cutoff_hz {} is above the Nyquist frequency",
+                            options_.prefilter_cutoff_hz);
+    return s;
   }
-  if (options_.prefilter_cutoff_hz > 0.0) {
-    if (!(options_.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
-      s.status = EstimatorStatus::kInvalidData;
-      s.message = fmt::format("separated.prefilter_cutoff_hz {} is above the Nyquist frequency",
-                              options_.prefilter_cutoff_hz);
-      return s;
-    }
-    for (Eigen::VectorXd* v : {&pitch_y, &yaw_y}) {
-      ZeroPhaseLowPass(options_.prefilter_cutoff_hz, w.sample_time_s, *v);
-    }
-    for (Eigen::MatrixXd* m : {&pitch_x, &yaw_x}) {
-      for (int j = 0; j < 2; ++j) ZeroPhaseLowPass(options_.prefilter_cutoff_hz, w.sample_time_s, m->col(j));
-    }
-  }
+  const auto [pitch_factor, yaw_factor] =
+      ChannelFactors(n, 3, options_.prefilter_cutoff_hz, w.sample_time_s, fill);
   const LeastSquaresSolution pitch =
-      SolveScaledLeastSquares(pitch_x, pitch_y, options_.max_condition_number);
+      FirstSolution(SolveScaledLeastSquaresFromFactor(pitch_factor, 2, options_.max_condition_number), n);
   const LeastSquaresSolution yaw =
-      SolveScaledLeastSquares(yaw_x, yaw_y, options_.max_condition_number);
+      FirstSolution(SolveScaledLeastSquaresFromFactor(yaw_factor, 2, options_.max_condition_number), n);
   s.diagnostics["condition_number_separated_pitch"] = pitch.condition_number;
   s.diagnostics["condition_number_separated_yaw"] = yaw.condition_number;
   s.condition_number = std::max(pitch.condition_number, yaw.condition_number);

@@ -19,35 +19,31 @@ Eigen::Matrix<double, 4, 2> InputMatrix(double Jy, double Jz) {
   return B;
 }
 
-Eigen::MatrixXd StateDerivativeMinusInput(const EquationErrorData& w,
-                                          const Eigen::Matrix<double, 4, 2>& B) {
-  Eigen::MatrixXd xdot(4, w.size());
-  xdot.row(0) = w.theta_d.transpose();
-  xdot.row(1) = w.theta_dd.transpose();
-  xdot.row(2) = w.psi_d.transpose();
-  xdot.row(3) = w.psi_dd.transpose();
-  Eigen::MatrixXd u(2, w.size());
-  u.row(0) = w.tau1.transpose();
-  u.row(1) = w.tau2.transpose();
-  return xdot - B * u;
+Eigen::Vector4d StateDerivativeMinusInput(const EquationErrorData& w,
+                                          const Eigen::Matrix<double, 4, 2>& B, Eigen::Index k) {
+  const Eigen::Vector4d xdot(w.theta_d[k], w.theta_dd[k], w.psi_d[k], w.psi_dd[k]);
+  return xdot - B * Eigen::Vector2d(w.tau1[k], w.tau2[k]);
 }
 
 StateMatrixSolution SolveStateMatrixPseudoInverse(const EquationErrorData& w,
                                                   const Eigen::Matrix<double, 4, 2>& B,
                                                   double max_condition_number) {
   StateMatrixSolution s;
-  const Eigen::MatrixXd x = w.States();  // N×4 = Xᵀ
-  const MultiLeastSquaresSolution ls = SolveScaledLeastSquaresMulti(
-      x, StateDerivativeMinusInput(w, B).transpose(), max_condition_number);
+  // Rows [x(t_k)ᵀ | (ẋ(t_k) − B u(t_k))ᵀ] streamed into one triangular factor.
+  const Eigen::MatrixXd factor = StreamedFactor(w.size(), 8, [&](Eigen::Index k, auto& row) {
+    row << w.theta[k], w.theta_d[k], w.psi[k], w.psi_d[k],
+        StateDerivativeMinusInput(w, B, k).transpose();
+  });
+  const MultiLeastSquaresSolution ls =
+      SolveScaledLeastSquaresFromFactor(factor, 4, max_condition_number);
   s.condition_number = ls.condition_number;
   s.zero_state = ls.zero_column;
   s.well_conditioned = ls.well_conditioned;
   if (ls.zero_column < 0) {
-    // Unscaled condition from the 4×4 Gram matrix: κ(X) = √κ(Xᵀ X).
-    const Eigen::Matrix4d gram = x.transpose() * x;
-    const Eigen::Vector4d eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d>(gram).eigenvalues();
-    s.condition_number_unscaled = eigenvalues[0] > 0.0 ? std::sqrt(eigenvalues[3] / eigenvalues[0])
-                                                       : std::numeric_limits<double>::infinity();
+    // Unscaled condition: κ(X) = κ(R), R the states' block of the factor.
+    const Eigen::Vector4d sv =
+        Eigen::JacobiSVD<Eigen::Matrix4d>(Eigen::Matrix4d(factor.topLeftCorner(4, 4))).singularValues();
+    s.condition_number_unscaled = sv[3] > 0.0 ? sv[0] / sv[3] : std::numeric_limits<double>::infinity();
     s.A = ls.coefficients.transpose();  // Aᵀ solved column by column
   }
   return s;
@@ -70,13 +66,12 @@ StateMatrixSolution SolveStateMatrixExact(const EquationErrorData& w,
                                           const std::array<Eigen::Index, 4>& samples,
                                           double max_condition_number) {
   StateMatrixSolution s;
-  const Eigen::MatrixXd all_x = w.States();
-  const Eigen::MatrixXd all_rhs = StateDerivativeMinusInput(w, B);
   Eigen::Matrix4d x;    // columns x(t_k)
   Eigen::Matrix4d rhs;  // columns ẋ(t_k) − B u(t_k)
   for (int c = 0; c < 4; ++c) {
-    x.col(c) = all_x.row(samples[static_cast<std::size_t>(c)]).transpose();
-    rhs.col(c) = all_rhs.col(samples[static_cast<std::size_t>(c)]);
+    const Eigen::Index k = samples[static_cast<std::size_t>(c)];
+    x.col(c) << w.theta[k], w.theta_d[k], w.psi[k], w.psi_d[k];
+    rhs.col(c) = StateDerivativeMinusInput(w, B, k);
   }
   for (int i = 0; i < 4; ++i) {
     if (x.row(i).cwiseAbs().maxCoeff() == 0.0) {

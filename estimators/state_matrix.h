@@ -35,9 +35,9 @@ struct StateMatrixSolution {
 /// B of Eq. 7 from Jy, Jz: rows [0 0; 1/Jy 0; 0 0; 0 1/Jz].
 Eigen::Matrix<double, 4, 2> InputMatrix(double Jy, double Jz);
 
-/// Ẋ − B U for the window (4×N, the paper's layout).
-Eigen::MatrixXd StateDerivativeMinusInput(const EquationErrorData& w,
-                                          const Eigen::Matrix<double, 4, 2>& B);
+/// ẋ(t_k) − B u(t_k) of window row k (a column of the paper's Ẋ − B U).
+Eigen::Vector4d StateDerivativeMinusInput(const EquationErrorData& w,
+                                          const Eigen::Matrix<double, 4, 2>& B, Eigen::Index k);
 
 /// Eq. 11 over the whole window.
 StateMatrixSolution SolveStateMatrixPseudoInverse(const EquationErrorData& w,

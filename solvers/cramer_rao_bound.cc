@@ -4,11 +4,12 @@
 #include <limits>
 #include <stdexcept>
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <fmt/format.h>
 
 #include "core/zoh_integrator.h"
 #include "solvers/output_sensitivities.h"
+#include "solvers/row_block_qr.h"
 
 namespace hosmid {
 
@@ -20,28 +21,27 @@ bool CramerRaoOptions::IsValid(std::string* why) const {
   return true;
 }
 
-bool InverseFisherInformation(const Eigen::Ref<const Eigen::MatrixXd>& sensitivities,
+bool InverseFisherInformation(const Eigen::Ref<const Eigen::MatrixXd>& square_root_information,
                               double sigma_rad, Eigen::MatrixXd* covariance,
                               double* reciprocal_condition) {
-  const Eigen::Index m = sensitivities.cols();
+  const Eigen::Index m = square_root_information.cols();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   covariance->setConstant(m, m, nan);
   *reciprocal_condition = 0.0;
-  if (!sensitivities.allFinite()) return false;
-  // Equilibrate: F = D (Ŝᵀ Ŝ) D / σ² with Ŝ = S D⁻¹ of unit columns.
-  const Eigen::VectorXd norms = sensitivities.colwise().norm().transpose();
+  if (!square_root_information.allFinite()) return false;
+  // Equilibrate: F = D (Âᵀ Â) D / σ² with Â = A D⁻¹ of unit columns; Â = U Σ Vᵀ gives
+  // ÂᵀÂ = V Σ² Vᵀ without forming it.
+  const Eigen::VectorXd norms = square_root_information.colwise().norm().transpose();
   if ((norms.array() <= 0.0).any()) return false;
-  const Eigen::MatrixXd scaled = sensitivities * norms.cwiseInverse().asDiagonal();
-  const Eigen::MatrixXd normal = scaled.transpose() * scaled;
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(normal);
-  const Eigen::VectorXd lambda = eigen.eigenvalues();
-  // Eigenvalues come sorted ascending.
-  const double largest = lambda[m - 1];
-  *reciprocal_condition = largest > 0.0 ? lambda[0] / largest : 0.0;
+  const Eigen::MatrixXd scaled = square_root_information * norms.cwiseInverse().asDiagonal();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeThinV);
+  const Eigen::VectorXd lambda = svd.singularValues().array().square();  // descending
+  const double largest = lambda[0];
+  *reciprocal_condition = largest > 0.0 ? lambda[m - 1] / largest : 0.0;
   // Below ~1e-15 the smallest eigenvalue is rounding noise: the bound is unbounded.
   if (!(*reciprocal_condition > 1e-15)) return false;
-  const Eigen::MatrixXd inverse = eigen.eigenvectors() * lambda.cwiseInverse().asDiagonal() *
-                                  eigen.eigenvectors().transpose();
+  const Eigen::MatrixXd inverse =
+      svd.matrixV() * lambda.cwiseInverse().asDiagonal() * svd.matrixV().transpose();
   *covariance = sigma_rad * sigma_rad * norms.cwiseInverse().asDiagonal() * inverse *
                 norms.cwiseInverse().asDiagonal();
   return true;
@@ -65,15 +65,21 @@ CramerRaoBoundResult CramerRaoBound(const Parameters& p, const std::vector<doubl
   layout.with_initial_state = options.estimate_initial_state;
   layout.with_inertia_difference = options.estimate_inertia_difference;
   layout.inertia_difference_is_Jy = !p.D.has_value();
-  const OutputTrajectory trajectory = ComputeOutputTrajectory(
+  // Σ S_kᵀ S_k = RᵀR, the sensitivity rows streamed into a RowBlockQr.
+  const int columns = layout.size();
+  RowBlockQr factor(columns);
+  const bool finite = StreamOutputSensitivities(
       ToModel(p), initial_state, t, torque,
       options.substeps > 0 ? options.substeps
                            : AutomaticSubsteps(p, (t.back() - t.front()) / static_cast<double>(t.size() - 1)),
-      layout, /*with_jacobian=*/true);
+      layout, [&factor](std::size_t, double, double, const double* dtheta, const double* dpsi) {
+        factor.AddRow(dtheta);
+        factor.AddRow(dpsi);
+      });
 
   CramerRaoBoundResult result;
-  if (!trajectory.finite) return result;
-  result.regular = InverseFisherInformation(trajectory.jacobian, sigma_rad, &result.covariance,
+  if (!finite) return result;
+  result.regular = InverseFisherInformation(factor.R(), sigma_rad, &result.covariance,
                                             &result.reciprocal_condition_number);
   if (!result.regular) return result;
   const ParameterVector values = ToVector(p);

@@ -65,11 +65,13 @@ CramerRaoBoundResult CramerRaoBound(const Parameters& p, const std::vector<doubl
                                     const State4d& initial_state, double sigma_rad,
                                     const CramerRaoOptions& options = {});
 
-/// F⁻¹ from the stacked sensitivities S (2N × m, physical units) and σ: the column-
-/// equilibrated normal matrix is factored (LDLT) and inverted. `reciprocal_condition`
-/// receives the reciprocal condition number estimate of the equilibrated matrix.
-/// Returns false (and leaves covariance NaN) if it is numerically singular.
-bool InverseFisherInformation(const Eigen::Ref<const Eigen::MatrixXd>& sensitivities,
+/// F⁻¹ from a square root of Σ S_kᵀ S_k and σ: any A (rows ≥ m, m columns, physical
+/// units) with AᵀA = Σ S_kᵀ S_k — the stacked sensitivities S (2N × m) themselves or
+/// their triangular factor R (m × m, solvers/row_block_qr.h). The columns are
+/// equilibrated and F is inverted through the SVD of A (F is never formed).
+/// `reciprocal_condition` receives λ_min/λ_max of the equilibrated AᵀA. Returns false
+/// (and leaves covariance NaN) if that is ≤ 1e-15 (numerically singular).
+bool InverseFisherInformation(const Eigen::Ref<const Eigen::MatrixXd>& square_root_information,
                               double sigma_rad, Eigen::MatrixXd* covariance,
                               double* reciprocal_condition);
 

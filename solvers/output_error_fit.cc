@@ -13,6 +13,7 @@
 #include "core/zoh_integrator.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/output_sensitivities.h"
+#include "solvers/row_block_qr.h"
 
 namespace hosmid {
 namespace {
@@ -84,10 +85,11 @@ struct Coordinates {
   }
 };
 
-// One residual block over the whole (prefix of the) record: r_k = w (y_k(q) − ỹ_k),
-// w = residual_weight (1/σ̂ when whitened). The last Jacobian, in physical units and
-// unweighted, is kept with the z it was taken at, so that the covariance and the CRLB
-// at the solution reuse it.
+// One residual block over the whole (prefix of the) record: r_k = y_k(q) − ỹ_k. The
+// Jacobian pass streams each sample's sensitivity rows straight into Ceres' Jacobian (in
+// z coordinates) and into a RowBlockQr of the physical rows, so that nothing of size
+// 2N × m is held here: the triangular factor R (RᵀR = Σ S_kᵀ S_k) is kept with the z it
+// was taken at, and the covariance and the CRLB at the solution reuse it.
 class TrajectoryCost final : public ceres::CostFunction {
  public:
   TrajectoryCost(const OutputErrorData& data, std::size_t samples, const Coordinates& coordinates,
@@ -107,69 +109,55 @@ class TrajectoryCost final : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
     const double* z = parameters[0];
-    const int m = coordinates_.size();
-    const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
     const Eigen::Index rows = measured_.size();
-    Eigen::Map<Eigen::VectorXd> r(residuals, rows);
-    const CacheEntry* hit = Find(z);
-    if (hit == nullptr && want_jacobian) {
-      Eigen::VectorXd q, dq_dz;
-      coordinates_.ToPhysical(z, &q, &dq_dz);
-      OutputTrajectory trajectory =
-          ComputeOutputTrajectory(coordinates_.Model(q), coordinates_.InitialState(q), t_,
-                                  torque_, substeps_, coordinates_.layout, true);
-      ++jet_passes_;
-      if (!trajectory.finite) return false;
-      // Replace the older entry: Ceres may return to the previous point (a step
-      // rejected by the function tolerance), so two entries are kept.
-      CacheEntry& slot = cache_[next_slot_];
-      next_slot_ = 1 - next_slot_;
-      slot.z = Eigen::Map<const Eigen::VectorXd>(z, m);
-      slot.dq_dz = dq_dz;
-      slot.outputs = std::move(trajectory.outputs);
-      slot.jacobian = std::move(trajectory.jacobian);
-      hit = &slot;
-    }
-    if (hit != nullptr) {
-      r = residual_weight_ * (hit->outputs - measured_);
-      if (want_jacobian) {
-        Eigen::Map<RowMajorMatrix> j(jacobians[0], rows, m);
-        j = residual_weight_ * hit->jacobian * hit->dq_dz.asDiagonal();
+    const int m = coordinates_.size();
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      // Ceres asks for the Jacobian at the same point more than once (e.g. at the start
+      // and after a step it first tried): the last one is kept.
+      if (last_z_.size() == m && std::equal(last_z_.data(), last_z_.data() + m, z)) {
+        Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
+        Eigen::Map<RowMajorMatrix>(jacobians[0], rows, m) = last_jacobian_;
+        return true;
       }
+      if (!JetPass(z, residuals, jacobians[0])) return false;
+      last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+      last_residuals_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
+      last_jacobian_ = Eigen::Map<const RowMajorMatrix>(jacobians[0], rows, m);
+      return true;
+    }
+    if (last_z_.size() == m && std::equal(last_z_.data(), last_z_.data() + m, z)) {
+      Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
       return true;
     }
     Eigen::VectorXd q, dq_dz;
     coordinates_.ToPhysical(z, &q, &dq_dz);
-    const OutputTrajectory trajectory =
-        ComputeOutputTrajectory(coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_,
-                                substeps_, coordinates_.layout, false);
     ++double_passes_;
-    if (!trajectory.finite) return false;
-    r = residual_weight_ * (trajectory.outputs - measured_);
-    return r.allFinite();
+    const bool finite = IntegrateHeldTorques<double>(
+        coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps_,
+        [&](std::size_t k, const State4d& x) {
+          residuals[2 * k] = x[0] - measured_[static_cast<Eigen::Index>(2 * k)];
+          residuals[2 * k + 1] = x[2] - measured_[static_cast<Eigen::Index>(2 * k + 1)];
+        },
+        [](const State4d& x) { return x.allFinite(); });
+    return finite && Eigen::Map<const Eigen::VectorXd>(residuals, measured_.size()).allFinite();
   }
 
-  void set_residual_weight(double w) { residual_weight_ = w; }
   int jet_passes() const { return jet_passes_; }
   int double_passes() const { return double_passes_; }
-  // The unweighted physical-unit Jacobian at z (computed if not cached); empty if the
-  // model diverges there.
-  RowMajorMatrix PhysicalJacobianAt(const Eigen::VectorXd& z) const {
-    if (const CacheEntry* hit = Find(z.data())) return hit->jacobian;
-    const double* blocks[1] = {z.data()};
-    Eigen::VectorXd r(measured_.size());
-    RowMajorMatrix j(measured_.size(), coordinates_.size());
-    double* jac[1] = {j.data()};
-    if (!Evaluate(blocks, r.data(), jac)) return RowMajorMatrix();
-    return Find(z.data())->jacobian;
+  // R (physical units, m × m) with RᵀR = Σ S_kᵀ S_k at z, computed if not cached; empty
+  // if the model diverges there.
+  Eigen::MatrixXd SquareRootInformationAt(const Eigen::VectorXd& z) const {
+    if (const CacheEntry* hit = Find(z.data())) return hit->factor;
+    Eigen::VectorXd residuals(measured_.size());
+    if (!JetPass(z.data(), residuals.data(), nullptr)) return Eigen::MatrixXd();
+    const CacheEntry* entry = Find(z.data());
+    return entry != nullptr ? entry->factor : Eigen::MatrixXd();
   }
 
  private:
   struct CacheEntry {
     Eigen::VectorXd z;
-    Eigen::VectorXd dq_dz;
-    Eigen::VectorXd outputs;
-    RowMajorMatrix jacobian;  // physical units, unweighted
+    Eigen::MatrixXd factor;  // R, physical units
   };
   const CacheEntry* Find(const double* z) const {
     for (const CacheEntry& e : cache_) {
@@ -180,17 +168,79 @@ class TrajectoryCost final : public ceres::CostFunction {
     }
     return nullptr;
   }
+  // Residuals and (if jacobian ≠ nullptr) the row-major 2N × m Jacobian in z coordinates,
+  // dr/dz = S diag(dq/dz); caches R of S.
+  bool JetPass(const double* z, double* residuals, double* jacobian) const {
+    const int m = coordinates_.size();
+    Eigen::VectorXd q, dq_dz;
+    coordinates_.ToPhysical(z, &q, &dq_dz);
+    RowBlockQr factor(m);
+    ++jet_passes_;
+    const bool finite = StreamOutputSensitivities(
+        coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps_,
+        coordinates_.layout,
+        [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
+          residuals[2 * k] = theta - measured_[static_cast<Eigen::Index>(2 * k)];
+          residuals[2 * k + 1] = psi - measured_[static_cast<Eigen::Index>(2 * k + 1)];
+          factor.AddRow(dtheta);
+          factor.AddRow(dpsi);
+          if (jacobian != nullptr) {
+            double* row = jacobian + 2 * k * static_cast<std::size_t>(m);
+            for (int i = 0; i < m; ++i) {
+              row[i] = dtheta[i] * dq_dz[i];
+              row[m + i] = dpsi[i] * dq_dz[i];
+            }
+          }
+        });
+    if (!finite) return false;
+    // Replace the older entry: Ceres may return to the previous point (a step rejected
+    // by the function tolerance), so two entries are kept.
+    CacheEntry& slot = cache_[next_slot_];
+    next_slot_ = 1 - next_slot_;
+    slot.z = Eigen::Map<const Eigen::VectorXd>(z, m);
+    slot.factor = factor.R();
+    return true;
+  }
 
   Coordinates coordinates_;
   int substeps_;
   std::vector<double> t_;
   std::vector<Eigen::Vector2d> torque_;
   Eigen::VectorXd measured_;
-  double residual_weight_ = 1.0;
   mutable int jet_passes_ = 0;
   mutable int double_passes_ = 0;
   mutable CacheEntry cache_[2];
   mutable int next_slot_ = 0;
+  // The last Jacobian evaluation (z coordinates, row-major 2N × m).
+  mutable Eigen::VectorXd last_z_;
+  mutable Eigen::VectorXd last_residuals_;
+  mutable RowMajorMatrix last_jacobian_;
+};
+
+// r(z) = A (z − z₀): a linear least-squares problem whose Gauss–Newton covariance
+// (AᵀA)⁻¹ is that of any problem with the same JᵀJ = AᵀA at z₀. With A = R_z / σ̂
+// (R_z the triangular factor of the trajectory's Jacobian in z coordinates, σ̂-whitened)
+// ceres::Covariance on it gives the output-error covariance from an m × m Jacobian
+// instead of the 2N × m one.
+class SquareRootInformationCost final : public ceres::CostFunction {
+ public:
+  SquareRootInformationCost(Eigen::MatrixXd a, Eigen::VectorXd z0) : a_(std::move(a)), z0_(std::move(z0)) {
+    set_num_residuals(static_cast<int>(a_.rows()));
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(a_.cols()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Eigen::Map<const Eigen::VectorXd> z(parameters[0], a_.cols());
+    Eigen::Map<Eigen::VectorXd>(residuals, a_.rows()) = a_ * (z - z0_);
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<RowMajorMatrix>(jacobians[0], a_.rows(), a_.cols()) = a_;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::MatrixXd a_;
+  Eigen::VectorXd z0_;
 };
 
 std::vector<std::size_t> HorizonStages(const OutputErrorData& data, const OutputErrorFitOptions& o) {
@@ -383,14 +433,17 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   }
 
   const auto covariance_begin = std::chrono::steady_clock::now();
-  // Cramér–Rao bound at the estimate: F = Σ S_kᵀ S_k / σ̂² (solvers/cramer_rao_bound.h).
+  // R of the sensitivities at the estimate (cached from the last Jacobian pass).
+  const Eigen::MatrixXd r_physical = final_cost->SquareRootInformationAt(z);
+  if (r_physical.size() == 0) {
+    result.covariance_message = "the model diverges at the estimate";
+    return result;
+  }
+  // Cramér–Rao bound at the estimate: F = RᵀR / σ̂² (solvers/cramer_rao_bound.h).
   double rcond = 0.0;
   {
-    // Scoped: the 2N × m sensitivity matrix is freed before ceres::Covariance runs.
-    const RowMajorMatrix s_physical = final_cost->PhysicalJacobianAt(z);
     Eigen::MatrixXd crlb;
-    if (s_physical.size() > 0 &&
-        InverseFisherInformation(s_physical, result.noise_sigma_rad, &crlb, &rcond)) {
+    if (InverseFisherInformation(r_physical, result.noise_sigma_rad, &crlb, &rcond)) {
       ParameterVector sd;
       for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
       result.crlb_standard_deviations = sd;
@@ -398,24 +451,28 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   }
   result.crlb_reciprocal_condition = rcond;
 
-  // Standard errors: whiten by σ̂, Cov(z) = (JᵀJ)⁻¹ from ceres::Covariance, then
+  // Standard errors: ceres::Covariance on the σ̂-whitened problem, in its square-root
+  // information form r(z) = R_z (z − ẑ) / σ̂ with R_z = R diag(dq/dz) (same JᵀJ, hence
+  // the same covariance (JᵀJ)⁻¹ and the same rank test as the 2N-residual problem), then
   // Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz).
-  final_cost->set_residual_weight(1.0 / result.noise_sigma_rad);
+  ceres::Problem::Options small_options;
+  ceres::Problem small(small_options);
+  Eigen::VectorXd z_at = z;
+  small.AddResidualBlock(
+      new SquareRootInformationCost(r_physical * dq_dz.asDiagonal() / result.noise_sigma_rad, z),
+      nullptr, z_at.data());
   ceres::Covariance::Options covariance_options;
-  // DENSE_SVD (Eigen, rank-revealing): SPARSE_QR measured ~2× faster on the 60000 × 11
-  // Jacobian of 10 s at 3 kHz, but SuiteSparseQR's symbolic analysis of that dense-in-
-  // effect matrix peaked at ~20 MB, DENSE_SVD at half that (bench_estimators peak RSS).
   covariance_options.algorithm_type = ceres::DENSE_SVD;
   covariance_options.num_threads = 1;
   ceres::Covariance covariance(covariance_options);
-  const std::vector<std::pair<const double*, const double*>> blocks = {{z.data(), z.data()}};
+  const std::vector<std::pair<const double*, const double*>> blocks = {{z_at.data(), z_at.data()}};
   if (!(rcond >= 1e-14)) {
     // Skip ceres::Covariance: it would fail its own rank test (and log it).
     result.covariance_message = fmt::format(
         "the Fisher information is rank deficient (reciprocal condition {:.2g})", rcond);
-  } else if (covariance.Compute(blocks, problem.get())) {
+  } else if (covariance.Compute(blocks, &small)) {
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_z(m, m);
-    covariance.GetCovarianceBlock(z.data(), z.data(), cov_z.data());
+    covariance.GetCovarianceBlock(z_at.data(), z_at.data(), cov_z.data());
     const Eigen::MatrixXd cov_q = dq_dz.asDiagonal() * cov_z * dq_dz.asDiagonal();
     ParameterVector se;
     for (int i = 0; i < 7; ++i) se[i] = std::sqrt(cov_q(i, i));
@@ -428,7 +485,6 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   } else {
     result.covariance_message = "ceres::Covariance failed: the Jacobian is rank deficient";
   }
-  final_cost->set_residual_weight(1.0);
 
   result.covariance_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_begin).count();

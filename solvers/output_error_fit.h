@@ -15,6 +15,11 @@
 // gives the standard errors (the Gauss–Newton covariance (JᵀJ)⁻¹ of the whitened
 // problem, mapped back to physical units). The Cramér–Rao bound at the estimate
 // (solvers/cramer_rao_bound.h) is reported beside it.
+//
+// Memory: the Jet pass streams the sensitivity rows into Ceres' Jacobian and into a
+// RowBlockQr (solvers/row_block_qr.h); ceres::Covariance then runs on the equivalent
+// square-root-information problem r(z) = R_z (z − ẑ)/σ̂ (m residuals, the same JᵀJ), so
+// beyond Ceres' own Jacobian of the fit nothing of size 2N × m is held.
 
 #include <cstddef>
 #include <optional>

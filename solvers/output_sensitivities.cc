@@ -22,9 +22,9 @@ void CheckOrDie(bool condition, const char* what) {
 
 // Forward-mode sensitivities with N ≥ layout.size() dual parts (the extra ones stay 0).
 template <int N>
-void JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
+bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
                    const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
-                   int substeps, const SensitivityLayout& layout, OutputTrajectory* result) {
+                   int substeps, const SensitivityLayout& layout, const SensitivitySink& sink) {
   using Jet = ceres::Jet<double, N>;
   // a + ε_i (the i-th dual part set), CHECKed to exist.
   auto dual = [](double a, int i) {
@@ -33,9 +33,6 @@ void JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
     if (i >= 0 && i < N) j.v[i] = 1.0;
     return j;
   };
-  const std::size_t n = t.size();
-  const int columns = layout.size();
-  result->jacobian.setZero(static_cast<Eigen::Index>(2 * n), columns);
   // Seed the dual parts: column i of the Jacobian is the derivative along e_i.
   const double values[8] = {model.h, model.Jy, model.Jz, model.k1,
                             model.k2, model.k3, model.k4, model.D};
@@ -55,14 +52,10 @@ void JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
     x[i] = layout.with_initial_state ? dual(x0[i], layout.initial_state_offset() + i)
                                      : Jet(x0[i]);
   }
-  result->finite = IntegrateHeldTorques<Jet>(
+  return IntegrateHeldTorques<Jet>(
       p, x, t, torque, substeps,
-      [result, columns](std::size_t k, const State<Jet>& state) {
-        const auto row = static_cast<Eigen::Index>(2 * k);
-        result->outputs[row] = state[0].a;
-        result->outputs[row + 1] = state[2].a;
-        result->jacobian.row(row) = state[0].v.head(columns).transpose();
-        result->jacobian.row(row + 1) = state[2].v.head(columns).transpose();
+      [&sink](std::size_t k, const State<Jet>& state) {
+        sink(k, state[0].a, state[2].a, state[0].v.data(), state[2].v.data());
       },
       [](const State<Jet>& state) {
         for (int i = 0; i < 4; ++i) {
@@ -96,15 +89,33 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
     return result;
   }
 
+  const auto rows = static_cast<Eigen::Index>(2 * n);
+  const int columns = layout.size();
+  result.jacobian.setZero(rows, columns);
+  result.finite = StreamOutputSensitivities(
+      model, x0, t, torque, substeps, layout,
+      [&result, columns](std::size_t k, double theta, double psi, const double* dtheta,
+                         const double* dpsi) {
+        const auto row = static_cast<Eigen::Index>(2 * k);
+        result.outputs[row] = theta;
+        result.outputs[row + 1] = psi;
+        result.jacobian.row(row) = Eigen::Map<const Eigen::RowVectorXd>(dtheta, columns);
+        result.jacobian.row(row + 1) = Eigen::Map<const Eigen::RowVectorXd>(dpsi, columns);
+      });
+  return result;
+}
+
+bool StreamOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
+                               const std::vector<double>& t,
+                               const std::vector<Eigen::Vector2d>& torque, int substeps,
+                               const SensitivityLayout& layout, const SensitivitySink& sink) {
+  CheckOrDie(t.size() == torque.size(), "t and torque have equal lengths");
+  CheckOrDie(substeps >= 1, "substeps >= 1");
   // Even dual-part counts: measured faster than odd ones (Eigen packs pairs of doubles),
   // e.g. 80 ms for N = 12 against 93 ms for N = 11 per Jet pass over 10 s at 3 kHz.
-  if (layout.size() <= 8) {
-    JetTrajectory<8>(model, x0, t, torque, substeps, layout, &result);
-  } else {
-    CheckOrDie(layout.size() <= kMaxSensitivityColumns, "layout fits the Jet");
-    JetTrajectory<kMaxSensitivityColumns>(model, x0, t, torque, substeps, layout, &result);
-  }
-  return result;
+  if (layout.size() <= 8) return JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink);
+  CheckOrDie(layout.size() <= kMaxSensitivityColumns, "layout fits the Jet");
+  return JetTrajectory<kMaxSensitivityColumns>(model, x0, t, torque, substeps, layout, sink);
 }
 
 }  // namespace hosmid

@@ -9,6 +9,7 @@
 // and the input of the Cramér–Rao bound.
 
 #include <cstddef>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -55,6 +56,20 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
                                          const std::vector<Eigen::Vector2d>& torque,
                                          int substeps, const SensitivityLayout& layout,
                                          bool with_jacobian);
+
+/// Receives sample k's outputs θ_k, ψ_k and their sensitivity rows ∂θ_k/∂q, ∂ψ_k/∂q
+/// (layout.size() values each, the column order above), in order k = 0, 1, …
+using SensitivitySink = std::function<void(std::size_t k, double theta, double psi,
+                                           const double* dtheta_dq, const double* dpsi_dq)>;
+
+/// The same pass as ComputeOutputTrajectory(…, with_jacobian = true) without storing
+/// anything: each sample is handed to `sink` as it is computed (O(1) memory; the
+/// output-error fit streams the rows into Ceres' Jacobian and into a RowBlockQr).
+/// Returns false if the model diverged (the sink has then seen the samples before).
+bool StreamOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
+                               const std::vector<double>& t,
+                               const std::vector<Eigen::Vector2d>& torque, int substeps,
+                               const SensitivityLayout& layout, const SensitivitySink& sink);
 
 }  // namespace hosmid
 
