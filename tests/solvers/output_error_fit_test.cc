@@ -3,9 +3,12 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/LU>
+#include <Eigen/QR>
 #include <gtest/gtest.h>
 
 #include "core/excitation.h"
+#include "solvers/output_sensitivities.h"
 #include "solvers/simulator.h"
 
 namespace hosmid {
@@ -67,6 +70,38 @@ TEST(OutputErrorFitTest, HorizonContinuationReachesTheSameOptimum) {
     EXPECT_NEAR(ToVector(a.parameters)[i], ToVector(b.parameters)[i], 1e-3 * (*a.standard_errors)[i]);
   }
   EXPECT_NEAR(a.noise_sigma_rad / 1e-6, 1.0, 0.05);
+}
+
+// The standard errors (ceres::Covariance on the square-root-information form) and the
+// CRLB at the estimate are σ̂ √diag((SᵀS)⁻¹) of the whole stored sensitivity matrix S at
+// the estimate (initial state included as nuisance), computed here independently by a
+// QR of S itself.
+TEST(OutputErrorFitTest, StandardErrorsAreTheGaussNewtonCovarianceOfTheWholeRecord) {
+  const Parameters truth = Parameters::Paper();
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-6;
+  so.seed = 3;
+  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(3.0, 3000.0)), so);
+  const OutputErrorData data = FromSimulation(sim);
+  const OutputErrorFitResult r = FitOutputError(data, truth, State4d::Zero());
+  ASSERT_TRUE(r.usable && r.standard_errors && r.crlb_standard_deviations) << r.message;
+  SensitivityLayout layout;  // 7 parameters + x(t_0), D = Jy
+  const OutputTrajectory y = ComputeOutputTrajectory(ToModel(r.parameters), r.initial_state, data.t,
+                                                     data.torque, r.substeps, layout, true);
+  ASSERT_TRUE(y.finite);
+  const Eigen::MatrixXd s = y.jacobian;
+  Eigen::VectorXd norms = s.colwise().norm().transpose();
+  const Eigen::MatrixXd scaled = s * norms.cwiseInverse().asDiagonal();
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(scaled);
+  const Eigen::MatrixXd rr = qr.matrixQR().topRows(s.cols()).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd r_inverse = rr.inverse();
+  const ParameterVector se = *r.standard_errors;
+  const ParameterVector crlb = *r.crlb_standard_deviations;
+  for (int i = 0; i < 7; ++i) {
+    const double expected = r.noise_sigma_rad * r_inverse.row(i).norm() / norms[i];
+    EXPECT_NEAR(se[i], expected, 1e-6 * expected) << kParameterNames[i];
+    EXPECT_NEAR(crlb[i], expected, 1e-6 * expected) << kParameterNames[i];
+  }
 }
 
 // Positivity: the start's non-positive spring constant is lifted, the fit stays ≥ 0.
