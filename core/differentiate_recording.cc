@@ -32,7 +32,14 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   if (d.valid_end <= d.valid_begin) d.valid_begin = d.valid_end = 0;
   d.differentiator = differentiator->Describe();
   if (!std::isnan(theta.lipschitz)) {
-    d.differentiator += fmt::format(" (L theta {:.4g}, psi {:.4g})", theta.lipschitz, psi.lipschitz);
+    // A time-varying L is shown as its range, largest … smallest.
+    auto describe = [](const DerivativeEstimates& e) {
+      if (e.lipschitz_profile.empty()) return fmt::format("{:.4g}", e.lipschitz);
+      const auto [low, high] =
+          std::minmax_element(e.lipschitz_profile.begin(), e.lipschitz_profile.end());
+      return fmt::format("{:.4g}..{:.4g} varying", *high, *low);
+    };
+    d.differentiator += fmt::format(" (L theta {}, psi {})", describe(theta), describe(psi));
   }
   if (theta.half_width > 0) {
     d.differentiator += fmt::format(" (window {} theta, {} psi)", 2 * theta.half_width + 1,

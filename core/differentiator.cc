@@ -1,6 +1,7 @@
 #include "core/differentiator.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
@@ -47,6 +48,23 @@ DifferentiationMode DifferentiationModeFromString(std::string_view name) {
       fmt::format("unknown differentiation mode '{}'; known: causal, forward-backward", name));
 }
 
+std::string_view ToString(LipschitzProfileUse use) {
+  switch (use) {
+    case LipschitzProfileUse::kOn: return "on";
+    case LipschitzProfileUse::kOff: return "off";
+    case LipschitzProfileUse::kAuto: break;
+  }
+  return "auto";
+}
+
+LipschitzProfileUse LipschitzProfileUseFromString(std::string_view name) {
+  if (name == "auto") return LipschitzProfileUse::kAuto;
+  if (name == "on") return LipschitzProfileUse::kOn;
+  if (name == "off") return LipschitzProfileUse::kOff;
+  throw std::invalid_argument(
+      fmt::format("unknown Lipschitz profile use '{}'; known: auto, on, off", name));
+}
+
 // ---------------------------------------------------------------------------------------
 // Options.
 
@@ -77,6 +95,10 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
     if (!std::isnan(lipschitz) && !(std::isfinite(lipschitz) && lipschitz > 0.0)) {
       return fail(fmt::format("Lipschitz constant L must be positive and finite (or automatic), "
                               "got {}", lipschitz));
+    }
+    if (lipschitz_profile == LipschitzProfileUse::kOn && !std::isnan(lipschitz)) {
+      return fail(fmt::format("Lipschitz profile on needs the automatic L, but L = {} is given",
+                              lipschitz));
     }
     if (!(std::isfinite(lipschitz_safety_factor) && lipschitz_safety_factor > 0.0)) {
       return fail(fmt::format("Lipschitz safety factor must be positive, got {}",
@@ -139,6 +161,77 @@ double AutomaticLipschitz(std::span<const double> samples, double sample_time_s,
   return std::max({safety_factor * bound.bound, floor, std::numeric_limits<double>::min()});
 }
 
+LipschitzProfile AutomaticLipschitzProfile(std::span<const double> samples,
+                                           double sample_time_s, int order,
+                                           double safety_factor) {
+  const int m = order + 1;
+  const std::size_t n = samples.size();
+  // 1. |f^(n+1)|_k at the constant bound's window (throws on too short a record).
+  const DerivativeBound bound = EstimateDerivativeBound(samples, sample_time_s, m);
+  const int half = bound.half_width;
+  const std::vector<double> c = SavitzkyGolayCoefficients(half, m + 2, m);
+  const double scale = std::pow(sample_time_s, -m);
+  const std::size_t first = static_cast<std::size_t>(half);
+  const std::size_t last = n - 1 - first;  // EstimateDerivativeBound ensures last > first
+  std::vector<double> estimate(n);
+  for (std::size_t k = first; k <= last; ++k) {
+    double s = 0.0;
+    for (std::size_t j = 0; j < c.size(); ++j) s += c[j] * samples[k - first + j];
+    estimate[k] = s * scale;
+  }
+  for (std::size_t k = 0; k < first; ++k) estimate[k] = estimate[first];
+  for (std::size_t k = last + 1; k < n; ++k) estimate[k] = estimate[last];
+  // 2. Envelope over ±H samples, H from the mean spacing of the sign changes.
+  std::size_t changes = 0;
+  for (std::size_t k = first + 1; k <= last; ++k) {
+    if ((estimate[k] > 0.0) != (estimate[k - 1] > 0.0)) ++changes;
+  }
+  const double spacing =
+      static_cast<double>(last - first) / static_cast<double>(std::max<std::size_t>(changes, 1));
+  constexpr double window_factor = 4.0;  // H = 4 × mean sign-change spacing
+  constexpr double fall_factor = 4.0;    // T = 4 H
+  const std::size_t h = std::min(
+      n, std::max(static_cast<std::size_t>(4 * m),
+                  static_cast<std::size_t>(std::lround(window_factor * spacing))));
+  std::vector<double> magnitude(n);
+  for (std::size_t k = 0; k < n; ++k) magnitude[k] = std::abs(estimate[k]);
+  std::vector<double> envelope(n);
+  {
+    // Sliding maximum by a monotone deque of indices (O(n)).
+    std::vector<std::size_t> queue(n);
+    std::size_t head = 0, tail = 0, next = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t reach = std::min(n - 1, k + h);
+      for (; next <= reach; ++next) {
+        while (tail > head && magnitude[queue[tail - 1]] <= magnitude[next]) --tail;
+        queue[tail++] = next;
+      }
+      while (queue[head] + h < k) ++head;
+      envelope[k] = magnitude[queue[head]];
+    }
+  }
+  // 3. Fall limit: L_k = max_j E_j exp(−|k − j| / T).
+  LipschitzProfile profile;
+  profile.fall_samples = fall_factor * static_cast<double>(h);
+  profile.lipschitz = std::move(envelope);
+  LimitLipschitzFall(profile.fall_samples, &profile.lipschitz);
+  // 4. Safety factor and floor.
+  const double highest = *std::max_element(profile.lipschitz.begin(), profile.lipschitz.end());
+  const double floor = std::max(1e-10 * safety_factor * highest,
+                                std::numeric_limits<double>::min());
+  for (double& v : profile.lipschitz) v = std::max(safety_factor * v, floor);
+  return profile;
+}
+
+void LimitLipschitzFall(double fall_samples, std::vector<double>* lipschitz) {
+  std::vector<double>& l = *lipschitz;
+  if (l.empty()) return;
+  // One sweep each way: l_k = max_j l_j exp(−|k − j| / T).
+  const double decay = std::exp(-1.0 / fall_samples);
+  for (std::size_t k = 1; k < l.size(); ++k) l[k] = std::max(l[k], l[k - 1] * decay);
+  for (std::size_t k = l.size() - 1; k-- > 0;) l[k] = std::max(l[k], l[k + 1] * decay);
+}
+
 std::size_t ConvergenceIndex(std::span<const double> output_error, int order) {
   const std::size_t n = output_error.size();
   if (n < static_cast<std::size_t>(8 * (order + 1))) return n;
@@ -199,8 +292,15 @@ struct Pass {
   std::vector<double> value, first, second, error;
 };
 
+// The L of a pass: a constant, or the time-varying L_k = scale · profile_k.
+struct LipschitzSchedule {
+  double scale = 1.0;              // the constant L, or the factor on the profile
+  std::span<const double> profile;  // empty: constant L = scale
+};
+
 template <class Hosm>
-void RunPass(Hosm& d, std::span<const double> f, double tau, Pass* out) {
+void RunPass(Hosm& d, std::span<const double> f, double tau, const LipschitzSchedule& schedule,
+             Pass* out) {
   const std::size_t n = f.size();
   out->value.resize(n);
   out->first.resize(n);
@@ -213,35 +313,51 @@ void RunPass(Hosm& d, std::span<const double> f, double tau, Pass* out) {
     out->first[k] = z[1];
     out->second[k] = z[2];
     out->error[k] = z[0] - f[k];
-    d.Update(f[k], tau);
+    if (schedule.profile.empty()) {
+      d.Update(f[k], tau);
+    } else {
+      d.UpdateWithLipschitz(f[k], tau, schedule.scale * schedule.profile[k]);
+    }
   }
 }
 
-using PassFunction = void (*)(const DifferentiatorOptions&, double, std::span<const double>,
-                              double, Pass*);
+// ConvergenceIndex of a pass. Under a time-varying L the output error after
+// convergence scales with L_k (Eq. 22: |z0 − f| ≤ μ0 L ρ^{n+1}), so it is judged
+// relative to the profile: e_k / profile_k.
+std::size_t PassConvergenceIndex(const Pass& pass, const LipschitzSchedule& schedule, int order) {
+  if (schedule.profile.empty()) return ConvergenceIndex(pass.error, order);
+  std::vector<double> relative(pass.error.size());
+  for (std::size_t k = 0; k < relative.size(); ++k) {
+    relative[k] = pass.error[k] / schedule.profile[k];
+  }
+  return ConvergenceIndex(relative, order);
+}
+
+using PassFunction = void (*)(const DifferentiatorOptions&, const LipschitzSchedule&,
+                              std::span<const double>, double, Pass*);
 
 template <int Order>
-void LevantPass(const DifferentiatorOptions& o, double lipschitz, std::span<const double> f,
-                double tau, Pass* out) {
+void LevantPass(const DifferentiatorOptions& o, const LipschitzSchedule& schedule,
+                std::span<const double> f, double tau, Pass* out) {
   typename LevantDifferentiator<Order>::Options options;
-  options.lipschitz = lipschitz;
+  options.lipschitz = schedule.profile.empty() ? schedule.scale : 1.0;
   options.discretization = o.discretization;
   options.gain_set = o.gain_set;
   options.user_gains = o.user_gains;
   LevantDifferentiator<Order> d(options);
-  RunPass(d, f, tau, out);
+  RunPass(d, f, tau, schedule, out);
 }
 
 template <int Order, int FilteringOrder>
-void FilteringPass(const DifferentiatorOptions& o, double lipschitz, std::span<const double> f,
-                   double tau, Pass* out) {
+void FilteringPass(const DifferentiatorOptions& o, const LipschitzSchedule& schedule,
+                   std::span<const double> f, double tau, Pass* out) {
   typename FilteringDifferentiator<Order, FilteringOrder>::Options options;
-  options.lipschitz = lipschitz;
+  options.lipschitz = schedule.profile.empty() ? schedule.scale : 1.0;
   options.discretization = o.discretization;
   options.gain_set = o.gain_set;
   options.user_gains = o.user_gains;
   FilteringDifferentiator<Order, FilteringOrder> d(options);
-  RunPass(d, f, tau, out);
+  RunPass(d, f, tau, schedule, out);
 }
 
 PassFunction LevantPassFor(int order) {
@@ -309,6 +425,11 @@ std::pair<std::size_t, std::size_t> LongestRun(const std::vector<bool>& covered)
   return {best_begin, best_end};
 }
 
+// LipschitzProfileUse::kAuto considers the profile only when it varies by more than this.
+constexpr double kProfileMinimumRatio = 10.0;
+// Segments of the record refined separately for a time-varying L (RefineProfile).
+constexpr std::size_t kProfileSegments = 16;
+
 class HosmDifferentiator final : public Differentiator {
  public:
   explicit HosmDifferentiator(DifferentiatorOptions options) : options_(std::move(options)) {
@@ -328,8 +449,9 @@ class HosmDifferentiator final : public Differentiator {
     s += fmt::format(" {} {} gains {}", ToString(options_.discretization), ToString(options_.mode),
                      ToString(options_.gain_set));
     if (std::isnan(options_.lipschitz)) {
-      s += fmt::format(" L auto x{:g}{}", options_.lipschitz_safety_factor,
-                       options_.refine_lipschitz ? " refined" : "");
+      s += fmt::format(" L auto x{:g}{} profile {}", options_.lipschitz_safety_factor,
+                       options_.refine_lipschitz ? " refined" : "",
+                       ToString(options_.lipschitz_profile));
     } else {
       s += fmt::format(" L {:g}", options_.lipschitz);
     }
@@ -346,11 +468,25 @@ class HosmDifferentiator final : public Differentiator {
     DerivativeEstimates out;
     const std::size_t n = f.size();
     std::vector<double> reversed(f.rbegin(), f.rend());
-    out.lipschitz = std::isnan(options_.lipschitz) ? ChooseLipschitz(f, reversed, tau)
-                                                   : options_.lipschitz;
+    LipschitzChoice choice;
+    if (std::isnan(options_.lipschitz)) {
+      choice = ChooseLipschitz(f, reversed, tau);
+    } else {
+      choice.scale = options_.lipschitz;
+    }
+    const LipschitzSchedule forward_schedule{choice.scale, choice.profile};
+    const LipschitzSchedule backward_schedule{choice.scale, choice.profile_reversed};
+    if (choice.profile.empty()) {
+      out.lipschitz = choice.scale;
+    } else {
+      out.lipschitz_profile.resize(n);
+      for (std::size_t k = 0; k < n; ++k) out.lipschitz_profile[k] = choice.scale * choice.profile[k];
+      out.lipschitz = *std::max_element(out.lipschitz_profile.begin(), out.lipschitz_profile.end());
+    }
     Pass forward;
-    pass_(options_, out.lipschitz, f, tau, &forward);
-    const std::size_t forward_converged = ConvergenceIndex(forward.error, options_.order);
+    pass_(options_, forward_schedule, f, tau, &forward);
+    const std::size_t forward_converged =
+        PassConvergenceIndex(forward, forward_schedule, options_.order);
     if (options_.mode == DifferentiationMode::kCausal) {
       out.value = std::move(forward.value);
       out.first = std::move(forward.first);
@@ -361,8 +497,9 @@ class HosmDifferentiator final : public Differentiator {
     }
     // Forward–backward: g_k = f_{N−1−k} has g^(i) = (−1)^i f^(i) at the mirrored time.
     Pass backward;
-    pass_(options_, out.lipschitz, reversed, tau, &backward);
-    const std::size_t backward_converged = ConvergenceIndex(backward.error, options_.order);
+    pass_(options_, backward_schedule, reversed, tau, &backward);
+    const std::size_t backward_converged =
+        PassConvergenceIndex(backward, backward_schedule, options_.order);
     // Each pass enters with a raised-cosine ramp after its own convergence; where both
     // cover a sample they average (which also cancels Euler's ±iτ/2 shifts to first order).
     // Ramp length: 2 % of the record (at least n + 1 samples), short so that the middle,
@@ -404,18 +541,213 @@ class HosmDifferentiator final : public Differentiator {
     return out;
   }
 
-  // The automatic L: L0 = safety × EstimateDerivativeBound (AutomaticLipschitz), then,
-  // if refine_lipschitz, the L among L0 · 3^j (j = 6, 5, …, −16; stopped three steps
-  // past the best) whose forward and time-reversed passes agree best on f' and f'' over
-  // the middle half of the record, where both must have converged (RMS disagreement
-  // relative to fixed Savitzky–Golay scales of f' and f''). Their errors are of
-  // opposite sign for lag (L too small) and independent for chattering and noise (L too
-  // large), so the disagreement is a truth-free proxy of the error.
-  double ChooseLipschitz(std::span<const double> f, std::span<const double> reversed,
-                         double tau) const {
-    const double initial =
+  struct LipschitzChoice {
+    double scale = 1.0;                     // constant L, or the factor on the profile
+    std::vector<double> profile;            // L(t) / scale per sample; empty: constant
+    std::vector<double> profile_reversed;   // the same on the time-reversed record
+    double fall_samples = 0.0;              // T of LimitLipschitzFall for the profile
+  };
+
+  // Forward/backward disagreement over the middle half of the record (the refinement's
+  // truth-free proxy of the error), or +inf when a pass has not converged within a
+  // quarter of the record.
+  struct Agreement {
+    double cost = std::numeric_limits<double>::infinity();
+    bool converged = false;
+  };
+  Agreement Disagreement(std::span<const double> f, std::span<const double> reversed, double tau,
+                         const LipschitzChoice& c, double scale, double s1, double s2) const {
+    const std::size_t n = f.size();
+    const std::size_t begin = n / 4;
+    const std::size_t end = n - n / 4;
+    Pass forward, backward;
+    const LipschitzSchedule forward_schedule{scale, c.profile};
+    const LipschitzSchedule backward_schedule{scale, c.profile_reversed};
+    pass_(options_, forward_schedule, f, tau, &forward);
+    pass_(options_, backward_schedule, reversed, tau, &backward);
+    Agreement a;
+    if (PassConvergenceIndex(forward, forward_schedule, options_.order) > begin ||
+        PassConvergenceIndex(backward, backward_schedule, options_.order) > n - end) {
+      return a;
+    }
+    a.converged = true;
+    double d1 = 0, d2 = 0;
+    for (std::size_t k = begin; k < end; ++k) {
+      const std::size_t r = n - 1 - k;
+      d1 += std::pow(forward.first[k] + backward.first[r], 2);
+      d2 += std::pow(forward.second[k] - backward.second[r], 2);
+    }
+    a.cost = std::sqrt(d1 / s1) + std::sqrt(d2 / s2);
+    if (!std::isfinite(a.cost)) a.cost = std::numeric_limits<double>::infinity();
+    return a;
+  }
+
+  // Refinement of the scale of c (a constant L0 or the profile): among scale · 3^j,
+  // j = 6, 5, …, −16, stopped three steps past the best or at the first candidate too
+  // slow to converge after a converged one, the one whose forward and time-reversed
+  // passes agree best. Returns the cost of the chosen scale (+inf: none converged, the
+  // scale is left unchanged).
+  double Refine(std::span<const double> f, std::span<const double> reversed, double tau,
+                double s1, double s2, LipschitzChoice* c) const {
+    const double initial = c->scale;
+    double best_cost = std::numeric_limits<double>::infinity();
+    int worse_in_a_row = 0;
+    for (int j = 6; j >= -16 && worse_in_a_row < 3; --j) {
+      const double scale = initial * std::pow(3.0, j);
+      const Agreement a = Disagreement(f, reversed, tau, *c, scale, s1, s2);
+      if (!a.converged) {
+        // Too slow to converge within a quarter of the record: smaller L only get slower.
+        if (std::isfinite(best_cost)) break;
+        continue;
+      }
+      if (a.cost < best_cost) {
+        best_cost = a.cost;
+        c->scale = scale;
+        worse_in_a_row = 0;
+      } else {
+        ++worse_in_a_row;
+      }
+    }
+    return best_cost;
+  }
+
+  // Refinement of the profile, segment by segment: the factor 3^j on the profile is
+  // chosen as in Refine, but by the disagreement over each of kProfileSegments equal
+  // parts of the record, since how far below sup|f^(n+1)| an L still converges depends
+  // on the content (a fast ringing tolerates a smaller fraction of its bound than a
+  // slow multisine). The factors are applied per segment and the fall limit re-applied
+  // (LimitLipschitzFall, the profile's T), then c holds the profile with scale 1.
+  // Returns the sum of the segments' best disagreements, +inf when no candidate tracked
+  // f in any segment (then the profile is not used).
+  double RefineProfile(std::span<const double> f, std::span<const double> reversed, double tau,
+                       double s1, double s2, std::span<const double> smooth_first,
+                       LipschitzChoice* c) const {
+    const std::size_t n = f.size();
+    const std::size_t segments = kProfileSegments;
+    std::array<double, kProfileSegments> best_cost, best_factor;
+    std::array<int, kProfileSegments> since_best;
+    best_cost.fill(std::numeric_limits<double>::infinity());
+    best_factor.fill(1.0);
+    since_best.fill(0);
+    // Mean squares of f', f'' per sample over the middle half, as in Disagreement.
+    const double m1 = s1 / static_cast<double>(n - 2 * (n / 4));
+    const double m2 = s2 / static_cast<double>(n - 2 * (n / 4));
+    // A candidate counts in a segment only where both passes track f there: the median
+    // |z0 − f| of each pass over the segment at most a tenth of a sample's change of f
+    // (0.1 τ RMS f' over the segment, from the fixed Savitzky–Golay fit) plus 3σ̂ of the
+    // noise. Too small an L freezes the estimates, and two frozen passes agree.
+    std::array<double, kProfileSegments> tolerance;
+    {
+      double peak = 0.0;
+      for (double v : f) peak = std::max(peak, std::abs(v));
+      const double sigma = std::max(EstimateNoiseSigma(f), 1e-12 * peak);
+      for (std::size_t g = 0; g < segments; ++g) {
+        double sum = 0.0;
+        const std::size_t begin = g * n / segments, end = (g + 1) * n / segments;
+        for (std::size_t k = begin; k < end; ++k) sum += smooth_first[k] * smooth_first[k];
+        tolerance[g] = 0.1 * tau * std::sqrt(sum / static_cast<double>(end - begin)) + 3.0 * sigma;
+      }
+    }
+    std::vector<double> magnitudes;
+    auto median_error = [&magnitudes](const std::vector<double>& error, std::size_t begin,
+                                      std::size_t end) {
+      magnitudes.resize(end - begin);
+      for (std::size_t k = begin; k < end; ++k) magnitudes[k - begin] = std::abs(error[k]);
+      auto middle = magnitudes.begin() + static_cast<std::ptrdiff_t>(magnitudes.size() / 2);
+      std::nth_element(magnitudes.begin(), middle, magnitudes.end());
+      return *middle;
+    };
+    for (int j = 6; j >= -16; --j) {
+      const double factor = std::pow(3.0, j);
+      Pass forward, backward;
+      pass_(options_, LipschitzSchedule{factor, c->profile}, f, tau, &forward);
+      pass_(options_, LipschitzSchedule{factor, c->profile_reversed}, reversed, tau, &backward);
+      bool all_past_best = true;
+      for (std::size_t g = 0; g < segments; ++g) {
+        const std::size_t begin = g * n / segments;
+        const std::size_t end = (g + 1) * n / segments;
+        double d1 = 0, d2 = 0;
+        for (std::size_t k = begin; k < end; ++k) {
+          const std::size_t r = n - 1 - k;
+          d1 += std::pow(forward.first[k] + backward.first[r], 2);
+          d2 += std::pow(forward.second[k] - backward.second[r], 2);
+        }
+        const double length = static_cast<double>(end - begin);
+        const double cost = std::sqrt(d1 / length / m1) + std::sqrt(d2 / length / m2);
+        const bool tracking = median_error(forward.error, begin, end) <= tolerance[g] &&
+                              median_error(backward.error, n - end, n - begin) <= tolerance[g];
+        if (tracking && std::isfinite(cost) && cost < best_cost[g]) {
+          best_cost[g] = cost;
+          best_factor[g] = factor;
+          since_best[g] = 0;
+        } else {
+          ++since_best[g];
+        }
+        if (!std::isfinite(best_cost[g]) || since_best[g] < 3) all_past_best = false;
+      }
+      if (all_past_best) break;
+    }
+    // Segments where no candidate tracked: the largest factor of the others.
+    double fallback = 0.0;
+    for (std::size_t g = 0; g < segments; ++g) {
+      if (std::isfinite(best_cost[g])) fallback = std::max(fallback, best_factor[g]);
+    }
+    if (fallback == 0.0) return std::numeric_limits<double>::infinity();
+    // The end segments hold a pass's convergence transient (forward at the start,
+    // backward at the end), which dominates their disagreement: they take the larger of
+    // their own factor and their neighbour's.
+    if (std::isfinite(best_cost[0]) && std::isfinite(best_cost[1])) {
+      best_factor[0] = std::max(best_factor[0], best_factor[1]);
+    }
+    if (std::isfinite(best_cost[segments - 1]) && std::isfinite(best_cost[segments - 2])) {
+      best_factor[segments - 1] = std::max(best_factor[segments - 1], best_factor[segments - 2]);
+    }
+    for (std::size_t g = 0; g < segments; ++g) {
+      if (!std::isfinite(best_cost[g])) best_factor[g] = fallback;
+      for (std::size_t k = g * n / segments; k < (g + 1) * n / segments; ++k) {
+        c->profile[k] *= best_factor[g];
+      }
+    }
+    LimitLipschitzFall(c->fall_samples, &c->profile);
+    c->profile_reversed.assign(c->profile.rbegin(), c->profile.rend());
+    c->scale = 1.0;
+    double total = 0.0;
+    for (std::size_t g = 0; g < segments; ++g) {
+      if (std::isfinite(best_cost[g])) total += best_cost[g];
+    }
+    return total;
+  }
+
+  // The automatic L (docs/differentiators.md, "Automatic L"): L0 = safety ×
+  // EstimateDerivativeBound (AutomaticLipschitz) and, when lipschitz_profile allows and
+  // the record's local bound varies enough, the time-varying L(t) of
+  // AutomaticLipschitzProfile. With refine_lipschitz, the scale of each is refined by the
+  // agreement of the forward and time-reversed passes (their errors are of opposite sign
+  // for lag, L too small, and independent for chattering and noise, L too large, so the
+  // disagreement is a truth-free proxy of the error); the profile is kept only when its
+  // refined disagreement is below the constant's.
+  LipschitzChoice ChooseLipschitz(std::span<const double> f, std::span<const double> reversed,
+                                  double tau) const {
+    LipschitzChoice constant;
+    constant.scale =
         AutomaticLipschitz(f, tau, options_.order, options_.lipschitz_safety_factor);
-    if (!options_.refine_lipschitz) return initial;
+    LipschitzChoice varying;
+    if (options_.lipschitz_profile != LipschitzProfileUse::kOff) {
+      LipschitzProfile automatic = AutomaticLipschitzProfile(f, tau, options_.order,
+                                                             options_.lipschitz_safety_factor);
+      varying.profile = std::move(automatic.lipschitz);
+      varying.fall_samples = automatic.fall_samples;
+      const auto [low, high] = std::minmax_element(varying.profile.begin(), varying.profile.end());
+      const bool varies = *high > kProfileMinimumRatio * *low;
+      if (!varies && options_.lipschitz_profile == LipschitzProfileUse::kAuto) {
+        varying.profile.clear();
+      } else {
+        varying.profile_reversed.assign(varying.profile.rbegin(), varying.profile.rend());
+        varying.scale = 1.0;
+      }
+    }
+    const bool use_profile = !varying.profile.empty();
+    if (!options_.refine_lipschitz) return use_profile ? varying : constant;
     const std::size_t n = f.size();
     const std::size_t begin = n / 4;
     const std::size_t end = n - n / 4;
@@ -429,37 +761,14 @@ class HosmDifferentiator final : public Differentiator {
       s1 += smooth.first[k] * smooth.first[k];
       s2 += smooth.second[k] * smooth.second[k];
     }
-    if (!(s1 > 0.0 && s2 > 0.0)) return initial;
-    double best = initial;
-    double best_cost = std::numeric_limits<double>::infinity();
-    int worse_in_a_row = 0;
-    for (int j = 6; j >= -16 && worse_in_a_row < 3; --j) {
-      const double lipschitz = initial * std::pow(3.0, j);
-      Pass forward, backward;
-      pass_(options_, lipschitz, f, tau, &forward);
-      pass_(options_, lipschitz, reversed, tau, &backward);
-      if (ConvergenceIndex(forward.error, options_.order) > begin ||
-          ConvergenceIndex(backward.error, options_.order) > n - end) {
-        // Too slow to converge within a quarter of the record: smaller L only get slower.
-        if (std::isfinite(best_cost)) break;
-        continue;
-      }
-      double d1 = 0, d2 = 0;
-      for (std::size_t k = begin; k < end; ++k) {
-        const std::size_t r = n - 1 - k;
-        d1 += std::pow(forward.first[k] + backward.first[r], 2);
-        d2 += std::pow(forward.second[k] - backward.second[r], 2);
-      }
-      const double cost = std::sqrt(d1 / s1) + std::sqrt(d2 / s2);
-      if (std::isfinite(cost) && cost < best_cost) {
-        best_cost = cost;
-        best = lipschitz;
-        worse_in_a_row = 0;
-      } else {
-        ++worse_in_a_row;
+    if (!(s1 > 0.0 && s2 > 0.0)) return use_profile ? varying : constant;
+    if (use_profile) {
+      if (std::isfinite(RefineProfile(f, reversed, tau, s1, s2, smooth.first, &varying))) {
+        return varying;
       }
     }
-    return best;
+    Refine(f, reversed, tau, s1, s2, &constant);
+    return constant;
   }
 
   DifferentiatorOptions options_;

@@ -27,6 +27,17 @@ std::string_view ToString(DifferentiationMode mode);
 /// "causal" | "forward-backward"; throws std::invalid_argument otherwise.
 DifferentiationMode DifferentiationModeFromString(std::string_view name);
 
+/// Whether the automatic L may vary along the record (AutomaticLipschitzProfile).
+enum class LipschitzProfileUse {
+  kAuto,  // L(t) when the local bound varies by more than a factor 10 along the record
+          // and its refined forward/backward disagreement beats the constant L's
+  kOn,    // always L(t) (automatic L only)
+  kOff,   // always one constant L
+};
+std::string_view ToString(LipschitzProfileUse use);
+/// "auto" | "on" | "off"; throws std::invalid_argument otherwise.
+LipschitzProfileUse LipschitzProfileUseFromString(std::string_view name);
+
 struct DifferentiatorOptions {
   // levant | filtering | savitzky-golay | central-difference (KnownDifferentiatorNames).
   std::string name = "levant";
@@ -47,6 +58,11 @@ struct DifferentiatorOptions {
   // (lightly excited nutation, integrator or quantization noise), so L0 alone can be
   // far too large for a noiseless record.
   bool refine_lipschitz = true;
+  // Automatic L only: a time-varying L(t), rad/s^(n+1) per sample (Levant & Livne 2018
+  // variable gains; AutomaticLipschitzProfile), auto | on | off. A record whose f^(n+1)
+  // falls by orders of magnitude (a decaying nutation) needs it; "auto" keeps the
+  // constant L where the profile does not agree better.
+  LipschitzProfileUse lipschitz_profile = LipschitzProfileUse::kAuto;
   // Causal, or forward–backward (non-causal, offline records).
   DifferentiationMode mode = DifferentiationMode::kCausal;
   // Filtering order n_f ≥ 1 of the filtering differentiator; n + n_f ≤ 7.
@@ -79,8 +95,10 @@ struct DerivativeEstimates {
   // one converged pass covers the sample; for the baselines: full, centred windows).
   std::size_t valid_begin = 0;
   std::size_t valid_end = 0;
-  // The L used, rad/s^(n+1) (NaN for the baselines).
+  // The L used, rad/s^(n+1) (NaN for the baselines); its largest value when it varies.
   double lipschitz = std::numeric_limits<double>::quiet_NaN();
+  // The time-varying L_k used at each sample, rad/s^(n+1); empty for a constant L.
+  std::vector<double> lipschitz_profile;
   // Savitzky–Golay half-width used, samples (0 otherwise).
   int half_width = 0;
   std::size_t size() const { return value.size(); }
@@ -122,6 +140,32 @@ std::vector<std::string> KnownDifferentiatorNames();
 /// a constant record still gets a positive L.
 double AutomaticLipschitz(std::span<const double> samples, double sample_time_s, int order,
                           double safety_factor);
+
+/// The time-varying automatic L(t) of DifferentiatorOptions::lipschitz_profile, one
+/// value per sample, rad/s^(n+1) (docs/differentiators.md, "Time-varying L"):
+///  1. |f^(n+1)| at every sample from the Savitzky–Golay filter (polynomial order n+3)
+///     at the window EstimateDerivativeBound chooses for the constant bound (record ends:
+///     the nearest full window's value);
+///  2. its local envelope: the maximum over a sliding window of ±H samples, H = 4 × the
+///     mean spacing of the estimate's sign changes (two per period of its dominant
+///     content), at least 4 (n + 1);
+///  3. a limit on how fast L may fall: L_k = max_j E_j · exp(−|k − j| / T), T = 4H
+///     samples (each side: it falls by at most e per T samples, rising early is harmless),
+///     so that a converged differentiator stays converged (|L̇/L| ≤ 1/(T τ));
+///  4. × safety_factor, and never below AutomaticLipschitz's floor (1e-12 × peak|f| /
+///     τ^(n+1)) nor 1e-6 × the profile's own maximum.
+/// Requires ≥ 4 (n + 5) samples (throws std::invalid_argument otherwise).
+struct LipschitzProfile {
+  std::vector<double> lipschitz;  // L_k at each sample, rad/s^(n+1)
+  double fall_samples = 0.0;      // T: L falls by at most a factor e per T samples
+};
+LipschitzProfile AutomaticLipschitzProfile(std::span<const double> samples,
+                                           double sample_time_s, int order,
+                                           double safety_factor);
+
+/// The fall limit of AutomaticLipschitzProfile, in place: l_k ← max_j l_j exp(−|k − j| / T),
+/// T = fall_samples > 0 (so l falls by at most a factor e per T samples either way).
+void LimitLipschitzFall(double fall_samples, std::vector<double>* lipschitz);
 
 /// First sample after the convergence transient of a causal HOSM pass, from its output
 /// error e_k = z0(k) − f_k: one past the last sample, before the final quarter of the

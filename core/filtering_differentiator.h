@@ -91,7 +91,29 @@ class FilteringDifferentiator {
   }
 
   /// One step from the sample f_k and the step τ_k, s.
-  void Update(double f, double step_s) {
+  void Update(double f, double step_s) { Step(f, step_s, scaled_gains_); }
+
+  /// The same step with this sample's own L_k > 0 (time-varying L(t), as
+  /// LevantDifferentiator::UpdateWithLipschitz): k_m = λ̃_{N−m} L_k^{(m+1)/(N+1)}.
+  void UpdateWithLipschitz(double f, double step_s, double lipschitz) {
+    const double root = internal::RootOfMagnitude<kTotal + 1>(lipschitz);
+    std::array<double, kTotal + 1> gains;
+    double power = root;
+    for (int m = 0; m <= kTotal; ++m) {
+      gains[m] = gains_[kTotal - m] * power;
+      power *= root;
+    }
+    Step(f, step_s, gains);
+  }
+
+  const StateVector& state() const { return z_; }
+  double derivative(int i) const { return z_[i]; }
+  /// w_1, the output error of the extended differentiator (zero when converged, noiseless).
+  double filter_error() const { return w_[0]; }
+
+ private:
+  // One step with the gains k_m of the extended equations.
+  void Step(double f, double step_s, const std::array<double, kTotal + 1>& gains) {
     const double e = w_[0];
     const double sign = internal::Sign(e);
     const double root = internal::RootOfMagnitude<kTotal + 1>(std::abs(e));
@@ -102,7 +124,7 @@ class FilteringDifferentiator {
     // w_j, ascending, from old values (w_{j+1}, z_0 not yet updated).
     for (int m = 0; m < FilteringOrder; ++m) {
       const double next = m + 1 < FilteringOrder ? w_[m + 1] : z_[0] - f;
-      w_[m] += step_s * next - tau_sign * scaled_gains_[m] * powers[kTotal - m];
+      w_[m] += step_s * next - tau_sign * gains[m] * powers[kTotal - m];
     }
     if (options_.discretization == Discretization::kTaylor) {
       std::array<double, Order + 1> taylor;  // τ^j / j!
@@ -112,23 +134,17 @@ class FilteringDifferentiator {
         double drift = 0.0;
         for (int j = 1; j <= Order - i; ++j) drift += taylor[j] * z_[i + j];
         const int m = FilteringOrder + i;
-        z_[i] += drift - tau_sign * scaled_gains_[m] * powers[kTotal - m];
+        z_[i] += drift - tau_sign * gains[m] * powers[kTotal - m];
       }
     } else {
       for (int i = 0; i < Order; ++i) {
         const int m = FilteringOrder + i;
-        z_[i] += step_s * z_[i + 1] - tau_sign * scaled_gains_[m] * powers[kTotal - m];
+        z_[i] += step_s * z_[i + 1] - tau_sign * gains[m] * powers[kTotal - m];
       }
     }
-    z_[Order] -= tau_sign * scaled_gains_[kTotal];
+    z_[Order] -= tau_sign * gains[kTotal];
   }
 
-  const StateVector& state() const { return z_; }
-  double derivative(int i) const { return z_[i]; }
-  /// w_1, the output error of the extended differentiator (zero when converged, noiseless).
-  double filter_error() const { return w_[0]; }
-
- private:
   Options options_;
   std::array<double, kTotal + 1> gains_{};
   std::array<double, kTotal + 1> scaled_gains_{};

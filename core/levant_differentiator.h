@@ -139,7 +139,38 @@ class LevantDifferentiator {
   void Reset(const StateVector& z) { z_ = z; }
 
   /// z(k) → z(k+1) from the sample f_k = f(t_k) and the step τ_k = t_{k+1} − t_k, s.
-  void Update(double f, double step_s) {
+  void Update(double f, double step_s) { Step(f, step_s, scaled_gains_); }
+
+  /// The same step with this sample's own L_k > 0 (a time-varying L(t), Levant & Livne,
+  /// "Globally convergent differentiators with variable gains", Int. J. Control 2018):
+  /// k_i = λ̃_{n−i} L_k^{(i+1)/(n+1)}, formed from one root l = L_k^{1/(n+1)} and products
+  /// l^{i+1}; lipschitz() and the constant gains are untouched. The condition on L(t) is
+  /// the one of that paper: L(t) ≥ |f^(n+1)(t)| with a bounded logarithmic derivative
+  /// |L̇/L| ≤ M. In the homogeneous error coordinates a change of L enters as a term
+  /// linear in the errors (degree 0), which the degree −1 differentiator field dominates
+  /// near the origin: a converged differentiator stays converged when L falls slowly
+  /// (rising is always safe: larger gains). The rule that makes L(t) fall slowly enough
+  /// is AutomaticLipschitzProfile (core/differentiator.h). With L_k ≡ lipschitz() the
+  /// result equals Update's to round-off (the gains differ by the last bits of pow).
+  void UpdateWithLipschitz(double f, double step_s, double lipschitz) {
+    const double root = internal::RootOfMagnitude<Order + 1>(lipschitz);
+    std::array<double, Order + 1> gains;
+    double power = root;
+    for (int i = 0; i <= Order; ++i) {
+      gains[i] = gains_[Order - i] * power;
+      power *= root;
+    }
+    Step(f, step_s, gains);
+  }
+
+  const StateVector& state() const { return z_; }
+  /// z_i, the estimate of f^(i) at the current sample.
+  double derivative(int i) const { return z_[i]; }
+
+ private:
+  // One step with the correction gains k_i of equation i (Eq. 21); inlined into both
+  // Update forms, so the constant-L path is the same code as before.
+  void Step(double f, double step_s, const std::array<double, Order + 1>& gains) {
     const double e = z_[0] - f;
     const double sign = internal::Sign(e);
     const double root = internal::RootOfMagnitude<Order + 1>(std::abs(e));
@@ -157,21 +188,16 @@ class LevantDifferentiator {
       for (int i = 0; i < Order; ++i) {
         double drift = 0.0;
         for (int j = 1; j <= Order - i; ++j) drift += taylor[j] * z_[i + j];
-        z_[i] += drift - tau_sign * scaled_gains_[i] * powers[Order - i];
+        z_[i] += drift - tau_sign * gains[i] * powers[Order - i];
       }
     } else {
       for (int i = 0; i < Order; ++i) {
-        z_[i] += step_s * z_[i + 1] - tau_sign * scaled_gains_[i] * powers[Order - i];
+        z_[i] += step_s * z_[i + 1] - tau_sign * gains[i] * powers[Order - i];
       }
     }
-    z_[Order] -= tau_sign * scaled_gains_[Order];
+    z_[Order] -= tau_sign * gains[Order];
   }
 
-  const StateVector& state() const { return z_; }
-  /// z_i, the estimate of f^(i) at the current sample.
-  double derivative(int i) const { return z_[i]; }
-
- private:
   static constexpr std::array<double, 9> kInverse = {0.0,       1.0,       1.0 / 2.0,
                                                      1.0 / 3.0, 1.0 / 4.0, 1.0 / 5.0,
                                                      1.0 / 6.0, 1.0 / 7.0, 1.0 / 8.0};

@@ -167,9 +167,9 @@ TEST(DifferentiatorAccuracyTest, UnseenRecordsWithAutomaticLipschitz) {
       // Deflected but at rest: the springs start a slow motion.
       {"multisine", 2000.0, 6.0, 1.7, Eigen::Vector4d(5e-3, 0.0, -3e-3, 0.0), 2.5, 1e-5},
       // Rates out of gyroscopic balance ring the 88 Hz nutation at ~4e-5 rad, decaying
-      // over seconds: one L cannot serve both the ringing and the smooth rest. Target
-      // missed (7.5e-5); kept at the measured level so that it cannot get worse unseen.
-      {"multisine", 3000.0, 8.0, 0.0, Eigen::Vector4d(2e-3, -1e-2, -1e-3, 2e-2), 2.5, 1e-4},
+      // over seconds: one L cannot serve both the ringing and the smooth rest (7.5e-5
+      // with a constant L); the time-varying L(t) of AutomaticLipschitzProfile meets it.
+      {"multisine", 3000.0, 8.0, 0.0, Eigen::Vector4d(2e-3, -1e-2, -1e-3, 2e-2), 2.5, 1e-5},
       {"multisine", 5000.0, 4.0, 0.0, Eigen::Vector4d::Zero(), 2.5, 1e-5},
       {"large-deflection", 3000.0, 4.0, 0.0, Eigen::Vector4d::Zero(), 0.0, 1e-5},
   };
