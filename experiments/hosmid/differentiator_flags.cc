@@ -37,6 +37,15 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
       "Automatic L: use factor x bound, without the forward-backward agreement search");
   command
       ->add_option_function<std::string>(
+          "--lipschitz-profile",
+          [options](const std::string& s) {
+            options->lipschitz_profile = LipschitzProfileUseFromString(s);
+          },
+          "Automatic L: time-varying L(t) auto (default: when the local bound varies > 10x) "
+          "| on | off (one constant L)")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
+  command
+      ->add_option_function<std::string>(
           "--mode",
           [options](const std::string& s) { options->mode = DifferentiationModeFromString(s); },
           "causal (default) | forward-backward (offline, non-causal)")

@@ -3,7 +3,7 @@
 
 // The differentiator command-line options, shared by `hosmid differentiate` and
 // `hosmid identify`: --differentiator, --order, --discretization, --lipschitz,
-// --lipschitz-safety, --no-lipschitz-refinement, --mode, --filtering-order, --gains,
+// --lipschitz-safety, --no-lipschitz-refinement, --lipschitz-profile, --mode, --filtering-order, --gains,
 // --user-gains, --sg-window, --sg-order, --skip.
 
 #include <CLI/CLI.hpp>

@@ -169,6 +169,7 @@ namespace {
 bool SameDifferentiator(const DifferentiatorOptions& a, const DifferentiatorOptions& b) {
   return a.name == b.name && a.order == b.order && a.discretization == b.discretization &&
          a.mode == b.mode && a.skip_s == b.skip_s && a.refine_lipschitz == b.refine_lipschitz &&
+         a.lipschitz_profile == b.lipschitz_profile &&
          a.lipschitz_safety_factor == b.lipschitz_safety_factor &&
          ((std::isnan(a.lipschitz) && std::isnan(b.lipschitz)) || a.lipschitz == b.lipschitz) &&
          a.filtering_order == b.filtering_order && a.gain_set == b.gain_set &&

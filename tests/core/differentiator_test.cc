@@ -3,6 +3,7 @@
 
 #include "core/differentiator.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -85,6 +86,13 @@ TEST(DifferentiatorFactoryTest, RejectsInvalidOptionsWithAReason) {
   o.order = 6;
   o.gain_set = GainSet::kLevant2003;
   EXPECT_NE(reason(o).find("levant2003"), std::string::npos);
+  o = {};
+  o.lipschitz_profile = LipschitzProfileUse::kOn;
+  o.lipschitz = 300.0;
+  EXPECT_NE(reason(o).find("automatic L"), std::string::npos);
+  EXPECT_THROW(LipschitzProfileUseFromString("sometimes"), std::invalid_argument);
+  EXPECT_EQ(LipschitzProfileUseFromString(ToString(LipschitzProfileUse::kOff)),
+            LipschitzProfileUse::kOff);
 }
 
 TEST(DifferentiatorTest, RejectsBadSamples) {
@@ -237,6 +245,53 @@ TEST(AutomaticLipschitzTest, BoundEstimateWithinAFewOfTheTrueBound) {
       EXPECT_LT(estimate, truth * 4) << "order " << order << " noise " << noise;
     }
   }
+}
+
+// The profile rule follows a decaying ringing: f = A e^{−t/T} sin(ω t) + a slow sine, so
+// |f^(6)| ≈ A ω⁶ e^{−t/T} while the ringing dominates; the profile (safety 3 included)
+// must stay within a factor of a few of 3 × that envelope, i.e. fall with it.
+TEST(AutomaticLipschitzProfileTest, FollowsADecayingRingingEnvelope) {
+  const double tau = 1.0 / 3000.0, omega = 2.0 * M_PI * 88.0, decay_s = 0.5, a = 4e-5;
+  const std::size_t n = 24000;
+  std::vector<double> f(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) * tau;
+    f[k] = a * std::exp(-t / decay_s) * std::sin(omega * t) + 1e-3 * std::sin(2.0 * M_PI * 0.5 * t);
+  }
+  const LipschitzProfile profile = AutomaticLipschitzProfile(f, tau, 5, 3.0);
+  ASSERT_EQ(profile.lipschitz.size(), n);
+  EXPECT_GT(profile.fall_samples, 0.0);
+  for (double t : {0.5, 1.0, 2.0, 3.0, 4.0}) {
+    const std::size_t k = static_cast<std::size_t>(t / tau);
+    const double envelope = 3.0 * a * std::pow(omega, 6) * std::exp(-t / decay_s);
+    EXPECT_GT(profile.lipschitz[k], envelope / 4.0) << "t " << t;
+    EXPECT_LT(profile.lipschitz[k], envelope * 4.0) << "t " << t;
+  }
+  // Over 4 s the envelope falls by e^8 ≈ 3000; so does the profile.
+  EXPECT_GT(profile.lipschitz[static_cast<std::size_t>(0.5 / tau)],
+            300.0 * profile.lipschitz[static_cast<std::size_t>(4.0 / tau)]);
+}
+
+TEST(AutomaticLipschitzProfileTest, ConstantLAndOffAreTheConstantPath) {
+  // "--lipschitz L" overrides: no profile, the given L.
+  std::vector<double> f(6000);
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    const double t = static_cast<double>(k) * 1e-3;
+    f[k] = std::exp(-t) * std::sin(40.0 * t) + std::sin(t);
+  }
+  DifferentiatorOptions o;
+  o.lipschitz = 5e4;
+  const DerivativeEstimates given = MakeDifferentiator(o)->Differentiate(f, 1e-3);
+  EXPECT_TRUE(given.lipschitz_profile.empty());
+  EXPECT_EQ(given.lipschitz, 5e4);
+  o.lipschitz = std::nan("");
+  o.lipschitz_profile = LipschitzProfileUse::kOn;
+  const DerivativeEstimates varying = MakeDifferentiator(o)->Differentiate(f, 1e-3);
+  ASSERT_EQ(varying.lipschitz_profile.size(), f.size());
+  EXPECT_EQ(varying.lipschitz,
+            *std::max_element(varying.lipschitz_profile.begin(), varying.lipschitz_profile.end()));
+  o.lipschitz_profile = LipschitzProfileUse::kOff;
+  EXPECT_TRUE(MakeDifferentiator(o)->Differentiate(f, 1e-3).lipschitz_profile.empty());
 }
 
 TEST(DifferentiateRecordingTest, BuildsTheDatasetWithAConvergedWindow) {

@@ -139,6 +139,102 @@ TEST(LevantDifferentiatorTest, TaylorStaysExactWithVariableSteps) {
   }
 }
 
+// Variable L (Levant & Livne 2018): with L_k ≡ L the step is the constant-L step up to
+// round-off of the gains (one root and products instead of pow).
+template <class Hosm>
+void ExpectVariableStepReducesToConstant(typename Hosm::Options o) {
+  o.lipschitz = 37.0;
+  Hosm constant(o), variable(o);
+  constant.Reset(0.3);
+  variable.Reset(0.3);
+  double worst = 0.0, scale = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    const double t = 1e-3 * k;
+    const double f = std::sin(3.0 * t) + 0.2 * std::cos(7.0 * t);
+    constant.Update(f, 1e-3);
+    variable.UpdateWithLipschitz(f, 1e-3, 37.0);
+    for (int i = 0; i <= Hosm::kOrder; ++i) {
+      worst = std::max(worst, std::abs(constant.derivative(i) - variable.derivative(i)) /
+                                  (1.0 + std::abs(constant.derivative(i))));
+      scale = std::max(scale, std::abs(constant.derivative(i)));
+    }
+  }
+  EXPECT_GT(scale, 1.0);
+  EXPECT_LE(worst, 1e-9) << "order " << Hosm::kOrder;
+}
+
+TEST(VariableLipschitzTest, ConstantProfileReducesToTheConstantStep) {
+  ExpectVariableStepReducesToConstant<LevantDifferentiator<3>>({});
+  ExpectVariableStepReducesToConstant<LevantDifferentiator<5>>({});
+  typename LevantDifferentiator<5>::Options euler;
+  euler.discretization = Discretization::kEuler;
+  ExpectVariableStepReducesToConstant<LevantDifferentiator<5>>(euler);
+  ExpectVariableStepReducesToConstant<FilteringDifferentiator<3, 1>>({});
+  ExpectVariableStepReducesToConstant<FilteringDifferentiator<2, 2>>({});
+}
+
+// After convergence, a slowly varying L(t) (a factor 100 up and down over the record)
+// keeps the Taylor form exact on polynomials of degree ≤ n: the derivatives remain a
+// fixed point whatever the gains, and what is left is round-off and the chattering it
+// drives, which scales with L (as in TaylorIsExactOnPolynomialsOfDegreeUpToOrder).
+template <int Order>
+void ExpectExactOnPolynomialsWithVaryingLipschitz() {
+  const double tau = 1e-3;
+  const int steps = 3000;
+  for (int degree = 0; degree <= Order; ++degree) {
+    typename LevantDifferentiator<Order>::Options o;
+    LevantDifferentiator<Order> d(o);
+    typename LevantDifferentiator<Order>::StateVector z;
+    for (int i = 0; i <= Order; ++i) z[i] = Polynomial(degree, 10.0, i, 0.0);
+    d.Reset(z);
+    std::vector<double> worst(Order + 1, 0.0);
+    double largest = 0.0;
+    for (int k = 0; k < steps; ++k) {
+      const double t = k * tau;
+      for (int i = 0; i <= Order; ++i) {
+        worst[i] = std::max(worst[i], std::abs(d.derivative(i) - Polynomial(degree, 10.0, i, t)));
+      }
+      // L from 1e-11 to 1e-9 and back: |L̇/L| ≤ 2π·ln(100)/(2·3 s) ≈ 4.8 /s.
+      const double lipschitz =
+          kPolynomialLipschitz * std::pow(10.0, -1.0 + std::cos(2.0 * M_PI * t / 3.0));
+      largest = std::max(largest, lipschitz);
+      d.UpdateWithLipschitz(Polynomial(degree, 10.0, 0, t), tau, lipschitz);
+    }
+    const double scale = std::abs(Polynomial(degree, 10.0, 0, 3.0)) + 1.0;
+    for (int i = 0; i < Order; ++i) {
+      const double chattering = 1e4 * largest * std::pow(tau, Order + 1 - i);
+      EXPECT_LE(worst[i], 1e-12 * scale * std::pow(tau, -i) + chattering)
+          << "n " << Order << " degree " << degree << " z" << i;
+    }
+  }
+}
+
+TEST(VariableLipschitzTest, TaylorStaysExactOnPolynomialsWithASlowlyVaryingL) {
+  ExpectExactOnPolynomialsWithVaryingLipschitz<2>();
+  ExpectExactOnPolynomialsWithVaryingLipschitz<3>();
+  ExpectExactOnPolynomialsWithVaryingLipschitz<5>();
+  ExpectExactOnPolynomialsWithVaryingLipschitz<7>();
+}
+
+// And on a signal that needs its L: a sine with L(t) between 1 and 100 × the bound ω³
+// (order 2), varying slowly, converges and stays as accurate as the largest constant L.
+TEST(VariableLipschitzTest, SlowlyVaryingLStaysConvergedOnASine) {
+  typename LevantDifferentiator<2>::Options o;
+  LevantDifferentiator<2> d(o);
+  d.Reset(0.0);
+  const double tau = 1e-3, omega = 2.0;
+  double worst = 0.0;
+  for (int k = 0; k < 40000; ++k) {
+    const double t = k * tau;
+    if (t > 5.0) worst = std::max(worst, std::abs(d.derivative(1) - omega * std::cos(omega * t)));
+    const double lipschitz =
+        std::pow(omega, 3) * std::pow(10.0, 1.0 + std::sin(2.0 * M_PI * t / 10.0));
+    d.UpdateWithLipschitz(std::sin(omega * t), tau, lipschitz);
+  }
+  // Eq. 22 with L ≤ 100 ω³ = 800, τ = 1e-3: |z1 − f'| ≲ μ1 L τ² ≈ 1e-3 μ1.
+  EXPECT_LT(worst, 1e-2);
+}
+
 // Runs order n on f = sin(ω t) (+ optional bounded noise), returns max |z_i − g_i| over
 // t ≥ skip, with g_i the i-th derivative of sin at t + shift_i.
 template <int Order>

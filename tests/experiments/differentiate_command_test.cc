@@ -92,6 +92,13 @@ TEST(DifferentiateCommandTest, BadInputFailsWithOneLineAndNoOutput) {
   EXPECT_NE(too_high.exit_code, 0);
   EXPECT_THAT(too_high.err, HasSubstr("exceeds"));
   EXPECT_EQ(std::count(too_high.err.begin(), too_high.err.end(), '\n'), 1);
+  const CommandRun bad_profile =
+      RunHosmid(dir, "differentiate --input in.csv --output out.csv --lipschitz-profile sometimes");
+  EXPECT_NE(bad_profile.exit_code, 0);
+  const CommandRun profile_with_constant = RunHosmid(
+      dir, "differentiate --input in.csv --output out.csv --lipschitz-profile on --lipschitz 300");
+  EXPECT_NE(profile_with_constant.exit_code, 0);
+  EXPECT_THAT(profile_with_constant.err, HasSubstr("automatic L"));
   EXPECT_FALSE(std::filesystem::exists(dir / "out.csv"));
 }
 
