@@ -96,14 +96,7 @@ class FilteringDifferentiator {
   /// The same step with this sample's own L_k > 0 (time-varying L(t), as
   /// LevantDifferentiator::UpdateWithLipschitz): k_m = λ̃_{N−m} L_k^{(m+1)/(N+1)}.
   void UpdateWithLipschitz(double f, double step_s, double lipschitz) {
-    const double root = internal::RootOfMagnitude<kTotal + 1>(lipschitz);
-    std::array<double, kTotal + 1> gains;
-    double power = root;
-    for (int m = 0; m <= kTotal; ++m) {
-      gains[m] = gains_[kTotal - m] * power;
-      power *= root;
-    }
-    Step(f, step_s, gains);
+    Step(f, step_s, internal::GainsForLipschitz<kTotal>(gains_, lipschitz));
   }
 
   const StateVector& state() const { return z_; }

@@ -63,6 +63,22 @@ inline double RootOfMagnitude(double a) {
   }
 }
 
+/// The correction gains k_i = λ̃_{N−i} L^{(i+1)/(N+1)}, i = 0 … N, of an N-th order
+/// (possibly extended) differentiator for the Lipschitz constant L (Eq. 21), from one root
+/// L^{1/(N+1)} and products; `unit_gains` = λ̃_0 … λ̃_N, for L = 1.
+template <int N>
+inline std::array<double, N + 1> GainsForLipschitz(const std::array<double, N + 1>& unit_gains,
+                                                   double lipschitz) {
+  const double root = RootOfMagnitude<N + 1>(lipschitz);
+  std::array<double, N + 1> gains;
+  double power = root;
+  for (int i = 0; i <= N; ++i) {
+    gains[i] = unit_gains[N - i] * power;
+    power *= root;
+  }
+  return gains;
+}
+
 /// sign(e) as −1, 0, +1.
 inline double Sign(double e) { return static_cast<double>((e > 0.0) - (e < 0.0)); }
 
@@ -153,14 +169,7 @@ class LevantDifferentiator {
   /// is AutomaticLipschitzProfile (core/differentiator.h). With L_k ≡ lipschitz() the
   /// result equals Update's to round-off (the gains differ by the last bits of pow).
   void UpdateWithLipschitz(double f, double step_s, double lipschitz) {
-    const double root = internal::RootOfMagnitude<Order + 1>(lipschitz);
-    std::array<double, Order + 1> gains;
-    double power = root;
-    for (int i = 0; i <= Order; ++i) {
-      gains[i] = gains_[Order - i] * power;
-      power *= root;
-    }
-    Step(f, step_s, gains);
+    Step(f, step_s, internal::GainsForLipschitz<Order>(gains_, lipschitz));
   }
 
   const StateVector& state() const { return z_; }

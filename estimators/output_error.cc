@@ -49,9 +49,17 @@ GlobalStart RunGlobalSearch(const OutputErrorData& data, const State4d& x0,
   samples = std::max<std::size_t>(samples, std::min<std::size_t>(data.size(), 16));
   const ParameterVector lower = ToVector(o.global_lower).array().log();
   const ParameterVector upper = ToVector(o.global_upper).array().log();
+  // Models whose nutation the sampling cannot resolve (ω_n τ > kMaxResolvedNutationPhaseRad)
+  // can follow the noise with an aliased nutation, and the fit rejects them: pushed back
+  // by a penalty that is continuous at the limit.
+  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
   const GlobalObjective objective = [&](const Eigen::VectorXd& z) {
     const Parameters p = FromVector(ParameterVector(z.array().exp()));
-    return std::log(OutputErrorResidualRms(data, p, x0, o.global_search_substeps, samples));
+    const double log_rms = std::log(OutputErrorResidualRms(data, p, x0, o.global_search_substeps, samples));
+    const double phase = NutationFrequency(p) * sample_time_s;
+    return phase > kMaxResolvedNutationPhaseRad
+               ? log_rms + 20.0 * std::log(phase / kMaxResolvedNutationPhaseRad)
+               : log_rms;
   };
   GlobalSearchOptions go;
   go.starts = o.global_search_starts;

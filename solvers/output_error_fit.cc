@@ -371,8 +371,10 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   TrajectoryCost* final_cost = nullptr;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
-  for (std::size_t s = 0; s < stages.size(); ++s) {
-    auto* cost = new TrajectoryCost(data, stages[s], coordinates, result.substeps);
+  // One Levenberg–Marquardt run on the first `samples` samples from z; `loose` for an
+  // intermediate horizon. False when it left no usable solution.
+  auto run_stage = [&](std::size_t samples, bool loose) {
+    auto* cost = new TrajectoryCost(data, samples, coordinates, result.substeps);
     ceres::Problem::Options problem_options;
     problem = std::make_unique<ceres::Problem>(problem_options);
     problem->AddResidualBlock(cost, nullptr, z.data());
@@ -385,7 +387,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     solver_options.max_num_iterations = options.max_iterations;
     solver_options.function_tolerance = options.function_tolerance;
     solver_options.parameter_tolerance = options.parameter_tolerance;
-    if (s + 1 < stages.size()) {
+    if (loose) {
       // Intermediate horizons only have to land in the basin of the next one: loose
       // tolerances (a short prefix leaves flat directions LM would crawl along).
       solver_options.max_num_iterations = std::min(options.max_iterations, 20);
@@ -397,7 +399,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     solver_options.logging_type = ceres::SILENT;
     solver_options.minimizer_progress_to_stdout = false;
     ceres::Solve(solver_options, problem.get(), &summary);
-    if (s == 0) result.initial_cost = summary.initial_cost;
+    if (result.horizon_stages == 0) result.initial_cost = summary.initial_cost;
     result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     result.jacobian_evaluations += cost->jet_passes();
     result.residual_evaluations += cost->double_passes();
@@ -405,8 +407,37 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     result.jacobian_time_s += summary.jacobian_evaluation_time_in_seconds;
     ++result.horizon_stages;
     final_cost = cost;
-    if (!summary.IsSolutionUsable() || !z.allFinite()) break;
+    return summary.IsSolutionUsable() && z.allFinite();
+  };
+  bool usable = true;
+  for (std::size_t s = 0; s < stages.size() && usable; ++s) {
+    usable = run_stage(stages[s], s + 1 < stages.size());
   }
+  std::size_t expected_stages = stages.size();
+  // The substeps were chosen for the start's nutation ω_n = h/√(Jy Jz). If the estimate's
+  // is faster (the start's inertias were too large) and still resolved by the sampling,
+  // the integrator would be less accurate there than promised (core/zoh_integrator.h):
+  // refit the whole record once with the substeps the estimate needs.
+  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+  auto current_parameters = [&]() {
+    Eigen::VectorXd q_now, unused;
+    coordinates.ToPhysical(z.data(), &q_now, &unused);
+    return coordinates.ToParameters(q_now);
+  };
+  auto estimate_phase = [&]() {
+    const Parameters p = current_parameters();
+    return p.IsValid(nullptr) ? NutationFrequency(p) * sample_time_s
+                              : std::numeric_limits<double>::quiet_NaN();
+  };
+  if (usable && options.substeps == 0 && estimate_phase() <= kMaxResolvedNutationPhaseRad) {
+    const int needed = AutomaticSubsteps(current_parameters(), sample_time_s);
+    if (needed > result.substeps) {
+      result.substeps = needed;
+      ++expected_stages;
+      usable = run_stage(data.size(), false);
+    }
+  }
+  result.nutation_phase_per_sample_rad = estimate_phase();
 
   result.termination = ceres::TerminationTypeToString(summary.termination_type);
   result.message = summary.message;
@@ -416,10 +447,22 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   result.parameters = coordinates.ToParameters(q);
   result.initial_state = coordinates.InitialState(q);
   result.converged = summary.termination_type == ceres::CONVERGENCE &&
-                     result.horizon_stages == static_cast<int>(stages.size());
+                     result.horizon_stages == static_cast<int>(expected_stages);
   result.usable = summary.IsSolutionUsable() && q.allFinite() &&
                   result.parameters.IsValid(nullptr) &&
-                  result.horizon_stages == static_cast<int>(stages.size());
+                  result.horizon_stages == static_cast<int>(expected_stages);
+  if (result.usable && !(result.nutation_phase_per_sample_rad <= kMaxResolvedNutationPhaseRad)) {
+    // An aliased nutation fitted to the noise (seen at 1e-4 rad: Jy → 3e-7 kg·m² with
+    // θ̇0 = 179 rad/s): not an estimate of this gyroscope.
+    result.usable = false;
+    result.converged = false;
+    result.termination = "UNRESOLVED_NUTATION";
+    result.message = fmt::format(
+        "the fitted nutation h/sqrt(Jy Jz) = {:.4g} rad/s turns {:.3g} rad per sample (> {}): "
+        "the sampling cannot resolve it, an aliased fit to the noise",
+        result.nutation_phase_per_sample_rad / sample_time_s, result.nutation_phase_per_sample_rad,
+        kMaxResolvedNutationPhaseRad);
+  }
   if (!result.usable) return result;
 
   const double n_residuals = 2.0 * static_cast<double>(data.size());

@@ -33,6 +33,13 @@
 
 namespace hosmid {
 
+/// Largest nutation phase per sample ω_n τ (rad, ω_n = h/√(Jy Jz)) of a fitted model
+/// that the record resolves: beyond it the nutation is sampled fewer than 2π times per
+/// period and the fit can follow the noise with an aliased nutation (seen at 1e-4 rad:
+/// Jy → 3e-7 kg·m², θ̇0 = 179 rad/s, ω_n τ ≈ 9). The paper's gyroscope at 3 kHz: 0.185.
+/// FitOutputError reports such a result unusable.
+inline constexpr double kMaxResolvedNutationPhaseRad = 1.0;
+
 /// What is fitted: the measured angles and the held torques on the sample grid.
 struct OutputErrorData {
   std::vector<double> t;                 // s, strictly increasing
@@ -49,7 +56,8 @@ struct OutputErrorData {
 struct OutputErrorFitOptions {
   // RK4 steps per zero-order-hold interval; 0 = AutomaticSubsteps (core/
   // zoh_integrator.h) for the start parameters: 3 for the paper's gyroscope at 3 kHz,
-  // which keeps the integrator within 1e-9 rad of the CVODE truth over 10 s.
+  // which keeps the integrator within 1e-9 rad of the CVODE truth over 10 s. If the
+  // estimate's nutation needs more, the whole record is refitted once with them.
   int substeps = 0;
   // Fit D (SPEC §1) too; else D = Jy.
   bool estimate_inertia_difference = false;
@@ -90,6 +98,8 @@ struct OutputErrorFitResult {
   double final_cost = std::nan("");    // ½ Σ r² at the solution, rad²
   double residual_rms_rad = std::nan("");  // √(2 cost / 2N)
   double noise_sigma_rad = std::nan("");   // √(2 cost / (2N − dim q))
+  // ω_n τ of the estimate, rad per sample (usable only ≤ kMaxResolvedNutationPhaseRad).
+  double nutation_phase_per_sample_rad = std::nan("");
 
   Parameters parameters;
   State4d initial_state = State4d::Zero();

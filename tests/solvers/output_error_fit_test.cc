@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "core/excitation.h"
+#include "core/zoh_integrator.h"
 #include "solvers/output_sensitivities.h"
 #include "solvers/simulator.h"
 
@@ -102,6 +103,40 @@ TEST(OutputErrorFitTest, StandardErrorsAreTheGaussNewtonCovarianceOfTheWholeReco
     EXPECT_NEAR(se[i], expected, 1e-6 * expected) << kParameterNames[i];
     EXPECT_NEAR(crlb[i], expected, 1e-6 * expected) << kParameterNames[i];
   }
+}
+
+// Substeps are chosen for the start (inertias 2× too large: a nutation half as fast,
+// 2 substeps); the estimate's nutation needs 3, so the whole record is refitted with 3.
+TEST(OutputErrorFitTest, RefitsWithTheSubstepsTheEstimateNeeds) {
+  const Parameters truth = Parameters::Paper();
+  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(2.0, 3000.0)));
+  Parameters start = Scaled(truth, {1.0, 2.0, 2.0, 1.0, 1.0, 1.0, 1.0});
+  ASSERT_EQ(AutomaticSubsteps(start, 1.0 / 3000.0), 2);
+  ASSERT_EQ(AutomaticSubsteps(truth, 1.0 / 3000.0), 3);
+  const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero());
+  ASSERT_TRUE(r.usable) << r.message;
+  EXPECT_EQ(r.substeps, 3);
+  EXPECT_EQ(r.horizon_stages, 2);
+  EXPECT_NEAR(r.nutation_phase_per_sample_rad, NutationFrequency(truth) / 3000.0, 1e-6);
+  EXPECT_NEAR(r.parameters.Jy / truth.Jy, 1.0, 1e-6);
+}
+
+// A model whose nutation turns more than kMaxResolvedNutationPhaseRad per sample is not
+// resolved by the record (an aliased fit to noise): reported unusable, with the reason.
+TEST(OutputErrorFitTest, UnresolvedNutationIsNotAnEstimate) {
+  const Parameters truth = Parameters::Paper();
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-4;
+  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(1.0, 3000.0)), so);
+  Parameters start = truth;
+  start.Jy = start.Jz = 1e-6;  // ω_n τ ≈ 147 rad per sample
+  OutputErrorFitOptions options;
+  options.max_iterations = 1;
+  const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero(), options);
+  EXPECT_GT(r.nutation_phase_per_sample_rad, kMaxResolvedNutationPhaseRad);
+  EXPECT_FALSE(r.usable);
+  EXPECT_EQ(r.termination, "UNRESOLVED_NUTATION");
+  EXPECT_NE(r.message.find("cannot resolve"), std::string::npos) << r.message;
 }
 
 // Positivity: the start's non-positive spring constant is lifted, the fit stays ≥ 0.
