@@ -555,12 +555,14 @@ class HosmDifferentiator final : public Differentiator {
     double cost = std::numeric_limits<double>::infinity();
     bool converged = false;
   };
+  // `forward`, `backward`: scratch passes, reused across the candidates of a refinement
+  // (fresh ones would be allocated and zeroed, and page-faulted, for every candidate).
   Agreement Disagreement(std::span<const double> f, std::span<const double> reversed, double tau,
-                         const LipschitzChoice& c, double scale, double s1, double s2) const {
+                         const LipschitzChoice& c, double scale, double s1, double s2,
+                         Pass& forward, Pass& backward) const {
     const std::size_t n = f.size();
     const std::size_t begin = n / 4;
     const std::size_t end = n - n / 4;
-    Pass forward, backward;
     const LipschitzSchedule forward_schedule{scale, c.profile};
     const LipschitzSchedule backward_schedule{scale, c.profile_reversed};
     pass_(options_, forward_schedule, f, tau, &forward);
@@ -592,9 +594,10 @@ class HosmDifferentiator final : public Differentiator {
     const double initial = c->scale;
     double best_cost = std::numeric_limits<double>::infinity();
     int worse_in_a_row = 0;
+    Pass forward, backward;
     for (int j = 6; j >= -16 && worse_in_a_row < 3; --j) {
       const double scale = initial * std::pow(3.0, j);
-      const Agreement a = Disagreement(f, reversed, tau, *c, scale, s1, s2);
+      const Agreement a = Disagreement(f, reversed, tau, *c, scale, s1, s2, forward, backward);
       if (!a.converged) {
         // Too slow to converge within a quarter of the record: smaller L only get slower.
         if (std::isfinite(best_cost)) break;
@@ -657,9 +660,9 @@ class HosmDifferentiator final : public Differentiator {
       std::nth_element(magnitudes.begin(), middle, magnitudes.end());
       return *middle;
     };
+    Pass forward, backward;  // reused across the candidates
     for (int j = 6; j >= -16; --j) {
       const double factor = std::pow(3.0, j);
-      Pass forward, backward;
       pass_(options_, LipschitzSchedule{factor, c->profile}, f, tau, &forward);
       pass_(options_, LipschitzSchedule{factor, c->profile_reversed}, reversed, tau, &backward);
       bool all_past_best = true;

@@ -130,6 +130,9 @@ DerivativeBound EstimateDerivativeBound(std::span<const double> samples, double 
     widths.push_back(m);
     bounds.push_back(*rank);
     resolved.push_back(16.0 * noise <= *rank);
+    // The first resolved window is the answer: the wider ones (the costliest
+    // coefficients) need not be scanned.
+    if (resolved.back()) break;
   }
   // The smallest window whose estimate passes the noise test; with none, the widest.
   std::size_t chosen = widths.size() - 1;
