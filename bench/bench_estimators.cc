@@ -13,8 +13,11 @@
 //                                       alone, from the separated estimate or from
 //                                       every parameter 20 % off; 1 = with
 //                                       ceres::Covariance and the CRLB. Target ≤ 0.5 s.
-//   BM_IdentifyPipeline                 DifferentiateRecording + the default estimator
-//                                       (+ its start, as above). Target ≤ 1 s.
+//   BM_IdentifyPipeline                 what `hosmid identify` runs by default (without
+//                                       the CSV): DifferentiateRecording with
+//                                       DefaultIdentifyDifferentiatorOptions() (levant
+//                                       order 4, forward–backward), then the default
+//                                       estimator, which runs its own start. Target ≤ 1 s.
 //   BM_EstimatorScaling/<name>/<N>      N = 1e3 … 1e6 samples (excited throughout, true
 //                                       derivatives, so only the estimator is timed),
 //                                       complexity fit O(N)
@@ -126,13 +129,12 @@ void BM_OutputErrorFit(benchmark::State& state) {
 
 // The pipeline of `hosmid identify` with its defaults: differentiate, then the default
 // estimator (refining the separated estimate when it is output-error).
+// What `hosmid identify` does with its defaults: DefaultIdentifyDifferentiatorOptions,
+// then the default estimator (output-error runs its own start estimator).
 Summary RunPipeline(const Recording& recording) {
   const DifferentiatedDataset data =
-      DifferentiateRecording(recording, ReferenceDifferentiatorOptions());
-  const std::string name = DefaultEstimatorName();
-  std::optional<Estimate> start;
-  if (RefinesStart(name)) start = StartEstimate(data);
-  return MakeEstimator(name)->Estimate(data, start ? &*start : nullptr);
+      DifferentiateRecording(recording, DefaultIdentifyDifferentiatorOptions());
+  return MakeEstimator(DefaultEstimatorName())->Estimate(data);
 }
 
 void BM_IdentifyPipeline(benchmark::State& state) {

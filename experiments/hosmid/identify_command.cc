@@ -183,10 +183,8 @@ void AddIdentifyCommand(CLI::App& app) {
                   "Estimator options JSON, e.g. {\"separated\": {\"regressors\": \"linear\"}}; "
                   "unknown keys are rejected");
   // identify works on complete records, so its differentiator defaults are the offline
-  // ones measured best for the equation-error stages (docs/estimators.md): Levant order 4,
-  // forward–backward. Every differentiator flag overrides them.
-  args->differentiator.order = 4;
-  args->differentiator.mode = DifferentiationMode::kForwardBackward;
+  // ones (DefaultIdentifyDifferentiatorOptions). Every differentiator flag overrides them.
+  args->differentiator = DefaultIdentifyDifferentiatorOptions();
   AddDifferentiatorFlags(cmd, &args->differentiator);
   cmd->callback([args] { RunIdentify(*args); });
 }
