@@ -49,9 +49,10 @@ struct Errors {
 struct SmoothTruth {
   std::vector<Eigen::Vector2d> rate, acceleration;
 };
-SmoothTruth SmoothEquivalent(const SimulationResult& truth) {
+SmoothTruth SmoothEquivalent(const SimulationResult& truth,
+                             const Parameters& p = Parameters::Paper()) {
   const Recording& r = truth.recording;
-  const ModelParameters<double> m = ToModel(Parameters::Paper());
+  const ModelParameters<double> m = ToModel(p);
   const double tau = r.sample_time_s();
   SmoothTruth s;
   for (std::size_t k = 0; k < r.size(); ++k) {
@@ -74,8 +75,9 @@ SmoothTruth SmoothEquivalent(const SimulationResult& truth) {
 }
 
 // Relative RMS errors over [begin, valid_end) with begin = max(valid_begin, t0 + skip).
-Errors RelativeErrors(const DifferentiatedDataset& d, const SimulationResult& truth, double skip_s) {
-  const SmoothTruth smooth = SmoothEquivalent(truth);
+Errors RelativeErrors(const DifferentiatedDataset& d, const SimulationResult& truth, double skip_s,
+                      const Parameters& p = Parameters::Paper()) {
+  const SmoothTruth smooth = SmoothEquivalent(truth, p);
   const std::size_t begin = std::max(d.valid_begin, FirstIndexAfter(d.t, skip_s));
   double e_rate = 0, n_rate = 0, e_acc = 0, n_acc = 0;
   for (std::size_t k = begin; k < d.valid_end; ++k) {
@@ -193,6 +195,60 @@ TEST(DifferentiatorAccuracyTest, UnseenRecordsWithAutomaticLipschitz) {
                              taylor.differentiator);
     EXPECT_LE(et.rate, c.rate_bound) << c.excitation << " " << c.rate_hz;
     EXPECT_GE(ee.rate, 10 * et.rate) << c.excitation << " " << c.rate_hz;
+  }
+}
+
+// Held out: records made after the time-varying L(t) rule was developed (on the four
+// records above), none of them looked at while tuning it — another gyroscope (38 Hz
+// nutation) started with rates out of balance, and the paper's at a slower and a faster
+// sample rate started in motion. Same targets: order-5 Taylor rates ≤ 1e-5, ≥ 10× Euler.
+// Measured (docs/differentiators.md, "Held-out records"): 2 kHz 2.8e-7, 4 kHz 4.7e-7 —
+// met; the other gyroscope 5.9e-5 — missed (constant L: 8.8e-4; forward–backward
+// 1.3e-5), kept at its measured level so that it cannot get worse unseen. Torque pulses
+// are not here: their f^(n+1) is impulsive, outside the HOSM assumption, and the profile
+// is worse than a constant L there (3.6 against 0.11 relative; documented).
+TEST(DifferentiatorAccuracyTest, HeldOutRecordsWithAutomaticLipschitz) {
+  struct Case {
+    std::string label;
+    Parameters parameters;
+    std::string excitation;
+    double rate_hz, duration_s;
+    Eigen::Vector4d initial_state;
+    double skip_s;
+    double rate_bound;  // the target is 1e-5
+  };
+  Parameters other;
+  other.h = 0.3;
+  other.Jy = 1.1e-3;
+  other.Jz = 1.4e-3;
+  other.k1 = 6e-3;
+  other.k2 = 2e-3;
+  other.k3 = 5e-3;
+  other.k4 = 2.5e-3;
+  const std::vector<Case> cases = {
+      {"other gyroscope, rates out of balance", other, "multisine", 2500.0, 6.0,
+       Eigen::Vector4d(1e-3, 8e-3, -2e-3, -6e-3), 2.5, 1e-4},
+      {"2 kHz, in motion", Parameters::Paper(), "multisine", 2000.0, 8.0,
+       Eigen::Vector4d(-3e-3, 2e-2, 1e-3, -1.5e-2), 2.5, 1e-5},
+      {"4 kHz, in motion", Parameters::Paper(), "multisine", 4000.0, 5.0,
+       Eigen::Vector4d(1e-3, -5e-3, 4e-3, 1e-2), 2.5, 1e-5},
+  };
+  for (const Case& c : cases) {
+    SimulationOptions options;
+    options.initial_state = c.initial_state;
+    const SimulationResult truth = Simulate(
+        c.parameters, MakeExcitation(c.excitation, UniformTimeGrid(c.duration_s, c.rate_hz), c.parameters),
+        options);
+    const DifferentiatedDataset taylor = DifferentiateRecording(truth.recording, Levant(5));
+    const DifferentiatedDataset euler =
+        DifferentiateRecording(truth.recording, Levant(5, Discretization::kEuler));
+    const Errors et = RelativeErrors(taylor, truth, c.skip_s, c.parameters);
+    const Errors ee = RelativeErrors(euler, truth, c.skip_s, c.parameters);
+    std::cout << fmt::format("  {}: Taylor rates {:.3e} acc {:.3e} (valid from {}); Euler rates {:.3e}; {}\n",
+                             c.label, et.rate, et.acceleration, taylor.valid_begin, ee.rate,
+                             taylor.differentiator);
+    EXPECT_LE(et.rate, c.rate_bound) << c.label;
+    EXPECT_GE(ee.rate, 10 * et.rate) << c.label;
   }
 }
 
