@@ -10,8 +10,9 @@
 //   BM_Estimator/output-error/no-start  output-error alone: its global search first
 //   BM_OutputErrorFit/start:<s>/uncertainty:<0|1>
 //                                       FitOutputError (solvers/output_error_fit.h)
-//                                       alone, from the separated estimate or from
-//                                       every parameter 20 % off; 1 = with
+//                                       alone, from the separated estimate (0), from
+//                                       every parameter 20 % off (1), or from the
+//                                       separated estimate identify computes (2); 1 = with
 //                                       ceres::Covariance and the CRLB. Target ≤ 0.5 s.
 //   BM_IdentifyPipeline                 what `hosmid identify` runs by default (without
 //                                       the CSV): DifferentiateRecording with
@@ -97,7 +98,9 @@ Parameters PerturbedStart() {
   return FromVector(v);
 }
 
-// start_kind 0: the separated estimate on the reference dataset; 1: PerturbedStart().
+// start_kind 0: the separated estimate on the reference dataset (levant order 5 causal:
+// Jz 55 % off); 1: PerturbedStart(); 2: the separated estimate on the dataset `hosmid
+// identify` builds (DefaultIdentifyDifferentiatorOptions: the fit identify runs).
 void BM_OutputErrorFit(benchmark::State& state) {
   const SimulationResult& sim = ReferenceSimulation(kDurationS, kReferenceSigmaRad);
   const OutputErrorData data = OutputErrorDataFrom(sim.recording);
@@ -105,8 +108,11 @@ void BM_OutputErrorFit(benchmark::State& state) {
   options.compute_uncertainty = state.range(1) != 0;
   Parameters start = PerturbedStart();
   State4d start_state = State4d::Zero();
-  if (state.range(0) == 0) {
-    const std::optional<Estimate> estimate = StartEstimate(Dataset());
+  if (state.range(0) == 0 || state.range(0) == 2) {
+    const std::optional<Estimate> estimate =
+        state.range(0) == 0
+            ? StartEstimate(Dataset())
+            : StartEstimate(DifferentiateRecording(sim.recording, DefaultIdentifyDifferentiatorOptions()));
     if (!estimate) {
       state.SkipWithError("no usable separated estimate to start from");
       return;
@@ -252,7 +258,7 @@ void RegisterAll(const BenchConfig& config) {
                   ->ArgNames({"start", "uncertainty"})
                   ->Args({0, 1})
                   ->Unit(benchmark::kMillisecond);
-  if (!config.smoke) fit->Args({0, 0})->Args({1, 0});
+  if (!config.smoke) fit->Args({0, 0})->Args({1, 0})->Args({2, 1});
   benchmark::RegisterBenchmark("BM_IdentifyPipeline", BM_IdentifyPipeline)
       ->Unit(benchmark::kMillisecond);
 
