@@ -7,9 +7,30 @@
 
 namespace hosmid {
 
+bool HasTorqueSteps(const Recording& recording) {
+  for (const std::vector<double>* torque : {&recording.tau1, &recording.tau2}) {
+    const std::vector<double>& u = *torque;
+    if (u.size() < 3) continue;
+    double largest = 0.0, sum = 0.0;
+    for (std::size_t k = 0; k + 1 < u.size(); ++k) {
+      const double step = std::abs(u[k + 1] - u[k]);
+      largest = std::max(largest, step);
+      sum += step * step;
+    }
+    const double rms = std::sqrt(sum / static_cast<double>(u.size() - 1));
+    if (largest > kTorqueStepRatio * rms) return true;
+  }
+  return false;
+}
+
 DifferentiatedDataset DifferentiateRecording(const Recording& recording,
-                                             const DifferentiatorOptions& options) {
+                                             const DifferentiatorOptions& requested) {
   recording.Validate();
+  DifferentiatorOptions options = requested;
+  const bool steps_disable_profile =
+      options.lipschitz_profile == LipschitzProfileUse::kAuto && std::isnan(options.lipschitz) &&
+      (options.name == "levant" || options.name == "filtering") && HasTorqueSteps(recording);
+  if (steps_disable_profile) options.lipschitz_profile = LipschitzProfileUse::kOff;
   const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(options);
   const double tau = recording.sample_time_s();
   const DerivativeEstimates theta = differentiator->Differentiate(recording.theta, tau);
@@ -41,6 +62,7 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
     };
     d.differentiator += fmt::format(" (L theta {}, psi {})", describe(theta), describe(psi));
   }
+  if (steps_disable_profile) d.differentiator += " (profile off: step torques)";
   if (theta.half_width > 0) {
     d.differentiator += fmt::format(" (window {} theta, {} psi)", 2 * theta.half_width + 1,
                                     2 * psi.half_width + 1);

@@ -312,5 +312,31 @@ TEST(DifferentiateRecordingTest, BuildsTheDatasetWithAConvergedWindow) {
   EXPECT_THROW(DifferentiateRecording(bad, o), std::invalid_argument);
 }
 
+// Step torques (pulses) switch the automatic time-varying L off: the dataset is the one
+// of an explicit `lipschitz_profile = off`, and says why; smooth excitations keep `auto`.
+TEST(DifferentiateRecordingTest, StepTorquesTurnTheAutomaticProfileOff) {
+  const Parameters p = Parameters::Paper();
+  auto record = [&](const char* excitation) {
+    return Simulate(p, MakeExcitation(excitation, UniformTimeGrid(3.0, 3000.0), p)).recording;
+  };
+  const Recording pulses = record("pulses");
+  EXPECT_TRUE(HasTorqueSteps(pulses));
+  EXPECT_FALSE(HasTorqueSteps(record("multisine")));
+  EXPECT_FALSE(HasTorqueSteps(record("large-deflection")));
+  DifferentiatorOptions automatic;  // levant 5, profile auto
+  DifferentiatorOptions off = automatic;
+  off.lipschitz_profile = LipschitzProfileUse::kOff;
+  const DifferentiatedDataset a = DifferentiateRecording(pulses, automatic);
+  const DifferentiatedDataset b = DifferentiateRecording(pulses, off);
+  EXPECT_NE(a.differentiator.find("(profile off: step torques)"), std::string::npos) << a.differentiator;
+  EXPECT_EQ(b.differentiator.find("step torques"), std::string::npos) << b.differentiator;
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); k += 97) EXPECT_EQ(a.x[k], b.x[k]) << k;
+  // `on` is the user's explicit choice and is kept.
+  DifferentiatorOptions on = automatic;
+  on.lipschitz_profile = LipschitzProfileUse::kOn;
+  EXPECT_EQ(DifferentiateRecording(pulses, on).differentiator.find("step torques"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace hosmid
