@@ -217,14 +217,9 @@ TEST(DifferentiatorAccuracyTest, HeldOutRecordsWithAutomaticLipschitz) {
     double skip_s;
     double rate_bound;  // the target is 1e-5
   };
-  Parameters other;
-  other.h = 0.3;
-  other.Jy = 1.1e-3;
-  other.Jz = 1.4e-3;
-  other.k1 = 6e-3;
-  other.k2 = 2e-3;
-  other.k3 = 5e-3;
-  other.k4 = 2.5e-3;
+  // h, Jy, Jz, k1..k4 of another gyroscope (nutation 242 rad/s, 38 Hz).
+  const Parameters other =
+      FromVector((ParameterVector() << 0.3, 1.1e-3, 1.4e-3, 6e-3, 2e-3, 5e-3, 2.5e-3).finished());
   const std::vector<Case> cases = {
       {"other gyroscope, rates out of balance", other, "multisine", 2500.0, 6.0,
        Eigen::Vector4d(1e-3, 8e-3, -2e-3, -6e-3), 2.5, 1e-4},
