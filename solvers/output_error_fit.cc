@@ -92,9 +92,11 @@ struct Coordinates {
 // was taken at, and the covariance and the CRLB at the solution reuse it.
 class TrajectoryCost final : public ceres::CostFunction {
  public:
+  // `substeps`: RK4 steps per interval of the residuals (the model's outputs);
+  // `jacobian_substeps` (≤ substeps): of the Jacobian passes during the iterations.
   TrajectoryCost(const OutputErrorData& data, std::size_t samples, const Coordinates& coordinates,
-                 int substeps)
-      : coordinates_(coordinates), substeps_(substeps) {
+                 int substeps, int jacobian_substeps)
+      : coordinates_(coordinates), substeps_(substeps), jacobian_substeps_(jacobian_substeps) {
     t_.assign(data.t.begin(), data.t.begin() + static_cast<std::ptrdiff_t>(samples));
     torque_.assign(data.torque.begin(), data.torque.begin() + static_cast<std::ptrdiff_t>(samples));
     measured_.resize(static_cast<Eigen::Index>(2 * samples));
@@ -111,24 +113,74 @@ class TrajectoryCost final : public ceres::CostFunction {
     const double* z = parameters[0];
     const Eigen::Index rows = measured_.size();
     const int m = coordinates_.size();
-    if (jacobians != nullptr && jacobians[0] != nullptr) {
-      // Ceres asks for the Jacobian at the same point more than once (e.g. at the start
-      // and after a step it first tried): the last one is kept.
-      if (last_z_.size() == m && std::equal(last_z_.data(), last_z_.data() + m, z)) {
+    auto same = [m, z](const Eigen::VectorXd& at) {
+      return at.size() == m && std::equal(at.data(), at.data() + m, z);
+    };
+    if (jacobians == nullptr || jacobians[0] == nullptr) {
+      if (same(last_z_)) {
         Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
-        Eigen::Map<RowMajorMatrix>(jacobians[0], rows, m) = last_jacobian_;
         return true;
       }
-      if (!JetPass(z, residuals, jacobians[0])) return false;
-      last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-      last_residuals_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
-      last_jacobian_ = Eigen::Map<const RowMajorMatrix>(jacobians[0], rows, m);
+      if (!ResidualPass(z, residuals)) return false;
+      residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+      residual_values_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
       return true;
     }
-    if (last_z_.size() == m && std::equal(last_z_.data(), last_z_.data() + m, z)) {
+    // Ceres asks for the Jacobian at the same point more than once (e.g. at the start
+    // and after a step it first tried): the last one is kept.
+    if (same(last_z_)) {
       Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
+      Eigen::Map<RowMajorMatrix>(jacobians[0], rows, m) = last_jacobian_;
       return true;
     }
+    if (jacobian_substeps_ == substeps_) {
+      // The Jet pass's values are the residual pass's, bit for bit.
+      if (!JetPass(z, substeps_, residuals, jacobians[0])) return false;
+    } else {
+      // Residuals at `substeps` (usually those of the trial step Ceres just accepted),
+      // the Jacobian from the cheaper pass.
+      if (same(residual_z_)) {
+        Eigen::Map<Eigen::VectorXd>(residuals, rows) = residual_values_;
+      } else if (!ResidualPass(z, residuals)) {
+        return false;
+      }
+      scratch_.resize(rows);
+      if (!JetPass(z, jacobian_substeps_, scratch_.data(), jacobians[0])) return false;
+    }
+    last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+    last_residuals_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
+    last_jacobian_ = Eigen::Map<const RowMajorMatrix>(jacobians[0], rows, m);
+    return true;
+  }
+
+  int jet_passes() const { return jet_passes_; }
+  int double_passes() const { return double_passes_; }
+  // R (physical units, m × m) with RᵀR = Σ S_kᵀ S_k at z from a pass with the residuals'
+  // substeps (computed if not cached); empty if the model diverges there.
+  Eigen::MatrixXd SquareRootInformationAt(const Eigen::VectorXd& z) const {
+    if (const CacheEntry* hit = Find(z.data(), substeps_)) return hit->factor;
+    Eigen::VectorXd residuals(measured_.size());
+    if (!JetPass(z.data(), substeps_, residuals.data(), nullptr)) return Eigen::MatrixXd();
+    const CacheEntry* entry = Find(z.data(), substeps_);
+    return entry != nullptr ? entry->factor : Eigen::MatrixXd();
+  }
+
+ private:
+  struct CacheEntry {
+    Eigen::VectorXd z;
+    int substeps = 0;
+    Eigen::MatrixXd factor;  // R, physical units
+  };
+  const CacheEntry* Find(const double* z, int substeps) const {
+    for (const CacheEntry& e : cache_) {
+      if (e.substeps == substeps && e.z.size() == coordinates_.size() &&
+          std::equal(e.z.data(), e.z.data() + e.z.size(), z)) {
+        return &e;
+      }
+    }
+    return nullptr;
+  }
+  bool ResidualPass(const double* z, double* residuals) const {
     Eigen::VectorXd q, dq_dz;
     coordinates_.ToPhysical(z, &q, &dq_dz);
     ++double_passes_;
@@ -141,43 +193,16 @@ class TrajectoryCost final : public ceres::CostFunction {
         [](const State4d& x) { return x.allFinite(); });
     return finite && Eigen::Map<const Eigen::VectorXd>(residuals, measured_.size()).allFinite();
   }
-
-  int jet_passes() const { return jet_passes_; }
-  int double_passes() const { return double_passes_; }
-  // R (physical units, m × m) with RᵀR = Σ S_kᵀ S_k at z, computed if not cached; empty
-  // if the model diverges there.
-  Eigen::MatrixXd SquareRootInformationAt(const Eigen::VectorXd& z) const {
-    if (const CacheEntry* hit = Find(z.data())) return hit->factor;
-    Eigen::VectorXd residuals(measured_.size());
-    if (!JetPass(z.data(), residuals.data(), nullptr)) return Eigen::MatrixXd();
-    const CacheEntry* entry = Find(z.data());
-    return entry != nullptr ? entry->factor : Eigen::MatrixXd();
-  }
-
- private:
-  struct CacheEntry {
-    Eigen::VectorXd z;
-    Eigen::MatrixXd factor;  // R, physical units
-  };
-  const CacheEntry* Find(const double* z) const {
-    for (const CacheEntry& e : cache_) {
-      if (e.z.size() == coordinates_.size() &&
-          std::equal(e.z.data(), e.z.data() + e.z.size(), z)) {
-        return &e;
-      }
-    }
-    return nullptr;
-  }
   // Residuals and (if jacobian ≠ nullptr) the row-major 2N × m Jacobian in z coordinates,
-  // dr/dz = S diag(dq/dz); caches R of S.
-  bool JetPass(const double* z, double* residuals, double* jacobian) const {
+  // dr/dz = S diag(dq/dz), with `substeps` RK4 steps per interval; caches R of S.
+  bool JetPass(const double* z, int substeps, double* residuals, double* jacobian) const {
     const int m = coordinates_.size();
     Eigen::VectorXd q, dq_dz;
     coordinates_.ToPhysical(z, &q, &dq_dz);
     RowBlockQr factor(m);
     ++jet_passes_;
     const bool finite = StreamOutputSensitivities(
-        coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps_,
+        coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps,
         coordinates_.layout,
         [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
           residuals[2 * k] = theta - measured_[static_cast<Eigen::Index>(2 * k)];
@@ -198,12 +223,14 @@ class TrajectoryCost final : public ceres::CostFunction {
     CacheEntry& slot = cache_[next_slot_];
     next_slot_ = 1 - next_slot_;
     slot.z = Eigen::Map<const Eigen::VectorXd>(z, m);
+    slot.substeps = substeps;
     slot.factor = factor.R();
     return true;
   }
 
   Coordinates coordinates_;
   int substeps_;
+  int jacobian_substeps_;
   std::vector<double> t_;
   std::vector<Eigen::Vector2d> torque_;
   Eigen::VectorXd measured_;
@@ -211,10 +238,14 @@ class TrajectoryCost final : public ceres::CostFunction {
   mutable int double_passes_ = 0;
   mutable CacheEntry cache_[2];
   mutable int next_slot_ = 0;
-  // The last Jacobian evaluation (z coordinates, row-major 2N × m).
+  // The last Jacobian evaluation (z coordinates, row-major 2N × m) and the last
+  // residual-only one.
   mutable Eigen::VectorXd last_z_;
   mutable Eigen::VectorXd last_residuals_;
   mutable RowMajorMatrix last_jacobian_;
+  mutable Eigen::VectorXd residual_z_;
+  mutable Eigen::VectorXd residual_values_;
+  mutable Eigen::VectorXd scratch_;
 };
 
 // r(z) = A (z − z₀): a linear least-squares problem whose Gauss–Newton covariance
@@ -242,6 +273,19 @@ class SquareRootInformationCost final : public ceres::CostFunction {
   Eigen::MatrixXd a_;
   Eigen::VectorXd z0_;
 };
+
+// RK4 substeps of the Jacobian passes: the option, else the fewest that keep the
+// nutation phase per step ≤ kMaxJacobianPhasePerStepRad (4× the residuals' allowance,
+// core/zoh_integrator.h: RK4's error grows as the 4th power, so the sensitivities carry
+// ~256× the outputs' integrator error, ~1e-5 of their size on the SPEC §4 record). They
+// only steer Levenberg–Marquardt; the residuals, hence the optimum, keep `substeps`, and
+// the covariance and the CRLB at the solution come from a pass with `substeps`.
+constexpr double kMaxJacobianPhasePerStepRad = 4.0 * kMaxNutationPhasePerStepRad;
+int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, double nutation_phase_per_sample) {
+  const int automatic = std::max(1, static_cast<int>(std::ceil(nutation_phase_per_sample /
+                                                              kMaxJacobianPhasePerStepRad)));
+  return std::min(substeps, o.jacobian_substeps > 0 ? o.jacobian_substeps : automatic);
+}
 
 std::vector<std::size_t> HorizonStages(const OutputErrorData& data, const OutputErrorFitOptions& o) {
   const std::size_t n = data.size();
@@ -286,6 +330,10 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
   };
   if (substeps < 0 || substeps > 64) {
     return fail(fmt::format("substeps must be in [0, 64] (0 = automatic), got {}", substeps));
+  }
+  if (jacobian_substeps < 0 || jacobian_substeps > 64) {
+    return fail(fmt::format("jacobian_substeps must be in [0, 64] (0 = automatic), got {}",
+                            jacobian_substeps));
   }
   if (max_iterations < 1) return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
   if (!(function_tolerance >= 0.0 && function_tolerance < 1.0)) {
@@ -368,13 +416,17 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
                                          : AutomaticSubsteps(p0, (data.t.back() - data.t.front()) /
                                                                      static_cast<double>(data.size() - 1));
   const std::vector<std::size_t> stages = HorizonStages(data, options);
+  // The start's nutation phase per sample, rad (the Jacobian passes' substeps follow it).
+  double start_phase = NutationFrequency(p0) * (data.t.back() - data.t.front()) /
+                       static_cast<double>(data.size() - 1);
   TrajectoryCost* final_cost = nullptr;
   std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
   // One Levenberg–Marquardt run on the first `samples` samples from z; `loose` for an
   // intermediate horizon. False when it left no usable solution.
   auto run_stage = [&](std::size_t samples, bool loose) {
-    auto* cost = new TrajectoryCost(data, samples, coordinates, result.substeps);
+    auto* cost = new TrajectoryCost(data, samples, coordinates, result.substeps,
+                                    JacobianSubsteps(options, result.substeps, start_phase));
     ceres::Problem::Options problem_options;
     problem = std::make_unique<ceres::Problem>(problem_options);
     problem->AddResidualBlock(cost, nullptr, z.data());
@@ -433,6 +485,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     const int needed = AutomaticSubsteps(current_parameters(), sample_time_s);
     if (needed > result.substeps) {
       result.substeps = needed;
+      start_phase = estimate_phase();
       ++expected_stages;
       usable = run_stage(data.size(), false);
     }

@@ -59,6 +59,11 @@ struct OutputErrorFitOptions {
   // which keeps the integrator within 1e-9 rad of the CVODE truth over 10 s. If the
   // estimate's nutation needs more, the whole record is refitted once with them.
   int substeps = 0;
+  // RK4 steps per interval of the Jacobian (Jet) passes during the iterations, at most
+  // `substeps`; 0 = the fewest keeping the start's nutation phase per step ≤ 0.25 rad (1
+  // for the paper's gyroscope at 3 kHz). The residuals, hence the optimum, keep
+  // `substeps`; the covariance and the CRLB at the solution use a pass with `substeps`.
+  int jacobian_substeps = 0;
   // Fit D (SPEC §1) too; else D = Jy.
   bool estimate_inertia_difference = false;
   // Levenberg–Marquardt iteration limit.

@@ -105,6 +105,30 @@ TEST(OutputErrorFitTest, StandardErrorsAreTheGaussNewtonCovarianceOfTheWholeReco
   }
 }
 
+// The Jacobian passes take half the substeps (they only steer Levenberg–Marquardt): the
+// optimum and the standard errors are those of the fit with exact Jacobians, to a
+// negligible fraction of a standard error.
+TEST(OutputErrorFitTest, CheaperJacobianPassesLeaveTheOptimum) {
+  const Parameters truth = Parameters::Paper();
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-6;
+  so.seed = 5;
+  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(3.0, 3000.0)), so);
+  const OutputErrorData data = FromSimulation(sim);
+  const Parameters start = Scaled(truth, {1.01, 0.9, 1.1, 0.9, 1.1, 0.9, 1.1});
+  OutputErrorFitOptions exact;
+  exact.jacobian_substeps = 64;  // capped at substeps: exact Jacobians
+  const OutputErrorFitResult a = FitOutputError(data, start, State4d::Zero(), exact);
+  const OutputErrorFitResult b = FitOutputError(data, start, State4d::Zero());
+  ASSERT_TRUE(a.usable && b.usable && a.standard_errors && b.standard_errors) << a.message << b.message;
+  ASSERT_GE(a.substeps, 3);  // so that the automatic Jacobian passes take fewer
+  for (int i = 0; i < 7; ++i) {
+    const double se = (*a.standard_errors)[i];
+    EXPECT_LE(std::abs(ToVector(a.parameters)[i] - ToVector(b.parameters)[i]), 1e-3 * se) << kParameterNames[i];
+    EXPECT_NEAR((*b.standard_errors)[i], se, 1e-6 * se) << kParameterNames[i];
+  }
+}
+
 // Substeps are chosen for the start (inertias 2× too large: a nutation half as fast,
 // 2 substeps); the estimate's nutation needs 3, so the whole record is refitted with 3.
 TEST(OutputErrorFitTest, RefitsWithTheSubstepsTheEstimateNeeds) {
@@ -129,7 +153,8 @@ TEST(OutputErrorFitTest, UnresolvedNutationIsNotAnEstimate) {
   so.noise_sigma_rad = 1e-4;
   const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(1.0, 3000.0)), so);
   Parameters start = truth;
-  start.Jy = start.Jz = 1e-6;  // ω_n τ ≈ 147 rad per sample
+  // ω_n τ ≈ 37 rad per sample (RK4 with the 64 / 32 substeps of the fit stays stable).
+  start.Jy = start.Jz = 4e-6;
   OutputErrorFitOptions options;
   options.max_iterations = 1;
   const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero(), options);
