@@ -288,6 +288,7 @@ TEST(DifferentiatorAccuracyTest, HeldOutGyroscopeLimitIsTheDifferentiatorsNotThe
     std::cout << "\n";
   };
   std::cout << "  rates per 0.5 s from 2.5 s:\n";
+  record("automatic (refined)", DifferentiateRecording(truth.recording, Levant(5)));
   for (double safety = 30.0; safety > 1e-3; safety /= 3.0) {
     DifferentiatorOptions o = Levant(5);
     o.lipschitz_profile = LipschitzProfileUse::kOn;
