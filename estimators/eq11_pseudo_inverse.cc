@@ -25,24 +25,15 @@ Eq11PseudoInverse::Eq11PseudoInverse(const Options& options) : options_(options)
 
 Summary Eq11PseudoInverse::DoEstimate(const DifferentiatedDataset& data,
                                       const hosmid::Estimate* start) const {
-  const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
-  if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
-    return FailedSummary(problem->status, problem->message);
-  }
   Summary s;
-  const LargeParameters large = IdentifyLargeParameters(
-      w, options_.large_parameters, {options_.law_of_gyroscope, options_.newton_raphson},
-      options_.joint, start, &s);
-  if (!large.ok()) {
-    s.status = large.status;
-    s.message = large.message;
-    return s;
-  }
+  const std::optional<PaperStrategyStart> begin = StartPaperStrategy(data, options_, start, &s);
+  if (!begin) return s;
+  const EquationErrorData& w = begin->window;
+  const LargeParameters& large = begin->large;
   const StateMatrixSolution a =
       SolveStateMatrixPseudoInverse(w, InputMatrix(large.Jy, large.Jz),
                                     options_.max_condition_number);
   s.condition_number = a.condition_number;
-  s.samples_used = static_cast<std::size_t>(w.size());
   s.diagnostics["condition_number_eq11"] = a.condition_number;
   s.diagnostics["condition_number_eq11_unscaled"] = a.condition_number_unscaled;
   const std::string singular = fmt::format(

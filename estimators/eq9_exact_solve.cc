@@ -25,19 +25,11 @@ Eq9ExactSolve::Eq9ExactSolve(const Options& options) : options_(options) {
 
 Summary Eq9ExactSolve::DoEstimate(const DifferentiatedDataset& data,
                                   const hosmid::Estimate* start) const {
-  const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
-  if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
-    return FailedSummary(problem->status, problem->message);
-  }
   Summary s;
-  const LargeParameters large = IdentifyLargeParameters(
-      w, options_.large_parameters, {options_.law_of_gyroscope, options_.newton_raphson},
-      options_.joint, start, &s);
-  if (!large.ok()) {
-    s.status = large.status;
-    s.message = large.message;
-    return s;
-  }
+  const std::optional<PaperStrategyStart> begin = StartPaperStrategy(data, options_, start, &s);
+  if (!begin) return s;
+  const EquationErrorData& w = begin->window;
+  const LargeParameters& large = begin->large;
   const std::array<Eigen::Index, 4> samples = SelectWellConditionedSamples(w);
   const StateMatrixSolution a =
       SolveStateMatrixExact(w, InputMatrix(large.Jy, large.Jz), samples,

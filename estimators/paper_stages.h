@@ -80,6 +80,41 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& window,
                                         const JointRegression::Options& joint,
                                         const hosmid::Estimate* start, Summary* summary);
 
+/// The valid window and the large parameters of a paper-style strategy.
+struct PaperStrategyStart {
+  EquationErrorData window;
+  LargeParameters large;
+};
+
+/// The start the paper-style strategies (eq9, eq11, separated) share: the valid window
+/// (o.torque_alignment) and its checks, then h, Jy, Jz (o.large_parameters: Eqs. 28 and
+/// 31, or the joint regression) from o's stage options; summary->samples_used = the
+/// window's size. nullopt when either fails, with `summary`'s status and message saying
+/// why (the stages that ran are in summary too).
+template <typename StrategyOptions>
+std::optional<PaperStrategyStart> StartPaperStrategy(const DifferentiatedDataset& data,
+                                                     const StrategyOptions& o,
+                                                     const hosmid::Estimate* start,
+                                                     Summary* summary) {
+  PaperStrategyStart begin;
+  begin.window = ExtractValidWindow(data, o.torque_alignment);
+  if (auto problem = CheckEquationErrorData(begin.window, kMinEquationErrorSamples)) {
+    summary->status = problem->status;
+    summary->message = problem->message;
+    return std::nullopt;
+  }
+  summary->samples_used = static_cast<std::size_t>(begin.window.size());
+  begin.large = IdentifyLargeParameters(begin.window, o.large_parameters,
+                                        {o.law_of_gyroscope, o.newton_raphson}, o.joint, start,
+                                        summary);
+  if (!begin.large.ok()) {
+    summary->status = begin.large.status;
+    summary->message = begin.large.message;
+    return std::nullopt;
+  }
+  return begin;
+}
+
 /// Checks the options every equation-error strategy shares: its stage options and
 /// max_condition_number > 1 (the message names "<strategy>.max_condition_number").
 bool SharedStageOptionsAreValid(const LawOfGyroscope::Options& law_of_gyroscope,

@@ -41,20 +41,11 @@ SeparatedRegression::SeparatedRegression(const Options& options) : options_(opti
 
 Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
                                         const hosmid::Estimate* start) const {
-  const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
-  if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
-    return FailedSummary(problem->status, problem->message);
-  }
   Summary s;
-  s.samples_used = static_cast<std::size_t>(w.size());
-  const LargeParameters large = IdentifyLargeParameters(
-      w, options_.large_parameters, {options_.law_of_gyroscope, options_.newton_raphson},
-      options_.joint, start, &s);
-  if (!large.ok()) {
-    s.status = large.status;
-    s.message = large.message;
-    return s;
-  }
+  const std::optional<PaperStrategyStart> begin = StartPaperStrategy(data, options_, start, &s);
+  if (!begin) return s;
+  const EquationErrorData& w = begin->window;
+  const LargeParameters& large = begin->large;
   const double h = large.h;
   const double Jy = large.Jy;
   const double Jz = large.Jz;
