@@ -10,7 +10,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "tests/support/reference_integrator.h"
+#include "tests/support/command_line.h"
 
 namespace hosmid {
 namespace {

@@ -1,8 +1,6 @@
 // Tests of `hosmid differentiate`, `hosmid list` and `hosmid tune-differentiator` through
 // the real binary (build/bin/hosmid).
 
-#include <sys/wait.h>
-
 #include <cmath>
 #include <algorithm>
 #include <cstdio>
@@ -15,30 +13,15 @@
 #include <gtest/gtest.h>
 
 #include "core/recording.h"
-#include "tests/support/reference_integrator.h"
+#include "tests/support/command_line.h"
 
 namespace hosmid {
 namespace {
 
 using ::testing::HasSubstr;
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-CommandRun RunHosmid(const std::filesystem::path& dir, const std::string& arguments) {
-  const std::string binary = std::string(HOSMID_BINARY_DIR) + "/bin/hosmid";
-  const std::string command = fmt::format("cd '{}' && '{}' {} > stdout.txt 2> stderr.txt",
-                                          dir.string(), binary, arguments);
-  const int status = std::system(command.c_str());
-  CommandRun run;
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.out = testing::ReadText(dir / "stdout.txt");
-  run.err = testing::ReadText(dir / "stderr.txt");
-  return run;
-}
+using testing::CommandRun;
+using testing::RunHosmid;
 
 // θ = sin(3t), ψ = 1e-2 t² on 2 s at 1 kHz (torques zero: differentiate does not need them).
 void WriteRecording(const std::filesystem::path& path) {

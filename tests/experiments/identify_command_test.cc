@@ -2,7 +2,6 @@
 // one stderr line naming the problem (and the row), and no output file; a good record
 // gives a result JSON that ParametersFromJson reads back, close to the truth.
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -17,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "core/parameters.h"
+#include "tests/support/command_line.h"
 #include "tests/support/estimator_reference_problems.h"
 
 namespace hosmid {
@@ -24,18 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::CommandRun;
+using testing::ReadText;
 
 class IdentifyCommandTest : public ::testing::Test {
  protected:
@@ -53,17 +43,7 @@ class IdentifyCommandTest : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(Directory()); }
 
   static CommandRun Hosmid(const std::string& arguments) {
-    static int counter = 0;
-    const fs::path out = Directory() / fmt::format("stdout_{}.txt", counter);
-    const fs::path err = Directory() / fmt::format("stderr_{}.txt", counter++);
-    const std::string command = fmt::format("{}/bin/hosmid {} >{} 2>{}", HOSMID_BINARY_DIR,
-                                            arguments, out.string(), err.string());
-    const int status = std::system(command.c_str());
-    CommandRun r;
-    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = ReadText(out);
-    r.err = ReadText(err);
-    return r;
+    return testing::RunHosmid(Directory(), arguments);
   }
 
   // The good recording's lines (0 = header), to be edited into bad ones.

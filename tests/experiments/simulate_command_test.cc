@@ -21,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "core/recording.h"
+#include "tests/support/command_line.h"
 #include "tests/support/reference_integrator.h"
 
 namespace hosmid {
@@ -30,24 +31,8 @@ using ::testing::HasSubstr;
 using testing::ReferenceGyroscope;
 using testing::ReferenceState;
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-// Runs `hosmid <arguments>` in `dir`, capturing stdout and stderr.
-CommandRun Hosmid(const std::filesystem::path& dir, const std::string& arguments) {
-  const std::string binary = std::string(HOSMID_BINARY_DIR) + "/bin/hosmid";
-  const std::string command = fmt::format("cd '{}' && '{}' {} > stdout.txt 2> stderr.txt",
-                                          dir.string(), binary, arguments);
-  const int status = std::system(command.c_str());
-  CommandRun run;
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  run.out = testing::ReadText(dir / "stdout.txt");
-  run.err = testing::ReadText(dir / "stderr.txt");
-  return run;
-}
+using testing::CommandRun;
+using testing::RunHosmid;
 
 // A gyroscope unlike the paper's, with D given, as an identify-style JSON result.
 const ReferenceGyroscope kOther{0.2, 3e-4, 5e-4, 2.5e-3, 1.2e-3, 6e-3, 2e-3, 2.2e-4};
@@ -112,7 +97,7 @@ TEST(SimulateCommandTest, UnseenGyroscopeAndTorqueFileMatchAnIndependentIntegrat
   WriteOtherParameters(dir / "other.json");
   const TorqueFile u = WriteTorqueFile(dir / "torques.csv");
   const ReferenceState x0 = {0.15, 0.8, -0.1, -1.2};  // in motion: rad, rad/s
-  const CommandRun run = Hosmid(dir, "simulate --output out.csv --params other.json --excitation "
+  const CommandRun run = RunHosmid(dir, "simulate --output out.csv --params other.json --excitation "
                               "torques.csv --initial-state 0.15,0.8,-0.1,-1.2 --with-states");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_THAT(run.out, HasSubstr("simulated 8001 samples, 4 s at 2000 Hz from t = 3.7 s"));
@@ -144,7 +129,7 @@ TEST(SimulateCommandTest, UnseenGyroscopeAndTorqueFileMatchAnIndependentIntegrat
 TEST(SimulateCommandTest, NamedExcitationOnAnUnseenGyroscopeAtTwoKilohertz) {
   const std::filesystem::path dir = testing::ScratchDirectory("simulate_named");
   WriteOtherParameters(dir / "other.json");
-  const CommandRun run = Hosmid(dir, "simulate --output ld.csv --params other.json --excitation "
+  const CommandRun run = RunHosmid(dir, "simulate --output ld.csv --params other.json --excitation "
                               "large-deflection --rate 2000 --duration 2.5 --start 1.25 "
                               "--initial-state 0.01,0,0,0.1");
   ASSERT_EQ(run.exit_code, 0) << run.err;
@@ -167,7 +152,7 @@ TEST(SimulateCommandTest, NamedExcitationOnAnUnseenGyroscopeAtTwoKilohertz) {
 
 TEST(SimulateCommandTest, WithStatesAddsRatesAndAccelerations) {
   const std::filesystem::path dir = testing::ScratchDirectory("simulate_states");
-  const CommandRun run = Hosmid(dir, "simulate --output s.csv --duration 0.5 --with-states");
+  const CommandRun run = RunHosmid(dir, "simulate --output s.csv --duration 0.5 --with-states");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const Recording r = ReadRecordingCsv(dir / "s.csv");
   ASSERT_EQ(r.extra.size(), 4u);
@@ -188,15 +173,15 @@ TEST(SimulateCommandTest, WithStatesAddsRatesAndAccelerations) {
     EXPECT_NEAR(Column(r, "psi_dd", k), d[3], 1e-12 * (1.0 + std::abs(d[3])));
   }
   // Without the flag: exactly the five SPEC columns.
-  ASSERT_EQ(Hosmid(dir, "simulate --output plain.csv --duration 0.1").exit_code, 0);
+  ASSERT_EQ(RunHosmid(dir, "simulate --output plain.csv --duration 0.1").exit_code, 0);
   EXPECT_THAT(testing::ReadText(dir / "plain.csv"), ::testing::StartsWith("t,theta,psi,tau1,tau2\n"));
 }
 
 TEST(SimulateCommandTest, NoiseIsReproducibleBySeed) {
   const std::filesystem::path dir = testing::ScratchDirectory("simulate_noise");
-  ASSERT_EQ(Hosmid(dir, "simulate --output a.csv --duration 0.2 --noise 1e-6 --seed 7").exit_code, 0);
-  ASSERT_EQ(Hosmid(dir, "simulate --output b.csv --duration 0.2 --noise 1e-6 --seed 7").exit_code, 0);
-  ASSERT_EQ(Hosmid(dir, "simulate --output c.csv --duration 0.2 --noise 1e-6 --seed 8").exit_code, 0);
+  ASSERT_EQ(RunHosmid(dir, "simulate --output a.csv --duration 0.2 --noise 1e-6 --seed 7").exit_code, 0);
+  ASSERT_EQ(RunHosmid(dir, "simulate --output b.csv --duration 0.2 --noise 1e-6 --seed 7").exit_code, 0);
+  ASSERT_EQ(RunHosmid(dir, "simulate --output c.csv --duration 0.2 --noise 1e-6 --seed 8").exit_code, 0);
   EXPECT_EQ(testing::ReadText(dir / "a.csv"), testing::ReadText(dir / "b.csv"));
   EXPECT_NE(testing::ReadText(dir / "a.csv"), testing::ReadText(dir / "c.csv"));
 }
@@ -222,7 +207,7 @@ TEST_P(SimulateBadOptionTest, EndsWithOneClearLineAndNoOutput) {
   std::ofstream(dir / "bad.json") << R"({"h": 0.44, "Jy": -7e-4, "Jz": 9e-4, "k1": 0, "k2": 0,
                                           "k3": 0, "k4": 0})";
   const BadCase& c = GetParam();
-  const CommandRun run = Hosmid(dir, c.arguments);
+  const CommandRun run = RunHosmid(dir, c.arguments);
   EXPECT_NE(run.exit_code, 0);
   EXPECT_THAT(run.err, HasSubstr(c.message));
   EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;

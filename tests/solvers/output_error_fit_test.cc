@@ -26,6 +26,15 @@ OutputErrorData FromSimulation(const SimulationResult& sim) {
   return d;
 }
 
+// The paper's gyroscope, 3 s of the multisine at 3 kHz, 1e-6 rad of noise from `seed`.
+OutputErrorData NoisyMultisine(unsigned seed) {
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-6;
+  so.seed = seed;
+  return FromSimulation(
+      Simulate(Parameters::Paper(), MultisineExcitation(UniformTimeGrid(3.0, 3000.0)), so));
+}
+
 Parameters Scaled(const Parameters& p, const double (&f)[7]) {
   ParameterVector v = ToVector(p);
   for (int i = 0; i < 7; ++i) v[i] *= f[i];
@@ -79,11 +88,7 @@ TEST(OutputErrorFitTest, HorizonContinuationReachesTheSameOptimum) {
 // QR of S itself.
 TEST(OutputErrorFitTest, StandardErrorsAreTheGaussNewtonCovarianceOfTheWholeRecord) {
   const Parameters truth = Parameters::Paper();
-  SimulationOptions so;
-  so.noise_sigma_rad = 1e-6;
-  so.seed = 3;
-  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(3.0, 3000.0)), so);
-  const OutputErrorData data = FromSimulation(sim);
+  const OutputErrorData data = NoisyMultisine(3);
   const OutputErrorFitResult r = FitOutputError(data, truth, State4d::Zero());
   ASSERT_TRUE(r.usable && r.standard_errors && r.crlb_standard_deviations) << r.message;
   SensitivityLayout layout;  // 7 parameters + x(t_0), D = Jy
@@ -110,11 +115,7 @@ TEST(OutputErrorFitTest, StandardErrorsAreTheGaussNewtonCovarianceOfTheWholeReco
 // negligible fraction of a standard error.
 TEST(OutputErrorFitTest, CheaperJacobianPassesLeaveTheOptimum) {
   const Parameters truth = Parameters::Paper();
-  SimulationOptions so;
-  so.noise_sigma_rad = 1e-6;
-  so.seed = 5;
-  const SimulationResult sim = Simulate(truth, MultisineExcitation(UniformTimeGrid(3.0, 3000.0)), so);
-  const OutputErrorData data = FromSimulation(sim);
+  const OutputErrorData data = NoisyMultisine(5);
   const Parameters start = Scaled(truth, {1.01, 0.9, 1.1, 0.9, 1.1, 0.9, 1.1});
   OutputErrorFitOptions exact;
   exact.jacobian_substeps = 64;  // capped at substeps: exact Jacobians

@@ -2,13 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
-#include <system_error>
-
-#include <unistd.h>
-
-#include <gtest/gtest.h>
 
 namespace hosmid::testing {
 namespace {
@@ -75,23 +68,6 @@ std::vector<ReferenceState> ReferenceSolution(const ReferenceGyroscope& g,
   }
   if (richardson_gap != nullptr) *richardson_gap = gap;
   return out;
-}
-
-std::string ReadText(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  if (in) buffer << in.rdbuf();
-  return buffer.str();
-}
-
-std::filesystem::path ScratchDirectory(const std::string& name) {
-  // The process id keeps concurrent test runs (ctest -j, several worktrees) apart.
-  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) /
-                                    ("hosmid_" + std::to_string(::getpid()) + "_" + name);
-  std::error_code ignored;
-  std::filesystem::remove_all(dir, ignored);
-  std::filesystem::create_directories(dir);
-  return dir;
 }
 
 }  // namespace hosmid::testing

@@ -8,8 +8,6 @@
 // x = (16 x_{2m} − x_m) / 15 cancels the h⁴ term of the global error.
 
 #include <array>
-#include <filesystem>
-#include <string>
 #include <vector>
 
 namespace hosmid::testing {
@@ -33,13 +31,6 @@ std::vector<ReferenceState> ReferenceSolution(const ReferenceGyroscope& g,
                                               const std::vector<double>& tau2,
                                               const ReferenceState& x0, int substeps,
                                               double* richardson_gap = nullptr);
-
-/// The whole contents of a text file ("" if it cannot be opened).
-std::string ReadText(const std::filesystem::path& path);
-
-/// A fresh, empty directory for one test, under ::testing::TempDir(), unique to the
-/// process.
-std::filesystem::path ScratchDirectory(const std::string& name);
 
 }  // namespace hosmid::testing
 
