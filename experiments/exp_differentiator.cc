@@ -93,11 +93,7 @@ int Run(int argc, char** argv) {
   app.add_option("--zoom-start", zoom_start_s, "start of the zoomed window, s")->capture_default_str();
   app.add_option("--zoom-length", zoom_length_s, "length of the zoomed window, s")
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  CLI11_PARSE(app, argc, argv);
   if (common.quick) {
     duration_s = 4.0;
     zoom_start_s = 3.0;

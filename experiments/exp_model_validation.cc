@@ -95,11 +95,7 @@ int Run(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--validation-duration", validation_s, "large-deflection manoeuvre length, s")
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  CLI11_PARSE(app, argc, argv);
   if (common.quick) {
     duration_s = 5.0;
     validation_s = 2.0;

@@ -67,11 +67,7 @@ int Run(int argc, char** argv) {
   app.add_option("--duration", duration_s, "record length, s")->capture_default_str();
   app.add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
   app.add_option("--sigmas", sigmas, "noise levels 1σ, rad")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  CLI11_PARSE(app, argc, argv);
   if (common.quick) {
     duration_s = 4.0;
     sigmas = {0.0, 1e-6, 1e-4};

@@ -112,11 +112,7 @@ int Run(int argc, char** argv) {
   app.add_option("--duration", duration_s, "record length, s")->capture_default_str();
   app.add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
   app.add_option("--noise", sigma, "noise 1σ of the noisy records, rad")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  CLI11_PARSE(app, argc, argv);
   if (common.quick) {
     duration_s = 4.0;
     common.seeds = 1;

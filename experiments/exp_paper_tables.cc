@@ -79,11 +79,7 @@ int Run(int argc, char** argv) {
   AddCommonOptions(&app, &common, 10);
   app.add_option("--duration", duration_s, "record length, s")->capture_default_str();
   app.add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+  CLI11_PARSE(app, argc, argv);
   if (common.quick) {
     duration_s = 5.0;
     common.seeds = 1;
