@@ -231,6 +231,7 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.Boolean("compute_uncertainty", o.compute_uncertainty);
   v.Number("max_start_residual_ratio", o.max_start_residual_ratio);
   v.Number("max_relative_standard_error", o.max_relative_standard_error);
+  v.Number("max_residual_to_noise_ratio", o.max_residual_to_noise_ratio);
   v.Boolean("force_global_search", o.force_global_search);
   v.Object("global_lower", o.global_lower);
   v.Object("global_upper", o.global_upper);

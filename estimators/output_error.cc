@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "core/savitzky_golay.h"
 #include "solvers/global_search.h"
 #include "solvers/output_error_fit.h"
 
@@ -102,6 +103,10 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   }
   if (!(max_start_residual_ratio > 0.0)) {
     return fail(fmt::format("max_start_residual_ratio must be > 0, got {}", max_start_residual_ratio));
+  }
+  if (!(max_residual_to_noise_ratio > 1.0)) {
+    return fail(fmt::format("max_residual_to_noise_ratio must be > 1, got {}",
+                            max_residual_to_noise_ratio));
   }
   if (!(max_relative_standard_error > 0.0)) {
     return fail(fmt::format("max_relative_standard_error must be > 0, got {}",
@@ -308,10 +313,26 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
     }
     fit.iterations += iterations_spent;
   }
-  if (!fit.usable && !used_global_search) {
-    // The local fit from the given start failed: fall back to the global search.
-    start_problem = "the fit from the start failed (" + fit.message + ")";
-    if (global_start()) fit = FitOutputError(data, start_parameters, x0, fit_options);
+  // The residual of the maximum-likelihood fit is the noise: one well above the noise of
+  // the angles themselves means a local minimum (or a model that does not fit).
+  const double noise_floor_rad = std::max(
+      {EstimateNoiseSigma(data.theta_measured), EstimateNoiseSigma(data.psi_measured), 1e-9});
+  summary.diagnostics["angle_noise_sigma_rad"] = noise_floor_rad;
+  auto misfits = [&](const OutputErrorFitResult& r) {
+    return r.usable && r.noise_sigma_rad > o.max_residual_to_noise_ratio * noise_floor_rad;
+  };
+  if ((!fit.usable || misfits(fit)) && !used_global_search) {
+    // The local fit from the given start failed, or stopped far above the noise: fall
+    // back to the global search (keeping the better of the two).
+    start_problem = fit.usable ? fmt::format("the fit from the start stopped at a residual of {:.3g} rad, "
+                                             "{:.3g} × the angles' noise {:.3g} rad",
+                                             fit.noise_sigma_rad, fit.noise_sigma_rad / noise_floor_rad,
+                                             noise_floor_rad)
+                               : "the fit from the start failed (" + fit.message + ")";
+    if (global_start()) {
+      OutputErrorFitResult global = FitOutputError(data, start_parameters, x0, fit_options);
+      if (global.usable && (!fit.usable || global.final_cost < fit.final_cost)) fit = std::move(global);
+    }
   }
   summary.diagnostics["used_global_search"] = used_global_search ? 1.0 : 0.0;
   summary.diagnostics["cost_initial"] = fit.initial_cost;
@@ -356,6 +377,16 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
 
   summary.status = fit.converged ? EstimatorStatus::kSuccess : EstimatorStatus::kNotConverged;
   summary.message = fmt::format("{}Levenberg–Marquardt: {}", how, fit.message);
+  summary.diagnostics["residual_to_noise_ratio"] = fit.noise_sigma_rad / noise_floor_rad;
+  if (misfits(fit)) {
+    summary.status = EstimatorStatus::kNotConverged;
+    summary.message = fmt::format(
+        "{}; the fit's residual {:.3g} rad is {:.3g} × the angles' noise {:.3g} rad (limit {}): a "
+        "local minimum, or a model that does not fit these data",
+        summary.message, fit.noise_sigma_rad, fit.noise_sigma_rad / noise_floor_rad,
+        noise_floor_rad, o.max_residual_to_noise_ratio);
+    return summary;
+  }
   if (o.compute_uncertainty && fit.noise_sigma_rad > 0.0) {
     if (!fit.standard_errors) {
       summary.status = EstimatorStatus::kIllConditioned;

@@ -55,6 +55,12 @@ class OutputErrorEstimator final : public Estimator {
     // A parameter whose standard error exceeds this fraction of its value is not
     // identified by the data: status kInsufficientExcitation.
     double max_relative_standard_error = 1.0;
+    // A fit whose noise estimate σ̂ (its residual) exceeds this many times the angles'
+    // own noise level (EstimateNoiseSigma of θ and ψ, core/savitzky_golay.h, at least
+    // 1e-9 rad) has not reached the maximum-likelihood basin, or the model does not fit
+    // the data: the global search is tried if it has not run, and if the fit still
+    // misses, the status is kNotConverged (dimensionless, > 1).
+    double max_residual_to_noise_ratio = 1.5;
     // Run the global search even when the start is usable.
     bool force_global_search = false;
     // Global search box (log-uniform), SI units; D is not searched (D = Jy).

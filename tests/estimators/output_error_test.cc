@@ -375,7 +375,31 @@ TEST(OutputErrorEstimatorTest, OptionsAreValidated) {
   o = {};
   o.max_start_residual_ratio = 0.0;
   EXPECT_FALSE(o.IsValid(&why));
+  o = {};
+  o.max_residual_to_noise_ratio = 1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("max_residual_to_noise_ratio"), std::string::npos) << why;
   EXPECT_EQ(OutputErrorEstimator().name(), "output-error");
+}
+
+// The residual of a fit that reached the maximum-likelihood basin is the noise of the
+// angles (ratio ≈ 1, diagnostic); data the model cannot follow — here a 150 Hz, 1e-5 rad
+// vibration on θ that no parameter produces — leave a residual well above it, and that
+// is a status (kNotConverged, message saying why), never a "success".
+TEST(OutputErrorEstimatorTest, ResidualAboveTheNoiseIsNotASuccess) {
+  Problem p = MakeProblem(2.0, 1e-6, 11);
+  const Estimate start = Perturbed(p.truth, 0.05);
+  const Summary clean = OutputErrorEstimator().Estimate(p.data, &start);
+  ASSERT_EQ(clean.status, EstimatorStatus::kSuccess) << clean.BriefReport();
+  EXPECT_NEAR(clean.diagnostics.at("residual_to_noise_ratio"), 1.0, 0.05);
+  EXPECT_NEAR(clean.diagnostics.at("angle_noise_sigma_rad"), 1e-6, 0.1e-6);
+  for (std::size_t k = 0; k < p.data.size(); ++k) {
+    p.data.theta_measured[k] += 1e-5 * std::sin(2.0 * M_PI * 150.0 * p.data.t[k]);
+  }
+  const Summary vibrating = OutputErrorEstimator().Estimate(p.data, &start);
+  EXPECT_EQ(vibrating.status, EstimatorStatus::kNotConverged) << vibrating.BriefReport();
+  EXPECT_GT(vibrating.diagnostics.at("residual_to_noise_ratio"), 1.5);
+  EXPECT_NE(vibrating.message.find("does not fit"), std::string::npos) << vibrating.message;
 }
 
 }  // namespace
