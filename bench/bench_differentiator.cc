@@ -79,14 +79,10 @@ void StoreState(const Differentiator& d, std::size_t k, Outputs* out) {
   if constexpr (kOrder >= 2) out->second[k] = d.derivative(2);
 }
 
-template <int Order, Discretization D>
-void BM_LevantStep(benchmark::State& state) {
-  const std::vector<double>& f = ReferenceRecording().theta;
-  const double tau = ReferenceRecording().sample_time_s();
-  typename LevantDifferentiator<Order>::Options options;
-  options.discretization = D;
-  options.lipschitz = AutomaticLipschitz(f, tau, Order, 3.0);
-  LevantDifferentiator<Order> d(options);
+// Times the step of `d` over the whole record f, storing every state (what a user of
+// the estimates pays); items = samples, ns_per_sample = the step's cost.
+template <typename Hosm>
+void TimeWholeRecord(benchmark::State& state, Hosm& d, const std::vector<double>& f, double tau) {
   Outputs out(f.size());
   for (auto _ : state) {
     d.Reset(f[0]);
@@ -103,6 +99,17 @@ void BM_LevantStep(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert, benchmark::Counter::kIs1000);
 }
 
+template <int Order, Discretization D>
+void BM_LevantStep(benchmark::State& state) {
+  const std::vector<double>& f = ReferenceRecording().theta;
+  const double tau = ReferenceRecording().sample_time_s();
+  typename LevantDifferentiator<Order>::Options options;
+  options.discretization = D;
+  options.lipschitz = AutomaticLipschitz(f, tau, Order, 3.0);
+  LevantDifferentiator<Order> d(options);
+  TimeWholeRecord(state, d, f, tau);
+}
+
 template <int Order, int FilteringOrder, Discretization D>
 void BM_FilteringStep(benchmark::State& state) {
   const std::vector<double>& f = ReferenceRecording().theta;
@@ -111,17 +118,7 @@ void BM_FilteringStep(benchmark::State& state) {
   options.discretization = D;
   options.lipschitz = AutomaticLipschitz(f, tau, Order, 3.0);
   FilteringDifferentiator<Order, FilteringOrder> d(options);
-  Outputs out(f.size());
-  for (auto _ : state) {
-    d.Reset(f[0]);
-    for (std::size_t k = 0; k < f.size(); ++k) {
-      StoreState(d, k, &out);
-      d.Update(f[k], tau);
-    }
-    benchmark::DoNotOptimize(out.value.data());
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(f.size()));
+  TimeWholeRecord(state, d, f, tau);
 }
 
 template <int Order>
