@@ -1,5 +1,5 @@
 // Accuracy against noise level and differentiator order — the framework's question.
-// The SPEC §4 reference problem (paper gyroscope, multisine, 10 s at 3 kHz) with
+// The docs/conventions.md §4 reference problem (paper gyroscope, multisine, 10 s at 3 kHz) with
 // Gaussian noise of 1σ = sigma on θ and ψ (seed 1, the same realization for every
 // estimator and order), differentiated by levant of order n (automatic L, 2.5 s
 // skipped), then every registered estimator:

@@ -1,5 +1,5 @@
-// Speed of the HOSM differentiators (SPEC §3, Levant 2003 Eqs. 18–22) over a whole
-// record: the SPEC §4 reference θ channel (paper gyroscope, multisine, 10 s at 3 kHz =
+// Speed of the HOSM differentiators (docs/conventions.md §3, Levant 2003 Eqs. 18–22) over a whole
+// record: the docs/conventions.md §4 reference θ channel (paper gyroscope, multisine, 10 s at 3 kHz =
 // 30 001 samples, noise 1σ = 1e-6 rad, seed 1), L automatic (3 × the estimated bound).
 // items_per_second = samples per second (per channel, one core). Target ≥ 2e7 at order 3.
 //

@@ -1,4 +1,4 @@
-// Speed of the estimators on the SPEC §4 reference problem (paper gyroscope, multisine,
+// Speed of the estimators on the docs/conventions.md §4 reference problem (paper gyroscope, multisine,
 // 10 s at 3 kHz = 30 001 samples, noise 1σ = 1e-6 rad, seed 1), the output-error fit
 // alone, the whole identify pipeline, their scaling and peak memory.
 //
@@ -58,7 +58,7 @@
 namespace hosmid::bench {
 namespace {
 
-// SPEC §4 reference noise level, rad (the paper's Table 2).
+// docs/conventions.md §4 reference noise level, rad (the paper's Table 2).
 constexpr double kReferenceSigmaRad = 1e-6;
 
 const DifferentiatedDataset& Dataset() {

@@ -1,5 +1,5 @@
 // Speed of the truth simulation and of the fixed-step machinery behind the output-error
-// fit and the Cramér–Rao bound, on the SPEC §4 reference problem (paper gyroscope,
+// fit and the Cramér–Rao bound, on the docs/conventions.md §4 reference problem (paper gyroscope,
 // multisine, 10 s at 3 kHz = 30 001 samples), and their scaling in record length.
 //
 //   BM_Simulate/<excitation>           CVODE truth (solvers/simulator.h), target tens of ms
@@ -105,7 +105,7 @@ void BM_CramerRaoBound(benchmark::State& state) {
     benchmark::DoNotOptimize(bound.covariance.data());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(u.size()));
-  // Relative 1σ bounds per unit of σ (SPEC §4 reference: h 0.9, Jy 380, … per rad).
+  // Relative 1σ bounds per unit of σ (docs/conventions.md §4 reference: h 0.9, Jy 380, … per rad).
   for (int i = 0; i < 7; ++i) {
     state.counters["crlb_rel_per_sigma_" + std::string(kParameterNames[i])] =
         bound.relative_standard_deviations[i] / sigma_rad;

@@ -20,7 +20,7 @@
 namespace hosmid::bench {
 
 /// The differentiator options of the reference pipeline: the registry's defaults
-/// (levant, order 5, Taylor, causal, automatic L) with the SPEC §4 skip of 2.5 s.
+/// (levant, order 5, Taylor, causal, automatic L) with the docs/conventions.md §4 skip of 2.5 s.
 inline DifferentiatorOptions ReferenceDifferentiatorOptions(
     int order = DifferentiatorOptions().order,
     Discretization discretization = DifferentiatorOptions().discretization) {
@@ -49,7 +49,7 @@ inline const DifferentiatedDataset& ReferenceDataset(double sigma_rad, int order
   return *it->second;
 }
 
-/// The estimator that output-error starts from in these benchmarks (SPEC §4: "started
+/// The estimator that output-error starts from in these benchmarks (docs/conventions.md §4: "started
 /// from an equation-error estimate").
 inline constexpr std::string_view kStartEstimator = "separated";
 

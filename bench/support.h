@@ -10,7 +10,7 @@
 //    Smoke mode is on when --benchmark_min_time is below 0.01 s (the ctest smoke run of
 //    cmake/HosmidHelpers.cmake passes 0.001) or when HOSMID_BENCH_SMOKE is set to a
 //    value other than "0"; HOSMID_BENCH_SMOKE=0 forces the full set.
-//  - ReferenceSimulation: the simulated reference records (paper gyroscope, SPEC §4
+//  - ReferenceSimulation: the simulated reference records (paper gyroscope, docs/conventions.md §4
 //    multisine, fixed seeds), cached per process so setup is paid once.
 //  - Relative-error counters err_h … err_k4, err_max for the accuracy benchmarks.
 //  - Peak resident-set measurement for the memory figures, of a child process (wait4's
@@ -126,10 +126,10 @@ inline void KeepAlive(const T& value) {
 // ---------------------------------------------------------------------------------
 // Reference problems.
 
-/// The SPEC §4 sample rate and record length.
+/// The docs/conventions.md §4 sample rate and record length.
 inline constexpr double kRateHz = 3000.0;
 inline constexpr double kDurationS = 10.0;
-/// SPEC §4: equation-error regressions skip the fade-in.
+/// docs/conventions.md §4: equation-error regressions skip the fade-in.
 inline constexpr double kSkipS = 2.5;
 
 /// Duration (s) of a record of `samples` samples at kRateHz (both ends included).
@@ -137,7 +137,7 @@ inline double DurationForSamples(std::int64_t samples) {
   return static_cast<double>(samples - 1) / kRateHz;
 }
 
-/// The paper's gyroscope under the SPEC §4 multisine, simulated by CVODE for
+/// The paper's gyroscope under the docs/conventions.md §4 multisine, simulated by CVODE for
 /// duration_s at kRateHz with noise 1σ = sigma_rad (seed `seed`), cached: the same
 /// arguments return the same object for the life of the process.
 inline const SimulationResult& ReferenceSimulation(double duration_s, double sigma_rad = 0.0,
@@ -162,7 +162,7 @@ inline const SimulationResult& ReferenceSimulation(double duration_s, double sig
 inline constexpr std::int64_t kFadeInSamples = 7'500;
 
 /// `samples` consecutive samples of the reference gyroscope (as ReferenceSimulation)
-/// starting after the fade-in: a record that does not start at rest (SPEC §5) and is
+/// starting after the fade-in: a record that does not start at rest (docs/conventions.md §5) and is
 /// excited throughout, for the scaling benchmarks. Cached like ReferenceSimulation.
 inline const SimulationResult& ReferenceSlice(std::int64_t samples, double sigma_rad = 0.0,
                                               std::uint64_t seed = 1) {
@@ -196,7 +196,7 @@ inline const SimulationResult& ReferenceSlice(std::int64_t samples, double sigma
   return *it->second;
 }
 
-/// [τ1, τ2] per sample of a recording (held over [t_k, t_{k+1}), SPEC §1).
+/// [τ1, τ2] per sample of a recording (held over [t_k, t_{k+1}), docs/conventions.md §1).
 inline std::vector<Eigen::Vector2d> TorqueSamples(const Recording& recording) {
   std::vector<Eigen::Vector2d> torque(recording.size());
   for (std::size_t k = 0; k < recording.size(); ++k) {

@@ -1,5 +1,5 @@
 # core: the model, recordings, excitations, noise, differentiators, the differentiated
-# dataset, metrics. No solver library headers here (STYLE.md layering).
+# dataset, metrics. No solver library headers here (docs/conventions.md §7 layering).
 file(GLOB HOSMID_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
      ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
 hosmid_add_library(core

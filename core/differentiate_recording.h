@@ -2,7 +2,7 @@
 #define HOSMID_CORE_DIFFERENTIATE_RECORDING_H_
 
 // Builds the shared DifferentiatedDataset (core/differentiated_dataset.h) from a
-// recording: θ and ψ each differentiated by the chosen differentiator (SPEC §2 step 2).
+// recording: θ and ψ each differentiated by the chosen differentiator (docs/conventions.md §2 step 2).
 
 #include "core/differentiated_dataset.h"
 #include "core/differentiator.h"

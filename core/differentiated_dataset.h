@@ -4,7 +4,7 @@
 // The differentiated dataset: built once from a recording with a chosen differentiator
 // (or from the simulator's true states), it is the single input every estimator
 // consumes. Sample k holds the estimates at t_k and the torque held over
-// [t_k, t_{k+1}) (SPEC §1).
+// [t_k, t_{k+1}) (docs/conventions.md §1).
 
 #include <cstddef>
 #include <string>

@@ -1,7 +1,7 @@
 #ifndef HOSMID_CORE_DIFFERENTIATOR_H_
 #define HOSMID_CORE_DIFFERENTIATOR_H_
 
-// The runtime interface to every differentiator (STYLE.md: the templated hot loops of
+// The runtime interface to every differentiator (docs/conventions.md §7: the templated hot loops of
 // core/levant_differentiator.h and core/filtering_differentiator.h wrapped once), and
 // the explicit factory table. Names: levant, filtering, savitzky-golay,
 // central-difference.
@@ -42,15 +42,15 @@ struct DifferentiatorOptions {
   // levant | filtering | savitzky-golay | central-difference (KnownDifferentiatorNames).
   std::string name = "levant";
   // HOSM order n: z0 … zn estimate f … f^(n); 2 … 7 (accelerations need n ≥ 2), Eq. 18.
-  // Use n above the number of derivatives needed (SPEC §3).
+  // Use n above the number of derivatives needed (docs/conventions.md §3).
   int order = 5;
-  // Livne–Levant Taylor terms (default) or the paper's explicit Euler (SPEC §3).
+  // Livne–Levant Taylor terms (default) or the paper's explicit Euler (docs/conventions.md §3).
   Discretization discretization = Discretization::kTaylor;
   // L ≥ sup |f^(n+1)|, rad/s^(n+1) (Eq. 21). NaN = automatic: lipschitz_safety_factor ×
   // the bound estimated from the record (EstimateDerivativeBound), per channel.
   double lipschitz = std::numeric_limits<double>::quiet_NaN();
   // Factor on the estimated sup |f^(n+1)| for the automatic L; about 3 is best under
-  // noise, below 0.3 does not converge (SPEC §4).
+  // noise, below 0.3 does not converge (docs/conventions.md §4).
   double lipschitz_safety_factor = 3.0;
   // Automatic L only: refine L0 = factor × bound over L0 · 3^j, j = 6 … −16, by the
   // agreement of the forward and time-reversed passes (docs/differentiators.md). The
@@ -67,7 +67,7 @@ struct DifferentiatorOptions {
   DifferentiationMode mode = DifferentiationMode::kCausal;
   // Filtering order n_f ≥ 1 of the filtering differentiator; n + n_f ≤ 7.
   int filtering_order = 2;
-  // Gains for L = 1 (SPEC §3): levant-yu2018 (default), levant2003, or user.
+  // Gains for L = 1 (docs/conventions.md §3): levant-yu2018 (default), levant2003, or user.
   GainSet gain_set = GainSet::kLevantYu2018;
   // Non-recursive λ̃0 … λ̃N (N = n, or n + n_f when filtering) when gain_set is user.
   std::vector<double> user_gains;
@@ -77,7 +77,7 @@ struct DifferentiatorOptions {
   // Savitzky–Golay polynomial degree, ≥ 2.
   int savitzky_golay_polynomial_order = 4;
   // Minimum time excluded from the start of the valid window, s (the convergence
-  // transient is always excluded). On the SPEC §4 multisine, equation-error regressions
+  // transient is always excluded). On the docs/conventions.md §4 multisine, equation-error regressions
   // should skip the 2.5 s fade-in; that is the estimator's choice, so the default is 0.
   double skip_s = 0.0;
 

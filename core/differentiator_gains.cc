@@ -8,7 +8,7 @@
 namespace hosmid {
 namespace {
 
-// Recursive sequences λ0, λ1, …, SPEC §3.
+// Recursive sequences λ0, λ1, …, docs/conventions.md §3
 constexpr double kLevant2003[] = {1.1, 1.5, 2.0, 3.0, 5.0, 8.0};
 constexpr double kLevantYu2018[] = {1.1, 1.5, 2.0, 3.0, 5.0, 7.0, 10.0, 12.0};
 

@@ -1,7 +1,7 @@
 #ifndef HOSMID_CORE_DIFFERENTIATOR_GAINS_H_
 #define HOSMID_CORE_DIFFERENTIATOR_GAINS_H_
 
-// Gains of the homogeneous (Levant) differentiators, SPEC §3.
+// Gains of the homogeneous (Levant) differentiators, docs/conventions.md §3
 //
 // Recursive form (Eq. 20): λ0 … λn, used as
 //   ż_i = −λ_{n−i} L^{1/(n+1−i)} ⌈z_i − v_{i−1}⌋^{(n−i)/(n+1−i)} + z_{i+1}.

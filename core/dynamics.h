@@ -1,7 +1,7 @@
 #ifndef HOSMID_CORE_DYNAMICS_H_
 #define HOSMID_CORE_DYNAMICS_H_
 
-// The nonlinear gimbaled-gyroscope model of SPEC §1 (the role of the paper's
+// The nonlinear gimbaled-gyroscope model of docs/conventions.md §1 (the role of the paper's
 // Eqs. 1–6), templated on the scalar so that Ceres can differentiate through it, and
 // its small-angle linearization (Eq. 7).
 //

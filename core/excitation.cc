@@ -101,7 +101,7 @@ TorqueProfile LargeDeflectionExcitation(const std::vector<double>& t, const Para
     const double psi = psi_final * path.s, psi_d = psi_final * path.s_d,
                  psi_dd = psi_final * path.s_dd;
     const double c = std::cos(theta), s = std::sin(theta);
-    // Inverse dynamics of SPEC §1.
+    // Inverse dynamics of docs/conventions.md §1
     u.tau1[k] = m.Jy * theta_dd + m.h * psi_d * c + m.D * psi_d * psi_d * s * c + m.k1 * theta +
                 m.k2 * theta_d;
     u.tau2[k] = (m.Jz - m.D * s * s) * psi_dd - m.h * theta_d * c -

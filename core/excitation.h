@@ -2,7 +2,7 @@
 #define HOSMID_CORE_EXCITATION_H_
 
 // Control-torque excitations sampled on a time grid. Sample k is zero-order held over
-// [t_k, t_{k+1}) (SPEC §1): the simulator, the output-error fit and the regressions all
+// [t_k, t_{k+1}) (docs/conventions.md §1): the simulator, the output-error fit and the regressions all
 // read torques this way.
 
 #include <string>
@@ -26,7 +26,7 @@ struct TorqueProfile {
 /// Throws std::invalid_argument on a non-positive duration or rate.
 std::vector<double> UniformTimeGrid(double duration_s, double rate_hz, double start_s = 0.0);
 
-/// SPEC §4 default: three sines per channel, faded in over 0.5 s with a raised cosine
+/// docs/conventions.md §4 default: three sines per channel, faded in over 0.5 s with a raised cosine
 /// (measured from the first sample time).
 TorqueProfile MultisineExcitation(const std::vector<double>& t);
 

@@ -49,7 +49,7 @@ class FilteringDifferentiator {
     double lipschitz = 1.0;
     // Taylor terms on the z_i (default) or explicit Euler; the w_j are always Euler.
     Discretization discretization = Discretization::kTaylor;
-    // Published gains of order n + n_f for L = 1 (SPEC §3), or kUser.
+    // Published gains of order n + n_f for L = 1 (docs/conventions.md §3), or kUser.
     GainSet gain_set = GainSet::kLevantYu2018;
     // Non-recursive λ̃0 … λ̃_{n+n_f} when gain_set == kUser.
     std::vector<double> user_gains;

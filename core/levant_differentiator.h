@@ -1,7 +1,7 @@
 #ifndef HOSMID_CORE_LEVANT_DIFFERENTIATOR_H_
 #define HOSMID_CORE_LEVANT_DIFFERENTIATOR_H_
 
-// Levant's arbitrary-order robust exact differentiator (Levant 2003; SPEC §3,
+// Levant's arbitrary-order robust exact differentiator (Levant 2003; docs/conventions.md §3,
 // Eqs. 18–22), non-recursive form of order n, with e = z0 − f and ⌈e⌋^p = |e|^p sign(e):
 //
 //   ż_i = −λ̃_{n−i} L^{(i+1)/(n+1)} ⌈e⌋^{(n−i)/(n+1)} + z_{i+1},   i = 0 … n−1
@@ -13,7 +13,7 @@
 //
 // Discretizations, over one step τ_k = t_{k+1} − t_k (variable steps allowed):
 //  - explicit Euler (the paper's): z_i(k+1) = z_i + τ_k (−k_i ⌈e⌋^… + z_{i+1}). Then
-//    z_i(k) tracks f^(i)(t_k + iτ/2): a half-sample shift per order (SPEC §3).
+//    z_i(k) tracks f^(i)(t_k + iτ/2): a half-sample shift per order (docs/conventions.md §3).
 //  - Livne & Levant 2014 Taylor terms (default): τ_k z_{i+1} is replaced by
 //    Σ_{j=1}^{n−i} τ_k^j / j! · z_{i+j}, which is exact on polynomials of degree ≤ n and
 //    restores the τ^{n+1−i} accuracy of Eq. 22.
@@ -102,7 +102,7 @@ class LevantDifferentiator {
     double lipschitz = 1.0;
     // Livne–Levant Taylor terms (default) or the paper's explicit Euler.
     Discretization discretization = Discretization::kTaylor;
-    // Published gains for L = 1 (SPEC §3), or kUser.
+    // Published gains for L = 1 (docs/conventions.md §3), or kUser.
     GainSet gain_set = GainSet::kLevantYu2018;
     // Non-recursive λ̃0 … λ̃n (for L = 1) when gain_set == kUser (Eqs. 18–19).
     std::vector<double> user_gains;

@@ -11,7 +11,7 @@
 
 namespace hosmid {
 
-/// Physical parameters of the yaw-pitch gimbaled gyroscope (SPEC §1), SI units.
+/// Physical parameters of the yaw-pitch gimbaled gyroscope (docs/conventions.md §1), SI units.
 struct Parameters {
   double h = 0.0;   // spin angular momentum of the rotor, N·m·s
   double Jy = 0.0;  // total moment of inertia, pitch channel, kg·m²
@@ -23,7 +23,7 @@ struct Parameters {
   // Inertia difference in the large-angle terms, kg·m²; D = Jy when not given.
   std::optional<double> D;
 
-  /// D if given, else Jy (SPEC §1).
+  /// D if given, else Jy (docs/conventions.md §1).
   double inertia_difference() const { return D.value_or(Jy); }
 
   /// The paper's gyroscope (Eq. 35, Table 1).

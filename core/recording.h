@@ -1,8 +1,8 @@
 #ifndef HOSMID_CORE_RECORDING_H_
 #define HOSMID_CORE_RECORDING_H_
 
-// A recording: sampled gimbal angles and the known control torques (SPEC §5).
-// Torque sample k is zero-order held over [t_k, t_{k+1}) (SPEC §1).
+// A recording: sampled gimbal angles and the known control torques (docs/conventions.md §5).
+// Torque sample k is zero-order held over [t_k, t_{k+1}) (docs/conventions.md §1).
 
 #include <cstddef>
 #include <filesystem>
@@ -24,18 +24,18 @@ struct Recording {
   std::vector<double> psi;
   std::vector<double> tau1;
   std::vector<double> tau2;
-  std::vector<ExtraColumn> extra;  // kept and ignored (SPEC §5)
+  std::vector<ExtraColumn> extra;  // kept and ignored (docs/conventions.md §5)
 
   std::size_t size() const { return t.size(); }
   /// (t_last − t_first) / (N − 1), s. Requires size() ≥ 2.
   double sample_time_s() const;
-  /// Checks the SPEC §5 invariants (equal lengths, ≥ 2 rows, finite values, t strictly
+  /// Checks the docs/conventions.md §5 invariants (equal lengths, ≥ 2 rows, finite values, t strictly
   /// increasing, uniform up to kMaxRelativeJitter). Throws std::invalid_argument with
   /// the problem and the data row (1-based, the header is row 0 of the file).
   void Validate() const;
 };
 
-/// Largest allowed |Δt_k − Δt| / Δt (SPEC §5).
+/// Largest allowed |Δt_k − Δt| / Δt (docs/conventions.md §5).
 inline constexpr double kMaxRelativeJitter = 1e-9;
 
 /// Reads a recording CSV: a header row naming the columns (t, theta, psi, tau1, tau2

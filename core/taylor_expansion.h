@@ -1,7 +1,7 @@
 #ifndef HOSMID_CORE_TAYLOR_EXPANSION_H_
 #define HOSMID_CORE_TAYLOR_EXPANSION_H_
 
-// Taylor expansion in time of the solution of the nonlinear model of SPEC §1 under a
+// Taylor expansion in time of the solution of the nonlinear model of docs/conventions.md §1 under a
 // constant (zero-order-held) torque, by automatic Taylor differentiation:
 //
 //   x(t_k + s) = Σ_{j=0..Q} x_j s^j + O(s^{Q+1}),   x_0 = x(t_k),

@@ -1,11 +1,11 @@
 #ifndef HOSMID_CORE_ZOH_INTEGRATOR_H_
 #define HOSMID_CORE_ZOH_INTEGRATOR_H_
 
-// Fixed-step integration of the nonlinear model of SPEC §1 (core/dynamics.h) under
+// Fixed-step integration of the nonlinear model of docs/conventions.md §1 (core/dynamics.h) under
 // zero-order-held torques, templated on the scalar so that ceres::Jet can flow through
 // it (the output-error fit differentiates the whole trajectory this way).
 //
-// Torque sample k acts over [t_k, t_{k+1}) (SPEC §1). Each such interval is split into
+// Torque sample k acts over [t_k, t_{k+1}) (docs/conventions.md §1). Each such interval is split into
 // `substeps` equal steps of the classical fourth-order Runge–Kutta method; the torque
 // is constant inside the interval, so the right-hand side is smooth there and RK4 keeps
 // its full order. No step ever straddles a torque jump.

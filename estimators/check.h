@@ -1,7 +1,7 @@
 #ifndef HOSMID_ESTIMATORS_CHECK_H_
 #define HOSMID_ESTIMATORS_CHECK_H_
 
-// Always-on invariant checks (STYLE.md, error kind 1): a broken invariant is a bug and
+// Always-on invariant checks (docs/conventions.md §7, error kind 1): a broken invariant is a bug and
 // aborts with file and line, in Release too.
 
 namespace hosmid::internal {

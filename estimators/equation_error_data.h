@@ -33,12 +33,12 @@ struct EquationErrorData {
   Eigen::MatrixXd States() const;
 };
 
-/// Which torque to pair with the derivative estimates at t_k (SPEC §1: torque sample k
+/// Which torque to pair with the derivative estimates at t_k (docs/conventions.md §1: torque sample k
 /// is held over [t_k, t_{k+1}), so θ̈ jumps at every t_k).
 enum class TorqueAlignment {
   // Smooth derivative estimates (any differentiator) see the held torque's smooth part,
   // which lags the samples by half a step: pair them with ½ (τ_{k−1} + τ_k). Using τ_k
-  // instead is a half-sample timing error, ≈3 % in the k's on the SPEC §4 multisine.
+  // instead is a half-sample timing error, ≈3 % in the k's on the docs/conventions.md §4 multisine.
   kMidpoint,
   // Exact right-limit accelerations (the simulator's, DatasetFromStates): τ_k.
   kHeld,

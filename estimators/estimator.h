@@ -1,7 +1,7 @@
 #ifndef HOSMID_ESTIMATORS_ESTIMATOR_H_
 #define HOSMID_ESTIMATORS_ESTIMATOR_H_
 
-// One interface, many strategies (STYLE.md, Drake's non-virtual interface). Every
+// One interface, many strategies (docs/conventions.md §7, Drake's non-virtual interface). Every
 // estimator consumes a DifferentiatedDataset and returns one Summary; numerical outcomes
 // (no convergence, singular regressors, no excitation) are Summary statuses, never
 // exceptions.

@@ -25,7 +25,7 @@ struct EstimatorOptions {
   Eq11PseudoInverse::Options eq11;         // "eq11": Eq. 11, Moore–Penrose over the window
   SeparatedRegression::Options separated;  // "separated": Eqs. 33–34
   JointRegression::Options joint;          // "joint": exact model, all seven at once
-  OutputErrorEstimator::Options output_error;  // "output-error": nonlinear fit (SPEC §4)
+  OutputErrorEstimator::Options output_error;  // "output-error": nonlinear fit (docs/conventions.md §4)
   // A strategy added to the registry adds its Options here, plus one Fields() overload
   // in estimator_options.cc.
 

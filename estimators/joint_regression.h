@@ -3,7 +3,7 @@
 
 // The exact-model joint regression (beyond the paper; registry name "joint").
 //
-// With D = Jy the nonlinear model of SPEC §1 is LINEAR in all seven parameters
+// With D = Jy the nonlinear model of docs/conventions.md §1 is LINEAR in all seven parameters
 // p = [h, Jy, Jz, k1, k2, k3, k4] once the torques stand on the right (c = cos θ,
 // s = sin θ):
 //   pitch:  h (ψ̇ c) + Jy (θ̈ + ψ̇² s c)                    + k1 θ + k2 θ̇ = τ1
@@ -29,14 +29,14 @@ namespace hosmid {
 class JointRegression final : public Estimator {
  public:
   enum class Regressors {
-    kExact,   // cos θ, sin θ and the D terms of SPEC §1 (default)
+    kExact,   // cos θ, sin θ and the D terms of docs/conventions.md §1 (default)
     kLinear,  // Eq. 7 (small angles)
   };
   struct Options {
-    Regressors regressors = Regressors::kExact;  // SPEC §1 or Eq. 7 regressors
+    Regressors regressors = Regressors::kExact;  // docs/conventions.md §1 or Eq. 7 regressors
     // Re-weight each channel by 1 / (its first-pass residual RMS), N·m⁻¹; on by default.
     bool reweight_channels = true;
-    // Estimate D as an eighth parameter (SPEC §1); otherwise D = Jy.
+    // Estimate D as an eighth parameter (docs/conventions.md §1); otherwise D = Jy.
     bool estimate_D = false;
     // Cutoff of the zero-phase low-pass applied to every column of Φ and to τ, Hz;
     // 0 = none. Exact for any cutoff (the equation is linear in p); it removes derivative

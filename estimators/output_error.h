@@ -1,7 +1,7 @@
 #ifndef HOSMID_ESTIMATORS_OUTPUT_ERROR_H_
 #define HOSMID_ESTIMATORS_OUTPUT_ERROR_H_
 
-// Output-error refinement (SPEC §4, beyond the paper): the nonlinear model of SPEC §1
+// Output-error refinement (docs/conventions.md §4, beyond the paper): the nonlinear model of docs/conventions.md §1
 // is integrated under the zero-order-held torques and fitted to the measured θ, ψ by
 // Levenberg–Marquardt (solvers/output_error_fit.h): the seven parameters, x(t_0) and
 // optionally D. Standard errors from ceres::Covariance on σ̂-whitened residuals; the
@@ -26,7 +26,7 @@ class OutputErrorEstimator final : public Estimator {
     // core/zoh_integrator.h: 3 for the paper's gyroscope at 3 kHz, which keeps the model
     // within 1e-9 rad of the CVODE truth over 10 s; docs/output_error.md).
     int substeps = 0;
-    // Fit D (SPEC §1) as well; else D = Jy.
+    // Fit D (docs/conventions.md §1) as well; else D = Jy.
     bool estimate_inertia_difference = false;
     // Levenberg–Marquardt iteration limit (all horizon stages each).
     int max_iterations = 50;

@@ -1,7 +1,7 @@
 #ifndef HOSMID_ESTIMATORS_PAPER_STAGES_H_
 #define HOSMID_ESTIMATORS_PAPER_STAGES_H_
 
-// The paper's first two stages chained (SPEC §2, steps 3–4): h from the law of the
+// The paper's first two stages chained (docs/conventions.md §2, steps 3–4): h from the law of the
 // gyroscope (Eq. 28), then Jy, Jz by Newton–Raphson on Eq. 31 with that h. Shared by
 // eq9, eq11 and separated; each stage's estimate and figures go into the Summary.
 
@@ -124,7 +124,7 @@ bool SharedStageOptionsAreValid(const LawOfGyroscope::Options& law_of_gyroscope,
                                 std::string* why);
 
 /// The common end of the state-matrix strategies (Eqs. 9 and 11): a solved A becomes
-/// k1..k4 with the large parameters (SPEC §2 step 6) and the last stage `strategy`; a
+/// k1..k4 with the large parameters (docs/conventions.md §2 step 6) and the last stage `strategy`; a
 /// singular X gives kInsufficientExcitation (a state never moves) or kIllConditioned
 /// with `singular_message`, unphysical parameters give kFailure.
 Summary FinishStateMatrixEstimate(const StateMatrixSolution& a, const LargeParameters& large,

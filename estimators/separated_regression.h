@@ -7,7 +7,7 @@
 // to the left, the structural zero enforced (a23 = 0: no ψ in the pitch row; a41 = 0:
 // no θ in the yaw row) and only the small parameters regressed. The two regressor forms:
 //
-//   exact (default; SPEC §1, c = cos θ, s = sin θ, D = Jy):
+//   exact (default; docs/conventions.md §1, c = cos θ, s = sin θ, D = Jy):
 //     τ1 − h ψ̇ c − Jy (θ̈ + ψ̇² s c)                        = k1 θ + k2 θ̇
 //     τ2 + h θ̇ c − Jz ψ̈ + Jy (s² ψ̈ + 2 s c θ̇ ψ̇)           = k3 ψ + k4 ψ̇
 //   linear (the paper's Eq. 34, with a24 = −h/Jy, b21 = 1/Jy, a42 = h/Jz, b42 = 1/Jz):
@@ -34,7 +34,7 @@ namespace hosmid {
 class SeparatedRegression final : public Estimator {
  public:
   enum class Regressors {
-    kExact,   // SPEC §1 terms with cos θ, sin θ (default)
+    kExact,   // docs/conventions.md §1 terms with cos θ, sin θ (default)
     kLinear,  // the paper's Eq. 34
   };
   struct Options {

@@ -1,13 +1,13 @@
 // exp_differentiator: the paper's Figs. 2–3 (noiseless) and 7–10 (1e-6 rad noise) — the
 // pitch rate θ̇ and acceleration θ̈ from the HOSM differentiator against the truth, full
 // record and zoomed — with the paper's explicit-Euler discretization beside the
-// Livne–Levant Taylor one (SPEC §3), and the offline forward–backward Taylor mode.
+// Livne–Levant Taylor one (docs/conventions.md §3), and the offline forward–backward Taylor mode.
 //
-// Record: paper gyroscope, SPEC §4 multisine, 10 s at 3 kHz (CVODE truth). Differentiator:
+// Record: paper gyroscope, docs/conventions.md §4 multisine, 10 s at 3 kHz (CVODE truth). Differentiator:
 // Levant order 5, automatic L, causal (as in the paper) unless stated. Errors are scored
 // on t ≥ 2.5 s inside the converged window: relative RMS error = RMS(ẑ − f⁽ⁱ⁾) / RMS(f⁽ⁱ⁾).
 //
-// Pass criterion (SPEC §3): on the noiseless record, the Taylor discretization's relative
+// Pass criterion (docs/conventions.md §3): on the noiseless record, the Taylor discretization's relative
 // RMS acceleration error is below 1e-4, and the explicit-Euler one is at least 10× larger
 // (the half-sample shift per order); with 1e-6 rad noise the error is noise-limited
 // (Eq. 22), so the Euler and Taylor acceleration errors agree within a factor 2.
@@ -308,7 +308,7 @@ int Run(int argc, char** argv) {
 
   std::string markdown = fmt::format(
       "# HOSM differentiator on the pitch channel ({})\n\n"
-      "Paper gyroscope, SPEC §4 multisine, {:g} s at {:g} Hz; Levant order 5, automatic L; "
+      "Paper gyroscope, docs/conventions.md §4 multisine, {:g} s at {:g} Hz; Levant order 5, automatic L; "
       "scored on t ≥ {:g} s in the converged window. Relative RMS = RMS(error) / RMS(truth).\n\n",
       common.name, duration_s, rate_hz, kSkipSeconds);
   markdown += table.ToMarkdown() + "\n## Pass criterion\n\n" + verdict.ToMarkdown();

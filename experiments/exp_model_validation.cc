@@ -1,6 +1,6 @@
 // exp_model_validation: the paper's Figs. 4–5 (noiseless identification) and 11–12
 // (1e-6 rad noise) — the reconstructed NONLINEAR model against the truth at large
-// deflections. Parameters are identified from the small-angle SPEC §4 multisine record
+// deflections. Parameters are identified from the small-angle docs/conventions.md §4 multisine record
 // (10 s at 3 kHz, < 1°); the models are then driven by the large-deflection manoeuvre
 // (core/excitation.h: pitch to +20°, yaw to −20° along quintic paths within 1.5 s, then
 // held; the torques are the truth's inverse dynamics), simulated by CVODE, and compared
@@ -281,7 +281,7 @@ int Run(int argc, char** argv) {
 
   std::string markdown = fmt::format(
       "# Identified models at large deflection ({})\n\n"
-      "Identified from the SPEC §4 multisine ({:g} s at {:g} Hz, < 1°), validated on the "
+      "Identified from the docs/conventions.md §4 multisine ({:g} s at {:g} Hz, < 1°), validated on the "
       "large-deflection manoeuvre ({:g} s; true peaks |θ| {:.2f}°, |ψ| {:.2f}°). Deviation = "
       "max over the manoeuvre of the angle error of the identified nonlinear model.\n\n",
       common.name, duration_s, rate_hz, validation_s, peak_theta, peak_psi);

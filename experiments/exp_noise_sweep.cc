@@ -4,7 +4,7 @@
 // σ ∈ {0, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4} rad (1σ Gaussian on θ and ψ) × every pipeline
 // (paper: Euler HOSM + Eqs. 28, 31, 11; eq9, eq11, separated, joint on Taylor HOSM; the
 // output-error fit started from separated) × --seeds Monte Carlo seeds (default 50; σ = 0
-// is deterministic and runs once). Record: paper gyroscope, SPEC §4 multisine at 3 kHz,
+// is deterministic and runs once). Record: paper gyroscope, docs/conventions.md §4 multisine at 3 kHz,
 // --duration s (default 6 s: with the 2.5 s fade-in skipped, 3.5 s of equation-error data;
 // chosen so that the full sweep of 251 records × 6 pipelines finishes in minutes on 2
 // cores). Per (σ, pipeline, parameter): bias (mean error), RMSE, RMSE relative to the
@@ -287,7 +287,7 @@ int Run(int argc, char** argv) {
 
   std::string markdown = fmt::format(
       "# Noise sweep ({})\n\n"
-      "Paper gyroscope, SPEC §4 multisine, {:g} s at {:g} Hz; {} seeds per noise level (σ = 0 "
+      "Paper gyroscope, docs/conventions.md §4 multisine, {:g} s at {:g} Hz; {} seeds per noise level (σ = 0 "
       "once). Relative RMSE over the usable trials; CRLB = Cramér–Rao bound on the standard "
       "deviation for the same record (x(t_0) unknown).\n\n## Relative RMSE\n\n",
       common.name, duration_s, rate_hz, common.seeds);

@@ -2,7 +2,7 @@
 // paper's explicit Euler, Livne–Levant Taylor) × noise level (0 and 1e-6 rad): the
 // derivative errors of Eq. 22 and the parameter errors they cause downstream.
 //
-// Record: paper gyroscope, SPEC §4 multisine, --duration s (default 8 s) at 3 kHz. Each
+// Record: paper gyroscope, docs/conventions.md §4 multisine, --duration s (default 8 s) at 3 kHz. Each
 // channel (θ and ψ) is differentiated causally with automatic L; derivative errors are
 // relative RMS errors pooled over both channels on t ≥ 2.5 s in the converged window,
 // against the smooth equivalent of the samples (SmoothDerivativeTruth).
@@ -13,7 +13,7 @@
 // Euler ones with the held τ_k (each discretization's consistent pairing, pipelines.h).
 // n = 1 runs the super-twisting differentiator directly (its Euler and Taylor forms coincide).
 //
-// Pass criterion (SPEC §3–4): noiseless, the Taylor acceleration error at the best order
+// Pass criterion (docs/conventions.md §3–4): noiseless, the Taylor acceleration error at the best order
 // is at least 100× below that of n = 2 (n = 2 accelerations chatter), and at every order
 // n ≥ 3 the Taylor acceleration error is below the explicit-Euler one; with Taylor
 // derivatives at the best noiseless order, the separated estimator's worst parameter
@@ -346,7 +346,7 @@ int Run(int argc, char** argv) {
 
   std::string markdown = fmt::format(
       "# HOSM order sweep ({})\n\n"
-      "Paper gyroscope, SPEC §4 multisine, {:g} s at {:g} Hz, causal HOSM with automatic L; "
+      "Paper gyroscope, docs/conventions.md §4 multisine, {:g} s at {:g} Hz, causal HOSM with automatic L; "
       "derivative errors pooled over θ and ψ on t ≥ {:g} s; noisy rows: {:g} rad, median of {} "
       "seeds. Worst param err = the largest relative error of the seven parameters.\n\n",
       common.name, duration_s, rate_hz, kSkipSeconds, sigma, common.seeds);

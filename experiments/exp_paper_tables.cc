@@ -1,6 +1,6 @@
 // exp_paper_tables: the paper's Tables 1 and 2, reproduced, beside our variants.
 //
-// Record: the paper's gyroscope (Eq. 35) under the SPEC §4 multisine, 10 s at 3 kHz,
+// Record: the paper's gyroscope (Eq. 35) under the docs/conventions.md §4 multisine, 10 s at 3 kHz,
 // simulated by CVODE; equation-error windows start at 2.5 s. Table 1 is noiseless;
 // Table 2 adds 1e-6 rad 1σ Gaussian noise to θ and ψ, over --seeds seeds (default 10),
 // and reports the MEDIAN relative error over seeds per parameter (the RMS over seeds is in
@@ -207,7 +207,7 @@ int Run(int argc, char** argv) {
 
   std::string markdown = fmt::format(
       "# Tables 1 and 2 reproduced ({})\n\n"
-      "Paper gyroscope (Eq. 35), SPEC §4 multisine, {:g} s at {:g} Hz, equation-error "
+      "Paper gyroscope (Eq. 35), docs/conventions.md §4 multisine, {:g} s at {:g} Hz, equation-error "
       "window from {:g} s. Relative error |p̂ − p| / |p|.\n\n",
       common.name, duration_s, rate_hz, kSkipSeconds);
   markdown += md1.ToMarkdown() + "\n" + md2.ToMarkdown() + "\n";

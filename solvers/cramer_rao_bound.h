@@ -1,7 +1,7 @@
 #ifndef HOSMID_SOLVERS_CRAMER_RAO_BOUND_H_
 #define HOSMID_SOLVERS_CRAMER_RAO_BOUND_H_
 
-// The Cramér–Rao lower bound (SPEC §4) on the covariance of any unbiased estimator of
+// The Cramér–Rao lower bound (docs/conventions.md §4) on the covariance of any unbiased estimator of
 // the parameters from the measured angles y_k = [θ(t_k), ψ(t_k)] + e_k, with e_k
 // white Gaussian N(0, σ² I):
 //
@@ -28,7 +28,7 @@ struct CramerRaoOptions {
   int substeps = 0;
   // Treat x(t_0) as unknown (nuisance parameters), as the output-error fit does.
   bool estimate_initial_state = true;
-  // Include D as an unknown (else D = Jy, SPEC §1).
+  // Include D as an unknown (else D = Jy, docs/conventions.md §1).
   bool estimate_inertia_difference = false;
 
   bool IsValid(std::string* why) const;

@@ -2,7 +2,7 @@
 #define HOSMID_SOLVERS_DIFFERENTIATOR_TUNING_H_
 
 // Tuning of the Levant differentiator's gains by simulation (the paper's §IV.C
-// procedure; SPEC §4 "NLopt"): for L = 1, on a reference class of signals with
+// procedure; docs/conventions.md §4 "NLopt"): for L = 1, on a reference class of signals with
 // sup |f^(n+1)| = 1 sampled every τ and corrupted by Gaussian noise, NLopt (derivative-free,
 // bounded) minimizes the worst derivative error relative to the published gains:
 //

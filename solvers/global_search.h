@@ -5,7 +5,7 @@
 // a multistart of local BOBYQA runs (NLOPT_LN_BOBYQA, Powell's bound-constrained
 // quadratic-model method) from the centre of the box and from fixed-seed
 // Latin-hypercube points. The output-error estimator uses it on log-parameters when no
-// usable start exists (SPEC §4), then polishes the best point with Ceres.
+// usable start exists (docs/conventions.md §4), then polishes the best point with Ceres.
 
 #include <cstdint>
 #include <functional>

@@ -277,7 +277,7 @@ class SquareRootInformationCost final : public ceres::CostFunction {
 // RK4 substeps of the Jacobian passes: the option, else the fewest that keep the
 // nutation phase per step ≤ kMaxJacobianPhasePerStepRad (4× the residuals' allowance,
 // core/zoh_integrator.h: RK4's error grows as the 4th power, so the sensitivities carry
-// ~256× the outputs' integrator error, ~1e-5 of their size on the SPEC §4 record). They
+// ~256× the outputs' integrator error, ~1e-5 of their size on the docs/conventions.md §4 record). They
 // only steer Levenberg–Marquardt; the residuals, hence the optimum, keep `substeps`, and
 // the covariance and the CRLB at the solution come from a pass with `substeps`.
 constexpr double kMaxJacobianPhasePerStepRad = 4.0 * kMaxNutationPhasePerStepRad;

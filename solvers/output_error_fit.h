@@ -1,10 +1,10 @@
 #ifndef HOSMID_SOLVERS_OUTPUT_ERROR_FIT_H_
 #define HOSMID_SOLVERS_OUTPUT_ERROR_FIT_H_
 
-// Output-error least squares (SPEC §4) with Ceres (inside the .cc only):
+// Output-error least squares (docs/conventions.md §4) with Ceres (inside the .cc only):
 //
 //   min over q = (h, Jy, Jz, k1..k4, [D], x(t_0)) of
-//       ½ Σ_k ‖y_k(q) − ỹ_k‖²,   y_k = [θ(t_k), ψ(t_k)] of the nonlinear model (SPEC §1)
+//       ½ Σ_k ‖y_k(q) − ỹ_k‖²,   y_k = [θ(t_k), ψ(t_k)] of the nonlinear model (docs/conventions.md §1)
 //
 // with the torque sample k zero-order held over [t_k, t_{k+1}), y_k from the RK4
 // integrator of core/zoh_integrator.h and its Jacobian from the Jet sensitivities of
@@ -64,7 +64,7 @@ struct OutputErrorFitOptions {
   // for the paper's gyroscope at 3 kHz). The residuals, hence the optimum, keep
   // `substeps`; the covariance and the CRLB at the solution use a pass with `substeps`.
   int jacobian_substeps = 0;
-  // Fit D (SPEC §1) too; else D = Jy.
+  // Fit D (docs/conventions.md §1) too; else D = Jy.
   bool estimate_inertia_difference = false;
   // Levenberg–Marquardt iteration limit.
   int max_iterations = 50;

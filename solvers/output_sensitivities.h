@@ -1,7 +1,7 @@
 #ifndef HOSMID_SOLVERS_OUTPUT_SENSITIVITIES_H_
 #define HOSMID_SOLVERS_OUTPUT_SENSITIVITIES_H_
 
-// The model outputs y_k = [θ(t_k), ψ(t_k)] of the nonlinear model (SPEC §1) under
+// The model outputs y_k = [θ(t_k), ψ(t_k)] of the nonlinear model (docs/conventions.md §1) under
 // zero-order-held torques, and their sensitivities S_k = ∂y_k/∂q with respect to the
 // physical parameters and the initial state, by forward-mode automatic
 // differentiation (ceres::Jet, inside the .cc only) through the fixed-step RK4
@@ -25,7 +25,7 @@ namespace hosmid {
 struct SensitivityLayout {
   bool with_inertia_difference = false;
   bool with_initial_state = true;
-  // When D is not a column: true ties D to Jy (SPEC §1, D = Jy unless estimated), so
+  // When D is not a column: true ties D to Jy (docs/conventions.md §1, D = Jy unless estimated), so
   // ∂/∂Jy includes the large-angle terms; false holds model.D fixed.
   bool inertia_difference_is_Jy = true;
 

@@ -1,9 +1,9 @@
 #ifndef HOSMID_SOLVERS_SIMULATOR_H_
 #define HOSMID_SOLVERS_SIMULATOR_H_
 
-// Truth simulation of the nonlinear model (SPEC §1) with SUNDIALS CVODE.
+// Truth simulation of the nonlinear model (docs/conventions.md §1) with SUNDIALS CVODE.
 //
-// Zero-order hold. Torque sample u_k acts over [t_k, t_{k+1}) (SPEC §1), so the
+// Zero-order hold. Torque sample u_k acts over [t_k, t_{k+1}) (docs/conventions.md §1), so the
 // right-hand side jumps at every sample time. Each interval is therefore integrated on
 // its own with its held torque, CVODE re-initialized at t_k: no multistep history ever
 // straddles a torque jump, and the ZOH is honoured exactly (up to the tolerance).
@@ -68,7 +68,7 @@
 namespace hosmid {
 
 struct SimulationOptions {
-  // CVODE relative tolerance (the issue asks ≤ 1e-10), applied to |x(t_k)|.
+  // CVODE relative tolerance (≤ 1e-10 is required for a truth), applied to |x(t_k)|.
   double relative_tolerance = 1e-12;
   // CVODE absolute tolerance on every state component, rad or rad/s.
   double absolute_tolerance = 1e-15;

@@ -16,7 +16,7 @@ if(TARGET hosmid_experiments_tests AND TARGET hosmid)
   add_dependencies(hosmid_experiments_tests hosmid)
 endif()
 
-# Smoke tests of the experiment binaries (issue 5): each runs with --quick into
+# Smoke tests of the experiment binaries: each runs with --quick into
 # build/smoke/<name>/ and must produce its JSON, CSV, Markdown and PNG outputs.
 if(HOSMID_BUILD_EXPERIMENTS)
   set(expected_exp_paper_tables tables.md table1.csv table2.csv trials.csv table1_bars.png

@@ -17,7 +17,7 @@ unset multiplot
 
 set output "docs/figures/multisine.png"
 unset xlabel
-set multiplot layout 2,1 title "Default multisine excitation (SPEC §4), paper gyroscope"
+set multiplot layout 2,1 title "Default multisine excitation (docs/conventions.md §4), paper gyroscope"
 set ylabel "angle (deg)"
 plot "results/figures/multisine.csv" using 1:($2*deg) skip 1 with lines lw 2 title "pitch θ", \
      "" using 1:($3*deg) skip 1 with lines lw 2 title "yaw ψ"

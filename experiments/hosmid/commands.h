@@ -1,7 +1,7 @@
 #ifndef HOSMID_EXPERIMENTS_HOSMID_COMMANDS_H_
 #define HOSMID_EXPERIMENTS_HOSMID_COMMANDS_H_
 
-// Subcommands of the `hosmid` program (SPEC §5). Each Add*Command registers its
+// Subcommands of the `hosmid` program (docs/conventions.md §5). Each Add*Command registers its
 // options on `app` and sets a callback that runs it; errors are thrown as
 // std::invalid_argument (bad input) or std::runtime_error, and main() turns them into
 // one stderr line and a non-zero exit.

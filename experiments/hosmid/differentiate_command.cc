@@ -1,4 +1,4 @@
-// hosmid differentiate: a recording CSV in, the differentiated angles out (SPEC §5):
+// hosmid differentiate: a recording CSV in, the differentiated angles out (docs/conventions.md §5):
 // columns t, theta, theta_d, theta_dd, psi, psi_d, psi_dd, the estimates at each sample.
 
 #include <iostream>

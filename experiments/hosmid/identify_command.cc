@@ -1,7 +1,7 @@
-// hosmid identify: parameters of a gyroscope from a recording CSV (SPEC §5).
+// hosmid identify: parameters of a gyroscope from a recording CSV (docs/conventions.md §5).
 //   hosmid identify --input FILE.csv --output FILE.json [--estimator NAME]
 //                   [--config OPTIONS.json] [differentiator flags]
-// The recording is validated (every SPEC §5 bad-input case is one std::invalid_argument
+// The recording is validated (every docs/conventions.md §5 bad-input case is one std::invalid_argument
 // naming the problem and the row), differentiated, and handed to the estimator from the
 // registry (default: the most accurate registered pipeline), the differentiator by
 // default Levant order 4 forward–backward (offline records; see docs/estimators.md). The JSON result is written
@@ -63,7 +63,7 @@ json EstimateObject(const Estimate& e) {
 }
 
 // The torques must move the gimbals: with both identically zero no parameter scale can
-// be identified (SPEC §5, "torques that do not excite the system").
+// be identified (docs/conventions.md §5, "torques that do not excite the system").
 void CheckTorquesExcite(const Recording& recording) {
   for (std::size_t k = 0; k < recording.size(); ++k) {
     if (recording.tau1[k] != 0.0 || recording.tau2[k] != 0.0) return;

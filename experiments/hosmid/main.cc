@@ -1,4 +1,4 @@
-// hosmid: simulate, differentiate and identify gimbaled gyroscopes (SPEC §5).
+// hosmid: simulate, differentiate and identify gimbaled gyroscopes (docs/conventions.md §5).
 //   hosmid simulate --output FILE.csv [...]
 //   hosmid differentiate --input FILE.csv --output FILE.csv [...]
 //   hosmid identify --input FILE.csv --output FILE.json [...]

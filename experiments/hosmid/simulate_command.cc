@@ -1,4 +1,4 @@
-// hosmid simulate: truth simulation of a gyroscope to a recording CSV (SPEC §5).
+// hosmid simulate: truth simulation of a gyroscope to a recording CSV (docs/conventions.md §5).
 //
 //   hosmid simulate --output FILE.csv [--params paper|FILE.json]
 //     [--excitation multisine|pulses|large-deflection|FILE.csv] [--duration S] [--rate HZ]

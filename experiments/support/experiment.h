@@ -1,7 +1,7 @@
 #ifndef HOSMID_EXPERIMENTS_SUPPORT_EXPERIMENT_H_
 #define HOSMID_EXPERIMENTS_SUPPORT_EXPERIMENT_H_
 
-// The common contract of every experiments/exp_*.cc binary (issue 5):
+// The common contract of every experiments/exp_*.cc binary:
 //   --out DIR      results folder (default results/<name>/)
 //   --quick        a small, fast version for smoke tests (well under a minute)
 //   --seeds N      Monte Carlo seeds

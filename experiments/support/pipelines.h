@@ -2,7 +2,7 @@
 #define HOSMID_EXPERIMENTS_SUPPORT_PIPELINES_H_
 
 // The identification pipelines the experiments compare, from recording to parameters:
-// differentiator (SPEC §3) + estimator (SPEC §2, §4). The paper's pipeline is the method
+// differentiator (docs/conventions.md §3) + estimator (docs/conventions.md §2, §4). The paper's pipeline is the method
 // as the paper describes it: explicit-Euler HOSM (order 5, causal), h from the law of the
 // gyroscope (Eq. 28), Jy, Jz by Newton–Raphson on Eq. 31, A by the pseudo-inverse of
 // Eq. 11. Our variants change one thing at a time so that each gain can be attributed.
@@ -28,17 +28,17 @@
 
 namespace hosmid::experiments {
 
-/// The paper's published relative errors (SPEC §2), [h, Jy, Jz, k1..k4], as fractions.
+/// The paper's published relative errors (docs/conventions.md §2), [h, Jy, Jz, k1..k4], as fractions.
 ParameterVector PaperTable1RelativeErrors();  // noiseless
 ParameterVector PaperTable2RelativeErrors();  // 1e-6 rad 1σ Gaussian noise
 
 /// |p̂ − p| / |p| per parameter; NaN where p̂ is not finite.
 ParameterVector RelativeErrors(const Parameters& estimate, const Parameters& truth);
 
-/// Start of the equation-error window on the SPEC §4 multisine (skip the fade-in), s.
+/// Start of the equation-error window on the docs/conventions.md §4 multisine (skip the fade-in), s.
 inline constexpr double kSkipSeconds = 2.5;
 
-/// A noiseless truth simulation of `p` under `u` (CVODE, SPEC §4 defaults), plus the
+/// A noiseless truth simulation of `p` under `u` (CVODE, docs/conventions.md §4 defaults), plus the
 /// true states for derivative scoring.
 SimulationResult SimulateTruth(const Parameters& p, const TorqueProfile& u);
 
@@ -48,7 +48,7 @@ SimulationResult SimulateTruth(const Parameters& p, const TorqueProfile& u);
 /// θ̈_s(t_k) = ½(θ̈(t_k−) + θ̈(t_k+)) + (τ/12) × (jump of the jerk) (the double-integrator
 /// analysis of docs/differentiators.md, as in tests/core/differentiator_accuracy_test.cc).
 /// Scoring against the one-sided θ̈(t_k+) instead would show a spurious ½ J_k error
-/// (≈ 1e-2 rad/s² on the SPEC §4 multisine), far above any differentiator's.
+/// (≈ 1e-2 rad/s² on the docs/conventions.md §4 multisine), far above any differentiator's.
 struct SmoothDerivatives {
   std::vector<double> theta_d, psi_d;    // rad/s
   std::vector<double> theta_dd, psi_dd;  // rad/s²
@@ -75,7 +75,7 @@ struct Pipeline {
   // the torques held before and after t_k (kMidpoint, the estimators' automatic choice
   // for differentiated data); pairing it with τ_k alone (kHeld) is a half-sample timing
   // error, ≈1e-2 in Jy, Jz and ≈2 % in k1..k4 on noiseless data. The explicit-Euler
-  // estimates lag by i·τ/2 per order (SPEC §3) and suit τ_k: the paper's pipeline pairs
+  // estimates lag by i·τ/2 per order (docs/conventions.md §3) and suit τ_k: the paper's pipeline pairs
   // x̂(t_k) with u(t_k) as Eq. 11 is written (kHeld).
   TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
 };

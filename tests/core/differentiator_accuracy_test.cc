@@ -1,5 +1,5 @@
-// Accuracy targets of the differentiators on the SPEC §4 default excitation (issue 3
-// "Targets"), simulated at 3 kHz with the CVODE truth simulator. Each test prints its
+// Accuracy targets of the differentiators on the docs/conventions.md §4 default excitation (the accuracy
+// targets of docs/differentiators.md), simulated at 3 kHz with the CVODE truth simulator. Each test prints its
 // figures; docs/differentiators.md tabulates them.
 
 #include <cmath>
@@ -117,7 +117,7 @@ TEST(DifferentiatorAccuracyTest, NoiselessOrder5TaylorMeetsTargets) {
   const Errors e = RunOnDefault(Levant(5), 0.0);
   EXPECT_LE(e.rate, 1e-6);
   EXPECT_LE(e.acceleration, 1e-4);
-  // Explicit Euler (the paper's) is limited by its half-sample shifts (SPEC §3: ~1e-3).
+  // Explicit Euler (the paper's) is limited by its half-sample shifts (docs/conventions.md §3: ~1e-3).
   const Errors euler = RunOnDefault(Levant(5, Discretization::kEuler), 0.0);
   EXPECT_GT(euler.rate, 5e-4);
   EXPECT_GT(euler.rate, 100 * e.rate);
@@ -156,7 +156,7 @@ TEST(DifferentiatorAccuracyTest, BaselinesForComparison) {
 
 // Records the automatic L was not developed on: other excitations, rates, lengths, start
 // times and starts away from rest. Scored like the default record: over the valid window
-// from t0 + 2.5 s for the multisines (the regressions' window, SPEC §4), over the whole
+// from t0 + 2.5 s for the multisines (the regressions' window, docs/conventions.md §4), over the whole
 // valid window for the large-deflection manoeuvre (it is at rest after 1.5 s).
 TEST(DifferentiatorAccuracyTest, UnseenRecordsWithAutomaticLipschitz) {
   struct Case {
@@ -164,7 +164,7 @@ TEST(DifferentiatorAccuracyTest, UnseenRecordsWithAutomaticLipschitz) {
     double rate_hz, duration_s, start_s;
     Eigen::Vector4d initial_state;
     double skip_s;
-    double rate_bound;  // the issue's target is 1e-5
+    double rate_bound;  // the target is 1e-5
   };
   const std::vector<Case> cases = {
       // Deflected but at rest: the springs start a slow motion.
@@ -216,7 +216,7 @@ TEST(DifferentiatorAccuracyTest, HeldOutRecordsWithAutomaticLipschitz) {
     double rate_hz, duration_s;
     Eigen::Vector4d initial_state;
     double skip_s;
-    double rate_bound;  // the issue's target is 1e-5
+    double rate_bound;  // the target is 1e-5
   };
   // h, Jy, Jz, k1..k4 of another gyroscope (nutation 242 rad/s, 38 Hz).
   const Parameters other =

@@ -194,7 +194,7 @@ TEST(ConvergenceIndexTest, FindsTheEndOfTheTransient) {
   EXPECT_LT(worst, 1e-5);
 }
 
-// SPEC §4 multisine, 3 kHz, noiseless and at 1e-6 rad.
+// docs/conventions.md §4 multisine, 3 kHz, noiseless and at 1e-6 rad.
 const SimulationResult& Multisine(double noise) {
   static std::map<double, SimulationResult> cache;
   auto it = cache.find(noise);

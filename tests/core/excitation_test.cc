@@ -33,7 +33,7 @@ TEST(ExcitationTest, UniformTimeGridRejectsBadArguments) {
   EXPECT_THROW(UniformTimeGrid(1e-5, 3000.0), std::invalid_argument);  // < one sample
 }
 
-// SPEC §4: three sines per channel, faded in over 0.5 s with a raised cosine.
+// docs/conventions.md §4: three sines per channel, faded in over 0.5 s with a raised cosine.
 TEST(ExcitationTest, MultisineIsFadedInThenTheSpecSum) {
   const std::vector<double> t = UniformTimeGrid(3.0, 3000.0, 2.0);
   const TorqueProfile u = MultisineExcitation(t);

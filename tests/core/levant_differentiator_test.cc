@@ -1,4 +1,4 @@
-// Property tests of the Levant and filtering differentiators (SPEC §3, STYLE.md): gain
+// Property tests of the Levant and filtering differentiators (docs/conventions.md §3 and §7): gain
 // tables and their exact conversion, Taylor exactness on polynomials, Euler's half-sample
 // shift, the accuracy exponents of Eq. 22 against τ and ε, finite-time convergence.
 

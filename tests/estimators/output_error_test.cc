@@ -26,7 +26,7 @@ struct Problem {
   DifferentiatedDataset data;
 };
 
-// Simulated multisine record (SPEC §4) of `duration_s` at 3 kHz; the dataset's
+// Simulated multisine record (docs/conventions.md §4) of `duration_s` at 3 kHz; the dataset's
 // derivatives are the true states (output-error uses only x̂(t_0) of them).
 Problem MakeProblem(double duration_s, double noise_sigma_rad, std::uint64_t seed,
                     const State4d& x0 = State4d::Zero()) {
@@ -57,7 +57,7 @@ double WorstRelativeError(const Parameters& estimate, const Parameters& truth) {
 }
 
 // Noiseless, 10 s multisine, start ±20% off: the fit reaches the truth to ≤ 1e-6
-// (issue target; measured ≈ 4e-11).
+// (target; measured ≈ 4e-11).
 TEST(OutputErrorEstimatorTest, NoiselessFromPerturbedStartRecoversTruth) {
   const Problem p = MakeProblem(10.0, 0.0, 1);
   const Estimate start = Perturbed(p.truth, 0.2);
@@ -283,7 +283,7 @@ TEST(OutputErrorEstimatorTest, NonFiniteDataIsInvalid) {
 TEST(OutputErrorEstimatorTest, RegistryPipelineStartsFromSeparated) {
   const double sigma = 1e-6;
   Problem p = MakeProblem(10.0, sigma, 11);
-  p.data.valid_begin = FirstIndexAfter(p.data.t, 2.5);  // SPEC §4: skip 2.5 s in regressions
+  p.data.valid_begin = FirstIndexAfter(p.data.t, 2.5);  // docs/conventions.md §4: skip 2.5 s in regressions
   const std::unique_ptr<Estimator> estimator = MakeEstimator("output-error");
   const Summary s = estimator->Estimate(p.data);
   ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();

@@ -34,7 +34,7 @@ TEST(SeparatedRegressionTest, ReportsThePaperStagesAndNewtonIterations) {
 }
 
 TEST(SeparatedRegressionTest, ExactRegressorsBeatThePapersLinearForm) {
-  // SPEC §4: dropping cos θ costs 0.2 % in θ̈ even below 1°, amplified into the k's.
+  // docs/conventions.md §4: dropping cos θ costs 0.2 % in θ̈ even below 1°, amplified into the k's.
   const testing::ReferenceProblem& problem = testing::PaperMultisine();
   SeparatedRegression::Options linear;
   linear.regressors = SeparatedRegression::Regressors::kLinear;

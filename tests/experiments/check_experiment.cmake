@@ -1,4 +1,4 @@
-# Smoke test of one experiment binary (issue 5): runs it with --quick into a fresh folder,
+# Smoke test of one experiment binary: runs it with --quick into a fresh folder,
 # then checks that it exited 0, printed its PASS/FAIL verdict, and wrote the JSON (with the
 # config, git revision, results and verdict), at least one CSV, Markdown table and, when
 # gnuplot is installed, PNG, plus every file named in EXPECTED.

@@ -1,4 +1,4 @@
-// `hosmid identify` end to end (SPEC §5): every bad-input case ends with a non-zero exit,
+// `hosmid identify` end to end (docs/conventions.md §5): every bad-input case ends with a non-zero exit,
 // one stderr line naming the problem (and the row), and no output file; a good record
 // gives a result JSON that ParametersFromJson reads back, close to the truth.
 
@@ -70,7 +70,7 @@ class IdentifyCommandTest : public ::testing::Test {
     return joined;
   }
 
-  // Runs identify on `input` and checks the SPEC §5 bad-input contract.
+  // Runs identify on `input` and checks the docs/conventions.md §5 bad-input contract.
   static void ExpectRejected(const fs::path& input, const std::vector<std::string>& fragments,
                              const std::string& extra = "") {
     const fs::path output = Directory() / (input.stem().string() + "_result.json");
@@ -177,7 +177,7 @@ TEST_F(IdentifyCommandTest, GoodRecordGivesAResultCloseToTheTruth) {
 }
 
 TEST_F(IdentifyCommandTest, NoisyRecordSeparatedBeatsThePaperByFar) {
-  // SPEC §4 target at the paper's Table 2 noise (1e-6 rad): separated worst ≤ 30 %
+  // docs/conventions.md §4 target at the paper's Table 2 noise (1e-6 rad): separated worst ≤ 30 %
   // (the paper: 950 %), with identify's default differentiator.
   const fs::path noisy = Directory() / "noisy.csv";
   ASSERT_EQ(Hosmid(fmt::format("simulate --output {} --noise 1e-6 --seed 3", noisy.string())).exit_code, 0);

@@ -1,8 +1,8 @@
 // Tests of `hosmid simulate` through the real binary (build/bin/hosmid).
 //
-// "Done means" (issue 2): on a torque file and a parameter set nobody here has seen —
+// "Done means": on a torque file and a parameter set nobody here has seen —
 // another gyroscope, 2 kHz, a record that starts in motion at a non-zero time —
-// `hosmid simulate` matches an independent high-accuracy integrator of SPEC §1 to
+// `hosmid simulate` matches an independent high-accuracy integrator of docs/conventions.md §1 to
 // ≤ 1e-9 rad in θ and ψ.
 
 #include <sys/wait.h>
@@ -163,7 +163,7 @@ TEST(SimulateCommandTest, WithStatesAddsRatesAndAccelerations) {
   const double dt = r.sample_time_s();
   const ReferenceGyroscope paper{0.44, 7e-4, 9e-4, 4e-3, 3.1e-3, 4e-3, 3.1e-3, 7e-4};
   for (std::size_t k = 1; k + 1 < r.size(); k += 97) {
-    // Rates: central differences of the angles, O(dt²). Accelerations: SPEC §1 at the
+    // Rates: central differences of the angles, O(dt²). Accelerations: docs/conventions.md §1 at the
     // written state under the torque held from t_k.
     EXPECT_NEAR((r.theta[k + 1] - r.theta[k - 1]) / (2 * dt), Column(r, "theta_d", k), 1e-6);
     const ReferenceState x = {r.theta[k], Column(r, "theta_d", k), r.psi[k],
@@ -172,7 +172,7 @@ TEST(SimulateCommandTest, WithStatesAddsRatesAndAccelerations) {
     EXPECT_NEAR(Column(r, "theta_dd", k), d[1], 1e-12 * (1.0 + std::abs(d[1])));
     EXPECT_NEAR(Column(r, "psi_dd", k), d[3], 1e-12 * (1.0 + std::abs(d[3])));
   }
-  // Without the flag: exactly the five SPEC columns.
+  // Without the flag: exactly the five contract columns.
   ASSERT_EQ(RunHosmid(dir, "simulate --output plain.csv --duration 0.1").exit_code, 0);
   EXPECT_THAT(testing::ReadText(dir / "plain.csv"), ::testing::StartsWith("t,theta,psi,tau1,tau2\n"));
 }

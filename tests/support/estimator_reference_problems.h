@@ -22,7 +22,7 @@ struct ReferenceProblem {
   DifferentiatedDataset data;  // true derivatives, valid after the skip
 };
 
-/// The paper's gyroscope under the SPEC §4 multisine, `duration_s` at `rate_hz`, true
+/// The paper's gyroscope under the docs/conventions.md §4 multisine, `duration_s` at `rate_hz`, true
 /// states, the first 2.5 s skipped. Cached per (duration, rate).
 const ReferenceProblem& PaperMultisine(double duration_s = 10.0, double rate_hz = 3000.0);
 

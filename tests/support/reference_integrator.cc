@@ -35,7 +35,7 @@ std::vector<ReferenceState> Rk4(const ReferenceGyroscope& g, const std::vector<d
 
 ReferenceState ReferenceDerivative(const ReferenceState& x, double tau1, double tau2,
                                    const ReferenceGyroscope& g) {
-  // SPEC §1:
+  // docs/conventions.md §1:
   //   Jy θ̈ + h ψ̇ cos θ + D ψ̇² sin θ cos θ = τ1 − k1 θ − k2 θ̇
   //   (Jz − D sin²θ) ψ̈ − h θ̇ cos θ − 2 D sin θ cos θ θ̇ ψ̇ = τ2 − k3 ψ − k4 ψ̇
   const double theta = x[0], theta_rate = x[1], psi = x[2], psi_rate = x[3];

@@ -1,8 +1,8 @@
 #ifndef HOSMID_TESTS_SUPPORT_REFERENCE_INTEGRATOR_H_
 #define HOSMID_TESTS_SUPPORT_REFERENCE_INTEGRATOR_H_
 
-// An independent high-accuracy integrator of SPEC §1 for tests: the equations are
-// typed here again from the SPEC (not taken from core/dynamics.h), integrated with the
+// An independent high-accuracy integrator of docs/conventions.md §1 for tests: the equations are
+// typed here again from docs/conventions.md §1 (not taken from core/dynamics.h), integrated with the
 // classical fourth-order Runge–Kutta method, a fixed number of substeps per
 // zero-order-hold interval, and Richardson extrapolation between m and 2m substeps:
 // x = (16 x_{2m} − x_m) / 15 cancels the h⁴ term of the global error.
@@ -18,7 +18,7 @@ struct ReferenceGyroscope {
 
 using ReferenceState = std::array<double, 4>;  // [θ, θ̇, ψ, ψ̇]
 
-/// ẋ of SPEC §1 at x under the torques (tau1, tau2).
+/// ẋ of docs/conventions.md §1 at x under the torques (tau1, tau2).
 ReferenceState ReferenceDerivative(const ReferenceState& x, double tau1, double tau2,
                                    const ReferenceGyroscope& g);
 
