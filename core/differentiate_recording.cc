@@ -71,4 +71,11 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   return d;
 }
 
+DifferentiatorOptions DefaultIdentifyDifferentiatorOptions() {
+  DifferentiatorOptions d;
+  d.order = 4;
+  d.mode = DifferentiationMode::kForwardBackward;
+  return d;
+}
+
 }  // namespace hosmid

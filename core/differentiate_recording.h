@@ -33,6 +33,11 @@ inline constexpr double kTorqueStepRatio = 20.0;
 /// L (rates 3.6 against 0.11 relative on the pulses record, docs/differentiators.md).
 bool HasTorqueSteps(const Recording& recording);
 
+/// The differentiator `hosmid identify` uses unless told otherwise: complete records are
+/// differentiated offline with the setting measured best for the equation-error stages
+/// (docs/estimators.md): Levant order 4, Taylor, forward–backward, automatic L.
+DifferentiatorOptions DefaultIdentifyDifferentiatorOptions();
+
 }  // namespace hosmid
 
 #endif  // HOSMID_CORE_DIFFERENTIATE_RECORDING_H_

@@ -74,6 +74,18 @@ bool IsHosm(const std::string& name) { return name == "levant" || name == "filte
 
 }  // namespace
 
+bool DifferentiatorOptions::operator==(const DifferentiatorOptions& o) const {
+  const bool same_lipschitz =
+      (std::isnan(lipschitz) && std::isnan(o.lipschitz)) || lipschitz == o.lipschitz;
+  return name == o.name && order == o.order && discretization == o.discretization &&
+         same_lipschitz && lipschitz_safety_factor == o.lipschitz_safety_factor &&
+         refine_lipschitz == o.refine_lipschitz && lipschitz_profile == o.lipschitz_profile &&
+         mode == o.mode && filtering_order == o.filtering_order && gain_set == o.gain_set &&
+         user_gains == o.user_gains && savitzky_golay_window == o.savitzky_golay_window &&
+         savitzky_golay_polynomial_order == o.savitzky_golay_polynomial_order &&
+         skip_s == o.skip_s;
+}
+
 bool DifferentiatorOptions::IsValid(std::string* why) const {
   auto fail = [why](std::string message) {
     if (why != nullptr) *why = std::move(message);

@@ -84,6 +84,10 @@ struct DifferentiatorOptions {
   bool IsValid(std::string* why) const;
   /// Throws std::invalid_argument with the reason when !IsValid.
   void Validate() const;
+
+  /// Field by field; two NaN (automatic) `lipschitz` values are equal. Pipelines that
+  /// differ in any field (user_gains included) never share a differentiated dataset.
+  bool operator==(const DifferentiatorOptions& other) const;
 };
 
 /// Estimates at every sample of a uniformly sampled signal.

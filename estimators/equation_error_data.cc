@@ -4,7 +4,7 @@
 
 #include <fmt/format.h>
 
-#include "estimators/check.h"
+#include "core/check.h"
 
 namespace hosmid {
 

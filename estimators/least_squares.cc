@@ -6,7 +6,7 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
-#include "estimators/check.h"
+#include "core/check.h"
 #include "solvers/row_block_qr.h"
 
 namespace hosmid {

@@ -95,11 +95,4 @@ std::string DefaultEstimatorName() {
   return std::string(kTable.front().name);
 }
 
-DifferentiatorOptions DefaultIdentifyDifferentiatorOptions() {
-  DifferentiatorOptions d;
-  d.order = 4;
-  d.mode = DifferentiationMode::kForwardBackward;
-  return d;
-}
-
 }  // namespace hosmid

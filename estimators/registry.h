@@ -10,7 +10,6 @@
 #include <string_view>
 #include <vector>
 
-#include "core/differentiator.h"
 #include "estimators/estimator.h"
 #include "estimators/estimator_options.h"
 
@@ -30,11 +29,6 @@ std::string_view EstimatorDescription(std::string_view name);
 /// The most accurate registered pipeline: the first of "output-error", "separated" that
 /// is registered.
 std::string DefaultEstimatorName();
-
-/// The differentiator `hosmid identify` uses unless told otherwise: complete records are
-/// differentiated offline with the setting measured best for the equation-error stages
-/// (docs/estimators.md): Levant order 4, Taylor, forward–backward, automatic L.
-DifferentiatorOptions DefaultIdentifyDifferentiatorOptions();
 
 }  // namespace hosmid
 

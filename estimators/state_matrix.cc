@@ -7,7 +7,7 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
-#include "estimators/check.h"
+#include "core/check.h"
 #include "estimators/least_squares.h"
 
 namespace hosmid {

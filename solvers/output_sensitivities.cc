@@ -1,24 +1,15 @@
 #include "solvers/output_sensitivities.h"
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 #include <ceres/jet.h>
 
+#include "core/check.h"
 #include "core/zoh_integrator.h"
 
 namespace hosmid {
 namespace {
-
-
-void CheckOrDie(bool condition, const char* what) {
-  if (!condition) {
-    std::fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, what);
-    std::abort();
-  }
-}
 
 // Forward-mode sensitivities with N ≥ layout.size() dual parts (the extra ones stay 0).
 template <int N>
@@ -28,7 +19,7 @@ bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
   using Jet = ceres::Jet<double, N>;
   // a + ε_i (the i-th dual part set), CHECKed to exist.
   auto dual = [](double a, int i) {
-    CheckOrDie(i >= 0 && i < N, "dual index inside the Jet");
+    HOSMID_CHECK(i >= 0 && i < N);
     Jet j(a);
     if (i >= 0 && i < N) j.v[i] = 1.0;
     return j;
@@ -41,7 +32,7 @@ bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
   if (layout.with_inertia_difference) {
     q[7] = dual(values[7], 7);
   } else if (layout.inertia_difference_is_Jy) {
-    CheckOrDie(model.D == model.Jy, "D = Jy when tied to Jy");
+    HOSMID_CHECK(model.D == model.Jy);
     q[7] = q[1];
   } else {
     q[7] = Jet(values[7]);
@@ -72,8 +63,8 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
                                          const std::vector<Eigen::Vector2d>& torque,
                                          int substeps, const SensitivityLayout& layout,
                                          bool with_jacobian) {
-  CheckOrDie(t.size() == torque.size(), "t and torque have equal lengths");
-  CheckOrDie(substeps >= 1, "substeps >= 1");
+  HOSMID_CHECK(t.size() == torque.size());
+  HOSMID_CHECK(substeps >= 1);
   const std::size_t n = t.size();
   OutputTrajectory result;
   result.outputs.setConstant(static_cast<Eigen::Index>(2 * n),
@@ -109,12 +100,12 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
                                const std::vector<double>& t,
                                const std::vector<Eigen::Vector2d>& torque, int substeps,
                                const SensitivityLayout& layout, const SensitivitySink& sink) {
-  CheckOrDie(t.size() == torque.size(), "t and torque have equal lengths");
-  CheckOrDie(substeps >= 1, "substeps >= 1");
+  HOSMID_CHECK(t.size() == torque.size());
+  HOSMID_CHECK(substeps >= 1);
   // Even dual-part counts: measured faster than odd ones (Eigen packs pairs of doubles),
   // e.g. 80 ms for N = 12 against 93 ms for N = 11 per Jet pass over 10 s at 3 kHz.
   if (layout.size() <= 8) return JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink);
-  CheckOrDie(layout.size() <= kMaxSensitivityColumns, "layout fits the Jet");
+  HOSMID_CHECK(layout.size() <= kMaxSensitivityColumns);
   return JetTrajectory<kMaxSensitivityColumns>(model, x0, t, torque, substeps, layout, sink);
 }
 

@@ -1,25 +1,15 @@
 #include "solvers/row_block_qr.h"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 
 #include <Eigen/QR>
 
+#include "core/check.h"
+
 namespace hosmid {
-namespace {
-
-void CheckOrDie(bool condition, const char* what, int line) {
-  if (!condition) {
-    std::fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, line, what);
-    std::abort();
-  }
-}
-
-}  // namespace
 
 RowBlockQr::RowBlockQr(int columns, int block_rows) : columns_(columns), block_rows_(block_rows) {
-  CheckOrDie(columns >= 1 && block_rows >= 1, "columns >= 1 and block_rows >= 1", __LINE__);
+  HOSMID_CHECK(columns >= 1 && block_rows >= 1);
   buffer_.setZero(columns_ + block_rows_, columns_);
   r_.setZero(columns_, columns_);
 }
@@ -30,7 +20,7 @@ void RowBlockQr::AddRow(const double* row) {
 }
 
 void RowBlockQr::AddRows(const Eigen::Ref<const Eigen::MatrixXd>& block) {
-  CheckOrDie(block.cols() == columns_, "block.cols() == columns", __LINE__);
+  HOSMID_CHECK(block.cols() == columns_);
   Eigen::Index done = 0;
   while (done < block.rows()) {
     const int take = static_cast<int>(std::min<Eigen::Index>(block_rows_ - pending_, block.rows() - done));

@@ -1,4 +1,4 @@
-#include "estimators/check.h"
+#include "core/check.h"
 
 #include <cstdio>
 #include <cstdlib>

@@ -1,5 +1,5 @@
-#ifndef HOSMID_ESTIMATORS_CHECK_H_
-#define HOSMID_ESTIMATORS_CHECK_H_
+#ifndef HOSMID_CORE_CHECK_H_
+#define HOSMID_CORE_CHECK_H_
 
 // Always-on invariant checks (docs/conventions.md §7, error kind 1): a broken invariant is a bug and
 // aborts with file and line, in Release too.
@@ -13,4 +13,4 @@ namespace hosmid::internal {
     if (!(condition)) ::hosmid::internal::CheckFailed(#condition, __FILE__, __LINE__); \
   } while (false)
 
-#endif  // HOSMID_ESTIMATORS_CHECK_H_
+#endif  // HOSMID_CORE_CHECK_H_
