@@ -9,6 +9,11 @@
 //   (Jz − D sin²θ) ψ̈ − h θ̇ cos θ − 2 D sin θ cos θ θ̇ ψ̇ = τ2 − k3 ψ − k4 ψ̇
 //
 // State x = [θ, θ̇, ψ, ψ̇] (rad, rad/s), input u = [τ1, τ2] (N·m).
+//
+// Extensions (docs/model.md, "Model extensions"; each off unless its flag is set): the
+// torque on each gimbal becomes τa + b − c·tanh(rate / v_s) (bias b, Coulomb friction
+// c), τa the lagged command (T_a dτa/dt = τ_cmd − τa, handled by the integrators, which
+// pass τa here), and the measured angles are θ + θ_off, ψ + ψ_off (MeasuredAngles).
 
 #include <cmath>
 
@@ -22,6 +27,17 @@ namespace hosmid {
 template <typename T>
 struct ModelParameters {
   T h, Jy, Jz, k1, k2, k3, k4, D;
+  // Extensions; each group is ignored unless its flag is set (the nominal model costs
+  // nothing extra).
+  T tau1_bias = T(0.0), tau2_bias = T(0.0);          // N·m
+  T coulomb1 = T(0.0), coulomb2 = T(0.0);            // N·m
+  T actuator_lag = T(0.0);                           // T_a, s (> 0 when has_lag)
+  T theta_offset = T(0.0), psi_offset = T(0.0);      // rad
+  double friction_velocity = Parameters::kDefaultFrictionVelocity;  // v_s, rad/s
+  bool has_bias = false;
+  bool has_friction = false;
+  bool has_lag = false;
+  bool has_offsets = false;
 };
 
 template <typename T>
@@ -29,14 +45,65 @@ using State = Eigen::Matrix<T, 4, 1>;
 using State4d = State<double>;
 using Input2d = Eigen::Vector2d;
 
-/// D = Jy unless p.D is set.
+/// D = Jy unless p.D is set; each extension group on when any of its parameters is set
+/// (a lag of 0 is no lag).
 inline ModelParameters<double> ToModel(const Parameters& p) {
-  return {p.h, p.Jy, p.Jz, p.k1, p.k2, p.k3, p.k4, p.inertia_difference()};
+  ModelParameters<double> m{p.h, p.Jy, p.Jz, p.k1, p.k2, p.k3, p.k4, p.inertia_difference()};
+  m.has_bias = p.tau1_bias.has_value() || p.tau2_bias.has_value();
+  m.tau1_bias = p.tau1_bias.value_or(0.0);
+  m.tau2_bias = p.tau2_bias.value_or(0.0);
+  m.has_friction = p.coulomb1.has_value() || p.coulomb2.has_value();
+  m.coulomb1 = p.coulomb1.value_or(0.0);
+  m.coulomb2 = p.coulomb2.value_or(0.0);
+  m.friction_velocity = p.friction_velocity;
+  m.has_lag = p.actuator_lag.value_or(0.0) > 0.0;
+  m.actuator_lag = p.actuator_lag.value_or(0.0);
+  m.has_offsets = p.theta_offset.has_value() || p.psi_offset.has_value();
+  m.theta_offset = p.theta_offset.value_or(0.0);
+  m.psi_offset = p.psi_offset.value_or(0.0);
+  return m;
 }
 
-/// [θ̈, ψ̈] of the nonlinear model at state x under torques τ1, τ2.
+/// The model without any extension (the nominal part of p).
 template <typename T>
-Eigen::Matrix<T, 2, 1> Accelerations(const State<T>& x, const T& tau1, const T& tau2,
+ModelParameters<T> NominalPart(const ModelParameters<T>& p) {
+  return {p.h, p.Jy, p.Jz, p.k1, p.k2, p.k3, p.k4, p.D};
+}
+
+/// [θ + θ_off, ψ + ψ_off] (the offsets only when has_offsets), rad.
+template <typename T>
+Eigen::Matrix<T, 2, 1> MeasuredAngles(const Eigen::Matrix<T, 4, 1>& x, const ModelParameters<T>& p) {
+  Eigen::Matrix<T, 2, 1> y(x[0], x[2]);
+  if (p.has_offsets) {
+    y[0] += p.theta_offset;
+    y[1] += p.psi_offset;
+  }
+  return y;
+}
+
+/// The torques acting on the gimbals besides the springs and viscous friction: the
+/// applied τa plus the bias minus the Coulomb friction at the gimbal rates, N·m.
+template <typename T>
+Eigen::Matrix<T, 2, 1> NetTorques(const T& theta_d, const T& psi_d, const T& tau1, const T& tau2,
+                                  const ModelParameters<T>& p) {
+  using std::tanh;
+  Eigen::Matrix<T, 2, 1> u(tau1, tau2);
+  if (p.has_bias) {
+    u[0] += p.tau1_bias;
+    u[1] += p.tau2_bias;
+  }
+  if (p.has_friction) {
+    const double inverse_velocity = 1.0 / p.friction_velocity;
+    u[0] -= p.coulomb1 * tanh(theta_d * inverse_velocity);
+    u[1] -= p.coulomb2 * tanh(psi_d * inverse_velocity);
+  }
+  return u;
+}
+
+/// [θ̈, ψ̈] of the nonlinear model at state x under the applied torques τ1, τ2 (with
+/// lag: τa; the bias and friction extensions are added here).
+template <typename T>
+Eigen::Matrix<T, 2, 1> Accelerations(const State<T>& x, const T& applied1, const T& applied2,
                                      const ModelParameters<T>& p) {
   using std::cos;
   using std::sin;
@@ -44,6 +111,10 @@ Eigen::Matrix<T, 2, 1> Accelerations(const State<T>& x, const T& tau1, const T& 
   const T& theta_d = x[1];
   const T& psi = x[2];
   const T& psi_d = x[3];
+  Eigen::Matrix<T, 2, 1> net;
+  if (p.has_bias || p.has_friction) net = NetTorques(theta_d, psi_d, applied1, applied2, p);
+  const T& tau1 = (p.has_bias || p.has_friction) ? net[0] : applied1;
+  const T& tau2 = (p.has_bias || p.has_friction) ? net[1] : applied2;
   const T c = cos(theta);
   const T s = sin(theta);
   Eigen::Matrix<T, 2, 1> acc;

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 namespace hosmid {
@@ -44,6 +45,24 @@ bool Parameters::IsValid(std::string* why) const {
                               Jz, *D));
     }
   }
+  const std::pair<const char*, const std::optional<double>*> extensions[] = {
+      {"theta_offset", &theta_offset}, {"psi_offset", &psi_offset}, {"tau1_bias", &tau1_bias},
+      {"tau2_bias", &tau2_bias},       {"coulomb1", &coulomb1},     {"coulomb2", &coulomb2},
+      {"actuator_lag", &actuator_lag}};
+  for (const auto& [name, value] : extensions) {
+    if (value->has_value() && !std::isfinite(**value)) {
+      return fail(fmt::format("parameter {} is not finite ({})", name, **value));
+    }
+  }
+  for (const auto& [name, value] : {std::pair{"coulomb1", &coulomb1}, std::pair{"coulomb2", &coulomb2},
+                                    std::pair{"actuator_lag", &actuator_lag}}) {
+    if (value->has_value() && **value < 0.0) {
+      return fail(fmt::format("{} must be >= 0, got {}", name, **value));
+    }
+  }
+  if (!(friction_velocity > 0.0 && std::isfinite(friction_velocity))) {
+    return fail(fmt::format("friction_velocity must be positive, got {}", friction_velocity));
+  }
   return true;
 }
 
@@ -79,6 +98,50 @@ double ParameterByName(const Parameters& p, std::string_view name) {
   throw std::invalid_argument(fmt::format("unknown parameter name '{}'", name));
 }
 
+namespace {
+
+// The optional slots of kAllParameterNames (D and the extensions), by index − 7.
+// (const or not: P = Parameters or const Parameters).
+template <typename P>
+auto OptionalSlot(P& p, std::size_t index) -> decltype(&p.D) {
+  decltype(&p.D) slots[8] = {&p.D,         &p.theta_offset, &p.psi_offset,
+                                     &p.tau1_bias, &p.tau2_bias,    &p.coulomb1,
+                                     &p.coulomb2,  &p.actuator_lag};
+  return slots[index - 7];
+}
+
+std::size_t ParameterIndex(std::string_view name) {
+  for (std::size_t i = 0; i < kAllParameterNames.size(); ++i) {
+    if (kAllParameterNames[i] == name) return i;
+  }
+  throw std::invalid_argument(fmt::format("unknown parameter '{}' (known: {})", name,
+                                          fmt::join(kAllParameterNames, ", ")));
+}
+
+}  // namespace
+
+std::optional<double> FindParameter(const Parameters& p, std::string_view name) {
+  const std::size_t i = ParameterIndex(name);
+  if (i < 7) return ToVector(p)[static_cast<Eigen::Index>(i)];
+  return *OptionalSlot(p, i);
+}
+
+void SetParameter(Parameters* p, std::string_view name, double value) {
+  const std::size_t i = ParameterIndex(name);
+  if (i < 7) {
+    double* slots[7] = {&p->h, &p->Jy, &p->Jz, &p->k1, &p->k2, &p->k3, &p->k4};
+    *slots[i] = value;
+  } else {
+    *OptionalSlot(*p, i) = value;
+  }
+}
+
+void ClearParameter(Parameters* p, std::string_view name) {
+  const std::size_t i = ParameterIndex(name);
+  if (i < 7) throw std::invalid_argument(fmt::format("parameter '{}' cannot be unset", name));
+  OptionalSlot(*p, i)->reset();
+}
+
 Parameters ParametersFromJson(std::string_view json_text) {
   nlohmann::json root;
   try {
@@ -98,8 +161,8 @@ Parameters ParametersFromJson(std::string_view json_text) {
     if (!value.is_number()) {
       throw std::invalid_argument(fmt::format("parameter '{}' must be a number", key));
     }
-    if (key == "D") {
-      p.D = value.get<double>();
+    if (key == "friction_velocity") {
+      p.friction_velocity = value.get<double>();
       continue;
     }
     bool known = false;
@@ -109,9 +172,15 @@ Parameters ParametersFromJson(std::string_view json_text) {
         seen[i] = known = true;
       }
     }
+    for (std::size_t i = 7; i < kAllParameterNames.size() && !known; ++i) {
+      if (kAllParameterNames[i] == key) {
+        *OptionalSlot(p, i) = value.get<double>();
+        known = true;
+      }
+    }
     if (!known) {
-      throw std::invalid_argument(fmt::format(
-          "unknown parameter key '{}' (known: h, Jy, Jz, k1, k2, k3, k4, D)", key));
+      throw std::invalid_argument(fmt::format("unknown parameter key '{}' (known: {}, friction_velocity)",
+                                              key, fmt::join(kAllParameterNames, ", ")));
     }
   }
   for (int i = 0; i < 7; ++i) {
@@ -142,7 +211,14 @@ std::string ParametersToJson(const Parameters& p) {
   nlohmann::ordered_json j;
   const ParameterVector v = ToVector(p);
   for (int i = 0; i < 7; ++i) j[std::string(kParameterNames[i])] = v[i];
-  if (p.D.has_value()) j["D"] = *p.D;
+  for (std::size_t i = 7; i < kAllParameterNames.size(); ++i) {
+    const std::optional<double>& slot = *OptionalSlot(p, i);
+    if (slot.has_value()) j[std::string(kAllParameterNames[i])] = *slot;
+  }
+  if (p.coulomb1.has_value() || p.coulomb2.has_value() ||
+      p.friction_velocity != Parameters::kDefaultFrictionVelocity) {
+    j["friction_velocity"] = p.friction_velocity;
+  }
   return j.dump(2);
 }
 

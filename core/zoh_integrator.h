@@ -5,7 +5,9 @@
 // zero-order-held torques, templated on the scalar so that ceres::Jet can flow through
 // it (the output-error fit differentiates the whole trajectory this way).
 //
-// Torque sample k acts over [t_k, t_{k+1}) (docs/conventions.md §1). Each such interval is split into
+// Torque sample k acts over [t_k, t_{k+1}) (docs/conventions.md §1). With the lag
+// extension the applied torque τa(t) is the exact exponential response to that held
+// command (LaggedTorque), evaluated at the RK4 stages. Each interval is split into
 // `substeps` equal steps of the classical fourth-order Runge–Kutta method; the torque
 // is constant inside the interval, so the right-hand side is smooth there and RK4 keeps
 // its full order. No step ever straddles a torque jump.
@@ -27,10 +29,14 @@
 
 namespace hosmid {
 
-/// One classical RK4 step of length step_s under constant torques [τ1, τ2].
+/// One classical RK4 step of length step_s; the applied torques at the step's start,
+/// middle and end are given (equal for a held torque; the lag extension's τa(t)
+/// otherwise), so that RK4 keeps its order under a smooth torque too.
 template <typename T>
-State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const T& tau2,
-                         const ModelParameters<T>& p, double step_s) {
+State<T> RungeKutta4Step(const State<T>& x, const Eigen::Matrix<T, 2, 1>& u_begin,
+                         const Eigen::Matrix<T, 2, 1>& u_middle,
+                         const Eigen::Matrix<T, 2, 1>& u_end, const ModelParameters<T>& p,
+                         double step_s) {
   // Combinations with double coefficients: for T = ceres::Jet, scalar × Jet costs N
   // multiplications where Jet × Jet costs 2N.
   const double half = 0.5 * step_s;
@@ -40,13 +46,33 @@ State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const T& tau2,
     for (int i = 0; i < 4; ++i) y[i] = base[i] + a * d[i];
     return y;
   };
-  const State<T> k1 = StateDerivative(x, tau1, tau2, p);
-  const State<T> k2 = StateDerivative(axpy(x, half, k1), tau1, tau2, p);
-  const State<T> k3 = StateDerivative(axpy(x, half, k2), tau1, tau2, p);
-  const State<T> k4 = StateDerivative(axpy(x, step_s, k3), tau1, tau2, p);
+  const State<T> k1 = StateDerivative(x, u_begin[0], u_begin[1], p);
+  const State<T> k2 = StateDerivative(axpy(x, half, k1), u_middle[0], u_middle[1], p);
+  const State<T> k3 = StateDerivative(axpy(x, half, k2), u_middle[0], u_middle[1], p);
+  const State<T> k4 = StateDerivative(axpy(x, step_s, k3), u_end[0], u_end[1], p);
   State<T> y;
   for (int i = 0; i < 4; ++i) y[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
   return y;
+}
+
+/// One classical RK4 step of length step_s under constant torques [τ1, τ2].
+template <typename T>
+State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const T& tau2,
+                         const ModelParameters<T>& p, double step_s) {
+  const Eigen::Matrix<T, 2, 1> u(tau1, tau2);
+  return RungeKutta4Step(x, u, u, u, p, step_s);
+}
+
+/// The lag extension's applied torque s seconds into a held interval:
+///   τa(s) = u + (τa(0) − u) e^{−s/T_a}
+/// (the exact solution of T_a dτa/dt = u − τa under the held command u).
+template <typename T>
+Eigen::Matrix<T, 2, 1> LaggedTorque(const Eigen::Matrix<T, 2, 1>& applied_at_start,
+                                    const Eigen::Matrix<T, 2, 1>& command, double s,
+                                    const ModelParameters<T>& p) {
+  using std::exp;
+  const T decay = exp(T(-s) / p.actuator_lag);
+  return command + (applied_at_start - command) * decay;
 }
 
 /// x(t_k + interval_s) from x(t_k) with torques held over the interval, `substeps`
@@ -62,10 +88,33 @@ State<T> PropagateHeldInterval(const State<T>& x, double tau1, double tau2,
   return y;
 }
 
+/// The same with the lag extension: `applied` holds τa(t_k) on entry and τa(t_{k+1})
+/// on return; the command [τ1, τ2] is held over the interval.
+template <typename T>
+State<T> PropagateLaggedInterval(const State<T>& x, Eigen::Matrix<T, 2, 1>* applied,
+                                 double tau1, double tau2, const ModelParameters<T>& p,
+                                 double interval_s, int substeps) {
+  const double step_s = interval_s / static_cast<double>(substeps);
+  const Eigen::Matrix<T, 2, 1> command{T(tau1), T(tau2)};
+  const Eigen::Matrix<T, 2, 1> start = *applied;
+  State<T> y = x;
+  Eigen::Matrix<T, 2, 1> begin = start;
+  for (int i = 0; i < substeps; ++i) {
+    const double s = step_s * i;
+    const Eigen::Matrix<T, 2, 1> middle = LaggedTorque(start, command, s + 0.5 * step_s, p);
+    const Eigen::Matrix<T, 2, 1> end = LaggedTorque(start, command, s + step_s, p);
+    y = RungeKutta4Step(y, begin, middle, end, p, step_s);
+    begin = end;
+  }
+  *applied = begin;
+  return y;
+}
+
 /// Integrates from x(t_0) = x0 over the grid t (N samples) with torque[k] held over
-/// [t_k, t_{k+1}); calls visit(k, x(t_k)) for k = 0 … N−1 in order. Stops early (and
-/// returns false) as soon as a state is not finite, after visiting it; true otherwise.
-/// `is_finite(const State<T>&)` decides finiteness for the scalar type.
+/// [t_k, t_{k+1}); calls visit(k, x(t_k)) for k = 0 … N−1 in order. With the lag
+/// extension (p.has_lag) the applied torque starts at the first command. Stops early
+/// (and returns false) as soon as a state is not finite, after visiting it; true
+/// otherwise. `is_finite(const State<T>&)` decides finiteness for the scalar type.
 template <typename T, typename Visitor, typename FiniteTest>
 bool IntegrateHeldTorques(const ModelParameters<T>& p, const State<T>& x0,
                           const std::vector<double>& t,
@@ -73,11 +122,16 @@ bool IntegrateHeldTorques(const ModelParameters<T>& p, const State<T>& x0,
                           Visitor&& visit, FiniteTest&& is_finite) {
   State<T> x = x0;
   const std::size_t n = t.size();
+  Eigen::Matrix<T, 2, 1> applied;
+  if (p.has_lag && n > 0) applied << T(torque[0][0]), T(torque[0][1]);
   for (std::size_t k = 0; k < n; ++k) {
     visit(k, x);
     if (!is_finite(x)) return false;
     if (k + 1 == n) break;
-    x = PropagateHeldInterval(x, torque[k][0], torque[k][1], p, t[k + 1] - t[k], substeps);
+    x = p.has_lag ? PropagateLaggedInterval(x, &applied, torque[k][0], torque[k][1], p,
+                                            t[k + 1] - t[k], substeps)
+                  : PropagateHeldInterval(x, torque[k][0], torque[k][1], p, t[k + 1] - t[k],
+                                          substeps);
   }
   return true;
 }

@@ -37,7 +37,44 @@ bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
   } else {
     q[7] = Jet(values[7]);
   }
-  const ModelParameters<Jet> p{q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]};
+  ModelParameters<Jet> p{q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7]};
+  p.has_bias = model.has_bias;
+  p.has_friction = model.has_friction;
+  p.has_lag = model.has_lag;
+  p.has_offsets = model.has_offsets;
+  p.friction_velocity = model.friction_velocity;
+  p.tau1_bias = Jet(model.tau1_bias);
+  p.tau2_bias = Jet(model.tau2_bias);
+  p.coulomb1 = Jet(model.coulomb1);
+  p.coulomb2 = Jet(model.coulomb2);
+  p.actuator_lag = Jet(model.actuator_lag);
+  p.theta_offset = Jet(model.theta_offset);
+  p.psi_offset = Jet(model.psi_offset);
+  // The extension columns: each group's parameters get their dual parts.
+  int column = layout.extension_offset();
+  for (ModelExtension e : layout.extensions.Extensions()) {
+    switch (e) {
+      case ModelExtension::kOffsets:
+        HOSMID_CHECK(model.has_offsets);
+        p.theta_offset = dual(model.theta_offset, column++);
+        p.psi_offset = dual(model.psi_offset, column++);
+        break;
+      case ModelExtension::kBias:
+        HOSMID_CHECK(model.has_bias);
+        p.tau1_bias = dual(model.tau1_bias, column++);
+        p.tau2_bias = dual(model.tau2_bias, column++);
+        break;
+      case ModelExtension::kFriction:
+        HOSMID_CHECK(model.has_friction);
+        p.coulomb1 = dual(model.coulomb1, column++);
+        p.coulomb2 = dual(model.coulomb2, column++);
+        break;
+      case ModelExtension::kLag:
+        HOSMID_CHECK(model.has_lag);
+        p.actuator_lag = dual(model.actuator_lag, column++);
+        break;
+    }
+  }
   State<Jet> x;
   for (int i = 0; i < 4; ++i) {
     x[i] = layout.with_initial_state ? dual(x0[i], layout.initial_state_offset() + i)
@@ -45,8 +82,13 @@ bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
   }
   return IntegrateHeldTorques<Jet>(
       p, x, t, torque, substeps,
-      [&sink](std::size_t k, const State<Jet>& state) {
-        sink(k, state[0].a, state[2].a, state[0].v.data(), state[2].v.data());
+      [&sink, &p](std::size_t k, const State<Jet>& state) {
+        if (!p.has_offsets) {
+          sink(k, state[0].a, state[2].a, state[0].v.data(), state[2].v.data());
+          return;
+        }
+        const Eigen::Matrix<Jet, 2, 1> y = MeasuredAngles(state, p);
+        sink(k, y[0].a, y[1].a, y[0].v.data(), y[1].v.data());
       },
       [](const State<Jet>& state) {
         for (int i = 0; i < 4; ++i) {
@@ -72,9 +114,10 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
   if (!with_jacobian) {
     result.finite = IntegrateHeldTorques<double>(
         model, x0, t, torque, substeps,
-        [&result](std::size_t k, const State4d& x) {
-          result.outputs[static_cast<Eigen::Index>(2 * k)] = x[0];
-          result.outputs[static_cast<Eigen::Index>(2 * k + 1)] = x[2];
+        [&result, &model](std::size_t k, const State4d& x) {
+          const Eigen::Vector2d y = MeasuredAngles<double>(x, model);
+          result.outputs[static_cast<Eigen::Index>(2 * k)] = y[0];
+          result.outputs[static_cast<Eigen::Index>(2 * k + 1)] = y[1];
         },
         [](const State4d& x) { return x.allFinite(); });
     return result;
@@ -105,8 +148,21 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
   // Even dual-part counts: measured faster than odd ones (Eigen packs pairs of doubles),
   // e.g. 80 ms for N = 12 against 93 ms for N = 11 per Jet pass over 10 s at 3 kHz.
   if (layout.size() <= 8) return JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink);
+  if (layout.size() <= 12) return JetTrajectory<12>(model, x0, t, torque, substeps, layout, sink);
+  if (layout.size() <= 16) return JetTrajectory<16>(model, x0, t, torque, substeps, layout, sink);
   HOSMID_CHECK(layout.size() <= kMaxSensitivityColumns);
-  return JetTrajectory<kMaxSensitivityColumns>(model, x0, t, torque, substeps, layout, sink);
+  return JetTrajectory<20>(model, x0, t, torque, substeps, layout, sink);
+}
+
+std::vector<std::string> SensitivityLayout::ColumnNames() const {
+  std::vector<std::string> names;
+  for (std::string_view n : kParameterNames) names.emplace_back(n);
+  if (with_inertia_difference) names.emplace_back("D");
+  for (std::string_view n : extensions.ParameterNames()) names.emplace_back(n);
+  if (with_initial_state) {
+    for (const char* n : {"theta0", "theta_rate0", "psi0", "psi_rate0"}) names.emplace_back(n);
+  }
+  return names;
 }
 
 }  // namespace hosmid

@@ -10,17 +10,20 @@
 
 #include <cstddef>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "core/dynamics.h"
+#include "core/model_structure.h"
 #include "core/parameters.h"
 
 namespace hosmid {
 
 /// Which quantities the sensitivities are taken with respect to. Column order of the
-/// Jacobian: h, Jy, Jz, k1, k2, k3, k4, then D (if with_inertia_difference), then
+/// Jacobian: h, Jy, Jz, k1, k2, k3, k4, then D (if with_inertia_difference), then the
+/// extension parameters of `extensions` (ModelStructure::ParameterNames order), then
 /// θ0, θ̇0, ψ0, ψ̇0 (if with_initial_state). Physical units (no log scaling).
 struct SensitivityLayout {
   bool with_inertia_difference = false;
@@ -28,13 +31,20 @@ struct SensitivityLayout {
   // When D is not a column: true ties D to Jy (docs/conventions.md §1, D = Jy unless estimated), so
   // ∂/∂Jy includes the large-angle terms; false holds model.D fixed.
   bool inertia_difference_is_Jy = true;
+  // Extension groups whose parameters are columns (the model must have them on).
+  ModelStructure extensions;
 
-  int size() const { return 7 + (with_inertia_difference ? 1 : 0) + (with_initial_state ? 4 : 0); }
-  int initial_state_offset() const { return 7 + (with_inertia_difference ? 1 : 0); }
+  int extension_offset() const { return 7 + (with_inertia_difference ? 1 : 0); }
+  int initial_state_offset() const { return extension_offset() + extensions.size(); }
+  int size() const { return initial_state_offset() + (with_initial_state ? 4 : 0); }
+  /// Column names in order (kAllParameterNames entries, then theta0, theta_rate0, psi0,
+  /// psi_rate0).
+  std::vector<std::string> ColumnNames() const;
 };
 
-/// The largest number of columns (7 parameters + D + 4 initial states).
-inline constexpr int kMaxSensitivityColumns = 12;
+/// The largest number of columns (7 parameters + D + 7 extension parameters + 4 initial
+/// states).
+inline constexpr int kMaxSensitivityColumns = 19;
 
 using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 

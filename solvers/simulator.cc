@@ -14,6 +14,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include "core/noise.h"
+#include "core/zoh_integrator.h"
 #include "core/taylor_expansion.h"
 
 namespace hosmid {
@@ -27,11 +28,23 @@ struct RhsData {
   ModelParameters<double> model;
   double tau1 = 0.0;
   double tau2 = 0.0;
+  // Lag extension: the applied torque at the start of the interval, and the start of the
+  // current segment within the interval, s.
+  Eigen::Vector2d applied_at_interval_start = Eigen::Vector2d::Zero();
+  double segment_start_s = 0.0;
   TaylorExpansion<double> polynomial;
   std::int64_t evaluations = 0;
+
+  // The applied torque at local time s of the current segment, N·m.
+  Eigen::Vector2d Applied(double s) const {
+    const Eigen::Vector2d command(tau1, tau2);
+    if (!model.has_lag) return command;
+    return LaggedTorque<double>(applied_at_interval_start, command, segment_start_s + s, model);
+  }
 };
 
-// ė = f(p_k(s) + e, u_k) − p_k'(s), s = t − t_k (see simulator.h).
+// ė = f(p_k(s) + e, u(s)) − p_k'(s), s = t − t_k (see simulator.h); u(s) is the held
+// torque, or with the lag extension the applied τa(s).
 int Rhs(sunrealtype s, N_Vector y, N_Vector ydot, void* user_data) {
   auto* data = static_cast<RhsData*>(user_data);
   ++data->evaluations;
@@ -40,9 +53,23 @@ int Rhs(sunrealtype s, N_Vector y, N_Vector ydot, void* user_data) {
   State4d p, p_d;
   data->polynomial.Evaluate(s, &p, &p_d);
   const State4d x(p[0] + e[0], p[1] + e[1], p[2] + e[2], p[3] + e[3]);
-  const State4d f = StateDerivative(x, data->tau1, data->tau2, data->model);
+  const Eigen::Vector2d u = data->Applied(s);
+  const State4d f = StateDerivative(x, u[0], u[1], data->model);
   for (int i = 0; i < 4; ++i) e_d[i] = f[i] - p_d[i];
   return 0;
+}
+
+// The Taylor polynomial p_k of a segment starting at `state`: exact for the nominal
+// model; with extensions, the nominal model's under the net torque frozen at the segment
+// start (bias, friction at the current rates, τa), which CVODE's deviation corrects.
+TaylorExpansion<double> SegmentPolynomial(const State4d& state, const RhsData& data, int order) {
+  const ModelParameters<double>& m = data.model;
+  if (!(m.has_bias || m.has_friction || m.has_lag)) {
+    return ExpandSolution<double>(state, data.tau1, data.tau2, m, order);
+  }
+  const Eigen::Vector2d u = data.Applied(0.0);
+  const Eigen::Vector2d net = NetTorques<double>(state[1], state[3], u[0], u[1], m);
+  return ExpandSolution<double>(state, net[0], net[1], NominalPart(m), order);
 }
 
 // CVODE's name of a return flag (the library mallocs the string).
@@ -168,13 +195,19 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
   const double nutation_bound =
       p.h / std::sqrt(p.Jy * std::max(p.Jz - std::max(data.model.D, 0.0), 0.1 * p.Jz));
   State4d state = options.initial_state;
+  // Lag extension: τa(t_0) = the first command.
+  Eigen::Vector2d applied(u.tau1[0], u.tau2[0]);
   for (std::size_t k = 0; k < n; ++k) {
     data.tau1 = u.tau1[k];
     data.tau2 = u.tau2[k];
+    data.applied_at_interval_start = applied;
+    data.segment_start_s = 0.0;
+    const Eigen::Vector2d applied_now = data.Applied(0.0);
     result.states[k] = state;
-    result.accelerations[k] = Accelerations(state, data.tau1, data.tau2, data.model);
-    rec.theta[k] = state[0];
-    rec.psi[k] = state[2];
+    result.accelerations[k] = Accelerations(state, applied_now[0], applied_now[1], data.model);
+    const Eigen::Vector2d measured = MeasuredAngles<double>(state, data.model);
+    rec.theta[k] = measured[0];
+    rec.psi[k] = measured[1];
     if (k + 1 == n) break;
     // Interval [t_k, t_{k+1}), restarted because the torque jumps at t_k: the multistep
     // history must not straddle it. The interval is cut into m equal segments short
@@ -192,8 +225,8 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
     const double segment = dt / m;
     for (int j = 0; j < m; ++j) {
       // Local time s ∈ [0, segment]; the last segment ends exactly at t_{k+1}.
-      data.polynomial = ExpandSolution<double>(state, data.tau1, data.tau2, data.model,
-                                               options.taylor_order);
+      data.segment_start_s = segment * j;
+      data.polynomial = SegmentPolynomial(state, data, options.taylor_order);
       for (int i = 0; i < 4; ++i) {
         e[i] = 0.0;
         w[i] = options.relative_tolerance * std::abs(state[i]) + options.absolute_tolerance;
@@ -221,6 +254,10 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
     }
     if (!state.allFinite()) {
       throw std::runtime_error(fmt::format("simulation diverged at t = {} s", u.t[k + 1]));
+    }
+    if (data.model.has_lag) {
+      data.segment_start_s = 0.0;
+      applied = LaggedTorque<double>(applied, Eigen::Vector2d(data.tau1, data.tau2), dt, data.model);
     }
   }
   result.rhs_evaluations = data.evaluations;

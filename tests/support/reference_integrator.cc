@@ -6,27 +6,45 @@
 namespace hosmid::testing {
 namespace {
 
-ReferenceState Axpy(const ReferenceState& x, double a, const ReferenceState& d) {
-  return {x[0] + a * d[0], x[1] + a * d[1], x[2] + a * d[2], x[3] + a * d[3]};
+// The extended state [θ, θ̇, ψ, ψ̇, τa1, τa2] under the held command (u1, u2).
+using Extended = std::array<double, 6>;
+
+Extended ExtendedDerivative(const Extended& z, double u1, double u2, const ReferenceGyroscope& g) {
+  const bool lag = g.actuator_lag > 0.0;
+  const double applied1 = lag ? z[4] : u1;
+  const double applied2 = lag ? z[5] : u2;
+  const double net1 = applied1 + g.tau1_bias - g.coulomb1 * std::tanh(z[1] / g.friction_velocity);
+  const double net2 = applied2 + g.tau2_bias - g.coulomb2 * std::tanh(z[3] / g.friction_velocity);
+  const ReferenceState d = ReferenceDerivative({z[0], z[1], z[2], z[3]}, net1, net2, g);
+  return {d[0], d[1], d[2], d[3], lag ? (u1 - z[4]) / g.actuator_lag : 0.0,
+          lag ? (u2 - z[5]) / g.actuator_lag : 0.0};
+}
+
+Extended Axpy6(const Extended& x, double a, const Extended& d) {
+  Extended y;
+  for (int i = 0; i < 6; ++i) y[i] = x[i] + a * d[i];
+  return y;
 }
 
 std::vector<ReferenceState> Rk4(const ReferenceGyroscope& g, const std::vector<double>& t,
                                 const std::vector<double>& tau1,
-                                const std::vector<double>& tau2, ReferenceState x,
+                                const std::vector<double>& tau2, const ReferenceState& x0,
                                 int substeps) {
   std::vector<ReferenceState> out;
   out.reserve(t.size());
-  out.push_back(x);
+  // The applied torque starts at the first command.
+  Extended z = {x0[0], x0[1], x0[2], x0[3], tau1.empty() ? 0.0 : tau1[0], tau2.empty() ? 0.0 : tau2[0]};
+  out.push_back(x0);
   for (std::size_t k = 0; k + 1 < t.size(); ++k) {
     const double h = (t[k + 1] - t[k]) / substeps;
     for (int j = 0; j < substeps; ++j) {
-      const ReferenceState d1 = ReferenceDerivative(x, tau1[k], tau2[k], g);
-      const ReferenceState d2 = ReferenceDerivative(Axpy(x, 0.5 * h, d1), tau1[k], tau2[k], g);
-      const ReferenceState d3 = ReferenceDerivative(Axpy(x, 0.5 * h, d2), tau1[k], tau2[k], g);
-      const ReferenceState d4 = ReferenceDerivative(Axpy(x, h, d3), tau1[k], tau2[k], g);
-      for (int i = 0; i < 4; ++i) x[i] += h / 6.0 * (d1[i] + 2.0 * d2[i] + 2.0 * d3[i] + d4[i]);
+      const Extended d1 = ExtendedDerivative(z, tau1[k], tau2[k], g);
+      const Extended d2 = ExtendedDerivative(Axpy6(z, 0.5 * h, d1), tau1[k], tau2[k], g);
+      const Extended d3 = ExtendedDerivative(Axpy6(z, 0.5 * h, d2), tau1[k], tau2[k], g);
+      const Extended d4 = ExtendedDerivative(Axpy6(z, h, d3), tau1[k], tau2[k], g);
+      for (int i = 0; i < 6; ++i) z[i] += h / 6.0 * (d1[i] + 2.0 * d2[i] + 2.0 * d3[i] + d4[i]);
     }
-    out.push_back(x);
+    out.push_back({z[0], z[1], z[2], z[3]});
   }
   return out;
 }

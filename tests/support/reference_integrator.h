@@ -14,6 +14,13 @@ namespace hosmid::testing {
 
 struct ReferenceGyroscope {
   double h, Jy, Jz, k1, k2, k3, k4, D;
+  // The model extensions (docs/model.md): torque biases, Coulomb friction −c tanh(rate /
+  // v_s), a first-order actuator lag T_a (0 = none; integrated here as two more ODE
+  // states, not in closed form). Offsets only shift the outputs: the tests add them.
+  double tau1_bias = 0.0, tau2_bias = 0.0;
+  double coulomb1 = 0.0, coulomb2 = 0.0;
+  double friction_velocity = 1e-3;
+  double actuator_lag = 0.0;
 };
 
 using ReferenceState = std::array<double, 4>;  // [θ, θ̇, ψ, ψ̇]
