@@ -10,7 +10,7 @@
 //
 // Deviation (Encke-type) formulation. A CVODE restart begins at order 1 with a tiny
 // step, and climbing back to order 4–5 costs ~15–20 steps per interval: integrating x
-// itself took 0.3–1.3 s for 10 s at 3 kHz (the measurements below). Instead, on each
+// itself took 0.3–1.3 s for 10 s at 3 kHz (bench/README.md). Instead, on each
 // interval, with s = t − t_k,
 //
 //   x(t_k + s) = p_k(s) + e(s),   p_k(s) = Σ_{j=0..Q} x_j s^j,
@@ -27,32 +27,9 @@
 // (ω = h/√(Jy (Jz − D)) + |θ̇| + |ψ̇|) the interval is cut into m equal segments with
 // ω Δt / m ≤ 0.5, each with its own polynomial (m = 1 at kHz rates, 12 at 200 Hz).
 //
-// Measured (Release, 10 s at 3 kHz = 30 000 intervals, paper gyroscope, rtol 1e-12,
-// atol 1e-15). CPU time from bench_simulation (BM_Simulate, BM_SimulateTaylorOrder) on
-// the shared 2-core machine; error = max |θ, ψ| deviation from RK4 with 48/96 substeps
-// per interval and Richardson extrapolation; CVODE steps and right-hand sides per
-// sample interval:
-//
-//   excitation        Q   CPU time  steps  rhs    error (rad)
-//   multisine         0    766 ms   19.9   34.8   8e-16
-//   multisine         4   1050 ms   28.0   63.0   —
-//   multisine         8     44 ms    1.0    2.1   9e-16
-//   multisine        12     56 ms    1.0    2.0   6e-16
-//   large-deflection  0      —       6.9   12.3   5e-14
-//   large-deflection 12     54 ms    1.0    2.0   7e-14   (the reference's own gap)
-//   pulses            0      —      19.0   34.1   3e-14
-//   pulses            8      —       2.05   4.7   1e-14
-//   pulses           12     54 ms    1.0    2.0   2e-15
-//   energetic record (no springs, θ̇(0) = 2, ψ̇(0) = 5 rad/s, 2 s): Q = 0: 1.6e-10 rad,
-//   27 steps per interval; Q = 8: 3.6e-11 rad, 6.8 steps; Q = 12: 2.1e-14 rad, 1 step.
-//
-// Integrating x without the per-interval restart (CVodeSetStopTime only) was both slower
-// and wrong: 1.3e-10 rad at rtol 1e-12, 2e-9 rad at rtol 1e-10, because the multistep
-// history straddles the torque jumps. An initial-step hint (CVodeSetInitStep), a lower
-// maximum order (CVodeSetMaxOrd 2–4) or rtol 1e-10 did not help the plain restart by more
-// than ~30%: the order ramp after each restart dominates. Q = 12 is the default: the most
-// accurate and, with one step per interval, the fastest; Q = 8 keeps CVODE correcting
-// ~1e-14 rad per interval but loses accuracy on energetic motion.
+// Q = 12 is the default: the most accurate, with one CVODE step per interval (Q = 8 is
+// 10–20 % faster but loses accuracy on energetic motion). Measurements behind these
+// choices: bench/README.md, "Simulation".
 
 #include <cstdint>
 #include <string>
