@@ -124,7 +124,7 @@ void BM_OutputErrorFit(benchmark::State& state) {
     result = FitOutputError(data, start, start_state, options);
     KeepAlive(result);
   }
-  if (!result.usable) state.SkipWithError(("fit not usable: " + result.message).c_str());
+  if (!result.status.usable()) state.SkipWithError(("fit not usable: " + result.status.message).c_str());
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(data.size()));
   state.counters["iterations"] = result.iterations;
   state.counters["jacobian_evaluations"] = result.jacobian_evaluations;
@@ -184,7 +184,7 @@ int RunChildTask(std::string_view task) {
     options.compute_uncertainty = task == "fit-uncertainty";
     const OutputErrorFitResult result = FitOutputError(
         OutputErrorDataFrom(recording), PerturbedStart(), State4d::Zero(), options);
-    return result.usable ? 0 : 2;
+    return result.status.usable() ? 0 : 2;
   }
   return 3;
 }

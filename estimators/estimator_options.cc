@@ -217,18 +217,34 @@ void Fields(V& v, Parameters& p) {
 }
 
 template <typename V>
-void Fields(V& v, OutputErrorEstimator::Options& o) {
+void Fields(V& v, OutputErrorFitOptions& o) {
   v.Integer("substeps", o.substeps);
+  v.Integer("jacobian_substeps", o.jacobian_substeps);
   v.Boolean("estimate_D", o.estimate_inertia_difference);
   v.Integer("max_iterations", o.max_iterations);
-  v.Integer("direct_fit_max_iterations", o.direct_fit_max_iterations);
-  v.Boolean("inertia_restarts", o.inertia_restarts);
-  v.Number("inertia_restart_horizon_s", o.inertia_restart_horizon_s);
   v.Number("function_tolerance", o.function_tolerance);
   v.Number("parameter_tolerance", o.parameter_tolerance);
   v.Number("initial_horizon_s", o.initial_horizon_s);
   v.Number("horizon_growth", o.horizon_growth);
   v.Boolean("compute_uncertainty", o.compute_uncertainty);
+}
+
+template <typename V>
+void Fields(V& v, GlobalSearchOptions& o) {
+  v.Integer("starts", o.starts);
+  v.Integer("evaluations_per_start", o.evaluations_per_start);
+  v.Number("relative_x_tolerance", o.relative_x_tolerance);
+  v.Integer("seed", o.seed);
+  v.Number("non_finite_value", o.non_finite_value);
+}
+
+template <typename V>
+void Fields(V& v, OutputErrorEstimator::Options& o) {
+  v.Object("fit", o.fit);
+  v.Object("global", o.global);
+  v.Integer("direct_fit_max_iterations", o.direct_fit_max_iterations);
+  v.Boolean("inertia_restarts", o.inertia_restarts);
+  v.Number("inertia_restart_horizon_s", o.inertia_restart_horizon_s);
   v.Number("max_start_residual_ratio", o.max_start_residual_ratio);
   v.Number("max_relative_standard_error", o.max_relative_standard_error);
   v.Number("max_residual_to_noise_ratio", o.max_residual_to_noise_ratio);
@@ -237,9 +253,6 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.Object("global_upper", o.global_upper);
   v.Number("global_search_duration_s", o.global_search_duration_s);
   v.Integer("global_search_substeps", o.global_search_substeps);
-  v.Integer("global_search_starts", o.global_search_starts);
-  v.Integer("global_search_evaluations_per_start", o.global_search_evaluations_per_start);
-  v.Integer("global_search_seed", o.global_search_seed);
   v.String("start_estimator", o.start_estimator);
 }
 

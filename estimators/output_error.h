@@ -11,44 +11,49 @@
 // than predicting no motion at all), from a bounded NLopt global search on
 // log-parameters (solvers/global_search.h) on a prefix of the record.
 
+#include <array>
 #include <memory>
 #include <string>
 #include <string_view>
 
 #include "estimators/estimator.h"
+#include "solvers/global_search.h"
+#include "solvers/output_error_fit.h"
 
 namespace hosmid {
 
 class OutputErrorEstimator final : public Estimator {
  public:
+  /// The global search minimizes log RMS(residual) (log rad); a model that diverges
+  /// scores this, far above any real residual (log 1 rad = 0).
+  static constexpr double kDivergedLogResidual = 1e3;
+  /// Inertia restarts: Jy, Jz (and D) of the start scaled by each factor in turn (×1,
+  /// ×/÷2, ×/÷4). Equation-error inertias can be several times off.
+  static constexpr std::array<double, 5> kInertiaRestartFactors = {1.0, 0.5, 2.0, 0.25, 4.0};
+  /// Floor of the angles' noise level that max_residual_to_noise_ratio multiplies, rad
+  /// (noiseless records).
+  static constexpr double kMinAngleNoiseRad = 1e-9;
+
   struct Options {
-    // RK4 steps per zero-order-hold interval; 0 = automatic (AutomaticSubsteps in
-    // core/zoh_integrator.h: 3 for the paper's gyroscope at 3 kHz, which keeps the model
-    // within 1e-9 rad of the CVODE truth over 10 s; docs/output_error.md).
-    int substeps = 0;
-    // Fit D (docs/conventions.md §1) as well; else D = Jy.
-    bool estimate_inertia_difference = false;
-    // Levenberg–Marquardt iteration limit (all horizon stages each).
-    int max_iterations = 50;
-    // Iteration budget of the first, direct fit from the start; if it does not converge
-    // within it, the inertia restarts run (from a good start it takes 3–8).
+    // The Levenberg–Marquardt fit (solvers/output_error_fit.h): RK4 substeps (0 =
+    // automatic: 3 for the paper's gyroscope at 3 kHz, within 1e-9 rad of the CVODE truth
+    // over 10 s; docs/output_error.md), estimate_D, the iteration limit (each horizon
+    // stage), tolerances, the continuation horizon, the uncertainty.
+    OutputErrorFitOptions fit;
+    // The NLopt multistart of the global fallback (solvers/global_search.h), run on
+    // log-parameters; its objective is log RMS(residual), so a diverging model scores
+    // kDivergedLogResidual.
+    GlobalSearchOptions global{.non_finite_value = kDivergedLogResidual};
+
+    // Iteration budget of the first, direct fit from the start (at most
+    // fit.max_iterations); if it does not converge within it, the inertia restarts run
+    // (from a good start it takes 3–8).
     int direct_fit_max_iterations = 15;
     // Inertia restarts: refit the first inertia_restart_horizon_s seconds with Jy, Jz
-    // ×1, ×/÷2, ×/÷4, keep the best, grow the horizon to the whole record.
+    // scaled by kInertiaRestartFactors, keep the best, grow the horizon to the whole record.
     bool inertia_restarts = true;
     // Prefix of the inertia restarts, s.
     double inertia_restart_horizon_s = 0.5;
-    // Relative cost decrease at which Levenberg–Marquardt stops (dimensionless).
-    double function_tolerance = 1e-10;
-    // Relative step at which Levenberg–Marquardt stops (dimensionless).
-    double parameter_tolerance = 1e-10;
-    // Continuation: fit the first initial_horizon_s seconds first, then longer
-    // prefixes until the whole record (0 = whole record at once), s.
-    double initial_horizon_s = 0.0;
-    // Factor by which the continuation horizon grows per stage (> 1).
-    double horizon_growth = 4.0;
-    // Compute the standard errors (ceres::Covariance) and the Cramér–Rao bound.
-    bool compute_uncertainty = true;
     // A start whose residual RMS exceeds this fraction of the RMS motion of the angles
     // (about their first sample) is unusable: the global search is run instead.
     double max_start_residual_ratio = 1.0;
@@ -57,9 +62,9 @@ class OutputErrorEstimator final : public Estimator {
     double max_relative_standard_error = 1.0;
     // A fit whose noise estimate σ̂ (its residual) exceeds this many times the angles'
     // own noise level (EstimateNoiseSigma of θ and ψ, core/savitzky_golay.h, at least
-    // 1e-9 rad) has not reached the maximum-likelihood basin, or the model does not fit
-    // the data: the global search is tried if it has not run, and if the fit still
-    // misses, the status is kNotConverged (dimensionless, > 1).
+    // kMinAngleNoiseRad) has not reached the maximum-likelihood basin, or the model does
+    // not fit the data: the global search is tried if it has not run, and if the fit
+    // still misses, the status is kNotConverged (dimensionless, > 1).
     double max_residual_to_noise_ratio = 1.5;
     // Run the global search even when the start is usable.
     bool force_global_search = false;
@@ -70,12 +75,6 @@ class OutputErrorEstimator final : public Estimator {
     double global_search_duration_s = 1.0;
     // RK4 steps per interval inside the global search (accuracy is not needed there).
     int global_search_substeps = 1;
-    // Local BOBYQA runs of the global search (box centre + Latin hypercube).
-    int global_search_starts = 6;
-    // Objective evaluations per BOBYQA run (each one simulation of the prefix).
-    int global_search_evaluations_per_start = 400;
-    // Seed of the global search's Latin-hypercube start points (≥ 0).
-    int global_search_seed = 1;
     // Registry name of the estimator run for a start when none is given ("" = none:
     // go straight to the global search). Not "output-error" itself.
     std::string start_estimator = "separated";

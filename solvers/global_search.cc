@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <numeric>
 #include <random>
@@ -13,6 +14,9 @@
 
 namespace hosmid {
 namespace {
+
+// Initial trust region of each BOBYQA run: this fraction of the box's side.
+constexpr double kInitialStepFraction = 0.1;
 
 struct OptimizerDeleter {
   void operator()(nlopt_opt_s* o) const { nlopt_destroy(o); }
@@ -90,6 +94,7 @@ bool GlobalSearchOptions::IsValid(std::string* why) const {
   if (!(relative_x_tolerance > 0.0 && relative_x_tolerance < 1.0)) {
     return fail(fmt::format("relative_x_tolerance must be in (0, 1), got {}", relative_x_tolerance));
   }
+  if (seed < 0) return fail(fmt::format("seed must be >= 0, got {}", seed));
   if (!std::isfinite(non_finite_value)) return fail("non_finite_value must be finite");
   return true;
 }
@@ -114,10 +119,14 @@ GlobalSearchResult MinimizeGlobally(const GlobalObjective& f, const Eigen::Vecto
   GlobalSearchResult result;
   result.value = options.non_finite_value;
   result.x = 0.5 * (lower + upper);
-  for (const Eigen::VectorXd& start : StartPoints(lower, upper, options.starts, options.seed)) {
+  bool found = false;  // some run ended with a finite value below non_finite_value
+  std::string last_failure;  // NLopt result of the latest run, while nothing was found
+  nlopt_result best_result = NLOPT_FAILURE;
+  for (const Eigen::VectorXd& start :
+       StartPoints(lower, upper, options.starts, static_cast<std::uint64_t>(options.seed))) {
     std::unique_ptr<nlopt_opt_s, OptimizerDeleter> opt(nlopt_create(NLOPT_LN_BOBYQA, dim));
     if (!opt) {
-      result.status = "nlopt_create failed";
+      if (!found) last_failure = "nlopt_create failed";
       break;
     }
     nlopt_set_lower_bounds(opt.get(), lower.data());
@@ -125,8 +134,7 @@ GlobalSearchResult MinimizeGlobally(const GlobalObjective& f, const Eigen::Vecto
     nlopt_set_min_objective(opt.get(), Trampoline, &data);
     nlopt_set_maxeval(opt.get(), options.evaluations_per_start);
     nlopt_set_xtol_rel(opt.get(), options.relative_x_tolerance);
-    // Initial trust region: a tenth of the box.
-    const Eigen::VectorXd step = 0.1 * (upper - lower);
+    const Eigen::VectorXd step = kInitialStepFraction * (upper - lower);
     nlopt_set_initial_step(opt.get(), step.data());
     Eigen::VectorXd x = start;
     double value = options.non_finite_value;
@@ -136,11 +144,23 @@ GlobalSearchResult MinimizeGlobally(const GlobalObjective& f, const Eigen::Vecto
       result.value = value;
       result.x = x;
       result.best_start = run;
-      result.status = ResultName(r);
-      result.found = true;
-    } else if (!result.found) {
-      result.status = ResultName(r);
+      best_result = r;
+      found = true;
+    } else if (!found) {
+      last_failure = ResultName(r);
     }
+  }
+  if (!found) {
+    result.status = Status(StatusCode::kFailure,
+                           fmt::format("no run reached a finite value below {:g} (NLopt: {})",
+                                       options.non_finite_value, last_failure));
+  } else {
+    // Out of evaluations (or time): the best point is usable, but BOBYQA had not
+    // converged there.
+    const bool stopped_early = best_result == NLOPT_MAXEVAL_REACHED || best_result == NLOPT_MAXTIME_REACHED;
+    result.status = Status(stopped_early ? StatusCode::kNotConverged : StatusCode::kSuccess,
+                           fmt::format("best of {} runs: run {}, NLopt {}", result.starts_run,
+                                       result.best_start, ResultName(best_result)));
   }
   result.evaluations = data.evaluations;
   return result;

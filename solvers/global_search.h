@@ -7,11 +7,12 @@
 // Latin-hypercube points. The output-error estimator uses it on log-parameters when no
 // usable start exists (docs/conventions.md §4), then polishes the best point with Ceres.
 
-#include <cstdint>
 #include <functional>
 #include <string>
 
 #include <Eigen/Core>
+
+#include "core/status.h"
 
 namespace hosmid {
 
@@ -22,8 +23,8 @@ struct GlobalSearchOptions {
   int evaluations_per_start = 400;
   // Relative tolerance on x of each local run (NLopt xtol_rel).
   double relative_x_tolerance = 1e-6;
-  // Seed of the Latin-hypercube generator (std::mt19937_64).
-  std::uint64_t seed = 1;
+  // Seed of the Latin-hypercube generator (std::mt19937_64), >= 0.
+  int seed = 1;
   // Value substituted for a non-finite objective (e.g. a diverging model).
   double non_finite_value = 1e10;
 
@@ -36,15 +37,17 @@ struct GlobalSearchResult {
   int evaluations = 0;    // objective calls, all runs
   int starts_run = 0;     // local runs made
   int best_start = -1;    // which run found x (0 = box centre)
-  std::string status;     // NLopt result of the best run, e.g. "XTOL_REACHED"
-  bool found = false;     // some run ended with a finite value below non_finite_value
+  // usable(): some run ended with a finite value below non_finite_value — kSuccess if
+  // that run met its x tolerance (or another NLopt stopping test), kNotConverged if it
+  // ran out of evaluations; else kFailure. The message names the NLopt result.
+  Status status;
 };
 
 using GlobalObjective = std::function<double(const Eigen::VectorXd&)>;
 
 /// Minimizes f over lower ≤ x ≤ upper. Throws std::invalid_argument on invalid options
 /// or bounds (sizes differ, empty, non-finite, lower ≥ upper); NLopt failures end up in
-/// status (and found = false if nothing finite was found).
+/// status (kFailure if nothing finite was found).
 GlobalSearchResult MinimizeGlobally(const GlobalObjective& f, const Eigen::VectorXd& lower,
                                     const Eigen::VectorXd& upper,
                                     const GlobalSearchOptions& options = {});

@@ -287,6 +287,12 @@ int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, double nutati
   return std::min(substeps, o.jacobian_substeps > 0 ? o.jacobian_substeps : automatic);
 }
 
+// A horizon (initial_horizon_s × growth^j) ending on a sample includes it despite the
+// rounding of t: relative slack on the horizon.
+constexpr double kHorizonSlack = 1e-12;
+// Iteration limit of the intermediate horizons (at most the options' max_iterations).
+constexpr int kIntermediateHorizonMaxIterations = 20;
+
 std::vector<std::size_t> HorizonStages(const OutputErrorData& data, const OutputErrorFitOptions& o) {
   const std::size_t n = data.size();
   std::vector<std::size_t> stages;
@@ -294,14 +300,278 @@ std::vector<std::size_t> HorizonStages(const OutputErrorData& data, const Output
     double horizon = o.initial_horizon_s;
     while (true) {
       std::size_t samples = 0;
-      while (samples < n && data.t[samples] - data.t[0] <= horizon * (1.0 + 1e-12)) ++samples;
+      while (samples < n && data.t[samples] - data.t[0] <= horizon * (1.0 + kHorizonSlack)) ++samples;
       if (samples >= n) break;
-      if (samples >= 16 && (stages.empty() || samples > stages.back())) stages.push_back(samples);
+      if (samples >= kMinOutputErrorSamples && (stages.empty() || samples > stages.back())) {
+        stages.push_back(samples);
+      }
       horizon *= o.horizon_growth;
     }
   }
   stages.push_back(n);
   return stages;
+}
+
+// FitOutputError's arguments; throws std::invalid_argument naming the problem.
+void ValidateFitArguments(const OutputErrorData& data, const Parameters& start,
+                          const State4d& start_state, const OutputErrorFitOptions& options) {
+  data.Validate();
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("output-error fit options: " + why);
+  if (!start.IsValid(&why)) throw std::invalid_argument("output-error start: " + why);
+  if (!start_state.allFinite()) throw std::invalid_argument("output-error start state is not finite");
+}
+
+// k1..k4 start: a non-positive (or tiny) equation-error value is lifted to this fraction
+// of the largest |k| (or of h, in N·m·s/rad, if all vanish) so that the bound z ≥ 0 holds
+// and the coordinate scale s_i is sensible.
+constexpr double kSpringFloorFraction = 1e-2;
+// Motion amplitude a of the state scales c_i when the angles do not move at all, rad.
+constexpr double kStillMotionScaleRad = 1e-3;
+
+// The start in the fitted coordinates: p0 (springs lifted, D as the options say) and z0.
+struct StartPoint {
+  Coordinates coordinates;
+  Parameters parameters;  // p0
+  Eigen::VectorXd z;      // z0
+};
+
+StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
+                          const State4d& start_state, bool estimate_inertia_difference) {
+  StartPoint s;
+  Coordinates& coordinates = s.coordinates;
+  coordinates.layout.with_inertia_difference = estimate_inertia_difference;
+  coordinates.layout.with_initial_state = true;
+  coordinates.layout.inertia_difference_is_Jy = true;
+  Parameters& p0 = s.parameters;
+  p0 = start;
+  double* k[4] = {&p0.k1, &p0.k2, &p0.k3, &p0.k4};
+  double k_max = 0.0;
+  for (double* v : k) k_max = std::max(k_max, std::abs(*v));
+  const double k_floor = k_max > 0.0 ? kSpringFloorFraction * k_max : kSpringFloorFraction * p0.h;
+  for (int i = 0; i < 4; ++i) {
+    if (!(*k[i] > k_floor)) *k[i] = k_floor;
+    coordinates.k_scale[i] = *k[i];
+  }
+  double motion = 0.0;
+  for (std::size_t j = 0; j < data.size(); ++j) {
+    motion = std::max({motion, std::abs(data.theta_measured[j] - data.theta_measured[0]),
+                       std::abs(data.psi_measured[j] - data.psi_measured[0])});
+  }
+  if (!(motion > 0.0)) motion = kStillMotionScaleRad;
+  const double nutation = p0.h / std::sqrt(p0.Jy * p0.Jz);
+  coordinates.state_scale << motion, motion * nutation, motion, motion * nutation;
+  if (estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
+  if (!estimate_inertia_difference) p0.D.reset();
+  s.z = coordinates.ToZ(p0, start_state);
+  return s;
+}
+
+// The Levenberg–Marquardt runs of one fit, each a new ceres::Problem on a prefix of the
+// record, all moving the same z. The last problem is kept: its cost caches R at the
+// solution, which the covariance and the CRLB reuse.
+class LevenbergMarquardtStages {
+ public:
+  LevenbergMarquardtStages(const OutputErrorData& data, const OutputErrorFitOptions& options,
+                           const StartPoint& start)
+      : data_(data), options_(options), coordinates_(start.coordinates), z_(start.z) {}
+
+  // One run on the first `samples` samples from z with `substeps` RK4 steps per interval
+  // (the Jacobian passes' from JacobianSubsteps at `phase_per_sample`, rad); `loose` for
+  // an intermediate horizon. Adds its counts to `result`; false when it left no usable
+  // solution.
+  bool Run(std::size_t samples, bool loose, int substeps, double phase_per_sample,
+           OutputErrorFitResult* result) {
+    auto* cost = new TrajectoryCost(data_, samples, coordinates_, substeps,
+                                    JacobianSubsteps(options_, substeps, phase_per_sample));
+    ceres::Problem::Options problem_options;
+    problem_ = std::make_unique<ceres::Problem>(problem_options);
+    problem_->AddResidualBlock(cost, nullptr, z_.data());
+    for (int i = 3; i < 7; ++i) problem_->SetParameterLowerBound(z_.data(), i, 0.0);
+    ceres::Solve(SolverOptions(loose), problem_.get(), &summary_);
+    if (result->horizon_stages == 0) result->initial_cost = summary_.initial_cost;
+    result->iterations += summary_.num_successful_steps + summary_.num_unsuccessful_steps;
+    result->jacobian_evaluations += cost->jet_passes();
+    result->residual_evaluations += cost->double_passes();
+    result->solver_time_s += summary_.total_time_in_seconds;
+    result->jacobian_time_s += summary_.jacobian_evaluation_time_in_seconds;
+    ++result->horizon_stages;
+    cost_ = cost;
+    return summary_.IsSolutionUsable() && z_.allFinite();
+  }
+
+  const Coordinates& coordinates() const { return coordinates_; }
+  const Eigen::VectorXd& z() const { return z_; }
+  const ceres::Solver::Summary& summary() const { return summary_; }
+  // The last run's cost (null before the first run).
+  const TrajectoryCost* cost() const { return cost_; }
+  Parameters CurrentParameters() const {
+    Eigen::VectorXd q, unused;
+    coordinates_.ToPhysical(z_.data(), &q, &unused);
+    return coordinates_.ToParameters(q);
+  }
+
+ private:
+  ceres::Solver::Options SolverOptions(bool loose) const {
+    ceres::Solver::Options o;
+    o.minimizer_type = ceres::TRUST_REGION;
+    o.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    o.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    o.max_num_iterations = options_.max_iterations;
+    o.function_tolerance = options_.function_tolerance;
+    o.parameter_tolerance = options_.parameter_tolerance;
+    if (loose) {
+      // Intermediate horizons only have to land in the basin of the next one.
+      o.max_num_iterations = std::min(options_.max_iterations, kIntermediateHorizonMaxIterations);
+      o.function_tolerance = std::max(options_.function_tolerance, kBasinTolerance);
+      o.parameter_tolerance = std::max(options_.parameter_tolerance, kBasinTolerance);
+    }
+    o.gradient_tolerance = 0.0;
+    o.num_threads = 1;
+    o.logging_type = ceres::SILENT;
+    o.minimizer_progress_to_stdout = false;
+    return o;
+  }
+
+  const OutputErrorData& data_;
+  const OutputErrorFitOptions& options_;
+  Coordinates coordinates_;
+  Eigen::VectorXd z_;  // the problems hold z_.data(): never resized
+  std::unique_ptr<ceres::Problem> problem_;
+  TrajectoryCost* cost_ = nullptr;  // owned by problem_
+  ceres::Solver::Summary summary_;
+};
+
+// ω_n τ of p, rad per sample; NaN if p is not valid.
+double NutationPhasePerSample(const Parameters& p, double sample_time_s) {
+  return p.IsValid(nullptr) ? NutationFrequency(p) * sample_time_s : std::numeric_limits<double>::quiet_NaN();
+}
+
+// The substeps were chosen for the start's nutation ω_n = h/√(Jy Jz). If the estimate's
+// is faster (the start's inertias were too large) and still resolved by the sampling,
+// the integrator would be less accurate there than promised (core/zoh_integrator.h):
+// refit the whole record once with the substeps the estimate needs. Returns whether the
+// fit is still usable.
+bool RefitWithTheEstimatesSubsteps(const OutputErrorData& data, const OutputErrorFitOptions& options,
+                                   double sample_time_s, LevenbergMarquardtStages* stages,
+                                   OutputErrorFitResult* result) {
+  if (options.substeps != 0 ||
+      !(NutationPhasePerSample(stages->CurrentParameters(), sample_time_s) <= kMaxResolvedNutationPhaseRad)) {
+    return true;
+  }
+  const int needed = AutomaticSubsteps(stages->CurrentParameters(), sample_time_s);
+  if (needed <= result->substeps) return true;
+  result->substeps = needed;
+  const double phase = NutationPhasePerSample(stages->CurrentParameters(), sample_time_s);
+  return stages->Run(data.size(), false, result->substeps, phase, result);
+}
+
+// The solution and its status (OutputErrorFitResult::status), after the stages; `usable`:
+// every stage ran and left a usable solution.
+void TakeSolution(const LevenbergMarquardtStages& stages, bool usable, double sample_time_s,
+                  OutputErrorFitResult* result) {
+  const ceres::Solver::Summary& summary = stages.summary();
+  result->nutation_phase_per_sample_rad = NutationPhasePerSample(stages.CurrentParameters(), sample_time_s);
+  result->termination = ceres::TerminationTypeToString(summary.termination_type);
+  result->final_cost = summary.final_cost;
+  Eigen::VectorXd q, dq_dz;
+  stages.coordinates().ToPhysical(stages.z().data(), &q, &dq_dz);
+  result->parameters = stages.coordinates().ToParameters(q);
+  result->initial_state = stages.coordinates().InitialState(q);
+  if (!(usable && q.allFinite() && result->parameters.IsValid(nullptr))) {
+    result->status = Status(StatusCode::kFailure, summary.message);
+  } else if (!(result->nutation_phase_per_sample_rad <= kMaxResolvedNutationPhaseRad)) {
+    // An aliased nutation fitted to the noise (seen at 1e-4 rad: Jy → 3e-7 kg·m² with
+    // θ̇0 = 179 rad/s): not an estimate of this gyroscope.
+    result->termination = "UNRESOLVED_NUTATION";
+    result->status = Status(
+        StatusCode::kFailure,
+        fmt::format("the fitted nutation h/sqrt(Jy Jz) = {:.4g} rad/s turns {:.3g} rad per sample (> {}): "
+                    "the sampling cannot resolve it, an aliased fit to the noise",
+                    result->nutation_phase_per_sample_rad / sample_time_s,
+                    result->nutation_phase_per_sample_rad, kMaxResolvedNutationPhaseRad));
+  } else {
+    result->status = Status(summary.termination_type == ceres::CONVERGENCE ? StatusCode::kSuccess
+                                                                          : StatusCode::kNotConverged,
+                            summary.message);
+  }
+}
+
+// Below this reciprocal condition of the Fisher information ceres::Covariance would fail
+// its own rank test (and log it): it is not called.
+constexpr double kMinCovarianceReciprocalCondition = 1e-14;
+
+// Cramér–Rao bound at the estimate: F = RᵀR / σ̂² (solvers/cramer_rao_bound.h), R the
+// square-root information in physical units. Returns F's reciprocal condition.
+double CramerRaoBoundAtEstimate(const Eigen::MatrixXd& r_physical, OutputErrorFitResult* result) {
+  double rcond = 0.0;
+  Eigen::MatrixXd crlb;
+  if (InverseFisherInformation(r_physical, result->noise_sigma_rad, &crlb, &rcond)) {
+    ParameterVector sd;
+    for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
+    result->crlb_standard_deviations = sd;
+  }
+  result->crlb_reciprocal_condition = rcond;
+  return rcond;
+}
+
+// Standard errors: ceres::Covariance on the σ̂-whitened problem, in its square-root
+// information form r(z) = R_z (z − ẑ) / σ̂ with R_z = R diag(dq/dz) (same JᵀJ, hence the
+// same covariance (JᵀJ)⁻¹ and the same rank test as the 2N-residual problem), then
+// Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz). Also the CRLB; why either is missing in
+// result->covariance_message.
+void ComputeUncertainty(const LevenbergMarquardtStages& stages, OutputErrorFitResult* result) {
+  if (!(result->noise_sigma_rad > 0.0)) {
+    result->covariance_message = "zero residual: noise sigma is 0, no standard errors";
+    return;
+  }
+  const auto covariance_begin = std::chrono::steady_clock::now();
+  const Coordinates& coordinates = stages.coordinates();
+  const Eigen::VectorXd& z = stages.z();
+  // R of the sensitivities at the estimate (cached from the last Jacobian pass).
+  const Eigen::MatrixXd r_physical = stages.cost()->SquareRootInformationAt(z);
+  if (r_physical.size() == 0) {
+    result->covariance_message = "the model diverges at the estimate";
+    return;
+  }
+  const double rcond = CramerRaoBoundAtEstimate(r_physical, result);
+
+  const int m = coordinates.size();
+  Eigen::VectorXd q, dq_dz;
+  coordinates.ToPhysical(z.data(), &q, &dq_dz);
+  ceres::Problem::Options small_options;
+  ceres::Problem small(small_options);
+  Eigen::VectorXd z_at = z;
+  small.AddResidualBlock(
+      new SquareRootInformationCost(r_physical * dq_dz.asDiagonal() / result->noise_sigma_rad, z),
+      nullptr, z_at.data());
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.num_threads = 1;
+  ceres::Covariance covariance(covariance_options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{z_at.data(), z_at.data()}};
+  if (!(rcond >= kMinCovarianceReciprocalCondition)) {
+    result->covariance_message = fmt::format(
+        "the Fisher information is rank deficient (reciprocal condition {:.2g})", rcond);
+  } else if (covariance.Compute(blocks, &small)) {
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_z(m, m);
+    covariance.GetCovarianceBlock(z_at.data(), z_at.data(), cov_z.data());
+    const Eigen::MatrixXd cov_q = dq_dz.asDiagonal() * cov_z * dq_dz.asDiagonal();
+    ParameterVector se;
+    for (int i = 0; i < 7; ++i) se[i] = std::sqrt(cov_q(i, i));
+    result->standard_errors = se;
+    if (coordinates.layout.with_inertia_difference) {
+      result->inertia_difference_standard_error = std::sqrt(cov_q(7, 7));
+    }
+    State4d sx;
+    const int o = coordinates.layout.initial_state_offset();
+    for (int i = 0; i < 4; ++i) sx[i] = std::sqrt(cov_q(o + i, o + i));
+    result->initial_state_standard_errors = sx;
+  } else {
+    result->covariance_message = "ceres::Covariance failed: the Jacobian is rank deficient";
+  }
+  result->covariance_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_begin).count();
 }
 
 }  // namespace
@@ -328,12 +598,13 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
     if (why != nullptr) *why = m;
     return false;
   };
-  if (substeps < 0 || substeps > 64) {
-    return fail(fmt::format("substeps must be in [0, 64] (0 = automatic), got {}", substeps));
+  if (substeps < 0 || substeps > kMaxOutputErrorSubsteps) {
+    return fail(fmt::format("substeps must be in [0, {}] (0 = automatic), got {}", kMaxOutputErrorSubsteps,
+                            substeps));
   }
-  if (jacobian_substeps < 0 || jacobian_substeps > 64) {
-    return fail(fmt::format("jacobian_substeps must be in [0, 64] (0 = automatic), got {}",
-                            jacobian_substeps));
+  if (jacobian_substeps < 0 || jacobian_substeps > kMaxOutputErrorSubsteps) {
+    return fail(fmt::format("jacobian_substeps must be in [0, {}] (0 = automatic), got {}",
+                            kMaxOutputErrorSubsteps, jacobian_substeps));
   }
   if (max_iterations < 1) return fail(fmt::format("max_iterations must be >= 1, got {}", max_iterations));
   if (!(function_tolerance >= 0.0 && function_tolerance < 1.0)) {
@@ -375,215 +646,31 @@ double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, 
 OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,
                                     const State4d& start_state,
                                     const OutputErrorFitOptions& options) {
-  data.Validate();
-  std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument("output-error fit options: " + why);
-  if (!start.IsValid(&why)) throw std::invalid_argument("output-error start: " + why);
-  if (!start_state.allFinite()) throw std::invalid_argument("output-error start state is not finite");
-
-  Coordinates coordinates;
-  coordinates.layout.with_inertia_difference = options.estimate_inertia_difference;
-  coordinates.layout.with_initial_state = true;
-  coordinates.layout.inertia_difference_is_Jy = true;
-  // k1..k4 start: a non-positive (or tiny) equation-error value is lifted to 1% of the
-  // largest |k| (or 1e-2 h N·m·s/rad if all vanish) so that the bound z ≥ 0 holds and
-  // the coordinate scale s_i is sensible.
-  Parameters p0 = start;
-  double* k[4] = {&p0.k1, &p0.k2, &p0.k3, &p0.k4};
-  double k_max = 0.0;
-  for (double* v : k) k_max = std::max(k_max, std::abs(*v));
-  const double k_floor = k_max > 0.0 ? 1e-2 * k_max : 1e-2 * p0.h;
-  for (int i = 0; i < 4; ++i) {
-    if (!(*k[i] > k_floor)) *k[i] = k_floor;
-    coordinates.k_scale[i] = *k[i];
-  }
-  {
-    double motion = 0.0;
-    for (std::size_t j = 0; j < data.size(); ++j) {
-      motion = std::max({motion, std::abs(data.theta_measured[j] - data.theta_measured[0]),
-                         std::abs(data.psi_measured[j] - data.psi_measured[0])});
-    }
-    if (!(motion > 0.0)) motion = 1e-3;
-    const double nutation = p0.h / std::sqrt(p0.Jy * p0.Jz);
-    coordinates.state_scale << motion, motion * nutation, motion, motion * nutation;
-  }
-  if (options.estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
-  if (!options.estimate_inertia_difference) p0.D.reset();
-  Eigen::VectorXd z = coordinates.ToZ(p0, start_state);
-
-  OutputErrorFitResult result;
-  result.substeps = options.substeps > 0 ? options.substeps
-                                         : AutomaticSubsteps(p0, (data.t.back() - data.t.front()) /
-                                                                     static_cast<double>(data.size() - 1));
-  const std::vector<std::size_t> stages = HorizonStages(data, options);
-  // The start's nutation phase per sample, rad (the Jacobian passes' substeps follow it).
-  double start_phase = NutationFrequency(p0) * (data.t.back() - data.t.front()) /
-                       static_cast<double>(data.size() - 1);
-  TrajectoryCost* final_cost = nullptr;
-  std::unique_ptr<ceres::Problem> problem;
-  ceres::Solver::Summary summary;
-  // One Levenberg–Marquardt run on the first `samples` samples from z; `loose` for an
-  // intermediate horizon. False when it left no usable solution.
-  auto run_stage = [&](std::size_t samples, bool loose) {
-    auto* cost = new TrajectoryCost(data, samples, coordinates, result.substeps,
-                                    JacobianSubsteps(options, result.substeps, start_phase));
-    ceres::Problem::Options problem_options;
-    problem = std::make_unique<ceres::Problem>(problem_options);
-    problem->AddResidualBlock(cost, nullptr, z.data());
-    for (int i = 3; i < 7; ++i) problem->SetParameterLowerBound(z.data(), i, 0.0);
-
-    ceres::Solver::Options solver_options;
-    solver_options.minimizer_type = ceres::TRUST_REGION;
-    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-    solver_options.max_num_iterations = options.max_iterations;
-    solver_options.function_tolerance = options.function_tolerance;
-    solver_options.parameter_tolerance = options.parameter_tolerance;
-    if (loose) {
-      // Intermediate horizons only have to land in the basin of the next one: loose
-      // tolerances (a short prefix leaves flat directions LM would crawl along).
-      solver_options.max_num_iterations = std::min(options.max_iterations, 20);
-      solver_options.function_tolerance = std::max(options.function_tolerance, 1e-6);
-      solver_options.parameter_tolerance = std::max(options.parameter_tolerance, 1e-6);
-    }
-    solver_options.gradient_tolerance = 0.0;
-    solver_options.num_threads = 1;
-    solver_options.logging_type = ceres::SILENT;
-    solver_options.minimizer_progress_to_stdout = false;
-    ceres::Solve(solver_options, problem.get(), &summary);
-    if (result.horizon_stages == 0) result.initial_cost = summary.initial_cost;
-    result.iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
-    result.jacobian_evaluations += cost->jet_passes();
-    result.residual_evaluations += cost->double_passes();
-    result.solver_time_s += summary.total_time_in_seconds;
-    result.jacobian_time_s += summary.jacobian_evaluation_time_in_seconds;
-    ++result.horizon_stages;
-    final_cost = cost;
-    return summary.IsSolutionUsable() && z.allFinite();
-  };
-  bool usable = true;
-  for (std::size_t s = 0; s < stages.size() && usable; ++s) {
-    usable = run_stage(stages[s], s + 1 < stages.size());
-  }
-  std::size_t expected_stages = stages.size();
-  // The substeps were chosen for the start's nutation ω_n = h/√(Jy Jz). If the estimate's
-  // is faster (the start's inertias were too large) and still resolved by the sampling,
-  // the integrator would be less accurate there than promised (core/zoh_integrator.h):
-  // refit the whole record once with the substeps the estimate needs.
+  ValidateFitArguments(data, start, start_state, options);
+  const StartPoint begin = MakeStartPoint(data, start, start_state, options.estimate_inertia_difference);
   const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
-  auto current_parameters = [&]() {
-    Eigen::VectorXd q_now, unused;
-    coordinates.ToPhysical(z.data(), &q_now, &unused);
-    return coordinates.ToParameters(q_now);
-  };
-  auto estimate_phase = [&]() {
-    const Parameters p = current_parameters();
-    return p.IsValid(nullptr) ? NutationFrequency(p) * sample_time_s
-                              : std::numeric_limits<double>::quiet_NaN();
-  };
-  if (usable && options.substeps == 0 && estimate_phase() <= kMaxResolvedNutationPhaseRad) {
-    const int needed = AutomaticSubsteps(current_parameters(), sample_time_s);
-    if (needed > result.substeps) {
-      result.substeps = needed;
-      start_phase = estimate_phase();
-      ++expected_stages;
-      usable = run_stage(data.size(), false);
-    }
-  }
-  result.nutation_phase_per_sample_rad = estimate_phase();
+  OutputErrorFitResult result;
+  result.substeps = options.substeps > 0 ? options.substeps : AutomaticSubsteps(begin.parameters, sample_time_s);
 
-  result.termination = ceres::TerminationTypeToString(summary.termination_type);
-  result.message = summary.message;
-  result.final_cost = summary.final_cost;
-  Eigen::VectorXd q, dq_dz;
-  coordinates.ToPhysical(z.data(), &q, &dq_dz);
-  result.parameters = coordinates.ToParameters(q);
-  result.initial_state = coordinates.InitialState(q);
-  result.converged = summary.termination_type == ceres::CONVERGENCE &&
-                     result.horizon_stages == static_cast<int>(expected_stages);
-  result.usable = summary.IsSolutionUsable() && q.allFinite() &&
-                  result.parameters.IsValid(nullptr) &&
-                  result.horizon_stages == static_cast<int>(expected_stages);
-  if (result.usable && !(result.nutation_phase_per_sample_rad <= kMaxResolvedNutationPhaseRad)) {
-    // An aliased nutation fitted to the noise (seen at 1e-4 rad: Jy → 3e-7 kg·m² with
-    // θ̇0 = 179 rad/s): not an estimate of this gyroscope.
-    result.usable = false;
-    result.converged = false;
-    result.termination = "UNRESOLVED_NUTATION";
-    result.message = fmt::format(
-        "the fitted nutation h/sqrt(Jy Jz) = {:.4g} rad/s turns {:.3g} rad per sample (> {}): "
-        "the sampling cannot resolve it, an aliased fit to the noise",
-        result.nutation_phase_per_sample_rad / sample_time_s, result.nutation_phase_per_sample_rad,
-        kMaxResolvedNutationPhaseRad);
+  // The horizon stages from the start; the Jacobian passes' substeps follow the start's
+  // nutation phase per sample, rad.
+  LevenbergMarquardtStages stages(data, options, begin);
+  const double start_phase = NutationFrequency(begin.parameters) * (data.t.back() - data.t.front()) /
+                             static_cast<double>(data.size() - 1);
+  const std::vector<std::size_t> horizons = HorizonStages(data, options);
+  bool usable = true;
+  for (std::size_t s = 0; s < horizons.size() && usable; ++s) {
+    usable = stages.Run(horizons[s], s + 1 < horizons.size(), result.substeps, start_phase, &result);
   }
-  if (!result.usable) return result;
+  if (usable) usable = RefitWithTheEstimatesSubsteps(data, options, sample_time_s, &stages, &result);
+  TakeSolution(stages, usable, sample_time_s, &result);
+  if (!result.status.usable()) return result;
 
+  // σ̂² = 2 cost / (2N − dim q).
   const double n_residuals = 2.0 * static_cast<double>(data.size());
-  const int m = coordinates.size();
-  result.residual_rms_rad = std::sqrt(2.0 * summary.final_cost / n_residuals);
-  result.noise_sigma_rad = std::sqrt(2.0 * summary.final_cost / (n_residuals - m));
-  if (!options.compute_uncertainty) return result;
-  if (!(result.noise_sigma_rad > 0.0)) {
-    result.covariance_message = "zero residual: noise sigma is 0, no standard errors";
-    return result;
-  }
-
-  const auto covariance_begin = std::chrono::steady_clock::now();
-  // R of the sensitivities at the estimate (cached from the last Jacobian pass).
-  const Eigen::MatrixXd r_physical = final_cost->SquareRootInformationAt(z);
-  if (r_physical.size() == 0) {
-    result.covariance_message = "the model diverges at the estimate";
-    return result;
-  }
-  // Cramér–Rao bound at the estimate: F = RᵀR / σ̂² (solvers/cramer_rao_bound.h).
-  double rcond = 0.0;
-  {
-    Eigen::MatrixXd crlb;
-    if (InverseFisherInformation(r_physical, result.noise_sigma_rad, &crlb, &rcond)) {
-      ParameterVector sd;
-      for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
-      result.crlb_standard_deviations = sd;
-    }
-  }
-  result.crlb_reciprocal_condition = rcond;
-
-  // Standard errors: ceres::Covariance on the σ̂-whitened problem, in its square-root
-  // information form r(z) = R_z (z − ẑ) / σ̂ with R_z = R diag(dq/dz) (same JᵀJ, hence
-  // the same covariance (JᵀJ)⁻¹ and the same rank test as the 2N-residual problem), then
-  // Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz).
-  ceres::Problem::Options small_options;
-  ceres::Problem small(small_options);
-  Eigen::VectorXd z_at = z;
-  small.AddResidualBlock(
-      new SquareRootInformationCost(r_physical * dq_dz.asDiagonal() / result.noise_sigma_rad, z),
-      nullptr, z_at.data());
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.num_threads = 1;
-  ceres::Covariance covariance(covariance_options);
-  const std::vector<std::pair<const double*, const double*>> blocks = {{z_at.data(), z_at.data()}};
-  if (!(rcond >= 1e-14)) {
-    // Skip ceres::Covariance: it would fail its own rank test (and log it).
-    result.covariance_message = fmt::format(
-        "the Fisher information is rank deficient (reciprocal condition {:.2g})", rcond);
-  } else if (covariance.Compute(blocks, &small)) {
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_z(m, m);
-    covariance.GetCovarianceBlock(z_at.data(), z_at.data(), cov_z.data());
-    const Eigen::MatrixXd cov_q = dq_dz.asDiagonal() * cov_z * dq_dz.asDiagonal();
-    ParameterVector se;
-    for (int i = 0; i < 7; ++i) se[i] = std::sqrt(cov_q(i, i));
-    result.standard_errors = se;
-    if (options.estimate_inertia_difference) result.inertia_difference_standard_error = std::sqrt(cov_q(7, 7));
-    State4d sx;
-    const int o = coordinates.layout.initial_state_offset();
-    for (int i = 0; i < 4; ++i) sx[i] = std::sqrt(cov_q(o + i, o + i));
-    result.initial_state_standard_errors = sx;
-  } else {
-    result.covariance_message = "ceres::Covariance failed: the Jacobian is rank deficient";
-  }
-
-  result.covariance_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - covariance_begin).count();
+  result.residual_rms_rad = std::sqrt(2.0 * result.final_cost / n_residuals);
+  result.noise_sigma_rad = std::sqrt(2.0 * result.final_cost / (n_residuals - stages.coordinates().size()));
+  if (options.compute_uncertainty) ComputeUncertainty(stages, &result);
   return result;
 }
 

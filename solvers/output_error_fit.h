@@ -30,6 +30,7 @@
 
 #include "core/dynamics.h"
 #include "core/parameters.h"
+#include "core/status.h"
 
 namespace hosmid {
 
@@ -39,6 +40,19 @@ namespace hosmid {
 /// Jy → 3e-7 kg·m², θ̇0 = 179 rad/s, ω_n τ ≈ 9). The paper's gyroscope at 3 kHz: 0.185.
 /// FitOutputError reports such a result unusable.
 inline constexpr double kMaxResolvedNutationPhaseRad = 1.0;
+
+/// Fewest samples an output-error fit, or one horizon stage of it, is run on (2 × 16
+/// residuals against at most 12 unknowns: seven parameters, D, x(t_0)).
+inline constexpr std::size_t kMinOutputErrorSamples = 16;
+
+/// Most RK4 substeps per zero-order-hold interval an option may ask for (the cap of
+/// AutomaticSubsteps, core/zoh_integrator.cc).
+inline constexpr int kMaxOutputErrorSubsteps = 64;
+
+/// Relative cost decrease and step tolerance (dimensionless) of the fits that only have to
+/// land in the basin of a later one (intermediate horizons, the estimator's inertia
+/// restarts): a short prefix leaves flat directions Levenberg–Marquardt would crawl along.
+inline constexpr double kBasinTolerance = 1e-6;
 
 /// What is fitted: the measured angles and the held torques on the sample grid.
 struct OutputErrorData {
@@ -66,7 +80,7 @@ struct OutputErrorFitOptions {
   int jacobian_substeps = 0;
   // Fit D (docs/conventions.md §1) too; else D = Jy.
   bool estimate_inertia_difference = false;
-  // Levenberg–Marquardt iteration limit.
+  // Levenberg–Marquardt iteration limit (of each horizon stage).
   int max_iterations = 50;
   // Relative cost decrease below which Ceres stops.
   double function_tolerance = 1e-10;
@@ -85,12 +99,14 @@ struct OutputErrorFitOptions {
 };
 
 struct OutputErrorFitResult {
-  // Ceres returned a solution (converged or iteration limit) with finite parameters.
-  bool usable = false;
-  // Ceres reported CONVERGENCE.
-  bool converged = false;
-  std::string termination;  // Ceres termination type, e.g. "CONVERGENCE"
-  std::string message;      // Ceres' message, or what failed
+  // kSuccess: every horizon stage ran and the last (the whole record) ended in Ceres'
+  // CONVERGENCE; kNotConverged: Ceres returned a solution all the same (iteration limit);
+  // both with finite, valid parameters. kFailure: no usable solution. The message is
+  // Ceres' message of the last stage, or what failed.
+  Status status;
+  // Ceres' termination type of the last stage, e.g. "CONVERGENCE", or
+  // "UNRESOLVED_NUTATION" (kMaxResolvedNutationPhaseRad); informational.
+  std::string termination;
   int iterations = 0;       // LM steps, all horizon stages
   int horizon_stages = 0;   // fits run (1 without continuation)
   int substeps = 0;         // RK4 steps per interval used

@@ -155,12 +155,12 @@ Pipeline OutputErrorPipeline(const std::string& start_from) {
 
 OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty) {
   OutputErrorEstimator::Options o;
-  o.compute_uncertainty = compute_uncertainty;
+  o.fit.compute_uncertainty = compute_uncertainty;
   // RK4 substeps fixed at 3: within 1e-9 rad of the CVODE truth for the paper's gyroscope
   // at 3 kHz (docs/output_error.md). The automatic choice follows the START's nutation
   // frequency, and a noisy equation-error start with a small Jz (h/√(Jy Jz) several times
   // the truth's) made it pick 19 substeps and the fit 6× slower.
-  o.substeps = 3;
+  o.fit.substeps = 3;
   return o;
 }
 

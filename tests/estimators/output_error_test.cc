@@ -11,6 +11,7 @@
 
 #include "core/differentiate_recording.h"
 #include "core/differentiated_dataset.h"
+#include "estimators/estimator_options.h"
 #include "estimators/registry.h"
 #include "core/excitation.h"
 #include "solvers/cramer_rao_bound.h"
@@ -222,7 +223,7 @@ TEST(OutputErrorEstimatorTest, EstimatesInertiaDifferenceAtLargeDeflection) {
   const SimulationResult sim = Simulate(truth, u);
   const DifferentiatedDataset data = DatasetFromStates(sim.recording, sim.states, sim.accelerations);
   OutputErrorEstimator::Options o;
-  o.estimate_inertia_difference = true;
+  o.fit.estimate_inertia_difference = true;
   Estimate start = Perturbed(truth, 0.05);
   start.parameters.D = 7e-4;
   const Summary s = OutputErrorEstimator(o).Estimate(data, &start);
@@ -364,7 +365,7 @@ TEST(OutputErrorEstimatorTest, OptionsAreValidated) {
   std::string why;
   EXPECT_TRUE(OutputErrorEstimator::Options{}.IsValid(&why)) << why;
   OutputErrorEstimator::Options o;
-  o.substeps = -1;
+  o.fit.substeps = -1;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("substeps"), std::string::npos) << why;
   EXPECT_THROW(OutputErrorEstimator{o}, std::invalid_argument);
@@ -380,6 +381,28 @@ TEST(OutputErrorEstimatorTest, OptionsAreValidated) {
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("max_residual_to_noise_ratio"), std::string::npos) << why;
   EXPECT_EQ(OutputErrorEstimator().name(), "output-error");
+}
+
+// The options nest the fit's and the global search's own structs, in JSON as in C++;
+// IsValid names a bad nested field by its path.
+TEST(OutputErrorEstimatorTest, OptionsNestTheSolversOptions) {
+  const EstimatorOptions o = EstimatorOptionsFromJson(R"({"output_error": {
+      "fit": {"substeps": 3, "max_iterations": 40, "estimate_D": true},
+      "global": {"starts": 4, "seed": 9}, "inertia_restarts": false}})");
+  EXPECT_EQ(o.output_error.fit.substeps, 3);
+  EXPECT_EQ(o.output_error.fit.max_iterations, 40);
+  EXPECT_TRUE(o.output_error.fit.estimate_inertia_difference);
+  EXPECT_EQ(o.output_error.global.starts, 4);
+  EXPECT_EQ(o.output_error.global.seed, 9);
+  EXPECT_FALSE(o.output_error.inertia_restarts);
+  // The log-RMS objective's score for a diverging model, unless set.
+  EXPECT_EQ(o.output_error.global.non_finite_value, OutputErrorEstimator::kDivergedLogResidual);
+  EXPECT_THROW(EstimatorOptionsFromJson(R"({"output_error": {"substeps": 3}})"), std::invalid_argument);
+  OutputErrorEstimator::Options bad;
+  bad.global.starts = 0;
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("global.starts"), std::string::npos) << why;
 }
 
 // The residual of a fit that reached the maximum-likelihood basin is the noise of the

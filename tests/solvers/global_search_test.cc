@@ -25,7 +25,7 @@ TEST(GlobalSearchTest, FindsGlobalMinimumOfRippledBowl) {
   o.starts = 12;
   const GlobalSearchResult r =
       MinimizeGlobally(Rippled, Eigen::Vector3d::Constant(-5.0), Eigen::Vector3d::Constant(5.0), o);
-  ASSERT_TRUE(r.found) << r.status;
+  ASSERT_TRUE(r.status.usable()) << r.status.ToString();
   EXPECT_LT(r.value, 1e-8);
   EXPECT_NEAR(r.x[0], 1.5, 1e-4);
   EXPECT_NEAR(r.x[1], -2.5, 1e-4);
@@ -41,7 +41,7 @@ TEST(GlobalSearchTest, NonFiniteValuesAreReplaced) {
   };
   const GlobalSearchResult r =
       MinimizeGlobally(f, Eigen::Vector2d::Constant(-3.0), Eigen::Vector2d::Constant(3.0));
-  ASSERT_TRUE(r.found);
+  ASSERT_TRUE(r.status.usable()) << r.status.ToString();
   EXPECT_NEAR(r.x[0], 0.5, 1e-4);
   EXPECT_NEAR(r.x[1], 0.5, 1e-4);
 }

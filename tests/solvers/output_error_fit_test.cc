@@ -49,8 +49,8 @@ TEST(OutputErrorFitTest, NoiselessConvergesToTruth) {
   const OutputErrorData data = FromSimulation(sim);
   const OutputErrorFitResult r =
       FitOutputError(data, Scaled(truth, {1.2, 0.8, 1.2, 0.8, 1.2, 0.8, 1.2}), State4d::Zero());
-  ASSERT_TRUE(r.usable) << r.message;
-  EXPECT_TRUE(r.converged) << r.termination << " " << r.message;
+  ASSERT_TRUE(r.status.usable()) << r.status.message;
+  EXPECT_TRUE(r.status.succeeded()) << r.termination << " " << r.status.message;
   const ParameterVector e = ToVector(r.parameters);
   const ParameterVector t = ToVector(truth);
   EXPECT_LT(((e - t).array() / t.array()).abs().maxCoeff(), 1e-8);
@@ -73,7 +73,7 @@ TEST(OutputErrorFitTest, HorizonContinuationReachesTheSameOptimum) {
   grow.initial_horizon_s = 0.1;
   const OutputErrorFitResult a = FitOutputError(data, start, State4d::Zero());
   const OutputErrorFitResult b = FitOutputError(data, start, State4d::Zero(), grow);
-  ASSERT_TRUE(a.usable && b.usable) << a.message << " / " << b.message;
+  ASSERT_TRUE(a.status.usable() && b.status.usable()) << a.status.message << " / " << b.status.message;
   EXPECT_EQ(b.horizon_stages, 4);  // 0.1 s, 0.4 s, 1.6 s, 2 s
   ASSERT_TRUE(a.standard_errors.has_value());
   for (int i = 0; i < 7; ++i) {
@@ -90,7 +90,7 @@ TEST(OutputErrorFitTest, StandardErrorsAreTheGaussNewtonCovarianceOfTheWholeReco
   const Parameters truth = Parameters::Paper();
   const OutputErrorData data = NoisyMultisine(3);
   const OutputErrorFitResult r = FitOutputError(data, truth, State4d::Zero());
-  ASSERT_TRUE(r.usable && r.standard_errors && r.crlb_standard_deviations) << r.message;
+  ASSERT_TRUE(r.status.usable() && r.standard_errors && r.crlb_standard_deviations) << r.status.message;
   SensitivityLayout layout;  // 7 parameters + x(t_0), D = Jy
   const OutputTrajectory y = ComputeOutputTrajectory(ToModel(r.parameters), r.initial_state, data.t,
                                                      data.torque, r.substeps, layout, true);
@@ -121,7 +121,8 @@ TEST(OutputErrorFitTest, CheaperJacobianPassesLeaveTheOptimum) {
   exact.jacobian_substeps = 64;  // capped at substeps: exact Jacobians
   const OutputErrorFitResult a = FitOutputError(data, start, State4d::Zero(), exact);
   const OutputErrorFitResult b = FitOutputError(data, start, State4d::Zero());
-  ASSERT_TRUE(a.usable && b.usable && a.standard_errors && b.standard_errors) << a.message << b.message;
+  ASSERT_TRUE(a.status.usable() && b.status.usable() && a.standard_errors && b.standard_errors)
+      << a.status.message << b.status.message;
   ASSERT_GE(a.substeps, 3);  // so that the automatic Jacobian passes take fewer
   for (int i = 0; i < 7; ++i) {
     const double se = (*a.standard_errors)[i];
@@ -139,7 +140,7 @@ TEST(OutputErrorFitTest, RefitsWithTheSubstepsTheEstimateNeeds) {
   ASSERT_EQ(AutomaticSubsteps(start, 1.0 / 3000.0), 2);
   ASSERT_EQ(AutomaticSubsteps(truth, 1.0 / 3000.0), 3);
   const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero());
-  ASSERT_TRUE(r.usable) << r.message;
+  ASSERT_TRUE(r.status.usable()) << r.status.message;
   EXPECT_EQ(r.substeps, 3);
   EXPECT_EQ(r.horizon_stages, 2);
   EXPECT_NEAR(r.nutation_phase_per_sample_rad, NutationFrequency(truth) / 3000.0, 1e-6);
@@ -160,9 +161,9 @@ TEST(OutputErrorFitTest, UnresolvedNutationIsNotAnEstimate) {
   options.max_iterations = 1;
   const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero(), options);
   EXPECT_GT(r.nutation_phase_per_sample_rad, kMaxResolvedNutationPhaseRad);
-  EXPECT_FALSE(r.usable);
+  EXPECT_FALSE(r.status.usable());
   EXPECT_EQ(r.termination, "UNRESOLVED_NUTATION");
-  EXPECT_NE(r.message.find("cannot resolve"), std::string::npos) << r.message;
+  EXPECT_NE(r.status.message.find("cannot resolve"), std::string::npos) << r.status.message;
 }
 
 // Positivity: the start's non-positive spring constant is lifted, the fit stays ≥ 0.
@@ -172,7 +173,7 @@ TEST(OutputErrorFitTest, NonPositiveStartSpringIsLifted) {
   Parameters start = truth;
   start.k3 = -2e-3;
   const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero());
-  ASSERT_TRUE(r.usable) << r.message;
+  ASSERT_TRUE(r.status.usable()) << r.status.message;
   EXPECT_NEAR(r.parameters.k3 / truth.k3, 1.0, 1e-6);
 }
 
