@@ -30,6 +30,10 @@ struct DifferentiatedDataset {
   std::size_t valid_begin = 0;
   std::size_t valid_end = 0;
   std::string differentiator;  // how the derivatives were made, for reports
+  // Samples whose measured angles are glitches (core/outlier_screening.h), nonzero =
+  // excluded from the output-error fit; empty = none. The derivatives around them were
+  // made from the screened angles.
+  std::vector<unsigned char> excluded;
 
   std::size_t size() const { return t.size(); }
   std::size_t valid_size() const { return valid_end > valid_begin ? valid_end - valid_begin : 0; }

@@ -30,6 +30,18 @@ struct Estimate {
   std::optional<ParameterVector> crlb_standard_deviations;
   // Identified x(t_0) (output-error), rad and rad/s.
   std::optional<State4d> initial_state;
+  // Standard errors and CRLB of the estimated extension parameters (and D), by name.
+  std::map<std::string, double> extension_standard_errors;
+  std::map<std::string, double> extension_crlb;
+};
+
+/// One model structure an estimator tried (output-error's automatic model selection).
+struct ModelCandidate {
+  std::string structure;  // "nominal", "offsets+friction", …
+  double bic = std::numeric_limits<double>::quiet_NaN();               // n ln(RSS/n) + p ln n
+  double residual_rms_rad = std::numeric_limits<double>::quiet_NaN();
+  double residual_to_noise_ratio = std::numeric_limits<double>::quiet_NaN();
+  std::string status;     // ToString of the fit's status
 };
 
 enum class EstimatorStatus {
@@ -59,6 +71,11 @@ struct Summary {
   std::map<std::string, double> diagnostics;
   // Every stage's estimate in order, e.g. {"law-of-gyroscope", …}, {"separated", …}.
   std::vector<std::pair<std::string, Estimate>> stages;
+  // The model extensions the estimate includes ([] = nominal), the structures tried, and
+  // the samples left out as glitches (output-error).
+  std::vector<std::string> model_extensions;
+  std::vector<ModelCandidate> model_candidates;
+  std::vector<std::size_t> outlier_samples;
 
   bool converged() const { return status == EstimatorStatus::kSuccess; }
   /// kSuccess, or kNotConverged with finite, valid parameters.

@@ -8,8 +8,11 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/savitzky_golay.h"
+#include "estimators/equation_error_data.h"
+#include "estimators/extended_regression.h"
 
 namespace hosmid {
 namespace {
@@ -27,6 +30,7 @@ OutputErrorData FitData(const DifferentiatedDataset& data) {
   d.torque = data.torque;
   d.theta_measured = data.theta_measured;
   d.psi_measured = data.psi_measured;
+  d.excluded = data.excluded;
   return d;
 }
 
@@ -38,6 +42,7 @@ OutputErrorData Prefix(const OutputErrorData& d, std::size_t samples) {
   prefix.torque.assign(d.torque.begin(), d.torque.begin() + n);
   prefix.theta_measured.assign(d.theta_measured.begin(), d.theta_measured.begin() + n);
   prefix.psi_measured.assign(d.psi_measured.begin(), d.psi_measured.begin() + n);
+  if (!d.excluded.empty()) prefix.excluded.assign(d.excluded.begin(), d.excluded.begin() + n);
   return prefix;
 }
 
@@ -88,6 +93,15 @@ std::optional<Parameters> RunGlobalSearch(const OutputErrorData& data, const Sta
   if (!g.status.usable()) return std::nullopt;
   summary->diagnostics["global_search_residual_rms_rad"] = std::exp(g.value);
   return FromVector(ParameterVector(g.x.array().exp()));
+}
+
+// The Bayesian information criterion of a fit: n ln(RSS/n) + p ln n, n residuals, p
+// unknowns (free parameters and x(t_0)); NaN for an unusable fit.
+double Bic(const OutputErrorFitResult& fit) {
+  if (!fit.status.usable() || fit.residual_count == 0) return std::numeric_limits<double>::quiet_NaN();
+  const double n = static_cast<double>(fit.residual_count);
+  const double rss = 2.0 * fit.final_cost;
+  return n * std::log(std::max(rss, 1e-300) / n) + static_cast<double>(fit.free_unknowns) * std::log(n);
 }
 
 // One OutputErrorEstimator::Estimate call: the steps of DoEstimate and what they share.
@@ -196,16 +210,23 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     start_problem_ = "start estimate is invalid: " + why;
     return;
   }
-  start_parameters_ = start.parameters;
+  start_parameters_ = WithStructure(start.parameters, o_.fit.extensions);
   if (!o_.fit.estimate_inertia_difference) start_parameters_.D.reset();
+  for (const auto& [name, value] : o_.fixed) {
+    if (FindParameter(start_parameters_, name).has_value() || name == "D") SetParameter(&start_parameters_, name, value);
+  }
   double rms = 0.0;
   if (start.initial_state && start.initial_state->allFinite()) {
     x0_ = *start.initial_state;
     rms = OutputErrorResidualRms(data_, start_parameters_, x0_, o_.fit.substeps);
   } else {
     // x̂(t_0) of a causal differentiator is its initial guess, not an estimate: take
-    // the better of it and "at rest at the measured angles".
-    const State4d at_rest(data_.theta_measured[0], 0.0, data_.psi_measured[0], 0.0);
+    // the better of it and "at rest at the measured angles". The true angles are the
+    // measured ones less the offsets.
+    x0_[0] -= start_parameters_.theta_offset.value_or(0.0);
+    x0_[2] -= start_parameters_.psi_offset.value_or(0.0);
+    const State4d at_rest(data_.theta_measured[0] - start_parameters_.theta_offset.value_or(0.0), 0.0,
+                          data_.psi_measured[0] - start_parameters_.psi_offset.value_or(0.0), 0.0);
     rms = OutputErrorResidualRms(data_, start_parameters_, x0_, o_.fit.substeps);
     const double rms_rest = OutputErrorResidualRms(data_, start_parameters_, at_rest, o_.fit.substeps);
     if (!(rms <= rms_rest)) {
@@ -339,6 +360,18 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   e.initial_state = fit.initial_state;
   e.standard_errors = fit.standard_errors;
   e.crlb_standard_deviations = fit.crlb_standard_deviations;
+  for (const auto& [name, value] : fit.standard_errors_by_name) {
+    if (std::find(kParameterNames.begin(), kParameterNames.end(), name) == kParameterNames.end()) {
+      e.extension_standard_errors[name] = value;
+    }
+  }
+  for (const auto& [name, value] : fit.crlb_by_name) {
+    if (std::find(kParameterNames.begin(), kParameterNames.end(), name) == kParameterNames.end()) {
+      e.extension_crlb[name] = value;
+    }
+  }
+  summary_.model_extensions = o_.fit.extensions.Names();
+  summary_.diagnostics["bic"] = Bic(fit);
   if (fit.inertia_difference_standard_error) {
     summary_.diagnostics["inertia_difference_standard_error"] = *fit.inertia_difference_standard_error;
   }
@@ -390,6 +423,7 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
   }
   const ParameterVector value = ToVector(fit.parameters);
   for (int i = 0; i < 7; ++i) {
+    if (o_.fixed.count(std::string(kParameterNames[i]))) continue;
     const double relative = (*fit.standard_errors)[i] / std::abs(value[i]);
     if (!(relative <= o_.max_relative_standard_error)) {
       summary_.status = EstimatorStatus::kInsufficientExcitation;
@@ -446,6 +480,24 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   if (start_estimator == "output-error") {
     return fail("start_estimator cannot be output-error itself");
   }
+  if (model != "auto") {
+    try {
+      ModelStructure::Parse(model);
+    } catch (const std::invalid_argument& e) {
+      return fail(fmt::format("model: {}", e.what()));
+    }
+  }
+  if (!(nominal_residual_ratio >= 1.0)) {
+    return fail(fmt::format("nominal_residual_ratio must be >= 1, got {}", nominal_residual_ratio));
+  }
+  if (!(min_bic_decrease >= 0.0)) return fail(fmt::format("min_bic_decrease must be >= 0, got {}", min_bic_decrease));
+  if (!(outlier_threshold > 3.0)) return fail(fmt::format("outlier_threshold must be > 3, got {}", outlier_threshold));
+  for (const auto& [name, value] : fixed) {
+    if (std::find(kAllParameterNames.begin(), kAllParameterNames.end(), name) == kAllParameterNames.end()) {
+      return fail(fmt::format("cannot fix '{}': not a parameter (known: {})", name, fmt::join(kAllParameterNames, ", ")));
+    }
+    if (!std::isfinite(value)) return fail(fmt::format("fixed value of '{}' is not finite", name));
+  }
   return true;
 }
 
@@ -460,21 +512,247 @@ OutputErrorEstimator::OutputErrorEstimator(const Options& options,
 // search if the start is unusable (or forced); the direct fit; the inertia restarts if
 // that did not converge; the global fallback if the fit failed or stopped above the
 // noise; the status.
-Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
-                                         const hosmid::Estimate* start) const {
-  OutputErrorRun run(options_, dataset);
+Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset,
+                                               const hosmid::Estimate* start,
+                                               const ModelStructure& structure) const {
+  Options o = options_;
+  o.fit.extensions = structure;
+  o.fit.fixed.clear();
+  const std::vector<std::string_view> extension_names = structure.ParameterNames();
+  for (const auto& [name, value] : options_.fixed) {
+    const bool fitted = std::find(kParameterNames.begin(), kParameterNames.end(), name) != kParameterNames.end() ||
+                        (name == "D" && o.fit.estimate_inertia_difference) ||
+                        std::find(extension_names.begin(), extension_names.end(), name) != extension_names.end();
+    if (fitted) o.fit.fixed.push_back(name);
+  }
+  for (auto it = o.fit.bounds.begin(); it != o.fit.bounds.end();) {
+    const bool extension = std::find(kParameterNames.begin(), kParameterNames.end(), it->first) == kParameterNames.end() &&
+                           it->first != "D";
+    const bool fitted = !extension || std::find(extension_names.begin(), extension_names.end(), it->first) != extension_names.end();
+    it = fitted ? std::next(it) : o.fit.bounds.erase(it);
+  }
+  // An extended structure starts from the extended equation-error regression when it
+  // solves (the nominal start knows nothing of the extensions), else from `start`.
+  hosmid::Estimate extended;
+  if (!structure.IsNominal() && (start == nullptr || !start->initial_state)) {
+    const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+    if (window.size() >= static_cast<Eigen::Index>(kMinEquationErrorSamples)) {
+      const double v_s = start != nullptr ? start->parameters.friction_velocity : Parameters::kDefaultFrictionVelocity;
+      const ExtendedRegressionResult r = SolveExtendedRegression(window, structure, v_s);
+      if (r.status.usable()) {
+        extended.parameters = r.parameters;
+        start = &extended;
+      }
+    }
+  }
+  OutputErrorRun run(o, dataset);
   if (!run.CheckData()) return run.TakeSummary();
-  run.ChooseStart(start, start_estimator_.get());
-  if (run.StartIsUnusable() || options_.force_global_search) {
+  run.ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
+  if (run.StartIsUnusable() || o.force_global_search) {
     if (!run.GlobalStart()) return run.GlobalSearchFailed();
   }
   OutputErrorFitResult fit = run.DirectFit();
-  if (!run.used_global_search() && !fit.status.succeeded() && options_.inertia_restarts) {
+  if (!run.used_global_search() && !fit.status.succeeded() && o.inertia_restarts) {
     run.InertiaRestarts(&fit);
   }
   run.MeasureAngleNoise();
   run.GlobalFallback(&fit);
-  return run.Classify(fit);
+  Summary s = run.Classify(fit);
+  s.diagnostics["residual_count"] = static_cast<double>(fit.residual_count);
+  s.diagnostics["free_unknowns"] = fit.free_unknowns;
+  return s;
+}
+
+namespace {
+
+// Samples whose residual in either channel exceeds threshold × the robust σ̂ of that
+// channel (1.4826 median |r|), not already excluded.
+std::vector<std::size_t> ResidualOutliers(const DifferentiatedDataset& dataset, const Summary& s,
+                                          double threshold) {
+  std::vector<std::size_t> out;
+  if (!s.IsUsable() || !s.estimate.initial_state) return out;
+  OutputErrorData d;
+  d.t = dataset.t;
+  d.torque = dataset.torque;
+  d.theta_measured = dataset.theta_measured;
+  d.psi_measured = dataset.psi_measured;
+  const auto substeps = static_cast<int>(s.diagnostics.count("substeps") ? s.diagnostics.at("substeps") : 0.0);
+  const std::vector<double> r = OutputErrorResiduals(d, s.estimate.parameters, *s.estimate.initial_state, substeps);
+  if (r.empty()) return out;
+  const std::size_t n = d.size();
+  double sigma[2];
+  for (int c = 0; c < 2; ++c) {
+    std::vector<double> a;
+    a.reserve(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (dataset.excluded.empty() || dataset.excluded[k] == 0) a.push_back(std::abs(r[2 * k + c]));
+    }
+    if (a.empty()) return out;
+    auto middle = a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2);
+    std::nth_element(a.begin(), middle, a.end());
+    sigma[c] = 1.482602218505602 * *middle;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!dataset.excluded.empty() && dataset.excluded[k] != 0) continue;
+    if (std::abs(r[2 * k]) > threshold * sigma[0] || std::abs(r[2 * k + 1]) > threshold * sigma[1]) out.push_back(k);
+  }
+  return out;
+}
+
+std::vector<std::size_t> ExcludedSamples(const DifferentiatedDataset& d) {
+  std::vector<std::size_t> out;
+  for (std::size_t k = 0; k < d.excluded.size(); ++k) {
+    if (d.excluded[k] != 0) out.push_back(k);
+  }
+  return out;
+}
+
+}  // namespace
+
+Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
+                                           const hosmid::Estimate* start,
+                                           const ModelStructure& structure) const {
+  Summary s = FitStructureOnce(dataset, start, structure);
+  const std::vector<std::size_t> extra = ResidualOutliers(dataset, s, options_.outlier_threshold);
+  // A handful of samples far outside the noise are glitches the screen before
+  // differentiation missed: leave them out and refit from this estimate. Many are not
+  // glitches but a model that does not fit; they stay.
+  if (!extra.empty() && extra.size() <= dataset.size() / 100) {
+    DifferentiatedDataset screened = dataset;
+    if (screened.excluded.empty()) screened.excluded.assign(screened.size(), 0);
+    for (std::size_t k : extra) screened.excluded[k] = 1;
+    hosmid::Estimate warm = s.estimate;
+    Summary again = FitStructureOnce(screened, &warm, structure);
+    if (again.IsUsable()) {
+      again.outlier_samples = ExcludedSamples(screened);
+      again.stages.insert(again.stages.begin(), s.stages.begin(), s.stages.end());
+      return again;
+    }
+  }
+  s.outlier_samples = ExcludedSamples(dataset);
+  return s;
+}
+
+namespace {
+
+double Diagnostic(const Summary& s, const char* key) {
+  const auto it = s.diagnostics.find(key);
+  return it == s.diagnostics.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+}
+
+ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s) {
+  ModelCandidate c;
+  c.structure = structure.ToString();
+  c.bic = s.IsUsable() ? Diagnostic(s, "bic") : std::numeric_limits<double>::quiet_NaN();
+  c.residual_rms_rad = s.residual_rms_rad;
+  c.residual_to_noise_ratio = Diagnostic(s, "residual_to_noise_ratio");
+  c.status = std::string(ToString(s.status));
+  return c;
+}
+
+}  // namespace
+
+// Forward selection: from the nominal fit (kept at once when its residual is at the
+// noise), add in each round the group that lowers the BIC most, while it lowers it by
+// at least min_bic_decrease. Offsets and biases are nearly collinear at small angles:
+// when the better of the two beats the other by less than min_bic_decrease, offsets
+// are kept (a sensor zero is the commoner cause) and the message says they cannot be
+// told apart.
+Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& dataset,
+                                              const hosmid::Estimate* start) const {
+  ModelStructure forced;
+  for (const auto& [name, value] : options_.fixed) {
+    for (ModelExtension e : kAllModelExtensions) {
+      const std::vector<std::string_view> names = ExtensionParameterNames(e);
+      if (std::find(names.begin(), names.end(), name) != names.end()) forced.Set(e);
+    }
+  }
+  std::vector<ModelCandidate> candidates;
+  ModelStructure current = forced;
+  Summary best = FitStructure(dataset, start, current);
+  candidates.push_back(CandidateOf(current, best));
+  const double ratio = Diagnostic(best, "residual_to_noise_ratio");
+  std::string note;
+  if (!(best.IsUsable() && ratio <= options_.nominal_residual_ratio)) {
+    while (true) {
+      ModelStructure round_best;
+      Summary round_summary;
+      double round_bic = std::numeric_limits<double>::infinity();
+      std::map<ModelExtension, double> bic_of;
+      for (ModelExtension e : kAllModelExtensions) {
+        if (current.Has(e)) continue;
+        ModelStructure trial = current;
+        trial.Set(e);
+        // Warm start from the current fit (its extensions kept, the new group's at 0) when
+        // it is usable; else the extended regression.
+        hosmid::Estimate warm = best.estimate;
+        const bool usable = best.IsUsable();
+        Summary s = FitStructure(dataset, usable ? &warm : start, trial);
+        if (usable && !(s.IsUsable() && Diagnostic(s, "residual_to_noise_ratio") <= options_.max_residual_to_noise_ratio)) {
+          // The warm start may sit in the wrong basin for the new group: the extended
+          // regression's start too, the better kept.
+          Summary cold = FitStructure(dataset, nullptr, trial);
+          if (cold.IsUsable() && (!s.IsUsable() || Diagnostic(cold, "bic") < Diagnostic(s, "bic"))) s = std::move(cold);
+        }
+        candidates.push_back(CandidateOf(trial, s));
+        const double bic = candidates.back().bic;
+        bic_of[e] = bic;
+        if (std::isfinite(bic) && bic < round_bic) {
+          round_bic = bic;
+          round_best = trial;
+          round_summary = std::move(s);
+        }
+      }
+      const double current_bic = best.IsUsable() ? Diagnostic(best, "bic") : std::numeric_limits<double>::infinity();
+      if (!(round_bic < current_bic - options_.min_bic_decrease)) break;
+      // Offsets against bias.
+      const bool has_offsets = bic_of.count(ModelExtension::kOffsets) != 0;
+      const bool has_bias = bic_of.count(ModelExtension::kBias) != 0;
+      if (has_offsets && has_bias && round_best.Has(ModelExtension::kBias) &&
+          !(bic_of[ModelExtension::kBias] < bic_of[ModelExtension::kOffsets] - options_.min_bic_decrease)) {
+        // Indistinguishable: refit with offsets instead.
+        ModelStructure with_offsets = current;
+        with_offsets.Set(ModelExtension::kOffsets);
+        hosmid::Estimate warm = best.estimate;
+        Summary s = FitStructure(dataset, best.IsUsable() ? &warm : start, with_offsets);
+        if (s.IsUsable()) {
+          round_best = with_offsets;
+          round_summary = std::move(s);
+        }
+      }
+      if (has_offsets && has_bias &&
+          std::abs(bic_of[ModelExtension::kBias] - bic_of[ModelExtension::kOffsets]) < options_.min_bic_decrease) {
+        note = fmt::format("offsets and torque biases cannot be told apart at these deflections (BIC {:.1f} and "
+                           "{:.1f}); offsets kept",
+                           bic_of[ModelExtension::kOffsets], bic_of[ModelExtension::kBias]);
+      }
+      current = round_best;
+      best = std::move(round_summary);
+      if (Diagnostic(best, "residual_to_noise_ratio") <= options_.nominal_residual_ratio) break;
+    }
+  }
+  best.model_candidates = std::move(candidates);
+  best.model_extensions = current.Names();
+  best.diagnostics["model_candidates_tried"] = static_cast<double>(best.model_candidates.size());
+  if (!note.empty()) best.message += (best.message.empty() ? "" : "; ") + note;
+  return best;
+}
+
+Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
+                                         const hosmid::Estimate* start) const {
+  if (options_.model != "auto") return FitStructure(dataset, start, ModelStructure::Parse(options_.model));
+  // The start estimator runs once for every candidate.
+  Summary chained;
+  if (start == nullptr && start_estimator_ != nullptr) {
+    chained = start_estimator_->Estimate(dataset, nullptr);
+    if (chained.IsUsable()) start = &chained.estimate;
+  }
+  Summary s = SelectStructure(dataset, start);
+  if (&chained.estimate == start) {
+    s.stages.insert(s.stages.begin(), chained.stages.begin(), chained.stages.end());
+    s.diagnostics["start_estimator_wall_time_s"] = chained.wall_time_s;
+  }
+  return s;
 }
 
 }  // namespace hosmid

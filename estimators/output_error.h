@@ -12,10 +12,12 @@
 // log-parameters (solvers/global_search.h) on a prefix of the record.
 
 #include <array>
+#include <map>
 #include <memory>
 #include <string>
 #include <string_view>
 
+#include "core/model_structure.h"
 #include "estimators/estimator.h"
 #include "solvers/global_search.h"
 #include "solvers/output_error_fit.h"
@@ -79,6 +81,23 @@ class OutputErrorEstimator final : public Estimator {
     // go straight to the global search). Not "output-error" itself.
     std::string start_estimator = "separated";
 
+    // Model structure (docs/model.md, "Model extensions"): "auto" chooses among the
+    // nominal model and its extensions (offsets, bias, friction, lag) by the Bayesian
+    // information criterion; "nominal"; or a list of groups, e.g. "offsets,friction".
+    std::string model = "auto";
+    // auto: the nominal fit is kept, without trying any extension, when its noise
+    // estimate is within this factor of the angles' own noise (dimensionless, ≥ 1).
+    double nominal_residual_ratio = 1.05;
+    // auto: the BIC decrease an extension must bring to be kept ("strong evidence";
+    // BIC = n ln(RSS/n) + p ln n over the n residuals and p unknowns).
+    double min_bic_decrease = 10.0;
+    // Parameters held at these values, SI units (names of kAllParameterNames); the
+    // CRLB and standard errors cover the others.
+    std::map<std::string, double> fixed;
+    // Residuals beyond this many robust standard deviations (1.4826 median |r|) are
+    // glitches: excluded, and the fit repeated once (dimensionless, > 3).
+    double outlier_threshold = 8.0;
+
     bool IsValid(std::string* why) const;
   };
 
@@ -96,6 +115,14 @@ class OutputErrorEstimator final : public Estimator {
  private:
   Summary DoEstimate(const DifferentiatedDataset& data,
                      const hosmid::Estimate* start) const override;
+  // One structure: start, global search, fit, restarts, fallback, status; then glitches
+  // in the residuals excluded and the fit repeated once.
+  Summary FitStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
+                       const ModelStructure& structure) const;
+  Summary FitStructureOnce(const DifferentiatedDataset& data, const hosmid::Estimate* start,
+                           const ModelStructure& structure) const;
+  // "auto": forward selection over the extension groups by BIC (docs/model.md).
+  Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start) const;
 
   Options options_;
   std::unique_ptr<Estimator> start_estimator_;

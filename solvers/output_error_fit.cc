@@ -9,6 +9,7 @@
 
 #include <ceres/ceres.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/zoh_integrator.h"
 #include "solvers/cramer_rao_bound.h"
@@ -21,29 +22,41 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The fitted coordinates z and their map to the physical q of SensitivityLayout order:
-//   q_i = exp(z_i) for h, Jy, Jz (and D),   q_i = s_i z_i (z_i ≥ 0) for k1..k4,
+//   q_i = exp(z_i) for h, Jy, Jz (and D, actuator_lag),
+//   q_i = s_i z_i for the others (z_i ≥ 0 for k1..k4 and the Coulomb torques),
 //   x_i(t_0) = c_i z_i.
 // The scales make the Jacobian columns comparable (so that ceres::Covariance's rank
 // test is not fooled by units): a relative change of a parameter moves the outputs by
 // about the motion amplitude a; so do an angle offset of a and a rate offset of a ω_n
-// (an initial rate excites the nutation with amplitude θ̇0/ω_n).
+// (an initial rate excites the nutation with amplitude θ̇0/ω_n); a bias or Coulomb
+// torque of k̄ a (k̄ the mean spring and damping constant) moves them about as much.
 struct Coordinates {
   SensitivityLayout layout;
-  Eigen::Matrix<double, 4, 1> k_scale = Eigen::Matrix<double, 4, 1>::Ones();      // s_i
-  Eigen::Matrix<double, 4, 1> state_scale = Eigen::Matrix<double, 4, 1>::Ones();  // c_i
+  std::vector<std::string> names;   // layout.ColumnNames()
+  Eigen::VectorXd scale;            // s_i, c_i of the linear coordinates (1 for the logarithmic)
+  std::vector<bool> logarithmic;
+  std::vector<bool> nonnegative;    // z_i ≥ 0
+  // The model's fixed part: flags and friction velocity of the fitted structure.
+  ModelParameters<double> base{};
 
   int size() const { return layout.size(); }
-  bool IsLogarithmic(int i) const { return i < 3 || (layout.with_inertia_difference && i == 7); }
+  bool IsLogarithmic(int i) const { return logarithmic[static_cast<std::size_t>(i)]; }
+  // The column of a parameter name, −1 if it is not one.
+  int Column(std::string_view name) const {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == name) return static_cast<int>(i);
+    }
+    return -1;
+  }
 
   Eigen::VectorXd ToZ(const Parameters& p, const State4d& x0) const {
     Eigen::VectorXd z(size());
-    z[0] = std::log(p.h);
-    z[1] = std::log(p.Jy);
-    z[2] = std::log(p.Jz);
-    const double k[4] = {p.k1, p.k2, p.k3, p.k4};
-    for (int i = 0; i < 4; ++i) z[3 + i] = k[i] / k_scale[i];
-    if (layout.with_inertia_difference) z[7] = std::log(p.inertia_difference());
-    z.segment<4>(layout.initial_state_offset()) = x0.cwiseQuotient(state_scale);
+    const int state = layout.initial_state_offset();
+    for (int i = 0; i < size(); ++i) {
+      const double q = i < state ? (names[i] == "D" ? p.inertia_difference() : *FindParameter(p, names[i]))
+                                 : x0[i - state];
+      z[i] = IsLogarithmic(i) ? std::log(q) : q / scale[i];
+    }
     return z;
   }
   // Physical q (layout order) and dq/dz (diagonal).
@@ -54,33 +67,40 @@ struct Coordinates {
       if (IsLogarithmic(i)) {
         (*q)[i] = std::exp(z[i]);
         (*dq_dz)[i] = (*q)[i];
-      } else if (i >= 3 && i < 7) {
-        (*q)[i] = k_scale[i - 3] * z[i];
-        (*dq_dz)[i] = k_scale[i - 3];
       } else {
-        const double c = state_scale[i - layout.initial_state_offset()];
-        (*q)[i] = c * z[i];
-        (*dq_dz)[i] = c;
+        (*q)[i] = scale[i] * z[i];
+        (*dq_dz)[i] = scale[i];
       }
     }
   }
   ModelParameters<double> Model(const Eigen::VectorXd& q) const {
-    const double d = layout.with_inertia_difference ? q[7] : q[1];
-    return {q[0], q[1], q[2], q[3], q[4], q[5], q[6], d};
+    ModelParameters<double> m = base;
+    m.h = q[0];
+    m.Jy = q[1];
+    m.Jz = q[2];
+    m.k1 = q[3];
+    m.k2 = q[4];
+    m.k3 = q[5];
+    m.k4 = q[6];
+    m.D = layout.with_inertia_difference ? q[7] : q[1];
+    int i = layout.extension_offset();
+    for (ModelExtension e : layout.extensions.Extensions()) {
+      switch (e) {
+        case ModelExtension::kOffsets: m.theta_offset = q[i++]; m.psi_offset = q[i++]; break;
+        case ModelExtension::kBias: m.tau1_bias = q[i++]; m.tau2_bias = q[i++]; break;
+        case ModelExtension::kFriction: m.coulomb1 = q[i++]; m.coulomb2 = q[i++]; break;
+        case ModelExtension::kLag: m.actuator_lag = q[i++]; break;
+      }
+    }
+    return m;
   }
   State4d InitialState(const Eigen::VectorXd& q) const {
     return q.segment<4>(layout.initial_state_offset());
   }
   Parameters ToParameters(const Eigen::VectorXd& q) const {
     Parameters p;
-    p.h = q[0];
-    p.Jy = q[1];
-    p.Jz = q[2];
-    p.k1 = q[3];
-    p.k2 = q[4];
-    p.k3 = q[5];
-    p.k4 = q[6];
-    if (layout.with_inertia_difference) p.D = q[7];
+    p.friction_velocity = base.friction_velocity;
+    for (int i = 0; i < layout.initial_state_offset(); ++i) SetParameter(&p, names[i], q[i]);
     return p;
   }
 };
@@ -103,6 +123,9 @@ class TrajectoryCost final : public ceres::CostFunction {
     for (std::size_t k = 0; k < samples; ++k) {
       measured_[static_cast<Eigen::Index>(2 * k)] = data.theta_measured[k];
       measured_[static_cast<Eigen::Index>(2 * k + 1)] = data.psi_measured[k];
+    }
+    if (!data.excluded.empty()) {
+      excluded_.assign(data.excluded.begin(), data.excluded.begin() + static_cast<std::ptrdiff_t>(samples));
     }
     set_num_residuals(static_cast<int>(2 * samples));
     mutable_parameter_block_sizes()->push_back(coordinates.size());
@@ -184,11 +207,17 @@ class TrajectoryCost final : public ceres::CostFunction {
     Eigen::VectorXd q, dq_dz;
     coordinates_.ToPhysical(z, &q, &dq_dz);
     ++double_passes_;
+    const ModelParameters<double> model = coordinates_.Model(q);
     const bool finite = IntegrateHeldTorques<double>(
-        coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps_,
+        model, coordinates_.InitialState(q), t_, torque_, substeps_,
         [&](std::size_t k, const State4d& x) {
-          residuals[2 * k] = x[0] - measured_[static_cast<Eigen::Index>(2 * k)];
-          residuals[2 * k + 1] = x[2] - measured_[static_cast<Eigen::Index>(2 * k + 1)];
+          if (Excluded(k)) {
+            residuals[2 * k] = residuals[2 * k + 1] = 0.0;
+            return;
+          }
+          const Eigen::Vector2d y = MeasuredAngles<double>(x, model);
+          residuals[2 * k] = y[0] - measured_[static_cast<Eigen::Index>(2 * k)];
+          residuals[2 * k + 1] = y[1] - measured_[static_cast<Eigen::Index>(2 * k + 1)];
         },
         [](const State4d& x) { return x.allFinite(); });
     return finite && Eigen::Map<const Eigen::VectorXd>(residuals, measured_.size()).allFinite();
@@ -205,6 +234,13 @@ class TrajectoryCost final : public ceres::CostFunction {
         coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps,
         coordinates_.layout,
         [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
+          if (Excluded(k)) {
+            residuals[2 * k] = residuals[2 * k + 1] = 0.0;
+            if (jacobian != nullptr) {
+              std::fill_n(jacobian + 2 * k * static_cast<std::size_t>(m), 2 * m, 0.0);
+            }
+            return;
+          }
           residuals[2 * k] = theta - measured_[static_cast<Eigen::Index>(2 * k)];
           residuals[2 * k + 1] = psi - measured_[static_cast<Eigen::Index>(2 * k + 1)];
           factor.AddRow(dtheta);
@@ -228,9 +264,12 @@ class TrajectoryCost final : public ceres::CostFunction {
     return true;
   }
 
+  bool Excluded(std::size_t k) const { return !excluded_.empty() && excluded_[k] != 0; }
+
   Coordinates coordinates_;
   int substeps_;
   int jacobian_substeps_;
+  std::vector<unsigned char> excluded_;  // empty = none
   std::vector<double> t_;
   std::vector<Eigen::Vector2d> torque_;
   Eigen::VectorXd measured_;
@@ -329,41 +368,131 @@ constexpr double kSpringFloorFraction = 1e-2;
 // Motion amplitude a of the state scales c_i when the angles do not move at all, rad.
 constexpr double kStillMotionScaleRad = 1e-3;
 
-// The start in the fitted coordinates: p0 (springs lifted, D as the options say) and z0.
+// actuator_lag start when the start has none, in sample times: a quarter sample, well
+// inside the range a 3 kHz record resolves.
+constexpr double kDefaultLagStartSamples = 0.25;
+
+// The start in the fitted coordinates: p0 (springs lifted, D as the options say, the
+// fitted extensions set), z0, the fixed columns and the z bounds.
 struct StartPoint {
   Coordinates coordinates;
   Parameters parameters;  // p0
   Eigen::VectorXd z;      // z0
+  std::vector<int> fixed;                  // columns held at z0
+  std::vector<std::pair<int, double>> lower, upper;  // z bounds by column
+
+  // Free columns, increasing.
+  std::vector<int> FreeColumns() const {
+    std::vector<int> free;
+    for (int i = 0; i < coordinates.size(); ++i) {
+      if (std::find(fixed.begin(), fixed.end(), i) == fixed.end()) free.push_back(i);
+    }
+    return free;
+  }
 };
 
-StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
-                          const State4d& start_state, bool estimate_inertia_difference) {
-  StartPoint s;
-  Coordinates& coordinates = s.coordinates;
-  coordinates.layout.with_inertia_difference = estimate_inertia_difference;
-  coordinates.layout.with_initial_state = true;
-  coordinates.layout.inertia_difference_is_Jy = true;
-  Parameters& p0 = s.parameters;
-  p0 = start;
-  double* k[4] = {&p0.k1, &p0.k2, &p0.k3, &p0.k4};
-  double k_max = 0.0;
-  for (double* v : k) k_max = std::max(k_max, std::abs(*v));
-  const double k_floor = k_max > 0.0 ? kSpringFloorFraction * k_max : kSpringFloorFraction * p0.h;
-  for (int i = 0; i < 4; ++i) {
-    if (!(*k[i] > k_floor)) *k[i] = k_floor;
-    coordinates.k_scale[i] = *k[i];
-  }
+// Motion amplitude a: the largest excursion of the measured angles from their first
+// sample, rad.
+double MotionAmplitude(const OutputErrorData& data) {
   double motion = 0.0;
   for (std::size_t j = 0; j < data.size(); ++j) {
     motion = std::max({motion, std::abs(data.theta_measured[j] - data.theta_measured[0]),
                        std::abs(data.psi_measured[j] - data.psi_measured[0])});
   }
-  if (!(motion > 0.0)) motion = kStillMotionScaleRad;
+  return motion > 0.0 ? motion : kStillMotionScaleRad;
+}
+
+// The fixed columns and the bounds of the options, in z; throws std::invalid_argument
+// naming a parameter that is not fitted or a bound that is empty or not positive where
+// the coordinate is logarithmic.
+void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s) {
+  const Coordinates& c = s->coordinates;
+  const int state = c.layout.initial_state_offset();
+  for (const std::string& name : options.fixed) {
+    const int i = c.Column(name);
+    if (i < 0 || i >= state) {
+      throw std::invalid_argument(fmt::format("cannot fix '{}': not a fitted parameter (fitted: {})", name,
+                                              fmt::join(c.names.begin(), c.names.begin() + state, ", ")));
+    }
+    s->fixed.push_back(i);
+  }
+  std::sort(s->fixed.begin(), s->fixed.end());
+  s->fixed.erase(std::unique(s->fixed.begin(), s->fixed.end()), s->fixed.end());
+  if (static_cast<int>(s->fixed.size()) == state) throw std::invalid_argument("every parameter is fixed");
+  for (int i = 0; i < state; ++i) {
+    if (c.nonnegative[static_cast<std::size_t>(i)]) s->lower.emplace_back(i, 0.0);
+  }
+  for (const auto& [name, bound] : options.bounds) {
+    const int i = c.Column(name);
+    if (i < 0 || i >= state) {
+      throw std::invalid_argument(fmt::format("cannot bound '{}': not a fitted parameter", name));
+    }
+    const auto [lo, hi] = bound;
+    if (!(lo < hi) || std::isnan(lo) || std::isnan(hi)) {
+      throw std::invalid_argument(fmt::format("bound of '{}' must have lower < upper, got {}:{}", name, lo, hi));
+    }
+    if (c.IsLogarithmic(i) && !(lo > 0.0) && std::isfinite(lo)) {
+      throw std::invalid_argument(fmt::format("bound of '{}' must be positive, got lower {}", name, lo));
+    }
+    auto to_z = [&](double q) { return c.IsLogarithmic(i) ? std::log(q) : q / c.scale[i]; };
+    if (std::isfinite(lo)) s->lower.emplace_back(i, to_z(lo));
+    if (std::isfinite(hi)) s->upper.emplace_back(i, to_z(hi));
+  }
+  // The start inside the box (a bound the equation-error start violates).
+  for (const auto& [i, zl] : s->lower) s->z[i] = std::max(s->z[i], zl);
+  for (const auto& [i, zu] : s->upper) s->z[i] = std::min(s->z[i], zu);
+}
+
+StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
+                          const State4d& start_state, const OutputErrorFitOptions& options) {
+  StartPoint s;
+  Coordinates& coordinates = s.coordinates;
+  coordinates.layout.with_inertia_difference = options.estimate_inertia_difference;
+  coordinates.layout.with_initial_state = true;
+  coordinates.layout.inertia_difference_is_Jy = true;
+  coordinates.layout.extensions = options.extensions;
+  coordinates.names = coordinates.layout.ColumnNames();
+  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+  Parameters& p0 = s.parameters;
+  p0 = WithStructure(start, options.extensions, kDefaultLagStartSamples * sample_time_s);
+  if (p0.actuator_lag && !(*p0.actuator_lag > 0.0)) *p0.actuator_lag = kDefaultLagStartSamples * sample_time_s;
+  double* k[4] = {&p0.k1, &p0.k2, &p0.k3, &p0.k4};
+  double k_max = 0.0;
+  for (double* v : k) k_max = std::max(k_max, std::abs(*v));
+  const double k_floor = k_max > 0.0 ? kSpringFloorFraction * k_max : kSpringFloorFraction * p0.h;
+  const int m = coordinates.size();
+  coordinates.scale = Eigen::VectorXd::Ones(m);
+  coordinates.logarithmic.assign(static_cast<std::size_t>(m), false);
+  coordinates.nonnegative.assign(static_cast<std::size_t>(m), false);
+  double k_mean = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    if (!(*k[i] > k_floor)) *k[i] = k_floor;
+    coordinates.scale[3 + i] = *k[i];
+    coordinates.nonnegative[static_cast<std::size_t>(3 + i)] = true;
+    k_mean += 0.25 * *k[i];
+  }
+  const double motion = MotionAmplitude(data);
+  for (int i : {0, 1, 2}) coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
+  if (options.estimate_inertia_difference) coordinates.logarithmic[7] = true;
+  for (int i = coordinates.layout.extension_offset(); i < coordinates.layout.initial_state_offset(); ++i) {
+    const std::string& name = coordinates.names[static_cast<std::size_t>(i)];
+    const double value = std::abs(*FindParameter(p0, name));
+    if (name == "actuator_lag") {
+      coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
+    } else if (name == "theta_offset" || name == "psi_offset") {
+      coordinates.scale[i] = std::max(value, motion);
+    } else {
+      coordinates.scale[i] = std::max(value, k_mean * motion);
+      coordinates.nonnegative[static_cast<std::size_t>(i)] = name == "coulomb1" || name == "coulomb2";
+    }
+  }
   const double nutation = p0.h / std::sqrt(p0.Jy * p0.Jz);
-  coordinates.state_scale << motion, motion * nutation, motion, motion * nutation;
-  if (estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
-  if (!estimate_inertia_difference) p0.D.reset();
+  coordinates.scale.tail<4>() << motion, motion * nutation, motion, motion * nutation;
+  if (options.estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
+  if (!options.estimate_inertia_difference) p0.D.reset();
+  coordinates.base = ToModel(p0);
   s.z = coordinates.ToZ(p0, start_state);
+  ApplyFixedAndBounds(options, &s);
   return s;
 }
 
@@ -374,7 +503,7 @@ class LevenbergMarquardtStages {
  public:
   LevenbergMarquardtStages(const OutputErrorData& data, const OutputErrorFitOptions& options,
                            const StartPoint& start)
-      : data_(data), options_(options), coordinates_(start.coordinates), z_(start.z) {}
+      : data_(data), options_(options), start_(start), coordinates_(start.coordinates), z_(start.z) {}
 
   // One run on the first `samples` samples from z with `substeps` RK4 steps per interval
   // (the Jacobian passes' from JacobianSubsteps at `phase_per_sample`, rad); `loose` for
@@ -387,7 +516,11 @@ class LevenbergMarquardtStages {
     ceres::Problem::Options problem_options;
     problem_ = std::make_unique<ceres::Problem>(problem_options);
     problem_->AddResidualBlock(cost, nullptr, z_.data());
-    for (int i = 3; i < 7; ++i) problem_->SetParameterLowerBound(z_.data(), i, 0.0);
+    for (const auto& [i, bound] : start_.lower) problem_->SetParameterLowerBound(z_.data(), i, bound);
+    for (const auto& [i, bound] : start_.upper) problem_->SetParameterUpperBound(z_.data(), i, bound);
+    if (!start_.fixed.empty()) {
+      problem_->SetManifold(z_.data(), new ceres::SubsetManifold(coordinates_.size(), start_.fixed));
+    }
     ceres::Solve(SolverOptions(loose), problem_.get(), &summary_);
     if (result->horizon_stages == 0) result->initial_cost = summary_.initial_cost;
     result->iterations += summary_.num_successful_steps + summary_.num_unsuccessful_steps;
@@ -435,6 +568,7 @@ class LevenbergMarquardtStages {
 
   const OutputErrorData& data_;
   const OutputErrorFitOptions& options_;
+  const StartPoint& start_;
   Coordinates coordinates_;
   Eigen::VectorXd z_;  // the problems hold z_.data(): never resized
   std::unique_ptr<ceres::Problem> problem_;
@@ -501,32 +635,56 @@ void TakeSolution(const LevenbergMarquardtStages& stages, bool usable, double sa
 // its own rank test (and log it): it is not called.
 constexpr double kMinCovarianceReciprocalCondition = 1e-14;
 
-// Cramér–Rao bound at the estimate: F = RᵀR / σ̂² (solvers/cramer_rao_bound.h), R the
-// square-root information in physical units. Returns F's reciprocal condition.
-double CramerRaoBoundAtEstimate(const Eigen::MatrixXd& r_physical, OutputErrorFitResult* result) {
+// The square-root information R (m × m, physical units) restricted to the free columns:
+// R(:, free) has (R(:, free))ᵀ R(:, free) = F(free, free) σ², the information of the free
+// parameters with the fixed ones known.
+Eigen::MatrixXd FreeColumns(const Eigen::MatrixXd& r, const std::vector<int>& free) {
+  Eigen::MatrixXd out(r.rows(), static_cast<Eigen::Index>(free.size()));
+  for (std::size_t j = 0; j < free.size(); ++j) out.col(static_cast<Eigen::Index>(j)) = r.col(free[j]);
+  return out;
+}
+
+// Writes per-column standard deviations (free columns, in order) into the result's
+// seven-vector (NaN for fixed ones) and its by-name map (parameters only).
+void StoreByColumn(const Coordinates& c, const std::vector<int>& free, const Eigen::VectorXd& sd,
+                   std::optional<ParameterVector>* seven, std::map<std::string, double>* by_name) {
+  ParameterVector v = ParameterVector::Constant(std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t j = 0; j < free.size(); ++j) {
+    const int i = free[j];
+    if (i < 7) v[i] = sd[static_cast<Eigen::Index>(j)];
+    if (i < c.layout.initial_state_offset()) (*by_name)[c.names[static_cast<std::size_t>(i)]] = sd[static_cast<Eigen::Index>(j)];
+  }
+  *seven = v;
+}
+
+// Cramér–Rao bound at the estimate: F = R_freeᵀR_free / σ̂² (solvers/cramer_rao_bound.h),
+// R the square-root information in physical units. Returns F's reciprocal condition.
+double CramerRaoBoundAtEstimate(const Eigen::MatrixXd& r_free, const Coordinates& c,
+                                const std::vector<int>& free, OutputErrorFitResult* result) {
   double rcond = 0.0;
   Eigen::MatrixXd crlb;
-  if (InverseFisherInformation(r_physical, result->noise_sigma_rad, &crlb, &rcond)) {
-    ParameterVector sd;
-    for (int i = 0; i < 7; ++i) sd[i] = std::sqrt(crlb(i, i));
-    result->crlb_standard_deviations = sd;
+  if (InverseFisherInformation(r_free, result->noise_sigma_rad, &crlb, &rcond)) {
+    StoreByColumn(c, free, crlb.diagonal().cwiseSqrt(), &result->crlb_standard_deviations,
+                  &result->crlb_by_name);
   }
   result->crlb_reciprocal_condition = rcond;
   return rcond;
 }
 
-// Standard errors: ceres::Covariance on the σ̂-whitened problem, in its square-root
-// information form r(z) = R_z (z − ẑ) / σ̂ with R_z = R diag(dq/dz) (same JᵀJ, hence the
-// same covariance (JᵀJ)⁻¹ and the same rank test as the 2N-residual problem), then
-// Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz). Also the CRLB; why either is missing in
-// result->covariance_message.
-void ComputeUncertainty(const LevenbergMarquardtStages& stages, OutputErrorFitResult* result) {
+// Standard errors: ceres::Covariance on the σ̂-whitened problem of the free coordinates,
+// in its square-root information form r(z) = R_z (z − ẑ) / σ̂ with R_z = R(:, free)
+// diag(dq/dz) (same JᵀJ, hence the same covariance (JᵀJ)⁻¹ and the same rank test as the
+// 2N-residual problem), then Cov(q) = diag(dq/dz) Cov(z) diag(dq/dz). Also the CRLB; why
+// either is missing in result->covariance_message.
+void ComputeUncertainty(const LevenbergMarquardtStages& stages, const StartPoint& start,
+                        OutputErrorFitResult* result) {
   if (!(result->noise_sigma_rad > 0.0)) {
     result->covariance_message = "zero residual: noise sigma is 0, no standard errors";
     return;
   }
   const auto covariance_begin = std::chrono::steady_clock::now();
   const Coordinates& coordinates = stages.coordinates();
+  const std::vector<int> free = start.FreeColumns();
   const Eigen::VectorXd& z = stages.z();
   // R of the sensitivities at the estimate (cached from the last Jacobian pass).
   const Eigen::MatrixXd r_physical = stages.cost()->SquareRootInformationAt(z);
@@ -534,16 +692,22 @@ void ComputeUncertainty(const LevenbergMarquardtStages& stages, OutputErrorFitRe
     result->covariance_message = "the model diverges at the estimate";
     return;
   }
-  const double rcond = CramerRaoBoundAtEstimate(r_physical, result);
+  const Eigen::MatrixXd r_free = FreeColumns(r_physical, free);
+  const double rcond = CramerRaoBoundAtEstimate(r_free, coordinates, free, result);
 
-  const int m = coordinates.size();
-  Eigen::VectorXd q, dq_dz;
-  coordinates.ToPhysical(z.data(), &q, &dq_dz);
+  const auto m = static_cast<Eigen::Index>(free.size());
+  Eigen::VectorXd q, dq_dz_all;
+  coordinates.ToPhysical(z.data(), &q, &dq_dz_all);
+  Eigen::VectorXd dq_dz(m), z_free(m);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    dq_dz[j] = dq_dz_all[free[static_cast<std::size_t>(j)]];
+    z_free[j] = z[free[static_cast<std::size_t>(j)]];
+  }
   ceres::Problem::Options small_options;
   ceres::Problem small(small_options);
-  Eigen::VectorXd z_at = z;
+  Eigen::VectorXd z_at = z_free;
   small.AddResidualBlock(
-      new SquareRootInformationCost(r_physical * dq_dz.asDiagonal() / result->noise_sigma_rad, z),
+      new SquareRootInformationCost(r_free * dq_dz.asDiagonal() / result->noise_sigma_rad, z_free),
       nullptr, z_at.data());
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::DENSE_SVD;
@@ -557,15 +721,17 @@ void ComputeUncertainty(const LevenbergMarquardtStages& stages, OutputErrorFitRe
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_z(m, m);
     covariance.GetCovarianceBlock(z_at.data(), z_at.data(), cov_z.data());
     const Eigen::MatrixXd cov_q = dq_dz.asDiagonal() * cov_z * dq_dz.asDiagonal();
-    ParameterVector se;
-    for (int i = 0; i < 7; ++i) se[i] = std::sqrt(cov_q(i, i));
-    result->standard_errors = se;
-    if (coordinates.layout.with_inertia_difference) {
-      result->inertia_difference_standard_error = std::sqrt(cov_q(7, 7));
+    const Eigen::VectorXd sd = cov_q.diagonal().cwiseSqrt();
+    StoreByColumn(coordinates, free, sd, &result->standard_errors, &result->standard_errors_by_name);
+    if (coordinates.layout.with_inertia_difference && result->standard_errors_by_name.count("D")) {
+      result->inertia_difference_standard_error = result->standard_errors_by_name.at("D");
     }
     State4d sx;
     const int o = coordinates.layout.initial_state_offset();
-    for (int i = 0; i < 4; ++i) sx[i] = std::sqrt(cov_q(o + i, o + i));
+    for (int i = 0; i < 4; ++i) {
+      const auto it = std::find(free.begin(), free.end(), o + i);
+      sx[i] = sd[static_cast<Eigen::Index>(it - free.begin())];
+    }
     result->initial_state_standard_errors = sx;
   } else {
     result->covariance_message = "ceres::Covariance failed: the Jacobian is rank deficient";
@@ -576,10 +742,17 @@ void ComputeUncertainty(const LevenbergMarquardtStages& stages, OutputErrorFitRe
 
 }  // namespace
 
+std::size_t OutputErrorData::included() const {
+  std::size_t n = size();
+  for (unsigned char e : excluded) n -= e != 0 ? 1 : 0;
+  return n;
+}
+
 void OutputErrorData::Validate() const {
   const std::size_t n = t.size();
   if (n < 2) throw std::invalid_argument(fmt::format("output-error needs >= 2 samples, got {}", n));
-  if (torque.size() != n || theta_measured.size() != n || psi_measured.size() != n) {
+  if (torque.size() != n || theta_measured.size() != n || psi_measured.size() != n ||
+      (!excluded.empty() && excluded.size() != n)) {
     throw std::invalid_argument("output-error data columns differ in length");
   }
   for (std::size_t k = 0; k < n; ++k) {
@@ -619,7 +792,34 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
   if (!(horizon_growth > 1.0 && std::isfinite(horizon_growth))) {
     return fail(fmt::format("horizon_growth must be > 1, got {}", horizon_growth));
   }
+  auto known = [](const std::string& name) {
+    return std::find(kAllParameterNames.begin(), kAllParameterNames.end(), name) != kAllParameterNames.end();
+  };
+  for (const std::string& name : fixed) {
+    if (!known(name)) return fail(fmt::format("fixed parameter '{}' is not a parameter name", name));
+  }
+  for (const auto& [name, bound] : bounds) {
+    if (!known(name)) return fail(fmt::format("bounded parameter '{}' is not a parameter name", name));
+    if (!(bound.first < bound.second)) {
+      return fail(fmt::format("bound of '{}' must have lower < upper, got {}:{}", name, bound.first, bound.second));
+    }
+  }
   return true;
+}
+
+std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
+                                         const State4d& x0, int substeps) {
+  if (data.size() < 2 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return {};
+  if (substeps == 0) substeps = AutomaticSubsteps(p, data.t[1] - data.t[0]);
+  const OutputTrajectory y =
+      ComputeOutputTrajectory(ToModel(p), x0, data.t, data.torque, substeps, SensitivityLayout{}, false);
+  if (!y.finite) return {};
+  std::vector<double> r(2 * data.size());
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    r[2 * k] = y.outputs[static_cast<Eigen::Index>(2 * k)] - data.theta_measured[k];
+    r[2 * k + 1] = y.outputs[static_cast<Eigen::Index>(2 * k + 1)] - data.psi_measured[k];
+  }
+  return r;
 }
 
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, const State4d& x0,
@@ -634,12 +834,15 @@ double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, 
       ComputeOutputTrajectory(ToModel(p), x0, t, u, substeps, SensitivityLayout{}, false);
   if (!y.finite) return kInf;
   double sum = 0.0;
+  std::size_t counted = 0;
   for (std::size_t k = 0; k < n; ++k) {
+    if (!data.excluded.empty() && data.excluded[k] != 0) continue;
     const double e1 = y.outputs[static_cast<Eigen::Index>(2 * k)] - data.theta_measured[k];
     const double e2 = y.outputs[static_cast<Eigen::Index>(2 * k + 1)] - data.psi_measured[k];
     sum += e1 * e1 + e2 * e2;
+    ++counted;
   }
-  const double rms = std::sqrt(sum / static_cast<double>(2 * n));
+  const double rms = std::sqrt(sum / static_cast<double>(2 * std::max<std::size_t>(counted, 1)));
   return std::isfinite(rms) ? rms : kInf;
 }
 
@@ -647,7 +850,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
                                     const State4d& start_state,
                                     const OutputErrorFitOptions& options) {
   ValidateFitArguments(data, start, start_state, options);
-  const StartPoint begin = MakeStartPoint(data, start, start_state, options.estimate_inertia_difference);
+  const StartPoint begin = MakeStartPoint(data, start, start_state, options);
   const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
   OutputErrorFitResult result;
   result.substeps = options.substeps > 0 ? options.substeps : AutomaticSubsteps(begin.parameters, sample_time_s);
@@ -667,10 +870,12 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
   if (!result.status.usable()) return result;
 
   // σ̂² = 2 cost / (2N − dim q).
-  const double n_residuals = 2.0 * static_cast<double>(data.size());
+  result.residual_count = 2 * data.included();
+  result.free_unknowns = static_cast<int>(begin.FreeColumns().size());
+  const double n_residuals = static_cast<double>(result.residual_count);
   result.residual_rms_rad = std::sqrt(2.0 * result.final_cost / n_residuals);
-  result.noise_sigma_rad = std::sqrt(2.0 * result.final_cost / (n_residuals - stages.coordinates().size()));
-  if (options.compute_uncertainty) ComputeUncertainty(stages, &result);
+  result.noise_sigma_rad = std::sqrt(2.0 * result.final_cost / (n_residuals - result.free_unknowns));
+  if (options.compute_uncertainty) ComputeUncertainty(stages, begin, &result);
   return result;
 }
 

@@ -22,13 +22,16 @@
 // beyond Ceres' own Jacobian of the fit nothing of size 2N × m is held.
 
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "core/dynamics.h"
+#include "core/model_structure.h"
 #include "core/parameters.h"
 #include "core/status.h"
 
@@ -60,12 +63,20 @@ struct OutputErrorData {
   std::vector<Eigen::Vector2d> torque;   // [τ1, τ2] held over [t_k, t_{k+1}), N·m
   std::vector<double> theta_measured;    // rad
   std::vector<double> psi_measured;      // rad
+  // Samples left out of the fit (glitches, core/outlier_screening.h): nonzero = excluded.
+  // Empty = none. Their residuals count as 0 and are not counted in N.
+  std::vector<unsigned char> excluded;
 
   std::size_t size() const { return t.size(); }
-  /// Equal lengths, ≥ 2 samples, finite values, increasing time; throws
-  /// std::invalid_argument naming the problem.
+  /// Samples that enter the fit.
+  std::size_t included() const;
+  /// Equal lengths, ≥ 2 samples, finite values, increasing time, `excluded` empty or of
+  /// the same length; throws std::invalid_argument naming the problem.
   void Validate() const;
 };
+
+/// A physical lower and upper bound of a fitted parameter (SI units; ±∞ allowed).
+using ParameterBound = std::pair<double, double>;
 
 struct OutputErrorFitOptions {
   // RK4 steps per zero-order-hold interval; 0 = AutomaticSubsteps (core/
@@ -94,6 +105,16 @@ struct OutputErrorFitOptions {
   double horizon_growth = 4.0;
   // Compute the standard errors (ceres::Covariance) and the CRLB at the estimate.
   bool compute_uncertainty = true;
+  // Model extension groups fitted (docs/model.md): their parameters are unknowns, started
+  // from the start's values (0 if unset; actuator_lag from a quarter sample).
+  ModelStructure extensions;
+  // Parameters held at their start values (kAllParameterNames entries that are fitted:
+  // the seven, D when estimated, the extensions' parameters). Standard errors and the
+  // CRLB cover exactly the others.
+  std::vector<std::string> fixed;
+  // Bounds on fitted parameters by name, physical units. h, Jy, Jz, D, actuator_lag
+  // need lo > 0; k1..k4, coulomb1, coulomb2 are ≥ 0 anyway.
+  std::map<std::string, ParameterBound> bounds;
 
   bool IsValid(std::string* why) const;
 };
@@ -131,6 +152,14 @@ struct OutputErrorFitResult {
   std::optional<State4d> initial_state_standard_errors;
   // Cramér–Rao bound √diag(F⁻¹) at the estimate with σ = σ̂.
   std::optional<ParameterVector> crlb_standard_deviations;
+  // Both, for every free parameter by name (the seven, D, the extensions); fixed
+  // parameters have no entry, nor have the seven's entries above (NaN there).
+  std::map<std::string, double> standard_errors_by_name;
+  std::map<std::string, double> crlb_by_name;
+  // Residuals counted (2 × included samples) and fitted unknowns (free parameters +
+  // x(t_0)): the information criteria of model selection use them.
+  std::size_t residual_count = 0;
+  int free_unknowns = 0;
   double crlb_reciprocal_condition = std::nan("");
   std::string covariance_message;  // why the standard errors are missing, if they are
 };
@@ -143,9 +172,15 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
                                     const OutputErrorFitOptions& options = {});
 
 /// RMS of y_k(p, x0) − ỹ_k over the first `samples` samples (all if 0), rad; +∞ if
-/// the model diverges. substeps = 0: AutomaticSubsteps.
+/// the model diverges. substeps = 0: AutomaticSubsteps. Excluded samples are left out.
+/// The model is p's, extensions included (core/dynamics.h ToModel).
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p,
                               const State4d& x0, int substeps, std::size_t samples = 0);
+
+/// The residuals y_k(p, x0) − ỹ_k, [θ_0, ψ_0, θ_1, …] (2N; excluded samples included),
+/// rad; empty if the model diverges.
+std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
+                                         const State4d& x0, int substeps);
 
 }  // namespace hosmid
 

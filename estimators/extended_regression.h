@@ -1,0 +1,41 @@
+#ifndef HOSMID_ESTIMATORS_EXTENDED_REGRESSION_H_
+#define HOSMID_ESTIMATORS_EXTENDED_REGRESSION_H_
+
+// The exact-model joint regression (estimators/joint_regression.h) with the model
+// extensions as extra columns where they enter linearly (docs/model.md, "Model
+// extensions"), the start of an extended output-error fit:
+//
+//   pitch:  h ψ̇ c + Jy (θ̈ + ψ̇² s c) + k1 θ + k2 θ̇ [+ e1] [+ c1 tanh(θ̇/v_s)] [+ T_a τ̇1] = τ1
+//   yaw:   −h θ̇ c + Jy (−s² ψ̈ − 2 s c θ̇ ψ̇) + Jz ψ̈ + k3 ψ + k4 ψ̇ [+ e2] [+ c2 tanh(ψ̇/v_s)] [+ T_a τ̇2] = τ2
+//
+// with θ, ψ the measured angles. The constant e_i stands for offsets and biases at
+// once: an offset θ_off makes k1 θ = k1 θ_measured − k1 θ_off, a bias b1 adds to τ1, so
+// e1 = −k1 θ_off − b1 (they differ only through the large-angle terms, invisible here).
+// With offsets the start is θ_off = −e1/k1, with bias alone b1 = −e1. The lag enters to
+// first order, τa ≈ τ − T_a τ̇ (τ̇ by central differences of the held torques).
+
+#include <string>
+
+#include "core/model_structure.h"
+#include "core/parameters.h"
+#include "core/status.h"
+#include "estimators/equation_error_data.h"
+
+namespace hosmid {
+
+struct ExtendedRegressionResult {
+  Status status;
+  Parameters parameters;  // with the extensions of the structure set
+  double condition_number = 0.0;
+};
+
+/// The regression on `window` for `structure` (v_s = friction_velocity, rad/s). Column-
+/// scaled least squares, each channel re-weighted by its first-pass residual RMS.
+ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& window,
+                                                 const ModelStructure& structure,
+                                                 double friction_velocity,
+                                                 double max_condition_number = 1e12);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_ESTIMATORS_EXTENDED_REGRESSION_H_
