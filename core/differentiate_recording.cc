@@ -29,7 +29,7 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   DifferentiatorOptions options = requested;
   const bool steps_disable_profile =
       options.lipschitz_profile == LipschitzProfileUse::kAuto && std::isnan(options.lipschitz) &&
-      (options.name == "levant" || options.name == "filtering") && HasTorqueSteps(recording);
+      IsHosmDifferentiator(options.name) && HasTorqueSteps(recording);
   if (steps_disable_profile) options.lipschitz_profile = LipschitzProfileUse::kOff;
   const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(options);
   const double tau = recording.sample_time_s();

@@ -166,7 +166,7 @@ class LevantDifferentiator {
   /// linear in the errors (degree 0), which the degree −1 differentiator field dominates
   /// near the origin: a converged differentiator stays converged when L falls slowly
   /// (rising is always safe: larger gains). The rule that makes L(t) fall slowly enough
-  /// is AutomaticLipschitzProfile (core/differentiator.h). With L_k ≡ lipschitz() the
+  /// is AutomaticLipschitzProfile (core/lipschitz_selection.h). With L_k ≡ lipschitz() the
   /// result equals Update's to round-off (the gains differ by the last bits of pow).
   void UpdateWithLipschitz(double f, double step_s, double lipschitz) {
     Step(f, step_s, internal::GainsForLipschitz<Order>(gains_, lipschitz));
