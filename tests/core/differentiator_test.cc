@@ -1,5 +1,7 @@
-// The runtime interface: factory table, options validation, baselines, forward–backward,
-// automatic L, DifferentiateRecording.
+// The runtime interface: factory table, options validation, the convergence window, the
+// bound behind the automatic L on a simulated record, DifferentiateRecording. The units
+// behind it have their own tests: lipschitz_selection_test, forward_backward_test,
+// hosm_pass_test, central_difference_differentiator_test, savitzky_golay_differentiator_test.
 
 #include "core/differentiator.h"
 
@@ -7,7 +9,6 @@
 #include <cmath>
 #include <iostream>
 #include <map>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -104,75 +105,6 @@ TEST(DifferentiatorTest, RejectsBadSamples) {
   EXPECT_THROW(d->Differentiate(std::vector<double>(1000, 0.0), 0.0), std::invalid_argument);
 }
 
-TEST(BaselineDifferentiatorTest, CentralDifferencesExactOnQuadratics) {
-  DifferentiatorOptions o;
-  o.name = "central-difference";
-  const auto d = MakeDifferentiator(o);
-  const double tau = 0.01;
-  const auto e = d->Differentiate(Sampled(tau, 50, [](double t) { return 1 + 2 * t - 3 * t * t; }), tau);
-  for (std::size_t k = 0; k < 50; ++k) {
-    const double t = static_cast<double>(k) * tau;
-    EXPECT_NEAR(e.first[k], 2 - 6 * t, 1e-11);
-    EXPECT_NEAR(e.second[k], -6, 1e-8);
-  }
-  EXPECT_EQ(e.valid_begin, 1u);
-  EXPECT_EQ(e.valid_end, 49u);
-}
-
-TEST(BaselineDifferentiatorTest, SavitzkyGolayExactOnPolynomialsIncludingTheEnds) {
-  DifferentiatorOptions o;
-  o.name = "savitzky-golay";
-  o.savitzky_golay_window = 11;
-  o.savitzky_golay_polynomial_order = 4;
-  const auto d = MakeDifferentiator(o);
-  const double tau = 0.01;
-  auto f = [](double t) { return 1 + t - 2 * t * t + 0.5 * std::pow(t, 3) - std::pow(t, 4); };
-  const auto e = d->Differentiate(Sampled(tau, 80, f), tau);
-  for (std::size_t k = 0; k < 80; ++k) {
-    const double t = static_cast<double>(k) * tau;
-    EXPECT_NEAR(e.value[k], f(t), 1e-12);
-    EXPECT_NEAR(e.first[k], 1 - 4 * t + 1.5 * t * t - 4 * std::pow(t, 3), 1e-9);
-    EXPECT_NEAR(e.second[k], -4 + 3 * t - 12 * t * t, 1e-6);
-  }
-  EXPECT_EQ(e.valid_begin, 5u);
-  EXPECT_EQ(e.half_width, 5);
-}
-
-TEST(BaselineDifferentiatorTest, AutomaticSavitzkyGolayWindowGrowsWithNoise) {
-  const double tau = 1e-3;
-  std::vector<double> clean = Sampled(tau, 6000, [](double t) { return std::sin(3 * t); });
-  std::vector<double> noisy = clean;
-  std::mt19937_64 generator(5);
-  std::normal_distribution<double> noise(0.0, 1e-4);
-  for (double& v : noisy) v += noise(generator);
-  const int clean_half = AutomaticSavitzkyGolayHalfWidth(clean, tau, 4);
-  const int noisy_half = AutomaticSavitzkyGolayHalfWidth(noisy, tau, 4);
-  EXPECT_LT(clean_half, 10);
-  EXPECT_GT(noisy_half, 5 * clean_half);
-  EXPECT_NEAR(EstimateNoiseSigma(noisy), 1e-4, 1e-5);
-}
-
-TEST(ForwardBackwardTest, OddDerivativesChangeSignAndTheWholeRecordIsValid) {
-  const double tau = 1e-3;
-  DifferentiatorOptions o;
-  o.order = 4;
-  o.lipschitz = 3.0;
-  o.mode = DifferentiationMode::kForwardBackward;
-  // cos(t) + t: the backward pass starts with every derivative wrong.
-  const auto e = MakeDifferentiator(o)->Differentiate(
-      Sampled(tau, 20000, [](double t) { return std::cos(t) + t; }), tau);
-  EXPECT_EQ(e.valid_begin, 0u);
-  EXPECT_EQ(e.valid_end, 20000u);
-  double worst1 = 0, worst2 = 0;
-  for (std::size_t k = 0; k < 20000; ++k) {
-    const double t = static_cast<double>(k) * tau;
-    worst1 = std::max(worst1, std::abs(e.first[k] - (1 - std::sin(t))));
-    worst2 = std::max(worst2, std::abs(e.second[k] + std::cos(t)));
-  }
-  EXPECT_LT(worst1, 1e-6);
-  EXPECT_LT(worst2, 1e-4);
-}
-
 TEST(ConvergenceIndexTest, FindsTheEndOfTheTransient) {
   LevantDifferentiator<3>::Options lo;
   lo.lipschitz = 2.0;
@@ -245,53 +177,6 @@ TEST(AutomaticLipschitzTest, BoundEstimateWithinAFewOfTheTrueBound) {
       EXPECT_LT(estimate, truth * 4) << "order " << order << " noise " << noise;
     }
   }
-}
-
-// The profile rule follows a decaying ringing: f = A e^{−t/T} sin(ω t) + a slow sine, so
-// |f^(6)| ≈ A ω⁶ e^{−t/T} while the ringing dominates; the profile (safety 3 included)
-// must stay within a factor of a few of 3 × that envelope, i.e. fall with it.
-TEST(AutomaticLipschitzProfileTest, FollowsADecayingRingingEnvelope) {
-  const double tau = 1.0 / 3000.0, omega = 2.0 * M_PI * 88.0, decay_s = 0.5, a = 4e-5;
-  const std::size_t n = 24000;
-  std::vector<double> f(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const double t = static_cast<double>(k) * tau;
-    f[k] = a * std::exp(-t / decay_s) * std::sin(omega * t) + 1e-3 * std::sin(2.0 * M_PI * 0.5 * t);
-  }
-  const LipschitzProfile profile = AutomaticLipschitzProfile(f, tau, 5, 3.0);
-  ASSERT_EQ(profile.lipschitz.size(), n);
-  EXPECT_GT(profile.fall_samples, 0.0);
-  for (double t : {0.5, 1.0, 2.0, 3.0, 4.0}) {
-    const std::size_t k = static_cast<std::size_t>(t / tau);
-    const double envelope = 3.0 * a * std::pow(omega, 6) * std::exp(-t / decay_s);
-    EXPECT_GT(profile.lipschitz[k], envelope / 4.0) << "t " << t;
-    EXPECT_LT(profile.lipschitz[k], envelope * 4.0) << "t " << t;
-  }
-  // Over 4 s the envelope falls by e^8 ≈ 3000; so does the profile.
-  EXPECT_GT(profile.lipschitz[static_cast<std::size_t>(0.5 / tau)],
-            300.0 * profile.lipschitz[static_cast<std::size_t>(4.0 / tau)]);
-}
-
-TEST(AutomaticLipschitzProfileTest, ConstantLAndOffAreTheConstantPath) {
-  // "--lipschitz L" overrides: no profile, the given L.
-  std::vector<double> f(6000);
-  for (std::size_t k = 0; k < f.size(); ++k) {
-    const double t = static_cast<double>(k) * 1e-3;
-    f[k] = std::exp(-t) * std::sin(40.0 * t) + std::sin(t);
-  }
-  DifferentiatorOptions o;
-  o.lipschitz = 5e4;
-  const DerivativeEstimates given = MakeDifferentiator(o)->Differentiate(f, 1e-3);
-  EXPECT_TRUE(given.lipschitz_profile.empty());
-  EXPECT_EQ(given.lipschitz, 5e4);
-  o.lipschitz = std::nan("");
-  o.lipschitz_profile = LipschitzProfileUse::kOn;
-  const DerivativeEstimates varying = MakeDifferentiator(o)->Differentiate(f, 1e-3);
-  ASSERT_EQ(varying.lipschitz_profile.size(), f.size());
-  EXPECT_EQ(varying.lipschitz,
-            *std::max_element(varying.lipschitz_profile.begin(), varying.lipschitz_profile.end()));
-  o.lipschitz_profile = LipschitzProfileUse::kOff;
-  EXPECT_TRUE(MakeDifferentiator(o)->Differentiate(f, 1e-3).lipschitz_profile.empty());
 }
 
 TEST(DifferentiateRecordingTest, BuildsTheDatasetWithAConvergedWindow) {
