@@ -23,6 +23,7 @@ if(HOSMID_BUILD_EXPERIMENTS)
       table2_bars.png)
   set(expected_exp_differentiator errors.md errors.csv series_noiseless.csv series_noisy.csv
       derivatives_noiseless.png derivatives_noisy.png error_history.png)
+  set(expected_exp_differentiator_held_out held_out.md records.csv windows.csv windows.png)
   set(expected_exp_model_validation deviations.md deviations.csv trajectories_noiseless.csv
       validation_noiseless.png validation_noisy.png)
   set(expected_exp_noise_sweep summary.md summary.csv trials.csv rmse_vs_noise.csv

@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <iostream>
-#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -205,9 +204,11 @@ TEST(DifferentiatorAccuracyTest, UnseenRecordsWithAutomaticLipschitz) {
 // sample rate started in motion. Same targets: order-5 Taylor rates ≤ 1e-5, ≥ 10× Euler.
 // Measured (docs/differentiators.md, "Held-out records"): 2 kHz 2.8e-7, 4 kHz 4.7e-7 —
 // met; the other gyroscope 5.9e-5 — missed (constant L: 8.8e-4; forward–backward
-// 1.3e-5), kept at its measured level so that it cannot get worse unseen. Torque pulses
-// are not here: their f^(n+1) is impulsive, outside the HOSM assumption, and the profile
-// is worse than a constant L there (3.6 against 0.11 relative; documented).
+// 1.3e-5), kept at its measured level so that it cannot get worse unseen. Why it misses
+// (no L reaches the target there while its ringing lasts) is a study, not a requirement:
+// experiments/exp_differentiator_held_out.cc. Torque pulses are not here: their f^(n+1)
+// is impulsive, outside the HOSM assumption, and the profile is worse than a constant L
+// there (3.6 against 0.11 relative; documented).
 TEST(DifferentiatorAccuracyTest, HeldOutRecordsWithAutomaticLipschitz) {
   struct Case {
     std::string label;
@@ -246,63 +247,6 @@ TEST(DifferentiatorAccuracyTest, HeldOutRecordsWithAutomaticLipschitz) {
     EXPECT_LE(et.rate, c.rate_bound) << c.label;
     EXPECT_GE(ee.rate, 10 * et.rate) << c.label;
   }
-}
-
-// Why the held-out gyroscope above misses 1e-5: over [2.5 s, 3 s) no constant L
-// (1e3 … 1e10) and no scale of the unrefined profile (safety factor 30 … 0.0015), each
-// chosen for that half-second with the truth, gets the order-5 rates below 5e-5: its
-// 38 Hz ringing (1.8 /s decay) is still strong there, and the limit is the order-5
-// differentiator at 2.5 kHz on that signal, not the automatic L. Printed as a table
-// (docs/differentiators.md, "Held-out records").
-TEST(DifferentiatorAccuracyTest, HeldOutGyroscopeLimitIsTheDifferentiatorsNotTheRule) {
-  const Parameters other =
-      FromVector((ParameterVector() << 0.3, 1.1e-3, 1.4e-3, 6e-3, 2e-3, 5e-3, 2.5e-3).finished());
-  SimulationOptions options;
-  options.initial_state = Eigen::Vector4d(1e-3, 8e-3, -2e-3, -6e-3);
-  const SimulationResult truth =
-      Simulate(other, MakeExcitation("multisine", UniformTimeGrid(6.0, 2500.0), other), options);
-  const SmoothTruth smooth = SmoothEquivalent(truth, other);
-  // Relative RMS rate error per half-second window from 2.5 s.
-  auto windows = [&](const DifferentiatedDataset& d) {
-    std::vector<double> row;
-    for (double t0 = 2.5; t0 < 6.0 - 1e-9; t0 += 0.5) {
-      double e = 0, norm = 0;
-      for (std::size_t k = FirstIndexAfter(d.t, t0); k < d.size() && d.t[k] < t0 + 0.5; ++k) {
-        for (int c = 0; c < 2; ++c) {
-          e += std::pow(d.x[k][2 * c + 1] - smooth.rate[k][c], 2);
-          norm += smooth.rate[k][c] * smooth.rate[k][c];
-        }
-      }
-      row.push_back(std::sqrt(e / norm));
-    }
-    return row;
-  };
-  std::vector<double> best(7, std::numeric_limits<double>::infinity());
-  auto record = [&](const std::string& label, const DifferentiatedDataset& d) {
-    const std::vector<double> row = windows(d);
-    std::cout << fmt::format("  {:<22}", label);
-    for (std::size_t w = 0; w < row.size(); ++w) {
-      std::cout << fmt::format(" {:.2e}", row[w]);
-      best[w] = std::min(best[w], row[w]);
-    }
-    std::cout << "\n";
-  };
-  std::cout << "  rates per 0.5 s from 2.5 s:\n";
-  record("automatic (refined)", DifferentiateRecording(truth.recording, Levant(5)));
-  for (double safety = 30.0; safety > 1e-3; safety /= 3.0) {
-    DifferentiatorOptions o = Levant(5);
-    o.lipschitz_profile = LipschitzProfileUse::kOn;
-    o.refine_lipschitz = false;
-    o.lipschitz_safety_factor = safety;
-    record(fmt::format("profile x {:.3g}", safety), DifferentiateRecording(truth.recording, o));
-  }
-  for (double lipschitz = 1e10; lipschitz > 1e2; lipschitz /= 10.0) {
-    DifferentiatorOptions o = Levant(5);
-    o.lipschitz = lipschitz;
-    record(fmt::format("L = {:.0e}", lipschitz), DifferentiateRecording(truth.recording, o));
-  }
-  EXPECT_GT(best[0], 5e-5);  // [2.5 s, 3 s): out of reach of every L tried
-  EXPECT_LT(best[6], 1e-6);  // [5.5 s, 6 s): the ringing has decayed, 1e-5 is easy
 }
 
 }  // namespace
