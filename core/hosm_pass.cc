@@ -10,6 +10,8 @@ namespace hosmid {
 
 namespace {
 
+// The loop of every HosmPassFunction: d from z = [f_0, 0, …], recording z(k) before the
+// update with f_k (under the schedule's constant L or L_k = scale · profile_k).
 template <class Hosm>
 void RunPass(Hosm& d, std::span<const double> f, double tau, const LipschitzSchedule& schedule,
              HosmPass* out) {

@@ -200,8 +200,8 @@ class LipschitzRefinement {
       const auto [begin, end] = Segment(g);
       double sum = 0.0;
       for (std::size_t k = begin; k < end; ++k) sum += smooth_.first[k] * smooth_.first[k];
-      tolerance[g] = kTrackingSampleFraction * tau_ * std::sqrt(sum / static_cast<double>(end - begin)) +
-                     kTrackingNoiseSigmas * sigma;
+      const double rms_first = std::sqrt(sum / static_cast<double>(end - begin));
+      tolerance[g] = kTrackingSampleFraction * tau_ * rms_first + kTrackingNoiseSigmas * sigma;
     }
     return tolerance;
   }

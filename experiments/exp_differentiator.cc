@@ -77,6 +77,232 @@ std::vector<double> MovingRms(const std::vector<double>& error, std::size_t begi
   return out;
 }
 
+// The relative RMS and largest errors of d against the truth on t ≥ kSkipSeconds inside
+// its converged window (samples from `skip`).
+Scores Score(const DerivativeEstimates& d, const std::vector<double>& true_rate,
+             const std::vector<double>& true_acceleration, std::size_t skip) {
+  Scores sc;
+  sc.lipschitz = d.lipschitz;
+  double e1 = 0, e2 = 0, f1 = 0, f2 = 0, m1 = 0, m2 = 0;
+  std::size_t count = 0;
+  for (std::size_t k = std::max(skip, d.valid_begin); k < d.valid_end; ++k) {
+    const double r = d.first[k] - true_rate[k];
+    const double a = d.second[k] - true_acceleration[k];
+    e1 += r * r;
+    e2 += a * a;
+    f1 += true_rate[k] * true_rate[k];
+    f2 += true_acceleration[k] * true_acceleration[k];
+    m1 = std::max(m1, std::abs(r));
+    m2 = std::max(m2, std::abs(a));
+    ++count;
+  }
+  if (count > 0) {
+    sc.rate_relative_rms = std::sqrt(e1 / f1);
+    sc.acceleration_relative_rms = std::sqrt(e2 / f2);
+    sc.rate_max_abs = m1;
+    sc.acceleration_max_abs = m2;
+  }
+  sc.scored_samples = count;
+  return sc;
+}
+
+// Everything the outputs are made of: the record, the truth, the noise levels and
+// variants, and per job (noise level s, variant v: job s · variants + v) the estimates
+// and their scores.
+struct Study {
+  SimulationResult clean;
+  std::vector<double> true_rate, true_acceleration;
+  std::vector<double> sigmas;
+  std::vector<Variant> variants;
+  std::vector<DerivativeEstimates> estimates;
+  std::vector<Scores> scores;
+  std::string noise_tag(std::size_t s) const {
+    return s == 0 ? std::string("noiseless") : std::string("noisy");
+  }
+};
+
+void Differentiate(const CommonOptions& common, Study* study) {
+  const std::size_t jobs = study->sigmas.size() * study->variants.size();
+  study->estimates.resize(jobs);
+  study->scores.resize(jobs);
+  const double step = study->clean.recording.sample_time_s();
+  const std::size_t skip = FirstIndexAfter(study->clean.recording.t, kSkipSeconds);
+  Progress progress(common.name, "differentiations", jobs);
+  ParallelFor(
+      jobs, common.threads,
+      [&](std::size_t job) {
+        const std::size_t s = job / study->variants.size();
+        const Variant& v = study->variants[job % study->variants.size()];
+        const Recording record = AddNoise(study->clean.recording, study->sigmas[s], common.base_seed);
+        study->estimates[job] = MakeDifferentiator(v.options)->Differentiate(record.theta, step);
+        study->scores[job] = Score(study->estimates[job], study->true_rate,
+                                   study->true_acceleration, skip);
+      },
+      &progress);
+}
+
+// Series CSV per noise level and the 2×2 figure (Figs. 2–3 / 7–10).
+void WriteDerivativeFigures(const CommonOptions& common, const Study& study, double zoom_start_s,
+                            double zoom_end_s) {
+  const std::vector<Variant>& variants = study.variants;
+  for (std::size_t s = 0; s < study.sigmas.size(); ++s) {
+    std::vector<std::string> names{"t", "theta_d_true", "theta_dd_true"};
+    for (const Variant& v : variants) {
+      names.push_back("theta_d_" + v.key);
+      names.push_back("theta_dd_" + v.key);
+    }
+    std::vector<const std::vector<double>*> pointers{&study.clean.recording.t, &study.true_rate,
+                                                     &study.true_acceleration};
+    for (std::size_t v = 0; v < variants.size(); ++v) {
+      pointers.push_back(&study.estimates[s * variants.size() + v].first);
+      pointers.push_back(&study.estimates[s * variants.size() + v].second);
+    }
+    const std::string stem = "derivatives_" + study.noise_tag(s);
+    WriteCsvColumns(common.out / ("series_" + study.noise_tag(s) + ".csv"), names, pointers);
+    const std::string title =
+        s == 0 ? std::string("noiseless") : fmt::format("{:g} rad 1σ noise", study.sigmas[s]);
+    std::string script = GnuplotPreamble(stem, 1400, 900);
+    script += fmt::format(
+        "file = 'series_{}.csv'\n"
+        "set multiplot layout 2,2 title \"Pitch derivatives, HOSM order 5, {} (paper Figs. {})\"\n"
+        "set key top right font ',9'\n"
+        "set xlabel 't (s)'\n",
+        study.noise_tag(s), title, s == 0 ? "2-3" : "7-10");
+    for (int order = 1; order <= 2; ++order) {
+      const std::string unit = order == 1 ? "rad/s" : "rad/s^2";
+      const std::string sym = order == 1 ? "d{/Symbol q}/dt" : "d^2{/Symbol q}/dt^2";
+      const int truth_col = order == 1 ? 2 : 3;
+      for (int zoom = 0; zoom <= 1; ++zoom) {
+        script += fmt::format("set ylabel '{} ({})'\n", sym, unit);
+        if (zoom) {
+          script += fmt::format("set xrange [{}:{}]\nset title 'zoom {}–{} s'\n", zoom_start_s,
+                                zoom_end_s, zoom_start_s, zoom_end_s);
+        } else {
+          script += "set xrange [*:*]\nset title 'full record'\n";
+        }
+        script += fmt::format("plot file using 1:{} every {} with lines lw 2.5 lc rgb 'black' title 'truth'",
+                              truth_col, zoom ? 1 : 5);
+        const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c"};
+        for (std::size_t v = 0; v < variants.size(); ++v) {
+          const int col = 4 + 2 * static_cast<int>(v) + (order - 1);
+          script += fmt::format(", file using 1:{} every {} with lines lw 1.3 dt {} lc rgb '{}' title '{}'",
+                                col, zoom ? 1 : 5, v + 1, colors[v], variants[v].label);
+        }
+        script += "\n";
+      }
+    }
+    script += "unset multiplot\n";
+    RunGnuplot(common.out, stem, script);
+  }
+}
+
+// Error history: moving RMS (0.1 s) of the errors, log scale.
+void WriteErrorHistory(const CommonOptions& common, const Study& study) {
+  const std::size_t n = study.clean.recording.size();
+  const double step = study.clean.recording.sample_time_s();
+  const std::size_t jobs = study.estimates.size();
+  const std::vector<Variant>& variants = study.variants;
+  const std::size_t half = static_cast<std::size_t>(std::max(1.0, 0.05 / step));
+  std::vector<std::string> names{"t"};
+  std::vector<std::vector<double>> histories;
+  histories.reserve(2 * jobs);
+  for (std::size_t job = 0; job < jobs; ++job) {
+    const DerivativeEstimates& d = study.estimates[job];
+    std::vector<double> rate_error(n), acceleration_error(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      rate_error[k] = d.first[k] - study.true_rate[k];
+      acceleration_error[k] = d.second[k] - study.true_acceleration[k];
+    }
+    const std::size_t begin = d.valid_begin;
+    histories.push_back(MovingRms(rate_error, begin, d.valid_end, half));
+    histories.push_back(MovingRms(acceleration_error, begin, d.valid_end, half));
+    const std::string tag = study.noise_tag(job / variants.size()) + "_" + variants[job % variants.size()].key;
+    names.push_back("rate_rms_" + tag);
+    names.push_back("acceleration_rms_" + tag);
+  }
+  std::vector<const std::vector<double>*> pointers{&study.clean.recording.t};
+  for (const auto& h : histories) pointers.push_back(&h);
+  WriteCsvColumns(common.out / "error_history.csv", names, pointers);
+  std::string script = GnuplotPreamble("error_history", 1300, 900);
+  script += "file = 'error_history.csv'\n"
+            "set multiplot layout 2,1 title 'HOSM derivative error (moving RMS over 0.1 s), order 5'\n"
+            "set logscale y\nset format y '10^{%L}'\nset xlabel 't (s)'\n"
+            "set key outside right top font ',9'\n";
+  const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c"};
+  for (int order = 1; order <= 2; ++order) {
+    script += fmt::format("set ylabel 'RMS error of {} ({})'\n",
+                          order == 1 ? "d{/Symbol q}/dt" : "d^2{/Symbol q}/dt^2",
+                          order == 1 ? "rad/s" : "rad/s^2");
+    script += "plot ";
+    for (std::size_t job = 0; job < jobs; ++job) {
+      const std::size_t s = job / variants.size();
+      const std::size_t v = job % variants.size();
+      const int col = 2 + 2 * static_cast<int>(job) + (order - 1);
+      script += fmt::format("{}file using 1:{} every 10 with lines lw 1.5 dt {} lc rgb '{}' title '{}, {}'",
+                            job ? ", " : "", col, s == 0 ? 1 : 2, colors[v], variants[v].label,
+                            s == 0 ? "noiseless" : fmt::format("{:g} rad", study.sigmas[s]));
+    }
+    script += "\n";
+  }
+  script += "unset multiplot\n";
+  RunGnuplot(common.out, "error_history", script);
+}
+
+// The table of errors: errors.csv, and the Markdown table and JSON results returned.
+std::string WriteErrorTable(const CommonOptions& common, const Study& study,
+                            nlohmann::json* results) {
+  Table table;
+  table.header = {"noise (rad)", "discretization", "θ̇ rel. RMS", "θ̈ rel. RMS", "max |θ̇ err| (rad/s)",
+                  "max |θ̈ err| (rad/s²)", "L (rad/s⁶)"};
+  Table csv;
+  csv.header = {"sigma_rad", "variant", "rate_relative_rms", "acceleration_relative_rms",
+                "rate_max_abs", "acceleration_max_abs", "lipschitz", "scored_samples"};
+  *results = nlohmann::json::array();
+  for (std::size_t job = 0; job < study.scores.size(); ++job) {
+    const double sigma = study.sigmas[job / study.variants.size()];
+    const Variant& v = study.variants[job % study.variants.size()];
+    const Scores& sc = study.scores[job];
+    table.rows.push_back({FormatNumber(sigma), v.label, FormatNumber(sc.rate_relative_rms),
+                          FormatNumber(sc.acceleration_relative_rms), FormatNumber(sc.rate_max_abs),
+                          FormatNumber(sc.acceleration_max_abs), FormatNumber(sc.lipschitz)});
+    csv.rows.push_back({CsvNumber(sigma), v.key, CsvNumber(sc.rate_relative_rms),
+                        CsvNumber(sc.acceleration_relative_rms), CsvNumber(sc.rate_max_abs),
+                        CsvNumber(sc.acceleration_max_abs), CsvNumber(sc.lipschitz),
+                        std::to_string(sc.scored_samples)});
+    results->push_back({{"sigma_rad", sigma}, {"variant", v.key},
+                        {"rate_relative_rms", sc.rate_relative_rms},
+                        {"acceleration_relative_rms", sc.acceleration_relative_rms},
+                        {"rate_max_abs", sc.rate_max_abs},
+                        {"acceleration_max_abs", sc.acceleration_max_abs},
+                        {"lipschitz", sc.lipschitz}, {"scored_samples", sc.scored_samples}});
+  }
+  WriteText(common.out / "errors.csv", csv.ToCsv());
+  return table.ToMarkdown();
+}
+
+// The pass criterion of the header comment.
+Verdict CheckCriterion(const Study& study, double sigma) {
+  Verdict verdict;
+  const Scores& euler0 = study.scores[0];
+  const Scores& taylor0 = study.scores[1];
+  verdict.Check("noiseless Taylor θ̈ relative RMS error < 1e-4",
+                taylor0.acceleration_relative_rms < 1e-4,
+                FormatNumber(taylor0.acceleration_relative_rms));
+  const double ratio = euler0.acceleration_relative_rms / taylor0.acceleration_relative_rms;
+  verdict.Check("noiseless explicit-Euler θ̈ error ≥ 10× Taylor's", ratio >= 10.0,
+                fmt::format("{:.3g}×", ratio));
+  // Under noise the error is set by ε (Eq. 22, ρ = (ε/L)^{1/(n+1)}), not by the
+  // discretization: the two causal discretizations agree within a factor 2.
+  const double euler = study.scores[study.variants.size()].acceleration_relative_rms;
+  const double taylor = study.scores[study.variants.size() + 1].acceleration_relative_rms;
+  const double spread = std::max(euler, taylor) / std::min(euler, taylor);
+  verdict.Check(fmt::format("{:g} rad noise: Euler and Taylor θ̈ errors within 2× (noise-limited)",
+                            sigma),
+                spread <= 2.0, fmt::format("{:.3g}× (Euler {}, Taylor {})", spread,
+                                           FormatNumber(euler), FormatNumber(taylor)));
+  return verdict;
+}
+
 int Run(int argc, char** argv) {
   CommonOptions common;
   common.name = "exp_differentiator";
@@ -104,214 +330,27 @@ int Run(int argc, char** argv) {
   }
 
   const Parameters truth = Parameters::Paper();
-  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(duration_s, rate_hz));
-  const SimulationResult clean = SimulateTruth(truth, u);
-  const std::size_t n = clean.recording.size();
-  const double step = clean.recording.sample_time_s();
+  Study study;
+  study.clean = SimulateTruth(truth, MultisineExcitation(UniformTimeGrid(duration_s, rate_hz)));
   // The truth a differentiator of the samples can see (ZOH jumps averaged, pipelines.h).
-  const SmoothDerivatives smooth = SmoothDerivativeTruth(clean, truth);
-  const std::vector<double>& true_rate = smooth.theta_d;
-  const std::vector<double>& true_acceleration = smooth.theta_dd;
-
-  const std::vector<double> sigmas{0.0, sigma};
-  const std::vector<Variant> variants = Variants();
-  const std::size_t jobs = sigmas.size() * variants.size();
-  std::vector<DerivativeEstimates> estimates(jobs);
-  std::vector<Scores> scores(jobs);
-  const std::size_t skip = FirstIndexAfter(clean.recording.t, kSkipSeconds);
-  {
-    Progress progress(common.name, "differentiations", jobs);
-    ParallelFor(
-        jobs, common.threads,
-        [&](std::size_t job) {
-          const std::size_t s = job / variants.size();
-          const Variant& v = variants[job % variants.size()];
-          const Recording record = AddNoise(clean.recording, sigmas[s], common.base_seed);
-          estimates[job] = MakeDifferentiator(v.options)->Differentiate(record.theta, step);
-          const DerivativeEstimates& d = estimates[job];
-          Scores& sc = scores[job];
-          sc.lipschitz = d.lipschitz;
-          double e1 = 0, e2 = 0, f1 = 0, f2 = 0, m1 = 0, m2 = 0;
-          std::size_t count = 0;
-          for (std::size_t k = std::max(skip, d.valid_begin); k < d.valid_end; ++k) {
-            const double r = d.first[k] - true_rate[k];
-            const double a = d.second[k] - true_acceleration[k];
-            e1 += r * r;
-            e2 += a * a;
-            f1 += true_rate[k] * true_rate[k];
-            f2 += true_acceleration[k] * true_acceleration[k];
-            m1 = std::max(m1, std::abs(r));
-            m2 = std::max(m2, std::abs(a));
-            ++count;
-          }
-          if (count > 0) {
-            sc.rate_relative_rms = std::sqrt(e1 / f1);
-            sc.acceleration_relative_rms = std::sqrt(e2 / f2);
-            sc.rate_max_abs = m1;
-            sc.acceleration_max_abs = m2;
-          }
-          sc.scored_samples = count;
-        },
-        &progress);
-  }
-
-  auto noise_tag = [&](std::size_t s) { return s == 0 ? std::string("noiseless") : std::string("noisy"); };
-
-  // Series CSV per noise level and the 2×2 figure (Figs. 2–3 / 7–10).
-  const double zoom_end_s = zoom_start_s + zoom_length_s;
-  for (std::size_t s = 0; s < sigmas.size(); ++s) {
-    std::vector<std::string> names{"t", "theta_d_true", "theta_dd_true"};
-    for (const Variant& v : variants) {
-      names.push_back("theta_d_" + v.key);
-      names.push_back("theta_dd_" + v.key);
-    }
-    std::vector<const std::vector<double>*> pointers{&clean.recording.t, &true_rate,
-                                                     &true_acceleration};
-    for (std::size_t v = 0; v < variants.size(); ++v) {
-      pointers.push_back(&estimates[s * variants.size() + v].first);
-      pointers.push_back(&estimates[s * variants.size() + v].second);
-    }
-    const std::string stem = "derivatives_" + noise_tag(s);
-    WriteCsvColumns(common.out / ("series_" + noise_tag(s) + ".csv"), names, pointers);
-    const std::string title =
-        s == 0 ? std::string("noiseless") : fmt::format("{:g} rad 1σ noise", sigmas[s]);
-    std::string script = GnuplotPreamble(stem, 1400, 900);
-    script += fmt::format(
-        "file = 'series_{}.csv'\n"
-        "set multiplot layout 2,2 title \"Pitch derivatives, HOSM order 5, {} (paper Figs. {})\"\n"
-        "set key top right font ',9'\n"
-        "set xlabel 't (s)'\n",
-        noise_tag(s), title, s == 0 ? "2-3" : "7-10");
-    for (int order = 1; order <= 2; ++order) {
-      const std::string unit = order == 1 ? "rad/s" : "rad/s^2";
-      const std::string sym = order == 1 ? "d{/Symbol q}/dt" : "d^2{/Symbol q}/dt^2";
-      const int truth_col = order == 1 ? 2 : 3;
-      for (int zoom = 0; zoom <= 1; ++zoom) {
-        script += fmt::format("set ylabel '{} ({})'\n", sym, unit);
-        if (zoom) {
-          script += fmt::format("set xrange [{}:{}]\nset title 'zoom {}–{} s'\n", zoom_start_s,
-                                zoom_end_s, zoom_start_s, zoom_end_s);
-        } else {
-          script += "set xrange [*:*]\nset title 'full record'\n";
-        }
-        script += fmt::format("plot file using 1:{} every {} with lines lw 2.5 lc rgb 'black' title 'truth'",
-                              truth_col, zoom ? 1 : 5);
-        const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c"};
-        for (std::size_t v = 0; v < variants.size(); ++v) {
-          const int col = 4 + 2 * static_cast<int>(v) + (order - 1);
-          script += fmt::format(", file using 1:{} every {} with lines lw 1.3 dt {} lc rgb '{}' title '{}'",
-                                col, zoom ? 1 : 5, v + 1, colors[v], variants[v].label);
-        }
-        script += "\n";
-      }
-    }
-    script += "unset multiplot\n";
-    RunGnuplot(common.out, stem, script);
-  }
-
-  // Error history: moving RMS (0.1 s) of the errors, log scale.
-  {
-    const std::size_t half = static_cast<std::size_t>(std::max(1.0, 0.05 / step));
-    std::vector<std::string> names{"t"};
-    std::vector<std::vector<double>> histories;
-    histories.reserve(2 * jobs);
-    for (std::size_t job = 0; job < jobs; ++job) {
-      const DerivativeEstimates& d = estimates[job];
-      std::vector<double> rate_error(n), acceleration_error(n);
-      for (std::size_t k = 0; k < n; ++k) {
-        rate_error[k] = d.first[k] - true_rate[k];
-        acceleration_error[k] = d.second[k] - true_acceleration[k];
-      }
-      const std::size_t begin = d.valid_begin;
-      histories.push_back(MovingRms(rate_error, begin, d.valid_end, half));
-      histories.push_back(MovingRms(acceleration_error, begin, d.valid_end, half));
-      const std::string tag = noise_tag(job / variants.size()) + "_" + variants[job % variants.size()].key;
-      names.push_back("rate_rms_" + tag);
-      names.push_back("acceleration_rms_" + tag);
-    }
-    std::vector<const std::vector<double>*> pointers{&clean.recording.t};
-    for (const auto& h : histories) pointers.push_back(&h);
-    WriteCsvColumns(common.out / "error_history.csv", names, pointers);
-    std::string script = GnuplotPreamble("error_history", 1300, 900);
-    script += "file = 'error_history.csv'\n"
-              "set multiplot layout 2,1 title 'HOSM derivative error (moving RMS over 0.1 s), order 5'\n"
-              "set logscale y\nset format y '10^{%L}'\nset xlabel 't (s)'\n"
-              "set key outside right top font ',9'\n";
-    const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c"};
-    for (int order = 1; order <= 2; ++order) {
-      script += fmt::format("set ylabel 'RMS error of {} ({})'\n",
-                            order == 1 ? "d{/Symbol q}/dt" : "d^2{/Symbol q}/dt^2",
-                            order == 1 ? "rad/s" : "rad/s^2");
-      script += "plot ";
-      for (std::size_t job = 0; job < jobs; ++job) {
-        const std::size_t s = job / variants.size();
-        const std::size_t v = job % variants.size();
-        const int col = 2 + 2 * static_cast<int>(job) + (order - 1);
-        script += fmt::format("{}file using 1:{} every 10 with lines lw 1.5 dt {} lc rgb '{}' title '{}, {}'",
-                              job ? ", " : "", col, s == 0 ? 1 : 2, colors[v], variants[v].label,
-                              s == 0 ? "noiseless" : fmt::format("{:g} rad", sigmas[s]));
-      }
-      script += "\n";
-    }
-    script += "unset multiplot\n";
-    RunGnuplot(common.out, "error_history", script);
-  }
-
-  // Table of errors.
-  Table table;
-  table.header = {"noise (rad)", "discretization", "θ̇ rel. RMS", "θ̈ rel. RMS", "max |θ̇ err| (rad/s)",
-                  "max |θ̈ err| (rad/s²)", "L (rad/s⁶)"};
-  Table csv;
-  csv.header = {"sigma_rad", "variant", "rate_relative_rms", "acceleration_relative_rms",
-                "rate_max_abs", "acceleration_max_abs", "lipschitz", "scored_samples"};
-  nlohmann::json results = nlohmann::json::array();
-  for (std::size_t job = 0; job < jobs; ++job) {
-    const std::size_t s = job / variants.size();
-    const Variant& v = variants[job % variants.size()];
-    const Scores& sc = scores[job];
-    table.rows.push_back({FormatNumber(sigmas[s]), v.label, FormatNumber(sc.rate_relative_rms),
-                          FormatNumber(sc.acceleration_relative_rms), FormatNumber(sc.rate_max_abs),
-                          FormatNumber(sc.acceleration_max_abs), FormatNumber(sc.lipschitz)});
-    csv.rows.push_back({CsvNumber(sigmas[s]), v.key, CsvNumber(sc.rate_relative_rms),
-                        CsvNumber(sc.acceleration_relative_rms), CsvNumber(sc.rate_max_abs),
-                        CsvNumber(sc.acceleration_max_abs), CsvNumber(sc.lipschitz),
-                        std::to_string(sc.scored_samples)});
-    results.push_back({{"sigma_rad", sigmas[s]}, {"variant", v.key},
-                       {"rate_relative_rms", sc.rate_relative_rms},
-                       {"acceleration_relative_rms", sc.acceleration_relative_rms},
-                       {"rate_max_abs", sc.rate_max_abs},
-                       {"acceleration_max_abs", sc.acceleration_max_abs},
-                       {"lipschitz", sc.lipschitz}, {"scored_samples", sc.scored_samples}});
-  }
-  WriteText(common.out / "errors.csv", csv.ToCsv());
-
-  Verdict verdict;
-  const Scores& euler0 = scores[0];
-  const Scores& taylor0 = scores[1];
-  verdict.Check("noiseless Taylor θ̈ relative RMS error < 1e-4",
-                taylor0.acceleration_relative_rms < 1e-4,
-                FormatNumber(taylor0.acceleration_relative_rms));
-  const double ratio = euler0.acceleration_relative_rms / taylor0.acceleration_relative_rms;
-  verdict.Check("noiseless explicit-Euler θ̈ error ≥ 10× Taylor's", ratio >= 10.0,
-                fmt::format("{:.3g}×", ratio));
-  {
-    // Under noise the error is set by ε (Eq. 22, ρ = (ε/L)^{1/(n+1)}), not by the
-    // discretization: the two causal discretizations agree within a factor 2.
-    const double euler = scores[variants.size()].acceleration_relative_rms;
-    const double taylor = scores[variants.size() + 1].acceleration_relative_rms;
-    const double spread = std::max(euler, taylor) / std::min(euler, taylor);
-    verdict.Check(fmt::format("{:g} rad noise: Euler and Taylor θ̈ errors within 2× (noise-limited)",
-                              sigma),
-                  spread <= 2.0, fmt::format("{:.3g}× (Euler {}, Taylor {})", spread,
-                                             FormatNumber(euler), FormatNumber(taylor)));
-  }
+  SmoothDerivatives smooth = SmoothDerivativeTruth(study.clean, truth);
+  study.true_rate = std::move(smooth.theta_d);
+  study.true_acceleration = std::move(smooth.theta_dd);
+  study.sigmas = {0.0, sigma};
+  study.variants = Variants();
+  Differentiate(common, &study);
+  WriteDerivativeFigures(common, study, zoom_start_s, zoom_start_s + zoom_length_s);
+  WriteErrorHistory(common, study);
+  nlohmann::json results;
+  const std::string table = WriteErrorTable(common, study, &results);
+  const Verdict verdict = CheckCriterion(study, sigma);
 
   std::string markdown = fmt::format(
       "# HOSM differentiator on the pitch channel ({})\n\n"
       "Paper gyroscope, docs/conventions.md §4 multisine, {:g} s at {:g} Hz; Levant order 5, automatic L; "
       "scored on t ≥ {:g} s in the converged window. Relative RMS = RMS(error) / RMS(truth).\n\n",
       common.name, duration_s, rate_hz, kSkipSeconds);
-  markdown += table.ToMarkdown() + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
+  markdown += table + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
   WriteText(common.out / "errors.md", markdown);
 
   nlohmann::json json;
@@ -322,7 +361,7 @@ int Run(int argc, char** argv) {
   json["config"]["noise_seed"] = common.base_seed;
   json["config"]["order"] = 5;
   json["config"]["score_from_s"] = kSkipSeconds;
-  json["config"]["zoom_s"] = {zoom_start_s, zoom_end_s};
+  json["config"]["zoom_s"] = {zoom_start_s, zoom_start_s + zoom_length_s};
   json["results"] = results;
   return FinishExperiment(common, std::move(json), verdict, markdown);
 }
