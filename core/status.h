@@ -32,6 +32,12 @@ enum class StatusCode {
 /// "invalid-data", "failure".
 std::string_view ToString(StatusCode code);
 
+/// kSuccess or kNotConverged: a result with this code may be used (Status::usable(), for
+/// the places that keep the code alone, e.g. Summary::status).
+constexpr bool Usable(StatusCode code) {
+  return code == StatusCode::kSuccess || code == StatusCode::kNotConverged;
+}
+
 struct Status {
   StatusCode code = StatusCode::kFailure;
   std::string message;  // one line: why it stopped, or what failed
@@ -41,7 +47,7 @@ struct Status {
   static Status Success(std::string message = {}) { return {StatusCode::kSuccess, std::move(message)}; }
 
   bool succeeded() const { return code == StatusCode::kSuccess; }
-  bool usable() const { return code == StatusCode::kSuccess || code == StatusCode::kNotConverged; }
+  bool usable() const { return Usable(code); }
   /// "<code>: <message>" (or the code alone).
   std::string ToString() const;
 };

@@ -45,24 +45,22 @@ EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data, TorqueAl
   return w;
 }
 
-std::optional<DataProblem> CheckEquationErrorData(const EquationErrorData& w,
-                                                  std::size_t min_samples) {
+std::optional<Status> CheckEquationErrorData(const EquationErrorData& w, std::size_t min_samples) {
   const auto n = static_cast<std::size_t>(w.size());
   if (n < min_samples) {
-    return DataProblem{EstimatorStatus::kInvalidData,
-                       fmt::format("too few valid samples: {} (at least {} needed)", n,
-                                   min_samples)};
+    return Status(StatusCode::kInvalidData,
+                  fmt::format("too few valid samples: {} (at least {} needed)", n, min_samples));
   }
   if (w.tau1.cwiseAbs().maxCoeff() == 0.0 && w.tau2.cwiseAbs().maxCoeff() == 0.0) {
-    return DataProblem{EstimatorStatus::kInsufficientExcitation,
-                       "the torques do not excite the system: tau1 and tau2 are zero over "
-                       "the valid window"};
+    return Status(StatusCode::kInsufficientExcitation,
+                  "the torques do not excite the system: tau1 and tau2 are zero over the "
+                  "valid window");
   }
   const double rate_peak =
       std::max(w.theta_d.cwiseAbs().maxCoeff(), w.psi_d.cwiseAbs().maxCoeff());
   if (rate_peak == 0.0) {
-    return DataProblem{EstimatorStatus::kInsufficientExcitation,
-                       "the gimbals do not move: the rates are zero over the valid window"};
+    return Status(StatusCode::kInsufficientExcitation,
+                  "the gimbals do not move: the rates are zero over the valid window");
   }
   return std::nullopt;
 }
@@ -99,10 +97,9 @@ Parameters UnknownParameters() {
   return p;
 }
 
-Summary FailedSummary(EstimatorStatus status, std::string message) {
+Summary FailedSummary(Status status) {
   Summary s;
-  s.status = status;
-  s.message = std::move(message);
+  s.SetStatus(std::move(status));
   return s;
 }
 

@@ -15,6 +15,7 @@
 
 #include "core/differentiated_dataset.h"
 #include "core/parameters.h"
+#include "core/status.h"
 #include "estimators/estimator.h"
 #include "estimators/least_squares.h"
 
@@ -58,12 +59,7 @@ EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data,
 /// Why the window cannot support an equation-error estimate, if it cannot: fewer than
 /// `min_samples` valid samples (kInvalidData), both torques identically zero or the
 /// states not moving (kInsufficientExcitation). nullopt when it can.
-struct DataProblem {
-  EstimatorStatus status;
-  std::string message;
-};
-std::optional<DataProblem> CheckEquationErrorData(const EquationErrorData& w,
-                                                  std::size_t min_samples);
+std::optional<Status> CheckEquationErrorData(const EquationErrorData& w, std::size_t min_samples);
 
 /// Zero-phase low-pass: a second-order Butterworth section (bilinear transform, cutoff
 /// `cutoff_hz`) run forward, then backward, from zero initial conditions. It is linear
@@ -107,8 +103,8 @@ std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(Eigen::Index rows, in
 /// Parameters with every value NaN: a stage fills in what it identifies.
 Parameters UnknownParameters();
 
-/// A Summary carrying a failure status and message (estimate left empty).
-Summary FailedSummary(EstimatorStatus status, std::string message);
+/// A Summary carrying a failure status and its message (estimate left empty).
+Summary FailedSummary(Status status);
 
 }  // namespace hosmid
 

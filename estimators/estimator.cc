@@ -8,23 +8,8 @@
 
 namespace hosmid {
 
-std::string_view ToString(EstimatorStatus status) {
-  switch (status) {
-    case EstimatorStatus::kSuccess: return "success";
-    case EstimatorStatus::kNotConverged: return "not-converged";
-    case EstimatorStatus::kIllConditioned: return "ill-conditioned";
-    case EstimatorStatus::kInsufficientExcitation: return "insufficient-excitation";
-    case EstimatorStatus::kInvalidData: return "invalid-data";
-    case EstimatorStatus::kFailure: return "failure";
-  }
-  return "unknown";
-}
-
 bool Summary::IsUsable() const {
-  if (status != EstimatorStatus::kSuccess && status != EstimatorStatus::kNotConverged) {
-    return false;
-  }
-  return estimate.parameters.IsValid(nullptr);
+  return Usable(status) && estimate.parameters.IsValid(nullptr);
 }
 
 std::string Summary::BriefReport() const {
@@ -50,13 +35,13 @@ Summary Estimator::Estimate(const DifferentiatedDataset& data,
                data.acceleration[k].allFinite() && data.torque[k].allFinite() &&
                std::isfinite(data.theta_measured[k]) && std::isfinite(data.psi_measured[k]);
       if (!finite) {
-        summary.status = EstimatorStatus::kInvalidData;
+        summary.status = StatusCode::kInvalidData;
         summary.message = fmt::format("sample {} is not finite", k);
       }
     }
     if (finite) summary = DoEstimate(data, start);
   } catch (const std::invalid_argument& e) {
-    summary.status = EstimatorStatus::kInvalidData;
+    summary.status = StatusCode::kInvalidData;
     summary.message = e.what();
   }
   summary.estimator = std::string(name());

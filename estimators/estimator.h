@@ -18,6 +18,7 @@
 #include "core/differentiated_dataset.h"
 #include "core/dynamics.h"
 #include "core/parameters.h"
+#include "core/status.h"
 
 namespace hosmid {
 
@@ -32,20 +33,16 @@ struct Estimate {
   std::optional<State4d> initial_state;
 };
 
-enum class EstimatorStatus {
-  kSuccess,                 // converged; the estimate is usable
-  kNotConverged,            // iteration limit reached; estimate may still be usable
-  kIllConditioned,          // regressors (numerically) singular
-  kInsufficientExcitation,  // the torques do not excite the parameters
-  kInvalidData,             // non-finite values, too few valid samples
-  kFailure,                 // anything else; see message
-};
-std::string_view ToString(EstimatorStatus status);
+/// Deprecated: the estimators' status is core/status.h's StatusCode (ToString(StatusCode)
+/// there too). Kept so that code written against the old name still compiles.
+using EstimatorStatus = StatusCode;
 
 /// The result of one Estimator::Estimate call (Ceres' Summary pattern).
 struct Summary {
   std::string estimator;  // name() of the estimator that produced it
-  EstimatorStatus status = EstimatorStatus::kFailure;
+  // `status` and `message` are the two parts of a Status (core/status.h), kept as plain
+  // fields because most callers read them directly; AsStatus() / SetStatus() join them.
+  StatusCode status = StatusCode::kFailure;
   std::string message;  // one line: why it stopped, or what failed
   Estimate estimate;    // meaningful when IsUsable()
 
@@ -60,8 +57,14 @@ struct Summary {
   // Every stage's estimate in order, e.g. {"law-of-gyroscope", …}, {"separated", …}.
   std::vector<std::pair<std::string, Estimate>> stages;
 
-  bool converged() const { return status == EstimatorStatus::kSuccess; }
-  /// kSuccess, or kNotConverged with finite, valid parameters.
+  Status AsStatus() const { return {status, message}; }
+  void SetStatus(Status s) {
+    status = s.code;
+    message = std::move(s.message);
+  }
+  /// kSuccess (AsStatus().succeeded()).
+  bool converged() const { return status == StatusCode::kSuccess; }
+  /// Usable(status) — kSuccess or kNotConverged — with finite, valid parameters.
   bool IsUsable() const;
   /// One line for logs: name, status, iterations, wall time, the parameters.
   std::string BriefReport() const;

@@ -72,16 +72,17 @@ InertiaNewtonRaphson::Result InertiaNewtonRaphson::Run(const EquationErrorData& 
       SolveScaledLeastSquaresFromFactor(factor, 4, options_.max_condition_number);
   r.condition_number = ls.condition_number;
   if (ls.zero_column >= 0) {
-    r.status = EstimatorStatus::kInsufficientExcitation;
-    r.message = fmt::format("Eq. 31: state {} is identically zero over the window",
-                            std::array<const char*, 4>{"theta", "theta_d", "psi", "psi_d"}[
-                                static_cast<std::size_t>(ls.zero_column)]);
+    r.status = Status(StatusCode::kInsufficientExcitation,
+                      fmt::format("Eq. 31: state {} is identically zero over the window",
+                                  std::array<const char*, 4>{"theta", "theta_d", "psi", "psi_d"}[
+                                      static_cast<std::size_t>(ls.zero_column)]));
     return r;
   }
   if (!ls.well_conditioned) {
-    r.status = EstimatorStatus::kIllConditioned;
-    r.message = fmt::format("Eq. 31: the state regressor is singular (condition number {:.3g})",
-                            ls.condition_number);
+    r.status = Status(StatusCode::kIllConditioned,
+                      fmt::format("Eq. 31: the state regressor is singular (condition number "
+                                  "{:.3g})",
+                                  ls.condition_number));
     return r;
   }
   // a(J) = X⁺ acceleration − X⁺ torque / J (row 2 from columns 0, 1; row 4 from 2, 3).
@@ -95,12 +96,13 @@ InertiaNewtonRaphson::Result InertiaNewtonRaphson::Run(const EquationErrorData& 
   const double root_Jy = (beta2[3] - h) / alpha2[3];
   const double root_Jz = (beta4[1] + h) / alpha4[1];
   if (!(root_Jy > 0.0) || !(root_Jz > 0.0) || !std::isfinite(root_Jy) || !std::isfinite(root_Jz)) {
-    r.status = EstimatorStatus::kIllConditioned;
-    r.message = fmt::format(
-        "Eq. 31 has no positive root for h = {:.9g} (pitch root {:.3g}, yaw root {:.3g}): the "
-        "row identification of the torque alone gives a gyroscopic coefficient ≈ h, so Eq. 31 "
-        "needs h far more accurately than Eq. 28 provides on this record",
-        h, root_Jy, root_Jz);
+    r.status = Status(
+        StatusCode::kIllConditioned,
+        fmt::format("Eq. 31 has no positive root for h = {:.9g} (pitch root {:.3g}, yaw root "
+                    "{:.3g}): the row identification of the torque alone gives a gyroscopic "
+                    "coefficient ≈ h, so Eq. 31 needs h far more accurately than Eq. 28 "
+                    "provides on this record",
+                    h, root_Jy, root_Jz));
     return r;
   }
   auto pick_start = [&](double option, double from_start, const Eigen::VectorXd& acc,
@@ -115,8 +117,9 @@ InertiaNewtonRaphson::Result InertiaNewtonRaphson::Run(const EquationErrorData& 
   r.initial_Jz = pick_start(options_.initial_Jz_kg_m2, start ? start->Jz : nan, w.psi_dd,
                             w.tau2, w.theta_d);
   if (!(r.initial_Jy > 0.0) || !(r.initial_Jz > 0.0)) {
-    r.status = EstimatorStatus::kInsufficientExcitation;
-    r.message = "Eq. 31: no positive starting inertia (no acceleration or rate in the window)";
+    r.status = Status(StatusCode::kInsufficientExcitation,
+                      "Eq. 31: no positive starting inertia (no acceleration or rate in the "
+                      "window)");
     return r;
   }
 
@@ -147,21 +150,20 @@ InertiaNewtonRaphson::Result InertiaNewtonRaphson::Run(const EquationErrorData& 
   r.row2 = alpha2 - beta2 / r.Jy;
   r.row4 = alpha4 - beta4 / r.Jz;
   const bool finite = std::isfinite(r.Jy) && std::isfinite(r.Jz) && r.Jy > 0.0 && r.Jz > 0.0;
-  if (!finite || jy.status == NewtonRaphsonStatus::kZeroDerivative ||
-      jz.status == NewtonRaphsonStatus::kZeroDerivative ||
-      jy.status == NewtonRaphsonStatus::kNonFinite || jz.status == NewtonRaphsonStatus::kNonFinite) {
-    r.status = EstimatorStatus::kInsufficientExcitation;
-    r.message = fmt::format("Eq. 31 has no positive root: Jy {} ({}), Jz {} ({})", r.Jy,
-                            ToString(jy.status), r.Jz, ToString(jz.status));
+  // A zero derivative or a non-finite f (not usable()) means Newton found no root.
+  if (!finite || !jy.status.usable() || !jz.status.usable()) {
+    r.status = Status(StatusCode::kInsufficientExcitation,
+                      fmt::format("Eq. 31 has no positive root: Jy {} ({}), Jz {} ({})", r.Jy,
+                                  jy.status.message, r.Jz, jz.status.message));
     return r;
   }
-  if (!jy.converged() || !jz.converged()) {
-    r.status = EstimatorStatus::kNotConverged;
-    r.message = fmt::format("Eq. 31 Newton–Raphson: Jy {}, Jz {}", ToString(jy.status),
-                            ToString(jz.status));
+  if (!jy.status.succeeded() || !jz.status.succeeded()) {
+    r.status = Status(StatusCode::kNotConverged,
+                      fmt::format("Eq. 31 Newton–Raphson: Jy {}, Jz {}", jy.status.message,
+                                  jz.status.message));
     return r;
   }
-  r.status = EstimatorStatus::kSuccess;
+  r.status = Status::Success();
   return r;
 }
 

@@ -21,6 +21,7 @@
 
 #include <Eigen/Core>
 
+#include "core/status.h"
 #include "estimators/equation_error_data.h"
 
 namespace hosmid {
@@ -40,8 +41,9 @@ class InertiaNewtonRaphson {
   };
 
   struct Result {
-    EstimatorStatus status = EstimatorStatus::kFailure;
-    std::string message;
+    // kSuccess; kNotConverged (a Newton iteration limit); or why there is no root
+    // (kInsufficientExcitation, kIllConditioned). Jy, Jz may be used when usable().
+    Status status;
     double Jy = std::numeric_limits<double>::quiet_NaN();  // kg·m²
     double Jz = std::numeric_limits<double>::quiet_NaN();  // kg·m²
     int iterations_Jy = -1;  // Newton steps on Eq. 31
@@ -54,9 +56,6 @@ class InertiaNewtonRaphson {
     Eigen::Vector4d row2 = Eigen::Vector4d::Constant(std::numeric_limits<double>::quiet_NaN());
     Eigen::Vector4d row4 = Eigen::Vector4d::Constant(std::numeric_limits<double>::quiet_NaN());
     double condition_number = std::numeric_limits<double>::quiet_NaN();  // of X, scaled
-    bool ok() const {
-      return status == EstimatorStatus::kSuccess || status == EstimatorStatus::kNotConverged;
-    }
   };
 
   explicit InertiaNewtonRaphson(const Options& options) : options_(options) {}

@@ -1,7 +1,9 @@
 #include "estimators/joint_regression.h"
 
 #include <cmath>
+#include <optional>
 #include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -69,9 +71,10 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
   // One triangular factor of [Φ τ] per channel (estimators/equation_error_data.h): the
   // joint fit is the factor of both stacked, the reweighted fit that of both scaled.
   if (o.prefilter_cutoff_hz > 0.0 && !(o.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
-    r.status = EstimatorStatus::kInvalidData;
-    r.message = fmt::format("joint.prefilter_cutoff_hz {} is above the Nyquist frequency {} Hz",
-                            o.prefilter_cutoff_hz, 0.5 / w.sample_time_s);
+    r.status = Status(StatusCode::kInvalidData,
+                      fmt::format("joint.prefilter_cutoff_hz {} is above the Nyquist frequency "
+                                  "{} Hz",
+                                  o.prefilter_cutoff_hz, 0.5 / w.sample_time_s));
     return r;
   }
   const auto [pitch_factor, yaw_factor] =
@@ -86,9 +89,10 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
   LeastSquaresSolution ls = solve(1.0, 1.0);
   static constexpr const char* kColumnNames[8] = {"h", "Jy", "Jz", "k1", "k2", "k3", "k4", "D"};
   if (ls.zero_column >= 0) {
-    r.status = EstimatorStatus::kInsufficientExcitation;
-    r.message = fmt::format("nothing in the window excites {}: its regressor is identically zero",
-                            kColumnNames[ls.zero_column]);
+    r.status = Status(StatusCode::kInsufficientExcitation,
+                      fmt::format("nothing in the window excites {}: its regressor is "
+                                  "identically zero",
+                                  kColumnNames[ls.zero_column]));
     return r;
   }
   auto channel_rms = [&](const Eigen::VectorXd& p, const Eigen::MatrixXd& factor) {
@@ -103,9 +107,9 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
   }
   r.condition_number = ls.condition_number;
   if (!ls.usable()) {
-    r.status = EstimatorStatus::kIllConditioned;
-    r.message = fmt::format("the joint regressor is singular (condition number {:.3g})",
-                            ls.condition_number);
+    r.status = Status(StatusCode::kIllConditioned,
+                      fmt::format("the joint regressor is singular (condition number {:.3g})",
+                                  ls.condition_number));
     return r;
   }
   const Eigen::VectorXd& p = ls.coefficients;
@@ -121,11 +125,11 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const
   r.residual_rms_yaw = channel_rms(p, yaw_factor);
   std::string why;
   if (!r.parameters.IsValid(&why)) {
-    r.status = EstimatorStatus::kInsufficientExcitation;
-    r.message = "the joint regression gives unphysical parameters: " + why;
+    r.status = Status(StatusCode::kInsufficientExcitation,
+                      "the joint regression gives unphysical parameters: " + why);
     return r;
   }
-  r.status = EstimatorStatus::kSuccess;
+  r.status = Status::Success();
   return r;
 }
 
@@ -133,19 +137,18 @@ Summary JointRegression::DoEstimate(const DifferentiatedDataset& data,
                                     const hosmid::Estimate* /*start*/) const {
   const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
   if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
-    return FailedSummary(problem->status, problem->message);
+    return FailedSummary(std::move(*problem));
   }
   const Result r = Solve(w, options_);
   Summary s;
-  s.status = r.status;
-  s.message = r.message;
+  s.SetStatus(r.status);
   s.condition_number = r.condition_number;
   s.samples_used = static_cast<std::size_t>(w.size());
   s.iterations = options_.reweight_channels ? 2 : 1;
   s.diagnostics["condition_number_joint"] = r.condition_number;
   s.diagnostics["residual_rms_pitch_Nm"] = r.residual_rms_pitch;
   s.diagnostics["residual_rms_yaw_Nm"] = r.residual_rms_yaw;
-  if (r.ok()) {
+  if (r.status.succeeded()) {
     s.estimate.parameters = r.parameters;
     s.stages.emplace_back("joint", s.estimate);
   }

@@ -51,13 +51,13 @@ class JointRegression final : public Estimator {
   };
 
   struct Result {
-    EstimatorStatus status = EstimatorStatus::kFailure;
-    std::string message;
+    // kSuccess (parameters may be used: succeeded()), or why the regression gives no
+    // estimate; never kNotConverged (a direct solve).
+    Status status;
     Parameters parameters;   // D set only when estimate_D
     double condition_number = std::numeric_limits<double>::quiet_NaN();  // of Φ, scaled
     double residual_rms_pitch = std::numeric_limits<double>::quiet_NaN();  // N·m
     double residual_rms_yaw = std::numeric_limits<double>::quiet_NaN();    // N·m
-    bool ok() const { return status == EstimatorStatus::kSuccess; }
   };
 
   JointRegression();

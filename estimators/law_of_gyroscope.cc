@@ -39,8 +39,8 @@ LawOfGyroscope::Result LawOfGyroscope::Run(const EquationErrorData& w) const {
       denominator += w.theta_d.squaredNorm();
     }
     if (!(denominator > 0.0) || numerator == 0.0) {
-      r.status = EstimatorStatus::kInsufficientExcitation;
-      r.message = "law of the gyroscope: no precession rate or no torque in the window";
+      r.status = Status(StatusCode::kInsufficientExcitation,
+                        "law of the gyroscope: no precession rate or no torque in the window");
       return r;
     }
     r.h = numerator / denominator;
@@ -70,9 +70,9 @@ LawOfGyroscope::Result LawOfGyroscope::Run(const EquationErrorData& w) const {
     if (pitch) accumulate(w.tau1, w.psi_d, 1.0);   // Eq. 27: h ≈ τ1 / ψ̇
     if (yaw) accumulate(w.tau2, w.theta_d, -1.0);  // Eq. 26: h ≈ −τ2 / θ̇
     if (count == 0) {
-      r.status = EstimatorStatus::kInsufficientExcitation;
-      r.message = "law of the gyroscope: no sample with both torque and precession rate "
-                  "above the guards";
+      r.status = Status(StatusCode::kInsufficientExcitation,
+                        "law of the gyroscope: no sample with both torque and precession "
+                        "rate above the guards");
       return r;
     }
     r.h = mean;
@@ -80,13 +80,13 @@ LawOfGyroscope::Result LawOfGyroscope::Run(const EquationErrorData& w) const {
     r.samples_used = count;
   }
   if (!(std::isfinite(r.h) && r.h > 0.0)) {
-    r.status = EstimatorStatus::kInsufficientExcitation;
-    r.message = fmt::format("law of the gyroscope: h = {} is not positive (torques and rates "
-                            "are not related by a gyroscopic coupling)",
-                            r.h);
+    r.status = Status(StatusCode::kInsufficientExcitation,
+                      fmt::format("law of the gyroscope: h = {} is not positive (torques and "
+                                  "rates are not related by a gyroscopic coupling)",
+                                  r.h));
     return r;
   }
-  r.status = EstimatorStatus::kSuccess;
+  r.status = Status::Success();
   return r;
 }
 

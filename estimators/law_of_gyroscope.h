@@ -15,6 +15,7 @@
 #include <limits>
 #include <string>
 
+#include "core/status.h"
 #include "estimators/equation_error_data.h"
 
 namespace hosmid {
@@ -43,13 +44,12 @@ class LawOfGyroscope {
   };
 
   struct Result {
-    EstimatorStatus status = EstimatorStatus::kFailure;
-    std::string message;
+    // kSuccess (h > 0 may be used: succeeded()), else kInsufficientExcitation and why.
+    Status status;
     double h = std::numeric_limits<double>::quiet_NaN();  // N·m·s
     // Spread of the per-sample ratios (standard deviation, N·m·s); NaN for least squares.
     double ratio_spread = std::numeric_limits<double>::quiet_NaN();
     long samples_used = 0;  // L of Eq. 28
-    bool ok() const { return status == EstimatorStatus::kSuccess; }
   };
 
   explicit LawOfGyroscope(const Options& options) : options_(options) {}

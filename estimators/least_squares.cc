@@ -5,11 +5,26 @@
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
+#include <fmt/format.h>
 
 #include "core/check.h"
 #include "solvers/row_block_qr.h"
 
 namespace hosmid {
+
+Status LeastSquaresSolution::status() const {
+  if (zero_column >= 0) {
+    return {StatusCode::kInsufficientExcitation,
+            fmt::format("regressor column {} is identically zero", zero_column)};
+  }
+  if (!well_conditioned) {
+    return {StatusCode::kIllConditioned,
+            fmt::format("the regressor is singular (column-scaled condition number {:.3g})",
+                        condition_number)};
+  }
+  if (!coefficients.allFinite()) return {StatusCode::kFailure, "the solution is not finite"};
+  return Status::Success();
+}
 
 Eigen::MatrixXd AugmentedFactor(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                 const Eigen::Ref<const Eigen::MatrixXd>& Y) {

@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 
+#include "core/status.h"
 #include "solvers/row_block_qr.h"
 
 namespace hosmid {
@@ -34,7 +35,12 @@ struct LeastSquaresSolution {
   int zero_column = -1;
   // False when a column is zero or the condition number exceeds the caller's limit.
   bool well_conditioned = false;
-  bool usable() const { return well_conditioned && coefficients.allFinite(); }
+  /// kSuccess, or why the coefficients cannot be used: a zero column
+  /// (kInsufficientExcitation), a condition number above the limit (kIllConditioned),
+  /// non-finite coefficients (kFailure).
+  Status status() const;
+  /// status().usable(): well conditioned with finite coefficients.
+  bool usable() const { return status().usable(); }
 };
 
 /// Solves min ‖X c − y‖ with column scaling. X must have at least as many rows as

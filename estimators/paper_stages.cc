@@ -11,9 +11,8 @@ PaperStagesResult RunPaperStages(const EquationErrorData& w, const PaperStagesOp
                                  const hosmid::Estimate* start) {
   PaperStagesResult r;
   r.law_of_gyroscope = LawOfGyroscope(options.law_of_gyroscope).Run(w);
-  if (!r.law_of_gyroscope.ok()) {
+  if (!r.law_of_gyroscope.status.succeeded()) {
     r.status = r.law_of_gyroscope.status;
-    r.message = r.law_of_gyroscope.message;
     return r;
   }
   std::optional<Parameters> start_parameters;
@@ -21,14 +20,13 @@ PaperStagesResult RunPaperStages(const EquationErrorData& w, const PaperStagesOp
   r.newton_raphson = InertiaNewtonRaphson(options.newton_raphson)
                          .Run(w, r.law_of_gyroscope.h, start_parameters);
   r.status = r.newton_raphson.status;
-  r.message = r.newton_raphson.message;
   return r;
 }
 
 void ReportPaperStages(const PaperStagesResult& stages, Summary* summary) {
   const LawOfGyroscope::Result& g = stages.law_of_gyroscope;
   summary->diagnostics["law_of_gyroscope_samples"] = static_cast<double>(g.samples_used);
-  if (!g.ok()) return;
+  if (!g.status.succeeded()) return;
   summary->diagnostics["law_of_gyroscope_h"] = g.h;
   if (std::isfinite(g.ratio_spread)) summary->diagnostics["law_of_gyroscope_ratio_spread"] = g.ratio_spread;
   hosmid::Estimate h_only;
@@ -46,7 +44,7 @@ void ReportPaperStages(const PaperStagesResult& stages, Summary* summary) {
   summary->diagnostics["newton_residual_Jz"] = n.residual_Jz;
   summary->diagnostics["condition_number_newton_raphson"] = n.condition_number;
   summary->iterations = n.iterations_Jy + n.iterations_Jz;
-  if (!n.ok()) return;
+  if (!n.status.usable()) return;
   hosmid::Estimate inertias;
   inertias.parameters = UnknownParameters();
   inertias.parameters.h = g.h;
@@ -64,20 +62,18 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& w, LargeParamet
   ReportPaperStages(paper, summary);
   if (source == LargeParameterSource::kPaper) {
     r.status = paper.status;
-    r.message = paper.message;
-    if (paper.ok()) {
+    if (paper.status.usable()) {
       r.h = paper.law_of_gyroscope.h;
       r.Jy = paper.newton_raphson.Jy;
       r.Jz = paper.newton_raphson.Jz;
     }
     return r;
   }
-  if (!paper.ok()) summary->diagnostics["paper_stages_failed"] = 1.0;
+  if (!paper.status.usable()) summary->diagnostics["paper_stages_failed"] = 1.0;
   const JointRegression::Result joint = JointRegression::Solve(w, joint_options);
   summary->diagnostics["condition_number_joint"] = joint.condition_number;
   r.status = joint.status;
-  r.message = joint.message;
-  if (joint.ok()) {
+  if (joint.status.succeeded()) {
     r.h = joint.parameters.h;
     r.Jy = joint.parameters.Jy;
     r.Jz = joint.parameters.Jz;
@@ -110,21 +106,20 @@ Summary FinishStateMatrixEstimate(const StateMatrixSolution& a, const LargeParam
                                   std::string_view strategy, std::string_view equation,
                                   const std::string& singular_message, Summary s) {
   if (!a.well_conditioned) {
-    s.status = a.zero_state >= 0 ? EstimatorStatus::kInsufficientExcitation
-                                 : EstimatorStatus::kIllConditioned;
-    s.message = singular_message;
+    s.SetStatus(Status(a.zero_state >= 0 ? StatusCode::kInsufficientExcitation
+                                          : StatusCode::kIllConditioned,
+                       singular_message));
     return s;
   }
   s.estimate.parameters = ParametersFromStateMatrix(a.A, large.h, large.Jy, large.Jz);
   std::string why;
   if (!s.estimate.parameters.IsValid(&why)) {
-    s.status = EstimatorStatus::kFailure;
-    s.message = fmt::format("{} gives unphysical parameters: {}", equation, why);
+    s.SetStatus(Status(StatusCode::kFailure,
+                       fmt::format("{} gives unphysical parameters: {}", equation, why)));
     return s;
   }
   s.stages.emplace_back(std::string(strategy), s.estimate);
-  s.status = large.status;
-  s.message = large.message;
+  s.SetStatus(large.status);
   return s;
 }
 

@@ -30,12 +30,9 @@ struct PaperStagesOptions {
 struct PaperStagesResult {
   LawOfGyroscope::Result law_of_gyroscope;
   InertiaNewtonRaphson::Result newton_raphson;  // not run if the law of the gyroscope failed
-  /// Worst status of the two stages, and the failing stage's message.
-  EstimatorStatus status = EstimatorStatus::kFailure;
-  std::string message;
-  bool ok() const {
-    return status == EstimatorStatus::kSuccess || status == EstimatorStatus::kNotConverged;
-  }
+  /// The law of the gyroscope's status if it did not succeed, else Newton–Raphson's (the
+  /// worse of the two): the stages' h, Jy, Jz may be used when usable().
+  Status status;
 };
 
 /// Runs both stages. `start`, if given, supplies Newton's starting inertias.
@@ -60,14 +57,12 @@ enum class LargeParameterSource {
 };
 
 struct LargeParameters {
-  EstimatorStatus status = EstimatorStatus::kFailure;
-  std::string message;
+  // The chosen source's status (PaperStagesResult's or JointRegression::Result's); h, Jy,
+  // Jz are set and may be used when usable().
+  Status status;
   double h = std::numeric_limits<double>::quiet_NaN();   // N·m·s
   double Jy = std::numeric_limits<double>::quiet_NaN();  // kg·m²
   double Jz = std::numeric_limits<double>::quiet_NaN();  // kg·m²
-  bool ok() const {
-    return status == EstimatorStatus::kSuccess || status == EstimatorStatus::kNotConverged;
-  }
 };
 
 /// Runs (and reports into `summary`) the paper's stages, then, for kJoint, the joint
@@ -99,17 +94,15 @@ std::optional<PaperStrategyStart> StartPaperStrategy(const DifferentiatedDataset
   PaperStrategyStart begin;
   begin.window = ExtractValidWindow(data, o.torque_alignment);
   if (auto problem = CheckEquationErrorData(begin.window, kMinEquationErrorSamples)) {
-    summary->status = problem->status;
-    summary->message = problem->message;
+    summary->SetStatus(std::move(*problem));
     return std::nullopt;
   }
   summary->samples_used = static_cast<std::size_t>(begin.window.size());
   begin.large = IdentifyLargeParameters(begin.window, o.large_parameters,
                                         {o.law_of_gyroscope, o.newton_raphson}, o.joint, start,
                                         summary);
-  if (!begin.large.ok()) {
-    summary->status = begin.large.status;
-    summary->message = begin.large.message;
+  if (!begin.large.status.usable()) {
+    summary->SetStatus(begin.large.status);
     return std::nullopt;
   }
   return begin;

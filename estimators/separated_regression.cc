@@ -70,7 +70,7 @@ Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
     }
   };
   if (options_.prefilter_cutoff_hz > 0.0 && !(options_.prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
-    s.status = EstimatorStatus::kInvalidData;
+    s.status = StatusCode::kInvalidData;
     s.message = fmt::format("separated.prefilter_cutoff_hz {} is above the Nyquist frequency",
                             options_.prefilter_cutoff_hz);
     return s;
@@ -85,12 +85,12 @@ Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
   s.diagnostics["condition_number_separated_yaw"] = yaw.condition_number;
   s.condition_number = std::max(pitch.condition_number, yaw.condition_number);
   if (pitch.zero_column >= 0 || yaw.zero_column >= 0) {
-    s.status = EstimatorStatus::kInsufficientExcitation;
+    s.status = StatusCode::kInsufficientExcitation;
     s.message = "Eq. 34: a regressor (theta, theta_d, psi or psi_d) is identically zero";
     return s;
   }
   if (!pitch.usable() || !yaw.usable()) {
-    s.status = EstimatorStatus::kIllConditioned;
+    s.status = StatusCode::kIllConditioned;
     s.message = fmt::format("Eq. 34: singular regressor (condition numbers {:.3g}, {:.3g})",
                             pitch.condition_number, yaw.condition_number);
     return s;
@@ -113,14 +113,13 @@ Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
   }
   std::string why;
   if (!p.IsValid(&why)) {
-    s.status = EstimatorStatus::kFailure;
+    s.status = StatusCode::kFailure;
     s.message = "Eq. 34 gives unphysical parameters: " + why;
     return s;
   }
   s.estimate.parameters = p;
   s.stages.emplace_back("separated", s.estimate);
-  s.status = large.status;
-  s.message = large.message;
+  s.SetStatus(large.status);
   return s;
 }
 

@@ -183,13 +183,13 @@ DifferentiatorTuningResult TuneDifferentiatorGains(const DifferentiatorTuningOpt
   double minimum = 0.0;
   try {
     const nlopt::result code = optimizer.optimize(x, minimum);
-    result.status = code == nlopt::MAXEVAL_REACHED ? TuningStatus::kBudgetExhausted
-                                                   : TuningStatus::kSuccess;
-    result.message = fmt::format("NLopt BOBYQA stopped with code {}", static_cast<int>(code));
+    result.status = Status(
+        code == nlopt::MAXEVAL_REACHED ? StatusCode::kNotConverged : StatusCode::kSuccess,
+        fmt::format("NLopt BOBYQA stopped with code {}", static_cast<int>(code)));
   } catch (const std::exception& e) {
     // NLopt reports round-off limits and failures by exception; keep the best point.
-    result.status = p.best_x.empty() ? TuningStatus::kFailure : TuningStatus::kSuccess;
-    result.message = fmt::format("NLopt BOBYQA: {}", e.what());
+    result.status = Status(p.best_x.empty() ? StatusCode::kFailure : StatusCode::kSuccess,
+                           fmt::format("NLopt BOBYQA: {}", e.what()));
   }
   if (!p.best_x.empty()) x = p.best_x;
   result.evaluations = p.evaluations;

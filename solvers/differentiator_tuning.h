@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/levant_differentiator.h"
+#include "core/status.h"
 
 namespace hosmid {
 
@@ -49,15 +50,11 @@ struct DifferentiatorTuningOptions {
   bool IsValid(std::string* why) const;
 };
 
-enum class TuningStatus {
-  kSuccess,          // NLopt stopped on its tolerance
-  kBudgetExhausted,  // max_evaluations reached; the best point so far is reported
-  kFailure,          // NLopt failed; see message
-};
-
 struct DifferentiatorTuningResult {
-  TuningStatus status = TuningStatus::kFailure;
-  std::string message;
+  // kSuccess: NLopt stopped on its tolerance (or on round-off, with a best point);
+  // kNotConverged: max_evaluations reached, the best point so far is reported;
+  // kFailure: NLopt failed before any evaluation. The message gives NLopt's code or error.
+  Status status;
   std::vector<double> published_recursive, published_non_recursive;  // λ, λ̃ for L = 1
   std::vector<double> tuned_recursive, tuned_non_recursive;
   // Worst max-errors of z1, z2 over the signals, units of f/s^i (L = 1).

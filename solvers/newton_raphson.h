@@ -3,12 +3,15 @@
 
 // Scalar Newton–Raphson, x ← x − f(x) / f'(x), for roots that must stay above a bound
 // (e.g. a positive moment of inertia, Eq. 31). Header-only: the function is a template
-// parameter, so each use is inlined; no third-party library.
+// parameter, so each use is inlined; no third-party library. The outcome is a Status
+// (core/status.h) whose message is the reason Newton stopped.
 
 #include <cmath>
 #include <limits>
 #include <string>
 #include <utility>
+
+#include "core/status.h"
 
 namespace hosmid {
 
@@ -20,31 +23,16 @@ struct NewtonRaphsonOptions {
   double lower_bound = -std::numeric_limits<double>::infinity();
 };
 
-enum class NewtonRaphsonStatus {
-  kConverged,         // |Δx| ≤ tol · |x|
-  kMaxIterations,     // iteration limit reached
-  kZeroDerivative,    // f'(x) = 0 or not finite
-  kNonFinite,         // f(x) not finite
-};
-
 struct NewtonRaphsonResult {
   double x = std::numeric_limits<double>::quiet_NaN();  // last iterate
   double f = std::numeric_limits<double>::quiet_NaN();  // f(x) at the last iterate
   int iterations = 0;        // Newton steps taken (function evaluations − 1)
   int damped_steps = 0;      // steps shortened to stay above lower_bound
-  NewtonRaphsonStatus status = NewtonRaphsonStatus::kMaxIterations;
-  bool converged() const { return status == NewtonRaphsonStatus::kConverged; }
+  // kSuccess "converged" (|Δx| ≤ tol · |x| or f(x) = 0); kNotConverged "iteration limit
+  // reached" (x usable); kIllConditioned "zero derivative" (f'(x) = 0 or not finite);
+  // kFailure "function not finite".
+  Status status{StatusCode::kNotConverged, "iteration limit reached"};
 };
-
-inline const char* ToString(NewtonRaphsonStatus s) {
-  switch (s) {
-    case NewtonRaphsonStatus::kConverged: return "converged";
-    case NewtonRaphsonStatus::kMaxIterations: return "iteration limit reached";
-    case NewtonRaphsonStatus::kZeroDerivative: return "zero derivative";
-    case NewtonRaphsonStatus::kNonFinite: return "function not finite";
-  }
-  return "unknown";
-}
 
 /// Finds a root of f from x0. `value_and_derivative(x)` returns {f(x), f'(x)}.
 /// Requires x0 > options.lower_bound.
@@ -59,19 +47,19 @@ NewtonRaphsonResult NewtonRaphson(Function&& value_and_derivative, double x0,
     result.f = fd.first;
     result.iterations = iteration;
     if (!std::isfinite(fd.first)) {
-      result.status = NewtonRaphsonStatus::kNonFinite;
+      result.status = Status(StatusCode::kFailure, "function not finite");
       return result;
     }
     if (fd.first == 0.0) {
-      result.status = NewtonRaphsonStatus::kConverged;
+      result.status = Status::Success("converged");
       return result;
     }
     if (iteration == options.max_iterations) {
-      result.status = NewtonRaphsonStatus::kMaxIterations;
+      result.status = Status(StatusCode::kNotConverged, "iteration limit reached");
       return result;
     }
     if (!(std::isfinite(fd.second) && fd.second != 0.0)) {
-      result.status = NewtonRaphsonStatus::kZeroDerivative;
+      result.status = Status(StatusCode::kIllConditioned, "zero derivative");
       return result;
     }
     double next = x - fd.first / fd.second;
@@ -87,8 +75,9 @@ NewtonRaphsonResult NewtonRaphson(Function&& value_and_derivative, double x0,
       result.x = x;
       result.f = last.first;
       result.iterations = iteration + 1;
-      result.status = std::isfinite(last.first) ? NewtonRaphsonStatus::kConverged
-                                                : NewtonRaphsonStatus::kNonFinite;
+      result.status = std::isfinite(last.first)
+                          ? Status::Success("converged")
+                          : Status(StatusCode::kFailure, "function not finite");
       return result;
     }
   }

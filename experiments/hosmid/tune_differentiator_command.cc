@@ -33,7 +33,7 @@ void RunTune(const TuneArguments& a) {
       "tuned order {} ({}), L = 1, tau = {:g} s, noise sigma = {:g}, {} signals, {} "
       "evaluations: {}\n",
       a.options.order, ToString(a.options.discretization), a.options.sample_time_s,
-      a.options.noise_sigma, a.options.signals, r.evaluations, r.message);
+      a.options.noise_sigma, a.options.signals, r.evaluations, r.status.message);
   std::cout << fmt::format("  published {:<14} recursive [{}]  non-recursive [{}]\n",
                            ToString(a.options.reference_gains), Join(r.published_recursive),
                            Join(r.published_non_recursive));
@@ -57,11 +57,11 @@ void RunTune(const TuneArguments& a) {
                   {"worst_errors", r.tuned_errors},
                   {"cost", r.tuned_cost}};
     j["evaluations"] = r.evaluations;
-    j["message"] = r.message;
+    j["message"] = r.status.message;
     WriteFileAtomically(a.output, j.dump(2) + "\n");
     std::cout << fmt::format("  wrote {}\n", a.output);
   }
-  if (r.status == TuningStatus::kFailure) throw std::runtime_error(r.message);
+  if (!r.status.usable()) throw std::runtime_error(r.status.message);
 }
 
 }  // namespace

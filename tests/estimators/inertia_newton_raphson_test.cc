@@ -28,7 +28,7 @@ TEST(InertiaNewtonRaphsonTest, ConvergesToTheTrueInertiasInAFewIterations) {
     options.initial_Jy_kg_m2 = start_factor * truth.Jy;
     options.initial_Jz_kg_m2 = start_factor * truth.Jz;
     const InertiaNewtonRaphson::Result r = InertiaNewtonRaphson(options).Run(LinearWindow(), truth.h);
-    ASSERT_EQ(r.status, EstimatorStatus::kSuccess) << r.message;
+    ASSERT_EQ(r.status.code, StatusCode::kSuccess) << r.status.message;
     EXPECT_NEAR(r.Jy / truth.Jy, 1.0, 1e-9) << "start ×" << start_factor;
     EXPECT_NEAR(r.Jz / truth.Jz, 1.0, 1e-9) << "start ×" << start_factor;
     // Quadratic convergence (the paper: about four iterations); ×1.9 is near the edge of
@@ -51,7 +51,7 @@ TEST(InertiaNewtonRaphsonTest, DampedStepsRecoverFromAStartOutsideTheBasin) {
   options.initial_Jy_kg_m2 = 5 * truth.Jy;
   options.initial_Jz_kg_m2 = 5 * truth.Jz;
   const InertiaNewtonRaphson::Result r = InertiaNewtonRaphson(options).Run(LinearWindow(), truth.h);
-  ASSERT_EQ(r.status, EstimatorStatus::kSuccess) << r.message;
+  ASSERT_EQ(r.status.code, StatusCode::kSuccess) << r.status.message;
   EXPECT_NEAR(r.Jy / truth.Jy, 1.0, 1e-9);
   EXPECT_NEAR(r.Jz / truth.Jz, 1.0, 1e-9);
 }
@@ -60,7 +60,7 @@ TEST(InertiaNewtonRaphsonTest, AutomaticStartConverges) {
   const Parameters truth = Parameters::Paper();
   const InertiaNewtonRaphson::Result r =
       InertiaNewtonRaphson(InertiaNewtonRaphson::Options{}).Run(LinearWindow(), truth.h);
-  ASSERT_EQ(r.status, EstimatorStatus::kSuccess) << r.message;
+  ASSERT_EQ(r.status.code, StatusCode::kSuccess) << r.status.message;
   EXPECT_NEAR(r.Jy / truth.Jy, 1.0, 1e-9);
   EXPECT_NEAR(r.Jz / truth.Jz, 1.0, 1e-9);
   EXPECT_GT(r.initial_Jy, 0.0);
@@ -73,7 +73,10 @@ TEST(InertiaNewtonRaphsonTest, IterationLimitIsReportedAsNotConverged) {
   options.initial_Jz_kg_m2 = 1.8 * truth.Jz;
   options.max_iterations = 1;
   const InertiaNewtonRaphson::Result r = InertiaNewtonRaphson(options).Run(LinearWindow(), truth.h);
-  EXPECT_EQ(r.status, EstimatorStatus::kNotConverged) << r.message;
+  EXPECT_EQ(r.status.code, StatusCode::kNotConverged) << r.status.message;
+  EXPECT_TRUE(r.status.usable());
+  EXPECT_NE(r.status.message.find("iteration limit reached"), std::string::npos)
+      << r.status.message;
   EXPECT_EQ(r.iterations_Jy, 1);
 }
 
@@ -82,8 +85,8 @@ TEST(InertiaNewtonRaphsonTest, ConstantStatesAreInsufficientExcitation) {
   w.psi.setZero();
   const InertiaNewtonRaphson::Result r =
       InertiaNewtonRaphson(InertiaNewtonRaphson::Options{}).Run(w, 0.44);
-  EXPECT_EQ(r.status, EstimatorStatus::kInsufficientExcitation);
-  EXPECT_NE(r.message.find("psi"), std::string::npos) << r.message;
+  EXPECT_EQ(r.status.code, StatusCode::kInsufficientExcitation);
+  EXPECT_NE(r.status.message.find("psi"), std::string::npos) << r.status.message;
 }
 
 }  // namespace

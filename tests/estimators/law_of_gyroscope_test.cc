@@ -35,7 +35,7 @@ TEST(LawOfGyroscopeTest, PerSampleAverageIsExactWhenTheLawHolds) {
     LawOfGyroscope::Options options;
     options.channels = channels;
     const LawOfGyroscope::Result r = LawOfGyroscope(options).Run(w);
-    ASSERT_TRUE(r.ok()) << r.message;
+    ASSERT_TRUE(r.status.succeeded()) << r.status.message;
     EXPECT_NEAR(r.h, 0.44, 1e-14);
     EXPECT_GT(r.samples_used, 100);
     EXPECT_NEAR(r.ratio_spread, 0.0, 1e-14);
@@ -46,7 +46,7 @@ TEST(LawOfGyroscopeTest, LeastSquaresFormIsExactWhenTheLawHolds) {
   LawOfGyroscope::Options options;
   options.form = LawOfGyroscope::Form::kLeastSquares;
   const LawOfGyroscope::Result r = LawOfGyroscope(options).Run(ExactGyroscopeLaw(0.3, 1500));
-  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_TRUE(r.status.succeeded()) << r.status.message;
   EXPECT_NEAR(r.h, 0.3, 1e-14);
 }
 
@@ -58,7 +58,7 @@ TEST(LawOfGyroscopeTest, GuardExcludesNearZeroRates) {
   w.tau1[10] = 1e-3;
   LawOfGyroscope::Options guarded;
   const LawOfGyroscope::Result r = LawOfGyroscope(guarded).Run(w);
-  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_TRUE(r.status.succeeded()) << r.status.message;
   EXPECT_NEAR(r.h, 0.44, 1e-14);
   // Without the rate guard the one sample ruins the average: the guard matters.
   LawOfGyroscope::Options unguarded;
@@ -76,8 +76,8 @@ TEST(LawOfGyroscopeTest, NoRateIsInsufficientExcitation) {
     LawOfGyroscope::Options options;
     options.form = form;
     const LawOfGyroscope::Result r = LawOfGyroscope(options).Run(w);
-    EXPECT_EQ(r.status, EstimatorStatus::kInsufficientExcitation);
-    EXPECT_FALSE(r.message.empty());
+    EXPECT_EQ(r.status.code, StatusCode::kInsufficientExcitation);
+    EXPECT_FALSE(r.status.message.empty());
     EXPECT_TRUE(std::isnan(r.h));
   }
 }
@@ -90,7 +90,7 @@ TEST(LawOfGyroscopeTest, ApproximatesHOnTheSimulatedGyroscope) {
     LawOfGyroscope::Options options;
     options.form = form;
     const LawOfGyroscope::Result r = LawOfGyroscope(options).Run(w);
-    ASSERT_TRUE(r.ok()) << r.message;
+    ASSERT_TRUE(r.status.succeeded()) << r.status.message;
     EXPECT_NEAR(r.h / problem.truth.h, 1.0, 3e-3);
   }
 }

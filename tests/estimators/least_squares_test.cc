@@ -82,11 +82,15 @@ TEST(LeastSquaresTest, ZeroColumnAndIllConditioning) {
   const LeastSquaresSolution z = SolveScaledLeastSquares(zero, p.y, 1e8);
   EXPECT_EQ(z.zero_column, 2);
   EXPECT_FALSE(z.usable());
+  EXPECT_EQ(z.status().code, StatusCode::kInsufficientExcitation);
+  EXPECT_NE(z.status().message.find("column 2"), std::string::npos) << z.status().message;
   Eigen::MatrixXd collinear = p.X;
   collinear.col(1) = 1e-3 * collinear.col(0) * (1.0 + 1e-13);
   const LeastSquaresSolution c = SolveScaledLeastSquares(collinear, p.y, 1e8);
   EXPECT_GT(c.condition_number, 1e8);
   EXPECT_FALSE(c.usable());
+  EXPECT_EQ(c.status().code, StatusCode::kIllConditioned);
+  EXPECT_TRUE(SolveScaledLeastSquares(p.X, p.y, 1e8).status().succeeded());
 }
 
 }  // namespace

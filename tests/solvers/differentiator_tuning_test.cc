@@ -20,7 +20,7 @@ TEST(DifferentiatorTuningTest, PublishedGainsCostOneAndTunedAreNoWorse) {
   EXPECT_DOUBLE_EQ(EvaluateDifferentiatorGains(o, NonRecursiveGains(GainSet::kLevantYu2018, 2), &errors), 1.0);
   ASSERT_EQ(errors.size(), 2u);
   const DifferentiatorTuningResult r = TuneDifferentiatorGains(o);
-  ASSERT_NE(r.status, TuningStatus::kFailure) << r.message;
+  ASSERT_TRUE(r.status.usable()) << r.status.ToString();
   EXPECT_LE(r.tuned_cost, 1.0);
   EXPECT_GT(r.evaluations, 1);
   ASSERT_EQ(r.tuned_non_recursive.size(), 3u);
