@@ -49,8 +49,11 @@ Parameters FromVector(const ParameterVector& v);
 double ParameterByName(const Parameters& p, std::string_view name);
 
 /// Parses a JSON object with keys h, Jy, Jz, k1..k4 and optionally D, at top level or
-/// under "parameters" (so an identify result can be fed back). Unknown keys inside the
-/// parameter object are rejected. Throws std::invalid_argument naming the problem.
+/// under "parameters" (so an identify result can be fed back, e.g. `simulate --params
+/// result.json`; the whole result, standard errors included, is read by
+/// estimators/result_json.h, which uses this parser for its "parameters"). Unknown keys
+/// inside the parameter object are rejected. Throws std::invalid_argument naming the
+/// problem.
 Parameters ParametersFromJson(std::string_view json_text);
 Parameters ReadParametersJson(const std::filesystem::path& path);
 /// {"h": …, …, "D": … (only if set)} with round-trip precision.

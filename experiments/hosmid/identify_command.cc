@@ -5,17 +5,16 @@
 // naming the problem and the row), differentiated, and handed to the estimator from the
 // registry (default: the most accurate registered pipeline), the differentiator by
 // default Levant order 4 forward–backward (offline records; see docs/estimators.md). The JSON result is written
-// atomically and only when the estimate is usable; a short table goes to stdout.
+// atomically (estimators/result_json.h) and only when the estimate is usable — otherwise
+// one line names the estimator's status and its cause; a short table goes to stdout.
 
 #include <chrono>
-#include <cmath>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "core/differentiate_recording.h"
 #include "core/differentiator.h"
@@ -24,13 +23,12 @@
 #include "estimators/equation_error_data.h"
 #include "estimators/estimator_options.h"
 #include "estimators/registry.h"
+#include "estimators/result_json.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
 
 namespace hosmid::cli {
 namespace {
-
-using nlohmann::json;
 
 struct IdentifyArguments {
   std::string input;
@@ -39,28 +37,6 @@ struct IdentifyArguments {
   std::string config;     // estimator options JSON (optional)
   DifferentiatorOptions differentiator;
 };
-
-// A number, or null when it is not finite (JSON has no NaN).
-json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
-json ParameterObject(const ParameterVector& v, const std::optional<double>& D = std::nullopt) {
-  json object = json::object();
-  for (int i = 0; i < 7; ++i) object[std::string(kParameterNames[i])] = Number(v[i]);
-  if (D.has_value()) object["D"] = Number(*D);
-  return object;
-}
-
-json EstimateObject(const Estimate& e) {
-  json object = json::object();
-  object["parameters"] = ParameterObject(ToVector(e.parameters), e.parameters.D);
-  if (e.standard_errors) object["standard_errors"] = ParameterObject(*e.standard_errors);
-  if (e.crlb_standard_deviations) object["crlb"] = ParameterObject(*e.crlb_standard_deviations);
-  if (e.initial_state) {
-    const State4d& x = *e.initial_state;
-    object["initial_state"] = {{"theta", x[0]}, {"theta_d", x[1]}, {"psi", x[2]}, {"psi_d", x[3]}};
-  }
-  return object;
-}
 
 // The torques must move the gimbals: with both identically zero no parameter scale can
 // be identified (docs/conventions.md §5, "torques that do not excite the system").
@@ -72,6 +48,20 @@ void CheckTorquesExcite(const Recording& recording) {
       fmt::format("torques do not excite the system: tau1 and tau2 are zero in every row "
                   "(rows 1 to {})",
                   recording.size()));
+}
+
+// "<input>: <estimator> <status>: <message>" for an estimate that is not usable: the
+// estimator's own status and message name the cause (a singular regressor, a standard
+// error too large, ...). Torques that are zero in every row never get here
+// (CheckTorquesExcite).
+std::string EstimateFailure(const std::string& input, const std::string& name, const Summary& s) {
+  std::string why = s.message;
+  std::string invalid;
+  if (Usable(s.status) && !s.estimate.parameters.IsValid(&invalid)) {
+    why = s.message.empty() ? "unusable parameters: " + invalid
+                            : fmt::format("{}; unusable parameters: {}", s.message, invalid);
+  }
+  return fmt::format("{}: {} {}: {}", input, name, ToString(s.status), why);
 }
 
 void RunIdentify(const IdentifyArguments& a) {
@@ -102,52 +92,21 @@ void RunIdentify(const IdentifyArguments& a) {
   }
 
   const Summary s = estimator->Estimate(data);
-  if (!s.IsUsable()) {
-    if (s.status == EstimatorStatus::kInsufficientExcitation) {
-      throw std::invalid_argument(
-          fmt::format("{}: torques do not excite the system: {}", a.input, s.message));
-    }
-    throw std::runtime_error(
-        fmt::format("{}: {} failed ({}): {}", a.input, name, ToString(s.status), s.message));
-  }
+  if (!s.IsUsable()) throw std::runtime_error(EstimateFailure(a.input, name, s));
 
-  json result = json::object();
-  result["estimator"] = name;
-  result["status"] = std::string(ToString(s.status));
-  result["message"] = s.message;
-  result["input"] = a.input;
-  result["differentiator"] = data.differentiator;
-  const json estimate = EstimateObject(s.estimate);
-  result["parameters"] = estimate["parameters"];
-  result["standard_errors"] = estimate.contains("standard_errors") ? estimate["standard_errors"]
-                                                                   : json::object();
-  if (estimate.contains("crlb")) result["crlb"] = estimate["crlb"];
-  if (estimate.contains("initial_state")) result["initial_state"] = estimate["initial_state"];
-  json diagnostics = json::object();
-  diagnostics["converged"] = s.converged();
-  diagnostics["iterations"] = s.iterations;
-  diagnostics["residual_rms_rad"] = Number(s.residual_rms_rad);
-  diagnostics["noise_sigma_rad"] = Number(s.noise_sigma_rad);
-  diagnostics["condition_number"] = Number(s.condition_number);
-  diagnostics["wall_time_s"] = s.wall_time_s;
-  diagnostics["differentiation_wall_time_s"] = differentiation_s;
-  diagnostics["samples"] = recording.size();
-  diagnostics["samples_used"] = s.samples_used;
-  diagnostics["valid_window"] = {data.valid_begin, data.valid_end};
-  diagnostics["sample_time_s"] = recording.sample_time_s();
-  for (const auto& [key, value] : s.diagnostics) diagnostics[key] = Number(value);
-  diagnostics["total_wall_time_s"] =
+  ResultContext context;
+  context.estimator = name;
+  context.input = a.input;
+  context.differentiator = data.differentiator;
+  context.samples = recording.size();
+  context.valid_begin = data.valid_begin;
+  context.valid_end = data.valid_end;
+  context.sample_time_s = recording.sample_time_s();
+  context.differentiation_wall_time_s = differentiation_s;
+  context.estimator_options = options;
+  context.total_wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-  result["diagnostics"] = diagnostics;
-  json stages = json::array();
-  for (const auto& [stage, e] : s.stages) {
-    json entry = EstimateObject(e);
-    entry["name"] = stage;
-    stages.push_back(entry);
-  }
-  result["stages"] = stages;
-  result["estimator_options"] = json::parse(EstimatorOptionsToJson(options));
-  WriteFileAtomically(a.output, result.dump(2) + "\n");
+  WriteFileAtomically(a.output, ResultToJson(s, context));
 
   // The human summary.
   std::cout << fmt::format("{}: {} ({} iterations, {:.3f} s) on {} ({} samples, valid {}..{})\n",

@@ -1,6 +1,8 @@
 // `hosmid identify` end to end (docs/conventions.md §5): every bad-input case ends with a non-zero exit,
-// one stderr line naming the problem (and the row), and no output file; a good record
-// gives a result JSON that ParametersFromJson reads back, close to the truth.
+// one stderr line naming the problem (and the row), and no output file; an unusable
+// estimate is one line with the estimator's status and cause; a good record gives a
+// result JSON that ParametersFromJson and EstimateFromResultJson read back, close to the
+// truth.
 
 #include <unistd.h>
 
@@ -16,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "core/parameters.h"
+#include "estimators/result_json.h"
 #include "tests/support/command_line.h"
 #include "tests/support/estimator_reference_problems.h"
 
@@ -71,8 +74,8 @@ class IdentifyCommandTest : public ::testing::Test {
   }
 
   // Runs identify on `input` and checks the docs/conventions.md §5 bad-input contract.
-  static void ExpectRejected(const fs::path& input, const std::vector<std::string>& fragments,
-                             const std::string& extra = "") {
+  static CommandRun ExpectRejected(const fs::path& input, const std::vector<std::string>& fragments,
+                                   const std::string& extra = "") {
     const fs::path output = Directory() / (input.stem().string() + "_result.json");
     const CommandRun r = Hosmid(fmt::format("identify --input {} --output {} {}", input.string(),
                                      output.string(), extra));
@@ -89,6 +92,7 @@ class IdentifyCommandTest : public ::testing::Test {
       EXPECT_EQ(entry.path().string().find(output.filename().string()), std::string::npos)
           << entry.path();
     }
+    return r;
   }
 };
 
@@ -145,6 +149,24 @@ TEST_F(IdentifyCommandTest, TorquesThatDoNotExcite) {
   ExpectRejected(WriteLines("zero_torque.csv", lines), {"torques do not excite the system"});
 }
 
+// An estimate that is not usable is reported as "<input>: <estimator> <status>:
+// <message>" with the estimator's own cause — here output-error's insufficient
+// excitation from an (impossibly strict) standard-error limit, not the torques.
+TEST_F(IdentifyCommandTest, AnUnusableEstimateIsReportedWithItsOwnCause) {
+  const fs::path noisy = Directory() / "short_noisy.csv";
+  ASSERT_EQ(Hosmid(fmt::format("simulate --output {} --duration 2 --noise 1e-6 --seed 5",
+                               noisy.string()))
+                .exit_code,
+            0);
+  const fs::path config =
+      WriteLines("strict_config.json", {R"({"output_error": {"max_relative_standard_error": 1e-9}})"});
+  const CommandRun r = ExpectRejected(
+      noisy,
+      {fmt::format("{}: output-error insufficient-excitation: ", noisy.string()), "standard error"},
+      "--estimator output-error --config " + config.string());
+  EXPECT_EQ(r.err.find("torques do not excite"), std::string::npos) << r.err;
+}
+
 TEST_F(IdentifyCommandTest, UnknownEstimator) {
   ExpectRejected(GoodCsv(), {"unknown estimator 'eq12'", "separated"}, "--estimator eq12");
 }
@@ -170,6 +192,9 @@ TEST_F(IdentifyCommandTest, GoodRecordGivesAResultCloseToTheTruth) {
   const Parameters p = ParametersFromJson(json);
   EXPECT_LT(testing::WorstRelativeError(p, Parameters::Paper()), 1e-3)
       << testing::RelativeErrors(p, Parameters::Paper());
+  // The whole estimate reads back too (estimators/result_json.h), the same parameters.
+  const Estimate e = EstimateFromResultJson(json);
+  EXPECT_EQ(ToVector(e.parameters), ToVector(p));
   // The human table names every parameter.
   for (std::string_view name : kParameterNames) {
     EXPECT_NE(r.out.find(fmt::format("  {} ", name)), std::string::npos) << r.out;

@@ -1,0 +1,145 @@
+#include "estimators/result_json.h"
+
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "core/parameters.h"
+
+namespace hosmid {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A number, or null when it is not finite (JSON has no NaN).
+json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json ParameterObject(const ParameterVector& v, const std::optional<double>& D = std::nullopt) {
+  json object = json::object();
+  for (int i = 0; i < 7; ++i) object[std::string(kParameterNames[i])] = Number(v[i]);
+  if (D.has_value()) object["D"] = Number(*D);
+  return object;
+}
+
+json EstimateObject(const Estimate& e) {
+  json object = json::object();
+  object["parameters"] = ParameterObject(ToVector(e.parameters), e.parameters.D);
+  if (e.standard_errors) object["standard_errors"] = ParameterObject(*e.standard_errors);
+  if (e.crlb_standard_deviations) object["crlb"] = ParameterObject(*e.crlb_standard_deviations);
+  if (e.initial_state) {
+    const State4d& x = *e.initial_state;
+    object["initial_state"] = {{"theta", x[0]}, {"theta_d", x[1]}, {"psi", x[2]}, {"psi_d", x[3]}};
+  }
+  return object;
+}
+
+// A number, or NaN for null; `what` names the entry in errors.
+double NumberOrNull(const json& value, const std::string& what) {
+  if (value.is_null()) return kNaN;
+  if (!value.is_number()) throw std::invalid_argument(fmt::format("{} must be a number or null", what));
+  return value.get<double>();
+}
+
+// {"h": …, …, "k4": …} with entries number or null; missing entries are unknown (NaN).
+ParameterVector ParameterVectorFromObject(const json& object, const std::string& what) {
+  if (!object.is_object()) throw std::invalid_argument(fmt::format("result '{}' must be an object", what));
+  ParameterVector v = ParameterVector::Constant(kNaN);
+  for (const auto& [key, value] : object.items()) {
+    int index = -1;
+    for (int i = 0; i < 7; ++i) {
+      if (kParameterNames[i] == key) index = i;
+    }
+    if (index < 0) {
+      throw std::invalid_argument(fmt::format(
+          "unknown key '{}.{}' (known: h, Jy, Jz, k1, k2, k3, k4)", what, key));
+    }
+    v[index] = NumberOrNull(value, fmt::format("result '{}.{}'", what, key));
+  }
+  return v;
+}
+
+}  // namespace
+
+std::string ResultToJson(const Summary& s, const ResultContext& c) {
+  json result = json::object();
+  result["estimator"] = c.estimator;
+  result["status"] = std::string(ToString(s.status));
+  result["message"] = s.message;
+  result["input"] = c.input;
+  result["differentiator"] = c.differentiator;
+  const json estimate = EstimateObject(s.estimate);
+  result["parameters"] = estimate["parameters"];
+  result["standard_errors"] = estimate.contains("standard_errors") ? estimate["standard_errors"]
+                                                                   : json::object();
+  if (estimate.contains("crlb")) result["crlb"] = estimate["crlb"];
+  if (estimate.contains("initial_state")) result["initial_state"] = estimate["initial_state"];
+  json diagnostics = json::object();
+  diagnostics["converged"] = s.converged();
+  diagnostics["iterations"] = s.iterations;
+  diagnostics["residual_rms_rad"] = Number(s.residual_rms_rad);
+  diagnostics["noise_sigma_rad"] = Number(s.noise_sigma_rad);
+  diagnostics["condition_number"] = Number(s.condition_number);
+  diagnostics["wall_time_s"] = s.wall_time_s;
+  diagnostics["differentiation_wall_time_s"] = c.differentiation_wall_time_s;
+  diagnostics["samples"] = c.samples;
+  diagnostics["samples_used"] = s.samples_used;
+  diagnostics["valid_window"] = {c.valid_begin, c.valid_end};
+  diagnostics["sample_time_s"] = c.sample_time_s;
+  for (const auto& [key, value] : s.diagnostics) diagnostics[key] = Number(value);
+  diagnostics["total_wall_time_s"] = c.total_wall_time_s;
+  result["diagnostics"] = diagnostics;
+  json stages = json::array();
+  for (const auto& [stage, e] : s.stages) {
+    json entry = EstimateObject(e);
+    entry["name"] = stage;
+    stages.push_back(entry);
+  }
+  result["stages"] = stages;
+  result["estimator_options"] = json::parse(EstimatorOptionsToJson(c.estimator_options));
+  return result.dump(2) + "\n";
+}
+
+Estimate EstimateFromResultJson(std::string_view json_text) {
+  json root;
+  try {
+    root = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw std::invalid_argument(fmt::format("result JSON does not parse: {}", e.what()));
+  }
+  if (!root.is_object() || !root.contains("parameters")) {
+    throw std::invalid_argument("result JSON must be an object with \"parameters\"");
+  }
+  Estimate e;
+  // The one parameter-object parser (core/parameters.h): keys h … k4 and D, validated.
+  e.parameters = ParametersFromJson(root.at("parameters").dump());
+  if (root.contains("standard_errors") && !root.at("standard_errors").empty()) {
+    e.standard_errors = ParameterVectorFromObject(root.at("standard_errors"), "standard_errors");
+  }
+  if (root.contains("crlb")) {
+    e.crlb_standard_deviations = ParameterVectorFromObject(root.at("crlb"), "crlb");
+  }
+  if (root.contains("initial_state")) {
+    const json& object = root.at("initial_state");
+    static constexpr const char* kKeys[4] = {"theta", "theta_d", "psi", "psi_d"};
+    if (!object.is_object() || object.size() != 4) {
+      throw std::invalid_argument(
+          "result 'initial_state' must be an object with keys theta, theta_d, psi, psi_d");
+    }
+    State4d x;
+    for (int i = 0; i < 4; ++i) {
+      if (!object.contains(kKeys[i])) {
+        throw std::invalid_argument(fmt::format("result 'initial_state' lacks the key '{}'", kKeys[i]));
+      }
+      x[i] = NumberOrNull(object.at(kKeys[i]), fmt::format("result 'initial_state.{}'", kKeys[i]));
+    }
+    e.initial_state = x;
+  }
+  return e;
+}
+
+}  // namespace hosmid
