@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "core/differentiate_recording.h"
+
 namespace hosmid {
 namespace {
 
@@ -152,6 +154,21 @@ OutlierReport ScreenRecording(Recording* recording, const OutlierScreeningOption
   recording->theta = std::move(theta.cleaned);
   recording->psi = std::move(psi.cleaned);
   return report;
+}
+
+DifferentiatedDataset DifferentiateScreened(const Recording& recording, const DifferentiatorOptions& options,
+                                            OutlierReport* report, const OutlierScreeningOptions& screening) {
+  Recording screened = recording;
+  const OutlierReport found = ScreenRecording(&screened, screening);
+  DifferentiatedDataset data = DifferentiateRecording(screened, options);
+  data.theta_measured = recording.theta;
+  data.psi_measured = recording.psi;
+  if (found.count() > 0) {
+    data.excluded.assign(data.size(), 0);
+    for (std::size_t k : found.samples) data.excluded[k] = 1;
+  }
+  if (report != nullptr) *report = found;
+  return data;
 }
 
 }  // namespace hosmid

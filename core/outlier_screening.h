@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include "core/differentiated_dataset.h"
+#include "core/differentiator.h"
 #include "core/recording.h"
 
 namespace hosmid {
@@ -64,6 +66,14 @@ struct OutlierReport {
 /// Screens θ and ψ of `recording` in place (glitches replaced by their predictions) and
 /// returns where they were.
 OutlierReport ScreenRecording(Recording* recording, const OutlierScreeningOptions& options = {});
+
+/// Screens a copy of `recording`, differentiates the screened angles, and returns the
+/// dataset with the ORIGINAL measured angles and the glitch samples marked excluded
+/// (DifferentiatedDataset::excluded), so that the output-error fit leaves them out.
+/// `report` (if given) receives where the glitches were.
+DifferentiatedDataset DifferentiateScreened(const Recording& recording, const DifferentiatorOptions& options,
+                                            OutlierReport* report = nullptr,
+                                            const OutlierScreeningOptions& screening = {});
 
 }  // namespace hosmid
 

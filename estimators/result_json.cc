@@ -1,6 +1,8 @@
 #include "estimators/result_json.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <optional>
 #include <stdexcept>
 
@@ -15,6 +17,9 @@ namespace {
 using nlohmann::json;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// diagnostics.outlier_samples lists at most this many indices (diagnostics.outliers
+// counts them all).
+constexpr std::size_t kListedOutlierSamples = 100;
 
 // A number, or null when it is not finite (JSON has no NaN).
 json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
@@ -29,8 +34,21 @@ json ParameterObject(const ParameterVector& v, const std::optional<double>& D = 
 json EstimateObject(const Estimate& e) {
   json object = json::object();
   object["parameters"] = ParameterObject(ToVector(e.parameters), e.parameters.D);
-  if (e.standard_errors) object["standard_errors"] = ParameterObject(*e.standard_errors);
-  if (e.crlb_standard_deviations) object["crlb"] = ParameterObject(*e.crlb_standard_deviations);
+  for (std::size_t i = 8; i < kAllParameterNames.size(); ++i) {
+    const std::optional<double> v = FindParameter(e.parameters, kAllParameterNames[i]);
+    if (v) object["parameters"][std::string(kAllParameterNames[i])] = Number(*v);
+  }
+  if (e.parameters.coulomb1 || e.parameters.coulomb2) {
+    object["parameters"]["friction_velocity"] = e.parameters.friction_velocity;
+  }
+  if (e.standard_errors) {
+    object["standard_errors"] = ParameterObject(*e.standard_errors);
+    for (const auto& [name, value] : e.extension_standard_errors) object["standard_errors"][name] = Number(value);
+  }
+  if (e.crlb_standard_deviations) {
+    object["crlb"] = ParameterObject(*e.crlb_standard_deviations);
+    for (const auto& [name, value] : e.extension_crlb) object["crlb"][name] = Number(value);
+  }
   if (e.initial_state) {
     const State4d& x = *e.initial_state;
     object["initial_state"] = {{"theta", x[0]}, {"theta_d", x[1]}, {"psi", x[2]}, {"psi_d", x[3]}};
@@ -46,13 +64,18 @@ double NumberOrNull(const json& value, const std::string& what) {
 }
 
 // {"h": …, …, "k4": …} with entries number or null; missing entries are unknown (NaN).
-ParameterVector ParameterVectorFromObject(const json& object, const std::string& what) {
+ParameterVector ParameterVectorFromObject(const json& object, const std::string& what,
+                                          std::map<std::string, double>* extensions) {
   if (!object.is_object()) throw std::invalid_argument(fmt::format("result '{}' must be an object", what));
   ParameterVector v = ParameterVector::Constant(kNaN);
   for (const auto& [key, value] : object.items()) {
     int index = -1;
     for (int i = 0; i < 7; ++i) {
       if (kParameterNames[i] == key) index = i;
+    }
+    if (index < 0 && std::find(kAllParameterNames.begin(), kAllParameterNames.end(), key) != kAllParameterNames.end()) {
+      (*extensions)[key] = NumberOrNull(value, fmt::format("result '{}.{}'", what, key));
+      continue;
     }
     if (index < 0) {
       throw std::invalid_argument(fmt::format(
@@ -92,6 +115,24 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
   diagnostics["sample_time_s"] = c.sample_time_s;
   for (const auto& [key, value] : s.diagnostics) diagnostics[key] = Number(value);
   diagnostics["total_wall_time_s"] = c.total_wall_time_s;
+  diagnostics["outliers"] = s.outlier_samples.size();
+  json outlier_samples = json::array();
+  for (std::size_t i = 0; i < s.outlier_samples.size() && i < kListedOutlierSamples; ++i) {
+    outlier_samples.push_back(s.outlier_samples[i]);
+  }
+  diagnostics["outlier_samples"] = outlier_samples;
+  if (c.residual_tests.available) {
+    auto test = [](const CorrelationTest& t) {
+      return json{{"passed", t.passed}, {"worst_lag", t.worst_lag}, {"statistic", Number(t.statistic)},
+                  {"threshold", Number(t.threshold)}};
+    };
+    diagnostics["residual_tests"] = {
+        {"passed", c.residual_tests.passed()},
+        {"theta", {{"whiteness", test(c.residual_tests.theta.whiteness)},
+                   {"input_correlation", test(c.residual_tests.theta.input_correlation)}}},
+        {"psi", {{"whiteness", test(c.residual_tests.psi.whiteness)},
+                 {"input_correlation", test(c.residual_tests.psi.input_correlation)}}}};
+  }
   result["diagnostics"] = diagnostics;
   json stages = json::array();
   for (const auto& [stage, e] : s.stages) {
@@ -101,6 +142,16 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
   }
   result["stages"] = stages;
   result["estimator_options"] = json::parse(EstimatorOptionsToJson(c.estimator_options));
+  json model = json::object();
+  model["extensions"] = s.model_extensions;
+  json candidates = json::array();
+  for (const ModelCandidate& m : s.model_candidates) {
+    candidates.push_back({{"structure", m.structure}, {"bic", Number(m.bic)},
+                          {"residual_rms_rad", Number(m.residual_rms_rad)},
+                          {"residual_to_noise_ratio", Number(m.residual_to_noise_ratio)}, {"status", m.status}});
+  }
+  model["candidates"] = candidates;
+  result["model"] = model;
   return result.dump(2) + "\n";
 }
 
@@ -118,10 +169,11 @@ Estimate EstimateFromResultJson(std::string_view json_text) {
   // The one parameter-object parser (core/parameters.h): keys h … k4 and D, validated.
   e.parameters = ParametersFromJson(root.at("parameters").dump());
   if (root.contains("standard_errors") && !root.at("standard_errors").empty()) {
-    e.standard_errors = ParameterVectorFromObject(root.at("standard_errors"), "standard_errors");
+    e.standard_errors =
+        ParameterVectorFromObject(root.at("standard_errors"), "standard_errors", &e.extension_standard_errors);
   }
   if (root.contains("crlb")) {
-    e.crlb_standard_deviations = ParameterVectorFromObject(root.at("crlb"), "crlb");
+    e.crlb_standard_deviations = ParameterVectorFromObject(root.at("crlb"), "crlb", &e.extension_crlb);
   }
   if (root.contains("initial_state")) {
     const json& object = root.at("initial_state");

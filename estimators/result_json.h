@@ -10,7 +10,12 @@
 //     {"theta", "theta_d", "psi", "psi_d"},)
 //     "diagnostics": {"converged", "iterations", "residual_rms_rad", …, every
 //                     Summary::diagnostics entry, "total_wall_time_s"},
-//     "stages": [{"name": …, "parameters": …, …}, …], "estimator_options": {…} }
+//     "stages": [{"name": …, "parameters": …, …}, …], "estimator_options": {…},
+//     "model": {"extensions": […], "candidates": [{"structure", "bic", …}, …]} }
+// The parameters, standard errors and CRLB include the extension parameters of the
+// model (docs/model.md); diagnostics add "outliers" (count), "outlier_samples" (the
+// first 100 indices) and "residual_tests" ({theta|psi: {whiteness|input_correlation:
+// {passed, worst_lag, statistic, threshold}}}).
 //
 // Numbers that are not finite are written as null (JSON has no NaN) and read back as NaN.
 // The JSON library stays inside result_json.cc.
@@ -22,6 +27,7 @@
 
 #include "estimators/estimator.h"
 #include "estimators/estimator_options.h"
+#include "estimators/residual_diagnostics.h"
 
 namespace hosmid {
 
@@ -37,6 +43,7 @@ struct ResultContext {
   double differentiation_wall_time_s = -1.0;  // s
   double total_wall_time_s = -1.0;            // the whole command, s
   EstimatorOptions estimator_options;         // written as "estimator_options"
+  ResidualDiagnostics residual_tests;         // diagnostics.residual_tests (when available)
 };
 
 /// The result document, pretty-printed (2-space indent, keys sorted) with a final newline.

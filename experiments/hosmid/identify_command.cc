@@ -17,6 +17,10 @@
 #include <fmt/format.h>
 
 #include "core/differentiate_recording.h"
+#include "core/model_structure.h"
+#include "core/outlier_screening.h"
+#include "estimators/output_error.h"
+#include "estimators/residual_diagnostics.h"
 #include "core/differentiator.h"
 #include "core/parameters.h"
 #include "core/recording.h"
@@ -35,8 +39,55 @@ struct IdentifyArguments {
   std::string output;
   std::string estimator;  // empty = DefaultEstimatorName()
   std::string config;     // estimator options JSON (optional)
+  std::string model;      // --model (empty = the options' own, default auto)
+  std::vector<std::string> fix;    // NAME=VALUE
+  std::vector<std::string> bound;  // NAME=LO:HI
   DifferentiatorOptions differentiator;
 };
+
+// A number of a flag value, or std::invalid_argument naming the flag.
+double FlagNumber(const std::string& text, const std::string& flag) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(v)) {
+    throw std::invalid_argument(fmt::format("{}: '{}' is not a number", flag, text));
+  }
+  return v;
+}
+
+// --model, --fix and --bound into the output-error options.
+void ApplyModelFlags(const IdentifyArguments& a, EstimatorOptions* options) {
+  OutputErrorEstimator::Options& o = options->output_error;
+  if (!a.model.empty()) {
+    if (a.model != "auto") ModelStructure::Parse(a.model);  // throws naming the group
+    o.model = a.model;
+  }
+  for (const std::string& f : a.fix) {
+    const std::size_t eq = f.find('=');
+    if (eq == std::string::npos) throw std::invalid_argument(fmt::format("--fix '{}': expected NAME=VALUE", f));
+    const std::string name = f.substr(0, eq);
+    FindParameter(Parameters::Paper(), name);  // throws on an unknown name
+    o.fixed[name] = FlagNumber(f.substr(eq + 1), "--fix " + name);
+  }
+  for (const std::string& b : a.bound) {
+    const std::size_t eq = b.find('=');
+    const std::size_t colon = eq == std::string::npos ? eq : b.find(':', eq);
+    if (colon == std::string::npos) throw std::invalid_argument(fmt::format("--bound '{}': expected NAME=LO:HI", b));
+    const std::string name = b.substr(0, eq);
+    FindParameter(Parameters::Paper(), name);
+    const double lo = FlagNumber(b.substr(eq + 1, colon - eq - 1), "--bound " + name);
+    const double hi = FlagNumber(b.substr(colon + 1), "--bound " + name);
+    if (!(lo < hi)) throw std::invalid_argument(fmt::format("--bound {}: lower {} is not below upper {}", name, lo, hi));
+    o.fit.bounds[name] = {lo, hi};
+  }
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
+}
 
 // The torques must move the gimbals: with both identically zero no parameter scale can
 // be identified (docs/conventions.md §5, "torques that do not excite the system").
@@ -67,8 +118,9 @@ std::string EstimateFailure(const std::string& input, const std::string& name, c
 void RunIdentify(const IdentifyArguments& a) {
   const auto begin = std::chrono::steady_clock::now();
   // Options and the estimator first: a bad name or config fails before any work.
-  const EstimatorOptions options =
-      a.config.empty() ? EstimatorOptions{} : ReadEstimatorOptionsJson(a.config);
+  EstimatorOptions options;
+  if (!a.config.empty()) options = ReadEstimatorOptionsJson(a.config);
+  ApplyModelFlags(a, &options);
   const std::string name = a.estimator.empty() ? DefaultEstimatorName() : a.estimator;
   const std::unique_ptr<Estimator> estimator = MakeEstimator(name, options);
   a.differentiator.Validate();
@@ -81,7 +133,10 @@ void RunIdentify(const IdentifyArguments& a) {
   CheckTorquesExcite(recording);
 
   const auto differentiate_begin = std::chrono::steady_clock::now();
-  const DifferentiatedDataset data = DifferentiateRecording(recording, a.differentiator);
+  // Glitches are screened before differentiating (they wreck HOSM accelerations) and
+  // left out of the output-error fit.
+  OutlierReport glitches;
+  const DifferentiatedDataset data = DifferentiateScreened(recording, a.differentiator, &glitches);
   const double differentiation_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - differentiate_begin).count();
   if (data.valid_size() < kMinEquationErrorSamples) {
@@ -104,6 +159,7 @@ void RunIdentify(const IdentifyArguments& a) {
   context.sample_time_s = recording.sample_time_s();
   context.differentiation_wall_time_s = differentiation_s;
   context.estimator_options = options;
+  context.residual_tests = DiagnoseResiduals(data, s.estimate);
   context.total_wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   WriteFileAtomically(a.output, ResultToJson(s, context));
@@ -123,6 +179,21 @@ void RunIdentify(const IdentifyArguments& a) {
   if (s.estimate.parameters.D) {
     std::cout << fmt::format("  {:<4} {:>15.8e}\n", "D", *s.estimate.parameters.D);
   }
+  for (const auto& [pname, se] : s.estimate.extension_standard_errors) {
+    std::cout << fmt::format("  {:<4} {:>15.8e} {:>13}\n", pname, FindParameter(s.estimate.parameters, pname).value_or(std::nan("")),
+                             fmt::format("± {:.3e}", se));
+  }
+  if (!s.model_candidates.empty() || !s.model_extensions.empty()) {
+    std::cout << fmt::format("  model: {} ({} candidate{} tried)\n",
+                             s.model_extensions.empty() ? std::string("nominal") : fmt::format("{}", fmt::join(s.model_extensions, "+")),
+                             s.model_candidates.size(), s.model_candidates.size() == 1 ? "" : "s");
+  }
+  if (!s.outlier_samples.empty() || glitches.too_many) {
+    std::cout << fmt::format("  glitches: {} sample{} left out{}\n", s.outlier_samples.size(),
+                             s.outlier_samples.size() == 1 ? "" : "s",
+                             glitches.too_many ? " (screen skipped on a channel: too many candidates)" : "");
+  }
+  std::cout << "  " << context.residual_tests.Line() << "\n";
   if (!s.message.empty()) std::cout << "  note: " << s.message << "\n";
   std::cout << "  wrote " << a.output << "\n";
 }
@@ -144,6 +215,11 @@ void AddIdentifyCommand(CLI::App& app) {
   // identify works on complete records, so its differentiator defaults are the offline
   // ones (DefaultIdentifyDifferentiatorOptions). Every differentiator flag overrides them.
   args->differentiator = DefaultIdentifyDifferentiatorOptions();
+  cmd->add_option("--model", args->model,
+                  "Model structure (output-error): auto (default: nominal unless extensions are "
+                  "strongly supported), nominal, or groups offsets,bias,friction,lag");
+  cmd->add_option("--fix", args->fix, "Hold a parameter at a value, NAME=VALUE (SI units; repeatable)");
+  cmd->add_option("--bound", args->bound, "Bound a fitted parameter, NAME=LO:HI (SI units; repeatable)");
   AddDifferentiatorFlags(cmd, &args->differentiator);
   cmd->callback([args] { RunIdentify(*args); });
 }

@@ -1,0 +1,39 @@
+#ifndef HOSMID_ESTIMATORS_RESIDUAL_DIAGNOSTICS_H_
+#define HOSMID_ESTIMATORS_RESIDUAL_DIAGNOSTICS_H_
+
+// The residual tests (core/residual_tests.h) of an estimate on the record it was fitted
+// to: the model is simulated under the record's torques from the estimate's x(t_0), and
+// each channel's residual is tested for whiteness and for correlation with τ1 and τ2
+// (the worse of the two is reported). Glitch samples are left out.
+
+#include <string>
+
+#include "core/differentiated_dataset.h"
+#include "core/residual_tests.h"
+#include "estimators/estimator.h"
+
+namespace hosmid {
+
+struct ChannelResidualTests {
+  CorrelationTest whiteness;
+  CorrelationTest input_correlation;  // the worse of τ1 and τ2
+  std::string input;                  // "tau1" or "tau2": which one
+};
+
+struct ResidualDiagnostics {
+  bool available = false;  // false: the estimate has no x(t_0) or its model diverges
+  ChannelResidualTests theta, psi;
+  bool passed() const {
+    return available && theta.whiteness.passed && psi.whiteness.passed && theta.input_correlation.passed &&
+           psi.input_correlation.passed;
+  }
+  /// One line, e.g. "residual tests: whiteness passed (θ 2.1, ψ 1.8 ≤ 3.5), input correlation …".
+  std::string Line() const;
+};
+
+ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const Estimate& estimate,
+                                      const ResidualTestOptions& options = {});
+
+}  // namespace hosmid
+
+#endif  // HOSMID_ESTIMATORS_RESIDUAL_DIAGNOSTICS_H_
