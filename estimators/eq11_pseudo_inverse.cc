@@ -1,6 +1,5 @@
 #include "estimators/eq11_pseudo_inverse.h"
 
-#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -12,16 +11,18 @@
 namespace hosmid {
 
 bool Eq11PseudoInverse::Options::IsValid(std::string* why) const {
-  return SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
-                                    "eq11", why);
+  return PaperStrategyOptions::IsValid(why) &&
+         ConditionLimitIsValid(max_condition_number, "eq11.max_condition_number", why);
+}
+
+void Fields(OptionsVisitor& v, Eq11PseudoInverse::Options& o) {
+  Fields(v, static_cast<PaperStrategyOptions&>(o));
+  v.Number("max_condition_number", o.max_condition_number);
 }
 
 Eq11PseudoInverse::Eq11PseudoInverse() : Eq11PseudoInverse(Options()) {}
 
-Eq11PseudoInverse::Eq11PseudoInverse(const Options& options) : options_(options) {
-  std::string why;
-  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
-}
+Eq11PseudoInverse::Eq11PseudoInverse(const Options& options) : options_(ValidatedOptions(options)) {}
 
 Summary Eq11PseudoInverse::DoEstimate(const DifferentiatedDataset& data,
                                       const hosmid::Estimate* start) const {

@@ -1,6 +1,5 @@
 #include "estimators/eq9_exact_solve.h"
 
-#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -12,16 +11,18 @@
 namespace hosmid {
 
 bool Eq9ExactSolve::Options::IsValid(std::string* why) const {
-  return SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
-                                    "eq9", why);
+  return PaperStrategyOptions::IsValid(why) &&
+         ConditionLimitIsValid(max_condition_number, "eq9.max_condition_number", why);
+}
+
+void Fields(OptionsVisitor& v, Eq9ExactSolve::Options& o) {
+  Fields(v, static_cast<PaperStrategyOptions&>(o));
+  v.Number("max_condition_number", o.max_condition_number);
 }
 
 Eq9ExactSolve::Eq9ExactSolve() : Eq9ExactSolve(Options()) {}
 
-Eq9ExactSolve::Eq9ExactSolve(const Options& options) : options_(options) {
-  std::string why;
-  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
-}
+Eq9ExactSolve::Eq9ExactSolve(const Options& options) : options_(ValidatedOptions(options)) {}
 
 Summary Eq9ExactSolve::DoEstimate(const DifferentiatedDataset& data,
                                   const hosmid::Estimate* start) const {

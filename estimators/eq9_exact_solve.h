@@ -13,29 +13,18 @@
 
 #include <string>
 
-#include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
-#include "estimators/inertia_newton_raphson.h"
-#include "estimators/joint_regression.h"
-#include "estimators/law_of_gyroscope.h"
 #include "estimators/paper_stages.h"
+#include "estimators/strategy_options.h"
 
 namespace hosmid {
 
 class Eq9ExactSolve final : public Estimator {
  public:
-  struct Options {
-    LawOfGyroscope::Options law_of_gyroscope;      // stage 1, Eq. 28
-    InertiaNewtonRaphson::Options newton_raphson;  // stage 2, Eq. 31
-    // Source of h, Jy, Jz, hence B (paper_stages.h). The paper's stages are ill-conditioned
-    // on smooth excitation, so the exact-model joint regression is the default.
-    LargeParameterSource large_parameters = LargeParameterSource::kJoint;
-    JointRegression::Options joint;  // used when large_parameters = joint
+  // The stages' options (paper_stages.h), then the final solve's.
+  struct Options : PaperStrategyOptions {
     // A 4×4 X (rows scaled to unit norm) with a larger condition number is singular (1).
     double max_condition_number = 1e8;
-    // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
-    // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones.
-    TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
     bool IsValid(std::string* why) const;
   };
 
@@ -47,6 +36,9 @@ class Eq9ExactSolve final : public Estimator {
   Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
   Options options_;
 };
+
+/// The JSON keys of the options (estimators/strategy_options.h).
+void Fields(OptionsVisitor& v, Eq9ExactSolve::Options& o);
 
 }  // namespace hosmid
 

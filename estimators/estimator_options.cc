@@ -1,26 +1,25 @@
 #include "estimators/estimator_options.h"
 
 #include <fstream>
-#include <initializer_list>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+
+#include "estimators/registry.h"
 
 namespace hosmid {
 namespace {
 
 using nlohmann::json;
 
-template <typename E>
-using EnumNames = std::initializer_list<std::pair<const char*, E>>;
-
 // Reads the fields of one JSON object into a struct; Finish() rejects the keys no field
 // claimed.
-class Reader {
+class Reader final : public OptionsVisitor {
  public:
   Reader(const json& object, std::string path) : object_(object), path_(std::move(path)) {
     if (!object_.is_object()) {
@@ -28,47 +27,37 @@ class Reader {
     }
   }
 
-  void Number(const char* key, double& value) {
+  void Number(const char* key, double& value) override {
     if (const json* v = Claim(key)) {
       if (!v->is_number()) throw TypeError(key, "a number");
       value = v->get<double>();
     }
   }
-  void Integer(const char* key, int& value) {
+  void Integer(const char* key, int& value) override {
     if (const json* v = Claim(key)) {
       if (!v->is_number_integer()) throw TypeError(key, "an integer");
       value = v->get<int>();
     }
   }
-  void Boolean(const char* key, bool& value) {
+  void Boolean(const char* key, bool& value) override {
     if (const json* v = Claim(key)) {
       if (!v->is_boolean()) throw TypeError(key, "true or false");
       value = v->get<bool>();
     }
   }
-  void String(const char* key, std::string& value) {
+  void String(const char* key, std::string& value) override {
     if (const json* v = Claim(key)) {
       if (!v->is_string()) throw TypeError(key, "a string");
       value = v->get<std::string>();
     }
   }
-  template <typename E>
-  void Enum(const char* key, E& value, EnumNames<E> names) {
+  void Nested(const char* key, const std::function<void(OptionsVisitor&)>& fields) override {
     if (const json* v = Claim(key)) {
-      std::string known;
-      for (const auto& [name, e] : names) {
-        if (v->is_string() && v->get<std::string>() == name) {
-          value = e;
-          return;
-        }
-        known += known.empty() ? name : std::string(", ") + name;
-      }
-      throw std::invalid_argument(fmt::format("{}: '{}' must be one of {} (got {})", Name(), key,
-                                              known, v->dump()));
+      Reader nested(*v, Path(key));
+      fields(nested);
+      nested.Finish();
     }
   }
-  template <typename T>
-  void Object(const char* key, T& value);
 
   void Finish() const {
     for (const auto& [key, unused] : object_.items()) {
@@ -78,6 +67,22 @@ class Reader {
         throw std::invalid_argument(fmt::format("{}: unknown key '{}' (known keys: {})", Name(),
                                                 Path(key), known));
       }
+    }
+  }
+
+ protected:
+  void Choice(const char* key, std::span<const char* const> names, std::size_t& index) override {
+    if (const json* v = Claim(key)) {
+      std::string known;
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        if (v->is_string() && v->get<std::string>() == names[i]) {
+          index = i;
+          return;
+        }
+        known += known.empty() ? names[i] : std::string(", ") + names[i];
+      }
+      throw std::invalid_argument(fmt::format("{}: '{}' must be one of {} (got {})", Name(), key,
+                                              known, v->dump()));
     }
   }
 
@@ -102,107 +107,31 @@ class Reader {
 };
 
 // Writes the fields of a struct into a JSON object (the same field lists as Reader).
-class Writer {
+class Writer final : public OptionsVisitor {
  public:
-  void Number(const char* key, double& value) { object_[key] = value; }
-  void Integer(const char* key, int& value) { object_[key] = value; }
-  void Boolean(const char* key, bool& value) { object_[key] = value; }
-  void String(const char* key, std::string& value) { object_[key] = value; }
-  template <typename E>
-  void Enum(const char* key, E& value, EnumNames<E> names) {
-    for (const auto& [name, e] : names) {
-      if (e == value) object_[key] = name;
-    }
+  void Number(const char* key, double& value) override { object_[key] = value; }
+  void Integer(const char* key, int& value) override { object_[key] = value; }
+  void Boolean(const char* key, bool& value) override { object_[key] = value; }
+  void String(const char* key, std::string& value) override { object_[key] = value; }
+  void Nested(const char* key, const std::function<void(OptionsVisitor&)>& fields) override {
+    Writer nested;
+    fields(nested);
+    object_[key] = nested.object();
   }
-  template <typename T>
-  void Object(const char* key, T& value);
   json& object() { return object_; }
+
+ protected:
+  void Choice(const char* key, std::span<const char* const> names, std::size_t& index) override {
+    if (index < names.size()) object_[key] = names[index];
+  }
 
  private:
   json object_ = json::object();
 };
 
-// ---- The field lists: one Fields() per Options struct. ----------------------------
+}  // namespace
 
-template <typename V>
-void Fields(V& v, LawOfGyroscope::Options& o) {
-  using Form = LawOfGyroscope::Form;
-  using Channels = LawOfGyroscope::Channels;
-  v.Enum("form", o.form,
-         EnumNames<Form>{{"per-sample-average", Form::kPerSampleAverage},
-                         {"least-squares", Form::kLeastSquares}});
-  v.Enum("channels", o.channels,
-         EnumNames<Channels>{{"both", Channels::kBoth}, {"pitch", Channels::kPitch},
-                             {"yaw", Channels::kYaw}});
-  v.Number("min_rate_fraction", o.min_rate_fraction);
-  v.Number("min_torque_fraction", o.min_torque_fraction);
-}
-
-template <typename V>
-void Fields(V& v, InertiaNewtonRaphson::Options& o) {
-  v.Integer("max_iterations", o.max_iterations);
-  v.Number("relative_tolerance", o.relative_tolerance);
-  v.Number("initial_Jy_kg_m2", o.initial_Jy_kg_m2);
-  v.Number("initial_Jz_kg_m2", o.initial_Jz_kg_m2);
-  v.Number("max_condition_number", o.max_condition_number);
-}
-
-template <typename V>
-void Fields(V& v, JointRegression::Options& o) {
-  using R = JointRegression::Regressors;
-  TorqueAlignmentField(v, o.torque_alignment);
-  v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
-  v.Boolean("reweight_channels", o.reweight_channels);
-  v.Boolean("estimate_D", o.estimate_D);
-  v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
-  v.Number("max_condition_number", o.max_condition_number);
-}
-
-template <typename V>
-void LargeParameterSourceField(V& v, LargeParameterSource& source) {
-  using L = LargeParameterSource;
-  v.Enum("large_parameters", source, EnumNames<L>{{"joint", L::kJoint}, {"paper", L::kPaper}});
-}
-
-template <typename V>
-void TorqueAlignmentField(V& v, TorqueAlignment& alignment) {
-  using T = TorqueAlignment;
-  v.Enum("torque_alignment", alignment,
-         EnumNames<T>{{"automatic", T::kAutomatic}, {"midpoint", T::kMidpoint}, {"held", T::kHeld}});
-}
-
-template <typename V>
-void Fields(V& v, Eq9ExactSolve::Options& o) {
-  TorqueAlignmentField(v, o.torque_alignment);
-  LargeParameterSourceField(v, o.large_parameters);
-  v.Object("law_of_gyroscope", o.law_of_gyroscope);
-  v.Object("newton_raphson", o.newton_raphson);
-  v.Object("joint", o.joint);
-  v.Number("max_condition_number", o.max_condition_number);
-}
-
-template <typename V>
-void Fields(V& v, Eq11PseudoInverse::Options& o) {
-  TorqueAlignmentField(v, o.torque_alignment);
-  LargeParameterSourceField(v, o.large_parameters);
-  v.Object("law_of_gyroscope", o.law_of_gyroscope);
-  v.Object("newton_raphson", o.newton_raphson);
-  v.Object("joint", o.joint);
-  v.Number("max_condition_number", o.max_condition_number);
-}
-
-template <typename V>
-void Fields(V& v, SeparatedRegression::Options& o) {
-  using R = SeparatedRegression::Regressors;
-  TorqueAlignmentField(v, o.torque_alignment);
-  v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
-  LargeParameterSourceField(v, o.large_parameters);
-  v.Object("law_of_gyroscope", o.law_of_gyroscope);
-  v.Object("newton_raphson", o.newton_raphson);
-  v.Object("joint", o.joint);
-  v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
-  v.Number("max_condition_number", o.max_condition_number);
-}
+// ---- The output-error field list (the other strategies' live beside their Options). --
 
 // A box of the seven parameters (D is not part of it), SI units.
 template <typename V>
@@ -243,40 +172,18 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.String("start_estimator", o.start_estimator);
 }
 
-// The top level: one entry per EstimatorOptions field (add a strategy's line here).
-template <typename V>
-void Fields(V& v, EstimatorOptions& o) {
-  v.Object("eq9", o.eq9);
-  v.Object("eq11", o.eq11);
-  v.Object("separated", o.separated);
-  v.Object("joint", o.joint);
-  v.Object("output_error", o.output_error);
-}
-
-template <typename T>
-void Reader::Object(const char* key, T& value) {
-  if (const json* v = Claim(key)) {
-    Reader nested(*v, Path(key));
-    Fields(nested, value);
-    nested.Finish();
-  }
-}
-
-template <typename T>
-void Writer::Object(const char* key, T& value) {
-  Writer nested;
-  Fields(nested, value);
-  object_[key] = nested.object();
-}
-
-}  // namespace
+void Fields(OptionsVisitor& v, OutputErrorEstimator::Options& o) { Fields<OptionsVisitor>(v, o); }
 
 bool EstimatorOptions::IsValid(std::string* why) const {
-  return eq9.IsValid(why) && eq11.IsValid(why) && separated.IsValid(why) && joint.IsValid(why) &&
-         output_error.IsValid(why);
+  return ProductionRegistry().OptionsAreValid(*this, why);
 }
 
 EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text) {
+  return EstimatorOptionsFromJson(json_text, ProductionRegistry());
+}
+
+EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text,
+                                          const EstimatorRegistry& registry) {
   json document;
   try {
     document = json::parse(json_text);
@@ -285,10 +192,12 @@ EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text) {
   }
   EstimatorOptions options;
   Reader reader(document, "");
-  Fields(reader, options);
+  registry.VisitOptions(reader, options);
   reader.Finish();
   std::string why;
-  if (!options.IsValid(&why)) throw std::invalid_argument("invalid estimator options: " + why);
+  if (!registry.OptionsAreValid(options, &why)) {
+    throw std::invalid_argument("invalid estimator options: " + why);
+  }
   return options;
 }
 
@@ -305,9 +214,14 @@ EstimatorOptions ReadEstimatorOptionsJson(const std::filesystem::path& path) {
 }
 
 std::string EstimatorOptionsToJson(const EstimatorOptions& options) {
+  return EstimatorOptionsToJson(options, ProductionRegistry());
+}
+
+std::string EstimatorOptionsToJson(const EstimatorOptions& options,
+                                   const EstimatorRegistry& registry) {
   EstimatorOptions copy = options;
   Writer writer;
-  Fields(writer, copy);
+  registry.VisitOptions(writer, copy);
   return writer.object().dump(2);
 }
 

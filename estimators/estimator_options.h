@@ -1,14 +1,19 @@
 #ifndef HOSMID_ESTIMATORS_ESTIMATOR_OPTIONS_H_
 #define HOSMID_ESTIMATORS_ESTIMATOR_OPTIONS_H_
 
-// The options of every registered strategy in one struct, one field per registry row.
-// MakeEstimator(name, options) hands each strategy its own field. Loading from JSON
-// (`hosmid identify --config FILE.json`) accepts any subset of the fields, nested as
-// here, and rejects unknown keys:
+// The options of every registered strategy in one struct. MakeEstimator(name, options)
+// hands each strategy its own part, as its registry row says (estimators/registry.h).
+// Loading from JSON (`hosmid identify --config FILE.json`) accepts any subset of the
+// rows' options, one top-level key per row, nested as in the Options structs, and
+// rejects unknown keys:
 //   {"separated": {"regressors": "linear", "newton_raphson": {"max_iterations": 10}},
 //    "eq11": {"law_of_gyroscope": {"form": "least-squares"}}}
 
+#include <any>
 #include <filesystem>
+#include <functional>
+#include <map>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -17,8 +22,11 @@
 #include "estimators/joint_regression.h"
 #include "estimators/output_error.h"
 #include "estimators/separated_regression.h"
+#include "estimators/strategy_options.h"
 
 namespace hosmid {
+
+class EstimatorRegistry;
 
 struct EstimatorOptions {
   Eq9ExactSolve::Options eq9;              // "eq9": Eq. 9, exact solve on 4 samples
@@ -26,22 +34,67 @@ struct EstimatorOptions {
   SeparatedRegression::Options separated;  // "separated": Eqs. 33–34
   JointRegression::Options joint;          // "joint": exact model, all seven at once
   OutputErrorEstimator::Options output_error;  // "output-error": nonlinear fit (docs/conventions.md §4)
-  // A strategy added to the registry adds its Options here, plus one Fields() overload
-  // in estimator_options.cc.
+  // The options of registry rows without a field above (EstimatorRow<Strategy>(name, …)
+  // in registry.h), by registry name; a missing entry holds that strategy's defaults.
+  std::map<std::string, std::any, std::less<>> extra;
 
-  /// Every strategy's options valid; `why` names the first bad field.
+  /// The `extra` options of row `name`, inserted with T's defaults if missing. Throws
+  /// std::invalid_argument if they are not a T.
+  template <typename T>
+  T& Extra(std::string_view name);
+  /// The same, read-only: T's defaults if missing.
+  template <typename T>
+  T Extra(std::string_view name) const;
+
+  /// The options of every row of the production registry valid
+  /// (EstimatorRegistry::OptionsAreValid); `why` names the first bad field.
   bool IsValid(std::string* why) const;
 };
 
-/// Parses a JSON object whose keys are the fields above (each optional, missing fields
-/// keep their defaults). Throws std::invalid_argument on malformed JSON, an unknown key
-/// (naming its path, e.g. "separated.regresors", and the known keys), a value of the
-/// wrong type or an unknown enumerator, and on options that are not IsValid.
+/// Parses a JSON object with one key per registry row (registry.h: the row's name with
+/// '-' as '_', e.g. "output_error"), each optional (missing ones keep their defaults).
+/// Throws std::invalid_argument on malformed JSON, an unknown key (naming its path, e.g.
+/// "separated.regresors", and the known keys), a value of the wrong type or an unknown
+/// enumerator, and on options that are not valid. Without `registry`, the production one.
 EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text);
+EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text,
+                                          const EstimatorRegistry& registry);
 /// The same from a file; the file name is prefixed to any error.
 EstimatorOptions ReadEstimatorOptionsJson(const std::filesystem::path& path);
-/// Every field, as accepted by EstimatorOptionsFromJson (round trip).
+/// Every row's options, as accepted by EstimatorOptionsFromJson (round trip).
 std::string EstimatorOptionsToJson(const EstimatorOptions& options);
+std::string EstimatorOptionsToJson(const EstimatorOptions& options,
+                                   const EstimatorRegistry& registry);
+
+/// The JSON keys of the output-error options (strategy_options.h).
+void Fields(OptionsVisitor& v, OutputErrorEstimator::Options& o);
+
+// ---- Implementation -----------------------------------------------------------------
+
+namespace internal {
+// `value` as a T (std::any or const std::any), else std::invalid_argument naming the row.
+template <typename T, typename Any>
+auto& ExtraAs(Any& value, std::string_view name) {
+  auto* options = std::any_cast<T>(&value);
+  if (options == nullptr) {
+    throw std::invalid_argument("estimator options '" + std::string(name) + "' are of another type");
+  }
+  return *options;
+}
+}  // namespace internal
+
+template <typename T>
+T& EstimatorOptions::Extra(std::string_view name) {
+  auto it = extra.find(name);
+  if (it == extra.end()) it = extra.emplace(std::string(name), T{}).first;
+  return internal::ExtraAs<T>(it->second, name);
+}
+
+template <typename T>
+T EstimatorOptions::Extra(std::string_view name) const {
+  const auto it = extra.find(name);
+  return it == extra.end() ? T{} : internal::ExtraAs<T>(it->second, name);
+}
 
 }  // namespace hosmid
 

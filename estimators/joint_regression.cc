@@ -11,31 +11,37 @@
 
 namespace hosmid {
 
-bool JointRegression::Options::IsValid(std::string* why) const {
-  if (!(max_condition_number > 1.0)) {
-    if (why != nullptr) {
-      *why = fmt::format("joint.max_condition_number must be > 1, got {}", max_condition_number);
-    }
-    return false;
-  }
-  if (!(prefilter_cutoff_hz >= 0.0) || !std::isfinite(prefilter_cutoff_hz)) {
-    if (why != nullptr) {
-      *why = fmt::format("joint.prefilter_cutoff_hz must be ≥ 0 (0 = off), got {}",
-                         prefilter_cutoff_hz);
-    }
-    return false;
-  }
-  return true;
+bool JointRegression::RegressionOptions::IsValid(std::string* why) const {
+  return ConditionLimitIsValid(max_condition_number, "joint.max_condition_number", why) &&
+         PrefilterCutoffIsValid(prefilter_cutoff_hz, "joint.prefilter_cutoff_hz", why);
+}
+
+void Fields(OptionsVisitor& v, JointRegression::RegressionOptions& o) {
+  using R = JointRegression::Regressors;
+  v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
+  v.Boolean("reweight_channels", o.reweight_channels);
+  v.Boolean("estimate_D", o.estimate_D);
+  v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
+  v.Number("max_condition_number", o.max_condition_number);
+}
+
+void Fields(OptionsVisitor& v, JointRegression::Options& o) {
+  TorqueAlignmentField(v, o.torque_alignment);
+  Fields(v, static_cast<JointRegression::RegressionOptions&>(o));
+}
+
+void TorqueAlignmentField(OptionsVisitor& v, TorqueAlignment& alignment) {
+  using T = TorqueAlignment;
+  v.Enum("torque_alignment", alignment,
+         EnumNames<T>{{"automatic", T::kAutomatic}, {"midpoint", T::kMidpoint}, {"held", T::kHeld}});
 }
 
 JointRegression::JointRegression() : JointRegression(Options()) {}
 
-JointRegression::JointRegression(const Options& options) : options_(options) {
-  std::string why;
-  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
-}
+JointRegression::JointRegression(const Options& options) : options_(ValidatedOptions(options)) {}
 
-JointRegression::Result JointRegression::Solve(const EquationErrorData& w, const Options& o) {
+JointRegression::Result JointRegression::Solve(const EquationErrorData& w,
+                                                const RegressionOptions& o) {
   Result r;
   const Eigen::Index n = w.size();
   const int columns = o.estimate_D ? 8 : 7;

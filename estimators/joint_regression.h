@@ -23,6 +23,7 @@
 
 #include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
+#include "estimators/strategy_options.h"
 
 namespace hosmid {
 
@@ -32,7 +33,9 @@ class JointRegression final : public Estimator {
     kExact,   // cos θ, sin θ and the D terms of docs/conventions.md §1 (default)
     kLinear,  // Eq. 7 (small angles)
   };
-  struct Options {
+  /// The regression's own options; also the joint stage of eq9, eq11 and separated,
+  /// which run it on their own valid window.
+  struct RegressionOptions {
     Regressors regressors = Regressors::kExact;  // docs/conventions.md §1 or Eq. 7 regressors
     // Re-weight each channel by 1 / (its first-pass residual RMS), N·m⁻¹; on by default.
     bool reweight_channels = true;
@@ -44,10 +47,13 @@ class JointRegression final : public Estimator {
     double prefilter_cutoff_hz = 0.0;
     // Larger column-scaled condition numbers of Φ count as singular (1).
     double max_condition_number = 1e12;
+    bool IsValid(std::string* why) const;
+  };
+  /// The estimator "joint": the regression on its own valid window.
+  struct Options : RegressionOptions {
     // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
     // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones.
     TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
-    bool IsValid(std::string* why) const;
   };
 
   struct Result {
@@ -64,13 +70,19 @@ class JointRegression final : public Estimator {
   explicit JointRegression(const Options& options);
   std::string_view name() const override { return "joint"; }
 
-  /// The regression alone (also a stage of `separated`).
-  static Result Solve(const EquationErrorData& window, const Options& options);
+  /// The regression alone on `window` (also a stage of eq9, eq11 and separated).
+  static Result Solve(const EquationErrorData& window, const RegressionOptions& options);
 
  private:
   Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
   Options options_;
 };
+
+/// The JSON keys of the options (estimators/strategy_options.h).
+void Fields(OptionsVisitor& v, JointRegression::RegressionOptions& o);
+void Fields(OptionsVisitor& v, JointRegression::Options& o);
+/// The key "torque_alignment", shared by every equation-error strategy's Fields.
+void TorqueAlignmentField(OptionsVisitor& v, TorqueAlignment& alignment);
 
 }  // namespace hosmid
 

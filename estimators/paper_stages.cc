@@ -7,7 +7,41 @@
 
 namespace hosmid {
 
-PaperStagesResult RunPaperStages(const EquationErrorData& w, const PaperStagesOptions& options,
+bool PaperStrategyOptions::IsValid(std::string* why) const {
+  return law_of_gyroscope.IsValid(why) && newton_raphson.IsValid(why) && joint.IsValid(why);
+}
+
+void Fields(OptionsVisitor& v, PaperStrategyOptions& o) {
+  using L = LargeParameterSource;
+  TorqueAlignmentField(v, o.torque_alignment);
+  v.Enum("large_parameters", o.large_parameters, EnumNames<L>{{"joint", L::kJoint}, {"paper", L::kPaper}});
+  v.Object("law_of_gyroscope", o.law_of_gyroscope);
+  v.Object("newton_raphson", o.newton_raphson);
+  v.Object("joint", o.joint);
+}
+
+void Fields(OptionsVisitor& v, LawOfGyroscope::Options& o) {
+  using Form = LawOfGyroscope::Form;
+  using Channels = LawOfGyroscope::Channels;
+  v.Enum("form", o.form,
+         EnumNames<Form>{{"per-sample-average", Form::kPerSampleAverage},
+                         {"least-squares", Form::kLeastSquares}});
+  v.Enum("channels", o.channels,
+         EnumNames<Channels>{{"both", Channels::kBoth}, {"pitch", Channels::kPitch},
+                             {"yaw", Channels::kYaw}});
+  v.Number("min_rate_fraction", o.min_rate_fraction);
+  v.Number("min_torque_fraction", o.min_torque_fraction);
+}
+
+void Fields(OptionsVisitor& v, InertiaNewtonRaphson::Options& o) {
+  v.Integer("max_iterations", o.max_iterations);
+  v.Number("relative_tolerance", o.relative_tolerance);
+  v.Number("initial_Jy_kg_m2", o.initial_Jy_kg_m2);
+  v.Number("initial_Jz_kg_m2", o.initial_Jz_kg_m2);
+  v.Number("max_condition_number", o.max_condition_number);
+}
+
+PaperStagesResult RunPaperStages(const EquationErrorData& w, const PaperStrategyOptions& options,
                                  const hosmid::Estimate* start) {
   PaperStagesResult r;
   r.law_of_gyroscope = LawOfGyroscope(options.law_of_gyroscope).Run(w);
@@ -55,14 +89,12 @@ void ReportPaperStages(const PaperStagesResult& stages, Summary* summary) {
   summary->stages.emplace_back("newton-raphson", inertias);
 }
 
-LargeParameters IdentifyLargeParameters(const EquationErrorData& w, LargeParameterSource source,
-                                        const PaperStagesOptions& paper_options,
-                                        const JointRegression::Options& joint_options,
+LargeParameters IdentifyLargeParameters(const EquationErrorData& w, const PaperStrategyOptions& o,
                                         const hosmid::Estimate* start, Summary* summary) {
   LargeParameters r;
-  const PaperStagesResult paper = RunPaperStages(w, paper_options, start);
+  const PaperStagesResult paper = RunPaperStages(w, o, start);
   ReportPaperStages(paper, summary);
-  if (source == LargeParameterSource::kPaper) {
+  if (o.large_parameters == LargeParameterSource::kPaper) {
     r.status = paper.status;
     r.message = paper.message;
     if (paper.ok()) {
@@ -73,7 +105,7 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& w, LargeParamet
     return r;
   }
   if (!paper.ok()) summary->diagnostics["paper_stages_failed"] = 1.0;
-  const JointRegression::Result joint = JointRegression::Solve(w, joint_options);
+  const JointRegression::Result joint = JointRegression::Solve(w, o.joint);
   summary->diagnostics["condition_number_joint"] = joint.condition_number;
   r.status = joint.status;
   r.message = joint.message;
@@ -88,22 +120,25 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& w, LargeParamet
   return r;
 }
 
-bool SharedStageOptionsAreValid(const LawOfGyroscope::Options& law_of_gyroscope,
-                                const InertiaNewtonRaphson::Options& newton_raphson,
-                                const JointRegression::Options& joint,
-                                double max_condition_number, std::string_view strategy,
-                                std::string* why) {
-  if (!law_of_gyroscope.IsValid(why) || !newton_raphson.IsValid(why) || !joint.IsValid(why)) {
-    return false;
+std::optional<PaperStrategyStart> StartPaperStrategy(const DifferentiatedDataset& data,
+                                                     const PaperStrategyOptions& o,
+                                                     const hosmid::Estimate* start,
+                                                     Summary* summary) {
+  PaperStrategyStart begin;
+  begin.window = ExtractValidWindow(data, o.torque_alignment);
+  if (auto problem = CheckEquationErrorData(begin.window, kMinEquationErrorSamples)) {
+    summary->status = problem->status;
+    summary->message = problem->message;
+    return std::nullopt;
   }
-  if (!(max_condition_number > 1.0)) {
-    if (why != nullptr) {
-      *why = fmt::format("{}.max_condition_number must be > 1, got {}", strategy,
-                         max_condition_number);
-    }
-    return false;
+  summary->samples_used = static_cast<std::size_t>(begin.window.size());
+  begin.large = IdentifyLargeParameters(begin.window, o, start, summary);
+  if (!begin.large.ok()) {
+    summary->status = begin.large.status;
+    summary->message = begin.large.message;
+    return std::nullopt;
   }
-  return true;
+  return begin;
 }
 
 Summary FinishStateMatrixEstimate(const StateMatrixSolution& a, const LargeParameters& large,

@@ -16,36 +16,9 @@
 #include "estimators/joint_regression.h"
 #include "estimators/law_of_gyroscope.h"
 #include "estimators/state_matrix.h"
+#include "estimators/strategy_options.h"
 
 namespace hosmid {
-
-struct PaperStagesOptions {
-  LawOfGyroscope::Options law_of_gyroscope;    // Eqs. 26–28
-  InertiaNewtonRaphson::Options newton_raphson;  // Eqs. 29–31
-  bool IsValid(std::string* why) const {
-    return law_of_gyroscope.IsValid(why) && newton_raphson.IsValid(why);
-  }
-};
-
-struct PaperStagesResult {
-  LawOfGyroscope::Result law_of_gyroscope;
-  InertiaNewtonRaphson::Result newton_raphson;  // not run if the law of the gyroscope failed
-  /// Worst status of the two stages, and the failing stage's message.
-  EstimatorStatus status = EstimatorStatus::kFailure;
-  std::string message;
-  bool ok() const {
-    return status == EstimatorStatus::kSuccess || status == EstimatorStatus::kNotConverged;
-  }
-};
-
-/// Runs both stages. `start`, if given, supplies Newton's starting inertias.
-PaperStagesResult RunPaperStages(const EquationErrorData& window, const PaperStagesOptions& options,
-                                 const hosmid::Estimate* start);
-
-/// Appends the stages' estimates ("law-of-gyroscope": h; "newton-raphson": h, Jy, Jz;
-/// the rest NaN) and their figures (law_of_gyroscope_samples, newton_iterations_Jy, …) to
-/// `summary`; Summary::iterations becomes the Newton steps on Jy plus those on Jz.
-void ReportPaperStages(const PaperStagesResult& stages, Summary* summary);
 
 /// Where an estimator takes h, Jy, Jz from before it identifies the small parameters.
 enum class LargeParameterSource {
@@ -59,6 +32,50 @@ enum class LargeParameterSource {
   kPaper,
 };
 
+/// The options the paper-style strategies (eq9, eq11, separated) share, declared once:
+/// each strategy's Options derives from it and adds those of its final solve.
+struct PaperStrategyOptions {
+  // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
+  // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones. It makes
+  // the valid window that every stage runs on, the joint regression included.
+  TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
+  // Source of h, Jy, Jz, hence B. The paper's stages are ill-conditioned on smooth
+  // excitation, so the exact-model joint regression is the default.
+  LargeParameterSource large_parameters = LargeParameterSource::kJoint;
+  LawOfGyroscope::Options law_of_gyroscope;      // Eqs. 26–28 (always run, reported)
+  InertiaNewtonRaphson::Options newton_raphson;  // Eqs. 29–31 (always run, reported)
+  JointRegression::RegressionOptions joint;      // used when large_parameters = joint
+  /// The stages' options valid; `why` names the first bad field.
+  bool IsValid(std::string* why) const;
+};
+
+/// The JSON keys of the shared options and of the stages' own (strategy_options.h);
+/// each strategy's Fields() starts with the first.
+void Fields(OptionsVisitor& v, PaperStrategyOptions& o);
+void Fields(OptionsVisitor& v, LawOfGyroscope::Options& o);
+void Fields(OptionsVisitor& v, InertiaNewtonRaphson::Options& o);
+
+struct PaperStagesResult {
+  LawOfGyroscope::Result law_of_gyroscope;
+  InertiaNewtonRaphson::Result newton_raphson;  // not run if the law of the gyroscope failed
+  /// Worst status of the two stages, and the failing stage's message.
+  EstimatorStatus status = EstimatorStatus::kFailure;
+  std::string message;
+  bool ok() const {
+    return status == EstimatorStatus::kSuccess || status == EstimatorStatus::kNotConverged;
+  }
+};
+
+/// Runs both stages (o.law_of_gyroscope, o.newton_raphson). `start`, if given, supplies
+/// Newton's starting inertias.
+PaperStagesResult RunPaperStages(const EquationErrorData& window, const PaperStrategyOptions& o,
+                                 const hosmid::Estimate* start);
+
+/// Appends the stages' estimates ("law-of-gyroscope": h; "newton-raphson": h, Jy, Jz;
+/// the rest NaN) and their figures (law_of_gyroscope_samples, newton_iterations_Jy, …) to
+/// `summary`; Summary::iterations becomes the Newton steps on Jy plus those on Jz.
+void ReportPaperStages(const PaperStagesResult& stages, Summary* summary);
+
 struct LargeParameters {
   EstimatorStatus status = EstimatorStatus::kFailure;
   std::string message;
@@ -70,14 +87,12 @@ struct LargeParameters {
   }
 };
 
-/// Runs (and reports into `summary`) the paper's stages, then, for kJoint, the joint
-/// regression (stage "joint", diagnostics condition_number_joint); returns the chosen
-/// h, Jy, Jz. With kJoint a failure of the paper's stages is only reported
-/// (diagnostics paper_stages_failed = 1).
+/// Runs (and reports into `summary`) the paper's stages, then, for o.large_parameters =
+/// kJoint, the joint regression (stage "joint", diagnostics condition_number_joint);
+/// returns the chosen h, Jy, Jz. With kJoint a failure of the paper's stages is only
+/// reported (diagnostics paper_stages_failed = 1).
 LargeParameters IdentifyLargeParameters(const EquationErrorData& window,
-                                        LargeParameterSource source,
-                                        const PaperStagesOptions& paper,
-                                        const JointRegression::Options& joint,
+                                        const PaperStrategyOptions& o,
                                         const hosmid::Estimate* start, Summary* summary);
 
 /// The valid window and the large parameters of a paper-style strategy.
@@ -91,37 +106,10 @@ struct PaperStrategyStart {
 /// 31, or the joint regression) from o's stage options; summary->samples_used = the
 /// window's size. nullopt when either fails, with `summary`'s status and message saying
 /// why (the stages that ran are in summary too).
-template <typename StrategyOptions>
 std::optional<PaperStrategyStart> StartPaperStrategy(const DifferentiatedDataset& data,
-                                                     const StrategyOptions& o,
+                                                     const PaperStrategyOptions& o,
                                                      const hosmid::Estimate* start,
-                                                     Summary* summary) {
-  PaperStrategyStart begin;
-  begin.window = ExtractValidWindow(data, o.torque_alignment);
-  if (auto problem = CheckEquationErrorData(begin.window, kMinEquationErrorSamples)) {
-    summary->status = problem->status;
-    summary->message = problem->message;
-    return std::nullopt;
-  }
-  summary->samples_used = static_cast<std::size_t>(begin.window.size());
-  begin.large = IdentifyLargeParameters(begin.window, o.large_parameters,
-                                        {o.law_of_gyroscope, o.newton_raphson}, o.joint, start,
-                                        summary);
-  if (!begin.large.ok()) {
-    summary->status = begin.large.status;
-    summary->message = begin.large.message;
-    return std::nullopt;
-  }
-  return begin;
-}
-
-/// Checks the options every equation-error strategy shares: its stage options and
-/// max_condition_number > 1 (the message names "<strategy>.max_condition_number").
-bool SharedStageOptionsAreValid(const LawOfGyroscope::Options& law_of_gyroscope,
-                                const InertiaNewtonRaphson::Options& newton_raphson,
-                                const JointRegression::Options& joint,
-                                double max_condition_number, std::string_view strategy,
-                                std::string* why);
+                                                     Summary* summary);
 
 /// The common end of the state-matrix strategies (Eqs. 9 and 11): a solved A becomes
 /// k1..k4 with the large parameters (docs/conventions.md §2 step 6) and the last stage `strategy`; a

@@ -1,7 +1,6 @@
 #include "estimators/separated_regression.h"
 
 #include <cmath>
-#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -12,15 +11,9 @@
 namespace hosmid {
 
 bool SeparatedRegression::Options::IsValid(std::string* why) const {
-  if (!SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
-                                  "separated", why)) {
-    return false;
-  }
-  if (!(prefilter_cutoff_hz >= 0.0) || !std::isfinite(prefilter_cutoff_hz)) {
-    if (why != nullptr) {
-      *why = fmt::format("separated.prefilter_cutoff_hz must be ≥ 0 (0 = off), got {}",
-                         prefilter_cutoff_hz);
-    }
+  if (!PaperStrategyOptions::IsValid(why) ||
+      !ConditionLimitIsValid(max_condition_number, "separated.max_condition_number", why) ||
+      !PrefilterCutoffIsValid(prefilter_cutoff_hz, "separated.prefilter_cutoff_hz", why)) {
     return false;
   }
   if (joint.estimate_D) {
@@ -32,12 +25,18 @@ bool SeparatedRegression::Options::IsValid(std::string* why) const {
   return true;
 }
 
+void Fields(OptionsVisitor& v, SeparatedRegression::Options& o) {
+  using R = SeparatedRegression::Regressors;
+  Fields(v, static_cast<PaperStrategyOptions&>(o));
+  v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
+  v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
+  v.Number("max_condition_number", o.max_condition_number);
+}
+
 SeparatedRegression::SeparatedRegression() : SeparatedRegression(Options()) {}
 
-SeparatedRegression::SeparatedRegression(const Options& options) : options_(options) {
-  std::string why;
-  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
-}
+SeparatedRegression::SeparatedRegression(const Options& options)
+    : options_(ValidatedOptions(options)) {}
 
 Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
                                         const hosmid::Estimate* start) const {

@@ -22,12 +22,9 @@
 
 #include <string>
 
-#include "estimators/equation_error_data.h"
 #include "estimators/estimator.h"
-#include "estimators/inertia_newton_raphson.h"
-#include "estimators/joint_regression.h"
-#include "estimators/law_of_gyroscope.h"
 #include "estimators/paper_stages.h"
+#include "estimators/strategy_options.h"
 
 namespace hosmid {
 
@@ -37,21 +34,14 @@ class SeparatedRegression final : public Estimator {
     kExact,   // docs/conventions.md §1 terms with cos θ, sin θ (default)
     kLinear,  // the paper's Eq. 34
   };
-  struct Options {
-    Regressors regressors = Regressors::kExact;             // form of Eq. 34
-    // Source of h, Jy, Jz (paper_stages.h).
-    LargeParameterSource large_parameters = LargeParameterSource::kJoint;
-    LawOfGyroscope::Options law_of_gyroscope;      // Eq. 28 (always run, reported)
-    InertiaNewtonRaphson::Options newton_raphson;  // Eq. 31 (always run, reported)
-    JointRegression::Options joint;                // used when large_parameters = joint
+  // The stages' options (paper_stages.h), then Eq. 34's.
+  struct Options : PaperStrategyOptions {
+    Regressors regressors = Regressors::kExact;  // form of Eq. 34
     // Cutoff of the zero-phase low-pass applied to both sides of Eq. 34, Hz; 0 = none.
     // Exact (Eq. 34 is linear in the k's); the joint stage has its own, joint.prefilter_cutoff_hz.
     double prefilter_cutoff_hz = 0.0;
     // [θ θ̇] or [ψ ψ̇] (columns scaled) with a larger condition number is singular (1).
     double max_condition_number = 1e10;
-    // Torque paired with the derivatives at t_k (equation_error_data.h): automatic =
-    // held τ_k for true derivatives, ½ (τ_{k−1} + τ_k) for differentiated ones.
-    TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
     bool IsValid(std::string* why) const;
   };
 
@@ -63,6 +53,9 @@ class SeparatedRegression final : public Estimator {
   Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
   Options options_;
 };
+
+/// The JSON keys of the options (estimators/strategy_options.h).
+void Fields(OptionsVisitor& v, SeparatedRegression::Options& o);
 
 }  // namespace hosmid
 

@@ -159,13 +159,12 @@ int Run(int argc, char** argv) {
           paper.differentiator.order = c.order;
           paper.differentiator.discretization = c.discretization;
           // Each discretization's consistent torque pairing (support/pipelines.h).
-          const TorqueAlignment alignment = c.discretization == Discretization::kTaylor
-                                                ? TorqueAlignment::kMidpoint
-                                                : TorqueAlignment::kHeld;
-          SetTorqueAlignment(alignment, &paper.options);
+          paper.torque_alignment = c.discretization == Discretization::kTaylor
+                                       ? TorqueAlignment::kMidpoint
+                                       : TorqueAlignment::kHeld;
           Pipeline separated = SeparatedPipeline();
           separated.differentiator = paper.differentiator;
-          SetTorqueAlignment(alignment, &separated.options);
+          separated.torque_alignment = paper.torque_alignment;
           const DifferentiatedDataset data = Differentiate(paper, record);
           std::vector<double> theta_d(data.size()), psi_d(data.size()), theta_dd(data.size()),
               psi_dd(data.size());

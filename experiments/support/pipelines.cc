@@ -103,7 +103,6 @@ Pipeline PaperPipeline() {
   p.estimator = "eq11";
   p.options.eq11.large_parameters = LargeParameterSource::kPaper;
   p.torque_alignment = TorqueAlignment::kHeld;  // x̂(t_k) with u(t_k), as Eq. 11 reads
-  SetTorqueAlignment(p.torque_alignment, &p.options);
   return p;
 }
 
@@ -113,17 +112,13 @@ Pipeline PaperTaylorPipeline() {
   p.label = "paper's estimator on Taylor HOSM";
   p.differentiator = TaylorDifferentiator();
   p.torque_alignment = TorqueAlignment::kMidpoint;
-  SetTorqueAlignment(p.torque_alignment, &p.options);
   return p;
 }
 
 void SetTorqueAlignment(TorqueAlignment alignment, EstimatorOptions* options) {
   options->eq9.torque_alignment = alignment;
-  options->eq9.joint.torque_alignment = alignment;
   options->eq11.torque_alignment = alignment;
-  options->eq11.joint.torque_alignment = alignment;
   options->separated.torque_alignment = alignment;
-  options->separated.joint.torque_alignment = alignment;
   options->joint.torque_alignment = alignment;
 }
 
@@ -135,7 +130,6 @@ Pipeline RegistryPipeline(std::string name, std::string label) {
   p.differentiator = TaylorDifferentiator();
   p.estimator = std::move(name);
   p.torque_alignment = TorqueAlignment::kMidpoint;
-  SetTorqueAlignment(p.torque_alignment, &p.options);
   return p;
 }
 }  // namespace
@@ -166,26 +160,19 @@ OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertai
 
 namespace {
 
-bool SameDifferentiator(const DifferentiatorOptions& a, const DifferentiatorOptions& b) {
-  return a.name == b.name && a.order == b.order && a.discretization == b.discretization &&
-         a.mode == b.mode && a.skip_s == b.skip_s && a.refine_lipschitz == b.refine_lipschitz &&
-         a.lipschitz_profile == b.lipschitz_profile &&
-         a.lipschitz_safety_factor == b.lipschitz_safety_factor &&
-         ((std::isnan(a.lipschitz) && std::isnan(b.lipschitz)) || a.lipschitz == b.lipschitz) &&
-         a.filtering_order == b.filtering_order && a.gain_set == b.gain_set &&
-         a.savitzky_golay_window == b.savitzky_golay_window &&
-         a.savitzky_golay_polynomial_order == b.savitzky_golay_polynomial_order;
-}
-
-// The output-error fit is built directly with the experiment's options and no start
-// estimator of its own: its start is the earlier pipeline's estimate (start_from), made on
-// the same record with that pipeline's torque pairing.
+// The pipeline's estimator, made by the registry from its options with the pipeline's
+// torque alignment; the output-error fit gets the experiment's options and no start
+// estimator of its own: its start is the earlier pipeline's estimate (start_from), made
+// on the same record with that pipeline's torque pairing.
 std::unique_ptr<Estimator> MakePipelineEstimator(const Pipeline& pipeline,
                                                  const OutputErrorEstimator::Options& output_error) {
+  EstimatorOptions options = pipeline.options;
+  SetTorqueAlignment(pipeline.torque_alignment, &options);
   if (pipeline.estimator == "output-error") {
-    return std::make_unique<OutputErrorEstimator>(output_error);
+    options.output_error = output_error;
+    options.output_error.start_estimator = "";
   }
-  return MakeEstimator(pipeline.estimator, pipeline.options);
+  return MakeEstimator(pipeline.estimator, options);
 }
 
 }  // namespace
@@ -208,7 +195,7 @@ std::vector<PipelineRun> RunPipelines(const std::vector<Pipeline>& pipelines,
     const auto begin = std::chrono::steady_clock::now();
     const DifferentiatedDataset* data = nullptr;
     for (const Cached& c : cache) {
-      if (SameDifferentiator(c.options, pipeline.differentiator)) data = &c.data;
+      if (c.options == pipeline.differentiator) data = &c.data;
     }
     if (data == nullptr) {
       cache.push_back({pipeline.differentiator, Differentiate(pipeline, recording)});

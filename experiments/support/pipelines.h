@@ -64,13 +64,16 @@ struct Pipeline {
   std::string key;     // short id used in CSV/JSON, e.g. "paper"
   std::string label;   // for tables and legends
   DifferentiatorOptions differentiator;
-  std::string estimator;  // registry name, or "output-error"
+  std::string estimator;  // registry name
+  // The estimator's options, but for two parts that RunPipelines sets: the torque
+  // alignment (below) and, for output-error, the experiment's output-error options.
   EstimatorOptions options;
   // output-error only: the pipeline (key) whose estimate starts the fit.
   std::string start_from;
   // Equation-error only: the torque paired with sample k's derivative estimates
-  // (estimators/equation_error_data.h). A differentiator of the sampled angles that is
-  // accurate to O(τ²) (Taylor HOSM) estimates the smooth equivalent
+  // (estimators/equation_error_data.h), the one source of every strategy's
+  // torque_alignment in `options` (SetTorqueAlignment). A differentiator of the sampled
+  // angles that is accurate to O(τ²) (Taylor HOSM) estimates the smooth equivalent
   // θ̈_s(t_k) = ½(θ̈(t_k−) + θ̈(t_k+)) (SmoothDerivativeTruth), which balances the MEAN of
   // the torques held before and after t_k (kMidpoint, the estimators' automatic choice
   // for differentiated data); pairing it with τ_k alone (kHeld) is a half-sample timing
@@ -80,8 +83,8 @@ struct Pipeline {
   TorqueAlignment torque_alignment = TorqueAlignment::kAutomatic;
 };
 
-/// Sets the torque alignment of every equation-error strategy in `options` (including
-/// the joint regression nested in eq9, eq11 and separated).
+/// Sets the torque alignment of every equation-error strategy in `options` (each
+/// strategy's one field also drives its nested joint regression).
 void SetTorqueAlignment(TorqueAlignment alignment, EstimatorOptions* options);
 
 /// The paper's differentiator: Levant order 5, explicit Euler, causal, automatic L.
@@ -121,8 +124,10 @@ struct PipelineRun {
 
 /// Runs `pipelines` in order on `recording` (differentiating once per distinct
 /// differentiator, with skip_s = kSkipSeconds unless the pipeline sets it), scoring against
-/// `truth`. An output-error pipeline starts from the earlier run named by start_from
-/// (which must come before it). Numerical failures are recorded, never thrown.
+/// `truth`. Every estimator is made by the registry from the pipeline's options with its
+/// torque_alignment; an output-error pipeline's options.output_error are `output_error`
+/// without a start estimator of its own: it starts from the earlier run named by
+/// start_from (which must come before it). Numerical failures are recorded, never thrown.
 std::vector<PipelineRun> RunPipelines(const std::vector<Pipeline>& pipelines,
                                       const Recording& recording, const Parameters& truth,
                                       const OutputErrorEstimator::Options& output_error);
