@@ -1,67 +1,129 @@
-// The conformance suite: every registered estimator (KnownEstimatorNames(), so a new
-// registry row joins automatically) on reference problems that know their truth.
+// The conformance suite: every registered estimator (the production registry's names,
+// so a new registry row joins automatically, and the toy estimator of docs/estimators.md)
+// on reference problems that know their truth.
 //   - recovers the truth on noiseless data to its tolerance (table below);
 //   - reports a failure status, never garbage numbers, on unexcited and non-finite data;
 //   - fills the common Summary fields and lists its stages, the last one its result;
-//   - accepts a chained start estimate.
+//   - uses a chained start estimate as its row declares, or provably ignores it.
+// A registered name without a row in the table fails every test here.
 // The reference datasets carry the simulator's true derivatives, so the figures are the
 // estimators' own (the differentiator's error is exercised in tests/experiments/).
 
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <ostream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "estimators/registry.h"
 #include "tests/support/estimator_reference_problems.h"
+#include "tests/support/registry_with_toy.h"
 
 namespace hosmid {
 namespace {
 
-// Worst relative parameter error allowed on noiseless reference data, per estimator.
-// eq9 solves from four samples, eq11 has no structural zeros and drops cos θ (Eq. 7):
-// both carry the small-angle linearization error into the small k's.
-double NoiselessTolerance(const std::string& name) {
-  static const std::map<std::string, double> kTolerance = {
-      {"eq9", 3e-2}, {"eq11", 2e-3}, {"separated", 1e-9}, {"joint", 1e-9}, {"output-error", 1e-6},
-  };
-  const auto it = kTolerance.find(name);
-  return it == kTolerance.end() ? 1e-2 : it->second;  // a new estimator: add its row
-}
-
-class EstimatorConformanceTest : public ::testing::TestWithParam<std::string> {
- protected:
-  std::unique_ptr<Estimator> estimator_ = MakeEstimator(GetParam());
+// What Estimate(data, start) does with `start`.
+enum class StartUse {
+  kIgnored,  // the estimate is, bit for bit, the one without a start
+  // Newton–Raphson on Eq. 31 starts from the start's Jy, Jz (diagnostics
+  // newton_initial_Jy/Jz); h, Jy, Jz come from the joint regression by default, so the
+  // estimate is, bit for bit, the one without a start.
+  kNewtonRaphson,
+  kFit,  // the fit starts from it: the first stage, "start", is the start estimate
 };
 
-void ExpectRecovers(const Estimator& estimator, const testing::ReferenceProblem& problem,
-                    double tolerance, const hosmid::Estimate* start = nullptr) {
-  const Summary s = estimator.Estimate(problem.data, start);
+struct Expectation {
+  // Worst relative parameter error allowed on noiseless reference data. eq9 solves from
+  // four samples, eq11 has no structural zeros and drops cos θ (Eq. 7), and so does the
+  // toy: they carry the small-angle linearization error into the small k's.
+  double noiseless_tolerance;
+  StartUse start;
+};
+
+// One row per registered estimator: a new one fails the suite until it has its row.
+const Expectation* FindExpectation(const std::string& name) {
+  static const std::map<std::string, Expectation> kExpectations = {
+      {"eq9", {3e-2, StartUse::kNewtonRaphson}},
+      {"eq11", {2e-3, StartUse::kNewtonRaphson}},
+      {"separated", {1e-9, StartUse::kNewtonRaphson}},
+      {"joint", {1e-9, StartUse::kIgnored}},
+      {"output-error", {1e-6, StartUse::kFit}},
+      {"toy-linear", {2e-3, StartUse::kIgnored}},
+  };
+  const auto it = kExpectations.find(name);
+  return it == kExpectations.end() ? nullptr : &it->second;
+}
+
+// A registered estimator: its registry and name.
+struct Registered {
+  const EstimatorRegistry* registry;
+  std::string name;
+};
+void PrintTo(const Registered& r, std::ostream* os) { *os << r.name; }
+
+class EstimatorConformanceTest : public ::testing::TestWithParam<Registered> {
+ protected:
+  void SetUp() override {
+    expectation_ = FindExpectation(GetParam().name);
+    ASSERT_NE(expectation_, nullptr)
+        << "'" << GetParam().name << "' is registered but has no row in kExpectations "
+        << "(tests/estimators/conformance_test.cc): add its noiseless tolerance and start use";
+    estimator_ = GetParam().registry->Make(GetParam().name);
+  }
+  const std::string& name() const { return GetParam().name; }
+
+  const Expectation* expectation_ = nullptr;
+  std::unique_ptr<Estimator> estimator_;
+};
+
+void ExpectRecovers(const Summary& s, const testing::ReferenceProblem& problem, double tolerance) {
   ASSERT_TRUE(s.IsUsable()) << problem.name << ": " << s.BriefReport();
   EXPECT_LE(testing::WorstRelativeError(s.estimate.parameters, problem.truth), tolerance)
       << problem.name << ": " << testing::RelativeErrors(s.estimate.parameters, problem.truth);
 }
 
 TEST_P(EstimatorConformanceTest, RecoversThePaperGyroscopeOnNoiselessData) {
-  ExpectRecovers(*estimator_, testing::PaperMultisine(), NoiselessTolerance(GetParam()));
+  const testing::ReferenceProblem& problem = testing::PaperMultisine();
+  ExpectRecovers(estimator_->Estimate(problem.data), problem, expectation_->noiseless_tolerance);
 }
 
 TEST_P(EstimatorConformanceTest, RecoversAnotherGyroscopeStartedInMotion) {
-  ExpectRecovers(*estimator_, testing::OtherGyroscopePulses(), NoiselessTolerance(GetParam()));
+  const testing::ReferenceProblem& problem = testing::OtherGyroscopePulses();
+  ExpectRecovers(estimator_->Estimate(problem.data), problem, expectation_->noiseless_tolerance);
 }
 
-TEST_P(EstimatorConformanceTest, AcceptsAChainedStartEstimate) {
+TEST_P(EstimatorConformanceTest, UsesAChainedStartEstimateAsDeclared) {
   const testing::ReferenceProblem& problem = testing::PaperMultisine();
   hosmid::Estimate start;
   start.parameters = FromVector(ToVector(problem.truth) * 1.1);
-  ExpectRecovers(*estimator_, problem, NoiselessTolerance(GetParam()), &start);
+  const Summary with = estimator_->Estimate(problem.data, &start);
+  ExpectRecovers(with, problem, expectation_->noiseless_tolerance);
+  if (expectation_->start == StartUse::kFit) {
+    ASSERT_FALSE(with.stages.empty());
+    EXPECT_EQ(with.stages.front().first, "start");
+    EXPECT_EQ(ToVector(with.stages.front().second.parameters), ToVector(start.parameters));
+    return;
+  }
+  const Summary without = estimator_->Estimate(problem.data);
+  ASSERT_TRUE(without.IsUsable()) << without.BriefReport();
+  EXPECT_EQ(ToVector(with.estimate.parameters), ToVector(without.estimate.parameters))
+      << "with the start: " << with.BriefReport() << "\nwithout: " << without.BriefReport();
+  if (expectation_->start == StartUse::kNewtonRaphson) {
+    EXPECT_EQ(with.diagnostics.at("newton_initial_Jy"), start.parameters.Jy);
+    EXPECT_EQ(with.diagnostics.at("newton_initial_Jz"), start.parameters.Jz);
+    EXPECT_NE(without.diagnostics.at("newton_initial_Jy"), start.parameters.Jy);
+  } else {
+    EXPECT_EQ(with.stages.size(), without.stages.size());
+    EXPECT_EQ(with.diagnostics, without.diagnostics);
+  }
 }
 
 TEST_P(EstimatorConformanceTest, FillsTheCommonSummaryFields) {
   const Summary s = estimator_->Estimate(testing::PaperMultisine().data);
-  EXPECT_EQ(s.estimator, GetParam());
+  EXPECT_EQ(s.estimator, name());
   EXPECT_GE(s.wall_time_s, 0.0);
   EXPECT_GT(s.samples_used, 0u);
   ASSERT_FALSE(s.stages.empty());
@@ -130,15 +192,28 @@ TEST_P(EstimatorConformanceTest, TooFewSamplesIsInvalidData) {
   EXPECT_EQ(s.status, EstimatorStatus::kInvalidData) << s.BriefReport();
 }
 
-INSTANTIATE_TEST_SUITE_P(AllRegistered, EstimatorConformanceTest,
-                         ::testing::ValuesIn(KnownEstimatorNames()),
-                         [](const ::testing::TestParamInfo<std::string>& param_info) {
-                           std::string name = param_info.param;
-                           for (char& c : name) {
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           }
-                           return name;
-                         });
+std::vector<Registered> Production() {
+  std::vector<Registered> all;
+  for (const std::string& name : ProductionRegistry().Names()) all.push_back({&ProductionRegistry(), name});
+  return all;
+}
+
+std::string TestName(const ::testing::TestParamInfo<Registered>& param_info) {
+  std::string name = param_info.param.name;
+  for (char& c : name) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  }
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(AllRegistered, EstimatorConformanceTest, ::testing::ValuesIn(Production()),
+                         TestName);
+
+// The toy of docs/estimators.md, from the production rows plus the page's one row.
+INSTANTIATE_TEST_SUITE_P(DocsToyEstimator, EstimatorConformanceTest,
+                         ::testing::Values(Registered{&testing::RegistryWithToyEstimator(),
+                                                      testing::kToyEstimatorName}),
+                         TestName);
 
 }  // namespace
 }  // namespace hosmid

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "estimators/registry.h"
+
 namespace hosmid {
 namespace {
 
@@ -59,6 +61,14 @@ TEST(EstimatorOptionsTest, RejectsAnUnknownTopLevelKey) {
   const std::string e = ErrorOf(R"({"seperated": {}})");
   EXPECT_NE(e.find("unknown key 'seperated'"), std::string::npos) << e;
   EXPECT_NE(e.find("separated"), std::string::npos) << e;  // the known keys are listed
+}
+
+TEST(EstimatorOptionsTest, TheTopLevelKeysAreTheRegistryRows) {
+  std::string keys;
+  for (const std::string& name : KnownEstimatorNames()) keys += (keys.empty() ? "" : ", ") + OptionsKey(name);
+  EXPECT_EQ(keys, "eq9, eq11, separated, joint, output_error");
+  const std::string e = ErrorOf(R"({"seperated": {}})");
+  EXPECT_NE(e.find("(known keys: " + keys + ")"), std::string::npos) << e;
 }
 
 TEST(EstimatorOptionsTest, RejectsAnUnknownNestedKeyNamingItsPath) {

@@ -1,7 +1,10 @@
 #include "estimators/registry.h"
 
 #include <algorithm>
+#include <initializer_list>
 #include <stdexcept>
+#include <string_view>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -47,10 +50,50 @@ TEST(RegistryTest, InvalidOptionsThrow) {
   EXPECT_THROW(MakeEstimator("eq9", options), std::invalid_argument);
 }
 
+// The production rows without the named ones.
+std::vector<EstimatorRegistry::Row> RowsWithout(std::initializer_list<std::string_view> names) {
+  std::vector<EstimatorRegistry::Row> rows = ProductionEstimatorRows();
+  std::erase_if(rows, [&](const EstimatorRegistry::Row& row) {
+    return std::find(names.begin(), names.end(), row.name) != names.end();
+  });
+  return rows;
+}
+
 TEST(RegistryTest, DefaultIsTheMostAccurateRegisteredPipeline) {
-  const std::vector<std::string> names = KnownEstimatorNames();
-  const bool has_output_error = std::find(names.begin(), names.end(), "output-error") != names.end();
-  EXPECT_EQ(DefaultEstimatorName(), has_output_error ? "output-error" : "separated");
+  EXPECT_EQ(DefaultEstimatorName(), "output-error");
+  EXPECT_EQ(EstimatorRegistry(RowsWithout({"output-error"})).DefaultName(), "separated");
+  // Neither registered: the first row.
+  const EstimatorRegistry rest(RowsWithout({"eq9", "output-error", "separated"}));
+  EXPECT_EQ(rest.DefaultName(), "eq11");
+  EXPECT_EQ(rest.Names(), (std::vector<std::string>{"eq11", "joint"}));
+}
+
+TEST(RegistryTest, TheFreeFunctionsAreTheProductionRegistrys) {
+  EXPECT_EQ(KnownEstimatorNames(), ProductionRegistry().Names());
+  for (const EstimatorRegistry::Row& row : ProductionEstimatorRows()) {
+    EXPECT_EQ(EstimatorDescription(row.name), row.description);
+  }
+}
+
+TEST(RegistryTest, RejectsNoRowsAndRepeatedNames) {
+  EXPECT_THROW(EstimatorRegistry({}), std::invalid_argument);
+  std::vector<EstimatorRegistry::Row> rows = ProductionEstimatorRows();
+  rows.push_back(rows.front());
+  EXPECT_THROW(EstimatorRegistry(std::move(rows)), std::invalid_argument);
+}
+
+TEST(RegistryTest, OptionsKeysAreTheNamesWithUnderscores) {
+  EXPECT_EQ(OptionsKey("output-error"), "output_error");
+  EXPECT_EQ(OptionsKey("eq9"), "eq9");
+}
+
+TEST(RegistryTest, MakesTheStartEstimatorThroughTheSameRegistry) {
+  // Without separated, output-error cannot make its default start estimator.
+  const EstimatorRegistry no_separated(RowsWithout({"separated"}));
+  EXPECT_THROW(no_separated.Make("output-error"), std::invalid_argument);
+  EstimatorOptions options;
+  options.output_error.start_estimator = "joint";
+  EXPECT_EQ(no_separated.Make("output-error", options)->name(), "output-error");
 }
 
 }  // namespace
