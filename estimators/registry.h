@@ -6,7 +6,8 @@
 // everything the library knows of an estimator: its name, its line for `hosmid list`,
 // where its options live in EstimatorOptions (hence its JSON key, its field list and
 // its IsValid) and how to make it. Adding an estimator = its file pair + one row
-// (docs/estimators.md, "How to add an estimator"); the conformance tests then cover it.
+// (docs/estimators.md, "How to add an estimator"); the conformance tests then cover it,
+// once their table has its expected accuracy.
 
 #include <functional>
 #include <memory>
@@ -43,7 +44,8 @@ class EstimatorRegistry {
     Factory make;
   };
 
-  /// Throws std::invalid_argument if `rows` is empty or repeats a name.
+  /// Throws std::invalid_argument if `rows` is empty or two rows share a name or an
+  /// options key.
   explicit EstimatorRegistry(std::vector<Row> rows);
 
   /// The estimator of row `name`, configured by its part of `options`. Throws
@@ -75,13 +77,9 @@ class EstimatorRegistry {
 std::string OptionsKey(std::string_view name);
 
 /// The options slot of a strategy whose Options are the EstimatorOptions field `field`
-/// (the production strategies: &EstimatorOptions::separated).
+/// (&EstimatorOptions::output_error), for a row with a factory of its own.
 template <typename Options>
 EstimatorRegistry::OptionsSlot FieldOptions(Options EstimatorOptions::*field);
-/// The options slot of a strategy whose Options have no field of their own: they are kept
-/// in EstimatorOptions::extra under `name` (EstimatorOptions::Extra).
-template <typename Options>
-EstimatorRegistry::OptionsSlot ExtraOptions(std::string name);
 
 /// The row of `Strategy`, made as Strategy(its options) from its field of EstimatorOptions.
 template <typename Strategy>
@@ -148,11 +146,6 @@ auto ExtraOf(std::string name) {
 template <typename Options>
 EstimatorRegistry::OptionsSlot FieldOptions(Options EstimatorOptions::*field) {
   return internal::OptionsSlotOf(internal::FieldOf(field));
-}
-
-template <typename Options>
-EstimatorRegistry::OptionsSlot ExtraOptions(std::string name) {
-  return internal::OptionsSlotOf(internal::ExtraOf<Options>(std::move(name)));
 }
 
 template <typename Strategy>
