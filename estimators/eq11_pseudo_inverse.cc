@@ -10,20 +10,6 @@
 
 namespace hosmid {
 
-bool Eq11PseudoInverse::Options::IsValid(std::string* why) const {
-  return PaperStrategyOptions::IsValid(why) &&
-         ConditionLimitIsValid(max_condition_number, "eq11.max_condition_number", why);
-}
-
-void Fields(OptionsVisitor& v, Eq11PseudoInverse::Options& o) {
-  Fields(v, static_cast<PaperStrategyOptions&>(o));
-  v.Number("max_condition_number", o.max_condition_number);
-}
-
-Eq11PseudoInverse::Eq11PseudoInverse() : Eq11PseudoInverse(Options()) {}
-
-Eq11PseudoInverse::Eq11PseudoInverse(const Options& options) : options_(ValidatedOptions(options)) {}
-
 Summary Eq11PseudoInverse::DoEstimate(const DifferentiatedDataset& data,
                                       const hosmid::Estimate* start) const {
   Summary s;

@@ -26,11 +26,12 @@ class Eq11PseudoInverse final : public Estimator {
   struct Options : PaperStrategyOptions {
     // X (N×4, columns scaled to unit norm) with a larger condition number is singular (1).
     double max_condition_number = 1e10;
-    bool IsValid(std::string* why) const;
+    bool IsValid(std::string* why) const { return PaperStrategyOptionsAreValid(*this, "eq11", why); }
   };
 
-  Eq11PseudoInverse();
-  explicit Eq11PseudoInverse(const Options& options);
+  Eq11PseudoInverse() : Eq11PseudoInverse(Options()) {}
+  /// Throws std::invalid_argument if !options.IsValid.
+  explicit Eq11PseudoInverse(const Options& options) : options_(ValidatedOptions(options)) {}
   std::string_view name() const override { return "eq11"; }
 
  private:
@@ -39,7 +40,7 @@ class Eq11PseudoInverse final : public Estimator {
 };
 
 /// The JSON keys of the options (estimators/strategy_options.h).
-void Fields(OptionsVisitor& v, Eq11PseudoInverse::Options& o);
+inline void Fields(OptionsVisitor& v, Eq11PseudoInverse::Options& o) { PaperStrategyFields(v, o); }
 
 }  // namespace hosmid
 

@@ -10,20 +10,6 @@
 
 namespace hosmid {
 
-bool Eq9ExactSolve::Options::IsValid(std::string* why) const {
-  return PaperStrategyOptions::IsValid(why) &&
-         ConditionLimitIsValid(max_condition_number, "eq9.max_condition_number", why);
-}
-
-void Fields(OptionsVisitor& v, Eq9ExactSolve::Options& o) {
-  Fields(v, static_cast<PaperStrategyOptions&>(o));
-  v.Number("max_condition_number", o.max_condition_number);
-}
-
-Eq9ExactSolve::Eq9ExactSolve() : Eq9ExactSolve(Options()) {}
-
-Eq9ExactSolve::Eq9ExactSolve(const Options& options) : options_(ValidatedOptions(options)) {}
-
 Summary Eq9ExactSolve::DoEstimate(const DifferentiatedDataset& data,
                                   const hosmid::Estimate* start) const {
   Summary s;

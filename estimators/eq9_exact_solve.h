@@ -25,11 +25,12 @@ class Eq9ExactSolve final : public Estimator {
   struct Options : PaperStrategyOptions {
     // A 4×4 X (rows scaled to unit norm) with a larger condition number is singular (1).
     double max_condition_number = 1e8;
-    bool IsValid(std::string* why) const;
+    bool IsValid(std::string* why) const { return PaperStrategyOptionsAreValid(*this, "eq9", why); }
   };
 
-  Eq9ExactSolve();
-  explicit Eq9ExactSolve(const Options& options);
+  Eq9ExactSolve() : Eq9ExactSolve(Options()) {}
+  /// Throws std::invalid_argument if !options.IsValid.
+  explicit Eq9ExactSolve(const Options& options) : options_(ValidatedOptions(options)) {}
   std::string_view name() const override { return "eq9"; }
 
  private:
@@ -38,7 +39,7 @@ class Eq9ExactSolve final : public Estimator {
 };
 
 /// The JSON keys of the options (estimators/strategy_options.h).
-void Fields(OptionsVisitor& v, Eq9ExactSolve::Options& o);
+inline void Fields(OptionsVisitor& v, Eq9ExactSolve::Options& o) { PaperStrategyFields(v, o); }
 
 }  // namespace hosmid
 

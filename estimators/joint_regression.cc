@@ -36,10 +36,6 @@ void TorqueAlignmentField(OptionsVisitor& v, TorqueAlignment& alignment) {
          EnumNames<T>{{"automatic", T::kAutomatic}, {"midpoint", T::kMidpoint}, {"held", T::kHeld}});
 }
 
-JointRegression::JointRegression() : JointRegression(Options()) {}
-
-JointRegression::JointRegression(const Options& options) : options_(ValidatedOptions(options)) {}
-
 JointRegression::Result JointRegression::Solve(const EquationErrorData& w,
                                                 const RegressionOptions& o) {
   Result r;

@@ -66,8 +66,9 @@ class JointRegression final : public Estimator {
     bool ok() const { return status == EstimatorStatus::kSuccess; }
   };
 
-  JointRegression();
-  explicit JointRegression(const Options& options);
+  JointRegression() : JointRegression(Options()) {}
+  /// Throws std::invalid_argument if !options.IsValid.
+  explicit JointRegression(const Options& options) : options_(ValidatedOptions(options)) {}
   std::string_view name() const override { return "joint"; }
 
   /// The regression alone on `window` (also a stage of eq9, eq11 and separated).

@@ -49,11 +49,26 @@ struct PaperStrategyOptions {
   bool IsValid(std::string* why) const;
 };
 
-/// The JSON keys of the shared options and of the stages' own (strategy_options.h);
-/// each strategy's Fields() starts with the first.
+/// The JSON keys of the shared options and of the stages' own (strategy_options.h).
 void Fields(OptionsVisitor& v, PaperStrategyOptions& o);
 void Fields(OptionsVisitor& v, LawOfGyroscope::Options& o);
 void Fields(OptionsVisitor& v, InertiaNewtonRaphson::Options& o);
+
+/// IsValid and Fields of a strategy's Options = PaperStrategyOptions + the condition limit
+/// of its final solve, `max_condition_number` (eq9, eq11; separated adds more): the
+/// stages' options valid and max_condition_number > 1 (named
+/// "<strategy>.max_condition_number"); the shared keys and "max_condition_number".
+template <typename Options>
+bool PaperStrategyOptionsAreValid(const Options& o, std::string_view strategy, std::string* why) {
+  return o.PaperStrategyOptions::IsValid(why) &&
+         ConditionLimitIsValid(o.max_condition_number,
+                               std::string(strategy) + ".max_condition_number", why);
+}
+template <typename Options>
+void PaperStrategyFields(OptionsVisitor& v, Options& o) {
+  Fields(v, static_cast<PaperStrategyOptions&>(o));
+  v.Number("max_condition_number", o.max_condition_number);
+}
 
 struct PaperStagesResult {
   LawOfGyroscope::Result law_of_gyroscope;

@@ -11,8 +11,7 @@
 namespace hosmid {
 
 bool SeparatedRegression::Options::IsValid(std::string* why) const {
-  if (!PaperStrategyOptions::IsValid(why) ||
-      !ConditionLimitIsValid(max_condition_number, "separated.max_condition_number", why) ||
+  if (!PaperStrategyOptionsAreValid(*this, "separated", why) ||
       !PrefilterCutoffIsValid(prefilter_cutoff_hz, "separated.prefilter_cutoff_hz", why)) {
     return false;
   }
@@ -27,16 +26,10 @@ bool SeparatedRegression::Options::IsValid(std::string* why) const {
 
 void Fields(OptionsVisitor& v, SeparatedRegression::Options& o) {
   using R = SeparatedRegression::Regressors;
-  Fields(v, static_cast<PaperStrategyOptions&>(o));
+  PaperStrategyFields(v, o);
   v.Enum("regressors", o.regressors, EnumNames<R>{{"exact", R::kExact}, {"linear", R::kLinear}});
   v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
-  v.Number("max_condition_number", o.max_condition_number);
 }
-
-SeparatedRegression::SeparatedRegression() : SeparatedRegression(Options()) {}
-
-SeparatedRegression::SeparatedRegression(const Options& options)
-    : options_(ValidatedOptions(options)) {}
 
 Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
                                         const hosmid::Estimate* start) const {

@@ -45,8 +45,9 @@ class SeparatedRegression final : public Estimator {
     bool IsValid(std::string* why) const;
   };
 
-  SeparatedRegression();
-  explicit SeparatedRegression(const Options& options);
+  SeparatedRegression() : SeparatedRegression(Options()) {}
+  /// Throws std::invalid_argument if !options.IsValid.
+  explicit SeparatedRegression(const Options& options) : options_(ValidatedOptions(options)) {}
   std::string_view name() const override { return "separated"; }
 
  private:
