@@ -1,7 +1,6 @@
 #include "estimators/joint_regression.h"
 
 #include <cmath>
-#include <stdexcept>
 
 #include <fmt/format.h>
 
