@@ -33,9 +33,6 @@ struct Estimate {
   std::optional<State4d> initial_state;
 };
 
-/// Deprecated: the estimators' status is core/status.h's StatusCode (ToString(StatusCode)
-/// there too). Kept so that code written against the old name still compiles.
-using EstimatorStatus = StatusCode;
 
 /// The result of one Estimator::Estimate call (Ceres' Summary pattern).
 struct Summary {
