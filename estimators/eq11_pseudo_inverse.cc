@@ -1,6 +1,5 @@
 #include "estimators/eq11_pseudo_inverse.h"
 
-#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -10,18 +9,6 @@
 #include "estimators/state_matrix.h"
 
 namespace hosmid {
-
-bool Eq11PseudoInverse::Options::IsValid(std::string* why) const {
-  return SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
-                                    "eq11", why);
-}
-
-Eq11PseudoInverse::Eq11PseudoInverse() : Eq11PseudoInverse(Options()) {}
-
-Eq11PseudoInverse::Eq11PseudoInverse(const Options& options) : options_(options) {
-  std::string why;
-  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
-}
 
 Summary Eq11PseudoInverse::DoEstimate(const DifferentiatedDataset& data,
                                       const hosmid::Estimate* start) const {

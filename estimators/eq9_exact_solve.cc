@@ -1,6 +1,5 @@
 #include "estimators/eq9_exact_solve.h"
 
-#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -10,18 +9,6 @@
 #include "estimators/state_matrix.h"
 
 namespace hosmid {
-
-bool Eq9ExactSolve::Options::IsValid(std::string* why) const {
-  return SharedStageOptionsAreValid(law_of_gyroscope, newton_raphson, joint, max_condition_number,
-                                    "eq9", why);
-}
-
-Eq9ExactSolve::Eq9ExactSolve() : Eq9ExactSolve(Options()) {}
-
-Eq9ExactSolve::Eq9ExactSolve(const Options& options) : options_(options) {
-  std::string why;
-  if (!options_.IsValid(&why)) throw std::invalid_argument(why);
-}
 
 Summary Eq9ExactSolve::DoEstimate(const DifferentiatedDataset& data,
                                   const hosmid::Estimate* start) const {

@@ -45,9 +45,6 @@ struct ModelCandidate {
   std::string status;     // ToString of the fit's status
 };
 
-/// Deprecated: the estimators' status is core/status.h's StatusCode (ToString(StatusCode)
-/// there too). Kept so that code written against the old name still compiles.
-using EstimatorStatus = StatusCode;
 
 /// The result of one Estimator::Estimate call (Ceres' Summary pattern).
 struct Summary {

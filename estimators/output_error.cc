@@ -163,7 +163,7 @@ bool OutputErrorRun::CheckData() {
   // The fit itself uses every sample, but a dataset whose derivative estimates never
   // converged (or that is simply too short) is rejected like everywhere else.
   if (data_.size() < kMinOutputErrorSamples || dataset_.valid_size() < kMinOutputErrorSamples) {
-    summary_.status = EstimatorStatus::kInvalidData;
+    summary_.status = StatusCode::kInvalidData;
     summary_.message = fmt::format("output-error needs at least {} samples ({} valid of {} given)",
                                    kMinOutputErrorSamples, dataset_.valid_size(), data_.size());
     return false;
@@ -172,7 +172,7 @@ bool OutputErrorRun::CheckData() {
   for (const Eigen::Vector2d& u : data_.torque) max_torque = std::max(max_torque, u.cwiseAbs().maxCoeff());
   motion_rms_rad_ = MotionRms(data_);
   if (!(max_torque > 0.0) || !(motion_rms_rad_ > 0.0)) {
-    summary_.status = EstimatorStatus::kInsufficientExcitation;
+    summary_.status = StatusCode::kInsufficientExcitation;
     summary_.message = max_torque > 0.0 ? "the measured angles do not move"
                                         : "the torques are zero: nothing excites the parameters";
     return false;
@@ -261,7 +261,7 @@ bool OutputErrorRun::GlobalStart() {
 }
 
 Summary OutputErrorRun::GlobalSearchFailed() {
-  summary_.status = EstimatorStatus::kFailure;
+  summary_.status = StatusCode::kFailure;
   summary_.message = fmt::format("{}; the global search found no finite residual",
                                  start_problem_.empty() ? "global search forced" : start_problem_);
   summary_.diagnostics["used_global_search"] = 1.0;
@@ -399,15 +399,15 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
           ? fmt::format("global search ({}), then ", start_problem_.empty() ? "forced" : start_problem_)
           : std::string();
   if (!fit.status.usable()) {
-    summary_.status = EstimatorStatus::kFailure;
+    summary_.status = StatusCode::kFailure;
     summary_.message = fmt::format("{}Levenberg–Marquardt failed: {} ({})", how, fit.termination,
                                    fit.status.message);
     return TakeSummary();
   }
-  summary_.status = fit.status.succeeded() ? EstimatorStatus::kSuccess : EstimatorStatus::kNotConverged;
+  summary_.status = fit.status.succeeded() ? StatusCode::kSuccess : StatusCode::kNotConverged;
   summary_.message = fmt::format("{}Levenberg–Marquardt: {}", how, fit.status.message);
   if (Misfits(fit)) {
-    summary_.status = EstimatorStatus::kNotConverged;
+    summary_.status = StatusCode::kNotConverged;
     summary_.message = fmt::format(
         "{}; the fit's residual {:.3g} rad is {:.3g} × the angles' noise {:.3g} rad (limit {}): a "
         "local minimum, or a model that does not fit these data",
@@ -417,7 +417,7 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
   }
   if (!o_.fit.compute_uncertainty || !(fit.noise_sigma_rad > 0.0)) return TakeSummary();
   if (!fit.standard_errors) {
-    summary_.status = EstimatorStatus::kIllConditioned;
+    summary_.status = StatusCode::kIllConditioned;
     summary_.message = fmt::format("{}; {}", summary_.message, fit.covariance_message);
     return TakeSummary();
   }
@@ -426,7 +426,7 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
     if (o_.fixed.count(std::string(kParameterNames[i]))) continue;
     const double relative = (*fit.standard_errors)[i] / std::abs(value[i]);
     if (!(relative <= o_.max_relative_standard_error)) {
-      summary_.status = EstimatorStatus::kInsufficientExcitation;
+      summary_.status = StatusCode::kInsufficientExcitation;
       summary_.message = fmt::format("{} is not identified by these data: standard error {:.3g} is {:.3g} × its value",
                                      kParameterNames[i], (*fit.standard_errors)[i], relative);
       return TakeSummary();

@@ -64,7 +64,7 @@ TEST(OutputErrorEstimatorTest, NoiselessFromPerturbedStartRecoversTruth) {
   const Estimate start = Perturbed(p.truth, 0.2);
   const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
-  EXPECT_EQ(s.status, EstimatorStatus::kSuccess) << s.message;
+  EXPECT_EQ(s.status, StatusCode::kSuccess) << s.message;
   EXPECT_LE(WorstRelativeError(s.estimate.parameters, p.truth), 1e-6) << s.BriefReport();
   EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0);
   EXPECT_LT(s.residual_rms_rad, 1e-10);
@@ -85,7 +85,7 @@ TEST(OutputErrorEstimatorTest, PaperNoiseIsEfficient) {
   const Problem p = MakeProblem(10.0, sigma, 7);
   const Estimate start = Perturbed(p.truth, 0.2);
   const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
-  ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
   const CramerRaoBoundResult bound = CramerRaoBound(p.truth, p.excitation, p.x0, sigma);
   ASSERT_TRUE(bound.regular);
   ASSERT_TRUE(s.estimate.standard_errors.has_value());
@@ -125,7 +125,7 @@ TEST(OutputErrorEstimatorTest, StandardErrorsMatchMonteCarloSpread) {
     truth = p.truth;
     const Estimate start = Perturbed(p.truth, 0.05);
     const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
-    ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+    ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
     ASSERT_TRUE(s.estimate.standard_errors.has_value());
     estimates.push_back(ToVector(s.estimate.parameters));
     standard_errors.push_back(*s.estimate.standard_errors);
@@ -239,7 +239,7 @@ TEST(OutputErrorEstimatorTest, UnexcitedDataIsAStatusNotAnException) {
   for (Eigen::Vector2d& u : p.data.torque) u.setZero();
   const Estimate start = Perturbed(p.truth, 0.1);
   const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
-  EXPECT_EQ(s.status, EstimatorStatus::kInsufficientExcitation) << s.BriefReport();
+  EXPECT_EQ(s.status, StatusCode::kInsufficientExcitation) << s.BriefReport();
   EXPECT_FALSE(s.IsUsable());
 
   // Torque on the record but a constant (noiseless, motionless) response.
@@ -247,7 +247,7 @@ TEST(OutputErrorEstimatorTest, UnexcitedDataIsAStatusNotAnException) {
   std::fill(q.data.theta_measured.begin(), q.data.theta_measured.end(), 0.0);
   std::fill(q.data.psi_measured.begin(), q.data.psi_measured.end(), 0.0);
   const Summary r = OutputErrorEstimator().Estimate(q.data, &start);
-  EXPECT_EQ(r.status, EstimatorStatus::kInsufficientExcitation) << r.BriefReport();
+  EXPECT_EQ(r.status, StatusCode::kInsufficientExcitation) << r.BriefReport();
   EXPECT_FALSE(r.IsUsable());
 }
 
@@ -268,7 +268,7 @@ TEST(OutputErrorEstimatorTest, WeaklyExcitedDataIsReported) {
   const Estimate start = Perturbed(Parameters::Paper(), 0.1);
   const Summary s = OutputErrorEstimator().Estimate(data, &start);
   EXPECT_FALSE(s.IsUsable()) << s.BriefReport();
-  EXPECT_NE(s.status, EstimatorStatus::kSuccess);
+  EXPECT_NE(s.status, StatusCode::kSuccess);
 }
 
 TEST(OutputErrorEstimatorTest, NonFiniteDataIsInvalid) {
@@ -276,7 +276,7 @@ TEST(OutputErrorEstimatorTest, NonFiniteDataIsInvalid) {
   p.data.theta_measured[100] = std::numeric_limits<double>::quiet_NaN();
   const Estimate start = Perturbed(p.truth, 0.1);
   const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
-  EXPECT_EQ(s.status, EstimatorStatus::kInvalidData);
+  EXPECT_EQ(s.status, StatusCode::kInvalidData);
 }
 
 // The registry's pipeline: no start given, so `separated` runs first on the same
@@ -287,7 +287,7 @@ TEST(OutputErrorEstimatorTest, RegistryPipelineStartsFromSeparated) {
   p.data.valid_begin = FirstIndexAfter(p.data.t, 2.5);  // docs/conventions.md §4: skip 2.5 s in regressions
   const std::unique_ptr<Estimator> estimator = MakeEstimator("output-error");
   const Summary s = estimator->Estimate(p.data);
-  ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
   EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0) << s.message;
   ASSERT_GE(s.stages.size(), 2u);
   EXPECT_EQ(s.stages[s.stages.size() - 2].first, "separated");
@@ -320,7 +320,7 @@ TEST(OutputErrorEstimatorTest, DefaultPipelineFromARecording) {
     d.skip_s = 2.5;
     const DifferentiatedDataset data = DifferentiateRecording(sim.recording, d);
     const Summary s = MakeEstimator("output-error")->Estimate(data);
-    ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+    ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
     EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0) << s.message;
     const CramerRaoBoundResult bound = CramerRaoBound(truth, u, x0, sigma);
     ASSERT_TRUE(s.estimate.standard_errors.has_value());
@@ -357,7 +357,7 @@ TEST(OutputErrorEstimatorTest, WildFirstSampleRatesAreIgnored) {
   p.data.x[0][3] = -3.0;
   const Estimate start = Perturbed(p.truth, 0.05);
   const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
-  ASSERT_EQ(s.status, EstimatorStatus::kSuccess) << s.BriefReport();
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
   EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0);
 }
 
@@ -413,14 +413,14 @@ TEST(OutputErrorEstimatorTest, ResidualAboveTheNoiseIsNotASuccess) {
   Problem p = MakeProblem(2.0, 1e-6, 11);
   const Estimate start = Perturbed(p.truth, 0.05);
   const Summary clean = OutputErrorEstimator().Estimate(p.data, &start);
-  ASSERT_EQ(clean.status, EstimatorStatus::kSuccess) << clean.BriefReport();
+  ASSERT_EQ(clean.status, StatusCode::kSuccess) << clean.BriefReport();
   EXPECT_NEAR(clean.diagnostics.at("residual_to_noise_ratio"), 1.0, 0.05);
   EXPECT_NEAR(clean.diagnostics.at("angle_noise_sigma_rad"), 1e-6, 0.1e-6);
   for (std::size_t k = 0; k < p.data.size(); ++k) {
     p.data.theta_measured[k] += 1e-5 * std::sin(2.0 * M_PI * 150.0 * p.data.t[k]);
   }
   const Summary vibrating = OutputErrorEstimator().Estimate(p.data, &start);
-  EXPECT_EQ(vibrating.status, EstimatorStatus::kNotConverged) << vibrating.BriefReport();
+  EXPECT_EQ(vibrating.status, StatusCode::kNotConverged) << vibrating.BriefReport();
   EXPECT_GT(vibrating.diagnostics.at("residual_to_noise_ratio"), 1.5);
   EXPECT_NE(vibrating.message.find("does not fit"), std::string::npos) << vibrating.message;
 }
