@@ -22,4 +22,22 @@ void Quantize(double step, std::vector<double>* samples) {
   for (double& v : *samples) v = step * std::round(v / step);
 }
 
+void AddGlitches(std::size_t count, double size_rad, std::mt19937_64* generator,
+                 std::vector<double>* samples) {
+  if (count > samples->size() || !std::isfinite(size_rad)) {
+    throw std::invalid_argument("glitches: count must not exceed the samples and the size must be finite");
+  }
+  if (count == 0 || samples->empty()) return;
+  std::uniform_int_distribution<std::size_t> where(0, samples->size() - 1);
+  std::vector<char> hit(samples->size(), 0);
+  std::size_t added = 0;
+  while (added < count) {
+    const std::size_t k = where(*generator);
+    if (hit[k]) continue;
+    hit[k] = 1;
+    (*samples)[k] += ((*generator)() & 1U) ? size_rad : -size_rad;
+    ++added;
+  }
+}
+
 }  // namespace hosmid

@@ -16,6 +16,13 @@ void AddGaussianNoise(double sigma, std::mt19937_64* generator, std::vector<doub
 /// Rounds every sample to the nearest multiple of `step` (a no-op when step = 0).
 void Quantize(double step, std::vector<double>* samples);
 
+/// Adds `count` glitches (single-sample spikes of ±size_rad, sign and position drawn
+/// from `generator`, distinct samples) to `samples`: an encoder's miscounts or an ADC's
+/// errors, for testing the screening of core/outlier_screening.h. Throws
+/// std::invalid_argument when count exceeds the samples or size is not finite.
+void AddGlitches(std::size_t count, double size_rad, std::mt19937_64* generator,
+                 std::vector<double>* samples);
+
 }  // namespace hosmid
 
 #endif  // HOSMID_CORE_NOISE_H_

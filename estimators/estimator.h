@@ -43,6 +43,7 @@ struct ModelCandidate {
   double residual_rms_rad = std::numeric_limits<double>::quiet_NaN();
   double residual_to_noise_ratio = std::numeric_limits<double>::quiet_NaN();
   std::string status;     // ToString of the fit's status
+  double wall_time_s = -1.0;  // of this candidate's fit
 };
 
 

@@ -183,6 +183,18 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.Number("global_search_duration_s", o.global_search_duration_s);
   v.Integer("global_search_substeps", o.global_search_substeps);
   v.String("start_estimator", o.start_estimator);
+  v.String("model", o.model);
+  v.Number("nominal_residual_ratio", o.nominal_residual_ratio);
+  v.Number("min_bic_decrease", o.min_bic_decrease);
+  v.Number("outlier_threshold", o.outlier_threshold);
+  // The same syntax as identify's --fix and --bound, comma-separated:
+  // "fixed": "Jz=9e-4,k1=4e-3", "bounds": "k1=0:1e-2".
+  std::string fixed = FormatFixedParameters(o.fixed);
+  v.String("fixed", fixed);
+  o.fixed = ParseFixedParameters(fixed);
+  std::string bounds = FormatParameterBounds(o.fit.bounds);
+  v.String("bounds", bounds);
+  o.fit.bounds = ParseParameterBounds(bounds);
 }
 
 void Fields(OptionsVisitor& v, OutputErrorEstimator::Options& o) { Fields<OptionsVisitor>(v, o); }

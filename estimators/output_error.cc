@@ -1,6 +1,7 @@
 #include "estimators/output_error.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -514,7 +515,7 @@ OutputErrorEstimator::OutputErrorEstimator(const Options& options,
 // noise; the status.
 Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset,
                                                const hosmid::Estimate* start,
-                                               const ModelStructure& structure) const {
+                                               const ModelStructure& structure, bool thorough) const {
   Options o = options_;
   o.fit.extensions = structure;
   o.fit.fixed.clear();
@@ -552,11 +553,11 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
     if (!run.GlobalStart()) return run.GlobalSearchFailed();
   }
   OutputErrorFitResult fit = run.DirectFit();
-  if (!run.used_global_search() && !fit.status.succeeded() && o.inertia_restarts) {
+  if (thorough && !run.used_global_search() && !fit.status.succeeded() && o.inertia_restarts) {
     run.InertiaRestarts(&fit);
   }
   run.MeasureAngleNoise();
-  run.GlobalFallback(&fit);
+  if (thorough) run.GlobalFallback(&fit);
   Summary s = run.Classify(fit);
   s.diagnostics["residual_count"] = static_cast<double>(fit.residual_count);
   s.diagnostics["free_unknowns"] = fit.free_unknowns;
@@ -611,8 +612,8 @@ std::vector<std::size_t> ExcludedSamples(const DifferentiatedDataset& d) {
 
 Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
                                            const hosmid::Estimate* start,
-                                           const ModelStructure& structure) const {
-  Summary s = FitStructureOnce(dataset, start, structure);
+                                           const ModelStructure& structure, bool thorough) const {
+  Summary s = FitStructureOnce(dataset, start, structure, thorough);
   const std::vector<std::size_t> extra = ResidualOutliers(dataset, s, options_.outlier_threshold);
   // A handful of samples far outside the noise are glitches the screen before
   // differentiation missed: leave them out and refit from this estimate. Many are not
@@ -622,7 +623,7 @@ Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
     if (screened.excluded.empty()) screened.excluded.assign(screened.size(), 0);
     for (std::size_t k : extra) screened.excluded[k] = 1;
     hosmid::Estimate warm = s.estimate;
-    Summary again = FitStructureOnce(screened, &warm, structure);
+    Summary again = FitStructureOnce(screened, &warm, structure, thorough);
     if (again.IsUsable()) {
       again.outlier_samples = ExcludedSamples(screened);
       again.stages.insert(again.stages.begin(), s.stages.begin(), s.stages.end());
@@ -668,12 +669,27 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     }
   }
   std::vector<ModelCandidate> candidates;
+  // Fits one candidate, records it, returns its Summary.
+  auto fit = [&](const ModelStructure& structure, const hosmid::Estimate* from, bool thorough) {
+    const auto begin = std::chrono::steady_clock::now();
+    Summary s = FitStructure(dataset, from, structure, thorough);
+    candidates.push_back(CandidateOf(structure, s));
+    candidates.back().wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    return s;
+  };
+  auto at_noise = [&](const Summary& s, double ratio) {
+    return s.IsUsable() && Diagnostic(s, "residual_to_noise_ratio") <= ratio;
+  };
+  auto bic = [&](const Summary& s) {
+    return s.IsUsable() ? Diagnostic(s, "bic") : std::numeric_limits<double>::infinity();
+  };
   ModelStructure current = forced;
-  Summary best = FitStructure(dataset, start, current);
-  candidates.push_back(CandidateOf(current, best));
-  const double ratio = Diagnostic(best, "residual_to_noise_ratio");
+  // The base structure first, without the slow rescues: a record it fits is decided here.
+  Summary best = fit(current, start, false);
+  bool best_is_thorough = false;
   std::string note;
-  if (!(best.IsUsable() && ratio <= options_.nominal_residual_ratio)) {
+  if (!at_noise(best, options_.nominal_residual_ratio)) {
     while (true) {
       ModelStructure round_best;
       Summary round_summary;
@@ -683,53 +699,69 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         if (current.Has(e)) continue;
         ModelStructure trial = current;
         trial.Set(e);
-        // Warm start from the current fit (its extensions kept, the new group's at 0) when
-        // it is usable; else the extended regression.
+        // The first round starts from the extended equation-error regression (the base
+        // fit's parameters are biased by the missing effect); later rounds from the
+        // current fit (its extensions kept, the new group's at 0), and from the
+        // regression when that fails.
         hosmid::Estimate warm = best.estimate;
-        const bool usable = best.IsUsable();
-        Summary s = FitStructure(dataset, usable ? &warm : start, trial);
-        if (usable && !(s.IsUsable() && Diagnostic(s, "residual_to_noise_ratio") <= options_.max_residual_to_noise_ratio)) {
-          // The warm start may sit in the wrong basin for the new group: the extended
-          // regression's start too, the better kept.
-          Summary cold = FitStructure(dataset, nullptr, trial);
-          if (cold.IsUsable() && (!s.IsUsable() || Diagnostic(cold, "bic") < Diagnostic(s, "bic"))) s = std::move(cold);
-        }
-        candidates.push_back(CandidateOf(trial, s));
-        const double bic = candidates.back().bic;
-        bic_of[e] = bic;
-        if (std::isfinite(bic) && bic < round_bic) {
-          round_bic = bic;
+        const bool use_warm = best.IsUsable() && current != forced;
+        Summary s = fit(trial, use_warm ? &warm : nullptr, false);
+        if (use_warm && !s.IsUsable()) s = fit(trial, nullptr, false);
+        bic_of[e] = bic(s);
+        if (bic(s) < round_bic) {
+          round_bic = bic(s);
           round_best = trial;
           round_summary = std::move(s);
         }
       }
-      const double current_bic = best.IsUsable() ? Diagnostic(best, "bic") : std::numeric_limits<double>::infinity();
-      if (!(round_bic < current_bic - options_.min_bic_decrease)) break;
-      // Offsets against bias.
-      const bool has_offsets = bic_of.count(ModelExtension::kOffsets) != 0;
-      const bool has_bias = bic_of.count(ModelExtension::kBias) != 0;
-      if (has_offsets && has_bias && round_best.Has(ModelExtension::kBias) &&
-          !(bic_of[ModelExtension::kBias] < bic_of[ModelExtension::kOffsets] - options_.min_bic_decrease)) {
-        // Indistinguishable: refit with offsets instead.
-        ModelStructure with_offsets = current;
-        with_offsets.Set(ModelExtension::kOffsets);
-        hosmid::Estimate warm = best.estimate;
-        Summary s = FitStructure(dataset, best.IsUsable() ? &warm : start, with_offsets);
-        if (s.IsUsable()) {
-          round_best = with_offsets;
-          round_summary = std::move(s);
-        }
+      if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
+      if (current == forced && !best_is_thorough) {
+        // The base fit may have stopped in a local minimum, which would credit the new
+        // group with what a better base fit explains: refit the base structure from the
+        // winner's parameters (the group dropped) and compare again.
+        hosmid::Estimate from = round_summary.estimate;
+        from.parameters = WithStructure(from.parameters, current);
+        Summary base = fit(current, &from, false);
+        if (bic(base) < bic(best)) best = std::move(base);
+        if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
       }
-      if (has_offsets && has_bias &&
+      // Offsets against bias: nearly collinear at small deflections.
+      const bool both = bic_of.count(ModelExtension::kOffsets) != 0 && bic_of.count(ModelExtension::kBias) != 0;
+      const bool either = round_best.Has(ModelExtension::kOffsets) != current.Has(ModelExtension::kOffsets) ||
+                          round_best.Has(ModelExtension::kBias) != current.Has(ModelExtension::kBias);
+      if (both && either &&
           std::abs(bic_of[ModelExtension::kBias] - bic_of[ModelExtension::kOffsets]) < options_.min_bic_decrease) {
         note = fmt::format("offsets and torque biases cannot be told apart at these deflections (BIC {:.1f} and "
                            "{:.1f}); offsets kept",
                            bic_of[ModelExtension::kOffsets], bic_of[ModelExtension::kBias]);
+        if (round_best.Has(ModelExtension::kBias) && !current.Has(ModelExtension::kBias)) {
+          ModelStructure with_offsets = current;
+          with_offsets.Set(ModelExtension::kOffsets);
+          hosmid::Estimate warm = best.estimate;
+          Summary s = fit(with_offsets, current == forced ? nullptr : &warm, false);
+          if (s.IsUsable()) {
+            round_best = with_offsets;
+            round_summary = std::move(s);
+          }
+        }
       }
       current = round_best;
       best = std::move(round_summary);
-      if (Diagnostic(best, "residual_to_noise_ratio") <= options_.nominal_residual_ratio) break;
+      if (at_noise(best, options_.nominal_residual_ratio)) break;
     }
+  }
+  if (!at_noise(best, options_.max_residual_to_noise_ratio)) {
+    // The chosen structure still misses the noise: the thorough fit (inertia restarts,
+    // global fallback).
+    Summary thorough = fit(current, current == forced ? start : nullptr, true);
+    if (bic(thorough) <= bic(best) || !best.IsUsable()) best = std::move(thorough);
+  }
+  if (best.IsUsable() && !at_noise(best, options_.max_residual_to_noise_ratio)) {
+    best.status = StatusCode::kNotConverged;
+    best.message += fmt::format(
+        "; no model structure tried brings the residual to the noise (best: {}, {:.3g} × the angles' noise): "
+        "the record holds an effect outside the model (see model.candidates and the residual tests)",
+        current.ToString(), Diagnostic(best, "residual_to_noise_ratio"));
   }
   best.model_candidates = std::move(candidates);
   best.model_extensions = current.Names();
@@ -752,6 +784,85 @@ Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
     s.stages.insert(s.stages.begin(), chained.stages.begin(), chained.stages.end());
     s.diagnostics["start_estimator_wall_time_s"] = chained.wall_time_s;
   }
+  return s;
+}
+
+namespace {
+
+// The comma-separated entries of a list ("" = none).
+std::vector<std::string> Entries(std::string_view list) {
+  std::vector<std::string> out;
+  std::size_t begin = 0;
+  while (begin < list.size()) {
+    const std::size_t end = std::min(list.find(',', begin), list.size());
+    out.emplace_back(list.substr(begin, end - begin));
+    begin = end + 1;
+  }
+  return out;
+}
+
+double ParseNumber(const std::string& text, const std::string& what) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || std::isnan(v)) {
+    throw std::invalid_argument(fmt::format("{}: '{}' is not a number", what, text));
+  }
+  return v;
+}
+
+void CheckName(const std::string& name, const std::string& entry) {
+  if (std::find(kAllParameterNames.begin(), kAllParameterNames.end(), name) == kAllParameterNames.end()) {
+    throw std::invalid_argument(fmt::format("'{}': unknown parameter '{}' (known: {})", entry, name,
+                                            fmt::join(kAllParameterNames, ", ")));
+  }
+}
+
+}  // namespace
+
+std::map<std::string, double> ParseFixedParameters(std::string_view list) {
+  std::map<std::string, double> out;
+  for (const std::string& entry : Entries(list)) {
+    const std::size_t eq = entry.find('=');
+    if (eq == std::string::npos) throw std::invalid_argument(fmt::format("'{}': expected NAME=VALUE", entry));
+    const std::string name = entry.substr(0, eq);
+    CheckName(name, entry);
+    const double v = ParseNumber(entry.substr(eq + 1), "fixed " + name);
+    if (!std::isfinite(v)) throw std::invalid_argument(fmt::format("fixed {}: value must be finite", name));
+    out[name] = v;
+  }
+  return out;
+}
+
+std::string FormatFixedParameters(const std::map<std::string, double>& fixed) {
+  std::string s;
+  for (const auto& [name, value] : fixed) s += fmt::format("{}{}={}", s.empty() ? "" : ",", name, value);
+  return s;
+}
+
+std::map<std::string, ParameterBound> ParseParameterBounds(std::string_view list) {
+  std::map<std::string, ParameterBound> out;
+  for (const std::string& entry : Entries(list)) {
+    const std::size_t eq = entry.find('=');
+    const std::size_t colon = eq == std::string::npos ? eq : entry.find(':', eq);
+    if (colon == std::string::npos) throw std::invalid_argument(fmt::format("'{}': expected NAME=LO:HI", entry));
+    const std::string name = entry.substr(0, eq);
+    CheckName(name, entry);
+    const double lo = ParseNumber(entry.substr(eq + 1, colon - eq - 1), "bound " + name);
+    const double hi = ParseNumber(entry.substr(colon + 1), "bound " + name);
+    if (!(lo < hi)) throw std::invalid_argument(fmt::format("bound {}: lower {} is not below upper {}", name, lo, hi));
+    out[name] = {lo, hi};
+  }
+  return out;
+}
+
+std::string FormatParameterBounds(const std::map<std::string, ParameterBound>& bounds) {
+  std::string s;
+  for (const auto& [name, b] : bounds) s += fmt::format("{}{}={}:{}", s.empty() ? "" : ",", name, b.first, b.second);
   return s;
 }
 

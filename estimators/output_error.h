@@ -117,16 +117,26 @@ class OutputErrorEstimator final : public Estimator {
                      const hosmid::Estimate* start) const override;
   // One structure: start, global search, fit, restarts, fallback, status; then glitches
   // in the residuals excluded and the fit repeated once.
+  // `thorough` = false (a candidate of the model selection): no inertia restarts and no
+  // global fallback, only the direct fit from the start.
   Summary FitStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                       const ModelStructure& structure) const;
+                       const ModelStructure& structure, bool thorough = true) const;
   Summary FitStructureOnce(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                           const ModelStructure& structure) const;
+                           const ModelStructure& structure, bool thorough) const;
   // "auto": forward selection over the extension groups by BIC (docs/model.md).
   Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start) const;
 
   Options options_;
   std::unique_ptr<Estimator> start_estimator_;
 };
+
+/// "NAME=VALUE,NAME=VALUE" (identify's --fix syntax; "" = none) as a map; throws
+/// std::invalid_argument on a malformed entry, an unknown name or a non-number.
+std::map<std::string, double> ParseFixedParameters(std::string_view list);
+std::string FormatFixedParameters(const std::map<std::string, double>& fixed);
+/// "NAME=LO:HI,…" (identify's --bound syntax) as a map; LO or HI may be -inf / inf.
+std::map<std::string, ParameterBound> ParseParameterBounds(std::string_view list);
+std::string FormatParameterBounds(const std::map<std::string, ParameterBound>& bounds);
 
 }  // namespace hosmid
 

@@ -148,7 +148,8 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
   for (const ModelCandidate& m : s.model_candidates) {
     candidates.push_back({{"structure", m.structure}, {"bic", Number(m.bic)},
                           {"residual_rms_rad", Number(m.residual_rms_rad)},
-                          {"residual_to_noise_ratio", Number(m.residual_to_noise_ratio)}, {"status", m.status}});
+                          {"residual_to_noise_ratio", Number(m.residual_to_noise_ratio)}, {"status", m.status},
+                          {"wall_time_s", m.wall_time_s}});
   }
   model["candidates"] = candidates;
   result["model"] = model;

@@ -712,6 +712,9 @@ void ComputeUncertainty(const LevenbergMarquardtStages& stages, const StartPoint
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::DENSE_SVD;
   covariance_options.num_threads = 1;
+  // Our own rank test (kMinCovarianceReciprocalCondition, on the equilibrated F) decides;
+  // Ceres' stricter one on the unequilibrated matrix would only log to stderr.
+  covariance_options.min_reciprocal_condition_number = 1e-300;
   ceres::Covariance covariance(covariance_options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{z_at.data(), z_at.data()}};
   if (!(rcond >= kMinCovarianceReciprocalCondition)) {

@@ -45,22 +45,8 @@ struct IdentifyArguments {
   DifferentiatorOptions differentiator;
 };
 
-// A number of a flag value, or std::invalid_argument naming the flag.
-double FlagNumber(const std::string& text, const std::string& flag) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(v)) {
-    throw std::invalid_argument(fmt::format("{}: '{}' is not a number", flag, text));
-  }
-  return v;
-}
-
-// --model, --fix and --bound into the output-error options.
+// --model, --fix and --bound into the output-error options (the syntax of the config
+// JSON's output_error.model / .fixed / .bounds, which they extend).
 void ApplyModelFlags(const IdentifyArguments& a, EstimatorOptions* options) {
   OutputErrorEstimator::Options& o = options->output_error;
   if (!a.model.empty()) {
@@ -68,22 +54,10 @@ void ApplyModelFlags(const IdentifyArguments& a, EstimatorOptions* options) {
     o.model = a.model;
   }
   for (const std::string& f : a.fix) {
-    const std::size_t eq = f.find('=');
-    if (eq == std::string::npos) throw std::invalid_argument(fmt::format("--fix '{}': expected NAME=VALUE", f));
-    const std::string name = f.substr(0, eq);
-    FindParameter(Parameters::Paper(), name);  // throws on an unknown name
-    o.fixed[name] = FlagNumber(f.substr(eq + 1), "--fix " + name);
+    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
   }
   for (const std::string& b : a.bound) {
-    const std::size_t eq = b.find('=');
-    const std::size_t colon = eq == std::string::npos ? eq : b.find(':', eq);
-    if (colon == std::string::npos) throw std::invalid_argument(fmt::format("--bound '{}': expected NAME=LO:HI", b));
-    const std::string name = b.substr(0, eq);
-    FindParameter(Parameters::Paper(), name);
-    const double lo = FlagNumber(b.substr(eq + 1, colon - eq - 1), "--bound " + name);
-    const double hi = FlagNumber(b.substr(colon + 1), "--bound " + name);
-    if (!(lo < hi)) throw std::invalid_argument(fmt::format("--bound {}: lower {} is not below upper {}", name, lo, hi));
-    o.fit.bounds[name] = {lo, hi};
+    for (const auto& [name, bound] : ParseParameterBounds(b)) o.fit.bounds[name] = bound;
   }
   std::string why;
   if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <iostream>
 #include <numbers>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,6 +25,7 @@
 
 #include "core/dynamics.h"
 #include "core/excitation.h"
+#include "core/noise.h"
 #include "core/parameters.h"
 #include "core/recording.h"
 #include "experiments/hosmid/commands.h"
@@ -43,6 +45,8 @@ struct SimulateArguments {
   std::string noise_sigma_rad = "0";
   std::string seed = "1";
   std::string quantization_rad = "0";
+  std::size_t glitches = 0;
+  std::string glitch_size_rad = "2e-4";
   std::string initial_state;
   bool with_states = false;
   // Whether the time-grid options were given (they conflict with --excitation FILE.csv).
@@ -195,6 +199,13 @@ void RunSimulate(const SimulateArguments& a) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
           .count();
   Recording rec = result.recording;
+  if (a.glitches > 0) {
+    // After the noise: a generator of its own (seed + 1) so the noise stays the same.
+    std::mt19937_64 generator(options.seed + 1);
+    const double size = NonNegative("--glitch-size", a.glitch_size_rad, "rad");
+    AddGlitches(a.glitches, size, &generator, &rec.theta);
+    AddGlitches(a.glitches, size, &generator, &rec.psi);
+  }
   if (a.with_states) {
     const char* names[4] = {"theta_d", "psi_d", "theta_dd", "psi_dd"};
     for (int c = 0; c < 4; ++c) {
@@ -258,6 +269,11 @@ void AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Seed of the noise generator")->capture_default_str();
   cmd->add_option("--quantization", args->quantization_rad,
                   "Potentiometer quantization step of theta and psi, rad (0 = none)")
+      ->capture_default_str();
+  cmd->add_option("--glitches", args->glitches,
+                  "Single-sample glitches added to each of theta and psi (encoder miscounts)")
+      ->capture_default_str();
+  cmd->add_option("--glitch-size", args->glitch_size_rad, "Size of each glitch, rad (sign random)")
       ->capture_default_str();
   cmd->add_option("--initial-state", args->initial_state,
                   "x(t0) = THETA,THETA_D,PSI,PSI_D (rad, rad/s); default at rest");

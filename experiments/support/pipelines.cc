@@ -155,6 +155,9 @@ OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertai
   // frequency, and a noisy equation-error start with a small Jz (h/√(Jy Jz) several times
   // the truth's) made it pick 19 substeps and the fit 6× slower.
   o.fit.substeps = 3;
+  // The paper's records follow the nominal model: the experiments compare estimators on
+  // it, without the automatic model selection (docs/model.md, "Model extensions").
+  o.model = "nominal";
   return o;
 }
 
