@@ -7,6 +7,12 @@ function(hosmid_set_warnings target)
     -Wdouble-promotion -Wimplicit-fallthrough)
   if(HOSMID_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
+    # GCC 12's -Wmaybe-uninitialized misfires on the destructor of a std::map member of an
+    # option-struct temporary inlined at -O2 (libstdc++'s _Rb_tree header): kept as a
+    # warning, not an error.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${target} PRIVATE -Wno-error=maybe-uninitialized)
+    endif()
   endif()
   if(HOSMID_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer)

@@ -83,6 +83,22 @@ bool OutlierScreeningOptions::IsValid(std::string* why) const {
   return true;
 }
 
+double QuantizationStep(std::span<const double> y) {
+  double q = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 1; k < y.size(); ++k) {
+    const double step = std::abs(y[k] - y[k - 1]);
+    if (step > 0.0) q = std::min(q, step);
+  }
+  if (!std::isfinite(q)) return 0.0;
+  std::size_t steps = 0, whole = 0;
+  for (std::size_t k = 1; k < y.size(); ++k) {
+    const double ratio = std::abs(y[k] - y[k - 1]) / q;
+    ++steps;
+    if (std::abs(ratio - std::round(ratio)) < 1e-3) ++whole;
+  }
+  return static_cast<double>(whole) >= 0.95 * static_cast<double>(steps) ? q : 0.0;
+}
+
 SpikeScreen ScreenSpikes(std::span<const double> y, const OutlierScreeningOptions& options) {
   SpikeScreen out;
   out.cleaned.assign(y.begin(), y.end());
@@ -96,12 +112,7 @@ SpikeScreen ScreenSpikes(std::span<const double> y, const OutlierScreeningOption
   for (std::size_t k = 0; k < n; ++k) magnitude[k] = std::abs(d[k]);
   auto middle = magnitude.begin() + static_cast<std::ptrdiff_t>(n / 2);
   std::nth_element(magnitude.begin(), middle, magnitude.end());
-  double smallest_step = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 1; k < n; ++k) {
-    const double step = std::abs(y[k] - y[k - 1]);
-    if (step > 0.0) smallest_step = std::min(smallest_step, step);
-  }
-  const double quantization_floor = std::isfinite(smallest_step) ? smallest_step / std::sqrt(12.0) : 0.0;
+  const double quantization_floor = QuantizationStep(y) / std::sqrt(12.0);
   double peak = 0.0;
   for (double v : y) peak = std::max(peak, std::abs(v));
   // A constant record has no noise to speak of: the floor of 1e-12 of its size keeps

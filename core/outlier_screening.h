@@ -51,6 +51,11 @@ struct SpikeScreen {
   bool too_many = false;             // more than max_fraction: nothing was replaced
 };
 
+/// The quantization step q of a quantized record (encoder counts, ADC codes): the
+/// smallest nonzero step between consecutive samples, when at least 95 % of the steps
+/// are whole multiples of it (to 1e-3 of q); 0 for a record that is not quantized.
+double QuantizationStep(std::span<const double> y);
+
 /// Screens y (≥ 7 samples; shorter signals are returned unchanged).
 SpikeScreen ScreenSpikes(std::span<const double> y, const OutlierScreeningOptions& options = {});
 

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "core/outlier_screening.h"
 #include "core/savitzky_golay.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
@@ -320,7 +321,11 @@ void OutputErrorRun::InertiaRestarts(OutputErrorFitResult* fit) {
 // The residual of the maximum-likelihood fit is the noise: one well above the noise of
 // the angles themselves means a local minimum (or a model that does not fit).
 void OutputErrorRun::MeasureAngleNoise() {
+  // A quantized record's noise is at least the quantization's q/√12, also where the
+  // angles move too slowly for the 6th differences to see it.
   noise_floor_rad_ = std::max({EstimateNoiseSigma(data_.theta_measured), EstimateNoiseSigma(data_.psi_measured),
+                               QuantizationStep(data_.theta_measured) / std::sqrt(12.0),
+                               QuantizationStep(data_.psi_measured) / std::sqrt(12.0),
                                OutputErrorEstimator::kMinAngleNoiseRad});
   summary_.diagnostics["angle_noise_sigma_rad"] = noise_floor_rad_;
 }
@@ -515,7 +520,7 @@ OutputErrorEstimator::OutputErrorEstimator(const Options& options,
 // noise; the status.
 Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset,
                                                const hosmid::Estimate* start,
-                                               const ModelStructure& structure, bool thorough) const {
+                                               const ModelStructure& structure, Effort effort) const {
   Options o = options_;
   o.fit.extensions = structure;
   o.fit.fixed.clear();
@@ -553,11 +558,12 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
     if (!run.GlobalStart()) return run.GlobalSearchFailed();
   }
   OutputErrorFitResult fit = run.DirectFit();
-  if (thorough && !run.used_global_search() && !fit.status.succeeded() && o.inertia_restarts) {
+  if (effort != Effort::kCandidate && !run.used_global_search() && !fit.status.succeeded() &&
+      o.inertia_restarts) {
     run.InertiaRestarts(&fit);
   }
   run.MeasureAngleNoise();
-  if (thorough) run.GlobalFallback(&fit);
+  if (effort == Effort::kFull) run.GlobalFallback(&fit);
   Summary s = run.Classify(fit);
   s.diagnostics["residual_count"] = static_cast<double>(fit.residual_count);
   s.diagnostics["free_unknowns"] = fit.free_unknowns;
@@ -612,8 +618,8 @@ std::vector<std::size_t> ExcludedSamples(const DifferentiatedDataset& d) {
 
 Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
                                            const hosmid::Estimate* start,
-                                           const ModelStructure& structure, bool thorough) const {
-  Summary s = FitStructureOnce(dataset, start, structure, thorough);
+                                           const ModelStructure& structure, Effort effort) const {
+  Summary s = FitStructureOnce(dataset, start, structure, effort);
   const std::vector<std::size_t> extra = ResidualOutliers(dataset, s, options_.outlier_threshold);
   // A handful of samples far outside the noise are glitches the screen before
   // differentiation missed: leave them out and refit from this estimate. Many are not
@@ -623,7 +629,7 @@ Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
     if (screened.excluded.empty()) screened.excluded.assign(screened.size(), 0);
     for (std::size_t k : extra) screened.excluded[k] = 1;
     hosmid::Estimate warm = s.estimate;
-    Summary again = FitStructureOnce(screened, &warm, structure, thorough);
+    Summary again = FitStructureOnce(screened, &warm, structure, effort);
     if (again.IsUsable()) {
       again.outlier_samples = ExcludedSamples(screened);
       again.stages.insert(again.stages.begin(), s.stages.begin(), s.stages.end());
@@ -670,9 +676,9 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   }
   std::vector<ModelCandidate> candidates;
   // Fits one candidate, records it, returns its Summary.
-  auto fit = [&](const ModelStructure& structure, const hosmid::Estimate* from, bool thorough) {
+  auto fit = [&](const ModelStructure& structure, const hosmid::Estimate* from, Effort effort) {
     const auto begin = std::chrono::steady_clock::now();
-    Summary s = FitStructure(dataset, from, structure, thorough);
+    Summary s = FitStructure(dataset, from, structure, effort);
     candidates.push_back(CandidateOf(structure, s));
     candidates.back().wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
@@ -686,10 +692,9 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   };
   ModelStructure current = forced;
   // The base structure first, without the slow rescues: a record it fits is decided here.
-  Summary best = fit(current, start, false);
-  bool best_is_thorough = false;
+  Summary best = fit(current, start, Effort::kBase);
   std::string note;
-  if (!at_noise(best, options_.nominal_residual_ratio)) {
+  if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     while (true) {
       ModelStructure round_best;
       Summary round_summary;
@@ -705,8 +710,8 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         // regression when that fails.
         hosmid::Estimate warm = best.estimate;
         const bool use_warm = best.IsUsable() && current != forced;
-        Summary s = fit(trial, use_warm ? &warm : nullptr, false);
-        if (use_warm && !s.IsUsable()) s = fit(trial, nullptr, false);
+        Summary s = fit(trial, use_warm ? &warm : nullptr, Effort::kCandidate);
+        if (use_warm && !s.IsUsable()) s = fit(trial, nullptr, Effort::kCandidate);
         bic_of[e] = bic(s);
         if (bic(s) < round_bic) {
           round_bic = bic(s);
@@ -715,13 +720,13 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         }
       }
       if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
-      if (current == forced && !best_is_thorough) {
+      if (current == forced) {
         // The base fit may have stopped in a local minimum, which would credit the new
         // group with what a better base fit explains: refit the base structure from the
         // winner's parameters (the group dropped) and compare again.
         hosmid::Estimate from = round_summary.estimate;
         from.parameters = WithStructure(from.parameters, current);
-        Summary base = fit(current, &from, false);
+        Summary base = fit(current, &from, Effort::kCandidate);
         if (bic(base) < bic(best)) best = std::move(base);
         if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
       }
@@ -738,7 +743,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
           ModelStructure with_offsets = current;
           with_offsets.Set(ModelExtension::kOffsets);
           hosmid::Estimate warm = best.estimate;
-          Summary s = fit(with_offsets, current == forced ? nullptr : &warm, false);
+          Summary s = fit(with_offsets, current == forced ? nullptr : &warm, Effort::kCandidate);
           if (s.IsUsable()) {
             round_best = with_offsets;
             round_summary = std::move(s);
@@ -753,7 +758,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   if (!at_noise(best, options_.max_residual_to_noise_ratio)) {
     // The chosen structure still misses the noise: the thorough fit (inertia restarts,
     // global fallback).
-    Summary thorough = fit(current, current == forced ? start : nullptr, true);
+    Summary thorough = fit(current, current == forced ? start : nullptr, Effort::kFull);
     if (bic(thorough) <= bic(best) || !best.IsUsable()) best = std::move(thorough);
   }
   if (best.IsUsable() && !at_noise(best, options_.max_residual_to_noise_ratio)) {
@@ -773,18 +778,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
 Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
                                          const hosmid::Estimate* start) const {
   if (options_.model != "auto") return FitStructure(dataset, start, ModelStructure::Parse(options_.model));
-  // The start estimator runs once for every candidate.
-  Summary chained;
-  if (start == nullptr && start_estimator_ != nullptr) {
-    chained = start_estimator_->Estimate(dataset, nullptr);
-    if (chained.IsUsable()) start = &chained.estimate;
-  }
-  Summary s = SelectStructure(dataset, start);
-  if (&chained.estimate == start) {
-    s.stages.insert(s.stages.begin(), chained.stages.begin(), chained.stages.end());
-    s.diagnostics["start_estimator_wall_time_s"] = chained.wall_time_s;
-  }
-  return s;
+  return SelectStructure(dataset, start);
 }
 
 namespace {

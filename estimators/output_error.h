@@ -117,12 +117,14 @@ class OutputErrorEstimator final : public Estimator {
                      const hosmid::Estimate* start) const override;
   // One structure: start, global search, fit, restarts, fallback, status; then glitches
   // in the residuals excluded and the fit repeated once.
-  // `thorough` = false (a candidate of the model selection): no inertia restarts and no
-  // global fallback, only the direct fit from the start.
+  // How hard one structure is fitted: a candidate of the model selection gets the direct
+  // fit only; the base structure also the inertia restarts; a full fit also the global
+  // fallback.
+  enum class Effort { kCandidate, kBase, kFull };
   Summary FitStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                       const ModelStructure& structure, bool thorough = true) const;
+                       const ModelStructure& structure, Effort effort = Effort::kFull) const;
   Summary FitStructureOnce(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                           const ModelStructure& structure, bool thorough) const;
+                           const ModelStructure& structure, Effort effort) const;
   // "auto": forward selection over the extension groups by BIC (docs/model.md).
   Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start) const;
 

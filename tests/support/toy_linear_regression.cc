@@ -19,7 +19,7 @@ Summary ToyLinearRegression::DoEstimate(const DifferentiatedDataset& data,
                                         const hosmid::Estimate* /*start*/) const {
   const EquationErrorData w = ExtractValidWindow(data);
   if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
-    return FailedSummary(problem->status, problem->message);
+    return FailedSummary(std::move(*problem));
   }
   // Φ p = τ: rows [0, n) pitch, [n, 2n) yaw; columns h, Jy, Jz, k1, k2, k3, k4.
   const Eigen::Index n = w.size();
