@@ -363,6 +363,10 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   summary_.noise_sigma_rad = fit.noise_sigma_rad;
   hosmid::Estimate& e = summary_.estimate;
   e.parameters = fit.parameters;
+  // Fixed parameters exactly as given (the fit's log coordinates round them).
+  for (const auto& [name, value] : o_.fixed) {
+    if (FindParameter(e.parameters, name).has_value()) SetParameter(&e.parameters, name, value);
+  }
   e.initial_state = fit.initial_state;
   e.standard_errors = fit.standard_errors;
   e.crlb_standard_deviations = fit.crlb_standard_deviations;

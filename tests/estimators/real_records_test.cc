@@ -1,0 +1,175 @@
+// Real-hardware records (docs/model.md, "Model extensions"; docs/output_error.md, "Model
+// structure"): each extension simulated and identified back, the automatic model
+// structure on records with and without extensions, glitches, fixed and bounded
+// parameters. Records are short (3–6 s) to keep the suite fast; the 10 s figures are in
+// bench/ and docs/output_error.md.
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/differentiate_recording.h"
+#include "core/excitation.h"
+#include "core/model_structure.h"
+#include "core/noise.h"
+#include "core/outlier_screening.h"
+#include "estimators/estimator_options.h"
+#include "estimators/output_error.h"
+#include "estimators/registry.h"
+#include "estimators/result_json.h"
+#include "solvers/simulator.h"
+
+namespace hosmid {
+namespace {
+
+Parameters WithExtensions(const std::string& groups) {
+  const ModelStructure s = ModelStructure::Parse(groups);
+  Parameters p = Parameters::Paper();
+  if (s.Has(ModelExtension::kOffsets)) {
+    p.theta_offset = 2e-3;
+    p.psi_offset = -1.5e-3;
+  }
+  if (s.Has(ModelExtension::kBias)) {
+    p.tau1_bias = 1e-5;
+    p.tau2_bias = -8e-6;
+  }
+  if (s.Has(ModelExtension::kFriction)) {
+    p.coulomb1 = 1e-4;
+    p.coulomb2 = 1e-4;
+  }
+  if (s.Has(ModelExtension::kLag)) p.actuator_lag = 5e-4;
+  return p;
+}
+
+// The identify pipeline on a simulated record: glitches (per channel) added after the
+// noise, screened before differentiating.
+Summary Identify(const Parameters& truth, double duration_s, double sigma, std::uint64_t seed,
+                 const EstimatorOptions& options, std::size_t glitches = 0,
+                 OutlierReport* report = nullptr) {
+  SimulationOptions so;
+  so.noise_sigma_rad = sigma;
+  so.seed = seed;
+  Recording r = Simulate(truth, MultisineExcitation(UniformTimeGrid(duration_s, 3000.0)), so).recording;
+  std::mt19937_64 generator(seed + 1);
+  AddGlitches(glitches, 2e-4, &generator, &r.theta);
+  AddGlitches(glitches, 2e-4, &generator, &r.psi);
+  const DifferentiatedDataset data = DifferentiateScreened(r, DefaultIdentifyDifferentiatorOptions(), report);
+  return MakeEstimator("output-error", options)->Estimate(data);
+}
+
+// max over the seven of |p̂ − p| / σ_CRLB.
+double WorstCrlbRatio(const Summary& s, const Parameters& truth) {
+  EXPECT_TRUE(s.estimate.crlb_standard_deviations.has_value());
+  if (!s.estimate.crlb_standard_deviations) return INFINITY;
+  const ParameterVector e = ToVector(s.estimate.parameters), t = ToVector(truth);
+  double worst = 0.0;
+  for (int i = 0; i < 7; ++i) worst = std::max(worst, std::abs(e[i] - t[i]) / (*s.estimate.crlb_standard_deviations)[i]);
+  return worst;
+}
+
+class ExtensionIdentifiedBackTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ExtensionIdentifiedBackTest, NoiselessRecordGivesTheTruthBack) {
+  const Parameters truth = WithExtensions(GetParam());
+  EstimatorOptions options;
+  options.output_error.model = GetParam();
+  const Summary s = Identify(truth, 3.0, 0.0, 1, options);
+  ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
+  EXPECT_EQ(s.model_extensions, ModelStructure::Parse(GetParam()).Names());
+  for (std::string_view name : kAllParameterNames) {
+    const std::optional<double> want = FindParameter(truth, name);
+    if (!want || name == "D") continue;
+    const double got = FindParameter(s.estimate.parameters, name).value_or(NAN);
+    EXPECT_LE(std::abs(got - *want), 1e-6 * std::abs(*want)) << name << " " << got << " vs " << *want;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EachGroup, ExtensionIdentifiedBackTest,
+                         ::testing::Values("offsets", "bias", "friction", "lag"));
+
+TEST(AutomaticModelStructureTest, FindsExactlyTheEffectsPresent) {
+  for (const std::string groups : {"offsets", "friction,lag"}) {
+    const Parameters truth = WithExtensions(groups);
+    const Summary s = Identify(truth, 6.0, 1e-6, 21, EstimatorOptions{});
+    ASSERT_EQ(s.status, StatusCode::kSuccess) << groups << ": " << s.BriefReport();
+    EXPECT_EQ(s.model_extensions, ModelStructure::Parse(groups).Names()) << s.message;
+    EXPECT_GT(s.model_candidates.size(), 1u);
+    EXPECT_LE(WorstCrlbRatio(s, truth), 4.0) << groups << ": " << s.BriefReport();
+  }
+}
+
+TEST(AutomaticModelStructureTest, NominalRecordsStayNominalInOneFit) {
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const Summary s = Identify(Parameters::Paper(), 3.0, 1e-6, seed, EstimatorOptions{});
+    ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
+    EXPECT_TRUE(s.model_extensions.empty()) << seed;
+    EXPECT_EQ(s.model_candidates.size(), 1u) << seed << ": the nominal fit decides early";
+    EXPECT_LE(WorstCrlbRatio(s, Parameters::Paper()), 4.0) << seed;
+  }
+}
+
+TEST(AutomaticModelStructureTest, GlitchesAreReportedAndNeitherBiasNorBlockTheFit) {
+  OutlierReport report;
+  const Summary s = Identify(Parameters::Paper(), 4.0, 1e-6, 5, EstimatorOptions{}, 12, &report);
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
+  EXPECT_TRUE(s.model_extensions.empty());
+  EXPECT_EQ(report.theta.size(), 12u);
+  EXPECT_EQ(report.psi.size(), 12u);
+  EXPECT_EQ(s.outlier_samples, report.samples);
+  EXPECT_LE(WorstCrlbRatio(s, Parameters::Paper()), 4.0);
+  // Efficiency kept: the standard errors stay within 2× the bound.
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_LE((*s.estimate.standard_errors)[i], 2.0 * (*s.estimate.crlb_standard_deviations)[i]) << i;
+  }
+}
+
+TEST(FixedAndBoundedParametersTest, FixedStayPutAndTheBoundCoversOnlyTheFree) {
+  EstimatorOptions options;
+  options.output_error.model = "nominal";
+  const Summary free = Identify(Parameters::Paper(), 3.0, 1e-6, 3, options);
+  options.output_error.fixed = ParseFixedParameters("Jz=9e-4");
+  const Summary s = Identify(Parameters::Paper(), 3.0, 1e-6, 3, options);
+  ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
+  EXPECT_EQ(s.estimate.parameters.Jz, 9e-4);
+  EstimatorOptions bounded;
+  bounded.output_error.model = "nominal";
+  bounded.output_error.fit.bounds = ParseParameterBounds("k1=0:3.99e-3");
+  const Summary b = Identify(Parameters::Paper(), 3.0, 1e-6, 3, bounded);
+  ASSERT_TRUE(b.IsUsable()) << b.BriefReport();
+  EXPECT_LE(b.estimate.parameters.k1, 3.99e-3);
+  EXPECT_GT(free.estimate.parameters.k1, 3.99e-3) << "the bound must bind for the test to mean anything";
+  ASSERT_TRUE(s.estimate.standard_errors && free.estimate.crlb_standard_deviations);
+  EXPECT_TRUE(std::isnan((*s.estimate.standard_errors)[2])) << "no standard error for a fixed parameter";
+  EXPECT_TRUE(std::isnan((*s.estimate.crlb_standard_deviations)[2]));
+  // Knowing Jz can only tighten the bound on the others (the information of a sub-block;
+  // the two bounds are taken at slightly different estimates and σ̂, hence the 1 %).
+  for (int i : {0, 1, 3, 4, 5, 6}) {
+    EXPECT_LE((*s.estimate.crlb_standard_deviations)[i], (*free.estimate.crlb_standard_deviations)[i] * 1.01) << i;
+  }
+  EXPECT_THROW(ParseFixedParameters("Jq=1"), std::invalid_argument);
+  EXPECT_THROW(ParseParameterBounds("k1=1:0"), std::invalid_argument);
+  EXPECT_THROW(ParseParameterBounds("k1=0"), std::invalid_argument);
+}
+
+TEST(RealRecordsResultTest, ExtensionsAndModelRoundTripThroughTheResultJson) {
+  EstimatorOptions options;
+  options.output_error.model = "friction";
+  const Summary s = Identify(WithExtensions("friction"), 3.0, 1e-6, 4, options);
+  ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
+  ResultContext context;
+  context.estimator = "output-error";
+  const std::string text = ResultToJson(s, context);
+  EXPECT_NE(text.find("\"extensions\": [\n      \"friction\"\n    ]"), std::string::npos) << text.substr(0, 400);
+  const Estimate e = EstimateFromResultJson(text);
+  EXPECT_EQ(e.parameters.coulomb1, s.estimate.parameters.coulomb1);
+  EXPECT_EQ(e.parameters.coulomb2, s.estimate.parameters.coulomb2);
+  EXPECT_EQ(e.extension_standard_errors.at("coulomb1"), s.estimate.extension_standard_errors.at("coulomb1"));
+  EXPECT_EQ(StructureOf(e.parameters).ToString(), "friction");
+}
+
+}  // namespace
+}  // namespace hosmid
