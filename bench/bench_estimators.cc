@@ -49,8 +49,12 @@
 #include "bench/datasets.h"
 #include "bench/support.h"
 #include "core/differentiate_recording.h"
+#include "core/excitation.h"
+#include "core/model_structure.h"
+#include "core/outlier_screening.h"
 #include "core/parameters.h"
 #include "core/recording.h"
+#include "estimators/estimator_options.h"
 #include "estimators/registry.h"
 #include "solvers/output_error_fit.h"
 #include "solvers/simulator.h"
@@ -154,6 +158,39 @@ void BM_IdentifyPipeline(benchmark::State& state) {
   SetSummaryCounters(state, summary);
   SetRelativeErrorCounters(state, summary.estimate.parameters, Parameters::Paper());
   state.SetLabel(summary.estimator);
+}
+
+// `hosmid identify`'s pipeline (glitch screen, offline differentiation, output-error) on
+// a record of the paper's gyroscope with 1e-6 rad noise, nominal or with Coulomb friction
+// 1e-4 N·m on both gimbals and a 0.5 ms actuator lag, under output_error.model = `model`.
+// Targets (docs/output_error.md, "Model structure"): auto on a nominal record ≤ 1.5×
+// nominal; auto on the friction+lag record ≤ 10 s at 10 s, 3 kHz.
+void BM_ModelSelection(benchmark::State& state, bool extended, const std::string& model, double duration_s) {
+  Parameters truth = Parameters::Paper();
+  if (extended) {
+    truth.coulomb1 = 1e-4;
+    truth.coulomb2 = 1e-4;
+    truth.actuator_lag = 5e-4;
+  }
+  SimulationOptions so;
+  so.noise_sigma_rad = kReferenceSigmaRad;
+  so.seed = 10;
+  const Recording recording = Simulate(truth, MultisineExcitation(UniformTimeGrid(duration_s, 3000.0)), so).recording;
+  EstimatorOptions options;
+  options.output_error.model = model;
+  Summary summary;
+  for (auto _ : state) {
+    const DifferentiatedDataset data = DifferentiateScreened(recording, DefaultIdentifyDifferentiatorOptions());
+    summary = MakeEstimator("output-error", options)->Estimate(data);
+    KeepAlive(summary);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(recording.size()));
+  SetSummaryCounters(state, summary);
+  SetRelativeErrorCounters(state, summary.estimate.parameters, truth);
+  state.counters["candidates"] = static_cast<double>(summary.model_candidates.size());
+  state.counters["extensions"] = static_cast<double>(summary.model_extensions.size());
+  state.SetLabel(summary.model_extensions.empty() ? std::string("nominal")
+                                                  : StructureOf(summary.estimate.parameters).ToString());
 }
 
 void BM_EstimatorScaling(benchmark::State& state, const std::string& name) {
@@ -261,6 +298,19 @@ void RegisterAll(const BenchConfig& config) {
   if (!config.smoke) fit->Args({0, 0})->Args({1, 0})->Args({2, 1});
   benchmark::RegisterBenchmark("BM_IdentifyPipeline", BM_IdentifyPipeline)
       ->Unit(benchmark::kMillisecond);
+
+  // The smoke run keeps the records short (the friction+lag search takes ~9 s at 10 s).
+  const double selection_s = config.smoke ? 2.0 : kDurationS;
+  for (const auto& [record, extended] : {std::pair{"nominal", false}, std::pair{"friction-lag", true}}) {
+    for (const std::string model : {"nominal", "auto"}) {
+      if (extended && model == "nominal") continue;
+      benchmark::RegisterBenchmark(("BM_ModelSelection/" + std::string(record) + "/" + model).c_str(),
+                                   BM_ModelSelection, extended, model, selection_s)
+          ->Iterations(extended ? 1 : (config.smoke ? 1 : 3))
+          ->UseRealTime()
+          ->Unit(benchmark::kMillisecond);
+    }
+  }
 
   const std::int64_t largest = config.smoke ? 10'000 : 1'000'000;
   for (const std::string name : {"separated", "eq11"}) {
