@@ -19,6 +19,7 @@
 
 #include "core/model_structure.h"
 #include "estimators/estimator.h"
+#include "estimators/parameter_constraints.h"
 #include "solvers/global_search.h"
 #include "solvers/output_error_fit.h"
 
@@ -131,14 +132,6 @@ class OutputErrorEstimator final : public Estimator {
   Options options_;
   std::unique_ptr<Estimator> start_estimator_;
 };
-
-/// "NAME=VALUE,NAME=VALUE" (identify's --fix syntax; "" = none) as a map; throws
-/// std::invalid_argument on a malformed entry, an unknown name or a non-number.
-std::map<std::string, double> ParseFixedParameters(std::string_view list);
-std::string FormatFixedParameters(const std::map<std::string, double>& fixed);
-/// "NAME=LO:HI,…" (identify's --bound syntax) as a map; LO or HI may be -inf / inf.
-std::map<std::string, ParameterBound> ParseParameterBounds(std::string_view list);
-std::string FormatParameterBounds(const std::map<std::string, ParameterBound>& bounds);
 
 }  // namespace hosmid
 

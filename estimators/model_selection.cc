@@ -1,0 +1,156 @@
+// OutputErrorEstimator's automatic model structure (options.model = "auto"): forward
+// selection over the extension groups by the Bayesian information criterion
+// (docs/output_error.md, "Model structure"). The fits themselves are
+// OutputErrorEstimator::FitStructure's (estimators/output_error.cc).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "core/model_structure.h"
+#include "estimators/output_error.h"
+
+namespace hosmid {
+
+namespace {
+
+double Diagnostic(const Summary& s, const char* key) {
+  const auto it = s.diagnostics.find(key);
+  return it == s.diagnostics.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+}
+
+ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s) {
+  ModelCandidate c;
+  c.structure = structure.ToString();
+  c.bic = s.IsUsable() ? Diagnostic(s, "bic") : std::numeric_limits<double>::quiet_NaN();
+  c.residual_rms_rad = s.residual_rms_rad;
+  c.residual_to_noise_ratio = Diagnostic(s, "residual_to_noise_ratio");
+  c.status = std::string(ToString(s.status));
+  return c;
+}
+
+}  // namespace
+
+// Forward selection: from the nominal fit (kept at once when its residual is at the
+// noise), add in each round the group that lowers the BIC most, while it lowers it by
+// at least min_bic_decrease. Offsets and biases are nearly collinear at small angles:
+// when the better of the two beats the other by less than min_bic_decrease, offsets
+// are kept (a sensor zero is the commoner cause) and the message says they cannot be
+// told apart.
+Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& dataset,
+                                              const hosmid::Estimate* start) const {
+  ModelStructure forced;
+  for (const auto& [name, value] : options_.fixed) {
+    for (ModelExtension e : kAllModelExtensions) {
+      const std::vector<std::string_view> names = ExtensionParameterNames(e);
+      if (std::find(names.begin(), names.end(), name) != names.end()) forced.Set(e);
+    }
+  }
+  std::vector<ModelCandidate> candidates;
+  // Fits one candidate, records it, returns its Summary.
+  auto fit = [&](const ModelStructure& structure, const hosmid::Estimate* from, Effort effort) {
+    const auto begin = std::chrono::steady_clock::now();
+    Summary s = FitStructure(dataset, from, structure, effort);
+    candidates.push_back(CandidateOf(structure, s));
+    candidates.back().wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    return s;
+  };
+  auto at_noise = [&](const Summary& s, double ratio) {
+    return s.IsUsable() && Diagnostic(s, "residual_to_noise_ratio") <= ratio;
+  };
+  auto bic = [&](const Summary& s) {
+    return s.IsUsable() ? Diagnostic(s, "bic") : std::numeric_limits<double>::infinity();
+  };
+  ModelStructure current = forced;
+  // The base structure first, without the slow rescues: a record it fits is decided here.
+  Summary best = fit(current, start, Effort::kBase);
+  std::string note;
+  if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
+    while (true) {
+      ModelStructure round_best;
+      Summary round_summary;
+      double round_bic = std::numeric_limits<double>::infinity();
+      std::map<ModelExtension, double> bic_of;
+      for (ModelExtension e : kAllModelExtensions) {
+        if (current.Has(e)) continue;
+        ModelStructure trial = current;
+        trial.Set(e);
+        // The first round starts from the extended equation-error regression (the base
+        // fit's parameters are biased by the missing effect); later rounds from the
+        // current fit (its extensions kept, the new group's at 0), and from the
+        // regression when that fails.
+        hosmid::Estimate warm = best.estimate;
+        const bool use_warm = best.IsUsable() && current != forced;
+        Summary s = fit(trial, use_warm ? &warm : nullptr, Effort::kCandidate);
+        if (use_warm && !s.IsUsable()) s = fit(trial, nullptr, Effort::kCandidate);
+        bic_of[e] = bic(s);
+        if (bic(s) < round_bic) {
+          round_bic = bic(s);
+          round_best = trial;
+          round_summary = std::move(s);
+        }
+      }
+      if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
+      if (current == forced) {
+        // The base fit may have stopped in a local minimum, which would credit the new
+        // group with what a better base fit explains: refit the base structure from the
+        // winner's parameters (the group dropped) and compare again.
+        hosmid::Estimate from = round_summary.estimate;
+        from.parameters = WithStructure(from.parameters, current);
+        Summary base = fit(current, &from, Effort::kCandidate);
+        if (bic(base) < bic(best)) best = std::move(base);
+        if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
+      }
+      // Offsets against bias: nearly collinear at small deflections.
+      const bool both = bic_of.count(ModelExtension::kOffsets) != 0 && bic_of.count(ModelExtension::kBias) != 0;
+      const bool either = round_best.Has(ModelExtension::kOffsets) != current.Has(ModelExtension::kOffsets) ||
+                          round_best.Has(ModelExtension::kBias) != current.Has(ModelExtension::kBias);
+      if (both && either &&
+          std::abs(bic_of[ModelExtension::kBias] - bic_of[ModelExtension::kOffsets]) < options_.min_bic_decrease) {
+        note = fmt::format("offsets and torque biases cannot be told apart at these deflections (BIC {:.1f} and "
+                           "{:.1f}); offsets kept",
+                           bic_of[ModelExtension::kOffsets], bic_of[ModelExtension::kBias]);
+        if (round_best.Has(ModelExtension::kBias) && !current.Has(ModelExtension::kBias)) {
+          ModelStructure with_offsets = current;
+          with_offsets.Set(ModelExtension::kOffsets);
+          hosmid::Estimate warm = best.estimate;
+          Summary s = fit(with_offsets, current == forced ? nullptr : &warm, Effort::kCandidate);
+          if (s.IsUsable()) {
+            round_best = with_offsets;
+            round_summary = std::move(s);
+          }
+        }
+      }
+      current = round_best;
+      best = std::move(round_summary);
+      if (at_noise(best, options_.nominal_residual_ratio)) break;
+    }
+  }
+  if (!at_noise(best, options_.max_residual_to_noise_ratio)) {
+    // The chosen structure still misses the noise: the thorough fit (inertia restarts,
+    // global fallback).
+    Summary thorough = fit(current, current == forced ? start : nullptr, Effort::kFull);
+    if (bic(thorough) <= bic(best) || !best.IsUsable()) best = std::move(thorough);
+  }
+  if (best.IsUsable() && !at_noise(best, options_.max_residual_to_noise_ratio)) {
+    best.status = StatusCode::kNotConverged;
+    best.message += fmt::format(
+        "; no model structure tried brings the residual to the noise (best: {}, {:.3g} × the angles' noise): "
+        "the record holds an effect outside the model (see model.candidates and the residual tests)",
+        current.ToString(), Diagnostic(best, "residual_to_noise_ratio"));
+  }
+  best.model_candidates = std::move(candidates);
+  best.model_extensions = current.Names();
+  best.diagnostics["model_candidates_tried"] = static_cast<double>(best.model_candidates.size());
+  if (!note.empty()) best.message += (best.message.empty() ? "" : "; ") + note;
+  return best;
+}
+
+}  // namespace hosmid

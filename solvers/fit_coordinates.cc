@@ -1,0 +1,112 @@
+#include "solvers/fit_coordinates.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+namespace hosmid {
+
+double MotionAmplitude(const OutputErrorData& data) {
+  double motion = 0.0;
+  for (std::size_t j = 0; j < data.size(); ++j) {
+    motion = std::max({motion, std::abs(data.theta_measured[j] - data.theta_measured[0]),
+                       std::abs(data.psi_measured[j] - data.psi_measured[0])});
+  }
+  return motion > 0.0 ? motion : kStillMotionScaleRad;
+}
+
+void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s) {
+  const Coordinates& c = s->coordinates;
+  const int state = c.layout.initial_state_offset();
+  for (const std::string& name : options.fixed) {
+    const int i = c.Column(name);
+    if (i < 0 || i >= state) {
+      throw std::invalid_argument(fmt::format("cannot fix '{}': not a fitted parameter (fitted: {})", name,
+                                              fmt::join(c.names.begin(), c.names.begin() + state, ", ")));
+    }
+    s->fixed.push_back(i);
+  }
+  std::sort(s->fixed.begin(), s->fixed.end());
+  s->fixed.erase(std::unique(s->fixed.begin(), s->fixed.end()), s->fixed.end());
+  if (static_cast<int>(s->fixed.size()) == state) throw std::invalid_argument("every parameter is fixed");
+  for (int i = 0; i < state; ++i) {
+    if (c.nonnegative[static_cast<std::size_t>(i)]) s->lower.emplace_back(i, 0.0);
+  }
+  for (const auto& [name, bound] : options.bounds) {
+    const int i = c.Column(name);
+    if (i < 0 || i >= state) {
+      throw std::invalid_argument(fmt::format("cannot bound '{}': not a fitted parameter", name));
+    }
+    const auto [lo, hi] = bound;
+    if (!(lo < hi) || std::isnan(lo) || std::isnan(hi)) {
+      throw std::invalid_argument(fmt::format("bound of '{}' must have lower < upper, got {}:{}", name, lo, hi));
+    }
+    if (c.IsLogarithmic(i) && !(lo > 0.0) && std::isfinite(lo)) {
+      throw std::invalid_argument(fmt::format("bound of '{}' must be positive, got lower {}", name, lo));
+    }
+    auto to_z = [&](double q) { return c.IsLogarithmic(i) ? std::log(q) : q / c.scale[i]; };
+    if (std::isfinite(lo)) s->lower.emplace_back(i, to_z(lo));
+    if (std::isfinite(hi)) s->upper.emplace_back(i, to_z(hi));
+  }
+  // The start inside the box (a bound the equation-error start violates).
+  for (const auto& [i, zl] : s->lower) s->z[i] = std::max(s->z[i], zl);
+  for (const auto& [i, zu] : s->upper) s->z[i] = std::min(s->z[i], zu);
+}
+
+StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
+                          const State4d& start_state, const OutputErrorFitOptions& options) {
+  StartPoint s;
+  Coordinates& coordinates = s.coordinates;
+  coordinates.layout.with_inertia_difference = options.estimate_inertia_difference;
+  coordinates.layout.with_initial_state = true;
+  coordinates.layout.inertia_difference_is_Jy = true;
+  coordinates.layout.extensions = options.extensions;
+  coordinates.names = coordinates.layout.ColumnNames();
+  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+  Parameters& p0 = s.parameters;
+  p0 = WithStructure(start, options.extensions, kDefaultLagStartSamples * sample_time_s);
+  if (p0.actuator_lag && !(*p0.actuator_lag > 0.0)) *p0.actuator_lag = kDefaultLagStartSamples * sample_time_s;
+  double* k[4] = {&p0.k1, &p0.k2, &p0.k3, &p0.k4};
+  double k_max = 0.0;
+  for (double* v : k) k_max = std::max(k_max, std::abs(*v));
+  const double k_floor = k_max > 0.0 ? kSpringFloorFraction * k_max : kSpringFloorFraction * p0.h;
+  const int m = coordinates.size();
+  coordinates.scale = Eigen::VectorXd::Ones(m);
+  coordinates.logarithmic.assign(static_cast<std::size_t>(m), false);
+  coordinates.nonnegative.assign(static_cast<std::size_t>(m), false);
+  double k_mean = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    if (!(*k[i] > k_floor)) *k[i] = k_floor;
+    coordinates.scale[3 + i] = *k[i];
+    coordinates.nonnegative[static_cast<std::size_t>(3 + i)] = true;
+    k_mean += 0.25 * *k[i];
+  }
+  const double motion = MotionAmplitude(data);
+  for (int i : {0, 1, 2}) coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
+  if (options.estimate_inertia_difference) coordinates.logarithmic[7] = true;
+  for (int i = coordinates.layout.extension_offset(); i < coordinates.layout.initial_state_offset(); ++i) {
+    const std::string& name = coordinates.names[static_cast<std::size_t>(i)];
+    const double value = std::abs(*FindParameter(p0, name));
+    if (name == "actuator_lag") {
+      coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
+    } else if (name == "theta_offset" || name == "psi_offset") {
+      coordinates.scale[i] = std::max(value, motion);
+    } else {
+      coordinates.scale[i] = std::max(value, k_mean * motion);
+      coordinates.nonnegative[static_cast<std::size_t>(i)] = name == "coulomb1" || name == "coulomb2";
+    }
+  }
+  const double nutation = p0.h / std::sqrt(p0.Jy * p0.Jz);
+  coordinates.scale.tail<4>() << motion, motion * nutation, motion, motion * nutation;
+  if (options.estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
+  if (!options.estimate_inertia_difference) p0.D.reset();
+  coordinates.base = ToModel(p0);
+  s.z = coordinates.ToZ(p0, start_state);
+  ApplyFixedAndBounds(options, &s);
+  return s;
+}
+
+}  // namespace hosmid
