@@ -48,7 +48,7 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
       ->add_option_function<std::string>(
           "--mode",
           [options](const std::string& s) { options->mode = DifferentiationModeFromString(s); },
-          "causal (default) | forward-backward (offline, non-causal)")
+          "causal | forward-backward (offline, non-causal); default: causal, but forward-backward for identify")
       ->check(CLI::IsMember({"causal", "forward-backward"}));
   command->add_option("--filtering-order", options->filtering_order,
                       "Filtering order n_f of the filtering differentiator (n + n_f <= 7)")

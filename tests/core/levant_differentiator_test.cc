@@ -17,7 +17,7 @@
 namespace hosmid {
 namespace {
 
-TEST(DifferentiatorGainsTest, NonRecursiveTableOfSpecSection3) {
+TEST(DifferentiatorGainsTest, NonRecursiveTableOfTheConventions) {
   const std::vector<std::vector<double>> table = {
       {1.1, 1.5}, {1.1, 2.12, 2}, {1.1, 3.06, 4.16, 3}, {1.1, 4.57, 9.30, 10.03, 5},
       {1.1, 6.75, 20.26, 32.24, 23.72, 7}};

@@ -202,7 +202,7 @@ TEST_F(IdentifyCommandTest, GoodRecordGivesAResultCloseToTheTruth) {
 }
 
 TEST_F(IdentifyCommandTest, NoisyRecordSeparatedBeatsThePaperByFar) {
-  // docs/conventions.md §4 target at the paper's Table 2 noise (1e-6 rad): separated worst ≤ 30 %
+  // This suite's target at the paper's Table 2 noise (1e-6 rad; measured figures in docs/estimators.md, "Measured accuracy"): separated worst ≤ 30 %
   // (the paper: 950 %), with identify's default differentiator.
   const fs::path noisy = Directory() / "noisy.csv";
   ASSERT_EQ(Hosmid(fmt::format("simulate --output {} --noise 1e-6 --seed 3", noisy.string())).exit_code, 0);

@@ -15,7 +15,7 @@ namespace {
 // docs/conventions.md §4 reference: 10 s at 3 kHz of the multisine, relative standard deviations
 // h 0.9σ, Jy 380σ, Jz 300σ, k1 50σ, k2 160σ, k3 60σ, k4 200σ (σ in rad), with x(t_0)
 // estimated alongside. Measured: 0.897, 378, 302, 47.7, 156, 60.1, 204.
-TEST(CramerRaoBoundTest, MatchesSpecReferenceForMultisine) {
+TEST(CramerRaoBoundTest, MatchesTheReferenceBoundForTheMultisine) {
   const std::vector<double> t = UniformTimeGrid(10.0, 3000.0);
   const double sigma = 1e-6;
   const CramerRaoBoundResult r =
