@@ -87,13 +87,7 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w,
   }
   const Eigen::VectorXd& p = ls.coefficients;
   Parameters& q = r.parameters;
-  q.h = p[0];
-  q.Jy = p[1];
-  q.Jz = p[2];
-  q.k1 = p[3];
-  q.k2 = p[4];
-  q.k3 = p[5];
-  q.k4 = p[6];
+  q = FromVector(p.head<7>());
   q.friction_velocity = friction_velocity;
   q = WithStructure(q, structure);
   if (constant) {

@@ -22,28 +22,11 @@
 #include "estimators/registry.h"
 #include "estimators/result_json.h"
 #include "solvers/simulator.h"
+#include "tests/support/extended_gyroscope.h"
 
 namespace hosmid {
 namespace {
 
-Parameters WithExtensions(const std::string& groups) {
-  const ModelStructure s = ModelStructure::Parse(groups);
-  Parameters p = Parameters::Paper();
-  if (s.Has(ModelExtension::kOffsets)) {
-    p.theta_offset = 2e-3;
-    p.psi_offset = -1.5e-3;
-  }
-  if (s.Has(ModelExtension::kBias)) {
-    p.tau1_bias = 1e-5;
-    p.tau2_bias = -8e-6;
-  }
-  if (s.Has(ModelExtension::kFriction)) {
-    p.coulomb1 = 1e-4;
-    p.coulomb2 = 1e-4;
-  }
-  if (s.Has(ModelExtension::kLag)) p.actuator_lag = 5e-4;
-  return p;
-}
 
 // The identify pipeline on a simulated record: glitches (per channel) added after the
 // noise, screened before differentiating.
@@ -74,7 +57,7 @@ double WorstCrlbRatio(const Summary& s, const Parameters& truth) {
 class ExtensionIdentifiedBackTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ExtensionIdentifiedBackTest, NoiselessRecordGivesTheTruthBack) {
-  const Parameters truth = WithExtensions(GetParam());
+  const Parameters truth = testing::ExtendedPaperGyroscope(GetParam());
   EstimatorOptions options;
   options.output_error.model = GetParam();
   const Summary s = Identify(truth, 3.0, 0.0, 1, options);
@@ -93,7 +76,7 @@ INSTANTIATE_TEST_SUITE_P(EachGroup, ExtensionIdentifiedBackTest,
 
 TEST(AutomaticModelStructureTest, FindsExactlyTheEffectsPresent) {
   for (const std::string groups : {"offsets", "friction,lag"}) {
-    const Parameters truth = WithExtensions(groups);
+    const Parameters truth = testing::ExtendedPaperGyroscope(groups);
     const Summary s = Identify(truth, 6.0, 1e-6, 21, EstimatorOptions{});
     ASSERT_EQ(s.status, StatusCode::kSuccess) << groups << ": " << s.BriefReport();
     EXPECT_EQ(s.model_extensions, ModelStructure::Parse(groups).Names()) << s.message;
@@ -158,7 +141,7 @@ TEST(FixedAndBoundedParametersTest, FixedStayPutAndTheBoundCoversOnlyTheFree) {
 TEST(RealRecordsResultTest, ExtensionsAndModelRoundTripThroughTheResultJson) {
   EstimatorOptions options;
   options.output_error.model = "friction";
-  const Summary s = Identify(WithExtensions("friction"), 3.0, 1e-6, 4, options);
+  const Summary s = Identify(testing::ExtendedPaperGyroscope("friction"), 3.0, 1e-6, 4, options);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
   ResultContext context;
   context.estimator = "output-error";

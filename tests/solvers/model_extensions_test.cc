@@ -17,6 +17,7 @@
 #include "core/zoh_integrator.h"
 #include "solvers/output_sensitivities.h"
 #include "solvers/simulator.h"
+#include "tests/support/extended_gyroscope.h"
 #include "tests/support/reference_integrator.h"
 
 namespace hosmid {
@@ -27,23 +28,6 @@ using testing::ReferenceSolution;
 using testing::ReferenceState;
 
 // The paper's gyroscope with every extension at the size of the real-records study.
-Parameters Extended(const ModelStructure& s) {
-  Parameters p = Parameters::Paper();
-  if (s.Has(ModelExtension::kOffsets)) {
-    p.theta_offset = 2e-3;
-    p.psi_offset = -1.5e-3;
-  }
-  if (s.Has(ModelExtension::kBias)) {
-    p.tau1_bias = 1e-5;
-    p.tau2_bias = -6e-6;
-  }
-  if (s.Has(ModelExtension::kFriction)) {
-    p.coulomb1 = 1e-4;
-    p.coulomb2 = 1e-4;
-  }
-  if (s.Has(ModelExtension::kLag)) p.actuator_lag = 5e-4;
-  return p;
-}
 
 ReferenceGyroscope Reference(const Parameters& p) {
   ReferenceGyroscope g{p.h, p.Jy, p.Jz, p.k1, p.k2, p.k3, p.k4, p.inertia_difference()};
@@ -60,7 +44,7 @@ class ModelExtensionsTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ModelExtensionsTest, TruthAndFitIntegratorMatchTheIndependentReference) {
   const ModelStructure structure = ModelStructure::Parse(GetParam());
-  const Parameters p = Extended(structure);
+  const Parameters p = testing::ExtendedPaperGyroscope(GetParam());
   ASSERT_TRUE(StructureOf(p) == structure);
   const TorqueProfile u = MultisineExcitation(UniformTimeGrid(2.0, 3000.0));
   SimulationOptions options;
@@ -114,7 +98,7 @@ TEST(ModelExtensionsTest, ExtensionsChangeTheResponse) {
   for (ModelExtension e : kAllModelExtensions) {
     ModelStructure s;
     s.Set(e);
-    const SimulationResult r = Simulate(Extended(s), u);
+    const SimulationResult r = Simulate(testing::ExtendedPaperGyroscope(ToString(e)), u);
     double change = 0.0;
     for (std::size_t k = 0; k < u.size(); ++k) {
       change = std::max({change, std::abs(r.recording.theta[k] - nominal.recording.theta[k]),
@@ -126,7 +110,7 @@ TEST(ModelExtensionsTest, ExtensionsChangeTheResponse) {
 
 TEST(ModelExtensionsTest, SensitivitiesOfTheExtensionParametersMatchFiniteDifferences) {
   const ModelStructure all = ModelStructure::Parse("offsets,bias,friction,lag");
-  const Parameters p = Extended(all);
+  const Parameters p = testing::ExtendedPaperGyroscope("offsets,bias,friction,lag");
   const std::vector<double> t = UniformTimeGrid(0.5, 3000.0);
   const TorqueProfile u = MultisineExcitation(t);
   std::vector<Eigen::Vector2d> torque(u.size());
