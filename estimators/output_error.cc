@@ -569,6 +569,12 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   run.MeasureAngleNoise();
   if (effort == Effort::kFull) run.GlobalFallback(&fit);
   Summary s = run.Classify(fit);
+  if (s.status == StatusCode::kIllConditioned && structure.Has(ModelExtension::kOffsets) &&
+      structure.Has(ModelExtension::kBias)) {
+    // b ≈ k·offset at small angles (docs/model.md, "Model extensions"): say so.
+    s.message += "; sensor offsets and torque biases cannot be told apart at these deflections (b ≈ k·offset): "
+                 "fit one of the two (--model offsets or --model bias), or record larger deflections";
+  }
   s.diagnostics["residual_count"] = static_cast<double>(fit.residual_count);
   s.diagnostics["free_unknowns"] = fit.free_unknowns;
   return s;

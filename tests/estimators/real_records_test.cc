@@ -110,6 +110,14 @@ TEST(AutomaticModelStructureTest, GlitchesAreReportedAndNeitherBiasNorBlockTheFi
   }
 }
 
+TEST(AutomaticModelStructureTest, OffsetsAndBiasesTogetherAreReportedAsIndistinguishable) {
+  EstimatorOptions options;
+  options.output_error.model = "offsets,bias";
+  const Summary s = Identify(testing::ExtendedPaperGyroscope("offsets"), 3.0, 1e-6, 6, options);
+  EXPECT_EQ(s.status, StatusCode::kIllConditioned) << s.BriefReport();
+  EXPECT_NE(s.message.find("cannot be told apart"), std::string::npos) << s.message;
+}
+
 TEST(FixedAndBoundedParametersTest, FixedStayPutAndTheBoundCoversOnlyTheFree) {
   EstimatorOptions options;
   options.output_error.model = "nominal";
