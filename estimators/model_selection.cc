@@ -1,7 +1,8 @@
-// OutputErrorEstimator's automatic model structure (options.model = "auto"): forward
+// OutputErrorEstimator's fits of one model structure with the glitch pass
+// (FitStructure), and its automatic model structure (options.model = "auto"): forward
 // selection over the extension groups by the Bayesian information criterion
-// (docs/output_error.md, "Model structure"). The fits themselves are
-// OutputErrorEstimator::FitStructure's (estimators/output_error.cc).
+// (docs/output_error.md, "Model structure"). One fit is FitStructureOnce's
+// (estimators/output_error.cc).
 
 #include <algorithm>
 #include <chrono>
@@ -15,8 +16,79 @@
 
 #include "core/model_structure.h"
 #include "estimators/output_error.h"
+#include "solvers/output_error_fit.h"
 
 namespace hosmid {
+
+namespace {
+
+// Samples whose residual in either channel exceeds threshold × the robust σ̂ of that
+// channel (1.4826 median |r|), not already excluded.
+std::vector<std::size_t> ResidualOutliers(const DifferentiatedDataset& dataset, const Summary& s,
+                                          double threshold) {
+  std::vector<std::size_t> out;
+  if (!s.IsUsable() || !s.estimate.initial_state) return out;
+  OutputErrorData d;
+  d.t = dataset.t;
+  d.torque = dataset.torque;
+  d.theta_measured = dataset.theta_measured;
+  d.psi_measured = dataset.psi_measured;
+  const auto substeps = static_cast<int>(s.diagnostics.count("substeps") ? s.diagnostics.at("substeps") : 0.0);
+  const std::vector<double> r = OutputErrorResiduals(d, s.estimate.parameters, *s.estimate.initial_state, substeps);
+  if (r.empty()) return out;
+  const std::size_t n = d.size();
+  double sigma[2];
+  for (int c = 0; c < 2; ++c) {
+    std::vector<double> a;
+    a.reserve(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (dataset.excluded.empty() || dataset.excluded[k] == 0) a.push_back(std::abs(r[2 * k + c]));
+    }
+    if (a.empty()) return out;
+    auto middle = a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2);
+    std::nth_element(a.begin(), middle, a.end());
+    sigma[c] = 1.482602218505602 * *middle;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!dataset.excluded.empty() && dataset.excluded[k] != 0) continue;
+    if (std::abs(r[2 * k]) > threshold * sigma[0] || std::abs(r[2 * k + 1]) > threshold * sigma[1]) out.push_back(k);
+  }
+  return out;
+}
+
+std::vector<std::size_t> ExcludedSamples(const DifferentiatedDataset& d) {
+  std::vector<std::size_t> out;
+  for (std::size_t k = 0; k < d.excluded.size(); ++k) {
+    if (d.excluded[k] != 0) out.push_back(k);
+  }
+  return out;
+}
+
+}  // namespace
+
+Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
+                                           const hosmid::Estimate* start,
+                                           const ModelStructure& structure, Effort effort) const {
+  Summary s = FitStructureOnce(dataset, start, structure, effort);
+  const std::vector<std::size_t> extra = ResidualOutliers(dataset, s, options_.outlier_threshold);
+  // A handful of samples far outside the noise are glitches the screen before
+  // differentiation missed: leave them out and refit from this estimate. Many are not
+  // glitches but a model that does not fit; they stay.
+  if (!extra.empty() && extra.size() <= dataset.size() / 100) {
+    DifferentiatedDataset screened = dataset;
+    if (screened.excluded.empty()) screened.excluded.assign(screened.size(), 0);
+    for (std::size_t k : extra) screened.excluded[k] = 1;
+    hosmid::Estimate warm = s.estimate;
+    Summary again = FitStructureOnce(screened, &warm, structure, effort);
+    if (again.IsUsable()) {
+      again.outlier_samples = ExcludedSamples(screened);
+      again.stages.insert(again.stages.begin(), s.stages.begin(), s.stages.end());
+      return again;
+    }
+  }
+  s.outlier_samples = ExcludedSamples(dataset);
+  return s;
+}
 
 namespace {
 
