@@ -502,6 +502,20 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   }
   if (!(min_bic_decrease >= 0.0)) return fail(fmt::format("min_bic_decrease must be >= 0, got {}", min_bic_decrease));
   if (!(outlier_threshold > 3.0)) return fail(fmt::format("outlier_threshold must be > 3, got {}", outlier_threshold));
+  if (model != "auto") {
+    // An explicit structure: a fixed or bounded extension parameter must belong to it.
+    const std::vector<std::string_view> names = ModelStructure::Parse(model).ParameterNames();
+    auto belongs = [&](const std::string& name) {
+      return std::find(kParameterNames.begin(), kParameterNames.end(), name) != kParameterNames.end() ||
+             name == "D" || std::find(names.begin(), names.end(), name) != names.end();
+    };
+    for (const auto& [name, value] : fixed) {
+      if (!belongs(name)) return fail(fmt::format("cannot fix '{}': model '{}' does not include it", name, model));
+    }
+    for (const auto& [name, bound] : fit.bounds) {
+      if (!belongs(name)) return fail(fmt::format("cannot bound '{}': model '{}' does not include it", name, model));
+    }
+  }
   for (const auto& [name, value] : fixed) {
     if (std::find(kAllParameterNames.begin(), kAllParameterNames.end(), name) == kAllParameterNames.end()) {
       return fail(fmt::format("cannot fix '{}': not a parameter (known: {})", name, fmt::join(kAllParameterNames, ", ")));

@@ -157,10 +157,13 @@ void RunIdentify(const IdentifyArguments& a) {
     std::cout << fmt::format("  {:<4} {:>15.8e} {:>13}\n", pname, FindParameter(s.estimate.parameters, pname).value_or(std::nan("")),
                              fmt::format("± {:.3e}", se));
   }
-  if (!s.model_candidates.empty() || !s.model_extensions.empty()) {
-    std::cout << fmt::format("  model: {} ({} candidate{} tried)\n",
-                             s.model_extensions.empty() ? std::string("nominal") : fmt::format("{}", fmt::join(s.model_extensions, "+")),
-                             s.model_candidates.size(), s.model_candidates.size() == 1 ? "" : "s");
+  if (name == "output-error") {
+    const std::string structure =
+        s.model_extensions.empty() ? std::string("nominal") : fmt::format("{}", fmt::join(s.model_extensions, "+"));
+    std::cout << (s.model_candidates.empty()
+                      ? fmt::format("  model: {} (given)\n", structure)
+                      : fmt::format("  model: {} ({} candidate{} tried)\n", structure, s.model_candidates.size(),
+                                    s.model_candidates.size() == 1 ? "" : "s"));
   }
   if (!s.outlier_samples.empty() || glitches.too_many) {
     std::cout << fmt::format("  glitches: {} sample{} left out{}\n", s.outlier_samples.size(),
