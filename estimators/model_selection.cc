@@ -16,6 +16,7 @@
 
 #include "core/model_structure.h"
 #include "estimators/output_error.h"
+#include "estimators/residual_diagnostics.h"
 #include "solvers/output_error_fit.h"
 
 namespace hosmid {
@@ -105,6 +106,40 @@ ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s) {
   c.residual_to_noise_ratio = Diagnostic(s, "residual_to_noise_ratio");
   c.status = std::string(ToString(s.status));
   return c;
+}
+
+}  // namespace
+
+namespace {
+
+// The effect the residuals of a fit that misses the noise point to, from their tests:
+// correlated with a torque → an actuator effect the lag does not cover; not white but
+// uncorrelated with the torques → dynamics or a disturbance outside the model (a
+// resonance, vibration, another friction law); neither → noise that is not white or
+// Gaussian beyond what the screening removed.
+std::string WhatTheResidualsPointTo(const DifferentiatedDataset& dataset, const Summary& s) {
+  const ResidualDiagnostics d = DiagnoseResiduals(dataset, s.estimate);
+  if (!d.available) return "the record holds an effect outside the model (see model.candidates)";
+  const ChannelResidualTests& worse =
+      d.theta.input_correlation.statistic >= d.psi.input_correlation.statistic ? d.theta : d.psi;
+  const char* channel = &worse == &d.theta ? "theta" : "psi";
+  if (!d.theta.input_correlation.passed || !d.psi.input_correlation.passed) {
+    return fmt::format("the {} residual is correlated with {} at lag {} (statistic {:.1f} > {:.1f}): an "
+                       "actuator effect outside the model (torque gain, a lag of another form, a torque "
+                       "nonlinearity)",
+                       channel, worse.input, worse.input_correlation.worst_lag, worse.input_correlation.statistic,
+                       worse.input_correlation.threshold);
+  }
+  if (!d.theta.whiteness.passed || !d.psi.whiteness.passed) {
+    const ChannelResidualTests& w = d.theta.whiteness.statistic >= d.psi.whiteness.statistic ? d.theta : d.psi;
+    return fmt::format("the residuals are not white ({} autocorrelation {:.1f} > {:.1f} at lag {}) but "
+                       "uncorrelated with the torques: dynamics or a disturbance outside the model "
+                       "(a resonance, vibration, another friction law)",
+                       &w == &d.theta ? "theta" : "psi", w.whiteness.statistic, w.whiteness.threshold,
+                       w.whiteness.worst_lag);
+  }
+  return "the residuals are white and uncorrelated with the torques: noise that is larger than the angles' "
+         "own noise estimate (not white or not Gaussian), rather than a missing effect";
 }
 
 }  // namespace
@@ -214,9 +249,8 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   if (best.IsUsable() && !at_noise(best, options_.max_residual_to_noise_ratio)) {
     best.status = StatusCode::kNotConverged;
     best.message += fmt::format(
-        "; no model structure tried brings the residual to the noise (best: {}, {:.3g} × the angles' noise): "
-        "the record holds an effect outside the model (see model.candidates and the residual tests)",
-        current.ToString(), Diagnostic(best, "residual_to_noise_ratio"));
+        "; no model structure tried brings the residual to the noise (best: {}, {:.3g} × the angles' noise): {}",
+        current.ToString(), Diagnostic(best, "residual_to_noise_ratio"), WhatTheResidualsPointTo(dataset, best));
   }
   best.model_candidates = std::move(candidates);
   best.model_extensions = current.Names();

@@ -86,7 +86,8 @@ TEST(AutomaticModelStructureTest, FindsExactlyTheEffectsPresent) {
 }
 
 TEST(AutomaticModelStructureTest, NominalRecordsStayNominalInOneFit) {
-  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+  // No spurious extension on 20 nominal records (the target allows one in 20).
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const Summary s = Identify(Parameters::Paper(), 3.0, 1e-6, seed, EstimatorOptions{});
     ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
     EXPECT_TRUE(s.model_extensions.empty()) << seed;
