@@ -250,7 +250,9 @@ void AddSimulateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--params", args->params,
                   "Parameters: 'paper' (Eq. 35) or a JSON file (keys h, Jy, Jz, k1..k4, "
-                  "optionally D; at top level or under \"parameters\")")
+                  "optionally D and the extensions theta_offset, psi_offset, tau1_bias, tau2_bias, "
+                  "coulomb1, coulomb2, friction_velocity, actuator_lag; at top level or under "
+                  "\"parameters\", so an identify result replays)")
       ->capture_default_str();
   cmd->add_option("--excitation", args->excitation,
                   "multisine | pulses | large-deflection | FILE.csv (time grid and torques "
