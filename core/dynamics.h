@@ -100,21 +100,16 @@ Eigen::Matrix<T, 2, 1> NetTorques(const T& theta_d, const T& psi_d, const T& tau
   return u;
 }
 
-/// [θ̈, ψ̈] of the nonlinear model at state x under the applied torques τ1, τ2 (with
-/// lag: τa; the bias and friction extensions are added here).
+/// [θ̈, ψ̈] of the nominal model at state x under the net torques τ1, τ2 (N·m).
 template <typename T>
-Eigen::Matrix<T, 2, 1> Accelerations(const State<T>& x, const T& applied1, const T& applied2,
-                                     const ModelParameters<T>& p) {
+Eigen::Matrix<T, 2, 1> NominalAccelerations(const State<T>& x, const T& tau1, const T& tau2,
+                                            const ModelParameters<T>& p) {
   using std::cos;
   using std::sin;
   const T& theta = x[0];
   const T& theta_d = x[1];
   const T& psi = x[2];
   const T& psi_d = x[3];
-  Eigen::Matrix<T, 2, 1> net;
-  if (p.has_bias || p.has_friction) net = NetTorques(theta_d, psi_d, applied1, applied2, p);
-  const T& tau1 = (p.has_bias || p.has_friction) ? net[0] : applied1;
-  const T& tau2 = (p.has_bias || p.has_friction) ? net[1] : applied2;
   const T c = cos(theta);
   const T s = sin(theta);
   Eigen::Matrix<T, 2, 1> acc;
@@ -124,6 +119,18 @@ Eigen::Matrix<T, 2, 1> Accelerations(const State<T>& x, const T& applied1, const
             T(2.0) * p.D * s * c * theta_d * psi_d) /
            (p.Jz - p.D * s * s);
   return acc;
+}
+
+/// [θ̈, ψ̈] of the model at state x under the applied torques τ1, τ2 (with lag: τa; the
+/// bias and friction extensions are added here, and cost nothing when they are off).
+template <typename T>
+Eigen::Matrix<T, 2, 1> Accelerations(const State<T>& x, const T& applied1, const T& applied2,
+                                     const ModelParameters<T>& p) {
+  if (p.has_bias || p.has_friction) {
+    const Eigen::Matrix<T, 2, 1> net = NetTorques(x[1], x[3], applied1, applied2, p);
+    return NominalAccelerations(x, net[0], net[1], p);
+  }
+  return NominalAccelerations(x, applied1, applied2, p);
 }
 
 /// ẋ = f(x, u) of the nonlinear model.

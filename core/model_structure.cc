@@ -63,6 +63,14 @@ std::vector<std::string_view> ModelStructure::ParameterNames() const {
   return names;
 }
 
+int ModelStructure::size() const {
+  // offsets 2, bias 2, friction 2, lag 1 (ExtensionParameterNames).
+  constexpr int kGroupSizes[4] = {2, 2, 2, 1};
+  int n = 0;
+  for (std::size_t i = 0; i < on.size(); ++i) n += on[i] ? kGroupSizes[i] : 0;
+  return n;
+}
+
 ModelStructure ModelStructure::Parse(std::string_view list) {
   ModelStructure s;
   if (list.empty() || list == "nominal") return s;

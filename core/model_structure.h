@@ -46,8 +46,8 @@ struct ModelStructure {
   std::string ToString() const;
   /// The extension parameter names of the groups that are on, in group order.
   std::vector<std::string_view> ParameterNames() const;
-  /// Number of extension parameters.
-  int size() const { return static_cast<int>(ParameterNames().size()); }
+  /// Number of extension parameters (no allocation: SensitivityLayout asks it often).
+  int size() const;
 
   bool operator==(const ModelStructure& other) const { return on == other.on; }
 

@@ -29,11 +29,24 @@
 
 namespace hosmid {
 
+// The RK4 step is the inner loop of every simulation, Jet sensitivity pass and CRLB:
+// everything it calls (the model, ceres::Jet arithmetic, Eigen's fixed-size kernels) is
+// inlined into it. Left to its heuristics GCC stops inlining those kernels once a
+// translation unit instantiates the step for several Jet sizes (solvers/
+// output_sensitivities.cc: 8, 12, 16, 20 dual parts): the Jet pass had become 4.5×
+// slower (bench_simulation BM_OutputTrajectory/jacobian:1, 32 → 143 ms; 39 ms flattened,
+// and the double-precision ZohIntegrator 12 → 7 ms).
+#if defined(__GNUC__)
+#define HOSMID_HOT_LOOP [[gnu::flatten]]
+#else
+#define HOSMID_HOT_LOOP
+#endif
+
 /// One classical RK4 step of length step_s; the applied torques at the step's start,
 /// middle and end are given (equal for a held torque; the lag extension's τa(t)
 /// otherwise), so that RK4 keeps its order under a smooth torque too.
 template <typename T>
-State<T> RungeKutta4Step(const State<T>& x, const Eigen::Matrix<T, 2, 1>& u_begin,
+HOSMID_HOT_LOOP State<T> RungeKutta4Step(const State<T>& x, const Eigen::Matrix<T, 2, 1>& u_begin,
                          const Eigen::Matrix<T, 2, 1>& u_middle,
                          const Eigen::Matrix<T, 2, 1>& u_end, const ModelParameters<T>& p,
                          double step_s) {
@@ -57,8 +70,8 @@ State<T> RungeKutta4Step(const State<T>& x, const Eigen::Matrix<T, 2, 1>& u_begi
 
 /// One classical RK4 step of length step_s under constant torques [τ1, τ2].
 template <typename T>
-State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const T& tau2,
-                         const ModelParameters<T>& p, double step_s) {
+HOSMID_HOT_LOOP State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const T& tau2,
+                                         const ModelParameters<T>& p, double step_s) {
   const Eigen::Matrix<T, 2, 1> u(tau1, tau2);
   return RungeKutta4Step(x, u, u, u, p, step_s);
 }

@@ -22,6 +22,14 @@ TEST(ModelStructureTest, ParsesNamesAndPrintsThemInGroupOrder) {
   EXPECT_EQ(ModelStructure::Nominal().ToString(), "nominal");
 }
 
+TEST(ModelStructureTest, SizeCountsTheParametersOfEverySubset) {
+  for (int mask = 0; mask < 16; ++mask) {
+    ModelStructure s;
+    for (int i = 0; i < 4; ++i) s.Set(kAllModelExtensions[static_cast<std::size_t>(i)], (mask >> i) & 1);
+    EXPECT_EQ(s.size(), static_cast<int>(s.ParameterNames().size())) << s.ToString();
+  }
+}
+
 TEST(ModelStructureTest, RejectsUnknownAndRepeatedGroups) {
   EXPECT_THROW(ModelStructure::Parse("offset"), std::invalid_argument);
   EXPECT_THROW(ModelStructure::Parse("bias,bias"), std::invalid_argument);
