@@ -1,5 +1,7 @@
 #include "estimators/residual_diagnostics.h"
 
+#include <stdexcept>
+
 #include <fmt/format.h>
 
 #include "solvers/output_error_fit.h"
@@ -17,21 +19,30 @@ ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const E
   fit.psi_measured = data.psi_measured;
   const std::vector<double> r = OutputErrorResiduals(fit, estimate.parameters, *estimate.initial_state, 0);
   if (r.empty()) return d;
-  const std::size_t n = data.size();
+  return TestResiduals(r, data.torque, data.excluded, options);
+}
+
+ResidualDiagnostics TestResiduals(std::span<const double> r, std::span<const Eigen::Vector2d> torque,
+                                  std::span<const unsigned char> excluded, const ResidualTestOptions& options) {
+  ResidualDiagnostics d;
+  const std::size_t n = torque.size();
+  if (r.size() != 2 * n || (!excluded.empty() && excluded.size() != n)) {
+    throw std::invalid_argument("residual tests: residuals, torques and exclusions differ in length");
+  }
   std::vector<double> e[2], u[2];
   for (int c = 0; c < 2; ++c) {
     e[c].resize(n);
     u[c].resize(n);
     for (std::size_t k = 0; k < n; ++k) {
       e[c][k] = r[2 * k + c];
-      u[c][k] = data.torque[k][c];
+      u[c][k] = torque[k][c];
     }
   }
   ChannelResidualTests* channels[2] = {&d.theta, &d.psi};
   for (int c = 0; c < 2; ++c) {
-    channels[c]->whiteness = WhitenessTest(e[c], options, data.excluded);
-    const CorrelationTest a = InputCorrelationTest(e[c], u[0], options, data.excluded);
-    const CorrelationTest b = InputCorrelationTest(e[c], u[1], options, data.excluded);
+    channels[c]->whiteness = WhitenessTest(e[c], options, excluded);
+    const CorrelationTest a = InputCorrelationTest(e[c], u[0], options, excluded);
+    const CorrelationTest b = InputCorrelationTest(e[c], u[1], options, excluded);
     const bool first = a.statistic / a.threshold >= b.statistic / b.threshold;
     channels[c]->input_correlation = first ? a : b;
     channels[c]->input = first ? "tau1" : "tau2";

@@ -6,7 +6,10 @@
 // each channel's residual is tested for whiteness and for correlation with τ1 and τ2
 // (the worse of the two is reported). Glitch samples are left out.
 
+#include <span>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "core/differentiated_dataset.h"
 #include "core/residual_tests.h"
@@ -33,6 +36,12 @@ struct ResidualDiagnostics {
 
 ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const Estimate& estimate,
                                       const ResidualTestOptions& options = {});
+
+/// The tests on given residuals r = [θ_0, ψ_0, θ_1, ψ_1, …] (2N, rad) of a record with
+/// the torques u_k = [τ1, τ2]; samples marked in `excluded` (empty = none) are left out.
+/// Each of the six tests is run at options.significance.
+ResidualDiagnostics TestResiduals(std::span<const double> residuals, std::span<const Eigen::Vector2d> torque,
+                                  std::span<const unsigned char> excluded, const ResidualTestOptions& options = {});
 
 }  // namespace hosmid
 

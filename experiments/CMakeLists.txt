@@ -2,7 +2,7 @@
 file(GLOB HOSMID_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/hosmid/*.cc)
 hosmid_add_experiment(hosmid
   SOURCES ${HOSMID_CLI_SOURCES}
-  DEPS hosmid::estimators hosmid::solvers hosmid::core CLI11::CLI11 fmt::fmt
+  DEPS hosmid_experiment_support hosmid::estimators hosmid::solvers hosmid::core CLI11::CLI11 fmt::fmt
        nlohmann_json::nlohmann_json)
 
 # Shared experiment code (experiments/support/): the common contract (--out, --quick,

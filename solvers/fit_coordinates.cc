@@ -31,7 +31,7 @@ void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s) {
   }
   std::sort(s->fixed.begin(), s->fixed.end());
   s->fixed.erase(std::unique(s->fixed.begin(), s->fixed.end()), s->fixed.end());
-  if (static_cast<int>(s->fixed.size()) == state) throw std::invalid_argument("every parameter is fixed");
+  // Every parameter may be fixed: x(t_0) is still fitted (validation, estimators/validation.h).
   for (int i = 0; i < state; ++i) {
     if (c.nonnegative[static_cast<std::size_t>(i)]) s->lower.emplace_back(i, 0.0);
   }

@@ -15,6 +15,7 @@ void AddDifferentiateCommand(CLI::App& app);
 void AddIdentifyCommand(CLI::App& app);
 void AddListCommand(CLI::App& app);
 void AddTuneDifferentiatorCommand(CLI::App& app);
+void AddValidateCommand(CLI::App& app);
 
 }  // namespace hosmid::cli
 

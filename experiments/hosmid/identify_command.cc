@@ -8,6 +8,7 @@
 // atomically (estimators/result_json.h) and only when the estimate is usable — otherwise
 // one line names the estimator's status and its cause; a short table goes to stdout.
 
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -21,8 +22,10 @@
 #include "estimators/identify.h"
 #include "estimators/output_error.h"
 #include "estimators/registry.h"
+#include "estimators/validation.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
+#include "experiments/hosmid/validation_plot.h"
 
 namespace hosmid::cli {
 namespace {
@@ -35,6 +38,7 @@ struct IdentifyArguments {
   std::string model;      // --model (empty = the options' own, default auto)
   std::vector<std::string> fix;    // NAME=VALUE
   std::vector<std::string> bound;  // NAME=LO:HI
+  std::string plot;                // --plot FILE.png (empty = none)
   DifferentiatorOptions differentiator;
 };
 
@@ -57,6 +61,12 @@ void ApplyModelFlags(const IdentifyArguments& a, EstimatorOptions* options) {
 }
 
 void RunIdentify(const IdentifyArguments& a) {
+  if (!a.plot.empty()) {
+    const std::filesystem::path dir = std::filesystem::path(a.plot).parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+      throw std::invalid_argument(fmt::format("--plot: folder '{}' does not exist", dir.string()));
+    }
+  }
   IdentifyOptions options;
   options.estimator = a.estimator;
   if (!a.config.empty()) options.estimator_options = ReadEstimatorOptionsJson(a.config);
@@ -72,6 +82,17 @@ void RunIdentify(const IdentifyArguments& a) {
   if (!result.usable()) throw std::runtime_error(result.FailureMessage());
   WriteFileAtomically(a.output, result.ToJson());
   std::cout << result.Report() << "  wrote " << a.output << "\n";
+  if (!a.plot.empty()) {
+    // The validation figure of the fit on its own record: simulated from the estimate's
+    // x(t_0) when it has one (output-error), else with x(t_0) fitted.
+    const Estimate& e = result.summary.estimate;
+    ValidationOptions o;
+    o.fit_initial_state = !e.initial_state.has_value();
+    const Validation v = ValidateModel(e.parameters, e.initial_state, recordings.front(), o);
+    if (PlotValidation(v, std::filesystem::path(a.input).filename().string() + " (fitted record)", a.plot)) {
+      std::cout << "  wrote " << a.plot << "\n";
+    }
+  }
 }
 
 }  // namespace
@@ -95,6 +116,9 @@ void AddIdentifyCommand(CLI::App& app) {
                   "Model structure (output-error): auto (default: nominal unless extensions are "
                   "strongly supported), nominal, or groups offsets,bias,friction,lag");
   cmd->add_option("--fix", args->fix, "Hold a parameter at a value, NAME=VALUE (SI units; repeatable)");
+  cmd->add_option("--plot", args->plot,
+                  "Also draw the fit's validation figure on its own record to this PNG (gnuplot): measured "
+                  "vs simulated angles, residuals, their autocorrelation and cross-correlation with the torques");
   cmd->add_option("--bound", args->bound, "Bound a fitted parameter, NAME=LO:HI (SI units; repeatable)");
   AddDifferentiatorFlags(cmd, &args->differentiator);
   cmd->callback([args] { RunIdentify(*args); });

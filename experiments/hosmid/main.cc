@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   hosmid::cli::AddSimulateCommand(app);
   hosmid::cli::AddDifferentiateCommand(app);
   hosmid::cli::AddIdentifyCommand(app);
+  hosmid::cli::AddValidateCommand(app);
   hosmid::cli::AddListCommand(app);
   hosmid::cli::AddTuneDifferentiatorCommand(app);
   try {

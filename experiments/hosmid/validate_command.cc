@@ -1,0 +1,90 @@
+// hosmid validate: does an identified model reproduce a record it was not fitted to?
+//   hosmid validate --params RESULT.json --input RECORD.csv --output VALIDATION.json
+//                   [--plot FILE.png] [--significance A] [--max-lag L]
+// The model (identify's result JSON, or a parameters JSON as simulate takes) is
+// simulated under the record's torques with only its initial state (and the sensor
+// offsets, when the model has them) fitted (estimators/validation.h, docs/validation.md).
+// Writes the verdict, the fit percentage and residual RMS per channel, and the residual
+// tests; prints a short summary. Bad input gives one line on stderr, exit code 1, and no
+// output file.
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "core/parameters.h"
+#include "core/recording.h"
+#include "estimators/validation.h"
+#include "experiments/hosmid/commands.h"
+#include "experiments/hosmid/validation_plot.h"
+
+namespace hosmid::cli {
+namespace {
+
+struct ValidateArguments {
+  std::string params;
+  std::string input;
+  std::string output;
+  std::string plot;
+  ValidationOptions options;
+};
+
+// The model: `paper`, identify's result JSON or a parameters JSON (core/parameters.h
+// reads both: the parameters at top level or under "parameters").
+Parameters ReadModel(const std::string& path) {
+  if (path == "paper") return Parameters::Paper();
+  if (std::filesystem::is_directory(path)) throw std::invalid_argument(fmt::format("{}: is a directory", path));
+  return ReadParametersJson(path);
+}
+
+void RunValidate(const ValidateArguments& a) {
+  std::string why;
+  if (!a.options.IsValid(&why)) throw std::invalid_argument(why);
+  const Parameters model = ReadModel(a.params);
+  if (!model.IsValid(&why)) throw std::invalid_argument(fmt::format("{}: {}", a.params, why));
+  if (!a.plot.empty()) {
+    const std::filesystem::path dir = std::filesystem::path(a.plot).parent_path();
+    if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+      throw std::invalid_argument(fmt::format("--plot: folder '{}' does not exist", dir.string()));
+    }
+  }
+  const Recording record = ReadRecordingCsv(a.input);  // throws naming the row
+  // The fit's own x(t_0) belongs to its record, not to this one: start from the data.
+  const Validation v = ValidateModel(model, std::nullopt, record, a.options);
+  WriteFileAtomically(a.output, ValidationToJson(v, a.input, a.params));
+  std::cout << fmt::format("{}: {} on {} ({} samples{})\n", a.params, v.verdict(), a.input, record.size(),
+                           v.excluded_samples > 0 ? fmt::format(", {} glitches left out", v.excluded_samples) : "");
+  std::cout << fmt::format("  {:<6} {:>10} {:>16} {:>16}\n", "", "fit %", "residual RMS", "noise sigma");
+  std::cout << fmt::format("  {:<6} {:>10.4f} {:>12.3e} rad {:>12.3e} rad\n", "theta", v.theta.fit_percent,
+                           v.theta.residual_rms_rad, v.theta.noise_sigma_rad);
+  std::cout << fmt::format("  {:<6} {:>10.4f} {:>12.3e} rad {:>12.3e} rad\n", "psi", v.psi.fit_percent,
+                           v.psi.residual_rms_rad, v.psi.noise_sigma_rad);
+  std::cout << "  " << v.tests.Line() << "\n";
+  std::cout << "  " << v.message << "\n";
+  std::cout << "  wrote " << a.output << "\n";
+  if (!a.plot.empty() && PlotValidation(v, std::filesystem::path(a.input).filename().string(), a.plot)) {
+    std::cout << "  wrote " << a.plot << "\n";
+  }
+}
+
+}  // namespace
+
+void AddValidateCommand(CLI::App& app) {
+  auto args = std::make_shared<ValidateArguments>();
+  CLI::App* cmd = app.add_subcommand(
+      "validate", "Validate an identified model on a record: fit %, residual whiteness and input correlation");
+  cmd->add_option("--params", args->params, "paper, identify's result JSON, or a parameters JSON")->required();
+  cmd->add_option("--input", args->input, "Recording CSV (columns t, theta, psi, tau1, tau2)")->required();
+  cmd->add_option("--output", args->output, "Validation JSON to write")->required();
+  cmd->add_option("--plot", args->plot, "Also draw the validation figure to this PNG (gnuplot)");
+  cmd->add_option("--significance", args->options.significance,
+                  "Overall false-alarm rate of the verdict (default 0.01)");
+  cmd->add_option("--max-lag", args->options.max_lag, "Lags of the residual tests (default 25)");
+  cmd->callback([args] { RunValidate(*args); });
+}
+
+}  // namespace hosmid::cli
