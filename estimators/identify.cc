@@ -1,5 +1,6 @@
 #include "estimators/identify.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -10,6 +11,7 @@
 
 #include "core/parameters.h"
 #include "estimators/equation_error_data.h"
+#include "estimators/multi_record.h"
 #include "estimators/registry.h"
 #include "estimators/residual_diagnostics.h"
 
@@ -95,7 +97,11 @@ std::string Identification::Report() const {
   if (estimator == "output-error") {
     const std::string structure = s.model_extensions.empty() ? std::string("nominal")
                                                              : fmt::format("{}", fmt::join(s.model_extensions, "+"));
-    out += s.model_candidates.empty()
+    const bool given = context.estimator_options.output_error.model != "auto";
+    out += !context.records.empty()
+               ? fmt::format("  model: {} ({})\n", structure,
+                             given ? "given" : "the records' own choices combined")
+           : s.model_candidates.empty()
                ? fmt::format("  model: {} (given)\n", structure)
                : fmt::format("  model: {} ({} candidate{} tried)\n", structure, s.model_candidates.size(),
                              s.model_candidates.size() == 1 ? "" : "s");
@@ -105,7 +111,21 @@ std::string Identification::Report() const {
                        s.outlier_samples.size() == 1 ? "" : "s",
                        first.glitches.too_many ? " (screen skipped on a channel: too many candidates)" : "");
   }
-  out += "  " + context.residual_tests.Line() + "\n";
+  if (context.records.empty()) {
+    out += "  " + context.residual_tests.Line() + "\n";
+  } else {
+    out += fmt::format("  joint fit of {} records (each its own initial state{}):\n", context.records.size(),
+                       s.model_extensions.end() != std::find(s.model_extensions.begin(), s.model_extensions.end(), "offsets")
+                           ? " and offsets" : "");
+    for (const ResultContext::Record& r : context.records) {
+      const JointRecordReport& j = r.report;
+      out += fmt::format("    {}: {} samples at {:.6g} Hz, residual {:.3g} rad (noise {:.3g}); own fit {} ({:.1f} std "
+                         "from the joint on {})\n      {}\n",
+                         j.input, r.samples, 1.0 / r.sample_time_s, j.residual_rms_rad, j.noise_sigma_rad,
+                         j.agrees ? "agrees" : "DISAGREES", j.worst_disagreement_std, j.worst_parameter,
+                         j.residual_tests.Line());
+    }
+  }
   if (!s.message.empty()) out += "  note: " + s.message + "\n";
   return out;
 }
@@ -118,9 +138,6 @@ Identification Identify(std::span<const Recording> records, std::span<const std:
     throw std::invalid_argument(
         fmt::format("identify: {} names for {} recordings", names.size(), records.size()));
   }
-  if (records.size() > 1) {
-    throw std::invalid_argument("identify: several records at once are not available yet");
-  }
   // Options and the estimator first: a bad name or config fails before any work.
   Identification out;
   out.estimator = options.estimator.empty() ? DefaultEstimatorName() : options.estimator;
@@ -132,11 +149,31 @@ Identification Identify(std::span<const Recording> records, std::span<const std:
     out.records.push_back(PrepareRecord(records[i], input, options.differentiator));
   }
   const IdentifiedRecord& first = out.records.front();
-  out.summary = estimator->Estimate(first.data);
-
   ResultContext& context = out.context;
+  if (records.size() > 1) {
+    // Several records of one gyroscope: one joint output-error fit.
+    if (out.estimator != "output-error") {
+      throw std::invalid_argument(fmt::format(
+          "several records are fitted together by the output-error estimator only, not '{}'", out.estimator));
+    }
+    std::vector<DifferentiatedDataset> datasets;
+    std::vector<std::string> inputs;
+    for (const IdentifiedRecord& r : out.records) {
+      datasets.push_back(r.data);
+      inputs.push_back(r.input);
+    }
+    JointEstimate joint = EstimateJointly(datasets, inputs, options.estimator_options);
+    out.summary = std::move(joint.summary);
+    for (std::size_t i = 0; i < joint.records.size(); ++i) {
+      context.records.push_back({std::move(joint.records[i]), out.records[i].samples, out.records[i].sample_time_s});
+    }
+  } else {
+    out.summary = estimator->Estimate(first.data);
+  }
+
   context.estimator = out.estimator;
   context.input = first.input;
+  for (std::size_t i = 1; i < out.records.size(); ++i) context.input += ", " + out.records[i].input;
   context.differentiator = first.data.differentiator;
   context.samples = first.samples;
   context.valid_begin = first.data.valid_begin;
@@ -144,7 +181,10 @@ Identification Identify(std::span<const Recording> records, std::span<const std:
   context.sample_time_s = first.sample_time_s;
   context.differentiation_wall_time_s = first.differentiation_wall_time_s;
   context.estimator_options = options.estimator_options;
-  if (out.usable()) context.residual_tests = DiagnoseResiduals(first.data, out.summary.estimate);
+  if (out.usable()) {
+    context.residual_tests = context.records.empty() ? DiagnoseResiduals(first.data, out.summary.estimate)
+                                                     : context.records.front().report.residual_tests;
+  }
   context.total_wall_time_s = SecondsSince(begin);
   return out;
 }

@@ -29,11 +29,7 @@ std::vector<std::size_t> ResidualOutliers(const DifferentiatedDataset& dataset, 
                                           double threshold) {
   std::vector<std::size_t> out;
   if (!s.IsUsable() || !s.estimate.initial_state) return out;
-  OutputErrorData d;
-  d.t = dataset.t;
-  d.torque = dataset.torque;
-  d.theta_measured = dataset.theta_measured;
-  d.psi_measured = dataset.psi_measured;
+  const OutputErrorData d = ToOutputErrorData(dataset);
   const auto substeps = static_cast<int>(s.diagnostics.count("substeps") ? s.diagnostics.at("substeps") : 0.0);
   const std::vector<double> r = OutputErrorResiduals(d, s.estimate.parameters, *s.estimate.initial_state, substeps);
   if (r.empty()) return out;

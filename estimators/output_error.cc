@@ -26,16 +26,6 @@ constexpr double kUnresolvedNutationPenaltySlope = 20.0;
 // Iteration limit of each inertia-restart prefix fit: only the basin matters there.
 constexpr int kInertiaRestartMaxIterations = 15;
 
-OutputErrorData FitData(const DifferentiatedDataset& data) {
-  OutputErrorData d;
-  d.t = data.t;
-  d.torque = data.torque;
-  d.theta_measured = data.theta_measured;
-  d.psi_measured = data.psi_measured;
-  d.excluded = data.excluded;
-  return d;
-}
-
 // The first `samples` samples of d.
 OutputErrorData Prefix(const OutputErrorData& d, std::size_t samples) {
   const auto n = static_cast<std::ptrdiff_t>(samples);
@@ -112,7 +102,7 @@ class OutputErrorRun {
   using Options = OutputErrorEstimator::Options;
 
   OutputErrorRun(const Options& options, const DifferentiatedDataset& dataset)
-      : o_(options), dataset_(dataset), data_(FitData(dataset)), fit_options_(options.fit) {}
+      : o_(options), dataset_(dataset), data_(ToOutputErrorData(dataset)), fit_options_(options.fit) {}
 
   // Enough valid samples, torques and motion; else false with the status set.
   bool CheckData();
@@ -361,25 +351,8 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
 
   summary_.residual_rms_rad = fit.residual_rms_rad;
   summary_.noise_sigma_rad = fit.noise_sigma_rad;
-  hosmid::Estimate& e = summary_.estimate;
-  e.parameters = fit.parameters;
-  // Fixed parameters exactly as given (the fit's log coordinates round them).
-  for (const auto& [name, value] : o_.fixed) {
-    if (FindParameter(e.parameters, name).has_value()) SetParameter(&e.parameters, name, value);
-  }
-  e.initial_state = fit.initial_state;
-  e.standard_errors = fit.standard_errors;
-  e.crlb_standard_deviations = fit.crlb_standard_deviations;
-  for (const auto& [name, value] : fit.standard_errors_by_name) {
-    if (std::find(kParameterNames.begin(), kParameterNames.end(), name) == kParameterNames.end()) {
-      e.extension_standard_errors[name] = value;
-    }
-  }
-  for (const auto& [name, value] : fit.crlb_by_name) {
-    if (std::find(kParameterNames.begin(), kParameterNames.end(), name) == kParameterNames.end()) {
-      e.extension_crlb[name] = value;
-    }
-  }
+  summary_.estimate = EstimateOfFit(fit, o_.fixed);
+  const hosmid::Estimate& e = summary_.estimate;
   summary_.model_extensions = o_.fit.extensions.Names();
   summary_.diagnostics["bic"] = Bic(fit);
   if (fit.inertia_difference_standard_error) {
@@ -446,6 +419,37 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
 }
 
 }  // namespace
+
+OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data) {
+  OutputErrorData d;
+  d.t = data.t;
+  d.torque = data.torque;
+  d.theta_measured = data.theta_measured;
+  d.psi_measured = data.psi_measured;
+  d.excluded = data.excluded;
+  return d;
+}
+
+Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed) {
+  Estimate e;
+  e.parameters = fit.parameters;
+  for (const auto& [name, value] : fixed) {
+    if (FindParameter(e.parameters, name).has_value()) SetParameter(&e.parameters, name, value);
+  }
+  e.initial_state = fit.initial_state;
+  e.standard_errors = fit.standard_errors;
+  e.crlb_standard_deviations = fit.crlb_standard_deviations;
+  auto is_seven = [](const std::string& name) {
+    return std::find(kParameterNames.begin(), kParameterNames.end(), name) != kParameterNames.end();
+  };
+  for (const auto& [name, value] : fit.standard_errors_by_name) {
+    if (!is_seven(name)) e.extension_standard_errors[name] = value;
+  }
+  for (const auto& [name, value] : fit.crlb_by_name) {
+    if (!is_seven(name)) e.extension_crlb[name] = value;
+  }
+  return e;
+}
 
 bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   auto fail = [why](const std::string& m) {

@@ -25,6 +25,15 @@
 
 namespace hosmid {
 
+/// The output-error fit's data of a differentiated record: times, held torques, the
+/// measured (not screened) angles and the glitch samples it leaves out.
+OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data);
+
+/// The estimate of a fit: parameters (the `fixed` ones exactly as given: the fit's log
+/// coordinates round them), x(t_0), standard errors and CRLB of the seven and of the
+/// extensions by name.
+Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed);
+
 class OutputErrorEstimator final : public Estimator {
  public:
   /// The global search minimizes log RMS(residual) (log rad); a model that diverges

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "estimators/output_error.h"
 #include "solvers/output_error_fit.h"
 
 namespace hosmid {
@@ -12,12 +13,7 @@ ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const E
                                       const ResidualTestOptions& options) {
   ResidualDiagnostics d;
   if (!estimate.initial_state || !estimate.parameters.IsValid(nullptr)) return d;
-  OutputErrorData fit;
-  fit.t = data.t;
-  fit.torque = data.torque;
-  fit.theta_measured = data.theta_measured;
-  fit.psi_measured = data.psi_measured;
-  const std::vector<double> r = OutputErrorResiduals(fit, estimate.parameters, *estimate.initial_state, 0);
+  const std::vector<double> r = OutputErrorResiduals(ToOutputErrorData(data), estimate.parameters, *estimate.initial_state, 0);
   if (r.empty()) return d;
   return TestResiduals(r, data.torque, data.excluded, options);
 }

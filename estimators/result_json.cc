@@ -86,6 +86,43 @@ ParameterVector ParameterVectorFromObject(const json& object, const std::string&
   return v;
 }
 
+json ResidualTestsObject(const ResidualDiagnostics& d) {
+  auto test = [](const CorrelationTest& t) {
+    return json{{"passed", t.passed}, {"worst_lag", t.worst_lag}, {"statistic", Number(t.statistic)},
+                {"threshold", Number(t.threshold)}};
+  };
+  return {{"passed", d.passed()},
+          {"theta", {{"whiteness", test(d.theta.whiteness)}, {"input_correlation", test(d.theta.input_correlation)}}},
+          {"psi", {{"whiteness", test(d.psi.whiteness)}, {"input_correlation", test(d.psi.input_correlation)}}}};
+}
+
+json RecordObject(const ResultContext::Record& record) {
+  const JointRecordReport& r = record.report;
+  json object = json::object();
+  object["input"] = r.input;
+  object["samples"] = record.samples;
+  object["sample_time_s"] = Number(record.sample_time_s);
+  const State4d& x = r.initial_state;
+  object["initial_state"] = {{"theta", x[0]}, {"theta_d", x[1]}, {"psi", x[2]}, {"psi_d", x[3]}};
+  if (r.theta_offset || r.psi_offset) {
+    object["offsets"] = {{"theta_offset", Number(r.theta_offset.value_or(0.0))},
+                         {"psi_offset", Number(r.psi_offset.value_or(0.0))}};
+  }
+  object["residual_rms_rad"] = Number(r.residual_rms_rad);
+  object["noise_sigma_rad"] = Number(r.noise_sigma_rad);
+  if (r.residual_tests.available) object["residual_tests"] = ResidualTestsObject(r.residual_tests);
+  object["agrees"] = r.agrees;
+  object["worst_parameter"] = r.worst_parameter;
+  object["worst_disagreement_std"] = Number(r.worst_disagreement_std);
+  json own = EstimateObject(r.own.estimate);
+  own["status"] = std::string(ToString(r.own.status));
+  own["message"] = r.own.message;
+  own["model"] = {{"extensions", r.own.model_extensions}};
+  own["noise_sigma_rad"] = Number(r.own.noise_sigma_rad);
+  object["own"] = own;
+  return object;
+}
+
 }  // namespace
 
 std::string ResultToJson(const Summary& s, const ResultContext& c) {
@@ -121,18 +158,7 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
     outlier_samples.push_back(s.outlier_samples[i]);
   }
   diagnostics["outlier_samples"] = outlier_samples;
-  if (c.residual_tests.available) {
-    auto test = [](const CorrelationTest& t) {
-      return json{{"passed", t.passed}, {"worst_lag", t.worst_lag}, {"statistic", Number(t.statistic)},
-                  {"threshold", Number(t.threshold)}};
-    };
-    diagnostics["residual_tests"] = {
-        {"passed", c.residual_tests.passed()},
-        {"theta", {{"whiteness", test(c.residual_tests.theta.whiteness)},
-                   {"input_correlation", test(c.residual_tests.theta.input_correlation)}}},
-        {"psi", {{"whiteness", test(c.residual_tests.psi.whiteness)},
-                 {"input_correlation", test(c.residual_tests.psi.input_correlation)}}}};
-  }
+  if (c.residual_tests.available) diagnostics["residual_tests"] = ResidualTestsObject(c.residual_tests);
   result["diagnostics"] = diagnostics;
   json stages = json::array();
   for (const auto& [stage, e] : s.stages) {
@@ -153,6 +179,11 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
   }
   model["candidates"] = candidates;
   result["model"] = model;
+  if (!c.records.empty()) {
+    json records = json::array();
+    for (const ResultContext::Record& r : c.records) records.push_back(RecordObject(r));
+    result["records"] = records;
+  }
   return result.dump(2) + "\n";
 }
 

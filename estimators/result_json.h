@@ -24,9 +24,11 @@
 #include <limits>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "estimators/estimator.h"
 #include "estimators/estimator_options.h"
+#include "estimators/multi_record.h"
 #include "estimators/residual_diagnostics.h"
 
 namespace hosmid {
@@ -44,6 +46,16 @@ struct ResultContext {
   double total_wall_time_s = -1.0;            // the whole command, s
   EstimatorOptions estimator_options;         // written as "estimator_options"
   ResidualDiagnostics residual_tests;         // diagnostics.residual_tests (when available)
+  // Several records (estimators/multi_record.h): "records", one entry per record —
+  // input, samples, sample_time_s, initial_state, offsets, residual_rms_rad,
+  // noise_sigma_rad, residual_tests, agrees, worst_parameter, worst_disagreement_std and
+  // its own fit ("own": status, parameters, standard_errors, model). Empty: one record.
+  struct Record {
+    JointRecordReport report;
+    std::size_t samples = 0;
+    double sample_time_s = std::numeric_limits<double>::quiet_NaN();
+  };
+  std::vector<Record> records;
 };
 
 /// The result document, pretty-printed (2-space indent, keys sorted) with a final newline.

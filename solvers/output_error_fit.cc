@@ -254,6 +254,29 @@ void ValidateFitArguments(const OutputErrorData& data, const Parameters& start,
   if (!start_state.allFinite()) throw std::invalid_argument("output-error start state is not finite");
 }
 
+// Levenberg–Marquardt with dense normal equations (m ≤ ~30 unknowns); `loose` for the
+// fits that only have to land in the basin of a later one.
+ceres::Solver::Options LevenbergMarquardtOptions(const OutputErrorFitOptions& options, bool loose) {
+  ceres::Solver::Options o;
+  o.minimizer_type = ceres::TRUST_REGION;
+  o.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  o.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  o.max_num_iterations = options.max_iterations;
+  o.function_tolerance = options.function_tolerance;
+  o.parameter_tolerance = options.parameter_tolerance;
+  if (loose) {
+    // Intermediate horizons only have to land in the basin of the next one.
+    o.max_num_iterations = std::min(options.max_iterations, kIntermediateHorizonMaxIterations);
+    o.function_tolerance = std::max(options.function_tolerance, kBasinTolerance);
+    o.parameter_tolerance = std::max(options.parameter_tolerance, kBasinTolerance);
+  }
+  o.gradient_tolerance = 0.0;
+  o.num_threads = 1;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  return o;
+}
+
 // The Levenberg–Marquardt runs of one fit, each a new ceres::Problem on a prefix of the
 // record, all moving the same z. The last problem is kept: its cost caches R at the
 // solution, which the covariance and the CRLB reuse.
@@ -279,7 +302,7 @@ class LevenbergMarquardtStages {
     if (!start_.fixed.empty()) {
       problem_->SetManifold(z_.data(), new ceres::SubsetManifold(coordinates_.size(), start_.fixed));
     }
-    ceres::Solve(SolverOptions(loose), problem_.get(), &summary_);
+    ceres::Solve(LevenbergMarquardtOptions(options_, loose), problem_.get(), &summary_);
     if (result->horizon_stages == 0) result->initial_cost = summary_.initial_cost;
     result->iterations += summary_.num_successful_steps + summary_.num_unsuccessful_steps;
     result->jacobian_evaluations += cost->jet_passes();
@@ -303,27 +326,6 @@ class LevenbergMarquardtStages {
   }
 
  private:
-  ceres::Solver::Options SolverOptions(bool loose) const {
-    ceres::Solver::Options o;
-    o.minimizer_type = ceres::TRUST_REGION;
-    o.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    o.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-    o.max_num_iterations = options_.max_iterations;
-    o.function_tolerance = options_.function_tolerance;
-    o.parameter_tolerance = options_.parameter_tolerance;
-    if (loose) {
-      // Intermediate horizons only have to land in the basin of the next one.
-      o.max_num_iterations = std::min(options_.max_iterations, kIntermediateHorizonMaxIterations);
-      o.function_tolerance = std::max(options_.function_tolerance, kBasinTolerance);
-      o.parameter_tolerance = std::max(options_.parameter_tolerance, kBasinTolerance);
-    }
-    o.gradient_tolerance = 0.0;
-    o.num_threads = 1;
-    o.logging_type = ceres::SILENT;
-    o.minimizer_progress_to_stdout = false;
-    return o;
-  }
-
   const OutputErrorData& data_;
   const OutputErrorFitOptions& options_;
   const StartPoint& start_;
@@ -387,6 +389,83 @@ void TakeSolution(const LevenbergMarquardtStages& stages, bool usable, double sa
                                                                           : StatusCode::kNotConverged,
                             summary.message);
   }
+}
+
+// ---- Several records (FitOutputErrorJoint) ----
+
+// Where column i of a record's coordinates lives in the joint problem: the shared block
+// (physical parameters) or the record's own block (offsets, x(t_0)).
+struct JointColumn {
+  bool shared = true;
+  int index = 0;
+};
+
+// One record's residuals, weighted by 1/σ_r, over two parameter blocks: the shared z_s
+// and the record's own z_l. The record's z (its coordinates' order) is gathered from
+// both; the Jacobian of the wrapped TrajectoryCost is scattered back into the blocks.
+class JointRecordCost final : public ceres::CostFunction {
+ public:
+  JointRecordCost(std::unique_ptr<TrajectoryCost> inner, std::vector<JointColumn> columns, int shared_size,
+                  int local_size, double weight)
+      : inner_(std::move(inner)), columns_(std::move(columns)), shared_size_(shared_size),
+        local_size_(local_size), weight_(weight) {
+    set_num_residuals(inner_->num_residuals());
+    mutable_parameter_block_sizes()->push_back(shared_size);
+    mutable_parameter_block_sizes()->push_back(local_size);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::VectorXd z = Gather(parameters[0], parameters[1]);
+    const double* z_pointer = z.data();
+    const int rows = num_residuals();
+    const int m = static_cast<int>(columns_.size());
+    const bool jacobian = jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
+    if (jacobian) jacobian_.resize(static_cast<std::size_t>(rows) * static_cast<std::size_t>(m));
+    double* inner_jacobians[1] = {jacobian ? jacobian_.data() : nullptr};
+    if (!inner_->Evaluate(&z_pointer, residuals, jacobian ? inner_jacobians : nullptr)) return false;
+    for (int k = 0; k < rows; ++k) residuals[k] *= weight_;
+    if (!jacobian) return true;
+    for (int b = 0; b < 2; ++b) {
+      if (jacobians[b] != nullptr) {
+        std::fill_n(jacobians[b], static_cast<std::size_t>(rows) * (b == 0 ? shared_size_ : local_size_), 0.0);
+      }
+    }
+    for (int k = 0; k < rows; ++k) {
+      for (int i = 0; i < m; ++i) {
+        const JointColumn& c = columns_[static_cast<std::size_t>(i)];
+        double* block = jacobians[c.shared ? 0 : 1];
+        if (block == nullptr) continue;
+        const int width = c.shared ? shared_size_ : local_size_;
+        block[static_cast<std::size_t>(k) * width + c.index] =
+            weight_ * jacobian_[static_cast<std::size_t>(k) * m + i];
+      }
+    }
+    return true;
+  }
+
+  // The record's z from the two blocks.
+  Eigen::VectorXd Gather(const double* shared, const double* local) const {
+    Eigen::VectorXd z(static_cast<Eigen::Index>(columns_.size()));
+    for (std::size_t i = 0; i < columns_.size(); ++i) {
+      z[static_cast<Eigen::Index>(i)] = columns_[i].shared ? shared[columns_[i].index] : local[columns_[i].index];
+    }
+    return z;
+  }
+  const TrajectoryCost& inner() const { return *inner_; }
+  double weight() const { return weight_; }
+
+ private:
+  std::unique_ptr<TrajectoryCost> inner_;
+  std::vector<JointColumn> columns_;
+  int shared_size_, local_size_;
+  double weight_;
+  mutable std::vector<double> jacobian_;  // the record's 2N × m Jacobian, row-major
+};
+
+// A record's own coordinates: the offsets and x(t_0).
+bool IsRecordsOwn(const Coordinates& c, int i) {
+  return i >= c.layout.initial_state_offset() || c.names[static_cast<std::size_t>(i)] == "theta_offset" ||
+         c.names[static_cast<std::size_t>(i)] == "psi_offset";
 }
 
 }  // namespace
@@ -530,6 +609,194 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
     ComputeUncertainty(stages.coordinates(), stages.z(), r_physical, begin.FreeColumns(), &result);
   }
   return result;
+}
+
+JointOutputErrorFitResult FitOutputErrorJoint(std::span<const JointFitRecord> records, const Parameters& start,
+                                              const OutputErrorFitOptions& options) {
+  if (records.empty()) throw std::invalid_argument("joint output-error fit: no records");
+  std::string why;
+  if (!options.IsValid(&why)) throw std::invalid_argument("output-error fit options: " + why);
+  if (!start.IsValid(&why)) throw std::invalid_argument("output-error start: " + why);
+  const bool offsets = options.extensions.Has(ModelExtension::kOffsets);
+  const std::size_t count = records.size();
+
+  // Each record's start point (its own scales for x(t_0) and the offsets), the shared
+  // columns on the first record's scales so that one z_s means one p for all.
+  std::vector<StartPoint> points;
+  std::vector<double> sample_time(count);
+  for (std::size_t r = 0; r < count; ++r) {
+    const JointFitRecord& record = records[r];
+    if (record.data == nullptr) throw std::invalid_argument(fmt::format("joint fit: record {} has no data", r + 1));
+    record.data->Validate();
+    if (!(record.noise_sigma_rad > 0.0 && std::isfinite(record.noise_sigma_rad))) {
+      throw std::invalid_argument(fmt::format("joint fit: record {} noise sigma must be > 0, got {}", r + 1,
+                                              record.noise_sigma_rad));
+    }
+    if (!record.start_state.allFinite()) {
+      throw std::invalid_argument(fmt::format("joint fit: record {} start state is not finite", r + 1));
+    }
+    Parameters p = start;
+    if (offsets) {
+      p.theta_offset = record.theta_offset;
+      p.psi_offset = record.psi_offset;
+    }
+    points.push_back(MakeStartPoint(*record.data, p, record.start_state, options));
+    const OutputErrorData& d = *record.data;
+    sample_time[r] = (d.t.back() - d.t.front()) / static_cast<double>(d.size() - 1);
+  }
+  const Coordinates& c0 = points[0].coordinates;
+  const int m = c0.size();
+  std::vector<JointColumn> columns(static_cast<std::size_t>(m));
+  int shared_size = 0, local_size = 0;
+  for (int i = 0; i < m; ++i) {
+    const bool own = IsRecordsOwn(c0, i);
+    columns[static_cast<std::size_t>(i)] = {!own, own ? local_size++ : shared_size++};
+  }
+  Eigen::VectorXd z_shared(shared_size);
+  std::vector<Eigen::VectorXd> z_local(count, Eigen::VectorXd(local_size));
+  for (std::size_t r = 0; r < count; ++r) {
+    for (int i = 0; i < m; ++i) {
+      const JointColumn& c = columns[static_cast<std::size_t>(i)];
+      if (c.shared) {
+        points[r].coordinates.scale[i] = c0.scale[i];
+        points[r].z[i] = points[0].z[i];
+        if (r == 0) z_shared[c.index] = points[0].z[i];
+      } else {
+        z_local[r][c.index] = points[r].z[i];
+      }
+    }
+  }
+
+  JointOutputErrorFitResult out;
+  OutputErrorFitResult& result = out.fit;
+  out.records.resize(count);
+  ceres::Problem::Options problem_options;
+  ceres::Problem problem(problem_options);
+  std::vector<const JointRecordCost*> costs;
+  for (std::size_t r = 0; r < count; ++r) {
+    const OutputErrorData& d = *records[r].data;
+    const int substeps = options.substeps > 0 ? options.substeps : AutomaticSubsteps(points[r].parameters, sample_time[r]);
+    out.records[r].substeps = substeps;
+    result.substeps = std::max(result.substeps, substeps);
+    const double phase = NutationFrequency(points[r].parameters) * sample_time[r];
+    auto inner = std::make_unique<TrajectoryCost>(d, d.size(), points[r].coordinates, substeps,
+                                                  JacobianSubsteps(options, substeps, phase));
+    auto* cost = new JointRecordCost(std::move(inner), columns, shared_size, local_size,
+                                     1.0 / records[r].noise_sigma_rad);
+    problem.AddResidualBlock(cost, nullptr, z_shared.data(), z_local[r].data());
+    costs.push_back(cost);
+    // Bounds: the shared ones from the first record, the own ones (offsets) per record.
+    for (const auto& [i, bound] : points[r].lower) {
+      const JointColumn& c = columns[static_cast<std::size_t>(i)];
+      if (!c.shared) problem.SetParameterLowerBound(z_local[r].data(), c.index, bound);
+      if (c.shared && r == 0) problem.SetParameterLowerBound(z_shared.data(), c.index, bound);
+    }
+    for (const auto& [i, bound] : points[r].upper) {
+      const JointColumn& c = columns[static_cast<std::size_t>(i)];
+      if (!c.shared) problem.SetParameterUpperBound(z_local[r].data(), c.index, bound);
+      if (c.shared && r == 0) problem.SetParameterUpperBound(z_shared.data(), c.index, bound);
+    }
+  }
+  std::vector<int> fixed_shared;
+  for (int i : points[0].fixed) {
+    if (columns[static_cast<std::size_t>(i)].shared) fixed_shared.push_back(columns[static_cast<std::size_t>(i)].index);
+  }
+  if (static_cast<int>(fixed_shared.size()) == shared_size) {
+    problem.SetParameterBlockConstant(z_shared.data());
+  } else if (!fixed_shared.empty()) {
+    problem.SetManifold(z_shared.data(), new ceres::SubsetManifold(shared_size, fixed_shared));
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(LevenbergMarquardtOptions(options, false), &problem, &summary);
+  result.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  result.horizon_stages = 1;
+  result.solver_time_s = summary.total_time_in_seconds;
+  result.jacobian_time_s = summary.jacobian_evaluation_time_in_seconds;
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+  result.termination = ceres::TerminationTypeToString(summary.termination_type);
+  for (const JointRecordCost* cost : costs) {
+    result.jacobian_evaluations += cost->inner().jet_passes();
+    result.residual_evaluations += cost->inner().double_passes();
+  }
+
+  // The solution: the first record's parameters carry the shared ones (and its offsets).
+  std::vector<Eigen::VectorXd> z_record(count);
+  double worst_phase = 0.0;
+  bool finite = summary.IsSolutionUsable() && z_shared.allFinite();
+  for (std::size_t r = 0; r < count; ++r) {
+    z_record[r] = costs[r]->Gather(z_shared.data(), z_local[r].data());
+    Eigen::VectorXd q, dq_dz;
+    points[r].coordinates.ToPhysical(z_record[r].data(), &q, &dq_dz);
+    finite = finite && q.allFinite();
+    const Parameters p = points[r].coordinates.ToParameters(q);
+    out.records[r].initial_state = points[r].coordinates.InitialState(q);
+    out.records[r].theta_offset = p.theta_offset.value_or(0.0);
+    out.records[r].psi_offset = p.psi_offset.value_or(0.0);
+    if (r == 0) {
+      result.parameters = p;
+      result.initial_state = out.records[0].initial_state;
+    }
+    worst_phase = std::max(worst_phase, NutationPhasePerSample(p, sample_time[r]));
+    out.records[r].residual_rms_rad =
+        OutputErrorResidualRms(*records[r].data, p, out.records[r].initial_state, out.records[r].substeps);
+  }
+  result.nutation_phase_per_sample_rad = worst_phase;
+  if (!(finite && result.parameters.IsValid(nullptr))) {
+    result.status = Status(StatusCode::kFailure, summary.message);
+    return out;
+  }
+  if (!(worst_phase <= kMaxResolvedNutationPhaseRad)) {
+    result.termination = "UNRESOLVED_NUTATION";
+    result.status = Status(StatusCode::kFailure,
+                           fmt::format("the fitted nutation turns {:.3g} rad per sample on a record (> {}): an "
+                                       "aliased fit to the noise",
+                                       worst_phase, kMaxResolvedNutationPhaseRad));
+    return out;
+  }
+  result.status = Status(summary.termination_type == ceres::CONVERGENCE ? StatusCode::kSuccess
+                                                                        : StatusCode::kNotConverged,
+                         summary.message);
+
+  // Counts and the scale factor ŝ² = 2 cost / (n − dim q) of the weighted residuals.
+  double squares = 0.0;
+  for (std::size_t r = 0; r < count; ++r) {
+    const std::size_t n = 2 * records[r].data->included();
+    result.residual_count += n;
+    squares += out.records[r].residual_rms_rad * out.records[r].residual_rms_rad * static_cast<double>(n);
+  }
+  result.free_unknowns = shared_size - static_cast<int>(fixed_shared.size()) + static_cast<int>(count) * local_size;
+  const double n_residuals = static_cast<double>(result.residual_count);
+  result.residual_rms_rad = std::sqrt(squares / n_residuals);
+  result.noise_sigma_rad = std::sqrt(2.0 * result.final_cost / (n_residuals - result.free_unknowns));
+  if (!options.compute_uncertainty) return out;
+
+  // The information of the first record's columns with every other record's own ones
+  // eliminated: the rows w_r R_r of each record in the joint columns [the other records'
+  // own | the first record's m], then the trailing m × m block of their triangular factor
+  // (the square root of the Schur complement; solvers/output_error_uncertainty.h).
+  const int others = static_cast<int>(count - 1) * local_size;
+  RowBlockQr joint(others + m);
+  Eigen::VectorXd row(others + m);
+  for (std::size_t r = 0; r < count; ++r) {
+    const Eigen::MatrixXd rr = costs[r]->inner().SquareRootInformationAt(z_record[r]);
+    if (rr.size() == 0) {
+      result.covariance_message = "the model diverges at the estimate";
+      return out;
+    }
+    for (Eigen::Index k = 0; k < rr.rows(); ++k) {
+      row.setZero();
+      for (int i = 0; i < m; ++i) {
+        const JointColumn& c = columns[static_cast<std::size_t>(i)];
+        const int at = (c.shared || r == 0) ? others + i : static_cast<int>(r - 1) * local_size + c.index;
+        row[at] = costs[r]->weight() * rr(k, i);
+      }
+      joint.AddRow(row);
+    }
+  }
+  const Eigen::MatrixXd r_first = joint.R().bottomRightCorner(m, m);
+  ComputeUncertainty(c0, z_record[0], r_first, points[0].FreeColumns(), &result);
+  return out;
 }
 
 }  // namespace hosmid

@@ -24,6 +24,7 @@
 #include <cstddef>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -170,6 +171,45 @@ struct OutputErrorFitResult {
 OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,
                                     const State4d& start_state,
                                     const OutputErrorFitOptions& options = {});
+
+/// One record of a joint fit (FitOutputErrorJoint): its data, the start of what is its
+/// own — x(t_0) and, with the offsets group, the sensor offsets — and its noise level,
+/// which weights its residuals.
+struct JointFitRecord {
+  const OutputErrorData* data = nullptr;
+  State4d start_state = State4d::Zero();
+  double theta_offset = 0.0;      // start, rad (used with the offsets group)
+  double psi_offset = 0.0;        // start, rad
+  double noise_sigma_rad = 1.0;   // σ_r: the record's residuals are weighted by 1/σ_r
+};
+
+/// What is each record's own in a joint fit.
+struct JointFitRecordResult {
+  State4d initial_state = State4d::Zero();
+  double theta_offset = 0.0, psi_offset = 0.0;  // rad (0 without the offsets group)
+  double residual_rms_rad = std::nan("");       // this record's residual under the joint model
+  int substeps = 0;
+};
+
+struct JointOutputErrorFitResult {
+  // The shared fit: status, counts, the physical parameters (offsets: the first
+  // record's), the first record's x(t_0), and the standard errors and CRLB of the
+  // physical parameters with every record's own unknowns as nuisance parameters.
+  // noise_sigma_rad is the scale factor ŝ = √(2 cost / (n − dim q)) of the weighted
+  // residuals (≈ 1 when the σ_r are right); the uncertainty is scaled by it.
+  OutputErrorFitResult fit;
+  std::vector<JointFitRecordResult> records;
+};
+
+/// Several records of one gyroscope fitted together (docs/output_error.md, "Several
+/// records"): min Σ_r ½ Σ_k ‖y_rk(p, x_r(t_0), offsets_r) − ỹ_rk‖² / σ_r² over the shared
+/// physical parameters p (the seven, D, the extensions other than the offsets) and each
+/// record's own x_r(t_0) and offsets. Records may differ in sample rate, length and start
+/// time. options.initial_horizon_s is not used (each record is fitted whole); fixed names
+/// and bounds apply to the shared parameters (offset bounds to every record's).
+/// Throws std::invalid_argument on invalid data, options or start.
+JointOutputErrorFitResult FitOutputErrorJoint(std::span<const JointFitRecord> records, const Parameters& start,
+                                              const OutputErrorFitOptions& options = {});
 
 /// RMS of y_k(p, x0) − ỹ_k over the first `samples` samples (all if 0), rad; +∞ if
 /// the model diverges. substeps = 0: AutomaticSubsteps. Excluded samples are left out.

@@ -31,7 +31,7 @@ namespace hosmid::cli {
 namespace {
 
 struct IdentifyArguments {
-  std::string input;
+  std::vector<std::string> inputs;  // --input, repeatable
   std::string output;
   std::string estimator;  // empty = DefaultEstimatorName()
   std::string config;     // estimator options JSON (optional)
@@ -76,8 +76,9 @@ void RunIdentify(const IdentifyArguments& a) {
   a.differentiator.Validate();
   options.differentiator = a.differentiator;
 
-  const std::vector<Recording> recordings = {ReadRecordingCsv(a.input)};  // throws naming the row
-  const std::vector<std::string> names = {a.input};
+  std::vector<Recording> recordings;
+  for (const std::string& input : a.inputs) recordings.push_back(ReadRecordingCsv(input));  // throws naming the row
+  const std::vector<std::string>& names = a.inputs;
   const Identification result = Identify(recordings, names, options);
   if (!result.usable()) throw std::runtime_error(result.FailureMessage());
   WriteFileAtomically(a.output, result.ToJson());
@@ -89,7 +90,7 @@ void RunIdentify(const IdentifyArguments& a) {
     ValidationOptions o;
     o.fit_initial_state = !e.initial_state.has_value();
     const Validation v = ValidateModel(e.parameters, e.initial_state, recordings.front(), o);
-    if (PlotValidation(v, std::filesystem::path(a.input).filename().string() + " (fitted record)", a.plot)) {
+    if (PlotValidation(v, std::filesystem::path(a.inputs.front()).filename().string() + " (fitted record)", a.plot)) {
       std::cout << "  wrote " << a.plot << "\n";
     }
   }
@@ -100,7 +101,10 @@ void RunIdentify(const IdentifyArguments& a) {
 void AddIdentifyCommand(CLI::App& app) {
   auto args = std::make_shared<IdentifyArguments>();
   CLI::App* cmd = app.add_subcommand("identify", "Identify the gyroscope's parameters from a recording CSV");
-  cmd->add_option("--input", args->input, "Recording CSV (columns t, theta, psi, tau1, tau2)")
+  cmd->add_option("--input", args->inputs,
+                  "Recording CSV (columns t, theta, psi, tau1, tau2); repeat it to fit several records of one "
+                  "gyroscope together (output-error: shared parameters, each record its own initial state and "
+                  "offsets)")
       ->required();
   cmd->add_option("--output", args->output, "Result JSON to write")->required();
   cmd->add_option("--estimator", args->estimator,

@@ -1,0 +1,203 @@
+#include "estimators/multi_record.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "core/model_structure.h"
+#include "estimators/output_error.h"
+#include "estimators/registry.h"
+#include "solvers/output_error_fit.h"
+
+namespace hosmid {
+namespace {
+
+// The own estimate to start the shared parameters from: the one whose worst relative
+// standard error over the seven is smallest (the best-identified record).
+std::size_t BestRecord(const std::vector<JointRecordReport>& records) {
+  std::size_t best = 0;
+  double best_worst = std::numeric_limits<double>::infinity();
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    const Estimate& e = records[r].own.estimate;
+    if (!e.standard_errors) continue;
+    const ParameterVector v = ToVector(e.parameters);
+    double worst = 0.0;
+    for (int i = 0; i < 7; ++i) {
+      const double relative = (*e.standard_errors)[i] / std::abs(v[i]);
+      if (std::isfinite(relative)) worst = std::max(worst, relative);
+    }
+    if (worst < best_worst) {
+      best_worst = worst;
+      best = r;
+    }
+  }
+  return best;
+}
+
+// The joint structure: the given one, or ("auto") the union of the records' own.
+ModelStructure JointStructure(const OutputErrorEstimator::Options& o, const std::vector<JointRecordReport>& records) {
+  if (o.model != "auto") return ModelStructure::Parse(o.model);
+  ModelStructure s;
+  for (const JointRecordReport& r : records) {
+    for (const std::string& group : r.own.model_extensions) {
+      const ModelStructure one = ModelStructure::Parse(group);
+      for (std::size_t g = 0; g < s.on.size(); ++g) s.on[g] = s.on[g] || one.on[g];
+    }
+  }
+  return s;
+}
+
+// max_i z_i of a record's own estimate against the joint one over the shared free
+// parameters (the seven, D and the extensions other than the offsets).
+void CompareWithJoint(const Estimate& joint, const std::map<std::string, double>& fixed, JointRecordReport* r) {
+  const Estimate& own = r->own.estimate;
+  auto standard_error = [](const Estimate& e, const std::string& name) -> double {
+    for (int i = 0; i < 7; ++i) {
+      if (kParameterNames[i] == name) return e.standard_errors ? (*e.standard_errors)[i] : std::nan("");
+    }
+    const auto it = e.extension_standard_errors.find(name);
+    return it == e.extension_standard_errors.end() ? std::nan("") : it->second;
+  };
+  double worst = 0.0;
+  for (std::string_view view : kAllParameterNames) {
+    const std::string name(view);
+    if (name == "theta_offset" || name == "psi_offset" || fixed.count(name)) continue;
+    const std::optional<double> a = FindParameter(own.parameters, name);
+    const std::optional<double> b = FindParameter(joint.parameters, name);
+    const double sa = standard_error(own, name), sb = standard_error(joint, name);
+    if (!a || !b || !std::isfinite(sa) || !std::isfinite(sb)) continue;
+    const double variance = std::max(sa * sa - sb * sb, 0.01 * sa * sa);
+    const double z = std::abs(*a - *b) / std::sqrt(variance);
+    if (z > worst) {
+      worst = z;
+      r->worst_parameter = name;
+    }
+  }
+  r->worst_disagreement_std = worst;
+  r->agrees = worst <= kDisagreementStd;
+}
+
+}  // namespace
+
+JointEstimate EstimateJointly(std::span<const DifferentiatedDataset> datasets, std::span<const std::string> names,
+                              const EstimatorOptions& options) {
+  if (datasets.size() < 2) throw std::invalid_argument("a joint fit needs at least two records");
+  if (names.size() != datasets.size()) throw std::invalid_argument("EstimateJointly: one name per record");
+  const OutputErrorEstimator::Options& o = options.output_error;
+  const std::unique_ptr<Estimator> estimator = MakeEstimator("output-error", options);
+  const auto begin = std::chrono::steady_clock::now();
+
+  JointEstimate out;
+  Summary& s = out.summary;
+  s.estimator = "output-error";
+  // 1. Each record on its own: its structure, its noise, a start for its own unknowns.
+  for (std::size_t r = 0; r < datasets.size(); ++r) {
+    JointRecordReport report;
+    report.input = names[r];
+    report.own = estimator->Estimate(datasets[r]);
+    const bool usable = report.own.IsUsable() && report.own.estimate.initial_state &&
+                        report.own.estimate.parameters.IsValid(nullptr);
+    if (!usable) {
+      s.status = StatusCode::kFailure;
+      s.message = fmt::format("{}: its own fit is not usable ({} {}): no joint fit", names[r],
+                              ToString(report.own.status), report.own.message);
+      out.records.push_back(std::move(report));
+      return out;
+    }
+    out.records.push_back(std::move(report));
+  }
+
+  // 2. The joint fit from the best-identified record's parameters.
+  const ModelStructure structure = JointStructure(o, out.records);
+  OutputErrorFitOptions fit_options = o.fit;
+  fit_options.extensions = structure;
+  fit_options.initial_horizon_s = 0.0;
+  fit_options.fixed.clear();
+  Parameters start = WithStructure(out.records[BestRecord(out.records)].own.estimate.parameters, structure);
+  for (const auto& [name, value] : o.fixed) {
+    SetParameter(&start, name, value);
+    fit_options.fixed.push_back(name);
+  }
+  std::vector<OutputErrorData> data;
+  data.reserve(datasets.size());
+  for (const DifferentiatedDataset& d : datasets) data.push_back(ToOutputErrorData(d));
+  std::vector<JointFitRecord> records(datasets.size());
+  for (std::size_t r = 0; r < datasets.size(); ++r) {
+    const Summary& own = out.records[r].own;
+    records[r].data = &data[r];
+    records[r].start_state = *own.estimate.initial_state;
+    records[r].theta_offset = own.estimate.parameters.theta_offset.value_or(0.0);
+    records[r].psi_offset = own.estimate.parameters.psi_offset.value_or(0.0);
+    records[r].noise_sigma_rad =
+        std::isfinite(own.noise_sigma_rad) && own.noise_sigma_rad > 0.0 ? own.noise_sigma_rad : own.residual_rms_rad;
+    if (!(records[r].noise_sigma_rad > 0.0)) records[r].noise_sigma_rad = OutputErrorEstimator::kMinAngleNoiseRad;
+    out.records[r].noise_sigma_rad = records[r].noise_sigma_rad;
+  }
+  const JointOutputErrorFitResult joint = FitOutputErrorJoint(records, start, fit_options);
+  const OutputErrorFitResult& fit = joint.fit;
+
+  // 3. The joint Summary.
+  s.iterations = fit.iterations;
+  s.samples_used = fit.residual_count / 2;
+  s.residual_rms_rad = fit.residual_rms_rad;
+  s.noise_sigma_rad = fit.noise_sigma_rad;
+  s.model_extensions = structure.Names();
+  s.diagnostics["records"] = static_cast<double>(datasets.size());
+  s.diagnostics["noise_scale_factor"] = fit.noise_sigma_rad;
+  s.diagnostics["cost_initial"] = fit.initial_cost;
+  s.diagnostics["cost_final"] = fit.final_cost;
+  s.diagnostics["jacobian_evaluations"] = fit.jacobian_evaluations;
+  s.diagnostics["substeps"] = fit.substeps;
+  s.diagnostics["solver_time_s"] = fit.solver_time_s;
+  s.diagnostics["covariance_time_s"] = fit.covariance_time_s;
+  if (!fit.status.usable()) {
+    s.status = StatusCode::kFailure;
+    s.message = fmt::format("joint Levenberg–Marquardt failed: {} ({})", fit.termination, fit.status.message);
+    return out;
+  }
+  s.estimate = EstimateOfFit(fit, o.fixed);
+  s.stages.emplace_back("joint output-error", s.estimate);
+  s.status = fit.status.succeeded() ? StatusCode::kSuccess : StatusCode::kNotConverged;
+  s.message = fmt::format("joint fit of {} records: {}", datasets.size(), fit.status.message);
+  if (o.fit.compute_uncertainty && !fit.standard_errors) {
+    s.status = StatusCode::kIllConditioned;
+    s.message += "; " + fit.covariance_message;
+  }
+
+  // 4. Per record: its own unknowns, residual tests, agreement with the joint estimate.
+  std::vector<std::string> disagreeing;
+  for (std::size_t r = 0; r < datasets.size(); ++r) {
+    JointRecordReport& report = out.records[r];
+    const JointFitRecordResult& own = joint.records[r];
+    report.initial_state = own.initial_state;
+    report.residual_rms_rad = own.residual_rms_rad;
+    Estimate e = s.estimate;
+    e.initial_state = own.initial_state;
+    if (structure.Has(ModelExtension::kOffsets)) {
+      report.theta_offset = own.theta_offset;
+      report.psi_offset = own.psi_offset;
+      e.parameters.theta_offset = own.theta_offset;
+      e.parameters.psi_offset = own.psi_offset;
+    }
+    report.residual_tests = DiagnoseResiduals(datasets[r], e);
+    CompareWithJoint(s.estimate, o.fixed, &report);
+    if (!report.agrees) {
+      disagreeing.push_back(fmt::format("{} ({} differs by {:.1f} std)", report.input, report.worst_parameter,
+                                        report.worst_disagreement_std));
+    }
+  }
+  if (!disagreeing.empty()) {
+    s.message += fmt::format("; own fit disagrees with the joint one beyond {} std: {}", kDisagreementStd,
+                             fmt::join(disagreeing, ", "));
+  }
+  s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  return out;
+}
+
+}  // namespace hosmid
