@@ -9,6 +9,7 @@ option(HOSMID_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HOSMID_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(HOSMID_BUILD_EXPERIMENTS "Build the experiment binaries and the hosmid CLI" ON)
 option(HOSMID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HOSMID_BUILD_PYTHON "Build the Python module hosmid into build/python (when Python 3, NumPy and pybind11 are found)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -26,6 +27,23 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 include(cmake/HosmidHelpers.cmake)
+
+# The Python module (python/, docs/python.md) against Debian's /usr/bin/python3 unless
+# told otherwise: the first python3 on PATH may lack NumPy and the development headers.
+if(HOSMID_BUILD_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python of the hosmid module")
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG)
+  endif()
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(STATUS "hosmid: the Python module is not built: needs Python 3 with its headers and "
+                   "NumPy, and pybind11 (Debian: python3-dev python3-numpy pybind11-dev)")
+    set(HOSMID_BUILD_PYTHON OFF)
+  endif()
+endif()
 
 # Enabled before any subdirectory so that every add_test (benchmark and experiment
 # smoke runs included) is registered.
@@ -48,3 +66,7 @@ endif()
 if(HOSMID_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+if(HOSMID_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+include(cmake/HosmidInstall.cmake)

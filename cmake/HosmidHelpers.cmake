@@ -26,9 +26,21 @@ function(hosmid_add_library layer)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(hosmid_${layer} STATIC ${ARG_SOURCES})
   add_library(hosmid::${layer} ALIAS hosmid_${layer})
-  target_include_directories(hosmid_${layer} PUBLIC ${PROJECT_SOURCE_DIR})
+  # Headers include each other rooted at the repository ("core/recording.h"); installed
+  # under include/hosmid/<layer>/, both "core/recording.h" and <hosmid/core/recording.h>
+  # resolve (cmake/HosmidInstall.cmake).
+  target_include_directories(hosmid_${layer} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+    $<INSTALL_INTERFACE:include> $<INSTALL_INTERFACE:include/hosmid>)
+  set_target_properties(hosmid_${layer} PROPERTIES EXPORT_NAME ${layer})
   target_link_libraries(hosmid_${layer} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   hosmid_set_warnings(hosmid_${layer})
+  # Position-independent, so that the Python module (python/) and consumers' shared
+  # libraries can link the static libraries. Without semantic interposition GCC still
+  # inlines and specializes calls within a library as it does for executables.
+  set_target_properties(hosmid_${layer} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(hosmid_${layer} PRIVATE -fno-semantic-interposition)
+  endif()
 endfunction()
 
 # hosmid_add_test(<name> SOURCES ... DEPS ...) -> one GoogleTest binary, tests discovered.

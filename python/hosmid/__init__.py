@@ -1,0 +1,158 @@
+"""hosmid: identification of gimbaled gyroscopes (Brown & Shtessel, AIAA 2011-6395).
+
+The library of the `hosmid` program from Python (docs/python.md): recordings as numpy
+views, simulate, differentiate, identify, the Cramér–Rao bound. Bad input raises
+ValueError with the message the CLI prints; an unusable estimate raises
+IdentificationError (a ValueError) with the CLI's one line, the result attached.
+"""
+
+import json as _json
+
+from ._hosmid import (  # noqa: F401  (the public API)
+    Derivatives,
+    Recording,
+    crlb,
+    default_estimator,
+    differentiate,
+    differentiators,
+    estimator_description,
+    estimators,
+    paper_parameters,
+    read_recording,
+    simulate,
+)
+from . import _hosmid
+
+__all__ = [
+    "Derivatives", "Identification", "IdentificationError", "Recording", "crlb",
+    "default_estimator", "differentiate", "differentiators", "estimator_description",
+    "estimators", "identify", "paper_parameters", "read_recording", "simulate",
+]
+
+
+# h, Jy, Jz, k1..k4, D, then the extensions in group order (core/parameters.h).
+_PARAMETER_ORDER = ("h", "Jy", "Jz", "k1", "k2", "k3", "k4", "D", "theta_offset", "psi_offset",
+                    "tau1_bias", "tau2_bias", "coulomb1", "coulomb2", "actuator_lag")
+
+
+def _canonical(values):
+    """`values` (the document's, keys sorted) in the parameters' canonical order."""
+    rank = {name: i for i, name in enumerate(_PARAMETER_ORDER)}
+    return dict(sorted(values.items(), key=lambda item: (rank.get(item[0], len(rank)), item[0])))
+
+
+class Identification:
+    """The result of identify: the estimate and the result document of `hosmid identify`.
+
+    parameters, standard_errors, crlb, initial_state, diagnostics, model and stages are
+    the document's entries as dicts and lists (a number that is not finite is None);
+    to_json() is the document as the CLI writes it, report() the CLI's printed summary.
+    """
+
+    def __init__(self, native):
+        self._native = native
+        self.document = _json.loads(native.to_json())
+
+    estimator = property(lambda self: self._native.estimator, doc="The registry name used")
+    status = property(lambda self: self._native.status, doc="'success', 'not-converged', …")
+    message = property(lambda self: self._native.message, doc="One line: why it stopped")
+    usable = property(lambda self: self._native.usable, doc="Usable status, valid parameters")
+    records = property(lambda self: self._native.records, doc="The records' names")
+    parameters = property(lambda self: _canonical(self.document["parameters"]))
+    standard_errors = property(lambda self: _canonical(self.document.get("standard_errors", {})))
+    crlb = property(lambda self: _canonical(self.document.get("crlb", {})))
+    initial_state = property(lambda self: self.document.get("initial_state"))
+    diagnostics = property(lambda self: self.document.get("diagnostics", {}))
+    model = property(lambda self: self.document.get("model", {}))
+    stages = property(lambda self: self.document.get("stages", []))
+
+    def to_json(self):
+        """The result document, byte for byte what `hosmid identify --output` writes."""
+        return self._native.to_json()
+
+    def report(self):
+        """The summary `hosmid identify` prints: status, parameters, model, residual tests."""
+        return self._native.report()
+
+    def failure_message(self):
+        """'<input>: <estimator> <status>: <message>', the CLI's line for an unusable estimate."""
+        return self._native.failure_message()
+
+    def __repr__(self):
+        return f"<hosmid.Identification {self.estimator} {self.status} on {', '.join(self.records)}>"
+
+
+class IdentificationError(ValueError):
+    """An estimate that is not usable (the CLI exits 1): str() is the CLI's one line,
+    .result the Identification (its status and message say why)."""
+
+    def __init__(self, result):
+        super().__init__(result.failure_message())
+        self.result = result
+
+
+def _fix_entries(fix):
+    if fix is None:
+        return []
+    if isinstance(fix, str):
+        return [fix]
+    if isinstance(fix, dict):
+        return [f"{name}={float(value)!r}" for name, value in fix.items()]
+    return [str(entry) for entry in fix]
+
+
+def _bound_entries(bound):
+    if bound is None:
+        return []
+    if isinstance(bound, str):
+        return [bound]
+    if isinstance(bound, dict):
+        return [f"{name}={float(lo)!r}:{float(hi)!r}" for name, (lo, hi) in bound.items()]
+    return [str(entry) for entry in bound]
+
+
+def identify(recordings, estimator=None, *, config=None, model=None, fix=None, bound=None,
+             names=None, check=True, **differentiator):
+    """Identifies the gyroscope as `hosmid identify` does (estimators/identify.h).
+
+    recordings: a Recording or a list of them (one gyroscope). estimator: a name of
+    estimators() (default default_estimator()). config: the --config options as a dict,
+    JSON text or a file's path. model ("auto", "nominal", "offsets,bias,…"), fix
+    ({name: value} or "NAME=VALUE") and bound ({name: (lo, hi)} or "NAME=LO:HI") are
+    --model, --fix and --bound. Other keywords are differentiator options (see
+    differentiate) over identify's default, Levant order 4 forward–backward. names: the
+    records' names in messages and the result (default: the CSV's path, else "record i").
+
+    Raises ValueError on bad input; with check=True (the CLI's behaviour) an unusable
+    estimate raises IdentificationError, with check=False it is returned (see .usable).
+    """
+    records = [recordings] if isinstance(recordings, Recording) else list(recordings)
+    if names is None:
+        sources = [r.source for r in records]
+        names = [s or f"record {i + 1}" for i, s in enumerate(sources)] if any(sources) else []
+    native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
+                               _fix_entries(fix), _bound_entries(bound), differentiator)
+    result = Identification(native)
+    if check and not result.usable:
+        raise IdentificationError(result)
+    return result
+
+
+def _recording_to_dataframe(self):
+    """The five columns (copies) and the extra ones (text) as a pandas DataFrame."""
+    import pandas as pd
+    columns = {"t": self.t, "theta": self.theta, "psi": self.psi,
+               "tau1": self.tau1, "tau2": self.tau2}
+    columns.update(self.extra)
+    return pd.DataFrame(columns)
+
+
+def _derivatives_to_dataframe(self):
+    """t, theta, theta_d, theta_dd, psi, psi_d, psi_dd (`hosmid differentiate`'s columns)."""
+    import pandas as pd
+    return pd.DataFrame({name: getattr(self, name) for name in
+                         ("t", "theta", "theta_d", "theta_dd", "psi", "psi_d", "psi_dd")})
+
+
+Recording.to_dataframe = _recording_to_dataframe
+Derivatives.to_dataframe = _derivatives_to_dataframe

@@ -1,0 +1,271 @@
+// hosmid.simulate, the native identify (Identification), crlb and the registries'
+// lists (docs/python.md). Each does what its `hosmid` command does, without the files.
+
+#include <algorithm>
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include "core/differentiator.h"
+#include "core/excitation.h"
+#include "core/model_structure.h"
+#include "estimators/estimator_options.h"
+#include "estimators/identify.h"
+#include "estimators/parameter_constraints.h"
+#include "estimators/registry.h"
+#include "python/bindings.h"
+#include "solvers/cramer_rao_bound.h"
+#include "solvers/simulator.h"
+
+namespace hosmid::python {
+namespace {
+
+using InitialState = std::optional<std::array<double, 4>>;
+
+State4d ToState(const InitialState& x) {
+  return x ? State4d((*x)[0], (*x)[1], (*x)[2], (*x)[3]) : State4d::Zero();
+}
+
+// The torques of simulate's `excitation`: a known name on the grid (duration, rate,
+// start; defaults 10 s, 3 kHz, 0 s as in the CLI), a Recording or (t, tau1, tau2), or a
+// torque CSV's path (its time grid; the grid arguments then do not apply).
+TorqueProfile ExcitationFromPython(py::handle excitation, const Parameters& p, std::optional<double> duration_s,
+                                   std::optional<double> rate_hz, std::optional<double> start_s) {
+  const std::vector<std::string> known = KnownExcitationNames();
+  const bool named = py::isinstance<py::str>(excitation) &&
+                     std::find(known.begin(), known.end(), excitation.cast<std::string>()) != known.end();
+  if (!named && (duration_s || rate_hz || start_s)) {
+    throw std::invalid_argument(
+        "duration, rate and start do not apply with a recorded excitation (it gives the time grid)");
+  }
+  try {
+    if (named) {
+      const std::vector<double> grid = UniformTimeGrid(duration_s.value_or(10.0), rate_hz.value_or(3000.0),
+                                                       start_s.value_or(0.0));
+      return MakeExcitation(excitation.cast<std::string>(), grid, p);
+    }
+    if (py::isinstance<PyRecording>(excitation)) {
+      return ExcitationFromRecording(excitation.cast<const PyRecording&>().recording);
+    }
+    if (py::isinstance<py::tuple>(excitation) || py::isinstance<py::list>(excitation)) {
+      const py::sequence columns = py::reinterpret_borrow<py::sequence>(excitation);
+      if (columns.size() != 3) throw std::invalid_argument("expected (t, tau1, tau2)");
+      TorqueProfile u{VectorFromPython(columns[0], "t"), VectorFromPython(columns[1], "tau1"),
+                      VectorFromPython(columns[2], "tau2")};
+      Recording check{u.t, std::vector<double>(u.size()), std::vector<double>(u.size()), u.tau1, u.tau2, {}};
+      check.Validate();
+      return u;
+    }
+    if (py::isinstance<py::str>(excitation) || py::hasattr(excitation, "__fspath__")) {
+      const std::string path = py::str(excitation).cast<std::string>();
+      if (path.ends_with(".csv") || path.find('/') != std::string::npos || std::filesystem::exists(path)) {
+        return ExcitationFromRecording(ReadTorqueCsv(path));
+      }
+      throw std::invalid_argument(fmt::format("unknown excitation '{}' (known: {}, or a torque CSV file)", path,
+                                              fmt::join(known, ", ")));
+    }
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("excitation: {}", e.what()));
+  }
+  throw std::invalid_argument(fmt::format(
+      "excitation: expected a name ({}), a Recording, (t, tau1, tau2) or a torque CSV file",
+      fmt::join(known, ", ")));
+}
+
+py::object Simulate(py::handle params, py::handle excitation, std::optional<double> duration_s,
+                    std::optional<double> rate_hz, std::optional<double> start_s, double noise_sigma_rad,
+                    std::uint64_t seed, double quantization_rad, const InitialState& initial_state,
+                    bool with_states) {
+  const Parameters p = ParametersFromPython(params);
+  const TorqueProfile u = ExcitationFromPython(excitation, p, duration_s, rate_hz, start_s);
+  SimulationOptions options;
+  options.noise_sigma_rad = noise_sigma_rad;
+  options.quantization_step_rad = quantization_rad;
+  options.seed = seed;
+  options.initial_state = ToState(initial_state);
+  SimulationResult result;
+  {
+    py::gil_scoped_release release;
+    result = Simulate(p, u, options);
+  }
+  const std::size_t n = result.recording.size();
+  py::object recording = py::cast(PyRecording{std::move(result.recording), ""});
+  if (!with_states) return recording;
+  // The truth as fresh arrays: θ, θ̇, ψ, ψ̇ (rad, rad/s) and θ̈, ψ̈ (rad/s², under the
+  // torque held from each sample), the CLI's --with-states columns.
+  const char* names[6] = {"theta", "theta_d", "psi", "psi_d", "theta_dd", "psi_dd"};
+  py::dict truth;
+  for (int c = 0; c < 6; ++c) {
+    py::array_t<double> column(static_cast<py::ssize_t>(n));
+    double* out = column.mutable_data();
+    for (std::size_t k = 0; k < n; ++k) {
+      out[k] = c < 4 ? result.states[k][c] : result.accelerations[k][c - 4];
+    }
+    truth[names[c]] = column;
+  }
+  return py::make_tuple(recording, truth);
+}
+
+// The estimator options of `config`: None, a dict or JSON text, or a JSON file's path
+// (read as `hosmid identify --config FILE`, its name prefixed to errors).
+EstimatorOptions EstimatorOptionsFromPython(py::handle config) {
+  if (config.is_none()) return {};
+  if (py::isinstance<py::dict>(config)) {
+    const std::string text = py::module_::import("json").attr("dumps")(config).cast<std::string>();
+    try {
+      return EstimatorOptionsFromJson(text);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("config: {}", e.what()));
+    }
+  }
+  const std::string text = py::str(config).cast<std::string>();
+  if (text.find('{') != std::string::npos) {
+    try {
+      return EstimatorOptionsFromJson(text);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("config: {}", e.what()));
+    }
+  }
+  return ReadEstimatorOptionsJson(text);
+}
+
+// The identification of `records` as `hosmid identify` makes it: the config, then
+// model / fix / bound as --model / --fix NAME=VALUE / --bound NAME=LO:HI, the
+// differentiator keywords over identify's default differentiator.
+Identification IdentifyRecords(const std::vector<const PyRecording*>& records, std::vector<std::string> names,
+                               const std::string& estimator, py::handle config, const std::string& model,
+                               const std::vector<std::string>& fix, const std::vector<std::string>& bound,
+                               const py::dict& differentiator) {
+  IdentifyOptions options;
+  options.estimator = estimator;
+  options.estimator_options = EstimatorOptionsFromPython(config);
+  OutputErrorEstimator::Options& o = options.estimator_options.output_error;
+  if (!model.empty()) {
+    if (model != "auto") ModelStructure::Parse(model);  // throws naming the group
+    o.model = model;
+  }
+  for (const std::string& f : fix) {
+    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
+  }
+  for (const std::string& b : bound) {
+    for (const auto& [name, range] : ParseParameterBounds(b)) o.fit.bounds[name] = range;
+  }
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
+  ApplyDifferentiatorKeywords(differentiator, &options.differentiator);
+  if (records.empty()) throw std::invalid_argument("identify: no recording given");
+
+  // One record is identified in place; several are gathered (Identify takes a span).
+  std::vector<Recording> gathered;
+  std::span<const Recording> span(&records.front()->recording, 1);
+  if (records.size() > 1) {
+    for (const PyRecording* r : records) gathered.push_back(r->recording);
+    span = gathered;
+  }
+  py::gil_scoped_release release;
+  return Identify(span, names, options);
+}
+
+}  // namespace
+
+void BindPipelines(py::module_& m) {
+  m.def("simulate", &Simulate, py::arg("params") = py::none(), py::arg("excitation") = "multisine",
+        py::kw_only(), py::arg("duration") = py::none(), py::arg("rate") = py::none(),
+        py::arg("start") = py::none(), py::arg("noise") = 0.0, py::arg("seed") = 1,
+        py::arg("quantization") = 0.0, py::arg("initial_state") = py::none(),
+        py::arg("with_states") = false, R"doc(
+Truth simulation (`hosmid simulate`, CVODE): params None/"paper" (Eq. 35), a dict, JSON
+text or file, or an identify result; excitation "multisine" | "pulses" |
+"large-deflection" on duration (s, default 10), rate (Hz, default 3000), start (s, 0),
+or a Recording, (t, tau1, tau2) or a torque CSV; noise (rad, 1σ Gaussian on theta, psi),
+seed, quantization (rad), initial_state [θ, θ̇, ψ, ψ̇]. Returns a Recording, or
+(Recording, truth) with with_states=True, truth = {theta, theta_d, psi, psi_d,
+theta_dd, psi_dd} as arrays.)doc");
+
+  py::class_<Identification>(m, "NativeIdentification",
+                             "What estimators/identify.h returns; hosmid.identify wraps it")
+      .def_readonly("estimator", &Identification::estimator)
+      .def_property_readonly("status", [](const Identification& r) { return std::string(ToString(r.summary.status)); })
+      .def_property_readonly("message", [](const Identification& r) { return r.summary.message; })
+      .def_property_readonly("usable", &Identification::usable)
+      .def("failure_message", &Identification::FailureMessage)
+      .def("to_json", &Identification::ToJson)
+      .def("report", &Identification::Report)
+      .def_property_readonly("records", [](const Identification& r) {
+        std::vector<std::string> inputs;
+        for (const IdentifiedRecord& record : r.records) inputs.push_back(record.input);
+        return inputs;
+      });
+
+  m.def("_identify", &IdentifyRecords, py::arg("recordings"), py::arg("names"), py::arg("estimator"),
+        py::arg("config"), py::arg("model"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
+        "estimators/identify.h Identify; use hosmid.identify");
+
+  m.def("crlb", [](py::handle params, const PyRecording& recording, double sigma_rad,
+                   const InitialState& initial_state, bool estimate_initial_state,
+                   bool estimate_inertia_difference, int substeps) {
+    const Parameters p = ParametersFromPython(params);
+    CramerRaoOptions options;
+    options.estimate_initial_state = estimate_initial_state;
+    options.estimate_inertia_difference = estimate_inertia_difference;
+    options.substeps = substeps;
+    CramerRaoBoundResult bound;
+    {
+      py::gil_scoped_release release;
+      bound = CramerRaoBound(p, ExcitationFromRecording(recording.recording), ToState(initial_state),
+                             sigma_rad, options);
+    }
+    py::dict deviations, relative;
+    std::vector<std::string> names(kParameterNames.begin(), kParameterNames.end());
+    for (int i = 0; i < 7; ++i) {
+      deviations[py::str(names[i])] = bound.standard_deviations[i];
+      relative[py::str(names[i])] = bound.relative_standard_deviations[i];
+    }
+    if (bound.inertia_difference_standard_deviation) {
+      deviations["D"] = *bound.inertia_difference_standard_deviation;
+      names.push_back("D");
+    }
+    py::dict out;
+    if (bound.initial_state_standard_deviations) {
+      const State4d& x = *bound.initial_state_standard_deviations;
+      out["initial_state"] = py::dict(py::arg("theta") = x[0], py::arg("theta_d") = x[1],
+                                      py::arg("psi") = x[2], py::arg("psi_d") = x[3]);
+      for (const char* name : {"theta0", "theta_d0", "psi0", "psi_d0"}) names.push_back(name);
+    }
+    out["standard_deviations"] = deviations;
+    out["relative_standard_deviations"] = relative;
+    out["covariance"] = bound.covariance;
+    out["names"] = names;
+    out["reciprocal_condition_number"] = bound.reciprocal_condition_number;
+    out["regular"] = bound.regular;
+    return out;
+  }, py::arg("params"), py::arg("recording"), py::arg("sigma"), py::kw_only(),
+        py::arg("initial_state") = py::none(), py::arg("estimate_initial_state") = true,
+        py::arg("estimate_inertia_difference") = false, py::arg("substeps") = 0, R"doc(
+The Cramér–Rao bound (solvers/cramer_rao_bound.h) for true params on the recording's time
+grid and held torques, x(t0) = initial_state (default at rest), noise 1σ = sigma (rad).
+Returns {standard_deviations, relative_standard_deviations: {h, …, k4 (, D)},
+covariance (numpy, over names), names, initial_state (1σ of x(t0)),
+reciprocal_condition_number, regular}.)doc");
+
+  m.def("estimators", &KnownEstimatorNames, "Registry names (estimators/registry.h)");
+  m.def("default_estimator", &DefaultEstimatorName, "The estimator identify uses by default");
+  m.def("estimator_description", [](const std::string& name) { return std::string(EstimatorDescription(name)); },
+        py::arg("name"));
+  m.def("differentiators", &KnownDifferentiatorNames, "Differentiator names (core/differentiator.h)");
+  m.def("paper_parameters", [] {
+    return py::module_::import("json").attr("loads")(ParametersToJson(Parameters::Paper()));
+  }, "The paper's gyroscope (Eq. 35) as a dict");
+}
+
+}  // namespace hosmid::python

@@ -1,0 +1,127 @@
+"""hosmid.identify against `hosmid identify` on the same record: the same estimates (to
+1e-12 relative), the same document, the same errors."""
+
+import json
+
+import pytest
+
+import hosmid
+
+
+def without_wall_times(value):
+    """The document without its timings (…_time_s but the sample time: the only entries
+    two runs may differ in)."""
+    if isinstance(value, dict):
+        return {k: without_wall_times(v) for k, v in value.items()
+                if not k.endswith("_time_s") or k == "sample_time_s"}
+    if isinstance(value, list):
+        return [without_wall_times(v) for v in value]
+    return value
+
+
+def assert_close(a, b, rel=1e-12):
+    assert a.keys() == b.keys()
+    for name in a:
+        assert a[name] == pytest.approx(b[name], rel=rel, abs=0), name
+
+
+def cli_identify(cli, tmp_path, record, *args):
+    out = tmp_path / "result.json"
+    run = cli("identify", "--input", record, "--output", out, *args)
+    assert run.returncode == 0, run.stderr
+    return json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("estimator", [None, "eq11"])
+def test_same_estimates_and_document_as_the_cli(cli, tmp_path, record_csv, estimator):
+    args = ["--estimator", estimator] if estimator else []
+    expected = cli_identify(cli, tmp_path, record_csv, *args)
+    result = hosmid.identify(hosmid.read_recording(str(record_csv)), estimator)
+    assert result.usable and result.status == expected["status"]
+    assert result.estimator == (estimator or hosmid.default_estimator())
+    assert_close(result.parameters, expected["parameters"])
+    assert_close(result.standard_errors, expected["standard_errors"])
+    if "crlb" in expected:
+        assert_close(result.crlb, expected["crlb"])
+    assert without_wall_times(json.loads(result.to_json())) == without_wall_times(expected)
+    assert result.diagnostics["samples"] == 3001
+    assert result.report().startswith(f"{result.estimator}: {result.status}")
+
+
+def test_config_model_fix_and_differentiator_map_to_the_cli_flags(cli, tmp_path, record_csv):
+    config = {"separated": {"regressors": "linear"}}
+    config_file = tmp_path / "config.json"
+    config_file.write_text(json.dumps(config))
+    expected = cli_identify(cli, tmp_path, record_csv, "--estimator", "separated", "--config", config_file,
+                            "--order", 5, "--mode", "causal")
+    record = hosmid.read_recording(str(record_csv))
+    for given in (config, json.dumps(config), str(config_file)):
+        result = hosmid.identify(record, "separated", config=given, order=5, mode="causal")
+        assert_close(result.parameters, expected["parameters"])
+        assert result.document["estimator_options"] == expected["estimator_options"]
+        assert result.document["differentiator"] == expected["differentiator"]
+
+
+def test_a_list_of_one_record_is_the_record(record_csv):
+    record = hosmid.read_recording(str(record_csv))
+    one = hosmid.identify(record, "eq11")
+    listed = hosmid.identify([record], "eq11")
+    assert listed.parameters == one.parameters
+    assert listed.records == [str(record_csv)]
+    named = hosmid.identify(hosmid.Recording(record.to_dataframe()), "eq11")
+    assert named.records == ["record 1"] and named.parameters == one.parameters
+
+
+@pytest.mark.xfail(raises=ValueError, strict=False,
+                   reason="multi-record pending: estimators/identify.h fits one record for now")
+def test_two_records_are_fitted_together():
+    first = hosmid.simulate(duration=3.0, rate=1000.0, noise=1e-6, seed=1)
+    second = hosmid.simulate(duration=3.0, rate=1000.0, noise=1e-6, seed=2,
+                             initial_state=[1e-3, 0.0, 0.0, 0.0])
+    result = hosmid.identify([first, second], names=["a", "b"])
+    assert result.usable and result.records == ["a", "b"]
+    truth = hosmid.paper_parameters()
+    assert result.parameters["h"] == pytest.approx(truth["h"], rel=1e-3)
+
+
+def test_errors_are_the_clis(cli, tmp_path, record_csv):
+    record = hosmid.read_recording(str(record_csv))
+    run = cli("identify", "--input", record_csv, "--output", tmp_path / "x.json", "--estimator", "nope")
+    assert run.returncode == 1
+    with pytest.raises(ValueError) as error:
+        hosmid.identify(record, "nope")
+    assert run.stderr == f"hosmid: {error.value}\n"
+
+    run = cli("identify", "--input", record_csv, "--output", tmp_path / "x.json", "--config",
+              tmp_path / "missing.json")
+    with pytest.raises(ValueError) as error:
+        hosmid.identify(record, config=str(tmp_path / "missing.json"))
+    assert run.stderr == f"hosmid: {error.value}\n"
+
+    with pytest.raises(ValueError, match="unknown key"):
+        hosmid.identify(record, config={"separated": {"regresors": "linear"}})
+    with pytest.raises(ValueError, match="^unknown option 'ordre'"):
+        hosmid.identify(record, ordre=4)
+    with pytest.raises(ValueError):
+        hosmid.identify(record, fix={"nope": 1.0})
+
+
+def test_unusable_estimate_raises_with_the_clis_line(cli, tmp_path):
+    # Torques on one sample only: the equation-error regressors are singular.
+    r = hosmid.simulate(duration=3.0, rate=1000.0)
+    tau1, tau2 = r.tau1, r.tau2
+    tau1[:] = 0.0
+    tau2[:] = 0.0
+    tau1[1500] = 1e-3
+    path = tmp_path / "impulse.csv"
+    r.write(str(path))
+    record = hosmid.read_recording(str(path))
+    result = hosmid.identify(record, "eq9", check=False)
+    assert not result.usable
+    run = cli("identify", "--input", path, "--output", tmp_path / "x.json", "--estimator", "eq9")
+    assert run.returncode == 1
+    assert run.stderr == f"hosmid: {result.failure_message()}\n"
+    with pytest.raises(hosmid.IdentificationError) as error:
+        hosmid.identify(record, "eq9")
+    assert str(error.value) == result.failure_message()
+    assert isinstance(error.value, ValueError) and not error.value.result.usable

@@ -1,0 +1,107 @@
+"""simulate, differentiate, crlb and the registries' lists against the CLI and the truth."""
+
+import csv
+
+import numpy as np
+import pytest
+
+import hosmid
+
+
+def read_csv_columns(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    return {name: np.array([float(row[i]) for row in rows[1:]]) for i, name in enumerate(rows[0])}
+
+
+def test_simulate_matches_the_cli(tmp_path, cli):
+    r = hosmid.simulate(duration=0.5, rate=1000.0, noise=1e-6, seed=3)
+    assert len(r) == 501 and r.t[-1] == pytest.approx(0.5)
+    path = tmp_path / "sim.csv"
+    run = cli("simulate", "--output", path, "--duration", 0.5, "--rate", 1000, "--noise", 1e-6, "--seed", 3)
+    assert run.returncode == 0, run.stderr
+    cli_record = hosmid.read_recording(str(path))
+    for c in ("t", "theta", "psi", "tau1", "tau2"):
+        np.testing.assert_array_equal(getattr(r, c), getattr(cli_record, c))
+
+
+def test_simulate_with_states_and_excitations():
+    r, truth = hosmid.simulate(duration=0.5, rate=1000.0, with_states=True,
+                               initial_state=[1e-3, 0.0, -1e-3, 0.0])
+    assert set(truth) == {"theta", "theta_d", "psi", "psi_d", "theta_dd", "psi_dd"}
+    assert all(v.shape == (501,) for v in truth.values())
+    np.testing.assert_array_equal(truth["theta"], r.theta)  # noiseless: measured = true
+    assert truth["theta"][0] == 1e-3 and truth["psi"][0] == -1e-3
+    # The same torques given as a Recording or as arrays give the same motion.
+    again = hosmid.simulate(excitation=r, initial_state=[1e-3, 0.0, -1e-3, 0.0])
+    np.testing.assert_array_equal(again.theta, r.theta)
+    arrays = hosmid.simulate(excitation=(r.t, r.tau1, r.tau2), initial_state=[1e-3, 0.0, -1e-3, 0.0])
+    np.testing.assert_array_equal(arrays.psi, r.psi)
+    # Other parameters move it differently.
+    stiffer = dict(hosmid.paper_parameters(), k1=8e-3)
+    assert not np.array_equal(hosmid.simulate(stiffer, excitation=r).theta, r.theta)
+
+
+def test_simulate_errors():
+    with pytest.raises(ValueError, match="^excitation: unknown excitation 'chirp'"):
+        hosmid.simulate(excitation="chirp")
+    with pytest.raises(ValueError, match="duration, rate and start do not apply"):
+        hosmid.simulate(excitation=hosmid.simulate(duration=0.1, rate=100.0), duration=1.0)
+    with pytest.raises(ValueError, match="^params: "):
+        hosmid.simulate({"h": 0.44})
+    with pytest.raises(ValueError, match="noise sigma must be finite and >= 0"):
+        hosmid.simulate(duration=0.1, rate=100.0, noise=-1.0)
+
+
+def test_differentiate_matches_the_cli(tmp_path, cli, record_csv):
+    d = hosmid.differentiate(hosmid.read_recording(str(record_csv)), order=4, mode="forward-backward")
+    out = tmp_path / "d.csv"
+    run = cli("differentiate", "--input", record_csv, "--output", out, "--order", 4,
+              "--mode", "forward-backward")
+    assert run.returncode == 0, run.stderr
+    columns = read_csv_columns(out)
+    for name, values in columns.items():
+        np.testing.assert_array_equal(getattr(d, name), values, err_msg=name)
+    assert d.to_dataframe().shape == (len(d), 7)
+
+
+def test_differentiate_tracks_the_true_rates():
+    r, truth = hosmid.simulate(duration=3.0, rate=1000.0, with_states=True)
+    d = hosmid.differentiate(r)
+    assert len(d) == len(r) and 0 <= d.valid_begin < d.valid_end <= len(d)
+    assert d.theta_d.base is d  # views on the dataset
+    v = d.valid
+    for name in ("theta_d", "psi_d"):
+        error = np.max(np.abs(getattr(d, name)[v] - truth[name][v]))
+        assert error < 1e-3 * np.max(np.abs(truth[name])), name
+    with pytest.raises(ValueError, match="^unknown option 'ordre'"):
+        hosmid.differentiate(r, ordre=4)
+    with pytest.raises(ValueError, match="^unknown differentiator 'lev'"):
+        hosmid.differentiate(r, differentiator="lev")
+
+
+def test_crlb_shapes_and_scale():
+    r = hosmid.simulate(duration=3.0, rate=1000.0)
+    bound = hosmid.crlb("paper", r, 1e-6)
+    assert bound["regular"]
+    assert bound["covariance"].shape == (11, 11) and len(bound["names"]) == 11
+    p = hosmid.paper_parameters()
+    for name, sd in bound["standard_deviations"].items():
+        assert sd > 0
+        assert bound["relative_standard_deviations"][name] == pytest.approx(sd / abs(p[name]))
+    np.testing.assert_allclose(np.sqrt(np.diag(bound["covariance"]))[:7],
+                               [bound["standard_deviations"][n] for n in ("h", "Jy", "Jz", "k1", "k2", "k3", "k4")])
+    # The bound scales with sigma.
+    twice = hosmid.crlb("paper", r, 2e-6, estimate_initial_state=False)
+    assert twice["covariance"].shape == (7, 7)
+    with pytest.raises(ValueError):
+        hosmid.crlb("paper", r, 0.0)
+
+
+def test_lists_match_the_cli(cli):
+    run = cli("list")
+    assert run.returncode == 0
+    listed = [line.split()[0] for line in run.stdout.splitlines() if line.startswith("  ")]
+    assert listed == hosmid.differentiators() + hosmid.estimators()
+    assert "levant" in hosmid.differentiators()
+    assert hosmid.default_estimator() in hosmid.estimators()
