@@ -24,8 +24,8 @@ run(${HOSMID_CLI} simulate --output ${WORK_DIR}/record.csv --duration 3 --rate 1
 run(${CMAKE_COMMAND} -S ${HOSMID_SOURCE_DIR}/examples/cmake-consumer -B ${WORK_DIR}/build
     -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/build)
-run(${WORK_DIR}/build/identify_csv ${WORK_DIR}/record.csv separated)
+run(${WORK_DIR}/build/identify_csv ${WORK_DIR}/record.csv)
 message(STATUS "identify_csv:\n${out}")
-if(NOT out MATCHES "separated: success" OR NOT out MATCHES "Jy")
+if(NOT out MATCHES "^output-error: success" OR NOT out MATCHES "\n  Jy ")
   message(FATAL_ERROR "unexpected output of identify_csv:\n${out}")
 endif()

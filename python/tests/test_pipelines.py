@@ -105,3 +105,27 @@ def test_lists_match_the_cli(cli):
     assert listed == hosmid.differentiators() + hosmid.estimators()
     assert "levant" in hosmid.differentiators()
     assert hosmid.default_estimator() in hosmid.estimators()
+
+
+def test_the_gil_is_released_while_computing():
+    # The main thread keeps running Python while a worker thread is inside simulate: it
+    # could not if the call held the GIL, and would only run once the call returned
+    # (measured: no tick in the first half of the call then).
+    import threading
+    import time
+    call = {}
+
+    def work():
+        call["begin"] = time.perf_counter()
+        hosmid.simulate(duration=20.0, rate=3000.0)
+        call["end"] = time.perf_counter()
+
+    worker = threading.Thread(target=work)
+    ticks = []
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+    worker.join()
+    assert call["end"] - call["begin"] > 0.03  # long enough to tell
+    first_half = [t for t in ticks if call["begin"] < t < (call["begin"] + call["end"]) / 2]
+    assert len(first_half) > 10
