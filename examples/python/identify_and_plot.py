@@ -77,7 +77,7 @@ def main():
                     f"residual RMS {rms:.2e} rad", fontsize=9)
     figure.tight_layout()
     png = out / "identify_and_plot.png"
-    figure.savefig(png, dpi=110)
+    figure.savefig(png, dpi=90)
     print(f"  wrote {png}")
     # The replay must reproduce the record down to its noise.
     if not rms < 3 * args.noise:
