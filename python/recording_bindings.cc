@@ -19,19 +19,27 @@ namespace hosmid::python {
 namespace {
 
 // The required columns, in the CSV's order (core/recording.h).
-constexpr std::array<const char*, 5> kColumns = {"t", "theta", "psi", "tau1", "tau2"};
+struct RecordingColumn {
+  const char* name;
+  std::vector<double> Recording::*values;
+  const char* doc;
+};
+constexpr std::array<RecordingColumn, 5> kColumns = {{
+    {"t", &Recording::t, "Sample times, s (a view)"},
+    {"theta", &Recording::theta, "Pitch angle, rad (a view)"},
+    {"psi", &Recording::psi, "Yaw angle, rad (a view)"},
+    {"tau1", &Recording::tau1, "Pitch torque, N·m, held from each sample (a view)"},
+    {"tau2", &Recording::tau2, "Yaw torque, N·m, held from each sample (a view)"},
+}};
 
-std::vector<double>& Column(Recording& r, std::size_t c) {
-  std::vector<double>* columns[5] = {&r.t, &r.theta, &r.psi, &r.tau1, &r.tau2};
-  return *columns[c];
-}
+std::vector<double>& Column(Recording& r, std::size_t c) { return r.*kColumns[c].values; }
 
 PyRecording FromArrays(py::handle t, py::handle theta, py::handle psi, py::handle tau1,
                        py::handle tau2) {
   const py::handle given[5] = {t, theta, psi, tau1, tau2};
   PyRecording out;
   for (std::size_t c = 0; c < kColumns.size(); ++c) {
-    Column(out.recording, c) = VectorFromPython(given[c], fmt::format("column '{}'", kColumns[c]));
+    Column(out.recording, c) = VectorFromPython(given[c], fmt::format("column '{}'", kColumns[c].name));
   }
   out.recording.Validate();
   return out;
@@ -47,16 +55,17 @@ PyRecording FromFrame(py::handle frame) {
   }
   PyRecording out;
   for (std::size_t c = 0; c < kColumns.size(); ++c) {
-    if (!names.contains(kColumns[c])) {
-      throw std::invalid_argument(fmt::format("missing column '{}'", kColumns[c]));
-    }
-    py::object values = frame[kColumns[c]];
+    const char* name = kColumns[c].name;
+    if (!names.contains(name)) throw std::invalid_argument(fmt::format("missing column '{}'", name));
+    py::object values = frame[name];
     if (py::hasattr(values, "to_numpy")) values = values.attr("to_numpy")();
-    Column(out.recording, c) = VectorFromPython(values, fmt::format("column '{}'", kColumns[c]));
+    Column(out.recording, c) = VectorFromPython(values, fmt::format("column '{}'", name));
   }
   for (const py::handle name : names) {
     const std::string text = py::str(name).cast<std::string>();
-    if (std::find(kColumns.begin(), kColumns.end(), text) != kColumns.end()) continue;
+    if (std::any_of(kColumns.begin(), kColumns.end(), [&](const RecordingColumn& c) { return text == c.name; })) {
+      continue;
+    }
     ExtraColumn column{text, {}};
     for (const py::handle cell : py::iter(frame[name])) column.cells.push_back(py::str(cell).cast<std::string>());
     out.recording.extra.push_back(std::move(column));
@@ -65,7 +74,32 @@ PyRecording FromFrame(py::handle frame) {
   return out;
 }
 
-// A view of the i-th component of each fixed-size Eigen vector in `v` (e.g. θ̇ = x[k][1]).
+// The per-sample series of a DifferentiatedDataset that Derivatives shows: a vector of
+// doubles, or component `index` of a vector of fixed-size Eigen vectors (θ̇ = x[k][1]).
+struct DatasetColumn {
+  const char* name;
+  std::vector<double> DifferentiatedDataset::*values;     // or nullptr
+  std::vector<State4d> DifferentiatedDataset::*states;    // or nullptr
+  std::vector<Eigen::Vector2d> DifferentiatedDataset::*pairs;  // or nullptr
+  int index;
+  const char* doc;
+};
+using D = DifferentiatedDataset;
+constexpr std::array<DatasetColumn, 11> kDatasetColumns = {{
+    {"t", &D::t, nullptr, nullptr, 0, "Sample times, s"},
+    {"theta", nullptr, &D::x, nullptr, 0, "Estimated θ, rad"},
+    {"theta_d", nullptr, &D::x, nullptr, 1, "Estimated θ̇, rad/s"},
+    {"psi", nullptr, &D::x, nullptr, 2, "Estimated ψ, rad"},
+    {"psi_d", nullptr, &D::x, nullptr, 3, "Estimated ψ̇, rad/s"},
+    {"theta_dd", nullptr, nullptr, &D::acceleration, 0, "Estimated θ̈, rad/s²"},
+    {"psi_dd", nullptr, nullptr, &D::acceleration, 1, "Estimated ψ̈, rad/s²"},
+    {"tau1", nullptr, nullptr, &D::torque, 0, "τ1 held from each sample, N·m"},
+    {"tau2", nullptr, nullptr, &D::torque, 1, "τ2 held from each sample, N·m"},
+    {"theta_measured", &D::theta_measured, nullptr, nullptr, 0, "The recorded θ, rad"},
+    {"psi_measured", &D::psi_measured, nullptr, nullptr, 0, "The recorded ψ, rad"},
+}};
+
+// Component i of each fixed-size Eigen vector of `v`, a view owned by `owner`.
 template <typename Vector>
 py::array ComponentView(const std::vector<Vector>& v, int i, py::handle owner) {
   static_assert(sizeof(Vector) == Vector::SizeAtCompileTime * sizeof(double),
@@ -73,39 +107,33 @@ py::array ComponentView(const std::vector<Vector>& v, int i, py::handle owner) {
   return View(v.empty() ? nullptr : v.front().data() + i, v.size(), sizeof(Vector), owner);
 }
 
+py::array DatasetView(const DatasetColumn& c, py::object self) {
+  const DifferentiatedDataset& d = self.cast<const DifferentiatedDataset&>();
+  if (c.states != nullptr) return ComponentView(d.*c.states, c.index, self);
+  if (c.pairs != nullptr) return ComponentView(d.*c.pairs, c.index, self);
+  return View((d.*c.values).data(), d.size(), sizeof(double), self);
+}
+
 }  // namespace
 
 void BindRecording(py::module_& m) {
-  py::class_<PyRecording>(m, "Recording", R"doc(
+  py::class_<PyRecording> recording_class(m, "Recording", R"doc(
 A uniformly sampled record: t (s), theta, psi (rad), tau1, tau2 (N·m; torque k held over
 [t_k, t_k+1)). Recording(t, theta, psi, tau1, tau2) copies five arrays;
 Recording(frame) takes a pandas DataFrame (or a dict) with those columns, other columns
 kept as text. The columns are numpy views on the record's memory: edit them in place
 (r.theta[:] += noise); their length is fixed. Checked like a CSV (ValueError naming the
-problem and the row).)doc")
+problem and the row).)doc");
+  for (const RecordingColumn& c : kColumns) {
+    recording_class.def_property_readonly(c.name, [&c](py::object self) {
+      Recording& r = self.cast<PyRecording&>().recording;
+      return View((r.*c.values).data(), r.size(), sizeof(double), self);
+    }, c.doc);
+  }
+  recording_class
       .def(py::init(&FromArrays), py::arg("t"), py::arg("theta"), py::arg("psi"), py::arg("tau1"),
            py::arg("tau2"))
       .def(py::init(&FromFrame), py::arg("frame"))
-      .def_property_readonly("t", [](py::object self) {
-        auto& r = self.cast<PyRecording&>().recording;
-        return View(r.t.data(), r.size(), sizeof(double), self);
-      }, "Sample times, s (a view)")
-      .def_property_readonly("theta", [](py::object self) {
-        auto& r = self.cast<PyRecording&>().recording;
-        return View(r.theta.data(), r.size(), sizeof(double), self);
-      }, "Pitch angle, rad (a view)")
-      .def_property_readonly("psi", [](py::object self) {
-        auto& r = self.cast<PyRecording&>().recording;
-        return View(r.psi.data(), r.size(), sizeof(double), self);
-      }, "Yaw angle, rad (a view)")
-      .def_property_readonly("tau1", [](py::object self) {
-        auto& r = self.cast<PyRecording&>().recording;
-        return View(r.tau1.data(), r.size(), sizeof(double), self);
-      }, "Pitch torque, N·m, held from each sample (a view)")
-      .def_property_readonly("tau2", [](py::object self) {
-        auto& r = self.cast<PyRecording&>().recording;
-        return View(r.tau2.data(), r.size(), sizeof(double), self);
-      }, "Yaw torque, N·m, held from each sample (a view)")
       .def_property_readonly("extra", [](const PyRecording& r) {
         py::dict out;
         for (const ExtraColumn& c : r.recording.extra) out[py::str(c.name)] = c.cells;
@@ -133,46 +161,14 @@ problem and the row).)doc")
 Reads a recording CSV (columns t, theta, psi, tau1, tau2 in any order; others kept).
 ValueError with the CLI's message, e.g. "x.csv: missing column 'psi'".)doc");
 
-  py::class_<DifferentiatedDataset>(m, "Derivatives", R"doc(
+  py::class_<DifferentiatedDataset> derivatives(m, "Derivatives", R"doc(
 The differentiated record (core/differentiated_dataset.h): the estimates at each sample
 as numpy views — theta, theta_d, theta_dd, psi, psi_d, psi_dd — and the measured angles
-and torques. Only samples in valid (valid_begin..valid_end) have converged.)doc")
-      .def_property_readonly("t", [](py::object self) {
-        auto& d = self.cast<DifferentiatedDataset&>();
-        return View(d.t.data(), d.size(), sizeof(double), self);
-      }, "Sample times, s")
-      .def_property_readonly("theta", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().x, 0, self);
-      }, "Estimated θ, rad")
-      .def_property_readonly("theta_d", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().x, 1, self);
-      }, "Estimated θ̇, rad/s")
-      .def_property_readonly("psi", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().x, 2, self);
-      }, "Estimated ψ, rad")
-      .def_property_readonly("psi_d", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().x, 3, self);
-      }, "Estimated ψ̇, rad/s")
-      .def_property_readonly("theta_dd", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().acceleration, 0, self);
-      }, "Estimated θ̈, rad/s²")
-      .def_property_readonly("psi_dd", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().acceleration, 1, self);
-      }, "Estimated ψ̈, rad/s²")
-      .def_property_readonly("tau1", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().torque, 0, self);
-      }, "τ1 held from each sample, N·m")
-      .def_property_readonly("tau2", [](py::object self) {
-        return ComponentView(self.cast<DifferentiatedDataset&>().torque, 1, self);
-      }, "τ2 held from each sample, N·m")
-      .def_property_readonly("theta_measured", [](py::object self) {
-        auto& d = self.cast<DifferentiatedDataset&>();
-        return View(d.theta_measured.data(), d.size(), sizeof(double), self);
-      }, "The recorded θ, rad")
-      .def_property_readonly("psi_measured", [](py::object self) {
-        auto& d = self.cast<DifferentiatedDataset&>();
-        return View(d.psi_measured.data(), d.size(), sizeof(double), self);
-      }, "The recorded ψ, rad")
+and torques. Only samples in valid (valid_begin..valid_end) have converged.)doc");
+  for (const DatasetColumn& c : kDatasetColumns) {
+    derivatives.def_property_readonly(c.name, [&c](py::object self) { return DatasetView(c, self); }, c.doc);
+  }
+  derivatives
       .def_readonly("valid_begin", &DifferentiatedDataset::valid_begin)
       .def_readonly("valid_end", &DifferentiatedDataset::valid_end)
       .def_property_readonly("valid", [](const DifferentiatedDataset& d) {

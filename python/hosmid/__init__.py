@@ -91,24 +91,16 @@ class IdentificationError(ValueError):
         self.result = result
 
 
-def _fix_entries(fix):
-    if fix is None:
+def _entries(given, entry):
+    """The CLI's --fix / --bound arguments of `given`: None, one "NAME=…" text, a dict
+    formatted by entry(name, value) (repr: round-trip precision) or a list of texts."""
+    if given is None:
         return []
-    if isinstance(fix, str):
-        return [fix]
-    if isinstance(fix, dict):
-        return [f"{name}={float(value)!r}" for name, value in fix.items()]
-    return [str(entry) for entry in fix]
-
-
-def _bound_entries(bound):
-    if bound is None:
-        return []
-    if isinstance(bound, str):
-        return [bound]
-    if isinstance(bound, dict):
-        return [f"{name}={float(lo)!r}:{float(hi)!r}" for name, (lo, hi) in bound.items()]
-    return [str(entry) for entry in bound]
+    if isinstance(given, str):
+        return [given]
+    if isinstance(given, dict):
+        return [entry(name, value) for name, value in given.items()]
+    return [str(text) for text in given]
 
 
 def identify(recordings, estimator=None, *, config=None, model=None, fix=None, bound=None,
@@ -131,7 +123,9 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
         sources = [r.source for r in records]
         names = [s or f"record {i + 1}" for i, s in enumerate(sources)] if any(sources) else []
     native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
-                               _fix_entries(fix), _bound_entries(bound), differentiator)
+                               _entries(fix, lambda name, v: f"{name}={float(v)!r}"),
+                               _entries(bound, lambda name, b: f"{name}={float(b[0])!r}:{float(b[1])!r}"),
+                               differentiator)
     result = Identification(native)
     if check and not result.usable:
         raise IdentificationError(result)

@@ -62,6 +62,14 @@ def test_config_model_fix_and_differentiator_map_to_the_cli_flags(cli, tmp_path,
         assert result.document["differentiator"] == expected["differentiator"]
 
 
+def test_fix_and_bound_are_the_cli_flags(cli, tmp_path, record_csv):
+    expected = cli_identify(cli, tmp_path, record_csv, "--fix", "k1=0.004", "--bound", "h=0.3:0.6")
+    result = hosmid.identify(hosmid.read_recording(str(record_csv)), fix={"k1": 0.004}, bound={"h": (0.3, 0.6)})
+    assert result.parameters["k1"] == 0.004
+    assert_close(result.parameters, expected["parameters"])
+    assert result.document["estimator_options"] == expected["estimator_options"]
+
+
 def test_a_list_of_one_record_is_the_record(record_csv):
     record = hosmid.read_recording(str(record_csv))
     one = hosmid.identify(record, "eq11")
