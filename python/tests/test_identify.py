@@ -80,9 +80,7 @@ def test_a_list_of_one_record_is_the_record(record_csv):
     assert named.records == ["record 1"] and named.parameters == one.parameters
 
 
-@pytest.mark.xfail(raises=ValueError, strict=False,
-                   reason="multi-record pending: estimators/identify.h fits one record for now")
-def test_two_records_are_fitted_together():
+def test_two_records_are_fitted_together(cli, tmp_path):
     first = hosmid.simulate(duration=3.0, rate=1000.0, noise=1e-6, seed=1)
     second = hosmid.simulate(duration=3.0, rate=1000.0, noise=1e-6, seed=2,
                              initial_state=[1e-3, 0.0, 0.0, 0.0])
@@ -90,6 +88,16 @@ def test_two_records_are_fitted_together():
     assert result.usable and result.records == ["a", "b"]
     truth = hosmid.paper_parameters()
     assert result.parameters["h"] == pytest.approx(truth["h"], rel=1e-3)
+    # The same joint estimate as the CLI's with two --input.
+    first.write(str(tmp_path / "a.csv"))
+    second.write(str(tmp_path / "b.csv"))
+    run = cli("identify", "--input", tmp_path / "a.csv", "--input", tmp_path / "b.csv", "--output",
+              tmp_path / "ab.json")
+    assert run.returncode == 0, run.stderr
+    document = json.loads((tmp_path / "ab.json").read_text())
+    assert [r["input"] for r in document["records"]] == [str(tmp_path / "a.csv"), str(tmp_path / "b.csv")]
+    for name, value in document["parameters"].items():
+        assert result.parameters[name] == pytest.approx(value, rel=1e-12)
 
 
 def test_errors_are_the_clis(cli, tmp_path, record_csv):

@@ -227,3 +227,42 @@ TEST_F(IdentifyCommandTest, EveryEstimatorRunsFromTheCommandLine) {
 
 }  // namespace
 }  // namespace hosmid
+
+namespace hosmid {
+namespace {
+
+// Several --input: one joint fit, a "records" entry per record, the human summary names
+// each; another estimator than output-error is refused in one line.
+TEST_F(IdentifyCommandTest, SeveralRecordsAreFittedTogether) {
+  const fs::path a = Directory() / "joint_a.csv", b = Directory() / "joint_b.csv";
+  ASSERT_EQ(Hosmid(fmt::format("simulate --output {} --duration 3 --noise 1e-6 --seed 3", a.string())).exit_code, 0);
+  ASSERT_EQ(Hosmid(fmt::format("simulate --output {} --duration 2 --rate 2000 --start 4 --noise 1e-6 --seed 4 "
+                               "--initial-state 0.001,0,0,0",
+                               b.string()))
+                .exit_code,
+            0);
+  const fs::path output = Directory() / "joint.json";
+  const CommandRun r = Hosmid(fmt::format("identify --input {} --input {} --output {} --model nominal", a.string(),
+                                          b.string(), output.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("joint fit of 2 records"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("joint_b.csv: 4001 samples at 2000 Hz"), std::string::npos) << r.out;
+  const std::string json = ReadText(output);
+  for (const char* key : {"\"records\"", "\"own\"", "\"agrees\": true", "\"worst_disagreement_std\"",
+                          "\"residual_tests\"", "joint_a.csv, "}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " missing in " << json;
+  }
+  EXPECT_LT(testing::WorstRelativeError(ParametersFromJson(json), Parameters::Paper()), 1e-3);
+
+  const fs::path refused = Directory() / "joint_refused.json";
+  const CommandRun e = Hosmid(fmt::format("identify --input {} --input {} --output {} --estimator separated",
+                                          a.string(), b.string(), refused.string()));
+  EXPECT_EQ(e.exit_code, 1);
+  EXPECT_NE(e.err.find("several records are fitted together by the output-error estimator only"),
+            std::string::npos)
+      << e.err;
+  EXPECT_FALSE(fs::exists(refused));
+}
+
+}  // namespace
+}  // namespace hosmid
