@@ -24,6 +24,13 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# MPI (optional): the experiment binaries run under `mpirun -np N` (docs/experiments.md).
+find_package(MPI COMPONENTS CXX QUIET)
+option(HOSMID_WITH_MPI "Build the experiments with MPI (Open MPI: libopenmpi-dev)" ${MPI_CXX_FOUND})
+if(HOSMID_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "HOSMID_WITH_MPI is ON but no MPI C++ library was found "
+                      "(install libopenmpi-dev, or configure with -DHOSMID_WITH_MPI=OFF)")
+endif()
 
 include(cmake/HosmidHelpers.cmake)
 

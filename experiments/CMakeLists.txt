@@ -6,7 +6,8 @@ hosmid_add_experiment(hosmid
        nlohmann_json::nlohmann_json)
 
 # Shared experiment code (experiments/support/): the common contract (--out, --quick,
-# --seeds, --threads), thread pool, JSON/CSV/Markdown/gnuplot output, the pipelines.
+# --seeds, --threads, --resume, --progress), trials over MPI ranks and threads,
+# JSON/CSV/Markdown/gnuplot output, the pipelines.
 # The git revision is baked in at configure time as a fallback for the run-time one.
 execute_process(COMMAND git rev-parse HEAD
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
@@ -26,6 +27,11 @@ target_compile_definitions(hosmid_experiment_support PRIVATE
   HOSMID_EXPERIMENT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   HOSMID_CONFIGURE_GIT_REVISION="${HOSMID_CONFIGURE_GIT_REVISION}")
 hosmid_set_warnings(hosmid_experiment_support)
+# MPI only inside support/cluster.cc (HOSMID_WITH_MPI=1 there; a single rank without it).
+if(HOSMID_WITH_MPI)
+  target_link_libraries(hosmid_experiment_support PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(hosmid_experiment_support PRIVATE HOSMID_WITH_MPI=1)
+endif()
 
 # One experiment per experiments/exp_*.cc.
 file(GLOB HOSMID_EXPERIMENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exp_*.cc)

@@ -35,6 +35,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
 namespace {
@@ -106,6 +107,44 @@ Scores Score(const DerivativeEstimates& d, const std::vector<double>& true_rate,
   return sc;
 }
 
+// A differentiation as a trial result: what the outputs read of the estimates (the
+// rates, accelerations, valid window and L; not ẑ0 nor the L profile) and the scores.
+nlohmann::json JobToJson(const std::pair<DerivativeEstimates, Scores>& job) {
+  const DerivativeEstimates& d = job.first;
+  const Scores& sc = job.second;
+  return {{"first", d.first},
+          {"second", d.second},
+          {"valid_begin", d.valid_begin},
+          {"valid_end", d.valid_end},
+          {"lipschitz", d.lipschitz},
+          {"scores",
+           {{"rate_relative_rms", sc.rate_relative_rms},
+            {"acceleration_relative_rms", sc.acceleration_relative_rms},
+            {"rate_max_abs", sc.rate_max_abs},
+            {"acceleration_max_abs", sc.acceleration_max_abs},
+            {"lipschitz", sc.lipschitz},
+            {"scored_samples", sc.scored_samples}}}};
+}
+
+std::pair<DerivativeEstimates, Scores> JobFromJson(const nlohmann::json& j) {
+  std::pair<DerivativeEstimates, Scores> job;
+  DerivativeEstimates& d = job.first;
+  d.first = TrialDoubles(j.at("first"));
+  d.second = TrialDoubles(j.at("second"));
+  d.valid_begin = j.at("valid_begin").get<std::size_t>();
+  d.valid_end = j.at("valid_end").get<std::size_t>();
+  d.lipschitz = TrialDouble(j.at("lipschitz"));
+  const nlohmann::json& sj = j.at("scores");
+  Scores& sc = job.second;
+  sc.rate_relative_rms = TrialDouble(sj.at("rate_relative_rms"));
+  sc.acceleration_relative_rms = TrialDouble(sj.at("acceleration_relative_rms"));
+  sc.rate_max_abs = TrialDouble(sj.at("rate_max_abs"));
+  sc.acceleration_max_abs = TrialDouble(sj.at("acceleration_max_abs"));
+  sc.lipschitz = TrialDouble(sj.at("lipschitz"));
+  sc.scored_samples = sj.at("scored_samples").get<std::size_t>();
+  return job;
+}
+
 // Everything the outputs are made of: the record, the truth, the noise levels and
 // variants, and per job (noise level s, variant v: job s · variants + v) the estimates
 // and their scores.
@@ -127,18 +166,23 @@ void Differentiate(const CommonOptions& common, Study* study) {
   study->scores.resize(jobs);
   const double step = study->clean.recording.sample_time_s();
   const std::size_t skip = FirstIndexAfter(study->clean.recording.t, kSkipSeconds);
-  Progress progress(common.name, "differentiations", jobs);
-  ParallelFor(
-      jobs, common.threads,
+  using Job = std::pair<DerivativeEstimates, Scores>;
+  const std::vector<Job> results = RunTrials<Job>(
+      common, "differentiations", "differentiations", jobs,
       [&](std::size_t job) {
         const std::size_t s = job / study->variants.size();
         const Variant& v = study->variants[job % study->variants.size()];
         const Recording record = AddNoise(study->clean.recording, study->sigmas[s], common.base_seed);
-        study->estimates[job] = MakeDifferentiator(v.options)->Differentiate(record.theta, step);
-        study->scores[job] = Score(study->estimates[job], study->true_rate,
-                                   study->true_acceleration, skip);
+        Job result;
+        result.first = MakeDifferentiator(v.options)->Differentiate(record.theta, step);
+        result.second = Score(result.first, study->true_rate, study->true_acceleration, skip);
+        return result;
       },
-      &progress);
+      JobToJson, JobFromJson);
+  for (std::size_t job = 0; job < jobs; ++job) {
+    study->estimates[job] = results[job].first;
+    study->scores[job] = results[job].second;
+  }
 }
 
 // Series CSV per noise level and the 2×2 figure (Figs. 2–3 / 7–10).
@@ -158,7 +202,7 @@ void WriteDerivativeFigures(const CommonOptions& common, const Study& study, dou
       pointers.push_back(&study.estimates[s * variants.size() + v].second);
     }
     const std::string stem = "derivatives_" + study.noise_tag(s);
-    WriteCsvColumns(common.out / ("series_" + study.noise_tag(s) + ".csv"), names, pointers);
+    WriteColumns(common.out / ("series_" + study.noise_tag(s) + ".csv"), names, pointers);
     const std::string title =
         s == 0 ? std::string("noiseless") : fmt::format("{:g} rad 1σ noise", study.sigmas[s]);
     std::string script = GnuplotPreamble(stem, 1400, 900);
@@ -222,7 +266,7 @@ void WriteErrorHistory(const CommonOptions& common, const Study& study) {
   }
   std::vector<const std::vector<double>*> pointers{&study.clean.recording.t};
   for (const auto& h : histories) pointers.push_back(&h);
-  WriteCsvColumns(common.out / "error_history.csv", names, pointers);
+  WriteColumns(common.out / "error_history.csv", names, pointers);
   std::string script = GnuplotPreamble("error_history", 1300, 900);
   script += "file = 'error_history.csv'\n"
             "set multiplot layout 2,1 title 'HOSM derivative error (moving RMS over 0.1 s), order 5'\n"

@@ -48,6 +48,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
 namespace {
@@ -184,16 +185,14 @@ StudyResult RunStudy(const Truth& truth, const std::vector<Setting>& candidates,
   for (double t0 = kSkipSeconds; t0 < duration - 1e-9; t0 += kWindowSeconds) {
     s.window_starts.push_back(t0);
   }
-  s.rows.resize(candidates.size());
-  Progress progress(common.name, "study candidates", candidates.size());
-  ParallelFor(
-      candidates.size(), common.threads,
+  s.rows = RunTrials<std::vector<double>>(
+      common, "study", "study candidates", candidates.size(),
       [&](std::size_t c) {
         const DifferentiatedDataset d =
             DifferentiateRecording(truth.simulation.recording, candidates[c].options);
-        s.rows[c] = WindowRateErrors(d, truth, s.window_starts);
+        return WindowRateErrors(d, truth, s.window_starts);
       },
-      &progress);
+      [](const std::vector<double>& row) { return nlohmann::json(row); }, TrialDoubles);
   s.best.assign(s.window_starts.size(), std::numeric_limits<double>::infinity());
   s.best_candidate.assign(s.window_starts.size(), 0);
   for (std::size_t c = 1; c < candidates.size(); ++c) {
@@ -211,24 +210,28 @@ StudyResult RunStudy(const Truth& truth, const std::vector<Setting>& candidates,
 std::vector<std::vector<double>> RunRecords(const std::vector<Truth>& truths,
                                             const std::vector<Setting>& settings,
                                             const CommonOptions& common) {
-  std::vector<std::vector<double>> rows(truths.size(), std::vector<double>(settings.size()));
-  Progress progress(common.name, "differentiations", truths.size() * settings.size());
-  ParallelFor(
-      truths.size() * settings.size(), common.threads,
+  const std::vector<double> errors = RunTrials<double>(
+      common, "records", "differentiations", truths.size() * settings.size(),
       [&](std::size_t job) {
         const std::size_t r = job / settings.size(), s = job % settings.size();
         const DifferentiatedDataset d =
             DifferentiateRecording(truths[r].simulation.recording, settings[s].options);
-        rows[r][s] = RecordRateError(d, truths[r]);
+        return RecordRateError(d, truths[r]);
       },
-      &progress);
+      [](const double& error) { return nlohmann::json(error); }, TrialDouble);
+  std::vector<std::vector<double>> rows(truths.size(), std::vector<double>(settings.size()));
+  for (std::size_t job = 0; job < errors.size(); ++job) {
+    rows[job / settings.size()][job % settings.size()] = errors[job];
+  }
   return rows;
 }
 
 std::vector<Truth> SimulateRecords(const std::vector<HeldOutRecord>& records,
                                    const CommonOptions& common) {
+  // Not trials: every rank simulates the records it differentiates (as the other
+  // experiments simulate their clean record), on its threads.
   std::vector<Truth> truths(records.size());
-  Progress progress(common.name, "simulations", records.size());
+  Progress progress(common.name, "simulations", records.size(), ProgressEnabled(common));
   ParallelFor(
       records.size(), common.threads,
       [&](std::size_t r) {

@@ -35,6 +35,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
 namespace {
@@ -51,6 +52,26 @@ struct Validation {
     return std::max(max_theta_deviation_deg, max_psi_deviation_deg);
   }
 };
+
+nlohmann::json ValidationToJson(const Validation& v) {
+  return {{"simulated", v.simulated},
+          {"message", v.message},
+          {"max_theta_deviation_deg", v.max_theta_deviation_deg},
+          {"max_psi_deviation_deg", v.max_psi_deviation_deg},
+          {"theta_deg", v.theta_deg},
+          {"psi_deg", v.psi_deg}};
+}
+
+Validation ValidationFromJson(const nlohmann::json& j) {
+  Validation v;
+  v.simulated = j.at("simulated").get<bool>();
+  v.message = j.at("message").get<std::string>();
+  v.max_theta_deviation_deg = TrialDouble(j.at("max_theta_deviation_deg"));
+  v.max_psi_deviation_deg = TrialDouble(j.at("max_psi_deviation_deg"));
+  v.theta_deg = TrialDoubles(j.at("theta_deg"));
+  v.psi_deg = TrialDoubles(j.at("psi_deg"));
+  return v;
+}
 
 Validation Validate(const Parameters& model, const TorqueProfile& u, const SimulationResult& truth) {
   Validation v;
@@ -112,33 +133,26 @@ int Run(int argc, char** argv) {
   const std::vector<Pipeline> pipelines{PaperPipeline(), PaperTaylorPipeline(), SeparatedPipeline(),
                                         OutputErrorPipeline("separated")};
   const std::vector<double> sigmas{0.0, sigma};
-  std::vector<std::vector<PipelineRun>> runs(sigmas.size());
-  {
-    Progress progress(common.name, "identifications", sigmas.size());
-    ParallelFor(
-        sigmas.size(), common.threads,
-        [&](std::size_t s) {
-          runs[s] = RunPipelines(pipelines, AddNoise(clean.recording, sigmas[s], common.base_seed),
-                                 truth, ExperimentOutputErrorOptions(false));
-        },
-        &progress);
-  }
+  const std::vector<std::vector<PipelineRun>> runs = RunTrials<std::vector<PipelineRun>>(
+      common, "identifications", "identifications", sigmas.size(),
+      [&](std::size_t s) {
+        return RunPipelines(pipelines, AddNoise(clean.recording, sigmas[s], common.base_seed),
+                            truth, ExperimentOutputErrorOptions(false));
+      },
+      PipelineRunsToJson, PipelineRunsFromJson);
   const std::size_t jobs = sigmas.size() * pipelines.size();
-  std::vector<Validation> validations(jobs);
-  {
-    Progress progress(common.name, "large-deflection simulations", jobs);
-    ParallelFor(
-        jobs, common.threads,
-        [&](std::size_t job) {
-          const PipelineRun& r = runs[job / pipelines.size()][job % pipelines.size()];
-          if (!r.usable) {
-            validations[job].message = "no usable estimate: " + r.summary.message;
-            return;
-          }
-          validations[job] = Validate(r.summary.estimate.parameters, manoeuvre, true_response);
-        },
-        &progress);
-  }
+  const std::vector<Validation> validations = RunTrials<Validation>(
+      common, "validations", "large-deflection simulations", jobs,
+      [&](std::size_t job) {
+        const PipelineRun& r = runs[job / pipelines.size()][job % pipelines.size()];
+        if (!r.usable) {
+          Validation v;
+          v.message = "no usable estimate: " + r.summary.message;
+          return v;
+        }
+        return Validate(r.summary.estimate.parameters, manoeuvre, true_response);
+      },
+      ValidationToJson, ValidationFromJson);
 
   const std::size_t n = true_response.recording.size();
   std::vector<double> true_theta(n), true_psi(n);
@@ -180,7 +194,7 @@ int Run(int argc, char** argv) {
       columns.push_back(&deviations.back());
     }
     const std::string file = "trajectories_" + tag(s) + ".csv";
-    WriteCsvColumns(common.out / file, names, columns);
+    WriteColumns(common.out / file, names, columns);
     std::string missing;
     for (std::size_t p = 0; p < pipelines.size(); ++p) {
       const Validation& v = validations[s * pipelines.size() + p];

@@ -37,6 +37,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/trials.h"
 #include "solvers/cramer_rao_bound.h"
 
 namespace hosmid::experiments {
@@ -97,17 +98,13 @@ int Run(int argc, char** argv) {
     const int count = sigmas[s] == 0.0 ? 1 : common.seeds;
     for (int i = 0; i < count; ++i) trials.push_back({s, common.base_seed + static_cast<std::uint64_t>(i)});
   }
-  std::vector<std::vector<PipelineRun>> runs(trials.size());
-  {
-    Progress progress(common.name, "records identified", trials.size());
-    ParallelFor(
-        trials.size(), common.threads,
-        [&](std::size_t i) {
-          const Recording record = AddNoise(clean.recording, sigmas[trials[i].sigma_index], trials[i].seed);
-          runs[i] = RunPipelines(pipelines, record, truth, ExperimentOutputErrorOptions(false));
-        },
-        &progress);
-  }
+  const std::vector<std::vector<PipelineRun>> runs = RunTrials<std::vector<PipelineRun>>(
+      common, "records", "records identified", trials.size(),
+      [&](std::size_t i) {
+        const Recording record = AddNoise(clean.recording, sigmas[trials[i].sigma_index], trials[i].seed);
+        return RunPipelines(pipelines, record, truth, ExperimentOutputErrorOptions(false));
+      },
+      PipelineRunsToJson, PipelineRunsFromJson);
 
   // Statistics per (σ, pipeline) over the usable trials.
   std::vector<std::vector<Cell>> cells(sigmas.size(), std::vector<Cell>(pipelines.size()));

@@ -42,6 +42,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
 namespace {
@@ -62,6 +63,22 @@ struct Outcome {
   ParameterVector paper_relative = ParameterVector::Constant(std::nan(""));
   ParameterVector separated_relative = ParameterVector::Constant(std::nan(""));
 };
+
+nlohmann::json OutcomeToJson(const Outcome& o) {
+  return {{"rate", o.rate_relative_rms},
+          {"acceleration", o.acceleration_relative_rms},
+          {"paper", ParameterVectorJson(o.paper_relative)},
+          {"separated", ParameterVectorJson(o.separated_relative)}};
+}
+
+Outcome OutcomeFromJson(const nlohmann::json& j) {
+  Outcome o;
+  o.rate_relative_rms = TrialDouble(j.at("rate"));
+  o.acceleration_relative_rms = TrialDouble(j.at("acceleration"));
+  o.paper_relative = ParameterVectorFromJson(j.at("paper"));
+  o.separated_relative = ParameterVectorFromJson(j.at("separated"));
+  return o;
+}
 
 // Relative RMS errors pooled over θ and ψ of `x̂`, `acc` against the truth on [begin, end).
 void ScoreDerivatives(const SmoothDerivatives& truth, const std::vector<double>& theta_d,
@@ -138,22 +155,19 @@ int Run(int argc, char** argv) {
       }
     }
   }
-  std::vector<Outcome> outcomes(combos.size());
-  {
-    Progress progress(common.name, "differentiations", combos.size());
-    ParallelFor(
-        combos.size(), common.threads,
-        [&](std::size_t i) {
+  const std::vector<Outcome> outcomes = RunTrials<Outcome>(
+      common, "combinations", "differentiations", combos.size(),
+      [&](std::size_t i) {
           const Combination& c = combos[i];
           const Recording record = AddNoise(clean.recording, sigmas[c.sigma_index], c.seed);
-          Outcome& out = outcomes[i];
+          Outcome out;
           if (c.order == 1) {
             std::size_t ct = 0, cp = 0;
             const std::vector<double> theta_d = SuperTwistingRate(record.theta, step, c.discretization, &ct);
             const std::vector<double> psi_d = SuperTwistingRate(record.psi, step, c.discretization, &cp);
             ScoreDerivatives(smooth, theta_d, psi_d, nullptr, nullptr, std::max({skip, ct, cp}),
                              record.size(), &out);
-            return;
+            return out;
           }
           Pipeline paper = PaperPipeline();
           paper.differentiator.order = c.order;
@@ -181,9 +195,9 @@ int Run(int argc, char** argv) {
                                                              ExperimentOutputErrorOptions(false));
           out.paper_relative = runs[0].relative_error;
           out.separated_relative = runs[1].relative_error;
-        },
-        &progress);
-  }
+          return out;
+      },
+      OutcomeToJson, OutcomeFromJson);
 
   // Aggregate per (order, discretization, σ): median over seeds.
   struct Row {

@@ -34,6 +34,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
 namespace {
@@ -88,26 +89,22 @@ int Run(int argc, char** argv) {
 
   const Parameters truth = Parameters::Paper();
   const TorqueProfile u = MultisineExcitation(UniformTimeGrid(duration_s, rate_hz));
-  std::cerr << fmt::format("{}: simulating {} s at {} Hz\n", common.name, duration_s, rate_hz);
+  Note(fmt::format("{}: simulating {} s at {} Hz", common.name, duration_s, rate_hz));
   const SimulationResult clean = SimulateTruth(truth, u);
   const std::vector<Pipeline> pipelines = TablePipelines();
   const OutputErrorEstimator::Options output_error = ExperimentOutputErrorOptions(false);
 
   // Trial 0 is Table 1 (noiseless); trials 1 … seeds are Table 2.
   const std::size_t trials = 1 + static_cast<std::size_t>(common.seeds);
-  std::vector<std::vector<PipelineRun>> runs(trials);
-  {
-    Progress progress(common.name, "records identified", trials);
-    ParallelFor(
-        trials, common.threads,
-        [&](std::size_t i) {
-          const Recording record =
-              i == 0 ? clean.recording
-                     : AddNoise(clean.recording, kTable2Sigma, common.base_seed + (i - 1));
-          runs[i] = RunPipelines(pipelines, record, truth, output_error);
-        },
-        &progress);
-  }
+  const std::vector<std::vector<PipelineRun>> runs = RunTrials<std::vector<PipelineRun>>(
+      common, "records", "records identified", trials,
+      [&](std::size_t i) {
+        const Recording record =
+            i == 0 ? clean.recording
+                   : AddNoise(clean.recording, kTable2Sigma, common.base_seed + (i - 1));
+        return RunPipelines(pipelines, record, truth, output_error);
+      },
+      PipelineRunsToJson, PipelineRunsFromJson);
 
   // Table 1: the noiseless run; Table 2: median (and RMS) over seeds.
   std::vector<ParameterVector> table1(pipelines.size()), table2_median(pipelines.size()),

@@ -10,9 +10,12 @@
 #include <stdexcept>
 #include <thread>
 
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include "core/recording.h"
+#include "experiments/support/cluster.h"
 
 #ifndef HOSMID_EXPERIMENT_SOURCE_DIR
 #define HOSMID_EXPERIMENT_SOURCE_DIR "."
@@ -31,7 +34,35 @@ void AddCommonOptions(CLI::App* app, CommonOptions* options, int default_seeds) 
   app->add_option("--threads", options->threads, "worker threads (default: all cores)");
   app->add_option("--seed", options->base_seed, "first seed; trial i uses seed + i")
       ->capture_default_str();
+  app->add_flag("--resume", options->resume,
+                "reuse the trial files of an interrupted run of this configuration");
+  app->add_flag("--progress", options->progress,
+                "progress line on stderr even when it is not a terminal");
+  options->app = app;
 }
+
+namespace {
+// Every option that can change a result, as "name=value" lines: the given values, or the
+// captured defaults.
+std::string Configuration(const CLI::App& app) {
+  std::string text;
+  for (const CLI::Option* option : app.get_options()) {
+    const std::string& name = option->get_single_name();  // "seeds" for --seeds
+    if (name == "out" || name == "threads" || name == "resume" || name == "progress" ||
+        name == "help") {
+      continue;
+    }
+    text += name + "=";
+    if (option->count() > 0) {
+      for (const std::string& value : option->results()) text += value + " ";
+    } else {
+      text += option->get_default_str();
+    }
+    text += "\n";
+  }
+  return text;
+}
+}  // namespace
 
 void FinishCommonOptions(CommonOptions* options) {
   if (options->seeds < 1) {
@@ -41,12 +72,28 @@ void FinishCommonOptions(CommonOptions* options) {
     throw std::invalid_argument(
         fmt::format("--threads must be at least 1, got {}", options->threads));
   }
+  const Cluster& cluster = Cluster::Get();
   if (options->threads == 0) {
-    options->threads = std::max(1u, std::thread::hardware_concurrency());
+    options->threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()) /
+                                       cluster.local_size());
   }
   if (options->out.empty()) options->out = std::filesystem::path("results") / options->name;
   options->git_revision = GitRevision();
-  std::filesystem::create_directories(options->out);
+  if (options->app != nullptr) options->configuration = Configuration(*options->app);
+  if (cluster.is_root()) {
+    std::filesystem::create_directories(options->out);
+    if (!options->resume) std::filesystem::remove_all(options->out / "trials");
+  }
+}
+
+bool IsReportingProcess() { return Cluster::Get().is_root(); }
+
+bool ProgressEnabled(const CommonOptions& options) {
+  return IsReportingProcess() && (options.progress || isatty(STDERR_FILENO) == 1);
+}
+
+void Note(std::string_view line) {
+  if (IsReportingProcess()) std::cerr << line << "\n";
 }
 
 std::string GitRevision() {
@@ -68,16 +115,27 @@ nlohmann::json CommonConfigJson(const CommonOptions& options) {
   const std::time_t now = std::time(nullptr);
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  return {{"experiment", options.name}, {"git_revision", options.git_revision},
-          {"quick", options.quick},     {"seeds", options.seeds},
-          {"threads", options.threads}, {"base_seed", options.base_seed},
+  return {{"experiment", options.name},
+          {"git_revision", options.git_revision},
+          {"quick", options.quick},
+          {"seeds", options.seeds},
+          {"threads", options.threads},
+          {"mpi_ranks", Cluster::Get().size()},
+          {"base_seed", options.base_seed},
+          {"resume", options.resume},
+          {"trials", {{"computed", options.trials_computed}, {"resumed", options.trials_resumed}}},
           {"date_utc", date}};
 }
 
-Progress::Progress(std::string name, std::string label, std::size_t total)
+Progress::Progress(std::string name, std::string label, std::size_t total, bool enabled,
+                   std::size_t already_done)
     : name_(std::move(name)),
       label_(std::move(label)),
       total_(total),
+      already_done_(already_done),
+      enabled_(enabled),
+      terminal_(isatty(STDERR_FILENO) == 1),
+      done_(already_done),
       start_(std::chrono::steady_clock::now()),
       last_print_(start_) {}
 
@@ -85,10 +143,11 @@ Progress::~Progress() { Finish(); }
 
 void Progress::Advance() {
   done_.fetch_add(1);
+  if (!enabled_) return;
   const auto now = std::chrono::steady_clock::now();
   std::unique_lock lock(mutex_, std::try_to_lock);
   if (!lock.owns_lock() || finished_) return;
-  if (now - last_print_ >= std::chrono::milliseconds(500)) {
+  if (now - last_print_ >= std::chrono::seconds(1)) {
     last_print_ = now;
     Print(false);
   }
@@ -98,15 +157,34 @@ void Progress::Finish() {
   std::lock_guard lock(mutex_);
   if (finished_) return;
   finished_ = true;
-  Print(true);
+  if (enabled_) Print(true);
+}
+
+std::string Progress::Line(std::string_view name, std::string_view label, std::size_t done,
+                           std::size_t total, std::size_t already_done, double elapsed_s,
+                           bool final) {
+  std::string line = fmt::format("{}: {} {}/{}", name, label, done, total);
+  if (already_done > 0) line += fmt::format(" ({} resumed)", already_done);
+  if (final) return line + fmt::format(" in {:.1f} s", elapsed_s);
+  line += fmt::format(", {:.0f} s elapsed", elapsed_s);
+  const std::size_t timed = done - std::min(done, already_done);
+  if (timed > 0 && done <= total) {
+    const double left = elapsed_s / static_cast<double>(timed) * static_cast<double>(total - done);
+    line += fmt::format(", about {:.0f} s left", left);
+  }
+  return line;
 }
 
 void Progress::Print(bool final) {
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  std::cerr << fmt::format("\r{}: {} {}/{} ({:.1f} s){}", name_, label_, done_.load(), total_,
-                           elapsed, final ? "\n" : "")
-            << std::flush;
+  const std::string line = Line(name_, label_, done_.load(), total_, already_done_, elapsed, final);
+  // On a terminal the line is rewritten in place (cleared to its end); in a log, one line each.
+  if (terminal_) {
+    std::cerr << "\r" << line << "\x1b[K" << (final ? "\n" : "") << std::flush;
+  } else {
+    std::cerr << line << "\n" << std::flush;
+  }
 }
 
 void ParallelFor(std::size_t count, int threads, const std::function<void(std::size_t)>& body,
@@ -181,7 +259,12 @@ std::string Table::ToCsv() const {
 }
 
 void WriteText(const std::filesystem::path& path, const std::string& text) {
-  WriteFileAtomically(path, text);
+  if (IsReportingProcess()) WriteFileAtomically(path, text);
+}
+
+void WriteColumns(const std::filesystem::path& path, const std::vector<std::string>& names,
+                  const std::vector<const std::vector<double>*>& columns) {
+  if (IsReportingProcess()) WriteCsvColumns(path, names, columns);
 }
 
 void WriteJson(const std::filesystem::path& path, const nlohmann::json& json) {
@@ -204,6 +287,7 @@ std::string FormatPercent(double relative) {
 }
 
 bool RunGnuplot(const std::filesystem::path& dir, const std::string& stem, const std::string& script) {
+  if (!IsReportingProcess()) return true;
   WriteText(dir / (stem + ".gp"), script);
   if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
     std::cerr << fmt::format("warning: gnuplot not found, {}.png not drawn\n", stem);
@@ -264,6 +348,7 @@ void Verdict::Print(std::string_view experiment) const {
 
 int FinishExperiment(const CommonOptions& common, nlohmann::json json, const Verdict& verdict,
                      const std::string& markdown) {
+  if (!IsReportingProcess()) return 0;
   json["verdict"] = verdict.ToJson();
   WriteJson(common.out / "results.json", json);
   std::cout << markdown.substr(0, markdown.find("## Pass criterion"));
@@ -273,15 +358,26 @@ int FinishExperiment(const CommonOptions& common, nlohmann::json json, const Ver
 }
 
 int RunMain(std::string_view name, const std::function<int()>& body) {
+  Cluster::Start();
+  const Cluster& cluster = Cluster::Get();
+  // "exp_x (rank 3 of 8)" in a job of several ranks: the error may be on one rank only.
+  const std::string who = cluster.size() > 1
+                              ? fmt::format("{} (rank {} of {})", name, cluster.rank(), cluster.size())
+                              : std::string(name);
+  int code = 0;
   try {
-    return body();
+    code = body();
   } catch (const std::invalid_argument& e) {
-    std::cerr << name << ": " << e.what() << "\n";
-    return 2;
+    std::cerr << who << ": " << e.what() << "\n";
+    code = 2;
   } catch (const std::exception& e) {
-    std::cerr << name << ": error: " << e.what() << "\n";
-    return 1;
+    std::cerr << who << ": error: " << e.what() << "\n";
+    code = 1;
   }
+  // One rank failing must not leave the others waiting for its trials.
+  if (code != 0 && cluster.size() > 1) Cluster::Abort(code);
+  Cluster::Stop();
+  return code;
 }
 
 }  // namespace hosmid::experiments

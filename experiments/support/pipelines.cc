@@ -12,6 +12,7 @@
 #include "core/dynamics.h"
 #include "core/noise.h"
 #include "estimators/registry.h"
+#include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
 
@@ -245,6 +246,42 @@ double RootMeanSquare(const std::vector<double>& values) {
     ++n;
   }
   return n == 0 ? std::nan("") : std::sqrt(sum / static_cast<double>(n));
+}
+
+nlohmann::json PipelineRunsToJson(const std::vector<PipelineRun>& runs) {
+  nlohmann::json json = nlohmann::json::array();
+  for (const PipelineRun& r : runs) {
+    json.push_back({{"key", r.key},
+                    {"estimator", r.summary.estimator},
+                    {"status", static_cast<int>(r.summary.status)},
+                    {"message", r.summary.message},
+                    {"parameters", ParametersTrialJson(r.summary.estimate.parameters)},
+                    {"usable", r.usable},
+                    {"relative_error", ParameterVectorJson(r.relative_error)},
+                    {"wall_time_s", r.wall_time_s}});
+  }
+  return json;
+}
+
+std::vector<PipelineRun> PipelineRunsFromJson(const nlohmann::json& json) {
+  std::vector<PipelineRun> runs;
+  for (const nlohmann::json& j : json) {
+    PipelineRun r;
+    r.key = j.at("key").get<std::string>();
+    r.summary.estimator = j.at("estimator").get<std::string>();
+    const int status = j.at("status").get<int>();
+    if (status < 0 || status > static_cast<int>(StatusCode::kFailure)) {
+      throw std::invalid_argument(fmt::format("trial result: unknown status code {}", status));
+    }
+    r.summary.status = static_cast<StatusCode>(status);
+    r.summary.message = j.at("message").get<std::string>();
+    r.summary.estimate.parameters = ParametersFromTrialJson(j.at("parameters"));
+    r.usable = j.at("usable").get<bool>();
+    r.relative_error = ParameterVectorFromJson(j.at("relative_error"));
+    r.wall_time_s = TrialDouble(j.at("wall_time_s"));
+    runs.push_back(std::move(r));
+  }
+  return runs;
 }
 
 }  // namespace hosmid::experiments

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/differentiated_dataset.h"
 #include "core/differentiator.h"
 #include "core/excitation.h"
@@ -121,6 +123,12 @@ struct PipelineRun {
   ParameterVector relative_error = ParameterVector::Constant(std::nan(""));
   double wall_time_s = 0.0;  // differentiation (first use) + estimation
 };
+
+/// What the experiments read of pipeline runs — key, the summary's estimator, status,
+/// message and parameters, usable, relative errors, wall time — as a trial result
+/// (experiments/support/trials.h), and back; the other Summary fields are not kept.
+nlohmann::json PipelineRunsToJson(const std::vector<PipelineRun>& runs);
+std::vector<PipelineRun> PipelineRunsFromJson(const nlohmann::json& json);
 
 /// Runs `pipelines` in order on `recording` (differentiating once per distinct
 /// differentiator, with skip_s = kSkipSeconds unless the pipeline sets it), scoring against
