@@ -2,6 +2,9 @@
 file(GLOB HOSMID_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cc)
 foreach(layer core solvers estimators experiments)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cc)
+  if(layer STREQUAL "experiments" AND NOT TARGET hosmid_experiment_support)
+    list(FILTER sources EXCLUDE REGEX "/trials_test\\.cc$")
+  endif()
   if(sources)
     hosmid_add_test(hosmid_${layer}_tests
       SOURCES ${sources} ${HOSMID_TEST_SUPPORT}
@@ -11,9 +14,12 @@ foreach(layer core solvers estimators experiments)
   endif()
 endforeach()
 
-# The CLI tests run the real build/bin/hosmid.
+# The CLI tests run the real build/bin/hosmid; trials_test uses experiments/support.
 if(TARGET hosmid_experiments_tests AND TARGET hosmid)
   add_dependencies(hosmid_experiments_tests hosmid)
+endif()
+if(TARGET hosmid_experiments_tests AND TARGET hosmid_experiment_support)
+  target_link_libraries(hosmid_experiments_tests PRIVATE hosmid_experiment_support)
 endif()
 
 # Smoke tests of the experiment binaries: each runs with --quick into
@@ -39,4 +45,23 @@ if(HOSMID_BUILD_EXPERIMENTS)
               -P ${CMAKE_CURRENT_SOURCE_DIR}/experiments/check_experiment.cmake)
     set_tests_properties(smoke.${name} PROPERTIES LABELS smoke TIMEOUT 300)
   endforeach()
+
+  # Trials across processes (experiments/support/trials.h) on the quick noise sweep: an
+  # interrupted run resumed, and (with MPI and a launcher) 2 ranks against 1 process.
+  find_program(HOSMID_PYTHON3 NAMES python3)
+  if(HOSMID_PYTHON3 AND TARGET exp_noise_sweep)
+    set(trial_runs ${HOSMID_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/experiments/trial_runs_test.py)
+    set(launcher "")
+    if(HOSMID_WITH_MPI AND MPIEXEC_EXECUTABLE)
+      set(launcher ${MPIEXEC_EXECUTABLE})
+      add_test(NAME experiments.mpi_equals_single_process
+        COMMAND ${trial_runs} mpi $<TARGET_FILE:exp_noise_sweep>
+                ${CMAKE_BINARY_DIR}/trial_runs/mpi ${MPIEXEC_EXECUTABLE})
+      set_tests_properties(experiments.mpi_equals_single_process PROPERTIES TIMEOUT 300)
+    endif()
+    add_test(NAME experiments.resume_after_kill
+      COMMAND ${trial_runs} resume $<TARGET_FILE:exp_noise_sweep>
+              ${CMAKE_BINARY_DIR}/trial_runs/resume ${launcher})
+    set_tests_properties(experiments.resume_after_kill PROPERTIES TIMEOUT 300)
+  endif()
 endif()
