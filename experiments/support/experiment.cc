@@ -368,10 +368,10 @@ int RunMain(std::string_view name, const std::function<int()>& body) {
   try {
     code = body();
   } catch (const std::invalid_argument& e) {
-    std::cerr << who << ": " << e.what() << "\n";
+    std::cerr << who + ": " + e.what() + "\n";  // one write: ranks' lines do not interleave
     code = 2;
   } catch (const std::exception& e) {
-    std::cerr << who << ": error: " << e.what() << "\n";
+    std::cerr << who + ": error: " + e.what() + "\n";
     code = 1;
   }
   // One rank failing must not leave the others waiting for its trials.
