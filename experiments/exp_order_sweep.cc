@@ -158,44 +158,44 @@ int Run(int argc, char** argv) {
   const std::vector<Outcome> outcomes = RunTrials<Outcome>(
       common, "combinations", "differentiations", combos.size(),
       [&](std::size_t i) {
-          const Combination& c = combos[i];
-          const Recording record = AddNoise(clean.recording, sigmas[c.sigma_index], c.seed);
-          Outcome out;
-          if (c.order == 1) {
-            std::size_t ct = 0, cp = 0;
-            const std::vector<double> theta_d = SuperTwistingRate(record.theta, step, c.discretization, &ct);
-            const std::vector<double> psi_d = SuperTwistingRate(record.psi, step, c.discretization, &cp);
-            ScoreDerivatives(smooth, theta_d, psi_d, nullptr, nullptr, std::max({skip, ct, cp}),
-                             record.size(), &out);
-            return out;
-          }
-          Pipeline paper = PaperPipeline();
-          paper.differentiator.order = c.order;
-          paper.differentiator.discretization = c.discretization;
-          // Each discretization's consistent torque pairing (support/pipelines.h).
-          paper.torque_alignment = c.discretization == Discretization::kTaylor
-                                       ? TorqueAlignment::kMidpoint
-                                       : TorqueAlignment::kHeld;
-          Pipeline separated = SeparatedPipeline();
-          separated.differentiator = paper.differentiator;
-          separated.torque_alignment = paper.torque_alignment;
-          const DifferentiatedDataset data = Differentiate(paper, record);
-          std::vector<double> theta_d(data.size()), psi_d(data.size()), theta_dd(data.size()),
-              psi_dd(data.size());
-          for (std::size_t k = 0; k < data.size(); ++k) {
-            theta_d[k] = data.x[k][1];
-            psi_d[k] = data.x[k][3];
-            theta_dd[k] = data.acceleration[k][0];
-            psi_dd[k] = data.acceleration[k][1];
-          }
-          ScoreDerivatives(smooth, theta_d, psi_d, &theta_dd, &psi_dd, std::max(skip, data.valid_begin),
-                           data.valid_end, &out);
-          // Both estimators share the same differentiator, hence one differentiation.
-          const std::vector<PipelineRun> runs = RunPipelines({paper, separated}, record, truth,
-                                                             ExperimentOutputErrorOptions(false));
-          out.paper_relative = runs[0].relative_error;
-          out.separated_relative = runs[1].relative_error;
+        const Combination& c = combos[i];
+        const Recording record = AddNoise(clean.recording, sigmas[c.sigma_index], c.seed);
+        Outcome out;
+        if (c.order == 1) {
+          std::size_t ct = 0, cp = 0;
+          const std::vector<double> theta_d = SuperTwistingRate(record.theta, step, c.discretization, &ct);
+          const std::vector<double> psi_d = SuperTwistingRate(record.psi, step, c.discretization, &cp);
+          ScoreDerivatives(smooth, theta_d, psi_d, nullptr, nullptr, std::max({skip, ct, cp}),
+                           record.size(), &out);
           return out;
+        }
+        Pipeline paper = PaperPipeline();
+        paper.differentiator.order = c.order;
+        paper.differentiator.discretization = c.discretization;
+        // Each discretization's consistent torque pairing (support/pipelines.h).
+        paper.torque_alignment = c.discretization == Discretization::kTaylor
+                                     ? TorqueAlignment::kMidpoint
+                                     : TorqueAlignment::kHeld;
+        Pipeline separated = SeparatedPipeline();
+        separated.differentiator = paper.differentiator;
+        separated.torque_alignment = paper.torque_alignment;
+        const DifferentiatedDataset data = Differentiate(paper, record);
+        std::vector<double> theta_d(data.size()), psi_d(data.size()), theta_dd(data.size()),
+            psi_dd(data.size());
+        for (std::size_t k = 0; k < data.size(); ++k) {
+          theta_d[k] = data.x[k][1];
+          psi_d[k] = data.x[k][3];
+          theta_dd[k] = data.acceleration[k][0];
+          psi_dd[k] = data.acceleration[k][1];
+        }
+        ScoreDerivatives(smooth, theta_d, psi_d, &theta_dd, &psi_dd, std::max(skip, data.valid_begin),
+                         data.valid_end, &out);
+        // Both estimators share the same differentiator, hence one differentiation.
+        const std::vector<PipelineRun> runs = RunPipelines({paper, separated}, record, truth,
+                                                           ExperimentOutputErrorOptions(false));
+        out.paper_relative = runs[0].relative_error;
+        out.separated_relative = runs[1].relative_error;
+        return out;
       },
       OutcomeToJson, OutcomeFromJson);
 
