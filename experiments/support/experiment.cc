@@ -142,8 +142,8 @@ Progress::Progress(std::string name, std::string label, std::size_t total, bool 
 Progress::~Progress() { Finish(); }
 
 void Progress::Advance() {
-  done_.fetch_add(1);
-  if (!enabled_) return;
+  // The last item is reported by Finish.
+  if (done_.fetch_add(1) + 1 >= total_ || !enabled_) return;
   const auto now = std::chrono::steady_clock::now();
   std::unique_lock lock(mutex_, std::try_to_lock);
   if (!lock.owns_lock() || finished_) return;
