@@ -28,6 +28,7 @@ if(HOSMID_BUILD_EXPERIMENTS)
       validation_noiseless.png validation_noisy.png)
   set(expected_exp_noise_sweep summary.md summary.csv trials.csv rmse_vs_noise.csv
       rmse_vs_noise.png efficiency.png)
+  set(expected_exp_validation validation.md summary.csv trials.csv ranking.csv ranking.png)
   set(expected_exp_order_sweep order_sweep.md derivatives.csv parameters.csv order_sweep.csv
       order_sweep.png)
   foreach(name IN LISTS HOSMID_EXPERIMENT_NAMES)
