@@ -46,12 +46,7 @@ void RunValidate(const ValidateArguments& a) {
   if (!a.options.IsValid(&why)) throw std::invalid_argument(why);
   const Parameters model = ReadModel(a.params);
   if (!model.IsValid(&why)) throw std::invalid_argument(fmt::format("{}: {}", a.params, why));
-  if (!a.plot.empty()) {
-    const std::filesystem::path dir = std::filesystem::path(a.plot).parent_path();
-    if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-      throw std::invalid_argument(fmt::format("--plot: folder '{}' does not exist", dir.string()));
-    }
-  }
+  if (!a.plot.empty()) CheckValidationPlotPath(a.plot, {a.input, a.output, a.params});
   const Recording record = ReadRecordingCsv(a.input);  // throws naming the row
   // The fit's own x(t_0) belongs to its record, not to this one: start from the data.
   const Validation v = ValidateModel(model, std::nullopt, record, a.options);

@@ -18,6 +18,41 @@ namespace {
 // use every sample).
 constexpr std::size_t kMaxPlottedSamples = 20000;
 
+// Text for a double-quoted gnuplot string under enhanced text mode (pngcairo's default):
+// `_`, `^`, `{`, `}`, `@`, `&`, `~` would format the text (a file name's `_` as a
+// subscript), `"` and `\` would end or escape the string.
+std::string GnuplotLiteral(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+    } else if (c == '_' || c == '^' || c == '{' || c == '}' || c == '@' || c == '&' || c == '~') {
+      out += "\\\\";
+    }
+    out += c;
+  }
+  return out;
+}
+
+// The figure's title: "<title> — <verdict>: <message>", the message broken at "; " into
+// lines of at most kTitleLineCharacters (a mismatch names up to six failed tests).
+constexpr std::size_t kTitleLineCharacters = 120;
+std::string FigureTitle(const std::string& title, const Validation& v) {
+  std::vector<std::string> lines{fmt::format("{} — {}: ", title, v.verdict())};
+  std::size_t begin = 0;
+  while (begin < v.message.size()) {
+    std::size_t end = v.message.find("; ", begin);
+    end = end == std::string::npos ? v.message.size() : end + 2;
+    const std::string piece = v.message.substr(begin, end - begin);
+    if (lines.back().size() + piece.size() > kTitleLineCharacters && !lines.back().empty()) lines.emplace_back();
+    lines.back() += piece;
+    begin = end;
+  }
+  std::string joined;
+  for (std::size_t i = 0; i < lines.size(); ++i) joined += (i ? "\\n" : "") + GnuplotLiteral(lines[i]);
+  return joined;
+}
+
 // sqrt of the samples the tests counted (the band of one lag is z/√N).
 double SqrtIncluded(const Validation& v) {
   std::size_t n = 0;
@@ -26,6 +61,27 @@ double SqrtIncluded(const Validation& v) {
 }
 
 }  // namespace
+
+std::vector<std::filesystem::path> ValidationPlotFiles(const std::filesystem::path& png) {
+  const std::filesystem::path dir = png.parent_path();
+  const std::string stem = png.stem().string();
+  return {png, dir / (stem + "_traces.csv"), dir / (stem + "_correlation.csv"), dir / (stem + ".gp")};
+}
+
+void CheckValidationPlotPath(const std::filesystem::path& png, const std::vector<std::filesystem::path>& keep) {
+  const std::filesystem::path dir = png.parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir)) {
+    throw std::invalid_argument(fmt::format("--plot: folder '{}' does not exist", dir.string()));
+  }
+  for (const std::filesystem::path& file : ValidationPlotFiles(png)) {
+    for (const std::filesystem::path& k : keep) {
+      if (!k.empty() && std::filesystem::weakly_canonical(file) == std::filesystem::weakly_canonical(k)) {
+        throw std::invalid_argument(
+            fmt::format("--plot {}: its figure's file {} would overwrite {}", png.string(), file.string(), k.string()));
+      }
+    }
+  }
+}
 
 bool PlotValidation(const Validation& v, const std::string& title, const std::filesystem::path& png) {
   std::filesystem::path dir = png.parent_path();
@@ -51,7 +107,7 @@ bool PlotValidation(const Validation& v, const std::string& title, const std::fi
     et.push_back(out ? std::nan("") : 1e6 * (v.theta_measured[k] - v.theta_simulated[k]));
     ep.push_back(out ? std::nan("") : 1e6 * (v.psi_measured[k] - v.psi_simulated[k]));
   }
-  WriteCsvColumns(dir / (stem + ".csv"),
+  WriteCsvColumns(dir / (stem + "_traces.csv"),
                   {"t", "theta_measured_mrad", "theta_simulated_mrad", "psi_measured_mrad", "psi_simulated_mrad",
                    "theta_residual_urad", "psi_residual_urad"},
                   {&t, &tm, &ts, &pm, &ps, &et, &ep});
@@ -83,24 +139,24 @@ bool PlotValidation(const Validation& v, const std::string& title, const std::fi
   const bool uncorrelated = ct.passed && cp.passed;
   std::string s = experiments::GnuplotPreamble(stem, 1300, 1150);
   s += "set datafile missing 'nan'\nset key top right font ',9'\n";
-  s += fmt::format("set multiplot layout 3,2 title \"{} — {}: {}\" font ',13'\n", title, v.verdict(), v.message.substr(0, 110));
+  s += fmt::format("set multiplot layout 3,2 title \"{}\" font ',13'\n", FigureTitle(title, v));
   s += "set xlabel 't (s)'\n";
   s += fmt::format("set ylabel 'θ (mrad)'\nset title 'θ: fit {:.3f} %'\n", v.theta.fit_percent);
-  s += fmt::format("plot '{0}.csv' u 1:2 skip 1 w l lc rgb '#888888' lw 3 t 'measured', '' u 1:3 skip 1 w l lc rgb "
+  s += fmt::format("plot '{0}_traces.csv' u 1:2 skip 1 w l lc rgb '#888888' lw 3 t 'measured', '' u 1:3 skip 1 w l lc rgb "
                    "'#d62728' t 'simulated'\n",
                    stem);
   s += fmt::format("set ylabel 'ψ (mrad)'\nset title 'ψ: fit {:.3f} %'\n", v.psi.fit_percent);
-  s += fmt::format("plot '{0}.csv' u 1:4 skip 1 w l lc rgb '#888888' lw 3 t 'measured', '' u 1:5 skip 1 w l lc rgb "
+  s += fmt::format("plot '{0}_traces.csv' u 1:4 skip 1 w l lc rgb '#888888' lw 3 t 'measured', '' u 1:5 skip 1 w l lc rgb "
                    "'#1f77b4' t 'simulated'\n",
                    stem);
   const double st = 1e6 * v.theta.noise_sigma_rad, sp = 1e6 * v.psi.noise_sigma_rad;
   s += fmt::format("set ylabel 'residual (µrad)'\nset title 'θ residual: RMS {:.3g} µrad, noise σ̂ {:.3g} µrad'\n",
                    1e6 * v.theta.residual_rms_rad, st);
-  s += fmt::format("plot '{0}.csv' u 1:6 skip 1 w l lc rgb '#d62728' t 'measured − simulated', {1} w l dt 2 lc rgb "
+  s += fmt::format("plot '{0}_traces.csv' u 1:6 skip 1 w l lc rgb '#d62728' t 'measured − simulated', {1} w l dt 2 lc rgb "
                    "'black' t '±3σ̂', -{1} w l dt 2 lc rgb 'black' notitle\n",
                    stem, 3.0 * st);
   s += fmt::format("set title 'ψ residual: RMS {:.3g} µrad, noise σ̂ {:.3g} µrad'\n", 1e6 * v.psi.residual_rms_rad, sp);
-  s += fmt::format("plot '{0}.csv' u 1:7 skip 1 w l lc rgb '#1f77b4' t 'measured − simulated', {1} w l dt 2 lc rgb "
+  s += fmt::format("plot '{0}_traces.csv' u 1:7 skip 1 w l lc rgb '#1f77b4' t 'measured − simulated', {1} w l dt 2 lc rgb "
                    "'black' t '±3σ̂', -{1} w l dt 2 lc rgb 'black' notitle\n",
                    stem, 3.0 * sp);
   s += "set xlabel 'lag (samples)'\nset ylabel 'correlation'\nset xzeroaxis\n";

@@ -125,9 +125,29 @@ TEST_F(ValidateCommandTest, ValidatePlotWritesTheFigure) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   ASSERT_TRUE(fs::exists(png)) << r.out << r.err;
   EXPECT_GT(fs::file_size(png), 20000u) << "a six-panel figure";
-  EXPECT_TRUE(fs::exists(png.parent_path() / "validation.csv"));
+  EXPECT_TRUE(fs::exists(png.parent_path() / "validation_traces.csv"));
   EXPECT_TRUE(fs::exists(png.parent_path() / "validation_correlation.csv"));
   EXPECT_NE(r.out.find("wrote " + png.string()), std::string::npos) << r.out;
+  // The title names the record; its '_' is literal, not gnuplot's subscript.
+  fs::copy_file(GoodCsv(), Directory() / "held_out.csv", fs::copy_options::overwrite_existing);
+  const CommandRun u = Hosmid(fmt::format("validate --params paper --input {} --output {} --plot {}",
+                                          (Directory() / "held_out.csv").string(),
+                                          (Directory() / "underscore.json").string(), png.string()));
+  ASSERT_EQ(u.exit_code, 0) << u.err;
+  EXPECT_NE(ReadText(png.parent_path() / "validation.gp").find("held\\\\_out.csv — consistent"), std::string::npos);
+}
+
+TEST_F(ValidateCommandTest, PlotThatWouldOverwriteTheRecordIsRejected) {
+  // The figure's data file rec_traces.csv is the record itself: rejected before anything
+  // is written, the record untouched.
+  const fs::path record = Directory() / "rec_traces.csv";
+  fs::copy_file(GoodCsv(), record, fs::copy_options::overwrite_existing);
+  const std::string before = ReadText(record);
+  ExpectRejected("overwrite", fmt::format("--params paper --input {} --plot {}", record.string(),
+                                          (Directory() / "rec.png").string()),
+                 {"would overwrite", "rec_traces.csv"});
+  EXPECT_EQ(ReadText(record), before);
+  EXPECT_FALSE(fs::exists(Directory() / "rec.png"));
 }
 
 TEST_F(ValidateCommandTest, IdentifyPlotWritesTheFigureOfTheFittedRecord) {
