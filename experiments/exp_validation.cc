@@ -32,6 +32,7 @@
 // ranking.{csv,gp,png}.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -51,6 +52,7 @@
 #include "estimators/registry.h"
 #include "estimators/validation.h"
 #include "experiments/support/experiment.h"
+#include "experiments/support/trials.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
 #include "solvers/cramer_rao_bound.h"
@@ -170,6 +172,51 @@ Outcome ValidateOn(const Parameters& model, const Recording& held_out) {
   return o;
 }
 
+// An outcome through the trial files (experiments/support/trials.h): every field the
+// statistics read.
+nlohmann::json OutcomeToJson(const Outcome& o) {
+  return {{"validated", o.validated}, {"status", o.status}, {"fit_theta", o.fit_theta}, {"fit_psi", o.fit_psi},
+          {"rms_to_noise", o.rms_to_noise}, {"white", o.white}, {"uncorrelated", o.uncorrelated},
+          {"consistent", o.consistent}, {"relative_error", ParameterVectorJson(o.relative_error)},
+          {"error", ParameterVectorJson(o.error)}};
+}
+
+Outcome OutcomeFromJson(const nlohmann::json& j) {
+  Outcome o;
+  o.validated = j.at("validated").get<bool>();
+  o.status = j.at("status").get<std::string>();
+  o.fit_theta = TrialDouble(j.at("fit_theta"));
+  o.fit_psi = TrialDouble(j.at("fit_psi"));
+  o.rms_to_noise = TrialDouble(j.at("rms_to_noise"));
+  o.white = j.at("white").get<bool>();
+  o.uncorrelated = j.at("uncorrelated").get<bool>();
+  o.consistent = j.at("consistent").get<bool>();
+  o.relative_error = ParameterVectorFromJson(j.at("relative_error"));
+  o.error = ParameterVectorFromJson(j.at("error"));
+  return o;
+}
+
+// A seed's outcomes, [variant][model].
+using SeedOutcomes = std::array<std::vector<Outcome>, 2>;
+
+nlohmann::json SeedOutcomesToJson(const SeedOutcomes& s) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const std::vector<Outcome>& variant : s) {
+    nlohmann::json v = nlohmann::json::array();
+    for (const Outcome& o : variant) v.push_back(OutcomeToJson(o));
+    j.push_back(v);
+  }
+  return j;
+}
+
+SeedOutcomes SeedOutcomesFromJson(const nlohmann::json& j) {
+  SeedOutcomes s;
+  for (std::size_t variant = 0; variant < 2; ++variant) {
+    for (const nlohmann::json& o : j.at(variant)) s[variant].push_back(OutcomeFromJson(o));
+  }
+  return s;
+}
+
 struct Trial {
   std::size_t sigma_index = 0;
   std::uint64_t seed = 0;
@@ -277,11 +324,11 @@ int Run(int argc, char** argv) {
     for (int i = 0; i < common.seeds; ++i) trials.push_back({s, common.base_seed + static_cast<std::uint64_t>(i), {}});
   }
   {
-    Progress progress(common.name, "seeds", trials.size());
-    ParallelFor(
-        trials.size(), common.threads,
+    const std::vector<SeedOutcomes> results = RunTrials<SeedOutcomes>(
+        common, "seeds", "seeds validated", trials.size(),
         [&](std::size_t i) {
-          Trial& trial = trials[i];
+          const Trial& trial = trials[i];
+          SeedOutcomes outcomes;
           const double sigma = sigmas[trial.sigma_index];
           const Recording record = AddNoise(clean.recording, sigma, trial.seed);
           // Held-out records: independent (new phases, new noise), and the last 30 %.
@@ -296,7 +343,7 @@ int Run(int argc, char** argv) {
           for (int variant = 0; variant < 2; ++variant) {
             const std::vector<PipelineRun> runs =
                 RunPipelines(pipelines, fitting[variant], truth, ExperimentOutputErrorOptions(false));
-            std::vector<Outcome>& out = trial.outcomes[variant];
+            std::vector<Outcome>& out = outcomes[variant];
             out.resize(models);
             for (std::size_t m = 0; m < pipelines.size(); ++m) {
               const PipelineRun& r = runs[m];
@@ -313,8 +360,13 @@ int Run(int argc, char** argv) {
             out[models - 1].error = ParameterVector::Zero();
             out[models - 1].status = "truth";
           }
+          return outcomes;
         },
-        &progress);
+        SeedOutcomesToJson, SeedOutcomesFromJson);
+    for (std::size_t i = 0; i < trials.size(); ++i) {
+      trials[i].outcomes[0] = results[i][0];
+      trials[i].outcomes[1] = results[i][1];
+    }
   }
 
   // Statistics per (σ, variant, model).

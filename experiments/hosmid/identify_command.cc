@@ -62,10 +62,9 @@ void ApplyModelFlags(const IdentifyArguments& a, EstimatorOptions* options) {
 
 void RunIdentify(const IdentifyArguments& a) {
   if (!a.plot.empty()) {
-    const std::filesystem::path dir = std::filesystem::path(a.plot).parent_path();
-    if (!dir.empty() && !std::filesystem::is_directory(dir)) {
-      throw std::invalid_argument(fmt::format("--plot: folder '{}' does not exist", dir.string()));
-    }
+    std::vector<std::filesystem::path> keep(a.inputs.begin(), a.inputs.end());
+    keep.emplace_back(a.output);
+    CheckValidationPlotPath(a.plot, keep);  // the figure never overwrites a record or the result
   }
   IdentifyOptions options;
   options.estimator = a.estimator;
