@@ -252,7 +252,13 @@ TEST_F(IdentifyCommandTest, SeveralRecordsAreFittedTogether) {
                           "\"residual_tests\"", "joint_a.csv, "}) {
     EXPECT_NE(json.find(key), std::string::npos) << key << " missing in " << json;
   }
-  EXPECT_LT(testing::WorstRelativeError(ParametersFromJson(json), Parameters::Paper()), 1e-3);
+  // Every parameter within 4 of its joint standard error of the truth.
+  const Estimate joint = EstimateFromResultJson(json);
+  ASSERT_TRUE(joint.standard_errors.has_value());
+  const ParameterVector error = ToVector(joint.parameters) - ToVector(Parameters::Paper());
+  for (int i = 0; i < 7; ++i) {
+    EXPECT_LT(std::abs(error[i]), 4.0 * (*joint.standard_errors)[i]) << kParameterNames[i];
+  }
 
   const fs::path refused = Directory() / "joint_refused.json";
   const CommandRun e = Hosmid(fmt::format("identify --input {} --input {} --output {} --estimator separated",

@@ -88,9 +88,13 @@ TEST_F(OutputErrorJointTest, SharedParametersWithinTheJointBoundAndTighterThanEi
   }
   // Each record's own offsets and x(t_0).
   for (std::size_t r = 0; r < 2; ++r) {
-    EXPECT_NEAR(joint.records[r].theta_offset, specs[r].theta_offset, 2e-6) << r;
-    EXPECT_NEAR(joint.records[r].psi_offset, specs[r].psi_offset, 2e-6) << r;
-    EXPECT_NEAR(joint.records[r].initial_state[0], specs[r].x0[0], 2e-6) << r;
+    // The measured start θ(t_0) + offset is pinned by the first samples; the split between
+    // the two only by the springs (the offset's own standard error is ~3e-6 rad here).
+    const JointFitRecordResult& own = joint.records[r];
+    EXPECT_NEAR(own.initial_state[0] + own.theta_offset, specs[r].x0[0] + specs[r].theta_offset, 2e-6) << r;
+    EXPECT_NEAR(own.initial_state[2] + own.psi_offset, specs[r].x0[2] + specs[r].psi_offset, 2e-6) << r;
+    EXPECT_NEAR(own.theta_offset, specs[r].theta_offset, 3e-5) << r;
+    EXPECT_NEAR(own.psi_offset, specs[r].psi_offset, 3e-5) << r;
     EXPECT_NEAR(joint.records[r].initial_state[3], specs[r].x0[3], 1e-3) << r;
     EXPECT_NEAR(joint.records[r].residual_rms_rad, kSigma, 0.05 * kSigma) << r;
   }
