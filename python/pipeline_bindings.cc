@@ -23,6 +23,7 @@
 #include "estimators/identify.h"
 #include "estimators/parameter_constraints.h"
 #include "estimators/registry.h"
+#include "estimators/validation.h"
 #include "python/bindings.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/simulator.h"
@@ -210,6 +211,27 @@ theta_dd, psi_dd} as arrays.)doc");
   m.def("_identify", &IdentifyRecords, py::arg("recordings"), py::arg("names"), py::arg("estimator"),
         py::arg("config"), py::arg("model"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
         "estimators/identify.h Identify; use hosmid.identify");
+
+  m.def("_validate", [](py::handle params, const PyRecording& recording, const std::string& input,
+                        double significance, int max_lag) {
+    const Parameters p = ParametersFromPython(params);
+    ValidationOptions options;
+    options.significance = significance;
+    options.max_lag = max_lag;
+    Validation v;
+    {
+      py::gil_scoped_release release;
+      v = ValidateModel(p, std::nullopt, recording.recording, options);
+    }
+    py::dict traces;
+    traces["t"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.t.data());
+    traces["theta_measured"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.theta_measured.data());
+    traces["psi_measured"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.psi_measured.data());
+    traces["theta_simulated"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.theta_simulated.data());
+    traces["psi_simulated"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.psi_simulated.data());
+    return py::make_tuple(ValidationToJson(v, input, ""), traces);
+  }, py::arg("params"), py::arg("recording"), py::arg("input"), py::arg("significance"), py::arg("max_lag"),
+        "estimators/validation.h ValidateModel; use hosmid.validate");
 
   m.def("crlb", [](py::handle params, const PyRecording& recording, double sigma_rad,
                    const InitialState& initial_state, bool estimate_initial_state,

@@ -7,7 +7,9 @@
 2. identify it (output-error, the default estimator), as `hosmid identify` would;
 3. score the estimate against the truth and the Cramér–Rao bound of this record;
 4. replay the identified model under the same torques from its identified x(t0) and
-   plot measured against simulated angles and the residuals: DIR/identify_and_plot.png.
+   plot measured against simulated angles and the residuals: DIR/identify_and_plot.png;
+5. validate it on a record it was not fitted to (another seed, starting in motion), as
+   `hosmid validate` would: fit %, residual tests, verdict.
 Run by ctest (python.example.identify_and_plot) when matplotlib is present.
 """
 
@@ -59,6 +61,14 @@ def main():
     residual_psi = record.psi - replay.psi
     rms = np.sqrt(np.mean(np.concatenate([residual_theta, residual_psi]) ** 2))
     print(f"  replay residual RMS {rms:.3e} rad (noise {args.noise:.1e} rad)")
+
+    # 5. Validate on an independent record of the same gyroscope.
+    held_out = hosmid.simulate(truth, "multisine", duration=args.duration, rate=args.rate,
+                               noise=args.noise, seed=2, initial_state=[1e-3, 0.0, 0.0, 0.0])
+    validation = hosmid.validate(result, held_out)
+    print(f"  validation on an independent record: {validation['verdict']}, fit "
+          f"theta {validation['channels']['theta']['fit_percent']:.3f} %, "
+          f"psi {validation['channels']['psi']['fit_percent']:.3f} %; {validation['message']}")
 
     figure, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for axis, measured, model, name in ((axes[0], record.theta, replay.theta, "θ"),

@@ -26,7 +26,7 @@ from . import _hosmid
 __all__ = [
     "Derivatives", "Identification", "IdentificationError", "Recording", "crlb",
     "default_estimator", "differentiate", "differentiators", "estimator_description",
-    "estimators", "identify", "paper_parameters", "read_recording", "simulate",
+    "estimators", "identify", "paper_parameters", "read_recording", "simulate", "validate",
 ]
 
 
@@ -130,6 +130,21 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     if check and not result.usable:
         raise IdentificationError(result)
     return result
+
+
+def validate(params, recording, *, significance=0.01, max_lag=25):
+    """Validates a model on a record as `hosmid validate` does (estimators/validation.h):
+    simulated under the record's torques with only its initial state (and offsets, when
+    the model has them) fitted. params: an Identification, a parameters dict, JSON text,
+    a file's path or "paper". Returns the validation document as a dict (verdict,
+    message, channels, tests, initial_state, …) with "traces": t and the measured and
+    simulated theta, psi as numpy arrays. Raises ValueError on bad input."""
+    text, traces = _hosmid._validate(params, recording, recording.source or "", float(significance),
+                                     int(max_lag))
+    document = _json.loads(text)
+    del document["params"]
+    document["traces"] = traces
+    return document
 
 
 def _recording_to_dataframe(self):

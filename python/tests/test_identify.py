@@ -141,3 +141,32 @@ def test_unusable_estimate_raises_with_the_clis_line(cli, tmp_path):
         hosmid.identify(record, "eq9")
     assert str(error.value) == result.failure_message()
     assert isinstance(error.value, ValueError) and not error.value.result.usable
+
+
+def test_validate_is_the_clis(cli, tmp_path):
+    fitted = hosmid.simulate(duration=3.0, rate=1000.0, noise=1e-6, seed=1)
+    held_out = hosmid.simulate(duration=2.0, rate=1000.0, noise=1e-6, seed=2,
+                               initial_state=[1e-3, 0.0, 0.0, 0.0])
+    result = hosmid.identify(fitted)
+    validation = hosmid.validate(result, held_out)
+    assert validation["verdict"] == "consistent", validation["message"]
+    assert validation["channels"]["theta"]["fit_percent"] > 99.9
+    assert validation["traces"]["theta_simulated"].shape == held_out.theta.shape
+    # The same document as `hosmid validate` on the same files.
+    (tmp_path / "fit.json").write_text(result.to_json())
+    held_out.write(str(tmp_path / "held_out.csv"))
+    run = cli("validate", "--params", tmp_path / "fit.json", "--input", tmp_path / "held_out.csv",
+              "--output", tmp_path / "validation.json")
+    assert run.returncode == 0, run.stderr
+    document = json.loads((tmp_path / "validation.json").read_text())
+    assert document["verdict"] == validation["verdict"]
+    for channel in ("theta", "psi"):
+        for key in ("fit_percent", "residual_rms_rad", "noise_sigma_rad"):
+            assert validation["channels"][channel][key] == pytest.approx(document["channels"][channel][key],
+                                                                         rel=1e-12)
+    # A wrong model is a mismatch that names the failing test.
+    wrong = dict(result.parameters)
+    wrong["k4"] *= 1.05
+    assert hosmid.validate(wrong, held_out)["verdict"] == "mismatch"
+    with pytest.raises(ValueError):
+        hosmid.validate({"h": 0.44}, held_out)
