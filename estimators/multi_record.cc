@@ -143,19 +143,13 @@ JointEstimate EstimateJointly(std::span<const DifferentiatedDataset> datasets, s
   const OutputErrorFitResult& fit = joint.fit;
 
   // 3. The joint Summary.
-  s.iterations = fit.iterations;
+  ReportFitFigures(fit, &s);
   s.samples_used = fit.residual_count / 2;
   s.residual_rms_rad = fit.residual_rms_rad;
   s.noise_sigma_rad = fit.noise_sigma_rad;
   s.model_extensions = structure.Names();
   s.diagnostics["records"] = static_cast<double>(datasets.size());
   s.diagnostics["noise_scale_factor"] = fit.noise_sigma_rad;
-  s.diagnostics["cost_initial"] = fit.initial_cost;
-  s.diagnostics["cost_final"] = fit.final_cost;
-  s.diagnostics["jacobian_evaluations"] = fit.jacobian_evaluations;
-  s.diagnostics["substeps"] = fit.substeps;
-  s.diagnostics["solver_time_s"] = fit.solver_time_s;
-  s.diagnostics["covariance_time_s"] = fit.covariance_time_s;
   if (!fit.status.usable()) {
     s.status = StatusCode::kFailure;
     s.message = fmt::format("joint Levenberg–Marquardt failed: {} ({})", fit.termination, fit.status.message);

@@ -338,15 +338,7 @@ void OutputErrorRun::GlobalFallback(OutputErrorFitResult* fit) {
 // The fit's figures into the diagnostics; its estimate, if it has one, into the Summary.
 void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   summary_.diagnostics["used_global_search"] = used_global_search_ ? 1.0 : 0.0;
-  summary_.diagnostics["cost_initial"] = fit.initial_cost;
-  summary_.diagnostics["cost_final"] = fit.final_cost;
-  summary_.diagnostics["jacobian_evaluations"] = fit.jacobian_evaluations;
-  summary_.diagnostics["horizon_stages"] = fit.horizon_stages;
-  summary_.diagnostics["substeps"] = fit.substeps;
-  summary_.diagnostics["solver_time_s"] = fit.solver_time_s;
-  summary_.diagnostics["covariance_time_s"] = fit.covariance_time_s;
-  summary_.diagnostics["ceres_converged"] = fit.status.succeeded() ? 1.0 : 0.0;
-  summary_.iterations = fit.iterations;
+  ReportFitFigures(fit, &summary_);
   if (!fit.status.usable()) return;
 
   summary_.residual_rms_rad = fit.residual_rms_rad;
@@ -428,6 +420,18 @@ OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data) {
   d.psi_measured = data.psi_measured;
   d.excluded = data.excluded;
   return d;
+}
+
+void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary) {
+  summary->diagnostics["cost_initial"] = fit.initial_cost;
+  summary->diagnostics["cost_final"] = fit.final_cost;
+  summary->diagnostics["jacobian_evaluations"] = fit.jacobian_evaluations;
+  summary->diagnostics["horizon_stages"] = fit.horizon_stages;
+  summary->diagnostics["substeps"] = fit.substeps;
+  summary->diagnostics["solver_time_s"] = fit.solver_time_s;
+  summary->diagnostics["covariance_time_s"] = fit.covariance_time_s;
+  summary->diagnostics["ceres_converged"] = fit.status.succeeded() ? 1.0 : 0.0;
+  summary->iterations = fit.iterations;
 }
 
 Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed) {

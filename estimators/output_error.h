@@ -34,6 +34,11 @@ OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data);
 /// extensions by name.
 Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed);
 
+/// The fit's figures into the Summary: iterations and the diagnostics cost_initial,
+/// cost_final, jacobian_evaluations, horizon_stages, substeps, solver_time_s,
+/// covariance_time_s, ceres_converged.
+void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary);
+
 class OutputErrorEstimator final : public Estimator {
  public:
   /// The global search minimizes log RMS(residual) (log rad); a model that diverges
