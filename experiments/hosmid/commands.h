@@ -16,6 +16,7 @@ void AddIdentifyCommand(CLI::App& app);
 void AddListCommand(CLI::App& app);
 void AddTuneDifferentiatorCommand(CLI::App& app);
 void AddValidateCommand(CLI::App& app);
+void AddDesignExcitationCommand(CLI::App& app);
 
 }  // namespace hosmid::cli
 

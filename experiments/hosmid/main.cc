@@ -4,6 +4,7 @@
 //   hosmid identify --input FILE.csv --output FILE.json [...]
 //   hosmid list
 //   hosmid tune-differentiator [...]
+//   hosmid design-excitation --output TORQUES.csv [...]
 // Any error ends with one line on stderr and exit code 1 (2 for command-line misuse).
 
 #include <exception>
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   hosmid::cli::AddValidateCommand(app);
   hosmid::cli::AddListCommand(app);
   hosmid::cli::AddTuneDifferentiatorCommand(app);
+  hosmid::cli::AddDesignExcitationCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
