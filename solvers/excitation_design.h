@@ -5,15 +5,17 @@
 // shrink the Cramér–Rao bound (solvers/cramer_rao_bound.h) on [h, Jy, Jz, k1..k4] under
 // a peak-torque and a peak-angle limit that hold on the nonlinear response.
 //
-// Parameterization. Per channel c ∈ {1, 2}, a multisine on a log-spaced frequency grid
-// f_1 … f_N (f_min … f_max, Hz), faded in and out with raised cosines:
+// Parameterization. Per channel c ∈ {1, 2}, piecewise-constant levels ℓ_ci ∈ [−1, 1] on
+// M equal segments (slews; bang-bang at the start) plus a multisine on a log-spaced
+// frequency grid f_1 … f_N (f_min … f_max, Hz), faded in and out with raised cosines:
 //
-//   τ_c(t) = s · g_c · w(t) · Σ_j a_cj sin(2π f_j t + φ_cj) / max_t |Σ_j …|,
+//   τ_c(t) = s · g_c · τ_max · w(t) v_c(t) / max_t |w v_c|,
+//   v_c(t) = ℓ_c,i(t) + Σ_j a_cj sin(2π f_j t + φ_cj),
 //
-// a_cj = exp(α_cj), α_cj ∈ [−6, 0], φ_cj ∈ [0, 2π], g_c = exp(β_c) ∈ [e⁻³, 1] and
-// max_torque folded in: each channel's peak is g_c · max_torque before the common angle
-// scale s ≤ 1 (crest-factor control: the shape never wastes torque). w(t) rises from
-// 0 to 1 over fade_s after t_0 and falls back to 0 over the last fade_s.
+// a_cj = exp(α_cj), α_cj ∈ [−6, 0], φ_cj ∈ [0, 2π], g_c = exp(β_c) ∈ [e⁻³, 1]: each
+// channel's peak is g_c · τ_max before the common angle scale s ≤ 1 (crest-factor
+// control: the shape never wastes torque). w(t) rises from 0 to 1 over fade_s after t_0
+// and falls back to 0 over the last fade_s.
 //
 // Criterion (σ = 1 rad, i.e. per unit noise): minimax = max_i √(F⁻¹)_ii / |p_i| over
 // the seven parameters (x(t_0) a nuisance, as in the fit); d-optimal = log det of the
@@ -22,14 +24,16 @@
 // `robust_vectors` vectors with every parameter at (1 ± prior_spread) × the prior
 // (random signs, fixed seed).
 //
-// Angle limit. One sensitivity pass at s = 1 also gives the nonlinear RK4 response; s is
+// Angle limit. The sensitivity pass at s = 1 and an outputs-only pass of the same RK4
+// model (the nonlinear response) give the peak angle; s is
 // then max_angle / peak angle (≤ 1), and the criterion is taken at that s through the
 // small-angle scaling F(s) = s² F(1) (exact for the linear model: each criterion is
 // then divided by s, resp. reduced by 14 log s). The final design is simulated with
 // the CVODE truth (solvers/simulator.h) and s is reduced until the peak angle holds.
 //
-// Search. NLopt (derivative-free, bounded; LN_SBPLX) over [α, φ, β] from the equal-
-// amplitude Schroeder-phase multisine, the criterion evaluated on a coarser grid
+// Search. NLopt (derivative-free, bounded; LN_SBPLX) over [α, φ, β, ℓ] from full-torque
+// bang-bang slews (corner to corner of the angle box every 2 θ_max h / τ_max) plus a
+// small Schroeder-phase multisine, the criterion evaluated on a coarser grid
 // (design_rate_hz) for speed; the reported bounds are at the full rate.
 
 #include <cstdint>
@@ -62,7 +66,7 @@ struct ExcitationDesignOptions {
   // Frequency grid: `frequencies` log-spaced values from min to max, Hz.
   double min_frequency_hz = 0.1;
   double max_frequency_hz = 130.0;
-  int frequencies = 12;
+  int frequencies = 6;
   // Piecewise-constant levels per channel (slews), 0 = automatic: two per corner-to-corner
   // slew time 2 θ_max h / τ_max, clamped to [4, 48].
   int segments = 0;
@@ -74,7 +78,7 @@ struct ExcitationDesignOptions {
   double prior_spread = 0.0;
   int robust_vectors = 4;
   // NLopt budget (criterion evaluations) and relative tolerance on the criterion.
-  int max_evaluations = 400;
+  int max_evaluations = 600;
   double relative_tolerance = 1e-4;
   // Seed of the robust vectors (std::mt19937_64).
   std::uint64_t seed = 1;

@@ -52,8 +52,8 @@ struct DesignArguments {
   std::string criterion = "minimax";
   std::string prior_spread = "0";
   std::string report;
-  std::string evaluations = "400";
-  std::string frequencies = "12";
+  std::string evaluations = "600";
+  std::string frequencies = "6";
   std::string segments = "0";
   std::string fade_s = "0.5";
   std::string seed = "1";
