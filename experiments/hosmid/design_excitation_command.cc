@@ -32,6 +32,7 @@
 #include "core/parameters.h"
 #include "core/recording.h"
 #include "experiments/hosmid/commands.h"
+#include "experiments/hosmid/number_options.h"
 #include "solvers/excitation_design.h"
 #include "solvers/simulator.h"
 
@@ -58,28 +59,6 @@ struct DesignArguments {
   std::string fade_s = "0.5";
   std::string seed = "1";
 };
-
-std::optional<double> ParseNumber(std::string_view text) {
-  while (!text.empty() && text.front() == ' ') text.remove_prefix(1);
-  while (!text.empty() && text.back() == ' ') text.remove_suffix(1);
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  double value = 0.0;
-  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || error != std::errc() || end != text.data() + text.size() ||
-      !std::isfinite(value)) {
-    return std::nullopt;
-  }
-  return value;
-}
-
-double Positive(const std::string& option, const std::string& text, const char* unit) {
-  const std::optional<double> v = ParseNumber(text);
-  if (!v || *v <= 0.0) {
-    throw std::invalid_argument(
-        fmt::format("{} must be a positive number ({}), got '{}'", option, unit, text));
-  }
-  return *v;
-}
 
 int Count(const std::string& option, const std::string& text, int low, int high) {
   int value = 0;
