@@ -40,13 +40,7 @@ double Window(double s, double length, double fade) {
 // Parameters p with [h, Jy, Jz, k1..k4] replaced by v (D and the extensions kept).
 Parameters WithValues(const Parameters& p, const ParameterVector& v) {
   Parameters q = p;
-  q.h = v[0];
-  q.Jy = v[1];
-  q.Jz = v[2];
-  q.k1 = v[3];
-  q.k2 = v[4];
-  q.k3 = v[5];
-  q.k4 = v[6];
+  for (int i = 0; i < 7; ++i) SetParameter(&q, kParameterNames[i], v[i]);
   return q;
 }
 
