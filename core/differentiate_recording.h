@@ -4,11 +4,17 @@
 // Builds the shared DifferentiatedDataset (core/differentiated_dataset.h) from a
 // recording: θ and ψ each differentiated by the chosen differentiator (docs/conventions.md §2 step 2).
 
+#include <string>
+#include <vector>
+
 #include "core/differentiated_dataset.h"
 #include "core/differentiator.h"
+#include "core/order_selection.h"
 #include "core/recording.h"
 
 namespace hosmid {
+
+struct OfflineChoice;  // below
 
 /// x̂ = [ẑ0, ẑ1] of θ and of ψ, [θ̈, ψ̈] = ẑ2, the torques and the measured angles.
 /// The valid window is the intersection of both channels' windows (after convergence,
@@ -18,8 +24,45 @@ namespace hosmid {
 /// With lipschitz_profile = auto and step torques (HasTorqueSteps) the time-varying L is
 /// not used: `differentiator` then ends with "(profile off: step torques)".
 /// Throws std::invalid_argument on an invalid recording or invalid options.
+/// With options.order = kAutomaticOrder (a HOSM differentiator) the order is chosen first
+/// (ResolveAutomaticOrder); `differentiator` then ends with OrderChoice::Describe() in
+/// parentheses, and *order_choice (when given) receives the choice. With options.mode =
+/// offline the differentiator is ChooseOfflineDifferentiator's (its Describe() appended;
+/// *offline_choice receives it when given).
 DifferentiatedDataset DifferentiateRecording(const Recording& recording,
-                                             const DifferentiatorOptions& options);
+                                             const DifferentiatorOptions& options,
+                                             OrderChoice* order_choice = nullptr,
+                                             OfflineChoice* offline_choice = nullptr);
+
+/// What mode offline chose (ChooseOfflineDifferentiator).
+struct OfflineChoice {
+  DifferentiatorOptions chosen;            // forward–backward HOSM or savitzky-golay
+  std::vector<std::string> candidates;     // Describe() of each candidate, in order
+  std::vector<double> residuals;           // its held-out prediction residual, rad (RMS)
+  std::size_t chosen_index = 0;
+  OrderChoice order_choice;  // the HOSM candidate's automatic order (when it was automatic)
+  /// "offline: savitzky-golay chosen (held-out residual levant …: 1.1e-06, …)".
+  std::string Describe() const;
+};
+
+/// Mode offline: the candidates are `options` as forward–backward HOSM (levant unless
+/// filtering is asked; its order automatic unless given) and savitzky-golay with the
+/// automatic window (polynomial order options.savitzky_golay_polynomial_order). Each runs
+/// on the even samples of θ and ψ (step 2τ); the odd samples are predicted from both
+/// neighbours by the Taylor step f_{2j+1} ≈ ½(z0 + τ z1 + τ²/2 z2)(2j) + ½(z0 − τ z1 +
+/// τ²/2 z2)(2j+2), and the candidate with the smallest held-out residual (product of the
+/// two channels' RMS residuals, over the middle 80 % of the record) wins, ties to the
+/// first. Without the truth: the residual is σ² + the prediction's own error, so the
+/// smoother that fits the angles best between samples wins.
+OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
+                                          const DifferentiatorOptions& options);
+
+/// `options` with an automatic HOSM order (kAutomaticOrder) replaced by ChooseHosmOrder
+/// on θ and ψ of the recording (and *choice set, when given); other options unchanged
+/// (*choice then left as is). The explicit order always wins: only 0 is replaced.
+DifferentiatorOptions ResolveAutomaticOrder(const Recording& recording,
+                                            const DifferentiatorOptions& options,
+                                            OrderChoice* choice = nullptr);
 
 /// Largest held-torque increment |τ_{k+1} − τ_k| over the RMS increment, above which a
 /// torque counts as stepped: smooth excitations give 2–3 at any sample rate (multisine

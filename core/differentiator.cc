@@ -57,6 +57,18 @@ std::vector<std::string> KnownDifferentiatorNames() {
 
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options) {
   options.Validate();
+  if (IsHosmDifferentiator(options.name) && options.order == kAutomaticOrder) {
+    throw std::invalid_argument(
+        "the automatic order is chosen from a record (DifferentiateRecording / "
+        "ResolveAutomaticOrder, core/differentiate_recording.h); MakeDifferentiator needs a "
+        "number");
+  }
+  if (options.mode == DifferentiationMode::kOffline) {
+    throw std::invalid_argument(
+        "mode offline chooses the differentiator from a record (DifferentiateRecording / "
+        "ChooseOfflineDifferentiator, core/differentiate_recording.h); MakeDifferentiator needs "
+        "causal or forward-backward");
+  }
   std::unique_ptr<Differentiator> made;
   if (IsHosmDifferentiator(options.name)) {
     made = std::make_unique<HosmDifferentiator>(options);

@@ -22,14 +22,20 @@ constexpr int kMaxSavitzkyGolayPolynomialOrder = 12;
 }  // namespace
 
 std::string_view ToString(DifferentiationMode mode) {
-  return mode == DifferentiationMode::kCausal ? "causal" : "forward-backward";
+  switch (mode) {
+    case DifferentiationMode::kForwardBackward: return "forward-backward";
+    case DifferentiationMode::kOffline: return "offline";
+    case DifferentiationMode::kCausal: break;
+  }
+  return "causal";
 }
 
 DifferentiationMode DifferentiationModeFromString(std::string_view name) {
   if (name == "causal") return DifferentiationMode::kCausal;
   if (name == "forward-backward") return DifferentiationMode::kForwardBackward;
-  throw std::invalid_argument(
-      fmt::format("unknown differentiation mode '{}'; known: causal, forward-backward", name));
+  if (name == "offline") return DifferentiationMode::kOffline;
+  throw std::invalid_argument(fmt::format(
+      "unknown differentiation mode '{}'; known: causal, forward-backward, offline", name));
 }
 
 std::string_view ToString(LipschitzProfileUse use) {
@@ -77,8 +83,9 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
     return fail(fmt::format("skip must be finite and non-negative, got {} s", skip_s));
   }
   if (IsHosmDifferentiator(name)) {
-    if (order < kMinHosmOrder || order > kMaxDifferentiatorOrder) {
-      return fail(fmt::format("{} order must be {} to {} (accelerations need n >= 2), got {}",
+    if (order != kAutomaticOrder && (order < kMinHosmOrder || order > kMaxDifferentiatorOrder)) {
+      return fail(fmt::format("{} order must be {} to {} (accelerations need n >= 2) or "
+                              "automatic, got {}",
                               name, kMinHosmOrder, kMaxDifferentiatorOrder, order));
     }
     if (!std::isnan(lipschitz) && !(std::isfinite(lipschitz) && lipschitz > 0.0)) {
@@ -93,7 +100,8 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
       return fail(fmt::format("Lipschitz safety factor must be positive, got {}",
                               lipschitz_safety_factor));
     }
-    int total = order;
+    // The automatic order is at most kHighestAutomaticOrder.
+    int total = order == kAutomaticOrder ? kHighestAutomaticOrder : order;
     if (name == "filtering") {
       if (filtering_order < 1) {
         return fail(fmt::format("filtering order must be at least 1, got {}", filtering_order));
@@ -108,12 +116,15 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
                               MaxOrder(gain_set), ToString(gain_set)));
     }
     if (gain_set == GainSet::kUser) {
+      if (order == kAutomaticOrder) {
+        return fail("user gains need an explicit order (they are per order), not automatic");
+      }
       std::string reason;
       if (!ValidGains(user_gains, total, &reason)) return fail("user gains: " + reason);
     } else if (!user_gains.empty()) {
       return fail(fmt::format("user gains given but the gain set is {}", ToString(gain_set)));
     }
-  } else if (mode != DifferentiationMode::kCausal) {
+  } else if (mode == DifferentiationMode::kForwardBackward) {
     return fail(fmt::format("mode {} applies to levant and filtering only; {} is already "
                             "non-causal (centred windows)",
                             ToString(mode), name));

@@ -11,15 +11,18 @@
 
 #include "core/differentiator_gains.h"
 #include "core/levant_differentiator.h"
+#include "core/order_selection.h"
 
 namespace hosmid {
 
 enum class DifferentiationMode {
   kCausal,           // one pass forward in time (what runs on-line)
   kForwardBackward,  // offline: forward pass and a pass on the time-reversed record, blended
+  kOffline,          // the better of forward-backward HOSM and Savitzky-Golay for the record,
+                     // chosen without the truth (ChooseOfflineDifferentiator)
 };
 std::string_view ToString(DifferentiationMode mode);
-/// "causal" | "forward-backward"; throws std::invalid_argument otherwise.
+/// "causal" | "forward-backward" | "offline"; throws std::invalid_argument otherwise.
 DifferentiationMode DifferentiationModeFromString(std::string_view name);
 
 /// Whether the automatic L may vary along the record (AutomaticLipschitzProfile,
@@ -38,7 +41,9 @@ struct DifferentiatorOptions {
   // levant | filtering | savitzky-golay | central-difference (KnownDifferentiatorNames).
   std::string name = "levant";
   // HOSM order n: z0 … zn estimate f … f^(n); 2 … 7 (accelerations need n ≥ 2), Eq. 18.
-  // Use n above the number of derivatives needed (docs/conventions.md §3).
+  // Use n above the number of derivatives needed (docs/conventions.md §3). kAutomaticOrder
+  // (0) = chosen from the record's noise and derivative bounds by DifferentiateRecording
+  // (ChooseHosmOrder, core/order_selection.h; the default of `hosmid differentiate`).
   int order = 5;
   // Livne–Levant Taylor terms (default) or the paper's explicit Euler (docs/conventions.md §3).
   Discretization discretization = Discretization::kTaylor;
@@ -59,7 +64,8 @@ struct DifferentiatorOptions {
   // falls by orders of magnitude (a decaying nutation) needs it; "auto" keeps the
   // constant L where the local bound varies less than 10× (ChooseLipschitz).
   LipschitzProfileUse lipschitz_profile = LipschitzProfileUse::kAuto;
-  // Causal, or forward–backward (non-causal, offline records).
+  // Causal, forward–backward (non-causal, offline records), or offline (chosen by
+  // DifferentiateRecording among forward–backward HOSM and Savitzky–Golay).
   DifferentiationMode mode = DifferentiationMode::kCausal;
   // Filtering order n_f ≥ 1 of the filtering differentiator; n + n_f ≤ 7.
   int filtering_order = 2;

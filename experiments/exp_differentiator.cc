@@ -18,6 +18,7 @@
 // derivatives_<noise>.{gp,png} (2×2: rate/acceleration, full/zoomed), error_history.{csv,gp,png}.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <iostream>
@@ -29,7 +30,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "core/check.h"
+#include "core/differentiate_recording.h"
 #include "core/differentiator.h"
+#include "core/order_selection.h"
 #include "core/excitation.h"
 #include "core/parameters.h"
 #include "experiments/support/experiment.h"
@@ -324,6 +328,189 @@ std::string WriteErrorTable(const CommonOptions& common, const Study& study,
   return table.ToMarkdown();
 }
 
+// ---------------------------------------------------------------------------------------
+// Noise sweep (docs/differentiators.md, "Automatic order"): per σ, the automatic order of
+// DifferentiateRecording (the default of `hosmid differentiate`) beside every fixed
+// causal setting, both channels, scored with the truth; and the predictions of
+// ChooseHosmOrder per order, from which its μ_i(n) were measured.
+
+struct SweepSetting {
+  std::string key;  // e.g. levant-3, filtering-2+1, auto
+  DifferentiatorOptions options;
+};
+
+std::vector<SweepSetting> SweepSettings() {
+  std::vector<SweepSetting> settings;
+  for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
+    DifferentiatorOptions o;
+    o.order = n;
+    settings.push_back({fmt::format("levant-{}", n), o});
+  }
+  for (const auto& [n, nf] : std::vector<std::pair<int, int>>{{2, 1}, {3, 1}, {2, 2}}) {
+    DifferentiatorOptions o;
+    o.name = "filtering";
+    o.order = n;
+    o.filtering_order = nf;
+    settings.push_back({fmt::format("filtering-{}+{}", n, nf), o});
+  }
+  DifferentiatorOptions automatic;
+  automatic.order = kAutomaticOrder;
+  settings.push_back({"auto", automatic});
+  return settings;
+}
+
+// θ̇, ψ̇, θ̈, ψ̈ relative RMS errors, the order used, and (auto) the predictions by order:
+// order, θ E1, θ E2, ψ E1, ψ E2.
+struct SweepOutcome {
+  std::array<double, 4> errors{};
+  int order = 0;
+  std::vector<std::array<double, 5>> predictions;
+};
+
+double GeometricMean(const std::array<double, 4>& e) {
+  double s = 0.0;
+  for (double v : e) s += std::log(v);
+  return std::exp(s / 4.0);
+}
+
+double RelativeRms(const std::vector<double>& estimate, const std::vector<double>& truth,
+                   std::size_t begin, std::size_t end) {
+  double e = 0.0, f = 0.0;
+  for (std::size_t k = begin; k < end; ++k) {
+    e += (estimate[k] - truth[k]) * (estimate[k] - truth[k]);
+    f += truth[k] * truth[k];
+  }
+  return end > begin ? std::sqrt(e / f) : std::nan("");
+}
+
+std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& clean,
+                          const Parameters& truth, Verdict* verdict, nlohmann::json* results) {
+  const std::vector<double> sigmas{0.0, 1e-7, 1e-6, 1e-5, 1e-4};
+  const std::vector<SweepSetting> settings = SweepSettings();
+  const SmoothDerivatives smooth = SmoothDerivativeTruth(clean, truth);
+  const std::size_t skip = FirstIndexAfter(clean.recording.t, kSkipSeconds);
+  const std::size_t jobs = sigmas.size() * settings.size();
+  const std::vector<SweepOutcome> outcomes = RunTrials<SweepOutcome>(
+      common, "noise-sweep", "noise sweep", jobs,
+      [&](std::size_t job) {
+        const double sigma = sigmas[job / settings.size()];
+        const SweepSetting& setting = settings[job % settings.size()];
+        const Recording record = AddNoise(clean.recording, sigma, common.base_seed);
+        OrderChoice choice;
+        const DifferentiatedDataset d = DifferentiateRecording(record, setting.options, &choice);
+        const std::size_t begin = std::max(skip, d.valid_begin);
+        std::vector<double> est[4];
+        for (auto& e : est) e.resize(d.size());
+        for (std::size_t k = 0; k < d.size(); ++k) {
+          est[0][k] = d.x[k][1];
+          est[1][k] = d.x[k][3];
+          est[2][k] = d.acceleration[k][0];
+          est[3][k] = d.acceleration[k][1];
+        }
+        const std::vector<double>* truths[4] = {&smooth.theta_d, &smooth.psi_d, &smooth.theta_dd,
+                                                &smooth.psi_dd};
+        SweepOutcome out;
+        for (int q = 0; q < 4; ++q) out.errors[q] = RelativeRms(est[q], *truths[q], begin, d.valid_end);
+        out.order = setting.options.order == kAutomaticOrder ? choice.order : setting.options.order;
+        for (const OrderPrediction& p : choice.predictions) {
+          out.predictions.push_back({static_cast<double>(p.order), p.predicted[0][0],
+                                     p.predicted[0][1], p.predicted[1][0], p.predicted[1][1]});
+        }
+        return out;
+      },
+      [](const SweepOutcome& o) {
+        nlohmann::json p = nlohmann::json::array();
+        for (const auto& row : o.predictions) p.push_back(std::vector<double>(row.begin(), row.end()));
+        return nlohmann::json{{"errors", std::vector<double>(o.errors.begin(), o.errors.end())},
+                              {"order", o.order},
+                              {"predictions", p}};
+      },
+      [](const nlohmann::json& j) {
+        SweepOutcome o;
+        const std::vector<double> e = TrialDoubles(j.at("errors"));
+        std::copy(e.begin(), e.end(), o.errors.begin());
+        o.order = j.at("order").get<int>();
+        for (const auto& row : j.at("predictions")) {
+          const std::vector<double> r = TrialDoubles(row);
+          std::array<double, 5> a{};
+          std::copy(r.begin(), r.end(), a.begin());
+          o.predictions.push_back(a);
+        }
+        return o;
+      });
+
+  Table csv, predictions, md;
+  csv.header = {"sigma_rad", "setting", "order", "theta_d", "psi_d", "theta_dd", "psi_dd",
+                "geometric_mean"};
+  predictions.header = {"sigma_rad", "order", "theta_d_predicted", "theta_dd_predicted",
+                        "psi_d_predicted", "psi_dd_predicted", "theta_d_measured",
+                        "theta_dd_measured", "psi_d_measured", "psi_dd_measured"};
+  md.header = {"noise (rad)", "default: order chosen", "θ̇ / ψ̇", "θ̈ / ψ̈",
+               "best levant order (with the truth)", "θ̇ / ψ̇", "θ̈ / ψ̈",
+               "default / best levant (geom. mean)", "best of all fixed", "its θ̇ / ψ̇, θ̈ / ψ̈",
+               "levant 5 (old default): θ̇ / ψ̇, θ̈ / ψ̈"};
+  *results = nlohmann::json::array();
+  for (std::size_t s = 0; s < sigmas.size(); ++s) {
+    const SweepOutcome* automatic = nullptr;
+    const SweepOutcome* best = nullptr;  // among the levant orders
+    const SweepOutcome* overall = nullptr;
+    const SweepOutcome* old_default = nullptr;
+    std::string best_key, overall_key;
+    for (std::size_t v = 0; v < settings.size(); ++v) {
+      const SweepOutcome& o = outcomes[s * settings.size() + v];
+      const double g = GeometricMean(o.errors);
+      csv.rows.push_back({CsvNumber(sigmas[s]), settings[v].key, std::to_string(o.order),
+                          CsvNumber(o.errors[0]), CsvNumber(o.errors[1]), CsvNumber(o.errors[2]),
+                          CsvNumber(o.errors[3]), CsvNumber(g)});
+      results->push_back({{"sigma_rad", sigmas[s]}, {"setting", settings[v].key},
+                          {"order", o.order},
+                          {"errors", std::vector<double>(o.errors.begin(), o.errors.end())},
+                          {"geometric_mean", g}});
+      if (settings[v].key == "auto") {
+        automatic = &o;
+        continue;
+      }
+      if (settings[v].key == "levant-5") old_default = &o;
+      if (overall == nullptr || g < GeometricMean(overall->errors)) {
+        overall = &o;
+        overall_key = settings[v].key;
+      }
+      if (settings[v].options.name != "levant") continue;
+      if (best == nullptr || g < GeometricMean(best->errors)) {
+        best = &o;
+        best_key = settings[v].key;
+      }
+    }
+    HOSMID_CHECK(automatic != nullptr && best != nullptr && old_default != nullptr);
+    for (const auto& p : automatic->predictions) {
+      const std::size_t v = static_cast<std::size_t>(p[0]) - kLowestAutomaticOrder;  // levant-n
+      const SweepOutcome& m = outcomes[s * settings.size() + v];
+      predictions.rows.push_back({CsvNumber(sigmas[s]), std::to_string(static_cast<int>(p[0])),
+                                  CsvNumber(p[1]), CsvNumber(p[2]), CsvNumber(p[3]),
+                                  CsvNumber(p[4]), CsvNumber(m.errors[0]), CsvNumber(m.errors[2]),
+                                  CsvNumber(m.errors[1]), CsvNumber(m.errors[3])});
+    }
+    const double ratio = GeometricMean(automatic->errors) / GeometricMean(best->errors);
+    auto pair = [](double a, double b) { return FormatNumber(a) + " / " + FormatNumber(b); };
+    md.rows.push_back({FormatNumber(sigmas[s]), fmt::format("levant {}", automatic->order),
+                       pair(automatic->errors[0], automatic->errors[1]),
+                       pair(automatic->errors[2], automatic->errors[3]), best_key,
+                       pair(best->errors[0], best->errors[1]), pair(best->errors[2], best->errors[3]),
+                       fmt::format("{:.3g}", ratio), overall_key,
+                       pair(overall->errors[0], overall->errors[1]) + ", " +
+                           pair(overall->errors[2], overall->errors[3]),
+                       pair(old_default->errors[0], old_default->errors[1]) + ", " +
+                           pair(old_default->errors[2], old_default->errors[3])});
+    verdict->Check(fmt::format("{:g} rad: the automatic order's error within 1.25x of the best "
+                               "levant order's (geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
+                               sigmas[s]),
+                   ratio <= 1.25, fmt::format("{:.3g}x ({} vs {})", ratio, automatic->order, best_key));
+  }
+  WriteText(common.out / "noise_sweep.csv", csv.ToCsv());
+  WriteText(common.out / "noise_sweep_predictions.csv", predictions.ToCsv());
+  return md.ToMarkdown();
+}
+
 // The pass criterion of the header comment.
 Verdict CheckCriterion(const Study& study, double sigma) {
   Verdict verdict;
@@ -387,14 +574,24 @@ int Run(int argc, char** argv) {
   WriteErrorHistory(common, study);
   nlohmann::json results;
   const std::string table = WriteErrorTable(common, study, &results);
-  const Verdict verdict = CheckCriterion(study, sigma);
+  Verdict verdict = CheckCriterion(study, sigma);
+  nlohmann::json sweep_results;
+  const std::string sweep_table =
+      RunNoiseSweep(common, study.clean, truth, &verdict, &sweep_results);
 
   std::string markdown = fmt::format(
       "# HOSM differentiator on the pitch channel ({})\n\n"
       "Paper gyroscope, docs/conventions.md §4 multisine, {:g} s at {:g} Hz; Levant order 5, automatic L; "
       "scored on t ≥ {:g} s in the converged window. Relative RMS = RMS(error) / RMS(truth).\n\n",
       common.name, duration_s, rate_hz, kSkipSeconds);
-  markdown += table + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
+  markdown += table;
+  markdown += fmt::format(
+      "\n## Noise sweep: the automatic order (default of `hosmid differentiate`) against "
+      "the best fixed causal setting\n\nBoth channels, relative RMS from {:g} s; best = "
+      "smallest geometric mean of the four errors, chosen with the truth, among levant 2-5 "
+      "and (best of all) also filtering 2+1, 3+1, 2+2 (all causal, automatic L).\n\n",
+      kSkipSeconds);
+  markdown += sweep_table + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
   WriteText(common.out / "errors.md", markdown);
 
   nlohmann::json json;
@@ -407,6 +604,7 @@ int Run(int argc, char** argv) {
   json["config"]["score_from_s"] = kSkipSeconds;
   json["config"]["zoom_s"] = {zoom_start_s, zoom_start_s + zoom_length_s};
   json["results"] = results;
+  json["noise_sweep"] = sweep_results;
   return FinishExperiment(common, std::move(json), verdict, markdown);
 }
 

@@ -1,5 +1,7 @@
 // hosmid differentiate: a recording CSV in, the differentiated angles out (docs/conventions.md §5):
-// columns t, theta, theta_d, theta_dd, psi, psi_d, psi_dd, the estimates at each sample.
+// columns t, theta, theta_d, theta_dd, psi, psi_d, psi_dd, the estimates at each sample,
+// and beside it OUTPUT.json, the metadata: the differentiator used, the order (and how it
+// was chosen, by default automatically: ChooseHosmOrder), the valid window.
 
 #include <iostream>
 #include <memory>
@@ -7,6 +9,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "core/differentiate_recording.h"
 #include "core/differentiator.h"
@@ -25,7 +28,10 @@ struct DifferentiateArguments {
 
 void RunDifferentiate(const DifferentiateArguments& a) {
   const Recording recording = ReadRecordingCsv(a.input);
-  const DifferentiatedDataset d = DifferentiateRecording(recording, a.options);
+  OrderChoice choice;
+  const DifferentiatedDataset d = DifferentiateRecording(recording, a.options, &choice);
+  const bool automatic_order =
+      IsHosmDifferentiator(a.options.name) && a.options.order == kAutomaticOrder;
   const std::size_t n = d.size();
   std::vector<double> columns[6];
   for (auto& c : columns) c.resize(n);
@@ -40,14 +46,44 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   WriteCsvColumns(a.output, {"t", "theta", "theta_d", "theta_dd", "psi", "psi_d", "psi_dd"},
                   {&d.t, &columns[0], &columns[1], &columns[2], &columns[3], &columns[4],
                    &columns[5]});
+  nlohmann::json meta{{"output", a.output},
+                      {"input", a.input},
+                      {"differentiator", d.differentiator},
+                      {"name", a.options.name},
+                      {"mode", std::string(ToString(a.options.mode))},
+                      {"valid_begin", d.valid_begin},
+                      {"valid_end", d.valid_end}};
+  if (IsHosmDifferentiator(a.options.name)) {
+    meta["order"] = automatic_order ? choice.order : a.options.order;
+    meta["order_chosen_automatically"] = automatic_order;
+  }
+  if (automatic_order) {
+    meta["noise_sigma_rad"] = choice.noise_sigma;
+    nlohmann::json predictions = nlohmann::json::array();
+    for (const OrderPrediction& p : choice.predictions) {
+      predictions.push_back({{"order", p.order},
+                             {"log_cost", p.log_cost},
+                             {"predicted_theta_d_theta_dd_psi_d_psi_dd",
+                              {p.predicted[0][0], p.predicted[0][1], p.predicted[1][0],
+                               p.predicted[1][1]}}});
+    }
+    meta["order_predictions"] = predictions;
+  }
+  const std::string meta_path = a.output + ".json";
+  WriteFileAtomically(meta_path, meta.dump(2) + "\n");
   std::cout << fmt::format("differentiated {} samples with {}\n", n, d.differentiator);
+  if (automatic_order) {
+    std::cout << fmt::format("  order {} chosen from the record (noise {:.2g} / {:.2g} rad); "
+                             "--order N overrides\n",
+                             choice.order, choice.noise_sigma[0], choice.noise_sigma[1]);
+  }
   if (d.valid_size() == 0) {
     std::cout << "  warning: the estimates did not converge within the record (empty valid window)\n";
   } else {
     std::cout << fmt::format("  valid window: samples [{}, {}), t in [{:.6g}, {:.6g}] s\n",
                              d.valid_begin, d.valid_end, d.t[d.valid_begin], d.t[d.valid_end - 1]);
   }
-  std::cout << fmt::format("  wrote {}\n", a.output);
+  std::cout << fmt::format("  wrote {} and {}\n", a.output, meta_path);
 }
 
 }  // namespace
@@ -60,7 +96,9 @@ void AddDifferentiateCommand(CLI::App& app) {
       "psi_d,psi_dd");
   cmd->add_option("--input", args->input, "Recording CSV (t, theta, psi, tau1, tau2)")
       ->required();
-  cmd->add_option("--output", args->output, "CSV to write")->required();
+  cmd->add_option("--output", args->output, "CSV to write (and OUTPUT.json, the metadata)")
+      ->required();
+  args->options.order = kAutomaticOrder;  // differentiate's default: the order follows the noise
   AddDifferentiatorFlags(cmd, &args->options);
   cmd->callback([args] { RunDifferentiate(*args); });
 }

@@ -13,10 +13,17 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
                       fmt::format("Differentiator: {}", fmt::join(names, " | ")))
       ->check(CLI::IsMember(names))
       ->capture_default_str();
-  command->add_option("--order", options->order,
-                      "HOSM differentiator order n (2..7): estimates f .. f^(n)")
-      ->check(CLI::Range(2, 7))
-      ->capture_default_str();
+  command
+      ->add_option_function<std::string>(
+          "--order",
+          [options](const std::string& s) {
+            options->order = s == "auto" ? kAutomaticOrder : std::stoi(s);
+          },
+          fmt::format("HOSM differentiator order n (2..7): estimates f .. f^(n); auto = chosen "
+                      "from the record's noise and derivative bounds (default: {})",
+                      options->order == kAutomaticOrder ? std::string("auto")
+                                                        : std::to_string(options->order)))
+      ->check(CLI::IsMember({"auto", "2", "3", "4", "5", "6", "7"}));
   command
       ->add_option_function<std::string>(
           "--discretization",
@@ -48,8 +55,10 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
       ->add_option_function<std::string>(
           "--mode",
           [options](const std::string& s) { options->mode = DifferentiationModeFromString(s); },
-          "causal | forward-backward (offline, non-causal); default: causal, but forward-backward for identify")
-      ->check(CLI::IsMember({"causal", "forward-backward"}));
+          "causal | forward-backward (offline, non-causal) | offline (the better of "
+          "forward-backward HOSM and savitzky-golay for the record, chosen without the truth); "
+          "default: causal, but forward-backward for identify")
+      ->check(CLI::IsMember({"causal", "forward-backward", "offline"}));
   command->add_option("--filtering-order", options->filtering_order,
                       "Filtering order n_f of the filtering differentiator (n + n_f <= 7)")
       ->check(CLI::PositiveNumber)
