@@ -22,6 +22,10 @@
 //       the same without the refinement of L, with L given, and the automatic L alone
 //   BM_DifferentiateRecording/order:<n>
 //       DifferentiateRecording: both channels into a DifferentiatedDataset
+//   BM_ChooseHosmOrder, BM_DifferentiateRecording/order:0 (automatic)
+//       the automatic order's choice alone (ChooseHosmOrder on θ and ψ: the derivative
+//       bounds of orders 3 … 6) and DifferentiateRecording with it; target: the choice
+//       ≤ 20 % of DifferentiateRecording at the chosen order
 //   BM_DifferentiatorScaling/<N>
 //       levant order 5 (the default) through the runtime interface on N = 1e3 … 1e6
 //       samples, complexity fit O(N)
@@ -49,6 +53,7 @@
 #include "core/differentiator.h"
 #include "core/filtering_differentiator.h"
 #include "core/levant_differentiator.h"
+#include "core/order_selection.h"
 #include "solvers/simulator.h"
 
 namespace hosmid::bench {
@@ -277,6 +282,17 @@ void BM_DifferentiateRecording(benchmark::State& state) {
   state.counters["valid_samples"] = static_cast<double>(dataset.valid_size());
 }
 
+void BM_ChooseHosmOrder(benchmark::State& state) {
+  const Recording& r = ReferenceRecording();
+  OrderChoice choice;
+  for (auto _ : state) {
+    choice = ChooseHosmOrder({r.theta, r.psi}, r.sample_time_s());
+    benchmark::DoNotOptimize(choice.order);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.size()));
+  state.counters["order"] = choice.order;
+}
+
 void BM_DifferentiatorScaling(benchmark::State& state) {
   const Recording& r = ReferenceSlice(state.range(0), kReferenceSigmaRad).recording;
   const double tau = r.sample_time_s();
@@ -416,9 +432,11 @@ void RegisterAll(const BenchConfig& config) {
                                                  BM_DifferentiateRecording)
                         ->ArgName("order")
                         ->Unit(benchmark::kMillisecond);
-  for (int order : config.smoke ? std::vector<int>{5} : std::vector<int>{3, 5, 7}) {
+  for (int order : config.smoke ? std::vector<int>{5, 0} : std::vector<int>{3, 4, 5, 7, 0}) {
     recording->Arg(order);
   }
+  benchmark::RegisterBenchmark("BM_ChooseHosmOrder", BM_ChooseHosmOrder)
+      ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_DifferentiatorScaling", BM_DifferentiatorScaling)
       ->RangeMultiplier(10)
       ->Range(1'000, config.smoke ? 10'000 : kLongestRecord)

@@ -29,9 +29,12 @@ struct DifferentiateArguments {
 void RunDifferentiate(const DifferentiateArguments& a) {
   const Recording recording = ReadRecordingCsv(a.input);
   OrderChoice choice;
-  const DifferentiatedDataset d = DifferentiateRecording(recording, a.options, &choice);
-  const bool automatic_order =
-      IsHosmDifferentiator(a.options.name) && a.options.order == kAutomaticOrder;
+  OfflineChoice offline;
+  const DifferentiatedDataset d = DifferentiateRecording(recording, a.options, &choice, &offline);
+  const bool is_offline = a.options.mode == DifferentiationMode::kOffline;
+  const DifferentiatorOptions& used = is_offline ? offline.chosen : a.options;
+  // The order was chosen when a HOSM differentiator ran with the automatic order.
+  const bool automatic_order = !choice.predictions.empty() && IsHosmDifferentiator(used.name);
   const std::size_t n = d.size();
   std::vector<double> columns[6];
   for (auto& c : columns) c.resize(n);
@@ -49,12 +52,17 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   nlohmann::json meta{{"output", a.output},
                       {"input", a.input},
                       {"differentiator", d.differentiator},
-                      {"name", a.options.name},
-                      {"mode", std::string(ToString(a.options.mode))},
+                      {"name", used.name},
+                      {"mode", std::string(ToString(used.mode))},
                       {"valid_begin", d.valid_begin},
                       {"valid_end", d.valid_end}};
-  if (IsHosmDifferentiator(a.options.name)) {
-    meta["order"] = automatic_order ? choice.order : a.options.order;
+  if (is_offline) {
+    meta["offline_candidates"] = offline.candidates;
+    meta["offline_held_out_residuals_rad"] = offline.residuals;
+    meta["offline_chosen"] = offline.candidates[offline.chosen_index];
+  }
+  if (IsHosmDifferentiator(used.name)) {
+    meta["order"] = automatic_order ? choice.order : used.order;
     meta["order_chosen_automatically"] = automatic_order;
   }
   if (automatic_order) {
@@ -72,6 +80,10 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   const std::string meta_path = a.output + ".json";
   WriteFileAtomically(meta_path, meta.dump(2) + "\n");
   std::cout << fmt::format("differentiated {} samples with {}\n", n, d.differentiator);
+  if (is_offline) {
+    std::cout << fmt::format("  {} chosen (mode offline, smallest held-out prediction residual)\n",
+                             offline.candidates[offline.chosen_index]);
+  }
   if (automatic_order) {
     std::cout << fmt::format("  order {} chosen from the record (noise {:.2g} / {:.2g} rad); "
                              "--order N overrides\n",

@@ -41,7 +41,7 @@ TEST(DifferentiateCommandTest, WritesTheSevenColumnsWithAccurateEstimates) {
   const std::filesystem::path dir = testing::ScratchDirectory("differentiate_columns");
   WriteRecording(dir / "in.csv");
   for (const std::string flags :
-       {"", "--order 3 --mode forward-backward", "--differentiator filtering --order 3",
+       {"", "--order 3 --mode forward-backward", "--mode offline", "--order auto", "--differentiator filtering --order 3",
         "--differentiator savitzky-golay", "--differentiator central-difference",
         "--discretization euler --lipschitz 300 --order 4"}) {
     const CommandRun run = RunHosmid(dir, "differentiate --input in.csv --output out.csv " + flags);
@@ -60,6 +60,34 @@ TEST(DifferentiateCommandTest, WritesTheSevenColumnsWithAccurateEstimates) {
     EXPECT_NEAR(v[2], 3 * std::cos(6.0), 2e-3) << flags;
     EXPECT_NEAR(v[6], 0.02, 2e-3) << flags;
   }
+}
+
+// The default order is automatic and said on stdout and in OUTPUT.json; an explicit
+// --order wins; --mode offline says what it chose.
+TEST(DifferentiateCommandTest, SaysTheOrderItChoseInTheMetadata) {
+  const std::filesystem::path dir = testing::ScratchDirectory("differentiate_metadata");
+  WriteRecording(dir / "in.csv");
+  const CommandRun automatic = RunHosmid(dir, "differentiate --input in.csv --output out.csv");
+  ASSERT_EQ(automatic.exit_code, 0) << automatic.err;
+  EXPECT_THAT(automatic.out, HasSubstr("chosen from the record"));
+  const std::string meta = testing::ReadText(dir / "out.csv.json");
+  EXPECT_THAT(meta, HasSubstr("\"order_chosen_automatically\": true"));
+  EXPECT_THAT(meta, HasSubstr("\"order_predictions\""));
+  EXPECT_THAT(meta, HasSubstr("chosen automatically"));
+  const CommandRun explicit_order =
+      RunHosmid(dir, "differentiate --input in.csv --output out3.csv --order 3");
+  ASSERT_EQ(explicit_order.exit_code, 0) << explicit_order.err;
+  EXPECT_THAT(explicit_order.out, ::testing::Not(HasSubstr("chosen from the record")));
+  const std::string meta3 = testing::ReadText(dir / "out3.csv.json");
+  EXPECT_THAT(meta3, HasSubstr("\"order\": 3"));
+  EXPECT_THAT(meta3, HasSubstr("\"order_chosen_automatically\": false"));
+  EXPECT_THAT(meta3, HasSubstr("levant order 3"));
+  const CommandRun offline =
+      RunHosmid(dir, "differentiate --input in.csv --output off.csv --mode offline");
+  ASSERT_EQ(offline.exit_code, 0) << offline.err;
+  EXPECT_THAT(offline.out, HasSubstr("held-out prediction residual"));
+  EXPECT_THAT(testing::ReadText(dir / "off.csv"),
+              ::testing::StartsWith("t,theta,theta_d,theta_dd,psi,psi_d,psi_dd\n"));
 }
 
 TEST(DifferentiateCommandTest, BadInputFailsWithOneLineAndNoOutput) {
