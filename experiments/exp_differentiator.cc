@@ -14,8 +14,15 @@
 // The truth is the smooth equivalent of the sampled angles (SmoothDerivativeTruth: the
 // accelerations averaged across the zero-order-hold torque jumps).
 //
+// Noise sweep (σ = 0, 1e-7, 1e-6, 1e-5, 1e-4 rad, both channels): the automatic order of
+// `hosmid differentiate` (ChooseHosmOrder) beside levant 2–5 and filtering 2+1, 3+1, 2+2,
+// all causal; criterion: at every σ the automatic order's geometric-mean error of θ̇, ψ̇,
+// θ̈, ψ̈ is within 1.25× of the best levant order's (chosen with the truth).
+//
 // Outputs in --out: results.json, errors.csv, errors.md, series_<noise>.csv,
-// derivatives_<noise>.{gp,png} (2×2: rate/acceleration, full/zoomed), error_history.{csv,gp,png}.
+// derivatives_<noise>.{gp,png} (2×2: rate/acceleration, full/zoomed), error_history.{csv,gp,png},
+// noise_sweep.csv, noise_sweep_predictions.csv (ChooseHosmOrder's predictions by order
+// beside the measured errors: the data μ_i(n) of core/order_selection.cc come from).
 
 #include <algorithm>
 #include <array>
