@@ -46,6 +46,14 @@ std::vector<double> UniformTimeGrid(double duration_s, double rate_hz, double st
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
     throw std::invalid_argument(fmt::format("sample rate must be positive, got {}", rate_hz));
   }
+  // At most a recording's row limit (docs/conventions.md §5): checked on the double, since
+  // llround of a product beyond 2^63 is undefined.
+  const double samples = duration_s * rate_hz + 1.0;
+  if (!(samples <= static_cast<double>(kMaxRecordingRows) + 0.5)) {
+    throw std::invalid_argument(fmt::format(
+        "duration × rate gives {:.6g} samples, more than the {} a recording may hold", samples,
+        kMaxRecordingRows));
+  }
   const auto intervals = static_cast<std::size_t>(std::llround(duration_s * rate_hz));
   if (intervals < 1) throw std::invalid_argument("duration shorter than one sample");
   std::vector<double> t(intervals + 1);

@@ -9,6 +9,8 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "core/file_checks.h"
+
 namespace hosmid {
 
 Parameters Parameters::Paper() {
@@ -194,14 +196,9 @@ Parameters ParametersFromJson(std::string_view json_text) {
 }
 
 Parameters ReadParametersJson(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw std::invalid_argument(fmt::format("cannot open parameters file '{}'", path.string()));
-  }
-  std::stringstream buffer;
-  buffer << in.rdbuf();
+  const std::string text = ReadSmallTextFile(path, "parameters file");
   try {
-    return ParametersFromJson(buffer.str());
+    return ParametersFromJson(text);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(fmt::format("{}: {}", path.string(), e.what()));
   }

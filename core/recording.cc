@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "core/file_checks.h"
+
 namespace hosmid {
 namespace {
 
@@ -108,18 +110,60 @@ void Recording::Validate() const {
 
 namespace {
 
-// Reads the CSV; with torques_only, only t, tau1, tau2 are required and read (theta and
-// psi are then ignored if present and left zero).
-Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
-  std::ifstream in(path);
-  if (!in) {
-    throw std::invalid_argument(fmt::format("cannot open recording '{}'", path.string()));
+// Memory the extra columns' text may take (std::string objects and their heap buffers):
+// a file of many empty extra columns would otherwise cost 32 bytes per one-byte cell.
+constexpr std::size_t kMaxExtraColumnBytes = std::size_t{1} << 30;
+
+// One line of `buffer` without its '\n' into *line; false at the end of the input. A
+// line longer than kMaxCsvLineLength is reported without reading the rest of it.
+enum class LineRead { kLine, kEnd, kTooLong };
+LineRead ReadLine(std::streambuf* buffer, std::string* line, std::uintmax_t* bytes) {
+  line->clear();
+  if (buffer == nullptr) return LineRead::kEnd;
+  bool any = false;
+  for (int c = buffer->sbumpc(); c != std::char_traits<char>::eof(); c = buffer->sbumpc()) {
+    any = true;
+    ++*bytes;
+    if (c == '\n') return LineRead::kLine;
+    if (line->size() == kMaxCsvLineLength) return LineRead::kTooLong;
+    line->push_back(static_cast<char>(c));
   }
-  auto fail = [&path](const std::string& what) {
-    return std::invalid_argument(fmt::format("{}: {}", path.string(), what));
+  return any ? LineRead::kLine : LineRead::kEnd;
+}
+
+// Reads the CSV; with torques_only, only t, tau1, tau2 are required and read (theta and
+// psi are then ignored if present and left zero). `expected_lines` (0 if unknown) sizes
+// the columns once.
+Recording ParseCsv(std::istream& in, std::string_view name, bool torques_only,
+                   std::size_t expected_lines) {
+  auto fail = [name](const std::string& what) {
+    return std::invalid_argument(fmt::format("{}: {}", name, what));
   };
+  std::streambuf* buffer = in.rdbuf();
+  std::uintmax_t bytes = 0;
+  std::size_t line_number = 0;  // lines read after the header, blank ones included
+  std::size_t row = 0;          // data rows read (1-based in messages, blank lines skipped)
   std::string line;
-  if (!std::getline(in, line)) throw fail("empty file (a header row is required)");
+  // Reads the next line into `line`, enforcing the line, row and byte limits.
+  auto next = [&](bool header) {
+    const LineRead r = ReadLine(buffer, &line, &bytes);
+    if (r == LineRead::kEnd) return false;
+    if (!header) ++line_number;
+    if (r == LineRead::kTooLong) {
+      throw fail(fmt::format("{}: line longer than {} characters (the limit; is this a CSV?)",
+                             header ? std::string("header") : fmt::format("row {}", row + 1),
+                             kMaxCsvLineLength));
+    }
+    if (line_number > kMaxRecordingRows) {
+      throw fail(fmt::format("more than {} rows (the limit)", kMaxRecordingRows));
+    }
+    if (bytes > kMaxRecordingFileBytes) {
+      throw fail(fmt::format("more than {} bytes (the limit)", kMaxRecordingFileBytes));
+    }
+    return true;
+  };
+  if (!next(true)) throw fail("empty file (a header row is required)");
+  if (line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);  // a UTF-8 byte order mark
   const std::vector<std::string> header = SplitCsvLine(line);
   const char* names[5] = {"t", "theta", "psi", "tau1", "tau2"};
   const bool required[5] = {true, !torques_only, !torques_only, true, true};
@@ -141,14 +185,19 @@ Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
     }
   }
   for (int c = 0; c < 5; ++c) {
-    if (required[c] && index[c] < 0) throw fail(fmt::format("missing column '{}'", names[c]));
+    if (required[c] && index[c] < 0) {
+      throw fail(fmt::format("missing column '{}' (the header is '{}')", names[c],
+                             QuoteForMessage(line)));
+    }
   }
   std::vector<double>* columns[5] = {&rec.t, &rec.theta, &rec.psi, &rec.tau1, &rec.tau2};
-  std::size_t row = 0;
-  while (std::getline(in, line)) {
+  for (std::vector<double>* column : columns) column->reserve(expected_lines);
+  for (ExtraColumn& column : rec.extra) column.cells.reserve(expected_lines);
+  std::size_t extra_bytes = 0;
+  while (next(false)) {
     if (Trim(line).empty()) continue;
     ++row;
-    const std::vector<std::string> cells = SplitCsvLine(line);
+    std::vector<std::string> cells = SplitCsvLine(line);
     if (cells.size() != header.size()) {
       throw fail(fmt::format("row {}: {} cells, the header has {}", row, cells.size(),
                              header.size()));
@@ -162,14 +211,23 @@ Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
       const std::string& cell = cells[static_cast<std::size_t>(index[c])];
       if (!ParseDouble(cell, &v)) {
         throw fail(fmt::format("row {}: column '{}' is not a number ('{}')", row, names[c],
-                               cell));
+                               QuoteForMessage(cell)));
       }
       columns[c]->push_back(v);
     }
     for (std::size_t e = 0; e < extra_index.size(); ++e) {
-      rec.extra[e].cells.push_back(cells[static_cast<std::size_t>(extra_index[e])]);
+      std::string& cell = cells[static_cast<std::size_t>(extra_index[e])];
+      extra_bytes += sizeof(std::string) + (cell.size() >= sizeof(std::string) ? cell.size() + 1 : 0);
+      if (extra_bytes > kMaxExtraColumnBytes) {
+        throw fail(fmt::format(
+            "row {}: the {} extra columns take more than {} bytes in memory (the limit; remove "
+            "the columns hosmid does not use)",
+            row, extra_index.size(), kMaxExtraColumnBytes));
+      }
+      rec.extra[e].cells.push_back(std::move(cell));
     }
   }
+  if (in.bad()) throw fail(fmt::format("read error after line {}", line_number + 1));
   try {
     rec.Validate();
   } catch (const std::invalid_argument& e) {
@@ -178,11 +236,54 @@ Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
   return rec;
 }
 
+// Opens the file, rejects it early if it is a folder, bigger than the byte limit or has
+// more lines than the row limit (one fast pass counting newlines), then parses it with
+// the columns sized once.
+Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
+  const std::string name = path.string();
+  CheckInputFile(path, "recording");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument(fmt::format("cannot open recording '{}'", name));
+  std::size_t newlines = 0;
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) {
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > kMaxRecordingFileBytes) {
+      throw std::invalid_argument(fmt::format(
+          "{}: file too large: {} bytes (the limit is {} bytes, about {} rows)", name, size,
+          kMaxRecordingFileBytes, kMaxRecordingRows));
+    }
+    std::vector<char> chunk(std::size_t{1} << 20);
+    while (in.read(chunk.data(), static_cast<std::streamsize>(chunk.size())) || in.gcount() > 0) {
+      newlines += static_cast<std::size_t>(
+          std::count(chunk.data(), chunk.data() + in.gcount(), '\n'));
+    }
+    // The header's newline, then one per row.
+    if (newlines > kMaxRecordingRows + 1) {
+      throw std::invalid_argument(fmt::format(
+          "{}: more than {} rows (the limit): the file has {} lines", name, kMaxRecordingRows,
+          newlines));
+    }
+    in.clear();
+    in.seekg(0);
+    if (!in) throw std::invalid_argument(fmt::format("cannot read recording '{}'", name));
+  }
+  return ParseCsv(in, name, torques_only, newlines);
+}
+
 }  // namespace
 
 Recording ReadRecordingCsv(const std::filesystem::path& path) { return ReadCsv(path, false); }
 
 Recording ReadTorqueCsv(const std::filesystem::path& path) { return ReadCsv(path, true); }
+
+Recording ParseRecordingCsv(std::istream& in, std::string_view name) {
+  return ParseCsv(in, name, false, 0);
+}
+
+Recording ParseTorqueCsv(std::istream& in, std::string_view name) {
+  return ParseCsv(in, name, true, 0);
+}
 
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& contents) {
   std::filesystem::path temporary = path;

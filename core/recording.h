@@ -5,8 +5,11 @@
 // Torque sample k is zero-order held over [t_k, t_{k+1}) (docs/conventions.md §1).
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <istream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace hosmid {
@@ -38,15 +41,29 @@ struct Recording {
 /// Largest allowed |Δt_k − Δt| / Δt (docs/conventions.md §5).
 inline constexpr double kMaxRelativeJitter = 1e-9;
 
+/// Limits of a recording CSV (docs/conventions.md §5, "Limits"), checked before anything
+/// is allocated for the data: a longer line, more lines or a bigger file is rejected with
+/// std::invalid_argument naming the limit. Memory: ~0.85 kB per sample for identify
+/// (docs/output_error.md), so the row limit bounds it near 3.4 GB.
+inline constexpr std::size_t kMaxCsvLineLength = 65536;         // characters per line
+inline constexpr std::size_t kMaxRecordingRows = 4'000'000;     // lines after the header
+inline constexpr std::uintmax_t kMaxRecordingFileBytes = std::uintmax_t{512} << 20;  // 512 MiB
+
 /// Reads a recording CSV: a header row naming the columns (t, theta, psi, tau1, tau2
 /// required, in any order, extra columns kept), then one row per sample. Validates it.
-/// Throws std::invalid_argument naming the file, the problem and the row.
+/// Throws std::invalid_argument naming the file, the problem and the row; a folder, a
+/// file over the limits above or binary garbage is one such message too.
 Recording ReadRecordingCsv(const std::filesystem::path& path);
 
 /// Reads only the time grid and the torques of a CSV: columns t, tau1, tau2 required
 /// (theta, psi and any other columns may be present and are ignored; theta and psi of
 /// the result are zero). Same checks and messages as ReadRecordingCsv.
 Recording ReadTorqueCsv(const std::filesystem::path& path);
+
+/// ReadRecordingCsv and ReadTorqueCsv from a stream (e.g. a string): `name` stands for
+/// the file name in the messages. The line, row and byte limits hold as they are read.
+Recording ParseRecordingCsv(std::istream& in, std::string_view name);
+Recording ParseTorqueCsv(std::istream& in, std::string_view name);
 
 /// Writes t, theta, psi, tau1, tau2, then the extra columns, with round-trip precision.
 /// The file appears atomically (written to a temporary, then renamed).

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "core/file_checks.h"
 #include "estimators/registry.h"
 
 namespace hosmid {
@@ -227,12 +228,9 @@ EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text,
 }
 
 EstimatorOptions ReadEstimatorOptionsJson(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::invalid_argument(fmt::format("cannot open options file '{}'", path.string()));
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = ReadSmallTextFile(path, "options file");
   try {
-    return EstimatorOptionsFromJson(text.str());
+    return EstimatorOptionsFromJson(text);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(fmt::format("{}: {}", path.string(), e.what()));
   }

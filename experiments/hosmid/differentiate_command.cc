@@ -10,6 +10,7 @@
 
 #include "core/differentiate_recording.h"
 #include "core/differentiator.h"
+#include "core/file_checks.h"
 #include "core/recording.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
@@ -24,6 +25,7 @@ struct DifferentiateArguments {
 };
 
 void RunDifferentiate(const DifferentiateArguments& a) {
+  CheckOutputFile(a.output, "--output");
   const Recording recording = ReadRecordingCsv(a.input);
   const DifferentiatedDataset d = DifferentiateRecording(recording, a.options);
   const std::size_t n = d.size();

@@ -22,6 +22,7 @@
 #include "estimators/output_error.h"
 #include "estimators/residual_diagnostics.h"
 #include "core/differentiator.h"
+#include "core/file_checks.h"
 #include "core/parameters.h"
 #include "core/recording.h"
 #include "estimators/equation_error_data.h"
@@ -91,7 +92,9 @@ std::string EstimateFailure(const std::string& input, const std::string& name, c
 
 void RunIdentify(const IdentifyArguments& a) {
   const auto begin = std::chrono::steady_clock::now();
-  // Options and the estimator first: a bad name or config fails before any work.
+  // The output path, the options and the estimator first: a bad name, config or output
+  // fails before any work.
+  CheckOutputFile(a.output, "--output");
   EstimatorOptions options;
   if (!a.config.empty()) options = ReadEstimatorOptionsJson(a.config);
   ApplyModelFlags(a, &options);

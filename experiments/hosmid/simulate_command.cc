@@ -25,6 +25,7 @@
 
 #include "core/dynamics.h"
 #include "core/excitation.h"
+#include "core/file_checks.h"
 #include "core/noise.h"
 #include "core/parameters.h"
 #include "core/recording.h"
@@ -134,15 +135,7 @@ bool IsFileExcitation(const std::string& name) {
 void RunSimulate(const SimulateArguments& a) {
   // 1. Check every option before doing anything.
   const std::filesystem::path output(a.output);
-  if (output.empty() || std::filesystem::is_directory(output)) {
-    throw std::invalid_argument(fmt::format("--output must name a file, got '{}'", a.output));
-  }
-  const std::filesystem::path folder =
-      output.has_parent_path() ? output.parent_path() : std::filesystem::path(".");
-  if (!std::filesystem::is_directory(folder)) {
-    throw std::invalid_argument(
-        fmt::format("--output: the folder '{}' does not exist", folder.string()));
-  }
+  CheckOutputFile(output, "--output");  // a folder, a missing folder, read-only, ...
   const bool from_file = IsFileExcitation(a.excitation);
   const std::vector<std::string> known = KnownExcitationNames();
   if (!from_file && std::find(known.begin(), known.end(), a.excitation) == known.end()) {
