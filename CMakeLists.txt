@@ -9,6 +9,7 @@ option(HOSMID_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HOSMID_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(HOSMID_BUILD_EXPERIMENTS "Build the experiment binaries and the hosmid CLI" ON)
 option(HOSMID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HOSMID_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (clang++ only; scripts/fuzz)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -26,6 +27,17 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 include(cmake/HosmidHelpers.cmake)
+
+# The fuzz build (scripts/fuzz, build-fuzz/): every target instrumented for libFuzzer's
+# coverage and checked by ASan and UBSan, a UB report fatal.
+if(HOSMID_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HOSMID_BUILD_FUZZERS needs clang++ (libFuzzer): see scripts/fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Enabled before any subdirectory so that every add_test (benchmark and experiment
 # smoke runs included) is registered.
@@ -47,4 +59,7 @@ if(HOSMID_BUILD_BENCHMARKS)
 endif()
 if(HOSMID_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(HOSMID_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

@@ -63,3 +63,13 @@ function(hosmid_add_experiment name)
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
   hosmid_set_warnings(${name})
 endfunction()
+
+# hosmid_add_fuzzer(<name> SOURCES ... DEPS ...) -> build-fuzz/bin/<name>, a libFuzzer
+# binary (HOSMID_BUILD_FUZZERS; scripts/fuzz runs it on fuzz/corpus/<name>/).
+function(hosmid_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  hosmid_set_warnings(${name})
+endfunction()

@@ -18,7 +18,7 @@ void CheckInputFile(const fs::path& path, std::string_view what) {
   }
   if (fs::is_directory(status)) {
     throw std::invalid_argument(
-        fmt::format("'{}' is a directory, not a {}", path.string(), what));
+        fmt::format("{} '{}' is a directory, not a file", what, path.string()));
   }
 }
 
@@ -33,8 +33,8 @@ std::string ReadSmallTextFile(const fs::path& path, std::string_view what,
   while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
     text.append(chunk, static_cast<std::size_t>(in.gcount()));
     if (text.size() > max_bytes) {
-      throw std::invalid_argument(fmt::format("'{}' is larger than {} bytes (the limit for a {})",
-                                              path.string(), max_bytes, what));
+      throw std::invalid_argument(fmt::format("{} '{}' is larger than {} bytes (the limit)", what,
+                                              path.string(), max_bytes));
     }
   }
   if (in.bad()) throw std::invalid_argument(fmt::format("cannot read {} '{}'", what, path.string()));

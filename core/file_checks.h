@@ -18,12 +18,12 @@ namespace hosmid {
 inline constexpr std::uintmax_t kMaxJsonFileBytes = std::uintmax_t{16} << 20;
 
 /// Throws std::invalid_argument "cannot open <what> '<path>'" if `path` does not exist
-/// and "'<path>' is a directory, not a <what>" if it is a folder. Anything else (a
+/// and "<what> '<path>' is a directory, not a file" if it is a folder. Anything else (a
 /// regular file, a pipe, a device) is left to the reader and its limits.
 void CheckInputFile(const std::filesystem::path& path, std::string_view what);
 
 /// The whole of a small text file: CheckInputFile, then at most `max_bytes` bytes, else
-/// std::invalid_argument "'<path>' is larger than <max_bytes> bytes (the limit for a <what>)".
+/// std::invalid_argument "<what> '<path>' is larger than <max_bytes> bytes (the limit)".
 std::string ReadSmallTextFile(const std::filesystem::path& path, std::string_view what,
                               std::uintmax_t max_bytes = kMaxJsonFileBytes);
 

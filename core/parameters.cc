@@ -148,7 +148,7 @@ Parameters ParametersFromJson(std::string_view json_text) {
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error; out_of_range: a number beyond a double
     throw std::invalid_argument(fmt::format("parameters JSON does not parse: {}", e.what()));
   }
   const nlohmann::json* object = &root;

@@ -1,6 +1,8 @@
 #include "estimators/estimator_options.h"
 
+#include <cstdint>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -37,6 +39,13 @@ class Reader final : public OptionsVisitor {
   void Integer(const char* key, int& value) override {
     if (const json* v = Claim(key)) {
       if (!v->is_number_integer()) throw TypeError(key, "an integer");
+      // Beyond int, get<int>() would wrap silently (4294967297 would read as 1).
+      constexpr std::int64_t kLow = std::numeric_limits<int>::min();
+      constexpr std::int64_t kHigh = std::numeric_limits<int>::max();
+      const bool fits = v->is_number_unsigned()
+                            ? v->get<std::uint64_t>() <= static_cast<std::uint64_t>(kHigh)
+                            : v->get<std::int64_t>() >= kLow && v->get<std::int64_t>() <= kHigh;
+      if (!fits) throw TypeError(key, "an integer within the range of int");
       value = v->get<int>();
     }
   }
@@ -213,7 +222,7 @@ EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text,
   json document;
   try {
     document = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error; out_of_range: a number beyond a double
     throw std::invalid_argument(fmt::format("estimator options are not valid JSON: {}", e.what()));
   }
   EstimatorOptions options;

@@ -160,7 +160,7 @@ Estimate EstimateFromResultJson(std::string_view json_text) {
   json root;
   try {
     root = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error; out_of_range: a number beyond a double
     throw std::invalid_argument(fmt::format("result JSON does not parse: {}", e.what()));
   }
   if (!root.is_object() || !root.contains("parameters")) {

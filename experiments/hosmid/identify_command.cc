@@ -31,6 +31,7 @@
 #include "estimators/result_json.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
+#include "experiments/hosmid/model_flags.h"
 
 namespace hosmid::cli {
 namespace {
@@ -45,24 +46,6 @@ struct IdentifyArguments {
   std::vector<std::string> bound;  // NAME=LO:HI
   DifferentiatorOptions differentiator;
 };
-
-// --model, --fix and --bound into the output-error options (the syntax of the config
-// JSON's output_error.model / .fixed / .bounds, which they extend).
-void ApplyModelFlags(const IdentifyArguments& a, EstimatorOptions* options) {
-  OutputErrorEstimator::Options& o = options->output_error;
-  if (!a.model.empty()) {
-    if (a.model != "auto") ModelStructure::Parse(a.model);  // throws naming the group
-    o.model = a.model;
-  }
-  for (const std::string& f : a.fix) {
-    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
-  }
-  for (const std::string& b : a.bound) {
-    for (const auto& [name, bound] : ParseParameterBounds(b)) o.fit.bounds[name] = bound;
-  }
-  std::string why;
-  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
-}
 
 // The torques must move the gimbals: with both identically zero no parameter scale can
 // be identified (docs/conventions.md §5, "torques that do not excite the system").
@@ -97,7 +80,7 @@ void RunIdentify(const IdentifyArguments& a) {
   CheckOutputFile(a.output, "--output");
   EstimatorOptions options;
   if (!a.config.empty()) options = ReadEstimatorOptionsJson(a.config);
-  ApplyModelFlags(a, &options);
+  ApplyModelFlags(a.model, a.fix, a.bound, &options);
   const std::string name = a.estimator.empty() ? DefaultEstimatorName() : a.estimator;
   const std::unique_ptr<Estimator> estimator = MakeEstimator(name, options);
   a.differentiator.Validate();
@@ -179,6 +162,23 @@ void RunIdentify(const IdentifyArguments& a) {
 }
 
 }  // namespace
+
+void ApplyModelFlags(const std::string& model, const std::vector<std::string>& fix,
+                     const std::vector<std::string>& bound, EstimatorOptions* options) {
+  OutputErrorEstimator::Options& o = options->output_error;
+  if (!model.empty()) {
+    if (model != "auto") ModelStructure::Parse(model);  // throws naming the group
+    o.model = model;
+  }
+  for (const std::string& f : fix) {
+    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
+  }
+  for (const std::string& b : bound) {
+    for (const auto& [name, range] : ParseParameterBounds(b)) o.fit.bounds[name] = range;
+  }
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
+}
 
 void AddIdentifyCommand(CLI::App& app) {
   auto args = std::make_shared<IdentifyArguments>();

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/file_checks.h"
+
 namespace hosmid {
 namespace {
 
@@ -122,6 +124,48 @@ TEST(ParametersTest, ReadsAFileAndNamesAMissingOne) {
     EXPECT_NE(std::string(e.what()).find("cannot open parameters file '/nonexistent/p.json'"),
               std::string::npos);
   }
+}
+
+// Found by fuzz/fuzz_parameters_json: a number beyond a double (9e9000648308082103) made
+// nlohmann throw its out_of_range, which escaped as a non-std::invalid_argument.
+TEST(ParametersTest, ANumberBeyondADoubleIsBadInput) {
+  try {
+    ParametersFromJson(R"({"h": 0.44, "Jy": 7e-4, "Jz": 9e09000648308082103, "k1": 4e-3,
+                           "k2": 3.1e-3, "k3": 4e-3, "k4": 3.1e-3})");
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("parameters JSON does not parse"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(ParametersTest, AFolderOrAnOversizedFileIsNamed) {
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / "hosmid_parameters_test_folder.json";
+  std::filesystem::create_directories(dir);
+  EXPECT_THROW(
+      {
+        try {
+          ReadParametersJson(dir);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
+  std::filesystem::remove(dir);
+  const std::filesystem::path big =
+      std::filesystem::path(::testing::TempDir()) / "hosmid_parameters_test_big.json";
+  { std::ofstream(big) << "{"; }
+  std::filesystem::resize_file(big, kMaxJsonFileBytes + 1);
+  try {
+    ReadParametersJson(big);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("is larger than 16777216 bytes"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove(big);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "estimators/registry.h"
@@ -91,6 +92,27 @@ TEST(EstimatorOptionsTest, RejectsWrongTypesAndUnknownEnumerators) {
 TEST(EstimatorOptionsTest, RejectsInvalidValues) {
   const std::string e = ErrorOf(R"({"eq11": {"law_of_gyroscope": {"min_rate_fraction": 2}}})");
   EXPECT_NE(e.find("min_rate_fraction"), std::string::npos) << e;
+}
+
+// A number beyond a double made nlohmann throw out_of_range, not std::invalid_argument
+// (found by fuzz/fuzz_parameters_json in ParametersFromJson; the same parse here).
+TEST(EstimatorOptionsTest, ANumberBeyondADoubleIsBadInput) {
+  EXPECT_NE(ErrorOf(R"({"eq9": {"max_condition_number": 1e999}})").find("not valid JSON"),
+            std::string::npos);
+}
+
+// An integer beyond int used to wrap silently (4294967297 read as 1).
+TEST(EstimatorOptionsTest, AnIntegerBeyondIntIsRejected) {
+  for (const char* value : {"4294967297", "-2147483649", "18446744073709551615"}) {
+    const std::string e =
+        ErrorOf(fmt::format(R"({{"eq9": {{"newton_raphson": {{"max_iterations": {}}}}}}})", value));
+    EXPECT_NE(e.find("'eq9.newton_raphson.max_iterations' must be an integer within the range of int"),
+              std::string::npos)
+        << value << ": " << e;
+  }
+  EXPECT_EQ(EstimatorOptionsFromJson(R"({"eq9": {"newton_raphson": {"max_iterations": 2147483647}}})")
+                .eq9.newton_raphson.max_iterations,
+            2147483647);
 }
 
 }  // namespace

@@ -1,0 +1,101 @@
+// libFuzzer target: the `hosmid` command line (experiments/hosmid/). The input is an
+// argument vector, one argument per line. It is parsed by the real CLI11 app (every
+// subcommand registered as main() does) with the commands' callbacks replaced: nothing
+// is simulated, read or written. identify's callback runs only its cheap checks — the
+// model flags (ModelStructure::Parse, ParseFixedParameters, ParseParameterBounds, the
+// options' IsValid) and the estimator's construction; the differentiator flags are parsed
+// once more into DifferentiatorOptions and validated. Bad arguments must end in a
+// CLI::Error or std::invalid_argument; anything else is a bug.
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "core/differentiate_recording.h"
+#include "core/differentiator_options.h"
+#include "estimators/estimator_options.h"
+#include "estimators/registry.h"
+#include "experiments/hosmid/commands.h"
+#include "experiments/hosmid/differentiator_flags.h"
+#include "experiments/hosmid/model_flags.h"
+
+namespace {
+
+// argv for CLI11: "hosmid", then the input's lines.
+std::vector<std::string> Arguments(const std::uint8_t* data, std::size_t size) {
+  std::vector<std::string> arguments{"hosmid"};
+  std::string current;
+  for (std::size_t i = 0; i < size; ++i) {
+    if (data[i] == '\n') {
+      arguments.push_back(current);
+      current.clear();
+    } else {
+      current.push_back(static_cast<char>(data[i]));
+    }
+  }
+  if (!current.empty()) arguments.push_back(current);
+  return arguments;
+}
+
+void Parse(CLI::App& app, const std::vector<std::string>& arguments) {
+  std::vector<const char*> argv;
+  for (const std::string& a : arguments) argv.push_back(a.c_str());
+  app.parse(static_cast<int>(argv.size()), argv.data());
+}
+
+void ParseHosmid(const std::vector<std::string>& arguments) {
+  CLI::App app{"hosmid"};
+  app.require_subcommand(1);
+  hosmid::cli::AddSimulateCommand(app);
+  hosmid::cli::AddDifferentiateCommand(app);
+  hosmid::cli::AddIdentifyCommand(app);
+  hosmid::cli::AddListCommand(app);
+  hosmid::cli::AddTuneDifferentiatorCommand(app);
+  for (CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
+    command->callback([] {});
+  }
+  CLI::App* identify = app.get_subcommand("identify");
+  identify->callback([identify] {
+    auto values = [identify](const char* name) { return identify->get_option(name)->results(); };
+    const std::vector<std::string> model = values("--model");
+    const std::vector<std::string> estimator = values("--estimator");
+    hosmid::EstimatorOptions options;
+    hosmid::cli::ApplyModelFlags(model.empty() ? std::string() : model.back(), values("--fix"),
+                                 values("--bound"), &options);
+    hosmid::MakeEstimator(estimator.empty() ? hosmid::DefaultEstimatorName() : estimator.back(),
+                          options);
+  });
+  Parse(app, arguments);
+}
+
+// The differentiator flags alone, into the options identify starts from, then validated.
+void ParseDifferentiatorFlags(std::vector<std::string> arguments) {
+  if (arguments.size() > 1) arguments.erase(arguments.begin() + 1);  // the subcommand's name
+  CLI::App app{"differentiator flags"};
+  app.allow_extras();
+  hosmid::DifferentiatorOptions options = hosmid::DefaultIdentifyDifferentiatorOptions();
+  hosmid::cli::AddDifferentiatorFlags(&app, &options);
+  Parse(app, arguments);
+  options.Validate();
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::vector<std::string> arguments = Arguments(data, size);
+  try {
+    ParseHosmid(arguments);
+  } catch (const CLI::Error&) {
+  } catch (const std::invalid_argument&) {
+  }
+  try {
+    ParseDifferentiatorFlags(arguments);
+  } catch (const CLI::Error&) {
+  } catch (const std::invalid_argument&) {
+  }
+  return 0;
+}
