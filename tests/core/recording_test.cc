@@ -4,6 +4,7 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -196,6 +197,66 @@ TEST(RecordingCsvTest, WritesNamedColumns) {
   EXPECT_EQ(testing::ReadText(path), "a,b\n1,-2.5\n0.1,1e-300\n");
   const std::vector<double> short_column = {1.0};
   EXPECT_THROW(WriteCsvColumns(path, {"a", "b"}, {&a, &short_column}), std::invalid_argument);
+}
+
+// The stream readers: the same contract, with `name` in the messages.
+std::string ParseError(const std::string& text, bool torques_only = false) {
+  std::istringstream in(text);
+  try {
+    if (torques_only) {
+      ParseTorqueCsv(in, "stream.csv");
+    } else {
+      ParseRecordingCsv(in, "stream.csv");
+    }
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(RecordingCsvTest, ParsesFromAStreamWithAByteOrderMark) {
+  std::istringstream in("\xEF\xBB\xBFt,theta,psi,tau1,tau2,note\n0,1,2,3,4,a\n0.5,5,6,7,8,b\n");
+  const Recording r = ParseRecordingCsv(in, "stream.csv");
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r.t[1], 0.5);
+  EXPECT_EQ(r.tau2[1], 8.0);
+  ASSERT_EQ(r.extra.size(), 1u);
+  EXPECT_EQ(r.extra[0].cells[1], "b");
+  EXPECT_THAT(ParseError("t,tau1\n0,0\n"), HasSubstr("stream.csv: missing column 'theta'"));
+}
+
+TEST(RecordingCsvTest, LimitsHoldWhileReadingAStream) {
+  const std::string header = "t,tau1,tau2\n0,0,0\n1,0,0\n";
+  EXPECT_THAT(ParseError(header + std::string(kMaxCsvLineLength + 1, '1') + "\n", true),
+              HasSubstr("stream.csv: row 3: line longer than 65536 characters"));
+  EXPECT_THAT(ParseError(std::string(kMaxCsvLineLength + 1, 't')),
+              HasSubstr("stream.csv: header: line longer than"));
+  // A line of exactly the limit is accepted (a long extra cell).
+  std::string extra = "t,theta,psi,tau1,tau2,x\n0,0,0,0,0,y\n1,0,0,0,0,";
+  extra += std::string(kMaxCsvLineLength - 10, 'z') + "\n";
+  std::istringstream at_limit(extra);
+  EXPECT_EQ(ParseRecordingCsv(at_limit, "s").extra[0].cells[1].size(), kMaxCsvLineLength - 10);
+  // Rows: blank lines count, so the limit is reached without parsing 4e6 rows.
+  EXPECT_THAT(ParseError(header + std::string(kMaxRecordingRows, '\n'), true),
+              HasSubstr("stream.csv: more than 4000000 rows (the limit)"));
+}
+
+TEST(RecordingCsvTest, GarbageCellsAreQuotedOnOneLine) {
+  const std::string e = ParseError("t,tau1,tau2\n0,0,0\n1,\x01\r\x7f\xff" + std::string(100, 'x') + ",0\n", true);
+  EXPECT_THAT(e, HasSubstr("row 2: column 'tau1' is not a number ('\\x01\\x0d\\x7f\\xff"));
+  EXPECT_THAT(e, HasSubstr("…')"));
+  EXPECT_EQ(e.find('\r'), std::string::npos) << e;
+  EXPECT_LT(e.size(), 140u) << e;
+}
+
+TEST(RecordingCsvTest, AFolderIsNamedAsOne) {
+  const std::filesystem::path dir = testing::ScratchDirectory("recording_folder");
+  try {
+    ReadRecordingCsv(dir);
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is a directory, not a file"));
+  }
 }
 
 }  // namespace

@@ -64,7 +64,9 @@ class HostileInputTest : public ::testing::Test {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << arguments << "\nstderr: " << r.err;
     EXPECT_THAT(r.err, StartsWith("hosmid: ")) << arguments;
     EXPECT_THAT(r.err, HasSubstr(fragment)) << arguments;
-    if (!output_existed) EXPECT_FALSE(fs::exists(output)) << arguments;
+    if (!output_existed) {
+      EXPECT_FALSE(fs::exists(output)) << arguments;
+    }
     fs::path temporary = output;
     temporary += ".tmp";
     EXPECT_FALSE(fs::exists(temporary)) << arguments;
