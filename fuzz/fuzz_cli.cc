@@ -49,12 +49,7 @@ void Parse(CLI::App& app, const std::vector<std::string>& arguments) {
 
 void ParseHosmid(const std::vector<std::string>& arguments) {
   CLI::App app{"hosmid"};
-  app.require_subcommand(1);
-  hosmid::cli::AddSimulateCommand(app);
-  hosmid::cli::AddDifferentiateCommand(app);
-  hosmid::cli::AddIdentifyCommand(app);
-  hosmid::cli::AddListCommand(app);
-  hosmid::cli::AddTuneDifferentiatorCommand(app);
+  hosmid::cli::AddCommands(app);
   for (CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
     command->callback([] {});
   }

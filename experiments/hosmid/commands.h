@@ -16,6 +16,10 @@ void AddIdentifyCommand(CLI::App& app);
 void AddListCommand(CLI::App& app);
 void AddTuneDifferentiatorCommand(CLI::App& app);
 
+/// Every subcommand above on `app`, one of them required: the whole `hosmid` program
+/// (main.cc; the CLI fuzzer parses the same app, fuzz/fuzz_cli.cc).
+void AddCommands(CLI::App& app);
+
 }  // namespace hosmid::cli
 
 #endif  // HOSMID_EXPERIMENTS_HOSMID_COMMANDS_H_

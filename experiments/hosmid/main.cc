@@ -16,12 +16,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"hosmid: identification of gimbaled gyroscopes with higher-order sliding-mode "
                "differentiators"};
-  app.require_subcommand(1);
-  hosmid::cli::AddSimulateCommand(app);
-  hosmid::cli::AddDifferentiateCommand(app);
-  hosmid::cli::AddIdentifyCommand(app);
-  hosmid::cli::AddListCommand(app);
-  hosmid::cli::AddTuneDifferentiatorCommand(app);
+  hosmid::cli::AddCommands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,14 @@
+#include "experiments/hosmid/commands.h"
+
+namespace hosmid::cli {
+
+void AddCommands(CLI::App& app) {
+  app.require_subcommand(1);
+  AddSimulateCommand(app);
+  AddDifferentiateCommand(app);
+  AddIdentifyCommand(app);
+  AddListCommand(app);
+  AddTuneDifferentiatorCommand(app);
+}
+
+}  // namespace hosmid::cli
