@@ -63,7 +63,12 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w,
       yaw[lag_column] = rate(w.tau2, k);
     }
   };
-  const auto [pitch_factor, yaw_factor] = ChannelFactors(n, columns + 1, 0.0, w.sample_time_s, fill);
+  // Named references, not a structured binding: clang 14 (the sanitizer and fuzz
+  // builds) cannot capture a binding in the lambda below.
+  const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors =
+      ChannelFactors(n, columns + 1, 0.0, w.sample_time_s, fill);
+  const Eigen::MatrixXd& pitch_factor = factors.first;
+  const Eigen::MatrixXd& yaw_factor = factors.second;
   auto solve = [&](double pitch_weight, double yaw_weight) {
     RowBlockQr both(columns + 1);
     both.AddRows(pitch_weight * pitch_factor);

@@ -79,8 +79,12 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w,
                                   o.prefilter_cutoff_hz, 0.5 / w.sample_time_s));
     return r;
   }
-  const auto [pitch_factor, yaw_factor] =
+  // Named references, not a structured binding: clang 14 (the sanitizer and fuzz
+  // builds) cannot capture a binding in the lambda below.
+  const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors =
       ChannelFactors(n, columns + 1, o.prefilter_cutoff_hz, w.sample_time_s, fill);
+  const Eigen::MatrixXd& pitch_factor = factors.first;
+  const Eigen::MatrixXd& yaw_factor = factors.second;
   auto solve = [&](double pitch_weight, double yaw_weight) {
     RowBlockQr both(columns + 1);
     both.AddRows(pitch_weight * pitch_factor);
