@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -47,7 +48,7 @@ Summary Identify(const Parameters& truth, double duration_s, double sigma, std::
 // max over the seven of |p̂ − p| / σ_CRLB.
 double WorstCrlbRatio(const Summary& s, const Parameters& truth) {
   EXPECT_TRUE(s.estimate.crlb_standard_deviations.has_value());
-  if (!s.estimate.crlb_standard_deviations) return INFINITY;
+  if (!s.estimate.crlb_standard_deviations) return std::numeric_limits<double>::infinity();
   const ParameterVector e = ToVector(s.estimate.parameters), t = ToVector(truth);
   double worst = 0.0;
   for (int i = 0; i < 7; ++i) worst = std::max(worst, std::abs(e[i] - t[i]) / (*s.estimate.crlb_standard_deviations)[i]);
@@ -66,7 +67,7 @@ TEST_P(ExtensionIdentifiedBackTest, NoiselessRecordGivesTheTruthBack) {
   for (std::string_view name : kAllParameterNames) {
     const std::optional<double> want = FindParameter(truth, name);
     if (!want || name == "D") continue;
-    const double got = FindParameter(s.estimate.parameters, name).value_or(NAN);
+    const double got = FindParameter(s.estimate.parameters, name).value_or(std::numeric_limits<double>::quiet_NaN());
     EXPECT_LE(std::abs(got - *want), 1e-6 * std::abs(*want)) << name << " " << got << " vs " << *want;
   }
 }

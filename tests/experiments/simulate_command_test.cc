@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <fstream>
 #include <numbers>
@@ -89,7 +90,7 @@ double Column(const Recording& r, const std::string& name, std::size_t k) {
     if (c.name == name) return std::stod(c.cells[k]);
   }
   ADD_FAILURE() << "no column " << name;
-  return NAN;
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 TEST(SimulateCommandTest, UnseenGyroscopeAndTorqueFileMatchAnIndependentIntegrator) {
