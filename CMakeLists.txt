@@ -10,6 +10,7 @@ option(HOSMID_BUILD_BENCHMARKS "Build the Google Benchmark binaries" ON)
 option(HOSMID_BUILD_EXPERIMENTS "Build the experiment binaries and the hosmid CLI" ON)
 option(HOSMID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HOSMID_BUILD_PYTHON "Build the Python module hosmid into build/python (when Python 3, NumPy and pybind11 are found)" ON)
+option(HOSMID_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (clang++ only; scripts/fuzz)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -52,6 +53,17 @@ if(HOSMID_BUILD_PYTHON)
   endif()
 endif()
 
+# The fuzz build (scripts/fuzz, build-fuzz/): every target instrumented for libFuzzer's
+# coverage and checked by ASan and UBSan, a UB report fatal.
+if(HOSMID_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HOSMID_BUILD_FUZZERS needs clang++ (libFuzzer): see scripts/fuzz")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Enabled before any subdirectory so that every add_test (benchmark and experiment
 # smoke runs included) is registered.
 if(HOSMID_BUILD_TESTS)
@@ -77,3 +89,6 @@ if(HOSMID_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
 include(cmake/HosmidInstall.cmake)
+if(HOSMID_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()

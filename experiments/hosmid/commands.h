@@ -18,6 +18,10 @@ void AddTuneDifferentiatorCommand(CLI::App& app);
 void AddValidateCommand(CLI::App& app);
 void AddDesignExcitationCommand(CLI::App& app);
 
+/// Every subcommand above on `app`, one of them required: the whole `hosmid` program
+/// (main.cc; the CLI fuzzer parses the same app, fuzz/fuzz_cli.cc).
+void AddCommands(CLI::App& app);
+
 }  // namespace hosmid::cli
 
 #endif  // HOSMID_EXPERIMENTS_HOSMID_COMMANDS_H_

@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 
+#include "core/file_checks.h"
 #include "core/model_structure.h"
 #include "core/recording.h"
 #include "estimators/estimator_options.h"
@@ -25,6 +26,7 @@
 #include "estimators/validation.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
+#include "experiments/hosmid/model_flags.h"
 #include "experiments/hosmid/validation_plot.h"
 
 namespace hosmid::cli {
@@ -42,25 +44,9 @@ struct IdentifyArguments {
   DifferentiatorOptions differentiator;
 };
 
-// --model, --fix and --bound into the output-error options (the syntax of the config
-// JSON's output_error.model / .fixed / .bounds, which they extend).
-void ApplyModelFlags(const IdentifyArguments& a, EstimatorOptions* options) {
-  OutputErrorEstimator::Options& o = options->output_error;
-  if (!a.model.empty()) {
-    if (a.model != "auto") ModelStructure::Parse(a.model);  // throws naming the group
-    o.model = a.model;
-  }
-  for (const std::string& f : a.fix) {
-    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
-  }
-  for (const std::string& b : a.bound) {
-    for (const auto& [name, bound] : ParseParameterBounds(b)) o.fit.bounds[name] = bound;
-  }
-  std::string why;
-  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
-}
-
 void RunIdentify(const IdentifyArguments& a) {
+  // The output path first: a missing folder or an unwritable file fails before any work.
+  CheckOutputFile(a.output, "--output");
   if (!a.plot.empty()) {
     std::vector<std::filesystem::path> keep(a.inputs.begin(), a.inputs.end());
     keep.emplace_back(a.output);
@@ -69,7 +55,7 @@ void RunIdentify(const IdentifyArguments& a) {
   IdentifyOptions options;
   options.estimator = a.estimator;
   if (!a.config.empty()) options.estimator_options = ReadEstimatorOptionsJson(a.config);
-  ApplyModelFlags(a, &options.estimator_options);
+  ApplyModelFlags(a.model, a.fix, a.bound, &options.estimator_options);
   // A bad estimator name fails before the recording is read.
   MakeEstimator(options.estimator.empty() ? DefaultEstimatorName() : options.estimator, options.estimator_options);
   a.differentiator.Validate();
@@ -96,6 +82,23 @@ void RunIdentify(const IdentifyArguments& a) {
 }
 
 }  // namespace
+
+void ApplyModelFlags(const std::string& model, const std::vector<std::string>& fix,
+                     const std::vector<std::string>& bound, EstimatorOptions* options) {
+  OutputErrorEstimator::Options& o = options->output_error;
+  if (!model.empty()) {
+    if (model != "auto") ModelStructure::Parse(model);  // throws naming the group
+    o.model = model;
+  }
+  for (const std::string& f : fix) {
+    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
+  }
+  for (const std::string& b : bound) {
+    for (const auto& [name, range] : ParseParameterBounds(b)) o.fit.bounds[name] = range;
+  }
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
+}
 
 void AddIdentifyCommand(CLI::App& app) {
   auto args = std::make_shared<IdentifyArguments>();

@@ -1,6 +1,8 @@
 #include "experiments/hosmid/validation_plot.h"
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
@@ -9,7 +11,6 @@
 #include <fmt/format.h>
 
 #include "core/recording.h"
-#include "experiments/support/experiment.h"
 
 namespace hosmid::cli {
 namespace {
@@ -58,6 +59,25 @@ double SqrtIncluded(const Validation& v) {
   std::size_t n = 0;
   for (unsigned char e : v.excluded) n += e == 0 ? 1 : 0;
   return std::sqrt(static_cast<double>(std::max<std::size_t>(n, 1)));
+}
+
+// gnuplot on `script` in `dir` (<stem>.gp kept beside the PNG); false with a warning when
+// gnuplot is missing or fails. The CLI's own copy of the experiments' runner
+// (experiments/support/experiment.h RunGnuplot): the CLI does not link the experiments'
+// support (MPI, trials), nor does the CLI fuzzer.
+bool RunGnuplotScript(const std::filesystem::path& dir, const std::string& stem, const std::string& script) {
+  WriteFileAtomically(dir / (stem + ".gp"), script);
+  if (std::system("command -v gnuplot > /dev/null 2>&1") != 0) {
+    std::cerr << fmt::format("warning: gnuplot not found, {}.png not drawn\n", stem);
+    return false;
+  }
+  const std::string command = fmt::format("cd '{}' && gnuplot '{}.gp' 2> '{}.gp.log'", dir.string(), stem, stem);
+  if (std::system(command.c_str()) != 0) {
+    std::cerr << fmt::format("warning: gnuplot failed on {}/{}.gp (see {}.gp.log)\n", dir.string(), stem, stem);
+    return false;
+  }
+  std::filesystem::remove(dir / (stem + ".gp.log"));
+  return true;
 }
 
 }  // namespace
@@ -137,7 +157,10 @@ bool PlotValidation(const Validation& v, const std::string& title, const std::fi
   auto word = [](bool passed) { return passed ? "passed" : "FAILED"; };
   const bool white = at.passed && ap.passed;
   const bool uncorrelated = ct.passed && cp.passed;
-  std::string s = experiments::GnuplotPreamble(stem, 1300, 1150);
+  std::string s = fmt::format(
+      "set terminal pngcairo size 1300,1150 enhanced font 'Sans,11' linewidth 1.5\nset output '{}.png'\n"
+      "set datafile separator ','\nset grid lc rgb '#d0d0d0'\nset key box opaque\n",
+      stem);
   s += "set datafile missing 'nan'\nset key top right font ',9'\n";
   s += fmt::format("set multiplot layout 3,2 title \"{}\" font ',13'\n", FigureTitle(title, v));
   s += "set xlabel 't (s)'\n";
@@ -172,7 +195,7 @@ bool PlotValidation(const Validation& v, const std::string& title, const std::fi
                    v.max_lag + 1, stem, v.tests.theta.input == "tau1" ? "τ1" : "τ2",
                    v.tests.psi.input == "tau1" ? "τ1" : "τ2", input_band);
   s += "unset multiplot\n";
-  return experiments::RunGnuplot(dir, stem, s);
+  return RunGnuplotScript(dir, stem, s);
 }
 
 }  // namespace hosmid::cli
