@@ -61,7 +61,7 @@ def test_missing_column_message_is_the_clis(tmp_path, cli):
     path.write_text("t,theta,tau1,tau2\n0,0,1e-3,0\n0.001,0,1e-3,0\n")
     with pytest.raises(ValueError) as error:
         hosmid.read_recording(str(path))
-    assert str(error.value) == f"{path}: missing column 'psi'"
+    assert str(error.value) == f"{path}: missing column 'psi' (the header is 't,theta,tau1,tau2')"
     run = cli("identify", "--input", path, "--output", tmp_path / "out.json")
     assert run.returncode == 1
     assert run.stderr == f"hosmid: {error.value}\n"
