@@ -9,9 +9,12 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "core/model_structure.h"
 #include "core/parameters.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/multi_record.h"
+#include "estimators/output_error.h"
+#include "estimators/parameter_constraints.h"
 #include "estimators/registry.h"
 #include "estimators/residual_diagnostics.h"
 
@@ -61,6 +64,23 @@ IdentifiedRecord PrepareRecord(const Recording& recording, const std::string& in
 }
 
 }  // namespace
+
+void ApplyModelFlags(const std::string& model, const std::vector<std::string>& fix,
+                     const std::vector<std::string>& bound, EstimatorOptions* options) {
+  OutputErrorEstimator::Options& o = options->output_error;
+  if (!model.empty()) {
+    if (model != "auto") ModelStructure::Parse(model);  // throws naming the group
+    o.model = model;
+  }
+  for (const std::string& f : fix) {
+    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
+  }
+  for (const std::string& b : bound) {
+    for (const auto& [name, range] : ParseParameterBounds(b)) o.fit.bounds[name] = range;
+  }
+  std::string why;
+  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
+}
 
 std::string Identification::FailureMessage() const {
   const std::string input = records.empty() ? std::string("identify") : records.front().input;

@@ -67,6 +67,15 @@ struct Identification {
   std::string Report() const;
 };
 
+/// identify's model flags (docs/conventions.md §5) — --model (empty = keep the options'
+/// own), --fix NAME=VALUE… and --bound NAME=LO:HI… — into options->output_error (the
+/// syntax of the config JSON's output_error.model, .fixed and .bounds, which they
+/// extend); shared by the CLI, its fuzzer and the Python module. Throws
+/// std::invalid_argument naming an unknown group or parameter, a malformed entry or
+/// options that are not valid.
+void ApplyModelFlags(const std::string& model, const std::vector<std::string>& fix,
+                     const std::vector<std::string>& bound, EstimatorOptions* options);
+
 /// Identifies the gyroscope from `records` (names[i] names records[i] in messages and in
 /// the result; names may be empty, then "record 1", …). Throws std::invalid_argument on
 /// bad input or options.

@@ -21,7 +21,7 @@
 #include "estimators/registry.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
-#include "experiments/hosmid/model_flags.h"
+#include "estimators/identify.h"
 
 namespace {
 
@@ -59,7 +59,7 @@ void ParseHosmid(const std::vector<std::string>& arguments) {
     const std::vector<std::string> model = values("--model");
     const std::vector<std::string> estimator = values("--estimator");
     hosmid::EstimatorOptions options;
-    hosmid::cli::ApplyModelFlags(model.empty() ? std::string() : model.back(), values("--fix"),
+    hosmid::ApplyModelFlags(model.empty() ? std::string() : model.back(), values("--fix"),
                                  values("--bound"), &options);
     hosmid::MakeEstimator(estimator.empty() ? hosmid::DefaultEstimatorName() : estimator.back(),
                           options);

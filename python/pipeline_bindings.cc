@@ -150,19 +150,7 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
   IdentifyOptions options;
   options.estimator = estimator;
   options.estimator_options = EstimatorOptionsFromPython(config);
-  OutputErrorEstimator::Options& o = options.estimator_options.output_error;
-  if (!model.empty()) {
-    if (model != "auto") ModelStructure::Parse(model);  // throws naming the group
-    o.model = model;
-  }
-  for (const std::string& f : fix) {
-    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
-  }
-  for (const std::string& b : bound) {
-    for (const auto& [name, range] : ParseParameterBounds(b)) o.fit.bounds[name] = range;
-  }
-  std::string why;
-  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
+  ApplyModelFlags(model, fix, bound, &options.estimator_options);  // the CLI's --model, --fix, --bound
   ApplyDifferentiatorKeywords(differentiator, &options.differentiator);
   if (records.empty()) throw std::invalid_argument("identify: no recording given");
 

@@ -26,7 +26,6 @@
 #include "estimators/validation.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
-#include "experiments/hosmid/model_flags.h"
 #include "experiments/hosmid/validation_plot.h"
 
 namespace hosmid::cli {
@@ -55,7 +54,7 @@ void RunIdentify(const IdentifyArguments& a) {
   IdentifyOptions options;
   options.estimator = a.estimator;
   if (!a.config.empty()) options.estimator_options = ReadEstimatorOptionsJson(a.config);
-  ApplyModelFlags(a.model, a.fix, a.bound, &options.estimator_options);
+  ApplyModelFlags(a.model, a.fix, a.bound, &options.estimator_options);  // estimators/identify.h
   // A bad estimator name fails before the recording is read.
   MakeEstimator(options.estimator.empty() ? DefaultEstimatorName() : options.estimator, options.estimator_options);
   a.differentiator.Validate();
@@ -83,22 +82,6 @@ void RunIdentify(const IdentifyArguments& a) {
 
 }  // namespace
 
-void ApplyModelFlags(const std::string& model, const std::vector<std::string>& fix,
-                     const std::vector<std::string>& bound, EstimatorOptions* options) {
-  OutputErrorEstimator::Options& o = options->output_error;
-  if (!model.empty()) {
-    if (model != "auto") ModelStructure::Parse(model);  // throws naming the group
-    o.model = model;
-  }
-  for (const std::string& f : fix) {
-    for (const auto& [name, value] : ParseFixedParameters(f)) o.fixed[name] = value;
-  }
-  for (const std::string& b : bound) {
-    for (const auto& [name, range] : ParseParameterBounds(b)) o.fit.bounds[name] = range;
-  }
-  std::string why;
-  if (!o.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
-}
 
 void AddIdentifyCommand(CLI::App& app) {
   auto args = std::make_shared<IdentifyArguments>();
