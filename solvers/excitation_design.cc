@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
@@ -27,61 +28,11 @@ constexpr double kMinLogAmplitude = -6.0;  // α bounds: a ∈ [e⁻⁶, 1]
 constexpr double kMinLogGain = -3.0;       // β bounds: g ∈ [e⁻³, 1]
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-// Raised-cosine window: 0 → 1 over [0, fade], 1, then 1 → 0 over the last fade.
-double Window(double s, double length, double fade) {
-  auto rise = [fade](double x) {
-    if (x <= 0.0) return 0.0;
-    if (x >= fade) return 1.0;
-    return 0.5 * (1.0 - std::cos(std::numbers::pi * x / fade));
-  };
-  return rise(s) * rise(length - s);
-}
-
 // Parameters p with [h, Jy, Jz, k1..k4] replaced by v (D and the extensions kept).
 Parameters WithValues(const Parameters& p, const ParameterVector& v) {
   Parameters q = p;
   for (int i = 0; i < 7; ++i) SetParameter(&q, kParameterNames[i], v[i]);
   return q;
-}
-
-// The layout of x: α (2N), φ (2N), β (2), the levels ℓ (2M).
-struct Layout {
-  int n;
-  int m;
-  int size() const { return 4 * n + 2 + 2 * m; }
-  int alpha(int c, int j) const { return c * n + j; }
-  int phi(int c, int j) const { return 2 * n + c * n + j; }
-  int beta(int c) const { return 4 * n + c; }
-  int level(int c, int i) const { return 4 * n + 2 + c * m + i; }
-};
-
-// The design's torques on t at angle scale s = 1 (peaks g_c · max_torque).
-TorqueProfile Torques(const std::vector<double>& x, const Layout& layout,
-                      const std::vector<double>& frequencies, const std::vector<double>& t,
-                      double max_torque, double fade) {
-  TorqueProfile u{t, std::vector<double>(t.size()), std::vector<double>(t.size())};
-  const double t0 = t.front(), length = t.back() - t.front();
-  for (int c = 0; c < 2; ++c) {
-    std::vector<double>& tau = c == 0 ? u.tau1 : u.tau2;
-    double peak = 0.0;
-    for (std::size_t k = 0; k < t.size(); ++k) {
-      const double s = t[k] - t0;
-      double v = 0.0;
-      for (int j = 0; j < layout.n; ++j) {
-        v += std::exp(x[layout.alpha(c, j)]) *
-             std::sin(kTwoPi * frequencies[j] * s + x[layout.phi(c, j)]);
-      }
-      if (layout.m > 0) {
-        const int i = std::min(layout.m - 1, static_cast<int>(s / length * layout.m));
-        v += x[layout.level(c, i)];
-      }
-      tau[k] = Window(s, length, fade) * v;
-      peak = std::max(peak, std::abs(tau[k]));
-    }
-    const double gain = peak > 0.0 ? max_torque * std::exp(x[layout.beta(c)]) / peak : 0.0;
-    for (double& v : tau) v *= gain;
-  }
-  return u;
 }
 
 void Scale(double s, TorqueProfile* u) {
@@ -172,36 +123,38 @@ double EnforceAngleLimit(const Parameters& p, double max_angle, TorqueProfile* u
   return total;
 }
 
+// The L-BFGS problem: the dictionary's smoothed objective at one smoothing stage, with the
+// best exact value (criterion at the limits) seen in any stage.
 struct Problem {
-  const ExcitationDesignOptions* options;
-  const std::vector<Parameters>* priors;
-  const std::vector<double>* grid;  // the design-rate grid
-  const std::vector<double>* frequencies;
-  Layout layout;
+  const ExcitationDictionary* dictionary;
+  DesignCriterion criterion;
+  ExcitationDictionary::Smoothing smoothing;
   const DesignProgress* progress;
   int evaluations = 0;
   double best = kInfinity;
-  std::vector<double> best_x;
+  Eigen::VectorXd best_c;
 };
 
-double Objective(const std::vector<double>& x, std::vector<double>& /*gradient*/, void* data) {
+double Objective(const std::vector<double>& x, std::vector<double>& gradient, void* data) {
   Problem& p = *static_cast<Problem*>(data);
   ++p.evaluations;
-  const TorqueProfile u = Torques(x, p.layout, *p.frequencies, *p.grid, p.options->max_torque_nm,
-                                  p.options->fade_s);
-  double value = kInfinity;
-  try {
-    value = RobustCriterion(*p.priors, u, p.options->max_angle_rad, p.options->criterion, nullptr);
-  } catch (const std::invalid_argument&) {
-    value = kInfinity;  // e.g. a vector of the robust set that the model rejects
-  }
-  if (value < p.best) {
-    p.best = value;
-    p.best_x = x;
+  const Eigen::Map<const Eigen::VectorXd> c(x.data(), static_cast<Eigen::Index>(x.size()));
+  Eigen::VectorXd g;
+  ExcitationDictionary::Exact exact;
+  const double value =
+      p.dictionary->Objective(c, p.criterion, p.smoothing, gradient.empty() ? nullptr : &g, &exact);
+  if (exact.regular && exact.at_limits() < p.best) {
+    p.best = exact.at_limits();
+    p.best_c = c;
   }
   if (*p.progress) (*p.progress)(p.evaluations, p.best);
-  // NLopt needs finite values; a huge one steers it away.
-  return std::isfinite(value) ? value : 1e300;
+  if (!std::isfinite(value)) {
+    // Singular: steer L-BFGS back (it backtracks on a larger value).
+    std::fill(gradient.begin(), gradient.end(), 0.0);
+    return 1e300;
+  }
+  if (!gradient.empty()) std::copy(g.data(), g.data() + g.size(), gradient.begin());
+  return value;
 }
 
 }  // namespace
@@ -247,8 +200,14 @@ bool ExcitationDesignOptions::IsValid(std::string* why) const {
   if (frequencies < 1 || frequencies > 64) {
     return fail(fmt::format("frequencies must be 1 to 64, got {}", frequencies));
   }
-  if (segments < 0 || segments > 200) {
-    return fail(fmt::format("segments must be 0 (automatic) to 200, got {}", segments));
+  if (!(spacing_s >= 0.0) || !std::isfinite(spacing_s) ||
+      spacing_s > 0.25 * (duration_s - 2.0 * fade_s)) {
+    return fail(fmt::format("spacing must be 0 (automatic) or positive and at most a quarter of "
+                            "the time between the fades, got {} s",
+                            spacing_s));
+  }
+  if (spacing_s > 0.0 && spacing_s * design_rate_hz < 1.0) {
+    return fail(fmt::format("spacing {} s is below one sample of the design rate", spacing_s));
   }
   if (!positive(fade_s)) return fail(fmt::format("fade must be positive, got {} s", fade_s));
   if (!(duration_s > 2.0 * fade_s)) {
@@ -323,91 +282,99 @@ ExcitationDesignResult DesignExcitation(const Parameters& p, const ExcitationDes
     }
   }
 
+  // Burst frequencies: `frequencies` values evenly spaced over [min, max] (Hz).
   const int n = options.frequencies;
   result.frequencies_hz.resize(static_cast<std::size_t>(n));
   for (int j = 0; j < n; ++j) {
     const double r = n == 1 ? 1.0 : static_cast<double>(j) / (n - 1);
-    result.frequencies_hz[j] = options.min_frequency_hz *
-                               std::pow(options.max_frequency_hz / options.min_frequency_hz, r);
+    result.frequencies_hz[j] =
+        options.min_frequency_hz + r * (options.max_frequency_hz - options.min_frequency_hz);
   }
-  const std::vector<double> grid = UniformTimeGrid(options.duration_s, options.design_rate_hz);
   const std::vector<double> full = UniformTimeGrid(options.duration_s, options.rate_hz);
+  const std::vector<double> design_grid = UniformTimeGrid(options.duration_s, options.design_rate_hz);
 
-  // Start: equal amplitudes (a = e⁻¹, room to grow and shrink), Schroeder phases
-  // φ_j = −π j (j + 1) / N (low crest factor), channel 2 shifted by a quarter turn,
-  // both channels at full torque.
   // Slews: the corner-to-corner time of the gyroscopic motion at full torque (θ̇ ≈ −τ2/h,
-  // ψ̇ ≈ τ1/h): T = 2 θ_max h / τ_max; by default two levels per slew.
+  // ψ̇ ≈ τ1/h): T = 2 θ_max h / τ_max. Atom spacing Δ (automatic): a twentieth of a slew,
+  // but at least 2.5 periods of the lowest burst frequency (so that a burst, 2Δ long,
+  // resolves it) and at most an eighth of the time between the fades.
   const double slew_s = 2.0 * options.max_angle_rad * p.h / options.max_torque_nm;
-  const int m = options.segments > 0
-                    ? options.segments
-                    : std::clamp(static_cast<int>(std::lround(2.0 * options.duration_s / slew_s)),
-                                 4, 48);
-  result.segments = m;
+  const double spacing_s =
+      options.spacing_s > 0.0
+          ? options.spacing_s
+          : std::min(std::max(slew_s / 20.0, 2.5 / options.min_frequency_hz),
+                     (options.duration_s - 2.0 * options.fade_s) / 8.0);
+  ExcitationDictionaryOptions dictionary_options;
+  dictionary_options.spacing_s = spacing_s;
+  dictionary_options.burst_frequencies_hz = result.frequencies_hz;
+  dictionary_options.fade_s = options.fade_s;
+  dictionary_options.max_torque_nm = options.max_torque_nm;
+  dictionary_options.max_angle_rad = options.max_angle_rad;
+  const ExcitationDictionary dictionary(priors, design_grid, full, dictionary_options);
+  result.spacing_s = dictionary.spacing_s();
+  result.segments = dictionary.shifts();
   result.slew_time_s = slew_s;
-  const Layout layout{n, m};
-  std::vector<double> x(static_cast<std::size_t>(layout.size())), lower(x.size()),
-      upper(x.size()), step(x.size());
-  for (int c = 0; c < 2; ++c) {
-    // A bang-bang start: +1 while cos(π t / T) > 0 (centre to corner in T/2, then corner
-    // to corner every T), evaluated at each level's midpoint.
-    for (int i = 0; i < m; ++i) {
-      const double middle = (i + 0.5) * options.duration_s / m;
-      x[layout.level(c, i)] = std::cos(std::numbers::pi * middle / slew_s) >= 0.0 ? 1.0 : -1.0;
-      lower[layout.level(c, i)] = -1.0;
-      upper[layout.level(c, i)] = 1.0;
-      step[layout.level(c, i)] = 0.5;
-    }
-    for (int j = 0; j < n; ++j) {
-      x[layout.alpha(c, j)] = -4.0;
-      lower[layout.alpha(c, j)] = kMinLogAmplitude;
-      upper[layout.alpha(c, j)] = 0.0;
-      step[layout.alpha(c, j)] = 1.0;
-      const double schroeder = -std::numbers::pi * j * (j + 1) / n + 0.5 * std::numbers::pi * c;
-      x[layout.phi(c, j)] = std::fmod(std::fmod(schroeder, kTwoPi) + kTwoPi, kTwoPi);
-      lower[layout.phi(c, j)] = 0.0;
-      upper[layout.phi(c, j)] = kTwoPi;
-      step[layout.phi(c, j)] = 1.0;
-    }
-    x[layout.beta(c)] = 0.0;
-    lower[layout.beta(c)] = kMinLogGain;
-    upper[layout.beta(c)] = 0.0;
-    step[layout.beta(c)] = 0.5;
-  }
+  result.coefficients = dictionary.size();
 
-  Problem problem{&options, &priors, &grid, &result.frequencies_hz, layout, &progress, 0, kInfinity, {}};
-  nlopt::opt optimizer(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
-  optimizer.set_lower_bounds(lower);
-  optimizer.set_upper_bounds(upper);
-  optimizer.set_initial_step(step);
-  optimizer.set_min_objective(&Objective, &problem);
-  optimizer.set_maxeval(options.max_evaluations);
-  optimizer.set_ftol_rel(options.relative_tolerance);
-  double minimum = 0.0;
-  try {
-    const nlopt::result code = optimizer.optimize(x, minimum);
-    result.status = Status(
-        code == nlopt::MAXEVAL_REACHED ? StatusCode::kNotConverged : StatusCode::kSuccess,
-        fmt::format("NLopt SBPLX stopped with code {}", static_cast<int>(code)));
-  } catch (const std::exception& e) {
-    result.status = Status(problem.best_x.empty() ? StatusCode::kFailure : StatusCode::kSuccess,
-                           fmt::format("NLopt SBPLX: {}", e.what()));
+  // L-BFGS from bang-bang slews with small random bursts, through smoothing stages that
+  // approach the exact max (p-norms 8 → 512 over the limit ratios).
+  Problem problem{&dictionary, options.criterion, {}, &progress, 0, kInfinity, {}};
+  const ExcitationDictionary::Smoothing stages[] = {{8.0, 32.0}, {32.0, 128.0}, {128.0, 512.0}};
+  const int per_stage = std::max(1, options.max_evaluations / 3);
+  Eigen::VectorXd c = dictionary.Start(slew_s, 0.05, static_cast<unsigned>(options.seed));
+  std::vector<double> x(c.data(), c.data() + c.size());
+  std::string messages;
+  bool budget_ran_out = false;
+  for (const ExcitationDictionary::Smoothing& stage : stages) {
+    problem.smoothing = stage;
+    nlopt::opt optimizer(nlopt::LD_LBFGS, static_cast<unsigned>(x.size()));
+    optimizer.set_min_objective(&Objective, &problem);
+    optimizer.set_maxeval(per_stage);
+    optimizer.set_ftol_rel(options.relative_tolerance);
+    optimizer.set_vector_storage(20);
+    double minimum = 0.0;
+    try {
+      const nlopt::result code = optimizer.optimize(x, minimum);
+      budget_ran_out = budget_ran_out || code == nlopt::MAXEVAL_REACHED;
+      messages += fmt::format("{}{}", messages.empty() ? "" : ", ", static_cast<int>(code));
+    } catch (const std::exception& e) {
+      // L-BFGS gives up on round-off near a kink; the best point so far stands.
+      messages += fmt::format("{}{}", messages.empty() ? "" : ", ", e.what());
+    }
+    if (problem.best_c.size() > 0) {
+      // Each stage starts from the best exact point.
+      x.assign(problem.best_c.data(), problem.best_c.data() + problem.best_c.size());
+    }
   }
   result.evaluations = problem.evaluations;
-  if (problem.best_x.empty() || !std::isfinite(problem.best)) {
-    result.status = Status(StatusCode::kFailure, "no design with a finite criterion was found");
+  if (problem.best_c.size() == 0 || !std::isfinite(problem.best)) {
+    result.status = Status(StatusCode::kFailure, "no design with a regular bound was found");
     return result;
   }
-  x = problem.best_x;
-  result.design_criterion = problem.best;
+  result.status = Status(budget_ran_out ? StatusCode::kNotConverged : StatusCode::kSuccess,
+                         fmt::format("NLopt L-BFGS stages stopped with {}", messages));
+  c = problem.best_c;
+  const ExcitationDictionary::Exact exact = dictionary.Evaluate(c, options.criterion);
+  c /= exact.peak_ratio;  // the largest ratio is now exactly 1 on the design grid
+  result.design_criterion = options.criterion == DesignCriterion::kMinimax
+                                ? exact.at_limits()
+                                : 14.0 * std::log(exact.at_limits());
 
-  // The design on the full grid: scale for the angle limit on the prior's RK4 response,
-  // then on the CVODE truth.
-  result.torques = Torques(x, layout, result.frequencies_hz, full, options.max_torque_nm,
-                           options.fade_s);
-  const Pass pass = BoundAndPeak(p, result.torques);
-  double s = pass.peak_angle > 0.0 ? std::min(1.0, options.max_angle_rad / pass.peak_angle) : 1.0;
+  // The design on the full grid: the peak torque, then the angle limit on the prior's RK4
+  // response and on the CVODE truth.
+  result.torques.t = full;
+  dictionary.Torques(c, full, &result.torques.tau1, &result.torques.tau2);
+  double peak_torque = 0.0;
+  for (std::size_t k = 0; k < full.size(); ++k) {
+    peak_torque = std::max({peak_torque, std::abs(result.torques.tau1[k]), std::abs(result.torques.tau2[k])});
+  }
+  double s = peak_torque > options.max_torque_nm ? options.max_torque_nm / peak_torque : 1.0;
   Scale(s, &result.torques);
+  const Pass pass = BoundAndPeak(p, result.torques);
+  if (pass.peak_angle > options.max_angle_rad) {
+    const double t = options.max_angle_rad / pass.peak_angle;
+    Scale(t, &result.torques);
+    s *= t;
+  }
   s *= EnforceAngleLimit(p, options.max_angle_rad, &result.torques);
   result.angle_scale = s;
   result.design = AssessExcitation(p, result.torques);
@@ -415,7 +382,8 @@ ExcitationDesignResult DesignExcitation(const Parameters& p, const ExcitationDes
   result.reference = ScaledDefaultMultisine(p, full, options.max_torque_nm, options.max_angle_rad);
   result.reference_assessment = AssessExcitation(p, result.reference);
   {
-    TorqueProfile coarse = ScaledDefaultMultisine(p, grid, options.max_torque_nm, options.max_angle_rad);
+    TorqueProfile coarse =
+        ScaledDefaultMultisine(p, design_grid, options.max_torque_nm, options.max_angle_rad);
     result.reference_criterion =
         RobustCriterion(priors, coarse, options.max_angle_rad, options.criterion, nullptr);
   }

@@ -5,36 +5,28 @@
 // shrink the Cramér–Rao bound (solvers/cramer_rao_bound.h) on [h, Jy, Jz, k1..k4] under
 // a peak-torque and a peak-angle limit that hold on the nonlinear response.
 //
-// Parameterization. Per channel c ∈ {1, 2}, piecewise-constant levels ℓ_ci ∈ [−1, 1] on
-// M equal segments (slews; bang-bang at the start) plus a multisine on a log-spaced
-// frequency grid f_1 … f_N (f_min … f_max, Hz), faded in and out with raised cosines:
-//
-//   τ_c(t) = s · g_c · τ_max · w(t) v_c(t) / max_t |w v_c|,
-//   v_c(t) = ℓ_c,i(t) + Σ_j a_cj sin(2π f_j t + φ_cj),
-//
-// a_cj = exp(α_cj), α_cj ∈ [−6, 0], φ_cj ∈ [0, 2π], g_c = exp(β_c) ∈ [e⁻³, 1]: each
-// channel's peak is g_c · τ_max before the common angle scale s ≤ 1 (crest-factor
-// control: the shape never wastes torque). w(t) rises from 0 to 1 over fade_s after t_0
-// and falls back to 0 over the last fade_s.
+// Parameterization (solvers/excitation_dictionary.h): per channel, a sum of shifted atoms
+// spaced Δ apart — levels (1 on [0, Δ): slews and parking at the corners of the angle box)
+// and Hann-windowed sin/cos bursts 2Δ long at `frequencies` frequencies evenly spaced over
+// [min_frequency_hz, max_frequency_hz] (the nutation band, which carries the inertias) —
+// under a raised-cosine torque envelope τ_max w(t) (fade-in after t_0, fade-out before the end).
 //
 // Criterion (σ = 1 rad, i.e. per unit noise): minimax = max_i √(F⁻¹)_ii / |p_i| over
 // the seven parameters (x(t_0) a nuisance, as in the fit); d-optimal = log det of the
 // relative covariance diag(1/|p|) F⁻¹ diag(1/|p|) (= −log det of the relative Fisher
 // matrix, Schur complement over x(t_0)). Robust: the worst value over the prior and
 // `robust_vectors` vectors with every parameter at (1 ± prior_spread) × the prior
-// (random signs, fixed seed).
+// (random signs, fixed seed); the angle limit then holds for all of them.
 //
-// Angle limit. The sensitivity pass at s = 1 and an outputs-only pass of the same RK4
-// model (the nonlinear response) give the peak angle; s is
-// then max_angle / peak angle (≤ 1), and the criterion is taken at that s through the
-// small-angle scaling F(s) = s² F(1) (exact for the linear model: each criterion is
-// then divided by s, resp. reduced by 14 log s). The final design is simulated with
-// the CVODE truth (solvers/simulator.h) and s is reduced until the peak angle holds.
-//
-// Search. NLopt (derivative-free, bounded; LN_SBPLX) over [α, φ, β, ℓ] from full-torque
-// bang-bang slews (corner to corner of the angle box every 2 θ_max h / τ_max) plus a
-// small Schroeder-phase multisine, the criterion evaluated on a coarser grid
-// (design_rate_hz) for speed; the reported bounds are at the full rate.
+// Search. At small angles the bound is a smooth function of the atom coefficients with an
+// exact gradient (FFT convolutions of one sensitivity pass per atom); the peak angle and
+// peak torque are linear in them, and the criterion is homogeneous (F(sc) = s²F(c)), so the
+// design minimizes the scale-invariant log criterion + log (smooth) peak ratio with NLopt
+// L-BFGS through three smoothing stages, from full-torque bang-bang slews (corner to corner
+// of the angle box every 2 θ_max h / τ_max) plus small random bursts, on the design_rate_hz
+// grid. The design is then evaluated on the full-rate grid and on the nonlinear model: peak
+// torque on the samples, peak angle on the RK4 response and on the CVODE truth (scaled down
+// until they hold); the reported bounds are the nonlinear model's at the full rate.
 
 #include <cstdint>
 #include <functional>
@@ -44,10 +36,9 @@
 #include "core/excitation.h"
 #include "core/parameters.h"
 #include "core/status.h"
+#include "solvers/excitation_dictionary.h"
 
 namespace hosmid {
-
-enum class DesignCriterion { kMinimax, kDOptimal };
 
 /// "minimax" | "d-optimal"; throws std::invalid_argument otherwise.
 DesignCriterion ParseDesignCriterion(const std::string& name);
@@ -63,13 +54,14 @@ struct ExcitationDesignOptions {
   // Peak |τ1|, |τ2| (N·m) and peak |θ|, |ψ| (rad) allowed on the nonlinear response.
   double max_torque_nm = 0.01;
   double max_angle_rad = 0.02;
-  // Frequency grid: `frequencies` log-spaced values from min to max, Hz.
-  double min_frequency_hz = 0.1;
-  double max_frequency_hz = 130.0;
+  // Burst frequencies: `frequencies` values evenly spaced from min to max, Hz (the CLI's
+  // defaults: 0.5 to 1.5 × the nutation frequency h / √(Jy Jz) / 2π).
+  double min_frequency_hz = 44.0;
+  double max_frequency_hz = 132.0;
   int frequencies = 6;
-  // Piecewise-constant levels per channel (slews), 0 = automatic: two per corner-to-corner
-  // slew time 2 θ_max h / τ_max, clamped to [4, 48].
-  int segments = 0;
+  // Atom spacing Δ, s; 0 = automatic: max(slew time / 20, 2.5 / min_frequency_hz), at most
+  // an eighth of the time between the fades (slew time 2 θ_max h / τ_max).
+  double spacing_s = 0.0;
   // Raised-cosine fade-in after t_0 and fade-out before the end, s each.
   double fade_s = 0.5;
   DesignCriterion criterion = DesignCriterion::kMinimax;
@@ -77,10 +69,11 @@ struct ExcitationDesignOptions {
   // robust_vectors vectors at (1 ± prior_spread) × the prior.
   double prior_spread = 0.0;
   int robust_vectors = 4;
-  // NLopt budget (criterion evaluations) and relative tolerance on the criterion.
-  int max_evaluations = 600;
-  double relative_tolerance = 1e-4;
-  // Seed of the robust vectors (std::mt19937_64).
+  // Budget of criterion + gradient evaluations over the three L-BFGS stages, and the
+  // relative tolerance on the objective per stage.
+  int max_evaluations = 450;
+  double relative_tolerance = 1e-7;
+  // Seed of the robust vectors (std::mt19937_64) and of the start's burst phases.
   std::uint64_t seed = 1;
 
   bool IsValid(std::string* why) const;
@@ -100,18 +93,22 @@ struct ExcitationAssessment {
 };
 
 struct ExcitationDesignResult {
-  // kSuccess: NLopt stopped on its tolerance; kNotConverged: the budget ran out (the
-  // best design so far is returned); kFailure: no finite criterion was found.
+  // kSuccess: L-BFGS stopped on its tolerance; kNotConverged: the budget ran out (the
+  // best design so far is returned); kFailure: no regular bound was found.
   Status status;
   TorqueProfile torques;                // the design, on the full-rate grid
   ExcitationAssessment design;          // at the prior
   TorqueProfile reference;              // the default multisine scaled to the limits
   ExcitationAssessment reference_assessment;
-  double design_criterion = std::nan("");     // robust criterion at the design rate
+  // Robust criterion at the design rate (small-angle model): worst relative std, or log det
+  // of the relative covariance, per unit noise.
+  double design_criterion = std::nan("");
   double reference_criterion = std::nan("");  // the same for the scaled default
   double angle_scale = 1.0;  // s of the design after the nonlinear check
   std::vector<double> frequencies_hz;
-  int segments = 0;          // levels per channel used
+  int segments = 0;          // level shifts per channel
+  double spacing_s = 0.0;    // Δ used
+  int coefficients = 0;      // search variables
   double slew_time_s = 0.0;  // 2 θ_max h / τ_max
   int evaluations = 0;
   double seconds = 0.0;

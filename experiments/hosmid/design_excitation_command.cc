@@ -53,9 +53,10 @@ struct DesignArguments {
   std::string criterion = "minimax";
   std::string prior_spread = "0";
   std::string report;
-  std::string evaluations = "600";
+  std::string evaluations = "450";
   std::string frequencies = "6";
-  std::string segments = "0";
+  std::string min_frequency_hz;  // "" = 0.5 × the nutation frequency
+  std::string spacing_s = "0";
   std::string fade_s = "0.5";
   std::string seed = "1";
 };
@@ -150,7 +151,12 @@ void RunDesign(const DesignArguments& a) {
   o.prior_spread = *spread;
   o.max_evaluations = Count("--evaluations", a.evaluations, 1, 1000000);
   o.frequencies = Count("--frequencies", a.frequencies, 1, 64);
-  o.segments = Count("--segments", a.segments, 0, 200);
+  const std::optional<double> spacing = ParseNumber(a.spacing_s);
+  if (!spacing || !(*spacing >= 0.0)) {
+    throw std::invalid_argument(
+        fmt::format("--spacing must be 0 (automatic) or a positive time in s, got '{}'", a.spacing_s));
+  }
+  o.spacing_s = *spacing;
   o.seed = static_cast<std::uint64_t>(Count("--seed", a.seed, 0, 1 << 30));
   Parameters p;
   try {
@@ -162,7 +168,9 @@ void RunDesign(const DesignArguments& a) {
   o.max_frequency_hz = a.max_frequency_hz.empty()
                            ? 1.5 * nutation_hz
                            : Positive("--max-frequency", a.max_frequency_hz, "Hz");
-  o.min_frequency_hz = std::min(0.1, 0.5 * o.max_frequency_hz);
+  o.min_frequency_hz = a.min_frequency_hz.empty()
+                           ? std::min(0.5 * nutation_hz, 0.5 * o.max_frequency_hz)
+                           : Positive("--min-frequency", a.min_frequency_hz, "Hz");
   o.design_rate_hz = a.design_rate_hz.empty()
                          ? std::min(o.rate_hz, std::max(1000.0, 4.0 * o.max_frequency_hz))
                          : Positive("--design-rate", a.design_rate_hz, "Hz");
@@ -235,6 +243,8 @@ void RunDesign(const DesignArguments& a) {
   j["limiting_reason"] = WhyLimiting(d.worst_parameter);
   j["frequencies_hz"] = r.frequencies_hz;
   j["segments"] = r.segments;
+  j["spacing_s"] = r.spacing_s;
+  j["coefficients"] = r.coefficients;
   j["slew_time_s"] = r.slew_time_s;
   j["angle_scale"] = r.angle_scale;
   j["search"] = {{"status", r.status.message},
@@ -282,27 +292,32 @@ void AddDesignExcitationCommand(CLI::App& app) {
                   "Peak |theta|, |psi| on the nonlinear response, deg (default: the default "
                   "multisine's)");
   cmd->add_option("--max-frequency", args->max_frequency_hz,
-                  "Highest frequency of the grid, Hz (default: 1.5 x the nutation frequency)");
+                  "Highest burst frequency, Hz (default: 1.5 x the nutation frequency)");
+  cmd->add_option("--min-frequency", args->min_frequency_hz,
+                  "Lowest burst frequency, Hz (default: 0.5 x the nutation frequency)");
   cmd->add_option("--criterion", args->criterion, "minimax | d-optimal")->capture_default_str();
   cmd->add_option("--prior-spread", args->prior_spread,
                   "Robust design: worst case over the prior and vectors at (1 +- FRACTION) x "
                   "prior (0 = the prior only)")
       ->capture_default_str();
   cmd->add_option("--report", args->report, "Report JSON to write");
-  cmd->add_option("--evaluations", args->evaluations, "NLopt budget (criterion evaluations)")
+  cmd->add_option("--evaluations", args->evaluations,
+                  "Budget of criterion + gradient evaluations (three L-BFGS stages)")
       ->capture_default_str();
-  cmd->add_option("--frequencies", args->frequencies, "Frequencies per channel")
+  cmd->add_option("--frequencies", args->frequencies,
+                  "Burst frequencies per channel, evenly spaced from --min-frequency to "
+                  "--max-frequency")
       ->capture_default_str();
-  cmd->add_option("--segments", args->segments,
-                  "Piecewise-constant torque levels per channel (0 = two per corner-to-corner "
-                  "slew time 2 theta_max h / tau_max)")
+  cmd->add_option("--spacing", args->spacing_s,
+                  "Atom spacing, s: torque levels this long, bursts twice as long (0 = "
+                  "max(slew time / 20, 2.5 / min frequency), slew time 2 theta_max h / tau_max)")
       ->capture_default_str();
   cmd->add_option("--fade", args->fade_s, "Raised-cosine fade-in and fade-out, s each")
       ->capture_default_str();
   cmd->add_option("--design-rate", args->design_rate_hz,
                   "Rate of the grid the search evaluates the criterion on, Hz (default: "
                   "min(rate, max(1000, 4 x max frequency)))");
-  cmd->add_option("--seed", args->seed, "Seed of the robust parameter vectors")
+  cmd->add_option("--seed", args->seed, "Seed of the robust parameter vectors and of the start's burst phases")
       ->capture_default_str();
   cmd->callback([args] { RunDesign(*args); });
 }

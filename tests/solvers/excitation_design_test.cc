@@ -84,9 +84,9 @@ TEST(ExcitationDesignTest, HoldsTheLimitsOnTheNonlinearResponseAndBeatsTheMultis
   ASSERT_TRUE(r.reference_assessment.regular);
   const double gain = r.reference_assessment.worst_relative_crlb / r.design.worst_relative_crlb;
   RecordProperty("gain", fmt::format("{:.3g}", gain));
-  // Measured 1.15 with this small budget (the 10 s default design reaches 2.4,
+  // Measured 4.36 with this small budget (the 10 s default design reaches 6,
   // docs/excitation_design.md).
-  EXPECT_GT(gain, 1.05) << "design worst " << r.design.worst_relative_crlb << ", multisine "
+  EXPECT_GT(gain, 3.0) << "design worst " << r.design.worst_relative_crlb << ", multisine "
                        << r.reference_assessment.worst_relative_crlb;
   // The reported bound is the bound of the written torques.
   const CramerRaoBoundResult b = CramerRaoBound(truth, r.torques, State4d::Zero(), 1.0);
@@ -135,8 +135,9 @@ TEST(ExcitationDesignTest, PredictedBoundIsTheMonteCarloSpreadOfTheFit) {
 }
 
 // A design made for a wrong prior (Jy, Jz 10 % high, robust over ±10 %) still beats the
-// scaled default multisine when both are evaluated at the truth, and keeps the limits
-// on the truth's response within 5 %.
+// scaled default multisine by far when both are evaluated at the truth, loses less than a
+// third of the right-prior design's gain, and keeps the limits on the truth's response
+// within 5 %.
 TEST(ExcitationDesignTest, DesignForAWrongPriorStillBeatsTheMultisineAtTheTruth) {
   const Parameters truth = Parameters::Paper();
   Parameters prior = truth;
@@ -160,8 +161,9 @@ TEST(ExcitationDesignTest, DesignForAWrongPriorStillBeatsTheMultisineAtTheTruth)
   std::cout << fmt::format("wrong prior at the truth: worst {:.4g}, right prior {:.4g}, multisine {:.4g}\n",
                            at_truth.worst_relative_crlb, Design().design.worst_relative_crlb,
                            reference_at_truth.worst_relative_crlb);
-  EXPECT_GT(gain, 1.0);
-  EXPECT_LT(loss, 1.3);
+  // Measured: gain 3.23 at the truth, loss 1.35 against the right-prior design.
+  EXPECT_GT(gain, 2.5);
+  EXPECT_LT(loss, 1.5);
   EXPECT_LE(std::max(at_truth.peak_angle_rad[0], at_truth.peak_angle_rad[1]),
             1.05 * o.max_angle_rad);
   EXPECT_LE(std::max(at_truth.peak_torque_nm[0], at_truth.peak_torque_nm[1]),
