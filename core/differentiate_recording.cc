@@ -92,6 +92,11 @@ OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
   sg.mode = DifferentiationMode::kCausal;
   sg.savitzky_golay_window = 0;
   candidates.push_back(sg);
+  DifferentiatorOptions rts = options;
+  rts.name = "rts-smoother";
+  rts.mode = DifferentiationMode::kCausal;
+  rts.order = kDefaultRtsModelOrder;
+  candidates.push_back(rts);
   OfflineChoice choice;
   choice.order_choice = order_choice;
   const double tau = recording.sample_time_s();
@@ -178,9 +183,19 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
 
 DifferentiatorOptions DefaultIdentifyDifferentiatorOptions() {
   DifferentiatorOptions d;
-  d.order = 4;
-  d.mode = DifferentiationMode::kForwardBackward;
+  d.order = kAutomaticOrder;
+  d.mode = DifferentiationMode::kOffline;
   return d;
+}
+
+DifferentiatorOptions WithExplicitDifferentiatorChoice(DifferentiatorOptions options,
+                                                       bool name_or_order_given, bool mode_given) {
+  if (!name_or_order_given || mode_given || options.mode != DifferentiationMode::kOffline) {
+    return options;
+  }
+  options.mode = IsHosmDifferentiator(options.name) ? DifferentiationMode::kForwardBackward
+                                                    : DifferentiationMode::kCausal;
+  return options;
 }
 
 }  // namespace hosmid

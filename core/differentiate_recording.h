@@ -36,7 +36,7 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
 
 /// What mode offline chose (ChooseOfflineDifferentiator).
 struct OfflineChoice {
-  DifferentiatorOptions chosen;            // forward–backward HOSM or savitzky-golay
+  DifferentiatorOptions chosen;            // forward–backward HOSM, savitzky-golay or rts-smoother
   std::vector<std::string> candidates;     // Describe() of each candidate, in order
   std::vector<double> residuals;           // its held-out prediction residual, rad (RMS)
   std::size_t chosen_index = 0;
@@ -46,9 +46,10 @@ struct OfflineChoice {
 };
 
 /// Mode offline: the candidates are `options` as forward–backward HOSM (levant unless
-/// filtering is asked; its order automatic unless given) and savitzky-golay with the
-/// automatic window (polynomial order options.savitzky_golay_polynomial_order). Each runs
-/// on the even samples of θ and ψ (step 2τ); the odd samples are predicted from both
+/// filtering is asked; its order automatic unless given), savitzky-golay with the
+/// automatic window (polynomial order options.savitzky_golay_polynomial_order) and the
+/// rts-smoother (constant-jerk model, kDefaultRtsModelOrder; core/rts_smoother.h). Each
+/// runs on the even samples of θ and ψ (step 2τ); the odd samples are predicted from both
 /// neighbours by the Taylor step f_{2j+1} ≈ ½(z0 + τ z1 + τ²/2 z2)(2j) + ½(z0 − τ z1 +
 /// τ²/2 z2)(2j+2), and the candidate with the smallest held-out residual (product of the
 /// two channels' RMS residuals, over the middle 80 % of the record) wins, ties to the
@@ -77,9 +78,20 @@ inline constexpr double kTorqueStepRatio = 20.0;
 bool HasTorqueSteps(const Recording& recording);
 
 /// The differentiator `hosmid identify` uses unless told otherwise: complete records are
-/// differentiated offline with the setting measured best for the equation-error stages
-/// (docs/estimators.md): Levant order 4, Taylor, forward–backward, automatic L.
+/// differentiated offline (mode offline: ChooseOfflineDifferentiator among forward–backward
+/// Levant with the automatic order, Savitzky–Golay and the RTS smoother, by the held-out
+/// residual), Taylor, automatic L (docs/estimators.md, docs/differentiators.md).
 DifferentiatorOptions DefaultIdentifyDifferentiatorOptions();
+
+/// identify's differentiator from its default and the user's flags (the CLI's and the
+/// Python module's keywords, already applied to `options`): naming a differentiator or
+/// an order without a mode asks for that differentiator itself, so the default mode
+/// offline gives way — to forward–backward for levant and filtering (the setting
+/// identify used before offline was its default: `--order 4` reproduces it), to causal
+/// for the others (savitzky-golay, central-difference and rts-smoother are non-causal
+/// already). An explicit mode, or no name and no order, leaves `options` as it is.
+DifferentiatorOptions WithExplicitDifferentiatorChoice(DifferentiatorOptions options,
+                                                       bool name_or_order_given, bool mode_given);
 
 }  // namespace hosmid
 

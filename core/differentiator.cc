@@ -8,6 +8,7 @@
 #include "core/central_difference_differentiator.h"
 #include "core/check.h"
 #include "core/hosm_differentiator.h"
+#include "core/rts_smoother_differentiator.h"
 #include "core/savitzky_golay_differentiator.h"
 
 namespace hosmid {
@@ -52,7 +53,7 @@ DerivativeEstimates Differentiator::Differentiate(std::span<const double> sample
 // The factory table.
 
 std::vector<std::string> KnownDifferentiatorNames() {
-  return {"levant", "filtering", "savitzky-golay", "central-difference"};
+  return {"levant", "filtering", "savitzky-golay", "central-difference", "rts-smoother"};
 }
 
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options) {
@@ -76,6 +77,8 @@ std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& 
     made = std::make_unique<SavitzkyGolayDifferentiator>(options);
   } else if (options.name == "central-difference") {
     made = std::make_unique<CentralDifferenceDifferentiator>();
+  } else if (options.name == "rts-smoother") {
+    made = std::make_unique<RtsSmootherDifferentiator>(options);
   }
   // Validate() accepted only the names above: otherwise the table is out of sync with
   // KnownDifferentiatorNames.

@@ -54,7 +54,7 @@ class Differentiator {
   /// (MinimumSamples).
   DerivativeEstimates Differentiate(std::span<const double> samples, double sample_time_s) const;
 
-  /// The registered name (levant, filtering, savitzky-golay, central-difference).
+  /// The registered name (levant, filtering, savitzky-golay, central-difference, rts-smoother).
   virtual std::string_view name() const = 0;
   /// One line with the settings, e.g. "levant order 5 taylor causal L auto×3".
   virtual std::string Describe() const = 0;
@@ -70,7 +70,7 @@ class Differentiator {
 /// std::invalid_argument listing the known ones.
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options);
 
-/// levant, filtering, savitzky-golay, central-difference.
+/// levant, filtering, savitzky-golay, central-difference, rts-smoother.
 std::vector<std::string> KnownDifferentiatorNames();
 
 }  // namespace hosmid

@@ -18,6 +18,9 @@ constexpr int kMinHosmOrder = 2;
 // Savitzky–Golay polynomial degrees accepted: at least 2 (accelerations), at most 12.
 constexpr int kMinSavitzkyGolayPolynomialOrder = 2;
 constexpr int kMaxSavitzkyGolayPolynomialOrder = 12;
+// RTS smoother model orders (core/rts_smoother.h).
+constexpr int kMinRtsModelOrder = 2;
+constexpr int kMaxRtsModelOrder = 5;
 
 }  // namespace
 
@@ -128,6 +131,12 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
     return fail(fmt::format("mode {} applies to levant and filtering only; {} is already "
                             "non-causal (centred windows)",
                             ToString(mode), name));
+  }
+  if (name == "rts-smoother" && order != kAutomaticOrder &&
+      (order < kMinRtsModelOrder || order > kMaxRtsModelOrder)) {
+    return fail(fmt::format("rts-smoother model order must be {} to {} (3 constant jerk, 4 "
+                            "constant snap) or automatic, got {}",
+                            kMinRtsModelOrder, kMaxRtsModelOrder, order));
   }
   if (name == "savitzky-golay") {
     const int p = savitzky_golay_polynomial_order;

@@ -18,8 +18,8 @@ namespace hosmid {
 enum class DifferentiationMode {
   kCausal,           // one pass forward in time (what runs on-line)
   kForwardBackward,  // offline: forward pass and a pass on the time-reversed record, blended
-  kOffline,          // the better of forward-backward HOSM and Savitzky-Golay for the record,
-                     // chosen without the truth (ChooseOfflineDifferentiator)
+  kOffline,          // the best of forward-backward HOSM, Savitzky-Golay and the RTS smoother
+                     // for the record, chosen without the truth (ChooseOfflineDifferentiator)
 };
 std::string_view ToString(DifferentiationMode mode);
 /// "causal" | "forward-backward" | "offline"; throws std::invalid_argument otherwise.
@@ -38,12 +38,15 @@ std::string_view ToString(LipschitzProfileUse use);
 LipschitzProfileUse LipschitzProfileUseFromString(std::string_view name);
 
 struct DifferentiatorOptions {
-  // levant | filtering | savitzky-golay | central-difference (KnownDifferentiatorNames).
+  // levant | filtering | savitzky-golay | central-difference | rts-smoother
+  // (KnownDifferentiatorNames).
   std::string name = "levant";
   // HOSM order n: z0 … zn estimate f … f^(n); 2 … 7 (accelerations need n ≥ 2), Eq. 18.
   // Use n above the number of derivatives needed (docs/conventions.md §3). kAutomaticOrder
   // (0) = chosen from the record's noise and derivative bounds by DifferentiateRecording
   // (ChooseHosmOrder, core/order_selection.h; the default of `hosmid differentiate`).
+  // For rts-smoother the order m of its state model x = [f … f^(m)], 2 … 5 (3 constant
+  // jerk, 4 constant snap; kAutomaticOrder = kDefaultRtsModelOrder), core/rts_smoother.h.
   int order = 5;
   // Livne–Levant Taylor terms (default) or the paper's explicit Euler (docs/conventions.md §3).
   Discretization discretization = Discretization::kTaylor;
@@ -65,7 +68,7 @@ struct DifferentiatorOptions {
   // constant L where the local bound varies less than 10× (ChooseLipschitz).
   LipschitzProfileUse lipschitz_profile = LipschitzProfileUse::kAuto;
   // Causal, forward–backward (non-causal, offline records), or offline (chosen by
-  // DifferentiateRecording among forward–backward HOSM and Savitzky–Golay).
+  // DifferentiateRecording among forward–backward HOSM, Savitzky–Golay and the RTS smoother).
   DifferentiationMode mode = DifferentiationMode::kCausal;
   // Filtering order n_f ≥ 1 of the filtering differentiator; n + n_f ≤ 7.
   int filtering_order = 2;
@@ -91,6 +94,10 @@ struct DifferentiatorOptions {
   /// differ in any field (user_gains included) never share a differentiated dataset.
   bool operator==(const DifferentiatorOptions& other) const;
 };
+
+/// The RTS smoother's model order for DifferentiatorOptions::order = kAutomaticOrder:
+/// constant jerk.
+inline constexpr int kDefaultRtsModelOrder = 3;
 
 /// Whether DifferentiatorOptions::name is a HOSM differentiator (levant, filtering), to
 /// which order, L, gains and mode apply.

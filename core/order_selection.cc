@@ -24,6 +24,12 @@ namespace {
 constexpr std::array<std::array<double, 2>, kHighestAutomaticOrder - kLowestAutomaticOrder + 1>
     kMu = {{{1.0, 1.0}, {1.2, 1.6}, {1.6, 2.9}, {2.8, 6.0}}};
 
+// The bounds of the choice are evaluated at most at this many points per window
+// (DerivativeBoundSampling): the window scan's narrow, noise-dominated windows cost
+// 8N each otherwise, and the choice needs four bounds per channel. Windows wider than
+// 4N / this (120 samples at 30 000) are evaluated as for the automatic L.
+constexpr std::size_t kChoiceBoundPositions = 1000;
+
 }  // namespace
 
 std::array<double, 2> PredictedHosmErrors(int order, double noise_sigma, double lipschitz,
@@ -40,11 +46,19 @@ OrderChoice ChooseHosmOrder(const std::vector<std::span<const double>>& channels
                             double sample_time_s) {
   if (channels.empty()) throw std::invalid_argument("ChooseHosmOrder needs at least one channel");
   OrderChoice choice;
+  // One noise estimate per channel for all orders.
+  std::vector<DerivativeBoundSampling> sampling(channels.size());
+  for (std::size_t c = 0; c < channels.size(); ++c) {
+    if (channels[c].size() < 7) break;  // EstimateDerivativeBound throws, naming the problem
+    sampling[c].noise_sigma = EstimateNoiseSigma(channels[c]);
+    sampling[c].max_positions = kChoiceBoundPositions;
+  }
   for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
     OrderPrediction p;
     p.order = n;
     for (std::size_t c = 0; c < channels.size(); ++c) {
-      const DerivativeBound b = EstimateDerivativeBound(channels[c], sample_time_s, n + 1);
+      const DerivativeBound b =
+          EstimateDerivativeBound(channels[c], sample_time_s, n + 1, sampling[c]);
       if (n == kLowestAutomaticOrder) choice.noise_sigma.push_back(b.noise_sigma);
       const std::array<double, 2> e = PredictedHosmErrors(n, b.noise_sigma, b.bound, sample_time_s);
       p.predicted.push_back(e);

@@ -92,6 +92,11 @@ double EstimateNoiseSigma(std::span<const double> samples) {
 
 DerivativeBound EstimateDerivativeBound(std::span<const double> samples, double sample_time_s,
                                         int derivative) {
+  return EstimateDerivativeBound(samples, sample_time_s, derivative, DerivativeBoundSampling{});
+}
+
+DerivativeBound EstimateDerivativeBound(std::span<const double> samples, double sample_time_s,
+                                        int derivative, const DerivativeBoundSampling& sampling) {
   const int order = derivative;
   const int p = order + 2;
   const std::size_t n = samples.size();
@@ -105,7 +110,9 @@ DerivativeBound EstimateDerivativeBound(std::span<const double> samples, double 
   // integrator tolerances, which are not white and escape the Δ⁶ estimate).
   double peak_value = 0.0;
   for (double v : samples) peak_value = std::max(peak_value, std::abs(v));
-  result.noise_sigma = std::max(EstimateNoiseSigma(samples), kRelativeNoiseFloor * peak_value);
+  const double sigma =
+      std::isnan(sampling.noise_sigma) ? EstimateNoiseSigma(samples) : sampling.noise_sigma;
+  result.noise_sigma = std::max(sigma, kRelativeNoiseFloor * peak_value);
   const double scale = std::pow(sample_time_s, -order);
   const int largest = static_cast<int>((n - 1) / 4);
   // Scan the windows: B(M), the percentile of the estimate, and its noise σ̂ ‖c‖ / τ^m.
@@ -115,7 +122,8 @@ DerivativeBound EstimateDerivativeBound(std::span<const double> samples, double 
   for (int m = (p + 2) / 2; m <= largest; m = std::max(m + 1, static_cast<int>(std::lround(1.25 * m)))) {
     const std::vector<double> c = SavitzkyGolayCoefficients(m, p, order);
     const double noise = result.noise_sigma * Norm2(c) * scale;
-    const std::size_t stride = static_cast<std::size_t>(std::max(1, m / 4));
+    std::size_t stride = static_cast<std::size_t>(std::max(1, m / 4));
+    if (sampling.max_positions > 0) stride = std::max(stride, n / sampling.max_positions);
     std::vector<double> magnitudes;
     for (std::size_t k = static_cast<std::size_t>(m); k + static_cast<std::size_t>(m) < n;
          k += stride) {

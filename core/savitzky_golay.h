@@ -6,6 +6,7 @@
 // Lipschitz constant of the HOSM differentiators.
 
 #include <cstddef>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -39,6 +40,22 @@ struct DerivativeBound {
 /// (throws std::invalid_argument otherwise).
 DerivativeBound EstimateDerivativeBound(std::span<const double> samples, double sample_time_s,
                                         int derivative);
+
+/// How EstimateDerivativeBound samples its estimate (the overload below).
+struct DerivativeBoundSampling {
+  // At most about this many evaluation points per window (stride max(M/4, N/this));
+  // 0 = every max(1, M/4)-th sample, the plain EstimateDerivativeBound. The percentile
+  // then comes from fewer points for windows narrower than 4N/max_positions; wider
+  // windows are evaluated exactly as without it.
+  std::size_t max_positions = 0;
+  // EstimateNoiseSigma(samples) when the caller has it already (NaN = computed here).
+  double noise_sigma = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// EstimateDerivativeBound with its evaluation points capped and/or the noise estimate
+/// given (ChooseHosmOrder: four bounds per channel for the price of about one and a half).
+DerivativeBound EstimateDerivativeBound(std::span<const double> samples, double sample_time_s,
+                                        int derivative, const DerivativeBoundSampling& sampling);
 
 /// Value, first and second derivative by Savitzky–Golay at every sample; the first and
 /// last M samples use the window at the record's end evaluated off-centre.

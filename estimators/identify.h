@@ -37,7 +37,8 @@ struct IdentifyOptions {
   // The estimators' options (the config JSON of `hosmid identify --config`).
   EstimatorOptions estimator_options;
   // The differentiator of the equation-error stages (core/differentiate_recording.h;
-  // default offline: Levant order 4, forward–backward, automatic L).
+  // default mode offline: the held-out choice among forward–backward Levant, Savitzky–Golay
+  // and the RTS smoother; WithExplicitDifferentiatorChoice for the user's flags).
   DifferentiatorOptions differentiator = DefaultIdentifyDifferentiatorOptions();
 };
 

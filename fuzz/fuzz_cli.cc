@@ -75,6 +75,8 @@ void ParseDifferentiatorFlags(std::vector<std::string> arguments) {
   hosmid::DifferentiatorOptions options = hosmid::DefaultIdentifyDifferentiatorOptions();
   hosmid::cli::AddDifferentiatorFlags(&app, &options);
   Parse(app, arguments);
+  options = hosmid::WithExplicitDifferentiatorChoice(
+      options, app.count("--differentiator") > 0 || app.count("--order") > 0, app.count("--mode") > 0);
   options.Validate();
 }
 

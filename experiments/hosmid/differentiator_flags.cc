@@ -20,7 +20,8 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
             options->order = s == "auto" ? kAutomaticOrder : std::stoi(s);
           },
           fmt::format("HOSM differentiator order n (2..7): estimates f .. f^(n); auto = chosen "
-                      "from the record's noise and derivative bounds (default: {})",
+                      "from the record's noise and derivative bounds; rts-smoother: its model "
+                      "order (2..5, auto = 3 constant jerk) (default: {})",
                       options->order == kAutomaticOrder ? std::string("auto")
                                                         : std::to_string(options->order)))
       ->check(CLI::IsMember({"auto", "2", "3", "4", "5", "6", "7"}));
@@ -55,9 +56,10 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
       ->add_option_function<std::string>(
           "--mode",
           [options](const std::string& s) { options->mode = DifferentiationModeFromString(s); },
-          "causal | forward-backward (offline, non-causal) | offline (the better of "
-          "forward-backward HOSM and savitzky-golay for the record, chosen without the truth); "
-          "default: causal, but forward-backward for identify")
+          "causal | forward-backward (offline, non-causal) | offline (the best of "
+          "forward-backward HOSM, savitzky-golay and rts-smoother for the record, chosen "
+          "without the truth); default: causal, but offline for identify (there --differentiator "
+          "or --order without --mode selects that differentiator, forward-backward for HOSM)")
       ->check(CLI::IsMember({"causal", "forward-backward", "offline"}));
   command->add_option("--filtering-order", options->filtering_order,
                       "Filtering order n_f of the filtering differentiator (n + n_f <= 7)")

@@ -4,7 +4,9 @@
 // The recording is validated (every docs/conventions.md §5 bad-input case is one std::invalid_argument
 // naming the problem and the row), differentiated, and handed to the estimator from the
 // registry (default: the most accurate registered pipeline), the differentiator by
-// default Levant order 4 forward–backward (offline records; see docs/estimators.md). The JSON result is written
+// default mode offline (the held-out choice among forward–backward Levant, Savitzky–Golay
+// and the RTS smoother; an explicit --differentiator or --order without --mode selects
+// that differentiator: WithExplicitDifferentiatorChoice; docs/estimators.md). The JSON result is written
 // atomically (estimators/result_json.h) and only when the estimate is usable — otherwise
 // one line names the estimator's status and its cause; a short table goes to stdout.
 
@@ -41,6 +43,9 @@ struct IdentifyArguments {
   std::vector<std::string> bound;  // NAME=LO:HI
   std::string plot;                // --plot FILE.png (empty = none)
   DifferentiatorOptions differentiator;
+  // Whether --differentiator or --order, and --mode, were given (WithExplicitDifferentiatorChoice).
+  bool name_or_order_given = false;
+  bool mode_given = false;
 };
 
 void RunIdentify(const IdentifyArguments& a) {
@@ -57,8 +62,9 @@ void RunIdentify(const IdentifyArguments& a) {
   ApplyModelFlags(a.model, a.fix, a.bound, &options.estimator_options);  // estimators/identify.h
   // A bad estimator name fails before the recording is read.
   MakeEstimator(options.estimator.empty() ? DefaultEstimatorName() : options.estimator, options.estimator_options);
-  a.differentiator.Validate();
-  options.differentiator = a.differentiator;
+  options.differentiator =
+      WithExplicitDifferentiatorChoice(a.differentiator, a.name_or_order_given, a.mode_given);
+  options.differentiator.Validate();
 
   std::vector<Recording> recordings;
   for (const std::string& input : a.inputs) recordings.push_back(ReadRecordingCsv(input));  // throws naming the row
@@ -99,7 +105,9 @@ void AddIdentifyCommand(CLI::App& app) {
                   "Estimator options JSON, e.g. {\"separated\": {\"regressors\": \"linear\"}}; "
                   "unknown keys are rejected");
   // identify works on complete records, so its differentiator defaults are the offline
-  // ones (DefaultIdentifyDifferentiatorOptions). Every differentiator flag overrides them.
+  // ones (DefaultIdentifyDifferentiatorOptions). Every differentiator flag overrides them;
+  // naming a differentiator or an order without --mode selects it instead of the offline
+  // choice (WithExplicitDifferentiatorChoice).
   args->differentiator = DefaultIdentifyDifferentiatorOptions();
   cmd->add_option("--model", args->model,
                   "Model structure (output-error): auto (default: nominal unless extensions are "
@@ -110,7 +118,11 @@ void AddIdentifyCommand(CLI::App& app) {
                   "vs simulated angles, residuals, their autocorrelation and cross-correlation with the torques");
   cmd->add_option("--bound", args->bound, "Bound a fitted parameter, NAME=LO:HI (SI units; repeatable)");
   AddDifferentiatorFlags(cmd, &args->differentiator);
-  cmd->callback([args] { RunIdentify(*args); });
+  cmd->callback([args, cmd] {
+    args->name_or_order_given = cmd->count("--differentiator") > 0 || cmd->count("--order") > 0;
+    args->mode_given = cmd->count("--mode") > 0;
+    RunIdentify(*args);
+  });
 }
 
 }  // namespace hosmid::cli

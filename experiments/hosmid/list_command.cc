@@ -17,6 +17,8 @@ void RunList() {
   for (const std::string& name : KnownDifferentiatorNames()) {
     DifferentiatorOptions options;
     options.name = name;
+    // The rts-smoother's model order, like the HOSM order of `differentiate`, is automatic.
+    if (!IsHosmDifferentiator(name)) options.order = kAutomaticOrder;
     std::cout << fmt::format("  {:<20} {}\n", name, MakeDifferentiator(options)->Describe());
   }
   std::cout << "estimators:\n";

@@ -112,7 +112,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     JSON text or a file's path. model ("auto", "nominal", "offsets,bias,…"), fix
     ({name: value} or "NAME=VALUE") and bound ({name: (lo, hi)} or "NAME=LO:HI") are
     --model, --fix and --bound. Other keywords are differentiator options (see
-    differentiate) over identify's default, Levant order 4 forward–backward. names: the
+    differentiate) over identify's default, mode offline (differentiator= or order= without
+    mode= selects that differentiator, forward–backward for levant/filtering). names: the
     records' names in messages and the result (default: the CSV's path, else "record i").
 
     Raises ValueError on bad input; with check=True (the CLI's behaviour) an unusable

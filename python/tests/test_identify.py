@@ -62,6 +62,21 @@ def test_config_model_fix_and_differentiator_map_to_the_cli_flags(cli, tmp_path,
         assert result.document["differentiator"] == expected["differentiator"]
 
 
+@pytest.mark.parametrize("flags", [(), ("--order", 4), ("--differentiator", "savitzky-golay"),
+                                   ("--differentiator", "rts-smoother", "--mode", "offline")])
+def test_default_differentiator_and_explicit_choices_are_the_clis(cli, tmp_path, record_csv, flags):
+    """Mode offline by default; a differentiator or an order without a mode selects it."""
+    expected = cli_identify(cli, tmp_path, record_csv, "--estimator", "separated", *flags)
+    keywords = {flags[i].lstrip("-"): flags[i + 1] for i in range(0, len(flags), 2)}
+    result = hosmid.identify(hosmid.read_recording(str(record_csv)), "separated", **keywords)
+    assert result.document["differentiator"] == expected["differentiator"]
+    assert_close(result.parameters, expected["parameters"])
+    offline = "offline: " in expected["differentiator"]
+    assert offline == (not flags or "--mode" in flags)
+    if flags and flags[0] == "--order":
+        assert "levant order 4 taylor forward-backward" in expected["differentiator"]
+
+
 def test_fix_and_bound_are_the_cli_flags(cli, tmp_path, record_csv):
     expected = cli_identify(cli, tmp_path, record_csv, "--fix", "k1=0.004", "--bound", "h=0.3:0.6")
     result = hosmid.identify(hosmid.read_recording(str(record_csv)), fix={"k1": 0.004}, bound={"h": (0.3, 0.6)})

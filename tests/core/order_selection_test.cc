@@ -144,37 +144,77 @@ TEST(ChooseHosmOrderTest, UnresolvedChoicesAreRejectedByTheFactory) {
   EXPECT_NE(why.find("explicit order"), std::string::npos) << why;
 }
 
-// Mode offline picks, without the truth, the candidate the truth says is better where one
-// clearly wins: under 1e-5 rad noise Savitzky–Golay's rates are several times better than
-// forward–backward HOSM's.
-TEST(ChooseOfflineDifferentiatorTest, PicksTheClearlyBetterCandidate) {
+// Mode offline picks, without the truth, a candidate the truth says is good where the
+// HOSM is clearly beaten: under 1e-5 rad noise the smoothers' (Savitzky–Golay, RTS) rates
+// are several times better than forward–backward HOSM's. The chosen one is within 1.5×
+// of the best candidate's rate error (the truth decides "best").
+TEST(ChooseOfflineDifferentiatorTest, PicksAClearlyBetterCandidate) {
   const SimulationResult& s = Record(1e-5);
   DifferentiatorOptions o;
   o.order = kAutomaticOrder;
   o.mode = DifferentiationMode::kOffline;
   const OfflineChoice c = ChooseOfflineDifferentiator(s.recording, o);
-  ASSERT_EQ(c.candidates.size(), 2u);
+  const std::vector<std::string> names = {"levant", "savitzky-golay", "rts-smoother"};
+  ASSERT_EQ(c.candidates.size(), names.size());
   std::vector<double> truth_errors;
-  for (const std::string& name : {std::string("levant"), std::string("savitzky-golay")}) {
-    DifferentiatorOptions candidate = c.chosen;
+  for (const std::string& name : names) {
+    DifferentiatorOptions candidate = o;
     if (name == "levant") {
       candidate = ResolveAutomaticOrder(s.recording, o);
       candidate.mode = DifferentiationMode::kForwardBackward;
     } else {
       candidate.name = name;
       candidate.mode = DifferentiationMode::kCausal;
+      candidate.order = name == "rts-smoother" ? kDefaultRtsModelOrder : o.order;
     }
     truth_errors.push_back(RateError(DifferentiateRecording(s.recording, candidate), s));
   }
-  std::cout << "  " << c.Describe() << "\n  rates with the truth: forward-backward "
-            << truth_errors[0] << ", savitzky-golay " << truth_errors[1] << "\n";
-  ASSERT_LT(truth_errors[1] * 2, truth_errors[0]);  // the premise: one clearly wins
-  EXPECT_EQ(c.chosen.name, "savitzky-golay") << c.Describe();
+  std::cout << "  " << c.Describe() << "\n  rates with the truth:";
+  for (std::size_t i = 0; i < names.size(); ++i) std::cout << " " << names[i] << " " << truth_errors[i];
+  std::cout << "\n";
+  const double best = *std::min_element(truth_errors.begin() + 1, truth_errors.end());
+  ASSERT_LT(best * 2, truth_errors[0]);  // the premise: a smoother clearly wins
+  EXPECT_NE(c.chosen.name, "levant") << c.Describe();
+  EXPECT_LE(truth_errors[c.chosen_index], 1.5 * best) << c.Describe();
   OfflineChoice via_dataset;
   const DifferentiatedDataset d = DifferentiateRecording(s.recording, o, nullptr, &via_dataset);
   EXPECT_EQ(via_dataset.chosen, c.chosen);
   EXPECT_NE(d.differentiator.find("offline: "), std::string::npos) << d.differentiator;
-  EXPECT_NEAR(RateError(d, s), truth_errors[1], 1e-12);
+  EXPECT_NEAR(RateError(d, s), truth_errors[c.chosen_index], 1e-12);
+}
+
+// identify's default is mode offline with the automatic order; a differentiator or an
+// order named without a mode selects that differentiator (forward-backward for HOSM,
+// so --order 4 is identify's earlier default), an explicit mode is kept.
+TEST(DefaultIdentifyDifferentiatorTest, OfflineUnlessADifferentiatorOrAnOrderIsNamed) {
+  const DifferentiatorOptions d = DefaultIdentifyDifferentiatorOptions();
+  EXPECT_EQ(d.mode, DifferentiationMode::kOffline);
+  EXPECT_EQ(d.order, kAutomaticOrder);
+  EXPECT_NO_THROW(d.Validate());
+  EXPECT_EQ(WithExplicitDifferentiatorChoice(d, false, false), d);
+  DifferentiatorOptions order4 = d;
+  order4.order = 4;
+  DifferentiatorOptions earlier;  // identify's default before offline
+  earlier.order = 4;
+  earlier.mode = DifferentiationMode::kForwardBackward;
+  EXPECT_EQ(WithExplicitDifferentiatorChoice(order4, true, false), earlier);
+  for (const char* name : {"savitzky-golay", "central-difference", "rts-smoother"}) {
+    DifferentiatorOptions named = d;
+    named.name = name;
+    const DifferentiatorOptions chosen = WithExplicitDifferentiatorChoice(named, true, false);
+    EXPECT_EQ(chosen.mode, DifferentiationMode::kCausal) << name;
+    EXPECT_EQ(chosen.name, name);
+    EXPECT_NO_THROW(MakeDifferentiator(chosen)) << name;
+  }
+  DifferentiatorOptions filtering = d;
+  filtering.name = "filtering";
+  EXPECT_EQ(WithExplicitDifferentiatorChoice(filtering, true, false).mode,
+            DifferentiationMode::kForwardBackward);
+  // An explicit mode wins, offline included.
+  EXPECT_EQ(WithExplicitDifferentiatorChoice(order4, true, true), order4);
+  DifferentiatorOptions causal = order4;
+  causal.mode = DifferentiationMode::kCausal;
+  EXPECT_EQ(WithExplicitDifferentiatorChoice(causal, true, true), causal);
 }
 
 }  // namespace

@@ -1,0 +1,34 @@
+#include "core/rts_smoother_differentiator.h"
+
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "core/rts_smoother.h"
+
+namespace hosmid {
+
+std::string RtsSmootherDifferentiator::Describe() const {
+  const char* model = model_order_ == 3 ? " (constant jerk)"
+                      : model_order_ == 4 ? " (constant snap)"
+                                          : "";
+  return fmt::format("rts-smoother model order {}{}", model_order_, model);
+}
+
+std::size_t RtsSmootherDifferentiator::MinimumSamples() const {
+  return RtsSmootherMinimumSamples(model_order_);
+}
+
+DerivativeEstimates RtsSmootherDifferentiator::DoDifferentiate(std::span<const double> f,
+                                                               double tau) const {
+  RtsSmootherResult r = RtsSmooth(f, tau, model_order_);
+  DerivativeEstimates out;
+  out.value = std::move(r.value);
+  out.first = std::move(r.first);
+  out.second = std::move(r.second);
+  out.valid_begin = 0;
+  out.valid_end = f.size();
+  return out;
+}
+
+}  // namespace hosmid
