@@ -23,9 +23,6 @@
 namespace hosmid {
 namespace {
 
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
-constexpr double kMinLogAmplitude = -6.0;  // α bounds: a ∈ [e⁻⁶, 1]
-constexpr double kMinLogGain = -3.0;       // β bounds: g ∈ [e⁻³, 1]
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 // Parameters p with [h, Jy, Jz, k1..k4] replaced by v (D and the extensions kept).

@@ -16,7 +16,8 @@
 // relative covariance diag(1/|p|) F⁻¹ diag(1/|p|) (= −log det of the relative Fisher
 // matrix, Schur complement over x(t_0)). Robust: the worst value over the prior and
 // `robust_vectors` vectors with every parameter at (1 ± prior_spread) × the prior
-// (random signs, fixed seed); the angle limit then holds for all of them.
+// (random signs, fixed seed); the angle limit is the prior's (the slews' angles scale as
+// 1/h: a prior h off by x moves the peak angle by ≈ x).
 //
 // Search. At small angles the bound is a smooth function of the atom coefficients with an
 // exact gradient (FFT convolutions of one sensitivity pass per atom); the peak angle and
@@ -71,7 +72,7 @@ struct ExcitationDesignOptions {
   int robust_vectors = 4;
   // Budget of criterion + gradient evaluations over the three L-BFGS stages, and the
   // relative tolerance on the objective per stage.
-  int max_evaluations = 450;
+  int max_evaluations = 900;
   double relative_tolerance = 1e-7;
   // Seed of the robust vectors (std::mt19937_64) and of the start's burst phases.
   std::uint64_t seed = 1;

@@ -266,15 +266,16 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
   std::vector<Eigen::MatrixXd> sensitivities(vector_count);  // 2N × 7, projected
   std::vector<Eigen::Matrix<double, 7, 7>> inverses(vector_count);
   Eigen::VectorXd criteria(vector_count), exact_criteria(vector_count);
-  std::vector<Eigen::VectorXd> angles(vector_count);  // [θ_0, ψ_0, θ_1, …] per vector
+  std::vector<Eigen::VectorXd> angles(vector_count);  // [θ_0, ψ_0, θ_1, …] of the prior
   Spectrum& sum = work.sum;
   sum.resize(bins);
   bool regular = true;
   for (int v = 0; v < vector_count; ++v) {
     const Vector& vec = vectors_[v];
     Eigen::MatrixXd s(2 * n, 7);
-    angles[v].resize(2 * n);
-    for (int q = 0; q < kSequences; ++q) {
+    // The angle limit is the prior's (v = 0): the other vectors enter the criterion only.
+    if (v == 0) angles[v].resize(2 * n);
+    for (int q = v == 0 ? 0 : 2; q < kSequences; ++q) {
       std::fill(sum.begin(), sum.end(), std::complex<double>(0.0));
       for (std::size_t a = 0; a < atoms_.size(); ++a) {
         const Spectrum& r = vec.spectra[a][q];
@@ -320,15 +321,13 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
   }
 
   // The limit ratios: angles of every vector, then torques where allowed.
-  Eigen::VectorXd ratios(2 * n * vector_count + 2 * m);
-  for (int v = 0; v < vector_count; ++v) {
-    ratios.segment(2 * n * v, 2 * n) = angles[v] / options_.max_angle_rad;
-  }
+  Eigen::VectorXd ratios(2 * n + 2 * m);
+  ratios.head(2 * n) = angles[0] / options_.max_angle_rad;
   for (int ch = 0; ch < 2; ++ch) {
     for (Eigen::Index k = 0; k < m; ++k) {
       const double e = torque_envelope_[k];
       HOSMID_CHECK(e > 0.0 || tau[ch][k] == 0.0);
-      ratios[2 * n * vector_count + ch * m + k] = e > 0.0 ? tau[ch][k] / e : 0.0;
+      ratios[2 * n + ch * m + k] = e > 0.0 ? tau[ch][k] / e : 0.0;
     }
   }
   if (exact != nullptr) {
@@ -374,12 +373,12 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
     g *= dlogc;
     Eigen::MatrixXd ds = 2.0 * sensitivities[v] * g;
     ds -= vec.initial_state_basis * (vec.initial_state_basis.transpose() * ds);
-    for (int q = 0; q < kSequences; ++q) {
+    for (int q = v == 0 ? 0 : 2; q < kSequences; ++q) {
       const int row = q % 2;
       std::fill(padded.begin(), padded.end(), 0.0);
       if (q < 2) {
         for (int k = 0; k < n; ++k) {
-          padded[k] = limit_weights[2 * n * v + 2 * k + row] / options_.max_angle_rad;
+          padded[k] = limit_weights[2 * k + row] / options_.max_angle_rad;
         }
       } else {
         const int i = (q - 2) / 2;
@@ -395,7 +394,7 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
   }
   // The torque ratios: ∂J/∂c += Tᵀ (∂J/∂τ).
   for (int ch = 0; ch < 2; ++ch) {
-    Eigen::VectorXd dtau = limit_weights.segment(2 * n * vector_count + ch * m, m);
+    Eigen::VectorXd dtau = limit_weights.segment(2 * n + ch * m, m);
     for (Eigen::Index k = 0; k < m; ++k) {
       dtau[k] = torque_envelope_[k] > 0.0 ? dtau[k] / torque_envelope_[k] : 0.0;
     }

@@ -24,7 +24,7 @@
 //   J(c) = log smax_v C_v(c) + log M(c),
 // C_v the criterion for parameter vector v (minimax: smax_i √(F⁻¹)_ii / |p_i|;
 // d-optimal: det(relative F⁻¹)^{1/14}), M(c) = smax over the angle samples |θ_k|/θ_max,
-// |ψ_k|/θ_max (every v) and the torque samples |τ_k|/(τ_max w_k). smax is a p-norm
+// |ψ_k|/θ_max (of the prior) and the torque samples |τ_k|/(τ_max w_k). smax is a p-norm
 // (larger p: closer to max); F(sc) = s²F(c) makes J(sc) = J(c), and at the end c is scaled
 // so that the exact max of the ratios is 1.
 

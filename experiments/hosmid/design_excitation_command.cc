@@ -53,7 +53,8 @@ struct DesignArguments {
   std::string criterion = "minimax";
   std::string prior_spread = "0";
   std::string report;
-  std::string evaluations = "450";
+  std::string assess_at;  // "" = only the prior; else 'paper' or a parameters JSON
+  std::string evaluations = "900";
   std::string frequencies = "6";
   std::string min_frequency_hz;  // "" = 0.5 × the nutation frequency
   std::string spacing_s = "0";
@@ -158,12 +159,16 @@ void RunDesign(const DesignArguments& a) {
   }
   o.spacing_s = *spacing;
   o.seed = static_cast<std::uint64_t>(Count("--seed", a.seed, 0, 1 << 30));
-  Parameters p;
-  try {
-    p = a.params == "paper" ? Parameters::Paper() : ReadParametersJson(a.params);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(fmt::format("--params: {}", e.what()));
-  }
+  auto read_parameters = [](const std::string& option, const std::string& text) {
+    try {
+      return text == "paper" ? Parameters::Paper() : ReadParametersJson(text);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("{}: {}", option, e.what()));
+    }
+  };
+  const Parameters p = read_parameters("--params", a.params);
+  std::optional<Parameters> assess_at;
+  if (!a.assess_at.empty()) assess_at = read_parameters("--assess-at", a.assess_at);
   const double nutation_hz = NutationFrequency(p) / (2.0 * std::numbers::pi);
   o.max_frequency_hz = a.max_frequency_hz.empty()
                            ? 1.5 * nutation_hz
@@ -252,6 +257,24 @@ void RunDesign(const DesignArguments& a) {
                  {"criterion", r.design_criterion},
                  {"scaled_default_criterion", r.reference_criterion}};
   j["design_time_s"] = r.seconds;
+  // The design and the multisine scaled at the prior, both evaluated at other parameters
+  // (e.g. the truth of a simulation study): the bound and the limits reached there.
+  std::string assessed_line;
+  if (assess_at) {
+    const ExcitationAssessment at = AssessExcitation(*assess_at, r.torques);
+    const ExcitationAssessment reference_at = AssessExcitation(*assess_at, r.reference);
+    j["assessed_at"] = {{"params", a.assess_at},
+                        {"design", AssessmentJson(at)},
+                        {"scaled_default_multisine", AssessmentJson(reference_at)},
+                        {"gain_worst_relative_crlb",
+                         reference_at.worst_relative_crlb / at.worst_relative_crlb}};
+    assessed_line = fmt::format(
+        "  at {}: worst {:.4g} ({}) vs {:.4g}: {:.2f}x lower; peak angle theta {:.4g}, psi {:.4g} "
+        "deg\n",
+        a.assess_at, at.worst_relative_crlb, kParameterNames[std::max(0, at.worst_parameter)],
+        reference_at.worst_relative_crlb, reference_at.worst_relative_crlb / at.worst_relative_crlb,
+        at.peak_angle_rad[0] / kDegree, at.peak_angle_rad[1] / kDegree);
+  }
   if (report) WriteFileAtomically(*report, j.dump(2) + "\n");
   WriteCsvColumns(output, {"t", "tau1", "tau2"}, {&r.torques.t, &r.torques.tau1, &r.torques.tau2});
 
@@ -266,12 +289,14 @@ void RunDesign(const DesignArguments& a) {
       "  worst {:.4g} ({}) vs {:.4g} ({}): {:.2f}x lower\n"
       "  peak torque {:.4g}, {:.4g} N·m; peak angle theta {:.4g}, psi {:.4g} deg (limits {:.4g} "
       "N·m, {:.4g} deg)\n"
+      "{}"
       "  wrote {}{}\n",
       r.torques.size(), r.seconds, r.evaluations, r.status.message, line, d.worst_relative_crlb,
       kParameterNames[std::max(0, d.worst_parameter)], m.worst_relative_crlb,
       kParameterNames[std::max(0, m.worst_parameter)], m.worst_relative_crlb / d.worst_relative_crlb,
       d.peak_torque_nm[0], d.peak_torque_nm[1], d.peak_angle_rad[0] / kDegree,
-      d.peak_angle_rad[1] / kDegree, o.max_torque_nm, o.max_angle_rad / kDegree, output.string(),
+      d.peak_angle_rad[1] / kDegree, o.max_torque_nm, o.max_angle_rad / kDegree, assessed_line,
+      output.string(),
       report ? ", " + report->string() : std::string());
 }
 
@@ -301,6 +326,9 @@ void AddDesignExcitationCommand(CLI::App& app) {
                   "prior (0 = the prior only)")
       ->capture_default_str();
   cmd->add_option("--report", args->report, "Report JSON to write");
+  cmd->add_option("--assess-at", args->assess_at,
+                  "Also evaluate the design and the scaled multisine at these parameters "
+                  "('paper' or a JSON file), e.g. the truth when --params is a guess");
   cmd->add_option("--evaluations", args->evaluations,
                   "Budget of criterion + gradient evaluations (three L-BFGS stages)")
       ->capture_default_str();

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -99,7 +100,7 @@ TEST(ChooseHosmOrderTest, AutomaticOrderIsNearTheBestFixedOrderUnderNoise) {
     EXPECT_NE(automatic.differentiator.find(fmt::format("levant order {}", choice.order)),
               std::string::npos)
         << automatic.differentiator;
-    double best = INFINITY, order5 = 0.0;
+    double best = std::numeric_limits<double>::infinity(), order5 = 0.0;
     for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
       o.order = n;
       const double e = RateError(DifferentiateRecording(s.recording, o), s);

@@ -161,7 +161,7 @@ TEST(ExcitationDesignTest, DesignForAWrongPriorStillBeatsTheMultisineAtTheTruth)
   std::cout << fmt::format("wrong prior at the truth: worst {:.4g}, right prior {:.4g}, multisine {:.4g}\n",
                            at_truth.worst_relative_crlb, Design().design.worst_relative_crlb,
                            reference_at_truth.worst_relative_crlb);
-  // Measured: gain 3.23 at the truth, loss 1.35 against the right-prior design.
+  // Measured: gain 3.20 at the truth, loss 1.36 against the right-prior design.
   EXPECT_GT(gain, 2.5);
   EXPECT_LT(loss, 1.5);
   EXPECT_LE(std::max(at_truth.peak_angle_rad[0], at_truth.peak_angle_rad[1]),

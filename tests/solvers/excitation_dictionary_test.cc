@@ -1,10 +1,10 @@
 #include "solvers/excitation_dictionary.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/excitation.h"
 #include "core/parameters.h"
@@ -24,44 +24,59 @@ ExcitationDictionaryOptions SmallOptions() {
   return o;
 }
 
-const ExcitationDictionary& Dictionary() {
+const ExcitationDictionary &Dictionary() {
   static const ExcitationDictionary d({Parameters::Paper()}, UniformTimeGrid(1.5, 1000.0),
                                       UniformTimeGrid(1.5, 2000.0), SmallOptions());
   return d;
 }
 
-// The analytic gradient (FFT correlations through the projection and the smooth maxima)
-// equals central differences of the objective, for both criteria.
+// Two parameter vectors (a robust design): the prior and one with Jy, Jz 20 %
+// high.
+const ExcitationDictionary &RobustDictionary() {
+  Parameters other = Parameters::Paper();
+  other.Jy *= 1.2;
+  other.Jz *= 1.2;
+  static const ExcitationDictionary d({Parameters::Paper(), other}, UniformTimeGrid(1.5, 1000.0),
+                                      UniformTimeGrid(1.5, 2000.0), SmallOptions());
+  return d;
+}
+
+// The analytic gradient (FFT correlations through the projection and the smooth
+// maxima) equals central differences of the objective, for both criteria, with
+// one parameter vector and with two.
 TEST(ExcitationDictionaryTest, GradientMatchesFiniteDifferences) {
-  const ExcitationDictionary& d = Dictionary();
-  const Eigen::VectorXd c = d.Start(0.4, 0.2, 3);
-  const ExcitationDictionary::Smoothing smoothing{8.0, 16.0};
-  for (DesignCriterion criterion : {DesignCriterion::kMinimax, DesignCriterion::kDOptimal}) {
-    Eigen::VectorXd gradient;
-    const double value = d.Objective(c, criterion, smoothing, &gradient);
-    ASSERT_TRUE(std::isfinite(value));
-    ASSERT_EQ(gradient.size(), d.size());
-    // Every 7th coefficient (levels and bursts of both channels).
-    int checked = 0;
-    for (int i = 0; i < d.size(); i += 7) {
-      const double step = 1e-6 * 0.01;
-      Eigen::VectorXd plus = c, minus = c;
-      plus[i] += step;
-      minus[i] -= step;
-      const double numeric =
-          (d.Objective(plus, criterion, smoothing, nullptr) - d.Objective(minus, criterion, smoothing, nullptr)) /
-          (2.0 * step);
-      EXPECT_NEAR(gradient[i], numeric, 1e-5 * gradient.cwiseAbs().maxCoeff() + 1e-6 * std::abs(numeric))
-          << "coefficient " << i;
-      ++checked;
+  for (const ExcitationDictionary *dictionary : {&Dictionary(), &RobustDictionary()}) {
+    const ExcitationDictionary &d = *dictionary;
+    const Eigen::VectorXd c = d.Start(0.4, 0.2, 3);
+    const ExcitationDictionary::Smoothing smoothing{8.0, 16.0};
+    for (DesignCriterion criterion : {DesignCriterion::kMinimax, DesignCriterion::kDOptimal}) {
+      Eigen::VectorXd gradient;
+      const double value = d.Objective(c, criterion, smoothing, &gradient);
+      ASSERT_TRUE(std::isfinite(value));
+      ASSERT_EQ(gradient.size(), d.size());
+      // Every 7th coefficient (levels and bursts of both channels).
+      int checked = 0;
+      for (int i = 0; i < d.size(); i += 7) {
+        const double step = 1e-6 * 0.01;
+        Eigen::VectorXd plus = c, minus = c;
+        plus[i] += step;
+        minus[i] -= step;
+        const double numeric = (d.Objective(plus, criterion, smoothing, nullptr) -
+                                d.Objective(minus, criterion, smoothing, nullptr)) /
+                               (2.0 * step);
+        EXPECT_NEAR(gradient[i], numeric,
+                    1e-5 * gradient.cwiseAbs().maxCoeff() + 1e-6 * std::abs(numeric))
+            << "coefficient " << i;
+        ++checked;
+      }
+      EXPECT_GT(checked, 10);
     }
-    EXPECT_GT(checked, 10);
   }
 }
 
 // The objective does not change when the torques are scaled (F(sc) = s² F(c)).
 TEST(ExcitationDictionaryTest, ObjectiveIsScaleInvariant) {
-  const ExcitationDictionary& d = Dictionary();
+  const ExcitationDictionary &d = Dictionary();
   const Eigen::VectorXd c = d.Start(0.4, 0.2, 5);
   const ExcitationDictionary::Smoothing smoothing{32.0, 128.0};
   const double a = d.Objective(c, DesignCriterion::kMinimax, smoothing, nullptr);
@@ -69,20 +84,23 @@ TEST(ExcitationDictionaryTest, ObjectiveIsScaleInvariant) {
   EXPECT_NEAR(a, b, 1e-9 * std::abs(a));
 }
 
-// The small-angle bound of the dictionary equals the nonlinear model's bound of the same
-// torques (at a small amplitude), and its limit ratios are the torques' and angles'.
+// The small-angle bound of the dictionary equals the nonlinear model's bound of
+// the same torques (at a small amplitude), and its limit ratios are the
+// torques' and angles'.
 TEST(ExcitationDictionaryTest, SmallAngleBoundEqualsTheModelsBound) {
-  const ExcitationDictionary& d = Dictionary();
+  const ExcitationDictionary &d = Dictionary();
   const std::vector<double> grid = UniformTimeGrid(1.5, 1000.0);
   Eigen::VectorXd c = d.Start(0.4, 0.3, 7);
   const ExcitationDictionary::Exact exact = d.Evaluate(c, DesignCriterion::kMinimax);
   ASSERT_TRUE(exact.regular);
   c /= exact.peak_ratio;
-  // The torque limit holds on the torque grid (2 kHz); the bound is the design grid's.
+  // The torque limit holds on the torque grid (2 kHz); the bound is the design
+  // grid's.
   std::vector<double> tau1, tau2;
   d.Torques(c, UniformTimeGrid(1.5, 2000.0), &tau1, &tau2);
   double fine_peak = 0.0;
-  for (std::size_t k = 0; k < tau1.size(); ++k) fine_peak = std::max({fine_peak, std::abs(tau1[k]), std::abs(tau2[k])});
+  for (std::size_t k = 0; k < tau1.size(); ++k)
+    fine_peak = std::max({fine_peak, std::abs(tau1[k]), std::abs(tau2[k])});
   EXPECT_LE(fine_peak, 0.01 * (1.0 + 1e-12));
   TorqueProfile u;
   u.t = grid;
