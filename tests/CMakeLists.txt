@@ -35,6 +35,9 @@ if(HOSMID_BUILD_EXPERIMENTS)
   set(expected_exp_noise_sweep summary.md summary.csv trials.csv rmse_vs_noise.csv
       rmse_vs_noise.png efficiency.png)
   set(expected_exp_validation validation.md summary.csv trials.csv ranking.csv ranking.png)
+  set(expected_exp_excitation_design excitation_design.md summary.csv trials.csv
+      record_length.csv paper_pipeline.csv series.csv torques_responses.png crlb_bars.png
+      rmse_bars.png)
   set(expected_exp_order_sweep order_sweep.md derivatives.csv parameters.csv order_sweep.csv
       order_sweep.png)
   foreach(name IN LISTS HOSMID_EXPERIMENT_NAMES)
