@@ -30,10 +30,11 @@
 // relative RMSE over the converged fits (status success: the fit's residual reached the
 // noise level; a not-converged fit is a local minimum the estimator itself flags, counted
 // apart), RMSE / CRLB; and the record length needed for a 1e-3 relative std of the
-// worst parameter at each σ. The bound's std falls as T^(−α): α is measured per excitation
-// from the bound of the record played twice (2T, the second copy starting where the first
-// ended), and T_needed = T (σ c_T / 1e-3)^(1/α); the table also gives the 1/√T (α = ½)
-// figure. Both extrapolate a power law measured between T and 2T.
+// worst parameter at each σ. The bound's std c falls as T^(−α): it is computed for the
+// record and for the record played 2 and 4 times back to back (each copy starting where
+// the previous one ended), T_needed interpolates c(T), c(2T), c(4T) log-log (beyond, the
+// nearest pair's power law); the table also gives the 1/√T figure T (σ c_T / 1e-3)² of a
+// long stationary record.
 //
 // Part 3: the paper's pipeline (Euler HOSM, Eq. 28, Eq. 31, Eq. 11) and paper-taylor
 // (its estimator on Taylor HOSM) on every excitation, noiseless and at σ = 1e-6 rad
@@ -182,16 +183,28 @@ TorqueProfile ScaleToLimits(const Parameters& p, TorqueProfile u, double max_tor
   return u;
 }
 
-// The record played twice: 2T on the same grid step, u repeated (for the T^(−α) fit).
-TorqueProfile PlayedTwice(const TorqueProfile& u, double duration_s, double rate_hz) {
-  TorqueProfile twice;
-  twice.t = UniformTimeGrid(2.0 * duration_s, rate_hz, u.t.front());
+// The record played `copies` times back to back: copies·T on the same grid step, each copy
+// starting where the previous one ended (for the T^(−α) fit of the bound).
+TorqueProfile PlayedRepeatedly(const TorqueProfile& u, int copies, double duration_s, double rate_hz) {
+  TorqueProfile repeated;
+  repeated.t = UniformTimeGrid(copies * duration_s, rate_hz, u.t.front());
   const std::size_t period = u.size() - 1;
-  for (std::size_t k = 0; k < twice.t.size(); ++k) {
-    twice.tau1.push_back(u.tau1[k % period]);
-    twice.tau2.push_back(u.tau2[k % period]);
+  for (std::size_t k = 0; k < repeated.t.size(); ++k) {
+    repeated.tau1.push_back(u.tau1[k % period]);
+    repeated.tau2.push_back(u.tau2[k % period]);
   }
-  return twice;
+  return repeated;
+}
+
+// The record length at which the worst relative std c(T) reaches `target`, from c at
+// T, 2T, 4T: log-log interpolation between them, extrapolation with the slope of the
+// nearest pair outside (c ∝ T^(−α)).
+double NeededLength(double duration_s, const std::array<double, 3>& worst, double target) {
+  const std::array<double, 3> length{duration_s, 2.0 * duration_s, 4.0 * duration_s};
+  std::size_t pair = 0;  // segment [pair, pair + 1]
+  if (target < worst[1]) pair = 1;
+  const double alpha = std::log(worst[pair] / worst[pair + 1]) / std::log(2.0);
+  return length[pair] * std::pow(worst[pair] / target, 1.0 / alpha);
 }
 
 struct Excitation {
@@ -229,7 +242,8 @@ DesignOutcome DesignFromJson(const nlohmann::json& j) {
 
 struct Assessment {  // AssessExcitation at T and at 2T
   ParameterVector crlb = ParameterVector::Constant(std::nan(""));
-  ParameterVector crlb_twice = ParameterVector::Constant(std::nan(""));
+  ParameterVector crlb_twice = ParameterVector::Constant(std::nan(""));  // 2T
+  ParameterVector crlb_four = ParameterVector::Constant(std::nan(""));   // 4T
   double log_det = std::nan("");
   double peak_torque[2] = {0.0, 0.0};
   double peak_angle[2] = {0.0, 0.0};
@@ -238,6 +252,7 @@ struct Assessment {  // AssessExcitation at T and at 2T
 
 nlohmann::json AssessmentToJson(const Assessment& a) {
   return {{"crlb", ParameterVectorJson(a.crlb)}, {"crlb_twice", ParameterVectorJson(a.crlb_twice)},
+          {"crlb_four", ParameterVectorJson(a.crlb_four)},
           {"log_det", a.log_det}, {"peak_torque", {a.peak_torque[0], a.peak_torque[1]}},
           {"peak_angle", {a.peak_angle[0], a.peak_angle[1]}}, {"regular", a.regular}};
 }
@@ -245,6 +260,7 @@ Assessment AssessmentFromJson(const nlohmann::json& j) {
   Assessment a;
   a.crlb = ParameterVectorFromJson(j.at("crlb"));
   a.crlb_twice = ParameterVectorFromJson(j.at("crlb_twice"));
+  a.crlb_four = ParameterVectorFromJson(j.at("crlb_four"));
   a.log_det = TrialDouble(j.at("log_det"));
   const std::vector<double> torque = TrialDoubles(j.at("peak_torque"));
   const std::vector<double> angle = TrialDoubles(j.at("peak_angle"));
@@ -410,16 +426,19 @@ int Run(int argc, char** argv) {
       [&](std::size_t e) {
         const ExcitationAssessment a = AssessExcitation(truth, excitations[e].u);
         const ExcitationAssessment twice =
-            AssessExcitation(truth, PlayedTwice(excitations[e].u, duration_s, rate_hz));
+            AssessExcitation(truth, PlayedRepeatedly(excitations[e].u, 2, duration_s, rate_hz));
+        const ExcitationAssessment four =
+            AssessExcitation(truth, PlayedRepeatedly(excitations[e].u, 4, duration_s, rate_hz));
         Assessment r;
         r.crlb = a.relative_crlb;
         r.crlb_twice = twice.relative_crlb;
+        r.crlb_four = four.relative_crlb;
         r.log_det = a.log_det_relative_covariance;
         for (int c = 0; c < 2; ++c) {
           r.peak_torque[c] = a.peak_torque_nm[c];
           r.peak_angle[c] = a.peak_angle_rad[c];
         }
-        r.regular = a.regular && twice.regular;
+        r.regular = a.regular && twice.regular && four.regular;
         return r;
       },
       AssessmentToJson, AssessmentFromJson);
@@ -511,18 +530,21 @@ int Run(int argc, char** argv) {
 
   // Record length for kTargetRelativeStd of the worst parameter.
   struct Length {
-    double alpha = std::nan("");  // c ∝ T^(−α), from T and 2T
+    std::array<double, 3> worst{};  // worst relative CRLB per rad at T, 2T, 4T
+    double alpha_1_2 = std::nan(""), alpha_2_4 = std::nan("");  // c ∝ T^(−α)
     std::vector<double> needed_s, needed_sqrt_s;  // per σ
   };
   std::vector<Length> lengths(ne);
   for (std::size_t e = 0; e < ne; ++e) {
     const Assessment& a = assessments[e];
-    const double worst = a.crlb.maxCoeff(), worst_twice = a.crlb_twice.maxCoeff();
-    lengths[e].alpha = std::log(worst / worst_twice) / std::log(2.0);
+    Length& l = lengths[e];
+    l.worst = {a.crlb.maxCoeff(), a.crlb_twice.maxCoeff(), a.crlb_four.maxCoeff()};
+    l.alpha_1_2 = std::log(l.worst[0] / l.worst[1]) / std::log(2.0);
+    l.alpha_2_4 = std::log(l.worst[1] / l.worst[2]) / std::log(2.0);
     for (double sigma : sigmas) {
-      const double ratio = sigma * worst / kTargetRelativeStd;
-      lengths[e].needed_s.push_back(duration_s * std::pow(ratio, 1.0 / lengths[e].alpha));
-      lengths[e].needed_sqrt_s.push_back(duration_s * ratio * ratio);
+      const double ratio = sigma * l.worst[0] / kTargetRelativeStd;
+      l.needed_s.push_back(NeededLength(duration_s, l.worst, kTargetRelativeStd / sigma));
+      l.needed_sqrt_s.push_back(duration_s * ratio * ratio);
     }
   }
 
@@ -530,6 +552,7 @@ int Run(int argc, char** argv) {
   struct PaperCell {
     ParameterVector noiseless = ParameterVector::Constant(std::nan(""));
     ParameterVector noisy_median = ParameterVector::Constant(std::nan(""));
+    std::string noiseless_status;  // "" when usable, else status: message
     int usable = 0, trials = 0;
   };
   std::vector<std::vector<PaperCell>> paper_cells(ne, std::vector<PaperCell>(paper_pipelines.size()));
@@ -542,6 +565,9 @@ int Run(int argc, char** argv) {
         const PipelineRun& r = paper_runs[i][p];
         if (paper_trials[i].sigma == 0.0) {
           c.noiseless = r.relative_error;
+          if (!r.usable) {
+            c.noiseless_status = fmt::format("{}: {}", ToString(r.summary.status), r.summary.message);
+          }
           continue;
         }
         ++c.trials;
@@ -582,14 +608,16 @@ int Run(int argc, char** argv) {
   WriteText(common.out / "trials.csv", trials_csv.ToCsv());
 
   Table length_csv;
-  length_csv.header = {"excitation", "worst_relative_crlb_T", "worst_relative_crlb_2T", "alpha"};
+  length_csv.header = {"excitation", "worst_relative_crlb_T", "worst_relative_crlb_2T", "worst_relative_crlb_4T",
+                        "alpha_T_2T", "alpha_2T_4T"};
   for (double sigma : sigmas) {
     length_csv.header.push_back(fmt::format("needed_s_sigma_{:g}", sigma));
     length_csv.header.push_back(fmt::format("needed_sqrt_s_sigma_{:g}", sigma));
   }
   for (std::size_t e = 0; e < ne; ++e) {
-    std::vector<std::string> row{excitations[e].key, CsvNumber(assessments[e].crlb.maxCoeff()),
-                                 CsvNumber(assessments[e].crlb_twice.maxCoeff()), CsvNumber(lengths[e].alpha)};
+    std::vector<std::string> row{excitations[e].key, CsvNumber(lengths[e].worst[0]), CsvNumber(lengths[e].worst[1]),
+                                 CsvNumber(lengths[e].worst[2]), CsvNumber(lengths[e].alpha_1_2),
+                                 CsvNumber(lengths[e].alpha_2_4)};
     for (std::size_t s = 0; s < sigmas.size(); ++s) {
       row.push_back(CsvNumber(lengths[e].needed_s[s]));
       row.push_back(CsvNumber(lengths[e].needed_sqrt_s[s]));
@@ -782,18 +810,21 @@ int Run(int argc, char** argv) {
 
   md += fmt::format(
       "\n## Record length for a {:g} relative std of the worst parameter\n\n"
-      "The bound's worst std falls as T^(−α); α from the record and the record played twice (2T). "
-      "T_α extrapolates that power law, T_½ assumes 1/√T.\n\n",
-      kTargetRelativeStd);
+      "Worst relative CRLB std per rad of the record (T = {:g} s) and of the record played 2 and 4 "
+      "times back to back; it falls as T^(−α). T_meas interpolates these three bounds log-log "
+      "(extrapolating with the nearest pair's α); T_½ assumes the 1/√T of a long stationary record "
+      "from T.\n\n",
+      kTargetRelativeStd, duration_s);
   Table length_md;
-  length_md.header = {"excitation", "worst at T", "worst at 2T", "α"};
+  length_md.header = {"excitation", "worst at T", "at 2T", "at 4T", "α (T→2T)", "α (2T→4T)"};
   for (double sigma : sigmas) {
-    length_md.header.push_back(fmt::format("T_α at σ = {:g} (s)", sigma));
+    length_md.header.push_back(fmt::format("T_meas at σ = {:g} (s)", sigma));
     length_md.header.push_back(fmt::format("T_½ at σ = {:g} (s)", sigma));
   }
   for (std::size_t e = 0; e < ne; ++e) {
-    std::vector<std::string> row{excitations[e].key, FormatNumber(assessments[e].crlb.maxCoeff()),
-                                 FormatNumber(assessments[e].crlb_twice.maxCoeff()), FormatNumber(lengths[e].alpha)};
+    std::vector<std::string> row{excitations[e].key, FormatNumber(lengths[e].worst[0]),
+                                 FormatNumber(lengths[e].worst[1]), FormatNumber(lengths[e].worst[2]),
+                                 FormatNumber(lengths[e].alpha_1_2), FormatNumber(lengths[e].alpha_2_4)};
     for (std::size_t s = 0; s < sigmas.size(); ++s) {
       row.push_back(FormatNumber(lengths[e].needed_s[s]));
       row.push_back(FormatNumber(lengths[e].needed_sqrt_s[s]));
@@ -835,6 +866,13 @@ int Run(int argc, char** argv) {
     }
   }
   md += paper_md.ToMarkdown();
+  for (std::size_t e = 0; e < ne; ++e) {
+    for (std::size_t p = 0; p < paper_pipelines.size(); ++p) {
+      if (paper_cells[e][p].noiseless_status.empty()) continue;
+      md += fmt::format("{}- {} / {}, noiseless: {}\n", md.ends_with("|\n") ? "\n" : "", excitations[e].key,
+                        paper_pipelines[p].key, paper_cells[e][p].noiseless_status);
+    }
+  }
   md += "\n## Pass criterion\n\n" + verdict.ToMarkdown();
   WriteText(common.out / "excitation_design.md", md);
 
@@ -867,11 +905,13 @@ int Run(int argc, char** argv) {
       const std::string name(kParameterNames[k]);
       j["relative_crlb_per_rad"][name] = a.crlb[k];
       j["relative_crlb_per_rad_2T"][name] = a.crlb_twice[k];
+      j["relative_crlb_per_rad_4T"][name] = a.crlb_four[k];
     }
     j["log_det_relative_covariance"] = a.log_det;
     j["peak_torque_nm"] = {a.peak_torque[0], a.peak_torque[1]};
     j["peak_angle_rad"] = {a.peak_angle[0], a.peak_angle[1]};
-    j["alpha"] = lengths[e].alpha;
+    j["alpha_T_2T"] = lengths[e].alpha_1_2;
+    j["alpha_2T_4T"] = lengths[e].alpha_2_4;
     for (std::size_t s = 0; s < sigmas.size(); ++s) {
       const Cell& c = cells[e][s];
       nlohmann::json m{{"sigma_rad", sigmas[s]}, {"converged", c.converged}, {"usable", c.usable}, {"trials", c.trials},
@@ -892,6 +932,8 @@ int Run(int argc, char** argv) {
         q["noiseless"][name] = paper_cells[e][p].noiseless[k];
         q["median_at_1e-6"][name] = paper_cells[e][p].noisy_median[k];
       }
+      q["noiseless_status"] = paper_cells[e][p].noiseless_status;
+      q["usable_at_1e-6"] = paper_cells[e][p].usable;
       j["paper_pipeline"].push_back(q);
     }
     json["results"]["excitations"].push_back(j);
