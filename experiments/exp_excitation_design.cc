@@ -18,8 +18,8 @@
 // "scaled to the limits" = one factor on both channels so that the larger channel peak is
 // the torque limit, then reduced (0.999 × the linear estimate, repeated) until the peak
 // angle on the CVODE response is within the angle limit — as ScaledDefaultMultisine. The
-// designs use the options of `hosmid design-excitation` with its defaults (highest grid
-// frequency 1.5 × the nutation frequency, design grid max(1000 Hz, 4 × that) or the rate,
+// designs use the options of `hosmid design-excitation` with its defaults (burst band
+// 0.5–1.5 × the nutation frequency, design grid max(1000 Hz, 4 × its top) or the rate,
 // --evaluations budget), the truth as prior.
 //
 // Part 2, per excitation: the relative CRLB std per parameter per unit noise
@@ -321,7 +321,7 @@ int Run(int argc, char** argv) {
   double duration_s = 10.0;
   double rate_hz = 3000.0;
   std::vector<double> sigmas{1e-6, 1e-5};
-  int evaluations = 600;
+  int evaluations = 450;  // the command's default
   int paper_seeds = 10;
   std::uint64_t phase_seed = 7;
   double plot_seconds = 3.0;
@@ -342,7 +342,7 @@ int Run(int argc, char** argv) {
   if (common.quick) {
     duration_s = 3.0;
     common.seeds = 2;
-    evaluations = 30;
+    evaluations = 60;
     paper_seeds = 1;
     plot_seconds = 2.0;
   }
@@ -377,7 +377,8 @@ int Run(int argc, char** argv) {
   design_options.max_torque_nm = max_torque;
   design_options.max_angle_rad = max_angle;
   design_options.max_frequency_hz = 1.5 * NutationFrequency(truth) / kTwoPi;
-  design_options.min_frequency_hz = std::min(0.1, 0.5 * design_options.max_frequency_hz);
+  design_options.min_frequency_hz =
+      std::min(0.5 * NutationFrequency(truth) / kTwoPi, 0.5 * design_options.max_frequency_hz);
   design_options.design_rate_hz = std::min(rate_hz, std::max(1000.0, 4.0 * design_options.max_frequency_hz));
   design_options.max_evaluations = evaluations;
   const DesignCriterion criteria[2] = {DesignCriterion::kMinimax, DesignCriterion::kDOptimal};
