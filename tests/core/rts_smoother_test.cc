@@ -76,9 +76,10 @@ TEST(RtsSmootherTest, ErrorFallsWithTheNoise) {
     second[k] = -4e-2 * std::sin(2.0 * t + 0.3) - 0.196 * std::sin(7.0 * t + 1.0);
   }
   // Relative RMS over the middle 80 %.
-  auto relative_rms = [n](const std::vector<double>& e, const std::vector<double>& truth) {
+  auto relative_rms = [](const std::vector<double>& e, const std::vector<double>& truth) {
+    const std::size_t size = truth.size();
     double s = 0.0, f = 0.0;
-    for (std::size_t k = n / 10; k < n - n / 10; ++k) {
+    for (std::size_t k = size / 10; k < size - size / 10; ++k) {
       s += (e[k] - truth[k]) * (e[k] - truth[k]);
       f += truth[k] * truth[k];
     }
