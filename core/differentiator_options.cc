@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/differentiator.h"
+#include "core/rts_smoother.h"
 
 namespace hosmid {
 
@@ -18,9 +19,6 @@ constexpr int kMinHosmOrder = 2;
 // Savitzky–Golay polynomial degrees accepted: at least 2 (accelerations), at most 12.
 constexpr int kMinSavitzkyGolayPolynomialOrder = 2;
 constexpr int kMaxSavitzkyGolayPolynomialOrder = 12;
-// RTS smoother model orders (core/rts_smoother.h).
-constexpr int kMinRtsModelOrder = 2;
-constexpr int kMaxRtsModelOrder = 5;
 
 }  // namespace
 

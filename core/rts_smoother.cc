@@ -14,8 +14,6 @@
 namespace hosmid {
 namespace {
 
-constexpr int kLowestModelOrder = 2;
-constexpr int kHighestModelOrder = 5;
 // The start: the least-squares polynomial through the first 4m + 1 samples (half-width
 // 2m), its covariance inflated by this factor (the fit's own bias is not in it).
 constexpr int kStartHalfWidthPerOrder = 2;
@@ -128,9 +126,9 @@ std::size_t RtsSmootherMinimumSamples(int model_order) {
 
 RtsSmootherResult RtsSmooth(std::span<const double> samples, double sample_time_s,
                             int model_order, double process_noise_factor) {
-  if (model_order < kLowestModelOrder || model_order > kHighestModelOrder) {
+  if (model_order < kMinRtsModelOrder || model_order > kMaxRtsModelOrder) {
     throw std::invalid_argument(fmt::format("RTS smoother model order must be {} to {}, got {}",
-                                            kLowestModelOrder, kHighestModelOrder, model_order));
+                                            kMinRtsModelOrder, kMaxRtsModelOrder, model_order));
   }
   if (!(std::isfinite(process_noise_factor) && process_noise_factor > 0.0)) {
     throw std::invalid_argument(fmt::format(

@@ -20,6 +20,10 @@
 
 namespace hosmid {
 
+/// Model orders the smoother accepts (m: the state holds f … f^(m), f^(m+1) is white noise).
+inline constexpr int kMinRtsModelOrder = 2;
+inline constexpr int kMaxRtsModelOrder = 5;
+
 /// What RtsSmooth estimated and assumed.
 struct RtsSmootherResult {
   std::vector<double> value, first, second;  // smoothed f, f', f'' at every sample
