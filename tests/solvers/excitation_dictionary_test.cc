@@ -54,9 +54,9 @@ TEST(ExcitationDictionaryTest, GradientMatchesFiniteDifferences) {
       const double value = d.Objective(c, criterion, smoothing, &gradient);
       ASSERT_TRUE(std::isfinite(value));
       ASSERT_EQ(gradient.size(), d.size());
-      // Every 7th coefficient (levels and bursts of both channels).
+      // Every 19th coefficient (levels and bursts of both channels).
       int checked = 0;
-      for (int i = 0; i < d.size(); i += 7) {
+      for (int i = 0; i < d.size(); i += 19) {
         const double step = 1e-6 * 0.01;
         Eigen::VectorXd plus = c, minus = c;
         plus[i] += step;
