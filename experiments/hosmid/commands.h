@@ -6,6 +6,10 @@
 // std::invalid_argument (bad input) or std::runtime_error, and main() turns them into
 // one stderr line and a non-zero exit.
 
+#include <cstddef>
+#include <memory>
+#include <utility>
+
 #include <CLI/CLI.hpp>
 
 namespace hosmid::cli {
@@ -17,6 +21,15 @@ void AddListCommand(CLI::App& app);
 void AddTuneDifferentiatorCommand(CLI::App& app);
 void AddValidateCommand(CLI::App& app);
 void AddDesignExcitationCommand(CLI::App& app);
+
+/// Ties a subcommand's argument struct to the subcommand itself, not only to its callback:
+/// the options write into `arguments` while parsing, whatever callback is set later (the CLI
+/// fuzzer replaces the callbacks, which otherwise freed the struct under the options —
+/// a heap-use-after-free ASan found, fuzz/fuzz_cli.cc).
+template <typename Arguments>
+void KeepArgumentsAlive(CLI::App* command, std::shared_ptr<Arguments> arguments) {
+  command->preparse_callback([kept = std::move(arguments)](std::size_t) {});
+}
 
 /// Every subcommand above on `app`, one of them required: the whole `hosmid` program
 /// (main.cc; the CLI fuzzer parses the same app, fuzz/fuzz_cli.cc).

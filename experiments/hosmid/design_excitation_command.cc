@@ -275,6 +275,13 @@ void RunDesign(const DesignArguments& a) {
         reference_at.worst_relative_crlb, reference_at.worst_relative_crlb / at.worst_relative_crlb,
         at.peak_angle_rad[0] / kDegree, at.peak_angle_rad[1] / kDegree);
   }
+  if (!(d.worst_relative_crlb < m.worst_relative_crlb)) {
+    // A small budget leaves the start's full-torque levels in the fades, which set the scale.
+    std::cerr << fmt::format(
+        "hosmid: warning: the design's worst bound ({:.4g}) is not below the scaled default "
+        "multisine's ({:.4g}); raise --evaluations (now {})\n",
+        d.worst_relative_crlb, m.worst_relative_crlb, o.max_evaluations);
+  }
   if (report) WriteFileAtomically(*report, j.dump(2) + "\n");
   WriteCsvColumns(output, {"t", "tau1", "tau2"}, {&r.torques.t, &r.torques.tau1, &r.torques.tau2});
 
@@ -306,6 +313,7 @@ void AddDesignExcitationCommand(CLI::App& app) {
   auto args = std::make_shared<DesignArguments>();
   CLI::App* cmd = app.add_subcommand(
       "design-excitation", "Design torques that minimize the Cramér–Rao bound under limits");
+  KeepArgumentsAlive(cmd, args);
   cmd->add_option("--output", args->output, "Torque CSV to write (t, tau1, tau2)")->required();
   cmd->add_option("--params", args->params, "Prior parameters: 'paper' (Eq. 35) or a JSON file")
       ->capture_default_str();

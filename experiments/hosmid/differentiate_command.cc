@@ -108,6 +108,7 @@ void AddDifferentiateCommand(CLI::App& app) {
       "differentiate",
       "Differentiate theta and psi of a recording CSV; writes t,theta,theta_d,theta_dd,psi,"
       "psi_d,psi_dd");
+  KeepArgumentsAlive(cmd, args);
   cmd->add_option("--input", args->input, "Recording CSV (t, theta, psi, tau1, tau2)")
       ->required();
   cmd->add_option("--output", args->output, "CSV to write (and OUTPUT.json, the metadata)")

@@ -92,6 +92,7 @@ void RunIdentify(const IdentifyArguments& a) {
 void AddIdentifyCommand(CLI::App& app) {
   auto args = std::make_shared<IdentifyArguments>();
   CLI::App* cmd = app.add_subcommand("identify", "Identify the gyroscope's parameters from a recording CSV");
+  KeepArgumentsAlive(cmd, args);
   cmd->add_option("--input", args->inputs,
                   "Recording CSV (columns t, theta, psi, tau1, tau2); repeat it to fit several records of one "
                   "gyroscope together (output-error: shared parameters, each record its own initial state and "

@@ -217,6 +217,7 @@ void RunSimulate(const SimulateArguments& a) {
 void AddSimulateCommand(CLI::App& app) {
   auto args = std::make_shared<SimulateArguments>();
   CLI::App* cmd = app.add_subcommand("simulate", "Simulate the gyroscope to a recording CSV");
+  KeepArgumentsAlive(cmd, args);
   cmd->add_option("--output", args->output, "Recording CSV to write (t, theta, psi, tau1, tau2)")
       ->required();
   cmd->add_option("--params", args->params,

@@ -72,6 +72,7 @@ void AddTuneDifferentiatorCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "tune-differentiator",
       "Tune Levant differentiator gains for L = 1 by simulation (NLopt), next to the published");
+  KeepArgumentsAlive(cmd, args);
   cmd->add_option("--order", o.order, "Differentiator order n (2..7)")
       ->check(CLI::Range(2, 7))->capture_default_str();
   cmd->add_option_function<std::string>(

@@ -72,6 +72,7 @@ void AddValidateCommand(CLI::App& app) {
   auto args = std::make_shared<ValidateArguments>();
   CLI::App* cmd = app.add_subcommand(
       "validate", "Validate an identified model on a record: fit %, residual whiteness and input correlation");
+  KeepArgumentsAlive(cmd, args);
   cmd->add_option("--params", args->params, "paper, identify's result JSON, or a parameters JSON")->required();
   cmd->add_option("--input", args->input, "Recording CSV (columns t, theta, psi, tau1, tau2)")->required();
   cmd->add_option("--output", args->output, "Validation JSON to write")->required();
