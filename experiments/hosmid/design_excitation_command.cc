@@ -3,9 +3,10 @@
 //
 //   hosmid design-excitation --output TORQUES.csv [--params paper|FILE.json]
 //     [--duration S] [--rate HZ] [--max-torque NM] [--max-angle-deg DEG]
-//     [--max-frequency HZ] [--criterion minimax|d-optimal] [--prior-spread FRACTION]
-//     [--report FILE.json] [--evaluations N] [--frequencies N] [--segments N] [--fade S]
-//     [--design-rate HZ] [--seed N]
+//     [--min-frequency HZ] [--max-frequency HZ] [--criterion minimax|d-optimal]
+//     [--prior-spread FRACTION] [--report FILE.json] [--assess-at paper|FILE.json]
+//     [--evaluations N] [--frequencies N] [--spacing S] [--fade S] [--design-rate HZ]
+//     [--seed N]
 //
 // Without --max-torque / --max-angle-deg the limits are the default multisine's own peak
 // torque and peak angle on the same grid (so the design is compared at equal limits).
