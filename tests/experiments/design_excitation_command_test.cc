@@ -28,7 +28,8 @@ TEST(DesignExcitationCommandTest, TorquesReplayInSimulateWithinTheReportedLimits
   const std::filesystem::path dir = testing::ScratchDirectory("design_excitation");
   const CommandRun run = RunHosmid(
       dir, "design-excitation --output torques.csv --report report.json --duration 2 --rate 1000 "
-           "--max-torque 0.008 --max-angle-deg 0.5 --frequencies 6 --evaluations 30");
+           "--max-torque 0.008 --max-angle-deg 0.5 --frequencies 6 --evaluations 30 "
+           "--assess-at paper");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_THAT(run.out, HasSubstr("designed 2001 samples"));
   EXPECT_THAT(run.err, HasSubstr("evaluation 30"));
@@ -41,6 +42,12 @@ TEST(DesignExcitationCommandTest, TorquesReplayInSimulateWithinTheReportedLimits
   }
   EXPECT_GT(report["design_time_s"].get<double>(), 0.0);
   EXPECT_FALSE(report["limiting_reason"].get<std::string>().empty());
+  // --assess-at at the prior itself gives back the design's own bound.
+  ASSERT_TRUE(report.contains("assessed_at"));
+  EXPECT_NEAR(report["assessed_at"]["design"]["worst_relative_crlb_per_rad"].get<double>(),
+              report["design"]["worst_relative_crlb_per_rad"].get<double>(),
+              1e-9 * report["design"]["worst_relative_crlb_per_rad"].get<double>());
+  EXPECT_THAT(run.out, HasSubstr("at paper: worst"));
 
   const CommandRun replay =
       RunHosmid(dir, "simulate --output replay.csv --excitation torques.csv --with-states");
@@ -66,6 +73,8 @@ TEST(DesignExcitationCommandTest, BadOptionsGiveOneLineAndNoFile) {
       {"--duration 0.8", "must exceed the fade-in plus fade-out"},
       {"--criterion e-optimal", "unknown criterion 'e-optimal'"},
       {"--prior-spread 1.5", "--prior-spread must be a fraction"},
+      {"--spacing -1", "--spacing must be 0 (automatic) or a positive time"},
+      {"--assess-at missing.json", "--assess-at: "},
   };
   for (const auto& c : cases) {
     const CommandRun run =
