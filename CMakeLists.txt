@@ -53,15 +53,20 @@ if(HOSMID_BUILD_PYTHON)
   endif()
 endif()
 
-# The fuzz build (scripts/fuzz, build-fuzz/): every target instrumented for libFuzzer's
-# coverage and checked by ASan and UBSan, a UB report fatal.
+# The fuzz targets (fuzz/, scripts/fuzz) live in the sanitizer tree (the asan-ubsan preset,
+# build-asan/): every hosmid target is checked by ASan and UBSan there (HOSMID_SANITIZE),
+# and the sources that parse outside input — the CSV and JSON readers, the option tables,
+# the CLI — are instrumented for libFuzzer's coverage (hosmid_fuzz_coverage in
+# cmake/HosmidHelpers.cmake), so the unit tests of that tree run at the sanitizers' speed
+# and one clang build serves both.
 if(HOSMID_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-    message(FATAL_ERROR "HOSMID_BUILD_FUZZERS needs clang++ (libFuzzer): see scripts/fuzz")
+    message(FATAL_ERROR "HOSMID_BUILD_FUZZERS needs clang++ (libFuzzer): use the asan-ubsan "
+                        "preset, see scripts/fuzz")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
-                      -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  if(NOT HOSMID_SANITIZE)
+    message(FATAL_ERROR "HOSMID_BUILD_FUZZERS needs HOSMID_SANITIZE (the asan-ubsan preset)")
+  endif()
 endif()
 
 # Enabled before any subdirectory so that every add_test (benchmark and experiment

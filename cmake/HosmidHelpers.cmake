@@ -76,12 +76,24 @@ function(hosmid_add_experiment name)
   hosmid_set_warnings(${name})
 endfunction()
 
-# hosmid_add_fuzzer(<name> SOURCES ... DEPS ...) -> build-fuzz/bin/<name>, a libFuzzer
-# binary (HOSMID_BUILD_FUZZERS; scripts/fuzz runs it on fuzz/corpus/<name>/).
+# hosmid_add_fuzzer(<name> SOURCES ... DEPS ...) -> build-asan/bin/<name>, a libFuzzer
+# binary (HOSMID_BUILD_FUZZERS, the asan-ubsan preset; scripts/fuzz runs it on
+# fuzz/corpus/<name>/). Its own sources are coverage-instrumented.
 function(hosmid_add_fuzzer name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   hosmid_set_warnings(${name})
+endfunction()
+
+# hosmid_fuzz_coverage(<source>...): with HOSMID_BUILD_FUZZERS, these sources of the
+# current directory's library are instrumented for libFuzzer's coverage (the code that
+# parses outside input, which the fuzz targets of fuzz/ explore). The numerical code is
+# not: the coverage callbacks would slow the sanitizer tree's unit tests for nothing.
+function(hosmid_fuzz_coverage)
+  if(HOSMID_BUILD_FUZZERS)
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
+  endif()
 endfunction()

@@ -1,5 +1,5 @@
-# fuzz: libFuzzer targets (clang only; HOSMID_BUILD_FUZZERS=ON, built and run by
-# scripts/fuzz into build-fuzz/). Seeds in fuzz/corpus/<target>/.
+# fuzz: libFuzzer targets (clang only; HOSMID_BUILD_FUZZERS=ON in the asan-ubsan preset, built and run by
+# scripts/fuzz in build-asan/). Seeds in fuzz/corpus/<target>/.
 hosmid_add_fuzzer(fuzz_recording_csv SOURCES fuzz_recording_csv.cc DEPS hosmid::core)
 hosmid_add_fuzzer(fuzz_parameters_json SOURCES fuzz_parameters_json.cc DEPS hosmid::core)
 hosmid_add_fuzzer(fuzz_estimator_options_json SOURCES fuzz_estimator_options_json.cc
