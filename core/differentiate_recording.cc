@@ -1,10 +1,15 @@
 #include "core/differentiate_recording.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <utility>
 
 #include <fmt/format.h>
+
+#include "core/rts_smoother.h"
 
 namespace hosmid {
 
@@ -115,28 +120,196 @@ OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
   return choice;
 }
 
+namespace {
+
+// Whether DifferentiateRecording turns the time-varying L off for `options` on this record:
+// the automatic profile under step torques (HasTorqueSteps).
+bool StepsDisableProfile(const DifferentiatorOptions& options, const Recording& recording) {
+  return options.lipschitz_profile == LipschitzProfileUse::kAuto &&
+         std::isnan(options.lipschitz) && IsHosmDifferentiator(options.name) &&
+         HasTorqueSteps(recording);
+}
+
+// Order best scores over whole blocks of the record (1/kReferenceBlocks each, or 10 samples
+// for short records) outside the first and last 10 % (the smoother's ends, as for mode
+// offline).
+constexpr std::size_t kReferenceBlocks = 100;
+constexpr std::size_t kReferenceEndDivisor = 10;
+
+// Σ (z_k − r_k)² and Σ r_k² per block, for z1 and z2 of one channel.
+struct BlockSums {
+  std::vector<double> error1, error2, reference1, reference2;
+};
+
+BlockSums SumByBlock(const DerivativeEstimates& z, const RtsSmootherResult& r,
+                     std::size_t block) {
+  const std::size_t blocks = z.size() / block;
+  BlockSums s{std::vector<double>(blocks), std::vector<double>(blocks),
+              std::vector<double>(blocks), std::vector<double>(blocks)};
+  for (std::size_t b = 0; b < blocks; ++b) {
+    for (std::size_t k = b * block; k < (b + 1) * block; ++k) {
+      const double d1 = z.first[k] - r.first[k];
+      const double d2 = z.second[k] - r.second[k];
+      s.error1[b] += d1 * d1;
+      s.error2[b] += d2 * d2;
+      s.reference1[b] += r.first[k] * r.first[k];
+      s.reference2[b] += r.second[k] * r.second[k];
+    }
+  }
+  return s;
+}
+
+// log of RMS(z − r) / RMS(r) over blocks [first, last), floored (an exact match).
+double LogRelativeDistance(const std::vector<double>& error, const std::vector<double>& reference,
+                           std::size_t first, std::size_t last) {
+  double e = 0.0, r = 0.0;
+  for (std::size_t b = first; b < last; ++b) {
+    e += error[b];
+    r += reference[b];
+  }
+  constexpr double kFloor = 1e-300;
+  return 0.5 * (std::log(std::max(e, kFloor)) - std::log(std::max(r, kFloor)));
+}
+
+std::string CandidateLabel(const DifferentiatorOptions& o) {
+  return o.name == "filtering" ? fmt::format("filtering {}+{}", o.order, o.filtering_order)
+                               : fmt::format("{} {}", o.name, o.order);
+}
+
+}  // namespace
+
+std::string ReferenceChoice::Describe() const {
+  std::vector<std::string> parts;
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    parts.push_back(fmt::format("{} {:.3g}", candidates[c], scores[c]));
+  }
+  return fmt::format("best: {} chosen by the distance to the RTS-smoothed derivatives ({})",
+                     candidates[chosen_index], fmt::join(parts, ", "));
+}
+
+ReferenceChoice ChooseHosmByReference(const Recording& recording,
+                                      const DifferentiatorOptions& options,
+                                      DerivativeEstimates* theta, DerivativeEstimates* psi) {
+  recording.Validate();
+  options.Validate();
+  if (!IsHosmDifferentiator(options.name)) {
+    throw std::invalid_argument(fmt::format(
+        "order best chooses among HOSM settings (levant, filtering), not {}", options.name));
+  }
+  if (options.mode == DifferentiationMode::kOffline) {
+    throw std::invalid_argument("order best needs mode causal or forward-backward");
+  }
+  std::vector<DifferentiatorOptions> candidates;
+  auto add = [&](const char* name, int order, int filtering_order) {
+    DifferentiatorOptions c = options;
+    c.name = name;
+    c.order = order;
+    if (filtering_order > 0) c.filtering_order = filtering_order;
+    if (StepsDisableProfile(c, recording)) c.lipschitz_profile = LipschitzProfileUse::kOff;
+    std::string why;
+    if (c.IsValid(&why)) candidates.push_back(std::move(c));
+  };
+  if (options.name == "levant") {
+    for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) add("levant", n, 0);
+    for (const auto& [n, nf] : {std::pair{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
+      add("filtering", n, nf);
+    }
+  } else {
+    for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
+      add("filtering", n, options.filtering_order);
+    }
+  }
+  if (candidates.empty()) {
+    throw std::invalid_argument(fmt::format(
+        "order best: no HOSM setting of orders {} to {} is valid with filtering order {} and "
+        "gain set {}", kLowestAutomaticOrder, kHighestAutomaticOrder, options.filtering_order,
+        ToString(options.gain_set)));
+  }
+  const std::size_t n = recording.size();
+  if (n < RtsSmootherMinimumSamples(kDefaultRtsModelOrder)) {
+    throw std::invalid_argument(fmt::format(
+        "order best needs at least {} samples for its reference (RTS smoother), got {}",
+        RtsSmootherMinimumSamples(kDefaultRtsModelOrder), n));
+  }
+  const double tau = recording.sample_time_s();
+  const RtsSmootherResult reference[2] = {RtsSmooth(recording.theta, tau, kDefaultRtsModelOrder),
+                                          RtsSmooth(recording.psi, tau, kDefaultRtsModelOrder)};
+  const std::size_t block = std::max<std::size_t>(n / kReferenceBlocks, 10);
+  const std::size_t blocks = n / block;
+  // The scored blocks: the middle 80 %. A candidate whose valid window (both channels)
+  // does not cover them has not converged in time and ranks after those that do.
+  const std::size_t first = std::min(blocks, (n / kReferenceEndDivisor + block - 1) / block);
+  const std::size_t last = std::max(first, (n - n / kReferenceEndDivisor) / block);
+  std::vector<std::array<BlockSums, 2>> sums;
+  std::vector<bool> covers;
+  for (const DifferentiatorOptions& c : candidates) {
+    const std::unique_ptr<Differentiator> d = MakeDifferentiator(c);
+    const DerivativeEstimates e[2] = {d->Differentiate(recording.theta, tau),
+                                      d->Differentiate(recording.psi, tau)};
+    sums.push_back({SumByBlock(e[0], reference[0], block), SumByBlock(e[1], reference[1], block)});
+    covers.push_back(std::all_of(std::begin(e), std::end(e), [&](const DerivativeEstimates& x) {
+      return x.valid_begin <= first * block && x.valid_end >= last * block;
+    }));
+  }
+  const bool any_covers = std::find(covers.begin(), covers.end(), true) != covers.end();
+  ReferenceChoice choice;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    double log_score = 0.0;
+    for (const BlockSums& s : sums[c]) {
+      log_score += LogRelativeDistance(s.error1, s.reference1, first, last) +
+                   LogRelativeDistance(s.error2, s.reference2, first, last);
+    }
+    const double score = std::exp(log_score / 4.0);
+    choice.candidates.push_back(CandidateLabel(candidates[c]) +
+                                (covers[c] ? "" : " (converged late)"));
+    choice.scores.push_back(score);
+    if ((covers[c] || !any_covers) && score < best) {
+      best = score;
+      choice.chosen_index = c;
+    }
+  }
+  choice.chosen = candidates[choice.chosen_index];
+  choice.candidate_options = std::move(candidates);
+  if (theta != nullptr || psi != nullptr) {
+    // The winner again (keeping every candidate's estimates would cost 6N doubles each).
+    const std::unique_ptr<Differentiator> d = MakeDifferentiator(choice.chosen);
+    if (theta != nullptr) *theta = d->Differentiate(recording.theta, tau);
+    if (psi != nullptr) *psi = d->Differentiate(recording.psi, tau);
+  }
+  return choice;
+}
+
 DifferentiatedDataset DifferentiateRecording(const Recording& recording,
                                              const DifferentiatorOptions& requested,
                                              OrderChoice* order_choice,
-                                             OfflineChoice* offline_choice) {
+                                             OfflineChoice* offline_choice,
+                                             ReferenceChoice* reference_choice) {
   recording.Validate();
   requested.Validate();
   OfflineChoice offline;
   const bool is_offline = requested.mode == DifferentiationMode::kOffline;
   if (is_offline) offline = ChooseOfflineDifferentiator(recording, requested);
   OrderChoice choice = offline.order_choice;
+  const bool is_best = !is_offline && IsHosmDifferentiator(requested.name) &&
+                       requested.order == kBestOrder;
+  ReferenceChoice reference;
+  DerivativeEstimates theta, psi;
+  if (is_best) reference = ChooseHosmByReference(recording, requested, &theta, &psi);
   DifferentiatorOptions options =
-      is_offline ? offline.chosen : ResolveAutomaticOrder(recording, requested, &choice);
+      is_offline ? offline.chosen
+                 : (is_best ? reference.chosen : ResolveAutomaticOrder(recording, requested, &choice));
   const bool automatic_order = IsHosmDifferentiator(options.name) &&
                                requested.order == kAutomaticOrder && !choice.predictions.empty();
-  const bool steps_disable_profile =
-      options.lipschitz_profile == LipschitzProfileUse::kAuto && std::isnan(options.lipschitz) &&
-      IsHosmDifferentiator(options.name) && HasTorqueSteps(recording);
+  const bool steps_disable_profile = StepsDisableProfile(options, recording) ||
+      (is_best && options.lipschitz_profile != requested.lipschitz_profile);
   if (steps_disable_profile) options.lipschitz_profile = LipschitzProfileUse::kOff;
   const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(options);
   const double tau = recording.sample_time_s();
-  const DerivativeEstimates theta = differentiator->Differentiate(recording.theta, tau);
-  const DerivativeEstimates psi = differentiator->Differentiate(recording.psi, tau);
+  if (!is_best) {
+    theta = differentiator->Differentiate(recording.theta, tau);
+    psi = differentiator->Differentiate(recording.psi, tau);
+  }
   const std::size_t n = recording.size();
   DifferentiatedDataset d;
   d.t = recording.t;
@@ -172,6 +345,10 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   if (is_offline) {
     d.differentiator += " (" + offline.Describe() + ")";
     if (offline_choice != nullptr) *offline_choice = offline;
+  }
+  if (is_best) {
+    d.differentiator += " (" + reference.Describe() + ")";
+    if (reference_choice != nullptr) *reference_choice = reference;
   }
   if (theta.half_width > 0) {
     d.differentiator += fmt::format(" (window {} theta, {} psi)", 2 * theta.half_width + 1,

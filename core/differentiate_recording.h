@@ -14,7 +14,8 @@
 
 namespace hosmid {
 
-struct OfflineChoice;  // below
+struct OfflineChoice;    // below
+struct ReferenceChoice;  // below
 
 /// x̂ = [ẑ0, ẑ1] of θ and of ψ, [θ̈, ψ̈] = ẑ2, the torques and the measured angles.
 /// The valid window is the intersection of both channels' windows (after convergence,
@@ -28,11 +29,43 @@ struct OfflineChoice;  // below
 /// (ResolveAutomaticOrder); `differentiator` then ends with OrderChoice::Describe() in
 /// parentheses, and *order_choice (when given) receives the choice. With options.mode =
 /// offline the differentiator is ChooseOfflineDifferentiator's (its Describe() appended;
-/// *offline_choice receives it when given).
+/// *offline_choice receives it when given). With options.order = kBestOrder the setting is
+/// ChooseHosmByReference's (its Describe() appended; *reference_choice receives it).
 DifferentiatedDataset DifferentiateRecording(const Recording& recording,
                                              const DifferentiatorOptions& options,
                                              OrderChoice* order_choice = nullptr,
-                                             OfflineChoice* offline_choice = nullptr);
+                                             OfflineChoice* offline_choice = nullptr,
+                                             ReferenceChoice* reference_choice = nullptr);
+
+/// What order best chose (ChooseHosmByReference).
+struct ReferenceChoice {
+  DifferentiatorOptions chosen;          // levant or filtering with an explicit order
+  std::vector<std::string> candidates;   // "levant 3", "filtering 3+1", … in order
+  std::vector<DifferentiatorOptions> candidate_options;  // the same, as options
+  std::vector<double> scores;            // geometric-mean relative distance to the reference
+  std::size_t chosen_index = 0;
+  /// "best: filtering 3+1 chosen by the distance to the RTS-smoothed derivatives (…)".
+  std::string Describe() const;
+};
+
+/// Order best: the HOSM setting of the record closest to its own RTS-smoothed derivatives.
+/// Candidates: for levant, Levant orders 2 … 5 and the filtering differentiators 2+1, 3+1,
+/// 4+1, 2+2, 3+2; for filtering, orders 2 … 5 at options.filtering_order (those the gain
+/// set supports). Each differentiates θ and ψ of the whole record with the rest of
+/// `options` (mode, automatic L, …); the reference is RtsSmooth (constant jerk,
+/// core/rts_smoother.h) of each channel; the score of a candidate is the geometric mean
+/// over θ, ψ and i = 1, 2 of RMS(z_i − r_i) / RMS(r_i) over the record without its first
+/// and last 10 % (the smoother's own ends); the smallest wins, ties to the first, among the
+/// candidates converged (valid window, both channels) over all of those samples — the
+/// others ("(converged late)") only when none is. Without the truth: the reference's own error is
+/// common to all candidates and, being non-causal, little correlated with theirs, so the
+/// ranking is the candidates' (docs/differentiators.md, "Order best"). *theta, *psi (when
+/// given) receive the winner's estimates. Throws std::invalid_argument as
+/// DifferentiateRecording does.
+ReferenceChoice ChooseHosmByReference(const Recording& recording,
+                                      const DifferentiatorOptions& options,
+                                      DerivativeEstimates* theta = nullptr,
+                                      DerivativeEstimates* psi = nullptr);
 
 /// What mode offline chose (ChooseOfflineDifferentiator).
 struct OfflineChoice {

@@ -58,11 +58,12 @@ std::vector<std::string> KnownDifferentiatorNames() {
 
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options) {
   options.Validate();
-  if (IsHosmDifferentiator(options.name) && options.order == kAutomaticOrder) {
+  if (IsHosmDifferentiator(options.name) &&
+      (options.order == kAutomaticOrder || options.order == kBestOrder)) {
     throw std::invalid_argument(
-        "the automatic order is chosen from a record (DifferentiateRecording / "
-        "ResolveAutomaticOrder, core/differentiate_recording.h); MakeDifferentiator needs a "
-        "number");
+        "the automatic and the best order are chosen from a record (DifferentiateRecording / "
+        "ResolveAutomaticOrder / ChooseHosmByReference, core/differentiate_recording.h); "
+        "MakeDifferentiator needs a number");
   }
   if (options.mode == DifferentiationMode::kOffline) {
     throw std::invalid_argument(

@@ -84,9 +84,10 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
     return fail(fmt::format("skip must be finite and non-negative, got {} s", skip_s));
   }
   if (IsHosmDifferentiator(name)) {
-    if (order != kAutomaticOrder && (order < kMinHosmOrder || order > kMaxDifferentiatorOrder)) {
-      return fail(fmt::format("{} order must be {} to {} (accelerations need n >= 2) or "
-                              "automatic, got {}",
+    if (order != kAutomaticOrder && order != kBestOrder &&
+        (order < kMinHosmOrder || order > kMaxDifferentiatorOrder)) {
+      return fail(fmt::format("{} order must be {} to {} (accelerations need n >= 2), "
+                              "automatic or best, got {}",
                               name, kMinHosmOrder, kMaxDifferentiatorOrder, order));
     }
     if (!std::isnan(lipschitz) && !(std::isfinite(lipschitz) && lipschitz > 0.0)) {
@@ -101,8 +102,13 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
       return fail(fmt::format("Lipschitz safety factor must be positive, got {}",
                               lipschitz_safety_factor));
     }
-    // The automatic order is at most kHighestAutomaticOrder.
-    int total = order == kAutomaticOrder ? kHighestAutomaticOrder : order;
+    if (order == kBestOrder && mode == DifferentiationMode::kOffline) {
+      return fail("order best chooses among causal or forward-backward HOSM settings; mode "
+                  "offline chooses its own HOSM candidate (use --mode causal or "
+                  "forward-backward with --order best)");
+    }
+    // The automatic and the best order are at most kHighestAutomaticOrder.
+    int total = order == kAutomaticOrder || order == kBestOrder ? kHighestAutomaticOrder : order;
     if (name == "filtering") {
       if (filtering_order < 1) {
         return fail(fmt::format("filtering order must be at least 1, got {}", filtering_order));
@@ -117,7 +123,7 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
                               MaxOrder(gain_set), ToString(gain_set)));
     }
     if (gain_set == GainSet::kUser) {
-      if (order == kAutomaticOrder) {
+      if (order == kAutomaticOrder || order == kBestOrder) {
         return fail("user gains need an explicit order (they are per order), not automatic");
       }
       std::string reason;

@@ -17,6 +17,13 @@ namespace hosmid {
 /// (ChooseHosmOrder); DifferentiateRecording resolves it before differentiating.
 inline constexpr int kAutomaticOrder = 0;
 
+/// DifferentiatorOptions::order value asking for the best HOSM setting of the record by
+/// its reference score (ChooseHosmByReference, core/differentiate_recording.h; `--order
+/// best`): every candidate order and filtering order differentiates the whole record and
+/// is scored against the record's RTS-smoothed derivatives. About ten times the work of
+/// one differentiation; kAutomaticOrder's prediction costs a tenth of one.
+inline constexpr int kBestOrder = -1;
+
 /// The orders ChooseHosmOrder considers (order 6 and 7 were never measured better on
 /// the docs/conventions.md §4 records, docs/differentiators.md).
 inline constexpr int kLowestAutomaticOrder = 2;

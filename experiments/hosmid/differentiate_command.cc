@@ -32,9 +32,14 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   const Recording recording = ReadRecordingCsv(a.input);
   OrderChoice choice;
   OfflineChoice offline;
-  const DifferentiatedDataset d = DifferentiateRecording(recording, a.options, &choice, &offline);
+  ReferenceChoice reference;
+  const DifferentiatedDataset d =
+      DifferentiateRecording(recording, a.options, &choice, &offline, &reference);
   const bool is_offline = a.options.mode == DifferentiationMode::kOffline;
-  const DifferentiatorOptions& used = is_offline ? offline.chosen : a.options;
+  const bool is_best = !is_offline && IsHosmDifferentiator(a.options.name) &&
+                       a.options.order == kBestOrder;
+  const DifferentiatorOptions& used =
+      is_offline ? offline.chosen : (is_best ? reference.chosen : a.options);
   // The order was chosen when a HOSM differentiator ran with the automatic order.
   const bool automatic_order = !choice.predictions.empty() && IsHosmDifferentiator(used.name);
   const std::size_t n = d.size();
@@ -65,7 +70,13 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   }
   if (IsHosmDifferentiator(used.name)) {
     meta["order"] = automatic_order ? choice.order : used.order;
-    meta["order_chosen_automatically"] = automatic_order;
+    meta["order_chosen_automatically"] = automatic_order || is_best;
+    if (used.name == "filtering") meta["filtering_order"] = used.filtering_order;
+  }
+  if (is_best) {
+    meta["best_candidates"] = reference.candidates;
+    meta["best_reference_scores"] = reference.scores;
+    meta["best_chosen"] = reference.candidates[reference.chosen_index];
   }
   if (automatic_order) {
     meta["noise_sigma_rad"] = choice.noise_sigma;
@@ -85,6 +96,12 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   if (is_offline) {
     std::cout << fmt::format("  {} chosen (mode offline, smallest held-out prediction residual)\n",
                              offline.candidates[offline.chosen_index]);
+  }
+  if (is_best) {
+    std::cout << fmt::format("  {} chosen (order best: closest to the record's RTS-smoothed "
+                             "derivatives, geometric-mean relative distance {:.3g})\n",
+                             reference.candidates[reference.chosen_index],
+                             reference.scores[reference.chosen_index]);
   }
   if (automatic_order) {
     std::cout << fmt::format("  order {} chosen from the record (noise {:.2g} / {:.2g} rad); "

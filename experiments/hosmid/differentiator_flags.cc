@@ -17,14 +17,19 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
       ->add_option_function<std::string>(
           "--order",
           [options](const std::string& s) {
-            options->order = s == "auto" ? kAutomaticOrder : std::stoi(s);
+            options->order = s == "auto" ? kAutomaticOrder
+                             : s == "best" ? kBestOrder
+                                           : std::stoi(s);
           },
           fmt::format("HOSM differentiator order n (2..7): estimates f .. f^(n); auto = chosen "
-                      "from the record's noise and derivative bounds; rts-smoother: its model "
-                      "order (2..5, auto = 3 constant jerk) (default: {})",
+                      "from the record's noise and derivative bounds; best = the order and "
+                      "filtering order closest to the record's RTS-smoothed derivatives (about "
+                      "10x slower); rts-smoother: its model order (2..5, auto = 3 constant "
+                      "jerk) (default: {})",
                       options->order == kAutomaticOrder ? std::string("auto")
+                      : options->order == kBestOrder    ? std::string("best")
                                                         : std::to_string(options->order)))
-      ->check(CLI::IsMember({"auto", "2", "3", "4", "5", "6", "7"}));
+      ->check(CLI::IsMember({"auto", "best", "2", "3", "4", "5", "6", "7"}));
   command
       ->add_option_function<std::string>(
           "--discretization",

@@ -88,6 +88,19 @@ TEST(DifferentiateCommandTest, SaysTheOrderItChoseInTheMetadata) {
   EXPECT_THAT(offline.out, HasSubstr("held-out prediction residual"));
   EXPECT_THAT(testing::ReadText(dir / "off.csv"),
               ::testing::StartsWith("t,theta,theta_d,theta_dd,psi,psi_d,psi_dd\n"));
+  const CommandRun best =
+      RunHosmid(dir, "differentiate --input in.csv --output best.csv --order best");
+  ASSERT_EQ(best.exit_code, 0) << best.err;
+  EXPECT_THAT(best.out, HasSubstr("order best: closest to the record's RTS-smoothed"));
+  const std::string meta_best = testing::ReadText(dir / "best.csv.json");
+  EXPECT_THAT(meta_best, HasSubstr("\"best_chosen\""));
+  EXPECT_THAT(meta_best, HasSubstr("\"best_reference_scores\""));
+  EXPECT_THAT(meta_best, HasSubstr("\"order_chosen_automatically\": true"));
+  const CommandRun best_offline = RunHosmid(
+      dir, "differentiate --input in.csv --output bo.csv --order best --mode offline");
+  EXPECT_NE(best_offline.exit_code, 0);
+  EXPECT_THAT(best_offline.err, HasSubstr("order best"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "bo.csv"));
 }
 
 TEST(DifferentiateCommandTest, BadInputFailsWithOneLineAndNoOutput) {
