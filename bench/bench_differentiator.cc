@@ -26,6 +26,8 @@
 //       the automatic order's choice alone (ChooseHosmOrder on θ and ψ: the derivative
 //       bounds of orders 3 … 6) and DifferentiateRecording with it; target: the choice
 //       ≤ 20 % of DifferentiateRecording at the chosen order
+//   BM_DifferentiateRecording/order:-1 (order best, kBestOrder)
+//       the nine candidates, the RTS reference and the winner again (not in the smoke run)
 //   BM_DifferentiatorScaling/<N>
 //       levant order 5 (the default) through the runtime interface on N = 1e3 … 1e6
 //       samples, complexity fit O(N)
@@ -432,7 +434,8 @@ void RegisterAll(const BenchConfig& config) {
                                                  BM_DifferentiateRecording)
                         ->ArgName("order")
                         ->Unit(benchmark::kMillisecond);
-  for (int order : config.smoke ? std::vector<int>{5, 0} : std::vector<int>{3, 4, 5, 7, 0}) {
+  // −1 = kBestOrder (--order best: every candidate differentiates the record).
+  for (int order : config.smoke ? std::vector<int>{5, 0} : std::vector<int>{3, 4, 5, 7, 0, -1}) {
     recording->Arg(order);
   }
   benchmark::RegisterBenchmark("BM_ChooseHosmOrder", BM_ChooseHosmOrder)

@@ -15,9 +15,11 @@
 // accelerations averaged across the zero-order-hold torque jumps).
 //
 // Noise sweep (σ = 0, 1e-7, 1e-6, 1e-5, 1e-4 rad, both channels): the automatic order of
-// `hosmid differentiate` (ChooseHosmOrder) beside levant 2–5 and filtering 2+1, 3+1, 2+2,
-// all causal; criterion: at every σ the automatic order's geometric-mean error of θ̇, ψ̇,
-// θ̈, ψ̈ is within 1.25× of the best levant order's (chosen with the truth).
+// `hosmid differentiate` (ChooseHosmOrder) and `--order best` (ChooseHosmByReference)
+// beside levant 2–5 and filtering 2+1, 3+1, 4+1, 2+2, 3+2, all causal; criteria: at every σ
+// the automatic order's geometric-mean error of θ̇, ψ̇, θ̈, ψ̈ is within 1.25× of the best
+// levant order's, and order best's within 1.1× of the best fixed setting of all (both
+// chosen with the truth).
 //
 // Outputs in --out: results.json, errors.csv, errors.md, series_<noise>.csv,
 // derivatives_<noise>.{gp,png} (2×2: rate/acceleration, full/zoomed), error_history.{csv,gp,png},
@@ -353,7 +355,7 @@ std::vector<SweepSetting> SweepSettings() {
     o.order = n;
     settings.push_back({fmt::format("levant-{}", n), o});
   }
-  for (const auto& [n, nf] : std::vector<std::pair<int, int>>{{2, 1}, {3, 1}, {2, 2}}) {
+  for (const auto& [n, nf] : std::vector<std::pair<int, int>>{{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
     DifferentiatorOptions o;
     o.name = "filtering";
     o.order = n;
@@ -363,6 +365,9 @@ std::vector<SweepSetting> SweepSettings() {
   DifferentiatorOptions automatic;
   automatic.order = kAutomaticOrder;
   settings.push_back({"auto", automatic});
+  DifferentiatorOptions best;
+  best.order = kBestOrder;
+  settings.push_back({"best", best});
   return settings;
 }
 
@@ -371,6 +376,7 @@ std::vector<SweepSetting> SweepSettings() {
 struct SweepOutcome {
   std::array<double, 4> errors{};
   int order = 0;
+  std::string chosen;  // order best: the chosen setting ("filtering 3+1")
   std::vector<std::array<double, 5>> predictions;
 };
 
@@ -404,7 +410,9 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
         const SweepSetting& setting = settings[job % settings.size()];
         const Recording record = AddNoise(clean.recording, sigma, common.base_seed);
         OrderChoice choice;
-        const DifferentiatedDataset d = DifferentiateRecording(record, setting.options, &choice);
+        ReferenceChoice reference;
+        const DifferentiatedDataset d =
+            DifferentiateRecording(record, setting.options, &choice, nullptr, &reference);
         const std::size_t begin = std::max(skip, d.valid_begin);
         std::vector<double> est[4];
         for (auto& e : est) e.resize(d.size());
@@ -418,7 +426,12 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
                                                 &smooth.psi_dd};
         SweepOutcome out;
         for (int q = 0; q < 4; ++q) out.errors[q] = RelativeRms(est[q], *truths[q], begin, d.valid_end);
-        out.order = setting.options.order == kAutomaticOrder ? choice.order : setting.options.order;
+        out.order = setting.options.order == kAutomaticOrder ? choice.order
+                    : setting.options.order == kBestOrder    ? reference.chosen.order
+                                                             : setting.options.order;
+        if (setting.options.order == kBestOrder) {
+          out.chosen = reference.candidates[reference.chosen_index];
+        }
         for (const OrderPrediction& p : choice.predictions) {
           out.predictions.push_back({static_cast<double>(p.order), p.predicted[0][0],
                                      p.predicted[0][1], p.predicted[1][0], p.predicted[1][1]});
@@ -430,6 +443,7 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
         for (const auto& row : o.predictions) p.push_back(std::vector<double>(row.begin(), row.end()));
         return nlohmann::json{{"errors", std::vector<double>(o.errors.begin(), o.errors.end())},
                               {"order", o.order},
+                              {"chosen", o.chosen},
                               {"predictions", p}};
       },
       [](const nlohmann::json& j) {
@@ -437,6 +451,7 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
         const std::vector<double> e = TrialDoubles(j.at("errors"));
         std::copy(e.begin(), e.end(), o.errors.begin());
         o.order = j.at("order").get<int>();
+        o.chosen = j.value("chosen", std::string());
         for (const auto& row : j.at("predictions")) {
           const std::vector<double> r = TrialDoubles(row);
           std::array<double, 5> a{};
@@ -455,10 +470,12 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
   md.header = {"noise (rad)", "default: order chosen", "θ̇ / ψ̇", "θ̈ / ψ̈",
                "best levant order (with the truth)", "θ̇ / ψ̇", "θ̈ / ψ̈",
                "default / best levant (geom. mean)", "best of all fixed", "its θ̇ / ψ̇, θ̈ / ψ̈",
-               "levant 5 (old default): θ̇ / ψ̇, θ̈ / ψ̈"};
+               "levant 5 (old default): θ̇ / ψ̇, θ̈ / ψ̈", "--order best: chosen",
+               "its θ̇ / ψ̇, θ̈ / ψ̈", "best / best of all fixed (geom. mean)"};
   *results = nlohmann::json::array();
   for (std::size_t s = 0; s < sigmas.size(); ++s) {
     const SweepOutcome* automatic = nullptr;
+    const SweepOutcome* by_reference = nullptr;  // order best
     const SweepOutcome* best = nullptr;  // among the levant orders
     const SweepOutcome* overall = nullptr;
     const SweepOutcome* old_default = nullptr;
@@ -477,6 +494,10 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
         automatic = &o;
         continue;
       }
+      if (settings[v].key == "best") {
+        by_reference = &o;
+        continue;
+      }
       if (settings[v].key == "levant-5") old_default = &o;
       if (overall == nullptr || g < GeometricMean(overall->errors)) {
         overall = &o;
@@ -488,7 +509,8 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
         best_key = settings[v].key;
       }
     }
-    HOSMID_CHECK(automatic != nullptr && best != nullptr && old_default != nullptr);
+    HOSMID_CHECK(automatic != nullptr && best != nullptr && old_default != nullptr &&
+                 by_reference != nullptr);
     for (const auto& p : automatic->predictions) {
       const std::size_t v = static_cast<std::size_t>(p[0]) - kLowestAutomaticOrder;  // levant-n
       const SweepOutcome& m = outcomes[s * settings.size() + v];
@@ -498,6 +520,8 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
                                   CsvNumber(m.errors[1]), CsvNumber(m.errors[3])});
     }
     const double ratio = GeometricMean(automatic->errors) / GeometricMean(best->errors);
+    const double reference_ratio =
+        GeometricMean(by_reference->errors) / GeometricMean(overall->errors);
     auto pair = [](double a, double b) { return FormatNumber(a) + " / " + FormatNumber(b); };
     md.rows.push_back({FormatNumber(sigmas[s]), fmt::format("levant {}", automatic->order),
                        pair(automatic->errors[0], automatic->errors[1]),
@@ -507,11 +531,21 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
                        pair(overall->errors[0], overall->errors[1]) + ", " +
                            pair(overall->errors[2], overall->errors[3]),
                        pair(old_default->errors[0], old_default->errors[1]) + ", " +
-                           pair(old_default->errors[2], old_default->errors[3])});
+                           pair(old_default->errors[2], old_default->errors[3]),
+                       by_reference->chosen,
+                       pair(by_reference->errors[0], by_reference->errors[1]) + ", " +
+                           pair(by_reference->errors[2], by_reference->errors[3]),
+                       fmt::format("{:.3g}", reference_ratio)});
     verdict->Check(fmt::format("{:g} rad: the automatic order's error within 1.25x of the best "
                                "levant order's (geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
                                sigmas[s]),
                    ratio <= 1.25, fmt::format("{:.3g}x ({} vs {})", ratio, automatic->order, best_key));
+    verdict->Check(fmt::format("{:g} rad: --order best within 1.1x of the best fixed setting of "
+                               "all (geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
+                               sigmas[s]),
+                   reference_ratio <= 1.1,
+                   fmt::format("{:.3g}x ({} vs {})", reference_ratio, by_reference->chosen,
+                               overall_key));
   }
   WriteText(common.out / "noise_sweep.csv", csv.ToCsv());
   WriteText(common.out / "noise_sweep_predictions.csv", predictions.ToCsv());
@@ -593,10 +627,11 @@ int Run(int argc, char** argv) {
       common.name, duration_s, rate_hz, kSkipSeconds);
   markdown += table;
   markdown += fmt::format(
-      "\n## Noise sweep: the automatic order (default of `hosmid differentiate`) against "
-      "the best fixed causal setting\n\nBoth channels, relative RMS from {:g} s; best = "
-      "smallest geometric mean of the four errors, chosen with the truth, among levant 2-5 "
-      "and (best of all) also filtering 2+1, 3+1, 2+2 (all causal, automatic L).\n\n",
+      "\n## Noise sweep: the automatic order (default of `hosmid differentiate`) and "
+      "`--order best` against the best fixed causal setting\n\nBoth channels, relative RMS "
+      "from {:g} s; best = smallest geometric mean of the four errors, chosen with the truth, "
+      "among levant 2-5 and (best of all) also filtering 2+1, 3+1, 4+1, 2+2, 3+2 (all causal, "
+      "automatic L); `--order best` chooses among the same nine without the truth.\n\n",
       kSkipSeconds);
   markdown += sweep_table + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
   WriteText(common.out / "errors.md", markdown);
