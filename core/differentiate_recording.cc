@@ -225,6 +225,26 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
         "gain set {}", kLowestAutomaticOrder, kHighestAutomaticOrder, options.filtering_order,
         ToString(options.gain_set)));
   }
+  // A record whose noise is below the sampling floor of the automatic order: the
+  // reference (a smoother) is then less accurate than the candidates it would rank, so the
+  // floor's own choice stands (order 5 on the noiseless multisine).
+  const OrderChoice automatic =
+      ChooseHosmOrder({recording.theta, recording.psi}, recording.sample_time_s());
+  if (automatic.AtSamplingFloor()) {
+    ReferenceChoice choice;
+    choice.chosen = candidates.front();
+    choice.chosen.order = automatic.order;
+    std::string why;
+    if (!choice.chosen.IsValid(&why)) choice.chosen.name = "levant";  // n + n_f beyond the gains
+    choice.candidates = {CandidateLabel(choice.chosen) + " (noise below the sampling floor: "
+                         "the automatic order)"};
+    choice.candidate_options = {choice.chosen};
+    choice.scores = {std::nan("")};
+    const std::unique_ptr<Differentiator> d = MakeDifferentiator(choice.chosen);
+    if (theta != nullptr) *theta = d->Differentiate(recording.theta, recording.sample_time_s());
+    if (psi != nullptr) *psi = d->Differentiate(recording.psi, recording.sample_time_s());
+    return choice;
+  }
   const std::size_t n = recording.size();
   if (n < RtsSmootherMinimumSamples(kDefaultRtsModelOrder)) {
     throw std::invalid_argument(fmt::format(

@@ -57,7 +57,10 @@ struct ReferenceChoice {
 /// over θ, ψ and i = 1, 2 of RMS(z_i − r_i) / RMS(r_i) over the record without its first
 /// and last 10 % (the smoother's own ends); the smallest wins, ties to the first, among the
 /// candidates converged (valid window, both channels) over all of those samples — the
-/// others ("(converged late)") only when none is. Without the truth: the reference's own error is
+/// others ("(converged late)") only when none is. A record whose noise is below the
+/// sampling floor of the automatic order (OrderChoice::AtSamplingFloor) keeps that order
+/// (`options`' differentiator at ChooseHosmOrder's order, the only candidate): the
+/// smoother is then less accurate than the candidates it would rank. Without the truth: the reference's own error is
 /// common to all candidates and, being non-causal, little correlated with theirs, so the
 /// ranking is the candidates' (docs/differentiators.md, "Order best"). *theta, *psi (when
 /// given) receive the winner's estimates. Throws std::invalid_argument as

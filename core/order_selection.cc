@@ -62,6 +62,9 @@ OrderChoice ChooseHosmOrder(const std::vector<std::span<const double>>& channels
       if (n == kLowestAutomaticOrder) choice.noise_sigma.push_back(b.noise_sigma);
       const std::array<double, 2> e = PredictedHosmErrors(n, b.noise_sigma, b.bound, sample_time_s);
       p.predicted.push_back(e);
+      p.at_sampling_floor.push_back(
+          std::pow(std::max(b.noise_sigma, 0.0) / std::max(b.bound, std::numeric_limits<double>::min()),
+                   1.0 / (n + 1)) <= sample_time_s);
       p.log_cost += std::log(std::max(e[0], std::numeric_limits<double>::min())) +
                     std::log(std::max(e[1], std::numeric_limits<double>::min()));
     }
@@ -72,6 +75,15 @@ OrderChoice ChooseHosmOrder(const std::vector<std::span<const double>>& channels
       [](const OrderPrediction& a, const OrderPrediction& b) { return a.log_cost < b.log_cost; });
   choice.order = best->order;
   return choice;
+}
+
+bool OrderChoice::AtSamplingFloor() const {
+  for (const OrderPrediction& p : predictions) {
+    if (p.order != order) continue;
+    return std::all_of(p.at_sampling_floor.begin(), p.at_sampling_floor.end(),
+                       [](bool floor) { return floor; });
+  }
+  return false;
 }
 
 std::string OrderChoice::Describe() const {

@@ -37,6 +37,9 @@ struct OrderPrediction {
   double log_cost = 0.0;
   // Per channel: predicted |z_1 − f'| (rad/s) and |z_2 − f''| (rad/s²).
   std::vector<std::array<double, 2>> predicted;
+  // Per channel: whether the prediction is the sampling floor, ρ = τ (the noise is below
+  // what order n resolves at this step: (ε/L_n)^{1/(n+1)} ≤ τ).
+  std::vector<bool> at_sampling_floor;
 };
 
 struct OrderChoice {
@@ -45,6 +48,9 @@ struct OrderChoice {
   std::vector<OrderPrediction> predictions;  // kLowestAutomaticOrder … kHighestAutomaticOrder
   /// "order 3 chosen (noise 1.0e-06, 9.9e-07 rad; predicted relative cost by order 2: …)".
   std::string Describe() const;
+  /// Whether every channel's prediction at the chosen order is the sampling floor (a
+  /// noiseless record, for that order).
+  bool AtSamplingFloor() const;
 };
 
 /// Levant's accuracy (Levant 2003, Eq. 22; docs/conventions.md §3) for order n:

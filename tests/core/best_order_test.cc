@@ -15,6 +15,7 @@
 #include "core/differentiate_recording.h"
 #include "core/differentiator.h"
 #include "core/excitation.h"
+#include "core/order_selection.h"
 #include "core/parameters.h"
 #include "solvers/simulator.h"
 
@@ -126,6 +127,26 @@ TEST(ChooseHosmByReferenceTest, GivesTheChosenSettingsOwnEstimates) {
     ASSERT_EQ(again.acceleration[k], best.acceleration[k]) << k;
   }
   EXPECT_EQ(again.valid_begin, best.valid_begin);
+}
+
+TEST(ChooseHosmByReferenceTest, NoiselessRecordsKeepTheSamplingFloorsOrder) {
+  const SimulationResult s = Simulated(Parameters::Paper(), 3, 3000, 0.0, 1, State4d::Zero());
+  DifferentiatorOptions o;
+  o.order = kBestOrder;
+  const ReferenceChoice choice = ChooseHosmByReference(s.recording, o);
+  const OrderChoice automatic = ChooseHosmOrder({s.recording.theta, s.recording.psi},
+                                                s.recording.sample_time_s());
+  ASSERT_TRUE(automatic.AtSamplingFloor());
+  ASSERT_EQ(choice.candidates.size(), 1u);
+  EXPECT_EQ(choice.chosen.name, "levant");
+  EXPECT_EQ(choice.chosen.order, automatic.order);
+  EXPECT_NE(choice.candidates[0].find("sampling floor"), std::string::npos);
+  // Under noise the floor is left and all nine candidates are scored.
+  const SimulationResult noisy = Simulated(Parameters::Paper(), 3, 3000, 1e-6, 2, State4d::Zero());
+  EXPECT_FALSE(ChooseHosmOrder({noisy.recording.theta, noisy.recording.psi},
+                               noisy.recording.sample_time_s())
+                   .AtSamplingFloor());
+  EXPECT_EQ(ChooseHosmByReference(noisy.recording, o).candidates.size(), 9u);
 }
 
 TEST(ChooseHosmByReferenceTest, NeedsAHosmDifferentiatorAndANonOfflineMode) {
