@@ -88,7 +88,17 @@ void ApplyDifferentiatorKeywords(const py::dict& keywords, DifferentiatorOptions
     if (k == "differentiator") {
       o->name = As<std::string>(value, k, "a differentiator name");
     } else if (k == "order") {
-      o->order = As<int>(value, k, "an integer");
+      // The CLI's --order auto|best|N.
+      if (py::isinstance<py::str>(value)) {
+        const std::string text = value.cast<std::string>();
+        if (text != "auto" && text != "best") {
+          throw std::invalid_argument(
+              fmt::format("order: expected an integer, 'auto' or 'best', got '{}'", text));
+        }
+        o->order = text == "auto" ? kAutomaticOrder : kBestOrder;
+      } else {
+        o->order = As<int>(value, k, "an integer, 'auto' or 'best'");
+      }
     } else if (k == "discretization") {
       o->discretization = DiscretizationFromString(As<std::string>(value, k, "a string"));
     } else if (k == "lipschitz") {

@@ -190,7 +190,8 @@ and torques. Only samples in valid (valid_begin..valid_end) have converged.)doc"
     return DifferentiateRecording(recording.recording, options);
   }, py::arg("recording"), R"doc(
 Differentiates theta and psi (`hosmid differentiate`): keywords differentiator="levant"
-(hosmid.differentiators()), order=5, discretization="taylor", lipschitz=None (automatic),
+(hosmid.differentiators()), order=5 (or "auto", "best": the CLI's --order), discretization="taylor",
+lipschitz=None (automatic),
 lipschitz_safety=3, refine_lipschitz=True, lipschitz_profile="auto", mode="causal" |
 "forward-backward", filtering_order=2, gains="levant-yu2018", user_gains, sg_window=0,
 sg_order=4, skip=0 (s). Returns Derivatives.)doc");

@@ -129,3 +129,15 @@ def test_the_gil_is_released_while_computing():
     assert call["end"] - call["begin"] > 0.03  # long enough to tell
     first_half = [t for t in ticks if call["begin"] < t < (call["begin"] + call["end"]) / 2]
     assert len(first_half) > 10
+
+
+@pytest.mark.parametrize("order", ["auto", "best"])
+def test_differentiate_order_by_name_matches_the_cli(tmp_path, cli, record_csv, order):
+    d = hosmid.differentiate(hosmid.read_recording(str(record_csv)), order=order)
+    out = tmp_path / "d.csv"
+    run = cli("differentiate", "--input", record_csv, "--output", out, "--order", order)
+    assert run.returncode == 0, run.stderr
+    for name, values in read_csv_columns(out).items():
+        np.testing.assert_array_equal(getattr(d, name), values, err_msg=name)
+    with pytest.raises(ValueError, match="'auto' or 'best'"):
+        hosmid.differentiate(hosmid.read_recording(str(record_csv)), order="fastest")
