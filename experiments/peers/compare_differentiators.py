@@ -48,7 +48,7 @@ Command (from the repo root, after scripts/build):
       /usr/bin/python3 experiments/peers/compare_differentiators.py --out docs/results/peers \
       --work /tmp/peers_work
   options: --hosmid PATH (default build/bin/hosmid), --out DIR (default results/peers),
-  --quick (record A only, shorter optimization segments). Full run ~15 min on one core.
+  --quick (record A only, shorter optimization segments). Full run 18 min on one core (measured).
 Writes DIR/peers.md (tables, best causal / best offline marked, issue #16's criteria checked)
 and DIR/peers.json; the records and differentiated CSVs go to --work (default DIR/work/).
 """
