@@ -134,6 +134,10 @@ bool StepsDisableProfile(const DifferentiatorOptions& options, const Recording& 
 // for short records) outside the first and last 10 % (the smoother's ends, as for mode
 // offline).
 constexpr std::size_t kReferenceBlocks = 100;
+// Order best's Kalman filter candidates: process noise factors 10^e, e in this range (the
+// best factor ranged over 1e-4 … 1e2 on the records of docs/differentiators.md).
+constexpr int kKalmanLowestFactorExponent = -4;
+constexpr int kKalmanHighestFactorExponent = 3;
 constexpr std::size_t kReferenceEndDivisor = 10;
 
 // Σ (z_k − r_k)² and Σ r_k² per block, for z1 and z2 of one channel.
@@ -172,8 +176,9 @@ double LogRelativeDistance(const std::vector<double>& error, const std::vector<d
 }
 
 std::string CandidateLabel(const DifferentiatorOptions& o) {
-  return o.name == "filtering" ? fmt::format("filtering {}+{}", o.order, o.filtering_order)
-                               : fmt::format("{} {}", o.name, o.order);
+  if (o.name == "filtering") return fmt::format("filtering {}+{}", o.order, o.filtering_order);
+  if (o.name == "kalman") return fmt::format("kalman {} q x{:g}", o.order, o.process_noise_factor);
+  return fmt::format("{} {}", o.name, o.order);
 }
 
 }  // namespace
@@ -194,7 +199,7 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
   options.Validate();
   if (!IsHosmDifferentiator(options.name)) {
     throw std::invalid_argument(fmt::format(
-        "order best chooses among HOSM settings (levant, filtering), not {}", options.name));
+        "order best chooses among HOSM settings (levant, filtering) and Kalman filters, not {}", options.name));
   }
   if (options.mode == DifferentiationMode::kOffline) {
     throw std::invalid_argument("order best needs mode causal or forward-backward");
@@ -213,6 +218,17 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
     for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) add("levant", n, 0);
     for (const auto& [n, nf] : {std::pair{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
       add("filtering", n, nf);
+    }
+    // The causal Kalman filter of the RTS smoother's model, constant jerk and snap, its
+    // process noise q tuned over 10^-4 … 10^3 × B²τ (mode causal only: forward-backward
+    // is not defined for it). Each is one O(N) pass per channel.
+    for (int m : {3, 4}) {
+      for (int e = kKalmanLowestFactorExponent; e <= kKalmanHighestFactorExponent; ++e) {
+        add("kalman", m, 0);
+        if (!candidates.empty() && candidates.back().name == "kalman") {
+          candidates.back().process_noise_factor = std::pow(10.0, e);
+        }
+      }
     }
   } else {
     for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {

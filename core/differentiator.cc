@@ -53,7 +53,8 @@ DerivativeEstimates Differentiator::Differentiate(std::span<const double> sample
 // The factory table.
 
 std::vector<std::string> KnownDifferentiatorNames() {
-  return {"levant", "filtering", "savitzky-golay", "central-difference", "rts-smoother"};
+  return {"levant", "filtering", "savitzky-golay", "central-difference", "rts-smoother",
+          "kalman"};
 }
 
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options) {
@@ -78,7 +79,7 @@ std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& 
     made = std::make_unique<SavitzkyGolayDifferentiator>(options);
   } else if (options.name == "central-difference") {
     made = std::make_unique<CentralDifferenceDifferentiator>();
-  } else if (options.name == "rts-smoother") {
+  } else if (options.name == "rts-smoother" || options.name == "kalman") {
     made = std::make_unique<RtsSmootherDifferentiator>(options);
   }
   // Validate() accepted only the names above: otherwise the table is out of sync with

@@ -67,7 +67,7 @@ bool DifferentiatorOptions::operator==(const DifferentiatorOptions& o) const {
          mode == o.mode && filtering_order == o.filtering_order && gain_set == o.gain_set &&
          user_gains == o.user_gains && savitzky_golay_window == o.savitzky_golay_window &&
          savitzky_golay_polynomial_order == o.savitzky_golay_polynomial_order &&
-         skip_s == o.skip_s;
+         process_noise_factor == o.process_noise_factor && skip_s == o.skip_s;
 }
 
 bool DifferentiatorOptions::IsValid(std::string* why) const {
@@ -136,11 +136,15 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
                             "non-causal (centred windows)",
                             ToString(mode), name));
   }
-  if (name == "rts-smoother" && order != kAutomaticOrder &&
+  if (!(std::isfinite(process_noise_factor) && process_noise_factor > 0.0)) {
+    return fail(fmt::format("process noise factor must be positive and finite, got {}",
+                            process_noise_factor));
+  }
+  if ((name == "rts-smoother" || name == "kalman") && order != kAutomaticOrder &&
       (order < kMinRtsModelOrder || order > kMaxRtsModelOrder)) {
-    return fail(fmt::format("rts-smoother model order must be {} to {} (3 constant jerk, 4 "
+    return fail(fmt::format("{} model order must be {} to {} (3 constant jerk, 4 "
                             "constant snap) or automatic, got {}",
-                            kMinRtsModelOrder, kMaxRtsModelOrder, order));
+                            name, kMinRtsModelOrder, kMaxRtsModelOrder, order));
   }
   if (name == "savitzky-golay") {
     const int p = savitzky_golay_polynomial_order;

@@ -38,7 +38,7 @@ std::string_view ToString(LipschitzProfileUse use);
 LipschitzProfileUse LipschitzProfileUseFromString(std::string_view name);
 
 struct DifferentiatorOptions {
-  // levant | filtering | savitzky-golay | central-difference | rts-smoother
+  // levant | filtering | savitzky-golay | central-difference | rts-smoother | kalman
   // (KnownDifferentiatorNames).
   std::string name = "levant";
   // HOSM order n: z0 … zn estimate f … f^(n); 2 … 7 (accelerations need n ≥ 2), Eq. 18.
@@ -47,7 +47,7 @@ struct DifferentiatorOptions {
   // (ChooseHosmOrder, core/order_selection.h; the default of `hosmid differentiate`).
   // kBestOrder (−1) = the order and filtering order that best match the record's RTS-smoothed
   // derivatives (ChooseHosmByReference, core/differentiate_recording.h; ~10× slower).
-  // For rts-smoother the order m of its state model x = [f … f^(m)], 2 … 5 (3 constant
+  // For rts-smoother and kalman the order m of its state model x = [f … f^(m)], 2 … 5 (3 constant
   // jerk, 4 constant snap; kAutomaticOrder = kDefaultRtsModelOrder), core/rts_smoother.h.
   int order = 5;
   // Livne–Levant Taylor terms (default) or the paper's explicit Euler (docs/conventions.md §3).
@@ -83,6 +83,9 @@ struct DifferentiatorOptions {
   int savitzky_golay_window = 0;
   // Savitzky–Golay polynomial degree, ≥ 2.
   int savitzky_golay_polynomial_order = 4;
+  // rts-smoother and kalman: factor on the process noise density q = B² τ of the
+  // record's own model (core/rts_smoother.h); positive. Order best tunes it for kalman.
+  double process_noise_factor = 1.0;
   // Minimum time excluded from the start of the valid window, s (the convergence
   // transient is always excluded). On the docs/conventions.md §4 multisine, equation-error regressions
   // should skip the 2.5 s fade-in; that is the estimator's choice, so the default is 0.

@@ -32,7 +32,7 @@ double Factorial(int n) {
 // The filter and smoother for model order Order = D − 1, in the scaled coordinates
 // y_i = τ^i f^(i) with all covariances divided by σ² (measurement variance 1).
 template <int Order>
-RtsSmootherResult Smooth(std::span<const double> f, double tau, double factor) {
+RtsSmootherResult Smooth(std::span<const double> f, double tau, double factor, bool smooth) {
   constexpr int D = Order + 1;
   using Vector = Eigen::Matrix<double, D, 1>;
   using Matrix = Eigen::Matrix<double, D, D>;
@@ -78,8 +78,8 @@ RtsSmootherResult Smooth(std::span<const double> f, double tau, double factor) {
 
   // Forward pass, storing what the backward pass needs: the filtered means, the
   // predicted means and the smoother gains G_k = P_k|k Fᵀ P_{k+1|k}⁻¹.
-  std::vector<Vector> filtered(n), predicted(n);
-  std::vector<Matrix> gain(n);
+  std::vector<Vector> filtered(n), predicted(smooth ? n : 0);
+  std::vector<Matrix> gain(smooth ? n : 0);
   for (std::size_t k = 0; k < n; ++k) {
     if (k > 0) {
       const Matrix filtered_covariance = covariance;
@@ -89,9 +89,9 @@ RtsSmootherResult Smooth(std::span<const double> f, double tau, double factor) {
       const Eigen::LLT<Matrix> llt(covariance);
       HOSMID_CHECK(llt.info() == Eigen::Success);
       // G = P_f Fᵀ P_p⁻¹ = (P_p⁻¹ F P_f)ᵀ (both symmetric).
-      gain[k - 1] = llt.solve(transition * filtered_covariance).transpose();
+      if (smooth) gain[k - 1] = llt.solve(transition * filtered_covariance).transpose();
     }
-    predicted[k] = mean;
+    if (smooth) predicted[k] = mean;
     // Update with f_k (H = e_0, R = 1), Joseph form for a covariance that stays
     // symmetric positive definite when σ is tiny against the prediction's spread.
     const double innovation_variance = covariance(0, 0) + 1.0;
@@ -103,10 +103,18 @@ RtsSmootherResult Smooth(std::span<const double> f, double tau, double factor) {
     filtered[k] = mean;
   }
 
-  // Backward pass: x_k|N = x_k|k + G_k (x_{k+1|N} − x_{k+1|k}).
   out.value.resize(n);
   out.first.resize(n);
   out.second.resize(n);
+  if (!smooth) {  // the filter alone: x_k|k, from f_0 … f_k
+    for (std::size_t k = 0; k < n; ++k) {
+      out.value[k] = filtered[k][0];
+      out.first[k] = filtered[k][1] / tau;
+      out.second[k] = filtered[k][2] / (tau * tau);
+    }
+    return out;
+  }
+  // Backward pass: x_k|N = x_k|k + G_k (x_{k+1|N} − x_{k+1|k}).
   Vector smoothed = filtered[n - 1];
   for (std::size_t k = n; k-- > 0;) {
     if (k + 1 < n) smoothed = filtered[k] + gain[k] * (smoothed - predicted[k + 1]);
@@ -119,13 +127,19 @@ RtsSmootherResult Smooth(std::span<const double> f, double tau, double factor) {
 
 }  // namespace
 
+std::size_t KalmanFilterCausalBegin(int model_order) {
+  return static_cast<std::size_t>(2 * kStartHalfWidthPerOrder * model_order + 1);
+}
+
 std::size_t RtsSmootherMinimumSamples(int model_order) {
   // EstimateDerivativeBound of order m + 1 needs 4 (m + 5) samples; the start 4m + 1.
   return static_cast<std::size_t>(4 * (model_order + 5));
 }
 
-RtsSmootherResult RtsSmooth(std::span<const double> samples, double sample_time_s,
-                            int model_order, double process_noise_factor) {
+namespace {
+
+RtsSmootherResult Run(std::span<const double> samples, double sample_time_s, int model_order,
+                      double process_noise_factor, bool smooth) {
   if (model_order < kMinRtsModelOrder || model_order > kMaxRtsModelOrder) {
     throw std::invalid_argument(fmt::format("RTS smoother model order must be {} to {}, got {}",
                                             kMinRtsModelOrder, kMaxRtsModelOrder, model_order));
@@ -142,12 +156,24 @@ RtsSmootherResult RtsSmooth(std::span<const double> samples, double sample_time_
                                             samples.size()));
   }
   switch (model_order) {
-    case 2: return Smooth<2>(samples, sample_time_s, process_noise_factor);
-    case 3: return Smooth<3>(samples, sample_time_s, process_noise_factor);
-    case 4: return Smooth<4>(samples, sample_time_s, process_noise_factor);
+    case 2: return Smooth<2>(samples, sample_time_s, process_noise_factor, smooth);
+    case 3: return Smooth<3>(samples, sample_time_s, process_noise_factor, smooth);
+    case 4: return Smooth<4>(samples, sample_time_s, process_noise_factor, smooth);
     default: break;
   }
-  return Smooth<5>(samples, sample_time_s, process_noise_factor);
+  return Smooth<5>(samples, sample_time_s, process_noise_factor, smooth);
+}
+
+}  // namespace
+
+RtsSmootherResult RtsSmooth(std::span<const double> samples, double sample_time_s,
+                            int model_order, double process_noise_factor) {
+  return Run(samples, sample_time_s, model_order, process_noise_factor, true);
+}
+
+RtsSmootherResult KalmanFilterEstimate(std::span<const double> samples, double sample_time_s,
+                                       int model_order, double process_noise_factor) {
+  return Run(samples, sample_time_s, model_order, process_noise_factor, false);
 }
 
 }  // namespace hosmid

@@ -4,8 +4,9 @@
 // Rauch–Tung–Striebel fixed-interval smoother on a polynomial state model per channel
 // (Rauch, Tung & Striebel, AIAA J. 3(8), 1965; Bar-Shalom, Li & Kirubarajan, "Estimation
 // with Applications to Tracking and Navigation", 2001, §6.2 for the white-noise models):
-// an offline differentiator of a sampled angle, registered as "rts-smoother"
-// (core/rts_smoother_differentiator.h, docs/differentiators.md "RTS smoother").
+// an offline differentiator of a sampled angle, registered as "rts-smoother", and its
+// forward filter alone, the causal "kalman" (core/rts_smoother_differentiator.h,
+// docs/differentiators.md "RTS smoother").
 //
 // Model of order m = 2 … 5 (m = 3 constant jerk, m = 4 constant snap), state
 // x = [f, f', …, f^(m)], f^(m+1) = w white with spectral density q; measurement
@@ -47,6 +48,16 @@ struct RtsSmootherResult {
 /// positive and finite, or fewer than RtsSmootherMinimumSamples(m) samples.
 RtsSmootherResult RtsSmooth(std::span<const double> samples, double sample_time_s,
                             int model_order, double process_noise_factor = 1.0);
+
+/// The forward Kalman filter of RtsSmooth alone (the same model, noise and start): the
+/// causal estimates x_k|k from f_0 … f_k, registered as the differentiator "kalman". The
+/// first 4m + 1 samples also set the start (a least-squares fit through them), so the
+/// estimates are causal from sample 4m + 1 on. Same checks and messages as RtsSmooth.
+RtsSmootherResult KalmanFilterEstimate(std::span<const double> samples, double sample_time_s,
+                                       int model_order, double process_noise_factor = 1.0);
+
+/// The first sample at which KalmanFilterEstimate is causal (past its start window): 4m + 1.
+std::size_t KalmanFilterCausalBegin(int model_order);
 
 /// Fewest samples RtsSmooth accepts for model order m.
 std::size_t RtsSmootherMinimumSamples(int model_order);

@@ -2,7 +2,8 @@
 #define HOSMID_CORE_RTS_SMOOTHER_DIFFERENTIATOR_H_
 
 // The Rauch–Tung–Striebel smoother of core/rts_smoother.h behind the Differentiator
-// interface: registered name "rts-smoother", offline (non-causal) by construction.
+// interface: registered name "rts-smoother", offline (non-causal) by construction; and its
+// forward Kalman filter alone, registered as "kalman" (causal).
 
 #include <cstddef>
 #include <span>
@@ -13,14 +14,18 @@
 
 namespace hosmid {
 
-/// RtsSmooth with model order options.order (kAutomaticOrder = kDefaultRtsModelOrder,
-/// constant jerk) and the record's own noise and process noise. Valid window: the whole
-/// record (the smoother's estimate at every sample uses all of it).
+/// RtsSmooth (options.name "rts-smoother") or KalmanFilterEstimate ("kalman") with model
+/// order options.order (kAutomaticOrder = kDefaultRtsModelOrder, constant jerk) and the
+/// record's own noise and process noise. Valid window: the whole record for the smoother
+/// (its estimate at every sample uses all of it); from KalmanFilterCausalBegin for the
+/// filter (the start fit uses the first 4m + 1 samples).
 class RtsSmootherDifferentiator final : public Differentiator {
  public:
   explicit RtsSmootherDifferentiator(const DifferentiatorOptions& options)
-      : model_order_(options.order == kAutomaticOrder ? kDefaultRtsModelOrder : options.order) {}
-  std::string_view name() const override { return "rts-smoother"; }
+      : model_order_(options.order == kAutomaticOrder ? kDefaultRtsModelOrder : options.order),
+        causal_(options.name == "kalman"),
+        process_noise_factor_(options.process_noise_factor) {}
+  std::string_view name() const override { return causal_ ? "kalman" : "rts-smoother"; }
   std::string Describe() const override;
   std::size_t MinimumSamples() const override;
 
@@ -28,6 +33,8 @@ class RtsSmootherDifferentiator final : public Differentiator {
   DerivativeEstimates DoDifferentiate(std::span<const double> f, double tau) const override;
 
   int model_order_;  // m: the state is [f … f^(m)], f^(m+1) white
+  bool causal_;      // the forward filter alone ("kalman")
+  double process_noise_factor_;  // on q = B² τ
 };
 
 }  // namespace hosmid

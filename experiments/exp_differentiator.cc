@@ -18,8 +18,8 @@
 // `hosmid differentiate` (ChooseHosmOrder) and `--order best` (ChooseHosmByReference)
 // beside levant 2–5 and filtering 2+1, 3+1, 4+1, 2+2, 3+2, all causal; criteria: at every σ
 // the automatic order's geometric-mean error of θ̇, ψ̇, θ̈, ψ̈ is within 1.25× of the best
-// levant order's, and order best's within 1.1× of the best fixed setting of all (both
-// chosen with the truth).
+// levant order's, and order best's (which also tries causal Kalman filters) within 1.1×
+// of the best fixed HOSM setting of all (both chosen with the truth).
 //
 // Outputs in --out: results.json, errors.csv, errors.md, series_<noise>.csv,
 // derivatives_<noise>.{gp,png} (2×2: rate/acceleration, full/zoomed), error_history.{csv,gp,png},
@@ -631,7 +631,8 @@ int Run(int argc, char** argv) {
       "`--order best` against the best fixed causal setting\n\nBoth channels, relative RMS "
       "from {:g} s; best = smallest geometric mean of the four errors, chosen with the truth, "
       "among levant 2-5 and (best of all) also filtering 2+1, 3+1, 4+1, 2+2, 3+2 (all causal, "
-      "automatic L); `--order best` chooses among the same nine without the truth.\n\n",
+      "automatic L); `--order best` chooses without the truth among the same nine and 16 "
+      "causal Kalman filters (model order 3, 4; process noise x1e-4 ... x1e3).\n\n",
       kSkipSeconds);
   markdown += sweep_table + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
   WriteText(common.out / "errors.md", markdown);

@@ -19,11 +19,11 @@ namespace hosmid::python {
 namespace {
 
 // The keywords ApplyDifferentiatorKeywords accepts, in the CLI's flag order.
-constexpr std::array<std::string_view, 14> kDifferentiatorKeywords = {
-    "differentiator", "order",           "discretization",    "lipschitz",
+constexpr std::array<std::string_view, 15> kDifferentiatorKeywords = {
+    "differentiator",  "order",           "discretization",    "lipschitz",
     "lipschitz_safety", "refine_lipschitz", "lipschitz_profile", "mode",
     "filtering_order", "gains",           "user_gains",        "sg_window",
-    "sg_order",        "skip"};
+    "sg_order",        "process_noise_factor", "skip"};
 
 // `value` as a T, else std::invalid_argument naming the keyword and the type wanted.
 template <typename T>
@@ -122,6 +122,8 @@ void ApplyDifferentiatorKeywords(const py::dict& keywords, DifferentiatorOptions
       o->savitzky_golay_window = As<int>(value, k, "an integer");
     } else if (k == "sg_order") {
       o->savitzky_golay_polynomial_order = As<int>(value, k, "an integer");
+    } else if (k == "process_noise_factor") {
+      o->process_noise_factor = As<double>(value, k, "a number");
     } else if (k == "skip") {
       o->skip_s = As<double>(value, k, "a number (s)");
     } else {

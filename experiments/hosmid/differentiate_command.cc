@@ -68,10 +68,13 @@ void RunDifferentiate(const DifferentiateArguments& a) {
     meta["offline_held_out_residuals_rad"] = offline.residuals;
     meta["offline_chosen"] = offline.candidates[offline.chosen_index];
   }
-  if (IsHosmDifferentiator(used.name)) {
+  if (IsHosmDifferentiator(used.name) || is_best) {
     meta["order"] = automatic_order ? choice.order : used.order;
     meta["order_chosen_automatically"] = automatic_order || is_best;
     if (used.name == "filtering") meta["filtering_order"] = used.filtering_order;
+  }
+  if (used.name == "rts-smoother" || used.name == "kalman") {
+    meta["process_noise_factor"] = used.process_noise_factor;
   }
   if (is_best) {
     meta["best_candidates"] = reference.candidates;

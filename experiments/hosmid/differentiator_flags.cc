@@ -24,8 +24,8 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
           fmt::format("HOSM differentiator order n (2..7): estimates f .. f^(n); auto = chosen "
                       "from the record's noise and derivative bounds; best = the order and "
                       "filtering order closest to the record's RTS-smoothed derivatives (about "
-                      "10x slower); rts-smoother: its model order (2..5, auto = 3 constant "
-                      "jerk) (default: {})",
+                      "10x slower); rts-smoother, kalman: the model order (2..5, auto = 3 "
+                      "constant jerk) (default: {})",
                       options->order == kAutomaticOrder ? std::string("auto")
                       : options->order == kBestOrder    ? std::string("best")
                                                         : std::to_string(options->order)))
@@ -86,6 +86,11 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
   command->add_option("--sg-order", options->savitzky_golay_polynomial_order,
                       "Savitzky-Golay polynomial order (>= 2)")
       ->check(CLI::Range(2, 12))
+      ->capture_default_str();
+  command->add_option("--process-noise-factor", options->process_noise_factor,
+                      "rts-smoother, kalman: factor on the process noise q = B^2 tau of the "
+                      "record's own model")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command->add_option("--skip", options->skip_s,
                       "Minimum time excluded from the start of the valid window, s")

@@ -84,8 +84,9 @@ TEST(ChooseHosmByReferenceTest, WithinTenPercentOfTheBestCandidateByTheTruth) {
     ReferenceChoice choice;
     const DifferentiatedDataset best = DifferentiateRecording(c.record.recording, o, nullptr,
                                                               nullptr, &choice);
-    ASSERT_EQ(choice.candidates.size(), 9u);
-    ASSERT_EQ(choice.candidate_options.size(), 9u);
+    // Levant 2–5, five filtering settings, Kalman filters m = 3, 4 at eight process noises.
+    ASSERT_EQ(choice.candidates.size(), 25u);
+    ASSERT_EQ(choice.candidate_options.size(), 25u);
     EXPECT_NE(best.differentiator.find("best: " + choice.candidates[choice.chosen_index]),
               std::string::npos)
         << best.differentiator;
@@ -141,12 +142,12 @@ TEST(ChooseHosmByReferenceTest, NoiselessRecordsKeepTheSamplingFloorsOrder) {
   EXPECT_EQ(choice.chosen.name, "levant");
   EXPECT_EQ(choice.chosen.order, automatic.order);
   EXPECT_NE(choice.candidates[0].find("sampling floor"), std::string::npos);
-  // Under noise the floor is left and all nine candidates are scored.
+  // Under noise the floor is left and all 25 candidates are scored.
   const SimulationResult noisy = Simulated(Parameters::Paper(), 3, 3000, 1e-6, 2, State4d::Zero());
   EXPECT_FALSE(ChooseHosmOrder({noisy.recording.theta, noisy.recording.psi},
                                noisy.recording.sample_time_s())
                    .AtSamplingFloor());
-  EXPECT_EQ(ChooseHosmByReference(noisy.recording, o).candidates.size(), 9u);
+  EXPECT_EQ(ChooseHosmByReference(noisy.recording, o).candidates.size(), 25u);
 }
 
 TEST(ChooseHosmByReferenceTest, NeedsAHosmDifferentiatorAndANonOfflineMode) {

@@ -36,6 +36,7 @@ TEST(DifferentiatorOptionsTest, EveryFieldTakesPart) {
       {"savitzky_golay_window", [](DifferentiatorOptions& o) { o.savitzky_golay_window = 31; }},
       {"savitzky_golay_polynomial_order",
        [](DifferentiatorOptions& o) { o.savitzky_golay_polynomial_order = 3; }},
+      {"process_noise_factor", [](DifferentiatorOptions& o) { o.process_noise_factor = 10.0; }},
       {"skip_s", [](DifferentiatorOptions& o) { o.skip_s = 2.5; }},
   };
   for (const auto& [field, change] : changes) {

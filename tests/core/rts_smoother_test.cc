@@ -4,6 +4,7 @@
 
 #include "core/rts_smoother.h"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -66,6 +67,52 @@ TEST(RtsSmootherTest, ExactOnPolynomialsOfTheModelDegreeWithoutNoise) {
 
 // A signal outside the model's null space (a sum of sines) with white noise: the error of
 // the smoothed rates and accelerations falls with σ, and at 1e-7 rad it is small.
+TEST(KalmanFilterTest, ExactOnPolynomialsAndCausalAfterItsStart) {
+  const std::size_t n = 4000;
+  for (int m : {2, 3, 4, 5}) {
+    Polynomial p{{0.3, 2.0, -1.5, 0.7, -0.2, 0.05}};
+    p.coefficients.resize(static_cast<std::size_t>(m) + 1);
+    std::vector<double> f(n), first(n), second(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t = static_cast<double>(k) * kTau;
+      f[k] = p(t, 0);
+      first[k] = p(t, 1);
+      second[k] = p(t, 2);
+    }
+    const RtsSmootherResult r = KalmanFilterEstimate(f, kTau, m);
+    EXPECT_LT(WorstRelative(r.value, f), 1e-9) << "model order " << m;
+    EXPECT_LT(WorstRelative(r.first, first), 1e-6) << "model order " << m;
+    EXPECT_LT(WorstRelative(r.second, second), 1e-4) << "model order " << m;
+    // Causal recursion from 4m + 1 on: a change at sample j moves the estimates before j
+    // only through the record's σ and q (estimated from the whole record, as the HOSM's
+    // automatic L is), far less than it moves x_j|j.
+    const std::size_t begin = KalmanFilterCausalBegin(m);
+    EXPECT_EQ(begin, static_cast<std::size_t>(4 * m + 1));
+    const std::size_t j = n / 2;
+    std::vector<double> changed = f;
+    changed[j] += 1e-3;
+    const RtsSmootherResult c = KalmanFilterEstimate(changed, kTau, m);
+    double before = 0.0;
+    for (std::size_t k = begin; k < j; ++k) {
+      before = std::max(before, std::abs(c.first[k] - r.first[k]));
+    }
+    const double at = std::abs(c.first[j] - r.first[j]);  // f_j enters x_j|j
+    EXPECT_GT(at, 1e3 * before) << "model order " << m;
+  }
+  DifferentiatorOptions o;
+  o.name = "kalman";
+  o.order = 3;
+  const auto d = MakeDifferentiator(o);
+  EXPECT_EQ(d->name(), "kalman");
+  std::vector<double> f(500);
+  for (std::size_t k = 0; k < f.size(); ++k) f[k] = std::sin(static_cast<double>(k) * kTau);
+  EXPECT_EQ(d->Differentiate(f, kTau).valid_begin, KalmanFilterCausalBegin(3));
+  o.process_noise_factor = 0.0;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("process noise"), std::string::npos) << why;
+}
+
 TEST(RtsSmootherTest, ErrorFallsWithTheNoise) {
   const std::size_t n = 6000;
   std::vector<double> clean(n), first(n), second(n);

@@ -43,6 +43,7 @@ TEST(DifferentiateCommandTest, WritesTheSevenColumnsWithAccurateEstimates) {
   for (const std::string flags :
        {"", "--order 3 --mode forward-backward", "--mode offline", "--order auto", "--differentiator filtering --order 3",
         "--differentiator savitzky-golay", "--differentiator central-difference", "--differentiator rts-smoother",
+        "--differentiator kalman", "--order best",
         "--discretization euler --lipschitz 300 --order 4"}) {
     const CommandRun run = RunHosmid(dir, "differentiate --input in.csv --output out.csv " + flags);
     ASSERT_EQ(run.exit_code, 0) << flags << ": " << run.err;
@@ -130,7 +131,8 @@ TEST(ListCommandTest, NamesEveryDifferentiator) {
   const std::filesystem::path dir = testing::ScratchDirectory("list");
   const CommandRun run = RunHosmid(dir, "list");
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  for (const char* name : {"levant", "filtering", "savitzky-golay", "central-difference", "rts-smoother"}) {
+  for (const char* name : {"levant", "filtering", "savitzky-golay", "central-difference", "rts-smoother",
+                           "kalman"}) {
     EXPECT_THAT(run.out, HasSubstr(name));
   }
 }
