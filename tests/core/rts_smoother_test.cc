@@ -43,21 +43,33 @@ struct Polynomial {
   }
 };
 
+// f, f', f'' of a fixed polynomial of degree m at n samples, step kTau.
+struct PolynomialSamples {
+  std::vector<double> value, first, second;
+};
+PolynomialSamples SampledPolynomial(int m, std::size_t n) {
+  Polynomial p{{0.3, 2.0, -1.5, 0.7, -0.2, 0.05}};
+  p.coefficients.resize(static_cast<std::size_t>(m) + 1);
+  PolynomialSamples s{std::vector<double>(n), std::vector<double>(n), std::vector<double>(n)};
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) * kTau;
+    s.value[k] = p(t, 0);
+    s.first[k] = p(t, 1);
+    s.second[k] = p(t, 2);
+  }
+  return s;
+}
+
 // A polynomial of degree ≤ m is in the model's noise-free null space: the start fits it
 // exactly, every innovation is zero, so the smoothed f, f', f'' are exact at every sample
 // (ends included), whatever the estimated noise and process noise.
 TEST(RtsSmootherTest, ExactOnPolynomialsOfTheModelDegreeWithoutNoise) {
   const std::size_t n = 4000;
   for (int m : {2, 3, 4, 5}) {
-    Polynomial p{{0.3, 2.0, -1.5, 0.7, -0.2, 0.05}};
-    p.coefficients.resize(static_cast<std::size_t>(m) + 1);
-    std::vector<double> f(n), first(n), second(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const double t = static_cast<double>(k) * kTau;
-      f[k] = p(t, 0);
-      first[k] = p(t, 1);
-      second[k] = p(t, 2);
-    }
+    const PolynomialSamples s = SampledPolynomial(m, n);
+    const std::vector<double>& f = s.value;
+    const std::vector<double>& first = s.first;
+    const std::vector<double>& second = s.second;
     const RtsSmootherResult r = RtsSmooth(f, kTau, m);
     EXPECT_LT(WorstRelative(r.value, f), 1e-11) << "model order " << m;
     EXPECT_LT(WorstRelative(r.first, first), 1e-8) << "model order " << m;
@@ -70,15 +82,10 @@ TEST(RtsSmootherTest, ExactOnPolynomialsOfTheModelDegreeWithoutNoise) {
 TEST(KalmanFilterTest, ExactOnPolynomialsAndCausalAfterItsStart) {
   const std::size_t n = 4000;
   for (int m : {2, 3, 4, 5}) {
-    Polynomial p{{0.3, 2.0, -1.5, 0.7, -0.2, 0.05}};
-    p.coefficients.resize(static_cast<std::size_t>(m) + 1);
-    std::vector<double> f(n), first(n), second(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const double t = static_cast<double>(k) * kTau;
-      f[k] = p(t, 0);
-      first[k] = p(t, 1);
-      second[k] = p(t, 2);
-    }
+    const PolynomialSamples s = SampledPolynomial(m, n);
+    const std::vector<double>& f = s.value;
+    const std::vector<double>& first = s.first;
+    const std::vector<double>& second = s.second;
     const RtsSmootherResult r = KalmanFilterEstimate(f, kTau, m);
     EXPECT_LT(WorstRelative(r.value, f), 1e-9) << "model order " << m;
     EXPECT_LT(WorstRelative(r.first, first), 1e-6) << "model order " << m;
