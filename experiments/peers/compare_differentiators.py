@@ -97,8 +97,10 @@ def read_csv(path):
 
 
 def hosmid_settings():
-    """(label, kind, flags): kind 'default', 'causal' (fixed causal) or 'offline'."""
-    settings = [("default (causal, order auto)", "default", [])]
+    """(label, kind, flags): kind 'default', 'causal' (fixed causal), 'best' (--order best:
+    hosmid's own choice among causal settings, HOSM and tuned Kalman filters) or 'offline'."""
+    settings = [("default (causal, order auto)", "default", []),
+                ("--order best", "best", ["--order", "best"])]
     for n in (2, 3, 4, 5):
         settings.append((f"levant {n}", "causal", ["--order", str(n)]))
     for n in (2, 3, 4):
@@ -426,7 +428,8 @@ def main():
             rows.append(dict(label=f"pynumdiff {name}", kind=f"peer {kind}", flags="",
                              scores=s, scores_right_limit=r, differentiator=json.dumps(info[name])))
         for row in rows:  # peers count in the causal / offline groups
-            row["group"] = "causal" if row["kind"] in ("default", "causal", "peer causal") else "offline"
+            row["group"] = ("causal" if row["kind"] in ("default", "best", "causal", "peer causal")
+                            else "offline")
         crit, best = analyse([dict(r, kind=r["kind"].replace("peer ", "")) for r in rows])
         results.append(dict(record={k: v for k, v in spec.items() if k != "gyro"}, rows=rows,
                             default_choice=default_choice, offline_choice=offline_choice,
