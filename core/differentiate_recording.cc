@@ -199,17 +199,20 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
   options.Validate();
   if (!IsHosmDifferentiator(options.name)) {
     throw std::invalid_argument(fmt::format(
-        "order best chooses among HOSM settings (levant, filtering) and Kalman filters, not {}", options.name));
+        "order best chooses among HOSM settings (levant, filtering) and Kalman filters, not {}",
+        options.name));
   }
   if (options.mode == DifferentiationMode::kOffline) {
     throw std::invalid_argument("order best needs mode causal or forward-backward");
   }
   std::vector<DifferentiatorOptions> candidates;
-  auto add = [&](const char* name, int order, int filtering_order) {
+  auto add = [&](const char* name, int order, int filtering_order,
+                 double process_noise_factor = 1.0) {
     DifferentiatorOptions c = options;
     c.name = name;
     c.order = order;
     if (filtering_order > 0) c.filtering_order = filtering_order;
+    c.process_noise_factor = process_noise_factor;
     if (StepsDisableProfile(c, recording)) c.lipschitz_profile = LipschitzProfileUse::kOff;
     std::string why;
     if (c.IsValid(&why)) candidates.push_back(std::move(c));
@@ -224,10 +227,7 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
     // is not defined for it). Each is one O(N) pass per channel.
     for (int m : {3, 4}) {
       for (int e = kKalmanLowestFactorExponent; e <= kKalmanHighestFactorExponent; ++e) {
-        add("kalman", m, 0);
-        if (!candidates.empty() && candidates.back().name == "kalman") {
-          candidates.back().process_noise_factor = std::pow(10.0, e);
-        }
+        add("kalman", m, 0, std::pow(10.0, e));
       }
     }
   } else {
@@ -241,11 +241,20 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
         "gain set {}", kLowestAutomaticOrder, kHighestAutomaticOrder, options.filtering_order,
         ToString(options.gain_set)));
   }
+  const double tau = recording.sample_time_s();
+  // The winner's estimates, computed once more (keeping every candidate's estimates would
+  // cost 6N doubles each).
+  auto winner = [&](const ReferenceChoice& choice) {
+    if (theta == nullptr && psi == nullptr) return choice;
+    const std::unique_ptr<Differentiator> d = MakeDifferentiator(choice.chosen);
+    if (theta != nullptr) *theta = d->Differentiate(recording.theta, tau);
+    if (psi != nullptr) *psi = d->Differentiate(recording.psi, tau);
+    return choice;
+  };
   // A record whose noise is below the sampling floor of the automatic order: the
   // reference (a smoother) is then less accurate than the candidates it would rank, so the
   // floor's own choice stands (order 5 on the noiseless multisine).
-  const OrderChoice automatic =
-      ChooseHosmOrder({recording.theta, recording.psi}, recording.sample_time_s());
+  const OrderChoice automatic = ChooseHosmOrder({recording.theta, recording.psi}, tau);
   if (automatic.AtSamplingFloor()) {
     ReferenceChoice choice;
     choice.chosen = candidates.front();
@@ -256,10 +265,7 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
                          "the automatic order)"};
     choice.candidate_options = {choice.chosen};
     choice.scores = {std::nan("")};
-    const std::unique_ptr<Differentiator> d = MakeDifferentiator(choice.chosen);
-    if (theta != nullptr) *theta = d->Differentiate(recording.theta, recording.sample_time_s());
-    if (psi != nullptr) *psi = d->Differentiate(recording.psi, recording.sample_time_s());
-    return choice;
+    return winner(choice);
   }
   const std::size_t n = recording.size();
   if (n < RtsSmootherMinimumSamples(kDefaultRtsModelOrder)) {
@@ -267,7 +273,6 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
         "order best needs at least {} samples for its reference (RTS smoother), got {}",
         RtsSmootherMinimumSamples(kDefaultRtsModelOrder), n));
   }
-  const double tau = recording.sample_time_s();
   const RtsSmootherResult reference[2] = {RtsSmooth(recording.theta, tau, kDefaultRtsModelOrder),
                                           RtsSmooth(recording.psi, tau, kDefaultRtsModelOrder)};
   const std::size_t block = std::max<std::size_t>(n / kReferenceBlocks, 10);
@@ -307,13 +312,7 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
   }
   choice.chosen = candidates[choice.chosen_index];
   choice.candidate_options = std::move(candidates);
-  if (theta != nullptr || psi != nullptr) {
-    // The winner again (keeping every candidate's estimates would cost 6N doubles each).
-    const std::unique_ptr<Differentiator> d = MakeDifferentiator(choice.chosen);
-    if (theta != nullptr) *theta = d->Differentiate(recording.theta, tau);
-    if (psi != nullptr) *psi = d->Differentiate(recording.psi, tau);
-  }
-  return choice;
+  return winner(choice);
 }
 
 DifferentiatedDataset DifferentiateRecording(const Recording& recording,
@@ -335,10 +334,12 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   DifferentiatorOptions options =
       is_offline ? offline.chosen
                  : (is_best ? reference.chosen : ResolveAutomaticOrder(recording, requested, &choice));
+  // Order best's candidates had the step rule below applied already; from the requested
+  // profile it gives the same options and the same description.
+  if (is_best) options.lipschitz_profile = requested.lipschitz_profile;
   const bool automatic_order = IsHosmDifferentiator(options.name) &&
                                requested.order == kAutomaticOrder && !choice.predictions.empty();
-  const bool steps_disable_profile = StepsDisableProfile(options, recording) ||
-      (is_best && options.lipschitz_profile != requested.lipschitz_profile);
+  const bool steps_disable_profile = StepsDisableProfile(options, recording);
   if (steps_disable_profile) options.lipschitz_profile = LipschitzProfileUse::kOff;
   const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(options);
   const double tau = recording.sample_time_s();

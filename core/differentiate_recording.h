@@ -39,8 +39,8 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
 
 /// What order best chose (ChooseHosmByReference).
 struct ReferenceChoice {
-  DifferentiatorOptions chosen;          // levant or filtering with an explicit order
-  std::vector<std::string> candidates;   // "levant 3", "filtering 3+1", … in order
+  DifferentiatorOptions chosen;          // levant, filtering or kalman with an explicit order
+  std::vector<std::string> candidates;   // "levant 3", "filtering 3+1", "kalman 4 q x100", …
   std::vector<DifferentiatorOptions> candidate_options;  // the same, as options
   std::vector<double> scores;            // geometric-mean relative distance to the reference
   std::size_t chosen_index = 0;
@@ -48,10 +48,11 @@ struct ReferenceChoice {
   std::string Describe() const;
 };
 
-/// Order best: the HOSM setting of the record closest to its own RTS-smoothed derivatives.
-/// Candidates: for levant, Levant orders 2 … 5 and the filtering differentiators 2+1, 3+1,
-/// 4+1, 2+2, 3+2; for filtering, orders 2 … 5 at options.filtering_order (those the gain
-/// set supports). Each differentiates θ and ψ of the whole record with the rest of
+/// Order best: the causal setting of the record closest to its own RTS-smoothed
+/// derivatives. Candidates: for levant, Levant orders 2 … 5, the filtering differentiators
+/// 2+1, 3+1, 4+1, 2+2, 3+2 and (mode causal) the kalman filter at model orders 3, 4 and
+/// process noise factors 10^-4 … 10^3; for filtering, orders 2 … 5 at
+/// options.filtering_order (those the gain set supports). Each differentiates θ and ψ of the whole record with the rest of
 /// `options` (mode, automatic L, …); the reference is RtsSmooth (constant jerk,
 /// core/rts_smoother.h) of each channel; the score of a candidate is the geometric mean
 /// over θ, ψ and i = 1, 2 of RMS(z_i − r_i) / RMS(r_i) over the record without its first
@@ -60,8 +61,8 @@ struct ReferenceChoice {
 /// others ("(converged late)") only when none is. A record whose noise is below the
 /// sampling floor of the automatic order (OrderChoice::AtSamplingFloor) keeps that order
 /// (`options`' differentiator at ChooseHosmOrder's order, the only candidate): the
-/// smoother is then less accurate than the candidates it would rank. Without the truth: the reference's own error is
-/// common to all candidates and, being non-causal, little correlated with theirs, so the
+/// smoother is then less accurate than the candidates it would rank. Without the truth:
+/// the reference's own error is common to all candidates and, being non-causal, little correlated with theirs, so the
 /// ranking is the candidates' (docs/differentiators.md, "Order best"). *theta, *psi (when
 /// given) receive the winner's estimates. Throws std::invalid_argument as
 /// DifferentiateRecording does.

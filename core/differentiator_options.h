@@ -45,8 +45,9 @@ struct DifferentiatorOptions {
   // Use n above the number of derivatives needed (docs/conventions.md §3). kAutomaticOrder
   // (0) = chosen from the record's noise and derivative bounds by DifferentiateRecording
   // (ChooseHosmOrder, core/order_selection.h; the default of `hosmid differentiate`).
-  // kBestOrder (−1) = the order and filtering order that best match the record's RTS-smoothed
-  // derivatives (ChooseHosmByReference, core/differentiate_recording.h; ~10× slower).
+  // kBestOrder (−1) = the HOSM order and filtering order, or Kalman filter, that best match
+  // the record's RTS-smoothed derivatives (ChooseHosmByReference,
+  // core/differentiate_recording.h; ~10× slower).
   // For rts-smoother and kalman the order m of its state model x = [f … f^(m)], 2 … 5 (3 constant
   // jerk, 4 constant snap; kAutomaticOrder = kDefaultRtsModelOrder), core/rts_smoother.h.
   int order = 5;

@@ -19,8 +19,9 @@ inline constexpr int kAutomaticOrder = 0;
 
 /// DifferentiatorOptions::order value asking for the best HOSM setting of the record by
 /// its reference score (ChooseHosmByReference, core/differentiate_recording.h; `--order
-/// best`): every candidate order and filtering order differentiates the whole record and
-/// is scored against the record's RTS-smoothed derivatives. About ten times the work of
+/// best`): every candidate — order, filtering order, Kalman filter and process noise —
+/// differentiates the whole record and is scored against the record's RTS-smoothed
+/// derivatives. About ten times the work of
 /// one differentiation; kAutomaticOrder's prediction costs a tenth of one.
 inline constexpr int kBestOrder = -1;
 

@@ -36,8 +36,7 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   const DifferentiatedDataset d =
       DifferentiateRecording(recording, a.options, &choice, &offline, &reference);
   const bool is_offline = a.options.mode == DifferentiationMode::kOffline;
-  const bool is_best = !is_offline && IsHosmDifferentiator(a.options.name) &&
-                       a.options.order == kBestOrder;
+  const bool is_best = !reference.candidates.empty();  // order best ran
   const DifferentiatorOptions& used =
       is_offline ? offline.chosen : (is_best ? reference.chosen : a.options);
   // The order was chosen when a HOSM differentiator ran with the automatic order.

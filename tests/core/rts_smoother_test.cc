@@ -1,5 +1,5 @@
-// The Rauch–Tung–Striebel smoother (core/rts_smoother.h) and its registered
-// differentiator: exact on polynomials of the model's degree without noise, error
+// The Rauch–Tung–Striebel smoother (core/rts_smoother.h), its forward Kalman filter and their registered
+// differentiators: exact on polynomials of the model's degree without noise, error
 // falling with the noise, the factory row, bad arguments.
 
 #include "core/rts_smoother.h"
@@ -77,8 +77,7 @@ TEST(RtsSmootherTest, ExactOnPolynomialsOfTheModelDegreeWithoutNoise) {
   }
 }
 
-// A signal outside the model's null space (a sum of sines) with white noise: the error of
-// the smoothed rates and accelerations falls with σ, and at 1e-7 rad it is small.
+// The forward filter alone: exact on the same polynomials, and causal after its start.
 TEST(KalmanFilterTest, ExactOnPolynomialsAndCausalAfterItsStart) {
   const std::size_t n = 4000;
   for (int m : {2, 3, 4, 5}) {
@@ -120,6 +119,8 @@ TEST(KalmanFilterTest, ExactOnPolynomialsAndCausalAfterItsStart) {
   EXPECT_NE(why.find("process noise"), std::string::npos) << why;
 }
 
+// A signal outside the model's null space (a sum of sines) with white noise: the error of
+// the smoothed rates and accelerations falls with σ, and at 1e-7 rad it is small.
 TEST(RtsSmootherTest, ErrorFallsWithTheNoise) {
   const std::size_t n = 6000;
   std::vector<double> clean(n), first(n), second(n);
