@@ -42,8 +42,10 @@ struct RtsSmootherResult {
 /// 4m + 1 samples, with that fit's covariance (× 4). A polynomial of degree ≤ m sampled
 /// without noise is reproduced exactly (to round-off) at every sample, whatever q and σ:
 /// the start is exact and every innovation is zero. r is capped at 1e12 (beyond, the
-/// smoother interpolates the samples already). O(N) time, O(N m²) memory allocated
-/// once (the gains of the backward pass), nothing per sample. Throws
+/// smoother interpolates the samples already). O(N) time; once the Kalman gain is steady
+/// (changes < 1e-13 relative for 3 steps) the covariances are no longer propagated, so
+/// the rest costs O(m) per sample for the filter and O(m²) for the smoother; memory O(N m)
+/// for the filtered means and O(m²) per sample of the transient for the backward gains. Throws
 /// std::invalid_argument for a model order outside 2 … 5, a factor that is not
 /// positive and finite, or fewer than RtsSmootherMinimumSamples(m) samples.
 RtsSmootherResult RtsSmooth(std::span<const double> samples, double sample_time_s,
@@ -55,6 +57,18 @@ RtsSmootherResult RtsSmooth(std::span<const double> samples, double sample_time_
 /// estimates are causal from sample 4m + 1 on. Same checks and messages as RtsSmooth.
 RtsSmootherResult KalmanFilterEstimate(std::span<const double> samples, double sample_time_s,
                                        int model_order, double process_noise_factor = 1.0);
+
+/// KalmanFilterEstimate at an explicit noise ratio r = q τ^{2m+1} / σ² (capped at 1e12)
+/// instead of the record's σ and B: what TuneKalmanFilter (core/kalman_tuning.h) scans.
+/// The filter's bandwidth is about r^{1/(2m+2)} rad per sample. The result's noise_sigma,
+/// derivative_bound and process_noise_density are NaN (not estimated). Throws
+/// std::invalid_argument as KalmanFilterEstimate does, and for r not positive and finite.
+RtsSmootherResult KalmanFilterAtRatio(std::span<const double> samples, double sample_time_s,
+                                      int model_order, double noise_ratio);
+
+/// RtsSmooth at an explicit noise ratio r (as KalmanFilterAtRatio).
+RtsSmootherResult RtsSmoothAtRatio(std::span<const double> samples, double sample_time_s,
+                                   int model_order, double noise_ratio);
 
 /// The first sample at which KalmanFilterEstimate is causal (past its start window): 4m + 1.
 std::size_t KalmanFilterCausalBegin(int model_order);
