@@ -398,6 +398,7 @@ void RegisterAll(const BenchConfig& config) {
   for (const std::string& name : KnownDifferentiatorNames()) {
     DifferentiatorOptions options;
     options.name = name;
+    if (name == "auto") options.order = kAutomaticOrder;  // auto chooses its own order
     benchmark::RegisterBenchmark(("BM_Differentiate/" + name).c_str(), BM_Differentiate, options)
         ->Unit(benchmark::kMicrosecond);
   }

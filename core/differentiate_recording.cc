@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "core/kalman_tuning.h"
 #include "core/rts_smoother.h"
 
 namespace hosmid {
@@ -47,28 +48,17 @@ namespace {
 constexpr std::size_t kOfflineScoreEndDivisor = 10;
 
 // RMS of the held-out prediction of the odd samples of f from `options` run on its even
-// samples (ChooseOfflineDifferentiator).
-double HeldOutResidual(const DifferentiatorOptions& options, const std::vector<double>& f,
-                       double tau) {
+// samples (ChooseOfflineDifferentiator; HeldOutResidual, core/kalman_tuning.h).
+double HeldOutResidualOf(const DifferentiatorOptions& options, const std::vector<double>& f,
+                         double tau) {
   std::vector<double> even;
   even.reserve(f.size() / 2 + 1);
   for (std::size_t k = 0; k < f.size(); k += 2) even.push_back(f[k]);
   const DerivativeEstimates e = MakeDifferentiator(options)->Differentiate(even, 2.0 * tau);
   const std::size_t m = even.size();
-  const std::size_t begin = std::max<std::size_t>(e.valid_begin, m / kOfflineScoreEndDivisor);
-  const std::size_t end = std::min(e.valid_end, m - m / kOfflineScoreEndDivisor);
-  double sum = 0.0;
-  std::size_t count = 0;
-  for (std::size_t j = begin; j + 1 < end && 2 * j + 1 < f.size(); ++j) {
-    const double ahead = e.value[j] + tau * e.first[j] + 0.5 * tau * tau * e.second[j];
-    const double behind =
-        e.value[j + 1] - tau * e.first[j + 1] + 0.5 * tau * tau * e.second[j + 1];
-    const double r = f[2 * j + 1] - 0.5 * (ahead + behind);
-    sum += r * r;
-    ++count;
-  }
-  return count > 0 ? std::sqrt(sum / static_cast<double>(count))
-                   : std::numeric_limits<double>::infinity();
+  return HeldOutResidual(f, tau, e.value, e.first, e.second,
+                         std::max<std::size_t>(e.valid_begin, m / kOfflineScoreEndDivisor),
+                         std::min(e.valid_end, m - m / kOfflineScoreEndDivisor));
 }
 
 }  // namespace
@@ -100,15 +90,15 @@ OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
   DifferentiatorOptions rts = options;
   rts.name = "rts-smoother";
   rts.mode = DifferentiationMode::kCausal;
-  rts.order = kDefaultRtsModelOrder;
+  rts.order = kAutomaticOrder;  // tuned by the held-out residual (TuneRtsSmoother)
   candidates.push_back(rts);
   OfflineChoice choice;
   choice.order_choice = order_choice;
   const double tau = recording.sample_time_s();
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t c = 0; c < candidates.size(); ++c) {
-    const double r = HeldOutResidual(candidates[c], recording.theta, tau) *
-                     HeldOutResidual(candidates[c], recording.psi, tau);
+    const double r = HeldOutResidualOf(candidates[c], recording.theta, tau) *
+                     HeldOutResidualOf(candidates[c], recording.psi, tau);
     choice.candidates.push_back(MakeDifferentiator(candidates[c])->Describe());
     choice.residuals.push_back(std::sqrt(r));
     if (r < best) {
@@ -126,7 +116,8 @@ namespace {
 // the automatic profile under step torques (HasTorqueSteps).
 bool StepsDisableProfile(const DifferentiatorOptions& options, const Recording& recording) {
   return options.lipschitz_profile == LipschitzProfileUse::kAuto &&
-         std::isnan(options.lipschitz) && IsHosmDifferentiator(options.name) &&
+         std::isnan(options.lipschitz) &&
+         (IsHosmDifferentiator(options.name) || options.name == "auto") &&
          HasTorqueSteps(recording);
 }
 
@@ -134,10 +125,6 @@ bool StepsDisableProfile(const DifferentiatorOptions& options, const Recording& 
 // for short records) outside the first and last 10 % (the smoother's ends, as for mode
 // offline).
 constexpr std::size_t kReferenceBlocks = 100;
-// Order best's Kalman filter candidates: process noise factors 10^e, e in this range (the
-// best factor ranged over 1e-4 … 1e2 on the records of docs/differentiators.md).
-constexpr int kKalmanLowestFactorExponent = -4;
-constexpr int kKalmanHighestFactorExponent = 3;
 constexpr std::size_t kReferenceEndDivisor = 10;
 
 // Σ (z_k − r_k)² and Σ r_k² per block, for z1 and z2 of one channel.
@@ -177,6 +164,7 @@ double LogRelativeDistance(const std::vector<double>& error, const std::vector<d
 
 std::string CandidateLabel(const DifferentiatorOptions& o) {
   if (o.name == "filtering") return fmt::format("filtering {}+{}", o.order, o.filtering_order);
+  if (o.name == "kalman" && o.order == kAutomaticOrder) return "kalman tuned";
   if (o.name == "kalman") return fmt::format("kalman {} q x{:g}", o.order, o.process_noise_factor);
   return fmt::format("{} {}", o.name, o.order);
 }
@@ -206,13 +194,12 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
     throw std::invalid_argument("order best needs mode causal or forward-backward");
   }
   std::vector<DifferentiatorOptions> candidates;
-  auto add = [&](const char* name, int order, int filtering_order,
-                 double process_noise_factor = 1.0) {
+  auto add = [&](const char* name, int order, int filtering_order) {
     DifferentiatorOptions c = options;
     c.name = name;
     c.order = order;
     if (filtering_order > 0) c.filtering_order = filtering_order;
-    c.process_noise_factor = process_noise_factor;
+    c.process_noise_factor = 1.0;
     if (StepsDisableProfile(c, recording)) c.lipschitz_profile = LipschitzProfileUse::kOff;
     std::string why;
     if (c.IsValid(&why)) candidates.push_back(std::move(c));
@@ -222,14 +209,10 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
     for (const auto& [n, nf] : {std::pair{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
       add("filtering", n, nf);
     }
-    // The causal Kalman filter of the RTS smoother's model, constant jerk and snap, its
-    // process noise q tuned over 10^-4 … 10^3 × B²τ (mode causal only: forward-backward
-    // is not defined for it). Each is one O(N) pass per channel.
-    for (int m : {3, 4}) {
-      for (int e = kKalmanLowestFactorExponent; e <= kKalmanHighestFactorExponent; ++e) {
-        add("kalman", m, 0, std::pow(10.0, e));
-      }
-    }
+    // The causal Kalman filter tuned to each channel (TuneKalmanFilter: model order 3 or 4
+    // and its bandwidth by the same reference; mode causal only: forward-backward is not
+    // defined for it).
+    add("kalman", kAutomaticOrder, 0);
   } else {
     for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
       add("filtering", n, options.filtering_order);
@@ -268,13 +251,14 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
     return winner(choice);
   }
   const std::size_t n = recording.size();
-  if (n < RtsSmootherMinimumSamples(kDefaultRtsModelOrder)) {
+  if (n < KalmanTuningMinimumSamples()) {
     throw std::invalid_argument(fmt::format(
-        "order best needs at least {} samples for its reference (RTS smoother), got {}",
-        RtsSmootherMinimumSamples(kDefaultRtsModelOrder), n));
+        "order best needs at least {} samples for its reference (the tuned RTS smoother), got {}",
+        KalmanTuningMinimumSamples(), n));
   }
-  const RtsSmootherResult reference[2] = {RtsSmooth(recording.theta, tau, kDefaultRtsModelOrder),
-                                          RtsSmooth(recording.psi, tau, kDefaultRtsModelOrder)};
+  RtsSmootherResult reference[2];
+  TuneRtsSmoother(recording.theta, tau, &reference[0]);
+  TuneRtsSmoother(recording.psi, tau, &reference[1]);
   const std::size_t block = std::max<std::size_t>(n / kReferenceBlocks, 10);
   const std::size_t blocks = n / block;
   // The scored blocks: the middle 80 %. A candidate whose valid window (both channels)
@@ -387,6 +371,11 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
     d.differentiator += " (" + reference.Describe() + ")";
     if (reference_choice != nullptr) *reference_choice = reference;
   }
+  d.theta_setting = theta.setting;
+  d.psi_setting = psi.setting;
+  if (!theta.setting.empty() || !psi.setting.empty()) {
+    d.differentiator += fmt::format(" (theta: {}; psi: {})", theta.setting, psi.setting);
+  }
   if (theta.half_width > 0) {
     d.differentiator += fmt::format(" (window {} theta, {} psi)", 2 * theta.half_width + 1,
                                     2 * psi.half_width + 1);
@@ -400,6 +389,16 @@ DifferentiatorOptions DefaultIdentifyDifferentiatorOptions() {
   d.order = kAutomaticOrder;
   d.mode = DifferentiationMode::kOffline;
   return d;
+}
+
+DifferentiatorOptions DefaultDifferentiatorGivesWay(DifferentiatorOptions options,
+                                                    bool hosm_setting_given) {
+  if (options.name != "auto") return options;
+  if (hosm_setting_given || options.order != kAutomaticOrder ||
+      options.mode == DifferentiationMode::kForwardBackward) {
+    options.name = "levant";
+  }
+  return options;
 }
 
 DifferentiatorOptions WithExplicitDifferentiatorChoice(DifferentiatorOptions options,

@@ -50,22 +50,22 @@ struct ReferenceChoice {
 
 /// Order best: the causal setting of the record closest to its own RTS-smoothed
 /// derivatives. Candidates: for levant, Levant orders 2 … 5, the filtering differentiators
-/// 2+1, 3+1, 4+1, 2+2, 3+2 and (mode causal) the kalman filter at model orders 3, 4 and
-/// process noise factors 10^-4 … 10^3; for filtering, orders 2 … 5 at
-/// options.filtering_order (those the gain set supports). Each differentiates θ and ψ of the whole record with the rest of
-/// `options` (mode, automatic L, …); the reference is RtsSmooth (constant jerk,
-/// core/rts_smoother.h) of each channel; the score of a candidate is the geometric mean
-/// over θ, ψ and i = 1, 2 of RMS(z_i − r_i) / RMS(r_i) over the record without its first
-/// and last 10 % (the smoother's own ends); the smallest wins, ties to the first, among the
-/// candidates converged (valid window, both channels) over all of those samples — the
-/// others ("(converged late)") only when none is. A record whose noise is below the
-/// sampling floor of the automatic order (OrderChoice::AtSamplingFloor) keeps that order
-/// (`options`' differentiator at ChooseHosmOrder's order, the only candidate): the
-/// smoother is then less accurate than the candidates it would rank. Without the truth:
-/// the reference's own error is common to all candidates and, being non-causal, little correlated with theirs, so the
-/// ranking is the candidates' (docs/differentiators.md, "Order best"). *theta, *psi (when
-/// given) receive the winner's estimates. Throws std::invalid_argument as
-/// DifferentiateRecording does.
+/// 2+1, 3+1, 4+1, 2+2, 3+2 and (mode causal) the kalman filter tuned per channel
+/// (TuneKalmanFilter, core/kalman_tuning.h); for filtering, orders 2 … 5 at
+/// options.filtering_order (those the gain set supports). Each differentiates θ and ψ of
+/// the whole record with the rest of `options` (mode, automatic L, …); the reference is
+/// each channel's tuned RTS smoother (TuneRtsSmoother); the score of a candidate is the
+/// geometric mean over θ, ψ and i = 1, 2 of RMS(z_i − r_i) / RMS(r_i) over the record
+/// without its first and last 10 % (the smoother's own ends); the smallest wins, ties to
+/// the first, among the candidates converged (valid window, both channels) over all of
+/// those samples — the others ("(converged late)") only when none is. A record whose noise
+/// is below the sampling floor of the automatic order (OrderChoice::AtSamplingFloor) keeps
+/// that order (`options`' differentiator at ChooseHosmOrder's order, the only candidate):
+/// the smoother is then less accurate than the candidates it would rank. Without the
+/// truth: the reference's own error is common to all candidates and, being non-causal,
+/// little correlated with theirs, so the ranking is the candidates' (docs/differentiators.md,
+/// "Order best"). *theta, *psi (when given) receive the winner's estimates. Throws
+/// std::invalid_argument as DifferentiateRecording does.
 ReferenceChoice ChooseHosmByReference(const Recording& recording,
                                       const DifferentiatorOptions& options,
                                       DerivativeEstimates* theta = nullptr,
@@ -85,7 +85,8 @@ struct OfflineChoice {
 /// Mode offline: the candidates are `options` as forward–backward HOSM (levant unless
 /// filtering is asked; its order automatic unless given), savitzky-golay with the
 /// automatic window (polynomial order options.savitzky_golay_polynomial_order) and the
-/// rts-smoother (constant-jerk model, kDefaultRtsModelOrder; core/rts_smoother.h). Each
+/// rts-smoother at the automatic order (tuned by the held-out residual: TuneRtsSmoother,
+/// core/kalman_tuning.h). Each
 /// runs on the even samples of θ and ψ (step 2τ); the odd samples are predicted from both
 /// neighbours by the Taylor step f_{2j+1} ≈ ½(z0 + τ z1 + τ²/2 z2)(2j) + ½(z0 − τ z1 +
 /// τ²/2 z2)(2j+2), and the candidate with the smallest held-out residual (product of the
@@ -129,6 +130,15 @@ DifferentiatorOptions DefaultIdentifyDifferentiatorOptions();
 /// already). An explicit mode, or no name and no order, leaves `options` as it is.
 DifferentiatorOptions WithExplicitDifferentiatorChoice(DifferentiatorOptions options,
                                                        bool name_or_order_given, bool mode_given);
+
+/// `hosmid differentiate`'s default (differentiator auto, the automatic order) when the
+/// user named no differentiator: an explicit order (a number or best), mode
+/// forward-backward, or a HOSM setting (`hosm_setting_given`: discretization, L, gains,
+/// filtering order) asks for levant, whose options they are; otherwise `options` as they
+/// are (mode offline makes its own choice whatever the name). The CLI and the Python module
+/// share this rule.
+DifferentiatorOptions DefaultDifferentiatorGivesWay(DifferentiatorOptions options,
+                                                    bool hosm_setting_given);
 
 }  // namespace hosmid
 

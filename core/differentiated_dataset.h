@@ -30,6 +30,9 @@ struct DifferentiatedDataset {
   std::size_t valid_begin = 0;
   std::size_t valid_end = 0;
   std::string differentiator;  // how the derivatives were made, for reports
+  // What a self-tuning differentiator (auto, kalman at the automatic order) chose for θ and
+  // for ψ (DerivativeEstimates::setting); empty for the others.
+  std::string theta_setting, psi_setting;
   // Samples whose measured angles are glitches (core/outlier_screening.h), nonzero =
   // excluded from the output-error fit; empty = none. The derivatives around them were
   // made from the screened angles.

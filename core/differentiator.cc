@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "core/auto_differentiator.h"
 #include "core/central_difference_differentiator.h"
 #include "core/check.h"
 #include "core/hosm_differentiator.h"
@@ -54,7 +55,7 @@ DerivativeEstimates Differentiator::Differentiate(std::span<const double> sample
 
 std::vector<std::string> KnownDifferentiatorNames() {
   return {"levant", "filtering", "savitzky-golay", "central-difference", "rts-smoother",
-          "kalman"};
+          "kalman", "auto"};
 }
 
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options) {
@@ -81,6 +82,8 @@ std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& 
     made = std::make_unique<CentralDifferenceDifferentiator>();
   } else if (options.name == "rts-smoother" || options.name == "kalman") {
     made = std::make_unique<RtsSmootherDifferentiator>(options);
+  } else if (options.name == "auto") {
+    made = std::make_unique<AutoDifferentiator>(options);
   }
   // Validate() accepted only the names above: otherwise the table is out of sync with
   // KnownDifferentiatorNames.

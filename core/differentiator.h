@@ -39,6 +39,10 @@ struct DerivativeEstimates {
   std::vector<double> lipschitz_profile;
   // Savitzky–Golay half-width used, samples (0 otherwise).
   int half_width = 0;
+  // What a differentiator that tunes itself to the channel chose for it ("kalman model
+  // order 4 bandwidth 0.031 rad/sample …" for kalman at the automatic order and auto;
+  // "levant order 5 …" for auto at the sampling floor); empty for the others.
+  std::string setting;
   std::size_t size() const { return value.size(); }
 };
 

@@ -83,6 +83,22 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
   if (!std::isfinite(skip_s) || skip_s < 0.0) {
     return fail(fmt::format("skip must be finite and non-negative, got {} s", skip_s));
   }
+  if (name == "auto") {
+    // auto chooses per channel between levant at the automatic order and the tuned
+    // kalman filter (core/auto_differentiator.h); its levant branch takes these options.
+    if (order != kAutomaticOrder) {
+      return fail("differentiator auto chooses its own order; name a differentiator (levant, "
+                  "filtering, kalman, ...) for an explicit order or order best");
+    }
+    if (mode == DifferentiationMode::kForwardBackward) {
+      return fail("differentiator auto is causal; use --mode offline for the best non-causal "
+                  "estimate, or levant with --mode forward-backward");
+    }
+    DifferentiatorOptions levant = *this;
+    levant.name = "levant";
+    levant.mode = DifferentiationMode::kCausal;
+    return levant.IsValid(why);
+  }
   if (IsHosmDifferentiator(name)) {
     if (order != kAutomaticOrder && order != kBestOrder &&
         (order < kMinHosmOrder || order > kMaxDifferentiatorOrder)) {
@@ -138,6 +154,11 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
   }
   if (!(std::isfinite(process_noise_factor) && process_noise_factor > 0.0)) {
     return fail(fmt::format("process noise factor must be positive and finite, got {}",
+                            process_noise_factor));
+  }
+  if (name == "kalman" && order == kAutomaticOrder && process_noise_factor != 1.0) {
+    return fail(fmt::format("kalman at the automatic order tunes its own process noise; "
+                            "a process noise factor ({}) needs an explicit model order",
                             process_noise_factor));
   }
   if ((name == "rts-smoother" || name == "kalman") && order != kAutomaticOrder &&

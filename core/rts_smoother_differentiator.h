@@ -15,8 +15,10 @@
 namespace hosmid {
 
 /// RtsSmooth (options.name "rts-smoother") or KalmanFilterEstimate ("kalman") with model
-/// order options.order (kAutomaticOrder = kDefaultRtsModelOrder, constant jerk) and the
-/// record's own noise and process noise. Valid window: the whole record for the smoother
+/// order options.order and the record's own noise and process noise. At the automatic
+/// order both tune their model order and bandwidth to each channel (TuneRtsSmoother,
+/// TuneKalmanFilter, core/kalman_tuning.h; DerivativeEstimates::setting says what they
+/// chose). Valid window: the whole record for the smoother
 /// (its estimate at every sample uses all of it); from KalmanFilterCausalBegin for the
 /// filter (the start fit uses the first 4m + 1 samples).
 class RtsSmootherDifferentiator final : public Differentiator {
@@ -24,6 +26,7 @@ class RtsSmootherDifferentiator final : public Differentiator {
   explicit RtsSmootherDifferentiator(const DifferentiatorOptions& options)
       : model_order_(options.order == kAutomaticOrder ? kDefaultRtsModelOrder : options.order),
         causal_(options.name == "kalman"),
+        tuned_(options.order == kAutomaticOrder),
         process_noise_factor_(options.process_noise_factor) {}
   std::string_view name() const override { return causal_ ? "kalman" : "rts-smoother"; }
   std::string Describe() const override;
@@ -34,6 +37,7 @@ class RtsSmootherDifferentiator final : public Differentiator {
 
   int model_order_;  // m: the state is [f … f^(m)], f^(m+1) white
   bool causal_;      // the forward filter alone ("kalman")
+  bool tuned_;       // the automatic order: TuneKalmanFilter / TuneRtsSmoother per channel
   double process_noise_factor_;  // on q = B² τ
 };
 

@@ -177,6 +177,10 @@ and torques. Only samples in valid (valid_begin..valid_end) have converged.)doc"
       }, "slice(valid_begin, valid_end): the converged samples")
       .def_readonly("differentiator", &DifferentiatedDataset::differentiator,
                     "How the derivatives were made (Describe() and the L used)")
+      .def_readonly("theta_setting", &DifferentiatedDataset::theta_setting,
+                    "What a self-tuning differentiator (auto, kalman or rts-smoother at the "
+                    "automatic order) chose for theta; empty otherwise")
+      .def_readonly("psi_setting", &DifferentiatedDataset::psi_setting, "The same for psi")
       .def("__len__", &DifferentiatedDataset::size)
       .def("__repr__", [](const DifferentiatedDataset& d) {
         return fmt::format("<hosmid.Derivatives {} samples, valid {}..{}, {}>", d.size(), d.valid_begin,
@@ -184,13 +188,36 @@ and torques. Only samples in valid (valid_begin..valid_end) have converged.)doc"
       });
 
   m.def("differentiate", [](const PyRecording& recording, py::kwargs keywords) {
+    // The CLI's defaults and rule: auto at the automatic order, giving way to levant for an
+    // order or a HOSM setting without a differentiator (DefaultDifferentiatorGivesWay).
     DifferentiatorOptions options;
-    ApplyDifferentiatorKeywords(keywords, &options);
+    options.name = "auto";
+    options.order = kAutomaticOrder;
+    bool hosm_setting_given = false;
+    for (const char* k : {"order", "discretization", "lipschitz", "lipschitz_safety",
+                          "refine_lipschitz", "lipschitz_profile", "filtering_order", "gains",
+                          "user_gains"}) {
+      hosm_setting_given = hosm_setting_given || keywords.contains(k);
+    }
+    if (keywords.contains("differentiator")) {
+      ApplyDifferentiatorKeywords(keywords, &options);
+    } else {
+      // The keywords apply to auto's levant branch (and are checked as levant's), then
+      // the rule decides between auto and levant.
+      options.name = "levant";
+      ApplyDifferentiatorKeywords(keywords, &options);
+      options.name = "auto";
+      options = DefaultDifferentiatorGivesWay(options, hosm_setting_given);
+      options.Validate();
+    }
     py::gil_scoped_release release;
     return DifferentiateRecording(recording.recording, options);
   }, py::arg("recording"), R"doc(
-Differentiates theta and psi (`hosmid differentiate`): keywords differentiator="levant"
-(hosmid.differentiators()), order=5 (or "auto", "best": the CLI's --order), discretization="taylor",
+Differentiates theta and psi (`hosmid differentiate`, the same defaults): keywords
+differentiator="auto" (per channel the tuned Kalman filter under noise, levant at the
+automatic order at the sampling floor; an order or a HOSM keyword without a differentiator
+selects levant; hosmid.differentiators()), order="auto" (or "best", or N: the CLI's --order),
+discretization="taylor",
 lipschitz=None (automatic),
 lipschitz_safety=3, refine_lipschitz=True, lipschitz_profile="auto", mode="causal" |
 "forward-backward", filtering_order=2, gains="levant-yu2018", user_gains, sg_window=0,

@@ -1,7 +1,9 @@
 // hosmid differentiate: a recording CSV in, the differentiated angles out (docs/conventions.md §5):
 // columns t, theta, theta_d, theta_dd, psi, psi_d, psi_dd, the estimates at each sample,
-// and beside it OUTPUT.json, the metadata: the differentiator used, the order (and how it
-// was chosen, by default automatically: ChooseHosmOrder), the valid window.
+// and beside it OUTPUT.json, the metadata: the differentiator used (by default auto: per
+// channel the tuned Kalman filter under noise, levant at its automatic order at the
+// sampling floor; core/auto_differentiator.h), what it chose per channel, the order where
+// a HOSM ran, the valid window.
 
 #include <iostream>
 #include <memory>
@@ -72,8 +74,12 @@ void RunDifferentiate(const DifferentiateArguments& a) {
     meta["order_chosen_automatically"] = automatic_order || is_best;
     if (used.name == "filtering") meta["filtering_order"] = used.filtering_order;
   }
-  if (used.name == "rts-smoother" || used.name == "kalman") {
+  if ((used.name == "rts-smoother" || used.name == "kalman") && used.order != kAutomaticOrder) {
     meta["process_noise_factor"] = used.process_noise_factor;
+  }
+  if (!d.theta_setting.empty() || !d.psi_setting.empty()) {
+    meta["theta_setting"] = d.theta_setting;
+    meta["psi_setting"] = d.psi_setting;
   }
   if (is_best) {
     meta["best_candidates"] = reference.candidates;
@@ -105,6 +111,10 @@ void RunDifferentiate(const DifferentiateArguments& a) {
                              reference.candidates[reference.chosen_index],
                              reference.scores[reference.chosen_index]);
   }
+  if (!d.theta_setting.empty() || !d.psi_setting.empty()) {
+    std::cout << fmt::format("  chosen for the record: theta {}; psi {}\n", d.theta_setting,
+                             d.psi_setting);
+  }
   if (automatic_order) {
     std::cout << fmt::format("  order {} chosen from the record (noise {:.2g} / {:.2g} rad); "
                              "--order N overrides\n",
@@ -132,9 +142,24 @@ void AddDifferentiateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--output", args->output, "CSV to write (and OUTPUT.json, the metadata)")
       ->required();
-  args->options.order = kAutomaticOrder;  // differentiate's default: the order follows the noise
+  // differentiate's default: auto, the differentiator that follows the noise
+  // (core/auto_differentiator.h); an order, forward-backward or a HOSM setting without
+  // --differentiator asks for levant (DefaultDifferentiatorGivesWay).
+  args->options.name = "auto";
+  args->options.order = kAutomaticOrder;
   AddDifferentiatorFlags(cmd, &args->options);
-  cmd->callback([args] { RunDifferentiate(*args); });
+  cmd->callback([args, cmd] {
+    const bool hosm_flag_given =
+        cmd->count("--order") + cmd->count("--discretization") + cmd->count("--lipschitz") +
+            cmd->count("--lipschitz-safety") + cmd->count("--no-lipschitz-refinement") +
+            cmd->count("--lipschitz-profile") + cmd->count("--filtering-order") +
+            cmd->count("--gains") + cmd->count("--user-gains") >
+        0;
+    if (cmd->count("--differentiator") == 0) {
+      args->options = DefaultDifferentiatorGivesWay(args->options, hosm_flag_given);
+    }
+    RunDifferentiate(*args);
+  });
 }
 
 }  // namespace hosmid::cli

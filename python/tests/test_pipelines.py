@@ -131,11 +131,16 @@ def test_the_gil_is_released_while_computing():
     assert len(first_half) > 10
 
 
-@pytest.mark.parametrize("order", ["auto", "best"])
+@pytest.mark.parametrize("order", [None, "auto", "best"])
 def test_differentiate_order_by_name_matches_the_cli(tmp_path, cli, record_csv, order):
-    d = hosmid.differentiate(hosmid.read_recording(str(record_csv)), order=order)
+    # None: both defaults (differentiator auto).
+    keywords, flags = ({}, []) if order is None else ({"order": order}, ["--order", order])
+    d = hosmid.differentiate(hosmid.read_recording(str(record_csv)), **keywords)
+    assert (order is None) == d.differentiator.startswith("auto")
+    if order is None:
+        assert d.theta_setting.startswith("kalman")  # a noisy record: the tuned filter
     out = tmp_path / "d.csv"
-    run = cli("differentiate", "--input", record_csv, "--output", out, "--order", order)
+    run = cli("differentiate", "--input", record_csv, "--output", out, *flags)
     assert run.returncode == 0, run.stderr
     for name, values in read_csv_columns(out).items():
         np.testing.assert_array_equal(getattr(d, name), values, err_msg=name)

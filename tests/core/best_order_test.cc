@@ -18,53 +18,15 @@
 #include "core/order_selection.h"
 #include "core/parameters.h"
 #include "solvers/simulator.h"
+#include "tests/support/differentiator_records.h"
 
 namespace hosmid {
 namespace {
 
-// The docs/conventions.md §4 multisine with the states (true rates, accelerations).
-SimulationResult Simulated(const Parameters& p, double duration_s, double rate_hz, double noise,
-                           unsigned seed, const State4d& x0) {
-  SimulationOptions options;
-  options.noise_sigma_rad = noise;
-  options.seed = seed;
-  options.initial_state = x0;
-  return Simulate(p, MultisineExcitation(UniformTimeGrid(duration_s, rate_hz)), options);
-}
-
-// The held-out "another gyroscope" of docs/differentiators.md (nutation 38 Hz).
-Parameters AnotherGyroscope() {
-  Parameters p;
-  p.h = 0.3;
-  p.Jy = 1.1e-3;
-  p.Jz = 1.4e-3;
-  p.D = p.Jy;
-  p.k1 = 6e-3;
-  p.k2 = 2e-3;
-  p.k3 = 5e-3;
-  p.k4 = 2.5e-3;
-  return p;
-}
-
-// Geometric mean of the relative RMS errors of θ̇, ψ̇, θ̈, ψ̈ from 1 s to 0.5 s before
-// the end (the accelerations against the right-limit truth).
-double TruthError(const DifferentiatedDataset& d, const SimulationResult& truth) {
-  const double tau = truth.recording.sample_time_s();
-  const std::size_t begin = static_cast<std::size_t>(std::lround(1.0 / tau));
-  const std::size_t end = d.size() - static_cast<std::size_t>(std::lround(0.5 / tau));
-  double log_sum = 0.0;
-  for (int i = 0; i < 4; ++i) {
-    double e = 0.0, f = 0.0;
-    for (std::size_t k = begin; k < end; ++k) {
-      const double estimate = i < 2 ? d.x[k][1 + 2 * i] : d.acceleration[k][i - 2];
-      const double exact = i < 2 ? truth.states[k][1 + 2 * i] : truth.accelerations[k][i - 2];
-      e += (estimate - exact) * (estimate - exact);
-      f += exact * exact;
-    }
-    log_sum += 0.5 * std::log(e / f);
-  }
-  return std::exp(log_sum / 4.0);
-}
+using testing::AnotherGyroscope;
+using testing::TruthError;
+// The docs/conventions.md §4 multisine with the states.
+constexpr auto Simulated = testing::SimulatedMultisine;
 
 TEST(ChooseHosmByReferenceTest, WithinTenPercentOfTheBestCandidateByTheTruth) {
   struct Case {
@@ -84,9 +46,9 @@ TEST(ChooseHosmByReferenceTest, WithinTenPercentOfTheBestCandidateByTheTruth) {
     ReferenceChoice choice;
     const DifferentiatedDataset best = DifferentiateRecording(c.record.recording, o, nullptr,
                                                               nullptr, &choice);
-    // Levant 2–5, five filtering settings, Kalman filters m = 3, 4 at eight process noises.
-    ASSERT_EQ(choice.candidates.size(), 25u);
-    ASSERT_EQ(choice.candidate_options.size(), 25u);
+    // Levant 2–5, five filtering settings, the tuned Kalman filter.
+    ASSERT_EQ(choice.candidates.size(), 10u);
+    ASSERT_EQ(choice.candidate_options.size(), 10u);
     EXPECT_NE(best.differentiator.find("best: " + choice.candidates[choice.chosen_index]),
               std::string::npos)
         << best.differentiator;
@@ -142,12 +104,12 @@ TEST(ChooseHosmByReferenceTest, NoiselessRecordsKeepTheSamplingFloorsOrder) {
   EXPECT_EQ(choice.chosen.name, "levant");
   EXPECT_EQ(choice.chosen.order, automatic.order);
   EXPECT_NE(choice.candidates[0].find("sampling floor"), std::string::npos);
-  // Under noise the floor is left and all 25 candidates are scored.
+  // Under noise the floor is left and all 10 candidates are scored.
   const SimulationResult noisy = Simulated(Parameters::Paper(), 3, 3000, 1e-6, 2, State4d::Zero());
   EXPECT_FALSE(ChooseHosmOrder({noisy.recording.theta, noisy.recording.psi},
                                noisy.recording.sample_time_s())
                    .AtSamplingFloor());
-  EXPECT_EQ(ChooseHosmByReference(noisy.recording, o).candidates.size(), 25u);
+  EXPECT_EQ(ChooseHosmByReference(noisy.recording, o).candidates.size(), 10u);
 }
 
 TEST(ChooseHosmByReferenceTest, NeedsAHosmDifferentiatorAndANonOfflineMode) {

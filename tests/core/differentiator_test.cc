@@ -34,6 +34,7 @@ TEST(DifferentiatorFactoryTest, EveryKnownNameIsMadeAndUnknownNamesAreListed) {
   for (const std::string& name : KnownDifferentiatorNames()) {
     DifferentiatorOptions o;
     o.name = name;
+    if (name == "auto") o.order = kAutomaticOrder;  // auto chooses its own order
     const auto d = MakeDifferentiator(o);
     EXPECT_EQ(d->name(), name);
     EXPECT_FALSE(d->Describe().empty());

@@ -166,7 +166,7 @@ TEST(ChooseOfflineDifferentiatorTest, PicksAClearlyBetterCandidate) {
     } else {
       candidate.name = name;
       candidate.mode = DifferentiationMode::kCausal;
-      candidate.order = name == "rts-smoother" ? kDefaultRtsModelOrder : o.order;
+      candidate.order = kAutomaticOrder;  // the tuned smoother; automatic window for the other
     }
     truth_errors.push_back(RateError(DifferentiateRecording(s.recording, candidate), s));
   }

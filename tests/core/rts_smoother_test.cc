@@ -184,7 +184,9 @@ TEST(RtsSmootherDifferentiatorTest, IsRegisteredAndUsesTheModelOrder) {
   o.order = kAutomaticOrder;
   const auto d = MakeDifferentiator(o);
   EXPECT_EQ(d->name(), "rts-smoother");
-  EXPECT_NE(d->Describe().find("constant jerk"), std::string::npos) << d->Describe();
+  EXPECT_NE(d->Describe().find("tuned"), std::string::npos) << d->Describe();
+  o.order = 3;
+  EXPECT_NE(MakeDifferentiator(o)->Describe().find("constant jerk"), std::string::npos);
   o.order = 4;
   EXPECT_NE(MakeDifferentiator(o)->Describe().find("constant snap"), std::string::npos);
   o.order = 7;

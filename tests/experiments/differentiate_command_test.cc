@@ -63,12 +63,22 @@ TEST(DifferentiateCommandTest, WritesTheSevenColumnsWithAccurateEstimates) {
   }
 }
 
-// The default order is automatic and said on stdout and in OUTPUT.json; an explicit
-// --order wins; --mode offline says what it chose.
+// The default differentiator is auto and says per channel what it chose, on stdout and in
+// OUTPUT.json; --order auto is the levant differentiator at the automatic order (said
+// too); an explicit --order wins; --mode offline says what it chose.
 TEST(DifferentiateCommandTest, SaysTheOrderItChoseInTheMetadata) {
   const std::filesystem::path dir = testing::ScratchDirectory("differentiate_metadata");
   WriteRecording(dir / "in.csv");
-  const CommandRun automatic = RunHosmid(dir, "differentiate --input in.csv --output out.csv");
+  const CommandRun by_default = RunHosmid(dir, "differentiate --input in.csv --output def.csv");
+  ASSERT_EQ(by_default.exit_code, 0) << by_default.err;
+  EXPECT_THAT(by_default.out, HasSubstr("with auto"));
+  EXPECT_THAT(by_default.out, HasSubstr("chosen for the record: theta "));
+  const std::string meta_default = testing::ReadText(dir / "def.csv.json");
+  EXPECT_THAT(meta_default, HasSubstr("\"name\": \"auto\""));
+  EXPECT_THAT(meta_default, HasSubstr("\"theta_setting\""));
+  EXPECT_THAT(meta_default, HasSubstr("\"psi_setting\""));
+  const CommandRun automatic =
+      RunHosmid(dir, "differentiate --input in.csv --output out.csv --order auto");
   ASSERT_EQ(automatic.exit_code, 0) << automatic.err;
   EXPECT_THAT(automatic.out, HasSubstr("chosen from the record"));
   const std::string meta = testing::ReadText(dir / "out.csv.json");
@@ -102,6 +112,15 @@ TEST(DifferentiateCommandTest, SaysTheOrderItChoseInTheMetadata) {
   EXPECT_NE(best_offline.exit_code, 0);
   EXPECT_THAT(best_offline.err, HasSubstr("order best"));
   EXPECT_FALSE(std::filesystem::exists(dir / "bo.csv"));
+  // A HOSM setting without --differentiator asks for levant; auto itself rejects an order.
+  const CommandRun hosm = RunHosmid(dir, "differentiate --input in.csv --output e.csv "
+                                         "--discretization euler --lipschitz 300");
+  ASSERT_EQ(hosm.exit_code, 0) << hosm.err;
+  EXPECT_THAT(testing::ReadText(dir / "e.csv.json"), HasSubstr("\"name\": \"levant\""));
+  const CommandRun auto_order = RunHosmid(
+      dir, "differentiate --input in.csv --output ao.csv --differentiator auto --order 3");
+  EXPECT_NE(auto_order.exit_code, 0);
+  EXPECT_THAT(auto_order.err, HasSubstr("auto chooses its own order"));
 }
 
 TEST(DifferentiateCommandTest, BadInputFailsWithOneLineAndNoOutput) {
