@@ -1,0 +1,130 @@
+// Tests of the default differentiator auto (core/auto_differentiator.h): the HOSM at the
+// sampling floor, the tuned Kalman filter under noise — there better than every fixed HOSM
+// setting by the truth on records of two gyroscopes —, its options and the CLI/Python rule
+// that gives way to levant.
+
+#include "core/auto_differentiator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include <gtest/gtest.h>
+
+#include "core/differentiate_recording.h"
+#include "core/differentiator.h"
+#include "core/order_selection.h"
+#include "tests/support/differentiator_records.h"
+
+namespace hosmid {
+namespace {
+
+using testing::AnotherGyroscope;
+using testing::SimulatedMultisine;
+using testing::TruthError;
+
+DifferentiatorOptions Auto() {
+  DifferentiatorOptions o;
+  o.name = "auto";
+  o.order = kAutomaticOrder;
+  return o;
+}
+
+TEST(AutoDifferentiatorTest, KeepsTheHosmAtTheSamplingFloor) {
+  const SimulationResult s = SimulatedMultisine(Parameters::Paper(), 3, 3000, 0.0, 1, State4d::Zero());
+  const DifferentiatedDataset d = DifferentiateRecording(s.recording, Auto());
+  DifferentiatorOptions levant;
+  levant.order = kAutomaticOrder;
+  const DifferentiatedDataset hosm = DifferentiateRecording(s.recording, levant);
+  EXPECT_EQ(d.theta_setting.rfind("levant order 5", 0), 0u) << d.theta_setting;
+  EXPECT_NE(d.psi_setting.find("sampling floor"), std::string::npos) << d.psi_setting;
+  ASSERT_EQ(d.size(), hosm.size());
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    ASSERT_EQ(d.x[k], hosm.x[k]) << k;  // the same HOSM, sample for sample
+    ASSERT_EQ(d.acceleration[k], hosm.acceleration[k]) << k;
+  }
+}
+
+TEST(AutoDifferentiatorTest, UnderNoiseBeatsEveryFixedHosmSettingByTheTruth) {
+  const State4d moving(1e-3, 8e-3, -2e-3, -6e-3);
+  const std::pair<const char*, SimulationResult> cases[] = {
+      {"paper 3 kHz 1e-6", SimulatedMultisine(Parameters::Paper(), 5, 3000, 1e-6, 41, State4d::Zero())},
+      {"another 2 kHz 1e-5", SimulatedMultisine(AnotherGyroscope(), 5, 2000, 1e-5, 42, moving)},
+  };
+  for (const auto& [name, s] : cases) {
+    const DifferentiatedDataset d = DifferentiateRecording(s.recording, Auto());
+    EXPECT_EQ(d.theta_setting.rfind("kalman", 0), 0u) << d.theta_setting;
+    EXPECT_EQ(d.psi_setting.rfind("kalman", 0), 0u) << d.psi_setting;
+    double best = std::numeric_limits<double>::infinity();
+    std::string best_name;
+    auto consider = [&](DifferentiatorOptions o, const std::string& label) {
+      const double e = TruthError(DifferentiateRecording(s.recording, o), s);
+      if (e < best) {
+        best = e;
+        best_name = label;
+      }
+    };
+    for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
+      DifferentiatorOptions o;
+      o.order = n;
+      consider(o, "levant " + std::to_string(n));
+    }
+    for (const auto& [n, nf] : {std::pair{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
+      DifferentiatorOptions o;
+      o.name = "filtering";
+      o.order = n;
+      o.filtering_order = nf;
+      consider(o, "filtering " + std::to_string(n) + "+" + std::to_string(nf));
+    }
+    const double chosen = TruthError(d, s);
+    std::cout << "  " << name << ": auto " << chosen << " (" << d.theta_setting << "), best fixed HOSM "
+              << best_name << " " << best << "\n";
+    EXPECT_LT(chosen, best) << name;
+  }
+}
+
+TEST(AutoDifferentiatorTest, ChoosesItsOwnOrderAndIsCausal) {
+  DifferentiatorOptions o = Auto();
+  std::string why;
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+  EXPECT_EQ(MakeDifferentiator(o)->name(), "auto");
+  o.order = 3;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("auto chooses its own order"), std::string::npos) << why;
+  o.order = kBestOrder;
+  EXPECT_FALSE(o.IsValid(&why));
+  o = Auto();
+  o.mode = DifferentiationMode::kForwardBackward;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("causal"), std::string::npos) << why;
+  o = Auto();
+  o.lipschitz = -1.0;  // the levant branch's options are checked too
+  EXPECT_FALSE(o.IsValid(&why));
+  o = Auto();
+  o.mode = DifferentiationMode::kOffline;  // resolved per record, like any mode offline
+  EXPECT_TRUE(o.IsValid(&why)) << why;
+}
+
+TEST(DefaultDifferentiatorGivesWayTest, AnOrderForwardBackwardOrAHosmSettingAskForLevant) {
+  EXPECT_EQ(DefaultDifferentiatorGivesWay(Auto(), false).name, "auto");
+  EXPECT_EQ(DefaultDifferentiatorGivesWay(Auto(), true).name, "levant");
+  DifferentiatorOptions o = Auto();
+  o.order = 4;
+  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "levant");
+  o.order = kBestOrder;
+  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "levant");
+  o = Auto();
+  o.mode = DifferentiationMode::kForwardBackward;
+  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "levant");
+  o.mode = DifferentiationMode::kOffline;
+  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "auto");
+  o = Auto();
+  o.name = "kalman";  // a named differentiator is never replaced
+  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, true).name, "kalman");
+}
+
+}  // namespace
+}  // namespace hosmid
