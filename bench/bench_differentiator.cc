@@ -27,7 +27,17 @@
 //       bounds of orders 3 … 6) and DifferentiateRecording with it; target: the choice
 //       ≤ 20 % of DifferentiateRecording at the chosen order
 //   BM_DifferentiateRecording/order:-1 (order best, kBestOrder)
-//       the nine candidates, the RTS reference and the winner again (not in the smoke run)
+//       the ten candidates, the tuned RTS reference and the winner again (not in the
+//       smoke run)
+//   BM_DifferentiateRecording/auto
+//       the default of `hosmid differentiate` (differentiator auto): per channel
+//       ChooseHosmOrder's floor test, TuneRtsSmoother, TuneKalmanFilter; target: no slower
+//       than the previous default (order:0) — the choice is what costs, the chosen filter
+//       itself is BM_KalmanFilterAtRatio
+//   BM_TuneRtsSmoother, BM_TuneKalmanFilter, BM_KalmanFilterAtRatio
+//       one channel: the smoother's held-out tuning (24 half-record passes, the winner
+//       on the whole record), the filter's (the former and 28 filter passes), one filter
+//       pass at a fixed setting (what a user who gives the setting pays)
 //   BM_DifferentiatorScaling/<N>
 //       levant order 5 (the default) through the runtime interface on N = 1e3 … 1e6
 //       samples, complexity fit O(N)
@@ -54,6 +64,7 @@
 #include "core/differentiate_recording.h"
 #include "core/differentiator.h"
 #include "core/filtering_differentiator.h"
+#include "core/kalman_tuning.h"
 #include "core/levant_differentiator.h"
 #include "core/order_selection.h"
 #include "solvers/simulator.h"
@@ -284,6 +295,57 @@ void BM_DifferentiateRecording(benchmark::State& state) {
   state.counters["valid_samples"] = static_cast<double>(dataset.valid_size());
 }
 
+void BM_DifferentiateRecordingAuto(benchmark::State& state) {
+  const Recording& r = ReferenceRecording();
+  DifferentiatorOptions options;
+  options.name = "auto";
+  options.order = kAutomaticOrder;
+  DifferentiatedDataset dataset;
+  for (auto _ : state) {
+    dataset = DifferentiateRecording(r, options);
+    benchmark::DoNotOptimize(dataset.x.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.size()));
+  state.SetLabel(dataset.theta_setting);
+}
+
+void BM_TuneRtsSmoother(benchmark::State& state) {
+  const Recording& r = ReferenceRecording();
+  RtsTuning tuning;
+  for (auto _ : state) {
+    RtsSmootherResult estimates;
+    tuning = TuneRtsSmoother(r.theta, r.sample_time_s(), &estimates);
+    benchmark::DoNotOptimize(estimates.first.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.size()));
+  state.SetLabel(tuning.Describe());
+}
+
+void BM_TuneKalmanFilter(benchmark::State& state) {
+  const Recording& r = ReferenceRecording();
+  KalmanTuning tuning;
+  for (auto _ : state) {
+    RtsSmootherResult estimates;
+    tuning = TuneKalmanFilter(r.theta, r.sample_time_s(), &estimates);
+    benchmark::DoNotOptimize(estimates.first.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.size()));
+  state.SetLabel(tuning.Describe());
+}
+
+// One pass of the filter at the setting TuneKalmanFilter chooses on the reference θ.
+void BM_KalmanFilterAtRatio(benchmark::State& state) {
+  const Recording& r = ReferenceRecording();
+  const KalmanTuning tuning = TuneKalmanFilter(r.theta, r.sample_time_s());
+  for (auto _ : state) {
+    const RtsSmootherResult e = KalmanFilterAtRatio(r.theta, r.sample_time_s(),
+                                                    tuning.first.model_order,
+                                                    tuning.first.NoiseRatio());
+    benchmark::DoNotOptimize(e.first.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.size()));
+}
+
 void BM_ChooseHosmOrder(benchmark::State& state) {
   const Recording& r = ReferenceRecording();
   OrderChoice choice;
@@ -440,6 +502,14 @@ void RegisterAll(const BenchConfig& config) {
     recording->Arg(order);
   }
   benchmark::RegisterBenchmark("BM_ChooseHosmOrder", BM_ChooseHosmOrder)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_DifferentiateRecording/auto", BM_DifferentiateRecordingAuto)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_TuneRtsSmoother", BM_TuneRtsSmoother)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_TuneKalmanFilter", BM_TuneKalmanFilter)
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_KalmanFilterAtRatio", BM_KalmanFilterAtRatio)
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_DifferentiatorScaling", BM_DifferentiatorScaling)
       ->RangeMultiplier(10)

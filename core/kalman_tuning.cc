@@ -17,13 +17,17 @@ namespace {
 // and the filters' start transients).
 constexpr std::size_t kEndDivisor = 10;
 constexpr int kModelOrders[] = {3, 4};
-constexpr double kRefinementSteps[] = {0.5, 0.25};  // octaves, after the coarse grid
+// The coarse grid: every model order at bandwidths 2^-1, 2^-(1 + step), … ≥
+// 2^-kKalmanTuningOctaves; then the winner's neighbours at the refinement steps (octaves).
+constexpr int kSmootherCoarseStep = 2;
+constexpr double kSmootherRefinementSteps[] = {1.0, 0.5, 0.25};
+constexpr int kFilterCoarseStep = 1;
+constexpr double kFilterRefinementSteps[] = {0.5, 0.25};
 
-// The coarse grid: every model order at bandwidths 2^-1 … 2^-kKalmanTuningOctaves.
-std::vector<KalmanSetting> CoarseGrid() {
+std::vector<KalmanSetting> CoarseGrid(int step_octaves) {
   std::vector<KalmanSetting> grid;
   for (int m : kModelOrders) {
-    for (int octave = 1; octave <= kKalmanTuningOctaves; ++octave) {
+    for (int octave = 1; octave <= kKalmanTuningOctaves; octave += step_octaves) {
       grid.push_back({m, std::exp2(-octave)});
     }
   }
@@ -92,7 +96,7 @@ RtsTuning TuneRtsSmoother(std::span<const double> samples, double sample_time_s,
   std::vector<double> even;
   even.reserve(samples.size() / 2 + 1);
   for (std::size_t k = 0; k < samples.size(); k += 2) even.push_back(samples[k]);
-  const std::size_t m = even.size();
+  const std::size_t half_size = even.size();
   RtsTuning tuning;
   tuning.residual = std::numeric_limits<double>::infinity();
   auto evaluate = [&](const KalmanSetting& setting) {
@@ -101,18 +105,22 @@ RtsTuning TuneRtsSmoother(std::span<const double> samples, double sample_time_s,
     const RtsSmootherResult e =
         RtsSmoothAtRatio(even, 2.0 * sample_time_s, half.model_order, half.NoiseRatio());
     const double r = HeldOutResidual(samples, sample_time_s, e.value, e.first, e.second,
-                                     m / kEndDivisor, m - m / kEndDivisor);
+                                     half_size / kEndDivisor, half_size - half_size / kEndDivisor);
     tuning.candidates.emplace_back(setting, r);
     if (r < tuning.residual) {
       tuning.residual = r;
       tuning.setting = setting;
     }
   };
-  for (const KalmanSetting& s : CoarseGrid()) evaluate(s);
-  for (double step : kRefinementSteps) {
-    const auto [up, down] = Neighbours(tuning.setting, step);
-    evaluate(up);
-    evaluate(down);
+  for (const KalmanSetting& s : CoarseGrid(kSmootherCoarseStep)) evaluate(s);
+  // The coarse grid is every other octave: refine both model orders around the winner.
+  for (double step : kSmootherRefinementSteps) {
+    const KalmanSetting center = tuning.setting;
+    for (int m : kModelOrders) {
+      const auto [up, down] = Neighbours({m, center.bandwidth}, step);
+      evaluate(up);
+      evaluate(down);
+    }
   }
   if (estimates != nullptr) {
     *estimates = RtsSmoothAtRatio(samples, sample_time_s, tuning.setting.model_order,
@@ -163,9 +171,9 @@ KalmanTuning TuneKalmanFilter(std::span<const double> samples, double sample_tim
       best_first = std::move(r);
     }
   };
-  for (const KalmanSetting& s : CoarseGrid()) evaluate(s);
+  for (const KalmanSetting& s : CoarseGrid(kFilterCoarseStep)) evaluate(s);
   // Refine around each derivative's coarse winner.
-  for (double step : kRefinementSteps) {
+  for (double step : kFilterRefinementSteps) {
     for (const KalmanSetting center : {tuning.first, tuning.second}) {
       const auto [up, down] = Neighbours(center, step);
       evaluate(up);

@@ -48,9 +48,11 @@ struct KalmanTuning {
   std::string Describe() const;
 };
 
-/// Model orders and bandwidths both tunings scan: m = 3 (constant jerk) and 4 (constant
-/// snap); b = 2^-1 … 2^-kKalmanTuningOctaves rad per sample, then the best setting's
-/// neighbours at 2^±1/2 and 2^±1/4.
+/// Model orders and bandwidths the tunings scan: m = 3 (constant jerk) and 4 (constant
+/// snap) at b = 2^-1 … 2^-kKalmanTuningOctaves rad per sample — every octave for the filter,
+/// then its winners' neighbours at 2^±1/2 and 2^±1/4; every other octave for the smoother
+/// (each of its passes costs several of the filter's), then both model orders at 2^±1,
+/// 2^±1/2, 2^±1/4 around its winner.
 inline constexpr int kKalmanTuningOctaves = 10;
 
 /// RMS of the held-out prediction of the odd samples of f from estimates (value, first,
@@ -76,7 +78,7 @@ struct RtsTuning {
 /// (HeldOutResidual over the middle 80 %); the smallest residual wins, ties to the first.
 /// On the records of docs/differentiators.md it picked the setting best by the truth for
 /// the rates on every channel. *estimates (when given) receives the winner smoothing the
-/// whole record. About 14 whole-record smoother passes. Throws std::invalid_argument for
+/// whole record. 22 smoother passes over half the record and one over all of it. Throws std::invalid_argument for
 /// fewer than KalmanTuningMinimumSamples() samples.
 RtsTuning TuneRtsSmoother(std::span<const double> samples, double sample_time_s,
                           RtsSmootherResult* estimates = nullptr);
@@ -89,7 +91,7 @@ RtsTuning TuneRtsSmoother(std::span<const double> samples, double sample_time_s,
 /// the acceleration's that of smallest d2 (ties to the first; each refined around its
 /// coarse winner). *estimates (when given) receives value and first derivative of the
 /// first setting and the second derivative of the second: every sample still uses f_0 …
-/// f_k only. Deterministic; about 28 filter passes and TuneRtsSmoother, O(N) each. Throws
+/// f_k only. Deterministic; 28 filter passes and TuneRtsSmoother, O(N) each. Throws
 /// std::invalid_argument for fewer than KalmanTuningMinimumSamples() samples.
 KalmanTuning TuneKalmanFilter(std::span<const double> samples, double sample_time_s,
                               RtsSmootherResult* estimates = nullptr);

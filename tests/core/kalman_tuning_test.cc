@@ -99,7 +99,7 @@ TEST(TuneRtsSmootherTest, RatesWithinTenPercentOfTheBestCandidateByTheTruth) {
       const std::vector<double>& f = channel == 0 ? s.recording.theta : s.recording.psi;
       RtsSmootherResult tuned;
       const RtsTuning tuning = TuneRtsSmoother(f, tau, &tuned);
-      ASSERT_EQ(tuning.candidates.size(), 24u);  // 2 × 10 octaves + 4 refinements
+      ASSERT_EQ(tuning.candidates.size(), 22u);  // 2 × 5 (every other octave) + 2 × 6 refinements
       double lowest = std::numeric_limits<double>::infinity();
       for (const auto& [setting, residual] : tuning.candidates) {
         lowest = std::min(lowest, Error(RtsSmoothAtRatio(f, tau, setting.model_order,
