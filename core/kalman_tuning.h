@@ -78,8 +78,8 @@ struct RtsTuning {
 /// (HeldOutResidual over the middle 80 %); the smallest residual wins, ties to the first.
 /// On the records of docs/differentiators.md it picked the setting best by the truth for
 /// the rates on every channel. *estimates (when given) receives the winner smoothing the
-/// whole record. 22 smoother passes over half the record and one over all of it. Throws std::invalid_argument for
-/// fewer than KalmanTuningMinimumSamples() samples.
+/// whole record. 22 smoother passes over half the record and one over all of it. Throws
+/// std::invalid_argument for fewer than KalmanTuningMinimumSamples() samples.
 RtsTuning TuneRtsSmoother(std::span<const double> samples, double sample_time_s,
                           RtsSmootherResult* estimates = nullptr);
 
