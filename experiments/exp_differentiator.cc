@@ -14,12 +14,15 @@
 // The truth is the smooth equivalent of the sampled angles (SmoothDerivativeTruth: the
 // accelerations averaged across the zero-order-hold torque jumps).
 //
-// Noise sweep (σ = 0, 1e-7, 1e-6, 1e-5, 1e-4 rad, both channels): the automatic order of
-// `hosmid differentiate` (ChooseHosmOrder) and `--order best` (ChooseHosmByReference)
-// beside levant 2–5 and filtering 2+1, 3+1, 4+1, 2+2, 3+2, all causal; criteria: at every σ
-// the automatic order's geometric-mean error of θ̇, ψ̇, θ̈, ψ̈ is within 1.25× of the best
-// levant order's, and order best's (which also tries causal Kalman filters) within 1.1×
-// of the best fixed HOSM setting of all (both chosen with the truth).
+// Noise sweep (σ = 0, 1e-7, 1e-6, 1e-5, 1e-4 rad, both channels): the default of
+// `hosmid differentiate` (differentiator auto: levant at the automatic order at the
+// sampling floor, the tuned Kalman filter under noise), `--order auto` (levant at
+// ChooseHosmOrder's order) and `--order best` (ChooseHosmByReference) beside the fixed
+// causal settings levant 2–5, filtering 2+1, 3+1, 4+1, 2+2, 3+2 and the Kalman filter at
+// model order 3, 4 and q = 10^-4 … 10^3 B²τ; criteria: at every σ the default's and order
+// best's geometric-mean errors of θ̇, ψ̇, θ̈, ψ̈ are within 1.1× of the best fixed setting's,
+// and the automatic order's within 1.25× of the best levant order's (all chosen with the
+// truth).
 //
 // Outputs in --out: results.json, errors.csv, errors.md, series_<noise>.csv,
 // derivatives_<noise>.{gp,png} (2×2: rate/acceleration, full/zoomed), error_history.{csv,gp,png},
@@ -362,9 +365,24 @@ std::vector<SweepSetting> SweepSettings() {
     o.filtering_order = nf;
     settings.push_back({fmt::format("filtering-{}+{}", n, nf), o});
   }
+  // Fixed Kalman filters: model order 3, 4 at q = 10^e B²τ (order best's candidates before
+  // the tuning), so that "the best fixed setting" includes them.
+  for (int m : {3, 4}) {
+    for (int e = -4; e <= 3; ++e) {
+      DifferentiatorOptions o;
+      o.name = "kalman";
+      o.order = m;
+      o.process_noise_factor = std::pow(10.0, e);
+      settings.push_back({fmt::format("kalman-{}-q1e{}", m, e), o});
+    }
+  }
   DifferentiatorOptions automatic;
   automatic.order = kAutomaticOrder;
   settings.push_back({"auto", automatic});
+  DifferentiatorOptions by_default;  // `hosmid differentiate`'s default
+  by_default.name = "auto";
+  by_default.order = kAutomaticOrder;
+  settings.push_back({"default", by_default});
   DifferentiatorOptions best;
   best.order = kBestOrder;
   settings.push_back({"best", best});
@@ -432,6 +450,15 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
         if (setting.options.order == kBestOrder) {
           out.chosen = reference.candidates[reference.chosen_index];
         }
+        if (setting.options.name == "auto") {  // what it chose, without the scores
+          auto brief = [](const std::string& chosen) {
+            const bool floor = chosen.rfind("levant", 0) == 0;  // "levant order 5 taylor …"
+            return floor ? chosen.substr(0, chosen.find(" taylor")) + " (sampling floor)"
+                         : chosen.substr(0, chosen.find(" ("));
+          };
+          out.chosen = brief(d.theta_setting);
+          if (brief(d.psi_setting) != out.chosen) out.chosen += "; psi " + brief(d.psi_setting);
+        }
         for (const OrderPrediction& p : choice.predictions) {
           out.predictions.push_back({static_cast<double>(p.order), p.predicted[0][0],
                                      p.predicted[0][1], p.predicted[1][0], p.predicted[1][1]});
@@ -467,14 +494,16 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
   predictions.header = {"sigma_rad", "order", "theta_d_predicted", "theta_dd_predicted",
                         "psi_d_predicted", "psi_dd_predicted", "theta_d_measured",
                         "theta_dd_measured", "psi_d_measured", "psi_dd_measured"};
-  md.header = {"noise (rad)", "default: order chosen", "θ̇ / ψ̇", "θ̈ / ψ̈",
-               "best levant order (with the truth)", "θ̇ / ψ̇", "θ̈ / ψ̈",
-               "default / best levant (geom. mean)", "best of all fixed", "its θ̇ / ψ̇, θ̈ / ψ̈",
-               "levant 5 (old default): θ̇ / ψ̇, θ̈ / ψ̈", "--order best: chosen",
-               "its θ̇ / ψ̇, θ̈ / ψ̈", "best / best of all fixed (geom. mean)"};
+  md.header = {"noise (rad)", "default (auto): chosen for θ", "θ̇ / ψ̇, θ̈ / ψ̈",
+               "default / best fixed (geom. mean)", "best fixed setting (with the truth)",
+               "its θ̇ / ψ̇, θ̈ / ψ̈", "--order auto: order chosen", "θ̇ / ψ̇, θ̈ / ψ̈",
+               "--order auto / best levant order", "best levant order", "--order best: chosen",
+               "its θ̇ / ψ̇, θ̈ / ψ̈", "best / best fixed (geom. mean)",
+               "levant 5 (the first default): θ̇ / ψ̇, θ̈ / ψ̈"};
   *results = nlohmann::json::array();
   for (std::size_t s = 0; s < sigmas.size(); ++s) {
     const SweepOutcome* automatic = nullptr;
+    const SweepOutcome* by_default = nullptr;    // differentiator auto
     const SweepOutcome* by_reference = nullptr;  // order best
     const SweepOutcome* best = nullptr;  // among the levant orders
     const SweepOutcome* overall = nullptr;
@@ -498,6 +527,10 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
         by_reference = &o;
         continue;
       }
+      if (settings[v].key == "default") {
+        by_default = &o;
+        continue;
+      }
       if (settings[v].key == "levant-5") old_default = &o;
       if (overall == nullptr || g < GeometricMean(overall->errors)) {
         overall = &o;
@@ -510,7 +543,7 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
       }
     }
     HOSMID_CHECK(automatic != nullptr && best != nullptr && old_default != nullptr &&
-                 by_reference != nullptr);
+                 by_reference != nullptr && by_default != nullptr);
     for (const auto& p : automatic->predictions) {
       const std::size_t v = static_cast<std::size_t>(p[0]) - kLowestAutomaticOrder;  // levant-n
       const SweepOutcome& m = outcomes[s * settings.size() + v];
@@ -522,20 +555,24 @@ std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& c
     const double ratio = GeometricMean(automatic->errors) / GeometricMean(best->errors);
     const double reference_ratio =
         GeometricMean(by_reference->errors) / GeometricMean(overall->errors);
+    const double default_ratio =
+        GeometricMean(by_default->errors) / GeometricMean(overall->errors);
     auto pair = [](double a, double b) { return FormatNumber(a) + " / " + FormatNumber(b); };
-    md.rows.push_back({FormatNumber(sigmas[s]), fmt::format("levant {}", automatic->order),
-                       pair(automatic->errors[0], automatic->errors[1]),
-                       pair(automatic->errors[2], automatic->errors[3]), best_key,
-                       pair(best->errors[0], best->errors[1]), pair(best->errors[2], best->errors[3]),
-                       fmt::format("{:.3g}", ratio), overall_key,
-                       pair(overall->errors[0], overall->errors[1]) + ", " +
-                           pair(overall->errors[2], overall->errors[3]),
-                       pair(old_default->errors[0], old_default->errors[1]) + ", " +
-                           pair(old_default->errors[2], old_default->errors[3]),
-                       by_reference->chosen,
-                       pair(by_reference->errors[0], by_reference->errors[1]) + ", " +
-                           pair(by_reference->errors[2], by_reference->errors[3]),
-                       fmt::format("{:.3g}", reference_ratio)});
+    auto four = [&](const SweepOutcome& o) {
+      return pair(o.errors[0], o.errors[1]) + ", " + pair(o.errors[2], o.errors[3]);
+    };
+    md.rows.push_back({FormatNumber(sigmas[s]), by_default->chosen, four(*by_default),
+                       fmt::format("{:.3g}", default_ratio), overall_key, four(*overall),
+                       fmt::format("levant {}", automatic->order), four(*automatic),
+                       fmt::format("{:.3g}", ratio), best_key, by_reference->chosen,
+                       four(*by_reference), fmt::format("{:.3g}", reference_ratio),
+                       four(*old_default)});
+    verdict->Check(fmt::format("{:g} rad: the default (auto) within 1.1x of the best fixed "
+                               "setting (HOSM or Kalman; geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
+                               sigmas[s]),
+                   default_ratio <= 1.1,
+                   fmt::format("{:.3g}x ({} vs {})", default_ratio, by_default->chosen,
+                               overall_key));
     verdict->Check(fmt::format("{:g} rad: the automatic order's error within 1.25x of the best "
                                "levant order's (geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
                                sigmas[s]),
@@ -627,12 +664,16 @@ int Run(int argc, char** argv) {
       common.name, duration_s, rate_hz, kSkipSeconds);
   markdown += table;
   markdown += fmt::format(
-      "\n## Noise sweep: the automatic order (default of `hosmid differentiate`) and "
+      "\n## Noise sweep: the default of `hosmid differentiate` (auto), `--order auto` and "
       "`--order best` against the best fixed causal setting\n\nBoth channels, relative RMS "
-      "from {:g} s; best = smallest geometric mean of the four errors, chosen with the truth, "
-      "among levant 2-5 and (best of all) also filtering 2+1, 3+1, 4+1, 2+2, 3+2 (all causal, "
-      "automatic L); `--order best` chooses without the truth among the same nine and 16 "
-      "causal Kalman filters (model order 3, 4; process noise x1e-4 ... x1e3).\n\n",
+      "from {:g} s; best fixed setting = smallest geometric mean of the four errors, chosen "
+      "with the truth, among levant 2-5, filtering 2+1, 3+1, 4+1, 2+2, 3+2 (automatic L) and "
+      "the Kalman filter at model order 3, 4 and q = 10^-4 ... 10^3 B²τ (kalman-m-q1eE), all "
+      "causal; best levant order = the same among levant 2-5. The default (differentiator "
+      "auto: per channel levant at the automatic order at the sampling floor, else the Kalman "
+      "filter tuned to the channel) and `--order best` (levant 2-5, the five filtering "
+      "settings and the tuned Kalman filter, by the distance to the tuned RTS smoother) choose "
+      "without the truth.\n\n",
       kSkipSeconds);
   markdown += sweep_table + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
   WriteText(common.out / "errors.md", markdown);
