@@ -111,10 +111,6 @@ void RunDifferentiate(const DifferentiateArguments& a) {
                              reference.candidates[reference.chosen_index],
                              reference.scores[reference.chosen_index]);
   }
-  if (!d.theta_setting.empty() || !d.psi_setting.empty()) {
-    std::cout << fmt::format("  chosen for the record: theta {}; psi {}\n", d.theta_setting,
-                             d.psi_setting);
-  }
   if (automatic_order) {
     std::cout << fmt::format("  order {} chosen from the record (noise {:.2g} / {:.2g} rad); "
                              "--order N overrides\n",

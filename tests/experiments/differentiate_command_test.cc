@@ -72,7 +72,7 @@ TEST(DifferentiateCommandTest, SaysTheOrderItChoseInTheMetadata) {
   const CommandRun by_default = RunHosmid(dir, "differentiate --input in.csv --output def.csv");
   ASSERT_EQ(by_default.exit_code, 0) << by_default.err;
   EXPECT_THAT(by_default.out, HasSubstr("with auto"));
-  EXPECT_THAT(by_default.out, HasSubstr("chosen for the record: theta "));
+  EXPECT_THAT(by_default.out, HasSubstr("(theta: "));  // what it chose, per channel
   const std::string meta_default = testing::ReadText(dir / "def.csv.json");
   EXPECT_THAT(meta_default, HasSubstr("\"name\": \"auto\""));
   EXPECT_THAT(meta_default, HasSubstr("\"theta_setting\""));
