@@ -215,34 +215,33 @@ RtsSmootherResult KalmanFilterEstimate(std::span<const double> samples, double s
   return Run(samples, sample_time_s, model_order, process_noise_factor, false);
 }
 
-}  // namespace hosmid
+namespace {
 
-namespace hosmid {
-
-RtsSmootherResult KalmanFilterAtRatio(std::span<const double> samples, double sample_time_s,
-                                      int model_order, double noise_ratio) {
+// KalmanFilterAtRatio / RtsSmoothAtRatio: the run at r, without the record's σ̂ and B.
+RtsSmootherResult RunAtGivenRatio(std::span<const double> samples, double sample_time_s,
+                                  int model_order, double noise_ratio, bool smooth) {
   CheckModelOrderAndSize(samples.size(), model_order);
   if (!(std::isfinite(noise_ratio) && noise_ratio > 0.0)) {
     throw std::invalid_argument(fmt::format(
-        "Kalman filter noise ratio must be positive and finite, got {}", noise_ratio));
+        "{} noise ratio must be positive and finite, got {}",
+        smooth ? "RTS smoother" : "Kalman filter", noise_ratio));
   }
   RtsSmootherResult out = RunAtRatio(samples, sample_time_s, model_order,
-                                     std::min(noise_ratio, kMaxNoiseRatio), false);
+                                     std::min(noise_ratio, kMaxNoiseRatio), smooth);
   out.noise_sigma = out.derivative_bound = out.process_noise_density = std::nan("");
   return out;
 }
 
+}  // namespace
+
+RtsSmootherResult KalmanFilterAtRatio(std::span<const double> samples, double sample_time_s,
+                                      int model_order, double noise_ratio) {
+  return RunAtGivenRatio(samples, sample_time_s, model_order, noise_ratio, false);
+}
+
 RtsSmootherResult RtsSmoothAtRatio(std::span<const double> samples, double sample_time_s,
                                    int model_order, double noise_ratio) {
-  CheckModelOrderAndSize(samples.size(), model_order);
-  if (!(std::isfinite(noise_ratio) && noise_ratio > 0.0)) {
-    throw std::invalid_argument(fmt::format(
-        "RTS smoother noise ratio must be positive and finite, got {}", noise_ratio));
-  }
-  RtsSmootherResult out = RunAtRatio(samples, sample_time_s, model_order,
-                                     std::min(noise_ratio, kMaxNoiseRatio), true);
-  out.noise_sigma = out.derivative_bound = out.process_noise_density = std::nan("");
-  return out;
+  return RunAtGivenRatio(samples, sample_time_s, model_order, noise_ratio, true);
 }
 
 }  // namespace hosmid
