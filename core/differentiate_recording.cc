@@ -358,7 +358,10 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
     };
     d.differentiator += fmt::format(" (L theta {}, psi {})", describe(theta), describe(psi));
   }
-  if (steps_disable_profile) d.differentiator += " (profile off: step torques)";
+  // auto's Kalman branch has no L: say so only where a HOSM ran.
+  const bool hosm_ran = options.name != "auto" || theta.setting.rfind("levant", 0) == 0 ||
+                        psi.setting.rfind("levant", 0) == 0;
+  if (steps_disable_profile && hosm_ran) d.differentiator += " (profile off: step torques)";
   if (automatic_order) {
     d.differentiator += " (" + choice.Describe() + ")";
     if (order_choice != nullptr) *order_choice = choice;

@@ -38,18 +38,20 @@ std::string_view ToString(LipschitzProfileUse use);
 LipschitzProfileUse LipschitzProfileUseFromString(std::string_view name);
 
 struct DifferentiatorOptions {
-  // levant | filtering | savitzky-golay | central-difference | rts-smoother | kalman
-  // (KnownDifferentiatorNames).
+  // levant | filtering | savitzky-golay | central-difference | rts-smoother | kalman | auto
+  // (KnownDifferentiatorNames; auto is the default of `hosmid differentiate`,
+  // core/auto_differentiator.h).
   std::string name = "levant";
   // HOSM order n: z0 … zn estimate f … f^(n); 2 … 7 (accelerations need n ≥ 2), Eq. 18.
   // Use n above the number of derivatives needed (docs/conventions.md §3). kAutomaticOrder
   // (0) = chosen from the record's noise and derivative bounds by DifferentiateRecording
-  // (ChooseHosmOrder, core/order_selection.h; the default of `hosmid differentiate`).
-  // kBestOrder (−1) = the HOSM order and filtering order, or Kalman filter, that best match
-  // the record's RTS-smoothed derivatives (ChooseHosmByReference,
+  // (ChooseHosmOrder, core/order_selection.h; `--order auto`).
+  // kBestOrder (−1) = the HOSM order and filtering order, or the tuned Kalman filter, that
+  // best match the record's smoothed derivatives (ChooseHosmByReference,
   // core/differentiate_recording.h; ~10× slower).
   // For rts-smoother and kalman the order m of its state model x = [f … f^(m)], 2 … 5 (3 constant
-  // jerk, 4 constant snap; kAutomaticOrder = kDefaultRtsModelOrder), core/rts_smoother.h.
+  // jerk, 4 constant snap; kAutomaticOrder = tuned per channel, core/kalman_tuning.h),
+  // core/rts_smoother.h. auto needs kAutomaticOrder.
   int order = 5;
   // Livne–Levant Taylor terms (default) or the paper's explicit Euler (docs/conventions.md §3).
   Discretization discretization = Discretization::kTaylor;
@@ -84,8 +86,9 @@ struct DifferentiatorOptions {
   int savitzky_golay_window = 0;
   // Savitzky–Golay polynomial degree, ≥ 2.
   int savitzky_golay_polynomial_order = 4;
-  // rts-smoother and kalman: factor on the process noise density q = B² τ of the
-  // record's own model (core/rts_smoother.h); positive. Order best tunes it for kalman.
+  // rts-smoother and kalman at an explicit model order: factor on the process noise
+  // density q = B² τ of the record's own model (core/rts_smoother.h); positive. At the
+  // automatic order they tune the process noise themselves (then it must stay 1).
   double process_noise_factor = 1.0;
   // Minimum time excluded from the start of the valid window, s (the convergence
   // transient is always excluded). On the docs/conventions.md §4 multisine, equation-error regressions

@@ -1,8 +1,9 @@
 #ifndef HOSMID_CORE_ORDER_SELECTION_H_
 #define HOSMID_CORE_ORDER_SELECTION_H_
 
-// The automatic HOSM order (DifferentiatorOptions::order = kAutomaticOrder; the default of
-// `hosmid differentiate`): the order n whose predicted error of the rates and
+// The automatic HOSM order (DifferentiatorOptions::order = kAutomaticOrder; `--order auto`,
+// and the default differentiator auto's branch at the sampling floor): the order n whose
+// predicted error of the rates and
 // accelerations is smallest for the record's noise level ε and derivative bounds L_n
 // (docs/differentiators.md, "Automatic order").
 
@@ -19,10 +20,10 @@ inline constexpr int kAutomaticOrder = 0;
 
 /// DifferentiatorOptions::order value asking for the best HOSM setting of the record by
 /// its reference score (ChooseHosmByReference, core/differentiate_recording.h; `--order
-/// best`): every candidate — order, filtering order, Kalman filter and process noise —
-/// differentiates the whole record and is scored against the record's RTS-smoothed
-/// derivatives. About ten times the work of
-/// one differentiation; kAutomaticOrder's prediction costs a tenth of one.
+/// best`): every candidate — order, filtering order, the tuned Kalman filter —
+/// differentiates the whole record and is scored against the record's tuned RTS-smoothed
+/// derivatives. About ten times the work of one differentiation; kAutomaticOrder's
+/// prediction costs a tenth of one.
 inline constexpr int kBestOrder = -1;
 
 /// The orders ChooseHosmOrder considers (order 6 and 7 were never measured better on
