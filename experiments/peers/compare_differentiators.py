@@ -5,9 +5,15 @@ What it measures (issue #16's peer table, regenerated on records no hosmid test 
 relative RMS error RMS(estimate - truth) / RMS(truth) of the rates theta_d, psi_d and the
 accelerations theta_dd, psi_dd, scored from 1 s after the first sample to 0.5 s before the
 last, for
-  * hosmid: the default `differentiate` (causal, automatic order; its choice read from the
-    OUTPUT.json metadata), fixed causal settings (levant --order 2..5, filtering n + n_f <= 6
-    with n 2..4, n_f 1..2), `--mode offline` (its own choice), savitzky-golay, rts-smoother;
+  * hosmid: the default `differentiate` (causal, differentiator auto: per channel levant at
+    the automatic order when the noise is below its sampling floor, otherwise the causal
+    Kalman filter tuned to the channel; its per-channel choice read from the OUTPUT.json
+    metadata, theta_setting / psi_setting), `--order auto` (levant at the automatic order, the
+    default before auto; its order read from the metadata), `--order best` (the
+    reference-scored choice among 9 HOSM settings and the tuned Kalman filter), fixed causal
+    settings (levant --order 2..5, filtering n + n_f <= 6 with n 2..4, n_f 1..2),
+    `--mode offline` (its own choice; its smoother candidate the tuned RTS smoother),
+    savitzky-golay, rts-smoother;
   * pynumdiff: a causal Kalman filter (pynumdiff.kalman_filter forward pass only, the
     constant-acceleration or constant-jerk model of pynumdiff.rtsdiff, order and q/r ratio
     chosen by pynumdiff.optimize with the tvgamma heuristic), and the offline savgoldiff and
@@ -48,7 +54,7 @@ Command (from the repo root, after scripts/build):
       /usr/bin/python3 experiments/peers/compare_differentiators.py --out docs/results/peers \
       --work /tmp/peers_work
   options: --hosmid PATH (default build/bin/hosmid), --out DIR (default results/peers),
-  --quick (record A only, shorter optimization segments). Full run 18 min on one core (measured).
+  --quick (record A only, shorter optimization segments). Full run 17 min on one core (measured, hosmid 5097fd3).
 Writes DIR/peers.md (tables, best causal / best offline marked, issue #16's criteria checked)
 and DIR/peers.json; the records and differentiated CSVs go to --work (default DIR/work/).
 """
@@ -97,9 +103,12 @@ def read_csv(path):
 
 
 def hosmid_settings():
-    """(label, kind, flags): kind 'default', 'causal' (fixed causal), 'best' (--order best:
-    hosmid's own choice among causal settings, HOSM and tuned Kalman filters) or 'offline'."""
-    settings = [("default (causal, order auto)", "default", []),
+    """(label, kind, flags): kind 'default' (no flags: differentiator auto), 'causal-auto'
+    (--order auto: levant at the automatic order, the default before auto), 'causal' (fixed
+    causal), 'best' (--order best: hosmid's own choice among causal settings, HOSM and tuned
+    Kalman filters) or 'offline'."""
+    settings = [("default (auto)", "default", []),
+                ("--order auto", "causal-auto", ["--order", "auto"]),
                 ("--order best", "best", ["--order", "best"])]
     for n in (2, 3, 4, 5):
         settings.append((f"levant {n}", "causal", ["--order", str(n)]))
@@ -273,7 +282,7 @@ def product_of_rates(s):
 def analyse(rows):
     """rows: list of dict(label, kind, scores). Picks best causal / offline and the criteria."""
     by_label = {r["label"]: r for r in rows}
-    default = by_label["default (causal, order auto)"]
+    default = next(r for r in rows if r["kind"] == "default")
     causal_fixed = [r for r in rows if r["kind"] == "causal" and not r["label"].startswith("pynumdiff")]
     best_fixed = {k: min(causal_fixed, key=lambda r: r["scores"][k])
                   for k in DERIVATIVES}
@@ -302,7 +311,9 @@ def analyse(rows):
         k: dict(offline=offline["scores"][k], peer=best_py_issue[k]["scores"][k],
                 peer_label=best_py_issue[k]["label"],
                 ratio=offline["scores"][k] / best_py_issue[k]["scores"][k]) for k in DERIVATIVES}
-    causal_all = causal_fixed + [default, kalman]
+    # every causal row competes for "best causal": fixed settings, the default, --order auto,
+    # --order best and the causal peer
+    causal_all = causal_fixed + [r for r in rows if r["kind"] in ("default", "causal-auto", "best")] + [kalman]
     offline_all = [r for r in rows if r["kind"] == "offline"] + py_offline
     best = {"causal": {k: min(causal_all, key=lambda r: r["scores"][k])["label"] for k in DERIVATIVES},
             "offline": {k: min(offline_all, key=lambda r: r["scores"][k])["label"] for k in DERIVATIVES}}
@@ -320,8 +331,9 @@ def write_report(out_dir, results, meta):
         rec = res["record"]
         crit, best = res["criteria"], res["best"]
         lines += [f"## {rec['name']}: {rec['what']} (seed {rec['seed']})", "",
-                  f"hosmid default chose: {res['default_choice']}; `--mode offline` chose: "
-                  f"{res['offline_choice']}.", "",
+                  f"hosmid default (auto) chose: {res['default_choice']}; `--order auto` chose: "
+                  f"{res['order_auto_choice']}; `--order best` chose: {res['best_choice']}; "
+                  f"`--mode offline` chose: {res['offline_choice']}.", "",
                   "| setting | kind | θ̇ | ψ̇ | θ̈ | ψ̈ |", "|---|---|---|---|---|---|"]
         for row in res["rows"]:
             group = row["group"]
@@ -332,11 +344,11 @@ def write_report(out_dir, results, meta):
             lines.append(f"| {row['label']} | {row['kind']} | " + " | ".join(cells) + " |")
         lines += ["", "Criteria (issue #16):", ""]
         c = crit["default_vs_causal_peer"]
-        lines.append("- default causal within 10 % of the causal peer (pynumdiff causal Kalman): " +
+        lines.append("- default (auto) causal within 10 % of the causal peer (pynumdiff causal Kalman): " +
                      ", ".join(f"{LABELS[k]} {c[k]['ratio']:.2f}× {'pass' if c[k]['passed'] else 'FAIL'}"
                                for k in DERIVATIVES))
         c = crit["default_vs_best_fixed_hosmid_causal"]
-        lines.append("- default causal within 10 % of the best fixed hosmid causal setting: " +
+        lines.append("- default (auto) causal within 10 % of the best fixed hosmid causal setting: " +
                      ", ".join(f"{LABELS[k]} {c[k]['ratio']:.2f}× ({c[k]['best_label']}) "
                                f"{'pass' if c[k]['passed'] else 'FAIL'}" for k in DERIVATIVES))
         limit = 1.0 if rec["noise"] >= 1e-5 else 1.5
@@ -403,7 +415,7 @@ def main():
         smooth, right = truth(rec, spec["gyro"])
         print(f"record {spec['name']}: {spec['what']}", flush=True)
         rows = []
-        default_choice = offline_choice = None
+        default_choice = order_auto_choice = best_choice = offline_choice = None
         for label, kind, flags in hosmid_settings():
             out = os.path.join(work, f"{spec['name']}_d.csv")
             run([args.hosmid, "differentiate", "--input", path, "--output", out] + flags)
@@ -411,8 +423,17 @@ def main():
             with open(out + ".json") as f:
                 metadata = json.load(f)
             if kind == "default":
-                default_choice = f"levant order {metadata['order']}" + \
+                if "theta_setting" in metadata and "psi_setting" in metadata:
+                    default_choice = metadata["theta_setting"] + " / " + metadata["psi_setting"]
+                else:  # a binary without per-channel settings in the metadata
+                    default_choice = metadata.get("differentiator", metadata.get("name", "unknown"))
+            if kind == "causal-auto":
+                order_auto_choice = f"levant order {metadata.get('order', '?')}" + \
                     (" (chosen automatically)" if metadata.get("order_chosen_automatically") else "")
+            if kind == "best":
+                best_choice = metadata.get("best_chosen", metadata.get("name", "unknown"))
+                if "theta_setting" in metadata and "psi_setting" in metadata:
+                    best_choice += ": " + metadata["theta_setting"] + " / " + metadata["psi_setting"]
             if label == "--mode offline":
                 offline_choice = metadata["differentiator"]
             s, r = score({k: d[k] for k in DERIVATIVES}, smooth, right, window)
@@ -428,11 +449,13 @@ def main():
             rows.append(dict(label=f"pynumdiff {name}", kind=f"peer {kind}", flags="",
                              scores=s, scores_right_limit=r, differentiator=json.dumps(info[name])))
         for row in rows:  # peers count in the causal / offline groups
-            row["group"] = ("causal" if row["kind"] in ("default", "best", "causal", "peer causal")
+            row["group"] = ("causal" if row["kind"] in ("default", "causal-auto", "best", "causal",
+                                                        "peer causal")
                             else "offline")
         crit, best = analyse([dict(r, kind=r["kind"].replace("peer ", "")) for r in rows])
         results.append(dict(record={k: v for k, v in spec.items() if k != "gyro"}, rows=rows,
-                            default_choice=default_choice, offline_choice=offline_choice,
+                            default_choice=default_choice, order_auto_choice=order_auto_choice,
+                            best_choice=best_choice, offline_choice=offline_choice,
                             criteria=crit, best=best, pynumdiff=info,
                             seconds=time.time() - t_start))
         print(f"  record {spec['name']} done ({time.time() - t_start:.0f} s)", flush=True)
