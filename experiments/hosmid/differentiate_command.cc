@@ -61,7 +61,7 @@ void RunDifferentiate(const DifferentiateArguments& a) {
                       {"input", a.input},
                       {"differentiator", d.differentiator},
                       {"name", used.name},
-                      {"mode", std::string(ToString(used.mode))},
+                      {"mode", std::string(ToString(is_offline ? a.options.mode : used.mode))},
                       {"valid_begin", d.valid_begin},
                       {"valid_end", d.valid_end}};
   if (is_offline) {

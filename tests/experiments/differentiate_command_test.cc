@@ -97,6 +97,7 @@ TEST(DifferentiateCommandTest, SaysTheOrderItChoseInTheMetadata) {
       RunHosmid(dir, "differentiate --input in.csv --output off.csv --mode offline");
   ASSERT_EQ(offline.exit_code, 0) << offline.err;
   EXPECT_THAT(offline.out, HasSubstr("held-out prediction residual"));
+  EXPECT_THAT(testing::ReadText(dir / "off.csv.json"), HasSubstr("\"mode\": \"offline\""));
   EXPECT_THAT(testing::ReadText(dir / "off.csv"),
               ::testing::StartsWith("t,theta,theta_d,theta_dd,psi,psi_d,psi_dd\n"));
   const CommandRun best =
