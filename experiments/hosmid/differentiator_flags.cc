@@ -10,7 +10,9 @@ namespace hosmid::cli {
 void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
   const std::vector<std::string> names = KnownDifferentiatorNames();
   command->add_option("--differentiator", options->name,
-                      fmt::format("Differentiator: {}", fmt::join(names, " | ")))
+                      fmt::format("Differentiator: {} (auto: per channel levant at the automatic "
+                                  "order at the sampling floor, else the tuned kalman filter)",
+                                  fmt::join(names, " | ")))
       ->check(CLI::IsMember(names))
       ->capture_default_str();
   command
@@ -24,8 +26,8 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
           fmt::format("HOSM differentiator order n (2..7): estimates f .. f^(n); auto = chosen "
                       "from the record's noise and derivative bounds; best = the order and "
                       "filtering order closest to the record's RTS-smoothed derivatives (about "
-                      "10x slower); rts-smoother, kalman: the model order (2..5, auto = 3 "
-                      "constant jerk) (default: {})",
+                      "10x slower); rts-smoother, kalman: the model order (2..5, auto = tuned "
+                      "to the record) (default: {})",
                       options->order == kAutomaticOrder ? std::string("auto")
                       : options->order == kBestOrder    ? std::string("best")
                                                         : std::to_string(options->order)))
@@ -88,8 +90,8 @@ void AddDifferentiatorFlags(CLI::App* command, DifferentiatorOptions* options) {
       ->check(CLI::Range(2, 12))
       ->capture_default_str();
   command->add_option("--process-noise-factor", options->process_noise_factor,
-                      "rts-smoother, kalman: factor on the process noise q = B^2 tau of the "
-                      "record's own model")
+                      "rts-smoother, kalman at an explicit --order: factor on the process "
+                      "noise q = B^2 tau of the record's own model")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command->add_option("--skip", options->skip_s,

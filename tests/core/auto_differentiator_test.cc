@@ -54,7 +54,10 @@ TEST(AutoDifferentiatorTest, UnderNoiseBeatsEveryFixedHosmSettingByTheTruth) {
       {"paper 3 kHz 1e-6", SimulatedMultisine(Parameters::Paper(), 5, 3000, 1e-6, 41, State4d::Zero())},
       {"another 2 kHz 1e-5", SimulatedMultisine(AnotherGyroscope(), 5, 2000, 1e-5, 42, moving)},
   };
-  for (const auto& [name, s] : cases) {
+  for (const auto& named : cases) {
+    // Not a structured binding: clang 14 cannot capture one in the lambda below.
+    const char* name = named.first;
+    const SimulationResult& s = named.second;
     const DifferentiatedDataset d = DifferentiateRecording(s.recording, Auto());
     EXPECT_EQ(d.theta_setting.rfind("kalman", 0), 0u) << d.theta_setting;
     EXPECT_EQ(d.psi_setting.rfind("kalman", 0), 0u) << d.psi_setting;
