@@ -154,6 +154,16 @@ KalmanTuning TuneKalmanFilter(std::span<const double> samples, double sample_tim
   RtsSmootherResult best_first;         // the rate winner's output so far
   std::vector<double> best_second;      // the acceleration winner's z2 so far
   auto evaluate = [&](const KalmanSetting& setting) {
+    // Where both derivatives' winners coincide, their refinements name the same settings:
+    // such a candidate is listed again, not run again (an equal score changes no winner).
+    for (const KalmanCandidate& tried : tuning.candidates) {
+      if (tried.setting.model_order == setting.model_order &&
+          tried.setting.bandwidth == setting.bandwidth) {
+        const KalmanCandidate again = tried;  // copied before the vector may grow
+        tuning.candidates.push_back(again);
+        return;
+      }
+    }
     RtsSmootherResult r =
         KalmanFilterAtRatio(samples, sample_time_s, setting.model_order, setting.NoiseRatio());
     const KalmanCandidate c{setting, RelativeDistance(r.first, reference.first, begin, end),

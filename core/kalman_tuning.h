@@ -91,7 +91,8 @@ RtsTuning TuneRtsSmoother(std::span<const double> samples, double sample_time_s,
 /// the acceleration's that of smallest d2 (ties to the first; each refined around its
 /// coarse winner). *estimates (when given) receives value and first derivative of the
 /// first setting and the second derivative of the second: every sample still uses f_0 …
-/// f_k only. Deterministic; 28 filter passes and TuneRtsSmoother, O(N) each. Throws
+/// f_k only. Deterministic; 28 candidates listed, at most 28 filter passes (a setting both
+/// refinements name runs once) and TuneRtsSmoother, O(N) each. Throws
 /// std::invalid_argument for fewer than KalmanTuningMinimumSamples() samples.
 KalmanTuning TuneKalmanFilter(std::span<const double> samples, double sample_time_s,
                               RtsSmootherResult* estimates = nullptr);
