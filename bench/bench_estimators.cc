@@ -55,6 +55,7 @@
 #include "core/parameters.h"
 #include "core/recording.h"
 #include "estimators/estimator_options.h"
+#include "estimators/output_error_details.h"
 #include "estimators/registry.h"
 #include "solvers/output_error_fit.h"
 #include "solvers/simulator.h"
@@ -187,7 +188,8 @@ void BM_ModelSelection(benchmark::State& state, bool extended, const std::string
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(recording.size()));
   SetSummaryCounters(state, summary);
   SetRelativeErrorCounters(state, summary.estimate.parameters, truth);
-  state.counters["candidates"] = static_cast<double>(summary.model_candidates.size());
+  const OutputErrorDetails* details = summary.Details<OutputErrorDetails>();
+  state.counters["candidates"] = static_cast<double>(details != nullptr ? details->model_candidates.size() : 0);
   state.counters["extensions"] = static_cast<double>(summary.model_extensions.size());
   state.SetLabel(summary.model_extensions.empty() ? std::string("nominal")
                                                   : StructureOf(summary.estimate.parameters).ToString());

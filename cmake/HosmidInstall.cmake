@@ -6,9 +6,11 @@
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
+# A layer's internal/ folder (solvers/internal: headers that name Ceres types) is not
+# installed: nothing public includes it.
 foreach(layer core solvers estimators)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${layer}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/hosmid/${layer}
-          COMPONENT devel FILES_MATCHING PATTERN "*.h")
+          COMPONENT devel FILES_MATCHING PATTERN "*.h" PATTERN "internal" EXCLUDE)
 endforeach()
 install(TARGETS hosmid_core hosmid_solvers hosmid_estimators EXPORT hosmidTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel)

@@ -37,6 +37,10 @@ struct DifferentiatedDataset {
   // excluded from the output-error fit; empty = none. The derivatives around them were
   // made from the screened angles.
   std::vector<unsigned char> excluded;
+  // The log the record came from (its file, or a name): several records of one log — the
+  // pieces of a log split at a gap — share that log's sensor offsets in a fit over
+  // several records (docs/architecture.md, "Several records"). Empty: a log of its own.
+  std::string log;
 
   std::size_t size() const { return t.size(); }
   std::size_t valid_size() const { return valid_end > valid_begin ? valid_end - valid_begin : 0; }

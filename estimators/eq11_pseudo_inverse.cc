@@ -10,10 +10,10 @@
 
 namespace hosmid {
 
-Summary Eq11PseudoInverse::DoEstimate(const DifferentiatedDataset& data,
+Summary Eq11PseudoInverse::DoEstimate(std::span<const DifferentiatedDataset> records,
                                       const hosmid::Estimate* start) const {
   Summary s;
-  const std::optional<PaperStrategyStart> begin = StartPaperStrategy(data, options_, start, &s);
+  const std::optional<PaperStrategyStart> begin = StartPaperStrategy(records, options_, start, &s);
   if (!begin) return s;
   const EquationErrorData& w = begin->window;
   const LargeParameters& large = begin->large;

@@ -35,7 +35,7 @@ class Eq11PseudoInverse final : public Estimator {
   std::string_view name() const override { return "eq11"; }
 
  private:
-  Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
+  Summary DoEstimate(std::span<const DifferentiatedDataset> records, const hosmid::Estimate* start) const override;
   Options options_;
 };
 

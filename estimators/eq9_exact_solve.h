@@ -32,9 +32,11 @@ class Eq9ExactSolve final : public Estimator {
   /// Throws std::invalid_argument if !options.IsValid.
   explicit Eq9ExactSolve(const Options& options) : options_(ValidatedOptions(options)) {}
   std::string_view name() const override { return "eq9"; }
+  // Eq. 9 solves on 4 samples of one record: several records are refused.
+  EstimatorTraits traits() const override { return {.refines_start = false, .several_records = false}; }
 
  private:
-  Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
+  Summary DoEstimate(std::span<const DifferentiatedDataset> records, const hosmid::Estimate* start) const override;
   Options options_;
 };
 

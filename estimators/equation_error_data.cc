@@ -1,5 +1,7 @@
 #include "estimators/equation_error_data.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -12,6 +14,14 @@ Eigen::MatrixXd EquationErrorData::States() const {
   Eigen::MatrixXd x(size(), 4);
   x << theta, theta_d, psi, psi_d;
   return x;
+}
+
+const EquationErrorData::Piece& EquationErrorData::PieceOf(Eigen::Index k) const {
+  for (const Piece& piece : pieces) {
+    if (k >= piece.begin && k < piece.end) return piece;
+  }
+  HOSMID_CHECK(false && "row outside every piece");
+  return pieces.front();
 }
 
 EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data, TorqueAlignment alignment) {
@@ -41,6 +51,33 @@ EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data, TorqueAl
       w.tau1[i] = data.torque[k][0];
       w.tau2[i] = data.torque[k][1];
     }
+  }
+  w.pieces.push_back({0, n, w.sample_time_s});
+  return w;
+}
+
+EquationErrorData ExtractValidWindows(std::span<const DifferentiatedDataset> records, TorqueAlignment alignment) {
+  HOSMID_CHECK(!records.empty());
+  if (records.size() == 1) return ExtractValidWindow(records.front(), alignment);
+  std::vector<EquationErrorData> windows;
+  Eigen::Index rows = 0;
+  for (const DifferentiatedDataset& record : records) {
+    windows.push_back(ExtractValidWindow(record, alignment));
+    rows += windows.back().size();
+  }
+  EquationErrorData w;
+  w.first_index = windows.front().first_index;
+  const std::array<Eigen::VectorXd EquationErrorData::*, 8> columns = {
+      &EquationErrorData::theta,    &EquationErrorData::theta_d, &EquationErrorData::psi,
+      &EquationErrorData::psi_d,    &EquationErrorData::theta_dd, &EquationErrorData::psi_dd,
+      &EquationErrorData::tau1,     &EquationErrorData::tau2};
+  for (auto column : columns) (w.*column).resize(rows);
+  Eigen::Index at = 0;
+  for (const EquationErrorData& one : windows) {
+    for (auto column : columns) (w.*column).segment(at, one.size()) = one.*column;
+    w.pieces.push_back({at, at + one.size(), one.sample_time_s});
+    w.sample_time_s = std::max(w.sample_time_s, one.sample_time_s);
+    at += one.size();
   }
   return w;
 }

@@ -9,7 +9,9 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <span>
 #include <utility>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -21,17 +23,29 @@
 
 namespace hosmid {
 
-/// Samples [valid_begin, valid_end) of a dataset, one Eigen column per signal.
+/// Samples [valid_begin, valid_end) of a dataset — or of several records, stacked — one
+/// Eigen column per signal.
 struct EquationErrorData {
   Eigen::VectorXd theta, theta_d, psi, psi_d;  // x̂ = [θ, θ̇, ψ, ψ̇], rad and rad/s
   Eigen::VectorXd theta_dd, psi_dd;            // θ̈, ψ̈, rad/s²
   Eigen::VectorXd tau1, tau2;                  // held torques, N·m
-  std::size_t first_index = 0;                 // dataset index of row 0
-  double sample_time_s = 0.0;                  // τ, s
+  std::size_t first_index = 0;                 // dataset index of row 0 (of the first record)
+  // τ, s; of several records the largest (what a prefilter's Nyquist check needs).
+  double sample_time_s = 0.0;
+  // The records' rows [begin, end) with their own sample time, in order: one piece per
+  // record, covering every row. Time-series operations (the zero-phase prefilter, torque
+  // differences) run within a piece, never across two records.
+  struct Piece {
+    Eigen::Index begin = 0, end = 0;
+    double sample_time_s = 0.0;
+  };
+  std::vector<Piece> pieces;
 
   Eigen::Index size() const { return theta.size(); }
   /// X = [θ θ̇ ψ ψ̇] as an N×4 matrix (the transpose of the paper's 4×N X).
   Eigen::MatrixXd States() const;
+  /// The piece holding row k.
+  const Piece& PieceOf(Eigen::Index k) const;
 };
 
 /// Which torque to pair with the derivative estimates at t_k (docs/conventions.md §1: torque sample k
@@ -55,6 +69,10 @@ inline constexpr std::size_t kMinEquationErrorSamples = 16;
 /// record uses τ_0).
 EquationErrorData ExtractValidWindow(const DifferentiatedDataset& data,
                                      TorqueAlignment alignment = TorqueAlignment::kAutomatic);
+/// The valid windows of several records stacked in order (one piece each; the
+/// alignment resolved per record), the rows of one regression over all of them.
+EquationErrorData ExtractValidWindows(std::span<const DifferentiatedDataset> records,
+                                      TorqueAlignment alignment = TorqueAlignment::kAutomatic);
 
 /// Why the window cannot support an equation-error estimate, if it cannot: fewer than
 /// `min_samples` valid samples (kInvalidData), both torques identically zero or the
@@ -71,13 +89,14 @@ void ZeroPhaseLowPass(double cutoff_hz, double sample_time_s, Eigen::Ref<Eigen::
 
 /// The triangular factors (estimators/least_squares.h) of the pitch and yaw channels'
 /// augmented rows [φ_k y_k], `columns` values each, filled by fill(k, pitch_row, yaw_row)
-/// for k ∈ [0, rows). With cutoff_hz > 0 each channel's columns are time series
-/// zero-phase low-passed (ZeroPhaseLowPass) before the factorization; otherwise the rows
-/// stream into the factors and no regressor matrix is ever held.
+/// for the rows k ∈ [0, w.size()) of `w`. With cutoff_hz > 0 each channel's columns are
+/// time series zero-phase low-passed (ZeroPhaseLowPass) within each of w's pieces before
+/// the factorization; otherwise the rows stream into the factors and no regressor matrix
+/// is ever held.
 template <typename Fill>
-std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(Eigen::Index rows, int columns,
-                                                          double cutoff_hz, double sample_time_s,
-                                                          Fill fill) {
+std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(const EquationErrorData& w, int columns,
+                                                          double cutoff_hz, Fill fill) {
+  const Eigen::Index rows = w.size();
   if (cutoff_hz > 0.0) {
     Eigen::MatrixXd pitch(rows, columns), yaw(rows, columns);
     for (Eigen::Index k = 0; k < rows; ++k) {
@@ -86,7 +105,11 @@ std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(Eigen::Index rows, in
       fill(k, pitch_row, yaw_row);
     }
     for (Eigen::MatrixXd* channel : {&pitch, &yaw}) {
-      for (int j = 0; j < columns; ++j) ZeroPhaseLowPass(cutoff_hz, sample_time_s, channel->col(j));
+      for (const EquationErrorData::Piece& piece : w.pieces) {
+        for (int j = 0; j < columns; ++j) {
+          ZeroPhaseLowPass(cutoff_hz, piece.sample_time_s, channel->col(j).segment(piece.begin, piece.end - piece.begin));
+        }
+      }
     }
     return {AugmentedFactor(pitch.leftCols(columns - 1), pitch.rightCols(1)),
             AugmentedFactor(yaw.leftCols(columns - 1), yaw.rightCols(1))};

@@ -23,26 +23,52 @@ std::string Summary::BriefReport() const {
   return s;
 }
 
-Summary Estimator::Estimate(const DifferentiatedDataset& data,
+namespace {
+
+// Why `data` cannot be estimated from ("" if it can): invalid, or a sample not finite.
+std::string RecordProblem(const DifferentiatedDataset& data) {
+  try {
+    data.Validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    const bool finite = std::isfinite(data.t[k]) && data.x[k].allFinite() && data.acceleration[k].allFinite() &&
+                        data.torque[k].allFinite() && std::isfinite(data.theta_measured[k]) &&
+                        std::isfinite(data.psi_measured[k]);
+    if (!finite) return fmt::format("sample {} is not finite", k);
+  }
+  return "";
+}
+
+}  // namespace
+
+Summary Estimator::Estimate(std::span<const DifferentiatedDataset> records,
                             const hosmid::Estimate* start) const {
   const auto begin = std::chrono::steady_clock::now();
   Summary summary;
-  try {
-    data.Validate();
-    bool finite = true;
-    for (std::size_t k = 0; k < data.size() && finite; ++k) {
-      finite = std::isfinite(data.t[k]) && data.x[k].allFinite() &&
-               data.acceleration[k].allFinite() && data.torque[k].allFinite() &&
-               std::isfinite(data.theta_measured[k]) && std::isfinite(data.psi_measured[k]);
-      if (!finite) {
-        summary.status = StatusCode::kInvalidData;
-        summary.message = fmt::format("sample {} is not finite", k);
+  summary.status = StatusCode::kInvalidData;
+  if (records.empty()) {
+    summary.message = "no record given";
+  } else if (records.size() > 1 && !traits().several_records) {
+    summary.message = fmt::format("{} estimates from one record and cannot use {} records together", name(),
+                                  records.size());
+  } else {
+    for (std::size_t r = 0; r < records.size() && summary.message.empty(); ++r) {
+      const std::string problem = RecordProblem(records[r]);
+      if (!problem.empty()) {
+        summary.message = records.size() == 1 ? problem : fmt::format("record {}: {}", r + 1, problem);
       }
     }
-    if (finite) summary = DoEstimate(data, start);
-  } catch (const std::invalid_argument& e) {
-    summary.status = StatusCode::kInvalidData;
-    summary.message = e.what();
+  }
+  if (summary.message.empty()) {
+    try {
+      summary = DoEstimate(records, start);
+    } catch (const std::invalid_argument& e) {
+      summary = Summary{};
+      summary.status = StatusCode::kInvalidData;
+      summary.message = e.what();
+    }
   }
   summary.estimator = std::string(name());
   summary.wall_time_s =

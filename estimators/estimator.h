@@ -2,14 +2,18 @@
 #define HOSMID_ESTIMATORS_ESTIMATOR_H_
 
 // One interface, many strategies (docs/conventions.md §7, Drake's non-virtual interface). Every
-// estimator consumes a DifferentiatedDataset and returns one Summary; numerical outcomes
-// (no convergence, singular regressors, no excitation) are Summary statuses, never
-// exceptions.
+// estimator consumes a span of DifferentiatedDatasets — one record, or several records
+// of one gyroscope (docs/architecture.md, "Several records") — and returns one Summary;
+// numerical outcomes (no convergence, singular regressors, no excitation) are Summary
+// statuses, never exceptions.
 
+#include <any>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -36,16 +40,41 @@ struct Estimate {
   std::map<std::string, double> extension_crlb;
 };
 
-/// One model structure an estimator tried (output-error's automatic model selection).
-struct ModelCandidate {
-  std::string structure;  // "nominal", "offsets+friction", …
-  double bic = std::numeric_limits<double>::quiet_NaN();               // n ln(RSS/n) + p ln n
-  double residual_rms_rad = std::numeric_limits<double>::quiet_NaN();
-  double residual_to_noise_ratio = std::numeric_limits<double>::quiet_NaN();
-  std::string status;     // ToString of the fit's status
-  double wall_time_s = -1.0;  // of this candidate's fit
-};
+/// Receives a strategy's figures for the result document's "diagnostics" (key, SI value;
+/// a value that is not finite is written as null).
+using FigureVisitor = std::function<void(std::string_view key, double value)>;
 
+/// What a strategy alone reports, typed (Drake's get_solver_details<T>()): the Summary
+/// holds one value of the strategy's own details type, e.g. OutputErrorDetails
+/// (estimators/output_error_details.h); callers ask for that type, never for a string key.
+/// A details type T is copyable and has `void VisitFigures(const FigureVisitor&) const`,
+/// which lists its scalar figures for the result document.
+class StrategyDetails {
+ public:
+  template <typename T>
+  void Set(T value) {
+    value_ = std::move(value);
+    visit_ = [](const std::any& a, const FigureVisitor& v) { std::any_cast<const T&>(a).VisitFigures(v); };
+  }
+  /// The details if they are a T, else null.
+  template <typename T>
+  const T* Get() const {
+    return std::any_cast<T>(&value_);
+  }
+  template <typename T>
+  T* GetMutable() {
+    return std::any_cast<T>(&value_);
+  }
+  bool empty() const { return !value_.has_value(); }
+  /// The figures of whatever details are held (none when empty).
+  void VisitFigures(const FigureVisitor& v) const {
+    if (visit_ != nullptr) visit_(value_, v);
+  }
+
+ private:
+  std::any value_;
+  void (*visit_)(const std::any&, const FigureVisitor&) = nullptr;
+};
 
 /// The result of one Estimator::Estimate call (Ceres' Summary pattern).
 struct Summary {
@@ -57,20 +86,27 @@ struct Summary {
   Estimate estimate;    // meaningful when IsUsable()
 
   int iterations = -1;                 // outer iterations (Newton–Raphson, Ceres, ...)
-  double residual_rms_rad = std::numeric_limits<double>::quiet_NaN();  // output-error fit
-  double noise_sigma_rad = std::numeric_limits<double>::quiet_NaN();   // estimated noise 1σ
+  // RMS of the angles' residual y − ỹ of a strategy that simulates the model, rad.
+  double residual_rms_rad = std::numeric_limits<double>::quiet_NaN();
+  double noise_sigma_rad = std::numeric_limits<double>::quiet_NaN();   // estimated noise 1σ, rad
   double condition_number = std::numeric_limits<double>::quiet_NaN();  // of the regressor
   double wall_time_s = -1.0;           // filled by Estimator::Estimate
   std::size_t samples_used = 0;        // samples entering the estimate
-  // Further named figures (e.g. "newton_iterations_Jy", "cost_initial").
+  // Equation-error stages' named figures for the result document (e.g.
+  // "newton_iterations_Jy"); written, not read back by the library.
   std::map<std::string, double> diagnostics;
   // Every stage's estimate in order, e.g. {"law-of-gyroscope", …}, {"separated", …}.
   std::vector<std::pair<std::string, Estimate>> stages;
-  // The model extensions the estimate includes ([] = nominal), the structures tried, and
-  // the samples left out as glitches (output-error).
+  // The model extension groups the estimate includes ([] = the nominal model).
   std::vector<std::string> model_extensions;
-  std::vector<ModelCandidate> model_candidates;
-  std::vector<std::size_t> outlier_samples;
+  // What the strategy alone reports (Details<OutputErrorDetails>() for output-error).
+  StrategyDetails details;
+
+  /// The strategy's details if they are a T, else null.
+  template <typename T>
+  const T* Details() const {
+    return details.Get<T>();
+  }
 
   Status AsStatus() const { return {status, message}; }
   void SetStatus(Status s) {
@@ -85,6 +121,17 @@ struct Summary {
   std::string BriefReport() const;
 };
 
+/// What a strategy does with its input, for the callers that adapt to it (experiments
+/// chaining estimators, benchmarks): they ask this, never the strategy's name.
+struct EstimatorTraits {
+  // It refines a start estimate (Estimate's `start`; given none it makes its own, e.g.
+  // output-error from its start estimator): a pipeline may chain it after another.
+  bool refines_start = false;
+  // It takes several records in one call; false: more than one is refused
+  // (kInvalidData naming why).
+  bool several_records = true;
+};
+
 class Estimator {
  public:
   virtual ~Estimator() = default;
@@ -92,16 +139,29 @@ class Estimator {
   Estimator(const Estimator&) = delete;
   Estimator& operator=(const Estimator&) = delete;
 
-  /// Validates the dataset (an invalid one yields kInvalidData, not an exception),
-  /// times the call, fills the common Summary fields. `start`, if given, is an estimate
-  /// to start from (e.g. output-error refining an equation-error estimate).
-  Summary Estimate(const DifferentiatedDataset& data, const hosmid::Estimate* start = nullptr) const;
+  /// Validates the records (an invalid one, none, or several for a strategy without
+  /// traits().several_records yield kInvalidData naming the record, not an exception),
+  /// times the call, fills the common Summary fields. Several records are records of one
+  /// gyroscope: they share its physical parameters; records of one log
+  /// (DifferentiatedDataset::log) share its sensor offsets. `start`, if given, is an
+  /// estimate to start from (e.g. output-error refining an equation-error estimate).
+  Summary Estimate(std::span<const DifferentiatedDataset> records,
+                   const hosmid::Estimate* start = nullptr) const;
+  /// One record: Estimate of a span of one.
+  Summary Estimate(const DifferentiatedDataset& record, const hosmid::Estimate* start = nullptr) const {
+    return Estimate(std::span<const DifferentiatedDataset>(&record, 1), start);
+  }
 
   /// Registry name, e.g. "separated".
   virtual std::string_view name() const = 0;
+  /// What the strategy does with its input (defaults: no start refinement, several
+  /// records accepted).
+  virtual EstimatorTraits traits() const { return {}; }
 
  private:
-  virtual Summary DoEstimate(const DifferentiatedDataset& data,
+  // `records` is non-empty, every record valid and finite, and has one record unless
+  // traits().several_records.
+  virtual Summary DoEstimate(std::span<const DifferentiatedDataset> records,
                              const hosmid::Estimate* start) const = 0;
 };
 

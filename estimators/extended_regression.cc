@@ -30,9 +30,11 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w,
     r.status = Status(StatusCode::kInvalidData, fmt::format("extended regression needs more than {} samples", columns));
     return r;
   }
+  // dτ/dt by central differences within the row's record (one-sided at its ends).
   auto rate = [&](const Eigen::VectorXd& u, Eigen::Index k) {
-    const Eigen::Index a = std::max<Eigen::Index>(k - 1, 0), b = std::min<Eigen::Index>(k + 1, n - 1);
-    return (u[b] - u[a]) / (static_cast<double>(b - a) * w.sample_time_s);
+    const EquationErrorData::Piece& piece = w.PieceOf(k);
+    const Eigen::Index a = std::max<Eigen::Index>(k - 1, piece.begin), b = std::min<Eigen::Index>(k + 1, piece.end - 1);
+    return (u[b] - u[a]) / (static_cast<double>(b - a) * piece.sample_time_s);
   };
   auto fill = [&](Eigen::Index k, auto& pitch, auto& yaw) {
     const double c = std::cos(w.theta[k]);
@@ -66,7 +68,7 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w,
   // Named references, not a structured binding: clang 14 (the sanitizer and fuzz
   // builds) cannot capture a binding in the lambda below.
   const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors =
-      ChannelFactors(n, columns + 1, 0.0, w.sample_time_s, fill);
+      ChannelFactors(w, columns + 1, 0.0, fill);
   const Eigen::MatrixXd& pitch_factor = factors.first;
   const Eigen::MatrixXd& yaw_factor = factors.second;
   auto solve = [&](double pitch_weight, double yaw_weight) {

@@ -82,7 +82,7 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w,
   // Named references, not a structured binding: clang 14 (the sanitizer and fuzz
   // builds) cannot capture a binding in the lambda below.
   const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors =
-      ChannelFactors(n, columns + 1, o.prefilter_cutoff_hz, w.sample_time_s, fill);
+      ChannelFactors(w, columns + 1, o.prefilter_cutoff_hz, fill);
   const Eigen::MatrixXd& pitch_factor = factors.first;
   const Eigen::MatrixXd& yaw_factor = factors.second;
   auto solve = [&](double pitch_weight, double yaw_weight) {
@@ -139,9 +139,9 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w,
   return r;
 }
 
-Summary JointRegression::DoEstimate(const DifferentiatedDataset& data,
+Summary JointRegression::DoEstimate(std::span<const DifferentiatedDataset> records,
                                     const hosmid::Estimate* /*start*/) const {
-  const EquationErrorData w = ExtractValidWindow(data, options_.torque_alignment);
+  const EquationErrorData w = ExtractValidWindows(records, options_.torque_alignment);
   if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
     return FailedSummary(std::move(*problem));
   }

@@ -75,7 +75,7 @@ class JointRegression final : public Estimator {
   static Result Solve(const EquationErrorData& window, const RegressionOptions& options);
 
  private:
-  Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
+  Summary DoEstimate(std::span<const DifferentiatedDataset> records, const hosmid::Estimate* start) const override;
   Options options_;
 };
 

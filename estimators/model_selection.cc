@@ -30,7 +30,8 @@ std::vector<std::size_t> ResidualOutliers(const DifferentiatedDataset& dataset, 
   std::vector<std::size_t> out;
   if (!s.IsUsable() || !s.estimate.initial_state) return out;
   const OutputErrorData d = ToOutputErrorData(dataset);
-  const auto substeps = static_cast<int>(s.diagnostics.count("substeps") ? s.diagnostics.at("substeps") : 0.0);
+  const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
+  const int substeps = details != nullptr ? details->substeps : 0;
   const std::vector<double> r = OutputErrorResiduals(d, s.estimate.parameters, *s.estimate.initial_state, substeps);
   if (r.empty()) return out;
   const std::size_t n = d.size();
@@ -51,6 +52,13 @@ std::vector<std::size_t> ResidualOutliers(const DifferentiatedDataset& dataset, 
     if (std::abs(r[2 * k]) > threshold * sigma[0] || std::abs(r[2 * k + 1]) > threshold * sigma[1]) out.push_back(k);
   }
   return out;
+}
+
+// The output-error details of a Summary of this estimator (set by every path of
+// FitStructureOnce), made if missing.
+OutputErrorDetails& MutableDetails(Summary* s) {
+  if (s->details.Get<OutputErrorDetails>() == nullptr) s->details.Set(OutputErrorDetails{});
+  return *s->details.GetMutable<OutputErrorDetails>();
 }
 
 std::vector<std::size_t> ExcludedSamples(const DifferentiatedDataset& d) {
@@ -78,28 +86,36 @@ Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
     hosmid::Estimate warm = s.estimate;
     Summary again = FitStructureOnce(screened, &warm, structure, effort);
     if (again.IsUsable()) {
-      again.outlier_samples = ExcludedSamples(screened);
+      MutableDetails(&again).outlier_samples = ExcludedSamples(screened);
       again.stages.insert(again.stages.begin(), s.stages.begin(), s.stages.end());
       return again;
     }
   }
-  s.outlier_samples = ExcludedSamples(dataset);
+  MutableDetails(&s).outlier_samples = ExcludedSamples(dataset);
   return s;
 }
 
 namespace {
 
-double Diagnostic(const Summary& s, const char* key) {
-  const auto it = s.diagnostics.find(key);
-  return it == s.diagnostics.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
+// The BIC of a fit's Summary; NaN when it has none (an unusable fit).
+double BicOf(const Summary& s) {
+  const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
+  return s.IsUsable() && d != nullptr && d->bic ? *d->bic : std::numeric_limits<double>::quiet_NaN();
+}
+
+// σ̂ over the angles' own noise; NaN when the fit did not get that far.
+double NoiseRatioOf(const Summary& s) {
+  const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
+  return d != nullptr && d->residual_to_noise_ratio ? *d->residual_to_noise_ratio
+                                                    : std::numeric_limits<double>::quiet_NaN();
 }
 
 ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s) {
   ModelCandidate c;
   c.structure = structure.ToString();
-  c.bic = s.IsUsable() ? Diagnostic(s, "bic") : std::numeric_limits<double>::quiet_NaN();
+  c.bic = BicOf(s);
   c.residual_rms_rad = s.residual_rms_rad;
-  c.residual_to_noise_ratio = Diagnostic(s, "residual_to_noise_ratio");
+  c.residual_to_noise_ratio = NoiseRatioOf(s);
   c.status = std::string(ToString(s.status));
   return c;
 }
@@ -165,11 +181,9 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
     return s;
   };
-  auto at_noise = [&](const Summary& s, double ratio) {
-    return s.IsUsable() && Diagnostic(s, "residual_to_noise_ratio") <= ratio;
-  };
+  auto at_noise = [&](const Summary& s, double ratio) { return s.IsUsable() && NoiseRatioOf(s) <= ratio; };
   auto bic = [&](const Summary& s) {
-    return s.IsUsable() ? Diagnostic(s, "bic") : std::numeric_limits<double>::infinity();
+    return s.IsUsable() ? BicOf(s) : std::numeric_limits<double>::infinity();
   };
   ModelStructure current = forced;
   // The base structure first, without the slow rescues: a record it fits is decided here.
@@ -246,11 +260,10 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     best.status = StatusCode::kNotConverged;
     best.message += fmt::format(
         "; no model structure tried brings the residual to the noise (best: {}, {:.3g} × the angles' noise): {}",
-        current.ToString(), Diagnostic(best, "residual_to_noise_ratio"), WhatTheResidualsPointTo(dataset, best));
+        current.ToString(), NoiseRatioOf(best), WhatTheResidualsPointTo(dataset, best));
   }
-  best.model_candidates = std::move(candidates);
+  MutableDetails(&best).model_candidates = std::move(candidates);
   best.model_extensions = current.Names();
-  best.diagnostics["model_candidates_tried"] = static_cast<double>(best.model_candidates.size());
   if (!note.empty()) best.message += (best.message.empty() ? "" : "; ") + note;
   return best;
 }

@@ -61,7 +61,7 @@ double MotionRms(const OutputErrorData& d) {
 // over the first global_search_duration_s seconds with x(t_0) held at x0. Nothing if it
 // found no finite residual.
 std::optional<Parameters> RunGlobalSearch(const OutputErrorData& data, const State4d& x0,
-                                          const OutputErrorEstimator::Options& o, Summary* summary) {
+                                          const OutputErrorEstimator::Options& o, OutputErrorDetails* details) {
   const std::size_t samples = std::max(SamplesWithin(data, o.global_search_duration_s),
                                        std::min(data.size(), kMinOutputErrorSamples));
   const ParameterVector lower = ToVector(o.global_lower).array().log();
@@ -79,18 +79,18 @@ std::optional<Parameters> RunGlobalSearch(const OutputErrorData& data, const Sta
                : log_rms;
   };
   const GlobalSearchResult g = MinimizeGlobally(objective, lower, upper, o.global);
-  summary->diagnostics["global_search_evaluations"] = g.evaluations;
-  summary->diagnostics["global_search_samples"] = static_cast<double>(samples);
-  summary->diagnostics["global_search_best_start"] = g.best_start;
+  details->global_search_evaluations = g.evaluations;
+  details->global_search_samples = static_cast<double>(samples);
+  details->global_search_best_start = g.best_start;
   if (!g.status.usable()) return std::nullopt;
-  summary->diagnostics["global_search_residual_rms_rad"] = std::exp(g.value);
+  details->global_search_residual_rms_rad = std::exp(g.value);
   return FromVector(ParameterVector(g.x.array().exp()));
 }
 
 // The Bayesian information criterion of a fit: n ln(RSS/n) + p ln n, n residuals, p
-// unknowns (free parameters and x(t_0)); NaN for an unusable fit.
-double Bic(const OutputErrorFitResult& fit) {
-  if (!fit.status.usable() || fit.residual_count == 0) return std::numeric_limits<double>::quiet_NaN();
+// unknowns (free parameters and x(t_0)); nothing for an unusable fit.
+std::optional<double> Bic(const OutputErrorFitResult& fit) {
+  if (!fit.status.usable() || fit.residual_count == 0) return std::nullopt;
   const double n = static_cast<double>(fit.residual_count);
   const double rss = 2.0 * fit.final_cost;
   return n * std::log(std::max(rss, 1e-300) / n) + static_cast<double>(fit.free_unknowns) * std::log(n);
@@ -127,7 +127,10 @@ class OutputErrorRun {
   Summary Classify(const OutputErrorFitResult& fit);
 
   bool used_global_search() const { return used_global_search_; }
-  Summary TakeSummary() { return std::move(summary_); }
+  Summary TakeSummary() {
+    summary_.details.Set(std::move(details_));
+    return std::move(summary_);
+  }
 
  private:
   void CheckStart(const hosmid::Estimate& start);
@@ -141,6 +144,7 @@ class OutputErrorRun {
   const OutputErrorData data_;
   OutputErrorFitOptions fit_options_;  // o_.fit, continuing from the global search's prefix
   Summary summary_;
+  OutputErrorDetails details_;
   double motion_rms_rad_ = 0.0;
   double noise_floor_rad_ = 0.0;
   Summary chained_;  // the start estimator's result, if it ran
@@ -169,7 +173,7 @@ bool OutputErrorRun::CheckData() {
                                         : "the torques are zero: nothing excites the parameters";
     return false;
   }
-  summary_.diagnostics["motion_rms_rad"] = motion_rms_rad_;
+  details_.motion_rms_rad = motion_rms_rad_;
   return true;
 }
 
@@ -178,7 +182,7 @@ void OutputErrorRun::ChooseStart(const hosmid::Estimate* start, const Estimator*
   if (start == nullptr && start_estimator != nullptr) {
     chained_ = start_estimator->Estimate(dataset_, nullptr);
     for (const auto& stage : chained_.stages) summary_.stages.push_back(stage);
-    summary_.diagnostics["start_estimator_wall_time_s"] = chained_.wall_time_s;
+    details_.start_estimator_wall_time_s = chained_.wall_time_s;
     if (chained_.IsUsable()) {
       start = &chained_.estimate;
     } else {
@@ -226,8 +230,8 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
       rms = rms_rest;
     }
   }
-  summary_.diagnostics["start_residual_rms_rad"] = rms;
-  summary_.diagnostics["start_residual_ratio"] = rms / motion_rms_rad_;
+  details_.start_residual_rms_rad = rms;
+  details_.start_residual_ratio = rms / motion_rms_rad_;
   if (!std::isfinite(rms)) {
     start_problem_ = "the start model diverges";
   } else if (rms > o_.max_start_residual_ratio * motion_rms_rad_) {
@@ -240,7 +244,7 @@ bool OutputErrorRun::GlobalStart() {
   used_global_search_ = true;
   // x(t_0) held during the search: the start check's choice if a start was examined
   // (x̂(t_0) or at rest, whichever fitted better), else x̂(t_0).
-  const std::optional<Parameters> found = RunGlobalSearch(data_, x0_, o_, &summary_);
+  const std::optional<Parameters> found = RunGlobalSearch(data_, x0_, o_, &details_);
   if (!found) return false;
   hosmid::Estimate e;
   e.parameters = *found;
@@ -256,7 +260,7 @@ Summary OutputErrorRun::GlobalSearchFailed() {
   summary_.status = StatusCode::kFailure;
   summary_.message = fmt::format("{}; the global search found no finite residual",
                                  start_problem_.empty() ? "global search forced" : start_problem_);
-  summary_.diagnostics["used_global_search"] = 1.0;
+  details_.used_global_search = true;
   return TakeSummary();
 }
 
@@ -295,8 +299,7 @@ void OutputErrorRun::InertiaRestarts(OutputErrorFitResult* fit) {
       best = r;
     }
   }
-  summary_.diagnostics["inertia_restarts"] =
-      static_cast<double>(OutputErrorEstimator::kInertiaRestartFactors.size());
+  details_.inertia_restarts = static_cast<int>(OutputErrorEstimator::kInertiaRestartFactors.size());
   if (std::isfinite(best_cost)) {
     OutputErrorFitOptions grow = fit_options_;
     grow.initial_horizon_s = std::max(grow.initial_horizon_s, horizon);
@@ -317,7 +320,7 @@ void OutputErrorRun::MeasureAngleNoise() {
                                QuantizationStep(data_.theta_measured) / std::sqrt(12.0),
                                QuantizationStep(data_.psi_measured) / std::sqrt(12.0),
                                OutputErrorEstimator::kMinAngleNoiseRad});
-  summary_.diagnostics["angle_noise_sigma_rad"] = noise_floor_rad_;
+  details_.angle_noise_sigma_rad = noise_floor_rad_;
 }
 
 void OutputErrorRun::GlobalFallback(OutputErrorFitResult* fit) {
@@ -337,8 +340,8 @@ void OutputErrorRun::GlobalFallback(OutputErrorFitResult* fit) {
 
 // The fit's figures into the diagnostics; its estimate, if it has one, into the Summary.
 void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
-  summary_.diagnostics["used_global_search"] = used_global_search_ ? 1.0 : 0.0;
-  ReportFitFigures(fit, &summary_);
+  details_.used_global_search = used_global_search_;
+  ReportFitFigures(fit, &summary_, &details_);
   if (!fit.status.usable()) return;
 
   summary_.residual_rms_rad = fit.residual_rms_rad;
@@ -346,22 +349,12 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   summary_.estimate = EstimateOfFit(fit, o_.fixed);
   const hosmid::Estimate& e = summary_.estimate;
   summary_.model_extensions = o_.fit.extensions.Names();
-  summary_.diagnostics["bic"] = Bic(fit);
-  if (fit.inertia_difference_standard_error) {
-    summary_.diagnostics["inertia_difference_standard_error"] = *fit.inertia_difference_standard_error;
-  }
-  if (fit.initial_state_standard_errors) {
-    static constexpr const char* kStateNames[4] = {"theta0", "theta_rate0", "psi0", "psi_rate0"};
-    for (int i = 0; i < 4; ++i) {
-      summary_.diagnostics[fmt::format("initial_state_standard_error_{}", kStateNames[i])] =
-          (*fit.initial_state_standard_errors)[i];
-    }
-  }
-  if (std::isfinite(fit.crlb_reciprocal_condition)) {
-    summary_.diagnostics["crlb_reciprocal_condition"] = fit.crlb_reciprocal_condition;
-  }
-  summary_.stages.emplace_back("output-error", e);
-  summary_.diagnostics["residual_to_noise_ratio"] = fit.noise_sigma_rad / noise_floor_rad_;
+  details_.bic = Bic(fit);
+  details_.inertia_difference_standard_error = fit.inertia_difference_standard_error;
+  details_.initial_state_standard_errors = fit.initial_state_standard_errors;
+  if (std::isfinite(fit.crlb_reciprocal_condition)) details_.crlb_reciprocal_condition = fit.crlb_reciprocal_condition;
+  summary_.stages.emplace_back(std::string(OutputErrorEstimator::kName), e);
+  details_.residual_to_noise_ratio = fit.noise_sigma_rad / noise_floor_rad_;
 }
 
 // kSuccess / kNotConverged as the fit's; then, in this order, kNotConverged for a
@@ -422,15 +415,18 @@ OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data) {
   return d;
 }
 
-void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary) {
-  summary->diagnostics["cost_initial"] = fit.initial_cost;
-  summary->diagnostics["cost_final"] = fit.final_cost;
-  summary->diagnostics["jacobian_evaluations"] = fit.jacobian_evaluations;
-  summary->diagnostics["horizon_stages"] = fit.horizon_stages;
-  summary->diagnostics["substeps"] = fit.substeps;
-  summary->diagnostics["solver_time_s"] = fit.solver_time_s;
-  summary->diagnostics["covariance_time_s"] = fit.covariance_time_s;
-  summary->diagnostics["ceres_converged"] = fit.status.succeeded() ? 1.0 : 0.0;
+void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary, OutputErrorDetails* details) {
+  details->fit_ran = true;
+  details->cost_initial = fit.initial_cost;
+  details->cost_final = fit.final_cost;
+  details->jacobian_evaluations = fit.jacobian_evaluations;
+  details->horizon_stages = fit.horizon_stages;
+  details->substeps = fit.substeps;
+  details->solver_time_s = fit.solver_time_s;
+  details->covariance_time_s = fit.covariance_time_s;
+  details->ceres_converged = fit.status.succeeded();
+  details->residual_count = fit.residual_count;
+  details->free_unknowns = fit.free_unknowns;
   summary->iterations = fit.iterations;
 }
 
@@ -494,9 +490,6 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   if (global_search_substeps < 1 || global_search_substeps > kMaxOutputErrorSubsteps) {
     return fail(fmt::format("global_search_substeps must be in [1, {}], got {}", kMaxOutputErrorSubsteps,
                             global_search_substeps));
-  }
-  if (start_estimator == "output-error") {
-    return fail("start_estimator cannot be output-error itself");
   }
   if (model != "auto") {
     try {
@@ -597,13 +590,15 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
     s.message += "; sensor offsets and torque biases cannot be told apart at these deflections (b ≈ k·offset): "
                  "fit one of the two (--model offsets or --model bias), or record larger deflections";
   }
-  s.diagnostics["residual_count"] = static_cast<double>(fit.residual_count);
-  s.diagnostics["free_unknowns"] = fit.free_unknowns;
   return s;
 }
 
-Summary OutputErrorEstimator::DoEstimate(const DifferentiatedDataset& dataset,
+Summary OutputErrorEstimator::DoEstimate(std::span<const DifferentiatedDataset> records,
                                          const hosmid::Estimate* start) const {
+  return records.size() == 1 ? EstimateOne(records.front(), start) : EstimateSeveral(records, start);
+}
+
+Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, const hosmid::Estimate* start) const {
   if (options_.model != "auto") return FitStructure(dataset, start, ModelStructure::Parse(options_.model));
   return SelectStructure(dataset, start);
 }

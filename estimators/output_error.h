@@ -19,6 +19,7 @@
 
 #include "core/model_structure.h"
 #include "estimators/estimator.h"
+#include "estimators/output_error_details.h"
 #include "estimators/parameter_constraints.h"
 #include "solvers/global_search.h"
 #include "solvers/output_error_fit.h"
@@ -34,10 +35,10 @@ OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data);
 /// extensions by name.
 Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed);
 
-/// The fit's figures into the Summary: iterations and the diagnostics cost_initial,
-/// cost_final, jacobian_evaluations, horizon_stages, substeps, solver_time_s,
-/// covariance_time_s, ceres_converged.
-void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary);
+/// The fit's figures: the Summary's iterations, the details' cost_initial, cost_final,
+/// jacobian_evaluations, horizon_stages, substeps, solver_time_s, covariance_time_s,
+/// ceres_converged, residual_count, free_unknowns.
+void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary, OutputErrorDetails* details);
 
 class OutputErrorEstimator final : public Estimator {
  public:
@@ -93,7 +94,7 @@ class OutputErrorEstimator final : public Estimator {
     // RK4 steps per interval inside the global search (accuracy is not needed there).
     int global_search_substeps = 1;
     // Registry name of the estimator run for a start when none is given ("" = none:
-    // go straight to the global search). Not "output-error" itself.
+    // go straight to the global search); the registry refuses this estimator itself.
     std::string start_estimator = "separated";
 
     // Model structure (docs/model.md, "Model extensions"): "auto" chooses among the
@@ -124,12 +125,22 @@ class OutputErrorEstimator final : public Estimator {
   explicit OutputErrorEstimator(const Options& options,
                                 std::unique_ptr<Estimator> start_estimator = nullptr);
 
-  std::string_view name() const override { return "output-error"; }
+  /// Its registry name (estimators/registry.cc) and the name of its stage in a Summary.
+  static constexpr std::string_view kName = "output-error";
+  std::string_view name() const override { return kName; }
+  /// It refines a start; several records are fitted together (shared parameters, each
+  /// record its own x(t_0), each log its offsets: docs/output_error.md, "Several records").
+  EstimatorTraits traits() const override { return {.refines_start = true, .several_records = true}; }
   const Options& options() const { return options_; }
 
  private:
-  Summary DoEstimate(const DifferentiatedDataset& data,
+  Summary DoEstimate(std::span<const DifferentiatedDataset> records,
                      const hosmid::Estimate* start) const override;
+  // One record: the model structure (given, or "auto"'s selection) fitted.
+  Summary EstimateOne(const DifferentiatedDataset& data, const hosmid::Estimate* start) const;
+  // Several records (estimators/output_error_records.cc): each on its own first, then
+  // the fit of all together.
+  Summary EstimateSeveral(std::span<const DifferentiatedDataset> records, const hosmid::Estimate* start) const;
   // One structure: start, global search, fit, restarts, fallback, status; then glitches
   // in the residuals excluded and the fit repeated once.
   // How hard one structure is fitted: a candidate of the model selection gets the direct

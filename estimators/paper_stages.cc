@@ -116,12 +116,12 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& w, const PaperS
   return r;
 }
 
-std::optional<PaperStrategyStart> StartPaperStrategy(const DifferentiatedDataset& data,
+std::optional<PaperStrategyStart> StartPaperStrategy(std::span<const DifferentiatedDataset> records,
                                                      const PaperStrategyOptions& o,
                                                      const hosmid::Estimate* start,
                                                      Summary* summary) {
   PaperStrategyStart begin;
-  begin.window = ExtractValidWindow(data, o.torque_alignment);
+  begin.window = ExtractValidWindows(records, o.torque_alignment);
   if (auto problem = CheckEquationErrorData(begin.window, kMinEquationErrorSamples)) {
     summary->SetStatus(std::move(*problem));
     return std::nullopt;

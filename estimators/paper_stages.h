@@ -7,6 +7,7 @@
 
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -112,11 +113,12 @@ struct PaperStrategyStart {
 };
 
 /// The start the paper-style strategies (eq9, eq11, separated) share: the valid window
-/// (o.torque_alignment) and its checks, then h, Jy, Jz (o.large_parameters: Eqs. 28 and
+/// (o.torque_alignment; of several records, their windows stacked: ExtractValidWindows)
+/// and its checks, then h, Jy, Jz (o.large_parameters: Eqs. 28 and
 /// 31, or the joint regression) from o's stage options; summary->samples_used = the
 /// window's size. nullopt when either fails, with `summary`'s status and message saying
 /// why (the stages that ran are in summary too).
-std::optional<PaperStrategyStart> StartPaperStrategy(const DifferentiatedDataset& data,
+std::optional<PaperStrategyStart> StartPaperStrategy(std::span<const DifferentiatedDataset> records,
                                                      const PaperStrategyOptions& o,
                                                      const hosmid::Estimate* start,
                                                      Summary* summary);

@@ -18,11 +18,14 @@ namespace {
 // The output-error fit with its start estimator made by the same registry.
 std::unique_ptr<Estimator> MakeOutputError(const EstimatorOptions& o,
                                            const EstimatorRegistry& registry) {
-  // Validate first: the start estimator is made through the registry, and
-  // start_estimator = "output-error" would recurse.
+  // Validate first: the start estimator is made through the registry, and naming this
+  // row itself would recurse.
   std::string why;
   if (!o.output_error.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
   const std::string& start = o.output_error.start_estimator;
+  if (start == OutputErrorEstimator::kName) {
+    throw std::invalid_argument("output-error options: start_estimator cannot be output-error itself");
+  }
   return std::make_unique<OutputErrorEstimator>(o.output_error,
                                                 start.empty() ? nullptr : registry.Make(start, o));
 }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/parameters.h"
+#include "estimators/output_error_details.h"
 
 namespace hosmid {
 namespace {
@@ -96,8 +97,7 @@ json ResidualTestsObject(const ResidualDiagnostics& d) {
           {"psi", {{"whiteness", test(d.psi.whiteness)}, {"input_correlation", test(d.psi.input_correlation)}}}};
 }
 
-json RecordObject(const ResultContext::Record& record) {
-  const JointRecordReport& r = record.report;
+json RecordObject(const RecordReport& r, const IdentifiedRecord& record) {
   json object = json::object();
   object["input"] = r.input;
   object["samples"] = record.samples;
@@ -125,13 +125,21 @@ json RecordObject(const ResultContext::Record& record) {
 
 }  // namespace
 
-std::string ResultToJson(const Summary& s, const ResultContext& c) {
+std::string ResultToJson(const Identification& id) {
+  const Summary& s = id.summary;
+  static const IdentifiedRecord kNoRecord;
+  const IdentifiedRecord& first = id.records.empty() ? kNoRecord : id.records.front();
+  static const OutputErrorDetails kNone;
+  const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
+  const OutputErrorDetails& d = details != nullptr ? *details : kNone;
+  std::string input;
+  for (const IdentifiedRecord& r : id.records) input += (input.empty() ? "" : ", ") + r.input;
   json result = json::object();
-  result["estimator"] = c.estimator;
+  result["estimator"] = id.estimator;
   result["status"] = std::string(ToString(s.status));
   result["message"] = s.message;
-  result["input"] = c.input;
-  result["differentiator"] = c.differentiator;
+  result["input"] = input;
+  result["differentiator"] = first.data.differentiator;
   const json estimate = EstimateObject(s.estimate);
   result["parameters"] = estimate["parameters"];
   result["standard_errors"] = estimate.contains("standard_errors") ? estimate["standard_errors"]
@@ -145,20 +153,21 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
   diagnostics["noise_sigma_rad"] = Number(s.noise_sigma_rad);
   diagnostics["condition_number"] = Number(s.condition_number);
   diagnostics["wall_time_s"] = s.wall_time_s;
-  diagnostics["differentiation_wall_time_s"] = c.differentiation_wall_time_s;
-  diagnostics["samples"] = c.samples;
+  diagnostics["differentiation_wall_time_s"] = first.differentiation_wall_time_s;
+  diagnostics["samples"] = first.samples;
   diagnostics["samples_used"] = s.samples_used;
-  diagnostics["valid_window"] = {c.valid_begin, c.valid_end};
-  diagnostics["sample_time_s"] = c.sample_time_s;
+  diagnostics["valid_window"] = {first.data.valid_begin, first.data.valid_end};
+  diagnostics["sample_time_s"] = first.sample_time_s;
   for (const auto& [key, value] : s.diagnostics) diagnostics[key] = Number(value);
-  diagnostics["total_wall_time_s"] = c.total_wall_time_s;
-  diagnostics["outliers"] = s.outlier_samples.size();
+  s.details.VisitFigures([&](std::string_view key, double value) { diagnostics[std::string(key)] = Number(value); });
+  diagnostics["total_wall_time_s"] = id.total_wall_time_s;
+  diagnostics["outliers"] = d.outlier_samples.size();
   json outlier_samples = json::array();
-  for (std::size_t i = 0; i < s.outlier_samples.size() && i < kListedOutlierSamples; ++i) {
-    outlier_samples.push_back(s.outlier_samples[i]);
+  for (std::size_t i = 0; i < d.outlier_samples.size() && i < kListedOutlierSamples; ++i) {
+    outlier_samples.push_back(d.outlier_samples[i]);
   }
   diagnostics["outlier_samples"] = outlier_samples;
-  if (c.residual_tests.available) diagnostics["residual_tests"] = ResidualTestsObject(c.residual_tests);
+  if (id.residual_tests.available) diagnostics["residual_tests"] = ResidualTestsObject(id.residual_tests);
   result["diagnostics"] = diagnostics;
   json stages = json::array();
   for (const auto& [stage, e] : s.stages) {
@@ -167,11 +176,11 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
     stages.push_back(entry);
   }
   result["stages"] = stages;
-  result["estimator_options"] = json::parse(EstimatorOptionsToJson(c.estimator_options));
+  result["estimator_options"] = json::parse(EstimatorOptionsToJson(id.estimator_options));
   json model = json::object();
   model["extensions"] = s.model_extensions;
   json candidates = json::array();
-  for (const ModelCandidate& m : s.model_candidates) {
+  for (const ModelCandidate& m : d.model_candidates) {
     candidates.push_back({{"structure", m.structure}, {"bic", Number(m.bic)},
                           {"residual_rms_rad", Number(m.residual_rms_rad)},
                           {"residual_to_noise_ratio", Number(m.residual_to_noise_ratio)}, {"status", m.status},
@@ -179,9 +188,11 @@ std::string ResultToJson(const Summary& s, const ResultContext& c) {
   }
   model["candidates"] = candidates;
   result["model"] = model;
-  if (!c.records.empty()) {
+  if (!d.records.empty()) {
     json records = json::array();
-    for (const ResultContext::Record& r : c.records) records.push_back(RecordObject(r));
+    for (std::size_t i = 0; i < d.records.size() && i < id.records.size(); ++i) {
+      records.push_back(RecordObject(d.records[i], id.records[i]));
+    }
     result["records"] = records;
   }
   return result.dump(2) + "\n";

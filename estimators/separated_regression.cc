@@ -31,10 +31,10 @@ void Fields(OptionsVisitor& v, SeparatedRegression::Options& o) {
   v.Number("prefilter_cutoff_hz", o.prefilter_cutoff_hz);
 }
 
-Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
+Summary SeparatedRegression::DoEstimate(std::span<const DifferentiatedDataset> records,
                                         const hosmid::Estimate* start) const {
   Summary s;
-  const std::optional<PaperStrategyStart> begin = StartPaperStrategy(data, options_, start, &s);
+  const std::optional<PaperStrategyStart> begin = StartPaperStrategy(records, options_, start, &s);
   if (!begin) return s;
   const EquationErrorData& w = begin->window;
   const LargeParameters& large = begin->large;
@@ -68,7 +68,7 @@ Summary SeparatedRegression::DoEstimate(const DifferentiatedDataset& data,
     return s;
   }
   const auto [pitch_factor, yaw_factor] =
-      ChannelFactors(n, 3, options_.prefilter_cutoff_hz, w.sample_time_s, fill);
+      ChannelFactors(w, 3, options_.prefilter_cutoff_hz, fill);
   const LeastSquaresSolution pitch =
       FirstSolution(SolveScaledLeastSquaresFromFactor(pitch_factor, 2, options_.max_condition_number), n);
   const LeastSquaresSolution yaw =

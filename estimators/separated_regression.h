@@ -51,7 +51,7 @@ class SeparatedRegression final : public Estimator {
   std::string_view name() const override { return "separated"; }
 
  private:
-  Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
+  Summary DoEstimate(std::span<const DifferentiatedDataset> records, const hosmid::Estimate* start) const override;
   Options options_;
 };
 

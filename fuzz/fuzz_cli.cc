@@ -1,10 +1,11 @@
 // libFuzzer target: the `hosmid` command line (experiments/hosmid/). The input is an
 // argument vector, one argument per line. It is parsed by the real CLI11 app (every
 // subcommand registered as main() does) with the commands' callbacks replaced: nothing
-// is simulated, read or written. identify's callback runs only its cheap checks — the
-// model flags (ModelStructure::Parse, ParseFixedParameters, ParseParameterBounds, the
-// options' IsValid) and the estimator's construction; the differentiator flags are parsed
-// once more into DifferentiatorOptions and validated. Bad arguments must end in a
+// is simulated or written, and no record is read. identify's callback builds its request
+// exactly as the program does (--fix and --bound parsed, a --config file read) and
+// validates it (estimators/identify.h Identifier: the model, the options, the
+// estimator's construction, the differentiator); the differentiator flags are parsed once
+// more into DifferentiatorOptions and validated. Bad arguments must end in a
 // CLI::Error or std::invalid_argument; anything else is a bug.
 
 #include <cstddef>
@@ -21,7 +22,6 @@
 #include "estimators/registry.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
-#include "estimators/identify.h"
 
 namespace {
 
@@ -49,21 +49,12 @@ void Parse(CLI::App& app, const std::vector<std::string>& arguments) {
 
 void ParseHosmid(const std::vector<std::string>& arguments) {
   CLI::App app{"hosmid"};
-  hosmid::cli::AddCommands(app);
+  // identify's callback builds and validates its request, as the program does, and reads
+  // nothing; the other commands' callbacks do nothing.
+  hosmid::cli::AddCommands(app, hosmid::cli::IdentifyAction::kRequestOnly);
   for (CLI::App* command : app.get_subcommands([](CLI::App*) { return true; })) {
-    command->callback([] {});
+    if (command->get_name() != "identify") command->callback([] {});
   }
-  CLI::App* identify = app.get_subcommand("identify");
-  identify->callback([identify] {
-    auto values = [identify](const char* name) { return identify->get_option(name)->results(); };
-    const std::vector<std::string> model = values("--model");
-    const std::vector<std::string> estimator = values("--estimator");
-    hosmid::EstimatorOptions options;
-    hosmid::ApplyModelFlags(model.empty() ? std::string() : model.back(), values("--fix"),
-                                 values("--bound"), &options);
-    hosmid::MakeEstimator(estimator.empty() ? hosmid::DefaultEstimatorName() : estimator.back(),
-                          options);
-  });
   Parse(app, arguments);
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <span>
 #include <stdexcept>
@@ -140,23 +141,75 @@ EstimatorOptions EstimatorOptionsFromPython(py::handle config) {
   return ReadEstimatorOptionsJson(text);
 }
 
-// The identification of `records` as `hosmid identify` makes it: the config, then
-// model / fix / bound as --model / --fix NAME=VALUE / --bound NAME=LO:HI, the
-// differentiator keywords over identify's default differentiator.
+// The texts of a fix/bound keyword given as text: one "NAME=…[,…]" or a list of them.
+std::vector<std::string> ConstraintTexts(py::handle given) {
+  if (py::isinstance<py::str>(given)) return {given.cast<std::string>()};
+  std::vector<std::string> texts;
+  for (py::handle item : given) texts.push_back(py::str(item).cast<std::string>());
+  return texts;
+}
+
+// fix = None, {name: value}, or the CLI's --fix text(s) "NAME=VALUE[,…]" (parsed by the
+// CLI's own parser, estimators/parameter_constraints.h) as the request's map.
+std::map<std::string, double> FixedFromPython(py::handle fix) {
+  std::map<std::string, double> out;
+  if (fix.is_none()) return out;
+  if (py::isinstance<py::dict>(fix)) {
+    for (const auto& [name, value] : py::reinterpret_borrow<py::dict>(fix)) {
+      const std::string key = py::str(name).cast<std::string>();
+      try {
+        out[key] = value.cast<double>();
+      } catch (const py::cast_error&) {
+        throw std::invalid_argument(fmt::format("fix: the value of '{}' must be a number", key));
+      }
+    }
+    return out;
+  }
+  for (const std::string& text : ConstraintTexts(fix)) {
+    for (const auto& [name, value] : ParseFixedParameters(text)) out[name] = value;
+  }
+  return out;
+}
+
+// bound = None, {name: (lo, hi)}, or the CLI's --bound text(s) "NAME=LO:HI[,…]".
+std::map<std::string, ParameterBound> BoundsFromPython(py::handle bound) {
+  std::map<std::string, ParameterBound> out;
+  if (bound.is_none()) return out;
+  if (py::isinstance<py::dict>(bound)) {
+    for (const auto& [name, value] : py::reinterpret_borrow<py::dict>(bound)) {
+      const std::string key = py::str(name).cast<std::string>();
+      try {
+        const auto pair = value.cast<std::pair<double, double>>();
+        out[key] = {pair.first, pair.second};
+      } catch (const py::cast_error&) {
+        throw std::invalid_argument(fmt::format("bound: the value of '{}' must be (lower, upper)", key));
+      }
+    }
+    return out;
+  }
+  for (const std::string& text : ConstraintTexts(bound)) {
+    for (const auto& [name, range] : ParseParameterBounds(text)) out[name] = range;
+  }
+  return out;
+}
+
+// The identification of `records` as `hosmid identify` makes it: one request (the config,
+// model, fix and bound as --model, --fix, --bound, the differentiator keywords over
+// identify's default differentiator), validated once.
 Identification IdentifyRecords(const std::vector<const PyRecording*>& records, std::vector<std::string> names,
                                const std::string& estimator, py::handle config, const std::string& model,
-                               const std::vector<std::string>& fix, const std::vector<std::string>& bound,
-                               const py::dict& differentiator) {
-  IdentifyOptions options;
-  options.estimator = estimator;
-  options.estimator_options = EstimatorOptionsFromPython(config);
-  ApplyModelFlags(model, fix, bound, &options.estimator_options);  // the CLI's --model, --fix, --bound
-  ApplyDifferentiatorKeywords(differentiator, &options.differentiator);
+                               py::handle fix, py::handle bound, const py::dict& differentiator) {
+  IdentifyRequest request;
+  request.estimator = estimator;
+  request.estimator_options = EstimatorOptionsFromPython(config);
+  request.model = model;
+  request.fixed = FixedFromPython(fix);
+  request.bounds = BoundsFromPython(bound);
+  ApplyDifferentiatorKeywords(differentiator, &request.differentiator);
   // As the CLI: a differentiator or an order without a mode selects it (not the offline choice).
-  options.differentiator = WithExplicitDifferentiatorChoice(
-      options.differentiator, differentiator.contains("differentiator") || differentiator.contains("order"),
-      differentiator.contains("mode"));
-  options.differentiator.Validate();
+  request.differentiator_named = differentiator.contains("differentiator") || differentiator.contains("order");
+  request.differentiator_mode_given = differentiator.contains("mode");
+  const Identifier identifier(request);
   if (records.empty()) throw std::invalid_argument("identify: no recording given");
 
   // One record is identified in place; several are gathered (Identify takes a span).
@@ -167,7 +220,7 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
     span = gathered;
   }
   py::gil_scoped_release release;
-  return Identify(span, names, options);
+  return identifier.Run(span, names);
 }
 
 }  // namespace
@@ -274,6 +327,9 @@ covariance (numpy, over names), names, initial_state (1σ of x(t0)),
 reciprocal_condition_number, regular}.)doc");
 
   m.def("estimators", &KnownEstimatorNames, "Registry names (estimators/registry.h)");
+  m.def("parameter_names", [] {
+    return std::vector<std::string>(kAllParameterNames.begin(), kAllParameterNames.end());
+  }, "Every parameter name in the canonical order of the parameter table (core/parameter_table.h)");
   m.def("default_estimator", &DefaultEstimatorName, "The estimator identify uses by default");
   m.def("estimator_description", [](const std::string& name) { return std::string(EstimatorDescription(name)); },
         py::arg("name"));

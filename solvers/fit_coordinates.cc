@@ -9,11 +9,13 @@
 
 namespace hosmid {
 
-double MotionAmplitude(const OutputErrorData& data) {
+double MotionAmplitude(const FitRecord& record) {
+  const OutputErrorData& data = *record.data;
+  const std::size_t first = record.begin;
   double motion = 0.0;
-  for (std::size_t j = 0; j < data.size(); ++j) {
-    motion = std::max({motion, std::abs(data.theta_measured[j] - data.theta_measured[0]),
-                       std::abs(data.psi_measured[j] - data.psi_measured[0])});
+  for (std::size_t j = first; j < record.End(); ++j) {
+    motion = std::max({motion, std::abs(data.theta_measured[j] - data.theta_measured[first]),
+                       std::abs(data.psi_measured[j] - data.psi_measured[first])});
   }
   return motion > 0.0 ? motion : kStillMotionScaleRad;
 }
@@ -56,8 +58,8 @@ void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s) {
   for (const auto& [i, zu] : s->upper) s->z[i] = std::min(s->z[i], zu);
 }
 
-StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
-                          const State4d& start_state, const OutputErrorFitOptions& options) {
+StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, const OutputErrorFitOptions& options) {
+  const OutputErrorData& data = *record.data;
   StartPoint s;
   Coordinates& coordinates = s.coordinates;
   coordinates.layout.with_inertia_difference = options.estimate_inertia_difference;
@@ -65,7 +67,8 @@ StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
   coordinates.layout.inertia_difference_is_Jy = true;
   coordinates.layout.extensions = options.extensions;
   coordinates.names = coordinates.layout.ColumnNames();
-  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+  const double sample_time_s =
+      (data.t[record.End() - 1] - data.t[record.begin]) / static_cast<double>(record.size() - 1);
   Parameters& p0 = s.parameters;
   p0 = WithStructure(start, options.extensions, kDefaultLagStartSamples * sample_time_s);
   if (p0.actuator_lag && !(*p0.actuator_lag > 0.0)) *p0.actuator_lag = kDefaultLagStartSamples * sample_time_s;
@@ -84,7 +87,7 @@ StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
     coordinates.nonnegative[static_cast<std::size_t>(3 + i)] = true;
     k_mean += 0.25 * *k[i];
   }
-  const double motion = MotionAmplitude(data);
+  const double motion = MotionAmplitude(record);
   for (int i : {0, 1, 2}) coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
   if (options.estimate_inertia_difference) coordinates.logarithmic[7] = true;
   for (int i = coordinates.layout.extension_offset(); i < coordinates.layout.initial_state_offset(); ++i) {
@@ -104,7 +107,7 @@ StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
   if (options.estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
   if (!options.estimate_inertia_difference) p0.D.reset();
   coordinates.base = ToModel(p0);
-  s.z = coordinates.ToZ(p0, start_state);
+  s.z = coordinates.ToZ(p0, record.start_state);
   ApplyFixedAndBounds(options, &s);
   return s;
 }

@@ -134,19 +134,18 @@ struct StartPoint {
   }
 };
 
-/// Motion amplitude a: the largest excursion of the measured angles from their first
-/// sample, rad (kStillMotionScaleRad if they never move).
-double MotionAmplitude(const OutputErrorData& data);
+/// Motion amplitude a: the largest excursion of the measured angles of the record's
+/// samples from its first, rad (kStillMotionScaleRad if they never move).
+double MotionAmplitude(const FitRecord& record);
 
 /// The fixed columns and the bounds of the options, in z, and the start clamped into
 /// them; throws std::invalid_argument naming a parameter that is not fitted or a bound
 /// that is empty or not positive where the coordinate is logarithmic.
 void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s);
 
-/// The start of a fit: coordinates, scales, p0 (springs lifted, D as the options say,
-/// the fitted extensions set), z0, the fixed columns and the bounds.
-StartPoint MakeStartPoint(const OutputErrorData& data, const Parameters& start,
-                          const State4d& start_state, const OutputErrorFitOptions& options);
+/// The start of a record's fit: coordinates, scales, p0 (springs lifted, D as the options
+/// say, the fitted extensions set), z0, the fixed columns and the bounds.
+StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, const OutputErrorFitOptions& options);
 
 }  // namespace hosmid
 

@@ -1,14 +1,17 @@
 #ifndef HOSMID_SOLVERS_OUTPUT_ERROR_FIT_H_
 #define HOSMID_SOLVERS_OUTPUT_ERROR_FIT_H_
 
-// Output-error least squares (docs/conventions.md §4) with Ceres (inside the .cc only):
+// Output-error least squares (docs/conventions.md §4) with Ceres (inside solvers/ only):
 //
 //   min over q = (h, Jy, Jz, k1..k4, [D], x(t_0)) of
 //       ½ Σ_k ‖y_k(q) − ỹ_k‖²,   y_k = [θ(t_k), ψ(t_k)] of the nonlinear model (docs/conventions.md §1)
 //
 // with the torque sample k zero-order held over [t_k, t_{k+1}), y_k from the RK4
 // integrator of core/zoh_integrator.h and its Jacobian from the Jet sensitivities of
-// solvers/output_sensitivities.h (one residual block over the whole record).
+// solvers/output_sensitivities.h (one residual block per record). Several records of one
+// gyroscope are one problem (FitRecord): shared parameters, each record its own x(t_0),
+// each log its offsets — the single-record fit is that fit with one record. The problem
+// itself is solvers/internal/fit_problem.h.
 // Positivity: h, Jy, Jz (and D) are fitted as logarithms, k1..k4 as scaled values
 // bounded below by 0. After the fit the noise σ̂² = 2 cost / (2N − dim q) is taken
 // from the final residual, the residuals are whitened by σ̂, and ceres::Covariance
@@ -120,6 +123,14 @@ struct OutputErrorFitOptions {
   bool IsValid(std::string* why) const;
 };
 
+/// What is each record's own in a fit.
+struct FitRecordResult {
+  State4d initial_state = State4d::Zero();      // its x(t_begin)
+  double theta_offset = 0.0, psi_offset = 0.0;  // its log's, rad (0 without the offsets group)
+  double residual_rms_rad = std::nan("");       // RMS of its unweighted residuals
+  int substeps = 0;                             // RK4 steps per interval on it
+};
+
 struct OutputErrorFitResult {
   // kSuccess: every horizon stage ran and the last (the whole record) ended in Ceres'
   // CONVERGENCE; kNotConverged: Ceres returned a solution all the same (iteration limit);
@@ -163,53 +174,53 @@ struct OutputErrorFitResult {
   int free_unknowns = 0;
   double crlb_reciprocal_condition = std::nan("");
   std::string covariance_message;  // why the standard errors are missing, if they are
+  // Each record's own unknowns and residual, in the order given (one for a single record).
+  std::vector<FitRecordResult> records;
 };
 
-/// Fits from (start, start_state). Throws std::invalid_argument on invalid data,
-/// options, or a start that is not valid Parameters / not finite; numerical outcomes
-/// (divergence, no convergence, singular covariance) are reported in the result.
+/// One record of a fit (docs/output_error.md, "The fit problem"): samples [begin, end) of
+/// `data` with their own initial state, the log they came from and a weight. A fit over
+/// several records shares the physical parameters — the seven, D and the extension groups
+/// but the offsets — among all of them; records of one log (`log`, 0-based, dense) share
+/// that log's sensor offsets; each record has its own x(t_0).
+struct FitRecord {
+  const OutputErrorData* data = nullptr;
+  std::size_t begin = 0;  // first sample
+  std::size_t end = 0;    // one past the last; 0 = data->size()
+  State4d start_state = State4d::Zero();  // x(t_begin) to start from, rad, rad/s
+  int log = 0;
+  // Start of the log's offsets (the offsets group; the log's first record gives them);
+  // nullopt = the start parameters' own.
+  std::optional<double> theta_offset, psi_offset;
+  // The record's residuals are weighted by this (1/σ_r: records of different noise);
+  // > 0. The single-record fit has 1: its residuals are in rad.
+  double weight = 1.0;
+
+  std::size_t End() const { return end == 0 ? data->size() : end; }
+  std::size_t size() const { return End() - begin; }
+};
+
+/// Fits the records together from `start` (each record from its start_state):
+///
+///   min Σ_r ½ w_r² Σ_k ‖y_rk(p, offsets_log(r), x_r(t_0)) − ỹ_rk‖²
+///
+/// The result's parameters carry the shared ones and the first record's log offsets, its
+/// initial_state the first record's, `records` every record's own; noise_sigma_rad is
+/// the scale factor √(2 cost / (n − dim q)) of the weighted residuals (the noise σ̂ in rad
+/// with unit weights, ≈ 1 with w_r = 1/σ_r); the standard errors and the CRLB are the
+/// shared parameters' and the first record's own, every other record's own unknowns
+/// eliminated as nuisance parameters. The horizon stages (options.initial_horizon_s) grow
+/// every record's prefix together. Throws std::invalid_argument on invalid data, options,
+/// records or start; numerical outcomes (divergence, no convergence, singular covariance)
+/// are reported in the result.
+OutputErrorFitResult FitOutputError(std::span<const FitRecord> records, const Parameters& start,
+                                    const OutputErrorFitOptions& options = {});
+
+/// The fit of one whole record from (start, start_state): FitOutputError of one
+/// FitRecord with weight 1, its offsets started from `start`.
 OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,
                                     const State4d& start_state,
                                     const OutputErrorFitOptions& options = {});
-
-/// One record of a joint fit (FitOutputErrorJoint): its data, the start of what is its
-/// own — x(t_0) and, with the offsets group, the sensor offsets — and its noise level,
-/// which weights its residuals.
-struct JointFitRecord {
-  const OutputErrorData* data = nullptr;
-  State4d start_state = State4d::Zero();
-  double theta_offset = 0.0;      // start, rad (used with the offsets group)
-  double psi_offset = 0.0;        // start, rad
-  double noise_sigma_rad = 1.0;   // σ_r: the record's residuals are weighted by 1/σ_r
-};
-
-/// What is each record's own in a joint fit.
-struct JointFitRecordResult {
-  State4d initial_state = State4d::Zero();
-  double theta_offset = 0.0, psi_offset = 0.0;  // rad (0 without the offsets group)
-  double residual_rms_rad = std::nan("");       // this record's residual under the joint model
-  int substeps = 0;
-};
-
-struct JointOutputErrorFitResult {
-  // The shared fit: status, counts, the physical parameters (offsets: the first
-  // record's), the first record's x(t_0), and the standard errors and CRLB of the
-  // physical parameters with every record's own unknowns as nuisance parameters.
-  // noise_sigma_rad is the scale factor ŝ = √(2 cost / (n − dim q)) of the weighted
-  // residuals (≈ 1 when the σ_r are right); the uncertainty is scaled by it.
-  OutputErrorFitResult fit;
-  std::vector<JointFitRecordResult> records;
-};
-
-/// Several records of one gyroscope fitted together (docs/output_error.md, "Several
-/// records"): min Σ_r ½ Σ_k ‖y_rk(p, x_r(t_0), offsets_r) − ỹ_rk‖² / σ_r² over the shared
-/// physical parameters p (the seven, D, the extensions other than the offsets) and each
-/// record's own x_r(t_0) and offsets. Records may differ in sample rate, length and start
-/// time. options.initial_horizon_s is not used (each record is fitted whole); fixed names
-/// and bounds apply to the shared parameters (offset bounds to every record's).
-/// Throws std::invalid_argument on invalid data, options or start.
-JointOutputErrorFitResult FitOutputErrorJoint(std::span<const JointFitRecord> records, const Parameters& start,
-                                              const OutputErrorFitOptions& options = {});
 
 /// RMS of y_k(p, x0) − ỹ_k over the first `samples` samples (all if 0), rad; +∞ if
 /// the model diverges. substeps = 0: AutomaticSubsteps. Excluded samples are left out.

@@ -2,11 +2,11 @@
 
 namespace hosmid::cli {
 
-void AddCommands(CLI::App& app) {
+void AddCommands(CLI::App& app, IdentifyAction identify) {
   app.require_subcommand(1);
   AddSimulateCommand(app);
   AddDifferentiateCommand(app);
-  AddIdentifyCommand(app);
+  AddIdentifyCommand(app, identify);
   AddValidateCommand(app);
   AddListCommand(app);
   AddTuneDifferentiatorCommand(app);

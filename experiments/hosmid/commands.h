@@ -14,9 +14,14 @@
 
 namespace hosmid::cli {
 
+/// What `identify`'s callback does: run the identification (the program), or only build
+/// and validate its request from the flags, reading no file (the CLI fuzzer,
+/// fuzz/fuzz_cli.cc: the program's own request logic).
+enum class IdentifyAction { kRun, kRequestOnly };
+
 void AddSimulateCommand(CLI::App& app);
 void AddDifferentiateCommand(CLI::App& app);
-void AddIdentifyCommand(CLI::App& app);
+void AddIdentifyCommand(CLI::App& app, IdentifyAction action = IdentifyAction::kRun);
 void AddListCommand(CLI::App& app);
 void AddTuneDifferentiatorCommand(CLI::App& app);
 void AddValidateCommand(CLI::App& app);
@@ -33,7 +38,7 @@ void KeepArgumentsAlive(CLI::App* command, std::shared_ptr<Arguments> arguments)
 
 /// Every subcommand above on `app`, one of them required: the whole `hosmid` program
 /// (main.cc; the CLI fuzzer parses the same app, fuzz/fuzz_cli.cc).
-void AddCommands(CLI::App& app);
+void AddCommands(CLI::App& app, IdentifyAction identify = IdentifyAction::kRun);
 
 }  // namespace hosmid::cli
 

@@ -24,6 +24,7 @@
 #include "estimators/estimator_options.h"
 #include "estimators/identify.h"
 #include "estimators/output_error.h"
+#include "estimators/parameter_constraints.h"
 #include "estimators/registry.h"
 #include "estimators/validation.h"
 #include "experiments/hosmid/commands.h"
@@ -48,6 +49,24 @@ struct IdentifyArguments {
   bool mode_given = false;
 };
 
+// The request of the parsed flags (estimators/identify.h): the CLI builds it once.
+IdentifyRequest RequestOf(const IdentifyArguments& a) {
+  IdentifyRequest request;
+  request.estimator = a.estimator;
+  if (!a.config.empty()) request.estimator_options = ReadEstimatorOptionsJson(a.config);
+  request.model = a.model;
+  for (const std::string& f : a.fix) {
+    for (const auto& [name, value] : ParseFixedParameters(f)) request.fixed[name] = value;
+  }
+  for (const std::string& b : a.bound) {
+    for (const auto& [name, range] : ParseParameterBounds(b)) request.bounds[name] = range;
+  }
+  request.differentiator = a.differentiator;
+  request.differentiator_named = a.name_or_order_given;
+  request.differentiator_mode_given = a.mode_given;
+  return request;
+}
+
 void RunIdentify(const IdentifyArguments& a) {
   // The output path first: a missing folder or an unwritable file fails before any work.
   CheckOutputFile(a.output, "--output");
@@ -56,20 +75,13 @@ void RunIdentify(const IdentifyArguments& a) {
     keep.emplace_back(a.output);
     CheckValidationPlotPath(a.plot, keep);  // the figure never overwrites a record or the result
   }
-  IdentifyOptions options;
-  options.estimator = a.estimator;
-  if (!a.config.empty()) options.estimator_options = ReadEstimatorOptionsJson(a.config);
-  ApplyModelFlags(a.model, a.fix, a.bound, &options.estimator_options);  // estimators/identify.h
-  // A bad estimator name fails before the recording is read.
-  MakeEstimator(options.estimator.empty() ? DefaultEstimatorName() : options.estimator, options.estimator_options);
-  options.differentiator =
-      WithExplicitDifferentiatorChoice(a.differentiator, a.name_or_order_given, a.mode_given);
-  options.differentiator.Validate();
+  // Validated once, before the recordings are read: a bad name or option fails first.
+  const Identifier identifier(RequestOf(a));
 
   std::vector<Recording> recordings;
   for (const std::string& input : a.inputs) recordings.push_back(ReadRecordingCsv(input));  // throws naming the row
   const std::vector<std::string>& names = a.inputs;
-  const Identification result = Identify(recordings, names, options);
+  const Identification result = identifier.Run(recordings, names);
   if (!result.usable()) throw std::runtime_error(result.FailureMessage());
   WriteFileAtomically(a.output, result.ToJson());
   std::cout << result.Report() << "  wrote " << a.output << "\n";
@@ -89,7 +101,7 @@ void RunIdentify(const IdentifyArguments& a) {
 }  // namespace
 
 
-void AddIdentifyCommand(CLI::App& app) {
+void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
   auto args = std::make_shared<IdentifyArguments>();
   CLI::App* cmd = app.add_subcommand("identify", "Identify the gyroscope's parameters from a recording CSV");
   KeepArgumentsAlive(cmd, args);
@@ -119,9 +131,13 @@ void AddIdentifyCommand(CLI::App& app) {
                   "vs simulated angles, residuals, their autocorrelation and cross-correlation with the torques");
   cmd->add_option("--bound", args->bound, "Bound a fitted parameter, NAME=LO:HI (SI units; repeatable)");
   AddDifferentiatorFlags(cmd, &args->differentiator);
-  cmd->callback([args, cmd] {
+  cmd->callback([args, cmd, action] {
     args->name_or_order_given = cmd->count("--differentiator") > 0 || cmd->count("--order") > 0;
     args->mode_given = cmd->count("--mode") > 0;
+    if (action == IdentifyAction::kRequestOnly) {
+      const Identifier identifier(RequestOf(*args));  // the request, validated; nothing read or run
+      return;
+    }
     RunIdentify(*args);
   });
 }

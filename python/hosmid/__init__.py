@@ -30,9 +30,9 @@ __all__ = [
 ]
 
 
-# h, Jy, Jz, k1..k4, D, then the extensions in group order (core/parameters.h).
-_PARAMETER_ORDER = ("h", "Jy", "Jz", "k1", "k2", "k3", "k4", "D", "theta_offset", "psi_offset",
-                    "tau1_bias", "tau2_bias", "coulomb1", "coulomb2", "actuator_lag")
+# h, Jy, Jz, k1..k4, D, then the extensions in group order: the parameter table's order
+# (core/parameter_table.h).
+_PARAMETER_ORDER = tuple(_hosmid.parameter_names())
 
 
 def _canonical(values):
@@ -91,18 +91,6 @@ class IdentificationError(ValueError):
         self.result = result
 
 
-def _entries(given, entry):
-    """The CLI's --fix / --bound arguments of `given`: None, one "NAME=…" text, a dict
-    formatted by entry(name, value) (repr: round-trip precision) or a list of texts."""
-    if given is None:
-        return []
-    if isinstance(given, str):
-        return [given]
-    if isinstance(given, dict):
-        return [entry(name, value) for name, value in given.items()]
-    return [str(text) for text in given]
-
-
 def identify(recordings, estimator=None, *, config=None, model=None, fix=None, bound=None,
              names=None, check=True, **differentiator):
     """Identifies the gyroscope as `hosmid identify` does (estimators/identify.h).
@@ -124,9 +112,7 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
         sources = [r.source for r in records]
         names = [s or f"record {i + 1}" for i, s in enumerate(sources)] if any(sources) else []
     native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
-                               _entries(fix, lambda name, v: f"{name}={float(v)!r}"),
-                               _entries(bound, lambda name, b: f"{name}={float(b[0])!r}:{float(b[1])!r}"),
-                               differentiator)
+                               fix, bound, differentiator)
     result = Identification(native)
     if check and not result.usable:
         raise IdentificationError(result)

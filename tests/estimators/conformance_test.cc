@@ -13,6 +13,7 @@
 #include <cmath>
 #include <map>
 #include <ostream>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -190,6 +191,26 @@ TEST_P(EstimatorConformanceTest, TooFewSamplesIsInvalidData) {
   const Summary s = estimator_->Estimate(d);
   EXPECT_FALSE(s.IsUsable()) << s.BriefReport();
   EXPECT_EQ(s.status, StatusCode::kInvalidData) << s.BriefReport();
+}
+
+// Several records of one gyroscope (estimators/estimator.h): a strategy that takes them
+// recovers the gyroscope from the two records together; one that cannot refuses them with
+// kInvalidData naming why. No record at all is invalid data.
+TEST_P(EstimatorConformanceTest, UsesOrRefusesSeveralRecords) {
+  const testing::ReferenceProblem& problem = testing::PaperMultisine();
+  std::vector<DifferentiatedDataset> two = {problem.data, problem.data};
+  two[0].log = "a";
+  two[1].log = "b";
+  const Summary s = estimator_->Estimate(two);
+  if (estimator_->traits().several_records) {
+    ExpectRecovers(s, problem, expectation_->noiseless_tolerance);
+  } else {
+    EXPECT_EQ(s.status, StatusCode::kInvalidData) << s.BriefReport();
+    EXPECT_NE(s.message.find("cannot use 2 records"), std::string::npos) << s.message;
+  }
+  const Summary none = estimator_->Estimate(std::span<const DifferentiatedDataset>());
+  EXPECT_EQ(none.status, StatusCode::kInvalidData);
+  EXPECT_EQ(none.message, "no record given");
 }
 
 std::vector<Registered> Production() {

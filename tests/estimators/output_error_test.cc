@@ -1,4 +1,5 @@
 #include "estimators/output_error.h"
+#include "estimators/output_error_details.h"
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +20,17 @@
 
 namespace hosmid {
 namespace {
+
+// The output-error details of a Summary (every output-error Summary has them).
+const OutputErrorDetails& Details(const Summary& s) {
+  const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
+  if (d == nullptr) {
+    ADD_FAILURE() << "no output-error details";
+    static const OutputErrorDetails kNone;
+    return kNone;
+  }
+  return *d;
+}
 
 struct Problem {
   Parameters truth = Parameters::Paper();
@@ -66,7 +78,7 @@ TEST(OutputErrorEstimatorTest, NoiselessFromPerturbedStartRecoversTruth) {
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
   EXPECT_EQ(s.status, StatusCode::kSuccess) << s.message;
   EXPECT_LE(WorstRelativeError(s.estimate.parameters, p.truth), 1e-6) << s.BriefReport();
-  EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0);
+  EXPECT_EQ(Details(s).used_global_search, false);
   EXPECT_LT(s.residual_rms_rad, 1e-10);
   EXPECT_GT(s.iterations, 0);
   ASSERT_TRUE(s.estimate.initial_state.has_value());
@@ -74,7 +86,7 @@ TEST(OutputErrorEstimatorTest, NoiselessFromPerturbedStartRecoversTruth) {
   ASSERT_EQ(s.stages.size(), 2u);
   EXPECT_EQ(s.stages.front().first, "start");
   EXPECT_EQ(s.stages.back().first, "output-error");
-  EXPECT_GT(s.diagnostics.at("cost_initial"), 1e6 * s.diagnostics.at("cost_final"));
+  EXPECT_GT(Details(s).cost_initial, 1e6 * Details(s).cost_final);
 }
 
 // The paper's Table 2 (1e-6 rad noise), 10 s: every parameter within 3 Cramér–Rao
@@ -162,8 +174,8 @@ TEST(OutputErrorEstimatorTest, GlobalSearchRecoversFromNoStart) {
   const Problem p = MakeProblem(2.0, 0.0, 1);
   const Summary s = OutputErrorEstimator().Estimate(p.data, nullptr);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
-  EXPECT_EQ(s.diagnostics.at("used_global_search"), 1.0);
-  EXPECT_GT(s.diagnostics.at("global_search_evaluations"), 0.0);
+  EXPECT_EQ(Details(s).used_global_search, true);
+  EXPECT_GT(Details(s).global_search_evaluations.value_or(0.0), 0.0);
   EXPECT_LE(WorstRelativeError(s.estimate.parameters, p.truth), 1e-6) << s.BriefReport();
   ASSERT_GE(s.stages.size(), 2u);
   EXPECT_EQ(s.stages[s.stages.size() - 2].first, "global-search");
@@ -183,7 +195,7 @@ TEST(OutputErrorEstimatorTest, UnusableStartsFallBackToGlobalSearch) {
   for (const Estimate* start : {&nan_start, &absurd}) {
     const Summary s = OutputErrorEstimator(o).Estimate(p.data, start);
     ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
-    EXPECT_EQ(s.diagnostics.at("used_global_search"), 1.0) << s.BriefReport();
+    EXPECT_EQ(Details(s).used_global_search, true) << s.BriefReport();
     EXPECT_LE(WorstRelativeError(s.estimate.parameters, p.truth), 1e-2) << s.BriefReport();
   }
 }
@@ -196,7 +208,7 @@ TEST(OutputErrorEstimatorTest, ForcedGlobalSearchIsReported) {
   const Estimate start = Perturbed(p.truth, 0.01);
   const Summary s = OutputErrorEstimator(o).Estimate(p.data, &start);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
-  EXPECT_EQ(s.diagnostics.at("used_global_search"), 1.0);
+  EXPECT_EQ(Details(s).used_global_search, true);
   EXPECT_NE(s.message.find("forced"), std::string::npos) << s.message;
 }
 
@@ -288,7 +300,7 @@ TEST(OutputErrorEstimatorTest, RegistryPipelineStartsFromSeparated) {
   const std::unique_ptr<Estimator> estimator = MakeEstimator("output-error");
   const Summary s = estimator->Estimate(p.data);
   ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
-  EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0) << s.message;
+  EXPECT_EQ(Details(s).used_global_search, false) << s.message;
   ASSERT_GE(s.stages.size(), 2u);
   EXPECT_EQ(s.stages[s.stages.size() - 2].first, "separated");
   EXPECT_EQ(s.stages.back().first, "output-error");
@@ -321,7 +333,7 @@ TEST(OutputErrorEstimatorTest, DefaultPipelineFromARecording) {
     const DifferentiatedDataset data = DifferentiateRecording(sim.recording, d);
     const Summary s = MakeEstimator("output-error")->Estimate(data);
     ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
-    EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0) << s.message;
+    EXPECT_EQ(Details(s).used_global_search, false) << s.message;
     const CramerRaoBoundResult bound = CramerRaoBound(truth, u, x0, sigma);
     ASSERT_TRUE(s.estimate.standard_errors.has_value());
     const ParameterVector e = ToVector(s.estimate.parameters);
@@ -342,7 +354,7 @@ TEST(OutputErrorEstimatorTest, NoStartEstimatorGoesToGlobalSearch) {
   options.output_error.global_search_duration_s = 0.3;
   const Summary s = MakeEstimator("output-error", options)->Estimate(p.data);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
-  EXPECT_EQ(s.diagnostics.at("used_global_search"), 1.0);
+  EXPECT_EQ(Details(s).used_global_search, true);
   options.output_error.start_estimator = "output-error";
   EXPECT_THROW(MakeEstimator("output-error", options), std::invalid_argument);
   options.output_error.start_estimator = "no-such-estimator";
@@ -358,7 +370,7 @@ TEST(OutputErrorEstimatorTest, WildFirstSampleRatesAreIgnored) {
   const Estimate start = Perturbed(p.truth, 0.05);
   const Summary s = OutputErrorEstimator().Estimate(p.data, &start);
   ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
-  EXPECT_EQ(s.diagnostics.at("used_global_search"), 0.0);
+  EXPECT_EQ(Details(s).used_global_search, false);
 }
 
 TEST(OutputErrorEstimatorTest, OptionsAreValidated) {
@@ -414,14 +426,14 @@ TEST(OutputErrorEstimatorTest, ResidualAboveTheNoiseIsNotASuccess) {
   const Estimate start = Perturbed(p.truth, 0.05);
   const Summary clean = OutputErrorEstimator().Estimate(p.data, &start);
   ASSERT_EQ(clean.status, StatusCode::kSuccess) << clean.BriefReport();
-  EXPECT_NEAR(clean.diagnostics.at("residual_to_noise_ratio"), 1.0, 0.05);
-  EXPECT_NEAR(clean.diagnostics.at("angle_noise_sigma_rad"), 1e-6, 0.1e-6);
+  EXPECT_NEAR(*Details(clean).residual_to_noise_ratio, 1.0, 0.05);
+  EXPECT_NEAR(*Details(clean).angle_noise_sigma_rad, 1e-6, 0.1e-6);
   for (std::size_t k = 0; k < p.data.size(); ++k) {
     p.data.theta_measured[k] += 1e-5 * std::sin(2.0 * M_PI * 150.0 * p.data.t[k]);
   }
   const Summary vibrating = OutputErrorEstimator().Estimate(p.data, &start);
   EXPECT_EQ(vibrating.status, StatusCode::kNotConverged) << vibrating.BriefReport();
-  EXPECT_GT(vibrating.diagnostics.at("residual_to_noise_ratio"), 1.5);
+  EXPECT_GT(*Details(vibrating).residual_to_noise_ratio, 1.5);
   EXPECT_NE(vibrating.message.find("does not fit"), std::string::npos) << vibrating.message;
 }
 

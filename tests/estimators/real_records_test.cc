@@ -21,6 +21,7 @@
 #include "estimators/estimator_options.h"
 #include "estimators/output_error.h"
 #include "estimators/registry.h"
+#include "estimators/output_error_details.h"
 #include "estimators/result_json.h"
 #include "solvers/simulator.h"
 #include "tests/support/extended_gyroscope.h"
@@ -43,6 +44,12 @@ Summary Identify(const Parameters& truth, double duration_s, double sigma, std::
   AddGlitches(glitches, 2e-4, &generator, &r.psi);
   const DifferentiatedDataset data = DifferentiateScreened(r, DefaultIdentifyDifferentiatorOptions(), report);
   return MakeEstimator("output-error", options)->Estimate(data);
+}
+
+// The model structures an output-error Summary's selection tried (0 without details).
+std::size_t CandidatesOf(const Summary& s) {
+  const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
+  return d != nullptr ? d->model_candidates.size() : 0;
 }
 
 // max over the seven of |p̂ − p| / σ_CRLB.
@@ -81,7 +88,7 @@ TEST(AutomaticModelStructureTest, FindsExactlyTheEffectsPresent) {
     const Summary s = Identify(truth, 6.0, 1e-6, 21, EstimatorOptions{});
     ASSERT_EQ(s.status, StatusCode::kSuccess) << groups << ": " << s.BriefReport();
     EXPECT_EQ(s.model_extensions, ModelStructure::Parse(groups).Names()) << s.message;
-    EXPECT_GT(s.model_candidates.size(), 1u);
+    EXPECT_GT(CandidatesOf(s), 1u);
     EXPECT_LE(WorstCrlbRatio(s, truth), 4.0) << groups << ": " << s.BriefReport();
   }
 }
@@ -92,7 +99,7 @@ TEST(AutomaticModelStructureTest, NominalRecordsStayNominalInOneFit) {
     const Summary s = Identify(Parameters::Paper(), 3.0, 1e-6, seed, EstimatorOptions{});
     ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
     EXPECT_TRUE(s.model_extensions.empty()) << seed;
-    EXPECT_EQ(s.model_candidates.size(), 1u) << seed << ": the nominal fit decides early";
+    EXPECT_EQ(CandidatesOf(s), 1u) << seed << ": the nominal fit decides early";
     EXPECT_LE(WorstCrlbRatio(s, Parameters::Paper()), 4.0) << seed;
   }
 }
@@ -104,7 +111,9 @@ TEST(AutomaticModelStructureTest, GlitchesAreReportedAndNeitherBiasNorBlockTheFi
   EXPECT_TRUE(s.model_extensions.empty());
   EXPECT_EQ(report.theta.size(), 12u);
   EXPECT_EQ(report.psi.size(), 12u);
-  EXPECT_EQ(s.outlier_samples, report.samples);
+  const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
+  ASSERT_NE(details, nullptr);
+  EXPECT_EQ(details->outlier_samples, report.samples);
   EXPECT_LE(WorstCrlbRatio(s, Parameters::Paper()), 4.0);
   // Efficiency kept: the standard errors stay within 2× the bound.
   for (int i = 0; i < 7; ++i) {
@@ -153,9 +162,10 @@ TEST(RealRecordsResultTest, ExtensionsAndModelRoundTripThroughTheResultJson) {
   options.output_error.model = "friction";
   const Summary s = Identify(testing::ExtendedPaperGyroscope("friction"), 3.0, 1e-6, 4, options);
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
-  ResultContext context;
-  context.estimator = "output-error";
-  const std::string text = ResultToJson(s, context);
+  Identification id;
+  id.estimator = "output-error";
+  id.summary = s;
+  const std::string text = ResultToJson(id);
   EXPECT_NE(text.find("\"extensions\": [\n      \"friction\"\n    ]"), std::string::npos) << text.substr(0, 400);
   const Estimate e = EstimateFromResultJson(text);
   EXPECT_EQ(e.parameters.coulomb1, s.estimate.parameters.coulomb1);

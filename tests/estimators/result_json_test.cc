@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "core/parameters.h"
+#include "estimators/output_error_details.h"
 
 namespace hosmid {
 namespace {
@@ -33,7 +34,11 @@ Summary FullSummary() {
   s.residual_rms_rad = 1.0000001e-6;
   s.wall_time_s = 0.25;
   s.samples_used = 2000;
-  s.diagnostics["cost_final"] = 1.5e-8;
+  OutputErrorDetails details;
+  details.fit_ran = true;
+  details.cost_final = 1.5e-8;
+  details.bic = kNaN;
+  s.details.Set(details);
   s.diagnostics["undefined"] = kNaN;
   Estimate stage;
   stage.parameters = Parameters::Paper();
@@ -43,18 +48,22 @@ Summary FullSummary() {
   return s;
 }
 
-ResultContext Context() {
-  ResultContext c;
-  c.estimator = "output-error";
-  c.input = "record.csv";
-  c.differentiator = "levant-4-forward-backward";
-  c.samples = 3001;
-  c.valid_begin = 500;
-  c.valid_end = 3001;
-  c.sample_time_s = 1.0 / 3000.0;
-  c.differentiation_wall_time_s = 0.125;
-  c.total_wall_time_s = 0.5;
-  return c;
+// The identification of one record around a Summary.
+Identification Document(Summary s) {
+  Identification id;
+  id.estimator = "output-error";
+  id.summary = std::move(s);
+  IdentifiedRecord r;
+  r.input = "record.csv";
+  r.data.differentiator = "levant-4-forward-backward";
+  r.samples = 3001;
+  r.data.valid_begin = 500;
+  r.data.valid_end = 3001;
+  r.sample_time_s = 1.0 / 3000.0;
+  r.differentiation_wall_time_s = 0.125;
+  id.records.push_back(r);
+  id.total_wall_time_s = 0.5;
+  return id;
 }
 
 void ExpectSameVector(const ParameterVector& a, const ParameterVector& b) {
@@ -69,7 +78,7 @@ void ExpectSameVector(const ParameterVector& a, const ParameterVector& b) {
 
 TEST(ResultJsonTest, EstimateRoundTripsExactly) {
   const Summary s = FullSummary();
-  const std::string text = ResultToJson(s, Context());
+  const std::string text = ResultToJson(Document(s));
   const Estimate e = EstimateFromResultJson(text);
   ExpectSameVector(ToVector(e.parameters), ToVector(s.estimate.parameters));
   ASSERT_TRUE(e.parameters.D.has_value());
@@ -87,14 +96,14 @@ TEST(ResultJsonTest, EstimateRoundTripsExactly) {
 }
 
 TEST(ResultJsonTest, WritesTheDocumentedLayout) {
-  const std::string text = ResultToJson(FullSummary(), Context());
+  const std::string text = ResultToJson(Document(FullSummary()));
   for (const char* fragment :
        {"{\n  \"crlb\": {\n    \"Jy\": ", "\"estimator\": \"output-error\"",
         "\"status\": \"not-converged\"", "\"message\": \"iteration limit reached\"",
         "\"input\": \"record.csv\"", "\"k2\": 0.0031000000000000003",
         "\"Jz\": null", "\"D\": 0.00055", "\"theta_d\": -0.02", "\"converged\": false",
         "\"iterations\": 7", "\"condition_number\": null", "\"cost_final\": 1.5e-08",
-        "\"undefined\": null", "\"samples\": 3001", "\"valid_window\": [\n      500,\n      3001\n    ]",
+        "\"undefined\": null", "\"bic\": null", "\"samples\": 3001", "\"valid_window\": [\n      500,\n      3001\n    ]",
         "\"total_wall_time_s\": 0.5", "\"name\": \"separated\"", "\"k1\": null",
         "\"estimator_options\": {", "\"output_error\": {"}) {
     EXPECT_NE(text.find(fragment), std::string::npos) << fragment << " missing in\n" << text;
@@ -107,7 +116,7 @@ TEST(ResultJsonTest, UnknownUncertaintiesStayUnknown) {
   s.estimate = Estimate{};
   s.estimate.parameters = Parameters::Paper();
   s.stages.clear();
-  const std::string text = ResultToJson(s, Context());
+  const std::string text = ResultToJson(Document(s));
   EXPECT_NE(text.find("\"standard_errors\": {}"), std::string::npos) << text;
   EXPECT_EQ(text.find("\"crlb\""), std::string::npos) << text;
   EXPECT_EQ(text.find("\"initial_state\""), std::string::npos) << text;

@@ -260,12 +260,18 @@ TEST_F(IdentifyCommandTest, SeveralRecordsAreFittedTogether) {
     EXPECT_LT(std::abs(error[i]), 4.0 * (*joint.standard_errors)[i]) << kParameterNames[i];
   }
 
+  // An equation-error strategy stacks the records' rows; eq9 (4 samples of one record)
+  // refuses them, naming why, and writes nothing.
+  const fs::path stacked = Directory() / "joint_separated.json";
+  const CommandRun sep = Hosmid(fmt::format("identify --input {} --input {} --output {} --estimator separated",
+                                            a.string(), b.string(), stacked.string()));
+  EXPECT_EQ(sep.exit_code, 0) << sep.err;
+  EXPECT_TRUE(fs::exists(stacked));
   const fs::path refused = Directory() / "joint_refused.json";
-  const CommandRun e = Hosmid(fmt::format("identify --input {} --input {} --output {} --estimator separated",
+  const CommandRun e = Hosmid(fmt::format("identify --input {} --input {} --output {} --estimator eq9",
                                           a.string(), b.string(), refused.string()));
   EXPECT_EQ(e.exit_code, 1);
-  EXPECT_NE(e.err.find("several records are fitted together by the output-error estimator only"),
-            std::string::npos)
+  EXPECT_NE(e.err.find("eq9 estimates from one record and cannot use 2 records together"), std::string::npos)
       << e.err;
   EXPECT_FALSE(fs::exists(refused));
 }

@@ -15,9 +15,9 @@ void Fields(OptionsVisitor& v, ToyLinearRegression::Options& o) {
   v.Number("max_condition_number", o.max_condition_number);
 }
 
-Summary ToyLinearRegression::DoEstimate(const DifferentiatedDataset& data,
+Summary ToyLinearRegression::DoEstimate(std::span<const DifferentiatedDataset> records,
                                         const hosmid::Estimate* /*start*/) const {
-  const EquationErrorData w = ExtractValidWindow(data);
+  const EquationErrorData w = ExtractValidWindows(records);
   if (auto problem = CheckEquationErrorData(w, kMinEquationErrorSamples)) {
     return FailedSummary(std::move(*problem));
   }

@@ -29,7 +29,7 @@ class ToyLinearRegression final : public Estimator {
   std::string_view name() const override { return "toy-linear"; }
 
  private:
-  Summary DoEstimate(const DifferentiatedDataset& data, const hosmid::Estimate* start) const override;
+  Summary DoEstimate(std::span<const DifferentiatedDataset> records, const hosmid::Estimate* start) const override;
   Options options_;
 };
 

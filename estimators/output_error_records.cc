@@ -1,9 +1,24 @@
-#include "estimators/multi_record.h"
+// OutputErrorEstimator on several records of one gyroscope (docs/output_error.md,
+// "Several records"): each record is first identified on its own (model selection
+// included); the fit of all together (solvers/output_error_fit.h FitOutputError over
+// FitRecords) then shares the physical parameters — the seven, D, and the extensions
+// except the sensor offsets — gives each record its own x(t_0) and each log its offsets,
+// each record's residuals weighted by 1/σ_r (its own fit's noise estimate). The model
+// structure is the given one, or with model = "auto" the union of the records' own
+// choices. Per record: the residual tests under the joint model, and whether its own
+// estimate agrees with the joint one:
+//
+//   z_i = |p_i,own − p_i,joint| / √(SE_i,own² − SE_i,joint²)
+//
+// (the joint estimate contains the record's information, so the variance of the
+// difference is the difference of the variances, floored at (SE_own/10)²); a record
+// with max_i z_i > kDisagreementStd is named in the message.
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <stdexcept>
 
@@ -12,7 +27,7 @@
 
 #include "core/model_structure.h"
 #include "estimators/output_error.h"
-#include "estimators/registry.h"
+#include "estimators/residual_diagnostics.h"
 #include "solvers/output_error_fit.h"
 
 namespace hosmid {
@@ -20,7 +35,7 @@ namespace {
 
 // The own estimate to start the shared parameters from: the one whose worst relative
 // standard error over the seven is smallest (the best-identified record).
-std::size_t BestRecord(const std::vector<JointRecordReport>& records) {
+std::size_t BestRecord(const std::vector<RecordReport>& records) {
   std::size_t best = 0;
   double best_worst = std::numeric_limits<double>::infinity();
   for (std::size_t r = 0; r < records.size(); ++r) {
@@ -41,10 +56,10 @@ std::size_t BestRecord(const std::vector<JointRecordReport>& records) {
 }
 
 // The joint structure: the given one, or ("auto") the union of the records' own.
-ModelStructure JointStructure(const OutputErrorEstimator::Options& o, const std::vector<JointRecordReport>& records) {
+ModelStructure JointStructure(const OutputErrorEstimator::Options& o, const std::vector<RecordReport>& records) {
   if (o.model != "auto") return ModelStructure::Parse(o.model);
   ModelStructure s;
-  for (const JointRecordReport& r : records) {
+  for (const RecordReport& r : records) {
     for (const std::string& group : r.own.model_extensions) {
       const ModelStructure one = ModelStructure::Parse(group);
       for (std::size_t g = 0; g < s.on.size(); ++g) s.on[g] = s.on[g] || one.on[g];
@@ -55,7 +70,7 @@ ModelStructure JointStructure(const OutputErrorEstimator::Options& o, const std:
 
 // max_i z_i of a record's own estimate against the joint one over the shared free
 // parameters (the seven, D and the extensions other than the offsets).
-void CompareWithJoint(const Estimate& joint, const std::map<std::string, double>& fixed, JointRecordReport* r) {
+void CompareWithJoint(const Estimate& joint, const std::map<std::string, double>& fixed, RecordReport* r) {
   const Estimate& own = r->own.estimate;
   auto standard_error = [](const Estimate& e, const std::string& name) -> double {
     for (int i = 0; i < 7; ++i) {
@@ -83,43 +98,69 @@ void CompareWithJoint(const Estimate& joint, const std::map<std::string, double>
   r->agrees = worst <= kDisagreementStd;
 }
 
+// The records' names: their logs, else "record i".
+std::vector<std::string> RecordNames(std::span<const DifferentiatedDataset> records) {
+  std::vector<std::string> names;
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    names.push_back(records[r].log.empty() ? fmt::format("record {}", r + 1) : records[r].log);
+  }
+  return names;
+}
+
+// The log index of each record: records with the same non-empty log share one, in order
+// of first appearance; a record without a log has its own.
+std::vector<int> LogIndices(std::span<const DifferentiatedDataset> records) {
+  std::vector<int> index(records.size());
+  std::map<std::string, int> seen;
+  int next = 0;
+  for (std::size_t r = 0; r < records.size(); ++r) {
+    if (records[r].log.empty()) {
+      index[r] = next++;
+      continue;
+    }
+    const auto [it, inserted] = seen.emplace(records[r].log, next);
+    if (inserted) ++next;
+    index[r] = it->second;
+  }
+  return index;
+}
+
 }  // namespace
 
-JointEstimate EstimateJointly(std::span<const DifferentiatedDataset> datasets, std::span<const std::string> names,
-                              const EstimatorOptions& options) {
-  if (datasets.size() < 2) throw std::invalid_argument("a joint fit needs at least two records");
-  if (names.size() != datasets.size()) throw std::invalid_argument("EstimateJointly: one name per record");
-  const OutputErrorEstimator::Options& o = options.output_error;
-  const std::unique_ptr<Estimator> estimator = MakeEstimator("output-error", options);
-  const auto begin = std::chrono::steady_clock::now();
-
-  JointEstimate out;
-  Summary& s = out.summary;
-  s.estimator = "output-error";
+Summary OutputErrorEstimator::EstimateSeveral(std::span<const DifferentiatedDataset> datasets,
+                                              const hosmid::Estimate* /*start*/) const {
+  const Options& o = options_;
+  const std::vector<std::string> names = RecordNames(datasets);
+  Summary s;
+  OutputErrorDetails details;
+  auto finish = [&](Summary summary) {
+    summary.details.Set(std::move(details));
+    return summary;
+  };
   // 1. Each record on its own: its structure, its noise, a start for its own unknowns.
   for (std::size_t r = 0; r < datasets.size(); ++r) {
-    JointRecordReport report;
+    RecordReport report;
     report.input = names[r];
-    report.own = estimator->Estimate(datasets[r]);
+    report.own = Estimate(datasets[r]);
     const bool usable = report.own.IsUsable() && report.own.estimate.initial_state &&
                         report.own.estimate.parameters.IsValid(nullptr);
     if (!usable) {
       s.status = StatusCode::kFailure;
       s.message = fmt::format("{}: its own fit is not usable ({} {}): no joint fit", names[r],
                               ToString(report.own.status), report.own.message);
-      out.records.push_back(std::move(report));
-      return out;
+      details.records.push_back(std::move(report));
+      return finish(std::move(s));
     }
-    out.records.push_back(std::move(report));
+    details.records.push_back(std::move(report));
   }
 
   // 2. The joint fit from the best-identified record's parameters.
-  const ModelStructure structure = JointStructure(o, out.records);
+  const ModelStructure structure = JointStructure(o, details.records);
   OutputErrorFitOptions fit_options = o.fit;
   fit_options.extensions = structure;
   fit_options.initial_horizon_s = 0.0;
   fit_options.fixed.clear();
-  Parameters start = WithStructure(out.records[BestRecord(out.records)].own.estimate.parameters, structure);
+  Parameters start = WithStructure(details.records[BestRecord(details.records)].own.estimate.parameters, structure);
   for (const auto& [name, value] : o.fixed) {
     SetParameter(&start, name, value);
     fit_options.fixed.push_back(name);
@@ -127,33 +168,34 @@ JointEstimate EstimateJointly(std::span<const DifferentiatedDataset> datasets, s
   std::vector<OutputErrorData> data;
   data.reserve(datasets.size());
   for (const DifferentiatedDataset& d : datasets) data.push_back(ToOutputErrorData(d));
-  std::vector<JointFitRecord> records(datasets.size());
+  const std::vector<int> logs = LogIndices(datasets);
+  std::vector<FitRecord> records(datasets.size());
   for (std::size_t r = 0; r < datasets.size(); ++r) {
-    const Summary& own = out.records[r].own;
+    const Summary& own = details.records[r].own;
     records[r].data = &data[r];
     records[r].start_state = *own.estimate.initial_state;
+    records[r].log = logs[r];
     records[r].theta_offset = own.estimate.parameters.theta_offset.value_or(0.0);
     records[r].psi_offset = own.estimate.parameters.psi_offset.value_or(0.0);
-    records[r].noise_sigma_rad =
-        std::isfinite(own.noise_sigma_rad) && own.noise_sigma_rad > 0.0 ? own.noise_sigma_rad : own.residual_rms_rad;
-    if (!(records[r].noise_sigma_rad > 0.0)) records[r].noise_sigma_rad = OutputErrorEstimator::kMinAngleNoiseRad;
-    out.records[r].noise_sigma_rad = records[r].noise_sigma_rad;
+    double sigma = std::isfinite(own.noise_sigma_rad) && own.noise_sigma_rad > 0.0 ? own.noise_sigma_rad
+                                                                                  : own.residual_rms_rad;
+    if (!(sigma > 0.0)) sigma = kMinAngleNoiseRad;
+    records[r].weight = 1.0 / sigma;
+    details.records[r].noise_sigma_rad = sigma;
   }
-  const JointOutputErrorFitResult joint = FitOutputErrorJoint(records, start, fit_options);
-  const OutputErrorFitResult& fit = joint.fit;
+  const OutputErrorFitResult fit = FitOutputError(records, start, fit_options);
 
   // 3. The joint Summary.
-  ReportFitFigures(fit, &s);
+  ReportFitFigures(fit, &s, &details);
   s.samples_used = fit.residual_count / 2;
   s.residual_rms_rad = fit.residual_rms_rad;
   s.noise_sigma_rad = fit.noise_sigma_rad;
   s.model_extensions = structure.Names();
-  s.diagnostics["records"] = static_cast<double>(datasets.size());
-  s.diagnostics["noise_scale_factor"] = fit.noise_sigma_rad;
+  details.noise_scale_factor = fit.noise_sigma_rad;
   if (!fit.status.usable()) {
     s.status = StatusCode::kFailure;
     s.message = fmt::format("joint Levenberg–Marquardt failed: {} ({})", fit.termination, fit.status.message);
-    return out;
+    return finish(std::move(s));
   }
   s.estimate = EstimateOfFit(fit, o.fixed);
   s.stages.emplace_back("joint output-error", s.estimate);
@@ -167,11 +209,11 @@ JointEstimate EstimateJointly(std::span<const DifferentiatedDataset> datasets, s
   // 4. Per record: its own unknowns, residual tests, agreement with the joint estimate.
   std::vector<std::string> disagreeing;
   for (std::size_t r = 0; r < datasets.size(); ++r) {
-    JointRecordReport& report = out.records[r];
-    const JointFitRecordResult& own = joint.records[r];
+    RecordReport& report = details.records[r];
+    const FitRecordResult& own = fit.records[r];
     report.initial_state = own.initial_state;
     report.residual_rms_rad = own.residual_rms_rad;
-    Estimate e = s.estimate;
+    hosmid::Estimate e = s.estimate;
     e.initial_state = own.initial_state;
     if (structure.Has(ModelExtension::kOffsets)) {
       report.theta_offset = own.theta_offset;
@@ -190,8 +232,7 @@ JointEstimate EstimateJointly(std::span<const DifferentiatedDataset> datasets, s
     s.message += fmt::format("; own fit disagrees with the joint one beyond {} std: {}", kDisagreementStd,
                              fmt::join(disagreeing, ", "));
   }
-  s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-  return out;
+  return finish(std::move(s));
 }
 
 }  // namespace hosmid
