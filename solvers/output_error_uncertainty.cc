@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "solvers/cramer_rao_bound.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid {
 namespace {
@@ -89,6 +90,7 @@ double CramerRaoBoundAtEstimate(const Eigen::MatrixXd& r_free, const Coordinates
 void ComputeUncertainty(const Coordinates& coordinates, const Eigen::VectorXd& z,
                         const Eigen::MatrixXd& r_physical, const std::vector<int>& free,
                         OutputErrorFitResult* result) {
+  ConfigureSolverLogging();  // ceres::Covariance logs through glog
   if (!(result->noise_sigma_rad > 0.0)) {
     result->covariance_message = "zero residual: noise sigma is 0, no standard errors";
     return;
