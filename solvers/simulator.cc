@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <random>
@@ -16,6 +17,7 @@
 #include "core/noise.h"
 #include "core/zoh_integrator.h"
 #include "core/taylor_expansion.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid {
 namespace {
@@ -78,6 +80,17 @@ std::string FlagName(int flag) {
   std::string copy = name != nullptr ? name : "unknown";
   std::free(name);
   return copy;
+}
+
+// CVODE's error and warning messages (SUNDIALS 6 prints them on stderr unless a handler
+// is set): on stderr only when the solvers are verbose (solvers/solver_logging.h). The
+// errors reach the caller anyway: Check and the CVode return code turn them into
+// exceptions.
+void CvodeMessage(int error_code, const char* module, const char* function, char* message, void*) {
+  if (!SolverVerbose()) return;
+  const std::string line = fmt::format("[{} {}] {}: {}\n", module, error_code == CV_WARNING ? "WARNING" : "ERROR",
+                                       function, message);
+  std::fputs(line.c_str(), stderr);
 }
 
 void Check(int flag, const char* call) {
@@ -171,6 +184,7 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
   // mode is the nutation, h/√(Jy Jz) ≈ 554 rad/s, lightly damped).
   std::unique_ptr<void, CvodeDeleter> cvode(CVodeCreate(CV_ADAMS, *context));
   if (!cvode) throw std::runtime_error("CVODE: CVodeCreate failed");
+  Check(CVodeSetErrHandlerFn(cvode.get(), CvodeMessage, nullptr), "CVodeSetErrHandlerFn");
   Check(CVodeInit(cvode.get(), Rhs, 0.0, y.get()), "CVodeInit");
   Check(CVodeSVtolerances(cvode.get(), options.relative_tolerance, weights.get()),
         "CVodeSVtolerances");
