@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -19,6 +21,7 @@
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/output_sensitivities.h"
 #include "solvers/simulator.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid {
 namespace {
@@ -329,13 +332,26 @@ ExcitationDesignResult DesignExcitation(const Parameters& p, const ExcitationDes
     optimizer.set_ftol_rel(options.relative_tolerance);
     optimizer.set_vector_storage(20);
     double minimum = 0.0;
+    const int evaluations_before = problem.evaluations;
+    std::string stopped;  // NLopt's result, for the verbose report
     try {
       const nlopt::result code = optimizer.optimize(x, minimum);
       budget_ran_out = budget_ran_out || code == nlopt::MAXEVAL_REACHED;
       messages += fmt::format("{}{}", messages.empty() ? "" : ", ", static_cast<int>(code));
+      stopped = fmt::format("{} ({})", nlopt_result_to_string(static_cast<nlopt_result>(code)),
+                            static_cast<int>(code));
     } catch (const std::exception& e) {
       // L-BFGS gives up on round-off near a kink; the best point so far stands.
       messages += fmt::format("{}{}", messages.empty() ? "" : ", ", e.what());
+      stopped = fmt::format("exception: {}", e.what());
+    }
+    if (SolverVerbose()) {
+      std::fputs(fmt::format("nlopt: L-BFGS stage p-norms {:g}/{:g} (budget {}): {} after {} evaluations, "
+                             "best criterion so far {:.6g}\n",
+                             stage.criterion_power, stage.limit_power, per_stage, stopped,
+                             problem.evaluations - evaluations_before, problem.best)
+                     .c_str(),
+                 stderr);
     }
     if (problem.best_c.size() > 0) {
       // Each stage starts from the best exact point.

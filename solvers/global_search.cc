@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <numeric>
 #include <random>
@@ -11,6 +12,8 @@
 
 #include <fmt/format.h>
 #include <nlopt.h>
+
+#include "solvers/solver_logging.h"
 
 namespace hosmid {
 namespace {
@@ -138,8 +141,15 @@ GlobalSearchResult MinimizeGlobally(const GlobalObjective& f, const Eigen::Vecto
     nlopt_set_initial_step(opt.get(), step.data());
     Eigen::VectorXd x = start;
     double value = options.non_finite_value;
+    const int evaluations_before = data.evaluations;
     const nlopt_result r = nlopt_optimize(opt.get(), x.data(), &value);
     const int run = result.starts_run++;
+    if (SolverVerbose()) {
+      std::fputs(fmt::format("nlopt: BOBYQA run {} of {}: {} after {} evaluations, value {:.6g}\n", run + 1,
+                             options.starts, ResultName(r), data.evaluations - evaluations_before, value)
+                     .c_str(),
+                 stderr);
+    }
     if (r > 0 && std::isfinite(value) && value < result.value) {
       result.value = value;
       result.x = x;
