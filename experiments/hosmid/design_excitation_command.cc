@@ -6,7 +6,7 @@
 //     [--min-frequency HZ] [--max-frequency HZ] [--criterion minimax|d-optimal]
 //     [--prior-spread FRACTION] [--report FILE.json] [--assess-at paper|FILE.json]
 //     [--evaluations N] [--frequencies N] [--spacing S] [--fade S] [--design-rate HZ]
-//     [--seed N]
+//     [--seed N] [--verbose]
 //
 // Without --max-torque / --max-angle-deg the limits are the default multisine's own peak
 // torque and peak angle on the same grid (so the design is compared at equal limits).
@@ -36,6 +36,7 @@
 #include "experiments/hosmid/number_options.h"
 #include "solvers/excitation_design.h"
 #include "solvers/simulator.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid::cli {
 namespace {
@@ -61,6 +62,7 @@ struct DesignArguments {
   std::string spacing_s = "0";
   std::string fade_s = "0.5";
   std::string seed = "1";
+  bool verbose = false;  // --verbose: the solvers' own messages and reports on stderr
 };
 
 int Count(const std::string& option, const std::string& text, int low, int high) {
@@ -356,7 +358,13 @@ void AddDesignExcitationCommand(CLI::App& app) {
                   "min(rate, max(1000, 4 x max frequency)))");
   cmd->add_option("--seed", args->seed, "Seed of the robust parameter vectors and of the start's burst phases")
       ->capture_default_str();
-  cmd->callback([args] { RunDesign(*args); });
+  cmd->add_flag("--verbose", args->verbose,
+                "Show the solvers' own output on stderr: NLopt's result per L-BFGS stage, CVODE's messages "
+                "(default: quiet)");
+  cmd->callback([args] {
+    SetSolverVerbose(args->verbose);
+    RunDesign(*args);
+  });
 }
 
 }  // namespace hosmid::cli

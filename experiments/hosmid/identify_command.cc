@@ -29,6 +29,7 @@
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
 #include "experiments/hosmid/validation_plot.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid::cli {
 namespace {
@@ -46,6 +47,7 @@ struct IdentifyArguments {
   // Whether --differentiator or --order, and --mode, were given (WithExplicitDifferentiatorChoice).
   bool name_or_order_given = false;
   bool mode_given = false;
+  bool verbose = false;  // --verbose: the solvers' own messages and reports on stderr
 };
 
 void RunIdentify(const IdentifyArguments& a) {
@@ -119,9 +121,13 @@ void AddIdentifyCommand(CLI::App& app) {
                   "vs simulated angles, residuals, their autocorrelation and cross-correlation with the torques");
   cmd->add_option("--bound", args->bound, "Bound a fitted parameter, NAME=LO:HI (SI units; repeatable)");
   AddDifferentiatorFlags(cmd, &args->differentiator);
+  cmd->add_flag("--verbose", args->verbose,
+                "Show the solvers' own output on stderr: Ceres' progress and report per solve, its glog "
+                "warnings, CVODE's and NLopt's messages (default: quiet)");
   cmd->callback([args, cmd] {
     args->name_or_order_given = cmd->count("--differentiator") > 0 || cmd->count("--order") > 0;
     args->mode_given = cmd->count("--mode") > 0;
+    SetSolverVerbose(args->verbose);
     RunIdentify(*args);
   });
 }

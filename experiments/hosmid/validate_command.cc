@@ -1,6 +1,6 @@
 // hosmid validate: does an identified model reproduce a record it was not fitted to?
 //   hosmid validate --params RESULT.json --input RECORD.csv --output VALIDATION.json
-//                   [--plot FILE.png] [--significance A] [--max-lag L]
+//                   [--plot FILE.png] [--significance A] [--max-lag L] [--verbose]
 // The model (identify's result JSON, or a parameters JSON as simulate takes) is
 // simulated under the record's torques with only its initial state (and the sensor
 // offsets, when the model has them) fitted (estimators/validation.h, docs/validation.md).
@@ -21,6 +21,7 @@
 #include "estimators/validation.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/validation_plot.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid::cli {
 namespace {
@@ -31,6 +32,7 @@ struct ValidateArguments {
   std::string output;
   std::string plot;
   ValidationOptions options;
+  bool verbose = false;  // --verbose: the solvers' own messages and reports on stderr
 };
 
 // The model: `paper`, identify's result JSON or a parameters JSON (core/parameters.h
@@ -80,7 +82,13 @@ void AddValidateCommand(CLI::App& app) {
   cmd->add_option("--significance", args->options.significance,
                   "Overall false-alarm rate of the verdict (default 0.01)");
   cmd->add_option("--max-lag", args->options.max_lag, "Lags of the residual tests (default 25)");
-  cmd->callback([args] { RunValidate(*args); });
+  cmd->add_flag("--verbose", args->verbose,
+                "Show the solvers' own output on stderr: Ceres' progress and report of the initial-state fit, "
+                "its glog warnings, CVODE's messages (default: quiet)");
+  cmd->callback([args] {
+    SetSolverVerbose(args->verbose);
+    RunValidate(*args);
+  });
 }
 
 }  // namespace hosmid::cli
