@@ -27,6 +27,7 @@
 #include "python/bindings.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/simulator.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid::python {
 namespace {
@@ -117,6 +118,19 @@ py::object Simulate(py::handle params, py::handle excitation, std::optional<doub
   return py::make_tuple(recording, truth);
 }
 
+// verbose= of identify and validate: the solvers' own output on stderr for one call
+// (solvers/solver_logging.h), the process-wide setting as it was afterwards.
+class ScopedSolverVerbosity {
+ public:
+  explicit ScopedSolverVerbosity(bool verbose) : before_(SolverVerbose()) { SetSolverVerbose(verbose); }
+  ~ScopedSolverVerbosity() { SetSolverVerbose(before_); }
+  ScopedSolverVerbosity(const ScopedSolverVerbosity&) = delete;
+  ScopedSolverVerbosity& operator=(const ScopedSolverVerbosity&) = delete;
+
+ private:
+  bool before_;
+};
+
 // The estimator options of `config`: None, a dict or JSON text, or a JSON file's path
 // (read as `hosmid identify --config FILE`, its name prefixed to errors).
 EstimatorOptions EstimatorOptionsFromPython(py::handle config) {
@@ -146,7 +160,7 @@ EstimatorOptions EstimatorOptionsFromPython(py::handle config) {
 Identification IdentifyRecords(const std::vector<const PyRecording*>& records, std::vector<std::string> names,
                                const std::string& estimator, py::handle config, const std::string& model,
                                const std::vector<std::string>& fix, const std::vector<std::string>& bound,
-                               const py::dict& differentiator) {
+                               const py::dict& differentiator, bool verbose) {
   IdentifyOptions options;
   options.estimator = estimator;
   options.estimator_options = EstimatorOptionsFromPython(config);
@@ -166,6 +180,7 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
     for (const PyRecording* r : records) gathered.push_back(r->recording);
     span = gathered;
   }
+  const ScopedSolverVerbosity verbosity(verbose);
   py::gil_scoped_release release;
   return Identify(span, names, options);
 }
@@ -203,16 +218,17 @@ theta_dd, psi_dd} as arrays.)doc");
 
   m.def("_identify", &IdentifyRecords, py::arg("recordings"), py::arg("names"), py::arg("estimator"),
         py::arg("config"), py::arg("model"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
-        "estimators/identify.h Identify; use hosmid.identify");
+        py::arg("verbose") = false, "estimators/identify.h Identify; use hosmid.identify");
 
   m.def("_validate", [](py::handle params, const PyRecording& recording, const std::string& input,
-                        double significance, int max_lag) {
+                        double significance, int max_lag, bool verbose) {
     const Parameters p = ParametersFromPython(params);
     ValidationOptions options;
     options.significance = significance;
     options.max_lag = max_lag;
     Validation v;
     {
+      const ScopedSolverVerbosity verbosity(verbose);
       py::gil_scoped_release release;
       v = ValidateModel(p, std::nullopt, recording.recording, options);
     }
@@ -224,7 +240,7 @@ theta_dd, psi_dd} as arrays.)doc");
     traces["psi_simulated"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.psi_simulated.data());
     return py::make_tuple(ValidationToJson(v, input, ""), traces);
   }, py::arg("params"), py::arg("recording"), py::arg("input"), py::arg("significance"), py::arg("max_lag"),
-        "estimators/validation.h ValidateModel; use hosmid.validate");
+        py::arg("verbose") = false, "estimators/validation.h ValidateModel; use hosmid.validate");
 
   m.def("crlb", [](py::handle params, const PyRecording& recording, double sigma_rad,
                    const InitialState& initial_state, bool estimate_initial_state,

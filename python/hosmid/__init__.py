@@ -104,7 +104,7 @@ def _entries(given, entry):
 
 
 def identify(recordings, estimator=None, *, config=None, model=None, fix=None, bound=None,
-             names=None, check=True, **differentiator):
+             names=None, check=True, verbose=False, **differentiator):
     """Identifies the gyroscope as `hosmid identify` does (estimators/identify.h).
 
     recordings: a Recording or a list of them (one gyroscope). estimator: a name of
@@ -115,6 +115,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     differentiate) over identify's default, mode offline (differentiator= or order= without
     mode= selects that differentiator, forward–backward for levant/filtering). names: the
     records' names in messages and the result (default: the CSV's path, else "record i").
+    verbose: the solvers' own output on stderr during the call, as `hosmid identify
+    --verbose` (Ceres' progress and report, its glog warnings); quiet by default.
 
     Raises ValueError on bad input; with check=True (the CLI's behaviour) an unusable
     estimate raises IdentificationError, with check=False it is returned (see .usable).
@@ -126,22 +128,23 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
                                _entries(fix, lambda name, v: f"{name}={float(v)!r}"),
                                _entries(bound, lambda name, b: f"{name}={float(b[0])!r}:{float(b[1])!r}"),
-                               differentiator)
+                               differentiator, bool(verbose))
     result = Identification(native)
     if check and not result.usable:
         raise IdentificationError(result)
     return result
 
 
-def validate(params, recording, *, significance=0.01, max_lag=25):
+def validate(params, recording, *, significance=0.01, max_lag=25, verbose=False):
     """Validates a model on a record as `hosmid validate` does (estimators/validation.h):
     simulated under the record's torques with only its initial state (and offsets, when
     the model has them) fitted. params: an Identification, a parameters dict, JSON text,
     a file's path or "paper". Returns the validation document as a dict (verdict,
     message, channels, tests, initial_state, …) with "traces": t and the measured and
-    simulated theta, psi as numpy arrays. Raises ValueError on bad input."""
+    simulated theta, psi as numpy arrays. verbose: the solvers' own output on stderr
+    during the call, as `hosmid validate --verbose`. Raises ValueError on bad input."""
     text, traces = _hosmid._validate(params, recording, recording.source or "", float(significance),
-                                     int(max_lag))
+                                     int(max_lag), bool(verbose))
     document = _json.loads(text)
     del document["params"]
     document["traces"] = traces
