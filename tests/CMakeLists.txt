@@ -69,3 +69,9 @@ if(HOSMID_BUILD_EXPERIMENTS)
     set_tests_properties(experiments.resume_after_kill PROPERTIES TIMEOUT 300)
   endif()
 endif()
+
+# tests/solvers/ceres_logging_test.cc solves through solvers/ceres_logging.h, the
+# solvers-internal header that includes Ceres (and reads glog's flags).
+if(TARGET hosmid_solvers_tests)
+  target_link_libraries(hosmid_solvers_tests PRIVATE Ceres::ceres)
+endif()
