@@ -71,6 +71,30 @@ double SmoothMax(const Eigen::Ref<const Eigen::VectorXd>& x, double power, Eigen
   return largest * std::pow(sum, 1.0 / power);
 }
 
+// ∂ log C_v / ∂F (7 × 7) from F⁻¹ (`inverse`):
+//   minimax: C_v = smax_i √v_i, ∂ log C_v/∂v_i = β_i / (2 v_i), ∂v_i/∂F = −F⁻¹e_i e_iᵀF⁻¹;
+//   d-optimal: log C_v = −log det F / 14, ∂/∂F = −F⁻¹ / 14.
+// With J's ∂J/∂(log C_v) = C_v · (smax weight of v) and F = SᵀS, ∂J/∂S = 2 S G (then back
+// through the projection, symmetric, and the scaling).
+Eigen::Matrix<double, 7, 7> CriterionGradient(DesignCriterion criterion, double criterion_power,
+                                             const Eigen::Matrix<double, 7, 7>& inverse) {
+  Eigen::Matrix<double, 7, 7> g;
+  if (criterion == DesignCriterion::kMinimax) {
+    const Eigen::Matrix<double, 7, 1> stds = inverse.diagonal().cwiseSqrt();
+    Eigen::VectorXd beta;  // ∂ log smax / ∂ std_i
+    SmoothMax(stds, criterion_power, &beta);
+    g.setZero();
+    for (int i = 0; i < 7; ++i) {
+      // ∂ log C/∂ std_i · ∂ std_i/∂v_i = β_i / (2 std_i)
+      const double coefficient = beta[i] / (2.0 * stds[i]);
+      g.noalias() -= coefficient * inverse.col(i) * inverse.col(i).transpose();
+    }
+  } else {
+    g = -inverse / 14.0;
+  }
+  return g;
+}
+
 }  // namespace
 
 double FadeWindow(double s, double length, double fade) {
@@ -236,18 +260,19 @@ ExcitationDictionary::Exact ExcitationDictionary::Evaluate(const Eigen::VectorXd
   return exact;
 }
 
-double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion criterion,
-                                      const Smoothing* smoothing, Eigen::VectorXd* gradient,
-                                      Exact* exact) const {
-  HOSMID_CHECK(c.size() == coefficients_);
-  const int n = samples_, length = fft_length_, bins = length / 2 + 1;
+// One evaluation's forward pass, which the gradient reuses.
+struct ExcitationDictionary::Forward {
+  std::vector<Eigen::MatrixXd> sensitivities;         // per vector: 2N × 7, projected, relative
+  std::vector<Eigen::Matrix<double, 7, 7>> inverses;  // per vector: F⁻¹
+  Eigen::VectorXd criteria;        // C_v (minimax: smoothed over the parameters)
+  Eigen::VectorXd exact_criteria;  // C_v with the exact max
+  Eigen::VectorXd angles;          // [θ_0, ψ_0, θ_1, …] of the prior (v = 0)
+};
+
+void ExcitationDictionary::TrainSpectra(const Eigen::VectorXd& c) const {
+  const int length = fft_length_, bins = length / 2 + 1;
   Work& work = *work_;
   std::vector<double>& padded = work.padded;
-  padded.assign(length, 0.0);
-
-  // Torques on the torque grid, and the spectra of the coefficient trains.
-  const Eigen::VectorXd tau[2] = {torque_matrix_[0] * c, torque_matrix_[1] * c};
-  const Eigen::Index m = torque_envelope_.size();
   std::vector<Spectrum>& trains = work.trains;
   trains.resize(atoms_.size());
   for (Spectrum& x : trains) x.resize(bins);
@@ -260,21 +285,26 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
     }
     work.fft.fwd(trains[a].data(), padded.data(), length);
   }
+}
 
-  // Responses per vector: the 16 sequences, then the projected relative sensitivities.
+bool ExcitationDictionary::Responses(DesignCriterion criterion, const Smoothing* smoothing,
+                                     Forward* forward) const {
+  const int n = samples_, length = fft_length_, bins = length / 2 + 1;
+  Work& work = *work_;
+  std::vector<double>& padded = work.padded;
+  const std::vector<Spectrum>& trains = work.trains;
   const int vector_count = static_cast<int>(vectors_.size());
-  std::vector<Eigen::MatrixXd> sensitivities(vector_count);  // 2N × 7, projected
-  std::vector<Eigen::Matrix<double, 7, 7>> inverses(vector_count);
-  Eigen::VectorXd criteria(vector_count), exact_criteria(vector_count);
-  std::vector<Eigen::VectorXd> angles(vector_count);  // [θ_0, ψ_0, θ_1, …] of the prior
+  forward->sensitivities.resize(vector_count);
+  forward->inverses.resize(vector_count);
+  forward->criteria.resize(vector_count);
+  forward->exact_criteria.resize(vector_count);
   Spectrum& sum = work.sum;
   sum.resize(bins);
-  bool regular = true;
   for (int v = 0; v < vector_count; ++v) {
     const Vector& vec = vectors_[v];
     Eigen::MatrixXd s(2 * n, 7);
     // The angle limit is the prior's (v = 0): the other vectors enter the criterion only.
-    if (v == 0) angles[v].resize(2 * n);
+    if (v == 0) forward->angles.resize(2 * n);
     for (int q = v == 0 ? 0 : 2; q < kSequences; ++q) {
       std::fill(sum.begin(), sum.end(), std::complex<double>(0.0));
       for (std::size_t a = 0; a < atoms_.size(); ++a) {
@@ -285,7 +315,7 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
       work.fft.inv(padded.data(), sum.data(), length);
       const int row = q % 2;
       if (q < 2) {
-        for (int k = 0; k < n; ++k) angles[v][2 * k + row] = padded[k];
+        for (int k = 0; k < n; ++k) forward->angles[2 * k + row] = padded[k];
       } else {
         const int i = (q - 2) / 2;
         for (int k = 0; k < n; ++k) s(2 * k + row, i) = padded[k] * vec.scale[i];
@@ -294,35 +324,32 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
     s -= vec.initial_state_basis * (vec.initial_state_basis.transpose() * s);
     const Eigen::Matrix<double, 7, 7> fisher = s.transpose() * s;
     const Eigen::LLT<Eigen::Matrix<double, 7, 7>> llt(fisher);
-    if (llt.info() != Eigen::Success) {
-      regular = false;
-      break;
-    }
-    inverses[v] = llt.solve(Eigen::Matrix<double, 7, 7>::Identity());
-    const Eigen::Matrix<double, 7, 1> variances = inverses[v].diagonal();
-    if (!(variances.minCoeff() > 0.0) || !variances.allFinite()) {
-      regular = false;
-      break;
-    }
+    if (llt.info() != Eigen::Success) return false;
+    Eigen::Matrix<double, 7, 7>& inverse = forward->inverses[v];
+    inverse = llt.solve(Eigen::Matrix<double, 7, 7>::Identity());
+    const Eigen::Matrix<double, 7, 1> variances = inverse.diagonal();
+    if (!(variances.minCoeff() > 0.0) || !variances.allFinite()) return false;
     if (criterion == DesignCriterion::kMinimax) {
-      exact_criteria[v] = std::sqrt(variances.maxCoeff());
-      criteria[v] = smoothing != nullptr
-                        ? SmoothMax(variances.cwiseSqrt(), smoothing->criterion_power, nullptr)
-                        : exact_criteria[v];
+      forward->exact_criteria[v] = std::sqrt(variances.maxCoeff());
+      forward->criteria[v] = smoothing != nullptr
+                                 ? SmoothMax(variances.cwiseSqrt(), smoothing->criterion_power, nullptr)
+                                 : forward->exact_criteria[v];
     } else {
       const double log_det_covariance = -2.0 * llt.matrixLLT().diagonal().array().log().sum();
-      exact_criteria[v] = criteria[v] = std::exp(log_det_covariance / 14.0);
+      forward->exact_criteria[v] = forward->criteria[v] = std::exp(log_det_covariance / 14.0);
     }
-    sensitivities[v] = std::move(s);
+    forward->sensitivities[v] = std::move(s);
   }
-  if (!regular) {
-    if (exact != nullptr) *exact = Exact{kInfinity, 0.0, false};
-    return kInfinity;
-  }
+  return true;
+}
 
-  // The limit ratios: angles of every vector, then torques where allowed.
+Eigen::VectorXd ExcitationDictionary::LimitRatios(const Eigen::VectorXd& c,
+                                                  const Eigen::VectorXd& angles) const {
+  const int n = samples_;
+  const Eigen::VectorXd tau[2] = {torque_matrix_[0] * c, torque_matrix_[1] * c};
+  const Eigen::Index m = torque_envelope_.size();
   Eigen::VectorXd ratios(2 * n + 2 * m);
-  ratios.head(2 * n) = angles[0] / options_.max_angle_rad;
+  ratios.head(2 * n) = angles / options_.max_angle_rad;
   for (int ch = 0; ch < 2; ++ch) {
     for (Eigen::Index k = 0; k < m; ++k) {
       const double e = torque_envelope_[k];
@@ -330,48 +357,62 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
       ratios[2 * n + ch * m + k] = e > 0.0 ? tau[ch][k] / e : 0.0;
     }
   }
+  return ratios;
+}
+
+double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion criterion,
+                                      const Smoothing* smoothing, Eigen::VectorXd* gradient,
+                                      Exact* exact) const {
+  HOSMID_CHECK(c.size() == coefficients_);
+  work_->padded.assign(fft_length_, 0.0);
+
+  // The spectra of the coefficient trains, the responses per vector (the 16 sequences,
+  // then the projected relative sensitivities and F⁻¹), the limit ratios.
+  TrainSpectra(c);
+  Forward forward;
+  if (!Responses(criterion, smoothing, &forward)) {
+    if (exact != nullptr) *exact = Exact{kInfinity, 0.0, false};
+    return kInfinity;
+  }
+  const Eigen::VectorXd ratios = LimitRatios(c, forward.angles);
   if (exact != nullptr) {
-    exact->criterion = exact_criteria.maxCoeff();
+    exact->criterion = forward.exact_criteria.maxCoeff();
     exact->peak_ratio = ratios.cwiseAbs().maxCoeff();
     exact->regular = true;
   }
-  if (smoothing == nullptr) return std::log(exact_criteria.maxCoeff()) + std::log(ratios.cwiseAbs().maxCoeff());
+  if (smoothing == nullptr) {
+    return std::log(forward.exact_criteria.maxCoeff()) + std::log(ratios.cwiseAbs().maxCoeff());
+  }
 
   Eigen::VectorXd vector_weights, limit_weights;
-  const double criterion_value = SmoothMax(criteria, smoothing->criterion_power, &vector_weights);
+  const double criterion_value = SmoothMax(forward.criteria, smoothing->criterion_power, &vector_weights);
   const double limit_value = SmoothMax(ratios, smoothing->limit_power, gradient ? &limit_weights : nullptr);
   if (!(limit_value > 0.0)) return kInfinity;
   const double objective = std::log(criterion_value) + std::log(limit_value);
   if (gradient == nullptr) return objective;
+  ResponseAdjoints(criterion, *smoothing, forward, vector_weights, limit_weights);
+  CoefficientGradient(limit_weights, gradient);
+  return objective;
+}
 
-  // ∂J/∂(log C_v) = C_v · vector_weights_v; then ∂ log C_v / ∂F (7 × 7):
-  //   minimax: C_v = smax_i √v_i, ∂ log C_v/∂v_i = β_i / (2 v_i), ∂v_i/∂F = −F⁻¹e_i e_iᵀF⁻¹;
-  //   d-optimal: log C_v = −log det F / 14, ∂/∂F = −F⁻¹ / 14.
-  // With F = SᵀS: ∂J/∂S = 2 S G; back through the projection (symmetric) and the scaling.
+void ExcitationDictionary::ResponseAdjoints(DesignCriterion criterion, const Smoothing& smoothing,
+                                            const Forward& forward, const Eigen::VectorXd& vector_weights,
+                                            const Eigen::VectorXd& limit_weights) const {
+  const int n = samples_, length = fft_length_, bins = length / 2 + 1;
+  Work& work = *work_;
+  std::vector<double>& padded = work.padded;
   std::vector<Spectrum>& back = work.back;
   back.resize(atoms_.size());
   for (Spectrum& x : back) x.assign(bins, std::complex<double>(0.0));
   Spectrum& w = work.w;
   w.resize(bins);
+  const int vector_count = static_cast<int>(vectors_.size());
   for (int v = 0; v < vector_count; ++v) {
     const Vector& vec = vectors_[v];
-    const double dlogc = criteria[v] * vector_weights[v];
-    Eigen::Matrix<double, 7, 7> g;
-    if (criterion == DesignCriterion::kMinimax) {
-      const Eigen::Matrix<double, 7, 1> stds = inverses[v].diagonal().cwiseSqrt();
-      Eigen::VectorXd beta;  // ∂ log smax / ∂ std_i
-      SmoothMax(stds, smoothing->criterion_power, &beta);
-      g.setZero();
-      for (int i = 0; i < 7; ++i) {
-        // ∂ log C/∂ std_i · ∂ std_i/∂v_i = β_i / (2 std_i)
-        const double coefficient = beta[i] / (2.0 * stds[i]);
-        g.noalias() -= coefficient * inverses[v].col(i) * inverses[v].col(i).transpose();
-      }
-    } else {
-      g = -inverses[v] / 14.0;
-    }
+    const double dlogc = forward.criteria[v] * vector_weights[v];
+    Eigen::Matrix<double, 7, 7> g = CriterionGradient(criterion, smoothing.criterion_power, forward.inverses[v]);
     g *= dlogc;
-    Eigen::MatrixXd ds = 2.0 * sensitivities[v] * g;
+    Eigen::MatrixXd ds = 2.0 * forward.sensitivities[v] * g;
     ds -= vec.initial_state_basis * (vec.initial_state_basis.transpose() * ds);
     for (int q = v == 0 ? 0 : 2; q < kSequences; ++q) {
       const int row = q % 2;
@@ -392,6 +433,14 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
       }
     }
   }
+}
+
+void ExcitationDictionary::CoefficientGradient(const Eigen::VectorXd& limit_weights,
+                                               Eigen::VectorXd* gradient) const {
+  const int n = samples_, length = fft_length_;
+  const Eigen::Index m = torque_envelope_.size();
+  Work& work = *work_;
+  std::vector<double>& padded = work.padded;
   // The torque ratios: ∂J/∂c += Tᵀ (∂J/∂τ).
   for (int ch = 0; ch < 2; ++ch) {
     Eigen::VectorXd dtau = limit_weights.segment(2 * n + ch * m, m);
@@ -404,14 +453,14 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
       *gradient += torque_matrix_[1].transpose() * dtau;
     }
   }
+  // The responses: each atom's adjoint spectrum back to its shifts' coefficients.
   for (std::size_t a = 0; a < atoms_.size(); ++a) {
     const Atom& atom = atoms_[a];
-    work.fft.inv(padded.data(), back[a].data(), length);
+    work.fft.inv(padded.data(), work.back[a].data(), length);
     for (int j = atom.first_shift; j <= atom.last_shift; ++j) {
       (*gradient)[atom.offset + j - atom.first_shift] += padded[j * stride_];
     }
   }
-  return objective;
 }
 
 void ExcitationDictionary::Torques(const Eigen::VectorXd& c, const std::vector<double>& t,

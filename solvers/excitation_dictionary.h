@@ -117,8 +117,27 @@ class ExcitationDictionary {
   template <typename Function>
   void ForEachAtom(double s, const Function& function) const;
   struct Work;
+  struct Forward;
+  // J(c) (smoothing != nullptr) or its exact value (nullptr), ∂J/∂c, the exact values:
+  // TrainSpectra, Responses and LimitRatios forward, ResponseAdjoints and
+  // CoefficientGradient back.
   double Evaluate(const Eigen::VectorXd& c, DesignCriterion criterion, const Smoothing* smoothing,
                   Eigen::VectorXd* gradient, Exact* exact) const;
+  // The spectra of the coefficient trains of c (per atom, its shifts' coefficients every
+  // Δ) into work_->trains.
+  void TrainSpectra(const Eigen::VectorXd& c) const;
+  // Per vector, from the trains: the prior's angles, the relative sensitivities with the
+  // x(t_0) columns projected out, F⁻¹ and C_v. False if some F is singular.
+  bool Responses(DesignCriterion criterion, const Smoothing* smoothing, Forward* forward) const;
+  // The limit ratios: the prior's angles / θ_max, then per channel τ_k / (τ_max w_k) on the
+  // torque grid (0 where no torque is allowed).
+  Eigen::VectorXd LimitRatios(const Eigen::VectorXd& c, const Eigen::VectorXd& angles) const;
+  // ∂J/∂(responses) from the weights of the smoothed maxima, as spectra per atom
+  // (correlated with each atom's responses) into work_->back.
+  void ResponseAdjoints(DesignCriterion criterion, const Smoothing& smoothing, const Forward& forward,
+                        const Eigen::VectorXd& vector_weights, const Eigen::VectorXd& limit_weights) const;
+  // ∂J/∂c: the torque ratios' part Tᵀ ∂J/∂τ plus work_->back at each atom's shifts.
+  void CoefficientGradient(const Eigen::VectorXd& limit_weights, Eigen::VectorXd* gradient) const;
 
   ExcitationDictionaryOptions options_;
   std::vector<double> grid_;
