@@ -123,12 +123,23 @@ nlohmann::json AssessmentJson(const ExcitationAssessment& a) {
   return j;
 }
 
-void RunDesign(const DesignArguments& a) {
-  // 1. Check every option before doing anything.
-  const std::filesystem::path output = OutputFile("--output", a.output);
+// A run's checked request: every option is checked before anything runs.
+struct DesignRequest {
+  std::filesystem::path output;
   std::optional<std::filesystem::path> report;
-  if (!a.report.empty()) report = OutputFile("--report", a.report);
-  ExcitationDesignOptions o;
+  ExcitationDesignOptions options;
+  Parameters prior;
+  std::optional<Parameters> assess_at;
+  // --max-torque, --max-angle-deg (rad) when given; the default multisine's otherwise.
+  std::optional<double> max_torque_nm, max_angle_rad;
+};
+
+// The options that need no model: files, record grid, fades, given limits, criterion, robust
+// prior spread, search budget and start.
+void ParseModelFreeOptions(const DesignArguments& a, DesignRequest* request) {
+  ExcitationDesignOptions& o = request->options;
+  request->output = OutputFile("--output", a.output);
+  if (!a.report.empty()) request->report = OutputFile("--report", a.report);
   o.duration_s = Positive("--duration", a.duration_s, "s");
   o.rate_hz = Positive("--rate", a.rate_hz, "Hz");
   o.fade_s = Positive("--fade", a.fade_s, "s");
@@ -137,10 +148,9 @@ void RunDesign(const DesignArguments& a) {
         "--duration {} s must exceed the fade-in plus fade-out (2 x --fade = {} s)", a.duration_s,
         2.0 * o.fade_s));
   }
-  std::optional<double> max_torque, max_angle;
-  if (!a.max_torque_nm.empty()) max_torque = Positive("--max-torque", a.max_torque_nm, "N·m");
+  if (!a.max_torque_nm.empty()) request->max_torque_nm = Positive("--max-torque", a.max_torque_nm, "N·m");
   if (!a.max_angle_deg.empty()) {
-    max_angle = Positive("--max-angle-deg", a.max_angle_deg, "deg") * kDegree;
+    request->max_angle_rad = Positive("--max-angle-deg", a.max_angle_deg, "deg") * kDegree;
   }
   try {
     o.criterion = ParseDesignCriterion(a.criterion);
@@ -162,6 +172,12 @@ void RunDesign(const DesignArguments& a) {
   }
   o.spacing_s = *spacing;
   o.seed = static_cast<std::uint64_t>(Count("--seed", a.seed, 0, 1 << 30));
+}
+
+// The prior (--params) and --assess-at, then what defaults to the prior's nutation
+// frequency: the burst band and the rate of the search grid.
+void ParsePriorOptions(const DesignArguments& a, DesignRequest* request) {
+  ExcitationDesignOptions& o = request->options;
   auto read_parameters = [](const std::string& option, const std::string& text) {
     try {
       return text == "paper" ? Parameters::Paper() : ReadParametersJson(text);
@@ -169,10 +185,9 @@ void RunDesign(const DesignArguments& a) {
       throw std::invalid_argument(fmt::format("{}: {}", option, e.what()));
     }
   };
-  const Parameters p = read_parameters("--params", a.params);
-  std::optional<Parameters> assess_at;
-  if (!a.assess_at.empty()) assess_at = read_parameters("--assess-at", a.assess_at);
-  const double nutation_hz = NutationFrequency(p) / (2.0 * std::numbers::pi);
+  request->prior = read_parameters("--params", a.params);
+  if (!a.assess_at.empty()) request->assess_at = read_parameters("--assess-at", a.assess_at);
+  const double nutation_hz = NutationFrequency(request->prior) / (2.0 * std::numbers::pi);
   o.max_frequency_hz = a.max_frequency_hz.empty()
                            ? 1.5 * nutation_hz
                            : Positive("--max-frequency", a.max_frequency_hz, "Hz");
@@ -182,16 +197,23 @@ void RunDesign(const DesignArguments& a) {
   o.design_rate_hz = a.design_rate_hz.empty()
                          ? std::min(o.rate_hz, std::max(1000.0, 4.0 * o.max_frequency_hz))
                          : Positive("--design-rate", a.design_rate_hz, "Hz");
+}
+
+// The limits: as given, else the default multisine's own on the record grid (peak torque,
+// and peak angle on CVODE), so that the design is compared at equal limits.
+void SetLimits(DesignRequest* request) {
+  ExcitationDesignOptions& o = request->options;
   std::vector<double> grid;
   try {
     grid = UniformTimeGrid(o.duration_s, o.rate_hz);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(fmt::format("--duration, --rate: {}", e.what()));
   }
-  // Limits not given: the default multisine's own (peak torque, peak angle on CVODE).
+  std::optional<double>& max_torque = request->max_torque_nm;
+  std::optional<double>& max_angle = request->max_angle_rad;
   if (!max_torque || !max_angle) {
     const TorqueProfile u = MultisineExcitation(grid);
-    const SimulationResult sim = Simulate(p, u, SimulationOptions{});
+    const SimulationResult sim = Simulate(request->prior, u, SimulationOptions{});
     double torque = 0.0, angle = 0.0;
     for (std::size_t k = 0; k < u.size(); ++k) {
       torque = std::max({torque, std::abs(u.tau1[k]), std::abs(u.tau2[k])});
@@ -202,10 +224,20 @@ void RunDesign(const DesignArguments& a) {
   }
   o.max_torque_nm = *max_torque;
   o.max_angle_rad = *max_angle;
-  std::string why;
-  if (!o.IsValid(&why)) throw std::invalid_argument(why);
+}
 
-  // 2. Design.
+DesignRequest CheckedRequest(const DesignArguments& a) {
+  DesignRequest request;
+  ParseModelFreeOptions(a, &request);
+  ParsePriorOptions(a, &request);
+  SetLimits(&request);
+  std::string why;
+  if (!request.options.IsValid(&why)) throw std::invalid_argument(why);
+  return request;
+}
+
+// The search, its settings and progress on stderr (hosmid's own lines); throws if it failed.
+ExcitationDesignResult Design(const Parameters& p, const ExcitationDesignOptions& o) {
   std::cerr << fmt::format(
       "designing {} s at {:g} Hz (search at {:g} Hz): {} criterion, {} frequencies {:g}–{:g} Hz, "
       "max torque {:.4g} N·m, max angle {:.4g} deg, budget {} evaluations\n",
@@ -213,7 +245,7 @@ void RunDesign(const DesignArguments& a) {
       o.min_frequency_hz, o.max_frequency_hz, o.max_torque_nm, o.max_angle_rad / kDegree,
       o.max_evaluations);
   const int every = std::max(1, o.max_evaluations / 10);
-  const ExcitationDesignResult r = DesignExcitation(p, o, [every](int evaluation, double best) {
+  ExcitationDesignResult r = DesignExcitation(p, o, [every](int evaluation, double best) {
     if (evaluation % every == 0) {
       std::cerr << fmt::format("  evaluation {}: best criterion {:.6g}\n", evaluation, best);
     }
@@ -221,8 +253,12 @@ void RunDesign(const DesignArguments& a) {
   if (r.status.code == StatusCode::kFailure) {
     throw std::runtime_error(fmt::format("design failed: {}", r.status.message));
   }
+  return r;
+}
 
-  // 3. Write (the report first: the torques file is the one a caller waits for).
+// The report JSON: the options, the design and the scaled default multisine, the search.
+nlohmann::json ReportJson(const DesignArguments& a, const ExcitationDesignOptions& o,
+                          const ExcitationDesignResult& r) {
   const ExcitationAssessment& d = r.design;
   const ExcitationAssessment& m = r.reference_assessment;
   nlohmann::json j;
@@ -260,34 +296,33 @@ void RunDesign(const DesignArguments& a) {
                  {"criterion", r.design_criterion},
                  {"scaled_default_criterion", r.reference_criterion}};
   j["design_time_s"] = r.seconds;
-  // The design and the multisine scaled at the prior, both evaluated at other parameters
-  // (e.g. the truth of a simulation study): the bound and the limits reached there.
-  std::string assessed_line;
-  if (assess_at) {
-    const ExcitationAssessment at = AssessExcitation(*assess_at, r.torques);
-    const ExcitationAssessment reference_at = AssessExcitation(*assess_at, r.reference);
-    j["assessed_at"] = {{"params", a.assess_at},
-                        {"design", AssessmentJson(at)},
-                        {"scaled_default_multisine", AssessmentJson(reference_at)},
-                        {"gain_worst_relative_crlb",
-                         reference_at.worst_relative_crlb / at.worst_relative_crlb}};
-    assessed_line = fmt::format(
-        "  at {}: worst {:.4g} ({}) vs {:.4g}: {:.2f}x lower; peak angle theta {:.4g}, psi {:.4g} "
-        "deg\n",
-        a.assess_at, at.worst_relative_crlb, kParameterNames[std::max(0, at.worst_parameter)],
-        reference_at.worst_relative_crlb, reference_at.worst_relative_crlb / at.worst_relative_crlb,
-        at.peak_angle_rad[0] / kDegree, at.peak_angle_rad[1] / kDegree);
-  }
-  if (!(d.worst_relative_crlb < m.worst_relative_crlb)) {
-    // A small budget leaves the start's full-torque levels in the fades, which set the scale.
-    std::cerr << fmt::format(
-        "hosmid: warning: the design's worst bound ({:.4g}) is not below the scaled default "
-        "multisine's ({:.4g}); raise --evaluations (now {})\n",
-        d.worst_relative_crlb, m.worst_relative_crlb, o.max_evaluations);
-  }
-  if (report) WriteFileAtomically(*report, j.dump(2) + "\n");
-  WriteCsvColumns(output, {"t", "tau1", "tau2"}, {&r.torques.t, &r.torques.tau1, &r.torques.tau2});
+  return j;
+}
 
+// The design and the multisine scaled at the prior, both evaluated at other parameters
+// (e.g. the truth of a simulation study): the bound and the limits reached there, into
+// the report (j["assessed_at"]); returns the summary's line.
+std::string AssessAt(const std::string& name, const Parameters& at_parameters, const ExcitationDesignResult& r,
+                     nlohmann::json* j) {
+  const ExcitationAssessment at = AssessExcitation(at_parameters, r.torques);
+  const ExcitationAssessment reference_at = AssessExcitation(at_parameters, r.reference);
+  (*j)["assessed_at"] = {{"params", name},
+                         {"design", AssessmentJson(at)},
+                         {"scaled_default_multisine", AssessmentJson(reference_at)},
+                         {"gain_worst_relative_crlb", reference_at.worst_relative_crlb / at.worst_relative_crlb}};
+  return fmt::format(
+      "  at {}: worst {:.4g} ({}) vs {:.4g}: {:.2f}x lower; peak angle theta {:.4g}, psi {:.4g} "
+      "deg\n",
+      name, at.worst_relative_crlb, kParameterNames[std::max(0, at.worst_parameter)],
+      reference_at.worst_relative_crlb, reference_at.worst_relative_crlb / at.worst_relative_crlb,
+      at.peak_angle_rad[0] / kDegree, at.peak_angle_rad[1] / kDegree);
+}
+
+// The summary on stdout: the bound of the design against the scaled default multisine.
+void PrintSummary(const DesignRequest& request, const ExcitationDesignResult& r, const std::string& assessed_line) {
+  const ExcitationDesignOptions& o = request.options;
+  const ExcitationAssessment& d = r.design;
+  const ExcitationAssessment& m = r.reference_assessment;
   std::string line;
   for (int i = 0; i < 7; ++i) {
     line += fmt::format(" {} {:.3g}/{:.3g}", kParameterNames[i], d.relative_crlb[i],
@@ -306,8 +341,34 @@ void RunDesign(const DesignArguments& a) {
       kParameterNames[std::max(0, m.worst_parameter)], m.worst_relative_crlb / d.worst_relative_crlb,
       d.peak_torque_nm[0], d.peak_torque_nm[1], d.peak_angle_rad[0] / kDegree,
       d.peak_angle_rad[1] / kDegree, o.max_torque_nm, o.max_angle_rad / kDegree, assessed_line,
-      output.string(),
-      report ? ", " + report->string() : std::string());
+      request.output.string(),
+      request.report ? ", " + request.report->string() : std::string());
+}
+
+void RunDesign(const DesignArguments& a) {
+  // 1. Check every option before doing anything.
+  const DesignRequest request = CheckedRequest(a);
+  const ExcitationDesignOptions& o = request.options;
+
+  // 2. Design.
+  const ExcitationDesignResult r = Design(request.prior, o);
+
+  // 3. Write (the report first: the torques file is the one a caller waits for).
+  nlohmann::json j = ReportJson(a, o, r);
+  std::string assessed_line;
+  if (request.assess_at) assessed_line = AssessAt(a.assess_at, *request.assess_at, r, &j);
+  const ExcitationAssessment& d = r.design;
+  const ExcitationAssessment& m = r.reference_assessment;
+  if (!(d.worst_relative_crlb < m.worst_relative_crlb)) {
+    // A small budget leaves the start's full-torque levels in the fades, which set the scale.
+    std::cerr << fmt::format(
+        "hosmid: warning: the design's worst bound ({:.4g}) is not below the scaled default "
+        "multisine's ({:.4g}); raise --evaluations (now {})\n",
+        d.worst_relative_crlb, m.worst_relative_crlb, o.max_evaluations);
+  }
+  if (request.report) WriteFileAtomically(*request.report, j.dump(2) + "\n");
+  WriteCsvColumns(request.output, {"t", "tau1", "tau2"}, {&r.torques.t, &r.torques.tau1, &r.torques.tau2});
+  PrintSummary(request, r, assessed_line);
 }
 
 }  // namespace
