@@ -30,9 +30,9 @@ _CHILD = textwrap.dedent("""
         sys.stderr.write(f"---- {text}\\n")
         sys.stderr.flush()
 
-    mark("verbose")
-    hosmid.identify(record, check=False, verbose=True)
-    mark("quiet")  # the default, and verbose=True held for its own call only
+    if sys.argv[1] == "verbose":
+        hosmid.identify(record, check=False, verbose=True)
+        mark("then quiet")  # verbose=True holds for its own call only
     hosmid.identify(record, check=False)
     hosmid.validate(params, record)
     mark("end")
@@ -44,29 +44,37 @@ _GLOG_TEXTS = ("Logging before InitGoogleLogging", "Error in evaluating the Resi
                "residual_block.cc", "levenberg_marquardt_strategy.cc", "covariance_impl.cc")
 
 
-def test_identify_is_quiet_unless_verbose(tmp_path):
-    # The child imports this very package; GOOGLE_LOG_DIR: where glog would put log files.
+def _run_child(tmp_path, mode):
+    """The child's stderr; GOOGLE_LOG_DIR is where glog would put log files (none)."""
     package_root = os.path.dirname(os.path.dirname(os.path.abspath(hosmid.__file__)))
     path = os.pathsep.join(p for p in (package_root, os.environ.get("PYTHONPATH")) if p)
     env = dict(os.environ, PYTHONPATH=path, GOOGLE_LOG_DIR=str(tmp_path))
-    run = subprocess.run([sys.executable, "-c", _CHILD], capture_output=True, text=True, env=env,
+    run = subprocess.run([sys.executable, "-c", _CHILD, mode], capture_output=True, text=True, env=env,
                          cwd=tmp_path, check=False)
     assert run.returncode == 0, run.stderr[-3000:]
-    err = run.stderr
-    assert "---- verbose\n" in err and "---- quiet\n" in err and "---- end\n" in err, err[-3000:]
-    verbose = err[err.index("---- verbose\n"):err.index("---- quiet\n")]
-    quiet = err[:err.index("---- verbose\n")] + err[err.index("---- quiet\n"):]
+    assert run.stderr.endswith("---- end\n"), run.stderr[-3000:]
+    assert [p.name for p in tmp_path.iterdir() if ".log." in p.name] == []
+    return run.stderr
 
-    assert not _GLOG_LINE.search(quiet), quiet[:3000]
+
+def _assert_quiet(err):
+    assert not _GLOG_LINE.search(err), err[:3000]
     for text in _GLOG_TEXTS:
-        assert text not in quiet, text
+        assert text not in err, text
 
+
+def test_identify_and_validate_print_no_solver_log(tmp_path):
+    _assert_quiet(_run_child(tmp_path, "quiet"))
+
+
+def test_verbose_shows_the_solvers_own_warnings_for_that_call(tmp_path):
+    err = _run_child(tmp_path, "verbose")
+    verbose, quiet = err.split("---- then quiet\n")
     # Asked for, Ceres' own warnings appear (glog initialized first: no "Logging before").
     assert _GLOG_LINE.search(verbose), verbose[:3000]
     assert "Error in evaluating the ResidualBlock" in verbose
     assert "Logging before InitGoogleLogging" not in verbose
-    # glog logs to stderr only.
-    assert [p.name for p in tmp_path.iterdir() if ".log." in p.name] == []
+    _assert_quiet(quiet)
 
 
 def test_verbose_is_a_keyword_not_a_differentiator_option():
