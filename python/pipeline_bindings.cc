@@ -28,6 +28,7 @@
 #include "python/bindings.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/simulator.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid::python {
 namespace {
@@ -118,6 +119,19 @@ py::object Simulate(py::handle params, py::handle excitation, std::optional<doub
   return py::make_tuple(recording, truth);
 }
 
+// verbose= of identify and validate: the solvers' own output on stderr for one call
+// (solvers/solver_logging.h), the process-wide setting as it was afterwards.
+class ScopedSolverVerbosity {
+ public:
+  explicit ScopedSolverVerbosity(bool verbose) : before_(SolverVerbose()) { SetSolverVerbose(verbose); }
+  ~ScopedSolverVerbosity() { SetSolverVerbose(before_); }
+  ScopedSolverVerbosity(const ScopedSolverVerbosity&) = delete;
+  ScopedSolverVerbosity& operator=(const ScopedSolverVerbosity&) = delete;
+
+ private:
+  bool before_;
+};
+
 // The estimator options of `config`: None, a dict or JSON text, or a JSON file's path
 // (read as `hosmid identify --config FILE`, its name prefixed to errors).
 EstimatorOptions EstimatorOptionsFromPython(py::handle config) {
@@ -198,7 +212,8 @@ std::map<std::string, ParameterBound> BoundsFromPython(py::handle bound) {
 // identify's default differentiator), validated once.
 Identification IdentifyRecords(const std::vector<const PyRecording*>& records, std::vector<std::string> names,
                                const std::string& estimator, py::handle config, const std::string& model,
-                               py::handle fix, py::handle bound, const py::dict& differentiator) {
+                               py::handle fix, py::handle bound, const py::dict& differentiator,
+                               bool verbose) {
   IdentifyRequest request;
   request.estimator = estimator;
   request.estimator_options = EstimatorOptionsFromPython(config);
@@ -219,6 +234,7 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
     for (const PyRecording* r : records) gathered.push_back(r->recording);
     span = gathered;
   }
+  const ScopedSolverVerbosity verbosity(verbose);
   py::gil_scoped_release release;
   return identifier.Run(span, names);
 }
@@ -256,16 +272,17 @@ theta_dd, psi_dd} as arrays.)doc");
 
   m.def("_identify", &IdentifyRecords, py::arg("recordings"), py::arg("names"), py::arg("estimator"),
         py::arg("config"), py::arg("model"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
-        "estimators/identify.h Identify; use hosmid.identify");
+        py::arg("verbose") = false, "estimators/identify.h Identify; use hosmid.identify");
 
   m.def("_validate", [](py::handle params, const PyRecording& recording, const std::string& input,
-                        double significance, int max_lag) {
+                        double significance, int max_lag, bool verbose) {
     const Parameters p = ParametersFromPython(params);
     ValidationOptions options;
     options.significance = significance;
     options.max_lag = max_lag;
     Validation v;
     {
+      const ScopedSolverVerbosity verbosity(verbose);
       py::gil_scoped_release release;
       v = ValidateModel(p, std::nullopt, recording.recording, options);
     }
@@ -277,7 +294,7 @@ theta_dd, psi_dd} as arrays.)doc");
     traces["psi_simulated"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.psi_simulated.data());
     return py::make_tuple(ValidationToJson(v, input, ""), traces);
   }, py::arg("params"), py::arg("recording"), py::arg("input"), py::arg("significance"), py::arg("max_lag"),
-        "estimators/validation.h ValidateModel; use hosmid.validate");
+        py::arg("verbose") = false, "estimators/validation.h ValidateModel; use hosmid.validate");
 
   m.def("crlb", [](py::handle params, const PyRecording& recording, double sigma_rad,
                    const InitialState& initial_state, bool estimate_initial_state,

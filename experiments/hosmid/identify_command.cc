@@ -30,6 +30,7 @@
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
 #include "experiments/hosmid/validation_plot.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid::cli {
 namespace {
@@ -47,6 +48,7 @@ struct IdentifyArguments {
   // Whether --differentiator or --order, and --mode, were given (WithExplicitDifferentiatorChoice).
   bool name_or_order_given = false;
   bool mode_given = false;
+  bool verbose = false;  // --verbose: the solvers' own messages and reports on stderr
 };
 
 // The request of the parsed flags (estimators/identify.h): the CLI builds it once.
@@ -131,6 +133,9 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
                   "vs simulated angles, residuals, their autocorrelation and cross-correlation with the torques");
   cmd->add_option("--bound", args->bound, "Bound a fitted parameter, NAME=LO:HI (SI units; repeatable)");
   AddDifferentiatorFlags(cmd, &args->differentiator);
+  cmd->add_flag("--verbose", args->verbose,
+                "Show the solvers' own output on stderr: Ceres' progress and report per solve, its glog "
+                "warnings, CVODE's and NLopt's messages (default: quiet)");
   cmd->callback([args, cmd, action] {
     args->name_or_order_given = cmd->count("--differentiator") > 0 || cmd->count("--order") > 0;
     args->mode_given = cmd->count("--mode") > 0;
@@ -138,6 +143,7 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
       const Identifier identifier(RequestOf(*args));  // the request, validated; nothing read or run
       return;
     }
+    SetSolverVerbose(args->verbose);
     RunIdentify(*args);
   });
 }
