@@ -16,6 +16,8 @@
 // pass τa here), and the measured angles are θ + θ_off, ψ + ψ_off (MeasuredAngles).
 
 #include <cmath>
+#include <cstddef>
+#include <iterator>
 
 #include <Eigen/Core>
 
@@ -45,22 +47,49 @@ using State = Eigen::Matrix<T, 4, 1>;
 using State4d = State<double>;
 using Input2d = Eigen::Vector2d;
 
+/// The slot of parameter-table row `row` (core/parameters.h kParameterTable order) in
+/// ModelParameters<T>: every converter to the model representation goes through it.
+template <typename T>
+T& ModelSlot(ModelParameters<T>& m, std::size_t row) {
+  using M = ModelParameters<T>;
+  static constexpr T M::*kSlots[] = {&M::h,          &M::Jy,         &M::Jz,        &M::k1,
+                                     &M::k2,         &M::k3,         &M::k4,        &M::D,
+                                     &M::theta_offset, &M::psi_offset, &M::tau1_bias, &M::tau2_bias,
+                                     &M::coulomb1,   &M::coulomb2,   &M::actuator_lag};
+  static_assert(std::size(kSlots) == kParameterTable.size(), "one slot per row of the parameter table");
+  return m.*kSlots[row];
+}
+
+/// The on-flag of an extension group in ModelParameters<T>.
+template <typename T>
+bool& GroupFlag(ModelParameters<T>& m, ModelExtension e) {
+  switch (e) {
+    case ModelExtension::kOffsets: return m.has_offsets;
+    case ModelExtension::kBias: return m.has_bias;
+    case ModelExtension::kFriction: return m.has_friction;
+    case ModelExtension::kLag: return m.has_lag;
+  }
+  return m.has_offsets;  // not reached
+}
+
 /// D = Jy unless p.D is set; each extension group on when any of its parameters is set
 /// (a lag of 0 is no lag).
 inline ModelParameters<double> ToModel(const Parameters& p) {
-  ModelParameters<double> m{p.h, p.Jy, p.Jz, p.k1, p.k2, p.k3, p.k4, p.inertia_difference()};
-  m.has_bias = p.tau1_bias.has_value() || p.tau2_bias.has_value();
-  m.tau1_bias = p.tau1_bias.value_or(0.0);
-  m.tau2_bias = p.tau2_bias.value_or(0.0);
-  m.has_friction = p.coulomb1.has_value() || p.coulomb2.has_value();
-  m.coulomb1 = p.coulomb1.value_or(0.0);
-  m.coulomb2 = p.coulomb2.value_or(0.0);
-  m.friction_velocity = p.friction_velocity;
+  ModelParameters<double> m{};
+  for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
+    const ParameterInfo& info = kParameterTable[row];
+    if (info.core != nullptr) {
+      ModelSlot(m, row) = p.*info.core;
+    } else if (info.kind == ParameterKind::kInertiaDifference) {
+      ModelSlot(m, row) = p.inertia_difference();
+    } else {
+      const std::optional<double>& v = p.*info.optional;
+      ModelSlot(m, row) = v.value_or(0.0);
+      if (v.has_value()) GroupFlag(m, info.extension) = true;
+    }
+  }
   m.has_lag = p.actuator_lag.value_or(0.0) > 0.0;
-  m.actuator_lag = p.actuator_lag.value_or(0.0);
-  m.has_offsets = p.theta_offset.has_value() || p.psi_offset.has_value();
-  m.theta_offset = p.theta_offset.value_or(0.0);
-  m.psi_offset = p.psi_offset.value_or(0.0);
+  m.friction_velocity = p.friction_velocity;
   return m;
 }
 

@@ -25,13 +25,9 @@ ModelExtension ModelExtensionFromString(std::string_view name) {
 }
 
 std::vector<std::string_view> ExtensionParameterNames(ModelExtension extension) {
-  switch (extension) {
-    case ModelExtension::kOffsets: return {"theta_offset", "psi_offset"};
-    case ModelExtension::kBias: return {"tau1_bias", "tau2_bias"};
-    case ModelExtension::kFriction: return {"coulomb1", "coulomb2"};
-    case ModelExtension::kLag: return {"actuator_lag"};
-  }
-  return {};
+  std::vector<std::string_view> names;
+  for (const ParameterInfo* info : ExtensionParameters(extension)) names.push_back(info->name);
+  return names;
 }
 
 std::vector<ModelExtension> ModelStructure::Extensions() const {
@@ -64,10 +60,10 @@ std::vector<std::string_view> ModelStructure::ParameterNames() const {
 }
 
 int ModelStructure::size() const {
-  // offsets 2, bias 2, friction 2, lag 1 (ExtensionParameterNames).
-  constexpr int kGroupSizes[4] = {2, 2, 2, 1};
   int n = 0;
-  for (std::size_t i = 0; i < on.size(); ++i) n += on[i] ? kGroupSizes[i] : 0;
+  for (const ParameterInfo& info : kParameterTable) {
+    n += info.kind == ParameterKind::kExtension && Has(info.extension) ? 1 : 0;
+  }
   return n;
 }
 

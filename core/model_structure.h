@@ -18,17 +18,14 @@
 
 namespace hosmid {
 
-enum class ModelExtension { kOffsets, kBias, kFriction, kLag };
-
-inline constexpr std::array<ModelExtension, 4> kAllModelExtensions = {
-    ModelExtension::kOffsets, ModelExtension::kBias, ModelExtension::kFriction,
-    ModelExtension::kLag};
+// ModelExtension and kAllModelExtensions are declared with the parameter table
+// (core/parameters.h), whose rows name each group's parameters.
 
 /// "offsets" | "bias" | "friction" | "lag".
 std::string_view ToString(ModelExtension extension);
 /// The inverse of ToString; throws std::invalid_argument listing the known groups.
 ModelExtension ModelExtensionFromString(std::string_view name);
-/// The group's parameter names (kAllParameterNames entries), in order.
+/// The group's parameter names (the table's rows of the group, kAllParameterNames order).
 std::vector<std::string_view> ExtensionParameterNames(ModelExtension extension);
 
 /// A set of extension groups.

@@ -25,42 +25,54 @@ Parameters Parameters::Paper() {
   return p;
 }
 
+const ParameterInfo* FindParameterInfo(std::string_view name) {
+  for (const ParameterInfo& info : kParameterTable) {
+    if (info.name == name) return &info;
+  }
+  return nullptr;
+}
+
+const ParameterInfo& ParameterInfoOf(std::string_view name) {
+  if (const ParameterInfo* info = FindParameterInfo(name)) return *info;
+  throw std::invalid_argument(fmt::format("unknown parameter '{}' (known: {})", name,
+                                          fmt::join(kAllParameterNames, ", ")));
+}
+
+bool IsCoreParameter(std::string_view name) {
+  const ParameterInfo* info = FindParameterInfo(name);
+  return info != nullptr && info->kind == ParameterKind::kCore;
+}
+
+std::vector<const ParameterInfo*> ExtensionParameters(ModelExtension extension) {
+  std::vector<const ParameterInfo*> rows;
+  for (const ParameterInfo& info : kParameterTable) {
+    if (info.kind == ParameterKind::kExtension && info.extension == extension) rows.push_back(&info);
+  }
+  return rows;
+}
+
 bool Parameters::IsValid(std::string* why) const {
   auto fail = [why](std::string message) {
     if (why != nullptr) *why = std::move(message);
     return false;
   };
-  const ParameterVector v = ToVector(*this);
-  for (int i = 0; i < 7; ++i) {
-    if (!std::isfinite(v[i])) {
-      return fail(fmt::format("parameter {} is not finite ({})", kParameterNames[i], v[i]));
-    }
+  for (const ParameterInfo& info : kParameterTable) {
+    const std::optional<double> v = info.core != nullptr ? std::optional<double>(this->*info.core) : this->*info.optional;
+    if (v.has_value() && !std::isfinite(*v)) return fail(fmt::format("parameter {} is not finite ({})", info.name, *v));
   }
   if (h <= 0.0) return fail(fmt::format("h must be positive, got {}", h));
   if (Jy <= 0.0) return fail(fmt::format("Jy must be positive, got {}", Jy));
   if (Jz <= 0.0) return fail(fmt::format("Jz must be positive, got {}", Jz));
-  if (D.has_value()) {
-    if (!std::isfinite(*D)) return fail(fmt::format("parameter D is not finite ({})", *D));
-    if (Jz - *D <= 0.0) {
-      return fail(fmt::format("Jz - D must be positive (yaw inertia at 90 deg), got "
-                              "Jz = {}, D = {}",
-                              Jz, *D));
-    }
+  if (D.has_value() && Jz - *D <= 0.0) {
+    return fail(fmt::format("Jz - D must be positive (yaw inertia at 90 deg), got "
+                            "Jz = {}, D = {}",
+                            Jz, *D));
   }
-  const std::pair<const char*, const std::optional<double>*> extensions[] = {
-      {"theta_offset", &theta_offset}, {"psi_offset", &psi_offset}, {"tau1_bias", &tau1_bias},
-      {"tau2_bias", &tau2_bias},       {"coulomb1", &coulomb1},     {"coulomb2", &coulomb2},
-      {"actuator_lag", &actuator_lag}};
-  for (const auto& [name, value] : extensions) {
-    if (value->has_value() && !std::isfinite(**value)) {
-      return fail(fmt::format("parameter {} is not finite ({})", name, **value));
-    }
-  }
-  for (const auto& [name, value] : {std::pair{"coulomb1", &coulomb1}, std::pair{"coulomb2", &coulomb2},
-                                    std::pair{"actuator_lag", &actuator_lag}}) {
-    if (value->has_value() && **value < 0.0) {
-      return fail(fmt::format("{} must be >= 0, got {}", name, **value));
-    }
+  // The extensions that cannot be negative (Coulomb torques, the lag; 0 = no lag).
+  for (const ParameterInfo& info : kParameterTable) {
+    if (info.kind != ParameterKind::kExtension || !info.nonnegative()) continue;
+    const std::optional<double>& v = this->*info.optional;
+    if (v.has_value() && *v < 0.0) return fail(fmt::format("{} must be >= 0, got {}", info.name, *v));
   }
   if (!(friction_velocity > 0.0 && std::isfinite(friction_velocity))) {
     return fail(fmt::format("friction_velocity must be positive, got {}", friction_velocity));
@@ -75,73 +87,41 @@ void Parameters::Validate() const {
 
 ParameterVector ToVector(const Parameters& p) {
   ParameterVector v;
-  v << p.h, p.Jy, p.Jz, p.k1, p.k2, p.k3, p.k4;
+  for (std::size_t i = 0; i < kCoreParameterCount; ++i) v[static_cast<Eigen::Index>(i)] = p.*kParameterTable[i].core;
   return v;
 }
 
 Parameters FromVector(const ParameterVector& v) {
   Parameters p;
-  p.h = v[0];
-  p.Jy = v[1];
-  p.Jz = v[2];
-  p.k1 = v[3];
-  p.k2 = v[4];
-  p.k3 = v[5];
-  p.k4 = v[6];
+  for (std::size_t i = 0; i < kCoreParameterCount; ++i) p.*kParameterTable[i].core = v[static_cast<Eigen::Index>(i)];
   return p;
 }
 
 double ParameterByName(const Parameters& p, std::string_view name) {
-  const ParameterVector v = ToVector(p);
-  for (int i = 0; i < 7; ++i) {
-    if (kParameterNames[i] == name) return v[i];
-  }
+  const ParameterInfo* info = FindParameterInfo(name);
+  if (info != nullptr && info->kind == ParameterKind::kCore) return p.*info->core;
   if (name == "D") return p.inertia_difference();
   throw std::invalid_argument(fmt::format("unknown parameter name '{}'", name));
 }
 
-namespace {
-
-// The optional slots of kAllParameterNames (D and the extensions), by index − 7.
-// (const or not: P = Parameters or const Parameters).
-template <typename P>
-auto OptionalSlot(P& p, std::size_t index) -> decltype(&p.D) {
-  decltype(&p.D) slots[8] = {&p.D,         &p.theta_offset, &p.psi_offset,
-                                     &p.tau1_bias, &p.tau2_bias,    &p.coulomb1,
-                                     &p.coulomb2,  &p.actuator_lag};
-  return slots[index - 7];
-}
-
-std::size_t ParameterIndex(std::string_view name) {
-  for (std::size_t i = 0; i < kAllParameterNames.size(); ++i) {
-    if (kAllParameterNames[i] == name) return i;
-  }
-  throw std::invalid_argument(fmt::format("unknown parameter '{}' (known: {})", name,
-                                          fmt::join(kAllParameterNames, ", ")));
-}
-
-}  // namespace
-
 std::optional<double> FindParameter(const Parameters& p, std::string_view name) {
-  const std::size_t i = ParameterIndex(name);
-  if (i < 7) return ToVector(p)[static_cast<Eigen::Index>(i)];
-  return *OptionalSlot(p, i);
+  const ParameterInfo& info = ParameterInfoOf(name);
+  return info.core != nullptr ? std::optional<double>(p.*info.core) : p.*info.optional;
 }
 
 void SetParameter(Parameters* p, std::string_view name, double value) {
-  const std::size_t i = ParameterIndex(name);
-  if (i < 7) {
-    double* slots[7] = {&p->h, &p->Jy, &p->Jz, &p->k1, &p->k2, &p->k3, &p->k4};
-    *slots[i] = value;
+  const ParameterInfo& info = ParameterInfoOf(name);
+  if (info.core != nullptr) {
+    p->*info.core = value;
   } else {
-    *OptionalSlot(*p, i) = value;
+    p->*info.optional = value;
   }
 }
 
 void ClearParameter(Parameters* p, std::string_view name) {
-  const std::size_t i = ParameterIndex(name);
-  if (i < 7) throw std::invalid_argument(fmt::format("parameter '{}' cannot be unset", name));
-  OptionalSlot(*p, i)->reset();
+  const ParameterInfo& info = ParameterInfoOf(name);
+  if (info.core != nullptr) throw std::invalid_argument(fmt::format("parameter '{}' cannot be unset", name));
+  (p->*info.optional).reset();
 }
 
 Parameters ParametersFromJson(std::string_view json_text) {
@@ -157,8 +137,7 @@ Parameters ParametersFromJson(std::string_view json_text) {
     throw std::invalid_argument("parameters JSON must be an object with keys h, Jy, Jz, k1..k4");
   }
   Parameters p;
-  double* slots[7] = {&p.h, &p.Jy, &p.Jz, &p.k1, &p.k2, &p.k3, &p.k4};
-  bool seen[7] = {};
+  std::array<bool, kCoreParameterCount> seen{};
   for (const auto& [key, value] : object->items()) {
     if (!value.is_number()) {
       throw std::invalid_argument(fmt::format("parameter '{}' must be a number", key));
@@ -167,25 +146,15 @@ Parameters ParametersFromJson(std::string_view json_text) {
       p.friction_velocity = value.get<double>();
       continue;
     }
-    bool known = false;
-    for (int i = 0; i < 7; ++i) {
-      if (kParameterNames[i] == key) {
-        *slots[i] = value.get<double>();
-        seen[i] = known = true;
-      }
-    }
-    for (std::size_t i = 7; i < kAllParameterNames.size() && !known; ++i) {
-      if (kAllParameterNames[i] == key) {
-        *OptionalSlot(p, i) = value.get<double>();
-        known = true;
-      }
-    }
-    if (!known) {
+    const ParameterInfo* info = FindParameterInfo(key);
+    if (info == nullptr) {
       throw std::invalid_argument(fmt::format("unknown parameter key '{}' (known: {}, friction_velocity)",
                                               key, fmt::join(kAllParameterNames, ", ")));
     }
+    SetParameter(&p, key, value.get<double>());
+    if (info->kind == ParameterKind::kCore) seen[static_cast<std::size_t>(info - kParameterTable.data())] = true;
   }
-  for (int i = 0; i < 7; ++i) {
+  for (std::size_t i = 0; i < kCoreParameterCount; ++i) {
     if (!seen[i]) {
       throw std::invalid_argument(
           fmt::format("parameters JSON lacks the key '{}'", kParameterNames[i]));
@@ -206,11 +175,9 @@ Parameters ReadParametersJson(const std::filesystem::path& path) {
 
 std::string ParametersToJson(const Parameters& p) {
   nlohmann::ordered_json j;
-  const ParameterVector v = ToVector(p);
-  for (int i = 0; i < 7; ++i) j[std::string(kParameterNames[i])] = v[i];
-  for (std::size_t i = 7; i < kAllParameterNames.size(); ++i) {
-    const std::optional<double>& slot = *OptionalSlot(p, i);
-    if (slot.has_value()) j[std::string(kAllParameterNames[i])] = *slot;
+  for (const ParameterInfo& info : kParameterTable) {
+    const std::optional<double> v = FindParameter(p, info.name);
+    if (v.has_value()) j[std::string(info.name)] = *v;
   }
   if (p.coulomb1.has_value() || p.coulomb2.has_value() ||
       p.friction_velocity != Parameters::kDefaultFrictionVelocity) {

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -54,11 +55,117 @@ struct Parameters {
   void Validate() const;
 };
 
+/// The real-hardware extension groups of the model (docs/model.md, "Model extensions";
+/// core/model_structure.h names them and holds a set of them).
+enum class ModelExtension { kOffsets, kBias, kFriction, kLag };
+
+inline constexpr std::array<ModelExtension, 4> kAllModelExtensions = {
+    ModelExtension::kOffsets, ModelExtension::kBias, ModelExtension::kFriction,
+    ModelExtension::kLag};
+
+/// What part of the model a parameter belongs to.
+enum class ParameterKind {
+  kCore,                // the seven, always estimated: [h, Jy, Jz, k1, k2, k3, k4]
+  kInertiaDifference,   // D, estimated when asked (else D = Jy)
+  kExtension,           // a parameter of an extension group (ParameterInfo::extension)
+};
+
+/// How the output-error fit treats a parameter (solvers/fit_coordinates.h): the coordinate
+/// z it fits and its bound.
+enum class ParameterScale {
+  kLogarithmic,        // positive: z = log q (h, Jy, Jz, D, T_a)
+  kSpring,             // ≥ 0, z = q / its start value (k1..k4)
+  kAngle,              // z = q / the motion amplitude (offsets)
+  kTorque,             // z = q / (k̄ × motion amplitude) (biases)
+  kNonnegativeTorque,  // the same, ≥ 0 (Coulomb torques)
+};
+
+/// One row of THE parameter table: every representation of the parameter set — the
+/// vector order, JSON keys, Python's order, --fix/--bound lookups, reports, the fit's
+/// coordinates — is read from kParameterTable.
+struct ParameterInfo {
+  std::string_view name;         // key in JSON, --fix/--bound, Python, reports
+  std::string_view unit;         // SI
+  ParameterKind kind;
+  ModelExtension extension;      // its group (kind kExtension only)
+  ParameterScale scale;
+  // Its slot in Parameters: `core` for the seven, `optional` for D and the extensions.
+  double Parameters::*core;
+  std::optional<double> Parameters::*optional;
+  std::string_view description;  // one line
+
+  /// The value must be ≥ 0 (k1..k4, Coulomb) or > 0 (the logarithmic ones).
+  constexpr bool nonnegative() const {
+    return scale == ParameterScale::kSpring || scale == ParameterScale::kNonnegativeTorque ||
+           scale == ParameterScale::kLogarithmic;
+  }
+};
+
+/// The canonical order: the seven, D, then the extension parameters in group order.
+inline constexpr std::array<ParameterInfo, 15> kParameterTable = {{
+    {"h", "N·m·s", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, &Parameters::h, nullptr,
+     "spin angular momentum of the rotor"},
+    {"Jy", "kg·m²", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, &Parameters::Jy, nullptr,
+     "total moment of inertia, pitch channel"},
+    {"Jz", "kg·m²", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, &Parameters::Jz, nullptr,
+     "total moment of inertia, yaw channel"},
+    {"k1", "N·m/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k1, nullptr,
+     "pitch spring constant"},
+    {"k2", "N·m·s/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k2, nullptr,
+     "pitch viscous friction constant"},
+    {"k3", "N·m/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k3, nullptr,
+     "yaw spring constant"},
+    {"k4", "N·m·s/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k4, nullptr,
+     "yaw viscous friction constant"},
+    {"D", "kg·m²", ParameterKind::kInertiaDifference, {}, ParameterScale::kLogarithmic, nullptr, &Parameters::D,
+     "inertia difference in the large-angle terms (D = Jy unless estimated)"},
+    {"theta_offset", "rad", ParameterKind::kExtension, ModelExtension::kOffsets, ParameterScale::kAngle, nullptr,
+     &Parameters::theta_offset, "measured θ − true θ"},
+    {"psi_offset", "rad", ParameterKind::kExtension, ModelExtension::kOffsets, ParameterScale::kAngle, nullptr,
+     &Parameters::psi_offset, "measured ψ − true ψ"},
+    {"tau1_bias", "N·m", ParameterKind::kExtension, ModelExtension::kBias, ParameterScale::kTorque, nullptr,
+     &Parameters::tau1_bias, "constant torque added to τ1"},
+    {"tau2_bias", "N·m", ParameterKind::kExtension, ModelExtension::kBias, ParameterScale::kTorque, nullptr,
+     &Parameters::tau2_bias, "constant torque added to τ2"},
+    {"coulomb1", "N·m", ParameterKind::kExtension, ModelExtension::kFriction, ParameterScale::kNonnegativeTorque,
+     nullptr, &Parameters::coulomb1, "Coulomb friction torque, pitch: −c·tanh(θ̇ / v_s)"},
+    {"coulomb2", "N·m", ParameterKind::kExtension, ModelExtension::kFriction, ParameterScale::kNonnegativeTorque,
+     nullptr, &Parameters::coulomb2, "Coulomb friction torque, yaw: −c·tanh(ψ̇ / v_s)"},
+    {"actuator_lag", "s", ParameterKind::kExtension, ModelExtension::kLag, ParameterScale::kLogarithmic, nullptr,
+     &Parameters::actuator_lag, "actuator time constant T_a: T_a dτa/dt = τ_cmd − τa"},
+}};
+
+/// The number of the seven (the rows of kind kCore, first in the table).
+inline constexpr std::size_t kCoreParameterCount = 7;
+
+namespace internal {
+template <std::size_t N>
+constexpr std::array<std::string_view, N> TableNames() {
+  std::array<std::string_view, N> names{};
+  for (std::size_t i = 0; i < N; ++i) names[i] = kParameterTable[i].name;
+  return names;
+}
+}  // namespace internal
+
 /// Names of the seven identified parameters, in the canonical order
-/// [h, Jy, Jz, k1, k2, k3, k4] used by every vector form.
-inline constexpr std::array<std::string_view, 7> kParameterNames = {"h",  "Jy", "Jz", "k1",
-                                                                    "k2", "k3", "k4"};
+/// [h, Jy, Jz, k1, k2, k3, k4] used by every vector form (the table's first rows).
+inline constexpr std::array<std::string_view, kCoreParameterCount> kParameterNames =
+    internal::TableNames<kCoreParameterCount>();
 using ParameterVector = Eigen::Matrix<double, 7, 1>;
+
+/// Every name a parameters JSON may hold besides friction_velocity, in table order: the
+/// seven, D, then the extension parameters in group order (offsets, bias, friction, lag).
+inline constexpr std::array<std::string_view, kParameterTable.size()> kAllParameterNames =
+    internal::TableNames<kParameterTable.size()>();
+
+/// The table's row of a name; null if it is not a parameter.
+const ParameterInfo* FindParameterInfo(std::string_view name);
+/// The table's row of a name; throws std::invalid_argument listing the known names.
+const ParameterInfo& ParameterInfoOf(std::string_view name);
+/// Whether `name` is one of the seven.
+bool IsCoreParameter(std::string_view name);
+/// The rows of an extension group, in table order.
+std::vector<const ParameterInfo*> ExtensionParameters(ModelExtension extension);
 
 /// [h, Jy, Jz, k1, k2, k3, k4]; D is not part of the vector.
 ParameterVector ToVector(const Parameters& p);
@@ -67,12 +174,6 @@ Parameters FromVector(const ParameterVector& v);
 /// The parameter by name (one of kParameterNames, or "D"); throws on an unknown name.
 double ParameterByName(const Parameters& p, std::string_view name);
 
-/// Every name a parameters JSON may hold besides friction_velocity: the seven, D, then
-/// the extension parameters in group order (offsets, bias, friction, lag).
-inline constexpr std::array<std::string_view, 15> kAllParameterNames = {
-    "h",        "Jy",        "Jz",        "k1",       "k2",       "k3",
-    "k4",       "D",         "theta_offset", "psi_offset", "tau1_bias", "tau2_bias",
-    "coulomb1", "coulomb2",  "actuator_lag"};
 /// The slot of a named parameter (kAllParameterNames): the seven are always set, D and
 /// the extensions may be unset (nullopt). Throws std::invalid_argument on an unknown name.
 std::optional<double> FindParameter(const Parameters& p, std::string_view name);

@@ -38,10 +38,13 @@ std::string Identification::Report() const {
     out += fmt::format("  {:<4} {:>15.8e} {:>13}\n", kParameterNames[i], v[i], se);
   }
   if (s.estimate.parameters.D) out += fmt::format("  {:<4} {:>15.8e}\n", "D", *s.estimate.parameters.D);
-  for (const auto& [name, se] : s.estimate.extension_standard_errors) {
-    out += fmt::format("  {:<4} {:>15.8e} {:>13}\n", name,
-                       FindParameter(s.estimate.parameters, name).value_or(std::nan("")),
-                       fmt::format("± {:.3e}", se));
+  // The extension parameters with a standard error, in the parameter table's order.
+  for (const ParameterInfo& info : kParameterTable) {
+    const auto se = s.estimate.extension_standard_errors.find(std::string(info.name));
+    if (info.kind == ParameterKind::kCore || se == s.estimate.extension_standard_errors.end()) continue;
+    out += fmt::format("  {:<4} {:>15.8e} {:>13}\n", info.name,
+                       FindParameter(s.estimate.parameters, info.name).value_or(std::nan("")),
+                       fmt::format("± {:.3e}", se->second));
   }
   // The model line and the glitches of a strategy that selects a structure (its details).
   static const OutputErrorDetails kNone;

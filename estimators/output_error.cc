@@ -439,14 +439,11 @@ Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::stri
   e.initial_state = fit.initial_state;
   e.standard_errors = fit.standard_errors;
   e.crlb_standard_deviations = fit.crlb_standard_deviations;
-  auto is_seven = [](const std::string& name) {
-    return std::find(kParameterNames.begin(), kParameterNames.end(), name) != kParameterNames.end();
-  };
   for (const auto& [name, value] : fit.standard_errors_by_name) {
-    if (!is_seven(name)) e.extension_standard_errors[name] = value;
+    if (!IsCoreParameter(name)) e.extension_standard_errors[name] = value;
   }
   for (const auto& [name, value] : fit.crlb_by_name) {
-    if (!is_seven(name)) e.extension_crlb[name] = value;
+    if (!IsCoreParameter(name)) e.extension_crlb[name] = value;
   }
   return e;
 }
@@ -507,8 +504,9 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
     // An explicit structure: a fixed or bounded extension parameter must belong to it.
     const std::vector<std::string_view> names = ModelStructure::Parse(model).ParameterNames();
     auto belongs = [&](const std::string& name) {
-      return std::find(kParameterNames.begin(), kParameterNames.end(), name) != kParameterNames.end() ||
-             name == "D" || std::find(names.begin(), names.end(), name) != names.end();
+      const ParameterInfo* info = FindParameterInfo(name);
+      return info != nullptr && (info->kind != ParameterKind::kExtension ||
+                                 std::find(names.begin(), names.end(), name) != names.end());
     };
     for (const auto& [name, value] : fixed) {
       if (!belongs(name)) return fail(fmt::format("cannot fix '{}': model '{}' does not include it", name, model));
@@ -518,7 +516,7 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
     }
   }
   for (const auto& [name, value] : fixed) {
-    if (std::find(kAllParameterNames.begin(), kAllParameterNames.end(), name) == kAllParameterNames.end()) {
+    if (FindParameterInfo(name) == nullptr) {
       return fail(fmt::format("cannot fix '{}': not a parameter (known: {})", name, fmt::join(kAllParameterNames, ", ")));
     }
     if (!std::isfinite(value)) return fail(fmt::format("fixed value of '{}' is not finite", name));
@@ -543,18 +541,23 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   Options o = options_;
   o.fit.extensions = structure;
   o.fit.fixed.clear();
-  const std::vector<std::string_view> extension_names = structure.ParameterNames();
+  // A fixed or bounded parameter applies when the structure fits it: the seven always, D
+  // when estimated, an extension's when its group is on.
+  auto fitted = [&](const std::string& name) {
+    const ParameterInfo& info = ParameterInfoOf(name);
+    switch (info.kind) {
+      case ParameterKind::kCore: return true;
+      case ParameterKind::kInertiaDifference: return o.fit.estimate_inertia_difference;
+      case ParameterKind::kExtension: return structure.Has(info.extension);
+    }
+    return false;
+  };
   for (const auto& [name, value] : options_.fixed) {
-    const bool fitted = std::find(kParameterNames.begin(), kParameterNames.end(), name) != kParameterNames.end() ||
-                        (name == "D" && o.fit.estimate_inertia_difference) ||
-                        std::find(extension_names.begin(), extension_names.end(), name) != extension_names.end();
-    if (fitted) o.fit.fixed.push_back(name);
+    if (fitted(name)) o.fit.fixed.push_back(name);
   }
   for (auto it = o.fit.bounds.begin(); it != o.fit.bounds.end();) {
-    const bool extension = std::find(kParameterNames.begin(), kParameterNames.end(), it->first) == kParameterNames.end() &&
-                           it->first != "D";
-    const bool fitted = !extension || std::find(extension_names.begin(), extension_names.end(), it->first) != extension_names.end();
-    it = fitted ? std::next(it) : o.fit.bounds.erase(it);
+    const bool bounded = ParameterInfoOf(it->first).kind == ParameterKind::kInertiaDifference || fitted(it->first);
+    it = bounded ? std::next(it) : o.fit.bounds.erase(it);
   }
   // An extended structure starts from the extended equation-error regression when it
   // solves (the nominal start knows nothing of the extensions), else from `start`.

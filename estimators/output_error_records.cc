@@ -72,20 +72,23 @@ ModelStructure JointStructure(const OutputErrorEstimator::Options& o, const std:
 // parameters (the seven, D and the extensions other than the offsets).
 void CompareWithJoint(const Estimate& joint, const std::map<std::string, double>& fixed, RecordReport* r) {
   const Estimate& own = r->own.estimate;
-  auto standard_error = [](const Estimate& e, const std::string& name) -> double {
-    for (int i = 0; i < 7; ++i) {
-      if (kParameterNames[i] == name) return e.standard_errors ? (*e.standard_errors)[i] : std::nan("");
+  auto standard_error = [](const Estimate& e, const ParameterInfo& info) -> double {
+    if (info.kind == ParameterKind::kCore) {
+      return e.standard_errors ? (*e.standard_errors)[&info - kParameterTable.data()] : std::nan("");
     }
-    const auto it = e.extension_standard_errors.find(name);
+    const auto it = e.extension_standard_errors.find(std::string(info.name));
     return it == e.extension_standard_errors.end() ? std::nan("") : it->second;
   };
   double worst = 0.0;
-  for (std::string_view view : kAllParameterNames) {
-    const std::string name(view);
-    if (name == "theta_offset" || name == "psi_offset" || fixed.count(name)) continue;
+  for (const ParameterInfo& info : kParameterTable) {
+    const std::string name(info.name);
+    // The shared parameters: not a log's offsets, not a fixed one.
+    if ((info.kind == ParameterKind::kExtension && info.extension == ModelExtension::kOffsets) || fixed.count(name)) {
+      continue;
+    }
     const std::optional<double> a = FindParameter(own.parameters, name);
     const std::optional<double> b = FindParameter(joint.parameters, name);
-    const double sa = standard_error(own, name), sb = standard_error(joint, name);
+    const double sa = standard_error(own, info), sb = standard_error(joint, info);
     if (!a || !b || !std::isfinite(sa) || !std::isfinite(sb)) continue;
     const double variance = std::max(sa * sa - sb * sb, 0.01 * sa * sa);
     const double z = std::abs(*a - *b) / std::sqrt(variance);

@@ -41,7 +41,7 @@ double ParseNumber(const std::string& text, const std::string& what) {
 }
 
 void CheckName(const std::string& name, const std::string& entry) {
-  if (std::find(kAllParameterNames.begin(), kAllParameterNames.end(), name) == kAllParameterNames.end()) {
+  if (FindParameterInfo(name) == nullptr) {
     throw std::invalid_argument(fmt::format("'{}': unknown parameter '{}' (known: {})", entry, name,
                                             fmt::join(kAllParameterNames, ", ")));
   }

@@ -35,9 +35,10 @@ json ParameterObject(const ParameterVector& v, const std::optional<double>& D = 
 json EstimateObject(const Estimate& e) {
   json object = json::object();
   object["parameters"] = ParameterObject(ToVector(e.parameters), e.parameters.D);
-  for (std::size_t i = 8; i < kAllParameterNames.size(); ++i) {
-    const std::optional<double> v = FindParameter(e.parameters, kAllParameterNames[i]);
-    if (v) object["parameters"][std::string(kAllParameterNames[i])] = Number(*v);
+  for (const ParameterInfo& info : kParameterTable) {
+    if (info.kind != ParameterKind::kExtension) continue;
+    const std::optional<double>& v = e.parameters.*info.optional;
+    if (v) object["parameters"][std::string(info.name)] = Number(*v);
   }
   if (e.parameters.coulomb1 || e.parameters.coulomb2) {
     object["parameters"]["friction_velocity"] = e.parameters.friction_velocity;
@@ -70,19 +71,17 @@ ParameterVector ParameterVectorFromObject(const json& object, const std::string&
   if (!object.is_object()) throw std::invalid_argument(fmt::format("result '{}' must be an object", what));
   ParameterVector v = ParameterVector::Constant(kNaN);
   for (const auto& [key, value] : object.items()) {
-    int index = -1;
-    for (int i = 0; i < 7; ++i) {
-      if (kParameterNames[i] == key) index = i;
-    }
-    if (index < 0 && std::find(kAllParameterNames.begin(), kAllParameterNames.end(), key) != kAllParameterNames.end()) {
-      (*extensions)[key] = NumberOrNull(value, fmt::format("result '{}.{}'", what, key));
-      continue;
-    }
-    if (index < 0) {
+    const ParameterInfo* info = FindParameterInfo(key);
+    if (info == nullptr) {
       throw std::invalid_argument(fmt::format(
           "unknown key '{}.{}' (known: h, Jy, Jz, k1, k2, k3, k4)", what, key));
     }
-    v[index] = NumberOrNull(value, fmt::format("result '{}.{}'", what, key));
+    const double number = NumberOrNull(value, fmt::format("result '{}.{}'", what, key));
+    if (info->kind == ParameterKind::kCore) {
+      v[info - kParameterTable.data()] = number;
+    } else {
+      (*extensions)[key] = number;
+    }
   }
   return v;
 }

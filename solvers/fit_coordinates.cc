@@ -88,18 +88,28 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
     k_mean += 0.25 * *k[i];
   }
   const double motion = MotionAmplitude(record);
-  for (int i : {0, 1, 2}) coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
-  if (options.estimate_inertia_difference) coordinates.logarithmic[7] = true;
-  for (int i = coordinates.layout.extension_offset(); i < coordinates.layout.initial_state_offset(); ++i) {
-    const std::string& name = coordinates.names[static_cast<std::size_t>(i)];
-    const double value = std::abs(*FindParameter(p0, name));
-    if (name == "actuator_lag") {
+  // The seven and D: logarithmic where the table says so (h, Jy, Jz, D); k1..k4 above.
+  for (int i = 0; i < coordinates.layout.extension_offset(); ++i) {
+    if (ParameterInfoOf(coordinates.names[static_cast<std::size_t>(i)]).scale == ParameterScale::kLogarithmic) {
       coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
-    } else if (name == "theta_offset" || name == "psi_offset") {
-      coordinates.scale[i] = std::max(value, motion);
-    } else {
-      coordinates.scale[i] = std::max(value, k_mean * motion);
-      coordinates.nonnegative[static_cast<std::size_t>(i)] = name == "coulomb1" || name == "coulomb2";
+    }
+  }
+  for (int i = coordinates.layout.extension_offset(); i < coordinates.layout.initial_state_offset(); ++i) {
+    const ParameterInfo& info = ParameterInfoOf(coordinates.names[static_cast<std::size_t>(i)]);
+    const double value = std::abs(*FindParameter(p0, info.name));
+    switch (info.scale) {
+      case ParameterScale::kLogarithmic:
+        coordinates.logarithmic[static_cast<std::size_t>(i)] = true;
+        break;
+      case ParameterScale::kAngle:
+        coordinates.scale[i] = std::max(value, motion);
+        break;
+      case ParameterScale::kTorque:
+      case ParameterScale::kNonnegativeTorque:
+      case ParameterScale::kSpring:
+        coordinates.scale[i] = std::max(value, k_mean * motion);
+        coordinates.nonnegative[static_cast<std::size_t>(i)] = info.scale != ParameterScale::kTorque;
+        break;
     }
   }
   const double nutation = p0.h / std::sqrt(p0.Jy * p0.Jz);

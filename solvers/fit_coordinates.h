@@ -74,23 +74,9 @@ struct Coordinates {
   }
   ModelParameters<double> Model(const Eigen::VectorXd& q) const {
     ModelParameters<double> m = base;
-    m.h = q[0];
-    m.Jy = q[1];
-    m.Jz = q[2];
-    m.k1 = q[3];
-    m.k2 = q[4];
-    m.k3 = q[5];
-    m.k4 = q[6];
-    m.D = layout.with_inertia_difference ? q[7] : q[1];
-    int i = layout.extension_offset();
-    for (ModelExtension e : layout.extensions.Extensions()) {
-      switch (e) {
-        case ModelExtension::kOffsets: m.theta_offset = q[i++]; m.psi_offset = q[i++]; break;
-        case ModelExtension::kBias: m.tau1_bias = q[i++]; m.tau2_bias = q[i++]; break;
-        case ModelExtension::kFriction: m.coulomb1 = q[i++]; m.coulomb2 = q[i++]; break;
-        case ModelExtension::kLag: m.actuator_lag = q[i++]; break;
-      }
-    }
+    const std::vector<std::size_t> rows = layout.ParameterRows();
+    for (std::size_t i = 0; i < rows.size(); ++i) ModelSlot(m, rows[i]) = q[static_cast<Eigen::Index>(i)];
+    if (!layout.with_inertia_difference) m.D = q[1];
     return m;
   }
   State4d InitialState(const Eigen::VectorXd& q) const {

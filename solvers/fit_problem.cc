@@ -224,7 +224,11 @@ bool RecordCost::Evaluate(double const* const* parameters, double* residuals, do
 
 namespace {
 
-bool IsOffset(const std::string& name) { return name == "theta_offset" || name == "psi_offset"; }
+// A log's own parameter: its sensor offsets (the offsets group of the parameter table).
+bool IsLogsOwn(const std::string& name) {
+  const ParameterInfo* info = FindParameterInfo(name);
+  return info != nullptr && info->kind == ParameterKind::kExtension && info->extension == ModelExtension::kOffsets;
+}
 
 }  // namespace
 
@@ -241,7 +245,7 @@ FitProblem::FitProblem(std::span<const FitRecord> records, std::vector<StartPoin
     ColumnHome& h = homes[static_cast<std::size_t>(i)];
     if (i >= state) {
       h = {ColumnHome::Block::kState, state_size++};
-    } else if (IsOffset(c0.names[static_cast<std::size_t>(i)])) {
+    } else if (IsLogsOwn(c0.names[static_cast<std::size_t>(i)])) {
       h = {ColumnHome::Block::kLog, log_size_++};
     } else {
       h = {ColumnHome::Block::kShared, shared_size_++};

@@ -339,9 +339,7 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
   if (!(horizon_growth > 1.0 && std::isfinite(horizon_growth))) {
     return fail(fmt::format("horizon_growth must be > 1, got {}", horizon_growth));
   }
-  auto known = [](const std::string& name) {
-    return std::find(kAllParameterNames.begin(), kAllParameterNames.end(), name) != kAllParameterNames.end();
-  };
+  auto known = [](const std::string& name) { return FindParameterInfo(name) != nullptr; };
   for (const std::string& name : fixed) {
     if (!known(name)) return fail(fmt::format("fixed parameter '{}' is not a parameter name", name));
   }

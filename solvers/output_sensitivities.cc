@@ -43,37 +43,17 @@ bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
   p.has_lag = model.has_lag;
   p.has_offsets = model.has_offsets;
   p.friction_velocity = model.friction_velocity;
-  p.tau1_bias = Jet(model.tau1_bias);
-  p.tau2_bias = Jet(model.tau2_bias);
-  p.coulomb1 = Jet(model.coulomb1);
-  p.coulomb2 = Jet(model.coulomb2);
-  p.actuator_lag = Jet(model.actuator_lag);
-  p.theta_offset = Jet(model.theta_offset);
-  p.psi_offset = Jet(model.psi_offset);
-  // The extension columns: each group's parameters get their dual parts.
-  int column = layout.extension_offset();
-  for (ModelExtension e : layout.extensions.Extensions()) {
-    switch (e) {
-      case ModelExtension::kOffsets:
-        HOSMID_CHECK(model.has_offsets);
-        p.theta_offset = dual(model.theta_offset, column++);
-        p.psi_offset = dual(model.psi_offset, column++);
-        break;
-      case ModelExtension::kBias:
-        HOSMID_CHECK(model.has_bias);
-        p.tau1_bias = dual(model.tau1_bias, column++);
-        p.tau2_bias = dual(model.tau2_bias, column++);
-        break;
-      case ModelExtension::kFriction:
-        HOSMID_CHECK(model.has_friction);
-        p.coulomb1 = dual(model.coulomb1, column++);
-        p.coulomb2 = dual(model.coulomb2, column++);
-        break;
-      case ModelExtension::kLag:
-        HOSMID_CHECK(model.has_lag);
-        p.actuator_lag = dual(model.actuator_lag, column++);
-        break;
-    }
+  ModelParameters<double> values_of = model;
+  // The extension parameters: constants, but the columns' (each group's parameters, in
+  // the layout's column order) get their dual parts.
+  const std::vector<std::size_t> rows = layout.ParameterRows();
+  for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
+    if (kParameterTable[row].kind == ParameterKind::kExtension) ModelSlot(p, row) = Jet(ModelSlot(values_of, row));
+  }
+  for (int column = layout.extension_offset(); column < layout.initial_state_offset(); ++column) {
+    const std::size_t row = rows[static_cast<std::size_t>(column)];
+    HOSMID_CHECK(GroupFlag(values_of, kParameterTable[row].extension));
+    ModelSlot(p, row) = dual(ModelSlot(values_of, row), column);
   }
   State<Jet> x;
   for (int i = 0; i < 4; ++i) {
@@ -154,11 +134,21 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
   return JetTrajectory<20>(model, x0, t, torque, substeps, layout, sink);
 }
 
+std::vector<std::size_t> SensitivityLayout::ParameterRows() const {
+  std::vector<std::size_t> rows;
+  for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
+    const ParameterInfo& info = kParameterTable[row];
+    const bool column = info.kind == ParameterKind::kCore ||
+                        (info.kind == ParameterKind::kInertiaDifference && with_inertia_difference) ||
+                        (info.kind == ParameterKind::kExtension && extensions.Has(info.extension));
+    if (column) rows.push_back(row);
+  }
+  return rows;
+}
+
 std::vector<std::string> SensitivityLayout::ColumnNames() const {
   std::vector<std::string> names;
-  for (std::string_view n : kParameterNames) names.emplace_back(n);
-  if (with_inertia_difference) names.emplace_back("D");
-  for (std::string_view n : extensions.ParameterNames()) names.emplace_back(n);
+  for (std::size_t row : ParameterRows()) names.emplace_back(kParameterTable[row].name);
   if (with_initial_state) {
     for (const char* n : {"theta0", "theta_rate0", "psi0", "psi_rate0"}) names.emplace_back(n);
   }

@@ -40,6 +40,9 @@ struct SensitivityLayout {
   /// Column names in order (kAllParameterNames entries, then theta0, theta_rate0, psi0,
   /// psi_rate0).
   std::vector<std::string> ColumnNames() const;
+  /// The parameter table's row (core/parameters.h) of each parameter column, in order
+  /// (initial_state_offset() entries).
+  std::vector<std::size_t> ParameterRows() const;
 };
 
 /// The largest number of columns (7 parameters + D + 7 extension parameters + 4 initial

@@ -2,11 +2,16 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <string>
+#include <vector>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
 
+#include "core/dynamics.h"
 #include "core/file_checks.h"
+#include "core/model_structure.h"
 
 namespace hosmid {
 namespace {
@@ -166,6 +171,60 @@ TEST(ParametersTest, AFolderOrAnOversizedFileIsNamed) {
         << e.what();
   }
   std::filesystem::remove(big);
+}
+
+// THE parameter table (core/parameters.h): every representation reads it. Each row's
+// slot in Parameters, in the model (ModelSlot) and its name agree; the name arrays, the
+// groups' names, JSON and the lookups follow it.
+TEST(ParameterTableTest, EveryRepresentationFollowsTheTable) {
+  Parameters p = Parameters::Paper();
+  for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
+    SetParameter(&p, kParameterTable[row].name, 1e-4 * static_cast<double>(kParameterTable.size() - row));
+  }
+  ModelParameters<double> m = ToModel(p);
+  // The model's fields by their own names, independently of ModelSlot.
+  const std::map<std::string, double> fields = {
+      {"h", m.h},           {"Jy", m.Jy},       {"Jz", m.Jz},         {"k1", m.k1},
+      {"k2", m.k2},         {"k3", m.k3},       {"k4", m.k4},         {"D", m.D},
+      {"theta_offset", m.theta_offset}, {"psi_offset", m.psi_offset}, {"tau1_bias", m.tau1_bias},
+      {"tau2_bias", m.tau2_bias}, {"coulomb1", m.coulomb1}, {"coulomb2", m.coulomb2},
+      {"actuator_lag", m.actuator_lag}};
+  ASSERT_EQ(fields.size(), kParameterTable.size());
+  for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
+    const ParameterInfo& info = kParameterTable[row];
+    const double value = 1e-4 * static_cast<double>(kParameterTable.size() - row);
+    EXPECT_EQ(kAllParameterNames[row], info.name);
+    EXPECT_EQ(FindParameterInfo(info.name), &info);
+    EXPECT_EQ(*FindParameter(p, info.name), value) << info.name;
+    EXPECT_EQ(fields.at(std::string(info.name)), value) << info.name;
+    EXPECT_EQ(ModelSlot(m, row), value) << info.name;
+    EXPECT_EQ(IsCoreParameter(info.name), row < kCoreParameterCount) << info.name;
+    EXPECT_FALSE(info.unit.empty()) << info.name;
+  }
+  EXPECT_TRUE(m.has_offsets && m.has_bias && m.has_friction && m.has_lag);
+  for (std::size_t i = 0; i < kCoreParameterCount; ++i) EXPECT_EQ(kParameterNames[i], kAllParameterNames[i]);
+  EXPECT_EQ(ToVector(p)[3], *FindParameter(p, "k1"));  // k1, the vector's fourth entry
+  // The groups' parameter names are their rows, in table order.
+  for (ModelExtension e : kAllModelExtensions) {
+    std::vector<std::string_view> rows;
+    for (const ParameterInfo& info : kParameterTable) {
+      if (info.kind == ParameterKind::kExtension && info.extension == e) rows.push_back(info.name);
+    }
+    EXPECT_EQ(ExtensionParameterNames(e), rows) << ToString(e);
+  }
+  // JSON keys in table order, and back.
+  const std::string json = ParametersToJson(p);
+  std::size_t previous = 0;
+  for (const ParameterInfo& info : kParameterTable) {
+    const std::size_t at = json.find("\"" + std::string(info.name) + "\"");
+    ASSERT_NE(at, std::string::npos) << info.name;
+    EXPECT_GE(at, previous) << info.name;
+    previous = at;
+  }
+  const Parameters back = ParametersFromJson(json);
+  for (const ParameterInfo& info : kParameterTable) EXPECT_EQ(FindParameter(back, info.name), FindParameter(p, info.name));
+  EXPECT_EQ(FindParameterInfo("Jq"), nullptr);
+  EXPECT_THROW(ParameterInfoOf("Jq"), std::invalid_argument);
 }
 
 }  // namespace
