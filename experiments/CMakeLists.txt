@@ -33,13 +33,19 @@ if(HOSMID_WITH_MPI)
   target_compile_definitions(hosmid_experiment_support PRIVATE HOSMID_WITH_MPI=1)
 endif()
 
-# One experiment per experiments/exp_*.cc.
+# One experiment per experiments/exp_*.cc; exp_<name>_support.cc, where there is one, holds
+# helpers of experiment <name> alone (its report, its signals) and is built into it.
 file(GLOB HOSMID_EXPERIMENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exp_*.cc)
+list(FILTER HOSMID_EXPERIMENT_SOURCES EXCLUDE REGEX "_support\\.cc$")
 set(HOSMID_EXPERIMENT_NAMES "" CACHE INTERNAL "experiment binaries")
 foreach(source ${HOSMID_EXPERIMENT_SOURCES})
   get_filename_component(name ${source} NAME_WE)
+  set(helpers "")
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}_support.cc)
+    set(helpers ${CMAKE_CURRENT_SOURCE_DIR}/${name}_support.cc)
+  endif()
   hosmid_add_experiment(${name}
-    SOURCES ${source}
+    SOURCES ${source} ${helpers}
     DEPS hosmid_experiment_support hosmid::estimators hosmid::solvers hosmid::core
          CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
   list(APPEND names ${name})

@@ -148,6 +148,8 @@ Pipeline OutputErrorPipeline(const std::string& start_from) {
   return p;
 }
 
+bool RefinesStart(const std::string& estimator) { return estimator == "output-error"; }
+
 OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty) {
   OutputErrorEstimator::Options o;
   o.fit.compute_uncertainty = compute_uncertainty;
@@ -172,7 +174,7 @@ std::unique_ptr<Estimator> MakePipelineEstimator(const Pipeline& pipeline,
                                                  const OutputErrorEstimator::Options& output_error) {
   EstimatorOptions options = pipeline.options;
   SetTorqueAlignment(pipeline.torque_alignment, &options);
-  if (pipeline.estimator == "output-error") {
+  if (RefinesStart(pipeline.estimator)) {
     options.output_error = output_error;
     options.output_error.start_estimator = "";
   }

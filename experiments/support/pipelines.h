@@ -111,6 +111,12 @@ Pipeline JointPipeline();
 /// output-error: the nonlinear output-error fit started from `start_from`.
 Pipeline OutputErrorPipeline(const std::string& start_from = "separated");
 
+/// Whether the estimator `estimator` (a registry name) refines a start estimate, as the
+/// output-error fit does: its pipeline starts from another's estimate (start_from), comes
+/// after it, and gets the experiment's output-error options. The one test of it in
+/// experiments/ (for now by the name; later by the estimator's traits).
+bool RefinesStart(const std::string& estimator);
+
 /// Output-error options used by the experiments (uncertainty optional: it costs time;
 /// 3 RK4 substeps per sample interval, see pipelines.cc).
 OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty);
