@@ -25,7 +25,6 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <iostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,6 +41,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/study.h"
 #include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
@@ -49,14 +49,27 @@ namespace {
 
 constexpr int kMinOrder = 1;
 constexpr int kMaxOrder = 7;
+const std::vector<Discretization> kDiscretizations{Discretization::kEuler, Discretization::kTaylor};
 
-struct Combination {
-  int order = 0;
-  Discretization discretization = Discretization::kTaylor;
-  std::size_t sigma_index = 0;
-  std::uint64_t seed = 0;
+// --- what it studies ------------------------------------------------------------------
+
+struct Spec {
+  double duration_s = 8.0;  // record length, s
+  double rate_hz = 3000.0;  // sample rate, Hz
+  double sigma = 1e-6;      // noise 1σ of the noisy records, rad
+  void AddOptions(CLI::App* app) {
+    app->add_option("--duration", duration_s, "record length, s")->capture_default_str();
+    app->add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
+    app->add_option("--noise", sigma, "noise 1σ of the noisy records, rad")->capture_default_str();
+  }
+  void Quick(CommonOptions* common) {
+    duration_s = 4.0;
+    common->seeds = 1;
+  }
+  void Validate() const {}
 };
 
+// What one differentiation gives: the derivative errors and both estimators' parameter errors.
 struct Outcome {
   double rate_relative_rms = std::nan("");
   double acceleration_relative_rms = std::nan("");  // NaN for n = 1
@@ -118,277 +131,299 @@ std::vector<double> SuperTwistingRate(const std::vector<double>& f, double step,
   return rate;
 }
 
-int Run(int argc, char** argv) {
-  CommonOptions common;
-  common.name = "exp_order_sweep";
-  double duration_s = 8.0;
-  double rate_hz = 3000.0;
-  double sigma = 1e-6;
-  CLI::App app{"HOSM order 1-7 x discretization x noise: derivative and parameter errors"};
-  AddCommonOptions(&app, &common, 5);
-  app.add_option("--duration", duration_s, "record length, s")->capture_default_str();
-  app.add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
-  app.add_option("--noise", sigma, "noise 1σ of the noisy records, rad")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-  if (common.quick) {
-    duration_s = 4.0;
-    common.seeds = 1;
-  }
-  FinishCommonOptions(&common);
-
+// One trial: order n, discretization d, on the record with noise σ from the seed.
+Outcome RunCombination(int order, Discretization discretization, const Recording& record,
+                      const SimulationResult& clean, const SmoothDerivatives& smooth) {
   const Parameters truth = Parameters::Paper();
-  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(duration_s, rate_hz));
+  const double step = clean.recording.sample_time_s();
+  const std::size_t skip = FirstIndexAfter(clean.recording.t, kSkipSeconds);
+  Outcome out;
+  if (order == 1) {
+    std::size_t ct = 0, cp = 0;
+    const std::vector<double> theta_d = SuperTwistingRate(record.theta, step, discretization, &ct);
+    const std::vector<double> psi_d = SuperTwistingRate(record.psi, step, discretization, &cp);
+    ScoreDerivatives(smooth, theta_d, psi_d, nullptr, nullptr, std::max({skip, ct, cp}),
+                     record.size(), &out);
+    return out;
+  }
+  Pipeline paper = PaperPipeline();
+  paper.differentiator.order = order;
+  paper.differentiator.discretization = discretization;
+  // Each discretization's consistent torque pairing (support/pipelines.h).
+  paper.torque_alignment =
+      discretization == Discretization::kTaylor ? TorqueAlignment::kMidpoint : TorqueAlignment::kHeld;
+  Pipeline separated = SeparatedPipeline();
+  separated.differentiator = paper.differentiator;
+  separated.torque_alignment = paper.torque_alignment;
+  const DifferentiatedDataset data = Differentiate(paper, record);
+  std::vector<double> theta_d(data.size()), psi_d(data.size()), theta_dd(data.size()),
+      psi_dd(data.size());
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    theta_d[k] = data.x[k][1];
+    psi_d[k] = data.x[k][3];
+    theta_dd[k] = data.acceleration[k][0];
+    psi_dd[k] = data.acceleration[k][1];
+  }
+  ScoreDerivatives(smooth, theta_d, psi_d, &theta_dd, &psi_dd, std::max(skip, data.valid_begin),
+                   data.valid_end, &out);
+  // Both estimators share the same differentiator, hence one differentiation.
+  const std::vector<PipelineRun> runs =
+      RunPipelines({paper, separated}, record, truth, ExperimentOutputErrorOptions(false));
+  out.paper_relative = runs[0].relative_error;
+  out.separated_relative = runs[1].relative_error;
+  return out;
+}
+
+// order × discretization × {0, σ} × --seeds (σ = 0 once).
+GridStudy<Outcome> Study(const CommonOptions& common, const Spec& spec, const SimulationResult& clean,
+                         const SmoothDerivatives& smooth) {
+  Grid grid;
+  grid.outer = {{"order", kMaxOrder - kMinOrder + 1}, {"discretization", kDiscretizations.size()}};
+  grid.noise = {{0.0, spec.sigma}, common.seeds, true};
+  return {"combinations", "differentiations", grid,
+          [&clean, &smooth](const GridPoint& p) {
+            const Recording record = AddNoise(clean.recording, p.sigma_rad, p.seed);
+            return RunCombination(kMinOrder + static_cast<int>(p.outer[0]),
+                                  kDiscretizations[p.outer[1]], record, clean, smooth);
+          },
+          OutcomeToJson, OutcomeFromJson};
+}
+
+// --- rows: per (order, discretization, σ), the median over the seeds ----------------------
+
+struct Row {
+  int order;
+  Discretization discretization;
+  std::size_t sigma_index;
+  double sigma;
+  double rate, acceleration;
+  ParameterVector paper, separated;
+  double paper_worst, separated_worst;
+};
+
+std::vector<Row> Rows(const StudyResults<Outcome>& results) {
+  std::vector<Row> rows;
+  for (const std::vector<std::size_t>& cell : results.Cells()) {
+    const GridPoint& point = results.points[cell.front()];
+    Row row{kMinOrder + static_cast<int>(point.outer[0]), kDiscretizations[point.outer[1]],
+            point.noise, point.sigma_rad, 0, 0, {}, {}, 0, 0};
+    std::vector<double> rate, acc;
+    std::vector<ParameterVector> paper, separated;
+    for (std::size_t i : cell) {
+      rate.push_back(results.results[i].rate_relative_rms);
+      acc.push_back(results.results[i].acceleration_relative_rms);
+      paper.push_back(results.results[i].paper_relative);
+      separated.push_back(results.results[i].separated_relative);
+    }
+    row.rate = Median(rate);
+    row.acceleration = Median(acc);
+    row.paper = ParameterMedian(paper);
+    row.separated = ParameterMedian(separated);
+    row.paper_worst = row.paper.hasNaN() ? std::nan("") : row.paper.maxCoeff();
+    row.separated_worst = row.separated.hasNaN() ? std::nan("") : row.separated.maxCoeff();
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+const Row& Find(const std::vector<Row>& rows, int n, Discretization d, std::size_t s) {
+  for (const Row& r : rows) {
+    if (r.order == n && r.discretization == d && r.sigma_index == s) return r;
+  }
+  throw std::logic_error("order sweep row missing");
+}
+
+// The order of the smallest noiseless Taylor acceleration error (n ≥ 2).
+int BestOrder(const std::vector<Row>& rows) {
+  int best = 2;
+  for (int n = 2; n <= kMaxOrder; ++n) {
+    if (Find(rows, n, Discretization::kTaylor, 0).acceleration <
+        Find(rows, best, Discretization::kTaylor, 0).acceleration) {
+      best = n;
+    }
+  }
+  return best;
+}
+
+// --- criteria -------------------------------------------------------------------------
+
+std::vector<Criterion<std::vector<Row>>> Criteria(int best) {
+  const Discretization taylor = Discretization::kTaylor;
+  return {
+      {"noiseless Taylor: best-order acceleration error ≥ 100× below n = 2's",
+       [=](const std::vector<Row>& rows) {
+         const double improvement =
+             Find(rows, 2, taylor, 0).acceleration / Find(rows, best, taylor, 0).acceleration;
+         return Measured{improvement >= 100.0, fmt::format("{:.3g}× (best n = {})", improvement, best)};
+       }},
+      {"noiseless: Taylor acceleration error below Euler's at every n ≥ 3",
+       [=](const std::vector<Row>& rows) {
+         int wins = 0;
+         for (int n = 3; n <= kMaxOrder; ++n) {
+           wins += Find(rows, n, taylor, 0).acceleration <
+                   Find(rows, n, Discretization::kEuler, 0).acceleration;
+         }
+         return Measured{wins == kMaxOrder - 2, fmt::format("{}/{} orders", wins, kMaxOrder - 2)};
+       }},
+      {fmt::format("noiseless Taylor n = {}: separated worst parameter error < 1 %", best),
+       [=](const std::vector<Row>& rows) {
+         const double worst = Find(rows, best, taylor, 0).separated_worst;
+         return Measured{worst < 0.01, FormatPercent(worst)};
+       }},
+  };
+}
+
+// --- report ---------------------------------------------------------------------------
+
+std::string Disc(const Row& r) { return std::string(ToString(r.discretization)); }
+std::string Number(double v) { return FormatNumber(v); }
+
+// derivatives.csv, parameters.csv; the Markdown table returned.
+std::string WriteTables(const CommonOptions& common, const std::vector<Row>& rows) {
+  const Columns<Row> derivatives{
+      {"order", [](const Row& r) { return std::to_string(r.order); }},
+      {"discretization", Disc},
+      {"sigma_rad", [](const Row& r) { return CsvNumber(r.sigma); }},
+      {"rate_relative_rms", [](const Row& r) { return CsvNumber(r.rate); }},
+      {"acceleration_relative_rms", [](const Row& r) { return CsvNumber(r.acceleration); }}};
+  WriteText(common.out / "derivatives.csv", MakeTable(derivatives, rows).ToCsv());
+
+  struct Estimate {
+    const Row* row;
+    bool paper;
+  };
+  std::vector<Estimate> estimates;
+  for (const Row& r : rows) {
+    estimates.push_back({&r, true});
+    estimates.push_back({&r, false});
+  }
+  Columns<Estimate> parameters{
+      {"order", [](const Estimate& e) { return std::to_string(e.row->order); }},
+      {"discretization", [](const Estimate& e) { return Disc(*e.row); }},
+      {"sigma_rad", [](const Estimate& e) { return CsvNumber(e.row->sigma); }},
+      {"estimator", [](const Estimate& e) { return std::string(e.paper ? "paper" : "separated"); }}};
+  AddParameterColumns<Estimate>(
+      &parameters, "", [](const Estimate& e) { return e.paper ? e.row->paper : e.row->separated; },
+      CsvNumber);
+  parameters.push_back({"worst", [](const Estimate& e) {
+                          return CsvNumber(e.paper ? e.row->paper_worst : e.row->separated_worst);
+                        }});
+  WriteText(common.out / "parameters.csv", MakeTable(parameters, estimates).ToCsv());
+
+  const Columns<Row> md{
+      {"n", [](const Row& r) { return std::to_string(r.order); }},
+      {"discretization", Disc},
+      {"σ (rad)", [](const Row& r) { return Number(r.sigma); }},
+      {"θ̇/ψ̇ rel. RMS", [](const Row& r) { return Number(r.rate); }},
+      {"θ̈/ψ̈ rel. RMS", [](const Row& r) { return Number(r.acceleration); }},
+      {"paper worst param err", [](const Row& r) { return FormatPercent(r.paper_worst); }},
+      {"separated worst param err", [](const Row& r) { return FormatPercent(r.separated_worst); }},
+      {"separated k1…k4", [](const Row& r) {
+         return fmt::format("{} / {} / {} / {}", FormatPercent(r.separated[3]), FormatPercent(r.separated[4]),
+                            FormatPercent(r.separated[5]), FormatPercent(r.separated[6]));
+       }}};
+  return MakeTable(md, rows).ToMarkdown();
+}
+
+// order_sweep.csv (one row per order; per (discretization, σ): rate, acceleration, paper
+// worst, separated worst) and its 2×2 figure.
+void WritePlot(const CommonOptions& common, const Spec& spec, const std::vector<Row>& rows) {
+  const std::vector<double> sigmas{0.0, spec.sigma};
+  Table wide;
+  wide.header = {"order"};
+  for (Discretization d : kDiscretizations) {
+    for (double sigma : sigmas) {
+      for (const char* what : {"rate", "acceleration", "paper_worst", "separated_worst"}) {
+        wide.header.push_back(fmt::format("{}_{}_{:g}", what, ToString(d), sigma));
+      }
+    }
+  }
+  for (int n = kMinOrder; n <= kMaxOrder; ++n) {
+    std::vector<std::string> line{std::to_string(n)};
+    for (Discretization d : kDiscretizations) {
+      for (std::size_t s = 0; s < sigmas.size(); ++s) {
+        const Row& r = Find(rows, n, d, s);
+        for (double v : {r.rate, r.acceleration, r.paper_worst, r.separated_worst}) line.push_back(CsvNumber(v));
+      }
+    }
+    wide.rows.push_back(std::move(line));
+  }
+  WriteText(common.out / "order_sweep.csv", wide.ToCsv());
+  std::string script = GnuplotPreamble("order_sweep", 1400, 950);
+  script += fmt::format(
+      "file = 'order_sweep.csv'\n"
+      "set multiplot layout 2,2 title \"HOSM order sweep ({:g} s at {:g} Hz; noisy: {:g} rad, median of {} seeds)\"\n"
+      "set logscale y\nset format y '10^{{%L}}'\nset xlabel 'differentiator order n'\nset xrange [0.7:7.3]\n"
+      "set xtics 1\nset key below horizontal font ',9'\n",
+      spec.duration_s, spec.rate_hz, spec.sigma, common.seeds);
+  const char* titles[] = {"rate error (θ̇, ψ̇ pooled)", "acceleration error (θ̈, ψ̈ pooled)",
+                          "paper's estimator (Eqs. 28, 31, 11): worst parameter",
+                          "separated (Eqs. 33–34): worst parameter"};
+  const char* ylabels[] = {"relative RMS error", "relative RMS error", "relative error", "relative error"};
+  for (int panel = 0; panel < 4; ++panel) {
+    script += fmt::format("set title \"{}\"\nset ylabel '{}'\nplot ", titles[panel], ylabels[panel]);
+    int series = 0;
+    for (std::size_t di = 0; di < kDiscretizations.size(); ++di) {
+      for (std::size_t s = 0; s < sigmas.size(); ++s) {
+        const int col = 2 + 4 * static_cast<int>(di * sigmas.size() + s) + panel;
+        script += fmt::format("{}file using 1:(${} > 0 ? ${} : 1/0) with linespoints lw 2 pt {} dt {} lc rgb '{}' title '{}, {}'",
+                              series ? ", " : "", col, col, s == 0 ? 7 : 5, s == 0 ? 1 : 2,
+                              di == 0 ? "#d62728" : "#1f77b4", di == 0 ? "explicit Euler (paper)" : "Taylor",
+                              s == 0 ? std::string("noiseless") : fmt::format("{:g} rad", sigmas[s]));
+        ++series;
+      }
+    }
+    script += "\n";
+  }
+  script += "unset multiplot\n";
+  RunGnuplot(common.out, "order_sweep", script);
+}
+
+nlohmann::json Json(const CommonOptions& common, const Spec& spec, const std::vector<Row>& rows) {
+  nlohmann::json json;
+  json["config"] = CommonConfigJson(common);
+  json["config"]["duration_s"] = spec.duration_s;
+  json["config"]["rate_hz"] = spec.rate_hz;
+  json["config"]["noise_sigma_rad"] = spec.sigma;
+  json["config"]["orders"] = {kMinOrder, kMaxOrder};
+  for (const Row& r : rows) {
+    json["results"].push_back({{"order", r.order}, {"discretization", Disc(r)},
+                               {"sigma_rad", r.sigma}, {"rate_relative_rms", r.rate},
+                               {"acceleration_relative_rms", r.acceleration},
+                               {"paper_relative_error", ParameterObjectJson(r.paper)},
+                               {"separated_relative_error", ParameterObjectJson(r.separated)}});
+  }
+  return json;
+}
+
+Report Run(const CommonOptions& common, const Spec& spec) {
+  const Parameters truth = Parameters::Paper();
+  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(spec.duration_s, spec.rate_hz));
   const SimulationResult clean = SimulateTruth(truth, u);
   // Derivatives are scored against the smooth equivalent of the samples (pipelines.h).
   const SmoothDerivatives smooth = SmoothDerivativeTruth(clean, truth);
-  const double step = clean.recording.sample_time_s();
-  const std::size_t skip = FirstIndexAfter(clean.recording.t, kSkipSeconds);
-  const std::vector<double> sigmas{0.0, sigma};
-  const std::vector<Discretization> discretizations{Discretization::kEuler, Discretization::kTaylor};
+  const std::vector<Row> rows = Rows(RunStudy(common, Study(common, spec, clean, smooth)));
+  Report report{Json(common, spec, rows), Evaluate(Criteria(BestOrder(rows)), rows), ""};
 
-  std::vector<Combination> combos;
-  for (int n = kMinOrder; n <= kMaxOrder; ++n) {
-    for (Discretization d : discretizations) {
-      for (std::size_t s = 0; s < sigmas.size(); ++s) {
-        const int seeds = sigmas[s] == 0.0 ? 1 : common.seeds;
-        for (int i = 0; i < seeds; ++i) combos.push_back({n, d, s, common.base_seed + static_cast<std::uint64_t>(i)});
-      }
-    }
-  }
-  const std::vector<Outcome> outcomes = RunTrials<Outcome>(
-      common, "combinations", "differentiations", combos.size(),
-      [&](std::size_t i) {
-        const Combination& c = combos[i];
-        const Recording record = AddNoise(clean.recording, sigmas[c.sigma_index], c.seed);
-        Outcome out;
-        if (c.order == 1) {
-          std::size_t ct = 0, cp = 0;
-          const std::vector<double> theta_d = SuperTwistingRate(record.theta, step, c.discretization, &ct);
-          const std::vector<double> psi_d = SuperTwistingRate(record.psi, step, c.discretization, &cp);
-          ScoreDerivatives(smooth, theta_d, psi_d, nullptr, nullptr, std::max({skip, ct, cp}),
-                           record.size(), &out);
-          return out;
-        }
-        Pipeline paper = PaperPipeline();
-        paper.differentiator.order = c.order;
-        paper.differentiator.discretization = c.discretization;
-        // Each discretization's consistent torque pairing (support/pipelines.h).
-        paper.torque_alignment = c.discretization == Discretization::kTaylor
-                                     ? TorqueAlignment::kMidpoint
-                                     : TorqueAlignment::kHeld;
-        Pipeline separated = SeparatedPipeline();
-        separated.differentiator = paper.differentiator;
-        separated.torque_alignment = paper.torque_alignment;
-        const DifferentiatedDataset data = Differentiate(paper, record);
-        std::vector<double> theta_d(data.size()), psi_d(data.size()), theta_dd(data.size()),
-            psi_dd(data.size());
-        for (std::size_t k = 0; k < data.size(); ++k) {
-          theta_d[k] = data.x[k][1];
-          psi_d[k] = data.x[k][3];
-          theta_dd[k] = data.acceleration[k][0];
-          psi_dd[k] = data.acceleration[k][1];
-        }
-        ScoreDerivatives(smooth, theta_d, psi_d, &theta_dd, &psi_dd, std::max(skip, data.valid_begin),
-                         data.valid_end, &out);
-        // Both estimators share the same differentiator, hence one differentiation.
-        const std::vector<PipelineRun> runs = RunPipelines({paper, separated}, record, truth,
-                                                           ExperimentOutputErrorOptions(false));
-        out.paper_relative = runs[0].relative_error;
-        out.separated_relative = runs[1].relative_error;
-        return out;
-      },
-      OutcomeToJson, OutcomeFromJson);
-
-  // Aggregate per (order, discretization, σ): median over seeds.
-  struct Row {
-    int order;
-    Discretization discretization;
-    std::size_t sigma_index;
-    double rate, acceleration;
-    ParameterVector paper, separated;
-    double paper_worst, separated_worst;
-  };
-  std::vector<Row> rows;
-  for (int n = kMinOrder; n <= kMaxOrder; ++n) {
-    for (Discretization d : discretizations) {
-      for (std::size_t s = 0; s < sigmas.size(); ++s) {
-        Row row{n, d, s, 0, 0, {}, {}, 0, 0};
-        std::vector<double> rate, acc;
-        std::vector<std::vector<double>> paper(7), separated(7);
-        for (std::size_t i = 0; i < combos.size(); ++i) {
-          const Combination& c = combos[i];
-          if (c.order != n || c.discretization != d || c.sigma_index != s) continue;
-          rate.push_back(outcomes[i].rate_relative_rms);
-          acc.push_back(outcomes[i].acceleration_relative_rms);
-          for (int k = 0; k < 7; ++k) {
-            paper[k].push_back(outcomes[i].paper_relative[k]);
-            separated[k].push_back(outcomes[i].separated_relative[k]);
-          }
-        }
-        row.rate = Median(rate);
-        row.acceleration = Median(acc);
-        for (int k = 0; k < 7; ++k) {
-          row.paper[k] = Median(paper[k]);
-          row.separated[k] = Median(separated[k]);
-        }
-        row.paper_worst = row.paper.hasNaN() ? std::nan("") : row.paper.maxCoeff();
-        row.separated_worst = row.separated.hasNaN() ? std::nan("") : row.separated.maxCoeff();
-        rows.push_back(row);
-      }
-    }
-  }
-
-  Table derivatives_csv;
-  derivatives_csv.header = {"order", "discretization", "sigma_rad", "rate_relative_rms",
-                            "acceleration_relative_rms"};
-  Table parameters_csv;
-  parameters_csv.header = {"order", "discretization", "sigma_rad", "estimator"};
-  for (std::string_view n : kParameterNames) parameters_csv.header.emplace_back(n);
-  parameters_csv.header.push_back("worst");
-  Table md;
-  md.header = {"n", "discretization", "σ (rad)", "θ̇/ψ̇ rel. RMS", "θ̈/ψ̈ rel. RMS",
-               "paper worst param err", "separated worst param err", "separated k1…k4"};
-  for (const Row& r : rows) {
-    const std::string disc(ToString(r.discretization));
-    derivatives_csv.rows.push_back({std::to_string(r.order), disc, CsvNumber(sigmas[r.sigma_index]),
-                                    CsvNumber(r.rate), CsvNumber(r.acceleration)});
-    for (int e = 0; e < 2; ++e) {
-      const ParameterVector& v = e == 0 ? r.paper : r.separated;
-      std::vector<std::string> row{std::to_string(r.order), disc, CsvNumber(sigmas[r.sigma_index]),
-                                   e == 0 ? "paper" : "separated"};
-      for (int k = 0; k < 7; ++k) row.push_back(CsvNumber(v[k]));
-      row.push_back(CsvNumber(e == 0 ? r.paper_worst : r.separated_worst));
-      parameters_csv.rows.push_back(std::move(row));
-    }
-    md.rows.push_back({std::to_string(r.order), disc, FormatNumber(sigmas[r.sigma_index]),
-                       FormatNumber(r.rate), FormatNumber(r.acceleration), FormatPercent(r.paper_worst),
-                       FormatPercent(r.separated_worst),
-                       fmt::format("{} / {} / {} / {}", FormatPercent(r.separated[3]),
-                                   FormatPercent(r.separated[4]), FormatPercent(r.separated[5]),
-                                   FormatPercent(r.separated[6]))});
-  }
-  WriteText(common.out / "derivatives.csv", derivatives_csv.ToCsv());
-  WriteText(common.out / "parameters.csv", parameters_csv.ToCsv());
-
-  // Plot table: one row per order; columns per (discretization, σ): rate, acceleration,
-  // paper worst, separated worst.
-  {
-    Table wide;
-    wide.header = {"order"};
-    for (Discretization d : discretizations) {
-      for (std::size_t s = 0; s < sigmas.size(); ++s) {
-        const std::string tag = fmt::format("{}_{:g}", ToString(d), sigmas[s]);
-        for (const char* what : {"rate", "acceleration", "paper_worst", "separated_worst"}) {
-          wide.header.push_back(fmt::format("{}_{}", what, tag));
-        }
-      }
-    }
-    for (int n = kMinOrder; n <= kMaxOrder; ++n) {
-      std::vector<std::string> line{std::to_string(n)};
-      for (Discretization d : discretizations) {
-        for (std::size_t s = 0; s < sigmas.size(); ++s) {
-          for (const Row& r : rows) {
-            if (r.order != n || r.discretization != d || r.sigma_index != s) continue;
-            line.push_back(CsvNumber(r.rate));
-            line.push_back(CsvNumber(r.acceleration));
-            line.push_back(CsvNumber(r.paper_worst));
-            line.push_back(CsvNumber(r.separated_worst));
-          }
-        }
-      }
-      wide.rows.push_back(std::move(line));
-    }
-    WriteText(common.out / "order_sweep.csv", wide.ToCsv());
-    std::string script = GnuplotPreamble("order_sweep", 1400, 950);
-    script += fmt::format(
-        "file = 'order_sweep.csv'\n"
-        "set multiplot layout 2,2 title \"HOSM order sweep ({:g} s at {:g} Hz; noisy: {:g} rad, median of {} seeds)\"\n"
-        "set logscale y\nset format y '10^{{%L}}'\nset xlabel 'differentiator order n'\nset xrange [0.7:7.3]\n"
-        "set xtics 1\nset key below horizontal font ',9'\n",
-        duration_s, rate_hz, sigma, common.seeds);
-    const char* titles[] = {"rate error (θ̇, ψ̇ pooled)", "acceleration error (θ̈, ψ̈ pooled)",
-                            "paper's estimator (Eqs. 28, 31, 11): worst parameter",
-                            "separated (Eqs. 33–34): worst parameter"};
-    const char* ylabels[] = {"relative RMS error", "relative RMS error", "relative error",
-                             "relative error"};
-    for (int panel = 0; panel < 4; ++panel) {
-      script += fmt::format("set title \"{}\"\nset ylabel '{}'\nplot ", titles[panel], ylabels[panel]);
-      int series = 0;
-      for (std::size_t di = 0; di < discretizations.size(); ++di) {
-        for (std::size_t s = 0; s < sigmas.size(); ++s) {
-          const int col = 2 + 4 * static_cast<int>(di * sigmas.size() + s) + panel;
-          script += fmt::format("{}file using 1:(${} > 0 ? ${} : 1/0) with linespoints lw 2 pt {} dt {} lc rgb '{}' title '{}, {}'",
-                                series ? ", " : "", col, col, s == 0 ? 7 : 5, s == 0 ? 1 : 2,
-                                di == 0 ? "#d62728" : "#1f77b4",
-                                di == 0 ? "explicit Euler (paper)" : "Taylor",
-                                s == 0 ? std::string("noiseless") : fmt::format("{:g} rad", sigmas[s]));
-          ++series;
-        }
-      }
-      script += "\n";
-    }
-    script += "unset multiplot\n";
-    RunGnuplot(common.out, "order_sweep", script);
-  }
-
-  // Pass criterion.
-  Verdict verdict;
-  auto find = [&](int n, Discretization d, std::size_t s) -> const Row& {
-    for (const Row& r : rows) {
-      if (r.order == n && r.discretization == d && r.sigma_index == s) return r;
-    }
-    throw std::logic_error("order sweep row missing");
-  };
-  int best = 2;
-  for (int n = 2; n <= kMaxOrder; ++n) {
-    if (find(n, Discretization::kTaylor, 0).acceleration < find(best, Discretization::kTaylor, 0).acceleration) best = n;
-  }
-  const double improvement = find(2, Discretization::kTaylor, 0).acceleration /
-                             find(best, Discretization::kTaylor, 0).acceleration;
-  verdict.Check("noiseless Taylor: best-order acceleration error ≥ 100× below n = 2's", improvement >= 100.0,
-                fmt::format("{:.3g}× (best n = {})", improvement, best));
-  int wins = 0;
-  for (int n = 3; n <= kMaxOrder; ++n) {
-    wins += find(n, Discretization::kTaylor, 0).acceleration < find(n, Discretization::kEuler, 0).acceleration;
-  }
-  verdict.Check("noiseless: Taylor acceleration error below Euler's at every n ≥ 3", wins == kMaxOrder - 2,
-                fmt::format("{}/{} orders", wins, kMaxOrder - 2));
-  const double worst = find(best, Discretization::kTaylor, 0).separated_worst;
-  verdict.Check(fmt::format("noiseless Taylor n = {}: separated worst parameter error < 1 %", best), worst < 0.01,
-                FormatPercent(worst));
-
-  std::string markdown = fmt::format(
+  WritePlot(common, spec, rows);
+  report.markdown = fmt::format(
       "# HOSM order sweep ({})\n\n"
       "Paper gyroscope, docs/conventions.md §4 multisine, {:g} s at {:g} Hz, causal HOSM with automatic L; "
       "derivative errors pooled over θ and ψ on t ≥ {:g} s; noisy rows: {:g} rad, median of {} "
       "seeds. Worst param err = the largest relative error of the seven parameters.\n\n",
-      common.name, duration_s, rate_hz, kSkipSeconds, sigma, common.seeds);
-  markdown += md.ToMarkdown() + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
-  WriteText(common.out / "order_sweep.md", markdown);
-
-  nlohmann::json json;
-  json["config"] = CommonConfigJson(common);
-  json["config"]["duration_s"] = duration_s;
-  json["config"]["rate_hz"] = rate_hz;
-  json["config"]["noise_sigma_rad"] = sigma;
-  json["config"]["orders"] = {kMinOrder, kMaxOrder};
-  for (const Row& r : rows) {
-    nlohmann::json j{{"order", r.order}, {"discretization", std::string(ToString(r.discretization))},
-                     {"sigma_rad", sigmas[r.sigma_index]}, {"rate_relative_rms", r.rate},
-                     {"acceleration_relative_rms", r.acceleration}};
-    for (int k = 0; k < 7; ++k) {
-      j["paper_relative_error"][std::string(kParameterNames[k])] = r.paper[k];
-      j["separated_relative_error"][std::string(kParameterNames[k])] = r.separated[k];
-    }
-    json["results"].push_back(j);
-  }
-  return FinishExperiment(common, std::move(json), verdict, markdown);
+      common.name, spec.duration_s, spec.rate_hz, kSkipSeconds, spec.sigma, common.seeds);
+  report.markdown += WriteTables(common, rows) + "\n## Pass criterion\n\n" + report.verdict.ToMarkdown();
+  WriteText(common.out / "order_sweep.md", report.markdown);
+  return report;
 }
 
 }  // namespace
 }  // namespace hosmid::experiments
 
 int main(int argc, char** argv) {
-  return hosmid::experiments::RunMain("exp_order_sweep",
-                                      [&] { return hosmid::experiments::Run(argc, argv); });
+  using namespace hosmid::experiments;
+  return RunExperiment<Spec>(
+      argc, argv,
+      {"exp_order_sweep", "HOSM order 1-7 x discretization x noise: derivative and parameter errors", 5},
+      Run);
 }

@@ -19,8 +19,6 @@
 // table1_bars.{csv,gp,png}, table2_bars.{csv,gp,png}.
 
 #include <algorithm>
-#include <cmath>
-#include <iostream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -34,150 +32,164 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
-#include "experiments/support/trials.h"
+#include "experiments/support/study.h"
 
 namespace hosmid::experiments {
 namespace {
 
 constexpr double kTable2Sigma = 1e-6;  // rad, 1σ (the paper's Table 2)
 
-std::vector<Pipeline> TablePipelines() {
-  return {PaperPipeline(), PaperTaylorPipeline(), JointPipeline(), SeparatedPipeline(),
-          OutputErrorPipeline("separated")};
-}
+// --- what it studies ------------------------------------------------------------------
 
-nlohmann::json VectorJson(const ParameterVector& v) {
-  nlohmann::json j;
-  for (int i = 0; i < 7; ++i) j[std::string(kParameterNames[i])] = v[i];
-  return j;
-}
-
-std::vector<std::string> PercentRow(const std::string& label, const ParameterVector& v) {
-  std::vector<std::string> row{label};
-  for (int i = 0; i < 7; ++i) row.push_back(FormatPercent(v[i]));
-  return row;
-}
-
-std::vector<std::string> CsvRow(const std::string& key, const ParameterVector& v) {
-  std::vector<std::string> row{key};
-  for (int i = 0; i < 7; ++i) row.push_back(CsvNumber(v[i]));
-  return row;
-}
-
-Table ParameterTable(const std::string& first) {
-  Table t;
-  t.header.push_back(first);
-  for (std::string_view n : kParameterNames) t.header.emplace_back(n);
-  return t;
-}
-
-int Run(int argc, char** argv) {
-  CommonOptions common;
-  common.name = "exp_paper_tables";
-  double duration_s = 10.0;
-  double rate_hz = 3000.0;
-  CLI::App app{"Tables 1 and 2 of Brown & Shtessel (2011) reproduced, beside our variants"};
-  AddCommonOptions(&app, &common, 10);
-  app.add_option("--duration", duration_s, "record length, s")->capture_default_str();
-  app.add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-  if (common.quick) {
+struct Spec {
+  double duration_s = 10.0;  // record length, s
+  double rate_hz = 3000.0;   // sample rate, Hz
+  void AddOptions(CLI::App* app) {
+    app->add_option("--duration", duration_s, "record length, s")->capture_default_str();
+    app->add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
+  }
+  void Quick(CommonOptions* common) {
     duration_s = 5.0;
-    common.seeds = 1;
+    common->seeds = 1;
   }
-  FinishCommonOptions(&common);
+  void Validate() const {}
+};
 
-  const Parameters truth = Parameters::Paper();
-  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(duration_s, rate_hz));
-  Note(fmt::format("{}: simulating {} s at {} Hz", common.name, duration_s, rate_hz));
-  const SimulationResult clean = SimulateTruth(truth, u);
-  const std::vector<Pipeline> pipelines = TablePipelines();
-  const OutputErrorEstimator::Options output_error = ExperimentOutputErrorOptions(false);
+// The five pipelines × {noiseless (Table 1), 1e-6 rad (Table 2)} × --seeds (σ = 0 once).
+PipelineStudy Study(const CommonOptions& common) {
+  PipelineStudy study;
+  study.pipelines = {PaperPipeline(), PaperTaylorPipeline(), JointPipeline(), SeparatedPipeline(),
+                     OutputErrorPipeline("separated")};
+  study.grid.noise = {{0.0, kTable2Sigma}, common.seeds, true};
+  return study;
+}
 
-  // Trial 0 is Table 1 (noiseless); trials 1 … seeds are Table 2.
-  const std::size_t trials = 1 + static_cast<std::size_t>(common.seeds);
-  const std::vector<std::vector<PipelineRun>> runs = RunTrials<std::vector<PipelineRun>>(
-      common, "records", "records identified", trials,
-      [&](std::size_t i) {
-        const Recording record =
-            i == 0 ? clean.recording
-                   : AddNoise(clean.recording, kTable2Sigma, common.base_seed + (i - 1));
-        return RunPipelines(pipelines, record, truth, output_error);
-      },
-      PipelineRunsToJson, PipelineRunsFromJson);
+// --- rows -----------------------------------------------------------------------------
 
-  // Table 1: the noiseless run; Table 2: median (and RMS) over seeds.
-  std::vector<ParameterVector> table1(pipelines.size()), table2_median(pipelines.size()),
-      table2_rms(pipelines.size());
-  std::vector<int> table2_usable(pipelines.size(), 0);
-  for (std::size_t p = 0; p < pipelines.size(); ++p) {
-    table1[p] = runs[0][p].relative_error;
+// One line of a table: a pipeline (or the published figures), a statistic, 7 values.
+struct Line {
+  std::string key;        // CSV
+  std::string label;      // Markdown
+  std::string statistic;  // table2.csv only
+  ParameterVector relative;
+};
+
+// One pipeline over the study: Table 1 (the noiseless trial), Table 2 (the noisy seeds).
+struct PipelineRow {
+  const Pipeline* pipeline = nullptr;
+  const PipelineRun* noiseless = nullptr;
+  ParameterVector table1, table2_median, table2_rms;
+  int table2_usable = 0;
+};
+
+std::vector<PipelineRow> Rows(const PipelineStudy& study, const PipelineResults& results) {
+  const std::vector<std::size_t> noiseless = results.Cell({}, 0), noisy = results.Cell({}, 1);
+  std::vector<PipelineRow> rows;
+  for (std::size_t p = 0; p < study.pipelines.size(); ++p) {
+    PipelineRow row{&study.pipelines[p], &results.results[noiseless.front()][p], {}, {}, {}, 0};
+    row.table1 = row.noiseless->relative_error;
+    std::vector<ParameterVector> errors;
+    for (std::size_t i : noisy) {
+      errors.push_back(results.results[i][p].relative_error);
+      row.table2_usable += results.results[i][p].usable ? 1 : 0;
+    }
+    row.table2_median = ParameterMedian(errors);
+    row.table2_rms = ParameterRootMeanSquare(errors);
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+// --- criteria -------------------------------------------------------------------------
+
+// Output-error (the last pipeline) below every published figure of both tables.
+std::vector<Criterion<std::vector<PipelineRow>>> Criteria() {
+  std::vector<Criterion<std::vector<PipelineRow>>> criteria;
+  for (int table = 1; table <= 2; ++table) {
+    const ParameterVector published =
+        table == 1 ? PaperTable1RelativeErrors() : PaperTable2RelativeErrors();
     for (int k = 0; k < 7; ++k) {
-      std::vector<double> values;
-      for (std::size_t i = 1; i < trials; ++i) values.push_back(runs[i][p].relative_error[k]);
-      table2_median[p][k] = Median(values);
-      table2_rms[p][k] = RootMeanSquare(values);
-    }
-    for (std::size_t i = 1; i < trials; ++i) table2_usable[p] += runs[i][p].usable ? 1 : 0;
-  }
-
-  // Tables (Markdown and CSV).
-  Table md1 = ParameterTable("Table 1, noiseless");
-  Table md2 = ParameterTable(fmt::format("Table 2, {:g} rad 1σ (median of {} seeds)",
-                                         kTable2Sigma, common.seeds));
-  md1.rows.push_back(PercentRow("paper, published", PaperTable1RelativeErrors()));
-  md2.rows.push_back(PercentRow("paper, published", PaperTable2RelativeErrors()));
-  Table csv1 = ParameterTable("pipeline");
-  Table csv2 = ParameterTable("pipeline");
-  csv2.header.insert(csv2.header.begin() + 1, "statistic");
-  csv1.rows.push_back(CsvRow("paper-published", PaperTable1RelativeErrors()));
-  {
-    auto row = CsvRow("paper-published", PaperTable2RelativeErrors());
-    row.insert(row.begin() + 1, "published");
-    csv2.rows.push_back(row);
-  }
-  for (std::size_t p = 0; p < pipelines.size(); ++p) {
-    const std::string label = fmt::format("{} ({})", pipelines[p].key, pipelines[p].label);
-    md1.rows.push_back(PercentRow(label, table1[p]));
-    md2.rows.push_back(PercentRow(label, table2_median[p]));
-    csv1.rows.push_back(CsvRow(pipelines[p].key, table1[p]));
-    auto median = CsvRow(pipelines[p].key, table2_median[p]);
-    median.insert(median.begin() + 1, "median");
-    auto rms = CsvRow(pipelines[p].key, table2_rms[p]);
-    rms.insert(rms.begin() + 1, "rms");
-    csv2.rows.push_back(median);
-    csv2.rows.push_back(rms);
-  }
-  WriteText(common.out / "table1.csv", csv1.ToCsv());
-  WriteText(common.out / "table2.csv", csv2.ToCsv());
-
-  // Every trial, for re-analysis.
-  Table trial_csv;
-  trial_csv.header = {"trial", "sigma_rad", "seed", "pipeline", "status", "wall_time_s"};
-  for (std::string_view n : kParameterNames) trial_csv.header.push_back("rel_" + std::string(n));
-  for (std::string_view n : kParameterNames) trial_csv.header.push_back("est_" + std::string(n));
-  trial_csv.header.push_back("message");
-  for (std::size_t i = 0; i < trials; ++i) {
-    for (const PipelineRun& r : runs[i]) {
-      std::vector<std::string> row{std::to_string(i), CsvNumber(i == 0 ? 0.0 : kTable2Sigma),
-                                   i == 0 ? "-" : std::to_string(common.base_seed + (i - 1)),
-                                   r.key, std::string(ToString(r.summary.status)),
-                                   CsvNumber(r.wall_time_s)};
-      for (int k = 0; k < 7; ++k) row.push_back(CsvNumber(r.relative_error[k]));
-      const ParameterVector est = ToVector(r.summary.estimate.parameters);
-      for (int k = 0; k < 7; ++k) row.push_back(CsvNumber(est[k]));
-      row.push_back(r.summary.message);
-      trial_csv.rows.push_back(std::move(row));
+      criteria.push_back(
+          {fmt::format("Table {}: output-error {} error below published {}", table,
+                       kParameterNames[k], FormatPercent(published[k])),
+           [table, k, published](const std::vector<PipelineRow>& rows) {
+             const PipelineRow& oe = rows.back();
+             const double ours = table == 1 ? oe.table1[k] : oe.table2_median[k];
+             const double bound = std::max(published[k], 5e-6);  // 0.000% means < 0.0005%
+             return Measured{ours < bound, FormatPercent(ours)};
+           }});
     }
   }
-  WriteText(common.out / "trials.csv", trial_csv.ToCsv());
+  return criteria;
+}
 
-  // Bar charts.
+// --- report ---------------------------------------------------------------------------
+
+Columns<Line> LineColumns(const std::string& first, bool statistic, bool markdown) {
+  Columns<Line> columns{{first, [markdown](const Line& l) { return markdown ? l.label : l.key; }}};
+  if (statistic) columns.push_back({"statistic", [](const Line& l) { return l.statistic; }});
+  AddParameterColumns<Line>(&columns, "", [](const Line& l) { return l.relative; },
+                            markdown ? FormatPercent : CsvNumber);
+  return columns;
+}
+
+// Table 1 and Table 2 as Markdown (returned) and CSV.
+std::string WriteTables(const CommonOptions& common, const std::vector<PipelineRow>& rows) {
+  std::vector<Line> table1{{"paper-published", "paper, published", "", PaperTable1RelativeErrors()}};
+  std::vector<Line> table2{{"paper-published", "paper, published", "published",
+                            PaperTable2RelativeErrors()}};
+  std::vector<Line> table2_csv = table2;
+  for (const PipelineRow& r : rows) {
+    const std::string& key = r.pipeline->key;
+    const std::string label = fmt::format("{} ({})", key, r.pipeline->label);
+    table1.push_back({key, label, "", r.table1});
+    table2.push_back({key, label, "median", r.table2_median});
+    table2_csv.push_back({key, label, "median", r.table2_median});
+    table2_csv.push_back({key, label, "rms", r.table2_rms});
+  }
+  WriteText(common.out / "table1.csv", MakeTable(LineColumns("pipeline", false, false), table1).ToCsv());
+  WriteText(common.out / "table2.csv", MakeTable(LineColumns("pipeline", true, false), table2_csv).ToCsv());
+  const std::string title2 = fmt::format("Table 2, {:g} rad 1σ (median of {} seeds)", kTable2Sigma,
+                                         common.seeds);
+  return MakeTable(LineColumns("Table 1, noiseless", false, true), table1).ToMarkdown() + "\n" +
+         MakeTable(LineColumns(title2, false, true), table2).ToMarkdown() + "\n";
+}
+
+// trials.csv: every pipeline run of every trial, for re-analysis.
+void WriteTrials(const CommonOptions& common, const PipelineResults& results) {
+  struct TrialRun {
+    std::size_t trial;
+    const GridPoint* point;
+    const PipelineRun* run;
+  };
+  std::vector<TrialRun> runs;
+  for (std::size_t i = 0; i < results.points.size(); ++i) {
+    for (const PipelineRun& r : results.results[i]) runs.push_back({i, &results.points[i], &r});
+  }
+  Columns<TrialRun> columns{
+      {"trial", [](const TrialRun& t) { return std::to_string(t.trial); }},
+      {"sigma_rad", [](const TrialRun& t) { return CsvNumber(t.point->sigma_rad); }},
+      {"seed", [](const TrialRun& t) {
+         return t.point->sigma_rad == 0.0 ? std::string("-") : std::to_string(t.point->seed);
+       }},
+      {"pipeline", [](const TrialRun& t) { return t.run->key; }},
+      {"status", [](const TrialRun& t) { return std::string(ToString(t.run->summary.status)); }},
+      {"wall_time_s", [](const TrialRun& t) { return CsvNumber(t.run->wall_time_s); }}};
+  AddParameterColumns<TrialRun>(&columns, "rel_", [](const TrialRun& t) { return t.run->relative_error; },
+                                CsvNumber);
+  AddParameterColumns<TrialRun>(
+      &columns, "est_", [](const TrialRun& t) { return ToVector(t.run->summary.estimate.parameters); },
+      CsvNumber);
+  columns.push_back({"message", [](const TrialRun& t) { return t.run->summary.message; }});
+  WriteText(common.out / "trials.csv", MakeTable(columns, runs).ToCsv());
+}
+
+void WriteBarCharts(const CommonOptions& common, const std::vector<PipelineRow>& rows) {
   std::vector<BarSeries> bars1{{"paper, published", PaperTable1RelativeErrors()}};
   std::vector<BarSeries> bars2{{"paper, published", PaperTable2RelativeErrors()}};
-  for (std::size_t p = 0; p < pipelines.size(); ++p) {
-    bars1.push_back({pipelines[p].key, table1[p]});
-    bars2.push_back({pipelines[p].key, table2_median[p]});
+  for (const PipelineRow& r : rows) {
+    bars1.push_back({r.pipeline->key, r.table1});
+    bars2.push_back({r.pipeline->key, r.table2_median});
   }
   WriteRelativeErrorBarChart(common.out, "table1_bars",
                              "Table 1 (noiseless): relative error per parameter", bars1);
@@ -186,73 +198,74 @@ int Run(int argc, char** argv) {
       fmt::format("Table 2 ({:g} rad noise): median relative error over {} seeds", kTable2Sigma,
                   common.seeds),
       bars2);
+}
 
-  // Pass criterion: output-error beats every published figure.
-  Verdict verdict;
-  const std::size_t oe = pipelines.size() - 1;
-  for (int table = 1; table <= 2; ++table) {
-    const ParameterVector published =
-        table == 1 ? PaperTable1RelativeErrors() : PaperTable2RelativeErrors();
-    const ParameterVector& ours = table == 1 ? table1[oe] : table2_median[oe];
-    for (int k = 0; k < 7; ++k) {
-      const double bound = std::max(published[k], 5e-6);  // 0.000% means < 0.0005%
-      verdict.Check(fmt::format("Table {}: output-error {} error below published {}", table,
-                                kParameterNames[k], FormatPercent(published[k])),
-                    ours[k] < bound, FormatPercent(ours[k]));
-    }
+nlohmann::json Json(const CommonOptions& common, const Spec& spec, const PipelineStudy& study,
+                    const std::vector<PipelineRow>& rows) {
+  nlohmann::json json;
+  json["config"] = CommonConfigJson(common);
+  json["config"]["duration_s"] = spec.duration_s;
+  json["config"]["rate_hz"] = spec.rate_hz;
+  json["config"]["skip_s"] = kSkipSeconds;
+  json["config"]["table2_sigma_rad"] = kTable2Sigma;
+  json["config"]["table2_statistic"] = "median over seeds";
+  json["config"]["truth"] = ParameterObjectJson(ToVector(Parameters::Paper()));
+  json["config"]["pipelines"] = PipelinesConfigJson(study.pipelines, true);
+  json["results"]["published"]["table1"] = ParameterObjectJson(PaperTable1RelativeErrors());
+  json["results"]["published"]["table2"] = ParameterObjectJson(PaperTable2RelativeErrors());
+  for (const PipelineRow& r : rows) {
+    nlohmann::json& j = json["results"]["pipelines"][r.pipeline->key];
+    j["table1_relative_error"] = ParameterObjectJson(r.table1);
+    j["table1_status"] = std::string(ToString(r.noiseless->summary.status));
+    j["table1_message"] = r.noiseless->summary.message;
+    j["table1_estimate"] = ParameterObjectJson(ToVector(r.noiseless->summary.estimate.parameters));
+    j["table2_median_relative_error"] = ParameterObjectJson(r.table2_median);
+    j["table2_rms_relative_error"] = ParameterObjectJson(r.table2_rms);
+    j["table2_usable"] = r.table2_usable;
   }
+  return json;
+}
 
-  std::string markdown = fmt::format(
+Report Run(const CommonOptions& common, const Spec& spec) {
+  const Parameters truth = Parameters::Paper();
+  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(spec.duration_s, spec.rate_hz));
+  Note(fmt::format("{}: simulating {} s at {} Hz", common.name, spec.duration_s, spec.rate_hz));
+  const SimulationResult clean = SimulateTruth(truth, u);
+  const PipelineStudy study = Study(common);
+  const PipelineResults results = RunPipelineStudy(common, study, {&clean.recording, 1}, truth);
+  const std::vector<PipelineRow> rows = Rows(study, results);
+  Report report{Json(common, spec, study, rows), Evaluate(Criteria(), rows), ""};
+
+  WriteTrials(common, results);
+  WriteBarCharts(common, rows);
+  std::string& markdown = report.markdown;
+  markdown = fmt::format(
       "# Tables 1 and 2 reproduced ({})\n\n"
       "Paper gyroscope (Eq. 35), docs/conventions.md §4 multisine, {:g} s at {:g} Hz, equation-error "
       "window from {:g} s. Relative error |p̂ − p| / |p|.\n\n",
-      common.name, duration_s, rate_hz, kSkipSeconds);
-  markdown += md1.ToMarkdown() + "\n" + md2.ToMarkdown() + "\n";
+      common.name, spec.duration_s, spec.rate_hz, kSkipSeconds);
+  markdown += WriteTables(common, rows);
   markdown += fmt::format(
       "Table 2 is the median over {} noise seeds (seeds {}…{}); RMS over seeds in "
       "table2.csv. Usable estimates per pipeline: ",
       common.seeds, common.base_seed, common.base_seed + common.seeds - 1);
-  for (std::size_t p = 0; p < pipelines.size(); ++p) {
-    markdown += fmt::format("{}{} {}/{}", p ? ", " : "", pipelines[p].key, table2_usable[p],
+  for (std::size_t p = 0; p < rows.size(); ++p) {
+    markdown += fmt::format("{}{} {}/{}", p ? ", " : "", rows[p].pipeline->key, rows[p].table2_usable,
                             common.seeds);
   }
-  markdown += ".\n\n## Pass criterion\n\n" + verdict.ToMarkdown();
+  markdown += ".\n\n## Pass criterion\n\n" + report.verdict.ToMarkdown();
   WriteText(common.out / "tables.md", markdown);
-
-  nlohmann::json json;
-  json["config"] = CommonConfigJson(common);
-  json["config"]["duration_s"] = duration_s;
-  json["config"]["rate_hz"] = rate_hz;
-  json["config"]["skip_s"] = kSkipSeconds;
-  json["config"]["table2_sigma_rad"] = kTable2Sigma;
-  json["config"]["table2_statistic"] = "median over seeds";
-  json["config"]["truth"] = VectorJson(ToVector(truth));
-  for (const Pipeline& p : pipelines) {
-    json["config"]["pipelines"].push_back(
-        {{"key", p.key}, {"label", p.label}, {"estimator", p.estimator},
-         {"differentiator", p.differentiator.name}, {"order", p.differentiator.order},
-         {"discretization", std::string(ToString(p.differentiator.discretization))},
-         {"mode", std::string(ToString(p.differentiator.mode))}});
-  }
-  json["results"]["published"]["table1"] = VectorJson(PaperTable1RelativeErrors());
-  json["results"]["published"]["table2"] = VectorJson(PaperTable2RelativeErrors());
-  for (std::size_t p = 0; p < pipelines.size(); ++p) {
-    nlohmann::json& j = json["results"]["pipelines"][pipelines[p].key];
-    j["table1_relative_error"] = VectorJson(table1[p]);
-    j["table1_status"] = std::string(ToString(runs[0][p].summary.status));
-    j["table1_message"] = runs[0][p].summary.message;
-    j["table1_estimate"] = VectorJson(ToVector(runs[0][p].summary.estimate.parameters));
-    j["table2_median_relative_error"] = VectorJson(table2_median[p]);
-    j["table2_rms_relative_error"] = VectorJson(table2_rms[p]);
-    j["table2_usable"] = table2_usable[p];
-  }
-  return FinishExperiment(common, std::move(json), verdict, markdown);
+  return report;
 }
 
 }  // namespace
 }  // namespace hosmid::experiments
 
 int main(int argc, char** argv) {
-  return hosmid::experiments::RunMain("exp_paper_tables",
-                                      [&] { return hosmid::experiments::Run(argc, argv); });
+  using namespace hosmid::experiments;
+  return RunExperiment<Spec>(
+      argc, argv,
+      {"exp_paper_tables",
+       "Tables 1 and 2 of Brown & Shtessel (2011) reproduced, beside our variants", 10},
+      Run);
 }
