@@ -28,6 +28,8 @@
 // derivatives_<noise>.{gp,png} (2×2: rate/acceleration, full/zoomed), error_history.{csv,gp,png},
 // noise_sweep.csv, noise_sweep_predictions.csv (ChooseHosmOrder's predictions by order
 // beside the measured errors: the data μ_i(n) of core/order_selection.cc come from).
+//
+// The noise sweep is in exp_differentiator_support.{h,cc}.
 
 #include <algorithm>
 #include <array>
@@ -48,12 +50,14 @@
 #include "core/order_selection.h"
 #include "core/excitation.h"
 #include "core/parameters.h"
+#include "experiments/exp_differentiator_support.h"
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/study.h"
 #include "experiments/support/trials.h"
 
-namespace hosmid::experiments {
+namespace hosmid::experiments::differentiator {
 namespace {
 
 struct Variant {
@@ -176,28 +180,28 @@ struct Study {
   }
 };
 
+// noise levels {0, σ} × variants, every record noised from --seed.
 void Differentiate(const CommonOptions& common, Study* study) {
-  const std::size_t jobs = study->sigmas.size() * study->variants.size();
-  study->estimates.resize(jobs);
-  study->scores.resize(jobs);
   const double step = study->clean.recording.sample_time_s();
   const std::size_t skip = FirstIndexAfter(study->clean.recording.t, kSkipSeconds);
   using Job = std::pair<DerivativeEstimates, Scores>;
-  const std::vector<Job> results = RunTrials<Job>(
-      common, "differentiations", "differentiations", jobs,
-      [&](std::size_t job) {
-        const std::size_t s = job / study->variants.size();
-        const Variant& v = study->variants[job % study->variants.size()];
-        const Recording record = AddNoise(study->clean.recording, study->sigmas[s], common.base_seed);
-        Job result;
-        result.first = MakeDifferentiator(v.options)->Differentiate(record.theta, step);
-        result.second = Score(result.first, study->true_rate, study->true_acceleration, skip);
-        return result;
-      },
-      JobToJson, JobFromJson);
-  for (std::size_t job = 0; job < jobs; ++job) {
-    study->estimates[job] = results[job].first;
-    study->scores[job] = results[job].second;
+  Grid grid;
+  grid.noise = {study->sigmas, 1, true};
+  grid.inner = {{"variant", study->variants.size()}};
+  const StudyResults<Job> results = RunStudy<Job>(
+      common, {"differentiations", "differentiations", grid,
+               [&](const GridPoint& p) {
+                 const Variant& v = study->variants[p.inner[0]];
+                 const Recording record = AddNoise(study->clean.recording, p.sigma_rad, common.base_seed);
+                 Job result;
+                 result.first = MakeDifferentiator(v.options)->Differentiate(record.theta, step);
+                 result.second = Score(result.first, study->true_rate, study->true_acceleration, skip);
+                 return result;
+               },
+               JobToJson, JobFromJson});
+  for (const Job& job : results.results) {
+    study->estimates.push_back(job.first);
+    study->scores.push_back(job.second);
   }
 }
 
@@ -340,255 +344,6 @@ std::string WriteErrorTable(const CommonOptions& common, const Study& study,
   return table.ToMarkdown();
 }
 
-// ---------------------------------------------------------------------------------------
-// Noise sweep (docs/differentiators.md, "Automatic order"): per σ, the automatic order of
-// DifferentiateRecording (the default of `hosmid differentiate`) beside every fixed
-// causal setting, both channels, scored with the truth; and the predictions of
-// ChooseHosmOrder per order, from which its μ_i(n) were measured.
-
-struct SweepSetting {
-  std::string key;  // e.g. levant-3, filtering-2+1, auto
-  DifferentiatorOptions options;
-};
-
-std::vector<SweepSetting> SweepSettings() {
-  std::vector<SweepSetting> settings;
-  for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
-    DifferentiatorOptions o;
-    o.order = n;
-    settings.push_back({fmt::format("levant-{}", n), o});
-  }
-  for (const auto& [n, nf] : std::vector<std::pair<int, int>>{{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
-    DifferentiatorOptions o;
-    o.name = "filtering";
-    o.order = n;
-    o.filtering_order = nf;
-    settings.push_back({fmt::format("filtering-{}+{}", n, nf), o});
-  }
-  // Fixed Kalman filters: model order 3, 4 at q = 10^e B²τ (order best's candidates before
-  // the tuning), so that "the best fixed setting" includes them.
-  for (int m : {3, 4}) {
-    for (int e = -4; e <= 3; ++e) {
-      DifferentiatorOptions o;
-      o.name = "kalman";
-      o.order = m;
-      o.process_noise_factor = std::pow(10.0, e);
-      settings.push_back({fmt::format("kalman-{}-q1e{}", m, e), o});
-    }
-  }
-  DifferentiatorOptions automatic;
-  automatic.order = kAutomaticOrder;
-  settings.push_back({"auto", automatic});
-  DifferentiatorOptions by_default;  // `hosmid differentiate`'s default
-  by_default.name = "auto";
-  by_default.order = kAutomaticOrder;
-  settings.push_back({"default", by_default});
-  DifferentiatorOptions best;
-  best.order = kBestOrder;
-  settings.push_back({"best", best});
-  return settings;
-}
-
-// θ̇, ψ̇, θ̈, ψ̈ relative RMS errors, the order used, and (auto) the predictions by order:
-// order, θ E1, θ E2, ψ E1, ψ E2.
-struct SweepOutcome {
-  std::array<double, 4> errors{};
-  int order = 0;
-  std::string chosen;  // order best: the chosen setting ("filtering 3+1")
-  std::vector<std::array<double, 5>> predictions;
-};
-
-double GeometricMean(const std::array<double, 4>& e) {
-  double s = 0.0;
-  for (double v : e) s += std::log(v);
-  return std::exp(s / 4.0);
-}
-
-double RelativeRms(const std::vector<double>& estimate, const std::vector<double>& truth,
-                   std::size_t begin, std::size_t end) {
-  double e = 0.0, f = 0.0;
-  for (std::size_t k = begin; k < end; ++k) {
-    e += (estimate[k] - truth[k]) * (estimate[k] - truth[k]);
-    f += truth[k] * truth[k];
-  }
-  return end > begin ? std::sqrt(e / f) : std::nan("");
-}
-
-std::string RunNoiseSweep(const CommonOptions& common, const SimulationResult& clean,
-                          const Parameters& truth, Verdict* verdict, nlohmann::json* results) {
-  const std::vector<double> sigmas{0.0, 1e-7, 1e-6, 1e-5, 1e-4};
-  const std::vector<SweepSetting> settings = SweepSettings();
-  const SmoothDerivatives smooth = SmoothDerivativeTruth(clean, truth);
-  const std::size_t skip = FirstIndexAfter(clean.recording.t, kSkipSeconds);
-  const std::size_t jobs = sigmas.size() * settings.size();
-  const std::vector<SweepOutcome> outcomes = RunTrials<SweepOutcome>(
-      common, "noise-sweep", "noise sweep", jobs,
-      [&](std::size_t job) {
-        const double sigma = sigmas[job / settings.size()];
-        const SweepSetting& setting = settings[job % settings.size()];
-        const Recording record = AddNoise(clean.recording, sigma, common.base_seed);
-        OrderChoice choice;
-        ReferenceChoice reference;
-        const DifferentiatedDataset d =
-            DifferentiateRecording(record, setting.options, &choice, nullptr, &reference);
-        const std::size_t begin = std::max(skip, d.valid_begin);
-        std::vector<double> est[4];
-        for (auto& e : est) e.resize(d.size());
-        for (std::size_t k = 0; k < d.size(); ++k) {
-          est[0][k] = d.x[k][1];
-          est[1][k] = d.x[k][3];
-          est[2][k] = d.acceleration[k][0];
-          est[3][k] = d.acceleration[k][1];
-        }
-        const std::vector<double>* truths[4] = {&smooth.theta_d, &smooth.psi_d, &smooth.theta_dd,
-                                                &smooth.psi_dd};
-        SweepOutcome out;
-        for (int q = 0; q < 4; ++q) out.errors[q] = RelativeRms(est[q], *truths[q], begin, d.valid_end);
-        out.order = setting.options.order == kAutomaticOrder ? choice.order
-                    : setting.options.order == kBestOrder    ? reference.chosen.order
-                                                             : setting.options.order;
-        if (setting.options.order == kBestOrder) {
-          out.chosen = reference.candidates[reference.chosen_index];
-        }
-        if (setting.options.name == "auto") {  // what it chose, without the scores
-          auto brief = [](const std::string& chosen) {
-            const bool floor = chosen.rfind("levant", 0) == 0;  // "levant order 5 taylor …"
-            return floor ? chosen.substr(0, chosen.find(" taylor")) + " (sampling floor)"
-                         : chosen.substr(0, chosen.find(" ("));
-          };
-          out.chosen = brief(d.theta_setting);
-          if (brief(d.psi_setting) != out.chosen) out.chosen += "; psi " + brief(d.psi_setting);
-        }
-        for (const OrderPrediction& p : choice.predictions) {
-          out.predictions.push_back({static_cast<double>(p.order), p.predicted[0][0],
-                                     p.predicted[0][1], p.predicted[1][0], p.predicted[1][1]});
-        }
-        return out;
-      },
-      [](const SweepOutcome& o) {
-        nlohmann::json p = nlohmann::json::array();
-        for (const auto& row : o.predictions) p.push_back(std::vector<double>(row.begin(), row.end()));
-        return nlohmann::json{{"errors", std::vector<double>(o.errors.begin(), o.errors.end())},
-                              {"order", o.order},
-                              {"chosen", o.chosen},
-                              {"predictions", p}};
-      },
-      [](const nlohmann::json& j) {
-        SweepOutcome o;
-        const std::vector<double> e = TrialDoubles(j.at("errors"));
-        std::copy(e.begin(), e.end(), o.errors.begin());
-        o.order = j.at("order").get<int>();
-        o.chosen = j.value("chosen", std::string());
-        for (const auto& row : j.at("predictions")) {
-          const std::vector<double> r = TrialDoubles(row);
-          std::array<double, 5> a{};
-          std::copy(r.begin(), r.end(), a.begin());
-          o.predictions.push_back(a);
-        }
-        return o;
-      });
-
-  Table csv, predictions, md;
-  csv.header = {"sigma_rad", "setting", "order", "theta_d", "psi_d", "theta_dd", "psi_dd",
-                "geometric_mean"};
-  predictions.header = {"sigma_rad", "order", "theta_d_predicted", "theta_dd_predicted",
-                        "psi_d_predicted", "psi_dd_predicted", "theta_d_measured",
-                        "theta_dd_measured", "psi_d_measured", "psi_dd_measured"};
-  md.header = {"noise (rad)", "default (auto): chosen for θ", "θ̇ / ψ̇, θ̈ / ψ̈",
-               "default / best fixed (geom. mean)", "best fixed setting (with the truth)",
-               "its θ̇ / ψ̇, θ̈ / ψ̈", "--order auto: order chosen", "θ̇ / ψ̇, θ̈ / ψ̈",
-               "--order auto / best levant order", "best levant order", "--order best: chosen",
-               "its θ̇ / ψ̇, θ̈ / ψ̈", "best / best fixed (geom. mean)",
-               "levant 5 (the first default): θ̇ / ψ̇, θ̈ / ψ̈"};
-  *results = nlohmann::json::array();
-  for (std::size_t s = 0; s < sigmas.size(); ++s) {
-    const SweepOutcome* automatic = nullptr;
-    const SweepOutcome* by_default = nullptr;    // differentiator auto
-    const SweepOutcome* by_reference = nullptr;  // order best
-    const SweepOutcome* best = nullptr;  // among the levant orders
-    const SweepOutcome* overall = nullptr;
-    const SweepOutcome* old_default = nullptr;
-    std::string best_key, overall_key;
-    for (std::size_t v = 0; v < settings.size(); ++v) {
-      const SweepOutcome& o = outcomes[s * settings.size() + v];
-      const double g = GeometricMean(o.errors);
-      csv.rows.push_back({CsvNumber(sigmas[s]), settings[v].key, std::to_string(o.order),
-                          CsvNumber(o.errors[0]), CsvNumber(o.errors[1]), CsvNumber(o.errors[2]),
-                          CsvNumber(o.errors[3]), CsvNumber(g)});
-      results->push_back({{"sigma_rad", sigmas[s]}, {"setting", settings[v].key},
-                          {"order", o.order},
-                          {"errors", std::vector<double>(o.errors.begin(), o.errors.end())},
-                          {"geometric_mean", g}});
-      if (settings[v].key == "auto") {
-        automatic = &o;
-        continue;
-      }
-      if (settings[v].key == "best") {
-        by_reference = &o;
-        continue;
-      }
-      if (settings[v].key == "default") {
-        by_default = &o;
-        continue;
-      }
-      if (settings[v].key == "levant-5") old_default = &o;
-      if (overall == nullptr || g < GeometricMean(overall->errors)) {
-        overall = &o;
-        overall_key = settings[v].key;
-      }
-      if (settings[v].options.name != "levant") continue;
-      if (best == nullptr || g < GeometricMean(best->errors)) {
-        best = &o;
-        best_key = settings[v].key;
-      }
-    }
-    HOSMID_CHECK(automatic != nullptr && best != nullptr && old_default != nullptr &&
-                 by_reference != nullptr && by_default != nullptr);
-    for (const auto& p : automatic->predictions) {
-      const std::size_t v = static_cast<std::size_t>(p[0]) - kLowestAutomaticOrder;  // levant-n
-      const SweepOutcome& m = outcomes[s * settings.size() + v];
-      predictions.rows.push_back({CsvNumber(sigmas[s]), std::to_string(static_cast<int>(p[0])),
-                                  CsvNumber(p[1]), CsvNumber(p[2]), CsvNumber(p[3]),
-                                  CsvNumber(p[4]), CsvNumber(m.errors[0]), CsvNumber(m.errors[2]),
-                                  CsvNumber(m.errors[1]), CsvNumber(m.errors[3])});
-    }
-    const double ratio = GeometricMean(automatic->errors) / GeometricMean(best->errors);
-    const double reference_ratio =
-        GeometricMean(by_reference->errors) / GeometricMean(overall->errors);
-    const double default_ratio =
-        GeometricMean(by_default->errors) / GeometricMean(overall->errors);
-    auto pair = [](double a, double b) { return FormatNumber(a) + " / " + FormatNumber(b); };
-    auto four = [&](const SweepOutcome& o) {
-      return pair(o.errors[0], o.errors[1]) + ", " + pair(o.errors[2], o.errors[3]);
-    };
-    md.rows.push_back({FormatNumber(sigmas[s]), by_default->chosen, four(*by_default),
-                       fmt::format("{:.3g}", default_ratio), overall_key, four(*overall),
-                       fmt::format("levant {}", automatic->order), four(*automatic),
-                       fmt::format("{:.3g}", ratio), best_key, by_reference->chosen,
-                       four(*by_reference), fmt::format("{:.3g}", reference_ratio),
-                       four(*old_default)});
-    verdict->Check(fmt::format("{:g} rad: the default (auto) within 1.1x of the best fixed "
-                               "setting (HOSM or Kalman; geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
-                               sigmas[s]),
-                   default_ratio <= 1.1,
-                   fmt::format("{:.3g}x ({} vs {})", default_ratio, by_default->chosen,
-                               overall_key));
-    verdict->Check(fmt::format("{:g} rad: the automatic order's error within 1.25x of the best "
-                               "levant order's (geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
-                               sigmas[s]),
-                   ratio <= 1.25, fmt::format("{:.3g}x ({} vs {})", ratio, automatic->order, best_key));
-    verdict->Check(fmt::format("{:g} rad: --order best within 1.1x of the best fixed setting of "
-                               "all (geometric mean of θ̇, ψ̇, θ̈, ψ̈)",
-                               sigmas[s]),
-                   reference_ratio <= 1.1,
-                   fmt::format("{:.3g}x ({} vs {})", reference_ratio, by_reference->chosen,
-                               overall_key));
-  }
-  WriteText(common.out / "noise_sweep.csv", csv.ToCsv());
-  WriteText(common.out / "noise_sweep_predictions.csv", predictions.ToCsv());
-  return md.ToMarkdown();
-}
-
 // The pass criterion of the header comment.
 Verdict CheckCriterion(const Study& study, double sigma) {
   Verdict verdict;
@@ -612,56 +367,73 @@ Verdict CheckCriterion(const Study& study, double sigma) {
   return verdict;
 }
 
-int Run(int argc, char** argv) {
-  CommonOptions common;
-  common.name = "exp_differentiator";
-  double duration_s = 10.0;
-  double rate_hz = 3000.0;
-  double sigma = 1e-6;
-  double zoom_start_s = 6.0;
-  double zoom_length_s = 0.05;
-  CLI::App app{"Figs. 2-3 and 7-10: HOSM rate and acceleration vs truth, Euler vs Taylor"};
-  AddCommonOptions(&app, &common, 1);
-  app.add_option("--duration", duration_s, "record length, s")->capture_default_str();
-  app.add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
-  app.add_option("--noise", sigma, "noise 1σ of the noisy record, rad")->capture_default_str();
-  app.add_option("--zoom-start", zoom_start_s, "start of the zoomed window, s")->capture_default_str();
-  app.add_option("--zoom-length", zoom_length_s, "length of the zoomed window, s")
-      ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-  if (common.quick) {
+struct Spec {
+  double duration_s = 10.0;     // record length, s
+  double rate_hz = 3000.0;      // sample rate, Hz
+  double sigma = 1e-6;          // noise 1σ of the noisy record, rad
+  double zoom_start_s = 6.0;    // start of the zoomed window, s
+  double zoom_length_s = 0.05;  // length of the zoomed window, s
+  void AddOptions(CLI::App* app) {
+    app->add_option("--duration", duration_s, "record length, s")->capture_default_str();
+    app->add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str();
+    app->add_option("--noise", sigma, "noise 1σ of the noisy record, rad")->capture_default_str();
+    app->add_option("--zoom-start", zoom_start_s, "start of the zoomed window, s")->capture_default_str();
+    app->add_option("--zoom-length", zoom_length_s, "length of the zoomed window, s")
+        ->capture_default_str();
+  }
+  void Quick(CommonOptions*) {
     duration_s = 4.0;
     zoom_start_s = 3.0;
   }
-  FinishCommonOptions(&common);
-  if (zoom_start_s + zoom_length_s > duration_s) {
-    throw std::invalid_argument("--zoom-start + --zoom-length must lie inside the record");
+  void Validate() const {
+    if (zoom_start_s + zoom_length_s > duration_s) {
+      throw std::invalid_argument("--zoom-start + --zoom-length must lie inside the record");
+    }
   }
+};
 
+nlohmann::json Json(const CommonOptions& common, const Spec& spec, nlohmann::json results,
+                    nlohmann::json sweep_results) {
+  nlohmann::json json;
+  json["config"] = CommonConfigJson(common);
+  json["config"]["duration_s"] = spec.duration_s;
+  json["config"]["rate_hz"] = spec.rate_hz;
+  json["config"]["noise_sigma_rad"] = spec.sigma;
+  json["config"]["noise_seed"] = common.base_seed;
+  json["config"]["order"] = 5;
+  json["config"]["score_from_s"] = kSkipSeconds;
+  json["config"]["zoom_s"] = {spec.zoom_start_s, spec.zoom_start_s + spec.zoom_length_s};
+  json["results"] = std::move(results);
+  json["noise_sweep"] = std::move(sweep_results);
+  return json;
+}
+
+Report Run(const CommonOptions& common, const Spec& spec) {
   const Parameters truth = Parameters::Paper();
   Study study;
-  study.clean = SimulateTruth(truth, MultisineExcitation(UniformTimeGrid(duration_s, rate_hz)));
+  study.clean = SimulateTruth(truth, MultisineExcitation(UniformTimeGrid(spec.duration_s, spec.rate_hz)));
   // The truth a differentiator of the samples can see (ZOH jumps averaged, pipelines.h).
   SmoothDerivatives smooth = SmoothDerivativeTruth(study.clean, truth);
   study.true_rate = std::move(smooth.theta_d);
   study.true_acceleration = std::move(smooth.theta_dd);
-  study.sigmas = {0.0, sigma};
+  study.sigmas = {0.0, spec.sigma};
   study.variants = Variants();
   Differentiate(common, &study);
-  WriteDerivativeFigures(common, study, zoom_start_s, zoom_start_s + zoom_length_s);
+  WriteDerivativeFigures(common, study, spec.zoom_start_s, spec.zoom_start_s + spec.zoom_length_s);
   WriteErrorHistory(common, study);
   nlohmann::json results;
   const std::string table = WriteErrorTable(common, study, &results);
-  Verdict verdict = CheckCriterion(study, sigma);
+  Report report;
+  report.verdict = CheckCriterion(study, spec.sigma);
   nlohmann::json sweep_results;
-  const std::string sweep_table =
-      RunNoiseSweep(common, study.clean, truth, &verdict, &sweep_results);
+  const std::string sweep_table = RunNoiseSweep(common, study.clean, truth, &report.verdict, &sweep_results);
 
-  std::string markdown = fmt::format(
+  std::string& markdown = report.markdown;
+  markdown = fmt::format(
       "# HOSM differentiator on the pitch channel ({})\n\n"
       "Paper gyroscope, docs/conventions.md §4 multisine, {:g} s at {:g} Hz; Levant order 5, automatic L; "
       "scored on t ≥ {:g} s in the converged window. Relative RMS = RMS(error) / RMS(truth).\n\n",
-      common.name, duration_s, rate_hz, kSkipSeconds);
+      common.name, spec.duration_s, spec.rate_hz, kSkipSeconds);
   markdown += table;
   markdown += fmt::format(
       "\n## Noise sweep: the default of `hosmid differentiate` (auto), `--order auto` and "
@@ -675,27 +447,19 @@ int Run(int argc, char** argv) {
       "settings and the tuned Kalman filter, by the distance to the tuned RTS smoother) choose "
       "without the truth.\n\n",
       kSkipSeconds);
-  markdown += sweep_table + "\n## Pass criterion\n\n" + verdict.ToMarkdown();
+  markdown += sweep_table + "\n## Pass criterion\n\n" + report.verdict.ToMarkdown();
   WriteText(common.out / "errors.md", markdown);
-
-  nlohmann::json json;
-  json["config"] = CommonConfigJson(common);
-  json["config"]["duration_s"] = duration_s;
-  json["config"]["rate_hz"] = rate_hz;
-  json["config"]["noise_sigma_rad"] = sigma;
-  json["config"]["noise_seed"] = common.base_seed;
-  json["config"]["order"] = 5;
-  json["config"]["score_from_s"] = kSkipSeconds;
-  json["config"]["zoom_s"] = {zoom_start_s, zoom_start_s + zoom_length_s};
-  json["results"] = results;
-  json["noise_sweep"] = sweep_results;
-  return FinishExperiment(common, std::move(json), verdict, markdown);
+  report.json = Json(common, spec, std::move(results), std::move(sweep_results));
+  return report;
 }
 
 }  // namespace
-}  // namespace hosmid::experiments
+}  // namespace hosmid::experiments::differentiator
 
 int main(int argc, char** argv) {
-  return hosmid::experiments::RunMain("exp_differentiator",
-                                      [&] { return hosmid::experiments::Run(argc, argv); });
+  using namespace hosmid::experiments;
+  return RunExperiment<differentiator::Spec>(
+      argc, argv,
+      {"exp_differentiator", "Figs. 2-3 and 7-10: HOSM rate and acceleration vs truth, Euler vs Taylor", 1},
+      differentiator::Run);
 }
