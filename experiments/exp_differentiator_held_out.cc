@@ -48,6 +48,7 @@
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
 #include "experiments/support/plots.h"
+#include "experiments/support/study.h"
 #include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
@@ -178,21 +179,25 @@ struct StudyResult {
   std::vector<std::size_t> best_candidate;
 };
 
-StudyResult RunStudy(const Truth& truth, const std::vector<Setting>& candidates,
+StudyResult RunWindowStudy(const Truth& truth, const std::vector<Setting>& candidates,
                      const CommonOptions& common) {
   StudyResult s;
   const double duration = truth.simulation.recording.t.back();
   for (double t0 = kSkipSeconds; t0 < duration - 1e-9; t0 += kWindowSeconds) {
     s.window_starts.push_back(t0);
   }
-  s.rows = RunTrials<std::vector<double>>(
-      common, "study", "study candidates", candidates.size(),
-      [&](std::size_t c) {
-        const DifferentiatedDataset d =
-            DifferentiateRecording(truth.simulation.recording, candidates[c].options);
-        return WindowRateErrors(d, truth, s.window_starts);
-      },
-      [](const std::vector<double>& row) { return nlohmann::json(row); }, TrialDoubles);
+  Grid grid;
+  grid.inner = {{"candidate", candidates.size()}};
+  s.rows = RunStudy<std::vector<double>>(
+               common, {"study", "study candidates", grid,
+                        [&](const GridPoint& p) {
+                          const DifferentiatedDataset d = DifferentiateRecording(
+                              truth.simulation.recording, candidates[p.inner[0]].options);
+                          return WindowRateErrors(d, truth, s.window_starts);
+                        },
+                        [](const std::vector<double>& row) { return nlohmann::json(row); },
+                        TrialDoubles})
+               .results;
   s.best.assign(s.window_starts.size(), std::numeric_limits<double>::infinity());
   s.best_candidate.assign(s.window_starts.size(), 0);
   for (std::size_t c = 1; c < candidates.size(); ++c) {
@@ -210,18 +215,22 @@ StudyResult RunStudy(const Truth& truth, const std::vector<Setting>& candidates,
 std::vector<std::vector<double>> RunRecords(const std::vector<Truth>& truths,
                                             const std::vector<Setting>& settings,
                                             const CommonOptions& common) {
-  const std::vector<double> errors = RunTrials<double>(
-      common, "records", "differentiations", truths.size() * settings.size(),
-      [&](std::size_t job) {
-        const std::size_t r = job / settings.size(), s = job % settings.size();
-        const DifferentiatedDataset d =
-            DifferentiateRecording(truths[r].simulation.recording, settings[s].options);
-        return RecordRateError(d, truths[r]);
-      },
-      [](const double& error) { return nlohmann::json(error); }, TrialDouble);
+  // records × settings, noiseless.
+  Grid grid;
+  grid.outer = {{"record", truths.size()}};
+  grid.inner = {{"setting", settings.size()}};
+  const StudyResults<double> errors = RunStudy<double>(
+      common, {"records", "differentiations", grid,
+               [&](const GridPoint& p) {
+                 const Truth& truth = truths[p.outer[0]];
+                 const DifferentiatedDataset d =
+                     DifferentiateRecording(truth.simulation.recording, settings[p.inner[0]].options);
+                 return RecordRateError(d, truth);
+               },
+               [](const double& error) { return nlohmann::json(error); }, TrialDouble});
   std::vector<std::vector<double>> rows(truths.size(), std::vector<double>(settings.size()));
-  for (std::size_t job = 0; job < errors.size(); ++job) {
-    rows[job / settings.size()][job % settings.size()] = errors[job];
+  for (std::size_t i = 0; i < errors.points.size(); ++i) {
+    rows[errors.points[i].outer[0]][errors.points[i].inner[0]] = errors.results[i];
   }
   return rows;
 }
@@ -346,42 +355,16 @@ void PlotStudy(const CommonOptions& common, const std::vector<Setting>& candidat
   RunGnuplot(common.out, "windows", script);
 }
 
-int Run(int argc, char** argv) {
-  CommonOptions common;
-  common.name = "exp_differentiator_held_out";
-  CLI::App app{"The automatic L on held-out records, and the limit on the one it misses"};
-  AddCommonOptions(&app, &common, 1);
-  CLI11_PARSE(app, argc, argv);
-  FinishCommonOptions(&common);
+// Nothing to set: the records, settings and candidates are the study (--quick runs the same).
+struct Spec {
+  void AddOptions(CLI::App*) {}
+  void Quick(CommonOptions*) {}
+  void Validate() const {}
+};
 
-  const std::vector<HeldOutRecord> records = Records();
-  const std::vector<Setting> settings = Settings();
-  const std::vector<Setting> candidates = StudyCandidates();
-  const std::vector<Truth> truths = SimulateRecords(records, common);
-  const std::vector<std::vector<double>> rows = RunRecords(truths, settings, common);
-  const StudyResult study = RunStudy(truths[kOtherGyroscope], candidates, common);
-
-  Verdict verdict;
-  CheckRecords(records, rows, &verdict);
-  CheckStudy(study, &verdict);
-  Table records_csv, windows_csv;
-  std::string markdown = fmt::format(
-      "# Automatic L on held-out records ({})\n\n"
-      "Levant order 5, relative RMS of θ̇, ψ̇ over the valid window (multisines from {:g} s) "
-      "against the smooth-equivalent truth; target <= {:g} and >= {:g}x better than Euler.\n\n",
-      common.name, kSkipSeconds, kRateTarget, kEulerRatioTarget);
-  markdown += RecordsMarkdown(records, settings, rows, &records_csv);
-  markdown += fmt::format("\n## Where the other gyroscope's error sits\n\n"
-                          "Relative RMS rates per {:g} s window (the whole record, valid or "
-                          "not).\n\n",
-                          kWindowSeconds);
-  markdown += StudyMarkdown(study, candidates, &windows_csv);
-  markdown += "\n## Pass criterion\n\n" + verdict.ToMarkdown();
-  WriteText(common.out / "records.csv", records_csv.ToCsv());
-  WriteText(common.out / "windows.csv", windows_csv.ToCsv());
-  WriteText(common.out / "held_out.md", markdown);
-  PlotStudy(common, candidates);
-
+nlohmann::json Json(const CommonOptions& common, const std::vector<HeldOutRecord>& records,
+                    const std::vector<Setting>& settings, const std::vector<Setting>& candidates,
+                    const std::vector<std::vector<double>>& rows, const StudyResult& study) {
   nlohmann::json json;
   json["config"] = CommonConfigJson(common);
   json["config"]["order"] = DifferentiatorOptions{}.order;
@@ -399,13 +382,50 @@ int Run(int argc, char** argv) {
   }
   results["study"]["best"] = study.best;
   json["results"] = results;
-  return FinishExperiment(common, std::move(json), verdict, markdown);
+  return json;
+}
+
+Report Run(const CommonOptions& common, const Spec&) {
+  const std::vector<HeldOutRecord> records = Records();
+  const std::vector<Setting> settings = Settings();
+  const std::vector<Setting> candidates = StudyCandidates();
+  const std::vector<Truth> truths = SimulateRecords(records, common);
+  const std::vector<std::vector<double>> rows = RunRecords(truths, settings, common);
+  const StudyResult study = RunWindowStudy(truths[kOtherGyroscope], candidates, common);
+
+  Report report;
+  CheckRecords(records, rows, &report.verdict);
+  CheckStudy(study, &report.verdict);
+  Table records_csv, windows_csv;
+  std::string& markdown = report.markdown;
+  markdown = fmt::format(
+      "# Automatic L on held-out records ({})\n\n"
+      "Levant order 5, relative RMS of θ̇, ψ̇ over the valid window (multisines from {:g} s) "
+      "against the smooth-equivalent truth; target <= {:g} and >= {:g}x better than Euler.\n\n",
+      common.name, kSkipSeconds, kRateTarget, kEulerRatioTarget);
+  markdown += RecordsMarkdown(records, settings, rows, &records_csv);
+  markdown += fmt::format("\n## Where the other gyroscope's error sits\n\n"
+                          "Relative RMS rates per {:g} s window (the whole record, valid or "
+                          "not).\n\n",
+                          kWindowSeconds);
+  markdown += StudyMarkdown(study, candidates, &windows_csv);
+  markdown += "\n## Pass criterion\n\n" + report.verdict.ToMarkdown();
+  WriteText(common.out / "records.csv", records_csv.ToCsv());
+  WriteText(common.out / "windows.csv", windows_csv.ToCsv());
+  WriteText(common.out / "held_out.md", markdown);
+  PlotStudy(common, candidates);
+  report.json = Json(common, records, settings, candidates, rows, study);
+  return report;
 }
 
 }  // namespace
 }  // namespace hosmid::experiments
 
 int main(int argc, char** argv) {
-  return hosmid::experiments::RunMain("exp_differentiator_held_out",
-                                      [&] { return hosmid::experiments::Run(argc, argv); });
+  using namespace hosmid::experiments;
+  return RunExperiment<Spec>(
+      argc, argv,
+      {"exp_differentiator_held_out",
+       "The automatic L on held-out records, and the limit on the one it misses", 1},
+      Run);
 }
