@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "experiments/support/multisine.h"
 #include "experiments/support/plots.h"
 #include "experiments/support/trials.h"
 
@@ -27,14 +28,12 @@ double Ramp(double s, double width) {
   return 0.5 * (1.0 - std::cos(std::numbers::pi * s / width));
 }
 
-// The docs/conventions.md §4 multisine's amplitudes and frequencies per channel.
-constexpr double kAmplitude[3] = {5e-3, 3e-3, 2e-3};
-constexpr double kFrequency[2][3] = {{0.31, 1.13, 2.71}, {0.23, 1.57, 2.93}};
-
 // Σ_i a_i sin(2π f_ci s + φ_ci) on channel c.
 double Multisine(int channel, double s, const double (&phase)[2][3]) {
   double v = 0.0;
-  for (int i = 0; i < 3; ++i) v += kAmplitude[i] * std::sin(kTwoPi * kFrequency[channel][i] * s + phase[channel][i]);
+  for (int i = 0; i < 3; ++i) {
+    v += kMultisineAmplitude[i] * std::sin(kTwoPi * kMultisineFrequency[channel][i] * s + phase[channel][i]);
+  }
   return v;
 }
 

@@ -313,8 +313,6 @@ void PlotTrajectories(const CommonOptions& common, const std::vector<Row>& rows)
   if (!plotted.empty()) RunGnuplot(common.out, stem, script);
 }
 
-std::string Number(double v) { return FormatNumber(v); }
-
 // deviations.csv, and the Markdown table returned.
 std::string WriteDeviations(const CommonOptions& common, const std::vector<Row>& rows) {
   auto validation = [](double Validation::*field) {
@@ -334,9 +332,9 @@ std::string WriteDeviations(const CommonOptions& common, const std::vector<Row>&
       {"identification",
        [](const Row& r) { return r.noise == 0 ? "noiseless" : fmt::format("{:g} rad", r.sigma); }},
       {"pipeline", [](const Row& r) { return r.pipeline->key; }},
-      {"max |Δθ| (deg)", [](const Row& r) { return Number(r.validation->max_theta_deviation_deg); }},
-      {"max |Δψ| (deg)", [](const Row& r) { return Number(r.validation->max_psi_deviation_deg); }},
-      {"max deviation (deg)", [](const Row& r) { return Number(r.validation->max_deviation_deg()); }}};
+      {"max |Δθ| (deg)", [](const Row& r) { return ShortNumber(r.validation->max_theta_deviation_deg); }},
+      {"max |Δψ| (deg)", [](const Row& r) { return ShortNumber(r.validation->max_psi_deviation_deg); }},
+      {"max deviation (deg)", [](const Row& r) { return ShortNumber(r.validation->max_deviation_deg()); }}};
   for (int k = 3; k < 7; ++k) {
     md.push_back({fmt::format("{} err", kParameterNames[k]),
                   [k](const Row& r) { return FormatPercent(r.run->relative_error[k]); }});

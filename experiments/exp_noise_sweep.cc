@@ -162,8 +162,6 @@ std::vector<Criterion<std::vector<Cell>>> Criteria(std::size_t pipelines) {
 
 // --- report ---------------------------------------------------------------------------
 
-std::string Number(double v) { return FormatNumber(v); }
-
 // summary.csv: long format, one row per (σ, pipeline, parameter).
 void WriteSummary(const CommonOptions& common, const std::vector<Cell>& cells) {
   struct Entry {
@@ -306,7 +304,7 @@ std::string Tables(const PipelineStudy& study, const std::vector<Cell>& cells) {
   }
   Columns<Cell> efficiency{{"σ (rad)", [](const Cell& c) { return FormatNumber(c.sigma); }},
                            {"pipeline", [](const Cell& c) { return c.pipeline->key; }}};
-  AddParameterColumns<Cell>(&efficiency, "", [](const Cell& c) { return c.efficiency; }, Number);
+  AddParameterColumns<Cell>(&efficiency, "", [](const Cell& c) { return c.efficiency; }, ShortNumber);
   return md.ToMarkdown() + "\n## Efficiency RMSE / CRLB (1 = efficient)\n\n" +
          MakeTable(efficiency, noisy).ToMarkdown();
 }

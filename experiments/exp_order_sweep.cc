@@ -276,8 +276,6 @@ std::vector<Criterion<std::vector<Row>>> Criteria(int best) {
 // --- report ---------------------------------------------------------------------------
 
 std::string Disc(const Row& r) { return std::string(ToString(r.discretization)); }
-std::string Number(double v) { return FormatNumber(v); }
-
 // derivatives.csv, parameters.csv; the Markdown table returned.
 std::string WriteTables(const CommonOptions& common, const std::vector<Row>& rows) {
   const Columns<Row> derivatives{
@@ -313,9 +311,9 @@ std::string WriteTables(const CommonOptions& common, const std::vector<Row>& row
   const Columns<Row> md{
       {"n", [](const Row& r) { return std::to_string(r.order); }},
       {"discretization", Disc},
-      {"σ (rad)", [](const Row& r) { return Number(r.sigma); }},
-      {"θ̇/ψ̇ rel. RMS", [](const Row& r) { return Number(r.rate); }},
-      {"θ̈/ψ̈ rel. RMS", [](const Row& r) { return Number(r.acceleration); }},
+      {"σ (rad)", [](const Row& r) { return ShortNumber(r.sigma); }},
+      {"θ̇/ψ̇ rel. RMS", [](const Row& r) { return ShortNumber(r.rate); }},
+      {"θ̈/ψ̈ rel. RMS", [](const Row& r) { return ShortNumber(r.acceleration); }},
       {"paper worst param err", [](const Row& r) { return FormatPercent(r.paper_worst); }},
       {"separated worst param err", [](const Row& r) { return FormatPercent(r.separated_worst); }},
       {"separated k1…k4", [](const Row& r) {

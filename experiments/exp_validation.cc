@@ -51,6 +51,7 @@
 #include "core/excitation.h"
 #include "estimators/registry.h"
 #include "estimators/validation.h"
+#include "experiments/support/multisine.h"
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/simulator.h"
 
@@ -62,10 +63,9 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 // --- what it studies ------------------------------------------------------------------
 
 // The docs/conventions.md §4 multisine's frequencies and amplitudes with phases uniform in
-// [0, 2π) from `seed`, faded in over 0.5 s: another record of the same kind.
+// [0, 2π) from `seed`, faded in over 0.5 s: another record of the same kind. (Its own fade
+// and sum, not exp_excitation_design's RandomPhaseMultisine: the two differ in the last bits.)
 TorqueProfile MultisineWithPhases(const std::vector<double>& t, std::uint64_t seed) {
-  static constexpr double kAmplitude[3] = {5e-3, 3e-3, 2e-3};
-  static constexpr double kFrequency[2][3] = {{0.31, 1.13, 2.71}, {0.23, 1.57, 2.93}};
   std::mt19937_64 generator(seed);
   std::uniform_real_distribution<double> uniform(0.0, kTwoPi);
   double phase[2][3];
@@ -80,8 +80,8 @@ TorqueProfile MultisineWithPhases(const std::vector<double>& t, std::uint64_t se
     const double s = t[k] - t.front();
     const double fade = s >= 0.5 ? 1.0 : 0.5 * (1.0 - std::cos(kTwoPi * s));
     for (int i = 0; i < 3; ++i) {
-      u.tau1[k] += fade * kAmplitude[i] * std::sin(kTwoPi * kFrequency[0][i] * s + phase[0][i]);
-      u.tau2[k] += fade * kAmplitude[i] * std::sin(kTwoPi * kFrequency[1][i] * s + phase[1][i]);
+      u.tau1[k] += fade * kMultisineAmplitude[i] * std::sin(kTwoPi * kMultisineFrequency[0][i] * s + phase[0][i]);
+      u.tau2[k] += fade * kMultisineAmplitude[i] * std::sin(kTwoPi * kMultisineFrequency[1][i] * s + phase[1][i]);
     }
   }
   return u;

@@ -160,26 +160,24 @@ void PlotRanking(const CommonOptions& common, const Spec& spec, const Context& c
   RunGnuplot(common.out, "ranking", script);
 }
 
-std::string Number(double v) { return FormatNumber(v); }
-
 // The validation table, the ranking table and the parameter errors table.
 std::string Tables(const Context& context, const std::vector<Row>& rows) {
   const std::size_t oe = context.pipelines.size() - 1, truth = context.pipelines.size();
   const Columns<Entry> validation{
-      {"σ (rad)", [](const Entry& e) { return Number(e.row->sigma); }},
+      {"σ (rad)", [](const Entry& e) { return ShortNumber(e.row->sigma); }},
       {"variant", [](const Entry& e) { return std::string(kVariants[e.row->variant]); }},
       {"model", [&context](const Entry& e) { return context.keys[e.model]; }},
       {"validated", [](const Entry& e) { return fmt::format("{}/{}", e.cell().validated, e.cell().trials); }},
       {"fit % θ", [](const Entry& e) { return Fit(e.cell().fit_theta); }},
       {"fit % ψ", [](const Entry& e) { return Fit(e.cell().fit_psi); }},
-      {"RMS / noise", [](const Entry& e) { return Number(e.cell().rms_to_noise); }},
+      {"RMS / noise", [](const Entry& e) { return ShortNumber(e.cell().rms_to_noise); }},
       {"white", [](const Entry& e) { return Fraction(e.cell().white); }},
       {"uncorrelated", [](const Entry& e) { return Fraction(e.cell().uncorrelated); }},
       {"consistent", [](const Entry& e) { return Fraction(e.cell().consistent); }},
       {"worst rel. RMSE",
        [truth](const Entry& e) { return e.model == truth ? "0" : FormatPercent(e.cell().worst_relative_rmse()); }},
       {"output-error RMSE / CRLB (worst)",
-       [oe](const Entry& e) { return e.model == oe ? Number(e.cell().efficiency.maxCoeff()) : std::string(); }}};
+       [oe](const Entry& e) { return e.model == oe ? ShortNumber(e.cell().efficiency.maxCoeff()) : std::string(); }}};
 
   Table md_errors;
   md_errors.header = {"σ (rad)", "variant", "model"};
@@ -189,12 +187,12 @@ std::string Tables(const Context& context, const std::vector<Row>& rows) {
                     "Spearman ρ", "pairs ordered alike per trial"};
   for (const Row& row : rows) {
     for (std::size_t m = 0; m <= oe; ++m) {
-      std::vector<std::string> line{Number(row.sigma), kVariants[row.variant], context.keys[m]};
+      std::vector<std::string> line{ShortNumber(row.sigma), kVariants[row.variant], context.keys[m]};
       for (int k = 0; k < 7; ++k) line.push_back(FormatPercent(row.cells[m].relative_rmse[k]));
       md_errors.rows.push_back(std::move(line));
     }
-    std::vector<std::string> line{Number(row.sigma), kVariants[row.variant], "output-error RMSE / CRLB"};
-    for (int k = 0; k < 7; ++k) line.push_back(Number(row.cells[oe].efficiency[k]));
+    std::vector<std::string> line{ShortNumber(row.sigma), kVariants[row.variant], "output-error RMSE / CRLB"};
+    for (int k = 0; k < 7; ++k) line.push_back(ShortNumber(row.cells[oe].efficiency[k]));
     md_errors.rows.push_back(std::move(line));
 
     std::vector<std::size_t> by_misfit(oe + 1), by_error(oe + 1);
@@ -209,8 +207,8 @@ std::string Tables(const Context& context, const std::vector<Row>& rows) {
       for (std::size_t i = 0; i < order.size(); ++i) text += (i ? " < " : "") + context.keys[order[i]];
       return text;
     };
-    md_rank.rows.push_back({Number(row.sigma), kVariants[row.variant], names(by_misfit), names(by_error),
-                            Number(row.rho), Fraction(row.concordance)});
+    md_rank.rows.push_back({ShortNumber(row.sigma), kVariants[row.variant], names(by_misfit), names(by_error),
+                            ShortNumber(row.rho), Fraction(row.concordance)});
   }
   return MakeTable(validation, Entries(rows, context.keys.size())).ToMarkdown() +
          "\n## Does the validation misfit rank the estimators as their errors do?\n\n" +

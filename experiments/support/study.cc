@@ -127,6 +127,8 @@ PipelineResults RunPipelineStudy(const CommonOptions& common, const PipelineStud
   return RunStudy(common, grid_study);
 }
 
+std::string ShortNumber(double value) { return FormatNumber(value); }
+
 void ErrorMoments::Add(const ParameterVector& error) {
   sum += error;
   sum_of_squares += error.cwiseProduct(error);

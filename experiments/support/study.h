@@ -44,6 +44,7 @@
 #include "core/recording.h"
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
+#include "experiments/support/plots.h"
 #include "experiments/support/trials.h"
 
 namespace hosmid::experiments {
@@ -243,6 +244,10 @@ void AddParameterColumns(Columns<Row>* columns, const std::string& prefix,
                         [value, format, k](const Row& row) { return format(value(row)[k]); }});
   }
 }
+
+/// FormatNumber(value) at its default 3 significant digits: a cell formatter for
+/// AddParameterColumns (a function of one double).
+std::string ShortNumber(double value);
 
 // --- rows → verdict ------------------------------------------------------------------
 
