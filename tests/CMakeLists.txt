@@ -3,7 +3,7 @@ file(GLOB HOSMID_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/supp
 foreach(layer core solvers estimators experiments)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_test.cc)
   if(layer STREQUAL "experiments" AND NOT TARGET hosmid_experiment_support)
-    list(FILTER sources EXCLUDE REGEX "/trials_test\\.cc$")
+    list(FILTER sources EXCLUDE REGEX "/(trials|study)_test\\.cc$")
   endif()
   if(sources)
     hosmid_add_test(hosmid_${layer}_tests
@@ -14,7 +14,7 @@ foreach(layer core solvers estimators experiments)
   endif()
 endforeach()
 
-# The CLI tests run the real build/bin/hosmid; trials_test uses experiments/support.
+# The CLI tests run the real build/bin/hosmid; trials_test and study_test use experiments/support.
 if(TARGET hosmid_experiments_tests AND TARGET hosmid)
   add_dependencies(hosmid_experiments_tests hosmid)
 endif()
