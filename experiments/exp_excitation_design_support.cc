@@ -112,70 +112,72 @@ void WriteSummaryFiles(const CommonOptions& common, const Spec& spec, const Resu
   WriteText(common.out / "paper_pipeline.csv", paper_csv.ToCsv());
 }
 
-// The first seconds of every excitation: torques (mN·m) and angles (deg), and the plots.
-void WritePlots(const CommonOptions& common, const Spec& spec, const Results& r) {
+// series.csv and torques_responses.png: the first seconds of every excitation, torques
+// (mN·m) and angles (deg).
+void WriteSeries(const CommonOptions& common, const Spec& spec, const Results& r) {
   const std::vector<double>& grid = r.excitations.front().u.t;
-  {
-    std::vector<std::vector<double>> columns;
-    std::vector<std::string> names{"t"};
-    std::vector<double> t;
-    const std::size_t stride = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(spec.rate_hz / 1500.0)));
-    std::vector<std::size_t> rows;
-    for (std::size_t k = 0; k < grid.size() && grid[k] - grid.front() <= spec.plot_seconds; k += stride) rows.push_back(k);
-    for (std::size_t k : rows) t.push_back(grid[k]);
-    columns.push_back(t);
-    for (std::size_t e = 0; e < r.excitations.size(); ++e) {
-      std::vector<double> tau1, tau2, theta, psi;
-      for (std::size_t k : rows) {
-        tau1.push_back(1e3 * r.excitations[e].u.tau1[k]);
-        tau2.push_back(1e3 * r.excitations[e].u.tau2[k]);
-        theta.push_back(r.clean[e].states[k][0] / kDegree);
-        psi.push_back(r.clean[e].states[k][2] / kDegree);
-      }
-      for (auto* v : {&tau1, &tau2, &theta, &psi}) columns.push_back(std::move(*v));
-      for (const char* n : {"tau1_mNm", "tau2_mNm", "theta_deg", "psi_deg"}) {
-        names.push_back(fmt::format("{}_{}", r.excitations[e].key, n));
-      }
+  std::vector<std::vector<double>> columns;
+  std::vector<std::string> names{"t"};
+  std::vector<double> t;
+  const std::size_t stride = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(spec.rate_hz / 1500.0)));
+  std::vector<std::size_t> rows;
+  for (std::size_t k = 0; k < grid.size() && grid[k] - grid.front() <= spec.plot_seconds; k += stride) rows.push_back(k);
+  for (std::size_t k : rows) t.push_back(grid[k]);
+  columns.push_back(t);
+  for (std::size_t e = 0; e < r.excitations.size(); ++e) {
+    std::vector<double> tau1, tau2, theta, psi;
+    for (std::size_t k : rows) {
+      tau1.push_back(1e3 * r.excitations[e].u.tau1[k]);
+      tau2.push_back(1e3 * r.excitations[e].u.tau2[k]);
+      theta.push_back(r.clean[e].states[k][0] / kDegree);
+      psi.push_back(r.clean[e].states[k][2] / kDegree);
     }
-    std::vector<const std::vector<double>*> pointers;
-    for (const auto& c : columns) pointers.push_back(&c);
-    WriteColumns(common.out / "series.csv", names, pointers);
-    std::string script = GnuplotPreamble("torques_responses", 1500, 2000);
+    for (auto* v : {&tau1, &tau2, &theta, &psi}) columns.push_back(std::move(*v));
+    for (const char* n : {"tau1_mNm", "tau2_mNm", "theta_deg", "psi_deg"}) {
+      names.push_back(fmt::format("{}_{}", r.excitations[e].key, n));
+    }
+  }
+  std::vector<const std::vector<double>*> pointers;
+  for (const auto& c : columns) pointers.push_back(&c);
+  WriteColumns(common.out / "series.csv", names, pointers);
+  std::string script = GnuplotPreamble("torques_responses", 1500, 2000);
+  script += fmt::format(
+      "set datafile separator ','\nset key autotitle columnhead\n"
+      "set multiplot layout {},2 title \"First {:g} s of each excitation (limits {:.3g} mN·m, {:.3g} deg)\"\n"
+      "set key top left horizontal font ',9'\nset xlabel 't (s)'\n",
+      r.excitations.size(), spec.plot_seconds, 1e3 * r.max_torque, r.max_angle / kDegree);
+  for (std::size_t e = 0; e < r.excitations.size(); ++e) {
+    const std::size_t col = 2 + 4 * e;
     script += fmt::format(
-        "set datafile separator ','\nset key autotitle columnhead\n"
-        "set multiplot layout {},2 title \"First {:g} s of each excitation (limits {:.3g} mN·m, {:.3g} deg)\"\n"
-        "set key top left horizontal font ',9'\nset xlabel 't (s)'\n",
-        r.excitations.size(), spec.plot_seconds, 1e3 * r.max_torque, r.max_angle / kDegree);
-    for (std::size_t e = 0; e < r.excitations.size(); ++e) {
-      const std::size_t col = 2 + 4 * e;
-      script += fmt::format(
-          "set title \"{}: torques\" noenhanced\nset ylabel 'mN·m'\nset yrange [{}:{}]\n"
-          "plot 'series.csv' using 1:{} with lines lw 1.2 lc rgb '#b2182b' title 'tau1', "
-          "'' using 1:{} with lines lw 1.2 lc rgb '#2166ac' title 'tau2'\n"
-          "set title \"{}: angles (CVODE)\" noenhanced\nset ylabel 'deg'\nset yrange [{}:{}]\n"
-          "plot 'series.csv' using 1:{} with lines lw 1.2 lc rgb '#b2182b' title 'theta', "
-          "'' using 1:{} with lines lw 1.2 lc rgb '#2166ac' title 'psi'\n",
-          r.excitations[e].label, -1.15e3 * r.max_torque, 1.15e3 * r.max_torque, col, col + 1, r.excitations[e].label,
-          -1.15 * r.max_angle / kDegree, 1.15 * r.max_angle / kDegree, col + 2, col + 3);
-    }
-    script += "unset multiplot\n";
-    RunGnuplot(common.out, "torques_responses", script);
+        "set title \"{}: torques\" noenhanced\nset ylabel 'mN·m'\nset yrange [{}:{}]\n"
+        "plot 'series.csv' using 1:{} with lines lw 1.2 lc rgb '#b2182b' title 'tau1', "
+        "'' using 1:{} with lines lw 1.2 lc rgb '#2166ac' title 'tau2'\n"
+        "set title \"{}: angles (CVODE)\" noenhanced\nset ylabel 'deg'\nset yrange [{}:{}]\n"
+        "plot 'series.csv' using 1:{} with lines lw 1.2 lc rgb '#b2182b' title 'theta', "
+        "'' using 1:{} with lines lw 1.2 lc rgb '#2166ac' title 'psi'\n",
+        r.excitations[e].label, -1.15e3 * r.max_torque, 1.15e3 * r.max_torque, col, col + 1, r.excitations[e].label,
+        -1.15 * r.max_angle / kDegree, 1.15 * r.max_angle / kDegree, col + 2, col + 3);
   }
-  {
-    std::vector<BarSeries> crlb_series, rmse_series;
-    for (std::size_t e = 0; e < r.excitations.size(); ++e) {
-      crlb_series.push_back({r.excitations[e].key, kPaperSigma * r.assessments[e].crlb});
-      rmse_series.push_back({r.excitations[e].key, r.cells[e].back().relative_rmse});
-    }
-    WriteRelativeErrorBarChart(common.out, "crlb_bars",
-                               fmt::format("Relative CRLB std per parameter at sigma = {:g} rad ({:g} s at {:g} Hz, equal limits)",
-                                           kPaperSigma, spec.duration_s, spec.rate_hz),
-                               crlb_series);
-    WriteRelativeErrorBarChart(common.out, "rmse_bars",
-                               fmt::format("Output-error relative RMSE at sigma = {:g} rad ({} seeds)", spec.sigmas.back(),
-                                           common.seeds),
-                               rmse_series);
+  script += "unset multiplot\n";
+  RunGnuplot(common.out, "torques_responses", script);
+}
+
+// crlb_bars.png (relative CRLB at kPaperSigma) and rmse_bars.png (Monte Carlo relative
+// RMSE at the largest σ).
+void WriteBarCharts(const CommonOptions& common, const Spec& spec, const Results& r) {
+  std::vector<BarSeries> crlb_series, rmse_series;
+  for (std::size_t e = 0; e < r.excitations.size(); ++e) {
+    crlb_series.push_back({r.excitations[e].key, kPaperSigma * r.assessments[e].crlb});
+    rmse_series.push_back({r.excitations[e].key, r.cells[e].back().relative_rmse});
   }
+  WriteRelativeErrorBarChart(common.out, "crlb_bars",
+                             fmt::format("Relative CRLB std per parameter at sigma = {:g} rad ({:g} s at {:g} Hz, equal limits)",
+                                         kPaperSigma, spec.duration_s, spec.rate_hz),
+                             crlb_series);
+  WriteRelativeErrorBarChart(common.out, "rmse_bars",
+                             fmt::format("Output-error relative RMSE at sigma = {:g} rad ({} seeds)", spec.sigmas.back(),
+                                         common.seeds),
+                             rmse_series);
 }
 
 }  // namespace
@@ -326,7 +328,8 @@ Fit FitFromJson(const nlohmann::json& j) {
 
 void WriteFiles(const CommonOptions& common, const Spec& spec, const Results& r) {
   WriteSummaryFiles(common, spec, r);
-  WritePlots(common, spec, r);
+  WriteSeries(common, spec, r);
+  WriteBarCharts(common, spec, r);
 }
 
 std::string WriteMarkdown(const CommonOptions& common, const Spec& spec, const Results& r,

@@ -112,7 +112,8 @@ struct NoiseLevels {
   int SeedsAt(std::size_t noise) const;
 };
 
-/// outer axes × noise levels × seeds × inner axes, outermost first.
+/// outer axes × noise levels × seeds × inner axes, outermost first (by default one
+/// noiseless level, one seed, no axes: a single trial).
 struct Grid {
   std::vector<Axis> outer;
   NoiseLevels noise{{0.0}, 1, true};
