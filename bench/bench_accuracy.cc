@@ -93,7 +93,7 @@ void BM_Accuracy(benchmark::State& state, const Case& c) {
                          : ReferenceDataset(c.sigma_rad, c.order, c.discretization);
   const std::unique_ptr<Estimator> estimator = MakeEstimator(c.estimator);
   std::optional<Estimate> start;
-  if (RefinesStart(c.estimator)) start = StartEstimate(data);
+  if (EstimatorTraitsOf(c.estimator).refines_start) start = StartEstimate(data);
   Summary summary;
   for (auto _ : state) {
     summary = estimator->Estimate(data, start ? &*start : nullptr);

@@ -55,6 +55,7 @@
 #include "core/parameters.h"
 #include "core/recording.h"
 #include "estimators/estimator_options.h"
+#include "estimators/output_error.h"
 #include "estimators/output_error_details.h"
 #include "estimators/registry.h"
 #include "solvers/output_error_fit.h"
@@ -182,7 +183,7 @@ void BM_ModelSelection(benchmark::State& state, bool extended, const std::string
   Summary summary;
   for (auto _ : state) {
     const DifferentiatedDataset data = DifferentiateScreened(recording, DefaultIdentifyDifferentiatorOptions());
-    summary = MakeEstimator("output-error", options)->Estimate(data);
+    summary = MakeEstimator(std::string(OutputErrorEstimator::kName), options)->Estimate(data);
     KeepAlive(summary);
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(recording.size()));
@@ -285,9 +286,9 @@ void BM_IdentifyCliPeakMemory(benchmark::State& state) {
 void RegisterAll(const BenchConfig& config) {
   for (const std::string& name : KnownEstimatorNames()) {
     benchmark::RegisterBenchmark(("BM_Estimator/" + name).c_str(), BM_Estimator, name,
-                                 RefinesStart(name))
+                                 EstimatorTraitsOf(name).refines_start)
         ->Unit(benchmark::kMillisecond);
-    if (RefinesStart(name) && !config.smoke) {
+    if (EstimatorTraitsOf(name).refines_start && !config.smoke) {
       benchmark::RegisterBenchmark(("BM_Estimator/" + name + "/no-start").c_str(), BM_Estimator,
                                    name, false)
           ->Unit(benchmark::kMillisecond);

@@ -53,9 +53,6 @@ inline const DifferentiatedDataset& ReferenceDataset(double sigma_rad, int order
 /// from an equation-error estimate").
 inline constexpr std::string_view kStartEstimator = "separated";
 
-/// Whether `name` refines a start estimate (gets kStartEstimator's result as `start`).
-inline bool RefinesStart(std::string_view name) { return name == "output-error"; }
-
 /// True if `name` is in KnownEstimatorNames().
 inline bool IsRegistered(std::string_view name) {
   for (const std::string& known : KnownEstimatorNames()) {

@@ -101,6 +101,10 @@ std::string_view EstimatorRegistry::Description(std::string_view name) const {
   return Find(name).description;
 }
 
+EstimatorTraits EstimatorRegistry::Traits(std::string_view name) const {
+  return Make(name, EstimatorOptions{})->traits();
+}
+
 std::string EstimatorRegistry::DefaultName() const {
   for (std::string_view preferred : {"output-error", "separated"}) {
     for (const Row& row : rows_) {
@@ -136,5 +140,7 @@ std::string_view EstimatorDescription(std::string_view name) {
 }
 
 std::string DefaultEstimatorName() { return ProductionRegistry().DefaultName(); }
+
+EstimatorTraits EstimatorTraitsOf(std::string_view name) { return ProductionRegistry().Traits(name); }
 
 }  // namespace hosmid

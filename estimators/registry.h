@@ -55,6 +55,10 @@ class EstimatorRegistry {
   std::vector<std::string> Names() const;
   /// The row's line for `hosmid list`; throws on an unknown name.
   std::string_view Description(std::string_view name) const;
+  /// What the row's strategy does with its input (Estimator::traits() of the estimator
+  /// made with default options); throws on an unknown name. Callers that adapt to a
+  /// strategy ask this, never its name.
+  EstimatorTraits Traits(std::string_view name) const;
   /// The most accurate pipeline: the first of "output-error", "separated" that is a row,
   /// else the first row.
   std::string DefaultName() const;
@@ -105,6 +109,8 @@ std::unique_ptr<Estimator> MakeEstimator(std::string_view name,
 std::vector<std::string> KnownEstimatorNames();
 /// One line describing the estimator (for `hosmid list`); throws on an unknown name.
 std::string_view EstimatorDescription(std::string_view name);
+/// ProductionRegistry().Traits(name).
+EstimatorTraits EstimatorTraitsOf(std::string_view name);
 /// ProductionRegistry().DefaultName(): "output-error".
 std::string DefaultEstimatorName();
 

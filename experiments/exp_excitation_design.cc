@@ -82,6 +82,7 @@
 
 #include "core/dynamics.h"
 #include "estimators/identify.h"
+#include "estimators/output_error.h"
 
 namespace hosmid::experiments::excitation_design {
 namespace {
@@ -195,7 +196,7 @@ StudyResults<Fit> RunFits(const CommonOptions& common, const Spec& spec, const R
                [&](const GridPoint& p) {
                  const Recording record = AddNoise(r.clean[p.outer[0]].recording, p.sigma_rad, p.seed);
                  IdentifyOptions options;
-                 options.estimator = "output-error";
+                 options.estimator = std::string(OutputErrorEstimator::kName);
                  options.estimator_options.output_error = ExperimentOutputErrorOptions(false);
                  const auto begin = std::chrono::steady_clock::now();
                  const Identification id = Identify(std::span<const Recording>(&record, 1), {}, options);

@@ -143,12 +143,12 @@ Pipeline SeparatedPipeline() {
 Pipeline JointPipeline() { return RegistryPipeline("joint", "joint exact-model regression (Taylor HOSM)"); }
 
 Pipeline OutputErrorPipeline(const std::string& start_from) {
-  Pipeline p = RegistryPipeline("output-error", "output-error fit from " + start_from);
+  Pipeline p = RegistryPipeline(std::string(OutputErrorEstimator::kName), "output-error fit from " + start_from);
   p.start_from = start_from;  // the fit itself always simulates the held torques
   return p;
 }
 
-bool RefinesStart(const std::string& estimator) { return estimator == "output-error"; }
+bool RefinesStart(const std::string& estimator) { return EstimatorTraitsOf(estimator).refines_start; }
 
 OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty) {
   OutputErrorEstimator::Options o;

@@ -114,7 +114,7 @@ Pipeline OutputErrorPipeline(const std::string& start_from = "separated");
 /// Whether the estimator `estimator` (a registry name) refines a start estimate, as the
 /// output-error fit does: its pipeline starts from another's estimate (start_from), comes
 /// after it, and gets the experiment's output-error options. The one test of it in
-/// experiments/ (for now by the name; later by the estimator's traits).
+/// experiments/: the estimator's traits (estimators/registry.h EstimatorTraitsOf), never its name.
 bool RefinesStart(const std::string& estimator);
 
 /// Output-error options used by the experiments (uncertainty optional: it costs time;
