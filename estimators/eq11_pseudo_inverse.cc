@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "estimators/equation_error_data.h"
+#include "estimators/equation_error_details.h"
 #include "estimators/paper_stages.h"
 #include "estimators/state_matrix.h"
 
@@ -21,8 +22,8 @@ Summary Eq11PseudoInverse::DoEstimate(std::span<const DifferentiatedDataset> rec
       SolveStateMatrixPseudoInverse(w, InputMatrix(large.Jy, large.Jz),
                                     options_.max_condition_number);
   s.condition_number = a.condition_number;
-  s.diagnostics["condition_number_eq11"] = a.condition_number;
-  s.diagnostics["condition_number_eq11_unscaled"] = a.condition_number_unscaled;
+  EquationErrorDetailsOf(&s).condition_number_eq11 = a.condition_number;
+  EquationErrorDetailsOf(&s).condition_number_eq11_unscaled = a.condition_number_unscaled;
   const std::string singular = fmt::format(
       "Eq. 11: X Xᵀ is singular (condition number of X {:.3g})", a.condition_number);
   return FinishStateMatrixEstimate(a, large, "eq11", "Eq. 11", singular, std::move(s));

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "estimators/equation_error_data.h"
+#include "estimators/equation_error_details.h"
 #include "estimators/paper_stages.h"
 #include "estimators/state_matrix.h"
 
@@ -23,11 +24,11 @@ Summary Eq9ExactSolve::DoEstimate(std::span<const DifferentiatedDataset> records
                             options_.max_condition_number);
   s.condition_number = a.condition_number;
   s.samples_used = 4;
-  s.diagnostics["condition_number_eq9"] = a.condition_number;
-  s.diagnostics["condition_number_eq9_unscaled"] = a.condition_number_unscaled;
+  EquationErrorDetails& d = EquationErrorDetailsOf(&s);
+  d.condition_number_eq9 = a.condition_number;
+  d.condition_number_eq9_unscaled = a.condition_number_unscaled;
   for (std::size_t i = 0; i < 4; ++i) {
-    s.diagnostics[fmt::format("eq9_sample_{}", i)] =
-        static_cast<double>(w.first_index + static_cast<std::size_t>(samples[i]));
+    d.eq9_samples[i] = static_cast<double>(w.first_index + static_cast<std::size_t>(samples[i]));
   }
   const std::string singular = fmt::format(
       "Eq. 9: the 4x4 state matrix X is singular (condition number {:.3g})", a.condition_number);

@@ -92,14 +92,12 @@ struct Summary {
   double condition_number = std::numeric_limits<double>::quiet_NaN();  // of the regressor
   double wall_time_s = -1.0;           // filled by Estimator::Estimate
   std::size_t samples_used = 0;        // samples entering the estimate
-  // Equation-error stages' named figures for the result document (e.g.
-  // "newton_iterations_Jy"); written, not read back by the library.
-  std::map<std::string, double> diagnostics;
   // Every stage's estimate in order, e.g. {"law-of-gyroscope", …}, {"separated", …}.
   std::vector<std::pair<std::string, Estimate>> stages;
   // The model extension groups the estimate includes ([] = the nominal model).
   std::vector<std::string> model_extensions;
-  // What the strategy alone reports (Details<OutputErrorDetails>() for output-error).
+  // What the strategy alone reports, typed: Details<OutputErrorDetails>() for output-error,
+  // Details<EquationErrorDetails>() for the equation-error strategies.
   StrategyDetails details;
 
   /// The strategy's details if they are a T, else null.

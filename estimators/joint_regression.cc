@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "estimators/equation_error_data.h"
+#include "estimators/equation_error_details.h"
 #include "estimators/least_squares.h"
 #include "solvers/row_block_qr.h"
 
@@ -151,9 +152,10 @@ Summary JointRegression::DoEstimate(std::span<const DifferentiatedDataset> recor
   s.condition_number = r.condition_number;
   s.samples_used = static_cast<std::size_t>(w.size());
   s.iterations = options_.reweight_channels ? 2 : 1;
-  s.diagnostics["condition_number_joint"] = r.condition_number;
-  s.diagnostics["residual_rms_pitch_Nm"] = r.residual_rms_pitch;
-  s.diagnostics["residual_rms_yaw_Nm"] = r.residual_rms_yaw;
+  EquationErrorDetails& d = EquationErrorDetailsOf(&s);
+  d.condition_number_joint = r.condition_number;
+  d.residual_rms_pitch_Nm = r.residual_rms_pitch;
+  d.residual_rms_yaw_Nm = r.residual_rms_yaw;
   if (r.status.succeeded()) {
     s.estimate.parameters = r.parameters;
     s.stages.emplace_back("joint", s.estimate);

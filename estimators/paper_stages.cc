@@ -1,5 +1,7 @@
 #include "estimators/paper_stages.h"
 
+#include "estimators/equation_error_details.h"
+
 #include <string>
 #include <string_view>
 
@@ -59,10 +61,11 @@ PaperStagesResult RunPaperStages(const EquationErrorData& w, const PaperStrategy
 
 void ReportPaperStages(const PaperStagesResult& stages, Summary* summary) {
   const LawOfGyroscope::Result& g = stages.law_of_gyroscope;
-  summary->diagnostics["law_of_gyroscope_samples"] = static_cast<double>(g.samples_used);
+  EquationErrorDetails& d = EquationErrorDetailsOf(summary);
+  d.law_of_gyroscope_samples = static_cast<double>(g.samples_used);
   if (!g.status.succeeded()) return;
-  summary->diagnostics["law_of_gyroscope_h"] = g.h;
-  if (std::isfinite(g.ratio_spread)) summary->diagnostics["law_of_gyroscope_ratio_spread"] = g.ratio_spread;
+  d.law_of_gyroscope_h = g.h;
+  if (std::isfinite(g.ratio_spread)) d.law_of_gyroscope_ratio_spread = g.ratio_spread;
   hosmid::Estimate h_only;
   h_only.parameters = UnknownParameters();
   h_only.parameters.h = g.h;
@@ -70,13 +73,13 @@ void ReportPaperStages(const PaperStagesResult& stages, Summary* summary) {
 
   const InertiaNewtonRaphson::Result& n = stages.newton_raphson;
   if (n.iterations_Jy < 0) return;
-  summary->diagnostics["newton_iterations_Jy"] = n.iterations_Jy;
-  summary->diagnostics["newton_iterations_Jz"] = n.iterations_Jz;
-  summary->diagnostics["newton_initial_Jy"] = n.initial_Jy;
-  summary->diagnostics["newton_initial_Jz"] = n.initial_Jz;
-  summary->diagnostics["newton_residual_Jy"] = n.residual_Jy;
-  summary->diagnostics["newton_residual_Jz"] = n.residual_Jz;
-  summary->diagnostics["condition_number_newton_raphson"] = n.condition_number;
+  d.newton_iterations_Jy = n.iterations_Jy;
+  d.newton_iterations_Jz = n.iterations_Jz;
+  d.newton_initial_Jy = n.initial_Jy;
+  d.newton_initial_Jz = n.initial_Jz;
+  d.newton_residual_Jy = n.residual_Jy;
+  d.newton_residual_Jz = n.residual_Jz;
+  d.condition_number_newton_raphson = n.condition_number;
   summary->iterations = n.iterations_Jy + n.iterations_Jz;
   if (!n.status.usable()) return;
   hosmid::Estimate inertias;
@@ -101,9 +104,9 @@ LargeParameters IdentifyLargeParameters(const EquationErrorData& w, const PaperS
     }
     return r;
   }
-  if (!paper.status.usable()) summary->diagnostics["paper_stages_failed"] = 1.0;
+  if (!paper.status.usable()) EquationErrorDetailsOf(summary).paper_stages_failed = true;
   const JointRegression::Result joint = JointRegression::Solve(w, o.joint);
-  summary->diagnostics["condition_number_joint"] = joint.condition_number;
+  EquationErrorDetailsOf(summary).condition_number_joint = joint.condition_number;
   r.status = joint.status;
   if (joint.status.succeeded()) {
     r.h = joint.parameters.h;

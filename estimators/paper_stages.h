@@ -99,9 +99,9 @@ struct LargeParameters {
 };
 
 /// Runs (and reports into `summary`) the paper's stages, then, for o.large_parameters =
-/// kJoint, the joint regression (stage "joint", diagnostics condition_number_joint);
+/// kJoint, the joint regression (stage "joint", details condition_number_joint);
 /// returns the chosen h, Jy, Jz. With kJoint a failure of the paper's stages is only
-/// reported (diagnostics paper_stages_failed = 1).
+/// reported (details paper_stages_failed).
 LargeParameters IdentifyLargeParameters(const EquationErrorData& window,
                                         const PaperStrategyOptions& o,
                                         const hosmid::Estimate* start, Summary* summary);

@@ -157,7 +157,6 @@ std::string ResultToJson(const Identification& id) {
   diagnostics["samples_used"] = s.samples_used;
   diagnostics["valid_window"] = {first.data.valid_begin, first.data.valid_end};
   diagnostics["sample_time_s"] = first.sample_time_s;
-  for (const auto& [key, value] : s.diagnostics) diagnostics[key] = Number(value);
   s.details.VisitFigures([&](std::string_view key, double value) { diagnostics[std::string(key)] = Number(value); });
   diagnostics["total_wall_time_s"] = id.total_wall_time_s;
   diagnostics["outliers"] = d.outlier_samples.size();

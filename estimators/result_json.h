@@ -8,16 +8,16 @@
 //     "parameters": {"h": …, …, "k4": … (, "D": …)},
 //     "standard_errors": {same keys, or empty}, ("crlb": {…},) ("initial_state":
 //     {"theta", "theta_d", "psi", "psi_d"},)
-//     "diagnostics": {"converged", "iterations", "residual_rms_rad", …, every
-//                     Summary::diagnostics entry, "total_wall_time_s"},
+//     "diagnostics": {"converged", "iterations", "residual_rms_rad", …, every figure
+//                     of the Summary's details, "total_wall_time_s"},
 //     "stages": [{"name": …, "parameters": …, …}, …], "estimator_options": {…},
 //     "model": {"extensions": […], "candidates": [{"structure", "bic", …}, …]} }
 // The parameters, standard errors and CRLB include the extension parameters of the
 // model (docs/model.md); diagnostics add "outliers" (count), "outlier_samples" (the
 // first 100 indices) and "residual_tests" ({theta|psi: {whiteness|input_correlation:
 // {passed, worst_lag, statistic, threshold}}}). The diagnostics hold the Summary's
-// common figures, its `diagnostics` entries and its details' figures
-// (StrategyDetails::VisitFigures); a fit over several records adds "records".
+// common figures and its details' figures (StrategyDetails::VisitFigures); a fit over
+// several records adds "records".
 //
 // Numbers that are not finite are written as null (JSON has no NaN) and read back as NaN.
 // The JSON library stays inside result_json.cc.

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "estimators/equation_error_data.h"
+#include "estimators/equation_error_details.h"
 #include "estimators/least_squares.h"
 #include "estimators/paper_stages.h"
 
@@ -73,8 +74,8 @@ Summary SeparatedRegression::DoEstimate(std::span<const DifferentiatedDataset> r
       FirstSolution(SolveScaledLeastSquaresFromFactor(pitch_factor, 2, options_.max_condition_number), n);
   const LeastSquaresSolution yaw =
       FirstSolution(SolveScaledLeastSquaresFromFactor(yaw_factor, 2, options_.max_condition_number), n);
-  s.diagnostics["condition_number_separated_pitch"] = pitch.condition_number;
-  s.diagnostics["condition_number_separated_yaw"] = yaw.condition_number;
+  EquationErrorDetailsOf(&s).condition_number_separated_pitch = pitch.condition_number;
+  EquationErrorDetailsOf(&s).condition_number_separated_yaw = yaw.condition_number;
   s.condition_number = std::max(pitch.condition_number, yaw.condition_number);
   if (pitch.zero_column >= 0 || yaw.zero_column >= 0) {
     s.status = StatusCode::kInsufficientExcitation;

@@ -19,6 +19,7 @@
 
 #include <gtest/gtest.h>
 
+#include "estimators/equation_error_details.h"
 #include "estimators/registry.h"
 #include "tests/support/estimator_reference_problems.h"
 #include "tests/support/registry_with_toy.h"
@@ -29,7 +30,7 @@ namespace {
 // What Estimate(data, start) does with `start`.
 enum class StartUse {
   kIgnored,  // the estimate is, bit for bit, the one without a start
-  // Newton–Raphson on Eq. 31 starts from the start's Jy, Jz (diagnostics
+  // Newton–Raphson on Eq. 31 starts from the start's Jy, Jz (details
   // newton_initial_Jy/Jz); h, Jy, Jz come from the joint regression by default, so the
   // estimate is, bit for bit, the one without a start.
   kNewtonRaphson,
@@ -113,12 +114,22 @@ TEST_P(EstimatorConformanceTest, UsesAChainedStartEstimateAsDeclared) {
   EXPECT_EQ(ToVector(with.estimate.parameters), ToVector(without.estimate.parameters))
       << "with the start: " << with.BriefReport() << "\nwithout: " << without.BriefReport();
   if (expectation_->start == StartUse::kNewtonRaphson) {
-    EXPECT_EQ(with.diagnostics.at("newton_initial_Jy"), start.parameters.Jy);
-    EXPECT_EQ(with.diagnostics.at("newton_initial_Jz"), start.parameters.Jz);
-    EXPECT_NE(without.diagnostics.at("newton_initial_Jy"), start.parameters.Jy);
+    const EquationErrorDetails* a = with.Details<EquationErrorDetails>();
+    const EquationErrorDetails* b = without.Details<EquationErrorDetails>();
+    ASSERT_TRUE(a != nullptr && b != nullptr && a->newton_initial_Jy && a->newton_initial_Jz && b->newton_initial_Jy);
+    EXPECT_EQ(*a->newton_initial_Jy, start.parameters.Jy);
+    EXPECT_EQ(*a->newton_initial_Jz, start.parameters.Jz);
+    EXPECT_NE(*b->newton_initial_Jy, start.parameters.Jy);
   } else {
     EXPECT_EQ(with.stages.size(), without.stages.size());
-    EXPECT_EQ(with.diagnostics, without.diagnostics);
+    // The same figures (the details of whatever type the strategy reports).
+    std::map<std::string, double> figures_with, figures_without;
+    with.details.VisitFigures([&](std::string_view k, double v) { figures_with[std::string(k)] = v; });
+    without.details.VisitFigures([&](std::string_view k, double v) { figures_without[std::string(k)] = v; });
+    for (auto* figures : {&figures_with, &figures_without}) {
+      for (const char* timing : {"solver_time_s", "covariance_time_s", "start_estimator_wall_time_s"}) figures->erase(timing);
+    }
+    EXPECT_EQ(figures_with, figures_without);
   }
 }
 

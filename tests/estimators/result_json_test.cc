@@ -16,7 +16,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A result with everything an estimator can report: D, standard errors (one unknown),
-// the CRLB, the initial state, stages and diagnostics (one NaN).
+// the CRLB, the initial state, stages and details (one figure NaN).
 Summary FullSummary() {
   Summary s;
   s.estimator = "output-error";
@@ -38,8 +38,8 @@ Summary FullSummary() {
   details.fit_ran = true;
   details.cost_final = 1.5e-8;
   details.bic = kNaN;
+  details.angle_noise_sigma_rad = kNaN;  // a figure that is not finite: null
   s.details.Set(details);
-  s.diagnostics["undefined"] = kNaN;
   Estimate stage;
   stage.parameters = Parameters::Paper();
   stage.parameters.k1 = kNaN;
@@ -103,7 +103,7 @@ TEST(ResultJsonTest, WritesTheDocumentedLayout) {
         "\"input\": \"record.csv\"", "\"k2\": 0.0031000000000000003",
         "\"Jz\": null", "\"D\": 0.00055", "\"theta_d\": -0.02", "\"converged\": false",
         "\"iterations\": 7", "\"condition_number\": null", "\"cost_final\": 1.5e-08",
-        "\"undefined\": null", "\"bic\": null", "\"samples\": 3001", "\"valid_window\": [\n      500,\n      3001\n    ]",
+        "\"angle_noise_sigma_rad\": null", "\"bic\": null", "\"samples\": 3001", "\"valid_window\": [\n      500,\n      3001\n    ]",
         "\"total_wall_time_s\": 0.5", "\"name\": \"separated\"", "\"k1\": null",
         "\"estimator_options\": {", "\"output_error\": {"}) {
     EXPECT_NE(text.find(fragment), std::string::npos) << fragment << " missing in\n" << text;

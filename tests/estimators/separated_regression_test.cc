@@ -1,5 +1,6 @@
 // Eq. 34 specifics: regressor forms, the source of h, Jy, Jz, the reported stages.
 
+#include "estimators/equation_error_details.h"
 #include "estimators/separated_regression.h"
 
 #include <algorithm>
@@ -22,12 +23,13 @@ TEST(SeparatedRegressionTest, ReportsThePaperStagesAndNewtonIterations) {
   ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
   EXPECT_EQ(StageNames(s), (std::vector<std::string>{"law-of-gyroscope", "newton-raphson",
                                                       "joint", "separated"}));
-  ASSERT_TRUE(s.diagnostics.count("newton_iterations_Jy"));
-  EXPECT_GE(s.diagnostics.at("newton_iterations_Jy"), 1.0);
-  EXPECT_LE(s.diagnostics.at("newton_iterations_Jy"), 20.0);
-  EXPECT_EQ(s.iterations, static_cast<int>(s.diagnostics.at("newton_iterations_Jy") +
-                                           s.diagnostics.at("newton_iterations_Jz")));
-  EXPECT_GT(s.diagnostics.at("condition_number_joint"), 1.0);
+  const EquationErrorDetails* d = s.Details<EquationErrorDetails>();
+  ASSERT_NE(d, nullptr);
+  ASSERT_TRUE(d->newton_iterations_Jy && d->newton_iterations_Jz && d->condition_number_joint);
+  EXPECT_GE(*d->newton_iterations_Jy, 1);
+  EXPECT_LE(*d->newton_iterations_Jy, 20);
+  EXPECT_EQ(s.iterations, *d->newton_iterations_Jy + *d->newton_iterations_Jz);
+  EXPECT_GT(*d->condition_number_joint, 1.0);
   // The law-of-gyroscope stage knows only h.
   EXPECT_TRUE(std::isnan(s.stages.front().second.parameters.Jy));
   EXPECT_NEAR(s.stages.front().second.parameters.h / 0.44, 1.0, 3e-3);
