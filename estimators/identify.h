@@ -64,9 +64,6 @@ struct IdentifyRequest {
   bool IsValid(std::string* why) const;
 };
 
-/// The name the before-request API used; the same type.
-using IdentifyOptions = IdentifyRequest;
-
 /// A request made ready to run: validated once, its estimator made.
 class Identifier {
  public:

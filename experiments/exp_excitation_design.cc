@@ -195,7 +195,7 @@ StudyResults<Fit> RunFits(const CommonOptions& common, const Spec& spec, const R
       common, {"fits", "output-error fits", grid,
                [&](const GridPoint& p) {
                  const Recording record = AddNoise(r.clean[p.outer[0]].recording, p.sigma_rad, p.seed);
-                 IdentifyOptions options;
+                 IdentifyRequest options;
                  options.estimator = std::string(OutputErrorEstimator::kName);
                  options.estimator_options.output_error = ExperimentOutputErrorOptions(false);
                  const auto begin = std::chrono::steady_clock::now();

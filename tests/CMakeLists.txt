@@ -70,8 +70,18 @@ if(HOSMID_BUILD_EXPERIMENTS)
   endif()
 endif()
 
-# tests/solvers/ceres_logging_test.cc solves through solvers/ceres_logging.h, the
+# tests/solvers/ceres_logging_test.cc solves through solvers/internal/ceres_logging.h, the
 # solvers-internal header that includes Ceres (and reads glog's flags).
 if(TARGET hosmid_solvers_tests)
   target_link_libraries(hosmid_solvers_tests PRIVATE Ceres::ceres)
+endif()
+
+# The tree's structural rules (docs/architecture.md, "Rules the tree keeps"): source
+# files ≤ 650 lines, functions ≤ 150 lines outside tests/, no estimator name compared or
+# made outside the registry.
+find_program(HOSMID_RULES_PYTHON3 NAMES python3)
+if(HOSMID_RULES_PYTHON3)
+  add_test(NAME source.rules
+    COMMAND ${HOSMID_RULES_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_source_rules.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(source.rules PROPERTIES TIMEOUT 120)
 endif()

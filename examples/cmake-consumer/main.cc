@@ -17,9 +17,9 @@ int main(int argc, char** argv) {
   try {
     const std::vector<hosmid::Recording> records = {hosmid::ReadRecordingCsv(argv[1])};
     const std::vector<std::string> names = {argv[1]};
-    hosmid::IdentifyOptions options;
-    if (argc > 2) options.estimator = argv[2];
-    const hosmid::Identification result = hosmid::Identify(records, names, options);
+    hosmid::IdentifyRequest request;
+    if (argc > 2) request.estimator = argv[2];
+    const hosmid::Identification result = hosmid::Identify(records, names, request);
     if (!result.usable()) throw std::runtime_error(result.FailureMessage());
     std::cout << result.Report();
   } catch (const std::exception& e) {

@@ -69,7 +69,7 @@ Recording Record(const Parameters& p, const TorqueProfile& u, double sigma, std:
 
 // The identify pipeline (estimators/identify.h) on one record; `model` as --model.
 Identification IdentifyRecord(const Recording& r, const std::string& model = "auto") {
-  IdentifyOptions options;
+  IdentifyRequest options;
   options.estimator_options.output_error.model = model;
   const std::vector<Recording> records{r};
   const std::vector<std::string> names{"fit"};
