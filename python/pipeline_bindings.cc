@@ -163,48 +163,47 @@ std::vector<std::string> ConstraintTexts(py::handle given) {
   return texts;
 }
 
-// fix = None, {name: value}, or the CLI's --fix text(s) "NAME=VALUE[,…]" (parsed by the
-// CLI's own parser, estimators/parameter_constraints.h) as the request's map.
-std::map<std::string, double> FixedFromPython(py::handle fix) {
-  std::map<std::string, double> out;
-  if (fix.is_none()) return out;
-  if (py::isinstance<py::dict>(fix)) {
-    for (const auto& [name, value] : py::reinterpret_borrow<py::dict>(fix)) {
-      const std::string key = py::str(name).cast<std::string>();
-      try {
-        out[key] = value.cast<double>();
-      } catch (const py::cast_error&) {
-        throw std::invalid_argument(fmt::format("fix: the value of '{}' must be a number", key));
-      }
+// A fix/bound keyword as the request's map: None, {name: value} (each value converted by
+// `from_python`, else "<what>: the value of '<name>' must be <wanted>"), or the CLI's
+// text(s) "NAME=…[,…]", parsed by the CLI's own parser `parse`
+// (estimators/parameter_constraints.h).
+template <typename Value, typename FromPython, typename Parse>
+std::map<std::string, Value> ConstraintsFromPython(py::handle given, const char* what, const char* wanted,
+                                                   FromPython from_python, Parse parse) {
+  std::map<std::string, Value> out;
+  if (given.is_none()) return out;
+  if (!py::isinstance<py::dict>(given)) {
+    for (const std::string& text : ConstraintTexts(given)) {
+      for (const auto& [name, value] : parse(text)) out[name] = value;
     }
     return out;
   }
-  for (const std::string& text : ConstraintTexts(fix)) {
-    for (const auto& [name, value] : ParseFixedParameters(text)) out[name] = value;
+  for (const auto& [name, value] : py::reinterpret_borrow<py::dict>(given)) {
+    const std::string key = py::str(name).cast<std::string>();
+    try {
+      out[key] = from_python(value);
+    } catch (const py::cast_error&) {
+      throw std::invalid_argument(fmt::format("{}: the value of '{}' must be {}", what, key, wanted));
+    }
   }
   return out;
 }
 
-// bound = None, {name: (lo, hi)}, or the CLI's --bound text(s) "NAME=LO:HI[,…]".
+// fix = None, {name: value} or "NAME=VALUE[,…]".
+std::map<std::string, double> FixedFromPython(py::handle fix) {
+  return ConstraintsFromPython<double>(
+      fix, "fix", "a number", [](py::handle v) { return v.cast<double>(); }, ParseFixedParameters);
+}
+
+// bound = None, {name: (lo, hi)} or "NAME=LO:HI[,…]".
 std::map<std::string, ParameterBound> BoundsFromPython(py::handle bound) {
-  std::map<std::string, ParameterBound> out;
-  if (bound.is_none()) return out;
-  if (py::isinstance<py::dict>(bound)) {
-    for (const auto& [name, value] : py::reinterpret_borrow<py::dict>(bound)) {
-      const std::string key = py::str(name).cast<std::string>();
-      try {
-        const auto pair = value.cast<std::pair<double, double>>();
-        out[key] = {pair.first, pair.second};
-      } catch (const py::cast_error&) {
-        throw std::invalid_argument(fmt::format("bound: the value of '{}' must be (lower, upper)", key));
-      }
-    }
-    return out;
-  }
-  for (const std::string& text : ConstraintTexts(bound)) {
-    for (const auto& [name, range] : ParseParameterBounds(text)) out[name] = range;
-  }
-  return out;
+  return ConstraintsFromPython<ParameterBound>(
+      bound, "bound", "(lower, upper)",
+      [](py::handle v) {
+        const auto pair = v.cast<std::pair<double, double>>();
+        return ParameterBound{pair.first, pair.second};
+      },
+      ParseParameterBounds);
 }
 
 // The identification of `records` as `hosmid identify` makes it: one request (the config,

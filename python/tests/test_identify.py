@@ -83,6 +83,13 @@ def test_fix_and_bound_are_the_cli_flags(cli, tmp_path, record_csv):
     assert result.parameters["k1"] == 0.004
     assert_close(result.parameters, expected["parameters"])
     assert result.document["estimator_options"] == expected["estimator_options"]
+    # The CLI's own text forms go to the CLI's parser: the same request.
+    texts = hosmid.identify(hosmid.read_recording(str(record_csv)), fix="k1=0.004", bound=["h=0.3:0.6"])
+    assert texts.parameters == result.parameters
+    with pytest.raises(ValueError, match="expected NAME=VALUE"):
+        hosmid.identify(hosmid.read_recording(str(record_csv)), fix="k1")
+    with pytest.raises(ValueError, match="must be a number"):
+        hosmid.identify(hosmid.read_recording(str(record_csv)), fix={"k1": "x"})
 
 
 def test_a_list_of_one_record_is_the_record(record_csv):
