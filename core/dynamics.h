@@ -35,11 +35,17 @@ struct ModelParameters {
   T coulomb1 = T(0.0), coulomb2 = T(0.0);            // N·m
   T actuator_lag = T(0.0);                           // T_a, s (> 0 when has_lag)
   T theta_offset = T(0.0), psi_offset = T(0.0);      // rad
+  T input_delay = T(0.0);                            // s (either sign)
+  T tau1_gain = T(1.0), tau2_gain = T(1.0);          // dimensionless
+  T tau1_limit = T(0.0), tau2_limit = T(0.0);        // N·m (> 0 when has_saturation)
   double friction_velocity = Parameters::kDefaultFrictionVelocity;  // v_s, rad/s
   bool has_bias = false;
   bool has_friction = false;
   bool has_lag = false;
   bool has_offsets = false;
+  bool has_delay = false;
+  bool has_gain = false;
+  bool has_saturation = false;
 };
 
 template <typename T>
@@ -52,10 +58,11 @@ using Input2d = Eigen::Vector2d;
 template <typename T>
 T& ModelSlot(ModelParameters<T>& m, std::size_t row) {
   using M = ModelParameters<T>;
-  static constexpr T M::*kSlots[] = {&M::h,          &M::Jy,         &M::Jz,        &M::k1,
-                                     &M::k2,         &M::k3,         &M::k4,        &M::D,
-                                     &M::theta_offset, &M::psi_offset, &M::tau1_bias, &M::tau2_bias,
-                                     &M::coulomb1,   &M::coulomb2,   &M::actuator_lag};
+  static constexpr T M::*kSlots[] = {&M::h,          &M::Jy,         &M::Jz,          &M::k1,
+                                     &M::k2,         &M::k3,         &M::k4,          &M::D,
+                                     &M::theta_offset, &M::psi_offset, &M::tau1_bias,   &M::tau2_bias,
+                                     &M::coulomb1,   &M::coulomb2,   &M::actuator_lag, &M::input_delay,
+                                     &M::tau1_gain,  &M::tau2_gain,  &M::tau1_limit,  &M::tau2_limit};
   static_assert(std::size(kSlots) == kParameterTable.size(), "one slot per row of the parameter table");
   return m.*kSlots[row];
 }
@@ -68,6 +75,9 @@ bool& GroupFlag(ModelParameters<T>& m, ModelExtension e) {
     case ModelExtension::kBias: return m.has_bias;
     case ModelExtension::kFriction: return m.has_friction;
     case ModelExtension::kLag: return m.has_lag;
+    case ModelExtension::kDelay: return m.has_delay;
+    case ModelExtension::kGain: return m.has_gain;
+    case ModelExtension::kSaturation: return m.has_saturation;
   }
   return m.has_offsets;  // not reached
 }
@@ -84,13 +94,36 @@ inline ModelParameters<double> ToModel(const Parameters& p) {
       ModelSlot(m, row) = p.inertia_difference();
     } else {
       const std::optional<double>& v = p.*info.optional;
-      ModelSlot(m, row) = v.value_or(0.0);
-      if (v.has_value()) GroupFlag(m, info.extension) = true;
+      if (v.has_value()) {
+        ModelSlot(m, row) = *v;
+        GroupFlag(m, info.extension) = true;
+      }
     }
   }
   m.has_lag = p.actuator_lag.value_or(0.0) > 0.0;
   m.friction_velocity = p.friction_velocity;
   return m;
+}
+
+/// The command of a row as the actuator applies it, before the lag and the delay: the
+/// saturation clips it at ±limit, then the gain scales it, τ = g · clip(u, L) per channel
+/// (each group costs nothing when it is off), N·m.
+template <typename T>
+Eigen::Matrix<T, 2, 1> ActuatorCommand(double u1, double u2, const ModelParameters<T>& p) {
+  Eigen::Matrix<T, 2, 1> c{T(u1), T(u2)};
+  if (p.has_saturation) {
+    const T* limits[2] = {&p.tau1_limit, &p.tau2_limit};
+    const double u[2] = {u1, u2};
+    for (int i = 0; i < 2; ++i) {
+      if (u[i] > *limits[i]) c[i] = *limits[i];
+      if (u[i] < -*limits[i]) c[i] = -*limits[i];
+    }
+  }
+  if (p.has_gain) {
+    c[0] *= p.tau1_gain;
+    c[1] *= p.tau2_gain;
+  }
+  return c;
 }
 
 /// The model without any extension (the nominal part of p).

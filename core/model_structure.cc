@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace hosmid {
 
@@ -12,6 +13,9 @@ std::string_view ToString(ModelExtension extension) {
     case ModelExtension::kBias: return "bias";
     case ModelExtension::kFriction: return "friction";
     case ModelExtension::kLag: return "lag";
+    case ModelExtension::kDelay: return "delay";
+    case ModelExtension::kGain: return "gain";
+    case ModelExtension::kSaturation: return "saturation";
   }
   return "unknown";
 }
@@ -20,8 +24,10 @@ ModelExtension ModelExtensionFromString(std::string_view name) {
   for (ModelExtension e : kAllModelExtensions) {
     if (ToString(e) == name) return e;
   }
-  throw std::invalid_argument(fmt::format(
-      "unknown model extension '{}' (known: offsets, bias, friction, lag; or nominal)", name));
+  std::vector<std::string_view> known;
+  for (ModelExtension e : kAllModelExtensions) known.push_back(ToString(e));
+  throw std::invalid_argument(fmt::format("unknown model extension '{}' (known: {}, {}; or nominal)", name,
+                                          fmt::join(known, ", "), kNoSprings));
 }
 
 std::vector<std::string_view> ExtensionParameterNames(ModelExtension extension) {
@@ -44,10 +50,18 @@ std::vector<std::string> ModelStructure::Names() const {
   return names;
 }
 
+std::vector<std::string> ModelStructure::Removed() const {
+  return springs ? std::vector<std::string>{} : std::vector<std::string>{"springs"};
+}
+
 std::string ModelStructure::ToString() const {
-  if (IsNominal()) return "nominal";
+  if (IsNominal() && springs) return "nominal";
   std::string s;
   for (const std::string& name : Names()) s += (s.empty() ? "" : "+") + name;
+  if (!springs) {
+    if (!s.empty()) s.push_back('+');
+    s.append(kNoSprings);
+  }
   return s;
 }
 
@@ -74,10 +88,15 @@ ModelStructure ModelStructure::Parse(std::string_view list) {
   while (begin <= list.size()) {
     const std::size_t end = std::min(list.find(',', begin), list.size());
     const std::string_view name = list.substr(begin, end - begin);
+    begin = end + 1;
+    if (name == kNoSprings) {
+      if (!s.springs) throw std::invalid_argument(fmt::format("'{}' given twice", name));
+      s.springs = false;
+      continue;
+    }
     const ModelExtension e = ModelExtensionFromString(name);
     if (s.Has(e)) throw std::invalid_argument(fmt::format("model extension '{}' given twice", name));
     s.Set(e);
-    begin = end + 1;
   }
   return s;
 }
@@ -93,18 +112,27 @@ ModelStructure StructureOf(const Parameters& p) {
 }
 
 Parameters WithStructure(const Parameters& p, const ModelStructure& structure,
-                         double default_lag_s) {
+                         const StructureDefaults& defaults) {
   Parameters out = p;
-  for (ModelExtension e : kAllModelExtensions) {
-    for (std::string_view name : ExtensionParameterNames(e)) {
-      const std::optional<double> value = FindParameter(p, name);
-      if (structure.Has(e)) {
-        SetParameter(&out, name, value.value_or(e == ModelExtension::kLag ? default_lag_s : 0.0));
-      } else {
-        ClearParameter(&out, name);
-      }
+  for (const ParameterInfo& info : kParameterTable) {
+    if (info.kind != ParameterKind::kExtension) continue;
+    std::optional<double>& slot = out.*info.optional;
+    if (!structure.Has(info.extension)) {
+      slot.reset();
+      continue;
+    }
+    if (slot.has_value()) continue;
+    if (info.optional == &Parameters::actuator_lag) {
+      slot = defaults.actuator_lag_s;
+    } else if (info.optional == &Parameters::tau1_limit) {
+      slot = defaults.tau1_limit;
+    } else if (info.optional == &Parameters::tau2_limit) {
+      slot = defaults.tau2_limit;
+    } else {
+      slot = info.extension == ModelExtension::kGain ? 1.0 : 0.0;
     }
   }
+  if (!structure.springs) out.k1 = out.k3 = 0.0;
   return out;
 }
 

@@ -68,11 +68,18 @@ bool Parameters::IsValid(std::string* why) const {
                             "Jz = {}, D = {}",
                             Jz, *D));
   }
-  // The extensions that cannot be negative (Coulomb torques, the lag; 0 = no lag).
+  // The extensions that cannot be negative (Coulomb torques, the lag; 0 = no lag) or
+  // must be positive (gains, limits).
   for (const ParameterInfo& info : kParameterTable) {
-    if (info.kind != ParameterKind::kExtension || !info.nonnegative()) continue;
+    if (info.kind != ParameterKind::kExtension) continue;
     const std::optional<double>& v = this->*info.optional;
-    if (v.has_value() && *v < 0.0) return fail(fmt::format("{} must be >= 0, got {}", info.name, *v));
+    if (!v.has_value()) continue;
+    if (info.sign == ParameterSign::kNonnegative && *v < 0.0) {
+      return fail(fmt::format("{} must be >= 0, got {}", info.name, *v));
+    }
+    if (info.sign == ParameterSign::kPositive && !(*v > 0.0)) {
+      return fail(fmt::format("{} must be > 0, got {}", info.name, *v));
+    }
   }
   if (!(friction_velocity > 0.0 && std::isfinite(friction_velocity))) {
     return fail(fmt::format("friction_velocity must be positive, got {}", friction_velocity));

@@ -38,6 +38,16 @@ struct Parameters {
   //   lag:      applied torque τa follows the held command, T_a dτa/dt = τ_cmd − τa,
   //             τa(t_0) = the first command; T_a in s (≥ 0, 0 = no lag).
   std::optional<double> actuator_lag = std::nullopt;
+  //   delay:    the command of row k acts from t_k + input_delay, s (negative: it leads
+  //             its row, as on loggers that stamp the angle after the command went out);
+  std::optional<double> input_delay = std::nullopt;
+  //   gain:     applied torque = gain × command (torque constants known to ~10 %; only
+  //             gain/h is identifiable: h or one gain must be fixed), dimensionless (> 0);
+  std::optional<double> tau1_gain = std::nullopt;
+  std::optional<double> tau2_gain = std::nullopt;
+  //   saturation: the command is clipped at ±limit before the gain, N·m (> 0).
+  std::optional<double> tau1_limit = std::nullopt;
+  std::optional<double> tau2_limit = std::nullopt;
   // v_s of the friction law, rad/s: a model option, never estimated (> 0).
   double friction_velocity = kDefaultFrictionVelocity;
   static constexpr double kDefaultFrictionVelocity = 1e-3;
@@ -57,11 +67,11 @@ struct Parameters {
 
 /// The real-hardware extension groups of the model (docs/model.md, "Model extensions";
 /// core/model_structure.h names them and holds a set of them).
-enum class ModelExtension { kOffsets, kBias, kFriction, kLag };
+enum class ModelExtension { kOffsets, kBias, kFriction, kLag, kDelay, kGain, kSaturation };
 
-inline constexpr std::array<ModelExtension, 4> kAllModelExtensions = {
-    ModelExtension::kOffsets, ModelExtension::kBias, ModelExtension::kFriction,
-    ModelExtension::kLag};
+inline constexpr std::array<ModelExtension, 7> kAllModelExtensions = {
+    ModelExtension::kOffsets, ModelExtension::kBias,  ModelExtension::kFriction,  ModelExtension::kLag,
+    ModelExtension::kDelay,   ModelExtension::kGain,  ModelExtension::kSaturation};
 
 /// What part of the model a parameter belongs to.
 enum class ParameterKind {
@@ -78,6 +88,14 @@ enum class ParameterScale {
   kAngle,              // z = q / the motion amplitude (offsets)
   kTorque,             // z = q / (k̄ × motion amplitude) (biases)
   kNonnegativeTorque,  // the same, ≥ 0 (Coulomb torques)
+  kDelay,              // z = q / the sample time (the input delay; either sign)
+};
+
+/// The values a parameter may take (Parameters::IsValid).
+enum class ParameterSign {
+  kAny,          // offsets, biases, the delay
+  kNonnegative,  // k1..k4, Coulomb torques, the lag (0 = no lag)
+  kPositive,     // h, Jy, Jz, D (checked with their own messages), gains, limits
 };
 
 /// One row of THE parameter table: every representation of the parameter set — the
@@ -89,50 +107,57 @@ struct ParameterInfo {
   ParameterKind kind;
   ModelExtension extension;      // its group (kind kExtension only)
   ParameterScale scale;
+  ParameterSign sign;
   // Its slot in Parameters: `core` for the seven, `optional` for D and the extensions.
   double Parameters::*core;
   std::optional<double> Parameters::*optional;
   std::string_view description;  // one line
 
-  /// The value must be ≥ 0 (k1..k4, Coulomb) or > 0 (the logarithmic ones).
-  constexpr bool nonnegative() const {
-    return scale == ParameterScale::kSpring || scale == ParameterScale::kNonnegativeTorque ||
-           scale == ParameterScale::kLogarithmic;
-  }
 };
 
 /// The canonical order: the seven, D, then the extension parameters in group order.
-inline constexpr std::array<ParameterInfo, 15> kParameterTable = {{
-    {"h", "N·m·s", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, &Parameters::h, nullptr,
-     "spin angular momentum of the rotor"},
-    {"Jy", "kg·m²", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, &Parameters::Jy, nullptr,
-     "total moment of inertia, pitch channel"},
-    {"Jz", "kg·m²", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, &Parameters::Jz, nullptr,
-     "total moment of inertia, yaw channel"},
-    {"k1", "N·m/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k1, nullptr,
-     "pitch spring constant"},
-    {"k2", "N·m·s/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k2, nullptr,
-     "pitch viscous friction constant"},
-    {"k3", "N·m/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k3, nullptr,
-     "yaw spring constant"},
-    {"k4", "N·m·s/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, &Parameters::k4, nullptr,
-     "yaw viscous friction constant"},
-    {"D", "kg·m²", ParameterKind::kInertiaDifference, {}, ParameterScale::kLogarithmic, nullptr, &Parameters::D,
-     "inertia difference in the large-angle terms (D = Jy unless estimated)"},
-    {"theta_offset", "rad", ParameterKind::kExtension, ModelExtension::kOffsets, ParameterScale::kAngle, nullptr,
-     &Parameters::theta_offset, "measured θ − true θ"},
-    {"psi_offset", "rad", ParameterKind::kExtension, ModelExtension::kOffsets, ParameterScale::kAngle, nullptr,
-     &Parameters::psi_offset, "measured ψ − true ψ"},
-    {"tau1_bias", "N·m", ParameterKind::kExtension, ModelExtension::kBias, ParameterScale::kTorque, nullptr,
-     &Parameters::tau1_bias, "constant torque added to τ1"},
-    {"tau2_bias", "N·m", ParameterKind::kExtension, ModelExtension::kBias, ParameterScale::kTorque, nullptr,
-     &Parameters::tau2_bias, "constant torque added to τ2"},
+inline constexpr std::array<ParameterInfo, 20> kParameterTable = {{
+    {"h", "N·m·s", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, ParameterSign::kPositive, &Parameters::h,
+     nullptr, "spin angular momentum of the rotor"},
+    {"Jy", "kg·m²", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, ParameterSign::kPositive, &Parameters::Jy,
+     nullptr, "total moment of inertia, pitch channel"},
+    {"Jz", "kg·m²", ParameterKind::kCore, {}, ParameterScale::kLogarithmic, ParameterSign::kPositive, &Parameters::Jz,
+     nullptr, "total moment of inertia, yaw channel"},
+    {"k1", "N·m/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, ParameterSign::kNonnegative, &Parameters::k1,
+     nullptr, "pitch spring constant"},
+    {"k2", "N·m·s/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, ParameterSign::kNonnegative,
+     &Parameters::k2, nullptr, "pitch viscous friction constant"},
+    {"k3", "N·m/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, ParameterSign::kNonnegative, &Parameters::k3,
+     nullptr, "yaw spring constant"},
+    {"k4", "N·m·s/rad", ParameterKind::kCore, {}, ParameterScale::kSpring, ParameterSign::kNonnegative,
+     &Parameters::k4, nullptr, "yaw viscous friction constant"},
+    {"D", "kg·m²", ParameterKind::kInertiaDifference, {}, ParameterScale::kLogarithmic, ParameterSign::kPositive,
+     nullptr, &Parameters::D, "inertia difference in the large-angle terms (D = Jy unless estimated)"},
+    {"theta_offset", "rad", ParameterKind::kExtension, ModelExtension::kOffsets, ParameterScale::kAngle,
+     ParameterSign::kAny, nullptr, &Parameters::theta_offset, "measured θ − true θ"},
+    {"psi_offset", "rad", ParameterKind::kExtension, ModelExtension::kOffsets, ParameterScale::kAngle,
+     ParameterSign::kAny, nullptr, &Parameters::psi_offset, "measured ψ − true ψ"},
+    {"tau1_bias", "N·m", ParameterKind::kExtension, ModelExtension::kBias, ParameterScale::kTorque, ParameterSign::kAny,
+     nullptr, &Parameters::tau1_bias, "constant torque added to τ1"},
+    {"tau2_bias", "N·m", ParameterKind::kExtension, ModelExtension::kBias, ParameterScale::kTorque, ParameterSign::kAny,
+     nullptr, &Parameters::tau2_bias, "constant torque added to τ2"},
     {"coulomb1", "N·m", ParameterKind::kExtension, ModelExtension::kFriction, ParameterScale::kNonnegativeTorque,
-     nullptr, &Parameters::coulomb1, "Coulomb friction torque, pitch: −c·tanh(θ̇ / v_s)"},
+     ParameterSign::kNonnegative, nullptr, &Parameters::coulomb1, "Coulomb friction torque, pitch: −c·tanh(θ̇ / v_s)"},
     {"coulomb2", "N·m", ParameterKind::kExtension, ModelExtension::kFriction, ParameterScale::kNonnegativeTorque,
-     nullptr, &Parameters::coulomb2, "Coulomb friction torque, yaw: −c·tanh(ψ̇ / v_s)"},
-    {"actuator_lag", "s", ParameterKind::kExtension, ModelExtension::kLag, ParameterScale::kLogarithmic, nullptr,
-     &Parameters::actuator_lag, "actuator time constant T_a: T_a dτa/dt = τ_cmd − τa"},
+     ParameterSign::kNonnegative, nullptr, &Parameters::coulomb2, "Coulomb friction torque, yaw: −c·tanh(ψ̇ / v_s)"},
+    {"actuator_lag", "s", ParameterKind::kExtension, ModelExtension::kLag, ParameterScale::kLogarithmic,
+     ParameterSign::kNonnegative, nullptr, &Parameters::actuator_lag,
+     "actuator time constant T_a: T_a dτa/dt = τ_cmd − τa"},
+    {"input_delay", "s", ParameterKind::kExtension, ModelExtension::kDelay, ParameterScale::kDelay, ParameterSign::kAny,
+     nullptr, &Parameters::input_delay, "the command of row k acts from t_k + input_delay (negative: leads its row)"},
+    {"tau1_gain", "1", ParameterKind::kExtension, ModelExtension::kGain, ParameterScale::kLogarithmic,
+     ParameterSign::kPositive, nullptr, &Parameters::tau1_gain, "applied τ1 = gain × command"},
+    {"tau2_gain", "1", ParameterKind::kExtension, ModelExtension::kGain, ParameterScale::kLogarithmic,
+     ParameterSign::kPositive, nullptr, &Parameters::tau2_gain, "applied τ2 = gain × command"},
+    {"tau1_limit", "N·m", ParameterKind::kExtension, ModelExtension::kSaturation, ParameterScale::kLogarithmic,
+     ParameterSign::kPositive, nullptr, &Parameters::tau1_limit, "the τ1 command clipped at ±limit before the gain"},
+    {"tau2_limit", "N·m", ParameterKind::kExtension, ModelExtension::kSaturation, ParameterScale::kLogarithmic,
+     ParameterSign::kPositive, nullptr, &Parameters::tau2_limit, "the τ2 command clipped at ±limit before the gain"},
 }};
 
 /// The number of the seven (the rows of kind kCore, first in the table).
@@ -154,7 +179,8 @@ inline constexpr std::array<std::string_view, kCoreParameterCount> kParameterNam
 using ParameterVector = Eigen::Matrix<double, 7, 1>;
 
 /// Every name a parameters JSON may hold besides friction_velocity, in table order: the
-/// seven, D, then the extension parameters in group order (offsets, bias, friction, lag).
+/// seven, D, then the extension parameters in group order (offsets, bias, friction, lag,
+/// delay, gain, saturation).
 inline constexpr std::array<std::string_view, kParameterTable.size()> kAllParameterNames =
     internal::TableNames<kParameterTable.size()>();
 

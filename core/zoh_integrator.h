@@ -44,17 +44,18 @@ namespace hosmid {
 
 /// One classical RK4 step of length step_s; the applied torques at the step's start,
 /// middle and end are given (equal for a held torque; the lag extension's τa(t)
-/// otherwise), so that RK4 keeps its order under a smooth torque too.
-template <typename T>
+/// otherwise), so that RK4 keeps its order under a smooth torque too. The step length is
+/// a double, or a T where it depends on a fitted parameter (the delay's pieces).
+template <typename T, typename Step = double>
 HOSMID_HOT_LOOP State<T> RungeKutta4Step(const State<T>& x, const Eigen::Matrix<T, 2, 1>& u_begin,
                          const Eigen::Matrix<T, 2, 1>& u_middle,
                          const Eigen::Matrix<T, 2, 1>& u_end, const ModelParameters<T>& p,
-                         double step_s) {
+                         Step step_s) {
   // Combinations with double coefficients: for T = ceres::Jet, scalar × Jet costs N
   // multiplications where Jet × Jet costs 2N.
-  const double half = 0.5 * step_s;
-  const double sixth = step_s / 6.0;
-  auto axpy = [](const State<T>& base, double a, const State<T>& d) {
+  const Step half = 0.5 * step_s;
+  const Step sixth = step_s / 6.0;
+  auto axpy = [](const State<T>& base, const Step& a, const State<T>& d) {
     State<T> y;
     for (int i = 0; i < 4; ++i) y[i] = base[i] + a * d[i];
     return y;
@@ -79,41 +80,38 @@ HOSMID_HOT_LOOP State<T> RungeKutta4Step(const State<T>& x, const T& tau1, const
 /// The lag extension's applied torque s seconds into a held interval:
 ///   τa(s) = u + (τa(0) − u) e^{−s/T_a}
 /// (the exact solution of T_a dτa/dt = u − τa under the held command u).
-template <typename T>
+template <typename T, typename Time = double>
 Eigen::Matrix<T, 2, 1> LaggedTorque(const Eigen::Matrix<T, 2, 1>& applied_at_start,
-                                    const Eigen::Matrix<T, 2, 1>& command, double s,
+                                    const Eigen::Matrix<T, 2, 1>& command, Time s,
                                     const ModelParameters<T>& p) {
   using std::exp;
   const T decay = exp(T(-s) / p.actuator_lag);
   return command + (applied_at_start - command) * decay;
 }
 
-/// x(t_k + interval_s) from x(t_k) with torques held over the interval, `substeps`
-/// RK4 steps of interval_s / substeps each.
-template <typename T>
-State<T> PropagateHeldInterval(const State<T>& x, double tau1, double tau2,
-                               const ModelParameters<T>& p, double interval_s, int substeps) {
-  const double step_s = interval_s / static_cast<double>(substeps);
-  const T u1(tau1);
-  const T u2(tau2);
+/// x(t + interval) from x(t) with the actuator's command held over the interval,
+/// `substeps` RK4 steps of interval / substeps each.
+template <typename T, typename Length = double>
+State<T> PropagateHeldInterval(const State<T>& x, const Eigen::Matrix<T, 2, 1>& command,
+                               const ModelParameters<T>& p, Length interval_s, int substeps) {
+  const Length step_s = interval_s / static_cast<double>(substeps);
   State<T> y = x;
-  for (int i = 0; i < substeps; ++i) y = RungeKutta4Step(y, u1, u2, p, step_s);
+  for (int i = 0; i < substeps; ++i) y = RungeKutta4Step(y, command, command, command, p, step_s);
   return y;
 }
 
-/// The same with the lag extension: `applied` holds τa(t_k) on entry and τa(t_{k+1})
-/// on return; the command [τ1, τ2] is held over the interval.
-template <typename T>
+/// The same with the lag extension: `applied` holds τa at the interval's start on entry
+/// and at its end on return; the command is held over the interval.
+template <typename T, typename Length = double>
 State<T> PropagateLaggedInterval(const State<T>& x, Eigen::Matrix<T, 2, 1>* applied,
-                                 double tau1, double tau2, const ModelParameters<T>& p,
-                                 double interval_s, int substeps) {
-  const double step_s = interval_s / static_cast<double>(substeps);
-  const Eigen::Matrix<T, 2, 1> command{T(tau1), T(tau2)};
+                                 const Eigen::Matrix<T, 2, 1>& command, const ModelParameters<T>& p,
+                                 Length interval_s, int substeps) {
+  const Length step_s = interval_s / static_cast<double>(substeps);
   const Eigen::Matrix<T, 2, 1> start = *applied;
   State<T> y = x;
   Eigen::Matrix<T, 2, 1> begin = start;
   for (int i = 0; i < substeps; ++i) {
-    const double s = step_s * i;
+    const Length s = step_s * static_cast<double>(i);
     const Eigen::Matrix<T, 2, 1> middle = LaggedTorque(start, command, s + 0.5 * step_s, p);
     const Eigen::Matrix<T, 2, 1> end = LaggedTorque(start, command, s + step_s, p);
     y = RungeKutta4Step(y, begin, middle, end, p, step_s);
@@ -123,9 +121,54 @@ State<T> PropagateLaggedInterval(const State<T>& x, Eigen::Matrix<T, 2, 1>* appl
   return y;
 }
 
+/// One stretch with one command acting: held, or lagged (p.has_lag).
+template <typename T, typename Length>
+State<T> PropagateCommand(const State<T>& x, Eigen::Matrix<T, 2, 1>* applied,
+                          const Eigen::Matrix<T, 2, 1>& command, const ModelParameters<T>& p,
+                          Length interval_s, int substeps) {
+  return p.has_lag ? PropagateLaggedInterval(x, applied, command, p, interval_s, substeps)
+                   : PropagateHeldInterval(x, command, p, interval_s, substeps);
+}
+
+/// The delay extension (the command of row j acts from t_j + d, docs/model.md): the
+/// record integrated from x(t_0) = x0 as IntegrateHeldTorques does, each interval
+/// [t_k, t_{k+1}) cut at the switch times t_j + d inside it, every piece with `substeps`
+/// RK4 steps. The pieces' lengths depend on d (a T: the Jet pass differentiates through
+/// the switch times). Before the first command acts (d > 0) the first command holds.
+template <typename T, typename Visitor, typename FiniteTest>
+bool IntegrateDelayed(const ModelParameters<T>& p, const State<T>& x0, const std::vector<double>& t,
+                      const std::vector<Eigen::Vector2d>& torque, int substeps, Visitor&& visit,
+                      FiniteTest&& is_finite) {
+  const std::size_t n = t.size();
+  if (n == 0) return true;
+  auto command = [&](std::size_t j) { return ActuatorCommand(torque[j][0], torque[j][1], p); };
+  State<T> x = x0;
+  Eigen::Matrix<T, 2, 1> applied = command(0);
+  // m: the row whose command acts at the current time, the largest j with t_j + d ≤ t.
+  std::size_t m = 0;
+  while (m + 1 < n && T(t[m + 1]) + p.input_delay <= t[0]) ++m;
+  Eigen::Matrix<T, 2, 1> acting = command(m);
+  for (std::size_t k = 0; k < n; ++k) {
+    visit(k, x);
+    if (!is_finite(x)) return false;
+    if (k + 1 == n) break;
+    T now(t[k]);
+    while (m + 1 < n) {
+      const T switch_time = T(t[m + 1]) + p.input_delay;
+      if (!(switch_time < t[k + 1])) break;
+      x = PropagateCommand(x, &applied, acting, p, T(switch_time - now), substeps);
+      now = switch_time;
+      acting = command(++m);
+    }
+    x = PropagateCommand(x, &applied, acting, p, T(T(t[k + 1]) - now), substeps);
+  }
+  return true;
+}
+
 /// Integrates from x(t_0) = x0 over the grid t (N samples) with torque[k] held over
-/// [t_k, t_{k+1}); calls visit(k, x(t_k)) for k = 0 … N−1 in order. With the lag
-/// extension (p.has_lag) the applied torque starts at the first command. Stops early
+/// [t_k, t_{k+1}) as the actuator applies it (ActuatorCommand: saturation, gain; the lag
+/// and the delay extensions); calls visit(k, x(t_k)) for k = 0 … N−1 in order. With the
+/// lag extension (p.has_lag) the applied torque starts at the first command. Stops early
 /// (and returns false) as soon as a state is not finite, after visiting it; true
 /// otherwise. `is_finite(const State<T>&)` decides finiteness for the scalar type.
 template <typename T, typename Visitor, typename FiniteTest>
@@ -133,18 +176,17 @@ bool IntegrateHeldTorques(const ModelParameters<T>& p, const State<T>& x0,
                           const std::vector<double>& t,
                           const std::vector<Eigen::Vector2d>& torque, int substeps,
                           Visitor&& visit, FiniteTest&& is_finite) {
+  if (p.has_delay) return IntegrateDelayed(p, x0, t, torque, substeps, visit, is_finite);
   State<T> x = x0;
   const std::size_t n = t.size();
   Eigen::Matrix<T, 2, 1> applied;
-  if (p.has_lag && n > 0) applied << T(torque[0][0]), T(torque[0][1]);
+  if (p.has_lag && n > 0) applied = ActuatorCommand(torque[0][0], torque[0][1], p);
   for (std::size_t k = 0; k < n; ++k) {
     visit(k, x);
     if (!is_finite(x)) return false;
     if (k + 1 == n) break;
-    x = p.has_lag ? PropagateLaggedInterval(x, &applied, torque[k][0], torque[k][1], p,
-                                            t[k + 1] - t[k], substeps)
-                  : PropagateHeldInterval(x, torque[k][0], torque[k][1], p, t[k + 1] - t[k],
-                                          substeps);
+    const Eigen::Matrix<T, 2, 1> command = ActuatorCommand(torque[k][0], torque[k][1], p);
+    x = PropagateCommand(x, &applied, command, p, t[k + 1] - t[k], substeps);
   }
   return true;
 }

@@ -94,8 +94,10 @@ struct Summary {
   std::size_t samples_used = 0;        // samples entering the estimate
   // Every stage's estimate in order, e.g. {"law-of-gyroscope", …}, {"separated", …}.
   std::vector<std::pair<std::string, Estimate>> stages;
-  // The model extension groups the estimate includes ([] = the nominal model).
+  // The model extension groups the estimate includes ([] = the nominal model), and the
+  // groups of the nominal model it removed ({"springs"}: k1 = k3 = 0).
   std::vector<std::string> model_extensions;
+  std::vector<std::string> model_removed;
   // What the strategy alone reports, typed: Details<OutputErrorDetails>() for output-error,
   // Details<EquationErrorDetails>() for the equation-error strategies.
   StrategyDetails details;

@@ -12,8 +12,14 @@
 // once: an offset θ_off makes k1 θ = k1 θ_measured − k1 θ_off, a bias b1 adds to τ1, so
 // e1 = −k1 θ_off − b1 (they differ only through the large-angle terms, invisible here).
 // With offsets the start is θ_off = −e1/k1, with bias alone b1 = −e1. The lag enters to
-// first order, τa ≈ τ − T_a τ̇ (τ̇ by central differences of the held torques).
+// first order, τa ≈ τ − T_a τ̇ (τ̇ by central differences of the held torques). Known
+// values (fixed parameters, k1 = k3 = 0 without springs) move their terms to the torque
+// side. With the gain group (applied τ_i = g_i × command) each row is divided by its
+// gain: the pitch row estimates h/g1, Jy/g1, k1/g1, …, the yaw row h/g2, Jz/g2, …; a
+// known h (or gain) fixes the scale, g_i = h / (h/g_i). The delay and the saturation do
+// not enter linearly: their starts are scanned (estimators/output_error.cc).
 
+#include <map>
 #include <string>
 
 #include "core/model_structure.h"
@@ -29,12 +35,15 @@ struct ExtendedRegressionResult {
   double condition_number = 0.0;
 };
 
-/// The regression on `window` for `structure` (v_s = friction_velocity, rad/s). Column-
-/// scaled least squares, each channel re-weighted by its first-pass residual RMS.
+/// The regression on `window` for `structure` (v_s = friction_velocity, rad/s), with the
+/// `known` parameter values (names of the table: h, Jy, Jz, k1..k4, tau1_gain,
+/// tau2_gain). Column-scaled least squares, each channel re-weighted by its first-pass
+/// residual RMS.
 ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& window,
                                                  const ModelStructure& structure,
                                                  double friction_velocity,
-                                                 double max_condition_number = 1e12);
+                                                 double max_condition_number = 1e12,
+                                                 const std::map<std::string, double>& known = {});
 
 }  // namespace hosmid
 

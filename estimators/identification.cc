@@ -2,11 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "core/parameters.h"
+#include "core/model_structure.h"
+#include "estimators/output_error.h"
 #include "estimators/output_error_details.h"
 
 namespace hosmid {
@@ -22,6 +28,52 @@ std::string Identification::FailureMessage() const {
   return fmt::format("{}: {} {}: {}", input, estimator, ToString(summary.status), why);
 }
 
+namespace {
+
+// The parameter table of the report: every parameter of the estimate in the parameter
+// table's order — the value, then its standard error, "fixed" (held at a given value),
+// "no springs" (k1, k3 of a structure without springs) or "—" (not known) — and a
+// line naming those indistinguishable from zero. D is listed without its error, as the
+// seven's table has always been.
+std::string ParameterLines(const Summary& s, const std::map<std::string, double>& fixed) {
+  const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
+  const std::vector<std::string> none;
+  const std::vector<std::string>& zero = details != nullptr ? details->zero_parameters : none;
+  const bool springs_removed = !s.model_removed.empty();
+  std::string out = fmt::format("  {:<4} {:>15} {:>13}\n", "", "estimate", "std. error");
+  for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
+    const ParameterInfo& info = kParameterTable[row];
+    const std::string name(info.name);
+    const std::optional<double> value = FindParameter(s.estimate.parameters, name);
+    if (!value) continue;
+    std::string se;
+    if (fixed.count(name)) {
+      se = "fixed";
+    } else if (springs_removed && (name == "k1" || name == "k3")) {
+      se = "no springs";
+    } else if (info.kind == ParameterKind::kCore && s.estimate.standard_errors) {
+      se = fmt::format("± {:.3e}", (*s.estimate.standard_errors)[static_cast<Eigen::Index>(row)]);
+    } else if (info.kind == ParameterKind::kExtension && s.estimate.extension_standard_errors.count(name)) {
+      se = fmt::format("± {:.3e}", s.estimate.extension_standard_errors.at(name));
+    } else if (info.kind == ParameterKind::kInertiaDifference) {
+      out += fmt::format("  {:<4} {:>15.8e}\n", name, *value);
+      continue;
+    } else if (info.kind == ParameterKind::kCore) {
+      se = "—";
+    } else {
+      continue;  // an extension parameter without a standard error: not fitted here
+    }
+    out += fmt::format("  {:<4} {:>15.8e} {:>13}\n", name, *value, se);
+  }
+  if (!zero.empty()) {
+    out += fmt::format("  {}: indistinguishable from zero (within {} standard errors)\n", fmt::join(zero, ", "),
+                       kZeroStandardErrors);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::string Identification::Report() const {
   const Summary& s = summary;
   std::string out;
@@ -29,30 +81,15 @@ std::string Identification::Report() const {
   out += fmt::format("{}: {} ({} iterations, {:.3f} s) on {} ({} samples, valid {}..{})\n", estimator,
                      ToString(s.status), s.iterations, s.wall_time_s, first.input, first.samples,
                      first.data.valid_begin, first.data.valid_end);
-  out += fmt::format("  {:<4} {:>15} {:>13}\n", "", "estimate", "std. error");
-  const ParameterVector v = ToVector(s.estimate.parameters);
-  for (int i = 0; i < 7; ++i) {
-    const std::string se = s.estimate.standard_errors
-                               ? fmt::format("± {:.3e}", (*s.estimate.standard_errors)[i])
-                               : std::string("—");
-    out += fmt::format("  {:<4} {:>15.8e} {:>13}\n", kParameterNames[i], v[i], se);
-  }
-  if (s.estimate.parameters.D) out += fmt::format("  {:<4} {:>15.8e}\n", "D", *s.estimate.parameters.D);
-  // The extension parameters with a standard error, in the parameter table's order.
-  for (const ParameterInfo& info : kParameterTable) {
-    const auto se = s.estimate.extension_standard_errors.find(std::string(info.name));
-    if (info.kind == ParameterKind::kCore || se == s.estimate.extension_standard_errors.end()) continue;
-    out += fmt::format("  {:<4} {:>15.8e} {:>13}\n", info.name,
-                       FindParameter(s.estimate.parameters, info.name).value_or(std::nan("")),
-                       fmt::format("± {:.3e}", se->second));
-  }
+  out += ParameterLines(s, estimator_options.output_error.fixed);
   // The model line and the glitches of a strategy that selects a structure (its details).
   static const OutputErrorDetails kNone;
   const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
   const OutputErrorDetails& d = details != nullptr ? *details : kNone;
   if (details != nullptr) {
-    const std::string structure = s.model_extensions.empty() ? std::string("nominal")
-                                                             : fmt::format("{}", fmt::join(s.model_extensions, "+"));
+    std::vector<std::string> groups = s.model_extensions;
+    if (!s.model_removed.empty()) groups.emplace_back(kNoSprings);
+    const std::string structure = groups.empty() ? std::string("nominal") : fmt::format("{}", fmt::join(groups, "+"));
     const bool given = estimator_options.output_error.model != "auto";
     out += !d.records.empty()
                ? fmt::format("  model: {} ({})\n", structure,

@@ -154,14 +154,52 @@ std::string WhatTheResidualsPointTo(const DifferentiatedDataset& dataset, const 
          "own noise estimate (not white or not Gaussian), rather than a missing effect";
 }
 
+// Groups the data can hardly tell apart, the first preferred: offsets and biases at small
+// deflections (b ≈ k·offset; a sensor zero is the commoner cause), a lag and a delay of
+// the same size (both shift the torque in time; the lag is the older, physical model of
+// an amplifier — a leading delay, which no lag can mimic, still wins clearly).
+constexpr std::pair<ModelExtension, ModelExtension> kNearlyCollinearGroups[] = {
+    {ModelExtension::kOffsets, ModelExtension::kBias},
+    {ModelExtension::kLag, ModelExtension::kDelay},
+};
+
+// The round's winner, or the preferred group of a nearly collinear pair when the winner
+// is the other one and beats it by less than `min_bic_decrease`; *note says so.
+template <typename Bic>
+ModelExtension PreferredOfNearlyCollinear(const std::map<ModelExtension, Summary>& tried, ModelExtension winner,
+                                          double min_bic_decrease, const Bic& bic, std::string* note) {
+  for (const auto& [preferred, other] : kNearlyCollinearGroups) {
+    if (!tried.count(preferred) || !tried.count(other) || (winner != preferred && winner != other)) continue;
+    const double a = bic(tried.at(preferred)), b = bic(tried.at(other));
+    if (!(std::abs(a - b) < min_bic_decrease) || !tried.at(preferred).IsUsable()) continue;
+    const std::string what = preferred == ModelExtension::kOffsets ? "offsets and torque biases cannot be told apart at "
+                                                                     "these deflections"
+                                                                   : "an actuator lag and an input delay cannot be told "
+                                                                     "apart on this record";
+    const std::string line = fmt::format("{} (BIC {:.1f} and {:.1f}); {} kept", what, a, b, ToString(preferred));
+    *note += (note->empty() ? "" : "; ") + line;
+    return preferred;
+  }
+  return winner;
+}
+
+// Whether the fit's springs k1 and k3 are both within kZeroStandardErrors of their
+// standard errors of zero (the candidates of the springs' removal).
+bool SpringsLookZero(const Summary& s) {
+  if (!s.IsUsable() || !s.estimate.standard_errors) return false;
+  const ParameterVector se = *s.estimate.standard_errors;
+  return IsIndistinguishableFromZero(s.estimate.parameters.k1, se[3]) &&
+         IsIndistinguishableFromZero(s.estimate.parameters.k3, se[5]);
+}
+
 }  // namespace
 
 // Forward selection: from the nominal fit (kept at once when its residual is at the
 // noise), add in each round the group that lowers the BIC most, while it lowers it by
-// at least min_bic_decrease. Offsets and biases are nearly collinear at small angles:
-// when the better of the two beats the other by less than min_bic_decrease, offsets
-// are kept (a sensor zero is the commoner cause) and the message says they cannot be
-// told apart.
+// at least min_bic_decrease. Nearly collinear groups (kNearlyCollinearGroups: offsets
+// and biases, a lag and a delay): when the better of the two beats the other by less
+// than min_bic_decrease, the preferred one is kept and the message says they cannot be
+// told apart. Last, springs that look zero are removed when the BIC says so.
 Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& dataset,
                                               const hosmid::Estimate* start) const {
   ModelStructure forced;
@@ -191,12 +229,11 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   std::string note;
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     while (true) {
-      ModelStructure round_best;
-      Summary round_summary;
-      double round_bic = std::numeric_limits<double>::infinity();
-      std::map<ModelExtension, double> bic_of;
+      // Every group not in the structure yet, each fitted added to it.
+      std::map<ModelExtension, Summary> tried;
       for (ModelExtension e : kAllModelExtensions) {
-        if (current.Has(e)) continue;
+        // The gains are identifiable only as gain/h: tried when h or a gain is fixed.
+        if (current.Has(e) || (e == ModelExtension::kGain && !GainsIdentifiable(options_.fixed))) continue;
         ModelStructure trial = current;
         trial.Set(e);
         // The first round starts from the extended equation-error regression (the base
@@ -207,11 +244,14 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         const bool use_warm = best.IsUsable() && current != forced;
         Summary s = fit(trial, use_warm ? &warm : nullptr, Effort::kCandidate);
         if (use_warm && !s.IsUsable()) s = fit(trial, nullptr, Effort::kCandidate);
-        bic_of[e] = bic(s);
+        tried.emplace(e, std::move(s));
+      }
+      ModelExtension winner = ModelExtension::kOffsets;
+      double round_bic = std::numeric_limits<double>::infinity();
+      for (const auto& [e, s] : tried) {
         if (bic(s) < round_bic) {
           round_bic = bic(s);
-          round_best = trial;
-          round_summary = std::move(s);
+          winner = e;
         }
       }
       if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
@@ -219,35 +259,27 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         // The base fit may have stopped in a local minimum, which would credit the new
         // group with what a better base fit explains: refit the base structure from the
         // winner's parameters (the group dropped) and compare again.
-        hosmid::Estimate from = round_summary.estimate;
-        from.parameters = WithStructure(from.parameters, current);
+        hosmid::Estimate from = tried.at(winner).estimate;
+        from.parameters = WithStructure(from.parameters, current, FitStartDefaults(ToOutputErrorData(dataset)));
         Summary base = fit(current, &from, Effort::kCandidate);
         if (bic(base) < bic(best)) best = std::move(base);
         if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
       }
-      // Offsets against bias: nearly collinear at small deflections.
-      const bool both = bic_of.count(ModelExtension::kOffsets) != 0 && bic_of.count(ModelExtension::kBias) != 0;
-      const bool either = round_best.Has(ModelExtension::kOffsets) != current.Has(ModelExtension::kOffsets) ||
-                          round_best.Has(ModelExtension::kBias) != current.Has(ModelExtension::kBias);
-      if (both && either &&
-          std::abs(bic_of[ModelExtension::kBias] - bic_of[ModelExtension::kOffsets]) < options_.min_bic_decrease) {
-        note = fmt::format("offsets and torque biases cannot be told apart at these deflections (BIC {:.1f} and "
-                           "{:.1f}); offsets kept",
-                           bic_of[ModelExtension::kOffsets], bic_of[ModelExtension::kBias]);
-        if (round_best.Has(ModelExtension::kBias) && !current.Has(ModelExtension::kBias)) {
-          ModelStructure with_offsets = current;
-          with_offsets.Set(ModelExtension::kOffsets);
-          hosmid::Estimate warm = best.estimate;
-          Summary s = fit(with_offsets, current == forced ? nullptr : &warm, Effort::kCandidate);
-          if (s.IsUsable()) {
-            round_best = with_offsets;
-            round_summary = std::move(s);
-          }
-        }
-      }
-      current = round_best;
-      best = std::move(round_summary);
+      winner = PreferredOfNearlyCollinear(tried, winner, options_.min_bic_decrease, bic, &note);
+      current.Set(winner);
+      best = std::move(tried.at(winner));
       if (at_noise(best, options_.nominal_residual_ratio)) break;
+    }
+  }
+  // Springs that the record says are zero: the group removed when the BIC says so.
+  if (current.springs && SpringsLookZero(best)) {
+    ModelStructure trial = current;
+    trial.springs = false;
+    hosmid::Estimate warm = best.estimate;
+    Summary s = fit(trial, &warm, Effort::kCandidate);
+    if (bic(s) < bic(best) - options_.min_bic_decrease) {
+      current = trial;
+      best = std::move(s);
     }
   }
   if (!at_noise(best, options_.max_residual_to_noise_ratio)) {
@@ -264,6 +296,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   }
   MutableDetails(&best).model_candidates = std::move(candidates);
   best.model_extensions = current.Names();
+  best.model_removed = current.Removed();
   if (!note.empty()) best.message += (best.message.empty() ? "" : "; ") + note;
   return best;
 }

@@ -1,6 +1,7 @@
 #include "estimators/output_error.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -134,6 +135,10 @@ class OutputErrorRun {
 
  private:
   void CheckStart(const hosmid::Estimate& start);
+  // The start's delay over ±1 sample and its saturation limits over fractions of the
+  // largest commands (channel by channel), by the residual RMS from x0_ (a double pass
+  // each); keeps the best in start_parameters_ and returns its RMS (`rms` now).
+  double ScanActuatorStart(bool delay, bool limits, double rms);
   bool Misfits(const OutputErrorFitResult& r) const {
     return r.status.usable() && r.noise_sigma_rad > o_.max_residual_to_noise_ratio * noise_floor_rad_;
   }
@@ -206,7 +211,7 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     start_problem_ = "start estimate is invalid: " + why;
     return;
   }
-  start_parameters_ = WithStructure(start.parameters, o_.fit.extensions);
+  start_parameters_ = WithStructure(start.parameters, o_.fit.extensions, FitStartDefaults(data_));
   if (!o_.fit.estimate_inertia_difference) start_parameters_.D.reset();
   for (const auto& [name, value] : o_.fixed) {
     if (FindParameter(start_parameters_, name).has_value() || name == "D") SetParameter(&start_parameters_, name, value);
@@ -230,6 +235,13 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
       rms = rms_rest;
     }
   }
+  // The delay and the saturation do not enter the equation-error regression: a start
+  // without them scans for them.
+  const bool scan_delay = o_.fit.extensions.Has(ModelExtension::kDelay) && !start.parameters.input_delay &&
+                          !o_.fixed.count("input_delay");
+  const bool scan_limits = o_.fit.extensions.Has(ModelExtension::kSaturation) &&
+                           !(start.parameters.tau1_limit && start.parameters.tau2_limit);
+  if (scan_delay || scan_limits) rms = ScanActuatorStart(scan_delay, scan_limits, rms);
   details_.start_residual_rms_rad = rms;
   details_.start_residual_ratio = rms / motion_rms_rad_;
   if (!std::isfinite(rms)) {
@@ -238,6 +250,34 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     start_problem_ = fmt::format("the start's residual RMS {:.3g} rad exceeds {} × the motion RMS {:.3g} rad",
                                  rms, o_.max_start_residual_ratio, motion_rms_rad_);
   }
+}
+
+// The candidates of the scans: the delay in samples, the limits as fractions of the
+// channel's largest command.
+constexpr std::array<double, 9> kDelayScanSamples = {0.0, -0.25, 0.25, -0.5, 0.5, -0.75, 0.75, -1.0, 1.0};
+constexpr std::array<double, 8> kLimitScanFractions = {1.0, 0.85, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2};
+
+double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
+  double best = std::isfinite(rms) ? rms : std::numeric_limits<double>::infinity();
+  auto try_value = [&](std::optional<double> Parameters::*slot, double value) {
+    Parameters p = start_parameters_;
+    p.*slot = value;
+    const double r = OutputErrorResidualRms(data_, p, x0_, o_.fit.substeps);
+    if (r < best) {
+      best = r;
+      start_parameters_ = p;
+    }
+  };
+  if (delay) {
+    const double sample_time_s = (data_.t.back() - data_.t.front()) / static_cast<double>(data_.size() - 1);
+    for (double samples : kDelayScanSamples) try_value(&Parameters::input_delay, samples * sample_time_s);
+  }
+  if (limits) {
+    const StructureDefaults largest = FitStartDefaults(data_);
+    for (double fraction : kLimitScanFractions) try_value(&Parameters::tau1_limit, fraction * largest.tau1_limit);
+    for (double fraction : kLimitScanFractions) try_value(&Parameters::tau2_limit, fraction * largest.tau2_limit);
+  }
+  return best;
 }
 
 bool OutputErrorRun::GlobalStart() {
@@ -349,6 +389,7 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   summary_.estimate = EstimateOfFit(fit, o_.fixed);
   const hosmid::Estimate& e = summary_.estimate;
   summary_.model_extensions = o_.fit.extensions.Names();
+  summary_.model_removed = o_.fit.extensions.Removed();
   details_.bic = Bic(fit);
   details_.inertia_difference_standard_error = fit.inertia_difference_standard_error;
   details_.initial_state_standard_errors = fit.initial_state_standard_errors;
@@ -390,8 +431,21 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
     return TakeSummary();
   }
   const ParameterVector value = ToVector(fit.parameters);
+  // A parameter that may be zero and is within kZeroStandardErrors of it is reported so
+  // (a spring-free gyroscope's k1, k3), not as one the data do not identify.
+  for (const ParameterInfo& info : kParameterTable) {
+    const auto se = fit.standard_errors_by_name.find(std::string(info.name));
+    if (info.sign == ParameterSign::kPositive || se == fit.standard_errors_by_name.end()) continue;
+    const std::optional<double> v = FindParameter(fit.parameters, info.name);
+    if (v && IsIndistinguishableFromZero(*v, se->second)) details_.zero_parameters.emplace_back(info.name);
+  }
   for (int i = 0; i < 7; ++i) {
-    if (o_.fixed.count(std::string(kParameterNames[i]))) continue;
+    const std::string name(kParameterNames[i]);
+    if (o_.fixed.count(name) || !fit.standard_errors_by_name.count(name)) continue;
+    if (std::find(details_.zero_parameters.begin(), details_.zero_parameters.end(), name) !=
+        details_.zero_parameters.end()) {
+      continue;
+    }
     const double relative = (*fit.standard_errors)[i] / std::abs(value[i]);
     if (!(relative <= o_.max_relative_standard_error)) {
       summary_.status = StatusCode::kInsufficientExcitation;
@@ -448,82 +502,6 @@ Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::stri
   return e;
 }
 
-bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& m) {
-    if (why != nullptr) *why = m;
-    return false;
-  };
-  std::string nested;
-  if (!fit.IsValid(&nested)) return fail("fit." + nested);
-  if (!global.IsValid(&nested)) return fail("global." + nested);
-  if (direct_fit_max_iterations < 1) {
-    return fail(fmt::format("direct_fit_max_iterations must be >= 1, got {}", direct_fit_max_iterations));
-  }
-  if (!(inertia_restart_horizon_s > 0.0)) {
-    return fail(fmt::format("inertia_restart_horizon_s must be > 0, got {}", inertia_restart_horizon_s));
-  }
-  if (!(max_start_residual_ratio > 0.0)) {
-    return fail(fmt::format("max_start_residual_ratio must be > 0, got {}", max_start_residual_ratio));
-  }
-  if (!(max_residual_to_noise_ratio > 1.0)) {
-    return fail(fmt::format("max_residual_to_noise_ratio must be > 1, got {}",
-                            max_residual_to_noise_ratio));
-  }
-  if (!(max_relative_standard_error > 0.0)) {
-    return fail(fmt::format("max_relative_standard_error must be > 0, got {}",
-                            max_relative_standard_error));
-  }
-  const ParameterVector lo = ToVector(global_lower);
-  const ParameterVector hi = ToVector(global_upper);
-  for (int i = 0; i < 7; ++i) {
-    if (!(lo[i] > 0.0 && hi[i] > lo[i] && std::isfinite(hi[i]))) {
-      return fail(fmt::format("global search bounds of {} must satisfy 0 < lower < upper < inf, got [{}, {}]",
-                              kParameterNames[i], lo[i], hi[i]));
-    }
-  }
-  if (!(global_search_duration_s > 0.0)) {
-    return fail(fmt::format("global_search_duration_s must be > 0, got {}", global_search_duration_s));
-  }
-  if (global_search_substeps < 1 || global_search_substeps > kMaxOutputErrorSubsteps) {
-    return fail(fmt::format("global_search_substeps must be in [1, {}], got {}", kMaxOutputErrorSubsteps,
-                            global_search_substeps));
-  }
-  if (model != "auto") {
-    try {
-      ModelStructure::Parse(model);
-    } catch (const std::invalid_argument& e) {
-      return fail(fmt::format("model: {}", e.what()));
-    }
-  }
-  if (!(nominal_residual_ratio >= 1.0)) {
-    return fail(fmt::format("nominal_residual_ratio must be >= 1, got {}", nominal_residual_ratio));
-  }
-  if (!(min_bic_decrease >= 0.0)) return fail(fmt::format("min_bic_decrease must be >= 0, got {}", min_bic_decrease));
-  if (!(outlier_threshold > 3.0)) return fail(fmt::format("outlier_threshold must be > 3, got {}", outlier_threshold));
-  if (model != "auto") {
-    // An explicit structure: a fixed or bounded extension parameter must belong to it.
-    const std::vector<std::string_view> names = ModelStructure::Parse(model).ParameterNames();
-    auto belongs = [&](const std::string& name) {
-      const ParameterInfo* info = FindParameterInfo(name);
-      return info != nullptr && (info->kind != ParameterKind::kExtension ||
-                                 std::find(names.begin(), names.end(), name) != names.end());
-    };
-    for (const auto& [name, value] : fixed) {
-      if (!belongs(name)) return fail(fmt::format("cannot fix '{}': model '{}' does not include it", name, model));
-    }
-    for (const auto& [name, bound] : fit.bounds) {
-      if (!belongs(name)) return fail(fmt::format("cannot bound '{}': model '{}' does not include it", name, model));
-    }
-  }
-  for (const auto& [name, value] : fixed) {
-    if (FindParameterInfo(name) == nullptr) {
-      return fail(fmt::format("cannot fix '{}': not a parameter (known: {})", name, fmt::join(kAllParameterNames, ", ")));
-    }
-    if (!std::isfinite(value)) return fail(fmt::format("fixed value of '{}' is not finite", name));
-  }
-  return true;
-}
-
 OutputErrorEstimator::OutputErrorEstimator(const Options& options,
                                            std::unique_ptr<Estimator> start_estimator)
     : options_(options), start_estimator_(std::move(start_estimator)) {
@@ -562,11 +540,12 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   // An extended structure starts from the extended equation-error regression when it
   // solves (the nominal start knows nothing of the extensions), else from `start`.
   hosmid::Estimate extended;
-  if (!structure.IsNominal() && (start == nullptr || !start->initial_state)) {
+  const bool extended_start = !structure.IsNominal() || !structure.springs;
+  if (extended_start && (start == nullptr || !start->initial_state)) {
     const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
     if (window.size() >= static_cast<Eigen::Index>(kMinEquationErrorSamples)) {
       const double v_s = start != nullptr ? start->parameters.friction_velocity : Parameters::kDefaultFrictionVelocity;
-      const ExtendedRegressionResult r = SolveExtendedRegression(window, structure, v_s);
+      const ExtendedRegressionResult r = SolveExtendedRegression(window, structure, v_s, 1e12, options_.fixed);
       if (r.status.usable()) {
         extended.parameters = r.parameters;
         start = &extended;

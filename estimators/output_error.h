@@ -40,6 +40,18 @@ Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::stri
 /// ceres_converged, residual_count, free_unknowns.
 void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary, OutputErrorDetails* details);
 
+/// A parameter whose estimate is within this many standard errors of zero is reported as
+/// indistinguishable from zero (k1 = k3 = 0 of a spring-free gyroscope), not as a
+/// parameter the data do not identify.
+inline constexpr double kZeroStandardErrors = 2.0;
+
+/// |value| ≤ kZeroStandardErrors × standard_error (false without a finite standard error).
+bool IsIndistinguishableFromZero(double value, double standard_error);
+
+/// Whether `fixed` makes the torque gains identifiable: only gain/h is, so h or one of
+/// the gains must be held.
+bool GainsIdentifiable(const std::map<std::string, double>& fixed);
+
 class OutputErrorEstimator final : public Estimator {
  public:
   /// The global search minimizes log RMS(residual) (log rad); a model that diverges
@@ -98,8 +110,10 @@ class OutputErrorEstimator final : public Estimator {
     std::string start_estimator = "separated";
 
     // Model structure (docs/model.md, "Model extensions"): "auto" chooses among the
-    // nominal model and its extensions (offsets, bias, friction, lag) by the Bayesian
-    // information criterion; "nominal"; or a list of groups, e.g. "offsets,friction".
+    // nominal model and its extensions (offsets, bias, friction, lag, delay, saturation,
+    // and gain when h or a gain is fixed) by the Bayesian information criterion, and
+    // removes the springs when they are zero; "nominal"; or a list of groups, e.g.
+    // "offsets,friction" or "no-springs,gain,delay" (gain needs h or a gain fixed).
     std::string model = "auto";
     // auto: the nominal fit is kept, without trying any extension, when its noise
     // estimate is within this factor of the angles' own noise (dimensionless, ≥ 1).

@@ -80,6 +80,9 @@ struct OutputErrorDetails {
   std::vector<ModelCandidate> model_candidates;
   // Samples left out as glitches (indices into the record).
   std::vector<std::size_t> outlier_samples;
+  // Free parameters that may be zero and are within kZeroStandardErrors (2) standard
+  // errors of it, in table order (e.g. k1, k3 of a spring-free gyroscope).
+  std::vector<std::string> zero_parameters;
   // A fit over several records: each record's part, and the scale factor ŝ of the
   // weighted residuals.
   std::vector<RecordReport> records;

@@ -55,15 +55,15 @@ std::size_t BestRecord(const std::vector<RecordReport>& records) {
   return best;
 }
 
-// The joint structure: the given one, or ("auto") the union of the records' own.
+// The joint structure: the given one, or ("auto") the union of the records' own (the
+// springs removed only when every record removed them).
 ModelStructure JointStructure(const OutputErrorEstimator::Options& o, const std::vector<RecordReport>& records) {
   if (o.model != "auto") return ModelStructure::Parse(o.model);
   ModelStructure s;
+  s.springs = false;
   for (const RecordReport& r : records) {
-    for (const std::string& group : r.own.model_extensions) {
-      const ModelStructure one = ModelStructure::Parse(group);
-      for (std::size_t g = 0; g < s.on.size(); ++g) s.on[g] = s.on[g] || one.on[g];
-    }
+    for (const std::string& group : r.own.model_extensions) s.Set(ModelExtensionFromString(group));
+    if (r.own.model_removed.empty()) s.springs = true;
   }
   return s;
 }
@@ -163,14 +163,15 @@ Summary OutputErrorEstimator::EstimateSeveral(std::span<const DifferentiatedData
   fit_options.extensions = structure;
   fit_options.initial_horizon_s = 0.0;
   fit_options.fixed.clear();
-  Parameters start = WithStructure(details.records[BestRecord(details.records)].own.estimate.parameters, structure);
+  std::vector<OutputErrorData> data;
+  data.reserve(datasets.size());
+  for (const DifferentiatedDataset& d : datasets) data.push_back(ToOutputErrorData(d));
+  Parameters start =
+      WithStructure(details.records[BestRecord(details.records)].own.estimate.parameters, structure, FitStartDefaults(data[0]));
   for (const auto& [name, value] : o.fixed) {
     SetParameter(&start, name, value);
     fit_options.fixed.push_back(name);
   }
-  std::vector<OutputErrorData> data;
-  data.reserve(datasets.size());
-  for (const DifferentiatedDataset& d : datasets) data.push_back(ToOutputErrorData(d));
   const std::vector<int> logs = LogIndices(datasets);
   std::vector<FitRecord> records(datasets.size());
   for (std::size_t r = 0; r < datasets.size(); ++r) {
@@ -194,6 +195,7 @@ Summary OutputErrorEstimator::EstimateSeveral(std::span<const DifferentiatedData
   s.residual_rms_rad = fit.residual_rms_rad;
   s.noise_sigma_rad = fit.noise_sigma_rad;
   s.model_extensions = structure.Names();
+  s.model_removed = structure.Removed();
   details.noise_scale_factor = fit.noise_sigma_rad;
   if (!fit.status.usable()) {
     s.status = StatusCode::kFailure;

@@ -116,7 +116,7 @@ json RecordObject(const RecordReport& r, const IdentifiedRecord& record) {
   json own = EstimateObject(r.own.estimate);
   own["status"] = std::string(ToString(r.own.status));
   own["message"] = r.own.message;
-  own["model"] = {{"extensions", r.own.model_extensions}};
+  own["model"] = {{"extensions", r.own.model_extensions}, {"removed", r.own.model_removed}};
   own["noise_sigma_rad"] = Number(r.own.noise_sigma_rad);
   object["own"] = own;
   return object;
@@ -165,6 +165,7 @@ std::string ResultToJson(const Identification& id) {
     outlier_samples.push_back(d.outlier_samples[i]);
   }
   diagnostics["outlier_samples"] = outlier_samples;
+  diagnostics["zero_parameters"] = d.zero_parameters;
   if (id.residual_tests.available) diagnostics["residual_tests"] = ResidualTestsObject(id.residual_tests);
   result["diagnostics"] = diagnostics;
   json stages = json::array();
@@ -177,6 +178,14 @@ std::string ResultToJson(const Identification& id) {
   result["estimator_options"] = json::parse(EstimatorOptionsToJson(id.estimator_options));
   json model = json::object();
   model["extensions"] = s.model_extensions;
+  model["removed"] = s.model_removed;
+  // The parameters held at given values (--fix, output_error.fixed), in table order;
+  // their standard errors are null.
+  json fixed = json::array();
+  for (const ParameterInfo& info : kParameterTable) {
+    if (id.estimator_options.output_error.fixed.count(std::string(info.name))) fixed.push_back(info.name);
+  }
+  model["fixed"] = fixed;
   json candidates = json::array();
   for (const ModelCandidate& m : d.model_candidates) {
     candidates.push_back({{"structure", m.structure}, {"bic", Number(m.bic)},

@@ -11,11 +11,13 @@
 //     "diagnostics": {"converged", "iterations", "residual_rms_rad", …, every figure
 //                     of the Summary's details, "total_wall_time_s"},
 //     "stages": [{"name": …, "parameters": …, …}, …], "estimator_options": {…},
-//     "model": {"extensions": […], "candidates": [{"structure", "bic", …}, …]} }
+//     "model": {"extensions": […], "removed": [] or ["springs"], "fixed": [names],
+//               "candidates": [{"structure", "bic", …}, …]} }
 // The parameters, standard errors and CRLB include the extension parameters of the
 // model (docs/model.md); diagnostics add "outliers" (count), "outlier_samples" (the
 // first 100 indices) and "residual_tests" ({theta|psi: {whiteness|input_correlation:
-// {passed, worst_lag, statistic, threshold}}}). The diagnostics hold the Summary's
+// {passed, worst_lag, statistic, threshold}}}) and "zero_parameters" (the free parameters
+// within 2 standard errors of zero). The diagnostics hold the Summary's
 // common figures and its details' figures (StrategyDetails::VisitFigures); a fit over
 // several records adds "records".
 //

@@ -31,6 +31,9 @@ void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s) {
     }
     s->fixed.push_back(i);
   }
+  if (!options.extensions.springs) {
+    for (const char* spring : {"k1", "k3"}) s->fixed.push_back(c.Column(spring));
+  }
   std::sort(s->fixed.begin(), s->fixed.end());
   s->fixed.erase(std::unique(s->fixed.begin(), s->fixed.end()), s->fixed.end());
   // Every parameter may be fixed: x(t_0) is still fitted (validation, estimators/validation.h).
@@ -70,7 +73,12 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
   const double sample_time_s =
       (data.t[record.End() - 1] - data.t[record.begin]) / static_cast<double>(record.size() - 1);
   Parameters& p0 = s.parameters;
-  p0 = WithStructure(start, options.extensions, kDefaultLagStartSamples * sample_time_s);
+  // What the start does not give: the lag a quarter sample, the saturation limits the
+  // largest commands (nothing clipped; the estimator scans for a better start,
+  // estimators/output_error.cc).
+  StructureDefaults defaults = FitStartDefaults(data);
+  defaults.actuator_lag_s = kDefaultLagStartSamples * sample_time_s;
+  p0 = WithStructure(start, options.extensions, defaults);
   if (p0.actuator_lag && !(*p0.actuator_lag > 0.0)) *p0.actuator_lag = kDefaultLagStartSamples * sample_time_s;
   double* k[4] = {&p0.k1, &p0.k2, &p0.k3, &p0.k4};
   double k_max = 0.0;
@@ -87,6 +95,8 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
     coordinates.nonnegative[static_cast<std::size_t>(3 + i)] = true;
     k_mean += 0.25 * *k[i];
   }
+  // Without springs k1 = k3 = 0, held there (ApplyFixedAndBounds); their scales stay.
+  if (!options.extensions.springs) p0.k1 = p0.k3 = 0.0;
   const double motion = MotionAmplitude(record);
   // The seven and D: logarithmic where the table says so (h, Jy, Jz, D); k1..k4 above.
   for (int i = 0; i < coordinates.layout.extension_offset(); ++i) {
@@ -103,6 +113,9 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
         break;
       case ParameterScale::kAngle:
         coordinates.scale[i] = std::max(value, motion);
+        break;
+      case ParameterScale::kDelay:
+        coordinates.scale[i] = sample_time_s;
         break;
       case ParameterScale::kTorque:
       case ParameterScale::kNonnegativeTorque:

@@ -391,6 +391,19 @@ double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, 
   return std::isfinite(rms) ? rms : kInf;
 }
 
+StructureDefaults FitStartDefaults(const OutputErrorData& data) {
+  StructureDefaults d;
+  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+  d.actuator_lag_s = kDefaultLagStartSamples * sample_time_s;
+  for (const Eigen::Vector2d& u : data.torque) {
+    d.tau1_limit = std::max(d.tau1_limit, std::abs(u[0]));
+    d.tau2_limit = std::max(d.tau2_limit, std::abs(u[1]));
+  }
+  if (!(d.tau1_limit > 0.0)) d.tau1_limit = 1.0;
+  if (!(d.tau2_limit > 0.0)) d.tau2_limit = 1.0;
+  return d;
+}
+
 OutputErrorFitResult FitOutputError(std::span<const FitRecord> records, const Parameters& start,
                                     const OutputErrorFitOptions& options) {
   ValidateFitArguments(records, start, options);

@@ -222,6 +222,11 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
                                     const State4d& start_state,
                                     const OutputErrorFitOptions& options = {});
 
+/// What a fit's start takes for the extension parameters it does not have
+/// (WithStructure): the lag a quarter sample, the saturation limits the largest command
+/// of each channel (nothing clipped).
+StructureDefaults FitStartDefaults(const OutputErrorData& data);
+
 /// RMS of y_k(p, x0) − ỹ_k over the first `samples` samples (all if 0), rad; +∞ if
 /// the model diverges. substeps = 0: AutomaticSubsteps. Excluded samples are left out.
 /// The model is p's, extensions included (core/dynamics.h ToModel).

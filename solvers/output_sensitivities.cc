@@ -42,6 +42,9 @@ bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
   p.has_friction = model.has_friction;
   p.has_lag = model.has_lag;
   p.has_offsets = model.has_offsets;
+  p.has_delay = model.has_delay;
+  p.has_gain = model.has_gain;
+  p.has_saturation = model.has_saturation;
   p.friction_velocity = model.friction_velocity;
   ModelParameters<double> values_of = model;
   // The extension parameters: constants, but the columns' (each group's parameters, in
@@ -130,8 +133,9 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
   if (layout.size() <= 8) return JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink);
   if (layout.size() <= 12) return JetTrajectory<12>(model, x0, t, torque, substeps, layout, sink);
   if (layout.size() <= 16) return JetTrajectory<16>(model, x0, t, torque, substeps, layout, sink);
+  if (layout.size() <= 20) return JetTrajectory<20>(model, x0, t, torque, substeps, layout, sink);
   HOSMID_CHECK(layout.size() <= kMaxSensitivityColumns);
-  return JetTrajectory<20>(model, x0, t, torque, substeps, layout, sink);
+  return JetTrajectory<24>(model, x0, t, torque, substeps, layout, sink);
 }
 
 std::vector<std::size_t> SensitivityLayout::ParameterRows() const {

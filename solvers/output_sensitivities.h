@@ -45,9 +45,9 @@ struct SensitivityLayout {
   std::vector<std::size_t> ParameterRows() const;
 };
 
-/// The largest number of columns (7 parameters + D + 7 extension parameters + 4 initial
+/// The largest number of columns (7 parameters + D + 12 extension parameters + 4 initial
 /// states).
-inline constexpr int kMaxSensitivityColumns = 19;
+inline constexpr int kMaxSensitivityColumns = 24;
 
 using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 

@@ -117,6 +117,82 @@ struct SolverDeleter {
   void operator()(_generic_SUNNonlinearSolver* s) const { SUNNonlinSolFree(s); }
 };
 
+// Switch times closer than this fraction of the median step to a sample time are taken as
+// at that sample (CVODE refuses intervals near its roundoff).
+constexpr double kSwitchMergeFraction = 1e-9;
+
+// The actuator extensions (delay, gain, saturation; docs/model.md) as a torque profile of
+// the plant: the commands as the actuator applies them (ActuatorCommand), each acting
+// from its row's time + the delay, on the union of the sample times and the switch times.
+// `sample_index[k]` receives the profile index of sample k.
+TorqueProfile AppliedProfile(const ModelParameters<double>& m, const TorqueProfile& u,
+                             std::vector<std::size_t>* sample_index) {
+  const std::size_t n = u.size();
+  const double delay = m.has_delay ? m.input_delay : 0.0;
+  const double merge = kSwitchMergeFraction * (u.t.back() - u.t.front()) / static_cast<double>(n - 1);
+  TorqueProfile out;
+  sample_index->assign(n, 0);
+  std::size_t next_switch = 0;  // the next row whose switch time t_j + d is ahead
+  std::size_t acting = 0;       // the row whose command acts
+  auto push = [&](double time) {
+    const Eigen::Vector2d c = ActuatorCommand<double>(u.tau1[acting], u.tau2[acting], m);
+    out.t.push_back(time);
+    out.tau1.push_back(c[0]);
+    out.tau2.push_back(c[1]);
+  };
+  while (next_switch < n && u.t[next_switch] + delay <= u.t[0] + merge) acting = next_switch++;
+  for (std::size_t k = 0; k < n; ++k) {
+    // Switches that fall on this sample (within the merge distance) act from it.
+    while (next_switch < n && u.t[next_switch] + delay <= u.t[k] + merge) acting = next_switch++;
+    sample_index->at(k) = out.t.size();
+    push(u.t[k]);
+    if (k + 1 == n) break;
+    while (next_switch < n && u.t[next_switch] + delay < u.t[k + 1] - merge) {
+      acting = next_switch++;
+      push(u.t[acting] + delay);
+    }
+  }
+  return out;
+}
+
+// Simulate with the actuator extensions (simulator.h): the plant under the torques the
+// actuator applies (AppliedProfile), read at the sample times, then the noise.
+SimulationResult SimulateActuator(const Parameters& p, const ModelParameters<double>& model, const TorqueProfile& u,
+                                  const SimulationOptions& options) {
+  const std::size_t n = u.size();
+  Parameters plant = p;
+  plant.input_delay.reset();
+  plant.tau1_gain.reset();
+  plant.tau2_gain.reset();
+  plant.tau1_limit.reset();
+  plant.tau2_limit.reset();
+  std::vector<std::size_t> sample_index;
+  const TorqueProfile applied = AppliedProfile(model, u, &sample_index);
+  SimulationOptions noiseless = options;
+  noiseless.noise_sigma_rad = 0.0;
+  noiseless.quantization_step_rad = 0.0;
+  const SimulationResult fine = Simulate(plant, applied, noiseless);
+  SimulationResult result;
+  result.recording.t = u.t;
+  result.recording.tau1 = u.tau1;
+  result.recording.tau2 = u.tau2;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = sample_index[k];
+    result.recording.theta.push_back(fine.recording.theta[i]);
+    result.recording.psi.push_back(fine.recording.psi[i]);
+    result.states.push_back(fine.states[i]);
+    result.accelerations.push_back(fine.accelerations[i]);
+  }
+  result.cvode_steps = fine.cvode_steps;
+  result.rhs_evaluations = fine.rhs_evaluations;
+  std::mt19937_64 generator(options.seed);
+  AddGaussianNoise(options.noise_sigma_rad, &generator, &result.recording.theta);
+  AddGaussianNoise(options.noise_sigma_rad, &generator, &result.recording.psi);
+  Quantize(options.quantization_step_rad, &result.recording.theta);
+  Quantize(options.quantization_step_rad, &result.recording.psi);
+  return result;
+}
+
 }  // namespace
 
 bool SimulationOptions::IsValid(std::string* why) const {
@@ -166,6 +242,9 @@ SimulationResult Simulate(const Parameters& p, const TorqueProfile& u,
 
   RhsData data;
   data.model = ToModel(p);
+  if (data.model.has_delay || data.model.has_gain || data.model.has_saturation) {
+    return SimulateActuator(p, data.model, u, options);
+  }
   std::unique_ptr<SUNContext, ContextDeleter> context(new SUNContext);
   Check(SUNContext_Create(nullptr, context.get()), "SUNContext_Create");
   // e: the deviation from the interval's Taylor polynomial; weights: the vector of

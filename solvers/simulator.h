@@ -27,6 +27,12 @@
 // (ω = h/√(Jy (Jz − D)) + |θ̇| + |ψ̇|) the interval is cut into m equal segments with
 // ω Δt / m ≤ 0.5, each with its own polynomial (m = 1 at kHz rates, 12 at 200 Hz).
 //
+// Actuator extensions (delay, gain, saturation; docs/model.md): the plant is simulated
+// under the torques the actuator applies — each command clipped and scaled
+// (ActuatorCommand, core/dynamics.h) and acting from its row's time + the delay — on the
+// union of the sample times and the switch times, and read at the sample times: every
+// switch of the applied torque is an interval boundary, as the zero-order hold is.
+//
 // Q = 12 is the default: the most accurate, with one CVODE step per interval (Q = 8 is
 // 10–20 % faster but loses accuracy on energetic motion). Measurements behind these
 // choices: bench/README.md, "Simulation".

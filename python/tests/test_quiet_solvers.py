@@ -2,9 +2,10 @@
 
 The record is one the output-error fit struggles with (tests/experiments/quiet_solvers_test.cc):
 a spring-free gyroscope at 50 Hz for 60 s, its multisine clipped to 60 % of its peak,
-1e-4 rad of noise. On it Ceres warns through glog ("Error in evaluating the ResidualBlock"),
-which went to stderr from hosmid.identify before. glog writes to file descriptor 2, so the
-calls run in a child interpreter whose stderr is captured whole.
+1e-4 rad of noise, and a fit forced to fail on it (the nominal model with k2 held at
+1 N·m·s/rad): Ceres logs its failed evaluations through glog, which went to stderr from
+hosmid.identify before. glog writes to file descriptor 2, so the calls run in a child
+interpreter whose stderr is captured whole.
 """
 
 import os
@@ -30,10 +31,12 @@ _CHILD = textwrap.dedent("""
         sys.stderr.write(f"---- {text}\\n")
         sys.stderr.flush()
 
+    forced = dict(model="nominal", fix={"k2": 1.0})
     if sys.argv[1] == "verbose":
-        hosmid.identify(record, check=False, verbose=True)
+        hosmid.identify(record, check=False, verbose=True, **forced)
         mark("then quiet")  # verbose=True holds for its own call only
     hosmid.identify(record, check=False)
+    hosmid.identify(record, check=False, **forced)
     hosmid.validate(params, record)
     mark("end")
 """)
@@ -72,7 +75,7 @@ def test_verbose_shows_the_solvers_own_warnings_for_that_call(tmp_path):
     verbose, quiet = err.split("---- then quiet\n")
     # Asked for, Ceres' own warnings appear (glog initialized first: no "Logging before").
     assert _GLOG_LINE.search(verbose), verbose[:3000]
-    assert "Error in evaluating the ResidualBlock" in verbose
+    assert "evaluation failed" in verbose
     assert "Logging before InitGoogleLogging" not in verbose
     _assert_quiet(quiet)
 

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "core/parameters.h"
@@ -41,11 +43,40 @@ TEST(ModelStructureTest, StructureOfParametersAndWithStructure) {
   EXPECT_TRUE(StructureOf(p).IsNominal());
   p.coulomb2 = 1e-4;
   EXPECT_EQ(StructureOf(p).ToString(), "friction");
-  const Parameters q = WithStructure(p, ModelStructure::Parse("offsets,lag"), 1e-4);
+  StructureDefaults defaults;
+  defaults.actuator_lag_s = 1e-4;
+  defaults.tau1_limit = 2e-3;
+  defaults.tau2_limit = 3e-3;
+  const Parameters q = WithStructure(p, ModelStructure::Parse("offsets,lag"), defaults);
   EXPECT_EQ(StructureOf(q).ToString(), "offsets+lag");
   EXPECT_EQ(*q.theta_offset, 0.0);
   EXPECT_EQ(*q.actuator_lag, 1e-4);
   EXPECT_FALSE(q.coulomb2.has_value());
+  // The actuator groups: neutral gains, the defaults' limits, no delay; without springs
+  // k1 = k3 = 0.
+  const Parameters a = WithStructure(p, ModelStructure::Parse("no-springs,delay,gain,saturation"), defaults);
+  EXPECT_EQ(StructureOf(a).ToString(), "delay+gain+saturation");
+  EXPECT_EQ(*a.input_delay, 0.0);
+  EXPECT_EQ(*a.tau1_gain, 1.0);
+  EXPECT_EQ(*a.tau2_gain, 1.0);
+  EXPECT_EQ(*a.tau1_limit, 2e-3);
+  EXPECT_EQ(*a.tau2_limit, 3e-3);
+  EXPECT_EQ(a.k1, 0.0);
+  EXPECT_EQ(a.k3, 0.0);
+  EXPECT_EQ(a.k2, p.k2);
+}
+
+TEST(ModelStructureTest, SpringsAreAGroupOfTheNominalModel) {
+  const ModelStructure s = ModelStructure::Parse("no-springs");
+  EXPECT_TRUE(s.IsNominal());
+  EXPECT_FALSE(s.springs);
+  EXPECT_EQ(s.ToString(), "no-springs");
+  EXPECT_EQ(s.Removed(), std::vector<std::string>{"springs"});
+  EXPECT_EQ(ModelStructure::Parse("offsets,no-springs").ToString(), "offsets+no-springs");
+  EXPECT_TRUE(ModelStructure::Parse("nominal").springs);
+  EXPECT_NE(ModelStructure::Parse("no-springs"), ModelStructure::Parse("nominal"));
+  EXPECT_THROW(ModelStructure::Parse("no-springs,no-springs"), std::invalid_argument);
+  EXPECT_THROW(ModelStructure::Parse("springs"), std::invalid_argument);
 }
 
 TEST(ParametersExtensionsTest, JsonRoundTripKeepsEveryExtension) {

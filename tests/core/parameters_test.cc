@@ -188,7 +188,8 @@ TEST(ParameterTableTest, EveryRepresentationFollowsTheTable) {
       {"k2", m.k2},         {"k3", m.k3},       {"k4", m.k4},         {"D", m.D},
       {"theta_offset", m.theta_offset}, {"psi_offset", m.psi_offset}, {"tau1_bias", m.tau1_bias},
       {"tau2_bias", m.tau2_bias}, {"coulomb1", m.coulomb1}, {"coulomb2", m.coulomb2},
-      {"actuator_lag", m.actuator_lag}};
+      {"actuator_lag", m.actuator_lag}, {"input_delay", m.input_delay}, {"tau1_gain", m.tau1_gain},
+      {"tau2_gain", m.tau2_gain}, {"tau1_limit", m.tau1_limit}, {"tau2_limit", m.tau2_limit}};
   ASSERT_EQ(fields.size(), kParameterTable.size());
   for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
     const ParameterInfo& info = kParameterTable[row];
@@ -201,7 +202,8 @@ TEST(ParameterTableTest, EveryRepresentationFollowsTheTable) {
     EXPECT_EQ(IsCoreParameter(info.name), row < kCoreParameterCount) << info.name;
     EXPECT_FALSE(info.unit.empty()) << info.name;
   }
-  EXPECT_TRUE(m.has_offsets && m.has_bias && m.has_friction && m.has_lag);
+  EXPECT_TRUE(m.has_offsets && m.has_bias && m.has_friction && m.has_lag && m.has_delay && m.has_gain &&
+              m.has_saturation);
   for (std::size_t i = 0; i < kCoreParameterCount; ++i) EXPECT_EQ(kParameterNames[i], kAllParameterNames[i]);
   EXPECT_EQ(ToVector(p)[3], *FindParameter(p, "k1"));  // k1, the vector's fourth entry
   // The groups' parameter names are their rows, in table order.

@@ -120,21 +120,28 @@ class QuietSolversTest : public ::testing::Test {
   static inline fs::path directory_;
 };
 
+// A fit forced to fail on it: the nominal model with k2 held at 1 N·m·s/rad, four orders
+// of magnitude off (Ceres' evaluations fail and it logs them).
+constexpr const char* kForcedFailure = " --model nominal --fix k2=1";
+
 TEST_F(QuietSolversTest, IdentifyPrintsNoSolverLogOnAStrugglingRecord) {
-  const CommandRun run = Hosmid("identify --input struggling.csv --output result.json");
-  // The fit may or may not be usable; whichever, stderr holds only hosmid's own lines.
-  EXPECT_THAT(GlogTraces(run.err), ::testing::IsEmpty()) << run.err.substr(0, 2000);
-  EXPECT_THAT(LogFiles(LogDirectory()), ::testing::IsEmpty());
-  EXPECT_THAT(LogFiles(Directory()), ::testing::IsEmpty());
-  EXPECT_FALSE(run.out.empty() && run.err.empty()) << "identify said nothing";
+  for (const std::string extra : {"", kForcedFailure}) {
+    const CommandRun run = Hosmid("identify --input struggling.csv --output result.json" + extra);
+    // The fit may or may not be usable; whichever, stderr holds only hosmid's own lines.
+    EXPECT_THAT(GlogTraces(run.err), ::testing::IsEmpty()) << extra << ": " << run.err.substr(0, 2000);
+    EXPECT_THAT(LogFiles(LogDirectory()), ::testing::IsEmpty());
+    EXPECT_THAT(LogFiles(Directory()), ::testing::IsEmpty());
+    EXPECT_FALSE(run.out.empty() && run.err.empty()) << "identify said nothing";
+  }
 }
 
 TEST_F(QuietSolversTest, IdentifyVerboseShowsTheSolversOwnWarnings) {
-  const CommandRun run = Hosmid("identify --input struggling.csv --output verbose.json --verbose");
+  const CommandRun run =
+      Hosmid(std::string("identify --input struggling.csv --output verbose.json --verbose") + kForcedFailure);
   EXPECT_EQ(run.exit_code == 0, fs::exists(Directory() / "verbose.json")) << run.err.substr(0, 2000);
-  // Ceres' own warnings, as glog prints them, now that the user asked.
+  // Ceres' own warnings and errors, as glog prints them, now that the user asked.
   EXPECT_TRUE(std::regex_search(run.err, GlogLine())) << run.err.substr(0, 2000);
-  EXPECT_THAT(run.err, HasSubstr("Error in evaluating the ResidualBlock"));
+  EXPECT_THAT(run.err, HasSubstr("evaluation failed"));
   // Ceres' own progress table and report of each solve.
   EXPECT_THAT(run.err, HasSubstr("iter      cost"));
   EXPECT_THAT(run.err, HasSubstr("Solver Summary"));

@@ -1,0 +1,104 @@
+// OutputErrorEstimator's options: their checks (OutputErrorEstimator::Options::IsValid)
+// and the rules about parameters that the estimator and its model selection share.
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "core/model_structure.h"
+#include "estimators/output_error.h"
+
+namespace hosmid {
+
+bool IsIndistinguishableFromZero(double value, double standard_error) {
+  return std::isfinite(standard_error) && std::abs(value) <= kZeroStandardErrors * standard_error;
+}
+
+bool GainsIdentifiable(const std::map<std::string, double>& fixed) {
+  return fixed.count("h") != 0 || fixed.count("tau1_gain") != 0 || fixed.count("tau2_gain") != 0;
+}
+
+bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& m) {
+    if (why != nullptr) *why = m;
+    return false;
+  };
+  std::string nested;
+  if (!fit.IsValid(&nested)) return fail("fit." + nested);
+  if (!global.IsValid(&nested)) return fail("global." + nested);
+  if (direct_fit_max_iterations < 1) {
+    return fail(fmt::format("direct_fit_max_iterations must be >= 1, got {}", direct_fit_max_iterations));
+  }
+  if (!(inertia_restart_horizon_s > 0.0)) {
+    return fail(fmt::format("inertia_restart_horizon_s must be > 0, got {}", inertia_restart_horizon_s));
+  }
+  if (!(max_start_residual_ratio > 0.0)) {
+    return fail(fmt::format("max_start_residual_ratio must be > 0, got {}", max_start_residual_ratio));
+  }
+  if (!(max_residual_to_noise_ratio > 1.0)) {
+    return fail(fmt::format("max_residual_to_noise_ratio must be > 1, got {}",
+                            max_residual_to_noise_ratio));
+  }
+  if (!(max_relative_standard_error > 0.0)) {
+    return fail(fmt::format("max_relative_standard_error must be > 0, got {}",
+                            max_relative_standard_error));
+  }
+  const ParameterVector lo = ToVector(global_lower);
+  const ParameterVector hi = ToVector(global_upper);
+  for (int i = 0; i < 7; ++i) {
+    if (!(lo[i] > 0.0 && hi[i] > lo[i] && std::isfinite(hi[i]))) {
+      return fail(fmt::format("global search bounds of {} must satisfy 0 < lower < upper < inf, got [{}, {}]",
+                              kParameterNames[i], lo[i], hi[i]));
+    }
+  }
+  if (!(global_search_duration_s > 0.0)) {
+    return fail(fmt::format("global_search_duration_s must be > 0, got {}", global_search_duration_s));
+  }
+  if (global_search_substeps < 1 || global_search_substeps > kMaxOutputErrorSubsteps) {
+    return fail(fmt::format("global_search_substeps must be in [1, {}], got {}", kMaxOutputErrorSubsteps,
+                            global_search_substeps));
+  }
+  if (model != "auto") {
+    try {
+      ModelStructure::Parse(model);
+    } catch (const std::invalid_argument& e) {
+      return fail(fmt::format("model: {}", e.what()));
+    }
+  }
+  if (!(nominal_residual_ratio >= 1.0)) {
+    return fail(fmt::format("nominal_residual_ratio must be >= 1, got {}", nominal_residual_ratio));
+  }
+  if (!(min_bic_decrease >= 0.0)) return fail(fmt::format("min_bic_decrease must be >= 0, got {}", min_bic_decrease));
+  if (!(outlier_threshold > 3.0)) return fail(fmt::format("outlier_threshold must be > 3, got {}", outlier_threshold));
+  if (model != "auto" && ModelStructure::Parse(model).Has(ModelExtension::kGain) && !GainsIdentifiable(fixed)) {
+    return fail("model 'gain': only gain/h is identifiable, so h or one gain must be fixed (e.g. --fix "
+                "h=VALUE from the rotor's speed and inertia, or --fix tau1_gain=1)");
+  }
+  if (model != "auto") {
+    // An explicit structure: a fixed or bounded extension parameter must belong to it.
+    const std::vector<std::string_view> names = ModelStructure::Parse(model).ParameterNames();
+    auto belongs = [&](const std::string& name) {
+      const ParameterInfo* info = FindParameterInfo(name);
+      return info != nullptr && (info->kind != ParameterKind::kExtension ||
+                                 std::find(names.begin(), names.end(), name) != names.end());
+    };
+    for (const auto& [name, value] : fixed) {
+      if (!belongs(name)) return fail(fmt::format("cannot fix '{}': model '{}' does not include it", name, model));
+    }
+    for (const auto& [name, bound] : fit.bounds) {
+      if (!belongs(name)) return fail(fmt::format("cannot bound '{}': model '{}' does not include it", name, model));
+    }
+  }
+  for (const auto& [name, value] : fixed) {
+    if (FindParameterInfo(name) == nullptr) {
+      return fail(fmt::format("cannot fix '{}': not a parameter (known: {})", name, fmt::join(kAllParameterNames, ", ")));
+    }
+    if (!std::isfinite(value)) return fail(fmt::format("fixed value of '{}' is not finite", name));
+  }
+  return true;
+}
+
+}  // namespace hosmid
