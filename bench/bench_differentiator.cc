@@ -26,7 +26,7 @@
 //       the automatic order's choice alone (ChooseHosmOrder on θ and ψ: the derivative
 //       bounds of orders 3 … 6) and DifferentiateRecording with it; target: the choice
 //       ≤ 20 % of DifferentiateRecording at the chosen order
-//   BM_DifferentiateRecording/order:-1 (order best, kBestOrder)
+//   BM_DifferentiateRecording/order:-1 (order best, BestOrder)
 //       the ten candidates, the tuned RTS reference and the winner again (not in the
 //       smoke run)
 //   BM_DifferentiateRecording/auto
@@ -266,26 +266,31 @@ void BM_Differentiate(benchmark::State& state, DifferentiatorOptions options) {
 // AutomaticLipschitz of the reference θ: the L the unrefined automatic mode uses.
 double FixedLipschitz(int order) {
   return AutomaticLipschitz(ReferenceRecording().theta, ReferenceRecording().sample_time_s(),
-                            order, DifferentiatorOptions().lipschitz_safety_factor);
+                            order, HosmOptions().lipschitz_safety_factor);
 }
 
 void BM_AutomaticLipschitz(benchmark::State& state) {
   const Recording& r = ReferenceRecording();
   const double tau = r.sample_time_s();
-  const DifferentiatorOptions defaults;
+  const LevantOptions defaults;
   double lipschitz = 0.0;
   for (auto _ : state) {
-    lipschitz = AutomaticLipschitz(r.theta, tau, defaults.order, defaults.lipschitz_safety_factor);
+    lipschitz = AutomaticLipschitz(r.theta, tau, defaults.order,
+                                   defaults.hosm.lipschitz_safety_factor);
     KeepAlive(lipschitz);
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.size()));
   state.counters["L"] = lipschitz;
 }
 
+// The argument: the order n, 0 the automatic order, −1 order best (the benchmarks' names).
 void BM_DifferentiateRecording(benchmark::State& state) {
   const Recording& r = ReferenceRecording();
   DifferentiatorOptions options;
-  options.order = static_cast<int>(state.range(0));
+  const int order = static_cast<int>(state.range(0));
+  if (order > 0) options.order = FixedOrder{order};
+  if (order == 0) options.order = AutomaticOrder{};
+  if (order < 0) options.order = BestOrder{};
   DifferentiatedDataset dataset;
   for (auto _ : state) {
     dataset = DifferentiateRecording(r, options);
@@ -298,8 +303,8 @@ void BM_DifferentiateRecording(benchmark::State& state) {
 void BM_DifferentiateRecordingAuto(benchmark::State& state) {
   const Recording& r = ReferenceRecording();
   DifferentiatorOptions options;
-  options.name = "auto";
-  options.order = kAutomaticOrder;
+  options.kind = DifferentiatorKind::kAuto;
+  options.order = AutomaticOrder{};
   DifferentiatedDataset dataset;
   for (auto _ : state) {
     dataset = DifferentiateRecording(r, options);
@@ -360,7 +365,7 @@ void BM_ChooseHosmOrder(benchmark::State& state) {
 void BM_DifferentiatorScaling(benchmark::State& state) {
   const Recording& r = ReferenceSlice(state.range(0), kReferenceSigmaRad).recording;
   const double tau = r.sample_time_s();
-  const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator({});
+  const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(LevantOptions{});
   for (auto _ : state) {
     DerivativeEstimates estimates = differentiator->Differentiate(r.theta, tau);
     benchmark::DoNotOptimize(estimates.second.data());
@@ -459,8 +464,9 @@ void RegisterAll(const BenchConfig& config) {
   // HOSM ones by order and mode.
   for (const std::string& name : KnownDifferentiatorNames()) {
     DifferentiatorOptions options;
-    options.name = name;
-    if (name == "auto") options.order = kAutomaticOrder;  // auto chooses its own order
+    options.kind = DifferentiatorKindFromString(name);
+    // auto chooses its own order.
+    if (options.kind == DifferentiatorKind::kAuto) options.order = AutomaticOrder{};
     benchmark::RegisterBenchmark(("BM_Differentiate/" + name).c_str(), BM_Differentiate, options)
         ->Unit(benchmark::kMicrosecond);
   }
@@ -469,7 +475,7 @@ void RegisterAll(const BenchConfig& config) {
     for (DifferentiationMode mode :
          {DifferentiationMode::kCausal, DifferentiationMode::kForwardBackward}) {
       DifferentiatorOptions options;
-      options.order = order;
+      options.order = FixedOrder{order};
       options.mode = mode;
       const std::string name = "BM_Differentiate/levant/order:" + std::to_string(order) + "/" +
                                std::string(ToString(mode));
@@ -482,11 +488,11 @@ void RegisterAll(const BenchConfig& config) {
   // L0 · 3^j, j = 1 … −8).
   {
     DifferentiatorOptions options;
-    options.refine_lipschitz = false;
+    options.hosm.refine_lipschitz = false;
     benchmark::RegisterBenchmark("BM_Differentiate/levant/order:5/L:auto-unrefined",
                                  BM_Differentiate, options)
         ->Unit(benchmark::kMicrosecond);
-    options.lipschitz = FixedLipschitz(options.order);
+    options.hosm.lipschitz = FixedLipschitz(std::get<FixedOrder>(options.order).order);
     benchmark::RegisterBenchmark("BM_Differentiate/levant/order:5/L:fixed", BM_Differentiate,
                                  options)
         ->Unit(benchmark::kMicrosecond);
@@ -497,7 +503,7 @@ void RegisterAll(const BenchConfig& config) {
                                                  BM_DifferentiateRecording)
                         ->ArgName("order")
                         ->Unit(benchmark::kMillisecond);
-  // −1 = kBestOrder (--order best: every candidate differentiates the record).
+  // 0 = the automatic order, −1 = order best (every candidate differentiates the record).
   for (int order : config.smoke ? std::vector<int>{5, 0} : std::vector<int>{3, 4, 5, 7, 0, -1}) {
     recording->Arg(order);
   }

@@ -54,6 +54,7 @@
 #include "core/outlier_screening.h"
 #include "core/parameters.h"
 #include "core/recording.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/registry.h"
 #include "solvers/output_error_fit.h"
@@ -66,8 +67,8 @@ namespace {
 constexpr double kReferenceSigmaRad = 1e-6;
 
 const DifferentiatedDataset& Dataset() {
-  const DifferentiatorOptions defaults;
-  return ReferenceDataset(kReferenceSigmaRad, defaults.order, defaults.discretization);
+  const LevantOptions defaults;
+  return ReferenceDataset(kReferenceSigmaRad, defaults.order, defaults.hosm.discretization);
 }
 
 void BM_Estimator(benchmark::State& state, const std::string& name, bool with_start) {

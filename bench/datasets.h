@@ -22,11 +22,10 @@ namespace hosmid::bench {
 /// The differentiator options of the reference pipeline: the registry's defaults
 /// (levant, order 5, Taylor, causal, automatic L) with the docs/conventions.md §4 skip of 2.5 s.
 inline DifferentiatorOptions ReferenceDifferentiatorOptions(
-    int order = DifferentiatorOptions().order,
-    Discretization discretization = DifferentiatorOptions().discretization) {
+    int order = FixedOrder().order, Discretization discretization = HosmOptions().discretization) {
   DifferentiatorOptions options;
-  options.order = order;
-  options.discretization = discretization;
+  options.order = FixedOrder{order};
+  options.hosm.discretization = discretization;
   options.skip_s = kSkipS;
   return options;
 }

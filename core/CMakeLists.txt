@@ -7,5 +7,6 @@ hosmid_add_library(core
   PUBLIC_DEPS Eigen3::Eigen
   PRIVATE_DEPS nlohmann_json::nlohmann_json fmt::fmt)
 # What the fuzz targets parse (fuzz/): the recording CSV and parameters JSON readers and
-# the differentiator options.
-hosmid_fuzz_coverage(recording.cc file_checks.cc parameters.cc differentiator_options.cc)
+# the differentiator options and their JSON.
+hosmid_fuzz_coverage(recording.cc file_checks.cc parameters.cc differentiator_options.cc
+                     options_visitor.cc options_json.cc)

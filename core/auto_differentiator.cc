@@ -25,14 +25,11 @@ std::size_t AutoDifferentiator::MinimumSamples() const {
 DerivativeEstimates AutoDifferentiator::DoDifferentiate(std::span<const double> f,
                                                         double tau) const {
   const OrderChoice choice = ChooseHosmOrder(std::vector<std::span<const double>>{f}, tau);
-  DifferentiatorOptions branch = options_;
-  if (choice.AtSamplingFloor()) {
-    branch.name = "levant";
-    branch.order = choice.order;
-  } else {
-    branch.name = "kalman";
-    branch.order = kAutomaticOrder;
-  }
+  const DifferentiatorSetting branch =
+      choice.AtSamplingFloor()
+          ? DifferentiatorSetting(
+                LevantOptions{choice.order, HosmDirection::kCausal, options_.levant})
+          : DifferentiatorSetting(KalmanOptions{});  // tuned to the channel
   const std::unique_ptr<Differentiator> d = MakeDifferentiator(branch);
   DerivativeEstimates e = d->Differentiate(f, tau);
   if (choice.AtSamplingFloor()) {

@@ -18,13 +18,12 @@
 namespace hosmid {
 
 /// Causal. Per channel f: ChooseHosmOrder({f}) (core/order_selection.h); at the sampling
-/// floor (OrderChoice::AtSamplingFloor) `options` as levant at that order (automatic or
-/// given L, discretization, gains), otherwise kalman at the automatic order
+/// floor (OrderChoice::AtSamplingFloor) levant at that order, causal, with options.levant
+/// (automatic or given L, discretization, gains), otherwise kalman tuned to the channel
 /// (TuneKalmanFilter). DerivativeEstimates::setting names the branch and its setting.
-/// options.order must be kAutomaticOrder (DifferentiatorOptions::IsValid).
 class AutoDifferentiator final : public Differentiator {
  public:
-  explicit AutoDifferentiator(const DifferentiatorOptions& options) : options_(options) {}
+  explicit AutoDifferentiator(const AutoOptions& options) : options_(options) {}
   std::string_view name() const override { return "auto"; }
   std::string Describe() const override;
   std::size_t MinimumSamples() const override;
@@ -32,7 +31,7 @@ class AutoDifferentiator final : public Differentiator {
  private:
   DerivativeEstimates DoDifferentiate(std::span<const double> f, double tau) const override;
 
-  DifferentiatorOptions options_;  // the levant branch's settings (name and order replaced)
+  AutoOptions options_;
 };
 
 }  // namespace hosmid

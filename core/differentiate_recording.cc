@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 #include <utility>
+#include <variant>
 
 #include <fmt/format.h>
 
@@ -34,10 +35,12 @@ DifferentiatorOptions ResolveAutomaticOrder(const Recording& recording,
                                             const DifferentiatorOptions& options,
                                             OrderChoice* choice) {
   DifferentiatorOptions resolved = options;
-  if (!IsHosmDifferentiator(options.name) || options.order != kAutomaticOrder) return resolved;
+  if (!IsHosm(options.kind) || !std::holds_alternative<AutomaticOrder>(options.order)) {
+    return resolved;
+  }
   const OrderChoice made = ChooseHosmOrder({recording.theta, recording.psi},
                                            recording.sample_time_s());
-  resolved.order = made.order;
+  resolved.order = FixedOrder{made.order};
   if (choice != nullptr) *choice = made;
   return resolved;
 }
@@ -49,12 +52,12 @@ constexpr std::size_t kOfflineScoreEndDivisor = 10;
 
 // RMS of the held-out prediction of the odd samples of f from `options` run on its even
 // samples (ChooseOfflineDifferentiator; HeldOutResidual, core/kalman_tuning.h).
-double HeldOutResidualOf(const DifferentiatorOptions& options, const std::vector<double>& f,
+double HeldOutResidualOf(const DifferentiatorSetting& setting, const std::vector<double>& f,
                          double tau) {
   std::vector<double> even;
   even.reserve(f.size() / 2 + 1);
   for (std::size_t k = 0; k < f.size(); k += 2) even.push_back(f[k]);
-  const DerivativeEstimates e = MakeDifferentiator(options)->Differentiate(even, 2.0 * tau);
+  const DerivativeEstimates e = MakeDifferentiator(setting)->Differentiate(even, 2.0 * tau);
   const std::size_t m = even.size();
   return HeldOutResidual(f, tau, e.value, e.first, e.second,
                          std::max<std::size_t>(e.valid_begin, m / kOfflineScoreEndDivisor),
@@ -75,23 +78,16 @@ std::string OfflineChoice::Describe() const {
 OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
                                           const DifferentiatorOptions& options) {
   recording.Validate();
-  std::vector<DifferentiatorOptions> candidates;
+  std::vector<DifferentiatorSetting> candidates;
   DifferentiatorOptions hosm = options;
-  if (!IsHosmDifferentiator(hosm.name)) hosm.name = "levant";
+  if (!IsHosm(hosm.kind)) hosm.kind = DifferentiatorKind::kLevant;
   hosm.mode = DifferentiationMode::kForwardBackward;
   OrderChoice order_choice;
-  hosm = ResolveAutomaticOrder(recording, hosm, &order_choice);
-  candidates.push_back(hosm);
-  DifferentiatorOptions sg = options;
-  sg.name = "savitzky-golay";
-  sg.mode = DifferentiationMode::kCausal;
-  sg.savitzky_golay_window = 0;
-  candidates.push_back(sg);
-  DifferentiatorOptions rts = options;
-  rts.name = "rts-smoother";
-  rts.mode = DifferentiationMode::kCausal;
-  rts.order = kAutomaticOrder;  // tuned by the held-out residual (TuneRtsSmoother)
-  candidates.push_back(rts);
+  candidates.push_back(SettingOf(ResolveAutomaticOrder(recording, hosm, &order_choice)));
+  candidates.push_back(SavitzkyGolayOptions{
+      .window = 0, .polynomial_order = options.savitzky_golay.polynomial_order});
+  // Tuned by the held-out residual (TuneRtsSmoother).
+  candidates.push_back(RtsSmootherOptions{std::nullopt, options.process_noise_factor});
   OfflineChoice choice;
   choice.order_choice = order_choice;
   const double tau = recording.sample_time_s();
@@ -112,13 +108,24 @@ OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
 
 namespace {
 
-// Whether DifferentiateRecording turns the time-varying L off for `options` on this record:
-// the automatic profile under step torques (HasTorqueSteps).
-bool StepsDisableProfile(const DifferentiatorOptions& options, const Recording& recording) {
-  return options.lipschitz_profile == LipschitzProfileUse::kAuto &&
-         std::isnan(options.lipschitz) &&
-         (IsHosmDifferentiator(options.name) || options.name == "auto") &&
-         HasTorqueSteps(recording);
+// The HOSM settings of a levant, filtering or auto setting; nullptr for the others.
+HosmOptions* HosmOf(DifferentiatorSetting& setting) {
+  if (auto* s = std::get_if<LevantOptions>(&setting)) return &s->hosm;
+  if (auto* s = std::get_if<FilteringOptions>(&setting)) return &s->hosm;
+  if (auto* s = std::get_if<AutoOptions>(&setting)) return &s->levant;
+  return nullptr;
+}
+
+// The HOSM settings of `setting` whose time-varying L DifferentiateRecording turns off on
+// this record: the automatic profile of a HOSM (or auto's levant branch) under step
+// torques (HasTorqueSteps); nullptr when there are none.
+HosmOptions* StepsDisableProfile(DifferentiatorSetting& setting, const Recording& recording) {
+  HosmOptions* hosm = HosmOf(setting);
+  if (hosm == nullptr || hosm->lipschitz_profile != LipschitzProfileUse::kAuto ||
+      !std::isnan(hosm->lipschitz) || !HasTorqueSteps(recording)) {
+    return nullptr;
+  }
+  return hosm;
 }
 
 // Order best scores over whole blocks of the record (1/kReferenceBlocks each, or 10 samples
@@ -162,11 +169,51 @@ double LogRelativeDistance(const std::vector<double>& error, const std::vector<d
   return 0.5 * (std::log(std::max(e, kFloor)) - std::log(std::max(r, kFloor)));
 }
 
-std::string CandidateLabel(const DifferentiatorOptions& o) {
-  if (o.name == "filtering") return fmt::format("filtering {}+{}", o.order, o.filtering_order);
-  if (o.name == "kalman" && o.order == kAutomaticOrder) return "kalman tuned";
-  if (o.name == "kalman") return fmt::format("kalman {} q x{:g}", o.order, o.process_noise_factor);
-  return fmt::format("{} {}", o.name, o.order);
+std::string CandidateLabel(const DifferentiatorSetting& setting) {
+  if (const auto* s = std::get_if<FilteringOptions>(&setting)) {
+    return fmt::format("filtering {}+{}", s->order, s->filtering_order);
+  }
+  if (const auto* s = std::get_if<KalmanOptions>(&setting)) {
+    if (!s->model_order) return "kalman tuned";
+    return fmt::format("kalman {} q x{:g}", *s->model_order, s->process_noise_factor);
+  }
+  const std::optional<int> order = OrderOf(setting);
+  return fmt::format("{} {}", ToString(KindOf(setting)), order ? std::to_string(*order) : "");
+}
+
+// Order best's candidates for `options` (levant or filtering, causal or forward-backward),
+// the step-torque rule applied (StepsDisableProfile); the invalid ones (beyond the gain
+// set's orders) are left out.
+std::vector<DifferentiatorSetting> ReferenceCandidates(const DifferentiatorOptions& options,
+                                                       const Recording& recording) {
+  const HosmDirection direction = options.mode == DifferentiationMode::kForwardBackward
+                                      ? HosmDirection::kForwardBackward
+                                      : HosmDirection::kCausal;
+  std::vector<DifferentiatorSetting> candidates;
+  auto add = [&](DifferentiatorSetting c) {
+    if (HosmOptions* h = StepsDisableProfile(c, recording)) {
+      h->lipschitz_profile = LipschitzProfileUse::kOff;
+    }
+    std::string why;
+    if (IsValid(c, &why)) candidates.push_back(std::move(c));
+  };
+  if (options.kind == DifferentiatorKind::kLevant) {
+    for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
+      add(LevantOptions{n, direction, options.hosm});
+    }
+    for (const auto& [n, nf] : {std::pair{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
+      add(FilteringOptions{n, nf, direction, options.hosm});
+    }
+    // The causal Kalman filter tuned to each channel (TuneKalmanFilter: model order 3 or 4
+    // and its bandwidth by the same reference; mode causal only: forward-backward is not
+    // defined for it).
+    if (direction == HosmDirection::kCausal) add(KalmanOptions{});
+  } else {
+    for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
+      add(FilteringOptions{n, options.filtering_order, direction, options.hosm});
+    }
+  }
+  return candidates;
 }
 
 }  // namespace
@@ -185,44 +232,20 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
                                       DerivativeEstimates* theta, DerivativeEstimates* psi) {
   recording.Validate();
   options.Validate();
-  if (!IsHosmDifferentiator(options.name)) {
+  if (!IsHosm(options.kind)) {
     throw std::invalid_argument(fmt::format(
         "order best chooses among HOSM settings (levant, filtering) and Kalman filters, not {}",
-        options.name));
+        ToString(options.kind)));
   }
   if (options.mode == DifferentiationMode::kOffline) {
     throw std::invalid_argument("order best needs mode causal or forward-backward");
   }
-  std::vector<DifferentiatorOptions> candidates;
-  auto add = [&](const char* name, int order, int filtering_order) {
-    DifferentiatorOptions c = options;
-    c.name = name;
-    c.order = order;
-    if (filtering_order > 0) c.filtering_order = filtering_order;
-    c.process_noise_factor = 1.0;
-    if (StepsDisableProfile(c, recording)) c.lipschitz_profile = LipschitzProfileUse::kOff;
-    std::string why;
-    if (c.IsValid(&why)) candidates.push_back(std::move(c));
-  };
-  if (options.name == "levant") {
-    for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) add("levant", n, 0);
-    for (const auto& [n, nf] : {std::pair{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
-      add("filtering", n, nf);
-    }
-    // The causal Kalman filter tuned to each channel (TuneKalmanFilter: model order 3 or 4
-    // and its bandwidth by the same reference; mode causal only: forward-backward is not
-    // defined for it).
-    add("kalman", kAutomaticOrder, 0);
-  } else {
-    for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
-      add("filtering", n, options.filtering_order);
-    }
-  }
+  std::vector<DifferentiatorSetting> candidates = ReferenceCandidates(options, recording);
   if (candidates.empty()) {
     throw std::invalid_argument(fmt::format(
         "order best: no HOSM setting of orders {} to {} is valid with filtering order {} and "
         "gain set {}", kLowestAutomaticOrder, kHighestAutomaticOrder, options.filtering_order,
-        ToString(options.gain_set)));
+        ToString(options.hosm.gain_set)));
   }
   const double tau = recording.sample_time_s();
   // The winner's estimates, computed once more (keeping every candidate's estimates would
@@ -241,9 +264,14 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
   if (automatic.AtSamplingFloor()) {
     ReferenceChoice choice;
     choice.chosen = candidates.front();
-    choice.chosen.order = automatic.order;
-    std::string why;
-    if (!choice.chosen.IsValid(&why)) choice.chosen.name = "levant";  // n + n_f beyond the gains
+    if (auto* levant = std::get_if<LevantOptions>(&choice.chosen)) levant->order = automatic.order;
+    if (auto* filtering = std::get_if<FilteringOptions>(&choice.chosen)) {
+      filtering->order = automatic.order;
+      std::string why;
+      if (!filtering->IsValid(&why)) {  // n + n_f beyond the gains
+        choice.chosen = LevantOptions{automatic.order, filtering->direction, filtering->hosm};
+      }
+    }
     choice.candidates = {CandidateLabel(choice.chosen) + " (noise below the sampling floor: "
                          "the automatic order)"};
     choice.candidate_options = {choice.chosen};
@@ -267,7 +295,7 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
   const std::size_t last = std::max(first, (n - n / kReferenceEndDivisor) / block);
   std::vector<std::array<BlockSums, 2>> sums;
   std::vector<bool> covers;
-  for (const DifferentiatorOptions& c : candidates) {
+  for (const DifferentiatorSetting& c : candidates) {
     const std::unique_ptr<Differentiator> d = MakeDifferentiator(c);
     const DerivativeEstimates e[2] = {d->Differentiate(recording.theta, tau),
                                       d->Differentiate(recording.psi, tau)};
@@ -310,22 +338,27 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   const bool is_offline = requested.mode == DifferentiationMode::kOffline;
   if (is_offline) offline = ChooseOfflineDifferentiator(recording, requested);
   OrderChoice choice = offline.order_choice;
-  const bool is_best = !is_offline && IsHosmDifferentiator(requested.name) &&
-                       requested.order == kBestOrder;
+  const bool is_best = !is_offline && IsHosm(requested.kind) &&
+                       std::holds_alternative<BestOrder>(requested.order);
   ReferenceChoice reference;
   DerivativeEstimates theta, psi;
   if (is_best) reference = ChooseHosmByReference(recording, requested, &theta, &psi);
-  DifferentiatorOptions options =
+  DifferentiatorSetting setting =
       is_offline ? offline.chosen
-                 : (is_best ? reference.chosen : ResolveAutomaticOrder(recording, requested, &choice));
+                 : (is_best ? reference.chosen
+                            : SettingOf(ResolveAutomaticOrder(recording, requested, &choice)));
   // Order best's candidates had the step rule below applied already; from the requested
-  // profile it gives the same options and the same description.
-  if (is_best) options.lipschitz_profile = requested.lipschitz_profile;
-  const bool automatic_order = IsHosmDifferentiator(options.name) &&
-                               requested.order == kAutomaticOrder && !choice.predictions.empty();
-  const bool steps_disable_profile = StepsDisableProfile(options, recording);
-  if (steps_disable_profile) options.lipschitz_profile = LipschitzProfileUse::kOff;
-  const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(options);
+  // profile it gives the same setting and the same description.
+  if (HosmOptions* hosm = HosmOf(setting); is_best && hosm != nullptr) {
+    hosm->lipschitz_profile = requested.hosm.lipschitz_profile;
+  }
+  const bool automatic_order = IsHosm(KindOf(setting)) &&
+                               std::holds_alternative<AutomaticOrder>(requested.order) &&
+                               !choice.predictions.empty();
+  HosmOptions* const disabled = StepsDisableProfile(setting, recording);
+  if (disabled != nullptr) disabled->lipschitz_profile = LipschitzProfileUse::kOff;
+  const bool steps_disable_profile = disabled != nullptr;
+  const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(setting);
   const double tau = recording.sample_time_s();
   if (!is_best) {
     theta = differentiator->Differentiate(recording.theta, tau);
@@ -344,7 +377,7 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   }
   d.theta_measured = recording.theta;
   d.psi_measured = recording.psi;
-  d.valid_begin = std::max({theta.valid_begin, psi.valid_begin, FirstIndexAfter(d.t, options.skip_s)});
+  d.valid_begin = std::max({theta.valid_begin, psi.valid_begin, FirstIndexAfter(d.t, requested.skip_s)});
   d.valid_end = std::min(theta.valid_end, psi.valid_end);
   if (d.valid_end <= d.valid_begin) d.valid_begin = d.valid_end = 0;
   d.differentiator = differentiator->Describe();
@@ -359,7 +392,8 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
     d.differentiator += fmt::format(" (L theta {}, psi {})", describe(theta), describe(psi));
   }
   // auto's Kalman branch has no L: say so only where a HOSM ran.
-  const bool hosm_ran = options.name != "auto" || theta.setting.rfind("levant", 0) == 0 ||
+  const bool hosm_ran = KindOf(setting) != DifferentiatorKind::kAuto ||
+                        theta.setting.rfind("levant", 0) == 0 ||
                         psi.setting.rfind("levant", 0) == 0;
   if (steps_disable_profile && hosm_ran) d.differentiator += " (profile off: step torques)";
   if (automatic_order) {
@@ -385,33 +419,6 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   }
   d.Validate();
   return d;
-}
-
-DifferentiatorOptions DefaultIdentifyDifferentiatorOptions() {
-  DifferentiatorOptions d;
-  d.order = kAutomaticOrder;
-  d.mode = DifferentiationMode::kOffline;
-  return d;
-}
-
-DifferentiatorOptions DefaultDifferentiatorGivesWay(DifferentiatorOptions options,
-                                                    bool hosm_setting_given) {
-  if (options.name != "auto") return options;
-  if (hosm_setting_given || options.order != kAutomaticOrder ||
-      options.mode == DifferentiationMode::kForwardBackward) {
-    options.name = "levant";
-  }
-  return options;
-}
-
-DifferentiatorOptions WithExplicitDifferentiatorChoice(DifferentiatorOptions options,
-                                                       bool name_or_order_given, bool mode_given) {
-  if (!name_or_order_given || mode_given || options.mode != DifferentiationMode::kOffline) {
-    return options;
-  }
-  options.mode = IsHosmDifferentiator(options.name) ? DifferentiationMode::kForwardBackward
-                                                    : DifferentiationMode::kCausal;
-  return options;
 }
 
 }  // namespace hosmid

@@ -25,11 +25,11 @@ struct ReferenceChoice;  // below
 /// With lipschitz_profile = auto and step torques (HasTorqueSteps) the time-varying L is
 /// not used: `differentiator` then ends with "(profile off: step torques)".
 /// Throws std::invalid_argument on an invalid recording or invalid options.
-/// With options.order = kAutomaticOrder (a HOSM differentiator) the order is chosen first
+/// With options.order = AutomaticOrder (a HOSM differentiator) the order is chosen first
 /// (ResolveAutomaticOrder); `differentiator` then ends with OrderChoice::Describe() in
 /// parentheses, and *order_choice (when given) receives the choice. With options.mode =
 /// offline the differentiator is ChooseOfflineDifferentiator's (its Describe() appended;
-/// *offline_choice receives it when given). With options.order = kBestOrder the setting is
+/// *offline_choice receives it when given). With options.order = BestOrder the setting is
 /// ChooseHosmByReference's (its Describe() appended; *reference_choice receives it).
 DifferentiatedDataset DifferentiateRecording(const Recording& recording,
                                              const DifferentiatorOptions& options,
@@ -39,9 +39,9 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
 
 /// What order best chose (ChooseHosmByReference).
 struct ReferenceChoice {
-  DifferentiatorOptions chosen;          // levant, filtering or kalman with an explicit order
-  std::vector<std::string> candidates;   // "levant 3", "filtering 3+1", "kalman 4 q x100", …
-  std::vector<DifferentiatorOptions> candidate_options;  // the same, as options
+  DifferentiatorSetting chosen;          // levant, filtering (explicit orders) or kalman
+  std::vector<std::string> candidates;   // "levant 3", "filtering 3+1", "kalman tuned", …
+  std::vector<DifferentiatorSetting> candidate_options;  // the same, as settings
   std::vector<double> scores;            // geometric-mean relative distance to the reference
   std::size_t chosen_index = 0;
   /// "best: filtering 3+1 chosen by the distance to the RTS-smoothed derivatives (…)".
@@ -60,7 +60,8 @@ struct ReferenceChoice {
 /// the first, among the candidates converged (valid window, both channels) over all of
 /// those samples — the others ("(converged late)") only when none is. A record whose noise
 /// is below the sampling floor of the automatic order (OrderChoice::AtSamplingFloor) keeps
-/// that order (`options`' differentiator at ChooseHosmOrder's order, the only candidate):
+/// that order (`options`' differentiator at ChooseHosmOrder's order, the only candidate;
+/// levant where filtering at that order exceeds the gain set):
 /// the smoother is then less accurate than the candidates it would rank. Without the
 /// truth: the reference's own error is common to all candidates and, being non-causal,
 /// little correlated with theirs, so the ranking is the candidates' (docs/differentiators.md,
@@ -73,7 +74,7 @@ ReferenceChoice ChooseHosmByReference(const Recording& recording,
 
 /// What mode offline chose (ChooseOfflineDifferentiator).
 struct OfflineChoice {
-  DifferentiatorOptions chosen;            // forward–backward HOSM, savitzky-golay or rts-smoother
+  DifferentiatorSetting chosen;            // forward–backward HOSM, savitzky-golay or rts-smoother
   std::vector<std::string> candidates;     // Describe() of each candidate, in order
   std::vector<double> residuals;           // its held-out prediction residual, rad (RMS)
   std::size_t chosen_index = 0;
@@ -83,8 +84,8 @@ struct OfflineChoice {
 };
 
 /// Mode offline: the candidates are `options` as forward–backward HOSM (levant unless
-/// filtering is asked; its order automatic unless given), savitzky-golay with the
-/// automatic window (polynomial order options.savitzky_golay_polynomial_order) and the
+/// filtering is asked; options.order: automatic, or a fixed order), savitzky-golay with the
+/// automatic window (polynomial order options.savitzky_golay.polynomial_order) and the
 /// rts-smoother at the automatic order (tuned by the held-out residual: TuneRtsSmoother,
 /// core/kalman_tuning.h). Each
 /// runs on the even samples of θ and ψ (step 2τ); the odd samples are predicted from both
@@ -96,9 +97,9 @@ struct OfflineChoice {
 OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
                                           const DifferentiatorOptions& options);
 
-/// `options` with an automatic HOSM order (kAutomaticOrder) replaced by ChooseHosmOrder
-/// on θ and ψ of the recording (and *choice set, when given); other options unchanged
-/// (*choice then left as is). The explicit order always wins: only 0 is replaced.
+/// `options` with an automatic HOSM order (AutomaticOrder) replaced by ChooseHosmOrder's
+/// FixedOrder on θ and ψ of the recording (and *choice set, when given); other options
+/// unchanged (*choice then left as is). The explicit order always wins.
 DifferentiatorOptions ResolveAutomaticOrder(const Recording& recording,
                                             const DifferentiatorOptions& options,
                                             OrderChoice* choice = nullptr);
@@ -114,31 +115,6 @@ inline constexpr double kTorqueStepRatio = 20.0;
 /// which lets L fall between the steps, was measured far worse there than one constant
 /// L (rates 3.6 against 0.11 relative on the pulses record, docs/differentiators.md).
 bool HasTorqueSteps(const Recording& recording);
-
-/// The differentiator `hosmid identify` uses unless told otherwise: complete records are
-/// differentiated offline (mode offline: ChooseOfflineDifferentiator among forward–backward
-/// Levant with the automatic order, Savitzky–Golay and the RTS smoother, by the held-out
-/// residual), Taylor, automatic L (docs/estimators.md, docs/differentiators.md).
-DifferentiatorOptions DefaultIdentifyDifferentiatorOptions();
-
-/// identify's differentiator from its default and the user's flags (the CLI's and the
-/// Python module's keywords, already applied to `options`): naming a differentiator or
-/// an order without a mode asks for that differentiator itself, so the default mode
-/// offline gives way — to forward–backward for levant and filtering (the setting
-/// identify used before offline was its default: `--order 4` reproduces it), to causal
-/// for the others (savitzky-golay, central-difference and rts-smoother are non-causal
-/// already). An explicit mode, or no name and no order, leaves `options` as it is.
-DifferentiatorOptions WithExplicitDifferentiatorChoice(DifferentiatorOptions options,
-                                                       bool name_or_order_given, bool mode_given);
-
-/// `hosmid differentiate`'s default (differentiator auto, the automatic order) when the
-/// user named no differentiator: an explicit order (a number or best), mode
-/// forward-backward, or a HOSM setting (`hosm_setting_given`: discretization, L, gains,
-/// filtering order) asks for levant, whose options they are; otherwise `options` as they
-/// are (mode offline makes its own choice whatever the name). The CLI and the Python module
-/// share this rule.
-DifferentiatorOptions DefaultDifferentiatorGivesWay(DifferentiatorOptions options,
-                                                    bool hosm_setting_given);
 
 }  // namespace hosmid
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <variant>
 
 #include <fmt/format.h>
 
@@ -54,41 +55,47 @@ DerivativeEstimates Differentiator::Differentiate(std::span<const double> sample
 // The factory table.
 
 std::vector<std::string> KnownDifferentiatorNames() {
-  return {"levant", "filtering", "savitzky-golay", "central-difference", "rts-smoother",
-          "kalman", "auto"};
+  std::vector<std::string> names;
+  for (int k = 0; k < static_cast<int>(std::variant_size_v<DifferentiatorSetting>); ++k) {
+    names.emplace_back(ToString(static_cast<DifferentiatorKind>(k)));
+  }
+  return names;
+}
+
+std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorSetting& setting) {
+  std::string why;
+  if (!IsValid(setting, &why)) throw std::invalid_argument(why);
+  struct Make {
+    std::unique_ptr<Differentiator> operator()(const LevantOptions& o) const {
+      return std::make_unique<HosmDifferentiator>(o);
+    }
+    std::unique_ptr<Differentiator> operator()(const FilteringOptions& o) const {
+      return std::make_unique<HosmDifferentiator>(o);
+    }
+    std::unique_ptr<Differentiator> operator()(const SavitzkyGolayOptions& o) const {
+      return std::make_unique<SavitzkyGolayDifferentiator>(o);
+    }
+    std::unique_ptr<Differentiator> operator()(const CentralDifferenceOptions&) const {
+      return std::make_unique<CentralDifferenceDifferentiator>();
+    }
+    std::unique_ptr<Differentiator> operator()(const RtsSmootherOptions& o) const {
+      return std::make_unique<RtsSmootherDifferentiator>(o);
+    }
+    std::unique_ptr<Differentiator> operator()(const KalmanOptions& o) const {
+      return std::make_unique<RtsSmootherDifferentiator>(o);
+    }
+    std::unique_ptr<Differentiator> operator()(const AutoOptions& o) const {
+      return std::make_unique<AutoDifferentiator>(o);
+    }
+  };
+  std::unique_ptr<Differentiator> made = std::visit(Make{}, setting);
+  // Every registered name is its kind's: the table and the names are in sync.
+  HOSMID_CHECK(made->name() == ToString(KindOf(setting)));
+  return made;
 }
 
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options) {
-  options.Validate();
-  if (IsHosmDifferentiator(options.name) &&
-      (options.order == kAutomaticOrder || options.order == kBestOrder)) {
-    throw std::invalid_argument(
-        "the automatic and the best order are chosen from a record (DifferentiateRecording / "
-        "ResolveAutomaticOrder / ChooseHosmByReference, core/differentiate_recording.h); "
-        "MakeDifferentiator needs a number");
-  }
-  if (options.mode == DifferentiationMode::kOffline) {
-    throw std::invalid_argument(
-        "mode offline chooses the differentiator from a record (DifferentiateRecording / "
-        "ChooseOfflineDifferentiator, core/differentiate_recording.h); MakeDifferentiator needs "
-        "causal or forward-backward");
-  }
-  std::unique_ptr<Differentiator> made;
-  if (IsHosmDifferentiator(options.name)) {
-    made = std::make_unique<HosmDifferentiator>(options);
-  } else if (options.name == "savitzky-golay") {
-    made = std::make_unique<SavitzkyGolayDifferentiator>(options);
-  } else if (options.name == "central-difference") {
-    made = std::make_unique<CentralDifferenceDifferentiator>();
-  } else if (options.name == "rts-smoother" || options.name == "kalman") {
-    made = std::make_unique<RtsSmootherDifferentiator>(options);
-  } else if (options.name == "auto") {
-    made = std::make_unique<AutoDifferentiator>(options);
-  }
-  // Validate() accepted only the names above: otherwise the table is out of sync with
-  // KnownDifferentiatorNames.
-  HOSMID_CHECK(made != nullptr);
-  return made;
+  return MakeDifferentiator(SettingOf(options));
 }
 
 }  // namespace hosmid

@@ -4,7 +4,8 @@
 // The runtime interface to every differentiator (docs/conventions.md §7: the templated hot loops of
 // core/levant_differentiator.h and core/filtering_differentiator.h wrapped once), and
 // the explicit factory table. Names: levant, filtering, savitzky-golay,
-// central-difference. Their settings: core/differentiator_options.h. The strategies:
+// central-difference, rts-smoother, kalman, auto (DifferentiatorKind). Their settings, one
+// typed struct per kind: core/differentiator_options.h. The strategies:
 // core/hosm_differentiator.h (levant, filtering; the automatic L in
 // core/lipschitz_selection.h, the forward–backward mode in core/forward_backward.h),
 // core/savitzky_golay_differentiator.h, core/central_difference_differentiator.h.
@@ -58,7 +59,7 @@ class Differentiator {
   /// (MinimumSamples).
   DerivativeEstimates Differentiate(std::span<const double> samples, double sample_time_s) const;
 
-  /// The registered name (levant, filtering, savitzky-golay, central-difference, rts-smoother).
+  /// The registered name (ToString(DifferentiatorKind)).
   virtual std::string_view name() const = 0;
   /// One line with the settings, e.g. "levant order 5 taylor causal L auto×3".
   virtual std::string Describe() const = 0;
@@ -70,11 +71,17 @@ class Differentiator {
                                               double sample_time_s) const = 0;
 };
 
-/// The explicit factory table. Validates the options; an unknown name throws
-/// std::invalid_argument listing the known ones.
+/// The explicit factory table: the differentiator of the alternative `setting` holds.
+/// Validates it (its IsValid), else throws std::invalid_argument with the reason.
+std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorSetting& setting);
+
+/// MakeDifferentiator(SettingOf(options)): throws std::invalid_argument for invalid
+/// options and for what only a record can resolve (the automatic or best HOSM order,
+/// mode offline).
 std::unique_ptr<Differentiator> MakeDifferentiator(const DifferentiatorOptions& options);
 
-/// levant, filtering, savitzky-golay, central-difference, rts-smoother.
+/// levant, filtering, savitzky-golay, central-difference, rts-smoother, kalman, auto (the
+/// names of DifferentiatorKind).
 std::vector<std::string> KnownDifferentiatorNames();
 
 }  // namespace hosmid

@@ -23,16 +23,29 @@ constexpr std::size_t kBoundExtraOrders = 4;
 
 }  // namespace
 
-HosmDifferentiator::HosmDifferentiator(DifferentiatorOptions options)
-    : options_(std::move(options)), pass_(HosmPassFor(options_)) {
+HosmDifferentiator::HosmDifferentiator(const LevantOptions& options)
+    : order_(options.order),
+      filtering_order_(0),
+      direction_(options.direction),
+      options_(options.hosm),
+      pass_(HosmPassFor(order_, 0)) {
   // Valid options always have an instantiated pass.
   HOSMID_CHECK(pass_ != nullptr);
 }
 
+HosmDifferentiator::HosmDifferentiator(const FilteringOptions& options)
+    : order_(options.order),
+      filtering_order_(options.filtering_order),
+      direction_(options.direction),
+      options_(options.hosm),
+      pass_(HosmPassFor(order_, filtering_order_)) {
+  HOSMID_CHECK(filtering_order_ > 0 && pass_ != nullptr);
+}
+
 std::string HosmDifferentiator::Describe() const {
-  std::string s = fmt::format("{} order {}", options_.name, options_.order);
-  if (options_.name == "filtering") s += fmt::format(" filtering order {}", options_.filtering_order);
-  s += fmt::format(" {} {} gains {}", ToString(options_.discretization), ToString(options_.mode),
+  std::string s = fmt::format("{} order {}", name(), order_);
+  if (filtering_order_ > 0) s += fmt::format(" filtering order {}", filtering_order_);
+  s += fmt::format(" {} {} gains {}", ToString(options_.discretization), ToString(direction_),
                    ToString(options_.gain_set));
   if (std::isnan(options_.lipschitz)) {
     s += fmt::format(" L auto x{:g}{} profile {}", options_.lipschitz_safety_factor,
@@ -45,7 +58,7 @@ std::string HosmDifferentiator::Describe() const {
 }
 
 std::size_t HosmDifferentiator::MinimumSamples() const {
-  const std::size_t n = static_cast<std::size_t>(options_.order + 1);
+  const std::size_t n = static_cast<std::size_t>(order_ + 1);
   return std::max<std::size_t>(kConvergenceSamplesPerOrder * n,
                                kBoundSamplesPerOrder * (n + kBoundExtraOrders));
 }
@@ -56,7 +69,7 @@ DerivativeEstimates HosmDifferentiator::DoDifferentiate(std::span<const double> 
   const std::vector<double> reversed(f.rbegin(), f.rend());
   LipschitzChoice choice;
   if (std::isnan(options_.lipschitz)) {
-    choice = ChooseLipschitz(options_, pass_, f, reversed, tau);
+    choice = ChooseLipschitz(options_, order_, pass_, f, reversed, tau);
   } else {
     choice.scale = options_.lipschitz;
   }
@@ -65,9 +78,9 @@ DerivativeEstimates HosmDifferentiator::DoDifferentiate(std::span<const double> 
   HosmPass forward;
   pass_(options_, forward_schedule, f, tau, &forward);
   const std::size_t forward_converged =
-      PassConvergenceIndex(forward, forward_schedule, options_.order);
+      PassConvergenceIndex(forward, forward_schedule, order_);
   DerivativeEstimates out;
-  if (options_.mode == DifferentiationMode::kCausal) {
+  if (direction_ == HosmDirection::kCausal) {
     out.value = std::move(forward.value);
     out.first = std::move(forward.first);
     out.second = std::move(forward.second);
@@ -77,9 +90,9 @@ DerivativeEstimates HosmDifferentiator::DoDifferentiate(std::span<const double> 
     HosmPass backward;
     pass_(options_, backward_schedule, reversed, tau, &backward);
     const std::size_t backward_converged =
-        PassConvergenceIndex(backward, backward_schedule, options_.order);
+        PassConvergenceIndex(backward, backward_schedule, order_);
     out = BlendForwardBackward(forward, forward_converged, backward, backward_converged,
-                               options_.order);
+                               order_);
   }
   if (choice.profile.empty()) {
     out.lipschitz = choice.scale;

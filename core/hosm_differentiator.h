@@ -17,11 +17,12 @@ namespace hosmid {
 
 class HosmDifferentiator final : public Differentiator {
  public:
-  /// `options` must be valid (MakeDifferentiator validates them) and name levant or
-  /// filtering (HOSMID_CHECK: a pass is instantiated for every valid combination).
-  explicit HosmDifferentiator(DifferentiatorOptions options);
+  /// `options` must be valid (MakeDifferentiator validates them; HOSMID_CHECK: a pass is
+  /// instantiated for every valid combination).
+  explicit HosmDifferentiator(const LevantOptions& options);
+  explicit HosmDifferentiator(const FilteringOptions& options);
 
-  std::string_view name() const override { return options_.name; }
+  std::string_view name() const override { return filtering_order_ == 0 ? "levant" : "filtering"; }
   /// e.g. "levant order 5 taylor causal gains levant-yu2018 L auto x3 refined profile auto".
   std::string Describe() const override;
   /// max(8 (n + 1), 4 (n + 5)): ConvergenceIndex and the automatic L's bound estimate.
@@ -30,7 +31,10 @@ class HosmDifferentiator final : public Differentiator {
  private:
   DerivativeEstimates DoDifferentiate(std::span<const double> f, double tau) const override;
 
-  DifferentiatorOptions options_;
+  int order_;            // n
+  int filtering_order_;  // n_f; 0 for levant
+  HosmDirection direction_;
+  HosmOptions options_;
   HosmPassFunction pass_ = nullptr;
 };
 

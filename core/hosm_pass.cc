@@ -36,7 +36,7 @@ void RunPass(Hosm& d, std::span<const double> f, double tau, const LipschitzSche
 }
 
 template <int Order>
-void LevantPass(const DifferentiatorOptions& o, const LipschitzSchedule& schedule,
+void LevantPass(const HosmOptions& o, const LipschitzSchedule& schedule,
                 std::span<const double> f, double tau, HosmPass* out) {
   typename LevantDifferentiator<Order>::Options options;
   options.lipschitz = schedule.profile.empty() ? schedule.scale : 1.0;
@@ -48,7 +48,7 @@ void LevantPass(const DifferentiatorOptions& o, const LipschitzSchedule& schedul
 }
 
 template <int Order, int FilteringOrder>
-void FilteringPass(const DifferentiatorOptions& o, const LipschitzSchedule& schedule,
+void FilteringPass(const HosmOptions& o, const LipschitzSchedule& schedule,
                    std::span<const double> f, double tau, HosmPass* out) {
   typename FilteringDifferentiator<Order, FilteringOrder>::Options options;
   options.lipschitz = schedule.profile.empty() ? schedule.scale : 1.0;
@@ -113,10 +113,8 @@ constexpr std::size_t kConvergenceMarginDivisor = 10;
 
 }  // namespace
 
-HosmPassFunction HosmPassFor(const DifferentiatorOptions& options) {
-  if (options.name == "levant") return LevantPassFor(options.order);
-  if (options.name == "filtering") return FilteringPassFor(options.order, options.filtering_order);
-  return nullptr;
+HosmPassFunction HosmPassFor(int order, int filtering_order) {
+  return filtering_order == 0 ? LevantPassFor(order) : FilteringPassFor(order, filtering_order);
 }
 
 std::size_t ConvergenceIndex(std::span<const double> output_error, int order) {

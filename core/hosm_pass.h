@@ -28,14 +28,15 @@ struct LipschitzSchedule {
 
 /// Runs one causal pass over f (step τ, s) from z = [f_0, 0, …, 0] and fills *out (resized
 /// to f.size()): out->value[k] etc. are z(k), computed from f_0 … f_{k−1}.
-using HosmPassFunction = void (*)(const DifferentiatorOptions& options,
-                                  const LipschitzSchedule& schedule, std::span<const double> f,
-                                  double tau, HosmPass* out);
+/// `options` gives the discretization and the gains (its L is the schedule's).
+using HosmPassFunction = void (*)(const HosmOptions& options, const LipschitzSchedule& schedule,
+                                  std::span<const double> f, double tau, HosmPass* out);
 
-/// The pass of options.name (levant | filtering) at options.order (and filtering_order),
-/// instantiated for every valid combination; nullptr for any other (options that
-/// DifferentiatorOptions::IsValid rejects).
-HosmPassFunction HosmPassFor(const DifferentiatorOptions& options);
+/// The pass of the Levant differentiator of order n (filtering_order 0) or of the
+/// filtering differentiator of orders n and n_f, instantiated for every valid
+/// combination; nullptr for any other (settings that LevantOptions::IsValid and
+/// FilteringOptions::IsValid reject).
+HosmPassFunction HosmPassFor(int order, int filtering_order);
 
 /// First sample after the convergence transient of a causal HOSM pass, from its output
 /// error e_k = z0(k) − f_k: one past the last sample, before the final quarter of the

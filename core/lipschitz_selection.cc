@@ -83,9 +83,9 @@ using SegmentBests = std::array<SegmentBest, kProfileSegments>;
 // candidate).
 class LipschitzRefinement {
  public:
-  LipschitzRefinement(const DifferentiatorOptions& options, HosmPassFunction pass,
+  LipschitzRefinement(const HosmOptions& options, int order, HosmPassFunction pass,
                       std::span<const double> f, std::span<const double> reversed, double tau)
-      : options_(options), pass_(pass), f_(f), reversed_(reversed), tau_(tau) {}
+      : options_(options), order_(order), pass_(pass), f_(f), reversed_(reversed), tau_(tau) {}
 
   // The fixed RMS scales of f', f'' over the middle half; false when either vanishes
   // (then nothing can be refined).
@@ -94,7 +94,7 @@ class LipschitzRefinement {
     const std::size_t begin = n / 4;
     const std::size_t end = n - n / 4;
     const int half = std::max(kScaleFitMinimumHalfWidth,
-                              std::min(kScaleFitHalfWidthPerOrder * (options_.order + 1),
+                              std::min(kScaleFitHalfWidthPerOrder * (order_ + 1),
                                        static_cast<int>((n - 1) / 4)));
     smooth_ = SavitzkyGolayDifferentiate(f_, tau_, half, kScaleFitPolynomialOrder);
     s1_ = 0;
@@ -166,8 +166,8 @@ class LipschitzRefinement {
     pass_(options_, forward_schedule, f_, tau_, &forward_);
     pass_(options_, backward_schedule, reversed_, tau_, &backward_);
     Agreement a;
-    if (PassConvergenceIndex(forward_, forward_schedule, options_.order) > begin ||
-        PassConvergenceIndex(backward_, backward_schedule, options_.order) > n - end) {
+    if (PassConvergenceIndex(forward_, forward_schedule, order_) > begin ||
+        PassConvergenceIndex(backward_, backward_schedule, order_) > n - end) {
       return a;
     }
     a.converged = true;
@@ -285,7 +285,8 @@ class LipschitzRefinement {
     return total;
   }
 
-  const DifferentiatorOptions& options_;
+  const HosmOptions& options_;
+  int order_;  // n
   HosmPassFunction pass_;
   std::span<const double> f_, reversed_;
   double tau_;
@@ -360,15 +361,15 @@ void LimitLipschitzFall(double fall_samples, std::vector<double>* lipschitz) {
   for (std::size_t k = l.size() - 1; k-- > 0;) l[k] = std::max(l[k], l[k + 1] * decay);
 }
 
-LipschitzChoice ChooseLipschitz(const DifferentiatorOptions& options, HosmPassFunction pass,
+LipschitzChoice ChooseLipschitz(const HosmOptions& options, int order, HosmPassFunction pass,
                                 std::span<const double> f, std::span<const double> reversed,
                                 double tau) {
   LipschitzChoice constant;
-  constant.scale = AutomaticLipschitz(f, tau, options.order, options.lipschitz_safety_factor);
+  constant.scale = AutomaticLipschitz(f, tau, order, options.lipschitz_safety_factor);
   LipschitzChoice varying;
   if (options.lipschitz_profile != LipschitzProfileUse::kOff) {
     LipschitzProfile automatic =
-        AutomaticLipschitzProfile(f, tau, options.order, options.lipschitz_safety_factor);
+        AutomaticLipschitzProfile(f, tau, order, options.lipschitz_safety_factor);
     varying.profile = std::move(automatic.lipschitz);
     varying.fall_samples = automatic.fall_samples;
     const auto [low, high] = std::minmax_element(varying.profile.begin(), varying.profile.end());
@@ -382,7 +383,7 @@ LipschitzChoice ChooseLipschitz(const DifferentiatorOptions& options, HosmPassFu
   }
   const bool use_profile = !varying.profile.empty();
   if (!options.refine_lipschitz) return use_profile ? varying : constant;
-  LipschitzRefinement refinement(options, pass, f, reversed, tau);
+  LipschitzRefinement refinement(options, order, pass, f, reversed, tau);
   if (!refinement.FitScales()) return use_profile ? varying : constant;
   if (use_profile && std::isfinite(refinement.RefineProfile(&varying))) return varying;
   refinement.RefineScale(&constant);

@@ -2,7 +2,7 @@
 #define HOSMID_CORE_LIPSCHITZ_SELECTION_H_
 
 // The automatic Lipschitz constant L ≥ sup |f^(n+1)| of the HOSM differentiators
-// (DifferentiatorOptions::lipschitz = NaN; docs/differentiators.md, "Automatic L" and
+// (HosmOptions::lipschitz = NaN; docs/differentiators.md, "Automatic L" and
 // "Time-varying L"): the constant L from the estimated bound of f^(n+1), the time-varying
 // L(t) from its local envelope, and the refinement of either by the agreement of the
 // forward and time-reversed passes.
@@ -16,13 +16,13 @@
 
 namespace hosmid {
 
-/// The automatic L of DifferentiatorOptions: safety_factor × EstimateDerivativeBound of
+/// The automatic L of HosmOptions: safety_factor × EstimateDerivativeBound of
 /// order n+1, rad/s^(n+1); never below a floor of 1e-12 × (peak |f| / τ^(n+1)) so that
 /// a constant record still gets a positive L.
 double AutomaticLipschitz(std::span<const double> samples, double sample_time_s, int order,
                           double safety_factor);
 
-/// The time-varying automatic L(t) of DifferentiatorOptions::lipschitz_profile, one
+/// The time-varying automatic L(t) of HosmOptions::lipschitz_profile, one
 /// value per sample, rad/s^(n+1) (docs/differentiators.md, "Time-varying L"):
 ///  1. |f^(n+1)| at every sample from the Savitzky–Golay filter (polynomial order n+3)
 ///     at the window EstimateDerivativeBound chooses for the constant bound (record ends:
@@ -56,17 +56,17 @@ struct LipschitzChoice {
   double fall_samples = 0.0;             // T of LimitLipschitzFall for the profile
 };
 
-/// The automatic L of `options` for the record f (step τ, s; `reversed` = f time-reversed),
-/// with `pass` = HosmPassFor(options): L0 = AutomaticLipschitz and, when
-/// options.lipschitz_profile allows and (for auto) the profile's max/min exceeds 10, the
-/// time-varying L(t) of AutomaticLipschitzProfile. With options.refine_lipschitz the scale
-/// of either is refined over L0 · 3^j, j = 6 … −16, by the disagreement of the forward and
-/// time-reversed passes (their errors are of opposite sign for lag, L too small, and
-/// independent for chattering and noise, L too large, so the disagreement is a
-/// truth-free proxy of the error): for the constant L over the middle half of the
-/// record, for the profile per 1/16 of the record. The profile is kept only when some
-/// candidate tracked f in at least one segment; otherwise the refined constant L is used.
-LipschitzChoice ChooseLipschitz(const DifferentiatorOptions& options, HosmPassFunction pass,
+/// The automatic L of `options` at the HOSM order n = `order` for the record f (step τ, s;
+/// `reversed` = f time-reversed), with `pass` = HosmPassFor(order, n_f): L0 = AutomaticLipschitz
+/// and, when options.lipschitz_profile allows and (for auto) the profile's max/min exceeds 10, the
+/// time-varying L(t) of AutomaticLipschitzProfile. With options.refine_lipschitz the scale of
+/// either is refined over L0 · 3^j, j = 6 … −16, by the disagreement of the forward and
+/// time-reversed passes (their errors are of opposite sign for lag, L too small, and independent
+/// for chattering and noise, L too large, so the disagreement is a truth-free proxy of the error):
+/// for the constant L over the middle half of the record, for the profile per 1/16 of the record.
+/// The profile is kept only when some candidate tracked f in at least one segment; otherwise the
+/// refined constant L is used.
+LipschitzChoice ChooseLipschitz(const HosmOptions& options, int order, HosmPassFunction pass,
                                 std::span<const double> f, std::span<const double> reversed,
                                 double tau);
 

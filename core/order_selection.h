@@ -1,7 +1,7 @@
 #ifndef HOSMID_CORE_ORDER_SELECTION_H_
 #define HOSMID_CORE_ORDER_SELECTION_H_
 
-// The automatic HOSM order (DifferentiatorOptions::order = kAutomaticOrder; `--order auto`,
+// The automatic HOSM order (DifferentiatorOptions::order = AutomaticOrder; `--order auto`,
 // and the default differentiator auto's branch at the sampling floor): the order n whose
 // predicted error of the rates and
 // accelerations is smallest for the record's noise level ε and derivative bounds L_n
@@ -14,17 +14,13 @@
 
 namespace hosmid {
 
-/// DifferentiatorOptions::order value asking for the order to be chosen from the record
-/// (ChooseHosmOrder); DifferentiateRecording resolves it before differentiating.
-inline constexpr int kAutomaticOrder = 0;
-
-/// DifferentiatorOptions::order value asking for the best HOSM setting of the record by
-/// its reference score (ChooseHosmByReference, core/differentiate_recording.h; `--order
-/// best`): every candidate — order, filtering order, the tuned Kalman filter —
-/// differentiates the whole record and is scored against the record's tuned RTS-smoothed
-/// derivatives. About ten times the work of one differentiation; kAutomaticOrder's
-/// prediction costs a tenth of one.
-inline constexpr int kBestOrder = -1;
+// The order policies of DifferentiatorOptions (core/differentiator_options.h):
+// AutomaticOrder is resolved by ChooseHosmOrder before differentiating; BestOrder
+// (ChooseHosmByReference, core/differentiate_recording.h; `--order best`) differentiates
+// the whole record with every candidate — order, filtering order, the tuned Kalman filter
+// — and scores it against the record's tuned RTS-smoothed derivatives: about ten times
+// the work of one differentiation, where the automatic order's prediction costs a tenth
+// of one.
 
 /// The orders ChooseHosmOrder considers (order 6 and 7 were never measured better on
 /// the docs/conventions.md §4 records, docs/differentiators.md).

@@ -14,19 +14,23 @@
 
 namespace hosmid {
 
-/// RtsSmooth (options.name "rts-smoother") or KalmanFilterEstimate ("kalman") with model
-/// order options.order and the record's own noise and process noise. At the automatic
-/// order both tune their model order and bandwidth to each channel (TuneRtsSmoother,
-/// TuneKalmanFilter, core/kalman_tuning.h; DerivativeEstimates::setting says what they
-/// chose). Valid window: the whole record for the smoother
-/// (its estimate at every sample uses all of it); from KalmanFilterCausalBegin for the
-/// filter (the start fit uses the first 4m + 1 samples).
+/// RtsSmooth (RtsSmootherOptions, "rts-smoother") or KalmanFilterEstimate (KalmanOptions, "kalman")
+/// with model order options.model_order and the record's own noise and process noise. Without a
+/// model order both tune their model order and bandwidth to each channel (TuneRtsSmoother,
+/// TuneKalmanFilter, core/kalman_tuning.h; DerivativeEstimates::setting says what they chose).
+/// Valid window: the whole record for the smoother (its estimate at every sample uses all of it);
+/// from KalmanFilterCausalBegin for the filter (the start fit uses the first 4m + 1 samples).
 class RtsSmootherDifferentiator final : public Differentiator {
  public:
-  explicit RtsSmootherDifferentiator(const DifferentiatorOptions& options)
-      : model_order_(options.order == kAutomaticOrder ? kDefaultRtsModelOrder : options.order),
-        causal_(options.name == "kalman"),
-        tuned_(options.order == kAutomaticOrder),
+  explicit RtsSmootherDifferentiator(const RtsSmootherOptions& options)
+      : model_order_(options.model_order.value_or(kDefaultRtsModelOrder)),
+        causal_(false),
+        tuned_(!options.model_order),
+        process_noise_factor_(options.process_noise_factor) {}
+  explicit RtsSmootherDifferentiator(const KalmanOptions& options)
+      : model_order_(options.model_order.value_or(kDefaultRtsModelOrder)),
+        causal_(true),
+        tuned_(!options.model_order),
         process_noise_factor_(options.process_noise_factor) {}
   std::string_view name() const override { return causal_ ? "kalman" : "rts-smoother"; }
   std::string Describe() const override;
@@ -37,7 +41,7 @@ class RtsSmootherDifferentiator final : public Differentiator {
 
   int model_order_;  // m: the state is [f … f^(m)], f^(m+1) white
   bool causal_;      // the forward filter alone ("kalman")
-  bool tuned_;       // the automatic order: TuneKalmanFilter / TuneRtsSmoother per channel
+  bool tuned_;       // no model order: TuneKalmanFilter / TuneRtsSmoother per channel
   double process_noise_factor_;  // on q = B² τ
 };
 

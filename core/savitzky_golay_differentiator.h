@@ -13,15 +13,14 @@
 
 namespace hosmid {
 
-/// Local least-squares polynomials of degree options.savitzky_golay_polynomial_order over
-/// a window of options.savitzky_golay_window samples, or the automatic half-width
+/// Local least-squares polynomials of degree options.polynomial_order over a window of
+/// options.window samples, or the automatic half-width
 /// (AutomaticSavitzkyGolayHalfWidth) when it is 0. The first and last M samples use the
 /// end window off-centre; valid window [M, N − M) (full, centred windows).
 class SavitzkyGolayDifferentiator final : public Differentiator {
  public:
-  explicit SavitzkyGolayDifferentiator(const DifferentiatorOptions& options)
-      : window_(options.savitzky_golay_window),
-        polynomial_order_(options.savitzky_golay_polynomial_order) {}
+  explicit SavitzkyGolayDifferentiator(const SavitzkyGolayOptions& options)
+      : window_(options.window), polynomial_order_(options.polynomial_order) {}
   std::string_view name() const override { return "savitzky-golay"; }
   std::string Describe() const override;
   /// The window, or for the automatic window what its bound estimate needs.

@@ -5,6 +5,6 @@ hosmid_add_library(estimators
   PUBLIC_DEPS hosmid::solvers hosmid::core
   PRIVATE_DEPS fmt::fmt nlohmann_json::nlohmann_json)
 # What the fuzz targets parse (fuzz/): the estimator options JSON and the option tables,
-# the --fix / --bound constraints, the registry's names.
+# the --fix / --bound constraints, the registry's names, the differentiator request rules.
 hosmid_fuzz_coverage(estimator_options.cc strategy_options.cc parameter_constraints.cc
-                     registry.cc)
+                     registry.cc differentiator_request.cc)

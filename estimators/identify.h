@@ -25,6 +25,7 @@
 #include "core/differentiator_options.h"
 #include "core/outlier_screening.h"
 #include "core/recording.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator.h"
 #include "estimators/estimator_options.h"
 #include "estimators/result_json.h"

@@ -4,7 +4,8 @@
 // is simulated, read or written. identify's callback runs only its cheap checks — the
 // model flags (ModelStructure::Parse, ParseFixedParameters, ParseParameterBounds, the
 // options' IsValid) and the estimator's construction; the differentiator flags are parsed
-// once more into DifferentiatorOptions and validated. Bad arguments must end in a
+// once more into a DifferentiatorRequest, identify's rule applied and the result
+// validated. Bad arguments must end in a
 // CLI::Error or std::invalid_argument; anything else is a bug.
 
 #include <cstddef>
@@ -15,8 +16,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/differentiate_recording.h"
 #include "core/differentiator_options.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/registry.h"
 #include "experiments/hosmid/commands.h"
@@ -67,17 +68,16 @@ void ParseHosmid(const std::vector<std::string>& arguments) {
   Parse(app, arguments);
 }
 
-// The differentiator flags alone, into the options identify starts from, then validated.
+// The differentiator flags alone, over the options identify starts from, then identify's
+// rule and validation (IdentifyOptionsFor).
 void ParseDifferentiatorFlags(std::vector<std::string> arguments) {
   if (arguments.size() > 1) arguments.erase(arguments.begin() + 1);  // the subcommand's name
   CLI::App app{"differentiator flags"};
   app.allow_extras();
-  hosmid::DifferentiatorOptions options = hosmid::DefaultIdentifyDifferentiatorOptions();
-  hosmid::cli::AddDifferentiatorFlags(&app, &options);
+  const hosmid::cli::DifferentiatorFlags flags(&app,
+                                               hosmid::DefaultIdentifyDifferentiatorOptions());
   Parse(app, arguments);
-  options = hosmid::WithExplicitDifferentiatorChoice(
-      options, app.count("--differentiator") > 0 || app.count("--order") > 0, app.count("--mode") > 0);
-  options.Validate();
+  hosmid::IdentifyOptionsFor(flags.Request());
 }
 
 }  // namespace

@@ -6,7 +6,7 @@ set(HOSMID_PYTHON_PACKAGE_DIR ${PROJECT_BINARY_DIR}/python/hosmid)
 include(GNUInstallDirs)
 # NO_EXTRAS: no LTO or stripping (the static libraries are not LTO objects; link fast).
 pybind11_add_module(hosmid_python MODULE NO_EXTRAS
-  module.cc conversions.cc recording_bindings.cc pipeline_bindings.cc)
+  module.cc conversions.cc keywords.cc recording_bindings.cc pipeline_bindings.cc)
 set_target_properties(hosmid_python PROPERTIES
   OUTPUT_NAME _hosmid
   LIBRARY_OUTPUT_DIRECTORY ${HOSMID_PYTHON_PACKAGE_DIR})

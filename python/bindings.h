@@ -20,6 +20,7 @@
 #include "core/differentiator_options.h"
 #include "core/parameters.h"
 #include "core/recording.h"
+#include "estimators/differentiator_request.h"
 
 namespace hosmid::python {
 
@@ -44,12 +45,16 @@ std::vector<double> VectorFromPython(py::handle values, const std::string& what)
 /// Errors are prefixed "params: " (the CLI's "--params: ").
 Parameters ParametersFromPython(py::handle params);
 
-/// Sets the differentiator options named by `keywords`: differentiator (the name),
-/// order, discretization, lipschitz (None = automatic), lipschitz_safety,
-/// refine_lipschitz, lipschitz_profile, mode, filtering_order, gains, user_gains,
-/// sg_window, sg_order, skip — the CLI's differentiator flags with '_' for '-'.
-/// Throws std::invalid_argument on an unknown keyword or value, listing the known ones.
-void ApplyDifferentiatorKeywords(const py::dict& keywords, DifferentiatorOptions* options);
+/// The differentiator request of `keywords` over `defaults` (the command's): the keywords
+/// are the keys of Fields(OptionsVisitor&, DifferentiatorOptions&) — differentiator, order,
+/// mode, discretization, lipschitz (None = automatic), lipschitz_safety, refine_lipschitz,
+/// lipschitz_profile, gains, user_gains, filtering_order, sg_window, sg_order,
+/// process_noise_factor, skip: the CLI's differentiator flags with '_' for '-'
+/// (python/keywords.h). Throws std::invalid_argument on an unknown keyword or value,
+/// listing the known ones. Not validated: the command's rule decides first
+/// (DifferentiateOptionsFor, IdentifyOptionsFor; estimators/differentiator_request.h).
+DifferentiatorRequest DifferentiatorRequestFromKeywords(const py::dict& keywords,
+                                                        const DifferentiatorOptions& defaults);
 
 void BindRecording(py::module_& m);  // Recording, read_recording, Derivatives, differentiate
 void BindPipelines(py::module_& m);  // simulate, _identify (Identification), crlb, the lists

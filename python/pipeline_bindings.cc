@@ -151,12 +151,9 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
   options.estimator = estimator;
   options.estimator_options = EstimatorOptionsFromPython(config);
   ApplyModelFlags(model, fix, bound, &options.estimator_options);  // the CLI's --model, --fix, --bound
-  ApplyDifferentiatorKeywords(differentiator, &options.differentiator);
   // As the CLI: a differentiator or an order without a mode selects it (not the offline choice).
-  options.differentiator = WithExplicitDifferentiatorChoice(
-      options.differentiator, differentiator.contains("differentiator") || differentiator.contains("order"),
-      differentiator.contains("mode"));
-  options.differentiator.Validate();
+  options.differentiator = IdentifyOptionsFor(
+      DifferentiatorRequestFromKeywords(differentiator, DefaultIdentifyDifferentiatorOptions()));
   if (records.empty()) throw std::invalid_argument("identify: no recording given");
 
   // One record is identified in place; several are gathered (Identify takes a span).

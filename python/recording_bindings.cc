@@ -189,27 +189,9 @@ and torques. Only samples in valid (valid_begin..valid_end) have converged.)doc"
 
   m.def("differentiate", [](const PyRecording& recording, py::kwargs keywords) {
     // The CLI's defaults and rule: auto at the automatic order, giving way to levant for an
-    // order or a HOSM setting without a differentiator (DefaultDifferentiatorGivesWay).
-    DifferentiatorOptions options;
-    options.name = "auto";
-    options.order = kAutomaticOrder;
-    bool hosm_setting_given = false;
-    for (const char* k : {"order", "discretization", "lipschitz", "lipschitz_safety",
-                          "refine_lipschitz", "lipschitz_profile", "filtering_order", "gains",
-                          "user_gains"}) {
-      hosm_setting_given = hosm_setting_given || keywords.contains(k);
-    }
-    if (keywords.contains("differentiator")) {
-      ApplyDifferentiatorKeywords(keywords, &options);
-    } else {
-      // The keywords apply to auto's levant branch (and are checked as levant's), then
-      // the rule decides between auto and levant.
-      options.name = "levant";
-      ApplyDifferentiatorKeywords(keywords, &options);
-      options.name = "auto";
-      options = DefaultDifferentiatorGivesWay(options, hosm_setting_given);
-      options.Validate();
-    }
+    // order or a HOSM setting without a differentiator (DifferentiateOptionsFor).
+    const DifferentiatorOptions options = DifferentiateOptionsFor(
+        DifferentiatorRequestFromKeywords(keywords, DefaultDifferentiateDifferentiatorOptions()));
     py::gil_scoped_release release;
     return DifferentiateRecording(recording.recording, options);
   }, py::arg("recording"), R"doc(
@@ -217,11 +199,11 @@ Differentiates theta and psi (`hosmid differentiate`, the same defaults): keywor
 differentiator="auto" (per channel the tuned Kalman filter under noise, levant at the
 automatic order at the sampling floor; an order or a HOSM keyword without a differentiator
 selects levant; hosmid.differentiators()), order="auto" (or "best", or N: the CLI's --order),
-discretization="taylor",
-lipschitz=None (automatic),
-lipschitz_safety=3, refine_lipschitz=True, lipschitz_profile="auto", mode="causal" |
-"forward-backward", filtering_order=2, gains="levant-yu2018", user_gains, sg_window=0,
-sg_order=4, skip=0 (s). Returns Derivatives.)doc");
+mode="causal" | "forward-backward" | "offline", discretization="taylor",
+lipschitz=None (automatic), lipschitz_safety=3, refine_lipschitz=True,
+lipschitz_profile="auto", gains="levant-yu2018", user_gains, filtering_order=2,
+sg_window=0, sg_order=4, process_noise_factor=1, skip=0 (s): the fields of
+core/differentiator_options.h. Returns Derivatives.)doc");
 }
 
 }  // namespace hosmid::python

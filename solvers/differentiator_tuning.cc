@@ -62,13 +62,12 @@ std::vector<ReferenceSignal> MakeSignals(const DifferentiatorTuningOptions& o) {
 std::vector<double> Errors(const DifferentiatorTuningOptions& o,
                            const std::vector<ReferenceSignal>& signals,
                            const std::vector<double>& non_recursive) {
-  DifferentiatorOptions d;
-  d.name = "levant";
+  LevantOptions d;
   d.order = o.order;
-  d.discretization = o.discretization;
-  d.lipschitz = 1.0;
-  d.gain_set = GainSet::kUser;
-  d.user_gains = non_recursive;
+  d.hosm.discretization = o.discretization;
+  d.hosm.lipschitz = 1.0;
+  d.hosm.gain_set = GainSet::kUser;
+  d.hosm.user_gains = non_recursive;
   const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(d);
   std::vector<double> worst(2, 0.0);
   const std::size_t skip = static_cast<std::size_t>(std::lround(o.skip_s / o.sample_time_s));

@@ -3,11 +3,17 @@
 // and beside it OUTPUT.json, the metadata: the differentiator used (by default auto: per
 // channel the tuned Kalman filter under noise, levant at its automatic order at the
 // sampling floor; core/auto_differentiator.h), what it chose per channel, the order where
-// a HOSM ran, the valid window.
+// a HOSM ran, the valid window. The differentiator options: the flags
+// (experiments/hosmid/differentiator_flags.h) over an optional --config JSON of the same
+// fields (core/differentiator_options.h) over differentiate's defaults, then the rule of
+// DifferentiateOptionsFor (estimators/differentiator_request.h).
 
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <fmt/format.h>
@@ -17,6 +23,7 @@
 #include "core/differentiator.h"
 #include "core/file_checks.h"
 #include "core/recording.h"
+#include "estimators/differentiator_request.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
 
@@ -26,23 +33,52 @@ namespace {
 struct DifferentiateArguments {
   std::string input;
   std::string output;
-  DifferentiatorOptions options;
+  std::string config;  // differentiator options JSON (optional)
+  std::unique_ptr<DifferentiatorFlags> flags;
 };
+
+// The request: the --config JSON's fields over differentiate's defaults, the flags over them.
+DifferentiatorRequest RequestOf(const DifferentiateArguments& a) {
+  DifferentiatorRequest request{DefaultDifferentiateDifferentiatorOptions(), {}};
+  if (!a.config.empty()) {
+    const std::string text = ReadSmallTextFile(a.config, "differentiator options file");
+    try {
+      for (const std::string& key : ReadDifferentiatorOptionsJson(text, &request.options)) {
+        request.given.insert(key);
+      }
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(fmt::format("{}: {}", a.config, e.what()));
+    }
+  }
+  a.flags->ApplyTo(&request);
+  return request;
+}
 
 void RunDifferentiate(const DifferentiateArguments& a) {
   CheckOutputFile(a.output, "--output");
+  const DifferentiatorRequest request = RequestOf(a);
   const Recording recording = ReadRecordingCsv(a.input);
+  const DifferentiatorOptions options = DifferentiateOptionsFor(request);
   OrderChoice choice;
   OfflineChoice offline;
   ReferenceChoice reference;
   const DifferentiatedDataset d =
-      DifferentiateRecording(recording, a.options, &choice, &offline, &reference);
-  const bool is_offline = a.options.mode == DifferentiationMode::kOffline;
+      DifferentiateRecording(recording, options, &choice, &offline, &reference);
+  const bool is_offline = options.mode == DifferentiationMode::kOffline;
   const bool is_best = !reference.candidates.empty();  // order best ran
-  const DifferentiatorOptions& used =
-      is_offline ? offline.chosen : (is_best ? reference.chosen : a.options);
+  // What ran: the offline or best choice, else the kind asked for (its order, when fixed).
+  const DifferentiatorKind used =
+      is_offline ? KindOf(offline.chosen) : (is_best ? KindOf(reference.chosen) : options.kind);
+  const std::optional<int> used_order =
+      is_offline ? OrderOf(offline.chosen)
+                 : (is_best ? OrderOf(reference.chosen)
+                            : (std::holds_alternative<FixedOrder>(options.order)
+                                   ? std::optional<int>(std::get<FixedOrder>(options.order).order)
+                                   : std::nullopt));
+  // 0: order best chose the tuned Kalman filter, which has no fixed order.
+  const int used_order_number = used_order.has_value() ? *used_order : 0;
   // The order was chosen when a HOSM differentiator ran with the automatic order.
-  const bool automatic_order = !choice.predictions.empty() && IsHosmDifferentiator(used.name);
+  const bool automatic_order = !choice.predictions.empty() && IsHosm(used);
   const std::size_t n = d.size();
   std::vector<double> columns[6];
   for (auto& c : columns) c.resize(n);
@@ -60,8 +96,8 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   nlohmann::json meta{{"output", a.output},
                       {"input", a.input},
                       {"differentiator", d.differentiator},
-                      {"name", used.name},
-                      {"mode", std::string(ToString(is_offline ? a.options.mode : used.mode))},
+                      {"name", std::string(ToString(used))},
+                      {"mode", std::string(ToString(options.mode))},
                       {"valid_begin", d.valid_begin},
                       {"valid_end", d.valid_end}};
   if (is_offline) {
@@ -69,13 +105,20 @@ void RunDifferentiate(const DifferentiateArguments& a) {
     meta["offline_held_out_residuals_rad"] = offline.residuals;
     meta["offline_chosen"] = offline.candidates[offline.chosen_index];
   }
-  if (IsHosmDifferentiator(used.name) || is_best) {
-    meta["order"] = automatic_order ? choice.order : used.order;
+  if (IsHosm(used) || is_best) {
+    meta["order"] = automatic_order ? choice.order : used_order_number;
     meta["order_chosen_automatically"] = automatic_order || is_best;
-    if (used.name == "filtering") meta["filtering_order"] = used.filtering_order;
+    if (used == DifferentiatorKind::kFiltering) {
+      const DifferentiatorSetting* chosen =
+          is_offline ? &offline.chosen : (is_best ? &reference.chosen : nullptr);
+      meta["filtering_order"] = chosen != nullptr
+                                    ? std::get<FilteringOptions>(*chosen).filtering_order
+                                    : options.filtering_order;
+    }
   }
-  if ((used.name == "rts-smoother" || used.name == "kalman") && used.order != kAutomaticOrder) {
-    meta["process_noise_factor"] = used.process_noise_factor;
+  if ((used == DifferentiatorKind::kRtsSmoother || used == DifferentiatorKind::kKalman) &&
+      used_order) {
+    meta["process_noise_factor"] = options.process_noise_factor;
   }
   if (!d.theta_setting.empty() || !d.psi_setting.empty()) {
     meta["theta_setting"] = d.theta_setting;
@@ -138,24 +181,16 @@ void AddDifferentiateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--output", args->output, "CSV to write (and OUTPUT.json, the metadata)")
       ->required();
+  cmd->add_option("--config", args->config,
+                  "Differentiator options JSON, the flags' fields by their Python names, e.g. "
+                  "{\"differentiator\": \"levant\", \"order\": 4}; flags override it, unknown "
+                  "keys are rejected");
   // differentiate's default: auto, the differentiator that follows the noise
   // (core/auto_differentiator.h); an order, forward-backward or a HOSM setting without
-  // --differentiator asks for levant (DefaultDifferentiatorGivesWay).
-  args->options.name = "auto";
-  args->options.order = kAutomaticOrder;
-  AddDifferentiatorFlags(cmd, &args->options);
-  cmd->callback([args, cmd] {
-    const bool hosm_flag_given =
-        cmd->count("--order") + cmd->count("--discretization") + cmd->count("--lipschitz") +
-            cmd->count("--lipschitz-safety") + cmd->count("--no-lipschitz-refinement") +
-            cmd->count("--lipschitz-profile") + cmd->count("--filtering-order") +
-            cmd->count("--gains") + cmd->count("--user-gains") >
-        0;
-    if (cmd->count("--differentiator") == 0) {
-      args->options = DefaultDifferentiatorGivesWay(args->options, hosm_flag_given);
-    }
-    RunDifferentiate(*args);
-  });
+  // --differentiator asks for levant (DifferentiateOptionsFor).
+  args->flags =
+      std::make_unique<DifferentiatorFlags>(cmd, DefaultDifferentiateDifferentiatorOptions());
+  cmd->callback([args] { RunDifferentiate(*args); });
 }
 
 }  // namespace hosmid::cli

@@ -6,12 +6,14 @@
 // registry (default: the most accurate registered pipeline), the differentiator by
 // default mode offline (the held-out choice among forward–backward Levant, Savitzky–Golay
 // and the RTS smoother; an explicit --differentiator or --order without --mode selects
-// that differentiator: WithExplicitDifferentiatorChoice; docs/estimators.md). The JSON result is written
+// that differentiator: IdentifyOptionsFor, estimators/differentiator_request.h;
+// docs/estimators.md). The JSON result is written
 // atomically (estimators/result_json.h) and only when the estimate is usable — otherwise
 // one line names the estimator's status and its cause; a short table goes to stdout.
 
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -21,6 +23,7 @@
 #include "core/file_checks.h"
 #include "core/model_structure.h"
 #include "core/recording.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/identify.h"
 #include "estimators/output_error.h"
@@ -42,10 +45,7 @@ struct IdentifyArguments {
   std::vector<std::string> fix;    // NAME=VALUE
   std::vector<std::string> bound;  // NAME=LO:HI
   std::string plot;                // --plot FILE.png (empty = none)
-  DifferentiatorOptions differentiator;
-  // Whether --differentiator or --order, and --mode, were given (WithExplicitDifferentiatorChoice).
-  bool name_or_order_given = false;
-  bool mode_given = false;
+  std::unique_ptr<DifferentiatorFlags> differentiator;  // over DefaultIdentifyDifferentiatorOptions
 };
 
 void RunIdentify(const IdentifyArguments& a) {
@@ -62,9 +62,7 @@ void RunIdentify(const IdentifyArguments& a) {
   ApplyModelFlags(a.model, a.fix, a.bound, &options.estimator_options);  // estimators/identify.h
   // A bad estimator name fails before the recording is read.
   MakeEstimator(options.estimator.empty() ? DefaultEstimatorName() : options.estimator, options.estimator_options);
-  options.differentiator =
-      WithExplicitDifferentiatorChoice(a.differentiator, a.name_or_order_given, a.mode_given);
-  options.differentiator.Validate();
+  options.differentiator = IdentifyOptionsFor(a.differentiator->Request());
 
   std::vector<Recording> recordings;
   for (const std::string& input : a.inputs) recordings.push_back(ReadRecordingCsv(input));  // throws naming the row
@@ -105,11 +103,6 @@ void AddIdentifyCommand(CLI::App& app) {
   cmd->add_option("--config", args->config,
                   "Estimator options JSON, e.g. {\"separated\": {\"regressors\": \"linear\"}}; "
                   "unknown keys are rejected");
-  // identify works on complete records, so its differentiator defaults are the offline
-  // ones (DefaultIdentifyDifferentiatorOptions). Every differentiator flag overrides them;
-  // naming a differentiator or an order without --mode selects it instead of the offline
-  // choice (WithExplicitDifferentiatorChoice).
-  args->differentiator = DefaultIdentifyDifferentiatorOptions();
   cmd->add_option("--model", args->model,
                   "Model structure (output-error): auto (default: nominal unless extensions are "
                   "strongly supported), nominal, or groups offsets,bias,friction,lag");
@@ -118,12 +111,13 @@ void AddIdentifyCommand(CLI::App& app) {
                   "Also draw the fit's validation figure on its own record to this PNG (gnuplot): measured "
                   "vs simulated angles, residuals, their autocorrelation and cross-correlation with the torques");
   cmd->add_option("--bound", args->bound, "Bound a fitted parameter, NAME=LO:HI (SI units; repeatable)");
-  AddDifferentiatorFlags(cmd, &args->differentiator);
-  cmd->callback([args, cmd] {
-    args->name_or_order_given = cmd->count("--differentiator") > 0 || cmd->count("--order") > 0;
-    args->mode_given = cmd->count("--mode") > 0;
-    RunIdentify(*args);
-  });
+  // identify works on complete records, so its differentiator defaults are the offline
+  // ones (DefaultIdentifyDifferentiatorOptions). Every differentiator flag overrides them;
+  // naming a differentiator or an order without --mode selects it instead of the offline
+  // choice (IdentifyOptionsFor).
+  args->differentiator =
+      std::make_unique<DifferentiatorFlags>(cmd, DefaultIdentifyDifferentiatorOptions());
+  cmd->callback([args] { RunIdentify(*args); });
 }
 
 }  // namespace hosmid::cli

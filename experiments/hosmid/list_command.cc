@@ -16,9 +16,9 @@ void RunList() {
   std::cout << "differentiators:\n";
   for (const std::string& name : KnownDifferentiatorNames()) {
     DifferentiatorOptions options;
-    options.name = name;
+    options.kind = DifferentiatorKindFromString(name);
     // The rts-smoother's model order, like the HOSM order of `differentiate`, is automatic.
-    if (!IsHosmDifferentiator(name)) options.order = kAutomaticOrder;
+    if (!IsHosm(options.kind)) options.order = AutomaticOrder{};
     std::cout << fmt::format("  {:<20} {}\n", name, MakeDifferentiator(options)->Describe());
   }
   std::cout << "estimators:\n";

@@ -1,7 +1,7 @@
 // Tests of the default differentiator auto (core/auto_differentiator.h): the HOSM at the
 // sampling floor, the tuned Kalman filter under noise — there better than every fixed HOSM
-// setting by the truth on records of two gyroscopes —, its options and the CLI/Python rule
-// that gives way to levant.
+// setting by the truth on records of two gyroscopes —, its options (the CLI/Python rule
+// that gives way to levant: tests/estimators/differentiator_request_test.cc).
 
 #include "core/auto_differentiator.h"
 
@@ -28,8 +28,8 @@ using testing::TruthError;
 
 DifferentiatorOptions Auto() {
   DifferentiatorOptions o;
-  o.name = "auto";
-  o.order = kAutomaticOrder;
+  o.kind = DifferentiatorKind::kAuto;
+  o.order = AutomaticOrder{};
   return o;
 }
 
@@ -37,7 +37,7 @@ TEST(AutoDifferentiatorTest, KeepsTheHosmAtTheSamplingFloor) {
   const SimulationResult s = SimulatedMultisine(Parameters::Paper(), 3, 3000, 0.0, 1, State4d::Zero());
   const DifferentiatedDataset d = DifferentiateRecording(s.recording, Auto());
   DifferentiatorOptions levant;
-  levant.order = kAutomaticOrder;
+  levant.order = AutomaticOrder{};
   const DifferentiatedDataset hosm = DifferentiateRecording(s.recording, levant);
   EXPECT_EQ(d.theta_setting.rfind("levant order 5", 0), 0u) << d.theta_setting;
   EXPECT_NE(d.psi_setting.find("sampling floor"), std::string::npos) << d.psi_setting;
@@ -72,13 +72,13 @@ TEST(AutoDifferentiatorTest, UnderNoiseBeatsEveryFixedHosmSettingByTheTruth) {
     };
     for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
       DifferentiatorOptions o;
-      o.order = n;
+      o.order = FixedOrder{n};
       consider(o, "levant " + std::to_string(n));
     }
     for (const auto& [n, nf] : {std::pair{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
       DifferentiatorOptions o;
-      o.name = "filtering";
-      o.order = n;
+      o.kind = DifferentiatorKind::kFiltering;
+      o.order = FixedOrder{n};
       o.filtering_order = nf;
       consider(o, "filtering " + std::to_string(n) + "+" + std::to_string(nf));
     }
@@ -94,39 +94,30 @@ TEST(AutoDifferentiatorTest, ChoosesItsOwnOrderAndIsCausal) {
   std::string why;
   EXPECT_TRUE(o.IsValid(&why)) << why;
   EXPECT_EQ(MakeDifferentiator(o)->name(), "auto");
-  o.order = 3;
+  o.order = FixedOrder{3};
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("auto chooses its own order"), std::string::npos) << why;
-  o.order = kBestOrder;
+  o.order = BestOrder{};
   EXPECT_FALSE(o.IsValid(&why));
   o = Auto();
   o.mode = DifferentiationMode::kForwardBackward;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("causal"), std::string::npos) << why;
   o = Auto();
-  o.lipschitz = -1.0;  // the levant branch's options are checked too
+  o.hosm.lipschitz = -1.0;  // the levant branch's options are checked too
   EXPECT_FALSE(o.IsValid(&why));
+  o = Auto();
+  o.process_noise_factor = 10.0;  // its kalman branch tunes its own
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("process noise"), std::string::npos) << why;
   o = Auto();
   o.mode = DifferentiationMode::kOffline;  // resolved per record, like any mode offline
   EXPECT_TRUE(o.IsValid(&why)) << why;
-}
-
-TEST(DefaultDifferentiatorGivesWayTest, AnOrderForwardBackwardOrAHosmSettingAskForLevant) {
-  EXPECT_EQ(DefaultDifferentiatorGivesWay(Auto(), false).name, "auto");
-  EXPECT_EQ(DefaultDifferentiatorGivesWay(Auto(), true).name, "levant");
-  DifferentiatorOptions o = Auto();
-  o.order = 4;
-  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "levant");
-  o.order = kBestOrder;
-  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "levant");
-  o = Auto();
-  o.mode = DifferentiationMode::kForwardBackward;
-  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "levant");
-  o.mode = DifferentiationMode::kOffline;
-  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, false).name, "auto");
-  o = Auto();
-  o.name = "kalman";  // a named differentiator is never replaced
-  EXPECT_EQ(DefaultDifferentiatorGivesWay(o, true).name, "kalman");
+  EXPECT_TRUE(AutoOptions{}.IsValid(&why)) << why;
+  AutoOptions user;
+  user.levant.gain_set = GainSet::kUser;  // per order, and auto chooses the order
+  user.levant.user_gains = {1.1, 2.12, 2};
+  EXPECT_FALSE(user.IsValid(&why));
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// Tests of order best (kBestOrder, ChooseHosmByReference in core/differentiate_recording.h):
+// Tests of order best (BestOrder, ChooseHosmByReference in core/differentiate_recording.h):
 // the HOSM setting closest to the record's RTS-smoothed derivatives, checked against the
 // truth on simulated records of two gyroscopes.
 
@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -42,7 +43,7 @@ TEST(ChooseHosmByReferenceTest, WithinTenPercentOfTheBestCandidateByTheTruth) {
   };
   for (const Case& c : cases) {
     DifferentiatorOptions o;
-    o.order = kBestOrder;
+    o.order = BestOrder{};
     ReferenceChoice choice;
     const DifferentiatedDataset best = DifferentiateRecording(c.record.recording, o, nullptr,
                                                               nullptr, &choice);
@@ -56,7 +57,8 @@ TEST(ChooseHosmByReferenceTest, WithinTenPercentOfTheBestCandidateByTheTruth) {
     std::string lowest_name;
     for (std::size_t k = 0; k < choice.candidate_options.size(); ++k) {
       const double e =
-          TruthError(DifferentiateRecording(c.record.recording, choice.candidate_options[k]),
+          TruthError(DifferentiateRecording(c.record.recording,
+                                            OptionsFor(choice.candidate_options[k])),
                      c.record);
       if (e < lowest) {
         lowest = e;
@@ -74,16 +76,16 @@ TEST(ChooseHosmByReferenceTest, WithinTenPercentOfTheBestCandidateByTheTruth) {
 TEST(ChooseHosmByReferenceTest, GivesTheChosenSettingsOwnEstimates) {
   const SimulationResult s = Simulated(Parameters::Paper(), 2, 3000, 1e-6, 24, State4d::Zero());
   DifferentiatorOptions o;
-  o.name = "filtering";
+  o.kind = DifferentiatorKind::kFiltering;
   o.filtering_order = 1;
-  o.order = kBestOrder;
+  o.order = BestOrder{};
   ReferenceChoice choice;
   const DifferentiatedDataset best = DifferentiateRecording(s.recording, o, nullptr, nullptr,
                                                             &choice);
   ASSERT_EQ(choice.candidates.size(), 4u);  // filtering 2+1 … 5+1
-  EXPECT_EQ(choice.chosen.name, "filtering");
-  EXPECT_EQ(choice.chosen.filtering_order, 1);
-  const DifferentiatedDataset again = DifferentiateRecording(s.recording, choice.chosen);
+  ASSERT_EQ(KindOf(choice.chosen), DifferentiatorKind::kFiltering);
+  EXPECT_EQ(std::get<FilteringOptions>(choice.chosen).filtering_order, 1);
+  const DifferentiatedDataset again = DifferentiateRecording(s.recording, OptionsFor(choice.chosen));
   ASSERT_EQ(again.size(), best.size());
   for (std::size_t k = 0; k < best.size(); ++k) {
     ASSERT_EQ(again.x[k], best.x[k]) << k;
@@ -95,14 +97,14 @@ TEST(ChooseHosmByReferenceTest, GivesTheChosenSettingsOwnEstimates) {
 TEST(ChooseHosmByReferenceTest, NoiselessRecordsKeepTheSamplingFloorsOrder) {
   const SimulationResult s = Simulated(Parameters::Paper(), 3, 3000, 0.0, 1, State4d::Zero());
   DifferentiatorOptions o;
-  o.order = kBestOrder;
+  o.order = BestOrder{};
   const ReferenceChoice choice = ChooseHosmByReference(s.recording, o);
   const OrderChoice automatic = ChooseHosmOrder({s.recording.theta, s.recording.psi},
                                                 s.recording.sample_time_s());
   ASSERT_TRUE(automatic.AtSamplingFloor());
   ASSERT_EQ(choice.candidates.size(), 1u);
-  EXPECT_EQ(choice.chosen.name, "levant");
-  EXPECT_EQ(choice.chosen.order, automatic.order);
+  EXPECT_EQ(KindOf(choice.chosen), DifferentiatorKind::kLevant);
+  EXPECT_EQ(OrderOf(choice.chosen), automatic.order);
   EXPECT_NE(choice.candidates[0].find("sampling floor"), std::string::npos);
   // Under noise the floor is left and all 10 candidates are scored.
   const SimulationResult noisy = Simulated(Parameters::Paper(), 3, 3000, 1e-6, 2, State4d::Zero());
@@ -115,7 +117,7 @@ TEST(ChooseHosmByReferenceTest, NoiselessRecordsKeepTheSamplingFloorsOrder) {
 TEST(ChooseHosmByReferenceTest, NeedsAHosmDifferentiatorAndANonOfflineMode) {
   const SimulationResult s = Simulated(Parameters::Paper(), 1, 3000, 0.0, 1, State4d::Zero());
   DifferentiatorOptions o;
-  o.order = kBestOrder;
+  o.order = BestOrder{};
   o.mode = DifferentiationMode::kOffline;
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
@@ -123,10 +125,10 @@ TEST(ChooseHosmByReferenceTest, NeedsAHosmDifferentiatorAndANonOfflineMode) {
   EXPECT_THROW(DifferentiateRecording(s.recording, o), std::invalid_argument);
   o.mode = DifferentiationMode::kCausal;
   EXPECT_THROW(MakeDifferentiator(o), std::invalid_argument);  // chosen from a record only
-  o.name = "savitzky-golay";
+  o.kind = DifferentiatorKind::kSavitzkyGolay;
   EXPECT_THROW(ChooseHosmByReference(s.recording, o), std::invalid_argument);
-  o.name = "levant";
-  o.gain_set = GainSet::kUser;
+  o.kind = DifferentiatorKind::kLevant;
+  o.hosm.gain_set = GainSet::kUser;
   EXPECT_FALSE(o.IsValid(&why));  // user gains are per order
 }
 

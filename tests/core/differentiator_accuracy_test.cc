@@ -106,8 +106,8 @@ Errors RunOnDefault(const DifferentiatorOptions& o, double noise, const std::str
 DifferentiatorOptions Levant(int order, Discretization discretization = Discretization::kTaylor,
                              DifferentiationMode mode = DifferentiationMode::kCausal) {
   DifferentiatorOptions o;
-  o.order = order;
-  o.discretization = discretization;
+  o.order = FixedOrder{order};
+  o.hosm.discretization = discretization;
   o.mode = mode;
   return o;
 }
@@ -130,7 +130,7 @@ TEST(DifferentiatorAccuracyTest, NoisyOrder3MeetsTargetsAndOfflineModesDoBetter)
   EXPECT_LT(forward_backward.acceleration, causal.acceleration);
   EXPECT_LT(forward_backward.rate, causal.rate);
   DifferentiatorOptions filtering = Levant(3);
-  filtering.name = "filtering";
+  filtering.kind = DifferentiatorKind::kFiltering;
   filtering.filtering_order = 1;
   const Errors filtered = RunOnDefault(filtering, 1e-6);
   EXPECT_LT(filtered.acceleration, causal.acceleration);
@@ -138,9 +138,9 @@ TEST(DifferentiatorAccuracyTest, NoisyOrder3MeetsTargetsAndOfflineModesDoBetter)
 
 TEST(DifferentiatorAccuracyTest, BaselinesForComparison) {
   DifferentiatorOptions savitzky_golay;
-  savitzky_golay.name = "savitzky-golay";
+  savitzky_golay.kind = DifferentiatorKind::kSavitzkyGolay;
   DifferentiatorOptions central;
-  central.name = "central-difference";
+  central.kind = DifferentiatorKind::kCentralDifference;
   const Errors sg_clean = RunOnDefault(savitzky_golay, 0.0);
   const Errors sg_noisy = RunOnDefault(savitzky_golay, 1e-6);
   const Errors cd_clean = RunOnDefault(central, 0.0);

@@ -33,16 +33,14 @@ std::vector<double> Sampled(double tau, std::size_t n, double (*f)(double)) {
 TEST(DifferentiatorFactoryTest, EveryKnownNameIsMadeAndUnknownNamesAreListed) {
   for (const std::string& name : KnownDifferentiatorNames()) {
     DifferentiatorOptions o;
-    o.name = name;
-    if (name == "auto") o.order = kAutomaticOrder;  // auto chooses its own order
+    o.kind = DifferentiatorKindFromString(name);
+    if (name == "auto") o.order = AutomaticOrder{};  // auto chooses its own order
     const auto d = MakeDifferentiator(o);
     EXPECT_EQ(d->name(), name);
     EXPECT_FALSE(d->Describe().empty());
   }
-  DifferentiatorOptions o;
-  o.name = "magic";
   try {
-    MakeDifferentiator(o);
+    DifferentiatorKindFromString("magic");
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     const std::string what = e.what();
@@ -59,38 +57,38 @@ TEST(DifferentiatorFactoryTest, RejectsInvalidOptionsWithAReason) {
     return why;
   };
   DifferentiatorOptions o;
-  o.order = 1;
+  o.order = FixedOrder{1};
   EXPECT_NE(reason(o).find("order"), std::string::npos);
   o = {};
-  o.order = 8;
+  o.order = FixedOrder{8};
   EXPECT_NE(reason(o).find("order"), std::string::npos);
   o = {};
-  o.name = "filtering";
-  o.order = 5;
+  o.kind = DifferentiatorKind::kFiltering;
+  o.order = FixedOrder{5};
   o.filtering_order = 3;
   EXPECT_NE(reason(o).find("exceeds"), std::string::npos);
   o = {};
-  o.lipschitz = -1.0;
+  o.hosm.lipschitz = -1.0;
   EXPECT_NE(reason(o).find("Lipschitz"), std::string::npos);
   o = {};
-  o.gain_set = GainSet::kUser;
-  o.user_gains = {1.0, 2.0};
+  o.hosm.gain_set = GainSet::kUser;
+  o.hosm.user_gains = {1.0, 2.0};
   EXPECT_NE(reason(o).find("gains"), std::string::npos);
   o = {};
-  o.name = "savitzky-golay";
-  o.savitzky_golay_window = 8;
+  o.kind = DifferentiatorKind::kSavitzkyGolay;
+  o.savitzky_golay.window = 8;
   EXPECT_NE(reason(o).find("odd"), std::string::npos);
   o = {};
-  o.name = "central-difference";
+  o.kind = DifferentiatorKind::kCentralDifference;
   o.mode = DifferentiationMode::kForwardBackward;
   EXPECT_NE(reason(o).find("mode"), std::string::npos);
   o = {};
-  o.order = 6;
-  o.gain_set = GainSet::kLevant2003;
+  o.order = FixedOrder{6};
+  o.hosm.gain_set = GainSet::kLevant2003;
   EXPECT_NE(reason(o).find("levant2003"), std::string::npos);
   o = {};
-  o.lipschitz_profile = LipschitzProfileUse::kOn;
-  o.lipschitz = 300.0;
+  o.hosm.lipschitz_profile = LipschitzProfileUse::kOn;
+  o.hosm.lipschitz = 300.0;
   EXPECT_NE(reason(o).find("automatic L"), std::string::npos);
   EXPECT_THROW(LipschitzProfileUseFromString("sometimes"), std::invalid_argument);
   EXPECT_EQ(LipschitzProfileUseFromString(ToString(LipschitzProfileUse::kOff)),
@@ -98,7 +96,7 @@ TEST(DifferentiatorFactoryTest, RejectsInvalidOptionsWithAReason) {
 }
 
 TEST(DifferentiatorTest, RejectsBadSamples) {
-  const auto d = MakeDifferentiator({});
+  const auto d = MakeDifferentiator(LevantOptions{});
   std::vector<double> f(1000, 0.0);
   f[17] = std::nan("");
   EXPECT_THROW(d->Differentiate(f, 1e-3), std::invalid_argument);
@@ -110,8 +108,8 @@ TEST(ConvergenceIndexTest, FindsTheEndOfTheTransient) {
   LevantDifferentiator<3>::Options lo;
   lo.lipschitz = 2.0;
   DifferentiatorOptions o;
-  o.order = 3;
-  o.lipschitz = 2.0;
+  o.order = FixedOrder{3};
+  o.hosm.lipschitz = 2.0;
   const double tau = 1e-3;
   const auto e = MakeDifferentiator(o)->Differentiate(
       Sampled(tau, 30000, [](double t) { return std::sin(t) + 3 * t; }), tau);
@@ -183,7 +181,7 @@ TEST(AutomaticLipschitzTest, BoundEstimateWithinAFewOfTheTrueBound) {
 TEST(DifferentiateRecordingTest, BuildsTheDatasetWithAConvergedWindow) {
   const Recording& r = Multisine(1e-6).recording;
   DifferentiatorOptions o;
-  o.order = 3;
+  o.order = FixedOrder{3};
   o.skip_s = 0.25;
   const DifferentiatedDataset d = DifferentiateRecording(r, o);
   ASSERT_EQ(d.size(), r.size());
@@ -211,7 +209,7 @@ TEST(DifferentiateRecordingTest, StepTorquesTurnTheAutomaticProfileOff) {
   EXPECT_FALSE(HasTorqueSteps(record("large-deflection")));
   DifferentiatorOptions automatic;  // levant 5, profile auto
   DifferentiatorOptions off = automatic;
-  off.lipschitz_profile = LipschitzProfileUse::kOff;
+  off.hosm.lipschitz_profile = LipschitzProfileUse::kOff;
   const DifferentiatedDataset a = DifferentiateRecording(pulses, automatic);
   const DifferentiatedDataset b = DifferentiateRecording(pulses, off);
   EXPECT_NE(a.differentiator.find("(profile off: step torques)"), std::string::npos) << a.differentiator;
@@ -220,7 +218,7 @@ TEST(DifferentiateRecordingTest, StepTorquesTurnTheAutomaticProfileOff) {
   for (std::size_t k = 0; k < a.size(); k += 97) EXPECT_EQ(a.x[k], b.x[k]) << k;
   // `on` is the user's explicit choice and is kept.
   DifferentiatorOptions on = automatic;
-  on.lipschitz_profile = LipschitzProfileUse::kOn;
+  on.hosm.lipschitz_profile = LipschitzProfileUse::kOn;
   EXPECT_EQ(DifferentiateRecording(pulses, on).differentiator.find("step torques"), std::string::npos);
 }
 

@@ -72,8 +72,8 @@ TEST(BlendForwardBackwardTest, TheValidWindowIsTheLongestCoveredRun) {
 TEST(ForwardBackwardTest, OddDerivativesChangeSignAndTheWholeRecordIsValid) {
   const double tau = 1e-3;
   DifferentiatorOptions o;
-  o.order = 4;
-  o.lipschitz = 3.0;
+  o.order = FixedOrder{4};
+  o.hosm.lipschitz = 3.0;
   o.mode = DifferentiationMode::kForwardBackward;
   // cos(t) + t: the backward pass starts with every derivative wrong.
   std::vector<double> f(20000);

@@ -14,32 +14,28 @@ namespace hosmid {
 namespace {
 
 TEST(HosmPassTest, EveryValidCombinationIsInstantiatedAndNoOther) {
-  DifferentiatorOptions o;
   for (int order = 2; order <= kMaxDifferentiatorOrder; ++order) {
-    o.order = order;
-    EXPECT_NE(HosmPassFor(o), nullptr) << "levant " << order;
+    ASSERT_TRUE(LevantOptions{.order = order}.IsValid(nullptr));
+    EXPECT_NE(HosmPassFor(order, 0), nullptr) << "levant " << order;
   }
-  o.name = "filtering";
   for (int order = 2; order <= 5; ++order) {
     for (int filtering_order = 1; order + filtering_order <= kMaxDifferentiatorOrder;
          ++filtering_order) {
-      o.order = order;
-      o.filtering_order = filtering_order;
-      ASSERT_TRUE(o.IsValid(nullptr));
-      EXPECT_NE(HosmPassFor(o), nullptr) << "filtering " << order << "+" << filtering_order;
+      const FilteringOptions filtering{.order = order, .filtering_order = filtering_order};
+      ASSERT_TRUE(filtering.IsValid(nullptr));
+      EXPECT_NE(HosmPassFor(order, filtering_order), nullptr)
+          << "filtering " << order << "+" << filtering_order;
     }
   }
-  o.order = 5;
-  o.filtering_order = 3;  // n + n_f = 8 > 7
-  EXPECT_EQ(HosmPassFor(o), nullptr);
-  o = {};
-  o.name = "savitzky-golay";
-  EXPECT_EQ(HosmPassFor(o), nullptr);
+  const FilteringOptions too_high{.order = 5, .filtering_order = 3};
+  EXPECT_FALSE(too_high.IsValid(nullptr));
+  EXPECT_EQ(HosmPassFor(5, 3), nullptr);  // n + n_f = 8 > 7
+  EXPECT_EQ(HosmPassFor(1, 0), nullptr);
+  EXPECT_EQ(HosmPassFor(8, 0), nullptr);
 }
 
 TEST(HosmPassTest, APassStartsAtTheFirstSampleAndTracksAPolynomial) {
-  DifferentiatorOptions o;
-  o.order = 3;
+  const HosmOptions o;
   const double tau = 1e-2;
   std::vector<double> f(1000);
   for (std::size_t k = 0; k < f.size(); ++k) {
@@ -47,7 +43,7 @@ TEST(HosmPassTest, APassStartsAtTheFirstSampleAndTracksAPolynomial) {
     f[k] = 2.0 + t - 0.5 * t * t;
   }
   HosmPass pass;
-  HosmPassFor(o)(o, LipschitzSchedule{10.0, {}}, f, tau, &pass);
+  HosmPassFor(3, 0)(o, LipschitzSchedule{10.0, {}}, f, tau, &pass);
   ASSERT_EQ(pass.value.size(), f.size());
   ASSERT_EQ(pass.error.size(), f.size());
   // z(0) = [f_0, 0, 0, 0]: the output at sample k is computed from f_0 … f_{k−1}.

@@ -112,14 +112,14 @@ TEST(AutomaticLipschitzProfileTest, FollowsADecayingRingingEnvelope) {
 }
 
 TEST(AutomaticLipschitzProfileTest, IsUsedAutomaticallyOnlyWhereTheBoundVariesTenfold) {
-  DifferentiatorOptions o;  // levant 5, profile auto
-  o.refine_lipschitz = false;
-  const HosmPassFunction pass = HosmPassFor(o);
+  LevantOptions o;  // levant 5, profile auto
+  o.hosm.refine_lipschitz = false;
+  const HosmPassFunction pass = HosmPassFor(o.order, 0);
   ASSERT_NE(pass, nullptr);
   const double tau = 1.0 / 3000.0;
   auto choose = [&](const std::vector<double>& f) {
     const std::vector<double> reversed(f.rbegin(), f.rend());
-    return ChooseLipschitz(o, pass, f, reversed, tau);
+    return ChooseLipschitz(o.hosm, o.order, pass, f, reversed, tau);
   };
   // A stationary sine: its local bound is constant, one L.
   const std::vector<double> sine = Sine(1e-3, 2.0 * M_PI * 3.0, tau, 12000);
@@ -137,9 +137,9 @@ TEST(AutomaticLipschitzProfileTest, IsUsedAutomaticallyOnlyWhereTheBoundVariesTe
   ASSERT_EQ(varying.profile_reversed.size(), varying.profile.size());
   EXPECT_EQ(varying.profile_reversed.front(), varying.profile.back());
   // off: one L even there; on: L(t) even for the sine.
-  o.lipschitz_profile = LipschitzProfileUse::kOff;
+  o.hosm.lipschitz_profile = LipschitzProfileUse::kOff;
   EXPECT_TRUE(choose(ringing).profile.empty());
-  o.lipschitz_profile = LipschitzProfileUse::kOn;
+  o.hosm.lipschitz_profile = LipschitzProfileUse::kOn;
   EXPECT_EQ(choose(sine).profile.size(), sine.size());
 }
 
@@ -158,20 +158,20 @@ TEST(LipschitzRefinementTest, ChoosesASmallerMoreAccurateLOnANoiselessRecord) {
     rate[k] = omega * std::cos(omega * t) + 1e-9 * fast * std::cos(fast * t);
   }
   const std::vector<double> reversed(f.rbegin(), f.rend());
-  DifferentiatorOptions o;
-  o.lipschitz_profile = LipschitzProfileUse::kOff;
-  const HosmPassFunction pass = HosmPassFor(o);
-  const double initial = AutomaticLipschitz(f, tau, o.order, o.lipschitz_safety_factor);
-  const double refined = ChooseLipschitz(o, pass, f, reversed, tau).scale;
-  o.refine_lipschitz = false;
-  EXPECT_EQ(ChooseLipschitz(o, pass, f, reversed, tau).scale, initial);
+  LevantOptions o;
+  o.hosm.lipschitz_profile = LipschitzProfileUse::kOff;
+  const HosmPassFunction pass = HosmPassFor(o.order, 0);
+  const double initial = AutomaticLipschitz(f, tau, o.order, o.hosm.lipschitz_safety_factor);
+  const double refined = ChooseLipschitz(o.hosm, o.order, pass, f, reversed, tau).scale;
+  o.hosm.refine_lipschitz = false;
+  EXPECT_EQ(ChooseLipschitz(o.hosm, o.order, pass, f, reversed, tau).scale, initial);
   EXPECT_LT(refined, initial / 10.0);
   const double steps = std::log(refined / initial) / std::log(3.0);
   EXPECT_NEAR(steps, std::round(steps), 1e-9);
   // RMS rate error over the middle half with each L, given explicitly.
   auto rate_error = [&](double lipschitz) {
     DifferentiatorOptions fixed;
-    fixed.lipschitz = lipschitz;
+    fixed.hosm.lipschitz = lipschitz;
     const DerivativeEstimates e = MakeDifferentiator(fixed)->Differentiate(f, tau);
     double sum = 0.0;
     for (std::size_t k = n / 4; k < n - n / 4; ++k) sum += std::pow(e.first[k] - rate[k], 2);
@@ -190,17 +190,17 @@ TEST(AutomaticLipschitzProfileTest, ConstantLAndOffAreTheConstantPath) {
     f[k] = std::exp(-t) * std::sin(40.0 * t) + std::sin(t);
   }
   DifferentiatorOptions o;
-  o.lipschitz = 5e4;
+  o.hosm.lipschitz = 5e4;
   const DerivativeEstimates given = MakeDifferentiator(o)->Differentiate(f, 1e-3);
   EXPECT_TRUE(given.lipschitz_profile.empty());
   EXPECT_EQ(given.lipschitz, 5e4);
-  o.lipschitz = std::nan("");
-  o.lipschitz_profile = LipschitzProfileUse::kOn;
+  o.hosm.lipschitz = std::nan("");
+  o.hosm.lipschitz_profile = LipschitzProfileUse::kOn;
   const DerivativeEstimates varying = MakeDifferentiator(o)->Differentiate(f, 1e-3);
   ASSERT_EQ(varying.lipschitz_profile.size(), f.size());
   EXPECT_EQ(varying.lipschitz,
             *std::max_element(varying.lipschitz_profile.begin(), varying.lipschitz_profile.end()));
-  o.lipschitz_profile = LipschitzProfileUse::kOff;
+  o.hosm.lipschitz_profile = LipschitzProfileUse::kOff;
   EXPECT_TRUE(MakeDifferentiator(o)->Differentiate(f, 1e-3).lipschitz_profile.empty());
 }
 

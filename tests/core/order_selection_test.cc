@@ -93,7 +93,7 @@ TEST(ChooseHosmOrderTest, AutomaticOrderIsNearTheBestFixedOrderUnderNoise) {
   for (double noise : {1e-6, 1e-5}) {
     const SimulationResult& s = Record(noise);
     DifferentiatorOptions o;
-    o.order = kAutomaticOrder;
+    o.order = AutomaticOrder{};
     OrderChoice choice;
     const DifferentiatedDataset automatic = DifferentiateRecording(s.recording, o, &choice);
     EXPECT_NE(automatic.differentiator.find("chosen automatically"), std::string::npos);
@@ -102,7 +102,7 @@ TEST(ChooseHosmOrderTest, AutomaticOrderIsNearTheBestFixedOrderUnderNoise) {
         << automatic.differentiator;
     double best = std::numeric_limits<double>::infinity(), order5 = 0.0;
     for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
-      o.order = n;
+      o.order = FixedOrder{n};
       const double e = RateError(DifferentiateRecording(s.recording, o), s);
       best = std::min(best, e);
       if (n == 5) order5 = e;
@@ -116,19 +116,19 @@ TEST(ChooseHosmOrderTest, AutomaticOrderIsNearTheBestFixedOrderUnderNoise) {
 
 TEST(ChooseHosmOrderTest, AnExplicitOrderWins) {
   DifferentiatorOptions o;
-  o.order = 3;
+  o.order = FixedOrder{3};
   OrderChoice choice;
   choice.order = -1;
   const DifferentiatedDataset d = DifferentiateRecording(Record(0.0).recording, o, &choice);
   EXPECT_NE(d.differentiator.find("levant order 3"), std::string::npos) << d.differentiator;
   EXPECT_EQ(d.differentiator.find("chosen automatically"), std::string::npos);
   EXPECT_EQ(choice.order, -1);  // untouched
-  EXPECT_EQ(ResolveAutomaticOrder(Record(0.0).recording, o).order, 3);
+  EXPECT_EQ(ResolveAutomaticOrder(Record(0.0).recording, o).order, OrderPolicy{FixedOrder{3}});
 }
 
 TEST(ChooseHosmOrderTest, UnresolvedChoicesAreRejectedByTheFactory) {
   DifferentiatorOptions automatic;
-  automatic.order = kAutomaticOrder;
+  automatic.order = AutomaticOrder{};
   EXPECT_NO_THROW(automatic.Validate());
   EXPECT_THROW(MakeDifferentiator(automatic), std::invalid_argument);
   DifferentiatorOptions offline;
@@ -138,8 +138,8 @@ TEST(ChooseHosmOrderTest, UnresolvedChoicesAreRejectedByTheFactory) {
   EXPECT_EQ(DifferentiationModeFromString("offline"), DifferentiationMode::kOffline);
   EXPECT_EQ(ToString(DifferentiationMode::kOffline), "offline");
   DifferentiatorOptions user = automatic;
-  user.gain_set = GainSet::kUser;
-  user.user_gains = {1.1, 2.12, 2};
+  user.hosm.gain_set = GainSet::kUser;
+  user.hosm.user_gains = {1.1, 2.12, 2};
   std::string why;
   EXPECT_FALSE(user.IsValid(&why));
   EXPECT_NE(why.find("explicit order"), std::string::npos) << why;
@@ -152,7 +152,7 @@ TEST(ChooseHosmOrderTest, UnresolvedChoicesAreRejectedByTheFactory) {
 TEST(ChooseOfflineDifferentiatorTest, PicksAClearlyBetterCandidate) {
   const SimulationResult& s = Record(1e-5);
   DifferentiatorOptions o;
-  o.order = kAutomaticOrder;
+  o.order = AutomaticOrder{};
   o.mode = DifferentiationMode::kOffline;
   const OfflineChoice c = ChooseOfflineDifferentiator(s.recording, o);
   const std::vector<std::string> names = {"levant", "savitzky-golay", "rts-smoother"};
@@ -164,9 +164,9 @@ TEST(ChooseOfflineDifferentiatorTest, PicksAClearlyBetterCandidate) {
       candidate = ResolveAutomaticOrder(s.recording, o);
       candidate.mode = DifferentiationMode::kForwardBackward;
     } else {
-      candidate.name = name;
+      candidate.kind = DifferentiatorKindFromString(name);
       candidate.mode = DifferentiationMode::kCausal;
-      candidate.order = kAutomaticOrder;  // the tuned smoother; automatic window for the other
+      candidate.order = AutomaticOrder{};  // the tuned smoother; automatic window for the other
     }
     truth_errors.push_back(RateError(DifferentiateRecording(s.recording, candidate), s));
   }
@@ -175,47 +175,13 @@ TEST(ChooseOfflineDifferentiatorTest, PicksAClearlyBetterCandidate) {
   std::cout << "\n";
   const double best = *std::min_element(truth_errors.begin() + 1, truth_errors.end());
   ASSERT_LT(best * 2, truth_errors[0]);  // the premise: a smoother clearly wins
-  EXPECT_NE(c.chosen.name, "levant") << c.Describe();
+  EXPECT_NE(KindOf(c.chosen), DifferentiatorKind::kLevant) << c.Describe();
   EXPECT_LE(truth_errors[c.chosen_index], 1.5 * best) << c.Describe();
   OfflineChoice via_dataset;
   const DifferentiatedDataset d = DifferentiateRecording(s.recording, o, nullptr, &via_dataset);
   EXPECT_EQ(via_dataset.chosen, c.chosen);
   EXPECT_NE(d.differentiator.find("offline: "), std::string::npos) << d.differentiator;
   EXPECT_NEAR(RateError(d, s), truth_errors[c.chosen_index], 1e-12);
-}
-
-// identify's default is mode offline with the automatic order; a differentiator or an
-// order named without a mode selects that differentiator (forward-backward for HOSM,
-// so --order 4 is identify's earlier default), an explicit mode is kept.
-TEST(DefaultIdentifyDifferentiatorTest, OfflineUnlessADifferentiatorOrAnOrderIsNamed) {
-  const DifferentiatorOptions d = DefaultIdentifyDifferentiatorOptions();
-  EXPECT_EQ(d.mode, DifferentiationMode::kOffline);
-  EXPECT_EQ(d.order, kAutomaticOrder);
-  EXPECT_NO_THROW(d.Validate());
-  EXPECT_EQ(WithExplicitDifferentiatorChoice(d, false, false), d);
-  DifferentiatorOptions order4 = d;
-  order4.order = 4;
-  DifferentiatorOptions earlier;  // identify's default before offline
-  earlier.order = 4;
-  earlier.mode = DifferentiationMode::kForwardBackward;
-  EXPECT_EQ(WithExplicitDifferentiatorChoice(order4, true, false), earlier);
-  for (const char* name : {"savitzky-golay", "central-difference", "rts-smoother"}) {
-    DifferentiatorOptions named = d;
-    named.name = name;
-    const DifferentiatorOptions chosen = WithExplicitDifferentiatorChoice(named, true, false);
-    EXPECT_EQ(chosen.mode, DifferentiationMode::kCausal) << name;
-    EXPECT_EQ(chosen.name, name);
-    EXPECT_NO_THROW(MakeDifferentiator(chosen)) << name;
-  }
-  DifferentiatorOptions filtering = d;
-  filtering.name = "filtering";
-  EXPECT_EQ(WithExplicitDifferentiatorChoice(filtering, true, false).mode,
-            DifferentiationMode::kForwardBackward);
-  // An explicit mode wins, offline included.
-  EXPECT_EQ(WithExplicitDifferentiatorChoice(order4, true, true), order4);
-  DifferentiatorOptions causal = order4;
-  causal.mode = DifferentiationMode::kCausal;
-  EXPECT_EQ(WithExplicitDifferentiatorChoice(causal, true, true), causal);
 }
 
 }  // namespace

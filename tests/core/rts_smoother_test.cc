@@ -106,8 +106,8 @@ TEST(KalmanFilterTest, ExactOnPolynomialsAndCausalAfterItsStart) {
     EXPECT_GT(at, 1e3 * before) << "model order " << m;
   }
   DifferentiatorOptions o;
-  o.name = "kalman";
-  o.order = 3;
+  o.kind = DifferentiatorKind::kKalman;
+  o.order = FixedOrder{3};
   const auto d = MakeDifferentiator(o);
   EXPECT_EQ(d->name(), "kalman");
   std::vector<double> f(500);
@@ -180,20 +180,20 @@ TEST(RtsSmootherTest, RejectsBadArguments) {
 
 TEST(RtsSmootherDifferentiatorTest, IsRegisteredAndUsesTheModelOrder) {
   DifferentiatorOptions o;
-  o.name = "rts-smoother";
-  o.order = kAutomaticOrder;
+  o.kind = DifferentiatorKind::kRtsSmoother;
+  o.order = AutomaticOrder{};
   const auto d = MakeDifferentiator(o);
   EXPECT_EQ(d->name(), "rts-smoother");
   EXPECT_NE(d->Describe().find("tuned"), std::string::npos) << d->Describe();
-  o.order = 3;
+  o.order = FixedOrder{3};
   EXPECT_NE(MakeDifferentiator(o)->Describe().find("constant jerk"), std::string::npos);
-  o.order = 4;
+  o.order = FixedOrder{4};
   EXPECT_NE(MakeDifferentiator(o)->Describe().find("constant snap"), std::string::npos);
-  o.order = 7;
+  o.order = FixedOrder{7};
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("rts-smoother"), std::string::npos) << why;
-  o.order = 3;
+  o.order = FixedOrder{3};
   o.mode = DifferentiationMode::kForwardBackward;
   EXPECT_FALSE(o.IsValid(&why));
   // Through the interface: the whole record is valid and equals RtsSmooth.

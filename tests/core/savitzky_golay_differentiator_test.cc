@@ -22,11 +22,7 @@ std::vector<double> SampledSine(double tau, std::size_t n, double omega) {
 }
 
 TEST(BaselineDifferentiatorTest, SavitzkyGolayExactOnPolynomialsIncludingTheEnds) {
-  DifferentiatorOptions o;
-  o.name = "savitzky-golay";
-  o.savitzky_golay_window = 11;
-  o.savitzky_golay_polynomial_order = 4;
-  const SavitzkyGolayDifferentiator d(o);
+  const SavitzkyGolayDifferentiator d(SavitzkyGolayOptions{.window = 11, .polynomial_order = 4});
   const double tau = 0.01;
   auto f = [](double t) { return 1 + t - 2 * t * t + 0.5 * std::pow(t, 3) - std::pow(t, 4); };
   std::vector<double> samples(80);
@@ -57,8 +53,7 @@ TEST(BaselineDifferentiatorTest, AutomaticSavitzkyGolayWindowGrowsWithNoise) {
 }
 
 TEST(BaselineDifferentiatorTest, SavitzkyGolayAutomaticWindowIsReportedAndBoundsTheValidWindow) {
-  DifferentiatorOptions o;
-  o.name = "savitzky-golay";  // window 0 = automatic, polynomial order 4
+  SavitzkyGolayOptions o;  // window 0 = automatic, polynomial order 4
   const SavitzkyGolayDifferentiator d(o);
   EXPECT_EQ(d.Describe(), "savitzky-golay order 4 window auto");
   // The bias term bounds f^(6) (p + 2), which needs 4 (6 + 4) samples, plus one.
@@ -70,7 +65,7 @@ TEST(BaselineDifferentiatorTest, SavitzkyGolayAutomaticWindowIsReportedAndBounds
   EXPECT_EQ(e.half_width, AutomaticSavitzkyGolayHalfWidth(f, tau, 4));
   EXPECT_EQ(e.valid_begin, static_cast<std::size_t>(e.half_width));
   EXPECT_EQ(e.valid_end, f.size() - static_cast<std::size_t>(e.half_width));
-  o.savitzky_golay_window = 21;
+  o.window = 21;
   EXPECT_EQ(SavitzkyGolayDifferentiator(o).Describe(), "savitzky-golay order 4 window 21");
   EXPECT_EQ(SavitzkyGolayDifferentiator(o).MinimumSamples(), 21u);
 }

@@ -12,6 +12,7 @@
 #include "core/differentiate_recording.h"
 #include "core/excitation.h"
 #include "core/outlier_screening.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/multi_record.h"
 #include "solvers/simulator.h"

@@ -18,6 +18,7 @@
 #include "core/model_structure.h"
 #include "core/noise.h"
 #include "core/outlier_screening.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/output_error.h"
 #include "estimators/registry.h"

@@ -7,11 +7,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/differentiator_options.h"
 #include "core/recording.h"
 #include "tests/support/command_line.h"
 
@@ -145,6 +147,56 @@ TEST(DifferentiateCommandTest, BadInputFailsWithOneLineAndNoOutput) {
   EXPECT_NE(profile_with_constant.exit_code, 0);
   EXPECT_THAT(profile_with_constant.err, HasSubstr("automatic L"));
   EXPECT_FALSE(std::filesystem::exists(dir / "out.csv"));
+}
+
+// The differentiator flags are Fields()' (core/differentiator_options.h): every field has
+// its flag, with its help, in differentiate and identify alike.
+TEST(DifferentiateCommandTest, EveryDifferentiatorFieldHasAFlag) {
+  const std::filesystem::path dir = testing::ScratchDirectory("differentiate_flags");
+  DifferentiatorOptions o;
+  const std::vector<FieldInfo> fields = FieldInfos([&o](OptionsVisitor& v) { Fields(v, o); });
+  ASSERT_EQ(fields.size(), 15u);
+  for (const char* command : {"differentiate", "identify"}) {
+    const CommandRun help = RunHosmid(dir, std::string(command) + " --help");
+    ASSERT_EQ(help.exit_code, 0) << help.err;
+    for (const FieldInfo& f : fields) {
+      EXPECT_THAT(help.out, HasSubstr("  " + FlagOf(f) + " ")) << command << " " << f.key;
+      EXPECT_THAT(help.out, HasSubstr(std::string(f.help).substr(0, 40))) << command << " " << f.key;
+    }
+  }
+  // Each command's own defaults.
+  EXPECT_THAT(RunHosmid(dir, "differentiate --help").out, HasSubstr("kalman,auto}=auto\n"));
+  EXPECT_THAT(RunHosmid(dir, "identify --help").out, HasSubstr("kalman,auto}=levant\n"));
+}
+
+// --config: a JSON object of the same fields under the flags; its keys count as given (an
+// order asks for levant), unknown keys are rejected in one line.
+TEST(DifferentiateCommandTest, ConfigJsonIsReadUnderTheFlags) {
+  const std::filesystem::path dir = testing::ScratchDirectory("differentiate_config");
+  WriteRecording(dir / "in.csv");
+  auto write = [&](const char* name, const char* text) {
+    std::FILE* f = std::fopen((dir / name).c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(text, f);
+    std::fclose(f);
+  };
+  write("order3.json", R"({"order": 3, "lipschitz": null, "skip": 0.5})");
+  const CommandRun order3 =
+      RunHosmid(dir, "differentiate --input in.csv --output c3.csv --config order3.json");
+  ASSERT_EQ(order3.exit_code, 0) << order3.err;
+  EXPECT_THAT(order3.out, HasSubstr("with levant order 3"));
+  EXPECT_THAT(order3.out, HasSubstr("t in [1, "));  // skip 0.5 s from t = 0.5
+  const CommandRun flag_wins = RunHosmid(
+      dir, "differentiate --input in.csv --output c4.csv --config order3.json --order 4");
+  ASSERT_EQ(flag_wins.exit_code, 0) << flag_wins.err;
+  EXPECT_THAT(flag_wins.out, HasSubstr("with levant order 4"));
+  write("unknown.json", R"({"ordre": 3})");
+  const CommandRun unknown =
+      RunHosmid(dir, "differentiate --input in.csv --output cu.csv --config unknown.json");
+  EXPECT_NE(unknown.exit_code, 0);
+  EXPECT_THAT(unknown.err, HasSubstr("unknown.json: differentiator options: unknown key 'ordre'"));
+  EXPECT_EQ(std::count(unknown.err.begin(), unknown.err.end(), '\n'), 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "cu.csv"));
 }
 
 TEST(ListCommandTest, NamesEveryDifferentiator) {
