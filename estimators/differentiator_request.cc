@@ -61,10 +61,13 @@ DifferentiatorOptions DifferentiateOptionsFor(const DifferentiatorRequest& reque
   return options;
 }
 
+bool NamesDifferentiatorOrOrder(const DifferentiatorRequest& request) {
+  return request.Given("differentiator") || request.Given("order");
+}
+
 DifferentiatorOptions IdentifyOptionsFor(const DifferentiatorRequest& request) {
   DifferentiatorOptions options = WithExplicitDifferentiatorChoice(
-      request.options, request.Given("differentiator") || request.Given("order"),
-      request.Given("mode"));
+      request.options, NamesDifferentiatorOrOrder(request), request.Given("mode"));
   options.Validate();
   return options;
 }

@@ -63,8 +63,13 @@ bool NamesHosmSetting(const DifferentiatorRequest& request);
 /// std::invalid_argument with the reason).
 DifferentiatorOptions DifferentiateOptionsFor(const DifferentiatorRequest& request);
 
+/// Whether the request names a differentiator or an order (WithExplicitDifferentiatorChoice's
+/// name_or_order_given; IdentifyRequest::differentiator_named, estimators/identify.h).
+bool NamesDifferentiatorOrOrder(const DifferentiatorRequest& request);
+
 /// What `hosmid identify` and hosmid.identify run: WithExplicitDifferentiatorChoice of
-/// request.options (a differentiator or an order given, a mode given); validated.
+/// request.options (NamesDifferentiatorOrOrder, a mode given); validated. The Identifier
+/// of estimators/identify.h applies the same to its IdentifyRequest.
 DifferentiatorOptions IdentifyOptionsFor(const DifferentiatorRequest& request);
 
 }  // namespace hosmid

@@ -6,7 +6,7 @@
 // registry (default: the most accurate registered pipeline), the differentiator by
 // default mode offline (the held-out choice among forward–backward Levant, Savitzky–Golay
 // and the RTS smoother; an explicit --differentiator or --order without --mode selects
-// that differentiator: IdentifyOptionsFor, estimators/differentiator_request.h;
+// that differentiator: WithExplicitDifferentiatorChoice, estimators/differentiator_request.h;
 // docs/estimators.md). The JSON result is written
 // atomically (estimators/result_json.h) and only when the estimate is usable — otherwise
 // one line names the estimator's status and its cause; a short table goes to stdout.
@@ -27,6 +27,7 @@
 #include "estimators/estimator_options.h"
 #include "estimators/identify.h"
 #include "estimators/output_error.h"
+#include "estimators/parameter_constraints.h"
 #include "estimators/registry.h"
 #include "estimators/validation.h"
 #include "experiments/hosmid/commands.h"
@@ -48,6 +49,25 @@ struct IdentifyArguments {
   std::unique_ptr<DifferentiatorFlags> differentiator;  // over DefaultIdentifyDifferentiatorOptions
 };
 
+// The request of the parsed flags (estimators/identify.h): the CLI builds it once.
+IdentifyRequest RequestOf(const IdentifyArguments& a) {
+  IdentifyRequest request;
+  request.estimator = a.estimator;
+  if (!a.config.empty()) request.estimator_options = ReadEstimatorOptionsJson(a.config);
+  request.model = a.model;
+  for (const std::string& f : a.fix) {
+    for (const auto& [name, value] : ParseFixedParameters(f)) request.fixed[name] = value;
+  }
+  for (const std::string& b : a.bound) {
+    for (const auto& [name, range] : ParseParameterBounds(b)) request.bounds[name] = range;
+  }
+  const DifferentiatorRequest differentiator = a.differentiator->Request();
+  request.differentiator = differentiator.options;
+  request.differentiator_named = NamesDifferentiatorOrOrder(differentiator);
+  request.differentiator_mode_given = differentiator.Given("mode");
+  return request;
+}
+
 void RunIdentify(const IdentifyArguments& a) {
   // The output path first: a missing folder or an unwritable file fails before any work.
   CheckOutputFile(a.output, "--output");
@@ -56,18 +76,13 @@ void RunIdentify(const IdentifyArguments& a) {
     keep.emplace_back(a.output);
     CheckValidationPlotPath(a.plot, keep);  // the figure never overwrites a record or the result
   }
-  IdentifyOptions options;
-  options.estimator = a.estimator;
-  if (!a.config.empty()) options.estimator_options = ReadEstimatorOptionsJson(a.config);
-  ApplyModelFlags(a.model, a.fix, a.bound, &options.estimator_options);  // estimators/identify.h
-  // A bad estimator name fails before the recording is read.
-  MakeEstimator(options.estimator.empty() ? DefaultEstimatorName() : options.estimator, options.estimator_options);
-  options.differentiator = IdentifyOptionsFor(a.differentiator->Request());
+  // Validated once, before the recordings are read: a bad name or option fails first.
+  const Identifier identifier(RequestOf(a));
 
   std::vector<Recording> recordings;
   for (const std::string& input : a.inputs) recordings.push_back(ReadRecordingCsv(input));  // throws naming the row
   const std::vector<std::string>& names = a.inputs;
-  const Identification result = Identify(recordings, names, options);
+  const Identification result = identifier.Run(recordings, names);
   if (!result.usable()) throw std::runtime_error(result.FailureMessage());
   WriteFileAtomically(a.output, result.ToJson());
   std::cout << result.Report() << "  wrote " << a.output << "\n";
@@ -87,7 +102,7 @@ void RunIdentify(const IdentifyArguments& a) {
 }  // namespace
 
 
-void AddIdentifyCommand(CLI::App& app) {
+void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
   auto args = std::make_shared<IdentifyArguments>();
   CLI::App* cmd = app.add_subcommand("identify", "Identify the gyroscope's parameters from a recording CSV");
   KeepArgumentsAlive(cmd, args);
@@ -114,10 +129,16 @@ void AddIdentifyCommand(CLI::App& app) {
   // identify works on complete records, so its differentiator defaults are the offline
   // ones (DefaultIdentifyDifferentiatorOptions). Every differentiator flag overrides them;
   // naming a differentiator or an order without --mode selects it instead of the offline
-  // choice (IdentifyOptionsFor).
+  // choice (WithExplicitDifferentiatorChoice).
   args->differentiator =
       std::make_unique<DifferentiatorFlags>(cmd, DefaultIdentifyDifferentiatorOptions());
-  cmd->callback([args] { RunIdentify(*args); });
+  cmd->callback([args, action] {
+    if (action == IdentifyAction::kRequestOnly) {
+      const Identifier identifier(RequestOf(*args));  // the request, validated; nothing read or run
+      return;
+    }
+    RunIdentify(*args);
+  });
 }
 
 }  // namespace hosmid::cli
