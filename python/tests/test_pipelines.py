@@ -146,3 +146,49 @@ def test_differentiate_order_by_name_matches_the_cli(tmp_path, cli, record_csv, 
         np.testing.assert_array_equal(getattr(d, name), values, err_msg=name)
     with pytest.raises(ValueError, match="'auto' or 'best'"):
         hosmid.differentiate(hosmid.read_recording(str(record_csv)), order="fastest")
+
+
+def _differentiator_keywords():
+    """The keywords differentiate accepts, as its unknown-keyword error lists them."""
+    with pytest.raises(ValueError) as error:
+        hosmid.differentiate(hosmid.simulate(duration=0.2, rate=1000.0), no_such_option=1)
+    return str(error.value).split("differentiator options: ", 1)[1].split(", ")
+
+
+def test_every_differentiator_keyword_is_a_flag_of_the_cli(cli):
+    # Both come from the one field list (core/differentiator_options.h Fields()).
+    keywords = _differentiator_keywords()
+    assert keywords[:3] == ["differentiator", "order", "mode"]
+    assert {"sg_window", "sg_order", "skip", "refine_lipschitz", "process_noise_factor"} <= set(keywords)
+    for command in ("differentiate", "identify"):
+        help_text = cli(command, "--help").stdout
+        for keyword in keywords:
+            flag = ("--no-lipschitz-refinement" if keyword == "refine_lipschitz"
+                    else "--" + keyword.replace("_", "-"))
+            assert f"  {flag} " in help_text, (command, keyword)
+
+
+def test_keywords_in_any_order_are_the_flags(tmp_path, cli, record_csv):
+    r = hosmid.read_recording(str(record_csv))
+    cases = [
+        ({"sg_window": 31, "sg_order": 3, "differentiator": "savitzky-golay"},
+         ["--sg-order", 3, "--differentiator", "savitzky-golay", "--sg-window", 31]),
+        ({"refine_lipschitz": False, "lipschitz": None, "order": 4, "skip": 0.5},
+         ["--skip", 0.5, "--no-lipschitz-refinement", "--order", 4]),
+        ({"process_noise_factor": 10.0, "order": 3, "differentiator": "kalman"},
+         ["--differentiator", "kalman", "--order", 3, "--process-noise-factor", 10]),
+    ]
+    for i, (keywords, flags) in enumerate(cases):
+        d = hosmid.differentiate(r, **keywords)
+        reordered = hosmid.differentiate(r, **dict(reversed(list(keywords.items()))))
+        out = tmp_path / f"k{i}.csv"
+        run = cli("differentiate", "--input", record_csv, "--output", out, *flags)
+        assert run.returncode == 0, run.stderr
+        for name, values in read_csv_columns(out).items():
+            np.testing.assert_array_equal(getattr(d, name), values, err_msg=f"{keywords} {name}")
+            np.testing.assert_array_equal(getattr(reordered, name), values, err_msg=name)
+        assert (d.valid_begin, d.valid_end) == (reordered.valid_begin, reordered.valid_end)
+    with pytest.raises(ValueError, match="^unknown differentiation mode 'sideways'; known: causal"):
+        hosmid.differentiate(r, mode="sideways")
+    with pytest.raises(ValueError, match="^sg_window must be an integer"):
+        hosmid.differentiate(r, sg_window="wide")
