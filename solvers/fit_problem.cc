@@ -8,6 +8,7 @@
 
 #include "core/check.h"
 #include "core/zoh_integrator.h"
+#include "solvers/internal/ceres_logging.h"
 #include "solvers/output_sensitivities.h"
 #include "solvers/row_block_qr.h"
 
@@ -362,6 +363,10 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
   hold(z_shared_.data(), shared_size_, fixed_shared);
   for (Eigen::VectorXd& log : z_log_) hold(log.data(), log_size_, fixed_log);
   ceres::Solve(solver, problem_.get(), &summary_);
+  std::size_t samples = 0;
+  for (std::size_t n : prefix) samples += n;
+  ReportSolve(summary_, fmt::format("output-error fit, {} record{}, {} samples", records_.size(),
+                                    records_.size() == 1 ? "" : "s", samples));
   if (result->horizon_stages == 0) result->initial_cost = summary_.initial_cost;
   result->iterations += summary_.num_successful_steps + summary_.num_unsuccessful_steps;
   for (const RecordCost* cost : costs_) {

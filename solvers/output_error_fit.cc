@@ -12,6 +12,7 @@
 
 #include "core/zoh_integrator.h"
 #include "solvers/fit_coordinates.h"
+#include "solvers/internal/ceres_logging.h"
 #include "solvers/internal/fit_problem.h"
 #include "solvers/output_error_uncertainty.h"
 #include "solvers/output_sensitivities.h"
@@ -122,8 +123,7 @@ ceres::Solver::Options LevenbergMarquardtOptions(const OutputErrorFitOptions& op
   }
   o.gradient_tolerance = 0.0;
   o.num_threads = 1;
-  o.logging_type = ceres::SILENT;
-  o.minimizer_progress_to_stdout = false;
+  ApplySolverLogging(&o);  // quiet unless --verbose (solvers/solver_logging.h)
   return o;
 }
 

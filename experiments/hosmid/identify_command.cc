@@ -33,6 +33,7 @@
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
 #include "experiments/hosmid/validation_plot.h"
+#include "solvers/solver_logging.h"
 
 namespace hosmid::cli {
 namespace {
@@ -47,6 +48,7 @@ struct IdentifyArguments {
   std::vector<std::string> bound;  // NAME=LO:HI
   std::string plot;                // --plot FILE.png (empty = none)
   std::unique_ptr<DifferentiatorFlags> differentiator;  // over DefaultIdentifyDifferentiatorOptions
+  bool verbose = false;  // --verbose: the solvers' own messages and reports on stderr
 };
 
 // The request of the parsed flags (estimators/identify.h): the CLI builds it once.
@@ -132,11 +134,15 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
   // choice (WithExplicitDifferentiatorChoice).
   args->differentiator =
       std::make_unique<DifferentiatorFlags>(cmd, DefaultIdentifyDifferentiatorOptions());
+  cmd->add_flag("--verbose", args->verbose,
+                "Show the solvers' own output on stderr: Ceres' progress and report per solve, its glog "
+                "warnings, CVODE's and NLopt's messages (default: quiet)");
   cmd->callback([args, action] {
     if (action == IdentifyAction::kRequestOnly) {
       const Identifier identifier(RequestOf(*args));  // the request, validated; nothing read or run
       return;
     }
+    SetSolverVerbose(args->verbose);
     RunIdentify(*args);
   });
 }
