@@ -74,12 +74,16 @@ bool ProcessNoiseFactorIsValid(double factor, std::string* why) {
   return Fail(why, fmt::format("process noise factor must be positive and finite, got {}", factor));
 }
 
-bool KalmanModelOrderIsValid(std::string_view name, std::string_view order_label,
-                             std::optional<int> order, std::string* why) {
-  if (!order || (*order >= kMinRtsModelOrder && *order <= kMaxRtsModelOrder)) return true;
+// The model order m of rts-smoother or kalman: empty (tuned) or 2 … 5; `best` is not one.
+bool KalmanModelOrderIsValid(std::string_view name, std::optional<int> order, bool best,
+                             std::string* why) {
+  if (!best && (!order || (*order >= kMinRtsModelOrder && *order <= kMaxRtsModelOrder))) {
+    return true;
+  }
   return Fail(why, fmt::format("{} model order must be {} to {} (3 constant jerk, 4 "
                                "constant snap) or automatic, got {}",
-                               name, kMinRtsModelOrder, kMaxRtsModelOrder, order_label));
+                               name, kMinRtsModelOrder, kMaxRtsModelOrder,
+                               best ? std::string("best") : std::to_string(*order)));
 }
 
 bool TunedKalmanNoiseIsValid(bool tuned, double factor, std::string* why) {
@@ -216,15 +220,13 @@ bool CentralDifferenceOptions::IsValid(std::string*) const { return true; }
 
 bool RtsSmootherOptions::IsValid(std::string* why) const {
   return ProcessNoiseFactorIsValid(process_noise_factor, why) &&
-         KalmanModelOrderIsValid("rts-smoother", model_order ? std::to_string(*model_order) : "",
-                                 model_order, why);
+         KalmanModelOrderIsValid("rts-smoother", model_order, false, why);
 }
 
 bool KalmanOptions::IsValid(std::string* why) const {
   return ProcessNoiseFactorIsValid(process_noise_factor, why) &&
          TunedKalmanNoiseIsValid(!model_order, process_noise_factor, why) &&
-         KalmanModelOrderIsValid("kalman", model_order ? std::to_string(*model_order) : "",
-                                 model_order, why);
+         KalmanModelOrderIsValid("kalman", model_order, false, why);
 }
 
 bool AutoOptions::IsValid(std::string* why) const {
@@ -298,12 +300,7 @@ bool DifferentiatorOptions::IsValid(std::string* why) const {
       !TunedKalmanNoiseIsValid(automatic, process_noise_factor, why)) {
     return false;
   }
-  if (kalman_family && best) {
-    return KalmanModelOrderIsValid(name, "best", kMaxRtsModelOrder + 1, why);
-  }
-  if (kalman_family && !KalmanModelOrderIsValid(name, ToString(order), explicit_order, why)) {
-    return false;
-  }
+  if (kalman_family && !KalmanModelOrderIsValid(name, explicit_order, best, why)) return false;
   if (kind == DifferentiatorKind::kSavitzkyGolay) return savitzky_golay.IsValid(why);
   return true;
 }
