@@ -143,10 +143,12 @@ Pipeline SeparatedPipeline() {
 Pipeline JointPipeline() { return RegistryPipeline("joint", "joint exact-model regression (Taylor HOSM)"); }
 
 Pipeline OutputErrorPipeline(const std::string& start_from) {
-  Pipeline p = RegistryPipeline("output-error", "output-error fit from " + start_from);
+  Pipeline p = RegistryPipeline(std::string(OutputErrorEstimator::kName), "output-error fit from " + start_from);
   p.start_from = start_from;  // the fit itself always simulates the held torques
   return p;
 }
+
+bool RefinesStart(const std::string& estimator) { return EstimatorTraitsOf(estimator).refines_start; }
 
 OutputErrorEstimator::Options ExperimentOutputErrorOptions(bool compute_uncertainty) {
   OutputErrorEstimator::Options o;
@@ -172,7 +174,7 @@ std::unique_ptr<Estimator> MakePipelineEstimator(const Pipeline& pipeline,
                                                  const OutputErrorEstimator::Options& output_error) {
   EstimatorOptions options = pipeline.options;
   SetTorqueAlignment(pipeline.torque_alignment, &options);
-  if (pipeline.estimator == "output-error") {
+  if (RefinesStart(pipeline.estimator)) {
     options.output_error = output_error;
     options.output_error.start_estimator = "";
   }
