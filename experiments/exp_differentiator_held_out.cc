@@ -103,13 +103,13 @@ struct Setting {
 std::vector<Setting> Settings() {
   DifferentiatorOptions automatic;  // levant 5, Taylor, causal, automatic L, profile auto
   DifferentiatorOptions on = automatic;
-  on.lipschitz_profile = LipschitzProfileUse::kOn;
+  on.hosm.lipschitz_profile = LipschitzProfileUse::kOn;
   DifferentiatorOptions constant = automatic;
-  constant.lipschitz_profile = LipschitzProfileUse::kOff;
+  constant.hosm.lipschitz_profile = LipschitzProfileUse::kOff;
   DifferentiatorOptions forward_backward = automatic;
   forward_backward.mode = DifferentiationMode::kForwardBackward;
   DifferentiatorOptions euler = automatic;
-  euler.discretization = Discretization::kEuler;
+  euler.hosm.discretization = Discretization::kEuler;
   return {{"automatic", "automatic L(t)", automatic},
           {"profile-on", "L(t) forced on", on},
           {"constant", "constant L", constant},
@@ -124,14 +124,14 @@ std::vector<Setting> StudyCandidates() {
   std::vector<Setting> candidates{Settings()[kAutomatic]};
   for (double safety = 30.0; safety > 1e-3; safety /= 3.0) {
     Setting s{fmt::format("profile-x{:.3g}", safety), fmt::format("profile x {:.3g}", safety), {}};
-    s.options.lipschitz_profile = LipschitzProfileUse::kOn;
-    s.options.refine_lipschitz = false;
-    s.options.lipschitz_safety_factor = safety;
+    s.options.hosm.lipschitz_profile = LipschitzProfileUse::kOn;
+    s.options.hosm.refine_lipschitz = false;
+    s.options.hosm.lipschitz_safety_factor = safety;
     candidates.push_back(std::move(s));
   }
   for (double lipschitz = 1e10; lipschitz > 1e2; lipschitz /= 10.0) {
     Setting s{fmt::format("L{:.0e}", lipschitz), fmt::format("L = {:.0e}", lipschitz), {}};
-    s.options.lipschitz = lipschitz;
+    s.options.hosm.lipschitz = lipschitz;
     candidates.push_back(std::move(s));
   }
   return candidates;
@@ -344,7 +344,7 @@ void PlotStudy(const CommonOptions& common, const std::vector<Setting>& candidat
       kWindowSeconds);
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     const bool automatic = c == 0;
-    const bool profile = candidates[c].options.lipschitz_profile == LipschitzProfileUse::kOn;
+    const bool profile = candidates[c].options.hosm.lipschitz_profile == LipschitzProfileUse::kOn;
     script += fmt::format(
         "{}'windows.csv' using ((strcol(1) eq '{}') ? $2 : 1/0):3 with linespoints lw {} dt {} "
         "title '{}'",
@@ -367,7 +367,7 @@ nlohmann::json Json(const CommonOptions& common, const std::vector<HeldOutRecord
                     const std::vector<std::vector<double>>& rows, const StudyResult& study) {
   nlohmann::json json;
   json["config"] = CommonConfigJson(common);
-  json["config"]["order"] = DifferentiatorOptions{}.order;
+  json["config"]["order"] = LevantOptions{}.order;
   json["config"]["score_from_s"] = kSkipSeconds;
   json["config"]["window_s"] = kWindowSeconds;
   nlohmann::json results;

@@ -30,13 +30,13 @@ std::vector<SweepSetting> SweepSettings() {
   std::vector<SweepSetting> settings;
   for (int n = kLowestAutomaticOrder; n <= kHighestAutomaticOrder; ++n) {
     DifferentiatorOptions o;
-    o.order = n;
+    o.order = FixedOrder{n};
     settings.push_back({fmt::format("levant-{}", n), o});
   }
   for (const auto& [n, nf] : std::vector<std::pair<int, int>>{{2, 1}, {3, 1}, {4, 1}, {2, 2}, {3, 2}}) {
     DifferentiatorOptions o;
-    o.name = "filtering";
-    o.order = n;
+    o.kind = DifferentiatorKind::kFiltering;
+    o.order = FixedOrder{n};
     o.filtering_order = nf;
     settings.push_back({fmt::format("filtering-{}+{}", n, nf), o});
   }
@@ -45,21 +45,21 @@ std::vector<SweepSetting> SweepSettings() {
   for (int m : {3, 4}) {
     for (int e = -4; e <= 3; ++e) {
       DifferentiatorOptions o;
-      o.name = "kalman";
-      o.order = m;
+      o.kind = DifferentiatorKind::kKalman;
+      o.order = FixedOrder{m};
       o.process_noise_factor = std::pow(10.0, e);
       settings.push_back({fmt::format("kalman-{}-q1e{}", m, e), o});
     }
   }
   DifferentiatorOptions automatic;
-  automatic.order = kAutomaticOrder;
+  automatic.order = AutomaticOrder{};
   settings.push_back({"auto", automatic});
   DifferentiatorOptions by_default;  // `hosmid differentiate`'s default
-  by_default.name = "auto";
-  by_default.order = kAutomaticOrder;
+  by_default.kind = DifferentiatorKind::kAuto;
+  by_default.order = AutomaticOrder{};
   settings.push_back({"default", by_default});
   DifferentiatorOptions best;
-  best.order = kBestOrder;
+  best.order = BestOrder{};
   settings.push_back({"best", best});
   return settings;
 }
@@ -131,11 +131,14 @@ SweepOutcome SweepTrial(const SweepSetting& setting, const Recording& record,
   const std::vector<double>* truths[4] = {&smooth.theta_d, &smooth.psi_d, &smooth.theta_dd, &smooth.psi_dd};
   SweepOutcome out;
   for (int q = 0; q < 4; ++q) out.errors[q] = RelativeRms(est[q], *truths[q], begin, d.valid_end);
-  out.order = setting.options.order == kAutomaticOrder ? choice.order
-              : setting.options.order == kBestOrder    ? reference.chosen.order
-                                                       : setting.options.order;
-  if (setting.options.order == kBestOrder) out.chosen = reference.candidates[reference.chosen_index];
-  if (setting.options.name == "auto") {  // what it chose, without the scores
+  const OrderPolicy& policy = setting.options.order;
+  const bool best = std::holds_alternative<BestOrder>(policy);
+  // 0: order best chose the tuned Kalman filter, which has no fixed order.
+  out.order = std::holds_alternative<AutomaticOrder>(policy) ? choice.order
+              : best ? OrderOf(reference.chosen).value_or(0)
+                     : std::get<FixedOrder>(policy).order;
+  if (best) out.chosen = reference.candidates[reference.chosen_index];
+  if (setting.options.kind == DifferentiatorKind::kAuto) {  // what it chose, without the scores
     auto brief = [](const std::string& chosen) {
       const bool floor = chosen.rfind("levant", 0) == 0;  // "levant order 5 taylor …"
       return floor ? chosen.substr(0, chosen.find(" taylor")) + " (sampling floor)"
@@ -182,7 +185,7 @@ Level Summarize(double sigma, const std::vector<SweepSetting>& settings, const S
         l.overall = &o;
         l.overall_key = key;
       }
-      if (settings[v].options.name == "levant" && (l.best == nullptr || g < GeometricMean(l.best->errors))) {
+      if (settings[v].options.kind == DifferentiatorKind::kLevant && (l.best == nullptr || g < GeometricMean(l.best->errors))) {
         l.best = &o;
         l.best_key = key;
       }

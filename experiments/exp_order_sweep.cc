@@ -147,8 +147,8 @@ Outcome RunCombination(int order, Discretization discretization, const Recording
     return out;
   }
   Pipeline paper = PaperPipeline();
-  paper.differentiator.order = order;
-  paper.differentiator.discretization = discretization;
+  paper.differentiator.order = FixedOrder{order};
+  paper.differentiator.hosm.discretization = discretization;
   // Each discretization's consistent torque pairing (support/pipelines.h).
   paper.torque_alignment =
       discretization == Discretization::kTaylor ? TorqueAlignment::kMidpoint : TorqueAlignment::kHeld;

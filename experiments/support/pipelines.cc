@@ -81,9 +81,9 @@ Recording AddNoise(const Recording& clean, double sigma_rad, std::uint64_t seed)
 
 DifferentiatorOptions PaperDifferentiator() {
   DifferentiatorOptions d;
-  d.name = "levant";
-  d.order = 5;
-  d.discretization = Discretization::kEuler;
+  d.kind = DifferentiatorKind::kLevant;
+  d.order = FixedOrder{5};
+  d.hosm.discretization = Discretization::kEuler;
   d.mode = DifferentiationMode::kCausal;
   d.skip_s = kSkipSeconds;
   return d;
@@ -91,7 +91,7 @@ DifferentiatorOptions PaperDifferentiator() {
 
 DifferentiatorOptions TaylorDifferentiator(DifferentiationMode mode) {
   DifferentiatorOptions d = PaperDifferentiator();
-  d.discretization = Discretization::kTaylor;
+  d.hosm.discretization = Discretization::kTaylor;
   d.mode = mode;
   return d;
 }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <variant>
 
 #include <fmt/format.h>
 
@@ -179,9 +180,11 @@ nlohmann::json PipelinesConfigJson(const std::vector<Pipeline>& pipelines, bool 
     nlohmann::json j{{"key", p.key}, {"label", p.label}};
     if (details) {
       j["estimator"] = p.estimator;
-      j["differentiator"] = p.differentiator.name;
-      j["order"] = p.differentiator.order;
-      j["discretization"] = std::string(ToString(p.differentiator.discretization));
+      j["differentiator"] = std::string(ToString(p.differentiator.kind));
+      const auto* fixed = std::get_if<FixedOrder>(&p.differentiator.order);
+      j["order"] = fixed != nullptr ? nlohmann::json(fixed->order)
+                                    : nlohmann::json(ToString(p.differentiator.order));
+      j["discretization"] = std::string(ToString(p.differentiator.hosm.discretization));
       j["mode"] = std::string(ToString(p.differentiator.mode));
     }
     list.push_back(j);
