@@ -28,6 +28,7 @@
 #include "core/differentiate_recording.h"
 #include "core/differentiator_options.h"
 #include "core/recording.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator.h"
 #include "estimators/estimator_options.h"
 #include "estimators/identification.h"

@@ -219,10 +219,12 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
   request.model = model;
   request.fixed = FixedFromPython(fix);
   request.bounds = BoundsFromPython(bound);
-  ApplyDifferentiatorKeywords(differentiator, &request.differentiator);
+  const DifferentiatorRequest keywords =
+      DifferentiatorRequestFromKeywords(differentiator, DefaultIdentifyDifferentiatorOptions());
+  request.differentiator = keywords.options;
   // As the CLI: a differentiator or an order without a mode selects it (not the offline choice).
-  request.differentiator_named = differentiator.contains("differentiator") || differentiator.contains("order");
-  request.differentiator_mode_given = differentiator.contains("mode");
+  request.differentiator_named = NamesDifferentiatorOrOrder(keywords);
+  request.differentiator_mode_given = keywords.Given("mode");
   const Identifier identifier(request);
   if (records.empty()) throw std::invalid_argument("identify: no recording given");
 
