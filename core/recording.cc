@@ -1,13 +1,16 @@
 #include "core/recording.h"
 
 #include <algorithm>
-#include <charconv>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <type_traits>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -15,37 +18,6 @@
 
 namespace hosmid {
 namespace {
-
-std::string Trim(std::string_view s) {
-  std::size_t b = 0;
-  std::size_t e = s.size();
-  while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r' || s[b] == '"')) ++b;
-  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r' || s[e - 1] == '"')) --e;
-  return std::string(s.substr(b, e - b));
-}
-
-std::vector<std::string> SplitCsvLine(const std::string& line) {
-  std::vector<std::string> cells;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    cells.push_back(Trim(std::string_view(line).substr(
-        start, comma == std::string::npos ? std::string::npos : comma - start)));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return cells;
-}
-
-// Parses a whole cell as a double; false if it is not a number.
-bool ParseDouble(const std::string& cell, double* value) {
-  if (cell.empty()) return false;
-  const char* first = cell.data();
-  const char* last = cell.data() + cell.size();
-  if (*first == '+') ++first;
-  const auto [ptr, ec] = std::from_chars(first, last, *value);
-  return ec == std::errc() && ptr == last;
-}
 
 std::string FormatDouble(double v) { return fmt::format("{}", v); }  // shortest round trip
 
@@ -82,30 +54,43 @@ void Recording::Validate() const {
     }
   }
   for (std::size_t k = 1; k < n; ++k) {
+    if (t[k] < t[k - 1]) {
+      throw std::invalid_argument(fmt::format(
+          "row {}: time is not strictly increasing: it runs backwards (t = {} s after {} s)", k + 1, t[k],
+          t[k - 1]));
+    }
     if (!(t[k] > t[k - 1])) {
       throw std::invalid_argument(fmt::format(
-          "row {}: time is not strictly increasing (t = {} after {})", k + 1, t[k], t[k - 1]));
+          "row {}: time is not strictly increasing: it stands still (t = {} s in rows {} and {})", k + 1, t[k], k,
+          k + 1));
     }
   }
-  // The reference step is the median step, so that one gap or glitch is reported at its
-  // own row (the mean would shift by it and flag the first row instead).
-  std::vector<double> steps(n - 1);
-  for (std::size_t k = 1; k < n; ++k) steps[k - 1] = t[k] - t[k - 1];
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2),
-                   steps.end());
-  const double dt = steps[steps.size() / 2];
-  // Round-off of the printed times is allowed on top of the relative jitter.
-  const double round_off = 8.0 * 2.220446049250313e-16 * std::max(std::abs(t.front()),
-                                                                   std::abs(t.back()));
-  const double tolerance = kMaxRelativeJitter * dt + round_off;
-  for (std::size_t k = 1; k < n; ++k) {
-    const double step = t[k] - t[k - 1];
-    if (std::abs(step - dt) > tolerance) {
-      throw std::invalid_argument(fmt::format(
-          "row {}: non-uniform sampling (step {:.9g} s, the record's usual step is {:.9g} s)",
-          k + 1, step, dt));
+  if (!rotor_speed_rad_s.empty()) {
+    if (rotor_speed_rad_s.size() != n) throw std::invalid_argument("recording column rotor differs in length");
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!std::isfinite(rotor_speed_rad_s[k])) {
+        throw std::invalid_argument(
+            fmt::format("row {}: column 'rotor' is not finite ({})", k + 1, rotor_speed_rad_s[k]));
+      }
     }
   }
+}
+
+Recording SliceRecording(const Recording& r, std::size_t begin, std::size_t end) {
+  end = std::min(end, r.size());
+  begin = std::min(begin, end);
+  const auto b = static_cast<std::ptrdiff_t>(begin);
+  const auto e = static_cast<std::ptrdiff_t>(end);
+  auto slice = [b, e](const auto& v) { return std::decay_t<decltype(v)>(v.begin() + b, v.begin() + e); };
+  Recording out;
+  out.t = slice(r.t);
+  out.theta = slice(r.theta);
+  out.psi = slice(r.psi);
+  out.tau1 = slice(r.tau1);
+  out.tau2 = slice(r.tau2);
+  for (const ExtraColumn& c : r.extra) out.extra.push_back({c.name, slice(c.cells)});
+  if (!r.rotor_speed_rad_s.empty()) out.rotor_speed_rad_s = slice(r.rotor_speed_rad_s);
+  return out;
 }
 
 namespace {
@@ -131,11 +116,70 @@ LineRead ReadLine(std::streambuf* buffer, std::string* line, std::uintmax_t* byt
   return any ? LineRead::kLine : LineRead::kEnd;
 }
 
+// The record filled row by row from the cells of a file of layout `layout`: the numbers of
+// its columns (converted to SI by the column map), zeros for the angles of a torque file,
+// the extra columns as text. Throws std::invalid_argument naming the row (not the file).
+class RowReader {
+ public:
+  RowReader(ColumnLayout layout, std::size_t expected_lines, Recording* rec)
+      : layout_(std::move(layout)), rec_(*rec) {
+    for (std::vector<double>* column : Columns()) column->reserve(expected_lines);
+    for (const std::string& name : layout_.extra_names) {
+      rec_.extra.push_back({name, {}});
+      rec_.extra.back().cells.reserve(expected_lines);
+    }
+  }
+
+  void Add(std::vector<std::string>& cells, std::size_t row) {
+    if (cells.size() != layout_.cells) {
+      throw std::invalid_argument(fmt::format("row {}: {} cells, {} has {}", row, cells.size(),
+                                              layout_.header ? "the header" : "row 1", layout_.cells));
+    }
+    const std::array<std::vector<double>*, kRecordColumnCount> columns = Columns();
+    for (std::size_t c = 0; c < kRecordColumnCount; ++c) {
+      const std::optional<std::size_t>& index = layout_.index[c];
+      if (!index) {
+        if (c != static_cast<std::size_t>(RecordColumn::kRotor)) columns[c]->push_back(0.0);  // a torque file's angles
+        continue;
+      }
+      double v = 0.0;
+      const std::string& cell = cells[*index];
+      if (!ParseCellNumber(cell, &v)) {
+        throw std::invalid_argument(fmt::format("row {}: column '{}' is not a number ('{}')", row,
+                                                kRecordColumnNames[c], QuoteForMessage(cell)));
+      }
+      columns[c]->push_back(layout_.conversion[c] ? layout_.conversion[c]->ToSi(v) : v);
+    }
+    for (std::size_t e = 0; e < layout_.extra_index.size(); ++e) {
+      std::string& cell = cells[layout_.extra_index[e]];
+      extra_bytes_ += sizeof(std::string) + (cell.size() >= sizeof(std::string) ? cell.size() + 1 : 0);
+      if (extra_bytes_ > kMaxExtraColumnBytes) {
+        throw std::invalid_argument(fmt::format(
+            "row {}: the {} extra columns take more than {} bytes in memory (the limit; remove "
+            "the columns hosmid does not use)",
+            row, layout_.extra_index.size(), kMaxExtraColumnBytes));
+      }
+      rec_.extra[e].cells.push_back(std::move(cell));
+    }
+  }
+
+  const ColumnLayout& layout() const { return layout_; }
+
+ private:
+  std::array<std::vector<double>*, kRecordColumnCount> Columns() {
+    return {&rec_.t, &rec_.theta, &rec_.psi, &rec_.tau1, &rec_.tau2, &rec_.rotor_speed_rad_s};
+  }
+
+  ColumnLayout layout_;
+  Recording& rec_;
+  std::size_t extra_bytes_ = 0;
+};
+
 // Reads the CSV; with torques_only, only t, tau1, tau2 are required and read (theta and
 // psi are then ignored if present and left zero). `expected_lines` (0 if unknown) sizes
 // the columns once.
-Recording ParseCsv(std::istream& in, std::string_view name, bool torques_only,
-                   std::size_t expected_lines) {
+Recording ParseCsv(std::istream& in, std::string_view name, bool torques_only, std::size_t expected_lines,
+                   const ColumnMap& map) {
   auto fail = [name](const std::string& what) {
     return std::invalid_argument(fmt::format("{}: {}", name, what));
   };
@@ -162,69 +206,26 @@ Recording ParseCsv(std::istream& in, std::string_view name, bool torques_only,
     }
     return true;
   };
-  if (!next(true)) throw fail("empty file (a header row is required)");
+  if (!next(true)) throw fail("empty file (no rows)");
   if (line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);  // a UTF-8 byte order mark
-  const std::vector<std::string> header = SplitCsvLine(line);
-  const char* names[5] = {"t", "theta", "psi", "tau1", "tau2"};
-  const bool required[5] = {true, !torques_only, !torques_only, true, true};
-  int index[5] = {-1, -1, -1, -1, -1};
-  std::vector<int> extra_index;
   Recording rec;
-  for (int i = 0; i < static_cast<int>(header.size()); ++i) {
-    bool known = false;
-    for (int c = 0; c < 5; ++c) {
-      if (header[i] == names[c]) {
-        if (index[c] >= 0) throw fail(fmt::format("column '{}' appears twice", names[c]));
-        index[c] = i;
-        known = true;
-      }
+  std::optional<RowReader> reader;
+  try {
+    reader.emplace(ResolveColumnLayout(line, map, torques_only), expected_lines, &rec);
+    if (!reader->layout().header) {  // the first line is data row 1
+      std::vector<std::string> cells = SplitCells(line, reader->layout().separator);
+      reader->Add(cells, ++row);
     }
-    if (!known && !torques_only) {
-      extra_index.push_back(i);
-      rec.extra.push_back({header[i], {}});
-    }
+  } catch (const std::invalid_argument& e) {
+    throw fail(e.what());
   }
-  for (int c = 0; c < 5; ++c) {
-    if (required[c] && index[c] < 0) {
-      throw fail(fmt::format("missing column '{}' (the header is '{}')", names[c],
-                             QuoteForMessage(line)));
-    }
-  }
-  std::vector<double>* columns[5] = {&rec.t, &rec.theta, &rec.psi, &rec.tau1, &rec.tau2};
-  for (std::vector<double>* column : columns) column->reserve(expected_lines);
-  for (ExtraColumn& column : rec.extra) column.cells.reserve(expected_lines);
-  std::size_t extra_bytes = 0;
   while (next(false)) {
-    if (Trim(line).empty()) continue;
-    ++row;
-    std::vector<std::string> cells = SplitCsvLine(line);
-    if (cells.size() != header.size()) {
-      throw fail(fmt::format("row {}: {} cells, the header has {}", row, cells.size(),
-                             header.size()));
-    }
-    for (int c = 0; c < 5; ++c) {
-      if (!required[c]) {
-        columns[c]->push_back(0.0);
-        continue;
-      }
-      double v = 0.0;
-      const std::string& cell = cells[static_cast<std::size_t>(index[c])];
-      if (!ParseDouble(cell, &v)) {
-        throw fail(fmt::format("row {}: column '{}' is not a number ('{}')", row, names[c],
-                               QuoteForMessage(cell)));
-      }
-      columns[c]->push_back(v);
-    }
-    for (std::size_t e = 0; e < extra_index.size(); ++e) {
-      std::string& cell = cells[static_cast<std::size_t>(extra_index[e])];
-      extra_bytes += sizeof(std::string) + (cell.size() >= sizeof(std::string) ? cell.size() + 1 : 0);
-      if (extra_bytes > kMaxExtraColumnBytes) {
-        throw fail(fmt::format(
-            "row {}: the {} extra columns take more than {} bytes in memory (the limit; remove "
-            "the columns hosmid does not use)",
-            row, extra_index.size(), kMaxExtraColumnBytes));
-      }
-      rec.extra[e].cells.push_back(std::move(cell));
+    if (TrimCell(line).empty()) continue;
+    std::vector<std::string> cells = SplitCells(line, reader->layout().separator);
+    try {
+      reader->Add(cells, ++row);
+    } catch (const std::invalid_argument& e) {
+      throw fail(e.what());
     }
   }
   if (in.bad()) throw fail(fmt::format("read error after line {}", line_number + 1));
@@ -239,7 +240,7 @@ Recording ParseCsv(std::istream& in, std::string_view name, bool torques_only,
 // Opens the file, rejects it early if it is a folder, bigger than the byte limit or has
 // more lines than the row limit (one fast pass counting newlines), then parses it with
 // the columns sized once.
-Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
+Recording ReadCsv(const std::filesystem::path& path, bool torques_only, const ColumnMap& map) {
   const std::string name = path.string();
   CheckInputFile(path, "recording");
   std::ifstream in(path, std::ios::binary);
@@ -268,21 +269,25 @@ Recording ReadCsv(const std::filesystem::path& path, bool torques_only) {
     in.seekg(0);
     if (!in) throw std::invalid_argument(fmt::format("cannot read recording '{}'", name));
   }
-  return ParseCsv(in, name, torques_only, newlines);
+  return ParseCsv(in, name, torques_only, newlines, map);
 }
 
 }  // namespace
 
-Recording ReadRecordingCsv(const std::filesystem::path& path) { return ReadCsv(path, false); }
-
-Recording ReadTorqueCsv(const std::filesystem::path& path) { return ReadCsv(path, true); }
-
-Recording ParseRecordingCsv(std::istream& in, std::string_view name) {
-  return ParseCsv(in, name, false, 0);
+Recording ReadRecordingCsv(const std::filesystem::path& path, const ColumnMap& columns) {
+  return ReadCsv(path, false, columns);
 }
 
-Recording ParseTorqueCsv(std::istream& in, std::string_view name) {
-  return ParseCsv(in, name, true, 0);
+Recording ReadTorqueCsv(const std::filesystem::path& path, const ColumnMap& columns) {
+  return ReadCsv(path, true, columns);
+}
+
+Recording ParseRecordingCsv(std::istream& in, std::string_view name, const ColumnMap& columns) {
+  return ParseCsv(in, name, false, 0, columns);
+}
+
+Recording ParseTorqueCsv(std::istream& in, std::string_view name, const ColumnMap& columns) {
+  return ParseCsv(in, name, true, 0, columns);
 }
 
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& contents) {

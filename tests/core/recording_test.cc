@@ -128,10 +128,10 @@ TEST(RecordingCsvTest, EachBadInputGivesItsMessageAndRow) {
               HasSubstr("row 4: time is not strictly increasing"));
   EXPECT_THAT(ReadError(std::string(kHeader) + "0,0,0,0,0\n1,0,0,0,0\n0.5,0,0,0,0\n"),
               HasSubstr("row 3: time is not strictly increasing"));
-  // A gap (one missing sample) is reported at its row.
-  EXPECT_THAT(ReadError(std::string(kHeader) +
-                        "0,0,0,0,0\n1,0,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n5,0,0,0,0\n6,0,0,0,0\n"),
-              HasSubstr("row 5: non-uniform sampling"));
+  EXPECT_THAT(ReadError(std::string(kHeader) + "0,0,0,0,0\n1,0,0,0,0\n0.5,0,0,0,0\n"),
+              HasSubstr("row 3: time is not strictly increasing: it runs backwards (t = 0.5 s after 1 s)"));
+  EXPECT_THAT(ReadError(std::string(kHeader) + "0,0,0,0,0\n1,0,0,0,0\n1,0,0,0,0\n"),
+              HasSubstr("row 3: time is not strictly increasing: it stands still (t = 1 s in rows 2 and 3)"));
   EXPECT_THAT(ReadError(std::string(kHeader) + "0,0,0,0,0\n"),
               HasSubstr("too few samples: 1 (at least 2 needed)"));
   EXPECT_THAT(ReadError(kHeader), HasSubstr("too few samples: 0"));
@@ -139,18 +139,19 @@ TEST(RecordingCsvTest, EachBadInputGivesItsMessageAndRow) {
   EXPECT_THAT(ReadError(kHeader), HasSubstr("bad.csv: "));
 }
 
-TEST(RecordingCsvTest, AcceptsJitterUpToOnePartInABillion) {
+// Stamps are taken as logged (docs/conventions.md §5): jitter, missed samples and gaps are
+// valid records, core/time_axis.h's to arrange; a plain CSV reads bit for bit.
+TEST(RecordingCsvTest, JitterMissedSamplesAndGapsAreValidAsLogged) {
   Recording r = SmallRecording(1000);
   const double dt = 1.0 / 3000.0;
-  r.t[500] += 0.4e-9 * dt;
+  r.t[500] += 0.3 * dt;
   EXPECT_NO_THROW(r.Validate());
-  r.t[500] += 2e-9 * dt;
-  try {
-    r.Validate();
-    FAIL() << "no error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_THAT(e.what(), HasSubstr("row 501: non-uniform sampling"));
-  }
+  const std::filesystem::path path = testing::ScratchDirectory("as_logged") / "r.csv";
+  WriteRecordingCsv(path, r);
+  EXPECT_EQ(ReadRecordingCsv(path).t, r.t);
+  const Recording gap = ReadRecordingCsv(
+      WriteText(path, std::string(kHeader) + "0,0,0,0,0\n1,0,0,0,0\n2,0,0,0,0\n3,0,0,0,0\n5,0,0,0,0\n60,0,0,0,0\n"));
+  EXPECT_EQ(gap.t, (std::vector<double>{0, 1, 2, 3, 5, 60}));
 }
 
 TEST(RecordingCsvTest, LongRecordsAtAnyStartTimeAreUniform) {
