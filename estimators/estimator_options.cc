@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "core/column_map.h"
 #include "core/file_checks.h"
 #include "estimators/registry.h"
 
@@ -228,7 +229,13 @@ EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text,
   EstimatorOptions options;
   Reader reader(document, "");
   registry.VisitOptions(reader, options);
+  reader.String("columns", options.columns);
   reader.Finish();
+  try {
+    ColumnMap::Parse(options.columns);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("estimator options: 'columns': {}", e.what()));
+  }
   std::string why;
   if (!registry.OptionsAreValid(options, &why)) {
     throw std::invalid_argument("invalid estimator options: " + why);
@@ -254,6 +261,7 @@ std::string EstimatorOptionsToJson(const EstimatorOptions& options,
   EstimatorOptions copy = options;
   Writer writer;
   registry.VisitOptions(writer, copy);
+  if (!copy.columns.empty()) writer.String("columns", copy.columns);
   return writer.object().dump(2);
 }
 

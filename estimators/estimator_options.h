@@ -37,6 +37,10 @@ struct EstimatorOptions {
   // The options of registry rows without a field above (EstimatorRow<Strategy>(name, …)
   // in registry.h), by registry name; a missing entry holds that strategy's defaults.
   std::map<std::string, std::any, std::less<>> extra;
+  // "columns": the column map of the records identify reads (core/column_map.h, the
+  // syntax of --columns, which wins over it); "" = the columns by their header names.
+  // Not an estimator's option: identify's config file is where a log's layout is kept.
+  std::string columns;
 
   /// The `extra` options of row `name`, inserted with T's defaults if missing. Throws
   /// std::invalid_argument if they are not a T.
@@ -52,7 +56,8 @@ struct EstimatorOptions {
 };
 
 /// Parses a JSON object with one key per registry row (registry.h: the row's name with
-/// '-' as '_', e.g. "output_error"), each optional (missing ones keep their defaults).
+/// '-' as '_', e.g. "output_error"), each optional (missing ones keep their defaults),
+/// and the key "columns" (a column map, checked by ColumnMap::Parse).
 /// Throws std::invalid_argument on malformed JSON, an unknown key (naming its path, e.g.
 /// "separated.regresors", and the known keys), a value of the wrong type or an unknown
 /// enumerator, and on options that are not valid. Without `registry`, the production one.

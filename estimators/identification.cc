@@ -28,6 +28,17 @@ std::string Identification::FailureMessage() const {
   return fmt::format("{}: {} {}: {}", input, estimator, ToString(summary.status), why);
 }
 
+std::vector<std::size_t> Identification::GlitchSamples() const {
+  const OutputErrorDetails* details = summary.Details<OutputErrorDetails>();
+  if (details == nullptr) return {};
+  const std::vector<unsigned char>* inserted = records.empty() ? nullptr : &records.front().inserted;
+  std::vector<std::size_t> out;
+  for (std::size_t k : details->outlier_samples) {
+    if (inserted == nullptr || k >= inserted->size() || (*inserted)[k] == 0) out.push_back(k);
+  }
+  return out;
+}
+
 namespace {
 
 // The parameter table of the report: every parameter of the estimate in the parameter
@@ -81,6 +92,16 @@ std::string Identification::Report() const {
   out += fmt::format("{}: {} ({} iterations, {:.3f} s) on {} ({} samples, valid {}..{})\n", estimator,
                      ToString(s.status), s.iterations, s.wall_time_s, first.input, first.samples,
                      first.data.valid_begin, first.data.valid_end);
+  // The time axes of the logs, where they were other than uniform in one piece.
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const IdentifiedRecord& r = records[i];
+    if (r.time_axis.Remarkable() && (i == 0 || records[i - 1].data.log != r.data.log)) {
+      out += fmt::format("  time axis{}: {}\n", records.size() > 1 ? " of " + r.data.log : std::string(),
+                         r.time_axis.Describe());
+      for (const std::string& note : r.time_axis.notes) out += "    " + note + "\n";
+    }
+  }
+  if (rotor) out += "  rotor: " + rotor->Describe() + "\n";
   out += ParameterLines(s, estimator_options.output_error.fixed);
   // The model line and the glitches of a strategy that selects a structure (its details).
   static const OutputErrorDetails kNone;
@@ -99,9 +120,9 @@ std::string Identification::Report() const {
                : fmt::format("  model: {} ({} candidate{} tried)\n", structure, d.model_candidates.size(),
                              d.model_candidates.size() == 1 ? "" : "s");
   }
-  if (!d.outlier_samples.empty() || first.glitches.too_many) {
-    out += fmt::format("  glitches: {} sample{} left out{}\n", d.outlier_samples.size(),
-                       d.outlier_samples.size() == 1 ? "" : "s",
+  const std::vector<std::size_t> glitches = GlitchSamples();
+  if (!glitches.empty() || first.glitches.too_many) {
+    out += fmt::format("  glitches: {} sample{} left out{}\n", glitches.size(), glitches.size() == 1 ? "" : "s",
                        first.glitches.too_many ? " (screen skipped on a channel: too many candidates)" : "");
   }
   if (d.records.empty()) {

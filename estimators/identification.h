@@ -6,11 +6,14 @@
 // Python wraps it.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/differentiated_dataset.h"
 #include "core/outlier_screening.h"
+#include "core/rotor_momentum.h"
+#include "core/time_axis.h"
 #include "estimators/estimator.h"
 #include "estimators/estimator_options.h"
 #include "estimators/residual_diagnostics.h"
@@ -22,9 +25,13 @@ struct IdentifiedRecord {
   std::string input;             // its name (the CSV's path for the CLI)
   DifferentiatedDataset data;    // the record, differentiated, glitches marked
   OutlierReport glitches;        // where the screen found glitches
-  std::size_t samples = 0;       // rows of the recording
+  std::size_t samples = 0;       // rows of the recording (with the samples bridged into it)
   double sample_time_s = 0.0;    // s
   double differentiation_wall_time_s = -1.0;
+  TimeAxisReport time_axis;      // its log's time axis (core/time_axis.h)
+  std::size_t first_row = 1;     // its first and last logged rows in its log (a piece between gaps)
+  std::size_t last_row = 0;
+  std::vector<unsigned char> inserted;  // per sample: bridged into a missed sample (left out of the fit); empty = none
 };
 
 struct Identification {
@@ -36,8 +43,14 @@ struct Identification {
   // a fit over several records has each record's in its details).
   ResidualDiagnostics residual_tests;
   double total_wall_time_s = -1.0;  // the whole identification, s
+  // h from a logged rotor speed (identify --rotor-inertia, core/rotor_momentum.h), set by
+  // the front end that fixed it ("diagnostics.rotor").
+  std::optional<RotorMomentum> rotor;
 
   bool usable() const { return summary.IsUsable() && summary.estimate.parameters.IsValid(nullptr); }
+  /// The samples left out of the fit as glitches (the details' outlier_samples without the
+  /// samples bridged into the first record where its log missed some).
+  std::vector<std::size_t> GlitchSamples() const;
   /// "<input>: <estimator> <status>: <message>" for an estimate that is not usable.
   std::string FailureMessage() const;
   /// The result document (estimators/result_json.h), as `hosmid identify` writes it.

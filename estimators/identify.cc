@@ -11,6 +11,7 @@
 
 #include "core/model_structure.h"
 #include "core/parameters.h"
+#include "core/time_axis.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/output_error_details.h"
 #include "estimators/output_error.h"
@@ -38,10 +39,12 @@ void CheckTorquesExcite(const std::string& input, const Recording& recording) {
                   input.empty() ? "" : input + ": ", recording.size()));
 }
 
-// Checks, screens and differentiates one record. Glitches are screened before
-// differentiating (they wreck HOSM accelerations) and left out of the output-error fit.
-IdentifiedRecord PrepareRecord(const Recording& recording, const std::string& input,
-                               const DifferentiatorOptions& differentiator) {
+// Checks, screens and differentiates one record (a piece of a log, core/time_axis.h).
+// Glitches are screened before differentiating (they wreck HOSM accelerations) and, with
+// the samples inserted where the log missed some, left out of the output-error fit.
+IdentifiedRecord PrepareRecord(const RecordPiece& piece, const DifferentiatorOptions& differentiator) {
+  const Recording& recording = piece.recording;
+  const std::string& input = piece.name;
   recording.Validate();
   if (recording.size() < kMinEquationErrorSamples) {
     throw std::invalid_argument(fmt::format("{}: too few samples: {} rows (at least {} needed)", input,
@@ -55,6 +58,15 @@ IdentifiedRecord PrepareRecord(const Recording& recording, const std::string& in
   const auto begin = std::chrono::steady_clock::now();
   r.data = DifferentiateScreened(recording, differentiator, &r.glitches);
   r.differentiation_wall_time_s = SecondsSince(begin);
+  r.data.log = piece.log;
+  r.time_axis = piece.time_axis;
+  r.first_row = piece.first_row;
+  r.last_row = piece.last_row;
+  r.inserted = piece.inserted;
+  if (!piece.inserted.empty()) {
+    if (r.data.excluded.empty()) r.data.excluded.assign(r.data.size(), 0);
+    for (std::size_t k = 0; k < piece.inserted.size(); ++k) r.data.excluded[k] |= piece.inserted[k];
+  }
   if (r.data.valid_size() < kMinEquationErrorSamples) {
     throw std::invalid_argument(fmt::format(
         "{}: too few samples: the differentiator converged on {} of {} rows (at least {} "
@@ -126,8 +138,10 @@ Identification Identifier::Run(std::span<const Recording> recordings, std::span<
   out.estimator_options = options_;
   for (std::size_t i = 0; i < recordings.size(); ++i) {
     const std::string input = names.empty() ? fmt::format("record {}", i + 1) : names[i];
-    out.records.push_back(PrepareRecord(recordings[i], input, differentiator_));
-    out.records.back().data.log = input;
+    // The log's time axis: rounded stamps on their grid, missed samples bridged, split at its gaps.
+    for (const RecordPiece& piece : PiecesOfLog(recordings[i], input)) {
+      out.records.push_back(PrepareRecord(piece, differentiator_));
+    }
   }
   // The estimator takes the records as one span: lent to it, then given back.
   std::vector<DifferentiatedDataset> datasets;

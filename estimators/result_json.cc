@@ -98,9 +98,12 @@ json ResidualTestsObject(const ResidualDiagnostics& d) {
 
 json RecordObject(const RecordReport& r, const IdentifiedRecord& record) {
   json object = json::object();
-  object["input"] = r.input;
+  object["input"] = record.input.empty() ? r.input : record.input;
+  object["log"] = record.data.log;
+  object["rows"] = {record.first_row, record.last_row};
   object["samples"] = record.samples;
   object["sample_time_s"] = Number(record.sample_time_s);
+  object["time_axis"] = json::parse(record.time_axis.ToJson());
   const State4d& x = r.initial_state;
   object["initial_state"] = {{"theta", x[0]}, {"theta_d", x[1]}, {"psi", x[2]}, {"psi_d", x[3]}};
   if (r.theta_offset || r.psi_offset) {
@@ -131,8 +134,14 @@ std::string ResultToJson(const Identification& id) {
   static const OutputErrorDetails kNone;
   const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
   const OutputErrorDetails& d = details != nullptr ? *details : kNone;
+  // The logs (a log split at its gaps is several records of one log).
   std::string input;
-  for (const IdentifiedRecord& r : id.records) input += (input.empty() ? "" : ", ") + r.input;
+  for (std::size_t i = 0; i < id.records.size(); ++i) {
+    const IdentifiedRecord& r = id.records[i];
+    const std::string& name = r.data.log.empty() ? r.input : r.data.log;
+    if (i > 0 && !r.data.log.empty() && id.records[i - 1].data.log == r.data.log) continue;
+    input += (input.empty() ? "" : ", ") + name;
+  }
   json result = json::object();
   result["estimator"] = id.estimator;
   result["status"] = std::string(ToString(s.status));
@@ -159,14 +168,18 @@ std::string ResultToJson(const Identification& id) {
   diagnostics["sample_time_s"] = first.sample_time_s;
   s.details.VisitFigures([&](std::string_view key, double value) { diagnostics[std::string(key)] = Number(value); });
   diagnostics["total_wall_time_s"] = id.total_wall_time_s;
-  diagnostics["outliers"] = d.outlier_samples.size();
+  const std::vector<std::size_t> glitches = id.GlitchSamples();  // without the bridged samples
+  diagnostics["outliers"] = glitches.size();
   json outlier_samples = json::array();
-  for (std::size_t i = 0; i < d.outlier_samples.size() && i < kListedOutlierSamples; ++i) {
-    outlier_samples.push_back(d.outlier_samples[i]);
+  for (std::size_t i = 0; i < glitches.size() && i < kListedOutlierSamples; ++i) {
+    outlier_samples.push_back(glitches[i]);
   }
   diagnostics["outlier_samples"] = outlier_samples;
   diagnostics["zero_parameters"] = d.zero_parameters;
   if (id.residual_tests.available) diagnostics["residual_tests"] = ResidualTestsObject(id.residual_tests);
+  // The first log's time axis (each record's is in `records`), and h from a rotor.
+  diagnostics["time_axis"] = json::parse(first.time_axis.ToJson());
+  if (id.rotor) diagnostics["rotor"] = json::parse(id.rotor->ToJson());
   result["diagnostics"] = diagnostics;
   json stages = json::array();
   for (const auto& [stage, e] : s.stages) {

@@ -69,7 +69,19 @@ TEST(EstimatorOptionsTest, TheTopLevelKeysAreTheRegistryRows) {
   for (const std::string& name : KnownEstimatorNames()) keys += (keys.empty() ? "" : ", ") + OptionsKey(name);
   EXPECT_EQ(keys, "eq9, eq11, separated, joint, output_error");
   const std::string e = ErrorOf(R"({"seperated": {}})");
-  EXPECT_NE(e.find("(known keys: " + keys + ")"), std::string::npos) << e;
+  EXPECT_NE(e.find("(known keys: " + keys + ", columns)"), std::string::npos) << e;
+}
+
+// "columns": the column map of identify's records (core/column_map.h), checked when read,
+// written back only when set.
+TEST(EstimatorOptionsTest, ColumnsIsTheRecordsColumnMap) {
+  const EstimatorOptions o = EstimatorOptionsFromJson(R"({"columns": "t=11:us,theta=4:deg"})");
+  EXPECT_EQ(o.columns, "t=11:us,theta=4:deg");
+  EXPECT_NE(EstimatorOptionsToJson(o).find(R"("columns": "t=11:us,theta=4:deg")"), std::string::npos);
+  EXPECT_EQ(EstimatorOptionsToJson(EstimatorOptions{}).find("columns"), std::string::npos);
+  const std::string e = ErrorOf(R"({"columns": "theta=4:dg"})");
+  EXPECT_NE(e.find("'columns': column map entry 'theta=4:dg': unknown unit 'dg'"), std::string::npos) << e;
+  EXPECT_NE(ErrorOf(R"({"columns": 4})").find("'columns' must be a string"), std::string::npos);
 }
 
 TEST(EstimatorOptionsTest, RejectsAnUnknownNestedKeyNamingItsPath) {
