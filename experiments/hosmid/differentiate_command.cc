@@ -6,13 +6,17 @@
 // a HOSM ran, the valid window. The differentiator options: the flags
 // (experiments/hosmid/differentiator_flags.h) over an optional --config JSON of the same
 // fields (core/differentiator_options.h) over differentiate's defaults, then the rule of
-// DifferentiateOptionsFor (estimators/differentiator_request.h).
+// DifferentiateOptionsFor (estimators/differentiator_request.h). The record is read through
+// --columns (core/column_map.h) and differentiated piece by piece along its time axis
+// (core/time_axis.h): the output has the logged rows, OUTPUT.json its "time_axis".
 
+#include <algorithm>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -23,7 +27,9 @@
 #include "core/differentiator.h"
 #include "core/file_checks.h"
 #include "core/recording.h"
+#include "core/time_axis.h"
 #include "estimators/differentiator_request.h"
+#include "experiments/hosmid/column_flag.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
 
@@ -35,6 +41,7 @@ struct DifferentiateArguments {
   std::string output;
   std::string config;  // differentiator options JSON (optional)
   std::unique_ptr<DifferentiatorFlags> flags;
+  std::string columns;  // --columns: the record's column map
 };
 
 // The request: the --config JSON's fields over differentiate's defaults, the flags over them.
@@ -54,16 +61,78 @@ DifferentiatorRequest RequestOf(const DifferentiateArguments& a) {
   return request;
 }
 
+// The rows of `d` that were logged (`inserted` marks the others), its valid window
+// counted in those rows.
+DifferentiatedDataset LoggedRowsOnly(const DifferentiatedDataset& d, const std::vector<unsigned char>& inserted) {
+  if (inserted.empty()) return d;
+  auto logged = [&](const auto& v) {
+    std::decay_t<decltype(v)> out;
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      if (inserted[k] == 0) out.push_back(v[k]);
+    }
+    return out;
+  };
+  DifferentiatedDataset out = d;
+  out.t = logged(d.t);
+  out.x = logged(d.x);
+  out.acceleration = logged(d.acceleration);
+  out.torque = logged(d.torque);
+  out.theta_measured = logged(d.theta_measured);
+  out.psi_measured = logged(d.psi_measured);
+  out.excluded = d.excluded.empty() ? d.excluded : logged(d.excluded);
+  auto logged_before = [&](std::size_t end) {
+    return static_cast<std::size_t>(std::count(inserted.begin(), inserted.begin() + static_cast<std::ptrdiff_t>(end), 0));
+  };
+  out.valid_begin = logged_before(d.valid_begin);
+  out.valid_end = logged_before(d.valid_end);
+  return out;
+}
+
+// The log differentiated piece by piece (core/time_axis.h: rounded stamps on their grid,
+// missed samples inserted for the differentiator and dropped again, split at its gaps):
+// the logged rows of all pieces in order, each piece's valid window in those rows. The
+// choices of the first piece go to *choice, *offline, *reference.
+struct DifferentiatedLog {
+  DifferentiatedDataset first;  // the first piece (its logged rows)
+  std::vector<double> t;
+  std::vector<State4d> x;
+  std::vector<Eigen::Vector2d> acceleration;
+  nlohmann::json pieces = nlohmann::json::array();  // [{rows, valid_window}], rows of the output
+  TimeAxisReport time_axis;
+};
+
+DifferentiatedLog DifferentiateLog(const Recording& log, const std::string& name, const DifferentiatorOptions& options,
+                                   OrderChoice* choice, OfflineChoice* offline, ReferenceChoice* reference) {
+  DifferentiatedLog out;
+  const std::vector<RecordPiece> pieces = PiecesOfLog(log, name);
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const bool first = i == 0;
+    const DifferentiatedDataset d = LoggedRowsOnly(
+        DifferentiateRecording(pieces[i].recording, options, first ? choice : nullptr, first ? offline : nullptr,
+                               first ? reference : nullptr),
+        pieces[i].inserted);
+    const std::size_t offset = out.t.size();
+    out.pieces.push_back({{"rows", {pieces[i].first_row, pieces[i].last_row}},
+                          {"valid_window", {offset + d.valid_begin, offset + d.valid_end}}});
+    out.t.insert(out.t.end(), d.t.begin(), d.t.end());
+    out.x.insert(out.x.end(), d.x.begin(), d.x.end());
+    out.acceleration.insert(out.acceleration.end(), d.acceleration.begin(), d.acceleration.end());
+    if (first) out.first = d;
+  }
+  out.time_axis = pieces.front().time_axis;
+  return out;
+}
+
 void RunDifferentiate(const DifferentiateArguments& a) {
   CheckOutputFile(a.output, "--output");
   const DifferentiatorRequest request = RequestOf(a);
-  const Recording recording = ReadRecordingCsv(a.input);
+  const Recording recording = ReadRecordingCsv(a.input, ColumnsFromFlag(a.columns));
   const DifferentiatorOptions options = DifferentiateOptionsFor(request);
   OrderChoice choice;
   OfflineChoice offline;
   ReferenceChoice reference;
-  const DifferentiatedDataset d =
-      DifferentiateRecording(recording, options, &choice, &offline, &reference);
+  const DifferentiatedLog log = DifferentiateLog(recording, a.input, options, &choice, &offline, &reference);
+  const DifferentiatedDataset& d = log.first;
   const bool is_offline = options.mode == DifferentiationMode::kOffline;
   const bool is_best = !reference.candidates.empty();  // order best ran
   // What ran: the offline or best choice, else the kind asked for (its order, when fixed).
@@ -79,19 +148,19 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   const int used_order_number = used_order.has_value() ? *used_order : 0;
   // The order was chosen when a HOSM differentiator ran with the automatic order.
   const bool automatic_order = !choice.predictions.empty() && IsHosm(used);
-  const std::size_t n = d.size();
+  const std::size_t n = log.t.size();
   std::vector<double> columns[6];
   for (auto& c : columns) c.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    columns[0][k] = d.x[k][0];
-    columns[1][k] = d.x[k][1];
-    columns[2][k] = d.acceleration[k][0];
-    columns[3][k] = d.x[k][2];
-    columns[4][k] = d.x[k][3];
-    columns[5][k] = d.acceleration[k][1];
+    columns[0][k] = log.x[k][0];
+    columns[1][k] = log.x[k][1];
+    columns[2][k] = log.acceleration[k][0];
+    columns[3][k] = log.x[k][2];
+    columns[4][k] = log.x[k][3];
+    columns[5][k] = log.acceleration[k][1];
   }
   WriteCsvColumns(a.output, {"t", "theta", "theta_d", "theta_dd", "psi", "psi_d", "psi_dd"},
-                  {&d.t, &columns[0], &columns[1], &columns[2], &columns[3], &columns[4],
+                  {&log.t, &columns[0], &columns[1], &columns[2], &columns[3], &columns[4],
                    &columns[5]});
   nlohmann::json meta{{"output", a.output},
                       {"input", a.input},
@@ -99,7 +168,9 @@ void RunDifferentiate(const DifferentiateArguments& a) {
                       {"name", std::string(ToString(used))},
                       {"mode", std::string(ToString(options.mode))},
                       {"valid_begin", d.valid_begin},
-                      {"valid_end", d.valid_end}};
+                      {"valid_end", d.valid_end},
+                      {"time_axis", nlohmann::json::parse(log.time_axis.ToJson())}};
+  if (log.pieces.size() > 1) meta["pieces"] = log.pieces;  // valid_begin, valid_end: the first piece's
   if (is_offline) {
     meta["offline_candidates"] = offline.candidates;
     meta["offline_held_out_residuals_rad"] = offline.residuals;
@@ -144,6 +215,7 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   const std::string meta_path = a.output + ".json";
   WriteFileAtomically(meta_path, meta.dump(2) + "\n");
   std::cout << fmt::format("differentiated {} samples with {}\n", n, d.differentiator);
+  if (log.time_axis.Remarkable()) std::cout << "  time axis: " << log.time_axis.Describe() << "\n";
   if (is_offline) {
     std::cout << fmt::format("  {} chosen (mode offline, smallest held-out prediction residual)\n",
                              offline.candidates[offline.chosen_index]);
@@ -162,8 +234,9 @@ void RunDifferentiate(const DifferentiateArguments& a) {
   if (d.valid_size() == 0) {
     std::cout << "  warning: the estimates did not converge within the record (empty valid window)\n";
   } else {
-    std::cout << fmt::format("  valid window: samples [{}, {}), t in [{:.6g}, {:.6g}] s\n",
-                             d.valid_begin, d.valid_end, d.t[d.valid_begin], d.t[d.valid_end - 1]);
+    std::cout << fmt::format("  valid window: samples [{}, {}), t in [{:.6g}, {:.6g}] s{}\n",
+                             d.valid_begin, d.valid_end, d.t[d.valid_begin], d.t[d.valid_end - 1],
+                             log.pieces.size() > 1 ? " (the first piece; each piece's: OUTPUT.json \"pieces\")" : "");
   }
   std::cout << fmt::format("  wrote {} and {}\n", a.output, meta_path);
 }
@@ -181,6 +254,7 @@ void AddDifferentiateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--output", args->output, "CSV to write (and OUTPUT.json, the metadata)")
       ->required();
+  AddColumnsFlag(cmd, &args->columns);
   cmd->add_option("--config", args->config,
                   "Differentiator options JSON, the flags' fields by their Python names, e.g. "
                   "{\"differentiator\": \"levant\", \"order\": 4}; flags override it, unknown "

@@ -1,6 +1,9 @@
 // hosmid identify: parameters of a gyroscope from a recording CSV (docs/conventions.md §5).
 //   hosmid identify --input FILE.csv --output FILE.json [--estimator NAME]
-//                   [--config OPTIONS.json] [differentiator flags]
+//                   [--config OPTIONS.json] [--columns MAP] [--rotor-inertia KG_M2]
+//                   [differentiator flags]
+// The inputs are read through the column map (core/column_map.h) and their time axes
+// arranged by the Identifier (core/time_axis.h: rounded stamps, missed samples, gaps).
 // The recording is validated (every docs/conventions.md §5 bad-input case is one std::invalid_argument
 // naming the problem and the row), differentiated, and handed to the estimator from the
 // registry (default: the most accurate registered pipeline), the differentiator by
@@ -14,6 +17,8 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -23,6 +28,8 @@
 #include "core/file_checks.h"
 #include "core/model_structure.h"
 #include "core/recording.h"
+#include "core/rotor_momentum.h"
+#include "core/time_axis.h"
 #include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/identify.h"
@@ -30,6 +37,7 @@
 #include "estimators/parameter_constraints.h"
 #include "estimators/registry.h"
 #include "estimators/validation.h"
+#include "experiments/hosmid/column_flag.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/differentiator_flags.h"
 #include "experiments/hosmid/validation_plot.h"
@@ -49,6 +57,8 @@ struct IdentifyArguments {
   std::string plot;                // --plot FILE.png (empty = none)
   std::unique_ptr<DifferentiatorFlags> differentiator;  // over DefaultIdentifyDifferentiatorOptions
   bool verbose = false;  // --verbose: the solvers' own messages and reports on stderr
+  std::string columns;   // --columns: the column map of the inputs (else the config's "columns")
+  std::optional<double> rotor_inertia_kg_m2;  // --rotor-inertia: h = J Ω from the rotor column
 };
 
 // The request of the parsed flags (estimators/identify.h): the CLI builds it once.
@@ -79,12 +89,26 @@ void RunIdentify(const IdentifyArguments& a) {
     CheckValidationPlotPath(a.plot, keep);  // the figure never overwrites a record or the result
   }
   // Validated once, before the recordings are read: a bad name or option fails first.
-  const Identifier identifier(RequestOf(a));
-
+  IdentifyRequest request = RequestOf(a);
+  std::optional<Identifier> identifier(std::in_place, request);
+  const ColumnMap columns = ColumnsFromFlag(a.columns.empty() ? request.estimator_options.columns : a.columns);
   std::vector<Recording> recordings;
-  for (const std::string& input : a.inputs) recordings.push_back(ReadRecordingCsv(input));  // throws naming the row
+  for (const std::string& input : a.inputs) {
+    recordings.push_back(ReadRecordingCsv(input, columns));  // throws naming the row
+  }
+  std::optional<RotorMomentum> rotor;
+  if (a.rotor_inertia_kg_m2) {
+    // h = J Ω fixed, the spin-up left out (core/rotor_momentum.h).
+    if (request.fixed.count("h") || request.estimator_options.output_error.fixed.count("h")) {
+      throw std::invalid_argument("--rotor-inertia gives h, and so does --fix h (or the config's fixed): use one");
+    }
+    rotor = LeaveOutSpinUp(&recordings, *a.rotor_inertia_kg_m2);
+    request.fixed["h"] = rotor->h;
+    identifier.emplace(request);
+  }
   const std::vector<std::string>& names = a.inputs;
-  const Identification result = identifier.Run(recordings, names);
+  Identification result = identifier->Run(recordings, names);
+  result.rotor = rotor;
   if (!result.usable()) throw std::runtime_error(result.FailureMessage());
   WriteFileAtomically(a.output, result.ToJson());
   std::cout << result.Report() << "  wrote " << a.output << "\n";
@@ -94,7 +118,11 @@ void RunIdentify(const IdentifyArguments& a) {
     const Estimate& e = result.summary.estimate;
     ValidationOptions o;
     o.fit_initial_state = !e.initial_state.has_value();
-    const Validation v = ValidateModel(e.parameters, e.initial_state, recordings.front(), o);
+    // The first record: the first piece of the first log, as the fit saw it (core/time_axis.h).
+    const Recording first = PiecesOfLog(recordings.front(), a.inputs.front(), {.insert_missed_samples = false})
+                                .front()
+                                .recording;
+    const Validation v = ValidateModel(e.parameters, e.initial_state, first, o);
     if (PlotValidation(v, std::filesystem::path(a.inputs.front()).filename().string() + " (fitted record)", a.plot)) {
       std::cout << "  wrote " << a.plot << "\n";
     }
@@ -124,6 +152,11 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
                   "Model structure (output-error): auto (default: nominal unless extensions are "
                   "strongly supported), nominal, or groups offsets,bias,friction,lag");
   cmd->add_option("--fix", args->fix, "Hold a parameter at a value, NAME=VALUE (SI units; repeatable)");
+  AddColumnsFlag(cmd, &args->columns, "the inputs (over the config's \"columns\")");
+  cmd->add_option("--rotor-inertia", args->rotor_inertia_kg_m2,
+                  "Rotor inertia J, kg·m²: h = J Ω fixed, Ω the median rotor speed of the column map's rotor column "
+                  "after its spin-up, whose rows are left out")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--plot", args->plot,
                   "Also draw the fit's validation figure on its own record to this PNG (gnuplot): measured "
                   "vs simulated angles, residuals, their autocorrelation and cross-correlation with the torques");
@@ -140,6 +173,7 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
   cmd->callback([args, action] {
     if (action == IdentifyAction::kRequestOnly) {
       const Identifier identifier(RequestOf(*args));  // the request, validated; nothing read or run
+      ColumnsFromFlag(args->columns);
       return;
     }
     SetSolverVerbose(args->verbose);

@@ -29,6 +29,7 @@
 #include "core/noise.h"
 #include "core/parameters.h"
 #include "core/recording.h"
+#include "experiments/hosmid/column_flag.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/number_options.h"
 #include "solvers/simulator.h"
@@ -51,6 +52,7 @@ struct SimulateArguments {
   std::string glitch_size_rad = "2e-4";
   std::string initial_state;
   bool with_states = false;
+  std::string columns;  // --columns: the column map of --excitation FILE.csv
   // Whether the time-grid options were given (they conflict with --excitation FILE.csv).
   CLI::Option* duration_option = nullptr;
   CLI::Option* rate_option = nullptr;
@@ -155,9 +157,10 @@ void RunSimulate(const SimulateArguments& a) {
       throw std::invalid_argument(fmt::format("--duration, --rate: {}", e.what()));
     }
   }
+  if (!from_file && !a.columns.empty()) throw std::invalid_argument("--columns applies to a torque CSV file");
   TorqueProfile u;
   try {
-    u = from_file ? ExcitationFromRecording(ReadTorqueCsv(a.excitation))
+    u = from_file ? ExcitationFromRecording(ReadTorqueCsv(a.excitation, ColumnsFromFlag(a.columns)))
                   : MakeExcitation(a.excitation, grid, p);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(fmt::format("--excitation: {}", e.what()));
@@ -230,6 +233,7 @@ void AddSimulateCommand(CLI::App& app) {
                   "multisine | pulses | large-deflection | FILE.csv (time grid and torques "
                   "from the columns t, tau1, tau2 of a CSV)")
       ->capture_default_str();
+  AddColumnsFlag(cmd, &args->columns, "the --excitation FILE.csv (t, tau1, tau2 read)");
   args->duration_option =
       cmd->add_option("--duration", args->duration_s, "Duration, s")->capture_default_str();
   args->rate_option =

@@ -131,10 +131,12 @@ TEST_F(IdentifyCommandTest, TimeNotIncreasing) {
   ExpectRejected(WriteLines("time_repeats.csv", lines), {"row 10", "not strictly increasing"});
 }
 
-TEST_F(IdentifyCommandTest, GapInSampling) {
+// A missed sample is bridged and a gap splits the log (tests/experiments/real_logs_command_test.cc);
+// time that runs backwards is an error naming its row.
+TEST_F(IdentifyCommandTest, TimeRunningBackwards) {
   std::vector<std::string> lines = GoodLines();
-  lines.erase(lines.begin() + 20);  // data row 20 goes: row 20 now follows a double step
-  ExpectRejected(WriteLines("gap.csv", lines), {"row 20", "non-uniform sampling"});
+  std::swap(lines[20], lines[21]);
+  ExpectRejected(WriteLines("backwards.csv", lines), {"row 21", "time is not strictly increasing: it runs backwards"});
 }
 
 TEST_F(IdentifyCommandTest, TooFewSamples) {

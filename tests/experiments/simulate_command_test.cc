@@ -205,6 +205,7 @@ TEST_P(SimulateBadOptionTest, EndsWithOneClearLineAndNoOutput) {
   std::ofstream(dir / "bad_torques.csv") << "t,tau1,tau2\n0,0,0\n0.001,0,nan\n0.002,0,0\n";
   std::ofstream(dir / "one_row.csv") << "t,tau1,tau2\n0,0,0\n";
   std::ofstream(dir / "gap_torques.csv") << "t,tau1,tau2\n0,0,0\n1,0,0\n2,0,0\n4,0,0\n";
+  std::ofstream(dir / "backwards_torques.csv") << "t,tau1,tau2\n0,0,0\n1,0,0\n2,0,0\n1.5,0,0\n";
   std::ofstream(dir / "bad.json") << R"({"h": 0.44, "Jy": -7e-4, "Jz": 9e-4, "k1": 0, "k2": 0,
                                           "k3": 0, "k4": 0})";
   const BadCase& c = GetParam();
@@ -236,7 +237,11 @@ INSTANTIATE_TEST_SUITE_P(
                 "unknown excitation 'chirp' (known: multisine, pulses, large-deflection, or a torque CSV file)"},
         BadCase{"simulate --output out.csv --excitation missing.csv", "cannot open recording 'missing.csv'"},
         BadCase{"simulate --output out.csv --excitation bad_torques.csv", "row 2: column 'tau2' is not finite"},
-        BadCase{"simulate --output out.csv --excitation gap_torques.csv", "row 4: non-uniform sampling"},
+        BadCase{"simulate --output out.csv --excitation backwards_torques.csv",
+                "row 4: time is not strictly increasing: it runs backwards"},
+        BadCase{"simulate --output out.csv --excitation gap_torques.csv --columns 't=0:ms,tau1=1,tau2=2:V'",
+                "--columns: column map entry 'tau2=2:V': V needs its torque constant as a scale"},
+        BadCase{"simulate --output out.csv --columns 't=0,tau1=1,tau2=2'", "--columns applies to a torque CSV file"},
         BadCase{"simulate --output out.csv --excitation one_row.csv", "too few samples: 1"},
         BadCase{"simulate --output out.csv --excitation gap_torques.csv --rate 10", "do not apply with --excitation FILE.csv"},
         BadCase{"simulate --output out.csv --params missing.json", "--params: cannot open parameters file 'missing.json'"},
