@@ -11,12 +11,14 @@
 // (the owning Python object is their base), not copies.
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include "core/column_map.h"
 #include "core/differentiator_options.h"
 #include "core/parameters.h"
 #include "core/recording.h"
@@ -55,6 +57,10 @@ Parameters ParametersFromPython(py::handle params);
 /// (DifferentiateOptionsFor, IdentifyOptionsFor; estimators/differentiator_request.h).
 DifferentiatorRequest DifferentiatorRequestFromKeywords(const py::dict& keywords,
                                                         const DifferentiatorOptions& defaults);
+
+/// The column map of a `columns=` keyword (None = none; core/column_map.h); a bad map
+/// throws std::invalid_argument "columns: column map entry '…': …".
+ColumnMap ColumnsFromPython(const std::optional<std::string>& columns);
 
 void BindRecording(py::module_& m);  // Recording, read_recording, Derivatives, differentiate
 void BindPipelines(py::module_& m);  // simulate, _identify (Identification), crlb, the lists

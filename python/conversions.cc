@@ -31,6 +31,14 @@ std::vector<double> VectorFromPython(py::handle values, const std::string& what)
   return std::vector<double>(array.data(), array.data() + array.size());
 }
 
+ColumnMap ColumnsFromPython(const std::optional<std::string>& columns) {
+  try {
+    return columns ? ColumnMap::Parse(*columns) : ColumnMap();
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("columns: {}", e.what()));
+  }
+}
+
 Parameters ParametersFromPython(py::handle params) {
   try {
     if (params.is_none()) return Parameters::Paper();

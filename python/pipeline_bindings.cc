@@ -20,6 +20,8 @@
 #include "core/differentiator.h"
 #include "core/excitation.h"
 #include "core/model_structure.h"
+#include "core/rotor_momentum.h"
+#include "core/time_axis.h"
 #include "estimators/estimator_options.h"
 #include "estimators/identify.h"
 #include "estimators/parameter_constraints.h"
@@ -43,7 +45,8 @@ State4d ToState(const InitialState& x) {
 // start; defaults 10 s, 3 kHz, 0 s as in the CLI), a Recording or (t, tau1, tau2), or a
 // torque CSV's path (its time grid; the grid arguments then do not apply).
 TorqueProfile ExcitationFromPython(py::handle excitation, const Parameters& p, std::optional<double> duration_s,
-                                   std::optional<double> rate_hz, std::optional<double> start_s) {
+                                   std::optional<double> rate_hz, std::optional<double> start_s,
+                                   const std::optional<std::string>& column_map) {
   const std::vector<std::string> known = KnownExcitationNames();
   const bool named = py::isinstance<py::str>(excitation) &&
                      std::find(known.begin(), known.end(), excitation.cast<std::string>()) != known.end();
@@ -51,8 +54,12 @@ TorqueProfile ExcitationFromPython(py::handle excitation, const Parameters& p, s
     throw std::invalid_argument(
         "duration, rate and start do not apply with a recorded excitation (it gives the time grid)");
   }
+  if (column_map && !(py::isinstance<py::str>(excitation) || py::hasattr(excitation, "__fspath__"))) {
+    throw std::invalid_argument("columns applies to a torque CSV file given as excitation");
+  }
   try {
     if (named) {
+      if (column_map) throw std::invalid_argument("columns applies to a torque CSV file, not a named excitation");
       const std::vector<double> grid = UniformTimeGrid(duration_s.value_or(10.0), rate_hz.value_or(3000.0),
                                                        start_s.value_or(0.0));
       return MakeExcitation(excitation.cast<std::string>(), grid, p);
@@ -65,14 +72,14 @@ TorqueProfile ExcitationFromPython(py::handle excitation, const Parameters& p, s
       if (columns.size() != 3) throw std::invalid_argument("expected (t, tau1, tau2)");
       TorqueProfile u{VectorFromPython(columns[0], "t"), VectorFromPython(columns[1], "tau1"),
                       VectorFromPython(columns[2], "tau2")};
-      Recording check{u.t, std::vector<double>(u.size()), std::vector<double>(u.size()), u.tau1, u.tau2, {}};
+      Recording check{u.t, std::vector<double>(u.size()), std::vector<double>(u.size()), u.tau1, u.tau2, {}, {}};
       check.Validate();
       return u;
     }
     if (py::isinstance<py::str>(excitation) || py::hasattr(excitation, "__fspath__")) {
       const std::string path = py::str(excitation).cast<std::string>();
       if (path.ends_with(".csv") || path.find('/') != std::string::npos || std::filesystem::exists(path)) {
-        return ExcitationFromRecording(ReadTorqueCsv(path));
+        return ExcitationFromRecording(ReadTorqueCsv(path, ColumnsFromPython(column_map)));
       }
       throw std::invalid_argument(fmt::format("unknown excitation '{}' (known: {}, or a torque CSV file)", path,
                                               fmt::join(known, ", ")));
@@ -88,9 +95,9 @@ TorqueProfile ExcitationFromPython(py::handle excitation, const Parameters& p, s
 py::object Simulate(py::handle params, py::handle excitation, std::optional<double> duration_s,
                     std::optional<double> rate_hz, std::optional<double> start_s, double noise_sigma_rad,
                     std::uint64_t seed, double quantization_rad, const InitialState& initial_state,
-                    bool with_states) {
+                    bool with_states, const std::optional<std::string>& columns) {
   const Parameters p = ParametersFromPython(params);
-  const TorqueProfile u = ExcitationFromPython(excitation, p, duration_s, rate_hz, start_s);
+  const TorqueProfile u = ExcitationFromPython(excitation, p, duration_s, rate_hz, start_s, columns);
   SimulationOptions options;
   options.noise_sigma_rad = noise_sigma_rad;
   options.quantization_step_rad = quantization_rad;
@@ -212,7 +219,7 @@ std::map<std::string, ParameterBound> BoundsFromPython(py::handle bound) {
 Identification IdentifyRecords(const std::vector<const PyRecording*>& records, std::vector<std::string> names,
                                const std::string& estimator, py::handle config, const std::string& model,
                                py::handle fix, py::handle bound, const py::dict& differentiator,
-                               bool verbose) {
+                               bool verbose, std::optional<double> rotor_inertia_kg_m2) {
   IdentifyRequest request;
   request.estimator = estimator;
   request.estimator_options = EstimatorOptionsFromPython(config);
@@ -225,19 +232,31 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
   // As the CLI: a differentiator or an order without a mode selects it (not the offline choice).
   request.differentiator_named = NamesDifferentiatorOrOrder(keywords);
   request.differentiator_mode_given = keywords.Given("mode");
-  const Identifier identifier(request);
+  std::optional<Identifier> identifier(std::in_place, request);
   if (records.empty()) throw std::invalid_argument("identify: no recording given");
 
-  // One record is identified in place; several are gathered (Identify takes a span).
+  // One record is identified in place; several (or records whose spin-up is cut off) are
+  // gathered (Identify takes a span).
   std::vector<Recording> gathered;
   std::span<const Recording> span(&records.front()->recording, 1);
-  if (records.size() > 1) {
+  if (records.size() > 1 || rotor_inertia_kg_m2) {
     for (const PyRecording* r : records) gathered.push_back(r->recording);
     span = gathered;
   }
+  std::optional<RotorMomentum> rotor;
+  if (rotor_inertia_kg_m2) {  // as identify --rotor-inertia (core/rotor_momentum.h)
+    if (request.fixed.count("h") || request.estimator_options.output_error.fixed.count("h")) {
+      throw std::invalid_argument("rotor_inertia gives h, and so does fix h (or the config's fixed): use one");
+    }
+    rotor = LeaveOutSpinUp(&gathered, *rotor_inertia_kg_m2);
+    request.fixed["h"] = rotor->h;
+    identifier.emplace(request);
+  }
   const ScopedSolverVerbosity verbosity(verbose);
   py::gil_scoped_release release;
-  return identifier.Run(span, names);
+  Identification result = identifier->Run(span, names);
+  result.rotor = rotor;
+  return result;
 }
 
 }  // namespace
@@ -247,11 +266,12 @@ void BindPipelines(py::module_& m) {
         py::kw_only(), py::arg("duration") = py::none(), py::arg("rate") = py::none(),
         py::arg("start") = py::none(), py::arg("noise") = 0.0, py::arg("seed") = 1,
         py::arg("quantization") = 0.0, py::arg("initial_state") = py::none(),
-        py::arg("with_states") = false, R"doc(
+        py::arg("with_states") = false, py::arg("columns") = py::none(), R"doc(
 Truth simulation (`hosmid simulate`, CVODE): params None/"paper" (Eq. 35), a dict, JSON
 text or file, or an identify result; excitation "multisine" | "pulses" |
 "large-deflection" on duration (s, default 10), rate (Hz, default 3000), start (s, 0),
-or a Recording, (t, tau1, tau2) or a torque CSV; noise (rad, 1σ Gaussian on theta, psi),
+or a Recording, (t, tau1, tau2) or a torque CSV (columns: its column map, the CLI's
+--columns; only t, tau1, tau2 are read); noise (rad, 1σ Gaussian on theta, psi),
 seed, quantization (rad), initial_state [θ, θ̇, ψ, ψ̇]. Returns a Recording, or
 (Recording, truth) with with_states=True, truth = {theta, theta_d, psi, psi_d,
 theta_dd, psi_dd} as arrays.)doc");
@@ -273,7 +293,8 @@ theta_dd, psi_dd} as arrays.)doc");
 
   m.def("_identify", &IdentifyRecords, py::arg("recordings"), py::arg("names"), py::arg("estimator"),
         py::arg("config"), py::arg("model"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
-        py::arg("verbose") = false, "estimators/identify.h Identify; use hosmid.identify");
+        py::arg("verbose") = false, py::arg("rotor_inertia") = py::none(),
+        "estimators/identify.h Identify; use hosmid.identify");
 
   m.def("_validate", [](py::handle params, const PyRecording& recording, const std::string& input,
                         double significance, int max_lag, bool verbose) {
@@ -285,7 +306,8 @@ theta_dd, psi_dd} as arrays.)doc");
     {
       const ScopedSolverVerbosity verbosity(verbose);
       py::gil_scoped_release release;
-      v = ValidateModel(p, std::nullopt, recording.recording, options);
+      // As `hosmid validate`: the log's time axis, its longest piece (core/time_axis.h).
+      v = ValidateModel(p, std::nullopt, LongestPiece(recording.recording, input).recording, options);
     }
     py::dict traces;
     traces["t"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.t.data());

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -118,7 +119,7 @@ py::array DatasetView(const DatasetColumn& c, py::object self) {
 
 void BindRecording(py::module_& m) {
   py::class_<PyRecording> recording_class(m, "Recording", R"doc(
-A uniformly sampled record: t (s), theta, psi (rad), tau1, tau2 (N·m; torque k held over
+A record: t (s, as logged), theta, psi (rad), tau1, tau2 (N·m; torque k held over
 [t_k, t_k+1)). Recording(t, theta, psi, tau1, tau2) copies five arrays;
 Recording(frame) takes a pandas DataFrame (or a dict) with those columns, other columns
 kept as text. The columns are numpy views on the record's memory: edit them in place
@@ -134,6 +135,11 @@ problem and the row).)doc");
       .def(py::init(&FromArrays), py::arg("t"), py::arg("theta"), py::arg("psi"), py::arg("tau1"),
            py::arg("tau2"))
       .def(py::init(&FromFrame), py::arg("frame"))
+      .def_property_readonly("rotor_speed_rad_s", [](py::object self) {
+        Recording& r = self.cast<PyRecording&>().recording;
+        if (r.rotor_speed_rad_s.empty()) return py::array(py::array_t<double>(0));
+        return View(r.rotor_speed_rad_s.data(), r.rotor_speed_rad_s.size(), sizeof(double), self);
+      }, "The rotor's speed, rad/s, when the column map names a rotor column; empty otherwise (a view)")
       .def_property_readonly("extra", [](const PyRecording& r) {
         py::dict out;
         for (const ExtraColumn& c : r.recording.extra) out[py::str(c.name)] = c.cells;
@@ -154,11 +160,16 @@ problem and the row).)doc");
                            x.t.back(), r.source.empty() ? "" : ", from " + r.source);
       });
 
-  m.def("read_recording", [](const std::string& path) {
-    PyRecording out{ReadRecordingCsv(path), path};
+  m.def("read_recording", [](const std::string& path, const std::optional<std::string>& columns) {
+    PyRecording out{ReadRecordingCsv(path, ColumnsFromPython(columns)), path};
     return out;
-  }, py::arg("path"), R"doc(
-Reads a recording CSV (columns t, theta, psi, tau1, tau2 in any order; others kept).
+  }, py::arg("path"), py::arg("columns") = py::none(), R"doc(
+Reads a recording CSV (columns t, theta, psi, tau1, tau2 in any order; others kept), as
+`hosmid identify --input` does. columns: a column map, the CLI's --columns (core/column_map.h),
+e.g. "t=11:us,theta=4:deg,psi=-2:deg,tau1=10:V*0.030272,tau2=-9:V*0.045408": the columns
+by header name or 0-based index, their units, signs and scales; the separator (comma,
+tab, semicolon, spaces) and a header row are detected. The stamps are kept as logged
+(identify arranges the time axis: docs/model.md, "Time stamps as logged").
 ValueError with the CLI's message, e.g. "x.csv: missing column 'psi'".)doc");
 
   py::class_<DifferentiatedDataset> derivatives(m, "Derivatives", R"doc(

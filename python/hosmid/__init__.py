@@ -7,6 +7,7 @@ IdentificationError (a ValueError) with the CLI's one line, the result attached.
 """
 
 import json as _json
+import os as _os
 
 from ._hosmid import (  # noqa: F401  (the public API)
     Derivatives,
@@ -91,11 +92,33 @@ class IdentificationError(ValueError):
         self.result = result
 
 
+def _config_columns(config):
+    """The "columns" key of identify's config (a dict, JSON text or a JSON file's path), or None."""
+    if config is None:
+        return None
+    if isinstance(config, dict):
+        return config.get("columns")
+    text = str(config)
+    if "{" not in text:
+        with open(text, encoding="utf-8") as f:
+            text = f.read()
+    try:
+        document = _json.loads(text)
+    except ValueError:
+        return None  # the native reader names the problem
+    return document.get("columns") if isinstance(document, dict) else None
+
+
 def identify(recordings, estimator=None, *, config=None, model=None, fix=None, bound=None,
-             names=None, check=True, verbose=False, **differentiator):
+             names=None, columns=None, rotor_inertia=None, check=True, verbose=False, **differentiator):
     """Identifies the gyroscope as `hosmid identify` does (estimators/identify.h).
 
-    recordings: a Recording or a list of them (one gyroscope). estimator: a name of
+    recordings: a Recording, a CSV's path, or a list of them (one gyroscope); paths are
+    read with read_recording(path, columns=columns), columns defaulting to the config's
+    "columns" (the CLI's --columns over its --config). rotor_inertia (kg·m²): h = J Ω
+    fixed from the records' rotor column, their spin-up left out (--rotor-inertia).
+    The time axis of each record is arranged as the CLI does (rounded stamps, missed
+    samples, gaps: docs/model.md, "Time stamps as logged"). estimator: a name of
     estimators() (default default_estimator()). config: the --config options as a dict,
     JSON text or a file's path. model ("auto", "nominal", "offsets,bias,…"), fix
     ({name: value} or "NAME=VALUE") and bound ({name: (lo, hi)} or "NAME=LO:HI") are
@@ -109,12 +132,20 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     Raises ValueError on bad input; with check=True (the CLI's behaviour) an unusable
     estimate raises IdentificationError, with check=False it is returned (see .usable).
     """
-    records = [recordings] if isinstance(recordings, Recording) else list(recordings)
+    single = isinstance(recordings, (Recording, str, _os.PathLike))
+    given = [recordings] if single else list(recordings)
+    paths = [r for r in given if not isinstance(r, Recording)]
+    if columns is not None and not paths:
+        raise ValueError("columns applies to records given as paths (read_recording(path, columns=…) reads one)")
+    if columns is None and paths:
+        columns = _config_columns(config)
+    records = [r if isinstance(r, Recording) else read_recording(_os.fspath(r), columns=columns) for r in given]
     if names is None:
         sources = [r.source for r in records]
         names = [s or f"record {i + 1}" for i, s in enumerate(sources)] if any(sources) else []
     native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
-                               fix, bound, differentiator, bool(verbose))
+                               fix, bound, differentiator, bool(verbose),
+                               None if rotor_inertia is None else float(rotor_inertia))
     result = Identification(native)
     if check and not result.usable:
         raise IdentificationError(result)
