@@ -55,11 +55,19 @@ CorrelationTest WhitenessTest(std::span<const double> e, const ResidualTestOptio
   const std::vector<double> x = Kept(e, excluded, &count);
   const double energy = std::inner_product(x.begin(), x.end(), x.begin(), 0.0);
   CorrelationTest test;
+  const double root_n = std::sqrt(static_cast<double>(std::max<std::size_t>(count, 1)));
   for (int lag = 1; lag <= options.max_lag; ++lag) {
-    double sum = 0.0;
-    for (std::size_t k = 0; k + static_cast<std::size_t>(lag) < x.size(); ++k) sum += x[k] * x[k + lag];
+    double sum = 0.0, squares = 0.0;
+    for (std::size_t k = 0; k + static_cast<std::size_t>(lag) < x.size(); ++k) {
+      sum += x[k] * x[k + lag];
+      squares += x[k] * x[k] * x[k + lag] * x[k + lag];
+    }
     test.lags.push_back(lag);
-    test.values.push_back(energy > 0.0 ? sum / energy : 0.0);
+    if (options.heteroscedastic) {
+      test.values.push_back(squares > 0.0 ? sum / std::sqrt(squares) / root_n : 0.0);
+    } else {
+      test.values.push_back(energy > 0.0 ? sum / energy : 0.0);
+    }
   }
   Finish(&test, count, options.significance);
   return test;
@@ -78,13 +86,20 @@ CorrelationTest InputCorrelationTest(std::span<const double> e, std::span<const 
   const double norm = std::sqrt(ex * ev);
   CorrelationTest test;
   const auto n = static_cast<std::ptrdiff_t>(std::min(x.size(), v.size()));
+  const double root_n = std::sqrt(static_cast<double>(std::max<std::size_t>(count, 1)));
   for (int lag = -options.max_lag; lag <= options.max_lag; ++lag) {
-    double sum = 0.0;
+    double sum = 0.0, squares = 0.0;
     for (std::ptrdiff_t k = std::max<std::ptrdiff_t>(0, lag); k < n && k - lag < n; ++k) {
-      sum += x[static_cast<std::size_t>(k)] * v[static_cast<std::size_t>(k - lag)];
+      const double product = x[static_cast<std::size_t>(k)] * v[static_cast<std::size_t>(k - lag)];
+      sum += product;
+      squares += product * product;
     }
     test.lags.push_back(lag);
-    test.values.push_back(norm > 0.0 ? sum / norm : 0.0);
+    if (options.heteroscedastic) {
+      test.values.push_back(squares > 0.0 ? sum / std::sqrt(squares) / root_n : 0.0);
+    } else {
+      test.values.push_back(norm > 0.0 ? sum / norm : 0.0);
+    }
   }
   Finish(&test, count, options.significance);
   return test;

@@ -25,6 +25,11 @@ namespace hosmid {
 struct ResidualTestOptions {
   int max_lag = 25;            // lags of both tests
   double significance = 0.01;  // overall level of each test
+  // Heteroscedasticity-robust statistics: each lag's sum normalized by its own
+  // √(Σ_k e_k² e_{k+τ}²) (√(Σ e_k² u_{k−τ}²)) instead of the energies — N(0, 1) for
+  // independent e of varying variance, as the residual of a quantized record conditioned
+  // on its model output is (nonzero only near the quantizer's thresholds, in bursts).
+  bool heteroscedastic = false;
 };
 
 struct CorrelationTest {

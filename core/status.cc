@@ -8,6 +8,7 @@ std::string_view ToString(StatusCode code) {
     case StatusCode::kNotConverged: return "not-converged";
     case StatusCode::kIllConditioned: return "ill-conditioned";
     case StatusCode::kInsufficientExcitation: return "insufficient-excitation";
+    case StatusCode::kInsufficientData: return "insufficient-data";
     case StatusCode::kInvalidData: return "invalid-data";
     case StatusCode::kFailure: return "failure";
   }

@@ -26,10 +26,14 @@ enum class StatusCode {
                             // says which and why)
   kInvalidData,             // non-finite values, too few valid samples
   kFailure,                 // anything else (divergence, a solver error); see message
+  kInsufficientData,        // the record cannot support the model (the message says
+                            // why, e.g. commands pinned at their extreme and reversing
+                            // at the sample rate): no estimate, but not an error of the
+                            // input either (identify writes the result, exit 0)
 };
 
 /// "success", "not-converged", "ill-conditioned", "insufficient-excitation",
-/// "invalid-data", "failure".
+/// "invalid-data", "failure", "insufficient-data".
 std::string_view ToString(StatusCode code);
 
 /// kSuccess or kNotConverged: a result with this code may be used (Status::usable(), for

@@ -17,6 +17,49 @@ int AutomaticSubsteps(const Parameters& p, double sample_time_s) {
   return std::clamp(static_cast<int>(std::ceil(phase / kMaxNutationPhasePerStepRad)), 1, 64);
 }
 
+namespace {
+
+// The measured angles [θ_0, ψ_0, θ_1, …] of the model from x0 with `substeps` steps per
+// interval; empty if it diverges.
+std::vector<double> Angles(const ModelParameters<double>& m, const State4d& x0, const std::vector<double>& t,
+                           const std::vector<Eigen::Vector2d>& torque, int substeps) {
+  std::vector<double> y(2 * t.size());
+  const bool finite = IntegrateHeldTorques<double>(
+      m, x0, t, torque, substeps,
+      [&](std::size_t k, const State4d& x) {
+        const Eigen::Vector2d a = MeasuredAngles<double>(x, m);
+        y[2 * k] = a[0];
+        y[2 * k + 1] = a[1];
+      },
+      [](const State4d& x) { return x.allFinite(); });
+  if (!finite) y.clear();
+  return y;
+}
+
+}  // namespace
+
+int AccurateSubsteps(const Parameters& p, const State4d& x0, const std::vector<double>& t,
+                     const std::vector<Eigen::Vector2d>& torque, double tolerance_rad) {
+  if (t.size() < 2 || torque.size() != t.size()) {
+    throw std::invalid_argument("AccurateSubsteps needs >= 2 samples and one torque each");
+  }
+  constexpr int kMaxSubsteps = 64;
+  int m = AutomaticSubsteps(p, (t.back() - t.front()) / static_cast<double>(t.size() - 1));
+  const ModelParameters<double> model = ToModel(p);
+  std::vector<double> coarse = Angles(model, x0, t, torque, m);
+  while (!coarse.empty() && m < kMaxSubsteps) {
+    const int finer_m = std::min(2 * m, kMaxSubsteps);
+    std::vector<double> finer = Angles(model, x0, t, torque, finer_m);
+    if (finer.empty()) return m;
+    double difference = 0.0;
+    for (std::size_t i = 0; i < coarse.size(); ++i) difference = std::max(difference, std::abs(coarse[i] - finer[i]));
+    if (!(difference > tolerance_rad)) return m;
+    m = finer_m;
+    coarse = std::move(finer);
+  }
+  return m;
+}
+
 std::vector<State4d> IntegrateHeldTorques(const Parameters& p, const TorqueProfile& u,
                                           const State4d& x0, int substeps) {
   p.Validate();

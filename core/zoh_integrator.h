@@ -203,6 +203,21 @@ inline constexpr double kMaxNutationPhasePerStepRad = 1.0 / 16.0;
 /// std::invalid_argument on invalid parameters or a non-positive sample time.
 int AutomaticSubsteps(const Parameters& p, double sample_time_s);
 
+/// The global RK4 error AccurateSubsteps allows over a record, rad: far below any
+/// record's noise (docs/conventions.md §4: the integrator within 1e-9 rad of the truth).
+inline constexpr double kIntegratorToleranceRad = 1e-9;
+
+/// The fewest substeps m = AutomaticSubsteps(p, τ̄) · 2^j (τ̄ the mean step; at most 64)
+/// whose measured angles over the record (x(t_0) = x0, the held torques) differ from those
+/// at 2m by at most tolerance_rad — RK4's global error at m is about 16/15 of that
+/// difference. AutomaticSubsteps bounds the nutation's phase error per step; this bounds
+/// what it accumulates over the record, which a strongly excited slow nutation needs (a
+/// spring-free gyroscope at 50 Hz: 2e-6 rad with 4 substeps over 60 s, 3e-11 with 64).
+/// A model that diverges keeps the automatic count. Throws std::invalid_argument as
+/// AutomaticSubsteps does.
+int AccurateSubsteps(const Parameters& p, const State4d& x0, const std::vector<double>& t,
+                     const std::vector<Eigen::Vector2d>& torque, double tolerance_rad = kIntegratorToleranceRad);
+
 /// The states x(t_k) of the nonlinear model for `p` under the zero-order-held profile
 /// `u` from x(t_0) = x0, in double precision. The result stops at the first non-finite
 /// state (so it may be shorter than u when the model diverges). Throws

@@ -81,6 +81,11 @@ std::string Identification::Report() const {
   out += fmt::format("{}: {} ({} iterations, {:.3f} s) on {} ({} samples, valid {}..{})\n", estimator,
                      ToString(s.status), s.iterations, s.wall_time_s, first.input, first.samples,
                      first.data.valid_begin, first.data.valid_end);
+  if (s.status == StatusCode::kInsufficientData) {
+    // No table presented as a result: the reason alone.
+    out += "  no usable estimate: " + s.message + "\n";
+    return out;
+  }
   out += ParameterLines(s, estimator_options.output_error.fixed);
   // The model line and the glitches of a strategy that selects a structure (its details).
   static const OutputErrorDetails kNone;

@@ -581,8 +581,24 @@ Summary OutputErrorEstimator::DoEstimate(std::span<const DifferentiatedDataset> 
 }
 
 Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, const hosmid::Estimate* start) const {
-  if (options_.model != "auto") return FitStructure(dataset, start, ModelStructure::Parse(options_.model));
-  return SelectStructure(dataset, start);
+  Summary s = options_.model != "auto" ? FitStructure(dataset, start, ModelStructure::Parse(options_.model))
+                                       : SelectStructure(dataset, start);
+  // A fit far from the noise on a record whose commands say the actuator's torque is
+  // not known: the record cannot support the model (not a local minimum to report).
+  const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
+  const bool misses = !s.IsUsable() || (d != nullptr && d->residual_to_noise_ratio &&
+                                        *d->residual_to_noise_ratio > kInsufficientDataResidualRatio);
+  if (misses) {
+    const std::string why = WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset));
+    if (!why.empty()) {
+      s.message = fmt::format("{}; the fit {}", why,
+                              s.IsUsable() ? fmt::format("stopped at {:.3g} × the angles' noise",
+                                                         *d->residual_to_noise_ratio)
+                                           : fmt::format("failed ({})", s.message));
+      s.status = StatusCode::kInsufficientData;
+    }
+  }
+  return s;
 }
 
 }  // namespace hosmid

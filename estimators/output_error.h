@@ -52,6 +52,18 @@ bool IsIndistinguishableFromZero(double value, double standard_error);
 /// the gains must be held.
 bool GainsIdentifiable(const std::map<std::string, double>& fixed);
 
+/// A fit whose residual stays above this many times the angles' noise on a record that
+/// cannot support the model (WhyTheRecordCannotSupportTheModel) ends with status
+/// kInsufficientData.
+inline constexpr double kInsufficientDataResidualRatio = 10.0;
+
+/// Why the record's torques cannot support the model, or "" when they can: on a channel
+/// the command is pinned at its extreme (|u| ≥ 99 % of its largest) in more than a
+/// quarter of the samples and reverses sign between two pinned samples in more than a
+/// tenth of the intervals — a bang-bang loop chattering at the sample rate, whose applied
+/// torque (saturated, delayed, lagged within the sample) the record does not hold.
+std::string WhyTheRecordCannotSupportTheModel(const OutputErrorData& data);
+
 class OutputErrorEstimator final : public Estimator {
  public:
   /// The global search minimizes log RMS(residual) (log rad); a model that diverges

@@ -5,6 +5,14 @@
 // to: the model is simulated under the record's torques from the estimate's x(t_0), and
 // each channel's residual is tested for whiteness and for correlation with τ1 and τ2
 // (the worse of the two is reported). Glitch samples are left out.
+//
+// Quantized records (encoders, ADCs; docs/validation.md, "Quantized records"): the
+// residual of a correct model is then the quantization error Q(y + n) − ŷ, which follows
+// the slowly moving ŷ and is far from white. The tests run on the residual less its
+// expectation given the model's output, r̃_k = ỹ_k − E[Q(ŷ_k + n)] with n ~ N(0, σ_n²)
+// (σ_n² = the residual's variance beyond q²/12): white when the model is right, runs of
+// ±q when it is not. A channel whose residual RMS is within the integrator's tolerance
+// (kIntegratorToleranceRad: a noiseless record reproduced exactly) passes both tests.
 
 #include <span>
 #include <string>
@@ -21,6 +29,8 @@ struct ChannelResidualTests {
   CorrelationTest whiteness;
   CorrelationTest input_correlation;  // the worse of τ1 and τ2
   std::string input;                  // "tau1" or "tau2": which one
+  double quantization_step = 0.0;     // q the tests conditioned on (0: not quantized), rad
+  bool exact = false;                 // residual RMS within the integrator's tolerance
 };
 
 struct ResidualDiagnostics {
@@ -37,11 +47,13 @@ struct ResidualDiagnostics {
 ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const Estimate& estimate,
                                       const ResidualTestOptions& options = {});
 
-/// The tests on given residuals r = [θ_0, ψ_0, θ_1, ψ_1, …] (2N, rad) of a record with
-/// the torques u_k = [τ1, τ2]; samples marked in `excluded` (empty = none) are left out.
-/// Each of the six tests is run at options.significance.
+/// The tests on given residuals r = [θ_0, ψ_0, θ_1, ψ_1, …] (2N, rad, model − measured)
+/// of a record with the torques u_k = [τ1, τ2] and the measured angles ỹ in the same
+/// layout (empty: no quantization conditioning); samples marked in `excluded` (empty =
+/// none) are left out. Each of the six tests is run at options.significance.
 ResidualDiagnostics TestResiduals(std::span<const double> residuals, std::span<const Eigen::Vector2d> torque,
-                                  std::span<const unsigned char> excluded, const ResidualTestOptions& options = {});
+                                  std::span<const unsigned char> excluded, const ResidualTestOptions& options = {},
+                                  std::span<const double> measured = {});
 
 }  // namespace hosmid
 

@@ -136,6 +136,7 @@ std::string ResultToJson(const Identification& id) {
   json result = json::object();
   result["estimator"] = id.estimator;
   result["status"] = std::string(ToString(s.status));
+  result["usable"] = id.usable();
   result["message"] = s.message;
   result["input"] = input;
   result["differentiator"] = first.data.differentiator;

@@ -190,7 +190,12 @@ Validation ValidateModel(const Parameters& model, const std::optional<State4d>& 
   ResidualTestOptions tests;
   tests.max_lag = options.max_lag;
   tests.significance = options.significance / kVerdictTests;
-  v.tests = TestResiduals(residuals, data.torque, data.excluded, tests);
+  std::vector<double> measured(2 * n);
+  for (std::size_t k = 0; k < n; ++k) {
+    measured[2 * k] = record.theta[k];
+    measured[2 * k + 1] = record.psi[k];
+  }
+  v.tests = TestResiduals(residuals, data.torque, data.excluded, tests, measured);
   v.status = Status(StatusCode::kSuccess, "");
   const std::vector<std::string> failed = FailedTests(v.tests);
   v.consistent = failed.empty();

@@ -89,14 +89,18 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
   coordinates.logarithmic.assign(static_cast<std::size_t>(m), false);
   coordinates.nonnegative.assign(static_cast<std::size_t>(m), false);
   double k_mean = 0.0;
+  const char* k_names[4] = {"k1", "k2", "k3", "k4"};
   for (int i = 0; i < 4; ++i) {
-    if (!(*k[i] > k_floor)) *k[i] = k_floor;
-    coordinates.scale[3 + i] = *k[i];
+    // Held values (fixed, or k1 = k3 = 0 without springs) stay as given, 0 included;
+    // fitted ones start at least at the floor (the bound z ≥ 0 and a sensible scale).
+    const bool held = std::find(options.fixed.begin(), options.fixed.end(), k_names[i]) != options.fixed.end() ||
+                      (!options.extensions.springs && (i == 0 || i == 2));
+    if (!options.extensions.springs && (i == 0 || i == 2)) *k[i] = 0.0;
+    if (!held && !(*k[i] > k_floor)) *k[i] = k_floor;
+    coordinates.scale[3 + i] = std::max(std::abs(*k[i]), k_floor);
     coordinates.nonnegative[static_cast<std::size_t>(3 + i)] = true;
-    k_mean += 0.25 * *k[i];
+    k_mean += 0.25 * coordinates.scale[3 + i];
   }
-  // Without springs k1 = k3 = 0, held there (ApplyFixedAndBounds); their scales stay.
-  if (!options.extensions.springs) p0.k1 = p0.k3 = 0.0;
   const double motion = MotionAmplitude(record);
   // The seven and D: logarithmic where the table says so (h, Jy, Jz, D); k1..k4 above.
   for (int i = 0; i < coordinates.layout.extension_offset(); ++i) {

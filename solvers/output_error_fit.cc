@@ -144,7 +144,7 @@ class Fit {
     for (std::size_t r = 0; r < records.size(); ++r) {
       sample_time_.push_back(SampleTime(records[r]));
       const Parameters& p0 = problem_.start(r).parameters;
-      substeps_.push_back(options.substeps > 0 ? options.substeps : AutomaticSubsteps(p0, sample_time_.back()));
+      substeps_.push_back(options.substeps > 0 ? options.substeps : RecordSubsteps(r, p0, records[r].start_state));
       // The Jacobian passes' substeps follow the start's nutation phase per sample, rad.
       jacobian_substeps_.push_back(
           JacobianSubsteps(options, substeps_.back(), NutationFrequency(p0) * sample_time_.back()));
@@ -195,6 +195,16 @@ class Fit {
   OutputErrorFitResult& result() { return result_; }
 
  private:
+  // The substeps that keep record r's integration within kIntegratorToleranceRad of the
+  // truth for p from x0 (AccurateSubsteps, core/zoh_integrator.h).
+  int RecordSubsteps(std::size_t r, const Parameters& p, const State4d& x0) const {
+    const FitRecord& record = records_[r];
+    const auto first = static_cast<std::ptrdiff_t>(record.begin), last = static_cast<std::ptrdiff_t>(record.End());
+    const std::vector<double> t(record.data->t.begin() + first, record.data->t.begin() + last);
+    const std::vector<Eigen::Vector2d> u(record.data->torque.begin() + first, record.data->torque.begin() + last);
+    return AccurateSubsteps(p, x0, t, u);
+  }
+
   static std::vector<StartPoint> StartPoints(std::span<const FitRecord> records, const Parameters& start,
                                              const OutputErrorFitOptions& options) {
     std::vector<StartPoint> points;
@@ -220,7 +230,7 @@ class Fit {
       const Parameters p = problem_.RecordParameters(r);
       const double phase = NutationPhasePerSample(p, sample_time_[r]);
       if (!(phase <= kMaxResolvedNutationPhaseRad)) return true;
-      const int needed = AutomaticSubsteps(p, sample_time_[r]);
+      const int needed = RecordSubsteps(r, p, problem_.RecordInitialState(r));
       if (needed <= substeps[r]) continue;
       more = true;
       substeps[r] = needed;
@@ -355,7 +365,7 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
 std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
                                          const State4d& x0, int substeps) {
   if (data.size() < 2 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return {};
-  if (substeps == 0) substeps = AutomaticSubsteps(p, data.t[1] - data.t[0]);
+  if (substeps == 0) substeps = AccurateSubsteps(p, x0, data.t, data.torque);
   const OutputTrajectory y =
       ComputeOutputTrajectory(ToModel(p), x0, data.t, data.torque, substeps, SensitivityLayout{}, false);
   if (!y.finite) return {};
@@ -371,10 +381,10 @@ double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, 
                               int substeps, std::size_t samples) {
   const std::size_t n = samples == 0 ? data.size() : std::min(samples, data.size());
   if (n == 0 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return kInf;
-  if (substeps == 0) substeps = AutomaticSubsteps(p, data.t[1] - data.t[0]);
   const std::vector<double> t(data.t.begin(), data.t.begin() + static_cast<std::ptrdiff_t>(n));
   const std::vector<Eigen::Vector2d> u(data.torque.begin(),
                                        data.torque.begin() + static_cast<std::ptrdiff_t>(n));
+  if (substeps == 0) substeps = n >= 2 ? AccurateSubsteps(p, x0, t, u) : 1;
   const OutputTrajectory y =
       ComputeOutputTrajectory(ToModel(p), x0, t, u, substeps, SensitivityLayout{}, false);
   if (!y.finite) return kInf;

@@ -83,10 +83,11 @@ struct OutputErrorData {
 using ParameterBound = std::pair<double, double>;
 
 struct OutputErrorFitOptions {
-  // RK4 steps per zero-order-hold interval; 0 = AutomaticSubsteps (core/
-  // zoh_integrator.h) for the start parameters: 3 for the paper's gyroscope at 3 kHz,
-  // which keeps the integrator within 1e-9 rad of the CVODE truth over 10 s. If the
-  // estimate's nutation needs more, the whole record is refitted once with them.
+  // RK4 steps per zero-order-hold interval; 0 = AccurateSubsteps (core/
+  // zoh_integrator.h) for the start, per record: the fewest (from the nutation's phase per
+  // step, doubled as needed) whose accumulated RK4 error stays within 1e-9 rad over the
+  // record — 3 for the paper's gyroscope at 3 kHz. If the estimate needs more, every
+  // record is refitted once with them.
   int substeps = 0;
   // RK4 steps per interval of the Jacobian (Jet) passes during the iterations, at most
   // `substeps`; 0 = the fewest keeping the start's nutation phase per step ≤ 0.25 rad (1
@@ -228,7 +229,7 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
 StructureDefaults FitStartDefaults(const OutputErrorData& data);
 
 /// RMS of y_k(p, x0) − ỹ_k over the first `samples` samples (all if 0), rad; +∞ if
-/// the model diverges. substeps = 0: AutomaticSubsteps. Excluded samples are left out.
+/// the model diverges. substeps = 0: AccurateSubsteps. Excluded samples are left out.
 /// The model is p's, extensions included (core/dynamics.h ToModel).
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p,
                               const State4d& x0, int substeps, std::size_t samples = 0);

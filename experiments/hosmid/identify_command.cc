@@ -85,6 +85,13 @@ void RunIdentify(const IdentifyArguments& a) {
   for (const std::string& input : a.inputs) recordings.push_back(ReadRecordingCsv(input));  // throws naming the row
   const std::vector<std::string>& names = a.inputs;
   const Identification result = identifier.Run(recordings, names);
+  if (result.summary.status == StatusCode::kInsufficientData) {
+    // Not an error of the input: the record cannot support the model. The result says
+    // why (status insufficient-data, usable false), exit 0.
+    WriteFileAtomically(a.output, result.ToJson());
+    std::cout << result.Report() << "  wrote " << a.output << " (no usable estimate)\n";
+    return;
+  }
   if (!result.usable()) throw std::runtime_error(result.FailureMessage());
   WriteFileAtomically(a.output, result.ToJson());
   std::cout << result.Report() << "  wrote " << a.output << "\n";

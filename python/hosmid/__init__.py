@@ -108,6 +108,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
 
     Raises ValueError on bad input; with check=True (the CLI's behaviour) an unusable
     estimate raises IdentificationError, with check=False it is returned (see .usable).
+    A record that cannot support the model (status 'insufficient-data') is returned
+    either way, unusable, as the CLI writes its result and exits 0.
     """
     records = [recordings] if isinstance(recordings, Recording) else list(recordings)
     if names is None:
@@ -116,7 +118,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
                                fix, bound, differentiator, bool(verbose))
     result = Identification(native)
-    if check and not result.usable:
+    # insufficient-data is an answer, not an error (the CLI exits 0 and writes the result).
+    if check and not result.usable and result.status != "insufficient-data":
         raise IdentificationError(result)
     return result
 
