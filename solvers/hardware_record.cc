@@ -249,8 +249,8 @@ class Generator {
       c = TrackingCommand(j, m);
     }
     const HardwareRecordOptions::Actuator& a = o_.actuator;
-    c[0] = Clip(c[0], a.tau1_command_limit);
-    c[1] = Clip(c[1], a.tau2_command_limit);
+    c[0] = Clip(c[0], a.tau1_command_limit) + 0.0;  // + 0.0: no −0 in the log
+    c[1] = Clip(c[1], a.tau2_command_limit) + 0.0;
     r_.recording.tau1[j] = c[0];
     r_.recording.tau2[j] = c[1];
     return Vector2(a.tau1_gain * Clip(c[0], a.tau1_limit), a.tau2_gain * Clip(c[1], a.tau2_limit));

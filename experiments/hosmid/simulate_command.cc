@@ -4,6 +4,12 @@
 //     [--excitation multisine|pulses|large-deflection|FILE.csv] [--duration S] [--rate HZ]
 //     [--start S] [--noise SIGMA] [--seed N] [--quantization STEP]
 //     [--initial-state THETA,THETA_D,PSI,PSI_D] [--with-states]
+//   hosmid simulate --hardware quanser|FILE.json --output FILE [--format csv|quanser]
+//     [--params paper|FILE.json] [--seed N]
+//
+// --hardware: a hardware-like record (experiments/hosmid/simulate_hardware.h); its options
+// file holds the time grid, the sensor, the actuator and the excitation, so the flags of
+// those are refused beside it.
 //
 // Every option is checked before anything runs; a bad one throws std::invalid_argument
 // naming the option, and main() prints it as one stderr line with a non-zero exit. The
@@ -19,6 +25,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -31,6 +38,7 @@
 #include "core/recording.h"
 #include "experiments/hosmid/commands.h"
 #include "experiments/hosmid/number_options.h"
+#include "experiments/hosmid/simulate_hardware.h"
 #include "solvers/simulator.h"
 
 namespace hosmid::cli {
@@ -51,10 +59,17 @@ struct SimulateArguments {
   std::string glitch_size_rad = "2e-4";
   std::string initial_state;
   bool with_states = false;
+  std::string hardware;
+  std::string format = "csv";
   // Whether the time-grid options were given (they conflict with --excitation FILE.csv).
   CLI::Option* duration_option = nullptr;
   CLI::Option* rate_option = nullptr;
   CLI::Option* start_option = nullptr;
+  CLI::Option* params_option = nullptr;
+  CLI::Option* seed_option = nullptr;
+  CLI::Option* format_option = nullptr;
+  // The flags refused with --hardware, and why (the options file's key that replaces it).
+  std::vector<std::pair<CLI::Option*, const char*>> hardware_conflicts;
 };
 
 double NonNegative(const std::string& option, const std::string& text, const char* unit) {
@@ -110,10 +125,42 @@ bool IsFileExcitation(const std::string& name) {
          std::filesystem::exists(name);
 }
 
+Parameters ReadParameters(const std::string& params) {
+  try {
+    return params == "paper" ? Parameters::Paper() : ReadParametersJson(params);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(fmt::format("--params: {}", e.what()));
+  }
+}
+
+// --hardware: the flags it replaces are refused, --params and --seed replace its values.
+void RunHardware(const SimulateArguments& a, const std::filesystem::path& output) {
+  for (const auto& [option, reason] : a.hardware_conflicts) {
+    if (option->count() > 0) {
+      throw std::invalid_argument(
+          fmt::format("{} does not apply with --hardware ({})", option->get_name(), reason));
+    }
+  }
+  HardwareRequest request;
+  request.hardware = a.hardware;
+  request.output = output;
+  request.format = RecordFormatFromString(a.format);
+  if (a.params_option->count() > 0) request.parameters = ReadParameters(a.params);
+  if (a.seed_option->count() > 0) request.seed = Seed(a.seed);
+  RunSimulateHardware(request);
+}
+
 void RunSimulate(const SimulateArguments& a) {
   // 1. Check every option before doing anything.
   const std::filesystem::path output(a.output);
   CheckOutputFile(output, "--output");  // a folder, a missing folder, read-only, ...
+  if (!a.hardware.empty()) return RunHardware(a, output);
+  if (a.format_option->count() > 0 && a.format != "csv") {
+    throw std::invalid_argument(
+        fmt::format("--format {} needs --hardware (the raw layout holds a rig's references and "
+                    "rotor speed)",
+                    a.format));
+  }
   const bool from_file = IsFileExcitation(a.excitation);
   const std::vector<std::string> known = KnownExcitationNames();
   if (!from_file && std::find(known.begin(), known.end(), a.excitation) == known.end()) {
@@ -141,12 +188,7 @@ void RunSimulate(const SimulateArguments& a) {
   options.initial_state = InitialState(a.initial_state);
 
   // 2. Parameters and torques (their readers name the problem and the row).
-  Parameters p;
-  try {
-    p = a.params == "paper" ? Parameters::Paper() : ReadParametersJson(a.params);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(fmt::format("--params: {}", e.what()));
-  }
+  const Parameters p = ReadParameters(a.params);
   std::vector<double> grid;
   if (!from_file) {
     try {
@@ -218,18 +260,24 @@ void AddSimulateCommand(CLI::App& app) {
   auto args = std::make_shared<SimulateArguments>();
   CLI::App* cmd = app.add_subcommand("simulate", "Simulate the gyroscope to a recording CSV");
   KeepArgumentsAlive(cmd, args);
-  cmd->add_option("--output", args->output, "Recording CSV to write (t, theta, psi, tau1, tau2)")
+  auto& conflicts = args->hardware_conflicts;
+  cmd->add_option("--output", args->output,
+                  "Recording CSV to write (t, theta, psi, tau1, tau2), or with --format quanser "
+                  "the raw Quanser log")
       ->required();
-  cmd->add_option("--params", args->params,
-                  "Parameters: 'paper' (Eq. 35) or a JSON file (keys h, Jy, Jz, k1..k4, "
-                  "optionally D and the extensions theta_offset, psi_offset, tau1_bias, tau2_bias, "
-                  "coulomb1, coulomb2, friction_velocity, actuator_lag; at top level or under "
-                  "\"parameters\", so an identify result replays)")
-      ->capture_default_str();
-  cmd->add_option("--excitation", args->excitation,
-                  "multisine | pulses | large-deflection | FILE.csv (time grid and torques "
-                  "from the columns t, tau1, tau2 of a CSV)")
-      ->capture_default_str();
+  args->params_option =
+      cmd->add_option("--params", args->params,
+                      "Parameters: 'paper' (Eq. 35) or a JSON file (keys h, Jy, Jz, k1..k4, "
+                      "optionally D and the extensions theta_offset, psi_offset, tau1_bias, "
+                      "tau2_bias, coulomb1, coulomb2, friction_velocity, actuator_lag; at top "
+                      "level or under \"parameters\", so an identify result replays); with "
+                      "--hardware it replaces the options' parameters")
+          ->capture_default_str();
+  conflicts.emplace_back(cmd->add_option("--excitation", args->excitation,
+                                         "multisine | pulses | large-deflection | FILE.csv (time "
+                                         "grid and torques from the columns t, tau1, tau2 of a CSV)")
+                             ->capture_default_str(),
+                         "set excitation in the hardware options file");
   args->duration_option =
       cmd->add_option("--duration", args->duration_s, "Duration, s")->capture_default_str();
   args->rate_option =
@@ -237,23 +285,46 @@ void AddSimulateCommand(CLI::App& app) {
   args->start_option =
       cmd->add_option("--start", args->start_s, "Time of the first sample, s")
           ->capture_default_str();
-  cmd->add_option("--noise", args->noise_sigma_rad,
-                  "1-sigma Gaussian noise added to theta and psi, rad")
-      ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "Seed of the noise generator")->capture_default_str();
-  cmd->add_option("--quantization", args->quantization_rad,
-                  "Potentiometer quantization step of theta and psi, rad (0 = none)")
-      ->capture_default_str();
-  cmd->add_option("--glitches", args->glitches,
-                  "Single-sample glitches added to each of theta and psi (encoder miscounts)")
-      ->capture_default_str();
-  cmd->add_option("--glitch-size", args->glitch_size_rad, "Size of each glitch, rad (sign random)")
-      ->capture_default_str();
-  cmd->add_option("--initial-state", args->initial_state,
-                  "x(t0) = THETA,THETA_D,PSI,PSI_D (rad, rad/s); default at rest");
-  cmd->add_flag("--with-states", args->with_states,
-                "Add the true (noiseless) theta_d, psi_d (rad/s) and theta_dd, psi_dd "
-                "(rad/s^2, under the torque held from each sample) columns");
+  conflicts.emplace_back(args->duration_option, "set sampling.duration_s in the hardware options file");
+  conflicts.emplace_back(args->rate_option, "set sampling.rate_hz in the hardware options file");
+  conflicts.emplace_back(args->start_option, "set sampling.start_s in the hardware options file");
+  conflicts.emplace_back(cmd->add_option("--noise", args->noise_sigma_rad,
+                                         "1-sigma Gaussian noise added to theta and psi, rad")
+                             ->capture_default_str(),
+                         "set sensor.noise_sigma in the hardware options file");
+  args->seed_option = cmd->add_option("--seed", args->seed, "Seed of the noise generator")
+                          ->capture_default_str();
+  conflicts.emplace_back(
+      cmd->add_option("--quantization", args->quantization_rad,
+                      "Potentiometer quantization step of theta and psi, rad (0 = none)")
+          ->capture_default_str(),
+      "set sensor.quantum in the hardware options file");
+  conflicts.emplace_back(
+      cmd->add_option("--glitches", args->glitches,
+                      "Single-sample glitches added to each of theta and psi (encoder miscounts)")
+          ->capture_default_str(),
+      "a hardware record has no glitches");
+  conflicts.emplace_back(
+      cmd->add_option("--glitch-size", args->glitch_size_rad, "Size of each glitch, rad (sign random)")
+          ->capture_default_str(),
+      "a hardware record has no glitches");
+  conflicts.emplace_back(cmd->add_option("--initial-state", args->initial_state,
+                                         "x(t0) = THETA,THETA_D,PSI,PSI_D (rad, rad/s); default at rest"),
+                         "set initial_state in the hardware options file");
+  conflicts.emplace_back(
+      cmd->add_flag("--with-states", args->with_states,
+                    "Add the true (noiseless) theta_d, psi_d (rad/s) and theta_dd, psi_dd "
+                    "(rad/s^2, under the torque held from each sample) columns"),
+      "its truth is the library's HardwareRecord");
+  cmd->add_option("--hardware", args->hardware,
+                  "A hardware-like record (docs/model.md, 'Hardware-like records'): 'quanser' "
+                  "(a Quanser-like gyroscope in step tracking, 60 s at 50 Hz) or a JSON file of "
+                  "its options (sampling, actuator, sensor, excitation, ...; unknown keys refused)");
+  args->format_option =
+      cmd->add_option("--format", args->format,
+                      "csv (t, theta, psi, tau1, tau2) | quanser (the raw 16-column Quanser log; "
+                      "needs --hardware)")
+          ->capture_default_str();
   cmd->callback([args] { RunSimulate(*args); });
 }
 
