@@ -116,6 +116,9 @@ class Reader {
 
 // Writes the fields into a JSON object (the same field lists as Reader).
 class Writer {
+  // ordered_json: the keys in the order Fields() visits them.
+  using Json = nlohmann::ordered_json;
+
  public:
   void Number(const char* key, double& value) { object_[key] = value; }
   void Integer(const char* key, int& value) { object_[key] = value; }
@@ -135,10 +138,10 @@ class Writer {
     fields(nested);
     object_[key] = nested.object_;
   }
-  const json& object() const { return object_; }
+  const Json& object() const { return object_; }
 
  private:
-  json object_ = json::object();
+  Json object_ = Json::object();
 };
 
 }  // namespace

@@ -69,7 +69,8 @@ std::string FormatQuanserLog(const HardwareRecord& record,
                                 -record.psi_reference[before] * kDegreesPerRadian,
                                 record.theta_reference[before] * kDegreesPerRadian};
     for (int c = 0; c < 16; ++c) {
-      out += fmt::format("{:.6f}", columns[c]);
+      // + 0.0: an exact zero prints "0.000000" (a tiny negative "-0.000000", as in the logs).
+      out += fmt::format("{:.6f}", columns[c] + 0.0);
       out += c + 1 < 16 ? '\t' : '\n';
     }
   }

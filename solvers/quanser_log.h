@@ -5,8 +5,8 @@
 // Control-Gyro-with-RL, the author's notebooks), written from a hardware-like record
 // (solvers/hardware_record.h) so that the loading path of the real logs can be tested on
 // a stand-in: tab-separated, 16 columns, no header, every number printed as C's "%f"
-// (six decimals, "-0.000000" for a tiny negative, as the logs print them), one row per
-// sample, '\n' line ends. 0-based columns:
+// (six decimals, "-0.000000" for a tiny negative as the logs print them, "0.000000" for
+// zero), one row per sample, '\n' line ends. 0-based columns:
 //
 //   0, 1   0 (unused in the logs)
 //   2      outer (red) gimbal angle, deg = −ψ
