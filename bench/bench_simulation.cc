@@ -11,6 +11,9 @@
 //   BM_CramerRaoBound                  F = Σ S_kᵀ S_k / σ² and its inverse
 //   BM_SimulateScaling/<N>             CVODE truth for N samples, complexity fit O(N)
 //   BM_OutputTrajectoryScaling/<N>     Jacobian pass for N samples, complexity fit O(N)
+//   BM_HardwareRecord/<rate_hz>/<loop> a Quanser-like record (solvers/hardware_record.h),
+//                                      60 s at 50 or 20 Hz, closed loop (1) or multisine (0):
+//                                      one CVODE call per row interval
 //
 // items_per_second = samples per second. Smoke mode (bench/support.h) keeps one
 // excitation, one Taylor order and N ∈ {1e3, 1e4}.
@@ -26,6 +29,7 @@
 #include "core/parameters.h"
 #include "core/zoh_integrator.h"
 #include "solvers/cramer_rao_bound.h"
+#include "solvers/hardware_record.h"
 #include "solvers/output_sensitivities.h"
 #include "solvers/simulator.h"
 
@@ -139,6 +143,22 @@ void BM_OutputTrajectoryScaling(benchmark::State& state) {
   state.SetComplexityN(static_cast<std::int64_t>(t.size()));
 }
 
+void BM_HardwareRecord(benchmark::State& state) {
+  HardwareRecordOptions options;
+  options.sampling.rate_hz = static_cast<double>(state.range(0));
+  options.excitation =
+      state.range(1) != 0 ? HardwareExcitation::kStepTracking : HardwareExcitation::kMultisine;
+  HardwareRecord record;
+  for (auto _ : state) {
+    record = Generate(options);
+    benchmark::DoNotOptimize(record.states.data());
+  }
+  const auto rows = static_cast<std::int64_t>(record.recording.size());
+  state.SetItemsProcessed(state.iterations() * rows);
+  state.counters["rows"] = static_cast<double>(rows);
+  state.counters["steps_per_row"] = static_cast<double>(record.cvode_steps) / static_cast<double>(rows - 1);
+}
+
 void RegisterAll(const BenchConfig& config) {
   const std::vector<std::string> excitations =
       config.smoke ? std::vector<std::string>{"multisine"} : KnownExcitationNames();
@@ -176,6 +196,14 @@ void RegisterAll(const BenchConfig& config) {
       ->Range(1'000, largest)
       ->Complexity(benchmark::oN)
       ->Unit(benchmark::kMillisecond);
+  auto* hardware = benchmark::RegisterBenchmark("BM_HardwareRecord", BM_HardwareRecord)
+                       ->ArgNames({"rate_hz", "loop"})
+                       ->Unit(benchmark::kMillisecond);
+  if (config.smoke) {
+    hardware->Args({20, 1});
+  } else {
+    hardware->Args({50, 1})->Args({20, 1})->Args({50, 0});
+  }
 }
 
 }  // namespace
