@@ -5,7 +5,8 @@
 // exactly as the program does (--fix and --bound parsed, a --config file read) and
 // validates it (estimators/identify.h Identifier: the model, the options, the
 // estimator's construction, the differentiator); the differentiator flags are parsed once
-// more into DifferentiatorOptions and validated. Bad arguments must end in a
+// more into a DifferentiatorRequest, identify's rule applied and the result validated.
+// Bad arguments must end in a
 // CLI::Error or std::invalid_argument; anything else is a bug.
 
 #include <cstddef>
@@ -16,8 +17,8 @@
 
 #include <CLI/CLI.hpp>
 
-#include "core/differentiate_recording.h"
 #include "core/differentiator_options.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/registry.h"
 #include "experiments/hosmid/commands.h"
@@ -58,17 +59,16 @@ void ParseHosmid(const std::vector<std::string>& arguments) {
   Parse(app, arguments);
 }
 
-// The differentiator flags alone, into the options identify starts from, then validated.
+// The differentiator flags alone, over the options identify starts from, then identify's
+// rule and validation (IdentifyOptionsFor).
 void ParseDifferentiatorFlags(std::vector<std::string> arguments) {
   if (arguments.size() > 1) arguments.erase(arguments.begin() + 1);  // the subcommand's name
   CLI::App app{"differentiator flags"};
   app.allow_extras();
-  hosmid::DifferentiatorOptions options = hosmid::DefaultIdentifyDifferentiatorOptions();
-  hosmid::cli::AddDifferentiatorFlags(&app, &options);
+  const hosmid::cli::DifferentiatorFlags flags(&app,
+                                               hosmid::DefaultIdentifyDifferentiatorOptions());
   Parse(app, arguments);
-  options = hosmid::WithExplicitDifferentiatorChoice(
-      options, app.count("--differentiator") > 0 || app.count("--order") > 0, app.count("--mode") > 0);
-  options.Validate();
+  hosmid::IdentifyOptionsFor(flags.Request());
 }
 
 }  // namespace

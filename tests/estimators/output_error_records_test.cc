@@ -14,6 +14,7 @@
 #include "core/differentiate_recording.h"
 #include "core/excitation.h"
 #include "core/outlier_screening.h"
+#include "estimators/differentiator_request.h"
 #include "estimators/estimator_options.h"
 #include "estimators/output_error.h"
 #include "estimators/output_error_details.h"
