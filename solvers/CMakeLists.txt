@@ -6,4 +6,4 @@ hosmid_add_library(solvers
   PUBLIC_DEPS hosmid::core
   PRIVATE_DEPS Ceres::ceres NLopt::nlopt SUNDIALS::cvodes_shared
                SUNDIALS::nvecserial_shared
-               SUNDIALS::sunnonlinsolfixedpoint_shared fmt::fmt nlohmann_json::nlohmann_json)
+               SUNDIALS::sunnonlinsolfixedpoint_shared fmt::fmt)

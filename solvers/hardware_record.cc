@@ -115,9 +115,21 @@ bool HardwareRecordOptions::IsValid(std::string* why) const {
   Checks c(why);
   std::string reason;
   c.Require(parameters.IsValid(&reason), "parameters: " + reason);
-  c.Require(!parameters.actuator_lag.has_value(),
-            "parameters: actuator_lag is not simulated in a hardware record (its actuator, "
-            "with delay, gain and limits, is simulated here)");
+  // The actuator extensions of the model: the generator simulates its actuator itself.
+  for (const ParameterInfo& info : kParameterTable) {
+    const bool of_actuator = info.extension == ModelExtension::kLag ||
+                          info.extension == ModelExtension::kDelay ||
+                          info.extension == ModelExtension::kGain ||
+                          info.extension == ModelExtension::kSaturation;
+    if (info.kind != ParameterKind::kExtension || !of_actuator) continue;
+    c.Require(!(parameters.*info.optional).has_value(),
+              fmt::format("parameters: {} is not simulated through the model in a hardware "
+                          "record: its actuator is simulated here ({})",
+                          info.name,
+                          info.extension == ModelExtension::kLag
+                              ? "no lag"
+                              : fmt::format("set actuator.{}", info.name)));
+  }
   c.Require(initial_state.allFinite(), "initial_state must be finite");
   CheckSampling(sampling, c);
   if (c.ok()) CheckActuator(actuator, sampling.rate_hz, c);

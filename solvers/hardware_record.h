@@ -57,17 +57,16 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <initializer_list>
 #include <numbers>
 #include <string>
 #include <string_view>
-#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "core/dynamics.h"
 #include "core/excitation.h"
+#include "core/options_visitor.h"
 #include "core/parameters.h"
 #include "core/recording.h"
 
@@ -160,8 +159,9 @@ struct HardwareRecordOptions {
     double disk_inertia = kQuanserDiskInertia;                 // rotor, kg·m² (rpm = h / I)
   };
 
-  // The gyroscope; springs, friction and the bias and offset extensions are simulated,
-  // the lag extension is refused (the actuator is simulated here).
+  // The gyroscope; springs, friction and the bias and offset extensions are simulated;
+  // the actuator extensions (lag, delay, gain, saturation) are refused: the actuator is
+  // simulated here, from the options below.
   Parameters parameters = QuanserLikeParameters();
   // x(t_0) = [θ, θ̇, ψ, ψ̇] at the first sample instant, rad and rad/s.
   Eigen::Vector4d initial_state = Eigen::Vector4d::Zero();
@@ -213,99 +213,20 @@ HardwareRecord Generate(const HardwareRecordOptions& options);
 /// HardwareRecordOptions::StepTracking, steps at start_s + n · step_interval_s).
 Eigen::Vector2d StepReference(const HardwareRecordOptions& options, double t);
 
-// ---- JSON keys: one field list (the Fields() pattern of estimators/strategy_options.h,
-// written for any visitor type with Number, Integer, Enum and Nested) --------------------
-
-template <typename V>
-void Fields(V& v, HardwareRecordOptions::Sampling& o) {
-  v.Number("rate_hz", o.rate_hz);
-  v.Number("duration_s", o.duration_s);
-  v.Number("start_s", o.start_s);
-  v.Number("jitter_fraction", o.jitter_fraction);
-  v.Number("missed_sample_probability", o.missed_sample_probability);
-  v.Number("stamp_resolution_s", o.stamp_resolution_s);
-}
-
-template <typename V>
-void Fields(V& v, HardwareRecordOptions::Actuator& o) {
-  v.Number("input_delay", o.input_delay);
-  v.Number("tau1_gain", o.tau1_gain);
-  v.Number("tau2_gain", o.tau2_gain);
-  v.Number("tau1_limit", o.tau1_limit);
-  v.Number("tau2_limit", o.tau2_limit);
-  v.Number("tau1_command_limit", o.tau1_command_limit);
-  v.Number("tau2_command_limit", o.tau2_command_limit);
-}
-
-template <typename V>
-void Fields(V& v, HardwareRecordOptions::Sensor& o) {
-  v.Number("quantum", o.quantum);
-  v.Number("noise_sigma", o.noise_sigma);
-}
-
-template <typename V>
-void Fields(V& v, HardwareRecordOptions::StepTracking& o) {
-  v.Number("step_interval_s", o.step_interval_s);
-  v.Number("theta_step", o.theta_step);
-  v.Number("psi_step", o.psi_step);
-  v.Number("kp11", o.kp11);
-  v.Number("kp12", o.kp12);
-  v.Number("kp21", o.kp21);
-  v.Number("kp22", o.kp22);
-  v.Number("kd11", o.kd11);
-  v.Number("kd12", o.kd12);
-  v.Number("kd21", o.kd21);
-  v.Number("kd22", o.kd22);
-}
-
-template <typename V>
-void Fields(V& v, HardwareRecordOptions::Multisine& o) {
-  v.Number("scale", o.scale);
-}
-
-template <typename V>
-void Fields(V& v, HardwareRecordOptions::Rotor& o) {
-  v.Number("spin_up_s", o.spin_up_s);
-}
-
-template <typename V>
-void Fields(V& v, HardwareRecordOptions::QuanserLog& o) {
-  v.Number("blue_torque_constant", o.blue_torque_constant);
-  v.Number("red_torque_constant", o.red_torque_constant);
-  v.Number("disk_inertia", o.disk_inertia);
-}
+// ---- JSON keys: one field list per struct (core/options_visitor.h) --------------------
 
 /// "parameters": the seven (D = Jy; a parameters file with D or extensions goes through
-/// `hosmid simulate --params`); "initial_state": theta, theta_rate, psi, psi_rate.
-template <typename V>
-void Fields(V& v, HardwareRecordOptions& o) {
-  v.Nested("parameters", [&o](auto& n) {
-    n.Number("h", o.parameters.h);
-    n.Number("Jy", o.parameters.Jy);
-    n.Number("Jz", o.parameters.Jz);
-    n.Number("k1", o.parameters.k1);
-    n.Number("k2", o.parameters.k2);
-    n.Number("k3", o.parameters.k3);
-    n.Number("k4", o.parameters.k4);
-  });
-  v.Nested("initial_state", [&o](auto& n) {
-    n.Number("theta", o.initial_state[0]);
-    n.Number("theta_rate", o.initial_state[1]);
-    n.Number("psi", o.initial_state[2]);
-    n.Number("psi_rate", o.initial_state[3]);
-  });
-  v.Object("sampling", o.sampling);
-  v.Object("actuator", o.actuator);
-  v.Object("sensor", o.sensor);
-  v.Enum("excitation", o.excitation,
-         {{"step-tracking", HardwareExcitation::kStepTracking},
-          {"multisine", HardwareExcitation::kMultisine}});
-  v.Object("step_tracking", o.step_tracking);
-  v.Object("multisine", o.multisine);
-  v.Object("rotor", o.rotor);
-  v.Object("quanser_log", o.quanser_log);
-  v.Integer("seed", o.seed);
-}
+/// `hosmid simulate --params`); "initial_state": theta, theta_rate, psi, psi_rate; then
+/// "sampling", "actuator", "sensor", "excitation" ("step-tracking" | "multisine"),
+/// "step_tracking", "multisine", "rotor", "quanser_log" with the fields' names, and "seed".
+void Fields(OptionsVisitor& v, HardwareRecordOptions& o);
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Sampling& o);
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Actuator& o);
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Sensor& o);
+void Fields(OptionsVisitor& v, HardwareRecordOptions::StepTracking& o);
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Multisine& o);
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Rotor& o);
+void Fields(OptionsVisitor& v, HardwareRecordOptions::QuanserLog& o);
 
 /// Options from a JSON object with the keys of Fields(), each optional (missing ones keep
 /// their defaults). Throws std::invalid_argument on malformed JSON, an unknown key (its

@@ -1,163 +1,99 @@
-// JSON of HardwareRecordOptions through its Fields() (solvers/hardware_record.h): the same
-// rules as the estimators' options (estimators/estimator_options.cc) — each key optional,
-// unknown keys rejected with their path and the known keys, values type-checked.
-//
-// The reader and writer here are visitors of the template Fields(); they stand in for the
-// generic JSON reader of any options struct that is not on this branch's main yet
-// (core/options_json.h on the differentiator-options branch), which can replace them.
+// The field lists of HardwareRecordOptions (solvers/hardware_record.h) and its JSON
+// through them (core/options_json.h: each key optional, unknown keys rejected with their
+// path and the known keys, values type-checked).
 
-#include <cstdint>
-#include <initializer_list>
-#include <limits>
-#include <set>
 #include <stdexcept>
 #include <string>
-#include <utility>
-#include <vector>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "core/file_checks.h"
+#include "core/options_json.h"
 #include "solvers/hardware_record.h"
 
 namespace hosmid {
-namespace {
 
-using nlohmann::json;
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Sampling& o) {
+  v.Number("rate_hz", o.rate_hz);
+  v.Number("duration_s", o.duration_s);
+  v.Number("start_s", o.start_s);
+  v.Number("jitter_fraction", o.jitter_fraction);
+  v.Number("missed_sample_probability", o.missed_sample_probability);
+  v.Number("stamp_resolution_s", o.stamp_resolution_s);
+}
 
-template <typename E>
-using Names = std::initializer_list<std::pair<const char*, E>>;
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Actuator& o) {
+  v.Number("input_delay", o.input_delay);
+  v.Number("tau1_gain", o.tau1_gain);
+  v.Number("tau2_gain", o.tau2_gain);
+  v.Number("tau1_limit", o.tau1_limit);
+  v.Number("tau2_limit", o.tau2_limit);
+  v.Number("tau1_command_limit", o.tau1_command_limit);
+  v.Number("tau2_command_limit", o.tau2_command_limit);
+}
 
-// Reads the fields of one JSON object; Finish() rejects the keys no field claimed.
-class Reader {
- public:
-  Reader(const json& object, std::string path) : object_(object), path_(std::move(path)) {
-    if (!object_.is_object()) throw std::invalid_argument(fmt::format("{} must be a JSON object", Name()));
-  }
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Sensor& o) {
+  v.Number("quantum", o.quantum);
+  v.Number("noise_sigma", o.noise_sigma);
+}
 
-  void Number(const char* key, double& value) {
-    if (const json* v = Claim(key)) {
-      if (!v->is_number()) throw TypeError(key, "a number");
-      value = v->get<double>();
-    }
-  }
-  void Integer(const char* key, int& value) {
-    if (const json* v = Claim(key)) {
-      const bool fits = v->is_number_integer() &&
-                        (v->is_number_unsigned()
-                             ? v->get<std::uint64_t>() <= std::uint64_t{std::numeric_limits<int>::max()}
-                             : v->get<std::int64_t>() >= std::numeric_limits<int>::min() &&
-                                   v->get<std::int64_t>() <= std::numeric_limits<int>::max());
-      if (!fits) throw TypeError(key, "an integer within the range of int");
-      value = v->get<int>();
-    }
-  }
-  template <typename E>
-  void Enum(const char* key, E& value, Names<E> names) {
-    if (const json* v = Claim(key)) {
-      std::string known;
-      for (const auto& [label, enumerator] : names) {
-        if (v->is_string() && v->get<std::string>() == label) {
-          value = enumerator;
-          return;
-        }
-        known += (known.empty() ? "" : ", ") + std::string(label);
-      }
-      throw std::invalid_argument(
-          fmt::format("{}: '{}' must be one of {} (got {})", Name(), Path(key), known, v->dump()));
-    }
-  }
-  template <typename T>
-  void Object(const char* key, T& value) {
-    Nested(key, [&value](Reader& nested) { Fields(nested, value); });
-  }
-  template <typename F>
-  void Nested(const char* key, F&& fields) {
-    if (const json* v = Claim(key)) {
-      Reader nested(*v, Path(key));
-      fields(nested);
-      nested.Finish();
-    }
-  }
+void Fields(OptionsVisitor& v, HardwareRecordOptions::StepTracking& o) {
+  v.Number("step_interval_s", o.step_interval_s);
+  v.Number("theta_step", o.theta_step);
+  v.Number("psi_step", o.psi_step);
+  v.Number("kp11", o.kp11);
+  v.Number("kp12", o.kp12);
+  v.Number("kp21", o.kp21);
+  v.Number("kp22", o.kp22);
+  v.Number("kd11", o.kd11);
+  v.Number("kd12", o.kd12);
+  v.Number("kd21", o.kd21);
+  v.Number("kd22", o.kd22);
+}
 
-  void Finish() const {
-    for (const auto& [key, unused] : object_.items()) {
-      if (claimed_.count(key) == 0) {
-        std::string known;
-        for (const std::string& k : declared_) known += (known.empty() ? "" : ", ") + k;
-        throw std::invalid_argument(
-            fmt::format("{}: unknown key '{}' (known keys: {})", Name(), Path(key), known));
-      }
-    }
-  }
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Multisine& o) { v.Number("scale", o.scale); }
 
- private:
-  const json* Claim(const char* key) {
-    declared_.emplace_back(key);
-    const auto it = object_.find(key);
-    if (it == object_.end()) return nullptr;
-    claimed_.insert(key);
-    return &*it;
-  }
-  std::string Name() const {
-    return path_.empty() ? "hardware record options" : "hardware record options '" + path_ + "'";
-  }
-  std::string Path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  std::invalid_argument TypeError(const char* key, const char* expected) const {
-    return std::invalid_argument(fmt::format("{}: '{}' must be {}", Name(), Path(key), expected));
-  }
+void Fields(OptionsVisitor& v, HardwareRecordOptions::Rotor& o) { v.Number("spin_up_s", o.spin_up_s); }
 
-  const json& object_;
-  std::string path_;
-  std::set<std::string> claimed_;
-  std::vector<std::string> declared_;
-};
+void Fields(OptionsVisitor& v, HardwareRecordOptions::QuanserLog& o) {
+  v.Number("blue_torque_constant", o.blue_torque_constant);
+  v.Number("red_torque_constant", o.red_torque_constant);
+  v.Number("disk_inertia", o.disk_inertia);
+}
 
-// Writes the fields into a JSON object (the same field lists as Reader).
-class Writer {
-  // ordered_json: the keys in the order Fields() visits them.
-  using Json = nlohmann::ordered_json;
-
- public:
-  void Number(const char* key, double& value) { object_[key] = value; }
-  void Integer(const char* key, int& value) { object_[key] = value; }
-  template <typename E>
-  void Enum(const char* key, E& value, Names<E> names) {
-    for (const auto& [label, enumerator] : names) {
-      if (enumerator == value) object_[key] = label;
-    }
-  }
-  template <typename T>
-  void Object(const char* key, T& value) {
-    Nested(key, [&value](Writer& nested) { Fields(nested, value); });
-  }
-  template <typename F>
-  void Nested(const char* key, F&& fields) {
-    Writer nested;
-    fields(nested);
-    object_[key] = nested.object_;
-  }
-  const Json& object() const { return object_; }
-
- private:
-  Json object_ = Json::object();
-};
-
-}  // namespace
+void Fields(OptionsVisitor& v, HardwareRecordOptions& o) {
+  v.Nested("parameters", [&o](OptionsVisitor& n) {
+    n.Number("h", o.parameters.h);
+    n.Number("Jy", o.parameters.Jy);
+    n.Number("Jz", o.parameters.Jz);
+    n.Number("k1", o.parameters.k1);
+    n.Number("k2", o.parameters.k2);
+    n.Number("k3", o.parameters.k3);
+    n.Number("k4", o.parameters.k4);
+  });
+  v.Nested("initial_state", [&o](OptionsVisitor& n) {
+    n.Number("theta", o.initial_state[0]);
+    n.Number("theta_rate", o.initial_state[1]);
+    n.Number("psi", o.initial_state[2]);
+    n.Number("psi_rate", o.initial_state[3]);
+  });
+  v.Object("sampling", o.sampling);
+  v.Object("actuator", o.actuator);
+  v.Object("sensor", o.sensor);
+  v.Enum("excitation", o.excitation,
+         EnumNames<HardwareExcitation>{{"step-tracking", HardwareExcitation::kStepTracking},
+                                       {"multisine", HardwareExcitation::kMultisine}});
+  v.Object("step_tracking", o.step_tracking);
+  v.Object("multisine", o.multisine);
+  v.Object("rotor", o.rotor);
+  v.Object("quanser_log", o.quanser_log);
+  v.Integer("seed", o.seed);
+}
 
 HardwareRecordOptions HardwareRecordOptionsFromJson(std::string_view json_text) {
-  json document;
-  try {
-    document = json::parse(json_text);
-  } catch (const json::exception& e) {  // parse_error; out_of_range: a number beyond a double
-    throw std::invalid_argument(
-        fmt::format("hardware record options are not valid JSON: {}", e.what()));
-  }
   HardwareRecordOptions options;
-  Reader reader(document, "");
-  Fields(reader, options);
-  reader.Finish();
+  ReadOptionsJson(json_text, [&options](OptionsVisitor& v) { Fields(v, options); },
+                  "hardware record options");
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument("invalid hardware record options: " + why);
   return options;
@@ -174,9 +110,7 @@ HardwareRecordOptions ReadHardwareRecordOptionsJson(const std::string& path) {
 
 std::string HardwareRecordOptionsToJson(const HardwareRecordOptions& options) {
   HardwareRecordOptions copy = options;
-  Writer writer;
-  Fields(writer, copy);
-  return writer.object().dump(2);
+  return OptionsToJson([&copy](OptionsVisitor& v) { Fields(v, copy); });
 }
 
 }  // namespace hosmid

@@ -149,7 +149,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"simulate --hardware missing.json --output out.csv",
                 "--hardware: cannot open hardware options file 'missing.json'"},
         BadCase{"simulate --hardware quanser --output out.csv --params lag.json",
-                "--hardware: parameters: actuator_lag is not simulated in a hardware record"},
+                "--hardware: parameters: actuator_lag is not simulated through the model"},
         BadCase{"simulate --hardware quanser --output out.csv --rate 20",
                 "--rate does not apply with --hardware (set sampling.rate_hz in the hardware "
                 "options file)"},

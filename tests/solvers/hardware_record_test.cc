@@ -20,8 +20,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/excitation.h"
 #include "core/recording.h"
 #include "solvers/quanser_log.h"
+#include "solvers/simulator.h"
 #include "tests/support/command_line.h"
 #include "tests/support/reference_integrator.h"
 
@@ -133,6 +135,36 @@ TEST_P(HardwareActuatorTest, TruthMatchesTheLoggedCommandsDelayedClippedAndScale
     EXPECT_EQ(r.applied.tau1[first + k],
               o.actuator.tau1_gain * Clip(r.recording.tau1[k], o.actuator.tau1_limit));
   }
+}
+
+// The other way round: the model's actuator extensions (docs/conventions.md §1a) given the
+// generator's actuator values reproduce its truth from the record as logged, stamps
+// exact. From rest: before the first command acts (d > 0) the generator applies no torque,
+// the model the first command — zero at rest in both excitations.
+TEST_P(HardwareActuatorTest, ModelActuatorExtensionsReproduceTheTruth) {
+  const auto [excitation, delay_periods] = GetParam();
+  HardwareRecordOptions o = ShortOptions(excitation, delay_periods);
+  o.sampling.stamp_resolution_s = 0.0;
+  o.initial_state.setZero();
+  const HardwareRecord r = Generate(o);
+  Parameters p = o.parameters;
+  p.input_delay = o.actuator.input_delay;
+  p.tau1_gain = o.actuator.tau1_gain;
+  p.tau2_gain = o.actuator.tau2_gain;
+  p.tau1_limit = o.actuator.tau1_limit;
+  p.tau2_limit = o.actuator.tau2_limit;
+  ASSERT_EQ(r.recording.tau1.front(), 0.0);
+  ASSERT_EQ(r.recording.tau2.front(), 0.0);
+  const SimulationResult model = Simulate(p, ExcitationFromRecording(r.recording));
+  ASSERT_EQ(model.states.size(), r.states.size());
+  double error = 0.0, motion = 0.0;
+  for (std::size_t k = 0; k < r.states.size(); ++k) {
+    error = std::max({error, std::abs(model.states[k][0] - r.states[k][0]),
+                      std::abs(model.states[k][2] - r.states[k][2])});
+    motion = std::max({motion, std::abs(r.states[k][0]), std::abs(r.states[k][2])});
+  }
+  EXPECT_LT(error, 1e-9);
+  EXPECT_GT(motion, 0.1);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -410,6 +442,11 @@ TEST(HardwareRecordOptionsTest, InvalidOptionsAreRejectedByName) {
       {[](HardwareRecordOptions& o) { o.sensor.quantum = std::nan(""); }, "sensor.quantum"},
       {[](HardwareRecordOptions& o) { o.parameters.Jy = -1.0; }, "parameters: "},
       {[](HardwareRecordOptions& o) { o.parameters.actuator_lag = 0.01; }, "actuator_lag is not simulated"},
+      {[](HardwareRecordOptions& o) { o.parameters.input_delay = -0.01; },
+       "parameters: input_delay is not simulated through the model in a hardware record: its "
+       "actuator is simulated here (set actuator.input_delay)"},
+      {[](HardwareRecordOptions& o) { o.parameters.tau2_limit = 0.2; }, "set actuator.tau2_limit"},
+      {[](HardwareRecordOptions& o) { o.parameters.tau1_gain = 1.8; }, "set actuator.tau1_gain"},
       {[](HardwareRecordOptions& o) { o.step_tracking.step_interval_s = 0.0; }, "step_tracking.step_interval_s"},
       {[](HardwareRecordOptions& o) { o.rotor.spin_up_s = -2.0; }, "rotor.spin_up_s"},
       {[](HardwareRecordOptions& o) { o.seed = -3; }, "seed must be ≥ 0"},
