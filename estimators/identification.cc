@@ -102,6 +102,11 @@ std::string Identification::Report() const {
     }
   }
   if (rotor) out += "  rotor: " + rotor->Describe() + "\n";
+  if (s.status == StatusCode::kInsufficientData) {
+    // No table presented as a result: the reason alone.
+    out += "  no usable estimate: " + s.message + "\n";
+    return out;
+  }
   out += ParameterLines(s, estimator_options.output_error.fixed);
   // The model line and the glitches of a strategy that selects a structure (its details).
   static const OutputErrorDetails kNone;

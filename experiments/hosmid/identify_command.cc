@@ -109,6 +109,13 @@ void RunIdentify(const IdentifyArguments& a) {
   const std::vector<std::string>& names = a.inputs;
   Identification result = identifier->Run(recordings, names);
   result.rotor = rotor;
+  if (result.summary.status == StatusCode::kInsufficientData) {
+    // Not an error of the input: the record cannot support the model. The result says
+    // why (status insufficient-data, usable false), exit 0.
+    WriteFileAtomically(a.output, result.ToJson());
+    std::cout << result.Report() << "  wrote " << a.output << " (no usable estimate)\n";
+    return;
+  }
   if (!result.usable()) throw std::runtime_error(result.FailureMessage());
   WriteFileAtomically(a.output, result.ToJson());
   std::cout << result.Report() << "  wrote " << a.output << "\n";

@@ -131,6 +131,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
 
     Raises ValueError on bad input; with check=True (the CLI's behaviour) an unusable
     estimate raises IdentificationError, with check=False it is returned (see .usable).
+    A record that cannot support the model (status 'insufficient-data') is returned
+    either way, unusable, as the CLI writes its result and exits 0.
     """
     single = isinstance(recordings, (Recording, str, _os.PathLike))
     given = [recordings] if single else list(recordings)
@@ -147,7 +149,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
                                fix, bound, differentiator, bool(verbose),
                                None if rotor_inertia is None else float(rotor_inertia))
     result = Identification(native)
-    if check and not result.usable:
+    # insufficient-data is an answer, not an error (the CLI exits 0 and writes the result).
+    if check and not result.usable and result.status != "insufficient-data":
         raise IdentificationError(result)
     return result
 
