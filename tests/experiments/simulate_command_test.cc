@@ -240,7 +240,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"simulate --output out.csv --excitation backwards_torques.csv",
                 "row 4: time is not strictly increasing: it runs backwards"},
         BadCase{"simulate --output out.csv --excitation gap_torques.csv --columns 't=0:ms,tau1=1,tau2=2:V'",
-                "--columns: column map entry 'tau2=2:V': V needs its torque constant as a scale"},
+                "--columns: column map entry 'tau2=2:V': a torque in V needs its torque constant as a scale"},
         BadCase{"simulate --output out.csv --columns 't=0,tau1=1,tau2=2'", "--columns applies to a torque CSV file"},
         BadCase{"simulate --output out.csv --excitation one_row.csv", "too few samples: 1"},
         BadCase{"simulate --output out.csv --excitation gap_torques.csv --rate 10", "do not apply with --excitation FILE.csv"},

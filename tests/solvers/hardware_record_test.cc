@@ -22,6 +22,7 @@
 
 #include "core/excitation.h"
 #include "core/recording.h"
+#include "core/time_axis.h"
 #include "solvers/quanser_log.h"
 #include "solvers/simulator.h"
 #include "tests/support/command_line.h"
@@ -288,9 +289,12 @@ TEST(HardwareRecordTest, WithoutJitterAndMissesTheRecordIsUniform) {
   const HardwareRecord r = Generate(o);
   EXPECT_EQ(r.recording.size(), 201u);
   EXPECT_NO_THROW(r.recording.Validate());
-  // With jitter the stamps are not uniform, and the nominal reader says so.
+  EXPECT_EQ(PiecesOfLog(r.recording, "log").front().time_axis.stamps, TimeStamps::kUniform);
+  // With jitter the stamps are valid as logged, and the time axis says they are jittered.
   o.sampling.jitter_fraction = 0.017;
-  EXPECT_THROW(Generate(o).recording.Validate(), std::invalid_argument);
+  const Recording jittered = Generate(o).recording;
+  EXPECT_NO_THROW(jittered.Validate());
+  EXPECT_EQ(PiecesOfLog(jittered, "log").front().time_axis.stamps, TimeStamps::kJittered);
 }
 
 // Settles near the reference over the last second before each step, every gimbal
