@@ -84,19 +84,38 @@ bool OutlierScreeningOptions::IsValid(std::string* why) const {
 }
 
 double QuantizationStep(std::span<const double> y) {
-  double q = std::numeric_limits<double>::infinity();
+  // The candidates: the smallest distinct nonzero steps (a few samples off the grid —
+  // missed samples bridged by interpolation, a glitch — make the very smallest step a
+  // stray one; the grid's own step is then among the next).
+  constexpr std::size_t kCandidates = 8;
+  std::vector<double> steps;
+  steps.reserve(y.size());
   for (std::size_t k = 1; k < y.size(); ++k) {
     const double step = std::abs(y[k] - y[k - 1]);
-    if (step > 0.0) q = std::min(q, step);
+    if (step > 0.0) steps.push_back(step);
   }
-  if (!std::isfinite(q)) return 0.0;
-  std::size_t steps = 0, whole = 0;
-  for (std::size_t k = 1; k < y.size(); ++k) {
-    const double ratio = std::abs(y[k] - y[k - 1]) / q;
-    ++steps;
-    if (std::abs(ratio - std::round(ratio)) < 1e-3) ++whole;
+  if (steps.empty()) return 0.0;
+  std::vector<double> sorted = steps;
+  std::sort(sorted.begin(), sorted.end());
+  // Distinct steps (to 1e-6 relative) that recur: a grid's step does, a stray one not.
+  const std::size_t recurring = std::max<std::size_t>(3, sorted.size() / 200);
+  std::vector<double> candidates;
+  for (std::size_t i = 0; i < sorted.size() && candidates.size() < kCandidates;) {
+    std::size_t j = i;
+    while (j < sorted.size() && sorted[j] <= sorted[i] * (1.0 + 1e-6)) ++j;
+    if (j - i >= recurring) candidates.push_back(sorted[i]);
+    i = j;
   }
-  return static_cast<double>(whole) >= 0.95 * static_cast<double>(steps) ? q : 0.0;
+  if (candidates.empty()) candidates.push_back(sorted.front());
+  for (double q : candidates) {
+    std::size_t whole = 0;
+    for (std::size_t k = 1; k < y.size(); ++k) {
+      const double ratio = std::abs(y[k] - y[k - 1]) / q;
+      if (std::abs(ratio - std::round(ratio)) < 1e-3) ++whole;
+    }
+    if (static_cast<double>(whole) >= 0.95 * static_cast<double>(y.size() - 1)) return q;
+  }
+  return 0.0;
 }
 
 SpikeScreen ScreenSpikes(std::span<const double> y, const OutlierScreeningOptions& options) {

@@ -130,6 +130,10 @@ struct EstimatorTraits {
   // It takes several records in one call; false: more than one is refused
   // (kInvalidData naming why).
   bool several_records = true;
+  // It holds parameters at given values and within bounds (the request's fixed and
+  // bounds); false: a request with them is refused (the equation-error strategies
+  // solve for every parameter).
+  bool holds_fixed = false;
 };
 
 class Estimator {

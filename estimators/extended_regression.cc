@@ -1,5 +1,6 @@
 #include "estimators/extended_regression.h"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <vector>
@@ -39,8 +40,8 @@ struct Regressors {
 // The parameters of the regression's coefficients p (the candidate columns; known values
 // in place): with the gain group the pitch ones scaled by g1, the yaw ones by g2; the
 // offsets or biases from the constants, Coulomb torques clamped at 0.
-Parameters ParametersOf(double (&p)[kColumns], const EquationErrorData& w, const ModelStructure& structure,
-                        double friction_velocity, const std::map<std::string, double>& known) {
+Parameters ParametersOf(double (&p)[kColumns], const ModelStructure& structure, double friction_velocity,
+                        const std::map<std::string, double>& known, const double (&limit)[2]) {
   const bool constant = structure.Has(ModelExtension::kOffsets) || structure.Has(ModelExtension::kBias);
   const bool gain = structure.Has(ModelExtension::kGain);
   // The gains' scale: pitch parameters are over g1, yaw ones over g2; with h known
@@ -66,10 +67,10 @@ Parameters ParametersOf(double (&p)[kColumns], const EquationErrorData& w, const
   q.k3 = g2 * p[kK3];
   q.k4 = g2 * p[kK4];
   q.friction_velocity = friction_velocity;
-  // The limits, not in the regression: the largest commands (nothing clipped).
+  // The limits: fitted to the needed torques (SaturationRows), or the largest commands.
   StructureDefaults defaults;
-  defaults.tau1_limit = w.tau1.size() > 0 ? std::max(w.tau1.cwiseAbs().maxCoeff(), 1e-300) : 1.0;
-  defaults.tau2_limit = w.tau2.size() > 0 ? std::max(w.tau2.cwiseAbs().maxCoeff(), 1e-300) : 1.0;
+  defaults.tau1_limit = limit[0];
+  defaults.tau2_limit = limit[1];
   q = WithStructure(q, structure, defaults);
   if (gain) {
     q.tau1_gain = g1;
@@ -93,49 +94,41 @@ Parameters ParametersOf(double (&p)[kColumns], const EquationErrorData& w, const
   return q;
 }
 
-}  // namespace
+// The regression of one structure: its unknown columns (known values on the torque
+// side) and each row's regressors.
+class Regression {
+ public:
+  Regression(const EquationErrorData& w, const ModelStructure& structure, double friction_velocity,
+             const std::map<std::string, double>& known)
+      : w_(w), friction_velocity_(friction_velocity), gain_(structure.Has(ModelExtension::kGain)) {
+    const bool constant = structure.Has(ModelExtension::kOffsets) || structure.Has(ModelExtension::kBias);
+    const bool friction = structure.Has(ModelExtension::kFriction);
+    const bool lag = structure.Has(ModelExtension::kLag);
+    // Values known beforehand (fixed parameters; k1 = k3 = 0 without springs) leave the
+    // unknowns: their terms move to the torque side. With the gain group the regression
+    // estimates every pitch parameter over g1 and every yaw one over g2 (h split into h/g1
+    // and h/g2): a known h, or a known gain, sets the scale afterwards.
+    auto given = [&](const char* name) -> std::optional<double> {
+      const auto it = known.find(name);
+      return it == known.end() ? std::nullopt : std::optional<double>(it->second);
+    };
+    if (!gain_) value_of_[kH] = given("h");
+    value_of_[kJy] = gain_ ? std::nullopt : given("Jy");
+    value_of_[kJz] = gain_ ? std::nullopt : given("Jz");
+    const char* ks[4] = {"k1", "k2", "k3", "k4"};
+    for (int i = 0; i < 4; ++i) value_of_[kK1 + i] = gain_ ? std::nullopt : given(ks[i]);
+    if (!structure.springs) value_of_[kK1] = value_of_[kK3] = 0.0;
+    for (int c = 0; c < kColumns; ++c) {
+      const bool in_model = c < kE1 ? (c != kHYaw || gain_) : (c <= kE2 ? constant : c <= kC2 ? friction : lag);
+      if (in_model && !value_of_[c]) unknowns_.push_back(c);
+    }
+  }
 
-ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, const ModelStructure& structure,
-                                                 double friction_velocity, double max_condition_number,
-                                                 const std::map<std::string, double>& known) {
-  ExtendedRegressionResult r;
-  const Eigen::Index n = w.size();
-  const bool constant = structure.Has(ModelExtension::kOffsets) || structure.Has(ModelExtension::kBias);
-  const bool friction = structure.Has(ModelExtension::kFriction);
-  const bool lag = structure.Has(ModelExtension::kLag);
-  const bool gain = structure.Has(ModelExtension::kGain);
-  // Values known beforehand (fixed parameters; k1 = k3 = 0 without springs) leave the
-  // unknowns: their terms move to the torque side. With the gain group the regression
-  // estimates every pitch parameter over g1 and every yaw one over g2 (h split into h/g1
-  // and h/g2): a known h, or a known gain, sets the scale afterwards.
-  std::optional<double> value_of[kColumns];
-  auto given = [&](const char* name) -> std::optional<double> {
-    const auto it = known.find(name);
-    return it == known.end() ? std::nullopt : std::optional<double>(it->second);
-  };
-  if (!gain) value_of[kH] = given("h");
-  value_of[kJy] = gain ? std::nullopt : given("Jy");
-  value_of[kJz] = gain ? std::nullopt : given("Jz");
-  const char* ks[4] = {"k1", "k2", "k3", "k4"};
-  for (int i = 0; i < 4; ++i) value_of[kK1 + i] = gain ? std::nullopt : given(ks[i]);
-  if (!structure.springs) value_of[kK1] = value_of[kK3] = 0.0;
-  std::vector<int> unknowns;
-  for (int c = 0; c < kColumns; ++c) {
-    const bool in_model = c < kE1 ? (c != kHYaw || gain) : (c <= kE2 ? constant : c <= kC2 ? friction : lag);
-    if (in_model && !value_of[c]) unknowns.push_back(c);
-  }
-  const int columns = static_cast<int>(unknowns.size());
-  if (n < columns + 2) {
-    r.status = Status(StatusCode::kInvalidData, fmt::format("extended regression needs more than {} samples", columns));
-    return r;
-  }
-  // dτ/dt by central differences within the row's record (one-sided at its ends).
-  auto rate = [&](const Eigen::VectorXd& u, Eigen::Index k) {
-    const EquationErrorData::Piece& piece = w.PieceOf(k);
-    const Eigen::Index a = std::max<Eigen::Index>(k - 1, piece.begin), b = std::min<Eigen::Index>(k + 1, piece.end - 1);
-    return (u[b] - u[a]) / (static_cast<double>(b - a) * piece.sample_time_s);
-  };
-  auto regressors = [&](Eigen::Index k) {
+  int columns() const { return static_cast<int>(unknowns_.size()); }
+
+  // Row k's regressors, the known columns' terms moved to the torque side.
+  Regressors At(Eigen::Index k) const {
+    const EquationErrorData& w = w_;
     Regressors g;
     const double c = std::cos(w.theta[k]);
     const double s = std::sin(w.theta[k]);
@@ -143,52 +136,215 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, con
     g.value[0][kJy] = w.theta_dd[k] + w.psi_d[k] * w.psi_d[k] * s * c;
     g.value[0][kK1] = w.theta[k];
     g.value[0][kK2] = w.theta_d[k];
-    g.value[1][gain ? kHYaw : kH] = -w.theta_d[k] * c;
+    g.value[1][gain_ ? kHYaw : kH] = -w.theta_d[k] * c;
     g.value[1][kJy] = -s * s * w.psi_dd[k] - 2.0 * s * c * w.theta_d[k] * w.psi_d[k];
     g.value[1][kJz] = w.psi_dd[k];
     g.value[1][kK3] = w.psi[k];
     g.value[1][kK4] = w.psi_d[k];
     g.value[0][kE1] = g.value[1][kE2] = 1.0;
-    g.value[0][kC1] = std::tanh(w.theta_d[k] / friction_velocity);
-    g.value[1][kC2] = std::tanh(w.psi_d[k] / friction_velocity);
-    g.value[0][kLag] = rate(w.tau1, k);
-    g.value[1][kLag] = rate(w.tau2, k);
+    g.value[0][kC1] = std::tanh(w.theta_d[k] / friction_velocity_);
+    g.value[1][kC2] = std::tanh(w.psi_d[k] / friction_velocity_);
+    g.value[0][kLag] = Rate(w.tau1, k);
+    g.value[1][kLag] = Rate(w.tau2, k);
     g.torque[0] = w.tau1[k];
     g.torque[1] = w.tau2[k];
     for (int ch = 0; ch < 2; ++ch) {
       for (int col = 0; col < kColumns; ++col) {
-        if (value_of[col]) g.torque[ch] -= *value_of[col] * g.value[ch][col];
+        if (value_of_[col]) g.torque[ch] -= *value_of_[col] * g.value[ch][col];
       }
     }
     return g;
-  };
-  auto fill = [&](Eigen::Index k, auto& pitch, auto& yaw) {
-    const Regressors g = regressors(k);
-    for (int j = 0; j < columns; ++j) {
-      pitch[j] = g.value[0][unknowns[static_cast<std::size_t>(j)]];
-      yaw[j] = g.value[1][unknowns[static_cast<std::size_t>(j)]];
+  }
+
+  // Column-scaled least squares over the rows whose `use` flag is set (per channel; all
+  // rows when empty), each channel re-weighted by its first-pass residual RMS.
+  LeastSquaresSolution Solve(const std::vector<unsigned char> (&use)[2], double max_condition_number) const {
+    const int columns = this->columns();
+    auto fill = [&](Eigen::Index k, auto& pitch, auto& yaw) {
+      const Regressors g = At(k);
+      for (int j = 0; j < columns; ++j) {
+        pitch[j] = g.value[0][unknowns_[static_cast<std::size_t>(j)]];
+        yaw[j] = g.value[1][unknowns_[static_cast<std::size_t>(j)]];
+      }
+      pitch[columns] = g.torque[0];
+      yaw[columns] = g.torque[1];
+      // A row left out is a zero row: it adds nothing to the factor.
+      if (!use[0].empty() && use[0][static_cast<std::size_t>(k)] == 0) pitch.setZero();
+      if (!use[1].empty() && use[1][static_cast<std::size_t>(k)] == 0) yaw.setZero();
+    };
+    // Named references, not a structured binding: clang 14 (the sanitizer and fuzz
+    // builds) cannot capture a binding in the lambda below.
+    const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors = ChannelFactors(w_, columns + 1, 0.0, fill);
+    const Eigen::MatrixXd& pitch_factor = factors.first;
+    const Eigen::MatrixXd& yaw_factor = factors.second;
+    auto solve = [&](double pitch_weight, double yaw_weight) {
+      RowBlockQr both(columns + 1);
+      both.AddRows(pitch_weight * pitch_factor);
+      both.AddRows(yaw_weight * yaw_factor);
+      return FirstSolution(SolveScaledLeastSquaresFromFactor(both.R(), columns, max_condition_number), 2 * w_.size());
+    };
+    LeastSquaresSolution ls = solve(1.0, 1.0);
+    if (ls.coefficients.allFinite() && ls.coefficients.size() == columns) {
+      const double rms_pitch = ResidualNormFromFactor(pitch_factor, ls.coefficients);
+      const double rms_yaw = ResidualNormFromFactor(yaw_factor, ls.coefficients);
+      if (rms_pitch > 0.0 && rms_yaw > 0.0 && std::isfinite(rms_pitch) && std::isfinite(rms_yaw)) {
+        ls = solve(1.0 / rms_pitch, 1.0 / rms_yaw);
+      }
     }
-    pitch[columns] = g.torque[0];
-    yaw[columns] = g.torque[1];
-  };
-  // Named references, not a structured binding: clang 14 (the sanitizer and fuzz
-  // builds) cannot capture a binding in the lambda below.
-  const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors = ChannelFactors(w, columns + 1, 0.0, fill);
-  const Eigen::MatrixXd& pitch_factor = factors.first;
-  const Eigen::MatrixXd& yaw_factor = factors.second;
-  auto solve = [&](double pitch_weight, double yaw_weight) {
-    RowBlockQr both(columns + 1);
-    both.AddRows(pitch_weight * pitch_factor);
-    both.AddRows(yaw_weight * yaw_factor);
-    return FirstSolution(SolveScaledLeastSquaresFromFactor(both.R(), columns, max_condition_number), 2 * n);
-  };
-  LeastSquaresSolution ls = solve(1.0, 1.0);
-  if (ls.coefficients.allFinite() && ls.coefficients.size() == columns) {
-    const double rms_pitch = ResidualNormFromFactor(pitch_factor, ls.coefficients);
-    const double rms_yaw = ResidualNormFromFactor(yaw_factor, ls.coefficients);
-    if (rms_pitch > 0.0 && rms_yaw > 0.0 && std::isfinite(rms_pitch) && std::isfinite(rms_yaw)) {
-      ls = solve(1.0 / rms_pitch, 1.0 / rms_yaw);
+    return ls;
+  }
+
+  // The command row k of channel ch needed under coefficients c (the model's torque over
+  // the gain): the logged command less the row's equation error.
+  double Needed(const Eigen::VectorXd& c, Eigen::Index k, int ch) const {
+    const Regressors g = At(k);
+    double model = 0.0;
+    for (int j = 0; j < columns(); ++j) model += c[j] * g.value[ch][unknowns_[static_cast<std::size_t>(j)]];
+    return (ch == 0 ? w_.tau1[k] : w_.tau2[k]) - (g.torque[ch] - model);
+  }
+
+  // The coefficients of every candidate column (known values in place).
+  void Coefficients(const Eigen::VectorXd& c, double (&p)[kColumns]) const {
+    for (int col = 0; col < kColumns; ++col) p[col] = value_of_[col].value_or(0.0);
+    for (int j = 0; j < columns(); ++j) p[unknowns_[static_cast<std::size_t>(j)]] = c[j];
+  }
+
+ private:
+  // dτ/dt by central differences within the row's record (one-sided at its ends).
+  double Rate(const Eigen::VectorXd& u, Eigen::Index k) const {
+    const EquationErrorData::Piece& piece = w_.PieceOf(k);
+    const Eigen::Index a = std::max<Eigen::Index>(k - 1, piece.begin);
+    const Eigen::Index b = std::min<Eigen::Index>(k + 1, piece.end - 1);
+    return (u[b] - u[a]) / (static_cast<double>(b - a) * piece.sample_time_s);
+  }
+
+  const EquationErrorData& w_;
+  double friction_velocity_;
+  bool gain_;
+  std::optional<double> value_of_[kColumns];
+  std::vector<int> unknowns_;
+};
+
+// ---- Saturation -------------------------------------------------------------------------
+// The clipped rows would bias the regression (their applied torque is the limit, not the
+// logged command): it is solved on the rows whose commands stay below a threshold within
+// kSaturationGuardSamples (the derivative estimates spread a clip's torque step over a few
+// samples), first kSaturationFirstThreshold × the channel's largest command — below the
+// lowest limit a record is expected to have — then, once a limit is fitted, just below
+// it. Each limit is the L of clip(τ, ±L) that best matches the needed commands of every
+// row in least squares (FitLimit).
+constexpr Eigen::Index kSaturationGuardSamples = 5;
+constexpr double kSaturationFirstThreshold = 0.3;
+constexpr double kSaturationSecondThreshold = 0.9;  // × the first pass's limit
+constexpr int kLimitGridPoints = 200;
+
+// The rows whose |command| stays ≤ threshold from k − guard to k + guard within its piece.
+std::vector<unsigned char> RowsBelow(const EquationErrorData& w, const Eigen::VectorXd& tau, double threshold) {
+  const Eigen::Index n = w.size();
+  std::vector<unsigned char> use(static_cast<std::size_t>(n), 0);
+  for (const EquationErrorData::Piece& piece : w.pieces) {
+    for (Eigen::Index k = piece.begin; k < piece.end; ++k) {
+      bool below = true;
+      const Eigen::Index a = std::max(piece.begin, k - kSaturationGuardSamples);
+      const Eigen::Index b = std::min(piece.end - 1, k + kSaturationGuardSamples);
+      for (Eigen::Index j = a; j <= b && below; ++j) below = std::abs(tau[j]) <= threshold;
+      use[static_cast<std::size_t>(k)] = below ? 1 : 0;
     }
+  }
+  return use;
+}
+
+double Clip(double tau, double limit) { return std::clamp(tau, -limit, limit); }
+
+// argmin over L ∈ (0, peak] of Σ_k (needed_k − clip(τ_k, L))²: a grid of fractions of
+// the peak, then a golden-section refinement between the best point's neighbours.
+double FitLimit(const Eigen::VectorXd& tau, const std::vector<double>& needed, double peak) {
+  auto cost = [&](double limit) {
+    double sum = 0.0;
+    for (Eigen::Index k = 0; k < tau.size(); ++k) {
+      const double e = needed[static_cast<std::size_t>(k)] - Clip(tau[k], limit);
+      sum += e * e;
+    }
+    return sum;
+  };
+  const double step = peak / kLimitGridPoints;
+  int best = kLimitGridPoints;
+  double best_cost = cost(peak);
+  for (int i = 1; i < kLimitGridPoints; ++i) {
+    const double c = cost(i * step);
+    if (c < best_cost) {
+      best_cost = c;
+      best = i;
+    }
+  }
+  double a = std::max(best - 1, 1) * step, b = std::min(best + 1, kLimitGridPoints) * step;
+  const double ratio = (std::sqrt(5.0) - 1.0) / 2.0;
+  for (int i = 0; i < 40; ++i) {
+    const double x1 = b - ratio * (b - a), x2 = a + ratio * (b - a);
+    if (cost(x1) < cost(x2)) {
+      b = x2;
+    } else {
+      a = x1;
+    }
+  }
+  return std::min(0.5 * (a + b), peak);
+}
+
+double Peak(const Eigen::VectorXd& tau) { return tau.size() > 0 ? std::max(tau.cwiseAbs().maxCoeff(), 1e-300) : 1.0; }
+
+}  // namespace
+
+ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, const ModelStructure& structure,
+                                                 double friction_velocity, double max_condition_number,
+                                                 const std::map<std::string, double>& known) {
+  ExtendedRegressionResult r;
+  const Regression regression(w, structure, friction_velocity, known);
+  const int columns = regression.columns();
+  const Eigen::Index n = w.size();
+  if (n < columns + 2) {
+    r.status = Status(StatusCode::kInvalidData, fmt::format("extended regression needs more than {} samples", columns));
+    return r;
+  }
+  const Eigen::VectorXd* tau[2] = {&w.tau1, &w.tau2};
+  const char* limit_names[2] = {"tau1_limit", "tau2_limit"};
+  const double peak[2] = {Peak(w.tau1), Peak(w.tau2)};
+  // Without saturation the limits are the largest commands (nothing clipped); with it,
+  // a known limit, or one fitted in the passes below.
+  double limit[2] = {peak[0], peak[1]};
+  bool fit_limit[2] = {false, false};
+  const bool saturation = structure.Has(ModelExtension::kSaturation);
+  for (int ch = 0; ch < 2; ++ch) {
+    const auto it = known.find(limit_names[ch]);
+    if (saturation && it != known.end()) limit[ch] = it->second;
+    fit_limit[ch] = saturation && it == known.end();
+  }
+  std::vector<unsigned char> use[2];
+  // Enough rows below a threshold to solve on (else all rows: the limit stays the peak).
+  auto rows_below = [&](int ch, double threshold) {
+    std::vector<unsigned char> rows = RowsBelow(w, *tau[ch], threshold);
+    const auto count = static_cast<Eigen::Index>(std::count(rows.begin(), rows.end(), 1));
+    if (count < std::max<Eigen::Index>(2 * (columns + 2), n / 20)) rows.clear();
+    return rows;
+  };
+  for (int ch = 0; ch < 2; ++ch) {
+    if (saturation) use[ch] = rows_below(ch, fit_limit[ch] ? kSaturationFirstThreshold * peak[ch] : limit[ch]);
+  }
+  LeastSquaresSolution ls = regression.Solve(use, max_condition_number);
+  for (int pass = 0; pass < 2 && (fit_limit[0] || fit_limit[1]) && ls.usable(); ++pass) {
+    for (int ch = 0; ch < 2; ++ch) {
+      if (!fit_limit[ch] || use[ch].empty()) continue;
+      std::vector<double> needed(static_cast<std::size_t>(n));
+      for (Eigen::Index k = 0; k < n; ++k) needed[static_cast<std::size_t>(k)] = regression.Needed(ls.coefficients, k, ch);
+      limit[ch] = FitLimit(*tau[ch], needed, peak[ch]);
+    }
+    if (pass == 1) break;
+    // The second pass on the rows below the fitted limits (more of the record).
+    for (int ch = 0; ch < 2; ++ch) {
+      if (fit_limit[ch] && !use[ch].empty()) {
+        use[ch] = rows_below(ch, std::max(kSaturationSecondThreshold * limit[ch], kSaturationFirstThreshold * peak[ch]));
+      }
+    }
+    ls = regression.Solve(use, max_condition_number);
   }
   r.condition_number = ls.condition_number;
   if (!ls.usable()) {
@@ -198,10 +354,9 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, con
     return r;
   }
   double p[kColumns] = {};
-  for (int c = 0; c < kColumns; ++c) p[c] = value_of[c].value_or(0.0);
-  for (int j = 0; j < columns; ++j) p[unknowns[static_cast<std::size_t>(j)]] = ls.coefficients[j];
+  regression.Coefficients(ls.coefficients, p);
   Parameters& q = r.parameters;
-  q = ParametersOf(p, w, structure, friction_velocity, known);
+  q = ParametersOf(p, structure, friction_velocity, known, limit);
   std::string why;
   if (!q.IsValid(&why)) {
     // An unphysical extension (a negative lag from noise) is not a reason to give up the
@@ -213,6 +368,18 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, con
       return r;
     }
   }
+  // The equation errors of every row in torque units, the clipped commands applied.
+  const double gains[2] = {q.tau1_gain.value_or(1.0), q.tau2_gain.value_or(1.0)};
+  for (int ch = 0; ch < 2; ++ch) {
+    double sum = 0.0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double e = gains[ch] * (regression.Needed(ls.coefficients, k, ch) - Clip((*tau[ch])[k], limit[ch]));
+      sum += e * e;
+    }
+    r.residual_sum_squares[ch] = sum;
+  }
+  r.rows = n;
+  r.unknowns = columns + (fit_limit[0] ? 1 : 0) + (fit_limit[1] ? 1 : 0);
   r.status = Status::Success();
   return r;
 }

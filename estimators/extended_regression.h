@@ -16,8 +16,11 @@
 // values (fixed parameters, k1 = k3 = 0 without springs) move their terms to the torque
 // side. With the gain group (applied τ_i = g_i × command) each row is divided by its
 // gain: the pitch row estimates h/g1, Jy/g1, k1/g1, …, the yaw row h/g2, Jz/g2, …; a
-// known h (or gain) fixes the scale, g_i = h / (h/g_i). The delay and the saturation do
-// not enter linearly: their starts are scanned (estimators/output_error.cc).
+// known h (or gain) fixes the scale, g_i = h / (h/g_i). With the saturation group the
+// rows whose commands come near their largest are left out (their applied torque is the
+// limit, not the command), and each limit is then fitted to the torques the other rows'
+// model needs (see the .cc). The delay does not enter linearly: its start is scanned
+// (estimators/output_error.cc).
 
 #include <map>
 #include <string>
@@ -33,6 +36,12 @@ struct ExtendedRegressionResult {
   Status status;
   Parameters parameters;  // with the extensions of the structure set
   double condition_number = 0.0;
+  // Σ_k e_k² per channel [pitch, yaw] over every row of the window, e the equation error
+  // in N·m with the structure's clipped commands and gains applied (comparable across
+  // structures); the rows and the unknowns (the limits fitted included).
+  double residual_sum_squares[2] = {0.0, 0.0};
+  Eigen::Index rows = 0;
+  int unknowns = 0;
 };
 
 /// The regression on `window` for `structure` (v_s = friction_velocity, rad/s), with the

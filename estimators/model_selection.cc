@@ -9,12 +9,15 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "core/model_structure.h"
+#include "estimators/equation_error_data.h"
+#include "estimators/extended_regression.h"
 #include "estimators/output_error.h"
 #include "estimators/residual_diagnostics.h"
 #include "solvers/output_error_fit.h"
@@ -156,28 +159,46 @@ std::string WhatTheResidualsPointTo(const DifferentiatedDataset& dataset, const 
 
 // Groups the data can hardly tell apart, the first preferred: offsets and biases at small
 // deflections (b ≈ k·offset; a sensor zero is the commoner cause), a lag and a delay of
-// the same size (both shift the torque in time; the lag is the older, physical model of
-// an amplifier — a leading delay, which no lag can mimic, still wins clearly).
+// the same size (both shift the torque in time; a leading delay, which no lag can mimic,
+// wins clearly anyway). Which of the lag and the delay is preferred depends on the shift
+// (PreferredFirst): within a sample it is the logger's timing, a delay; longer, the
+// amplifier's dynamics, a lag.
 constexpr std::pair<ModelExtension, ModelExtension> kNearlyCollinearGroups[] = {
     {ModelExtension::kOffsets, ModelExtension::kBias},
     {ModelExtension::kLag, ModelExtension::kDelay},
 };
 
+// The pair in preference order, given the fit with the delay (if any): the delay first
+// when its |input_delay| is within one sample time T.
+std::pair<ModelExtension, ModelExtension> PreferredFirst(std::pair<ModelExtension, ModelExtension> pair,
+                                                         const Summary* delay_fit, double sample_time_s) {
+  if (pair.second != ModelExtension::kDelay || delay_fit == nullptr) return pair;
+  const std::optional<double> d = delay_fit->estimate.parameters.input_delay;
+  if (d && std::abs(*d) <= sample_time_s) return {pair.second, pair.first};
+  return pair;
+}
+
+std::string CannotTellApart(ModelExtension preferred, double a, double b) {
+  const bool constant = preferred == ModelExtension::kOffsets || preferred == ModelExtension::kBias;
+  return fmt::format("{} (BIC {:.1f} and {:.1f}); {} kept",
+                     constant ? "offsets and torque biases cannot be told apart at these deflections"
+                              : "an actuator lag and an input delay cannot be told apart on this record",
+                     a, b, ToString(preferred));
+}
+
 // The round's winner, or the preferred group of a nearly collinear pair when the winner
 // is the other one and beats it by less than `min_bic_decrease`; *note says so.
 template <typename Bic>
 ModelExtension PreferredOfNearlyCollinear(const std::map<ModelExtension, Summary>& tried, ModelExtension winner,
-                                          double min_bic_decrease, const Bic& bic, std::string* note) {
-  for (const auto& [preferred, other] : kNearlyCollinearGroups) {
+                                          double min_bic_decrease, double sample_time_s, const Bic& bic,
+                                          std::string* note) {
+  for (const auto& pair : kNearlyCollinearGroups) {
+    const auto it = tried.find(ModelExtension::kDelay);
+    const auto [preferred, other] = PreferredFirst(pair, it == tried.end() ? nullptr : &it->second, sample_time_s);
     if (!tried.count(preferred) || !tried.count(other) || (winner != preferred && winner != other)) continue;
     const double a = bic(tried.at(preferred)), b = bic(tried.at(other));
     if (!(std::abs(a - b) < min_bic_decrease) || !tried.at(preferred).IsUsable()) continue;
-    const std::string what = preferred == ModelExtension::kOffsets ? "offsets and torque biases cannot be told apart at "
-                                                                     "these deflections"
-                                                                   : "an actuator lag and an input delay cannot be told "
-                                                                     "apart on this record";
-    const std::string line = fmt::format("{} (BIC {:.1f} and {:.1f}); {} kept", what, a, b, ToString(preferred));
-    *note += (note->empty() ? "" : "; ") + line;
+    *note += (note->empty() ? "" : "; ") + CannotTellApart(preferred, a, b);
     return preferred;
   }
   return winner;
@@ -190,6 +211,144 @@ bool SpringsLookZero(const Summary& s) {
   const ParameterVector se = *s.estimate.standard_errors;
   return IsIndistinguishableFromZero(s.estimate.parameters.k1, se[3]) &&
          IsIndistinguishableFromZero(s.estimate.parameters.k3, se[5]);
+}
+
+// A structure's score on the extended equation-error regression: Σ over the channels of
+// rows · ln(RSS / rows) (a BIC without its penalty; the equation errors are coloured by
+// the differentiation, so the penalty is an effect size instead); +∞ if it does not solve.
+double EquationErrorScore(const EquationErrorData& window, const ModelStructure& structure,
+                          const std::map<std::string, double>& fixed) {
+  const ExtendedRegressionResult r =
+      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
+  if (!r.status.usable() || r.rows == 0) return std::numeric_limits<double>::infinity();
+  double score = 0.0;
+  const double rows = static_cast<double>(r.rows);
+  for (double rss : r.residual_sum_squares) score += rows * std::log(std::max(rss, 1e-300) / rows);
+  return score;
+}
+
+// The structure a forward selection on the extended equation-error regression suggests,
+// from `from`: each round adds the group that lowers the score most, while it lowers it
+// by at least kEquationErrorGain × rows (about a 5 % smaller RSS in each channel). The
+// regression cannot see a delay (it is not linear in it) and cannot tell offsets from
+// biases (one constant per row): those are left to the output-error rounds (the bias
+// stands for both without springs, where an offset does nothing in the regression).
+constexpr double kEquationErrorGain = 0.1;
+
+ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                                       const std::map<std::string, double>& fixed) {
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return from;
+  ModelStructure current = from;
+  double score = EquationErrorScore(window, current, fixed);
+  const double gain = kEquationErrorGain * static_cast<double>(window.size());
+  // Springs the regression does without (a spring-free gyroscope): removed first, which
+  // conditions the fits of a drifting record far better.
+  if (current.springs && !fixed.count("k1") && !fixed.count("k3")) {
+    ModelStructure without = current;
+    without.springs = false;
+    const double value = EquationErrorScore(window, without, fixed);
+    if (value < score + gain) {
+      current = without;
+      score = value;
+    }
+  }
+  while (true) {
+    ModelExtension winner = ModelExtension::kOffsets;
+    double round = std::numeric_limits<double>::infinity();
+    for (ModelExtension e : kAllModelExtensions) {
+      const bool constant = e == ModelExtension::kOffsets || e == ModelExtension::kBias;
+      if (current.Has(e) || e == ModelExtension::kDelay ||
+          (constant && (current.Has(ModelExtension::kOffsets) || current.Has(ModelExtension::kBias) ||
+                        e != (current.springs ? ModelExtension::kOffsets : ModelExtension::kBias))) ||
+          (e == ModelExtension::kGain && !GainsIdentifiable(fixed))) {
+        continue;
+      }
+      ModelStructure trial = current;
+      trial.Set(e);
+      const double value = EquationErrorScore(window, trial, fixed);
+      if (value < round) {
+        round = value;
+        winner = e;
+      }
+    }
+    if (!(round < score - gain)) return current;
+    current.Set(winner);
+    score = round;
+  }
+}
+
+// Effects that need each other (a gain and a saturation: neither alone fits) defeat a
+// selection one group at a time: the structure the equation-error regression suggests,
+// when it changes two groups or more, is fitted first (`fit`: a candidate's fit); the lag
+// and the delay, offsets and biases swapped where the BIC says so; each of its groups
+// dropped again unless the BIC keeps it; springs it removed put back if the BIC wants
+// them. *current and *best are replaced where the suggestion wins.
+template <typename Fit, typename Bic>
+void AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
+                     const ModelStructure& forced, const Fit& fit, const Bic& bic, ModelStructure* current,
+                     Summary* best, std::string* note) {
+  const double sample_time_s = dataset.size() > 1 ? (dataset.t.back() - dataset.t.front()) /
+                                                        static_cast<double>(dataset.size() - 1)
+                                                  : 0.0;
+  const ModelStructure suggested = EquationErrorSuggestion(dataset, *current, options.fixed);
+  const auto changes = [](const ModelStructure& s) { return s.Names().size() + (s.springs ? 0 : 1); };
+  if (changes(suggested) >= changes(*current) + 2) {
+    Summary s = fit(suggested, nullptr);
+    if (bic(s) < bic(*best) - options.min_bic_decrease) {
+      *current = suggested;
+      *best = std::move(s);
+      // The regression sees a delay as a lag and offsets as biases: the other of each
+      // nearly collinear pair replaces the suggested one where the BIC says so (the
+      // preferred one kept when they cannot be told apart).
+      for (const auto& pair : kNearlyCollinearGroups) {
+        for (const auto& [has, swap] : {pair, std::pair{pair.second, pair.first}}) {
+          if (!current->Has(has) || current->Has(swap) || forced.Has(has)) continue;
+          ModelStructure trial = *current;
+          trial.Set(has, false);
+          trial.Set(swap);
+          Summary swapped = fit(trial, nullptr);
+          const Summary* delay_fit = has == ModelExtension::kDelay ? best : swap == ModelExtension::kDelay ? &swapped
+                                                                                                         : nullptr;
+          const ModelExtension preferred = PreferredFirst(pair, delay_fit, sample_time_s).first;
+          const double a = bic(swapped), b = bic(*best);
+          if (std::abs(a - b) < options.min_bic_decrease && swapped.IsUsable() && best->IsUsable()) {
+            *note += (note->empty() ? "" : "; ") + CannotTellApart(preferred, preferred == swap ? a : b,
+                                                                 preferred == swap ? b : a);
+          }
+          const double margin = swap == preferred ? options.min_bic_decrease : -options.min_bic_decrease;
+          if (a < b + margin) {
+            *current = trial;
+            *best = std::move(swapped);
+          }
+          break;
+        }
+      }
+      for (ModelExtension e : kAllModelExtensions) {
+        if (!current->Has(e) || forced.Has(e)) continue;
+        ModelStructure trial = *current;
+        trial.Set(e, false);
+        hosmid::Estimate warm = best->estimate;
+        warm.parameters = WithStructure(warm.parameters, trial, FitStartDefaults(ToOutputErrorData(dataset)));
+        Summary without = fit(trial, &warm);
+        if (bic(without) < bic(*best) + options.min_bic_decrease) {
+          *current = trial;
+          *best = std::move(without);
+        }
+      }
+      if (!current->springs && forced.springs) {
+        // Springs the regression removed come back when the BIC says so.
+        ModelStructure trial = *current;
+        trial.springs = true;
+        hosmid::Estimate warm = best->estimate;
+        Summary with = fit(trial, &warm);
+        if (bic(with) < bic(*best) - options.min_bic_decrease) {
+          *current = trial;
+          *best = std::move(with);
+        }
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -224,10 +383,24 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     return s.IsUsable() ? BicOf(s) : std::numeric_limits<double>::infinity();
   };
   ModelStructure current = forced;
+  const double sample_time_s = dataset.size() > 1 ? (dataset.t.back() - dataset.t.front()) /
+                                                        static_cast<double>(dataset.size() - 1)
+                                                  : 0.0;
   // The base structure first, without the slow rescues: a record it fits is decided here.
   Summary best = fit(current, start, Effort::kBase);
   std::string note;
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
+    auto candidate = [&](const ModelStructure& structure, const hosmid::Estimate* from) {
+      return fit(structure, from, Effort::kCandidate);
+    };
+    AdoptSuggestion(dataset, options_, forced, candidate, bic, &current, &best, &note);
+  }
+  // On a record that cannot support the model (a chattering loop) the rounds would only
+  // try structure after structure far from the noise: a fit still that far off ends
+  // here (EstimateOne reports it as insufficient data).
+  const bool hopeless = !WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty() &&
+                        !at_noise(best, kInsufficientDataResidualRatio);
+  if (!hopeless && !(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     while (true) {
       // Every group not in the structure yet, each fitted added to it.
       std::map<ModelExtension, Summary> tried;
@@ -265,7 +438,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         if (bic(base) < bic(best)) best = std::move(base);
         if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;
       }
-      winner = PreferredOfNearlyCollinear(tried, winner, options_.min_bic_decrease, bic, &note);
+      winner = PreferredOfNearlyCollinear(tried, winner, options_.min_bic_decrease, sample_time_s, bic, &note);
       current.Set(winner);
       best = std::move(tried.at(winner));
       if (at_noise(best, options_.nominal_residual_ratio)) break;
@@ -282,7 +455,15 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
       best = std::move(s);
     }
   }
-  if (!at_noise(best, options_.max_residual_to_noise_ratio)) {
+  // A candidate's fit has a short iteration budget: the chosen one at the noise continues
+  // from where it stopped with the whole budget.
+  if (best.IsUsable() && best.status == StatusCode::kNotConverged &&
+      at_noise(best, options_.max_residual_to_noise_ratio)) {
+    hosmid::Estimate warm = best.estimate;
+    Summary again = fit(current, &warm, Effort::kContinuation);
+    if (bic(again) <= bic(best)) best = std::move(again);
+  }
+  if (!hopeless && !at_noise(best, options_.max_residual_to_noise_ratio)) {
     // The chosen structure still misses the noise: the thorough fit (inertia restarts,
     // global fallback).
     Summary thorough = fit(current, current == forced ? start : nullptr, Effort::kFull);

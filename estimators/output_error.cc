@@ -116,7 +116,8 @@ class OutputErrorRun {
   Summary GlobalSearchFailed();
   // Levenberg–Marquardt from the start on the whole record, with a short iteration
   // budget (from a good start it converges in well under 10).
-  OutputErrorFitResult DirectFit() const;
+  // (whole_budget: up to fit.max_iterations, for a continuation.)
+  OutputErrorFitResult DirectFit(bool whole_budget = false) const;
   // Refits a prefix from the start with the inertias scaled; the better whole-record fit.
   void InertiaRestarts(OutputErrorFitResult* fit);
   // The angles' own noise level, against which the fit's residual is judged.
@@ -235,12 +236,12 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
       rms = rms_rest;
     }
   }
-  // The delay and the saturation do not enter the equation-error regression: a start
-  // without them scans for them.
-  const bool scan_delay = o_.fit.extensions.Has(ModelExtension::kDelay) && !start.parameters.input_delay &&
-                          !o_.fixed.count("input_delay");
+  // The delay does not enter the equation-error regression, and a start from another
+  // structure's fit has no limits: the start's delay and limits are scanned (a scanned
+  // value replaces the start's only where it simulates closer to the record).
+  const bool scan_delay = o_.fit.extensions.Has(ModelExtension::kDelay) && !o_.fixed.count("input_delay");
   const bool scan_limits = o_.fit.extensions.Has(ModelExtension::kSaturation) &&
-                           !(start.parameters.tau1_limit && start.parameters.tau2_limit);
+                           !(o_.fixed.count("tau1_limit") && o_.fixed.count("tau2_limit"));
   if (scan_delay || scan_limits) rms = ScanActuatorStart(scan_delay, scan_limits, rms);
   details_.start_residual_rms_rad = rms;
   details_.start_residual_ratio = rms / motion_rms_rad_;
@@ -274,8 +275,12 @@ double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
   }
   if (limits) {
     const StructureDefaults largest = FitStartDefaults(data_);
-    for (double fraction : kLimitScanFractions) try_value(&Parameters::tau1_limit, fraction * largest.tau1_limit);
-    for (double fraction : kLimitScanFractions) try_value(&Parameters::tau2_limit, fraction * largest.tau2_limit);
+    if (!o_.fixed.count("tau1_limit")) {
+      for (double fraction : kLimitScanFractions) try_value(&Parameters::tau1_limit, fraction * largest.tau1_limit);
+    }
+    if (!o_.fixed.count("tau2_limit")) {
+      for (double fraction : kLimitScanFractions) try_value(&Parameters::tau2_limit, fraction * largest.tau2_limit);
+    }
   }
   return best;
 }
@@ -304,9 +309,9 @@ Summary OutputErrorRun::GlobalSearchFailed() {
   return TakeSummary();
 }
 
-OutputErrorFitResult OutputErrorRun::DirectFit() const {
+OutputErrorFitResult OutputErrorRun::DirectFit(bool whole_budget) const {
   OutputErrorFitOptions first = fit_options_;
-  first.max_iterations = std::min(o_.fit.max_iterations, o_.direct_fit_max_iterations);
+  if (!whole_budget) first.max_iterations = std::min(o_.fit.max_iterations, o_.direct_fit_max_iterations);
   return FitOutputError(data_, start_parameters_, x0_, first);
 }
 
@@ -558,8 +563,8 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   if (run.StartIsUnusable() || o.force_global_search) {
     if (!run.GlobalStart()) return run.GlobalSearchFailed();
   }
-  OutputErrorFitResult fit = run.DirectFit();
-  if (effort != Effort::kCandidate && !run.used_global_search() && !fit.status.succeeded() &&
+  OutputErrorFitResult fit = run.DirectFit(effort == Effort::kContinuation);
+  if ((effort == Effort::kBase || effort == Effort::kFull) && !run.used_global_search() && !fit.status.succeeded() &&
       o.inertia_restarts) {
     run.InertiaRestarts(&fit);
   }

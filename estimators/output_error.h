@@ -58,10 +58,11 @@ bool GainsIdentifiable(const std::map<std::string, double>& fixed);
 inline constexpr double kInsufficientDataResidualRatio = 10.0;
 
 /// Why the record's torques cannot support the model, or "" when they can: on a channel
-/// the command is pinned at its extreme (|u| ≥ 99 % of its largest) in more than a
-/// quarter of the samples and reverses sign between two pinned samples in more than a
-/// tenth of the intervals — a bang-bang loop chattering at the sample rate, whose applied
-/// torque (saturated, delayed, lagged within the sample) the record does not hold.
+/// the command is large (|u| ≥ half its largest) in more than a quarter of the samples
+/// and reverses sign between two large samples in more than a tenth of the intervals — a
+/// loop chattering at the sample rate (the Quanser logs at 20 Hz: 85–93 % and 13–25 %;
+/// at 50 Hz: ≤ 1 % large), whose applied torque (saturated, delayed, lagged within the
+/// sample) the record does not hold.
 std::string WhyTheRecordCannotSupportTheModel(const OutputErrorData& data);
 
 class OutputErrorEstimator final : public Estimator {
@@ -156,7 +157,7 @@ class OutputErrorEstimator final : public Estimator {
   std::string_view name() const override { return kName; }
   /// It refines a start; several records are fitted together (shared parameters, each
   /// record its own x(t_0), each log its offsets: docs/output_error.md, "Several records").
-  EstimatorTraits traits() const override { return {.refines_start = true, .several_records = true}; }
+  EstimatorTraits traits() const override { return {.refines_start = true, .several_records = true, .holds_fixed = true}; }
   const Options& options() const { return options_; }
 
  private:
@@ -170,9 +171,10 @@ class OutputErrorEstimator final : public Estimator {
   // One structure: start, global search, fit, restarts, fallback, status; then glitches
   // in the residuals excluded and the fit repeated once.
   // How hard one structure is fitted: a candidate of the model selection gets the direct
-  // fit only; the base structure also the inertia restarts; a full fit also the global
-  // fallback.
-  enum class Effort { kCandidate, kBase, kFull };
+  // fit only; a continuation (of the chosen candidate, from its estimate) the direct fit
+  // with the whole iteration budget fit.max_iterations; the base structure also the
+  // inertia restarts; a full fit also the global fallback.
+  enum class Effort { kCandidate, kContinuation, kBase, kFull };
   Summary FitStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
                        const ModelStructure& structure, Effort effort = Effort::kFull) const;
   Summary FitStructureOnce(const DifferentiatedDataset& data, const hosmid::Estimate* start,

@@ -18,8 +18,8 @@ bool IsIndistinguishableFromZero(double value, double standard_error) {
 }
 
 std::string WhyTheRecordCannotSupportTheModel(const OutputErrorData& data) {
-  constexpr double kPinnedFraction = 0.99;  // of the channel's largest |command|
-  constexpr double kMaxPinnedShare = 0.25;  // of the samples
+  constexpr double kLargeFraction = 0.5;     // of the channel's largest |command|
+  constexpr double kMaxLargeShare = 0.25;    // of the samples
   constexpr double kMaxReversalShare = 0.10;  // of the intervals
   const std::size_t n = data.size();
   if (n < 2) return "";
@@ -27,19 +27,19 @@ std::string WhyTheRecordCannotSupportTheModel(const OutputErrorData& data) {
     double peak = 0.0;
     for (const Eigen::Vector2d& u : data.torque) peak = std::max(peak, std::abs(u[c]));
     if (!(peak > 0.0)) continue;
-    auto pinned = [&](std::size_t k) { return std::abs(data.torque[k][c]) >= kPinnedFraction * peak; };
-    std::size_t at_extreme = 0, reversals = 0;
+    auto large = [&](std::size_t k) { return std::abs(data.torque[k][c]) >= kLargeFraction * peak; };
+    std::size_t large_samples = 0, reversals = 0;
     for (std::size_t k = 0; k < n; ++k) {
-      if (pinned(k)) ++at_extreme;
-      if (k > 0 && pinned(k) && pinned(k - 1) && data.torque[k][c] * data.torque[k - 1][c] < 0.0) ++reversals;
+      if (large(k)) ++large_samples;
+      if (k > 0 && large(k) && large(k - 1) && data.torque[k][c] * data.torque[k - 1][c] < 0.0) ++reversals;
     }
-    const double share = static_cast<double>(at_extreme) / static_cast<double>(n);
+    const double share = static_cast<double>(large_samples) / static_cast<double>(n);
     const double reversal_share = static_cast<double>(reversals) / static_cast<double>(n - 1);
-    if (share > kMaxPinnedShare && reversal_share > kMaxReversalShare) {
+    if (share > kMaxLargeShare && reversal_share > kMaxReversalShare) {
       return fmt::format(
-          "the tau{} command is at its extreme (±{:.4g}) in {:.0f} % of the samples and reverses sign between "
-          "consecutive samples in {:.0f} % of the intervals (a loop chattering at the sample rate): the torque "
-          "the actuator applies within the samples is not in the record",
+          "the tau{} command is beyond half its largest value (±{:.4g}) in {:.0f} % of the samples and reverses "
+          "sign between two such samples in {:.0f} % of the intervals (a loop chattering at the sample rate): the "
+          "torque the actuator applies within the samples is not in the record",
           c + 1, peak, 100.0 * share, 100.0 * reversal_share);
     }
   }

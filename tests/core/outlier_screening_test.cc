@@ -77,5 +77,22 @@ TEST(OutlierScreeningTest, ScreensBothChannelsOfARecording) {
   EXPECT_LT(std::abs(r.psi[2000] - Signal(n, 1e-6, 2)[2000]), 1e-5);
 }
 
+// The step of an encoder's grid, also with a few samples off it (missed samples bridged
+// by interpolation, a glitch replaced): their stray small steps are not the grid's.
+TEST(QuantizationStepTest, FindsTheGridStepDespiteAFewSamplesOffIt) {
+  constexpr double kQuantum = 9.587379924285257e-05;  // 16 bits per revolution
+  std::vector<double> y(4000);
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    y[k] = kQuantum * std::round(0.01 * std::sin(0.003 * static_cast<double>(k)) / kQuantum);
+  }
+  EXPECT_NEAR(QuantizationStep(y), kQuantum, 1e-12 * kQuantum);
+  for (std::size_t k = 100; k < y.size(); k += 400) y[k] = 0.5 * (y[k - 1] + y[k + 1]) + 1e-7 * static_cast<double>(k % 7 + 1);
+  EXPECT_NEAR(QuantizationStep(y), kQuantum, 1e-9 * kQuantum);
+  // A record that is not quantized.
+  std::vector<double> smooth(4000);
+  for (std::size_t k = 0; k < smooth.size(); ++k) smooth[k] = 0.01 * std::sin(0.003 * static_cast<double>(k));
+  EXPECT_EQ(QuantizationStep(smooth), 0.0);
+}
+
 }  // namespace
 }  // namespace hosmid

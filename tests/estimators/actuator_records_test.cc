@@ -1,0 +1,140 @@
+// A real rig's actuator and logger through the default identify pipeline (docs/model.md,
+// "Model extensions"; docs/output_error.md, "Model structure", "Records that cannot
+// support the model"): hardware-like stand-ins (solvers/hardware_record.h) of a
+// spring-free gyroscope with a torque gain, amplifier limits below the logged commands,
+// a fractional input delay, jittered µs stamps, missed samples and an encoder; the
+// structure is found (springs removed, delay + gain + saturation added) and every value
+// comes back; a record whose logged commands chatter at the sample rate and do not
+// describe the applied torque ends as insufficient data, with its reason.
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/excitation.h"
+#include "core/parameters.h"
+#include "core/recording.h"
+#include "core/time_axis.h"
+#include "estimators/identification.h"
+#include "estimators/identify.h"
+#include "solvers/hardware_record.h"
+#include "solvers/simulator.h"
+
+namespace hosmid {
+namespace {
+
+using ::testing::Contains;
+using ::testing::HasSubstr;
+
+// The largest |logged command| of each channel of a record.
+std::pair<double, double> PeakCommands(const Recording& r) {
+  double a = 0.0, b = 0.0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    a = std::max(a, std::abs(r.tau1[k]));
+    b = std::max(b, std::abs(r.tau2[k]));
+  }
+  return {a, b};
+}
+
+Identification IdentifyWithH(const Recording& record, double h) {
+  IdentifyRequest request;
+  request.fixed["h"] = h;
+  const Identifier identifier(request);
+  const std::string name = "rig";
+  return identifier.Run(std::span<const Recording>(&record, 1), std::span<const std::string>(&name, 1));
+}
+
+// The done case of the real-logs issue: spring-free, gain ≠ 1 on both channels, limits at
+// 65 % and 80 % of the logged peaks, the command leading its row by half a sample, 1.7 %
+// stamp jitter with missed samples, a 14-bit encoder and 1e-5 rad of noise; 50 Hz, 10 s.
+TEST(ActuatorRecordsTest, SpringFreeGyroscopeWithGainSaturationAndALeadingHalfSampleDelay) {
+  HardwareRecordOptions o;
+  o.excitation = HardwareExcitation::kMultisine;
+  o.sampling.rate_hz = 50.0;
+  o.sampling.duration_s = 10.0;
+  o.sampling.missed_sample_probability = 0.005;
+  o.actuator.input_delay = -0.5 / o.sampling.rate_hz;
+  o.actuator.tau1_gain = 1.2;
+  o.actuator.tau2_gain = 0.8;
+  o.actuator.tau1_command_limit = o.actuator.tau2_command_limit = 0.0;
+  o.actuator.tau1_limit = o.actuator.tau2_limit = 0.0;
+  o.sensor.quantum = 2.0 * std::numbers::pi / 16384.0;
+  o.sensor.noise_sigma = 1e-5;
+  o.seed = 4;
+  const auto [peak1, peak2] = PeakCommands(Generate(o).recording);  // the same commands, unclipped
+  o.actuator.tau1_limit = 0.65 * peak1;
+  o.actuator.tau2_limit = 0.8 * peak2;
+  const HardwareRecord record = Generate(o);
+
+  const Identification r = IdentifyWithH(record.recording, o.parameters.h);
+  const Summary& s = r.summary;
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.message;
+  EXPECT_THAT(s.model_extensions, Contains("delay"));
+  EXPECT_THAT(s.model_extensions, Contains("gain"));
+  EXPECT_THAT(s.model_extensions, Contains("saturation"));
+  EXPECT_THAT(s.model_removed, Contains("springs"));
+  const Parameters& p = s.estimate.parameters;
+  ASSERT_TRUE(p.tau1_gain && p.tau2_gain && p.tau1_limit && p.tau2_limit && p.input_delay);
+  EXPECT_NEAR(*p.tau1_gain, o.actuator.tau1_gain, 0.02 * o.actuator.tau1_gain);
+  EXPECT_NEAR(*p.tau2_gain, o.actuator.tau2_gain, 0.02 * o.actuator.tau2_gain);
+  EXPECT_NEAR(*p.tau1_limit, o.actuator.tau1_limit, 0.05 * o.actuator.tau1_limit);
+  EXPECT_NEAR(*p.tau2_limit, o.actuator.tau2_limit, 0.05 * o.actuator.tau2_limit);
+  EXPECT_NEAR(*p.input_delay, o.actuator.input_delay, 1e-3);
+  EXPECT_EQ(p.k1, 0.0);
+  EXPECT_EQ(p.k3, 0.0);
+  // The free physical parameters within 4 of their standard errors.
+  ASSERT_TRUE(s.estimate.standard_errors.has_value());
+  const ParameterVector se = *s.estimate.standard_errors;
+  const Parameters& t = o.parameters;
+  EXPECT_LE(std::abs(p.Jy - t.Jy), 4.0 * se[1]) << "Jy " << p.Jy << " ± " << se[1];
+  EXPECT_LE(std::abs(p.Jz - t.Jz), 4.0 * se[2]) << "Jz " << p.Jz << " ± " << se[2];
+  EXPECT_LE(std::abs(p.k2 - t.k2), 4.0 * se[4]) << "k2 " << p.k2 << " ± " << se[4];
+  EXPECT_LE(std::abs(p.k4 - t.k4), 4.0 * se[6]) << "k4 " << p.k4 << " ± " << se[6];
+  // The time axis as logged: jittered stamps kept, the missed samples bridged.
+  ASSERT_FALSE(r.records.empty());
+  EXPECT_EQ(r.records.front().time_axis.stamps, TimeStamps::kJittered);
+  EXPECT_EQ(r.records.front().time_axis.bridged_samples, record.missed_samples);
+}
+
+// A stand-in for a loop chattering at the sample rate (the Quanser logs at 20 Hz): the
+// gyroscope moves under a smooth torque, while the log holds commands at ±their extreme
+// whose sign flips in about 30 % of the rows — nothing the model can follow. identify
+// says the record cannot support the model instead of presenting a table.
+TEST(ActuatorRecordsTest, ChatteringCommandsThatDoNotDescribeTheTorqueAreInsufficientData) {
+  const Parameters p = QuanserLikeParameters();
+  const std::vector<double> grid = UniformTimeGrid(30.0, 20.0);
+  TorqueProfile applied = MultisineExcitation(grid);
+  for (std::size_t k = 0; k < applied.size(); ++k) {
+    applied.tau1[k] *= 2.0;
+    applied.tau2[k] *= 2.0;
+  }
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-4;
+  so.seed = 3;
+  Recording r = Simulate(p, applied, so).recording;
+  std::mt19937_64 generator(5);
+  std::bernoulli_distribution flip(0.3);
+  double sign1 = 1.0, sign2 = -1.0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    if (flip(generator)) sign1 = -sign1;
+    if (flip(generator)) sign2 = -sign2;
+    r.tau1[k] = sign1 * 0.30;
+    r.tau2[k] = sign2 * 0.45;
+  }
+  const Identification result = IdentifyWithH(r, p.h);
+  EXPECT_EQ(result.summary.status, StatusCode::kInsufficientData) << result.summary.message;
+  EXPECT_FALSE(result.usable());
+  EXPECT_THAT(result.summary.message, HasSubstr("chattering at the sample rate"));
+  EXPECT_THAT(result.ToJson(), HasSubstr("\"status\": \"insufficient-data\""));
+  EXPECT_THAT(result.Report(), HasSubstr("no usable estimate"));
+}
+
+}  // namespace
+}  // namespace hosmid
