@@ -3,9 +3,9 @@
 
 // JSON reading and writing of any options struct through its Fields() (core/options_visitor.h):
 // one JSON object, a key per field (nested structs as nested objects), unknown keys
-// rejected. The differentiator options use it (core/differentiator_options.h:
-// ReadDifferentiatorOptionsJson); the estimators' options have their own reader in
-// estimators/estimator_options.cc (the same rules).
+// rejected. The differentiator options (core/differentiator_options.h:
+// ReadDifferentiatorOptionsJson) and the estimators' options
+// (estimators/estimator_options.h) use it.
 
 #include <functional>
 #include <string>

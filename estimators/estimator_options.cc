@@ -10,137 +10,13 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "core/column_map.h"
 #include "core/file_checks.h"
+#include "core/options_json.h"
 #include "estimators/registry.h"
 
 namespace hosmid {
-namespace {
-
-using nlohmann::json;
-
-// Reads the fields of one JSON object into a struct; Finish() rejects the keys no field
-// claimed.
-class Reader final : public OptionsVisitor {
- public:
-  Reader(const json& object, std::string path) : object_(object), path_(std::move(path)) {
-    if (!object_.is_object()) {
-      throw std::invalid_argument(fmt::format("{} must be a JSON object", Name()));
-    }
-  }
-
-  void Number(const char* key, double& value) override {
-    if (const json* v = Claim(key)) {
-      if (!v->is_number()) throw TypeError(key, "a number");
-      value = v->get<double>();
-    }
-  }
-  void Integer(const char* key, int& value) override {
-    if (const json* v = Claim(key)) {
-      if (!v->is_number_integer()) throw TypeError(key, "an integer");
-      // Beyond int, get<int>() would wrap silently (4294967297 would read as 1).
-      constexpr std::int64_t kLow = std::numeric_limits<int>::min();
-      constexpr std::int64_t kHigh = std::numeric_limits<int>::max();
-      const bool fits = v->is_number_unsigned()
-                            ? v->get<std::uint64_t>() <= static_cast<std::uint64_t>(kHigh)
-                            : v->get<std::int64_t>() >= kLow && v->get<std::int64_t>() <= kHigh;
-      if (!fits) throw TypeError(key, "an integer within the range of int");
-      value = v->get<int>();
-    }
-  }
-  void Boolean(const char* key, bool& value) override {
-    if (const json* v = Claim(key)) {
-      if (!v->is_boolean()) throw TypeError(key, "true or false");
-      value = v->get<bool>();
-    }
-  }
-  void String(const char* key, std::string& value) override {
-    if (const json* v = Claim(key)) {
-      if (!v->is_string()) throw TypeError(key, "a string");
-      value = v->get<std::string>();
-    }
-  }
-  void Nested(const char* key, const std::function<void(OptionsVisitor&)>& fields) override {
-    if (const json* v = Claim(key)) {
-      Reader nested(*v, Path(key));
-      fields(nested);
-      nested.Finish();
-    }
-  }
-
-  void Finish() const {
-    for (const auto& [key, unused] : object_.items()) {
-      if (!claimed_.count(key)) {
-        std::string known;
-        for (const std::string& k : declared_) known += (known.empty() ? "" : ", ") + k;
-        throw std::invalid_argument(fmt::format("{}: unknown key '{}' (known keys: {})", Name(),
-                                                Path(key), known));
-      }
-    }
-  }
-
- protected:
-  void Choice(const char* key, std::span<const char* const> names, std::size_t& index) override {
-    if (const json* v = Claim(key)) {
-      std::string known;
-      for (std::size_t i = 0; i < names.size(); ++i) {
-        if (v->is_string() && v->get<std::string>() == names[i]) {
-          index = i;
-          return;
-        }
-        known += known.empty() ? names[i] : std::string(", ") + names[i];
-      }
-      throw std::invalid_argument(fmt::format("{}: '{}' must be one of {} (got {})", Name(), key,
-                                              known, v->dump()));
-    }
-  }
-
- private:
-  const json* Claim(const char* key) {
-    declared_.emplace_back(key);
-    const auto it = object_.find(key);
-    if (it == object_.end()) return nullptr;
-    claimed_.insert(key);
-    return &*it;
-  }
-  std::string Name() const { return path_.empty() ? "estimator options" : "estimator options '" + path_ + "'"; }
-  std::string Path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  std::invalid_argument TypeError(const char* key, const char* expected) const {
-    return std::invalid_argument(fmt::format("{}: '{}' must be {}", Name(), Path(key), expected));
-  }
-
-  const json& object_;
-  std::string path_;
-  std::set<std::string> claimed_;
-  std::vector<std::string> declared_;
-};
-
-// Writes the fields of a struct into a JSON object (the same field lists as Reader).
-class Writer final : public OptionsVisitor {
- public:
-  void Number(const char* key, double& value) override { object_[key] = value; }
-  void Integer(const char* key, int& value) override { object_[key] = value; }
-  void Boolean(const char* key, bool& value) override { object_[key] = value; }
-  void String(const char* key, std::string& value) override { object_[key] = value; }
-  void Nested(const char* key, const std::function<void(OptionsVisitor&)>& fields) override {
-    Writer nested;
-    fields(nested);
-    object_[key] = nested.object();
-  }
-  json& object() { return object_; }
-
- protected:
-  void Choice(const char* key, std::span<const char* const> names, std::size_t& index) override {
-    if (index < names.size()) object_[key] = names[index];
-  }
-
- private:
-  json object_ = json::object();
-};
-
-}  // namespace
 
 // ---- The output-error field list (the other strategies' live beside their Options). --
 
@@ -220,17 +96,14 @@ EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text) {
 
 EstimatorOptions EstimatorOptionsFromJson(std::string_view json_text,
                                           const EstimatorRegistry& registry) {
-  json document;
-  try {
-    document = json::parse(json_text);
-  } catch (const json::exception& e) {  // parse_error; out_of_range: a number beyond a double
-    throw std::invalid_argument(fmt::format("estimator options are not valid JSON: {}", e.what()));
-  }
   EstimatorOptions options;
-  Reader reader(document, "");
-  registry.VisitOptions(reader, options);
-  reader.String("columns", options.columns);
-  reader.Finish();
+  ReadOptionsJson(
+      json_text,
+      [&](OptionsVisitor& v) {
+        registry.VisitOptions(v, options);
+        v.String("columns", options.columns);
+      },
+      "estimator options");
   try {
     ColumnMap::Parse(options.columns);
   } catch (const std::invalid_argument& e) {
@@ -259,10 +132,10 @@ std::string EstimatorOptionsToJson(const EstimatorOptions& options) {
 std::string EstimatorOptionsToJson(const EstimatorOptions& options,
                                    const EstimatorRegistry& registry) {
   EstimatorOptions copy = options;
-  Writer writer;
-  registry.VisitOptions(writer, copy);
-  if (!copy.columns.empty()) writer.String("columns", copy.columns);
-  return writer.object().dump(2);
+  return OptionsToJson([&](OptionsVisitor& v) {
+    registry.VisitOptions(v, copy);
+    if (!copy.columns.empty()) v.String("columns", copy.columns);
+  });
 }
 
 }  // namespace hosmid

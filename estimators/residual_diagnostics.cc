@@ -29,10 +29,6 @@ ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const E
 
 namespace {
 
-// Unknowns of a fitted model (the seven, x(t_0) and a few extension parameters) behind
-// the output uncertainty ConditionOnQuantization allows for.
-constexpr double kModelUnknowns = 12.0;
-
 // RMS of e over the included samples.
 double RootMeanSquare(const std::vector<double>& e, std::span<const unsigned char> excluded) {
   double squares = 0.0;
@@ -104,10 +100,12 @@ double ConditionOnQuantization(std::vector<double>* e, std::span<const double> m
   const double q = QuantizationStep(y);
   if (!(q > 0.0)) return 0.0;
   const double offset = y[0] - q * std::round(y[0] / q);
-  // The model's own error: a fitted model's outputs are uncertain by about
-  // RMS(r) √(p / N) (p ≈ kModelUnknowns), which moves ŷ against the thresholds as noise does.
-  const double model_error = RootMeanSquare(*e, excluded) * std::sqrt(kModelUnknowns / static_cast<double>(n));
-  const double sigma = std::hypot(QuantizedNoiseSigma(y, *e, q, offset, excluded), model_error);
+  // ŷ is taken as exact: an allowance for a fitted model's output error, RMS(r) √(p / N),
+  // added to σ here made the true model fail whiteness (25 % of 16-bit records at lags
+  // 11–13: the expectation's error is a smooth function of ŷ's distance to the
+  // thresholds), and it does not whiten a systematic x(t_0) error either
+  // (docs/validation.md, "Quantized records").
+  const double sigma = QuantizedNoiseSigma(y, *e, q, offset, excluded);
   for (std::size_t k = 0; k < n; ++k) {
     const double model = y[k] + (*e)[k];  // ŷ = ỹ + (ŷ − ỹ)
     (*e)[k] = ExpectedQuantized(model, q, offset, sigma) - y[k];

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <iostream>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -167,6 +168,33 @@ TEST(ValidateModelTest, TrueModelIsConsistentOnRecordsOfItself) {
     EXPECT_NEAR(v.initial_state[2], x0[2], 1e-6) << i;
   }
   std::cout << mismatches << " of " << kRecords << " records of the true model called mismatch\n";
+  EXPECT_LE(mismatches, 2) << "of " << kRecords;
+}
+
+// Quantized records (docs/validation.md, "Quantized records"): the true model of a
+// 16-bit-encoder record (q = 2π/65536 rad; 1e-6 rad of noise below it, then rounded),
+// simulated from its true x(t_0), is consistent at the tests' nominal rate. (Without the
+// quantization-aware tests the rounding's staircase fails whiteness on every such
+// record; with x(t_0) fitted by validate, 12 of these 20 still fail at lag 1: the limit
+// docs/validation.md states.)
+TEST(ValidateModelTest, TrueModelIsConsistentOnQuantizedRecords) {
+  constexpr int kRecords = 20;
+  int mismatches = 0;
+  for (int i = 0; i < kRecords; ++i) {
+    SimulationOptions o;
+    o.noise_sigma_rad = 1e-6;
+    o.quantization_step_rad = 2.0 * std::numbers::pi / 65536.0;
+    o.seed = 700 + static_cast<std::uint64_t>(i);
+    const Recording r =
+        Simulate(Parameters::Paper(), MultisineWithPhases(UniformTimeGrid(2.0, 3000.0), 300 + i), o).recording;
+    ValidationOptions at_truth;
+    at_truth.fit_initial_state = false;
+    const Validation v = ValidateModel(Parameters::Paper(), State4d::Zero(), r, at_truth);
+    ASSERT_EQ(v.status.code, StatusCode::kSuccess) << v.message;
+    mismatches += v.consistent ? 0 : 1;
+    if (!v.consistent) std::cout << "quantized record " << i << ": " << v.message << "\n";
+  }
+  // At an overall 1 %, P(≥ 3 mismatches of 20) ≈ 0.1 %.
   EXPECT_LE(mismatches, 2) << "of " << kRecords;
 }
 
