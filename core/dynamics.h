@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstddef>
 #include <iterator>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -83,7 +84,7 @@ bool& GroupFlag(ModelParameters<T>& m, ModelExtension e) {
 }
 
 /// D = Jy unless p.D is set; each extension group on when any of its parameters is set
-/// (a lag of 0 is no lag).
+/// (a lag of 0 is no lag; a missing limit is none, a missing gain 1).
 inline ModelParameters<double> ToModel(const Parameters& p) {
   ModelParameters<double> m{};
   for (std::size_t row = 0; row < kParameterTable.size(); ++row) {
@@ -101,6 +102,12 @@ inline ModelParameters<double> ToModel(const Parameters& p) {
     }
   }
   m.has_lag = p.actuator_lag.value_or(0.0) > 0.0;
+  // A group given in part (a parameters file with tau1_limit alone): its other channel
+  // neither clipped nor scaled.
+  if (m.has_saturation && !p.tau1_limit) m.tau1_limit = std::numeric_limits<double>::infinity();
+  if (m.has_saturation && !p.tau2_limit) m.tau2_limit = std::numeric_limits<double>::infinity();
+  if (m.has_gain && !p.tau1_gain) m.tau1_gain = 1.0;
+  if (m.has_gain && !p.tau2_gain) m.tau2_gain = 1.0;
   m.friction_velocity = p.friction_velocity;
   return m;
 }

@@ -84,20 +84,24 @@ bool OutlierScreeningOptions::IsValid(std::string* why) const {
 }
 
 double QuantizationStep(std::span<const double> y) {
-  // The candidates: the smallest distinct nonzero steps (a few samples off the grid —
-  // missed samples bridged by interpolation, a glitch — make the very smallest step a
-  // stray one; the grid's own step is then among the next).
-  constexpr std::size_t kCandidates = 8;
+  // Steps within rounding of zero (an interpolated sample on a level stretch differs from
+  // its neighbours by a few ulps) count as no step.
+  double peak = 0.0;
+  for (double v : y) peak = std::max(peak, std::abs(v));
+  const double negligible = 1e-12 * peak;
   std::vector<double> steps;
   steps.reserve(y.size());
   for (std::size_t k = 1; k < y.size(); ++k) {
     const double step = std::abs(y[k] - y[k - 1]);
-    if (step > 0.0) steps.push_back(step);
+    if (step > negligible) steps.push_back(step);
   }
   if (steps.empty()) return 0.0;
+  // The candidates: the smallest distinct steps (to 1e-6 relative) that recur — a grid's
+  // step does, the stray steps of a few samples off the grid (missed samples bridged by
+  // interpolation, glitches replaced) do not.
+  constexpr std::size_t kCandidates = 8;
   std::vector<double> sorted = steps;
   std::sort(sorted.begin(), sorted.end());
-  // Distinct steps (to 1e-6 relative) that recur: a grid's step does, a stray one not.
   const std::size_t recurring = std::max<std::size_t>(3, sorted.size() / 200);
   std::vector<double> candidates;
   for (std::size_t i = 0; i < sorted.size() && candidates.size() < kCandidates;) {
@@ -107,13 +111,14 @@ double QuantizationStep(std::span<const double> y) {
     i = j;
   }
   if (candidates.empty()) candidates.push_back(sorted.front());
+  // The first of which 90 % of the (nonzero) steps are whole multiples.
   for (double q : candidates) {
     std::size_t whole = 0;
-    for (std::size_t k = 1; k < y.size(); ++k) {
-      const double ratio = std::abs(y[k] - y[k - 1]) / q;
+    for (double step : steps) {
+      const double ratio = step / q;
       if (std::abs(ratio - std::round(ratio)) < 1e-3) ++whole;
     }
-    if (static_cast<double>(whole) >= 0.95 * static_cast<double>(y.size() - 1)) return q;
+    if (static_cast<double>(whole) >= 0.9 * static_cast<double>(steps.size())) return q;
   }
   return 0.0;
 }

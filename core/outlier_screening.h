@@ -52,11 +52,11 @@ struct SpikeScreen {
 };
 
 /// The quantization step q of a quantized record (encoder counts, ADC codes): the
-/// smallest nonzero step between consecutive samples of which at least 95 % of the steps
+/// smallest step between consecutive samples of which at least 90 % of the nonzero steps
 /// are whole multiples (to 1e-3 of q), among the 8 smallest distinct steps that recur
-/// (in ≥ 0.5 % of the steps, at least 3 times; a few stray samples off the grid —
-/// bridged missed samples, glitches replaced — are allowed); 0 for a record that is not
-/// quantized.
+/// (in ≥ 0.5 % of the nonzero steps, at least 3 times), steps within 1e-12 of the
+/// signal's size counting as none — a few stray samples off the grid (bridged missed
+/// samples, glitches replaced) are allowed; 0 for a record that is not quantized.
 double QuantizationStep(std::span<const double> y);
 
 /// Screens y (≥ 7 samples; shorter signals are returned unchanged).

@@ -2,7 +2,7 @@
 #define HOSMID_CORE_TIME_AXIS_H_
 
 // The time axis of a record as logged (docs/conventions.md §5, "Time stamps"; the
-// thresholds and why: docs/model.md, "Time stamps as logged"). With T the median step:
+// thresholds and why: docs/conventions.md §5, "Time stamps"). With T the median step:
 //
 //   uniform   every step within kMaxRelativeJitter × T of T (or of m T across m − 1
 //             missed samples): the stamps are kept bit for bit;

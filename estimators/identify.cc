@@ -120,10 +120,11 @@ Identifier::Identifier(const IdentifyRequest& request) {
   options_ = std::move(r.options);
   differentiator_ = std::move(r.differentiator);
   estimator_ = MakeEstimator(estimator_name_, options_);  // throws on an unknown name or invalid options
-  if (!estimator_->traits().holds_fixed && (!request.fixed.empty() || !request.bounds.empty())) {
+  const OutputErrorEstimator::Options& o = options_.output_error;
+  if (!estimator_->traits().holds_fixed && (!o.fixed.empty() || !o.fit.bounds.empty())) {
     throw std::invalid_argument(fmt::format(
-        "{} solves for every parameter: fixed and bounded parameters (--fix, --bound, --rotor-inertia) "
-        "apply to an estimator that holds them (output-error)",
+        "{} solves for every parameter: fixed and bounded parameters (--fix, --bound, --rotor-inertia, "
+        "the config's output_error.fixed and .bounds) apply to an estimator that holds them (output-error)",
         estimator_name_));
   }
 }

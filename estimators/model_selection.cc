@@ -140,8 +140,8 @@ std::string WhatTheResidualsPointTo(const DifferentiatedDataset& dataset, const 
   const char* channel = &worse == &d.theta ? "theta" : "psi";
   if (!d.theta.input_correlation.passed || !d.psi.input_correlation.passed) {
     return fmt::format("the {} residual is correlated with {} at lag {} (statistic {:.1f} > {:.1f}): an "
-                       "actuator effect outside the model (torque gain, a lag of another form, a torque "
-                       "nonlinearity)",
+                       "actuator effect outside the model (a lag of another form, a torque nonlinearity, a gain "
+                       "or limit the structure lacks)",
                        channel, worse.input, worse.input_correlation.worst_lag, worse.input_correlation.statistic,
                        worse.input_correlation.threshold);
   }
@@ -283,7 +283,11 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
 // when it changes two groups or more, is fitted first (`fit`: a candidate's fit); the lag
 // and the delay, offsets and biases swapped where the BIC says so; each of its groups
 // dropped again unless the BIC keeps it; springs it removed put back if the BIC wants
-// them. *current and *best are replaced where the suggestion wins.
+// them. *current and *best are replaced where the suggestion wins — only where it fits
+// markedly better (at the noise, or at most kSuggestionMisfitShare of the misfit).
+constexpr double kSuggestionMisfitShare = 0.5;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
 template <typename Fit, typename Bic>
 void AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
                      const ModelStructure& forced, const Fit& fit, const Bic& bic, ModelStructure* current,
@@ -295,7 +299,13 @@ void AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEsti
   const auto changes = [](const ModelStructure& s) { return s.Names().size() + (s.springs ? 0 : 1); };
   if (changes(suggested) >= changes(*current) + 2) {
     Summary s = fit(suggested, nullptr);
-    if (bic(s) < bic(*best) - options.min_bic_decrease) {
+    // Adopted when it fits markedly better: at the noise, or at most half the misfit of
+    // the structure it replaces (coloured residuals — a vibration, a disturbance — lower
+    // the BIC of any extra group without bringing the fit nearer the noise).
+    const double ratio = NoiseRatioOf(s), before = best->IsUsable() ? NoiseRatioOf(*best) : kInfinity;
+    const bool markedly = s.IsUsable() && std::isfinite(ratio) && (ratio <= options.max_residual_to_noise_ratio ||
+                                           !(ratio > kSuggestionMisfitShare * before));
+    if (markedly && bic(s) < bic(*best) - options.min_bic_decrease) {
       *current = suggested;
       *best = std::move(s);
       // The regression sees a delay as a lag and offsets as biases: the other of each

@@ -10,8 +10,9 @@
 // residual of a correct model is then the quantization error Q(y + n) − ŷ, which follows
 // the slowly moving ŷ and is far from white. The tests run on the residual less its
 // expectation given the model's output, r̃_k = ỹ_k − E[Q(ŷ_k + n)] with n ~ N(0, σ_n²)
-// (σ_n² = the residual's variance beyond q²/12): white when the model is right, runs of
-// ±q when it is not. A channel whose residual RMS is within the integrator's tolerance
+// (σ_n by bisection: the σ at which the expected number of samples off the model's
+// nearest level equals the count; ŷ taken as exact): white when the model is right,
+// runs of ±q when it is not. A channel whose residual RMS is within the integrator's tolerance
 // (kIntegratorToleranceRad: a noiseless record reproduced exactly) passes both tests.
 
 #include <span>

@@ -169,7 +169,7 @@ Reads a recording CSV (columns t, theta, psi, tau1, tau2 in any order; others ke
 e.g. "t=11:us,theta=4:deg,psi=-2:deg,tau1=10:V*0.030272,tau2=-9:V*0.045408": the columns
 by header name or 0-based index, their units, signs and scales; the separator (comma,
 tab, semicolon, spaces) and a header row are detected. The stamps are kept as logged
-(identify arranges the time axis: docs/model.md, "Time stamps as logged").
+(identify arranges the time axis: docs/conventions.md §5, "Time stamps").
 ValueError with the CLI's message, e.g. "x.csv: missing column 'psi'".)doc");
 
   py::class_<DifferentiatedDataset> derivatives(m, "Derivatives", R"doc(

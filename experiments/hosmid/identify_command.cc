@@ -157,7 +157,8 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
                   "unknown keys are rejected");
   cmd->add_option("--model", args->model,
                   "Model structure (output-error): auto (default: nominal unless extensions are "
-                  "strongly supported), nominal, or groups offsets,bias,friction,lag");
+                  "strongly supported), nominal, or groups of offsets, bias, friction, lag, delay, gain, "
+                  "saturation and no-springs, e.g. delay,gain,saturation (gain needs h or a gain fixed)");
   cmd->add_option("--fix", args->fix, "Hold a parameter at a value, NAME=VALUE (SI units; repeatable)");
   AddColumnsFlag(cmd, &args->columns, "the inputs (over the config's \"columns\")");
   cmd->add_option("--rotor-inertia", args->rotor_inertia_kg_m2,

@@ -118,7 +118,7 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     "columns" (the CLI's --columns over its --config). rotor_inertia (kg·m²): h = J Ω
     fixed from the records' rotor column, their spin-up left out (--rotor-inertia).
     The time axis of each record is arranged as the CLI does (rounded stamps, missed
-    samples, gaps: docs/model.md, "Time stamps as logged"). estimator: a name of
+    samples, gaps: docs/conventions.md §5, "Time stamps"). estimator: a name of
     estimators() (default default_estimator()). config: the --config options as a dict,
     JSON text or a file's path. model ("auto", "nominal", "offsets,bias,…"), fix
     ({name: value} or "NAME=VALUE") and bound ({name: (lo, hi)} or "NAME=LO:HI") are

@@ -88,6 +88,14 @@ TEST(QuantizationStepTest, FindsTheGridStepDespiteAFewSamplesOffIt) {
   EXPECT_NEAR(QuantizationStep(y), kQuantum, 1e-12 * kQuantum);
   for (std::size_t k = 100; k < y.size(); k += 400) y[k] = 0.5 * (y[k - 1] + y[k + 1]) + 1e-7 * static_cast<double>(k % 7 + 1);
   EXPECT_NEAR(QuantizationStep(y), kQuantum, 1e-9 * kQuantum);
+  // Mostly at rest (a few steps between long level stretches, as a closed loop holding
+  // its references), with samples a few ulps off their level where missed samples were
+  // interpolated: those are no steps.
+  constexpr double kDegreeStep = 0.09 * 3.141592653589793 / 180.0;
+  std::vector<double> rest(4000);
+  for (std::size_t k = 0; k < rest.size(); ++k) rest[k] = kDegreeStep * static_cast<double>(k / 500 + 3);
+  for (std::size_t k = 50; k < rest.size(); k += 97) rest[k] = std::nextafter(rest[k], 1.0);
+  EXPECT_NEAR(QuantizationStep(rest), kDegreeStep, 1e-9 * kDegreeStep);
   // A record that is not quantized.
   std::vector<double> smooth(4000);
   for (std::size_t k = 0; k < smooth.size(); ++k) smooth[k] = 0.01 * std::sin(0.003 * static_cast<double>(k));
