@@ -233,7 +233,9 @@ double EquationErrorScore(const EquationErrorData& window, const ModelStructure&
 // regression cannot see a delay (it is not linear in it) and cannot tell offsets from
 // biases (one constant per row): those are left to the output-error rounds (the bias
 // stands for both without springs, where an offset does nothing in the regression).
+// Last, springs the regression finds zero are removed (below).
 constexpr double kEquationErrorGain = 0.1;
+constexpr double kSpringEvidence = 20.0;
 
 ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
                                        const std::map<std::string, double>& fixed) {
@@ -242,17 +244,6 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
   ModelStructure current = from;
   double score = EquationErrorScore(window, current, fixed);
   const double gain = kEquationErrorGain * static_cast<double>(window.size());
-  // Springs the regression does without (a spring-free gyroscope): removed first, which
-  // conditions the fits of a drifting record far better.
-  if (current.springs && !fixed.count("k1") && !fixed.count("k3")) {
-    ModelStructure without = current;
-    without.springs = false;
-    const double value = EquationErrorScore(window, without, fixed);
-    if (value < score + gain) {
-      current = without;
-      score = value;
-    }
-  }
   while (true) {
     ModelExtension winner = ModelExtension::kOffsets;
     double round = std::numeric_limits<double>::infinity();
@@ -272,10 +263,30 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
         winner = e;
       }
     }
-    if (!(round < score - gain)) return current;
+    if (!(round < score - gain)) break;
     current.Set(winner);
     score = round;
   }
+  // Springs the regression does not clearly see (a spring-free gyroscope), with the
+  // groups above in (the nominal regression's springs absorb what a saturation or a gain
+  // does): removed, which conditions the fits of a drifting record far better; the
+  // output-error fit puts them back if its BIC wants them. Clearly: k1 or k3 at least
+  // kSpringEvidence of its standard error σ_e / √Σ angle² (σ_e the channel's
+  // equation-error RMS; a negative spring counts as none). The equation errors are
+  // coloured and biased by the derivative estimates, so this is an effect size, not a
+  // test: on the studies' records the paper's springs stand at 250–970, the spring-free
+  // gyroscopes' at −22…5.4.
+  if (current.springs && !fixed.count("k1") && !fixed.count("k3")) {
+    const ExtendedRegressionResult r =
+        SolveExtendedRegression(window, current, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
+    if (r.status.usable() && r.rows > 0) {
+      const double rows = static_cast<double>(r.rows);
+      const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
+      const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
+      if (t1 < kSpringEvidence && t3 < kSpringEvidence) current.springs = false;
+    }
+  }
+  return current;
 }
 
 // Effects that need each other (a gain and a saturation: neither alone fits) defeat a

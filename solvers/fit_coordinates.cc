@@ -20,6 +20,9 @@ double MotionAmplitude(const FitRecord& record) {
   return motion > 0.0 ? motion : kStillMotionScaleRad;
 }
 
+// The fitted delay's default box, sample times.
+constexpr double kMaxDelaySamples = 10.0;
+
 void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s) {
   const Coordinates& c = s->coordinates;
   const int state = c.layout.initial_state_offset();
@@ -39,6 +42,14 @@ void ApplyFixedAndBounds(const OutputErrorFitOptions& options, StartPoint* s) {
   // Every parameter may be fixed: x(t_0) is still fitted (validation, estimators/validation.h).
   for (int i = 0; i < state; ++i) {
     if (c.nonnegative[static_cast<std::size_t>(i)]) s->lower.emplace_back(i, 0.0);
+    // The delay within ±kMaxDelaySamples sample times unless bounded otherwise (a logger's
+    // or an amplifier's shift is a few samples; beyond, the fit has wandered off to
+    // another alignment of the torques with the record). Its z is in sample times.
+    const std::string& name = c.names[static_cast<std::size_t>(i)];
+    if (ParameterInfoOf(name).scale == ParameterScale::kDelay && !options.bounds.count(name)) {
+      s->lower.emplace_back(i, -kMaxDelaySamples);
+      s->upper.emplace_back(i, kMaxDelaySamples);
+    }
   }
   for (const auto& [name, bound] : options.bounds) {
     const int i = c.Column(name);
