@@ -296,11 +296,12 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
 // dropped again unless the BIC keeps it; springs it removed put back if the BIC wants
 // them. *current and *best are replaced where the suggestion wins — only where it fits
 // markedly better (at the noise, or at most kSuggestionMisfitShare of the misfit).
+// Returns the structure suggested.
 constexpr double kSuggestionMisfitShare = 0.5;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 template <typename Fit, typename Bic>
-void AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
+ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
                      const ModelStructure& forced, const Fit& fit, const Bic& bic, ModelStructure* current,
                      Summary* best, std::string* note) {
   const double sample_time_s = dataset.size() > 1 ? (dataset.t.back() - dataset.t.front()) /
@@ -370,6 +371,7 @@ void AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEsti
       }
     }
   }
+  return suggested;
 }
 
 }  // namespace
@@ -410,11 +412,20 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   // The base structure first, without the slow rescues: a record it fits is decided here.
   Summary best = fit(current, start, Effort::kBase);
   std::string note;
+  bool base_thorough = false;  // the base structure's thorough fit has run
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     auto candidate = [&](const ModelStructure& structure, const hosmid::Estimate* from) {
       return fit(structure, from, Effort::kCandidate);
     };
-    AdoptSuggestion(dataset, options_, forced, candidate, bic, &current, &best, &note);
+    const ModelStructure suggested = AdoptSuggestion(dataset, options_, forced, candidate, bic, &current, &best, &note);
+    if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio)) {
+      // The regression sees no effect beyond the base structure, whose fit misses the
+      // noise: a local minimum (or an effect no group models) — the base's thorough fit
+      // (global fallback) before any group is tried from it.
+      Summary thorough = fit(current, start, Effort::kFull);
+      if (bic(thorough) < bic(best)) best = std::move(thorough);
+      base_thorough = true;
+    }
   }
   // On a record that cannot support the model (a chattering loop) the rounds would only
   // try structure after structure far from the noise: a fit still that far off ends
@@ -484,7 +495,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     Summary again = fit(current, &warm, Effort::kContinuation);
     if (bic(again) <= bic(best)) best = std::move(again);
   }
-  if (!hopeless && !at_noise(best, options_.max_residual_to_noise_ratio)) {
+  if (!hopeless && !at_noise(best, options_.max_residual_to_noise_ratio) && !(base_thorough && current == forced)) {
     // The chosen structure still misses the noise: the thorough fit (inertia restarts,
     // global fallback).
     Summary thorough = fit(current, current == forced ? start : nullptr, Effort::kFull);
