@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/check.h"
+#include "solvers/row_block_qr.h"
 
 namespace hosmid {
 
@@ -138,6 +139,25 @@ Summary FailedSummary(Status status) {
   Summary s;
   s.SetStatus(std::move(status));
   return s;
+}
+
+LeastSquaresSolution SolveChannelFactors(const Eigen::MatrixXd& pitch_factor, const Eigen::MatrixXd& yaw_factor,
+                                         int columns, double max_condition_number, Eigen::Index rows, bool reweight) {
+  auto solve = [&](double pitch_weight, double yaw_weight) {
+    RowBlockQr both(columns + 1);
+    both.AddRows(pitch_weight * pitch_factor);
+    both.AddRows(yaw_weight * yaw_factor);
+    return FirstSolution(SolveScaledLeastSquaresFromFactor(both.R(), columns, max_condition_number), rows);
+  };
+  LeastSquaresSolution ls = solve(1.0, 1.0);
+  if (reweight && ls.coefficients.allFinite() && ls.coefficients.size() == columns) {
+    // Each channel's residual RMS over its rows/2 rows.
+    const double per_row = std::sqrt(0.5 * static_cast<double>(rows));
+    const double pitch = ResidualNormFromFactor(pitch_factor, ls.coefficients) / per_row;
+    const double yaw = ResidualNormFromFactor(yaw_factor, ls.coefficients) / per_row;
+    if (pitch > 0.0 && yaw > 0.0 && std::isfinite(pitch) && std::isfinite(yaw)) ls = solve(1.0 / pitch, 1.0 / yaw);
+  }
+  return ls;
 }
 
 }  // namespace hosmid

@@ -123,6 +123,13 @@ std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(const EquationErrorDa
   return {std::move(pitch_factor), yaw_qr.R()};
 }
 
+/// The least squares of both channels' factors (ChannelFactors; `columns` unknowns, the
+/// last factor column the torque side), column-scaled, stacked: solved once, then — with
+/// `reweight` — again with each channel weighted by 1 / its first-pass residual norm (the
+/// channels' equation errors differ in size). `rows` counts the regression's rows.
+LeastSquaresSolution SolveChannelFactors(const Eigen::MatrixXd& pitch_factor, const Eigen::MatrixXd& yaw_factor,
+                                         int columns, double max_condition_number, Eigen::Index rows, bool reweight);
+
 /// Parameters with every value NaN: a stage fills in what it identifies.
 Parameters UnknownParameters();
 

@@ -8,7 +8,6 @@
 #include <fmt/format.h>
 
 #include "estimators/least_squares.h"
-#include "solvers/row_block_qr.h"
 
 namespace hosmid {
 namespace {
@@ -177,21 +176,7 @@ class Regression {
     const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors = ChannelFactors(w_, columns + 1, 0.0, fill);
     const Eigen::MatrixXd& pitch_factor = factors.first;
     const Eigen::MatrixXd& yaw_factor = factors.second;
-    auto solve = [&](double pitch_weight, double yaw_weight) {
-      RowBlockQr both(columns + 1);
-      both.AddRows(pitch_weight * pitch_factor);
-      both.AddRows(yaw_weight * yaw_factor);
-      return FirstSolution(SolveScaledLeastSquaresFromFactor(both.R(), columns, max_condition_number), 2 * w_.size());
-    };
-    LeastSquaresSolution ls = solve(1.0, 1.0);
-    if (ls.coefficients.allFinite() && ls.coefficients.size() == columns) {
-      const double rms_pitch = ResidualNormFromFactor(pitch_factor, ls.coefficients);
-      const double rms_yaw = ResidualNormFromFactor(yaw_factor, ls.coefficients);
-      if (rms_pitch > 0.0 && rms_yaw > 0.0 && std::isfinite(rms_pitch) && std::isfinite(rms_yaw)) {
-        ls = solve(1.0 / rms_pitch, 1.0 / rms_yaw);
-      }
-    }
-    return ls;
+    return SolveChannelFactors(pitch_factor, yaw_factor, columns, max_condition_number, 2 * w_.size(), true);
   }
 
   // The command row k of channel ch needed under coefficients c (the model's torque over

@@ -10,7 +10,6 @@
 #include "estimators/equation_error_data.h"
 #include "estimators/equation_error_details.h"
 #include "estimators/least_squares.h"
-#include "solvers/row_block_qr.h"
 
 namespace hosmid {
 
@@ -86,14 +85,8 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w,
       ChannelFactors(w, columns + 1, o.prefilter_cutoff_hz, fill);
   const Eigen::MatrixXd& pitch_factor = factors.first;
   const Eigen::MatrixXd& yaw_factor = factors.second;
-  auto solve = [&](double pitch_weight, double yaw_weight) {
-    RowBlockQr both(columns + 1);
-    both.AddRows(pitch_weight * pitch_factor);
-    both.AddRows(yaw_weight * yaw_factor);
-    return FirstSolution(SolveScaledLeastSquaresFromFactor(both.R(), columns, o.max_condition_number),
-                         2 * n);
-  };
-  LeastSquaresSolution ls = solve(1.0, 1.0);
+  LeastSquaresSolution ls =
+      SolveChannelFactors(pitch_factor, yaw_factor, columns, o.max_condition_number, 2 * n, o.reweight_channels);
   static constexpr const char* kColumnNames[8] = {"h", "Jy", "Jz", "k1", "k2", "k3", "k4", "D"};
   if (ls.zero_column >= 0) {
     r.status = Status(StatusCode::kInsufficientExcitation,
@@ -105,13 +98,6 @@ JointRegression::Result JointRegression::Solve(const EquationErrorData& w,
   auto channel_rms = [&](const Eigen::VectorXd& p, const Eigen::MatrixXd& factor) {
     return ResidualNormFromFactor(factor, p) / std::sqrt(static_cast<double>(n));
   };
-  if (o.reweight_channels && ls.coefficients.allFinite()) {
-    const double rms_pitch = channel_rms(ls.coefficients, pitch_factor);
-    const double rms_yaw = channel_rms(ls.coefficients, yaw_factor);
-    if (rms_pitch > 0.0 && rms_yaw > 0.0 && std::isfinite(rms_pitch) && std::isfinite(rms_yaw)) {
-      ls = solve(1.0 / rms_pitch, 1.0 / rms_yaw);
-    }
-  }
   r.condition_number = ls.condition_number;
   if (!ls.usable()) {
     r.status = Status(StatusCode::kIllConditioned,
