@@ -4,13 +4,14 @@
 // The rotor's spin momentum from a logged rotor speed (identify --rotor-inertia;
 // docs/model.md, "h from a rotor"): h = J_rotor Ω, held fixed in the fit.
 //
-// The model takes h constant (SPEC §1: the rotor's momentum is conserved). A rotor that
-// spins up during the log (the Quanser runs: 0 → 200 rpm in the first ~2 s) has a
-// smaller h there, so those rows are left out: the running speed Ω_run is the median of
-// Ω over the second half of each record; its spin-up ends at the first row whose speed
-// is within kSpinUpTolerance of Ω_run, and the record starts there (a record need not
-// start at rest). Ω is the median over the rows kept, of all records together (one
-// gyroscope, one h); its spread (5th–95th percentile) is reported.
+// The model takes h constant (docs/conventions.md §1: the rotor spins at a constant
+// rate). A rotor that spins up during the log (the Quanser runs: 0 → 200 rpm in the
+// first ~2 s) has a smaller h there, so those rows are left out: the running speed
+// Ω_run is the median of Ω over the second half of each record; its spin-up ends at
+// the first row whose speed is within kSpinUpTolerance of Ω_run, and the record starts
+// there (a record need not start at rest). Ω is the median over the rows kept, of all
+// records together (one gyroscope, one h); its spread (5th–95th percentile) is
+// reported.
 
 #include <cstddef>
 #include <span>
