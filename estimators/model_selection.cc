@@ -302,11 +302,8 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 template <typename Fit, typename Bic>
 ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
-                     const ModelStructure& forced, const Fit& fit, const Bic& bic, ModelStructure* current,
-                     Summary* best, std::string* note) {
-  const double sample_time_s = dataset.size() > 1 ? (dataset.t.back() - dataset.t.front()) /
-                                                        static_cast<double>(dataset.size() - 1)
-                                                  : 0.0;
+                     const ModelStructure& forced, double sample_time_s, const Fit& fit, const Bic& bic,
+                     ModelStructure* current, Summary* best, std::string* note) {
   const ModelStructure suggested = EquationErrorSuggestion(dataset, *current, options.fixed);
   const auto changes = [](const ModelStructure& s) { return s.Names().size() + (s.springs ? 0 : 1); };
   if (changes(suggested) >= changes(*current) + 2) {
@@ -417,7 +414,8 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     auto candidate = [&](const ModelStructure& structure, const hosmid::Estimate* from) {
       return fit(structure, from, Effort::kCandidate);
     };
-    const ModelStructure suggested = AdoptSuggestion(dataset, options_, forced, candidate, bic, &current, &best, &note);
+    const ModelStructure suggested =
+        AdoptSuggestion(dataset, options_, forced, sample_time_s, candidate, bic, &current, &best, &note);
     if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio)) {
       // The regression sees no effect beyond the base structure, whose fit misses the
       // noise: a local minimum (or an effect no group models) — the base's thorough fit

@@ -49,6 +49,7 @@
 #include <fmt/format.h>
 
 #include "core/excitation.h"
+#include "core/recording.h"
 #include "estimators/registry.h"
 #include "estimators/validation.h"
 #include "experiments/support/multisine.h"
@@ -85,21 +86,6 @@ TorqueProfile MultisineWithPhases(const std::vector<double>& t, std::uint64_t se
     }
   }
   return u;
-}
-
-// Rows [begin, end) of a recording.
-Recording Slice(const Recording& r, std::size_t begin, std::size_t end) {
-  auto cut = [&](const std::vector<double>& v) {
-    return std::vector<double>(v.begin() + static_cast<std::ptrdiff_t>(begin),
-                               v.begin() + static_cast<std::ptrdiff_t>(end));
-  };
-  Recording s;
-  s.t = cut(r.t);
-  s.theta = cut(r.theta);
-  s.psi = cut(r.psi);
-  s.tau1 = cut(r.tau1);
-  s.tau2 = cut(r.tau2);
-  return s;
 }
 
 // One registered estimator's pipeline (an estimator that refines a start starts from
@@ -167,8 +153,8 @@ SeedOutcomes ValidateSeed(const Context& context, const Spec& spec, const GridPo
       Simulate(truth, MultisineWithPhases(UniformTimeGrid(spec.held_out_s, spec.rate_hz), 7000 + point.seed), so)
           .recording;
   const std::size_t n = context.clean.recording.size();
-  const Recording fitting[2] = {record, Slice(record, 0, context.split)};
-  const Recording held_out[2] = {independent, Slice(record, context.split, n)};
+  const Recording fitting[2] = {record, SliceRecording(record, 0, context.split)};
+  const Recording held_out[2] = {independent, SliceRecording(record, context.split, n)};
   SeedOutcomes outcomes;
   for (int variant = 0; variant < 2; ++variant) {
     const std::vector<PipelineRun> runs =
