@@ -54,6 +54,13 @@ using State = Eigen::Matrix<T, 4, 1>;
 using State4d = State<double>;
 using Input2d = Eigen::Vector2d;
 
+/// Where a shooting interval of a multiple-shooting fit starts (docs/output_error.md,
+/// "Segments"): its first sample's index in the record and x there, rad, rad/s.
+struct SegmentStart {
+  std::size_t begin = 0;
+  State4d state = State4d::Zero();
+};
+
 /// The slot of parameter-table row `row` (core/parameters.h kParameterTable order) in
 /// ModelParameters<T>: every converter to the model representation goes through it.
 template <typename T>

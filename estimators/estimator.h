@@ -35,6 +35,8 @@ struct Estimate {
   std::optional<ParameterVector> crlb_standard_deviations;
   // Identified x(t_0) (output-error), rad and rad/s.
   std::optional<State4d> initial_state;
+  // A multiple-shooting fit's: where each segment after the first starts, and its x there.
+  std::vector<SegmentStart> segment_starts;
   // Standard errors and CRLB of the estimated extension parameters (and D), by name.
   std::map<std::string, double> extension_standard_errors;
   std::map<std::string, double> extension_crlb;

@@ -74,6 +74,7 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.Number("nominal_residual_ratio", o.nominal_residual_ratio);
   v.Number("min_bic_decrease", o.min_bic_decrease);
   v.Number("outlier_threshold", o.outlier_threshold);
+  v.String("segments", o.segments);
   // The same syntax as identify's --fix and --bound, comma-separated:
   // "fixed": "Jz=9e-4,k1=4e-3", "bounds": "k1=0:1e-2".
   std::string fixed = FormatFixedParameters(o.fixed);

@@ -124,6 +124,10 @@ std::string Identification::Report() const {
                ? fmt::format("  model: {} (given)\n", structure)
                : fmt::format("  model: {} ({} candidate{} tried)\n", structure, d.model_candidates.size(),
                              d.model_candidates.size() == 1 ? "" : "s");
+    if (d.segments > static_cast<int>(std::max<std::size_t>(1, d.records.size()))) {
+      out += fmt::format("  multiple shooting: {} segments of {:.3g} s, each its own initial state\n", d.segments,
+                         d.segment_s);
+    }
   }
   const std::vector<std::size_t> glitches = GlitchSamples();
   if (!glitches.empty() || first.glitches.too_many) {

@@ -94,6 +94,10 @@ ResolvedRequest Resolve(const IdentifyRequest& request) {
     if (request.model != "auto") ModelStructure::Parse(request.model);  // throws naming the group
     o.model = request.model;
   }
+  if (!request.segments.empty()) {
+    ParseSegments(request.segments);  // throws naming the value
+    o.segments = request.segments;
+  }
   for (const auto& [name, value] : request.fixed) o.fixed[name] = value;
   for (const auto& [name, range] : request.bounds) o.fit.bounds[name] = range;
   out.differentiator = WithExplicitDifferentiatorChoice(request.differentiator, request.differentiator_named,

@@ -45,6 +45,9 @@ struct IdentifyRequest {
   EstimatorOptions estimator_options;
   // `--model`: "auto", "nominal" or groups "offsets,bias,…"; "" = the options' own.
   std::string model;
+  // `--segments`: "auto", "off" or a length in seconds (multiple shooting); "" = the
+  // options' own.
+  std::string segments;
   // `--fix NAME=VALUE`, `--bound NAME=LO:HI` (SI units; kAllParameterNames): added to
   // the options' output_error.fixed and .bounds.
   std::map<std::string, double> fixed;

@@ -35,7 +35,8 @@ std::vector<std::size_t> ResidualOutliers(const DifferentiatedDataset& dataset, 
   const OutputErrorData d = ToOutputErrorData(dataset);
   const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
   const int substeps = details != nullptr ? details->substeps : 0;
-  const std::vector<double> r = OutputErrorResiduals(d, s.estimate.parameters, *s.estimate.initial_state, substeps);
+  const std::vector<double> r = OutputErrorResiduals(d, s.estimate.parameters, *s.estimate.initial_state, substeps,
+                                                   s.estimate.segment_starts);
   if (r.empty()) return out;
   const std::size_t n = d.size();
   double sigma[2];
@@ -76,8 +77,9 @@ std::vector<std::size_t> ExcludedSamples(const DifferentiatedDataset& d) {
 
 Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
                                            const hosmid::Estimate* start,
-                                           const ModelStructure& structure, Effort effort) const {
-  Summary s = FitStructureOnce(dataset, start, structure, effort);
+                                           const ModelStructure& structure, double segment_s,
+                                           Effort effort) const {
+  Summary s = FitStructureOnce(dataset, start, structure, segment_s, effort);
   const std::vector<std::size_t> extra = ResidualOutliers(dataset, s, options_.outlier_threshold);
   // A handful of samples far outside the noise are glitches the screen before
   // differentiation missed: leave them out and refit from this estimate. Many are not
@@ -87,7 +89,7 @@ Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
     if (screened.excluded.empty()) screened.excluded.assign(screened.size(), 0);
     for (std::size_t k : extra) screened.excluded[k] = 1;
     hosmid::Estimate warm = s.estimate;
-    Summary again = FitStructureOnce(screened, &warm, structure, effort);
+    Summary again = FitStructureOnce(screened, &warm, structure, segment_s, effort);
     if (again.IsUsable()) {
       MutableDetails(&again).outlier_samples = ExcludedSamples(screened);
       again.stages.insert(again.stages.begin(), s.stages.begin(), s.stages.end());
@@ -237,6 +239,19 @@ double EquationErrorScore(const EquationErrorData& window, const ModelStructure&
 constexpr double kEquationErrorGain = 0.1;
 constexpr double kSpringEvidence = 20.0;
 
+// Whether the regression of `structure` clearly sees springs: k1 or k3 at least
+// kSpringEvidence of its standard error (below).
+bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structure,
+                 const std::map<std::string, double>& fixed) {
+  const ExtendedRegressionResult r =
+      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
+  if (!r.status.usable() || r.rows == 0) return true;
+  const double rows = static_cast<double>(r.rows);
+  const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
+  const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
+  return t1 >= kSpringEvidence || t3 >= kSpringEvidence;
+}
+
 ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
                                        const std::map<std::string, double>& fixed) {
   const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
@@ -276,18 +291,32 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
   // coloured and biased by the derivative estimates, so this is an effect size, not a
   // test: on the studies' records the paper's springs stand at 250–970, the spring-free
   // gyroscopes' at −22…5.4.
-  if (current.springs && !fixed.count("k1") && !fixed.count("k3")) {
-    const ExtendedRegressionResult r =
-        SolveExtendedRegression(window, current, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
-    if (r.status.usable() && r.rows > 0) {
-      const double rows = static_cast<double>(r.rows);
-      const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
-      const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
-      if (t1 < kSpringEvidence && t3 < kSpringEvidence) current.springs = false;
-    }
+  if (current.springs && !fixed.count("k1") && !fixed.count("k3") && !SpringsSeen(window, current, fixed)) {
+    current.springs = false;
   }
   return current;
 }
+
+}  // namespace
+
+bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelStructure& structure,
+                             const std::map<std::string, double>& fixed) {
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  return window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples) || SpringsSeen(window, structure, fixed);
+}
+
+double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& dataset) const {
+  const double duration_s = dataset.t.empty() ? 0.0 : dataset.t.back() - dataset.t.front();
+  if (ParseSegments(options_.segments) || duration_s < kAutoSegmentMinCount * kAutoSegmentS) {
+    return SegmentLength(options_.segments, false, duration_s);
+  }
+  const ModelStructure given = options_.model == "auto" ? ModelStructure{} : ModelStructure::Parse(options_.model);
+  const bool marginally_stable = HasNoSprings(given, options_.fixed) ||
+                                 (options_.model == "auto" && !SpringsSeenByRegression(dataset, given, options_.fixed));
+  return SegmentLength(options_.segments, marginally_stable, duration_s);
+}
+
+namespace {
 
 // Effects that need each other (a gain and a saturation: neither alone fits) defeat a
 // selection one group at a time: the structure the equation-error regression suggests,
@@ -380,7 +409,7 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
 // than min_bic_decrease, the preferred one is kept and the message says they cannot be
 // told apart. Last, springs that look zero are removed when the BIC says so.
 Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& dataset,
-                                              const hosmid::Estimate* start) const {
+                                              const hosmid::Estimate* start, double segment_s) const {
   ModelStructure forced;
   for (const auto& [name, value] : options_.fixed) {
     for (ModelExtension e : kAllModelExtensions) {
@@ -392,7 +421,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   // Fits one candidate, records it, returns its Summary.
   auto fit = [&](const ModelStructure& structure, const hosmid::Estimate* from, Effort effort) {
     const auto begin = std::chrono::steady_clock::now();
-    Summary s = FitStructure(dataset, from, structure, effort);
+    Summary s = FitStructure(dataset, from, structure, segment_s, effort);
     candidates.push_back(CandidateOf(structure, s));
     candidates.back().wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();

@@ -16,6 +16,7 @@
 #include "core/savitzky_golay.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
+#include "solvers/fit_segments.h"
 
 namespace hosmid {
 namespace {
@@ -140,6 +141,11 @@ class OutputErrorRun {
   // largest commands (channel by channel), by the residual RMS from x0_ (a double pass
   // each); keeps the best in start_parameters_ and returns its RMS (`rms` now).
   double ScanActuatorStart(bool delay, bool limits, double rms);
+  // The residual RMS of p from x0 as the fit will simulate it: the whole record from x0,
+  // or with segments each from its state estimated from the angles, rad.
+  double StartResidualRms(const Parameters& p, const State4d& x0) const {
+    return SegmentedResidualRms(data_, p, x0, o_.fit.substeps, SegmentStartsFromAngles(data_, o_.fit.segment_s, p));
+  }
   bool Misfits(const OutputErrorFitResult& r) const {
     return r.status.usable() && r.noise_sigma_rad > o_.max_residual_to_noise_ratio * noise_floor_rad_;
   }
@@ -220,7 +226,7 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
   double rms = 0.0;
   if (start.initial_state && start.initial_state->allFinite()) {
     x0_ = *start.initial_state;
-    rms = OutputErrorResidualRms(data_, start_parameters_, x0_, o_.fit.substeps);
+    rms = StartResidualRms(start_parameters_, x0_);
   } else {
     // x̂(t_0) of a causal differentiator is its initial guess, not an estimate: take
     // the better of it and "at rest at the measured angles". The true angles are the
@@ -229,8 +235,8 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     x0_[2] -= start_parameters_.psi_offset.value_or(0.0);
     const State4d at_rest(data_.theta_measured[0] - start_parameters_.theta_offset.value_or(0.0), 0.0,
                           data_.psi_measured[0] - start_parameters_.psi_offset.value_or(0.0), 0.0);
-    rms = OutputErrorResidualRms(data_, start_parameters_, x0_, o_.fit.substeps);
-    const double rms_rest = OutputErrorResidualRms(data_, start_parameters_, at_rest, o_.fit.substeps);
+    rms = StartResidualRms(start_parameters_, x0_);
+    const double rms_rest = StartResidualRms(start_parameters_, at_rest);
     if (!(rms <= rms_rest)) {
       x0_ = at_rest;
       rms = rms_rest;
@@ -263,7 +269,7 @@ double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
   auto try_value = [&](std::optional<double> Parameters::*slot, double value) {
     Parameters p = start_parameters_;
     p.*slot = value;
-    const double r = OutputErrorResidualRms(data_, p, x0_, o_.fit.substeps);
+    const double r = StartResidualRms(p, x0_);
     if (r < best) {
       best = r;
       start_parameters_ = p;
@@ -486,6 +492,8 @@ void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary, OutputE
   details->ceres_converged = fit.status.succeeded();
   details->residual_count = fit.residual_count;
   details->free_unknowns = fit.free_unknowns;
+  details->segments = fit.segments;
+  details->segment_s = fit.segment_s;
   summary->iterations = fit.iterations;
 }
 
@@ -496,6 +504,7 @@ Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::stri
     if (FindParameter(e.parameters, name).has_value()) SetParameter(&e.parameters, name, value);
   }
   e.initial_state = fit.initial_state;
+  if (!fit.records.empty()) e.segment_starts = fit.records.front().segment_starts;
   e.standard_errors = fit.standard_errors;
   e.crlb_standard_deviations = fit.crlb_standard_deviations;
   for (const auto& [name, value] : fit.standard_errors_by_name) {
@@ -520,9 +529,11 @@ OutputErrorEstimator::OutputErrorEstimator(const Options& options,
 // noise; the status.
 Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset,
                                                const hosmid::Estimate* start,
-                                               const ModelStructure& structure, Effort effort) const {
+                                               const ModelStructure& structure, double segment_s,
+                                               Effort effort) const {
   Options o = options_;
   o.fit.extensions = structure;
+  o.fit.segment_s = segment_s;
   o.fit.fixed.clear();
   // A fixed or bounded parameter applies when the structure fits it: the seven always, D
   // when estimated, an extension's when its group is on.
@@ -563,13 +574,16 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   if (run.StartIsUnusable() || o.force_global_search) {
     if (!run.GlobalStart()) return run.GlobalSearchFailed();
   }
-  OutputErrorFitResult fit = run.DirectFit(effort == Effort::kContinuation);
+  // Segments: the whole iteration budget at once; the inertia restarts and the global
+  // fallback fit a prefix shorter than a segment, which says little about the segments.
+  const bool segmented = o.fit.segment_s > 0.0;
+  OutputErrorFitResult fit = run.DirectFit(effort == Effort::kContinuation || segmented);
   if ((effort == Effort::kBase || effort == Effort::kFull) && !run.used_global_search() && !fit.status.succeeded() &&
-      o.inertia_restarts) {
+      o.inertia_restarts && !segmented) {
     run.InertiaRestarts(&fit);
   }
   run.MeasureAngleNoise();
-  if (effort == Effort::kFull) run.GlobalFallback(&fit);
+  if (effort == Effort::kFull && !segmented) run.GlobalFallback(&fit);
   Summary s = run.Classify(fit);
   if (s.status == StatusCode::kIllConditioned && structure.Has(ModelExtension::kOffsets) &&
       structure.Has(ModelExtension::kBias)) {
@@ -586,8 +600,10 @@ Summary OutputErrorEstimator::DoEstimate(std::span<const DifferentiatedDataset> 
 }
 
 Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, const hosmid::Estimate* start) const {
-  Summary s = options_.model != "auto" ? FitStructure(dataset, start, ModelStructure::Parse(options_.model))
-                                       : SelectStructure(dataset, start);
+  const double segment_s = RecordSegmentLength(dataset);
+  Summary s = options_.model != "auto"
+                  ? FitStructure(dataset, start, ModelStructure::Parse(options_.model), segment_s)
+                  : SelectStructure(dataset, start, segment_s);
   // A fit far from the noise on a record whose commands say the actuator's torque is
   // not known: the record cannot support the model (not a local minimum to report).
   const OutputErrorDetails* d = s.Details<OutputErrorDetails>();

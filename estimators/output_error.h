@@ -14,6 +14,7 @@
 #include <array>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -47,6 +48,31 @@ inline constexpr double kZeroStandardErrors = 2.0;
 
 /// |value| ≤ kZeroStandardErrors × standard_error (false without a finite standard error).
 bool IsIndistinguishableFromZero(double value, double standard_error);
+
+/// "auto": the segment length of a marginally stable model, s — long enough that a
+/// segment's own x(t_begin) costs little of what it holds, short enough that an
+/// unmeasured disturbance integrated twice stays near the noise (the Quanser logs' 2 s).
+inline constexpr double kAutoSegmentS = 2.0;
+/// "auto": a record shorter than this many kAutoSegmentS is fitted in one piece.
+inline constexpr double kAutoSegmentMinCount = 4.0;
+
+/// The `segments` option read: the length it names, s (0 = "off"), or nullopt for
+/// "auto"; throws std::invalid_argument naming a value that is none of those.
+std::optional<double> ParseSegments(const std::string& segments);
+
+/// The segment length of a fit on a record of `duration_s` (0 = one piece): the option's,
+/// or under "auto" kAutoSegmentS where the gyroscope is marginally stable (no springs)
+/// and the record holds kAutoSegmentMinCount of them.
+double SegmentLength(const std::string& segments, bool marginally_stable, double duration_s);
+
+/// Whether `structure` has no springs: removed, or k1 and k3 fixed at 0.
+bool HasNoSprings(const ModelStructure& structure, const std::map<std::string, double>& fixed);
+
+/// Whether the nominal equation-error regression of `structure` on the record clearly sees
+/// springs (estimators/model_selection.cc: k1 or k3 at ≥ 20 of its standard error; a
+/// record too short to regress counts as having them).
+bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelStructure& structure,
+                             const std::map<std::string, double>& fixed);
 
 /// Whether `fixed` makes the torque gains identifiable: only gain/h is, so h or one of
 /// the gains must be held.
@@ -140,6 +166,11 @@ class OutputErrorEstimator final : public Estimator {
     // Residuals beyond this many robust standard deviations (1.4826 median |r|) are
     // glitches: excluded, and the fit repeated once (dimensionless, > 3).
     double outlier_threshold = 8.0;
+    // Multiple shooting (docs/output_error.md, "Segments"): "off" (one shooting
+    // interval per record), a length in seconds ("2"), or "auto": segments of
+    // kAutoSegmentS when the model is marginally stable (no springs) and the record holds
+    // at least kAutoSegmentMinCount of them (SegmentLength).
+    std::string segments = "auto";
 
     bool IsValid(std::string* why) const;
   };
@@ -175,12 +206,19 @@ class OutputErrorEstimator final : public Estimator {
   // with the whole iteration budget fit.max_iterations; the base structure also the
   // inertia restarts; a full fit also the global fallback.
   enum class Effort { kCandidate, kContinuation, kBase, kFull };
+  // `segment_s`: the record's segment length (RecordSegmentLength), one for every
+  // structure fitted to it so that their BICs compare.
   Summary FitStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                       const ModelStructure& structure, Effort effort = Effort::kFull) const;
+                       const ModelStructure& structure, double segment_s, Effort effort = Effort::kFull) const;
   Summary FitStructureOnce(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                           const ModelStructure& structure, Effort effort) const;
+                           const ModelStructure& structure, double segment_s, Effort effort) const;
   // "auto": forward selection over the extension groups by BIC (docs/model.md).
-  Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start) const;
+  Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start, double segment_s) const;
+  // The segment length of a record, s (0 = one shooting interval): the option's, or
+  // under "auto" SegmentLength with the record's gyroscope marginally stable when the
+  // given structure has no springs, k1 and k3 are fixed at 0, or (model "auto") the
+  // equation-error regression does not clearly see springs (SpringsSeenByRegression).
+  double RecordSegmentLength(const DifferentiatedDataset& data) const;
 
   Options options_;
   std::unique_ptr<Estimator> start_estimator_;

@@ -19,6 +19,8 @@ void OutputErrorDetails::VisitFigures(const FigureVisitor& figure) const {
     figure("ceres_converged", ceres_converged ? 1.0 : 0.0);
     figure("residual_count", static_cast<double>(residual_count));
     figure("free_unknowns", free_unknowns);
+    figure("segments", segments);
+    figure("segment_s", segment_s);
   }
   figure("used_global_search", used_global_search ? 1.0 : 0.0);
   optional("bic", bic);

@@ -62,6 +62,10 @@ struct OutputErrorDetails {
   bool ceres_converged = false;
   std::size_t residual_count = 0;  // residuals n (2 × samples fitted)
   int free_unknowns = 0;           // p: free parameters and initial states
+  // Multiple shooting (docs/output_error.md, "Segments"): shooting intervals fitted (1 =
+  // single shooting) and their mean length, s (NaN without segments).
+  int segments = 0;
+  double segment_s = std::nan("");
   std::optional<double> bic;       // n ln(RSS/n) + p ln n
   std::optional<double> inertia_difference_standard_error;
   std::optional<State4d> initial_state_standard_errors;

@@ -3,7 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
+#include <optional>
 #include <stdexcept>
+#include <string>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -44,6 +47,36 @@ std::string WhyTheRecordCannotSupportTheModel(const OutputErrorData& data) {
     }
   }
   return "";
+}
+
+std::optional<double> ParseSegments(const std::string& segments) {
+  if (segments == "auto") return std::nullopt;
+  if (segments == "off") return 0.0;
+  std::size_t used = 0;
+  double seconds = std::nan("");
+  try {
+    seconds = std::stod(segments, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != segments.size() || !(seconds > 0.0) || !std::isfinite(seconds)) {
+    throw std::invalid_argument(
+        fmt::format("segments must be auto, off or a length in seconds > 0, got '{}'", segments));
+  }
+  return seconds;
+}
+
+double SegmentLength(const std::string& segments, bool marginally_stable, double duration_s) {
+  if (const std::optional<double> given = ParseSegments(segments)) return *given;
+  return marginally_stable && duration_s >= kAutoSegmentMinCount * kAutoSegmentS ? kAutoSegmentS : 0.0;
+}
+
+bool HasNoSprings(const ModelStructure& structure, const std::map<std::string, double>& fixed) {
+  auto held_at_zero = [&](const char* name) {
+    const auto it = fixed.find(name);
+    return it != fixed.end() && it->second == 0.0;
+  };
+  return !structure.springs || (held_at_zero("k1") && held_at_zero("k3"));
 }
 
 bool GainsIdentifiable(const std::map<std::string, double>& fixed) {
@@ -101,6 +134,11 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
     return fail(fmt::format("nominal_residual_ratio must be >= 1, got {}", nominal_residual_ratio));
   }
   if (!(min_bic_decrease >= 0.0)) return fail(fmt::format("min_bic_decrease must be >= 0, got {}", min_bic_decrease));
+  try {
+    ParseSegments(segments);
+  } catch (const std::invalid_argument& e) {
+    return fail(e.what());
+  }
   if (!(outlier_threshold > 3.0)) return fail(fmt::format("outlier_threshold must be > 3, got {}", outlier_threshold));
   if (model != "auto" && ModelStructure::Parse(model).Has(ModelExtension::kGain) && !GainsIdentifiable(fixed)) {
     return fail("model 'gain': only gain/h is identifiable, so h or one gain must be fixed (e.g. --fix "

@@ -163,6 +163,12 @@ Summary OutputErrorEstimator::EstimateSeveral(std::span<const DifferentiatedData
   fit_options.extensions = structure;
   fit_options.initial_horizon_s = 0.0;
   fit_options.fixed.clear();
+  // The records' own segments (each record's choice; the longest where they differ).
+  for (const RecordReport& report : details.records) {
+    if (const OutputErrorDetails* own = report.own.Details<OutputErrorDetails>(); own && own->segment_s > 0.0) {
+      fit_options.segment_s = std::max(fit_options.segment_s, own->segment_s);
+    }
+  }
   std::vector<OutputErrorData> data;
   data.reserve(datasets.size());
   for (const DifferentiatedDataset& d : datasets) data.push_back(ToOutputErrorData(d));

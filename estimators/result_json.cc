@@ -200,6 +200,9 @@ std::string ResultToJson(const Identification& id) {
     if (id.estimator_options.output_error.fixed.count(std::string(info.name))) fixed.push_back(info.name);
   }
   model["fixed"] = fixed;
+  // Multiple shooting: the segments' mean length, s (null: one shooting interval per record).
+  model["segment_s"] = Number(d.segment_s);
+  model["segments"] = d.segments;
   json candidates = json::array();
   for (const ModelCandidate& m : d.model_candidates) {
     candidates.push_back({{"structure", m.structure}, {"bic", Number(m.bic)},

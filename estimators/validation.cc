@@ -12,6 +12,8 @@
 #include "core/model_structure.h"
 #include "core/outlier_screening.h"
 #include "core/savitzky_golay.h"
+#include "solvers/fit_coordinates.h"
+#include "solvers/fit_segments.h"
 #include "solvers/output_error_fit.h"
 
 namespace hosmid {
@@ -24,29 +26,6 @@ using json = nlohmann::ordered_json;
 constexpr int kVerdictTests = 6;
 // Samples of the quadratic through the first samples that starts the initial-state fit.
 constexpr std::size_t kStartWindowSamples = 32;
-
-// x(t_0) from the least-squares quadratic through the first samples of each angle:
-// [θ(t_0), θ̇(t_0), ψ(t_0), ψ̇(t_0)], angles minus the model's offsets. Only a start: the
-// fit is nearly linear in x(t_0).
-State4d StartState(const Recording& r, const Parameters& p) {
-  const std::size_t m = std::min(kStartWindowSamples, r.size());
-  State4d x;
-  const double offsets[2] = {p.theta_offset.value_or(0.0), p.psi_offset.value_or(0.0)};
-  const std::vector<double>* y[2] = {&r.theta, &r.psi};
-  for (int c = 0; c < 2; ++c) {
-    Eigen::MatrixXd a(static_cast<Eigen::Index>(m), 3);
-    Eigen::VectorXd b(static_cast<Eigen::Index>(m));
-    for (std::size_t k = 0; k < m; ++k) {
-      const double s = r.t[k] - r.t[0];
-      a.row(static_cast<Eigen::Index>(k)) << 1.0, s, s * s;
-      b[static_cast<Eigen::Index>(k)] = (*y[c])[k] - offsets[c];
-    }
-    const Eigen::Vector3d coefficients = a.colPivHouseholderQr().solve(b);
-    x[2 * c] = coefficients[0];
-    x[2 * c + 1] = coefficients[1];
-  }
-  return x;
-}
 
 // The physical parameters of p held in the initial-state fit: all but the offsets.
 std::vector<std::string> HeldParameters(const Parameters& p) {
@@ -101,6 +80,52 @@ std::vector<std::string> FailedTests(const ResidualDiagnostics& d) {
   return failed;
 }
 
+// The fit of the states (and the offsets, when the model has them) with the physical
+// parameters held.
+OutputErrorFitOptions StateFitOptions(const Parameters& model, const ValidationOptions& options) {
+  OutputErrorFitOptions fit;
+  fit.substeps = options.substeps;
+  fit.estimate_inertia_difference = model.D.has_value();
+  fit.extensions = StructureOf(model);
+  fit.fixed = HeldParameters(model);
+  fit.compute_uncertainty = false;
+  return fit;
+}
+
+// Validation with a horizon: the record cut into windows of about horizon_s; each
+// window's x(t_begin) fitted to its own first kHorizonStateFraction (at least
+// kStateFromAnglesSamples samples; started from StateFromAngles), all windows in one fit
+// sharing the model (its offsets fitted when it has them). False with the status set
+// when the fit fails.
+bool FitWindowStates(const Parameters& model, const OutputErrorData& data, const ValidationOptions& options,
+                     Validation* v) {
+  FitRecord whole;
+  whole.data = &data;
+  const double motion = MotionAmplitude(whole);
+  std::vector<FitRecord> heads;
+  for (const auto& [begin, end] : SegmentBounds(whole, options.horizon_s)) {
+    FitRecord head = whole;
+    head.begin = begin;
+    const auto quarter = static_cast<std::size_t>(std::ceil(kHorizonStateFraction * static_cast<double>(end - begin)));
+    head.end = std::min(end, begin + std::max(quarter, kStateFromAnglesSamples));
+    head.start_state = StateFromAngles(data, begin, end, model.theta_offset.value_or(0.0), model.psi_offset.value_or(0.0));
+    head.motion_scale_rad = motion;
+    heads.push_back(head);
+  }
+  const OutputErrorFitResult r = FitOutputError(heads, model, StateFitOptions(model, options));
+  if (!r.status.usable()) {
+    v->status = Status(StatusCode::kFailure, "the windows' state fit failed: " + r.status.message);
+    v->message = v->status.message;
+    return false;
+  }
+  v->parameters = r.parameters;
+  v->initial_state = r.records.front().initial_state;
+  v->window_starts.clear();
+  for (std::size_t i = 1; i < heads.size(); ++i) v->window_starts.push_back({heads[i].begin, r.records[i].initial_state});
+  v->windows = static_cast<int>(heads.size());
+  return true;
+}
+
 }  // namespace
 
 bool ValidationOptions::IsValid(std::string* why) const {
@@ -112,6 +137,10 @@ bool ValidationOptions::IsValid(std::string* why) const {
     return fail(fmt::format("significance must be in (0, 1), got {}", significance));
   }
   if (max_lag < 1) return fail(fmt::format("max_lag must be >= 1, got {}", max_lag));
+  if (!(horizon_s >= 0.0 && std::isfinite(horizon_s))) {
+    return fail(fmt::format("horizon must be finite and >= 0 s (0 = the whole record), got {}", horizon_s));
+  }
+  if (horizon_s > 0.0 && !fit_initial_state) return fail("a horizon needs the windows' states fitted");
   if (substeps < 0 || substeps > kMaxOutputErrorSubsteps) {
     return fail(fmt::format("substeps must be in [0, {}], got {}", kMaxOutputErrorSubsteps, substeps));
   }
@@ -134,6 +163,7 @@ Validation ValidateModel(const Parameters& model, const std::optional<State4d>& 
   if (initial_state && !initial_state->allFinite()) throw std::invalid_argument("validation: initial state is not finite");
 
   Validation v;
+  v.horizon_s = options.horizon_s;
   v.significance = options.significance;
   v.max_lag = options.max_lag;
   v.parameters = model;
@@ -150,14 +180,14 @@ Validation ValidateModel(const Parameters& model, const std::optional<State4d>& 
   for (std::size_t k : glitches.samples) data.excluded[k] = 1;
   v.excluded_samples = glitches.samples.size();
 
-  v.initial_state = initial_state.value_or(StartState(screened, model));
-  if (options.fit_initial_state) {
-    OutputErrorFitOptions fit;
-    fit.substeps = options.substeps;
-    fit.estimate_inertia_difference = model.D.has_value();
-    fit.extensions = StructureOf(model);
-    fit.fixed = HeldParameters(model);
-    fit.compute_uncertainty = false;
+  // x(t_0) from the quadratic through the first samples of each angle (only a start: the
+  // fit is nearly linear in x(t_0)).
+  v.initial_state = initial_state.value_or(StateFromAngles(data, 0, data.size(), model.theta_offset.value_or(0.0),
+                                                           model.psi_offset.value_or(0.0), kStartWindowSamples));
+  if (options.horizon_s > 0.0) {
+    if (!FitWindowStates(model, data, options, &v)) return v;
+  } else if (options.fit_initial_state) {
+    OutputErrorFitOptions fit = StateFitOptions(model, options);
     const OutputErrorFitResult r = FitOutputError(data, model, v.initial_state, fit);
     if (!r.status.usable()) {
       v.status = Status(StatusCode::kFailure, "the initial-state fit failed: " + r.status.message);
@@ -168,7 +198,8 @@ Validation ValidateModel(const Parameters& model, const std::optional<State4d>& 
     v.parameters = r.parameters;
   }
 
-  const std::vector<double> residuals = OutputErrorResiduals(data, v.parameters, v.initial_state, options.substeps);
+  const std::vector<double> residuals =
+      OutputErrorResiduals(data, v.parameters, v.initial_state, options.substeps, v.window_starts);
   if (residuals.empty()) {
     v.status = Status(StatusCode::kFailure, "the model diverges under the record's torques");
     v.message = v.status.message;
@@ -256,6 +287,9 @@ std::string ValidationToJson(const Validation& v, const std::string& input, cons
     root["offsets"]["psi_offset"] = number(v.parameters.psi_offset.value_or(0.0));
   }
   root["model"]["extensions"] = StructureOf(v.parameters).Names();
+  // Validation with a horizon: the windows' length and count (null, 1: the whole record).
+  root["horizon_s"] = v.horizon_s > 0.0 ? json(v.horizon_s) : json(nullptr);
+  root["windows"] = v.windows;
   root["samples"] = v.t.size();
   root["excluded_samples"] = v.excluded_samples;
   root["significance"] = v.significance;

@@ -32,6 +32,9 @@
 
 namespace hosmid {
 
+/// With a horizon, the fraction of each window whose angles its state is fitted to.
+inline constexpr double kHorizonStateFraction = 0.25;
+
 struct ValidationOptions {
   // Fit x(t_0) (and the offsets, when the model has them) to the record; false: simulate
   // from the given initial state as it is (the fit's own record: identify --plot).
@@ -42,6 +45,11 @@ struct ValidationOptions {
   int max_lag = 25;
   // RK4 substeps per sample interval (0 = automatic, core/zoh_integrator.h).
   int substeps = 0;
+  // Validation with a horizon (docs/validation.md, "A horizon"), s: the record cut into
+  // windows of about this length, each simulated from a state fitted to the measured
+  // angles of its first quarter, the figures over all windows together — for models whose
+  // free simulation drifts (a spring-free gyroscope). 0 = the whole record from x(t_0).
+  double horizon_s = 0.0;
 
   bool IsValid(std::string* why) const;
 };
@@ -65,6 +73,11 @@ struct Validation {
   ResidualDiagnostics tests;           // per channel, at significance / 6 each
   Parameters parameters;               // the model, with the fitted offsets
   State4d initial_state = State4d::Zero();  // fitted (or given)
+  // With a horizon: its length, the windows, and where each window after the first
+  // starts with its fitted state.
+  double horizon_s = 0.0;
+  int windows = 1;
+  std::vector<SegmentStart> window_starts;
   std::size_t excluded_samples = 0;    // glitches left out
   double significance = 0.01;
   int max_lag = 25;

@@ -218,12 +218,13 @@ std::map<std::string, ParameterBound> BoundsFromPython(py::handle bound) {
 // identify's default differentiator), validated once.
 Identification IdentifyRecords(const std::vector<const PyRecording*>& records, std::vector<std::string> names,
                                const std::string& estimator, py::handle config, const std::string& model,
-                               py::handle fix, py::handle bound, const py::dict& differentiator,
+                               const std::string& segments, py::handle fix, py::handle bound, const py::dict& differentiator,
                                bool verbose, std::optional<double> rotor_inertia_kg_m2) {
   IdentifyRequest request;
   request.estimator = estimator;
   request.estimator_options = EstimatorOptionsFromPython(config);
   request.model = model;
+  request.segments = segments;
   request.fixed = FixedFromPython(fix);
   request.bounds = BoundsFromPython(bound);
   const DifferentiatorRequest keywords =
@@ -292,16 +293,17 @@ theta_dd, psi_dd} as arrays.)doc");
       });
 
   m.def("_identify", &IdentifyRecords, py::arg("recordings"), py::arg("names"), py::arg("estimator"),
-        py::arg("config"), py::arg("model"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
+        py::arg("config"), py::arg("model"), py::arg("segments"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
         py::arg("verbose") = false, py::arg("rotor_inertia") = py::none(),
         "estimators/identify.h Identify; use hosmid.identify");
 
   m.def("_validate", [](py::handle params, const PyRecording& recording, const std::string& input,
-                        double significance, int max_lag, bool verbose) {
+                        double significance, int max_lag, double horizon, bool verbose) {
     const Parameters p = ParametersFromPython(params);
     ValidationOptions options;
     options.significance = significance;
     options.max_lag = max_lag;
+    options.horizon_s = horizon;
     Validation v;
     {
       const ScopedSolverVerbosity verbosity(verbose);
@@ -317,6 +319,7 @@ theta_dd, psi_dd} as arrays.)doc");
     traces["psi_simulated"] = py::array_t<double>(static_cast<py::ssize_t>(v.t.size()), v.psi_simulated.data());
     return py::make_tuple(ValidationToJson(v, input, ""), traces);
   }, py::arg("params"), py::arg("recording"), py::arg("input"), py::arg("significance"), py::arg("max_lag"),
+        py::arg("horizon"),
         py::arg("verbose") = false, "estimators/validation.h ValidateModel; use hosmid.validate");
 
   m.def("crlb", [](py::handle params, const PyRecording& recording, double sigma_rad,

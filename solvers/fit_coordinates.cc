@@ -10,6 +10,7 @@
 namespace hosmid {
 
 double MotionAmplitude(const FitRecord& record) {
+  if (record.motion_scale_rad > 0.0) return record.motion_scale_rad;
   const OutputErrorData& data = *record.data;
   const std::size_t first = record.begin;
   double motion = 0.0;

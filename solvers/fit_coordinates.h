@@ -120,7 +120,7 @@ struct StartPoint {
   }
 };
 
-/// Motion amplitude a: the largest excursion of the measured angles of the record's
+/// Motion amplitude a: record.motion_scale_rad if given, else the largest excursion of the measured angles of the record's
 /// samples from its first, rad (kStillMotionScaleRad if they never move).
 double MotionAmplitude(const FitRecord& record);
 

@@ -366,7 +366,19 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
   };
   hold(z_shared_.data(), shared_size_, fixed_shared);
   for (Eigen::VectorXd& log : z_log_) hold(log.data(), log_size_, fixed_log);
-  ceres::Solve(solver, problem_.get(), &summary_);
+  ceres::Solver::Options options = solver;
+  if (records_.size() >= kSchurRecords) {
+    // The states first (each in one residual block), then the shared and the logs' blocks.
+    options.linear_solver_type = ceres::DENSE_SCHUR;
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (Eigen::VectorXd& state : z_state_) ordering->AddElementToGroup(state.data(), 0);
+    ordering->AddElementToGroup(z_shared_.data(), 1);
+    if (log_size_ > 0) {
+      for (Eigen::VectorXd& log : z_log_) ordering->AddElementToGroup(log.data(), 1);
+    }
+    options.linear_solver_ordering = ordering;
+  }
+  ceres::Solve(options, problem_.get(), &summary_);
   std::size_t samples = 0;
   for (std::size_t n : prefix) samples += n;
   ReportSolve(summary_, fmt::format("output-error fit, {} record{}, {} samples", records_.size(),

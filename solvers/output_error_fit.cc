@@ -12,6 +12,7 @@
 
 #include "core/zoh_integrator.h"
 #include "solvers/fit_coordinates.h"
+#include "solvers/fit_segments.h"
 #include "solvers/internal/ceres_logging.h"
 #include "solvers/internal/fit_problem.h"
 #include "solvers/output_error_uncertainty.h"
@@ -136,6 +137,15 @@ double SampleTime(const FitRecord& r) {
   return (r.data->t[r.End() - 1] - r.data->t[r.begin]) / static_cast<double>(r.size() - 1);
 }
 
+// Included samples of [begin, end) of a record's data.
+std::size_t IncludedSamples(const FitRecord& record) {
+  std::size_t included = record.size();
+  if (!record.data->excluded.empty()) {
+    for (std::size_t k = record.begin; k < record.End(); ++k) included -= record.data->excluded[k] != 0 ? 1 : 0;
+  }
+  return included;
+}
+
 // One fit: the records in one problem, their RK4 substeps, the stages run on it.
 class Fit {
  public:
@@ -170,10 +180,7 @@ class Fit {
     double squares = 0.0;
     for (std::size_t r = 0; r < records_.size(); ++r) {
       const FitRecord& record = records_[r];
-      std::size_t included = record.size();
-      if (!record.data->excluded.empty()) {
-        for (std::size_t k = record.begin; k < record.End(); ++k) included -= record.data->excluded[k] != 0 ? 1 : 0;
-      }
+      const std::size_t included = IncludedSamples(record);
       const double n = static_cast<double>(2 * included);
       const double unweighted = 2.0 * problem_.CostOf(r) / (record.weight * record.weight);
       result_.records[r].residual_rms_rad = std::sqrt(unweighted / n);
@@ -297,6 +304,48 @@ class Fit {
   OutputErrorFitResult result_;
 };
 
+OutputErrorFitResult FitRecords(std::span<const FitRecord> records, const Parameters& start,
+                                const OutputErrorFitOptions& options) {
+  Fit fit(records, start, options);
+  fit.Run();
+  if (fit.result().status.usable()) fit.Finish();
+  return std::move(fit.result());
+}
+
+// Multiple shooting: the records' segments fitted as records of one fit, each record's
+// own results gathered from its segments (the first's x(t_0), the segments' RMS together).
+OutputErrorFitResult FitSegments(std::span<const FitRecord> records, const Parameters& start,
+                                 const OutputErrorFitOptions& options) {
+  std::vector<std::size_t> owner;
+  const std::vector<FitRecord> pieces = SplitIntoSegments(records, options.segment_s, start, &owner);
+  OutputErrorFitOptions whole = options;
+  whole.segment_s = 0.0;
+  OutputErrorFitResult fit = FitRecords(pieces, start, whole);
+  double span = 0.0;
+  for (const FitRecord& piece : pieces) span += piece.data->t[piece.End() - 1] - piece.data->t[piece.begin];
+  fit.segments = static_cast<int>(pieces.size());
+  fit.segment_s = span / static_cast<double>(pieces.size());
+  if (fit.records.size() != pieces.size()) return fit;  // no usable solution: nothing per piece
+  std::vector<FitRecordResult> own(records.size());
+  std::vector<double> squares(records.size(), 0.0), counted(records.size(), 0.0);
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const std::size_t r = owner[i];
+    const FitRecordResult& piece = fit.records[i];
+    if (pieces[i].begin == records[r].begin) {
+      own[r] = piece;
+    } else {
+      own[r].segment_starts.push_back({pieces[i].begin, piece.initial_state});
+      own[r].substeps = std::max(own[r].substeps, piece.substeps);
+    }
+    const double n = static_cast<double>(2 * IncludedSamples(pieces[i]));
+    squares[r] += n * piece.residual_rms_rad * piece.residual_rms_rad;
+    counted[r] += n;
+  }
+  for (std::size_t r = 0; r < records.size(); ++r) own[r].residual_rms_rad = std::sqrt(squares[r] / counted[r]);
+  fit.records = std::move(own);
+  return fit;
+}
+
 }  // namespace
 
 std::size_t OutputErrorData::included() const {
@@ -346,6 +395,9 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
   if (!(initial_horizon_s >= 0.0 && std::isfinite(initial_horizon_s))) {
     return fail(fmt::format("initial_horizon_s must be finite and >= 0, got {}", initial_horizon_s));
   }
+  if (!(segment_s >= 0.0 && std::isfinite(segment_s))) {
+    return fail(fmt::format("segment_s must be finite and >= 0 (0 = no segments), got {}", segment_s));
+  }
   if (!(horizon_growth > 1.0 && std::isfinite(horizon_growth))) {
     return fail(fmt::format("horizon_growth must be > 1, got {}", horizon_growth));
   }
@@ -363,16 +415,27 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
 }
 
 std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
-                                         const State4d& x0, int substeps) {
+                                         const State4d& x0, int substeps, std::span<const SegmentStart> segments) {
   if (data.size() < 2 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return {};
-  if (substeps == 0) substeps = AccurateSubsteps(p, x0, data.t, data.torque);
-  const OutputTrajectory y =
-      ComputeOutputTrajectory(ToModel(p), x0, data.t, data.torque, substeps, SensitivityLayout{}, false);
-  if (!y.finite) return {};
   std::vector<double> r(2 * data.size());
-  for (std::size_t k = 0; k < data.size(); ++k) {
-    r[2 * k] = y.outputs[static_cast<Eigen::Index>(2 * k)] - data.theta_measured[k];
-    r[2 * k + 1] = y.outputs[static_cast<Eigen::Index>(2 * k + 1)] - data.psi_measured[k];
+  const ModelParameters<double> model = ToModel(p);
+  // Piece j: samples [from, to) simulated from its state.
+  for (std::size_t j = 0; j <= segments.size(); ++j) {
+    const std::size_t from = j == 0 ? 0 : segments[j - 1].begin;
+    const std::size_t to = j < segments.size() ? segments[j].begin : data.size();
+    if (!(from < to && to <= data.size())) return {};
+    const State4d& x = j == 0 ? x0 : segments[j - 1].state;
+    const std::vector<double> t(data.t.begin() + static_cast<std::ptrdiff_t>(from),
+                                data.t.begin() + static_cast<std::ptrdiff_t>(to));
+    const std::vector<Eigen::Vector2d> u(data.torque.begin() + static_cast<std::ptrdiff_t>(from),
+                                         data.torque.begin() + static_cast<std::ptrdiff_t>(to));
+    const int steps = substeps > 0 ? substeps : t.size() >= 2 ? AccurateSubsteps(p, x, t, u) : 1;
+    const OutputTrajectory y = ComputeOutputTrajectory(model, x, t, u, steps, SensitivityLayout{}, false);
+    if (!y.finite) return {};
+    for (std::size_t k = from; k < to; ++k) {
+      r[2 * k] = y.outputs[static_cast<Eigen::Index>(2 * (k - from))] - data.theta_measured[k];
+      r[2 * k + 1] = y.outputs[static_cast<Eigen::Index>(2 * (k - from) + 1)] - data.psi_measured[k];
+    }
   }
   return r;
 }
@@ -417,10 +480,10 @@ StructureDefaults FitStartDefaults(const OutputErrorData& data) {
 OutputErrorFitResult FitOutputError(std::span<const FitRecord> records, const Parameters& start,
                                     const OutputErrorFitOptions& options) {
   ValidateFitArguments(records, start, options);
-  Fit fit(records, start, options);
-  fit.Run();
-  if (fit.result().status.usable()) fit.Finish();
-  return std::move(fit.result());
+  if (options.segment_s > 0.0) return FitSegments(records, start, options);
+  OutputErrorFitResult fit = FitRecords(records, start, options);
+  fit.segments = static_cast<int>(records.size());
+  return fit;
 }
 
 OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,

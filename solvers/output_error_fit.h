@@ -110,6 +110,11 @@ struct OutputErrorFitOptions {
   double horizon_growth = 4.0;
   // Compute the standard errors (ceres::Covariance) and the CRLB at the estimate.
   bool compute_uncertainty = true;
+  // Multiple shooting (docs/output_error.md, "Segments"): every record cut into segments
+  // of about this length, s (solvers/fit_segments.h SegmentBounds), each with its own
+  // x(t_begin) and no continuity condition, sharing the parameters and the log's offsets.
+  // 0 = each record one shooting interval.
+  double segment_s = 0.0;
   // Model extension groups fitted (docs/model.md): their parameters are unknowns, started
   // from the start's values (0 if unset; actuator_lag from a quarter sample).
   ModelStructure extensions;
@@ -130,6 +135,8 @@ struct FitRecordResult {
   double theta_offset = 0.0, psi_offset = 0.0;  // its log's, rad (0 without the offsets group)
   double residual_rms_rad = std::nan("");       // RMS of its unweighted residuals
   int substeps = 0;                             // RK4 steps per interval on it
+  // Multiple shooting: where each of its segments after the first starts, and x there.
+  std::vector<SegmentStart> segment_starts;
 };
 
 struct OutputErrorFitResult {
@@ -177,6 +184,10 @@ struct OutputErrorFitResult {
   std::string covariance_message;  // why the standard errors are missing, if they are
   // Each record's own unknowns and residual, in the order given (one for a single record).
   std::vector<FitRecordResult> records;
+  // Shooting intervals over all records (= the records without segments) and their mean
+  // length, s (NaN without segments).
+  int segments = 0;
+  double segment_s = std::nan("");
 };
 
 /// One record of a fit (docs/output_error.md, "The fit problem"): samples [begin, end) of
@@ -196,6 +207,10 @@ struct FitRecord {
   // The record's residuals are weighted by this (1/σ_r: records of different noise);
   // > 0. The single-record fit has 1: its residuals are in rad.
   double weight = 1.0;
+  // The motion amplitude that scales its x(t_0) and its log's offsets in the fit's
+  // coordinates (solvers/fit_coordinates.h), rad; 0 = its own samples'. A segment takes
+  // its whole record's: a segment at rest would scale them by its round-off.
+  double motion_scale_rad = 0.0;
 
   std::size_t End() const { return end == 0 ? data->size() : end; }
   std::size_t size() const { return End() - begin; }
@@ -235,9 +250,11 @@ double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p,
                               const State4d& x0, int substeps, std::size_t samples = 0);
 
 /// The residuals y_k(p, x0) − ỹ_k, [θ_0, ψ_0, θ_1, …] (2N; excluded samples included),
-/// rad; empty if the model diverges.
+/// rad; empty if the model diverges. A multiple-shooting fit's (`segments`, increasing
+/// `begin` > 0): restarted from each segment's state at its first sample.
 std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
-                                         const State4d& x0, int substeps);
+                                         const State4d& x0, int substeps,
+                                         std::span<const SegmentStart> segments = {});
 
 }  // namespace hosmid
 

@@ -52,6 +52,7 @@ struct IdentifyArguments {
   std::string estimator;  // empty = DefaultEstimatorName()
   std::string config;     // estimator options JSON (optional)
   std::string model;      // --model (empty = the options' own, default auto)
+  std::string segments;   // --segments (empty = the options' own, default auto)
   std::vector<std::string> fix;    // NAME=VALUE
   std::vector<std::string> bound;  // NAME=LO:HI
   std::string plot;                // --plot FILE.png (empty = none)
@@ -67,6 +68,7 @@ IdentifyRequest RequestOf(const IdentifyArguments& a) {
   request.estimator = a.estimator;
   if (!a.config.empty()) request.estimator_options = ReadEstimatorOptionsJson(a.config);
   request.model = a.model;
+  request.segments = a.segments;
   for (const std::string& f : a.fix) {
     for (const auto& [name, value] : ParseFixedParameters(f)) request.fixed[name] = value;
   }
@@ -159,6 +161,10 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
                   "Model structure (output-error): auto (default: nominal unless extensions are "
                   "strongly supported), nominal, or groups of offsets, bias, friction, lag, delay, gain, "
                   "saturation and no-springs, e.g. delay,gain,saturation (gain needs h or a gain fixed)");
+  cmd->add_option("--segments", args->segments,
+                  "Multiple shooting (output-error; docs/output_error.md, 'Segments'): auto (default: 2 s segments "
+                  "when the model has no springs and the record is 8 s or longer), off, or a segment length in "
+                  "seconds; each segment its own initial state, sharing the parameters");
   cmd->add_option("--fix", args->fix, "Hold a parameter at a value, NAME=VALUE (SI units; repeatable)");
   AddColumnsFlag(cmd, &args->columns, "the inputs (over the config's \"columns\")");
   cmd->add_option("--rotor-inertia", args->rotor_inertia_kg_m2,

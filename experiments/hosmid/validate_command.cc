@@ -70,6 +70,10 @@ void RunValidate(const ValidateArguments& a) {
     std::cout << fmt::format("  validated on rows {}-{}, the longest of the log's {} pieces\n", piece.first_row,
                              piece.last_row, piece.time_axis.pieces);
   }
+  if (v.windows > 1) {
+    std::cout << fmt::format("  horizon: {} windows of {:.3g} s, each from a state fitted to its first quarter\n",
+                             v.windows, v.horizon_s);
+  }
   std::cout << fmt::format("  {:<6} {:>10} {:>16} {:>16}\n", "", "fit %", "residual RMS", "noise sigma");
   std::cout << fmt::format("  {:<6} {:>10.4f} {:>12.3e} rad {:>12.3e} rad\n", "theta", v.theta.fit_percent,
                            v.theta.residual_rms_rad, v.theta.noise_sigma_rad);
@@ -98,6 +102,11 @@ void AddValidateCommand(CLI::App& app) {
   cmd->add_option("--significance", args->options.significance,
                   "Overall false-alarm rate of the verdict (default 0.01)");
   cmd->add_option("--max-lag", args->options.max_lag, "Lags of the residual tests (default 25)");
+  cmd->add_option("--horizon", args->options.horizon_s,
+                  "Validate over windows of this length, s, each simulated from a state fitted to its first "
+                  "quarter (docs/validation.md, 'A horizon'): for models whose free simulation drifts; "
+                  "default 0 = the whole record from one initial state")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--verbose", args->verbose,
                 "Show the solvers' own output on stderr: Ceres' progress and report of the initial-state fit, "
                 "its glog warnings, CVODE's messages (default: quiet)");

@@ -109,7 +109,7 @@ def _config_columns(config):
     return document.get("columns") if isinstance(document, dict) else None
 
 
-def identify(recordings, estimator=None, *, config=None, model=None, fix=None, bound=None,
+def identify(recordings, estimator=None, *, config=None, model=None, segments=None, fix=None, bound=None,
              names=None, columns=None, rotor_inertia=None, check=True, verbose=False, **differentiator):
     """Identifies the gyroscope as `hosmid identify` does (estimators/identify.h).
 
@@ -120,7 +120,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     The time axis of each record is arranged as the CLI does (rounded stamps, missed
     samples, gaps: docs/conventions.md §5, "Time stamps"). estimator: a name of
     estimators() (default default_estimator()). config: the --config options as a dict,
-    JSON text or a file's path. model ("auto", "nominal", "offsets,bias,…"), fix
+    JSON text or a file's path. segments ("auto", "off" or seconds: multiple shooting,
+    the CLI's --segments). model ("auto", "nominal", "offsets,bias,…"), fix
     ({name: value} or "NAME=VALUE") and bound ({name: (lo, hi)} or "NAME=LO:HI") are
     --model, --fix and --bound. Other keywords are differentiator options (see
     differentiate) over identify's default, mode offline (differentiator= or order= without
@@ -146,7 +147,7 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
         sources = [r.source for r in records]
         names = [s or f"record {i + 1}" for i, s in enumerate(sources)] if any(sources) else []
     native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
-                               fix, bound, differentiator, bool(verbose),
+                               "" if segments is None else str(segments), fix, bound, differentiator, bool(verbose),
                                None if rotor_inertia is None else float(rotor_inertia))
     result = Identification(native)
     # insufficient-data is an answer, not an error (the CLI exits 0 and writes the result).
@@ -155,16 +156,17 @@ def identify(recordings, estimator=None, *, config=None, model=None, fix=None, b
     return result
 
 
-def validate(params, recording, *, significance=0.01, max_lag=25, verbose=False):
+def validate(params, recording, *, significance=0.01, max_lag=25, horizon=0.0, verbose=False):
     """Validates a model on a record as `hosmid validate` does (estimators/validation.h):
     simulated under the record's torques with only its initial state (and offsets, when
     the model has them) fitted. params: an Identification, a parameters dict, JSON text,
-    a file's path or "paper". Returns the validation document as a dict (verdict,
-    message, channels, tests, initial_state, …) with "traces": t and the measured and
+    a file's path or "paper". horizon (s, the CLI's --horizon): windows of that length,
+    each simulated from a state fitted to its first quarter (0: the whole record).
+    Returns the validation document as a dict (verdict, message, channels, tests, initial_state, …) with "traces": t and the measured and
     simulated theta, psi as numpy arrays. verbose: the solvers' own output on stderr
     during the call, as `hosmid validate --verbose`. Raises ValueError on bad input."""
     text, traces = _hosmid._validate(params, recording, recording.source or "", float(significance),
-                                     int(max_lag), bool(verbose))
+                                     int(max_lag), float(horizon), bool(verbose))
     document = _json.loads(text)
     del document["params"]
     document["traces"] = traces

@@ -121,6 +121,11 @@ class RecordCost final : public ceres::CostFunction {
 // horizon stages of one fit), all moving the same blocks.
 class FitProblem {
  public:
+  // From this many records on, the normal equations are solved by eliminating the
+  // records' x(t_0) first (Ceres' DENSE_SCHUR): the segments of a multiple-shooting fit
+  // make hundreds of such blocks, each coupled to the shared ones only.
+  static constexpr std::size_t kSchurRecords = 5;
+
   // `points[r]` is record r's start in its own coordinates (solvers/fit_coordinates.h);
   // `logs[r]` the index of its log. The shared columns take the first record's scales,
   // the log columns the scales of the log's first record, so that one z means one p.

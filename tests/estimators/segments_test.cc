@@ -1,0 +1,115 @@
+// Multiple shooting in the output-error estimator and validation with a horizon
+// (docs/output_error.md, "Segments"; docs/validation.md, "A horizon"): the `segments`
+// option read and refused, "auto" choosing segments for a marginally stable model on a
+// long record only, the identify request and the result document carrying the length
+// used, and a horizon validation that follows a record whose free simulation drifts.
+
+#include <cmath>
+#include <span>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/excitation.h"
+#include "core/model_structure.h"
+#include "core/parameters.h"
+#include "estimators/identification.h"
+#include "estimators/identify.h"
+#include "estimators/output_error.h"
+#include "estimators/validation.h"
+#include "solvers/simulator.h"
+
+namespace hosmid {
+namespace {
+
+Parameters SpringFree() { return Parameters{0.116, 0.0037, 0.0229, 0.0, 0.01, 0.0, 0.02, std::nullopt}; }
+
+TEST(SegmentsOptionTest, ParsesAutoOffAndSecondsAndRefusesTheRest) {
+  EXPECT_FALSE(ParseSegments("auto").has_value());
+  EXPECT_EQ(*ParseSegments("off"), 0.0);
+  EXPECT_EQ(*ParseSegments("2.5"), 2.5);
+  for (const char* bad : {"", "0", "-1", "2s", "nan", "inf", "fast"}) {
+    EXPECT_THROW(ParseSegments(bad), std::invalid_argument) << bad;
+  }
+  OutputErrorEstimator::Options o;
+  o.segments = "two";
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("segments must be auto, off or a length"), std::string::npos) << why;
+}
+
+TEST(SegmentsOptionTest, AutoSegmentsMarginallyStableModelsOnLongRecordsOnly) {
+  const double long_record = kAutoSegmentMinCount * kAutoSegmentS;
+  EXPECT_EQ(SegmentLength("auto", true, long_record), kAutoSegmentS);
+  EXPECT_EQ(SegmentLength("auto", true, 0.9 * long_record), 0.0);
+  EXPECT_EQ(SegmentLength("auto", false, 100.0), 0.0);
+  EXPECT_EQ(SegmentLength("off", true, 100.0), 0.0);
+  EXPECT_EQ(SegmentLength("3", false, 100.0), 3.0);
+  const ModelStructure nominal = ModelStructure::Parse("nominal");
+  EXPECT_TRUE(HasNoSprings(ModelStructure::Parse("no-springs,gain"), {}));
+  EXPECT_TRUE(HasNoSprings(nominal, {{"k1", 0.0}, {"k3", 0.0}}));
+  EXPECT_FALSE(HasNoSprings(nominal, {{"k1", 0.0}}));
+  EXPECT_FALSE(HasNoSprings(nominal, {}));
+}
+
+// identify --segments 2 on a noiseless spring-free record: exact, and the document says
+// how it was fitted.
+TEST(SegmentsIdentifyTest, RequestedSegmentsAreFittedAndReported) {
+  const Recording record = Simulate(SpringFree(), MultisineExcitation(UniformTimeGrid(12.0, 50.0))).recording;
+  IdentifyRequest request;
+  request.model = "no-springs";
+  request.segments = "2";
+  request.fixed["h"] = 0.116;
+  const std::string name = "spring-free";
+  const Identification id =
+      Identifier(request).Run(std::span<const Recording>(&record, 1), std::span<const std::string>(&name, 1));
+  ASSERT_TRUE(id.usable()) << id.FailureMessage();
+  EXPECT_NEAR(id.summary.estimate.parameters.Jy / 0.0037, 1.0, 1e-6);
+  EXPECT_NEAR(id.summary.estimate.parameters.Jz / 0.0229, 1.0, 1e-6);
+  EXPECT_EQ(id.summary.estimate.segment_starts.size(), 5u);
+  const nlohmann::json doc = nlohmann::json::parse(id.ToJson());
+  EXPECT_EQ(doc["model"]["segments"], 6);
+  EXPECT_NEAR(doc["model"]["segment_s"].get<double>(), 2.0, 0.05);
+  EXPECT_NE(id.Report().find("multiple shooting: 6 segments"), std::string::npos) << id.Report();
+
+  request.segments = "sometimes";
+  EXPECT_THROW(Identifier{request}, std::invalid_argument);
+}
+
+// A spring-free gyroscope under an unmeasured torque bias: simulated from one state the
+// true model drifts away from the record; with a 2 s horizon each window follows it.
+TEST(HorizonValidationTest, WindowsFollowARecordWhoseFreeSimulationDrifts) {
+  Parameters truth = SpringFree();
+  truth.tau1_bias = 5e-4;
+  truth.tau2_bias = -7e-4;
+  const Recording record = Simulate(truth, MultisineExcitation(UniformTimeGrid(30.0, 50.0))).recording;
+  const Parameters model = SpringFree();  // the model without the disturbance
+  const Validation whole = ValidateModel(model, std::nullopt, record);
+  ValidationOptions o;
+  o.horizon_s = 2.0;
+  const Validation windows = ValidateModel(model, std::nullopt, record, o);
+  ASSERT_TRUE(windows.status.succeeded()) << windows.status.message;
+  EXPECT_EQ(windows.windows, 15);
+  EXPECT_EQ(windows.window_starts.size(), 14u);
+  // (Seen: 90.1 % and 90.1 % over the windows, 7.9 % and 9.3 % from one state.)
+  EXPECT_GT(windows.theta.fit_percent, 85.0);
+  EXPECT_GT(windows.psi.fit_percent, 85.0);
+  EXPECT_GT(windows.theta.fit_percent, whole.theta.fit_percent + 50.0);
+  EXPECT_GT(windows.psi.fit_percent, whole.psi.fit_percent + 50.0);
+  const nlohmann::json doc = nlohmann::json::parse(ValidationToJson(windows, "r.csv", "m.json"));
+  EXPECT_EQ(doc["horizon_s"], 2.0);
+  EXPECT_EQ(doc["windows"], 15);
+
+  // The true model on a record of itself: every window is exact.
+  const Recording clean = Simulate(SpringFree(), MultisineExcitation(UniformTimeGrid(10.0, 50.0))).recording;
+  const Validation exact = ValidateModel(SpringFree(), std::nullopt, clean, o);
+  EXPECT_GT(exact.theta.fit_percent, 99.999);
+  EXPECT_GT(exact.psi.fit_percent, 99.999);
+
+  o.horizon_s = -1.0;
+  EXPECT_THROW(ValidateModel(model, std::nullopt, record, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace hosmid
