@@ -305,6 +305,18 @@ bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelSt
   return window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples) || SpringsSeen(window, structure, fixed);
 }
 
+std::optional<double> OutputErrorEstimator::SegmentsForADriftingRecord(const DifferentiatedDataset& dataset,
+                                                                       const Summary& fit, double segment_s) const {
+  const double duration_s = dataset.t.empty() ? 0.0 : dataset.t.back() - dataset.t.front();
+  if (segment_s > 0.0 || ParseSegments(options_.segments) || duration_s < kAutoSegmentMinCount * kAutoSegmentS) {
+    return std::nullopt;
+  }
+  const bool drifts = !fit.IsUsable() || NoiseRatioOf(fit) > kInsufficientDataResidualRatio;
+  // A record whose commands cannot support any model (insufficient-data) is not retried.
+  if (!drifts || !WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty()) return std::nullopt;
+  return kAutoSegmentS;
+}
+
 double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& dataset) const {
   const double duration_s = dataset.t.empty() ? 0.0 : dataset.t.back() - dataset.t.front();
   if (ParseSegments(options_.segments) || duration_s < kAutoSegmentMinCount * kAutoSegmentS) {

@@ -233,6 +233,11 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
   // As the CLI: a differentiator or an order without a mode selects it (not the offline choice).
   request.differentiator_named = NamesDifferentiatorOrOrder(keywords);
   request.differentiator_mode_given = keywords.Given("mode");
+  const bool h_given = request.fixed.count("h") || request.estimator_options.output_error.fixed.count("h");
+  if (rotor_inertia_kg_m2 && h_given) {
+    throw std::invalid_argument("rotor_inertia gives h, and so does fix h (or the config's fixed): use one");
+  }
+  if (rotor_inertia_kg_m2) request.fixed["h"] = 1.0;  // checked as fixed; the rotor gives its value below
   std::optional<Identifier> identifier(std::in_place, request);
   if (records.empty()) throw std::invalid_argument("identify: no recording given");
 
@@ -246,9 +251,6 @@ Identification IdentifyRecords(const std::vector<const PyRecording*>& records, s
   }
   std::optional<RotorMomentum> rotor;
   if (rotor_inertia_kg_m2) {  // as identify --rotor-inertia (core/rotor_momentum.h)
-    if (request.fixed.count("h") || request.estimator_options.output_error.fixed.count("h")) {
-      throw std::invalid_argument("rotor_inertia gives h, and so does fix h (or the config's fixed): use one");
-    }
     rotor = LeaveOutSpinUp(&gathered, *rotor_inertia_kg_m2);
     request.fixed["h"] = rotor->h;
     identifier.emplace(request);

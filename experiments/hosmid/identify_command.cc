@@ -92,6 +92,13 @@ void RunIdentify(const IdentifyArguments& a) {
   }
   // Validated once, before the recordings are read: a bad name or option fails first.
   IdentifyRequest request = RequestOf(a);
+  const bool h_given = request.fixed.count("h") || request.estimator_options.output_error.fixed.count("h");
+  if (a.rotor_inertia_kg_m2 && h_given) {
+    throw std::invalid_argument("--rotor-inertia gives h, and so does --fix h (or the config's fixed): use one");
+  }
+  // With a rotor, h is fixed (its value from the column, below): the request is checked
+  // as such (a gain is identifiable).
+  if (a.rotor_inertia_kg_m2) request.fixed["h"] = 1.0;
   std::optional<Identifier> identifier(std::in_place, request);
   const ColumnMap columns = ColumnsFromFlag(a.columns.empty() ? request.estimator_options.columns : a.columns);
   std::vector<Recording> recordings;
@@ -101,9 +108,6 @@ void RunIdentify(const IdentifyArguments& a) {
   std::optional<RotorMomentum> rotor;
   if (a.rotor_inertia_kg_m2) {
     // h = J Ω fixed, the spin-up left out (core/rotor_momentum.h).
-    if (request.fixed.count("h") || request.estimator_options.output_error.fixed.count("h")) {
-      throw std::invalid_argument("--rotor-inertia gives h, and so does --fix h (or the config's fixed): use one");
-    }
     rotor = LeaveOutSpinUp(&recordings, *a.rotor_inertia_kg_m2);
     request.fixed["h"] = rotor->h;
     identifier.emplace(request);
