@@ -305,27 +305,42 @@ bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelSt
   return window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples) || SpringsSeen(window, structure, fixed);
 }
 
-std::optional<double> OutputErrorEstimator::SegmentsForADriftingRecord(const DifferentiatedDataset& dataset,
-                                                                       const Summary& fit, double segment_s) const {
-  const double duration_s = dataset.t.empty() ? 0.0 : dataset.t.back() - dataset.t.front();
-  if (segment_s > 0.0 || ParseSegments(options_.segments) || duration_s < kAutoSegmentMinCount * kAutoSegmentS) {
-    return std::nullopt;
-  }
-  const bool drifts = !fit.IsUsable() || NoiseRatioOf(fit) > kInsufficientDataResidualRatio;
+namespace {
+
+// The record's duration, s.
+double Duration(const DifferentiatedDataset& d) { return d.t.empty() ? 0.0 : d.t.back() - d.t.front(); }
+
+// Under "auto" (no length given), whether the record is long enough for segments.
+bool AutoSegmentsMayApply(const std::string& segments, const DifferentiatedDataset& d) {
+  return !ParseSegments(segments) && Duration(d) >= kAutoSegmentMinCount * kAutoSegmentS;
+}
+
+}  // namespace
+
+Summary OutputErrorEstimator::FitGivenStructure(const DifferentiatedDataset& dataset, const hosmid::Estimate* start,
+                                                const ModelStructure& structure, double segment_s) const {
+  Summary s = FitStructure(dataset, start, structure, segment_s);
+  const bool drifts = !s.IsUsable() || NoiseRatioOf(s) > kInsufficientDataResidualRatio;
   // A record whose commands cannot support any model (insufficient-data) is not retried.
-  if (!drifts || !WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty()) return std::nullopt;
-  return kAutoSegmentS;
+  if (segment_s > 0.0 || !drifts || !AutoSegmentsMayApply(options_.segments, dataset) ||
+      !WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty()) {
+    return s;
+  }
+  Summary segmented = FitStructure(dataset, start, structure, kAutoSegmentS);
+  const bool better = segmented.IsUsable() &&
+                      (!s.IsUsable() || BicOf(segmented) < BicOf(s) - options_.min_bic_decrease);
+  return better ? segmented : s;
 }
 
 double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& dataset) const {
-  const double duration_s = dataset.t.empty() ? 0.0 : dataset.t.back() - dataset.t.front();
-  if (ParseSegments(options_.segments) || duration_s < kAutoSegmentMinCount * kAutoSegmentS) {
-    return SegmentLength(options_.segments, false, duration_s);
+  // Marginally stable: the regression is run only where its answer matters.
+  bool marginally_stable = false;
+  if (AutoSegmentsMayApply(options_.segments, dataset)) {
+    const ModelStructure given = options_.model == "auto" ? ModelStructure{} : ModelStructure::Parse(options_.model);
+    marginally_stable = HasNoSprings(given, options_.fixed) ||
+                        (options_.model == "auto" && !SpringsSeenByRegression(dataset, given, options_.fixed));
   }
-  const ModelStructure given = options_.model == "auto" ? ModelStructure{} : ModelStructure::Parse(options_.model);
-  const bool marginally_stable = HasNoSprings(given, options_.fixed) ||
-                                 (options_.model == "auto" && !SpringsSeenByRegression(dataset, given, options_.fixed));
-  return SegmentLength(options_.segments, marginally_stable, duration_s);
+  return SegmentLength(options_.segments, marginally_stable, Duration(dataset));
 }
 
 namespace {

@@ -601,21 +601,9 @@ Summary OutputErrorEstimator::DoEstimate(std::span<const DifferentiatedDataset> 
 
 Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, const hosmid::Estimate* start) const {
   const double segment_s = RecordSegmentLength(dataset);
-  Summary s;
-  if (options_.model != "auto") {
-    const ModelStructure structure = ModelStructure::Parse(options_.model);
-    s = FitStructure(dataset, start, structure, segment_s);
-    if (const std::optional<double> segments = SegmentsForADriftingRecord(dataset, s, segment_s)) {
-      Summary segmented = FitStructure(dataset, start, structure, *segments);
-      const OutputErrorDetails* a = s.Details<OutputErrorDetails>();
-      const OutputErrorDetails* b = segmented.Details<OutputErrorDetails>();
-      const bool better = segmented.IsUsable() && (!s.IsUsable() || (a && b && a->bic && b->bic &&
-                                                                     *b->bic < *a->bic - options_.min_bic_decrease));
-      if (better) s = std::move(segmented);
-    }
-  } else {
-    s = SelectStructure(dataset, start, segment_s);
-  }
+  Summary s = options_.model != "auto"
+                  ? FitGivenStructure(dataset, start, ModelStructure::Parse(options_.model), segment_s)
+                  : SelectStructure(dataset, start, segment_s);
   // A fit far from the noise on a record whose commands say the actuator's torque is
   // not known: the record cannot support the model (not a local minimum to report).
   const OutputErrorDetails* d = s.Details<OutputErrorDetails>();

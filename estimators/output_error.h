@@ -219,11 +219,12 @@ class OutputErrorEstimator final : public Estimator {
   // given structure has no springs, k1 and k3 are fixed at 0, or (model "auto") the
   // equation-error regression does not clearly see springs (SpringsSeenByRegression).
   double RecordSegmentLength(const DifferentiatedDataset& data) const;
-  // "auto" and a single-shooting `fit` (segment_s = 0) of a given structure on a record of 8 s or more that
-  // failed or stopped beyond kInsufficientDataResidualRatio × the noise, and whose
-  // commands can support a model: the segments to try (kAutoSegmentS); else nothing.
-  std::optional<double> SegmentsForADriftingRecord(const DifferentiatedDataset& data, const Summary& fit,
-                                                   double segment_s) const;
+  // A given structure (--model): FitStructure, and under "auto" a single-shooting fit of
+  // a record of 8 s or more that failed or stopped beyond kInsufficientDataResidualRatio
+  // × the noise, on commands that can support a model, refitted once with kAutoSegmentS
+  // segments, kept where its BIC is lower by min_bic_decrease.
+  Summary FitGivenStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
+                            const ModelStructure& structure, double segment_s) const;
 
   Options options_;
   std::unique_ptr<Estimator> start_estimator_;

@@ -170,12 +170,7 @@ Validation ValidateModel(const Parameters& model, const std::optional<State4d>& 
   // Glitches are left out (the screen of identify, core/outlier_screening.h).
   Recording screened = record;
   const OutlierReport glitches = ScreenRecording(&screened);
-  OutputErrorData data;
-  data.t = record.t;
-  data.torque.resize(record.size());
-  for (std::size_t k = 0; k < record.size(); ++k) data.torque[k] = {record.tau1[k], record.tau2[k]};
-  data.theta_measured = record.theta;
-  data.psi_measured = record.psi;
+  OutputErrorData data = OutputErrorDataOf(record);
   data.excluded.assign(record.size(), 0);
   for (std::size_t k : glitches.samples) data.excluded[k] = 1;
   v.excluded_samples = glitches.samples.size();

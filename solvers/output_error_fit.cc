@@ -348,6 +348,16 @@ OutputErrorFitResult FitSegments(std::span<const FitRecord> records, const Param
 
 }  // namespace
 
+OutputErrorData OutputErrorDataOf(const Recording& record) {
+  OutputErrorData d;
+  d.t = record.t;
+  d.theta_measured = record.theta;
+  d.psi_measured = record.psi;
+  d.torque.resize(record.size());
+  for (std::size_t k = 0; k < record.size(); ++k) d.torque[k] = {record.tau1[k], record.tau2[k]};
+  return d;
+}
+
 std::size_t OutputErrorData::included() const {
   std::size_t n = size();
   for (unsigned char e : excluded) n -= e != 0 ? 1 : 0;

@@ -37,6 +37,7 @@
 #include "core/dynamics.h"
 #include "core/model_structure.h"
 #include "core/parameters.h"
+#include "core/recording.h"
 #include "core/status.h"
 
 namespace hosmid {
@@ -78,6 +79,9 @@ struct OutputErrorData {
   /// the same length; throws std::invalid_argument naming the problem.
   void Validate() const;
 };
+
+/// A record's samples as the fit takes them (torque k = [τ1, τ2] of row k), none excluded.
+OutputErrorData OutputErrorDataOf(const Recording& record);
 
 /// A physical lower and upper bound of a fitted parameter (SI units; ±∞ allowed).
 using ParameterBound = std::pair<double, double>;

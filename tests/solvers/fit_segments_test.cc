@@ -19,18 +19,11 @@
 namespace hosmid {
 namespace {
 
-// A spring-free gyroscope with the Quanser's inertias and h (docs/real_gyroscope.md).
+// A spring-free gyroscope with the Quanser's inertias and h (docs/model.md, "Hardware-like records").
 Parameters SpringFree() { return Parameters{0.116, 0.0037, 0.0229, 0.0, 0.01, 0.0, 0.02, std::nullopt}; }
 
 OutputErrorData Simulated(const Parameters& p, double duration_s, double rate_hz) {
-  const Recording r = Simulate(p, MultisineExcitation(UniformTimeGrid(duration_s, rate_hz))).recording;
-  OutputErrorData d;
-  d.t = r.t;
-  d.theta_measured = r.theta;
-  d.psi_measured = r.psi;
-  d.torque.resize(r.size());
-  for (std::size_t k = 0; k < r.size(); ++k) d.torque[k] = {r.tau1[k], r.tau2[k]};
-  return d;
+  return OutputErrorDataOf(Simulate(p, MultisineExcitation(UniformTimeGrid(duration_s, rate_hz))).recording);
 }
 
 FitRecord Whole(const OutputErrorData& d) {

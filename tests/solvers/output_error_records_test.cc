@@ -19,16 +19,6 @@
 namespace hosmid {
 namespace {
 
-OutputErrorData FromRecording(const Recording& r) {
-  OutputErrorData d;
-  d.t = r.t;
-  d.theta_measured = r.theta;
-  d.psi_measured = r.psi;
-  d.torque.resize(r.size());
-  for (std::size_t k = 0; k < r.size(); ++k) d.torque[k] = {r.tau1[k], r.tau2[k]};
-  return d;
-}
-
 struct RecordSpec {
   double duration_s, rate_hz, start_s;
   State4d x0;
@@ -44,7 +34,7 @@ OutputErrorData Simulated(const RecordSpec& s, double sigma) {
   o.initial_state = s.x0;
   o.noise_sigma_rad = sigma;
   o.seed = s.seed;
-  return FromRecording(Simulate(p, MultisineExcitation(UniformTimeGrid(s.duration_s, s.rate_hz, s.start_s)), o).recording);
+  return OutputErrorDataOf(Simulate(p, MultisineExcitation(UniformTimeGrid(s.duration_s, s.rate_hz, s.start_s)), o).recording);
 }
 
 Parameters Perturbed() {
