@@ -14,6 +14,16 @@ void AddGaussianNoise(double sigma, std::mt19937_64* generator, std::vector<doub
   for (double& v : *samples) v += normal(*generator);
 }
 
+void AddRelativeWhiteNoise(double fraction, std::mt19937_64* generator, std::vector<double>* samples) {
+  if (!(fraction >= 0.0) || !std::isfinite(fraction)) {
+    throw std::invalid_argument("disturbance fraction must be finite and non-negative");
+  }
+  if (fraction == 0.0 || samples->empty()) return;
+  double squares = 0.0;
+  for (double v : *samples) squares += v * v;
+  AddGaussianNoise(fraction * std::sqrt(squares / static_cast<double>(samples->size())), generator, samples);
+}
+
 void Quantize(double step, std::vector<double>* samples) {
   if (!(step >= 0.0) || !std::isfinite(step)) {
     throw std::invalid_argument("quantization step must be finite and non-negative");

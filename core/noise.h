@@ -23,6 +23,13 @@ void Quantize(double step, std::vector<double>* samples);
 void AddGlitches(std::size_t count, double size_rad, std::mt19937_64* generator,
                  std::vector<double>* samples);
 
+/// An unmeasured torque disturbance (docs/output_error.md, "The noise model"): adds to
+/// every sample of a torque channel white Gaussian noise of `fraction` × that channel's
+/// RMS, a new value per sample (held over the sample as the torque is), drawing from
+/// `generator`. fraction = 0 leaves data and generator untouched; throws
+/// std::invalid_argument if it is negative or not finite.
+void AddRelativeWhiteNoise(double fraction, std::mt19937_64* generator, std::vector<double>* samples);
+
 }  // namespace hosmid
 
 #endif  // HOSMID_CORE_NOISE_H_

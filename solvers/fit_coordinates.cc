@@ -81,6 +81,7 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
   coordinates.layout.with_initial_state = true;
   coordinates.layout.inertia_difference_is_Jy = true;
   coordinates.layout.extensions = options.extensions;
+  coordinates.layout.with_disturbance = options.noise_model == NoiseModel::kProcess;
   coordinates.names = coordinates.layout.ColumnNames();
   const double sample_time_s =
       (data.t[record.End() - 1] - data.t[record.begin]) / static_cast<double>(record.size() - 1);
@@ -142,11 +143,16 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
     }
   }
   const double nutation = p0.h / std::sqrt(p0.Jy * p0.Jz);
-  coordinates.scale.tail<4>() << motion, motion * nutation, motion, motion * nutation;
+  coordinates.scale.segment<4>(coordinates.layout.initial_state_offset()) << motion, motion * nutation, motion,
+      motion * nutation;
+  for (int i = 0; coordinates.layout.with_disturbance && i < kDisturbanceSize; ++i) {
+    coordinates.logarithmic[static_cast<std::size_t>(coordinates.layout.predictor_offset() + i)] = true;
+  }
   if (options.estimate_inertia_difference && !(p0.inertia_difference() > 0.0)) p0.D = p0.Jy;
   if (!options.estimate_inertia_difference) p0.D.reset();
   coordinates.base = ToModel(p0);
-  s.z = coordinates.ToZ(p0, record.start_state);
+  s.z = coordinates.ToZ(p0, record.start_state,
+                        options.disturbance.value_or(DefaultDisturbanceStart(coordinates.base, sample_time_s)));
   ApplyFixedAndBounds(options, &s);
   return s;
 }

@@ -15,6 +15,7 @@
 #include "core/dynamics.h"
 #include "core/model_structure.h"
 #include "core/parameters.h"
+#include "core/predictor.h"
 #include "solvers/output_error_fit.h"
 #include "solvers/output_sensitivities.h"
 
@@ -23,7 +24,8 @@ namespace hosmid {
 // The fitted coordinates z and their map to the physical q of SensitivityLayout order:
 //   q_i = exp(z_i) for h, Jy, Jz (and D, actuator_lag),
 //   q_i = s_i z_i for the others (z_i ≥ 0 for k1..k4 and the Coulomb torques),
-//   x_i(t_0) = c_i z_i.
+//   x_i(t_0) = c_i z_i,
+//   q_i = exp(z_i) for the predictor's disturbance intensities (core/predictor.h).
 // The scales make the Jacobian columns comparable (so that ceres::Covariance's rank
 // test is not fooled by units): a relative change of a parameter moves the outputs by
 // about the motion amplitude a; so do an angle offset of a and a rate offset of a ω_n
@@ -48,12 +50,15 @@ struct Coordinates {
     return -1;
   }
 
-  Eigen::VectorXd ToZ(const Parameters& p, const State4d& x0) const {
+  Eigen::VectorXd ToZ(const Parameters& p, const State4d& x0,
+                      const Eigen::Vector2d& disturbance = Eigen::Vector2d::Ones()) const {
     Eigen::VectorXd z(size());
     const int state = layout.initial_state_offset();
+    const int predictor = layout.predictor_offset();
     for (int i = 0; i < size(); ++i) {
-      const double q = i < state ? (names[i] == "D" ? p.inertia_difference() : *FindParameter(p, names[i]))
-                                 : x0[i - state];
+      const double q = i < state       ? (names[i] == "D" ? p.inertia_difference() : *FindParameter(p, names[i]))
+                       : i < predictor ? x0[i - state]
+                                       : disturbance[i - predictor];
       z[i] = IsLogarithmic(i) ? std::log(q) : q / scale[i];
     }
     return z;
@@ -81,6 +86,11 @@ struct Coordinates {
   }
   State4d InitialState(const Eigen::VectorXd& q) const {
     return q.segment<4>(layout.initial_state_offset());
+  }
+  // The predictor's disturbance intensities q1, q2 of q (zero without them).
+  Eigen::Vector2d Disturbance(const Eigen::VectorXd& q) const {
+    if (!layout.with_disturbance) return Eigen::Vector2d::Zero();
+    return q.segment<kDisturbanceSize>(layout.predictor_offset());
   }
   Parameters ToParameters(const Eigen::VectorXd& q) const {
     Parameters p;

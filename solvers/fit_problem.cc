@@ -30,6 +30,7 @@ TrajectoryCost::TrajectoryCost(const OutputErrorData& data, std::size_t begin, s
     measured_[static_cast<Eigen::Index>(2 * k + 1)] = data.psi_measured[begin + k];
   }
   if (!data.excluded.empty()) excluded_.assign(data.excluded.begin() + first, data.excluded.begin() + last);
+  sample_time_s_ = samples >= 2 ? (t_.back() - t_.front()) / static_cast<double>(samples - 1) : 0.0;
   set_num_residuals(static_cast<int>(2 * samples));
   mutable_parameter_block_sizes()->push_back(coordinates.size());
 }
@@ -99,9 +100,13 @@ bool TrajectoryCost::ResidualPass(const double* z, double* residuals) const {
   coordinates_.ToPhysical(z, &q, &dq_dz);
   ++double_passes_;
   const ModelParameters<double> model = coordinates_.Model(q);
+  const bool predictor = coordinates_.layout.with_disturbance;
+  const Eigen::Vector2d disturbance = coordinates_.Disturbance(q);
+  const PredictorGain<double> gain =
+      predictor ? SteadyStateKalmanGain(model, disturbance[0], disturbance[1], sample_time_s_) : PredictorGain<double>::Zero();
   const bool finite = IntegrateHeldTorques<double>(
       model, coordinates_.InitialState(q), t_, torque_, substeps_,
-      [&](std::size_t k, const State4d& x) {
+      [&](std::size_t k, State4d& x) {
         if (Excluded(k)) {
           residuals[2 * k] = residuals[2 * k + 1] = 0.0;
           return;
@@ -109,6 +114,7 @@ bool TrajectoryCost::ResidualPass(const double* z, double* residuals) const {
         const Eigen::Vector2d y = MeasuredAngles<double>(x, model);
         residuals[2 * k] = y[0] - measured_[static_cast<Eigen::Index>(2 * k)];
         residuals[2 * k + 1] = y[1] - measured_[static_cast<Eigen::Index>(2 * k + 1)];
+        if (predictor) CorrectPredictedState(&x, gain, -residuals[2 * k], -residuals[2 * k + 1]);
       },
       [](const State4d& x) { return x.allFinite(); });
   return finite && Eigen::Map<const Eigen::VectorXd>(residuals, measured_.size()).allFinite();
@@ -120,6 +126,11 @@ bool TrajectoryCost::JetPass(const double* z, int substeps, double* residuals, d
   coordinates_.ToPhysical(z, &q, &dq_dz);
   RowBlockQr factor(m);
   ++jet_passes_;
+  PredictorInput predictor;
+  predictor.measured = measured_.data();
+  predictor.excluded = excluded_.empty() ? nullptr : excluded_.data();
+  predictor.disturbance = coordinates_.Disturbance(q);
+  predictor.sample_time_s = sample_time_s_;
   const bool finite = StreamOutputSensitivities(
       coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps, coordinates_.layout,
       [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
@@ -139,7 +150,8 @@ bool TrajectoryCost::JetPass(const double* z, int substeps, double* residuals, d
             row[m + i] = dpsi[i] * dq_dz[i];
           }
         }
-      });
+      },
+      coordinates_.layout.with_disturbance ? &predictor : nullptr);
   if (!finite) return false;
   // Replace the older entry: Ceres may return to the previous point (a step rejected by
   // the function tolerance), so two entries are kept.
@@ -243,7 +255,7 @@ FitProblem::FitProblem(std::span<const FitRecord> records, std::vector<StartPoin
   int state_size = 0;
   for (int i = 0; i < m; ++i) {
     ColumnHome& h = homes[static_cast<std::size_t>(i)];
-    if (i >= state) {
+    if (i >= state && i < c0.layout.predictor_offset()) {
       h = {ColumnHome::Block::kState, state_size++};
     } else if (IsLogsOwn(c0.names[static_cast<std::size_t>(i)])) {
       h = {ColumnHome::Block::kLog, log_size_++};

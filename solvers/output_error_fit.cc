@@ -194,8 +194,22 @@ class Fit {
     if (options_.compute_uncertainty) {
       // R of the sensitivities at the estimate (cached from the last Jacobian pass), every
       // record's own unknowns but the first's eliminated.
-      ComputeUncertainty(problem_.coordinates(0), problem_.RecordZ(0), problem_.SquareRootInformationOfFirst(),
-                         problem_.start(0).FreeColumns(), &result_);
+      const Eigen::MatrixXd r = problem_.SquareRootInformationOfFirst();
+      const std::vector<int> free = problem_.start(0).FreeColumns();
+      ComputeUncertainty(problem_.coordinates(0), problem_.RecordZ(0), r, free, &result_);
+      const SensitivityLayout& layout = problem_.coordinates(0).layout;
+      if (!result_.standard_errors && layout.with_disturbance) {
+        // A disturbance the record does not hold (q → 0: its column vanishes) is no
+        // nuisance left: the others' uncertainty with q held where it ended.
+        std::vector<int> without;
+        for (int i : free) {
+          if (i < layout.predictor_offset()) without.push_back(i);
+        }
+        OutputErrorFitResult held = result_;
+        held.covariance_message.clear();
+        ComputeUncertainty(problem_.coordinates(0), problem_.RecordZ(0), r, without, &held);
+        if (held.standard_errors) result_ = std::move(held);
+      }
     }
   }
 
@@ -260,6 +274,10 @@ class Fit {
     result_.final_cost = summary.final_cost;
     result_.parameters = problem_.RecordParameters(0);
     result_.initial_state = problem_.RecordInitialState(0);
+    result_.noise_model = options_.noise_model;
+    if (options_.noise_model == NoiseModel::kProcess) {
+      result_.disturbance = problem_.coordinates(0).Disturbance(problem_.RecordQ(0));
+    }
     bool finite = usable && result_.parameters.IsValid(nullptr);
     double worst_phase = 0.0, worst_sample_time = sample_time_[0];
     result_.records.resize(records_.size());
@@ -425,7 +443,8 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
 }
 
 std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
-                                         const State4d& x0, int substeps, std::span<const SegmentStart> segments) {
+                                         const State4d& x0, int substeps, std::span<const SegmentStart> segments,
+                                         const std::optional<Eigen::Vector2d>& disturbance) {
   if (data.size() < 2 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return {};
   std::vector<double> r(2 * data.size());
   const ModelParameters<double> model = ToModel(p);
@@ -440,7 +459,17 @@ std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Para
     const std::vector<Eigen::Vector2d> u(data.torque.begin() + static_cast<std::ptrdiff_t>(from),
                                          data.torque.begin() + static_cast<std::ptrdiff_t>(to));
     const int steps = substeps > 0 ? substeps : t.size() >= 2 ? AccurateSubsteps(p, x, t, u) : 1;
-    const OutputTrajectory y = ComputeOutputTrajectory(model, x, t, u, steps, SensitivityLayout{}, false);
+    std::vector<double> measured;
+    PredictorInput predictor;
+    if (disturbance) {
+      for (std::size_t k = from; k < to; ++k) measured.insert(measured.end(), {data.theta_measured[k], data.psi_measured[k]});
+      predictor.measured = measured.data();
+      predictor.excluded = data.excluded.empty() ? nullptr : data.excluded.data() + from;
+      predictor.disturbance = *disturbance;
+      predictor.sample_time_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+    }
+    const OutputTrajectory y = ComputeOutputTrajectory(model, x, t, u, steps, SensitivityLayout{}, false,
+                                                       disturbance ? &predictor : nullptr);
     if (!y.finite) return {};
     for (std::size_t k = from; k < to; ++k) {
       r[2 * k] = y.outputs[static_cast<Eigen::Index>(2 * (k - from))] - data.theta_measured[k];
@@ -472,6 +501,16 @@ double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, 
   }
   const double rms = std::sqrt(sum / static_cast<double>(2 * std::max<std::size_t>(counted, 1)));
   return std::isfinite(rms) ? rms : kInf;
+}
+
+Eigen::Vector2d DefaultDisturbanceStart(const ModelParameters<double>& model, double sample_time_s) {
+  Eigen::Vector2d q;
+  const double inertia[2] = {model.Jy, model.Jz};
+  for (int i = 0; i < 2; ++i) {
+    const double angle_per_torque = sample_time_s * sample_time_s / (2.0 * inertia[i]);
+    q[i] = 1.0 / (angle_per_torque * angle_per_torque);
+  }
+  return q;
 }
 
 StructureDefaults FitStartDefaults(const OutputErrorData& data) {

@@ -37,6 +37,7 @@
 #include "core/dynamics.h"
 #include "core/model_structure.h"
 #include "core/parameters.h"
+#include "core/predictor.h"
 #include "core/recording.h"
 #include "core/status.h"
 
@@ -86,6 +87,12 @@ OutputErrorData OutputErrorDataOf(const Recording& record);
 /// A physical lower and upper bound of a fitted parameter (SI units; ±∞ allowed).
 using ParameterBound = std::pair<double, double>;
 
+/// What the residuals are (docs/output_error.md, "The noise model"): kOutput the
+/// simulation's errors y_k(q) − ỹ_k (white measurement noise); kProcess the one-step
+/// prediction errors of the innovations-form predictor (core/predictor.h) with its gain K
+/// fitted too (unmeasured disturbances: the residuals the innovations).
+enum class NoiseModel { kOutput, kProcess };
+
 struct OutputErrorFitOptions {
   // RK4 steps per zero-order-hold interval; 0 = AccurateSubsteps (core/
   // zoh_integrator.h) for the start, per record: the fewest (from the nutation's phase per
@@ -119,6 +126,10 @@ struct OutputErrorFitOptions {
   // x(t_begin) and no continuity condition, sharing the parameters and the log's offsets.
   // 0 = each record one shooting interval.
   double segment_s = 0.0;
+  NoiseModel noise_model = NoiseModel::kOutput;
+  // kProcess: the start of the disturbance intensities q1, q2 (core/predictor.h),
+  // (N·m/rad)², > 0; nullopt = DefaultDisturbanceStart.
+  std::optional<Eigen::Vector2d> disturbance;
   // Model extension groups fitted (docs/model.md): their parameters are unknowns, started
   // from the start's values (0 if unset; actuator_lag from a quarter sample).
   ModelStructure extensions;
@@ -169,6 +180,11 @@ struct OutputErrorFitResult {
 
   Parameters parameters;
   State4d initial_state = State4d::Zero();
+  // kProcess: the fitted disturbance intensities q1, q2 (core/predictor.h) of the
+  // predictor's gain (nuisance parameters of the noise model: their standard errors are
+  // not reported, their uncertainty is in the others').
+  NoiseModel noise_model = NoiseModel::kOutput;
+  std::optional<Eigen::Vector2d> disturbance;
 
   // 1σ standard errors of [h, Jy, Jz, k1..k4] (ceres::Covariance, σ̂-whitened).
   std::optional<ParameterVector> standard_errors;
@@ -242,6 +258,11 @@ OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameter
                                     const State4d& start_state,
                                     const OutputErrorFitOptions& options = {});
 
+/// The start of a process noise model's q1, q2 when none is given: the intensities
+/// whose one-sample response of the angles at rest equals the angle noise (q_i ‖Γ_i‖² = 1
+/// on the angle rows of core/predictor.h's Γ, about (2 J_i / τ²)²).
+Eigen::Vector2d DefaultDisturbanceStart(const ModelParameters<double>& model, double sample_time_s);
+
 /// What a fit's start takes for the extension parameters it does not have
 /// (WithStructure): the lag a quarter sample, the saturation limits the largest command
 /// of each channel (nothing clipped).
@@ -255,10 +276,13 @@ double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p,
 
 /// The residuals y_k(p, x0) − ỹ_k, [θ_0, ψ_0, θ_1, …] (2N; excluded samples included),
 /// rad; empty if the model diverges. A multiple-shooting fit's (`segments`, increasing
-/// `begin` > 0): restarted from each segment's state at its first sample.
+/// `begin` > 0): restarted from each segment's state at its first sample. With
+/// `disturbance` (a process noise model's q1, q2): the one-step prediction errors
+/// ŷ_k − ỹ_k of the predictor (core/predictor.h), the innovations with their sign reversed.
 std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
                                          const State4d& x0, int substeps,
-                                         std::span<const SegmentStart> segments = {});
+                                         std::span<const SegmentStart> segments = {},
+                                         const std::optional<Eigen::Vector2d>& disturbance = std::nullopt);
 
 }  // namespace hosmid
 

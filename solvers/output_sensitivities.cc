@@ -15,7 +15,8 @@ namespace {
 template <int N>
 bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
                    const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
-                   int substeps, const SensitivityLayout& layout, const SensitivitySink& sink) {
+                   int substeps, const SensitivityLayout& layout, const SensitivitySink& sink,
+                   const PredictorInput* predictor) {
   using Jet = ceres::Jet<double, N>;
   // a + ε_i (the i-th dual part set), CHECKed to exist.
   auto dual = [](double a, int i) {
@@ -63,15 +64,27 @@ bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
     x[i] = layout.with_initial_state ? dual(x0[i], layout.initial_state_offset() + i)
                                      : Jet(x0[i]);
   }
+  PredictorGain<Jet> gain = PredictorGain<Jet>::Constant(Jet(0.0));
+  if (predictor != nullptr) {
+    Jet intensity[kDisturbanceSize];
+    for (int i = 0; i < kDisturbanceSize; ++i) {
+      const double value = predictor->disturbance[i];
+      intensity[i] = layout.with_disturbance ? dual(value, layout.predictor_offset() + i) : Jet(value);
+    }
+    gain = SteadyStateKalmanGain(p, intensity[0], intensity[1], predictor->sample_time_s);
+  }
   return IntegrateHeldTorques<Jet>(
       p, x, t, torque, substeps,
-      [&sink, &p](std::size_t k, const State<Jet>& state) {
-        if (!p.has_offsets) {
+      [&sink, &p, predictor, &gain](std::size_t k, State<Jet>& state) {
+        if (!p.has_offsets && predictor == nullptr) {
           sink(k, state[0].a, state[2].a, state[0].v.data(), state[2].v.data());
           return;
         }
         const Eigen::Matrix<Jet, 2, 1> y = MeasuredAngles(state, p);
         sink(k, y[0].a, y[1].a, y[0].v.data(), y[1].v.data());
+        if (predictor == nullptr || (predictor->excluded != nullptr && predictor->excluded[k] != 0)) return;
+        CorrectPredictedState(&state, gain, Jet(predictor->measured[2 * k]) - y[0],
+                              Jet(predictor->measured[2 * k + 1]) - y[1]);
       },
       [](const State<Jet>& state) {
         for (int i = 0; i < 4; ++i) {
@@ -87,7 +100,7 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
                                          const State4d& x0, const std::vector<double>& t,
                                          const std::vector<Eigen::Vector2d>& torque,
                                          int substeps, const SensitivityLayout& layout,
-                                         bool with_jacobian) {
+                                         bool with_jacobian, const PredictorInput* predictor) {
   HOSMID_CHECK(t.size() == torque.size());
   HOSMID_CHECK(substeps >= 1);
   const std::size_t n = t.size();
@@ -95,12 +108,18 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
   result.outputs.setConstant(static_cast<Eigen::Index>(2 * n),
                              std::numeric_limits<double>::quiet_NaN());
   if (!with_jacobian) {
+    const PredictorGain<double> gain =
+        predictor != nullptr ? SteadyStateKalmanGain(model, predictor->disturbance[0], predictor->disturbance[1],
+                                                     predictor->sample_time_s)
+                             : PredictorGain<double>::Zero();
     result.finite = IntegrateHeldTorques<double>(
         model, x0, t, torque, substeps,
-        [&result, &model](std::size_t k, const State4d& x) {
+        [&result, &model, &gain, predictor](std::size_t k, State4d& x) {
           const Eigen::Vector2d y = MeasuredAngles<double>(x, model);
           result.outputs[static_cast<Eigen::Index>(2 * k)] = y[0];
           result.outputs[static_cast<Eigen::Index>(2 * k + 1)] = y[1];
+          if (predictor == nullptr || (predictor->excluded != nullptr && predictor->excluded[k] != 0)) return;
+          CorrectPredictedState(&x, gain, predictor->measured[2 * k] - y[0], predictor->measured[2 * k + 1] - y[1]);
         },
         [](const State4d& x) { return x.allFinite(); });
     return result;
@@ -118,24 +137,28 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
         result.outputs[row + 1] = psi;
         result.jacobian.row(row) = Eigen::Map<const Eigen::RowVectorXd>(dtheta, columns);
         result.jacobian.row(row + 1) = Eigen::Map<const Eigen::RowVectorXd>(dpsi, columns);
-      });
+      },
+      predictor);
   return result;
 }
 
 bool StreamOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
                                const std::vector<double>& t,
                                const std::vector<Eigen::Vector2d>& torque, int substeps,
-                               const SensitivityLayout& layout, const SensitivitySink& sink) {
+                               const SensitivityLayout& layout, const SensitivitySink& sink,
+                               const PredictorInput* predictor) {
   HOSMID_CHECK(t.size() == torque.size());
+  HOSMID_CHECK(!layout.with_disturbance || predictor != nullptr);
   HOSMID_CHECK(substeps >= 1);
   // Even dual-part counts: measured faster than odd ones (Eigen packs pairs of doubles),
   // e.g. 80 ms for N = 12 against 93 ms for N = 11 per Jet pass over 10 s at 3 kHz.
-  if (layout.size() <= 8) return JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink);
-  if (layout.size() <= 12) return JetTrajectory<12>(model, x0, t, torque, substeps, layout, sink);
-  if (layout.size() <= 16) return JetTrajectory<16>(model, x0, t, torque, substeps, layout, sink);
-  if (layout.size() <= 20) return JetTrajectory<20>(model, x0, t, torque, substeps, layout, sink);
+  if (layout.size() <= 8) return JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink, predictor);
+  if (layout.size() <= 12) return JetTrajectory<12>(model, x0, t, torque, substeps, layout, sink, predictor);
+  if (layout.size() <= 16) return JetTrajectory<16>(model, x0, t, torque, substeps, layout, sink, predictor);
+  if (layout.size() <= 20) return JetTrajectory<20>(model, x0, t, torque, substeps, layout, sink, predictor);
+  if (layout.size() <= 24) return JetTrajectory<24>(model, x0, t, torque, substeps, layout, sink, predictor);
   HOSMID_CHECK(layout.size() <= kMaxSensitivityColumns);
-  return JetTrajectory<24>(model, x0, t, torque, substeps, layout, sink);
+  return JetTrajectory<26>(model, x0, t, torque, substeps, layout, sink, predictor);
 }
 
 std::vector<std::size_t> SensitivityLayout::ParameterRows() const {
@@ -155,6 +178,9 @@ std::vector<std::string> SensitivityLayout::ColumnNames() const {
   for (std::size_t row : ParameterRows()) names.emplace_back(kParameterTable[row].name);
   if (with_initial_state) {
     for (const char* n : {"theta0", "theta_rate0", "psi0", "psi_rate0"}) names.emplace_back(n);
+  }
+  if (with_disturbance) {
+    for (const char* n : kDisturbanceNames) names.emplace_back(n);
   }
   return names;
 }

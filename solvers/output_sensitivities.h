@@ -18,16 +18,19 @@
 #include "core/dynamics.h"
 #include "core/model_structure.h"
 #include "core/parameters.h"
+#include "core/predictor.h"
 
 namespace hosmid {
 
 /// Which quantities the sensitivities are taken with respect to. Column order of the
 /// Jacobian: h, Jy, Jz, k1, k2, k3, k4, then D (if with_inertia_difference), then the
 /// extension parameters of `extensions` (ModelStructure::ParameterNames order), then
-/// θ0, θ̇0, ψ0, ψ̇0 (if with_initial_state). Physical units (no log scaling).
+/// θ0, θ̇0, ψ0, ψ̇0 (if with_initial_state), then the disturbance intensities q1, q2 of
+/// the predictor (if with_disturbance; core/predictor.h). Physical units (no log scaling).
 struct SensitivityLayout {
   bool with_inertia_difference = false;
   bool with_initial_state = true;
+  bool with_disturbance = false;
   // When D is not a column: true ties D to Jy (docs/conventions.md §1, D = Jy unless estimated), so
   // ∂/∂Jy includes the large-angle terms; false holds model.D fixed.
   bool inertia_difference_is_Jy = true;
@@ -36,9 +39,10 @@ struct SensitivityLayout {
 
   int extension_offset() const { return 7 + (with_inertia_difference ? 1 : 0); }
   int initial_state_offset() const { return extension_offset() + extensions.size(); }
-  int size() const { return initial_state_offset() + (with_initial_state ? 4 : 0); }
+  int predictor_offset() const { return initial_state_offset() + (with_initial_state ? 4 : 0); }
+  int size() const { return predictor_offset() + (with_disturbance ? kDisturbanceSize : 0); }
   /// Column names in order (kAllParameterNames entries, then theta0, theta_rate0, psi0,
-  /// psi_rate0).
+  /// psi_rate0, then kDisturbanceNames).
   std::vector<std::string> ColumnNames() const;
   /// The parameter table's row (core/parameters.h) of each parameter column, in order
   /// (initial_state_offset() entries).
@@ -46,8 +50,19 @@ struct SensitivityLayout {
 };
 
 /// The largest number of columns (7 parameters + D + 12 extension parameters + 4 initial
-/// states).
-inline constexpr int kMaxSensitivityColumns = 24;
+/// states + 2 disturbance intensities).
+inline constexpr int kMaxSensitivityColumns = 26;
+
+/// What turns the simulation into the one-step predictor of core/predictor.h: the
+/// measured angles it corrects towards, the disturbance intensities of its gain (the
+/// columns' values when the layout has them, else constants) and the sample time of its
+/// linearization. Null = the output-error simulation.
+struct PredictorInput {
+  const double* measured = nullptr;         // [θ̃_0, ψ̃_0, θ̃_1, …], 2N values, rad
+  const unsigned char* excluded = nullptr;  // N flags (nonzero: not corrected), or null
+  Eigen::Vector2d disturbance = Eigen::Vector2d::Zero();  // q1, q2, (N·m/rad)²
+  double sample_time_s = 0.0;               // the record's mean step
+};
 
 using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -63,12 +78,13 @@ struct OutputTrajectory {
 
 /// Outputs (and, if with_jacobian, sensitivities) of the model `model` (D explicit)
 /// from x(t_0) = x0 on the grid t with torque[k] held over [t_k, t_{k+1}), RK4 with
-/// `substeps` steps per interval. CHECKs equal lengths and substeps ≥ 1.
+/// `substeps` steps per interval; with `predictor` the one-step predictions ŷ_k of
+/// core/predictor.h instead. CHECKs equal lengths and substeps ≥ 1.
 OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
                                          const State4d& x0, const std::vector<double>& t,
                                          const std::vector<Eigen::Vector2d>& torque,
                                          int substeps, const SensitivityLayout& layout,
-                                         bool with_jacobian);
+                                         bool with_jacobian, const PredictorInput* predictor = nullptr);
 
 /// Receives sample k's outputs θ_k, ψ_k and their sensitivity rows ∂θ_k/∂q, ∂ψ_k/∂q
 /// (layout.size() values each, the column order above), in order k = 0, 1, …
@@ -79,10 +95,13 @@ using SensitivitySink = std::function<void(std::size_t k, double theta, double p
 /// anything: each sample is handed to `sink` as it is computed (O(1) memory; the
 /// output-error fit streams the rows into Ceres' Jacobian and into a RowBlockQr).
 /// Returns false if the model diverged (the sink has then seen the samples before).
+/// With `predictor`: the one-step predictions and their sensitivities (through the
+/// corrections; K's columns when the layout has them).
 bool StreamOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
                                const std::vector<double>& t,
                                const std::vector<Eigen::Vector2d>& torque, int substeps,
-                               const SensitivityLayout& layout, const SensitivitySink& sink);
+                               const SensitivityLayout& layout, const SensitivitySink& sink,
+                               const PredictorInput* predictor = nullptr);
 
 }  // namespace hosmid
 

@@ -54,6 +54,7 @@ struct SimulateArguments {
   std::string rate_hz = "3000";
   std::string start_s = "0";
   std::string noise_sigma_rad = "0";
+  std::string disturbance = "0";
   std::string seed = "1";
   std::string quantization_rad = "0";
   std::size_t glitches = 0;
@@ -208,9 +209,17 @@ void RunSimulate(const SimulateArguments& a) {
     throw std::invalid_argument(fmt::format("--excitation: {}", e.what()));
   }
 
-  // 3. Simulate and write.
+  // 3. Simulate (under the disturbed torques, if asked: a generator of its own, seed + 2,
+  // so that the noise and the glitches stay the same) and write the logged ones.
+  const double disturbance = NonNegative("--disturbance", a.disturbance, "(fraction of the command RMS)");
+  TorqueProfile applied = u;
+  std::mt19937_64 disturbance_generator(options.seed + 2);
+  AddRelativeWhiteNoise(disturbance, &disturbance_generator, &applied.tau1);
+  AddRelativeWhiteNoise(disturbance, &disturbance_generator, &applied.tau2);
   const auto started = std::chrono::steady_clock::now();
-  const SimulationResult result = Simulate(p, u, options);
+  SimulationResult result = Simulate(p, applied, options);
+  result.recording.tau1 = u.tau1;
+  result.recording.tau2 = u.tau2;
   const double elapsed_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
           .count();
@@ -246,13 +255,17 @@ void RunSimulate(const SimulateArguments& a) {
   constexpr double kDegree = std::numbers::pi / 180.0;
   std::cout << fmt::format(
       "simulated {} samples, {:.6g} s at {:.6g} Hz from t = {:.6g} s, excitation {}, noise {:g} "
-      "rad\n"
+      "rad{}\n"
       "  nutation frequency {:.1f} rad/s ({:.1f} Hz); max |theta| {:.4g} deg, max |psi| "
       "{:.4g} deg\n"
       "  CVODE: {} steps, {} right-hand sides, {:.1f} ms\n"
       "  wrote {}\n",
       rec.size(), rec.t.back() - rec.t.front(), 1.0 / rec.sample_time_s(), rec.t.front(),
-      a.excitation, options.noise_sigma_rad, NutationFrequency(p),
+      a.excitation, options.noise_sigma_rad,
+      disturbance > 0.0 ? fmt::format(", torque disturbance {:g} of each command's RMS (not in the torque columns)",
+                                      disturbance)
+                        : "",
+      NutationFrequency(p),
       NutationFrequency(p) / (2.0 * std::numbers::pi), max_theta / kDegree, max_psi / kDegree,
       result.cvode_steps, result.rhs_evaluations, elapsed_ms, output.string());
 }
@@ -297,6 +310,13 @@ void AddSimulateCommand(CLI::App& app) {
                                          "1-sigma Gaussian noise added to theta and psi, rad")
                              ->capture_default_str(),
                          "set sensor.noise_sigma in the hardware options file");
+  conflicts.emplace_back(
+      cmd->add_option("--disturbance", args->disturbance,
+                      "Unmeasured torque disturbance: white Gaussian noise of this fraction of each channel's "
+                      "command RMS added to the applied torque, a new value per sample (the CSV keeps the "
+                      "commands), e.g. 0.02")
+          ->capture_default_str(),
+      "a hardware record's disturbances are its options file's");
   args->seed_option = cmd->add_option("--seed", args->seed, "Seed of the noise generator")
                           ->capture_default_str();
   conflicts.emplace_back(

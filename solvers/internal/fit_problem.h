@@ -68,6 +68,7 @@ class TrajectoryCost final : public ceres::CostFunction {
   Coordinates coordinates_;
   int substeps_;
   int jacobian_substeps_;
+  double sample_time_s_ = 0.0;  // the samples' mean step (the predictor's linearization)
   std::vector<unsigned char> excluded_;  // empty = none
   std::vector<double> t_;
   std::vector<Eigen::Vector2d> torque_;
