@@ -59,29 +59,30 @@ double ScalarOf(const J& j) {
 }
 }  // namespace predictor_detail
 
-/// M of the model `model` (its nominal part) sampled every sample_time_s for the
-/// disturbance intensities q = (q1, q2) ≥ 0 (torque variance over angle-noise variance,
-/// (N·m/rad)²).
+/// The steady-state prior covariance P (in units of the angle-noise variance σ²) and the
+/// matrices it comes from: the model's (its nominal part) linearization at rest sampled
+/// every sample_time_s, for the disturbance intensities q = (q1, q2) ≥ 0 (torque variance
+/// over angle-noise variance, (N·m/rad)²).
 template <typename T>
-PredictorGain<T> SteadyStateKalmanGain(const ModelParameters<T>& model, const T& q1, const T& q2,
-                                       double sample_time_s) {
+Eigen::Matrix<T, 4, 4> SteadyStatePriorCovariance(const ModelParameters<T>& model, const T& q1, const T& q2,
+                                                  double sample_time_s) {
   using Matrix4 = Eigen::Matrix<T, 4, 4>;
   ModelParameters<T> p{model.h, model.Jy, model.Jz, model.k1, model.k2, model.k3, model.k4, model.D};
   // A and Γ by central differences of one step at rest (the odd part of the step is
   // linear up to third-order terms: relative error ~ε²).
   constexpr double kStateStep = 1e-6;  // rad, rad/s
   const Eigen::Matrix<T, 2, 1> zero_torque(T(0.0), T(0.0));
+  auto step = [&](const State<T>& x, const Eigen::Matrix<T, 2, 1>& u) {
+    return PropagateHeldInterval(x, u, p, sample_time_s, kPredictorLinearizationSubsteps);
+  };
   Matrix4 a;
   for (int i = 0; i < 4; ++i) {
     State<T> plus = State<T>::Constant(T(0.0)), minus = plus;
     plus[i] = T(kStateStep);
     minus[i] = T(-kStateStep);
-    a.col(i) = (PropagateHeldInterval(plus, zero_torque, p, sample_time_s, kPredictorLinearizationSubsteps) -
-                PropagateHeldInterval(minus, zero_torque, p, sample_time_s, kPredictorLinearizationSubsteps)) /
-               T(2.0 * kStateStep);
+    a.col(i) = (step(plus, zero_torque) - step(minus, zero_torque)) / T(2.0 * kStateStep);
   }
-  // Γ: per unit torque (the step's response is linear in a torque from rest up to
-  // third-order terms too); the torque step scaled to the inertia so the motion stays small.
+  // Γ per unit torque, from a torque step scaled to the inertia so the motion stays small.
   Eigen::Matrix<T, 4, 2> gamma;
   const State<T> rest = State<T>::Constant(T(0.0));
   for (int j = 0; j < 2; ++j) {
@@ -89,18 +90,15 @@ PredictorGain<T> SteadyStateKalmanGain(const ModelParameters<T>& model, const T&
     Eigen::Matrix<T, 2, 1> plus = zero_torque, minus = zero_torque;
     plus[j] = T(torque_step);
     minus[j] = T(-torque_step);
-    gamma.col(j) = (PropagateHeldInterval(rest, plus, p, sample_time_s, kPredictorLinearizationSubsteps) -
-                    PropagateHeldInterval(rest, minus, p, sample_time_s, kPredictorLinearizationSubsteps)) /
-                   T(2.0 * torque_step);
+    gamma.col(j) = (step(rest, plus) - step(rest, minus)) / T(2.0 * torque_step);
   }
-  Eigen::Matrix<T, 2, 4> c = Eigen::Matrix<T, 2, 4>::Constant(T(0.0));
-  c(0, 0) = T(1.0);
-  c(1, 2) = T(1.0);
   // The filter Riccati equation is the control one with A → Aᵀ, B → Cᵀ (R = I): doubling
   // A_{j+1} = A_j W⁻¹ A_j, G_{j+1} = G_j + A_j W⁻¹ G_j A_jᵀ, H_{j+1} = H_j + A_jᵀ H_j W⁻¹ A_j,
   // W = I + G_j H_j, from A_0 = Aᵀ, G_0 = CᵀC, H_0 = Γ diag(q) Γᵀ; H_j → P.
   Matrix4 aj = a.transpose();
-  Matrix4 g = c.transpose() * c;
+  Matrix4 g = Matrix4::Constant(T(0.0));
+  g(0, 0) = T(1.0);
+  g(2, 2) = T(1.0);
   Eigen::Matrix<T, 2, 2> q = Eigen::Matrix<T, 2, 2>::Constant(T(0.0));
   q(0, 0) = q1;
   q(1, 1) = q2;
@@ -118,9 +116,26 @@ PredictorGain<T> SteadyStateKalmanGain(const ModelParameters<T>& model, const T&
     for (int i = 0; i < 16; ++i) largest = std::max(largest, std::abs(predictor_detail::ScalarOf(aj.data()[i])));
     if (largest < 1e-18) break;  // the closed loop's contraction over 2^j steps: converged
   }
-  const Matrix4 p_prior = (h + h.transpose()) * T(0.5);
-  const Eigen::Matrix<T, 2, 2> s = c * p_prior * c.transpose() + Eigen::Matrix<T, 2, 2>::Identity();
-  return p_prior * c.transpose() * s.inverse();
+  return (h + h.transpose()) * T(0.5);
+}
+
+/// The innovations' covariance S = C P Cᵀ + I (units of σ²) of P above.
+template <typename T>
+Eigen::Matrix<T, 2, 2> InnovationCovariance(const Eigen::Matrix<T, 4, 4>& prior) {
+  Eigen::Matrix<T, 2, 2> s;
+  s << prior(0, 0) + T(1.0), prior(0, 2), prior(2, 0), prior(2, 2) + T(1.0);
+  return s;
+}
+
+/// M = P Cᵀ S⁻¹ of the model and intensities (SteadyStatePriorCovariance).
+template <typename T>
+PredictorGain<T> SteadyStateKalmanGain(const ModelParameters<T>& model, const T& q1, const T& q2,
+                                       double sample_time_s) {
+  const Eigen::Matrix<T, 4, 4> prior = SteadyStatePriorCovariance(model, q1, q2, sample_time_s);
+  Eigen::Matrix<T, 4, 2> pc;
+  pc.col(0) = prior.col(0);
+  pc.col(1) = prior.col(2);
+  return pc * InnovationCovariance(prior).inverse();
 }
 
 /// x += M e with e = [e_θ, e_ψ].

@@ -37,6 +37,9 @@ struct Estimate {
   std::optional<State4d> initial_state;
   // A multiple-shooting fit's: where each segment after the first starts, and its x there.
   std::vector<SegmentStart> segment_starts;
+  // A process noise model's disturbance intensities q1, q2 (core/predictor.h): its
+  // residuals are the predictor's innovations. nullopt = output error.
+  std::optional<Eigen::Vector2d> disturbance;
   // Standard errors and CRLB of the estimated extension parameters (and D), by name.
   std::map<std::string, double> extension_standard_errors;
   std::map<std::string, double> extension_crlb;

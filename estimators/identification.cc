@@ -124,6 +124,18 @@ std::string Identification::Report() const {
                ? fmt::format("  model: {} (given)\n", structure)
                : fmt::format("  model: {} ({} candidate{} tried)\n", structure, d.model_candidates.size(),
                              d.model_candidates.size() == 1 ? "" : "s");
+    if (d.uncertainty.method == "sandwich") {
+      out += fmt::format("  uncertainty: the residuals are not white; standard errors from the sandwich (batches of "
+                         "{} samples), up to {:.3g} × the Gauss–Newton ones\n",
+                         d.uncertainty.batch_samples, d.uncertainty.largest_inflation);
+    } else if (!d.uncertainty.note.empty()) {
+      out += "  uncertainty: " + d.uncertainty.note + "\n";
+    }
+    if (d.disturbance_torque_rms) {
+      out += fmt::format("  noise model: process (one-step prediction errors; unmeasured torque disturbance RMS "
+                         "{:.3g} / {:.3g} N·m on tau1 / tau2)\n",
+                         (*d.disturbance_torque_rms)[0], (*d.disturbance_torque_rms)[1]);
+    }
     if (d.segments > static_cast<int>(std::max<std::size_t>(1, d.records.size()))) {
       out += fmt::format("  multiple shooting: {} segments of {:.3g} s, each its own initial state\n", d.segments,
                          d.segment_s);

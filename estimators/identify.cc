@@ -98,6 +98,10 @@ ResolvedRequest Resolve(const IdentifyRequest& request) {
     ParseSegments(request.segments);  // throws naming the value
     o.segments = request.segments;
   }
+  if (!request.noise_model.empty()) {
+    ParseNoiseModel(request.noise_model);  // throws naming the value
+    o.noise_model = request.noise_model;
+  }
   for (const auto& [name, value] : request.fixed) o.fixed[name] = value;
   for (const auto& [name, range] : request.bounds) o.fit.bounds[name] = range;
   out.differentiator = WithExplicitDifferentiatorChoice(request.differentiator, request.differentiator_named,

@@ -48,6 +48,8 @@ struct IdentifyRequest {
   // `--segments`: "auto", "off" or a length in seconds (multiple shooting); "" = the
   // options' own.
   std::string segments;
+  // `--noise-model`: "auto", "output" or "process"; "" = the options' own.
+  std::string noise_model;
   // `--fix NAME=VALUE`, `--bound NAME=LO:HI` (SI units; kAllParameterNames): added to
   // the options' output_error.fixed and .bounds.
   std::map<std::string, double> fixed;

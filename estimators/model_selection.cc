@@ -36,7 +36,7 @@ std::vector<std::size_t> ResidualOutliers(const DifferentiatedDataset& dataset, 
   const OutputErrorDetails* details = s.Details<OutputErrorDetails>();
   const int substeps = details != nullptr ? details->substeps : 0;
   const std::vector<double> r = OutputErrorResiduals(d, s.estimate.parameters, *s.estimate.initial_state, substeps,
-                                                   s.estimate.segment_starts);
+                                                   s.estimate.segment_starts, s.estimate.disturbance);
   if (r.empty()) return out;
   const std::size_t n = d.size();
   double sigma[2];
@@ -77,9 +77,9 @@ std::vector<std::size_t> ExcludedSamples(const DifferentiatedDataset& d) {
 
 Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
                                            const hosmid::Estimate* start,
-                                           const ModelStructure& structure, double segment_s,
+                                           const ModelStructure& structure, const FitPlan& plan,
                                            Effort effort) const {
-  Summary s = FitStructureOnce(dataset, start, structure, segment_s, effort);
+  Summary s = FitStructureOnce(dataset, start, structure, plan, effort);
   const std::vector<std::size_t> extra = ResidualOutliers(dataset, s, options_.outlier_threshold);
   // A handful of samples far outside the noise are glitches the screen before
   // differentiation missed: leave them out and refit from this estimate. Many are not
@@ -89,7 +89,7 @@ Summary OutputErrorEstimator::FitStructure(const DifferentiatedDataset& dataset,
     if (screened.excluded.empty()) screened.excluded.assign(screened.size(), 0);
     for (std::size_t k : extra) screened.excluded[k] = 1;
     hosmid::Estimate warm = s.estimate;
-    Summary again = FitStructureOnce(screened, &warm, structure, segment_s, effort);
+    Summary again = FitStructureOnce(screened, &warm, structure, plan, effort);
     if (again.IsUsable()) {
       MutableDetails(&again).outlier_samples = ExcludedSamples(screened);
       again.stages.insert(again.stages.begin(), s.stages.begin(), s.stages.end());
@@ -115,9 +115,14 @@ double NoiseRatioOf(const Summary& s) {
                                                     : std::numeric_limits<double>::quiet_NaN();
 }
 
-ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s) {
+// A candidate's record; `begin`: when its fit started.
+ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s,
+                           std::chrono::steady_clock::time_point begin) {
   ModelCandidate c;
+  c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   c.structure = structure.ToString();
+  const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
+  if (d != nullptr && d->noise_model != "output") c.structure += " (" + d->noise_model + " noise)";
   c.bic = BicOf(s);
   c.residual_rms_rad = s.residual_rms_rad;
   c.residual_to_noise_ratio = NoiseRatioOf(s);
@@ -317,16 +322,41 @@ bool AutoSegmentsMayApply(const std::string& segments, const DifferentiatedDatas
 
 }  // namespace
 
+Summary OutputErrorEstimator::ChooseNoiseModel(const DifferentiatedDataset& dataset, const ModelStructure& structure,
+                                               Summary output, FitPlan* plan) const {
+  if (ParseNoiseModel(options_.noise_model) || plan->noise != NoiseModel::kOutput) return output;
+  // White residuals at the noise are the measurement noise: nothing to model.
+  if (output.IsUsable() && !(NoiseRatioOf(output) > options_.nominal_residual_ratio)) return output;
+  if (output.IsUsable()) {
+    const ResidualDiagnostics d = DiagnoseResiduals(dataset, output.estimate);
+    if (d.available && d.theta.whiteness.passed && d.psi.whiteness.passed) return output;
+  }
+  FitPlan process = *plan;
+  process.noise = NoiseModel::kProcess;
+  hosmid::Estimate warm = output.estimate;
+  Summary s = FitStructure(dataset, output.IsUsable() ? &warm : nullptr, structure, process, Effort::kCandidate);
+  // Kept where it whitens the residuals: a missing deterministic effect (an offset, a
+  // friction, an actuator's lag) also lowers the BIC under a predictor that tracks it,
+  // but leaves its innovations coloured or correlated with the torques.
+  const bool better = s.IsUsable() && (!output.IsUsable() || BicOf(s) < BicOf(output) - options_.min_bic_decrease);
+  if (!better || !DiagnoseResiduals(dataset, s.estimate).passed()) return output;
+  *plan = process;
+  s.stages.insert(s.stages.begin(), output.stages.begin(), output.stages.end());
+  return s;
+}
+
 Summary OutputErrorEstimator::FitGivenStructure(const DifferentiatedDataset& dataset, const hosmid::Estimate* start,
-                                                const ModelStructure& structure, double segment_s) const {
-  Summary s = FitStructure(dataset, start, structure, segment_s);
+                                                const ModelStructure& structure, FitPlan plan) const {
+  Summary s = ChooseNoiseModel(dataset, structure, FitStructure(dataset, start, structure, plan), &plan);
   const bool drifts = !s.IsUsable() || NoiseRatioOf(s) > kInsufficientDataResidualRatio;
   // A record whose commands cannot support any model (insufficient-data) is not retried.
-  if (segment_s > 0.0 || !drifts || !AutoSegmentsMayApply(options_.segments, dataset) ||
+  if (plan.segment_s > 0.0 || !drifts || !AutoSegmentsMayApply(options_.segments, dataset) ||
       !WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty()) {
     return s;
   }
-  Summary segmented = FitStructure(dataset, start, structure, kAutoSegmentS);
+  FitPlan segments = plan;
+  segments.segment_s = kAutoSegmentS;
+  Summary segmented = ChooseNoiseModel(dataset, structure, FitStructure(dataset, start, structure, segments), &segments);
   const bool better = segmented.IsUsable() &&
                       (!s.IsUsable() || BicOf(segmented) < BicOf(s) - options_.min_bic_decrease);
   return better ? segmented : s;
@@ -436,7 +466,7 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
 // than min_bic_decrease, the preferred one is kept and the message says they cannot be
 // told apart. Last, springs that look zero are removed when the BIC says so.
 Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& dataset,
-                                              const hosmid::Estimate* start, double segment_s) const {
+                                              const hosmid::Estimate* start, FitPlan plan) const {
   ModelStructure forced;
   for (const auto& [name, value] : options_.fixed) {
     for (ModelExtension e : kAllModelExtensions) {
@@ -448,22 +478,31 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   // Fits one candidate, records it, returns its Summary.
   auto fit = [&](const ModelStructure& structure, const hosmid::Estimate* from, Effort effort) {
     const auto begin = std::chrono::steady_clock::now();
-    Summary s = FitStructure(dataset, from, structure, segment_s, effort);
-    candidates.push_back(CandidateOf(structure, s));
-    candidates.back().wall_time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    Summary s = FitStructure(dataset, from, structure, plan, effort);
+    candidates.push_back(CandidateOf(structure, s, begin));
     return s;
   };
   auto at_noise = [&](const Summary& s, double ratio) { return s.IsUsable() && NoiseRatioOf(s) <= ratio; };
+  ModelStructure current = forced;
+  // ChooseNoiseModel on the current structure's fit, the predictor recorded if chosen.
+  auto with_noise_model = [&](Summary output) {
+    const auto begin = std::chrono::steady_clock::now();
+    Summary s = ChooseNoiseModel(dataset, current, std::move(output), &plan);
+    if (plan.noise == NoiseModel::kProcess) candidates.push_back(CandidateOf(current, s, begin));
+    return s;
+  };
   auto bic = [&](const Summary& s) {
     return s.IsUsable() ? BicOf(s) : std::numeric_limits<double>::infinity();
   };
-  ModelStructure current = forced;
   const double sample_time_s = dataset.size() > 1 ? (dataset.t.back() - dataset.t.front()) /
                                                         static_cast<double>(dataset.size() - 1)
                                                   : 0.0;
-  // The base structure first, without the slow rescues: a record it fits is decided here.
+  // The base structure first, without the slow rescues: a record it fits is decided here;
+  // its noise model then holds for every candidate.
   Summary best = fit(current, start, Effort::kBase);
+  if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
+    best = with_noise_model(std::move(best));
+  }
   std::string note;
   bool base_thorough = false;  // the base structure's thorough fit has run
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
@@ -540,6 +579,12 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
       current = trial;
       best = std::move(s);
     }
+  }
+  // A structure that still misses the noise with coloured residuals: its predictor, if that
+  // whitens them (an unmeasured disturbance on top of the effects the rounds found).
+  if (plan.noise == NoiseModel::kOutput && current != forced && best.IsUsable() &&
+      !at_noise(best, options_.max_residual_to_noise_ratio)) {
+    best = with_noise_model(std::move(best));
   }
   // A candidate's fit has a short iteration budget: the chosen one at the noise continues
   // from where it stopped with the whole budget.

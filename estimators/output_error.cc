@@ -16,6 +16,7 @@
 #include "core/savitzky_golay.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
+#include "estimators/sandwich_uncertainty.h"
 #include "solvers/fit_segments.h"
 
 namespace hosmid {
@@ -146,8 +147,13 @@ class OutputErrorRun {
   double StartResidualRms(const Parameters& p, const State4d& x0) const {
     return SegmentedResidualRms(data_, p, x0, o_.fit.substeps, SegmentStartsFromAngles(data_, o_.fit.segment_s, p));
   }
+  // σ̂ over the level the fit's residuals have at the angles' noise: the noise itself for
+  // output error, the innovations' predicted RMS for a process model.
+  double NoiseRatio(const OutputErrorFitResult& r) const {
+    return r.noise_sigma_rad / (noise_floor_rad_ * r.innovation_scale);
+  }
   bool Misfits(const OutputErrorFitResult& r) const {
-    return r.status.usable() && r.noise_sigma_rad > o_.max_residual_to_noise_ratio * noise_floor_rad_;
+    return r.status.usable() && NoiseRatio(r) > o_.max_residual_to_noise_ratio;
   }
   void ReportFit(const OutputErrorFitResult& fit);
 
@@ -379,8 +385,7 @@ void OutputErrorRun::GlobalFallback(OutputErrorFitResult* fit) {
   start_problem_ = fit->status.usable()
                        ? fmt::format("the fit from the start stopped at a residual of {:.3g} rad, "
                                      "{:.3g} × the angles' noise {:.3g} rad",
-                                     fit->noise_sigma_rad, fit->noise_sigma_rad / noise_floor_rad_,
-                                     noise_floor_rad_)
+                                     fit->noise_sigma_rad, NoiseRatio(*fit), noise_floor_rad_)
                        : "the fit from the start failed (" + fit->status.message + ")";
   if (!GlobalStart()) return;
   OutputErrorFitResult global = FitOutputError(data_, start_parameters_, x0_, fit_options_);
@@ -406,7 +411,7 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   details_.initial_state_standard_errors = fit.initial_state_standard_errors;
   if (std::isfinite(fit.crlb_reciprocal_condition)) details_.crlb_reciprocal_condition = fit.crlb_reciprocal_condition;
   summary_.stages.emplace_back(std::string(OutputErrorEstimator::kName), e);
-  details_.residual_to_noise_ratio = fit.noise_sigma_rad / noise_floor_rad_;
+  details_.residual_to_noise_ratio = NoiseRatio(fit);
 }
 
 // kSuccess / kNotConverged as the fit's; then, in this order, kNotConverged for a
@@ -429,10 +434,11 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
   if (Misfits(fit)) {
     summary_.status = StatusCode::kNotConverged;
     summary_.message = fmt::format(
-        "{}; the fit's residual {:.3g} rad is {:.3g} × the angles' noise {:.3g} rad (limit {}): a "
+        "{}; the fit's residual {:.3g} rad is {:.3g} × {} {:.3g} rad (limit {}): a "
         "local minimum, or a model that does not fit these data",
-        summary_.message, fit.noise_sigma_rad, fit.noise_sigma_rad / noise_floor_rad_, noise_floor_rad_,
-        o_.max_residual_to_noise_ratio);
+        summary_.message, fit.noise_sigma_rad, NoiseRatio(fit),
+        fit.noise_model == NoiseModel::kProcess ? "the innovations' level at the angles' noise" : "the angles' noise",
+        noise_floor_rad_ * fit.innovation_scale, o_.max_residual_to_noise_ratio);
     return TakeSummary();
   }
   if (!o_.fit.compute_uncertainty || !(fit.noise_sigma_rad > 0.0)) return TakeSummary();
@@ -494,6 +500,12 @@ void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary, OutputE
   details->free_unknowns = fit.free_unknowns;
   details->segments = fit.segments;
   details->segment_s = fit.segment_s;
+  details->noise_model = NoiseModelName(fit.noise_model);
+  details->disturbance = fit.disturbance;
+  details->innovation_scale = fit.innovation_scale;
+  if (fit.disturbance && fit.noise_sigma_rad > 0.0) {
+    details->disturbance_torque_rms = fit.disturbance->cwiseSqrt() * (fit.noise_sigma_rad / fit.innovation_scale);
+  }
   summary->iterations = fit.iterations;
 }
 
@@ -505,6 +517,7 @@ Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::stri
   }
   e.initial_state = fit.initial_state;
   if (!fit.records.empty()) e.segment_starts = fit.records.front().segment_starts;
+  e.disturbance = fit.disturbance;
   e.standard_errors = fit.standard_errors;
   e.crlb_standard_deviations = fit.crlb_standard_deviations;
   for (const auto& [name, value] : fit.standard_errors_by_name) {
@@ -529,11 +542,12 @@ OutputErrorEstimator::OutputErrorEstimator(const Options& options,
 // noise; the status.
 Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset,
                                                const hosmid::Estimate* start,
-                                               const ModelStructure& structure, double segment_s,
+                                               const ModelStructure& structure, const FitPlan& plan,
                                                Effort effort) const {
   Options o = options_;
   o.fit.extensions = structure;
-  o.fit.segment_s = segment_s;
+  o.fit.segment_s = plan.segment_s;
+  o.fit.noise_model = plan.noise;
   o.fit.fixed.clear();
   // A fixed or bounded parameter applies when the structure fits it: the seven always, D
   // when estimated, an extension's when its group is on.
@@ -600,10 +614,12 @@ Summary OutputErrorEstimator::DoEstimate(std::span<const DifferentiatedDataset> 
 }
 
 Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, const hosmid::Estimate* start) const {
-  const double segment_s = RecordSegmentLength(dataset);
+  FitPlan plan;
+  plan.segment_s = RecordSegmentLength(dataset);
+  plan.noise = ParseNoiseModel(options_.noise_model).value_or(NoiseModel::kOutput);
   Summary s = options_.model != "auto"
-                  ? FitGivenStructure(dataset, start, ModelStructure::Parse(options_.model), segment_s)
-                  : SelectStructure(dataset, start, segment_s);
+                  ? FitGivenStructure(dataset, start, ModelStructure::Parse(options_.model), plan)
+                  : SelectStructure(dataset, start, plan);
   // A fit far from the noise on a record whose commands say the actuator's torque is
   // not known: the record cannot support the model (not a local minimum to report).
   const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
@@ -617,6 +633,15 @@ Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, 
                                                          *d->residual_to_noise_ratio)
                                            : fmt::format("failed ({})", s.message));
       s.status = StatusCode::kInsufficientData;
+    }
+  }
+  if (OutputErrorDetails* details = s.details.GetMutable<OutputErrorDetails>(); details != nullptr && s.IsUsable()) {
+    details->uncertainty = ReviewUncertainty(dataset, options_.fixed, !s.model_removed.empty(),
+                                             options_.fit.estimate_inertia_difference, details->substeps, &s.estimate);
+    if (details->uncertainty.method == "sandwich") {
+      for (auto& [stage, estimate] : s.stages) {
+        if (stage == kName) estimate = s.estimate;
+      }
     }
   }
   return s;

@@ -65,6 +65,20 @@ std::optional<double> ParseSegments(const std::string& segments);
 /// and the record holds kAutoSegmentMinCount of them.
 double SegmentLength(const std::string& segments, bool marginally_stable, double duration_s);
 
+/// The `noise_model` option read: kOutput for "output", kProcess for "process", nullopt
+/// for "auto"; throws std::invalid_argument naming a value that is none of those.
+std::optional<NoiseModel> ParseNoiseModel(const std::string& noise_model);
+/// "output" or "process".
+const char* NoiseModelName(NoiseModel noise_model);
+
+/// How a structure is fitted to a record: its segment length, s (0 = one shooting
+/// interval; RecordSegmentLength) and its noise model. One plan for every structure of a
+/// selection, so that their BICs compare.
+struct FitPlan {
+  double segment_s = 0.0;
+  NoiseModel noise = NoiseModel::kOutput;
+};
+
 /// Whether `structure` has no springs: removed, or k1 and k3 fixed at 0.
 bool HasNoSprings(const ModelStructure& structure, const std::map<std::string, double>& fixed);
 
@@ -171,6 +185,13 @@ class OutputErrorEstimator final : public Estimator {
     // kAutoSegmentS when the model is marginally stable (no springs) and the record holds
     // at least kAutoSegmentMinCount of them (SegmentLength).
     std::string segments = "auto";
+    // The residuals (docs/output_error.md, "The noise model"): "output" (the simulation's
+    // errors: white measurement noise), "process" (the one-step prediction errors of the
+    // innovations-form predictor: an unmeasured torque disturbance), or "auto": output,
+    // and where its fit misses the noise with residuals that are not white, the predictor
+    // of the same structure from its estimate, kept when its BIC is lower by
+    // min_bic_decrease (then every further structure is fitted with it).
+    std::string noise_model = "auto";
 
     bool IsValid(std::string* why) const;
   };
@@ -206,14 +227,19 @@ class OutputErrorEstimator final : public Estimator {
   // with the whole iteration budget fit.max_iterations; the base structure also the
   // inertia restarts; a full fit also the global fallback.
   enum class Effort { kCandidate, kContinuation, kBase, kFull };
-  // `segment_s`: the record's segment length (RecordSegmentLength), one for every
-  // structure fitted to it so that their BICs compare.
+  // `plan`: the record's segment length and noise model, one for every structure fitted
+  // to it so that their BICs compare.
   Summary FitStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                       const ModelStructure& structure, double segment_s, Effort effort = Effort::kFull) const;
+                       const ModelStructure& structure, const FitPlan& plan, Effort effort = Effort::kFull) const;
   Summary FitStructureOnce(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                           const ModelStructure& structure, double segment_s, Effort effort) const;
+                           const ModelStructure& structure, const FitPlan& plan, Effort effort) const;
   // "auto": forward selection over the extension groups by BIC (docs/model.md).
-  Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start, double segment_s) const;
+  Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start, FitPlan plan) const;
+  // noise_model "auto": `output` (plan->noise kOutput) kept, or — when it misses the noise
+  // and its residuals are not white — the process fit of the same structure from its
+  // estimate where its BIC is lower by min_bic_decrease (plan->noise becomes kProcess).
+  Summary ChooseNoiseModel(const DifferentiatedDataset& data, const ModelStructure& structure, Summary output,
+                           FitPlan* plan) const;
   // The segment length of a record, s (0 = one shooting interval): the option's, or
   // under "auto" SegmentLength with the record's gyroscope marginally stable when the
   // given structure has no springs, k1 and k3 are fixed at 0, or (model "auto") the
@@ -224,7 +250,7 @@ class OutputErrorEstimator final : public Estimator {
   // × the noise, on commands that can support a model, refitted once with kAutoSegmentS
   // segments, kept where its BIC is lower by min_bic_decrease.
   Summary FitGivenStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
-                            const ModelStructure& structure, double segment_s) const;
+                            const ModelStructure& structure, FitPlan plan) const;
 
   Options options_;
   std::unique_ptr<Estimator> start_estimator_;

@@ -17,6 +17,7 @@
 #include "core/dynamics.h"
 #include "estimators/estimator.h"
 #include "estimators/residual_diagnostics.h"
+#include "estimators/sandwich_uncertainty.h"
 
 namespace hosmid {
 
@@ -66,6 +67,17 @@ struct OutputErrorDetails {
   // single shooting) and their mean length, s (NaN without segments).
   int segments = 0;
   double segment_s = std::nan("");
+  // The noise model of the fit (docs/output_error.md, "The noise model"): "output" or
+  // "process"; with process the disturbance intensities q1, q2 ((N·m/rad)²), the
+  // innovations' predicted RMS over the angle noise (√(mean diag S)) and the disturbance
+  // torques' RMS they mean, √q_i σ̂ / that scale, N·m.
+  std::string noise_model = "output";
+  std::optional<Eigen::Vector2d> disturbance;
+  double innovation_scale = 1.0;
+  std::optional<Eigen::Vector2d> disturbance_torque_rms;
+  // Whether the standard errors' assumption (white residuals) held, and what was done
+  // where it did not (estimators/sandwich_uncertainty.h).
+  UncertaintyReview uncertainty;
   std::optional<double> bic;       // n ln(RSS/n) + p ln n
   std::optional<double> inertia_difference_standard_error;
   std::optional<State4d> initial_state_standard_errors;

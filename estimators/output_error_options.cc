@@ -66,6 +66,17 @@ std::optional<double> ParseSegments(const std::string& segments) {
   return seconds;
 }
 
+std::optional<NoiseModel> ParseNoiseModel(const std::string& noise_model) {
+  if (noise_model == "auto") return std::nullopt;
+  if (noise_model == "output") return NoiseModel::kOutput;
+  if (noise_model == "process") return NoiseModel::kProcess;
+  throw std::invalid_argument(fmt::format("noise_model must be output, process or auto, got '{}'", noise_model));
+}
+
+const char* NoiseModelName(NoiseModel noise_model) {
+  return noise_model == NoiseModel::kProcess ? "process" : "output";
+}
+
 double SegmentLength(const std::string& segments, bool marginally_stable, double duration_s) {
   if (const std::optional<double> given = ParseSegments(segments)) return *given;
   return marginally_stable && duration_s >= kAutoSegmentMinCount * kAutoSegmentS ? kAutoSegmentS : 0.0;
@@ -136,6 +147,7 @@ bool OutputErrorEstimator::Options::IsValid(std::string* why) const {
   if (!(min_bic_decrease >= 0.0)) return fail(fmt::format("min_bic_decrease must be >= 0, got {}", min_bic_decrease));
   try {
     ParseSegments(segments);
+    ParseNoiseModel(noise_model);
   } catch (const std::invalid_argument& e) {
     return fail(e.what());
   }

@@ -18,7 +18,7 @@ ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const E
   ResidualDiagnostics d;
   if (!estimate.initial_state || !estimate.parameters.IsValid(nullptr)) return d;
   const std::vector<double> r = OutputErrorResiduals(ToOutputErrorData(data), estimate.parameters, *estimate.initial_state, 0,
-                                                   estimate.segment_starts);
+                                                   estimate.segment_starts, estimate.disturbance);
   if (r.empty()) return d;
   std::vector<double> measured(2 * data.size());
   for (std::size_t k = 0; k < data.size(); ++k) {

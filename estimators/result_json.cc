@@ -177,6 +177,12 @@ std::string ResultToJson(const Identification& id) {
   }
   diagnostics["outlier_samples"] = outlier_samples;
   diagnostics["zero_parameters"] = d.zero_parameters;
+  // The standard errors' assumption and what was done where it failed.
+  diagnostics["uncertainty"] = {{"method", d.uncertainty.method},
+                                {"residuals_white", d.uncertainty.residuals_white},
+                                {"batch_samples", d.uncertainty.batch_samples},
+                                {"largest_inflation", Number(d.uncertainty.largest_inflation)},
+                                {"note", d.uncertainty.note}};
   if (id.residual_tests.available) diagnostics["residual_tests"] = ResidualTestsObject(id.residual_tests);
   // The first log's time axis (each record's is in `records`), and h from a rotor.
   diagnostics["time_axis"] = json::parse(first.time_axis.ToJson());
@@ -203,6 +209,17 @@ std::string ResultToJson(const Identification& id) {
   // Multiple shooting: the segments' mean length, s (null: one shooting interval per record).
   model["segment_s"] = Number(d.segment_s);
   model["segments"] = d.segments;
+  // The noise model used, and a process model's disturbance (null for output error).
+  model["noise_model"] = d.noise_model;
+  if (d.disturbance && d.disturbance_torque_rms) {
+    model["disturbance"] = {{"q1", Number((*d.disturbance)[0])},
+                            {"q2", Number((*d.disturbance)[1])},
+                            {"tau1_rms", Number((*d.disturbance_torque_rms)[0])},
+                            {"tau2_rms", Number((*d.disturbance_torque_rms)[1])},
+                            {"innovation_scale", Number(d.innovation_scale)}};
+  } else {
+    model["disturbance"] = nullptr;
+  }
   json candidates = json::array();
   for (const ModelCandidate& m : d.model_candidates) {
     candidates.push_back({{"structure", m.structure}, {"bic", Number(m.bic)},

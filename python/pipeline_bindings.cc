@@ -218,13 +218,14 @@ std::map<std::string, ParameterBound> BoundsFromPython(py::handle bound) {
 // identify's default differentiator), validated once.
 Identification IdentifyRecords(const std::vector<const PyRecording*>& records, std::vector<std::string> names,
                                const std::string& estimator, py::handle config, const std::string& model,
-                               const std::string& segments, py::handle fix, py::handle bound, const py::dict& differentiator,
+                               const std::string& segments, const std::string& noise_model, py::handle fix, py::handle bound, const py::dict& differentiator,
                                bool verbose, std::optional<double> rotor_inertia_kg_m2) {
   IdentifyRequest request;
   request.estimator = estimator;
   request.estimator_options = EstimatorOptionsFromPython(config);
   request.model = model;
   request.segments = segments;
+  request.noise_model = noise_model;
   request.fixed = FixedFromPython(fix);
   request.bounds = BoundsFromPython(bound);
   const DifferentiatorRequest keywords =
@@ -295,7 +296,7 @@ theta_dd, psi_dd} as arrays.)doc");
       });
 
   m.def("_identify", &IdentifyRecords, py::arg("recordings"), py::arg("names"), py::arg("estimator"),
-        py::arg("config"), py::arg("model"), py::arg("segments"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
+        py::arg("config"), py::arg("model"), py::arg("segments"), py::arg("noise_model"), py::arg("fix"), py::arg("bound"), py::arg("differentiator"),
         py::arg("verbose") = false, py::arg("rotor_inertia") = py::none(),
         "estimators/identify.h Identify; use hosmid.identify");
 

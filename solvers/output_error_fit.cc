@@ -276,7 +276,11 @@ class Fit {
     result_.initial_state = problem_.RecordInitialState(0);
     result_.noise_model = options_.noise_model;
     if (options_.noise_model == NoiseModel::kProcess) {
-      result_.disturbance = problem_.coordinates(0).Disturbance(problem_.RecordQ(0));
+      const Eigen::Vector2d q = problem_.coordinates(0).Disturbance(problem_.RecordQ(0));
+      result_.disturbance = q;
+      const Eigen::Matrix2d s =
+          InnovationCovariance(SteadyStatePriorCovariance(ToModel(result_.parameters), q[0], q[1], sample_time_[0]));
+      result_.innovation_scale = std::sqrt(0.5 * s.trace());
     }
     bool finite = usable && result_.parameters.IsValid(nullptr);
     double worst_phase = 0.0, worst_sample_time = sample_time_[0];

@@ -185,6 +185,9 @@ struct OutputErrorFitResult {
   // not reported, their uncertainty is in the others').
   NoiseModel noise_model = NoiseModel::kOutput;
   std::optional<Eigen::Vector2d> disturbance;
+  // The innovations' RMS the model predicts over the angle noise's, √(mean diag S) of
+  // core/predictor.h (1 for output error: its residuals are the noise).
+  double innovation_scale = 1.0;
 
   // 1σ standard errors of [h, Jy, Jz, k1..k4] (ceres::Covariance, σ̂-whitened).
   std::optional<ParameterVector> standard_errors;

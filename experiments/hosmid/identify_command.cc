@@ -53,6 +53,7 @@ struct IdentifyArguments {
   std::string config;     // estimator options JSON (optional)
   std::string model;      // --model (empty = the options' own, default auto)
   std::string segments;   // --segments (empty = the options' own, default auto)
+  std::string noise_model;  // --noise-model (empty = the options' own, default auto)
   std::vector<std::string> fix;    // NAME=VALUE
   std::vector<std::string> bound;  // NAME=LO:HI
   std::string plot;                // --plot FILE.png (empty = none)
@@ -69,6 +70,7 @@ IdentifyRequest RequestOf(const IdentifyArguments& a) {
   if (!a.config.empty()) request.estimator_options = ReadEstimatorOptionsJson(a.config);
   request.model = a.model;
   request.segments = a.segments;
+  request.noise_model = a.noise_model;
   for (const std::string& f : a.fix) {
     for (const auto& [name, value] : ParseFixedParameters(f)) request.fixed[name] = value;
   }
@@ -169,6 +171,10 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
                   "Multiple shooting (output-error; docs/output_error.md, 'Segments'): auto (default: 2 s segments "
                   "when the model has no springs and the record is 8 s or longer), off, or a segment length in "
                   "seconds; each segment its own initial state, sharing the parameters");
+  cmd->add_option("--noise-model", args->noise_model,
+                  "Residuals (output-error; docs/output_error.md, 'The noise model'): auto (default: output error, "
+                  "and where its residuals miss the noise and are not white, the one-step predictor of an unmeasured "
+                  "torque disturbance when its BIC is lower), output, or process");
   cmd->add_option("--fix", args->fix, "Hold a parameter at a value, NAME=VALUE (SI units; repeatable)");
   AddColumnsFlag(cmd, &args->columns, "the inputs (over the config's \"columns\")");
   cmd->add_option("--rotor-inertia", args->rotor_inertia_kg_m2,

@@ -109,8 +109,8 @@ def _config_columns(config):
     return document.get("columns") if isinstance(document, dict) else None
 
 
-def identify(recordings, estimator=None, *, config=None, model=None, segments=None, fix=None, bound=None,
-             names=None, columns=None, rotor_inertia=None, check=True, verbose=False, **differentiator):
+def identify(recordings, estimator=None, *, config=None, model=None, segments=None, noise_model=None, fix=None,
+             bound=None, names=None, columns=None, rotor_inertia=None, check=True, verbose=False, **differentiator):
     """Identifies the gyroscope as `hosmid identify` does (estimators/identify.h).
 
     recordings: a Recording, a CSV's path, or a list of them (one gyroscope); paths are
@@ -121,7 +121,8 @@ def identify(recordings, estimator=None, *, config=None, model=None, segments=No
     samples, gaps: docs/conventions.md §5, "Time stamps"). estimator: a name of
     estimators() (default default_estimator()). config: the --config options as a dict,
     JSON text or a file's path. segments ("auto", "off" or seconds: multiple shooting,
-    the CLI's --segments). model ("auto", "nominal", "offsets,bias,…"), fix
+    the CLI's --segments). noise_model ("auto", "output" or "process": the residuals,
+    the CLI's --noise-model). model ("auto", "nominal", "offsets,bias,…"), fix
     ({name: value} or "NAME=VALUE") and bound ({name: (lo, hi)} or "NAME=LO:HI") are
     --model, --fix and --bound. Other keywords are differentiator options (see
     differentiate) over identify's default, mode offline (differentiator= or order= without
@@ -147,7 +148,7 @@ def identify(recordings, estimator=None, *, config=None, model=None, segments=No
         sources = [r.source for r in records]
         names = [s or f"record {i + 1}" for i, s in enumerate(sources)] if any(sources) else []
     native = _hosmid._identify(records, list(names), estimator or "", config, model or "",
-                               "" if segments is None else str(segments), fix, bound, differentiator, bool(verbose),
+                               "" if segments is None else str(segments), noise_model or "", fix, bound, differentiator, bool(verbose),
                                None if rotor_inertia is None else float(rotor_inertia))
     result = Identification(native)
     # insufficient-data is an answer, not an error (the CLI exits 0 and writes the result).
