@@ -128,6 +128,7 @@ std::string Identification::Report() const {
       out += fmt::format("  uncertainty: the residuals are not white; standard errors from the sandwich (batches of "
                          "{} samples), up to {:.3g} × the Gauss–Newton ones\n",
                          d.uncertainty.batch_samples, d.uncertainty.largest_inflation);
+      if (!d.uncertainty.note.empty()) out += "  uncertainty: " + d.uncertainty.note + "\n";
     } else if (!d.uncertainty.note.empty()) {
       out += "  uncertainty: " + d.uncertainty.note + "\n";
     }

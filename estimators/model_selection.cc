@@ -365,7 +365,10 @@ Summary OutputErrorEstimator::FitGivenStructure(const DifferentiatedDataset& dat
 double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& dataset) const {
   // Marginally stable: the regression is run only where its answer matters.
   bool marginally_stable = false;
-  if (AutoSegmentsMayApply(options_.segments, dataset)) {
+  // A record whose commands cannot support any model (insufficient-data) is decided by its
+  // single-shooting fit: segments would only spend their iterations on it.
+  if (AutoSegmentsMayApply(options_.segments, dataset) &&
+      WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty()) {
     const ModelStructure given = options_.model == "auto" ? ModelStructure{} : ModelStructure::Parse(options_.model);
     marginally_stable = HasNoSprings(given, options_.fixed) ||
                         (options_.model == "auto" && !SpringsSeenByRegression(dataset, given, options_.fixed));

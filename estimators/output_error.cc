@@ -144,8 +144,15 @@ class OutputErrorRun {
   double ScanActuatorStart(bool delay, bool limits, double rms);
   // The residual RMS of p from x0 as the fit will simulate it: the whole record from x0,
   // or with segments each from its state estimated from the angles, rad.
+  // A process fit's: its predictor's, at the start's disturbance intensities.
   double StartResidualRms(const Parameters& p, const State4d& x0) const {
-    return SegmentedResidualRms(data_, p, x0, o_.fit.substeps, SegmentStartsFromAngles(data_, o_.fit.segment_s, p));
+    std::optional<Eigen::Vector2d> disturbance;
+    if (o_.fit.noise_model == NoiseModel::kProcess) {
+      const double sample_time_s = (data_.t.back() - data_.t.front()) / static_cast<double>(data_.size() - 1);
+      disturbance = o_.fit.disturbance.value_or(DefaultDisturbanceStart(ToModel(p), sample_time_s));
+    }
+    return SegmentedResidualRms(data_, p, x0, o_.fit.substeps, SegmentStartsFromAngles(data_, o_.fit.segment_s, p),
+                                disturbance);
   }
   // σ̂ over the level the fit's residuals have at the angles' noise: the noise itself for
   // output error, the innovations' predicted RMS for a process model.
@@ -484,29 +491,6 @@ OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data) {
   d.psi_measured = data.psi_measured;
   d.excluded = data.excluded;
   return d;
-}
-
-void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary, OutputErrorDetails* details) {
-  details->fit_ran = true;
-  details->cost_initial = fit.initial_cost;
-  details->cost_final = fit.final_cost;
-  details->jacobian_evaluations = fit.jacobian_evaluations;
-  details->horizon_stages = fit.horizon_stages;
-  details->substeps = fit.substeps;
-  details->solver_time_s = fit.solver_time_s;
-  details->covariance_time_s = fit.covariance_time_s;
-  details->ceres_converged = fit.status.succeeded();
-  details->residual_count = fit.residual_count;
-  details->free_unknowns = fit.free_unknowns;
-  details->segments = fit.segments;
-  details->segment_s = fit.segment_s;
-  details->noise_model = NoiseModelName(fit.noise_model);
-  details->disturbance = fit.disturbance;
-  details->innovation_scale = fit.innovation_scale;
-  if (fit.disturbance && fit.noise_sigma_rad > 0.0) {
-    details->disturbance_torque_rms = fit.disturbance->cwiseSqrt() * (fit.noise_sigma_rad / fit.innovation_scale);
-  }
-  summary->iterations = fit.iterations;
 }
 
 Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed) {

@@ -243,7 +243,8 @@ class OutputErrorEstimator final : public Estimator {
   // The segment length of a record, s (0 = one shooting interval): the option's, or
   // under "auto" SegmentLength with the record's gyroscope marginally stable when the
   // given structure has no springs, k1 and k3 are fixed at 0, or (model "auto") the
-  // equation-error regression does not clearly see springs (SpringsSeenByRegression).
+  // equation-error regression does not clearly see springs (SpringsSeenByRegression);
+  // none under "auto" on a record whose commands cannot support the model.
   double RecordSegmentLength(const DifferentiatedDataset& data) const;
   // A given structure (--model): FitStructure, and under "auto" a single-shooting fit of
   // a record of 8 s or more that failed or stopped beyond kInsufficientDataResidualRatio

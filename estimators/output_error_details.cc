@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "estimators/output_error.h"
+
 namespace hosmid {
 
 void OutputErrorDetails::VisitFigures(const FigureVisitor& figure) const {
@@ -46,6 +48,29 @@ void OutputErrorDetails::VisitFigures(const FigureVisitor& figure) const {
   if (!model_candidates.empty()) figure("model_candidates_tried", static_cast<double>(model_candidates.size()));
   if (!records.empty()) figure("records", static_cast<double>(records.size()));
   optional("noise_scale_factor", noise_scale_factor);
+}
+
+void ReportFitFigures(const OutputErrorFitResult& fit, Summary* summary, OutputErrorDetails* details) {
+  details->fit_ran = true;
+  details->cost_initial = fit.initial_cost;
+  details->cost_final = fit.final_cost;
+  details->jacobian_evaluations = fit.jacobian_evaluations;
+  details->horizon_stages = fit.horizon_stages;
+  details->substeps = fit.substeps;
+  details->solver_time_s = fit.solver_time_s;
+  details->covariance_time_s = fit.covariance_time_s;
+  details->ceres_converged = fit.status.succeeded();
+  details->residual_count = fit.residual_count;
+  details->free_unknowns = fit.free_unknowns;
+  details->segments = fit.segments;
+  details->segment_s = fit.segment_s;
+  details->noise_model = NoiseModelName(fit.noise_model);
+  details->disturbance = fit.disturbance;
+  details->innovation_scale = fit.innovation_scale;
+  if (fit.disturbance && fit.noise_sigma_rad > 0.0) {
+    details->disturbance_torque_rms = fit.disturbance->cwiseSqrt() * (fit.noise_sigma_rad / fit.innovation_scale);
+  }
+  summary->iterations = fit.iterations;
 }
 
 }  // namespace hosmid

@@ -108,6 +108,14 @@ UncertaintyReview ReviewUncertainty(const DifferentiatedDataset& dataset, const 
   const Eigen::VectorXd sd =
       (inverse * omega * inverse).diagonal().cwiseSqrt().cwiseQuotient(norms);
   review.method = "sandwich";
+  if (4 * b >= data.size() / 2) {
+    // The residuals stay correlated over an eighth of the record: a handful of batches
+    // cannot hold their variance, and the sandwich still understates it.
+    review.note = fmt::format(
+        "the residuals stay correlated over batches of {} samples (an eighth of the record): even the sandwich "
+        "understates the errors; a process noise model (--noise-model process) or a longer record is needed",
+        b);
+  }
   for (Eigen::Index c = 0; c < m; ++c) {
     const std::string& name = names[static_cast<std::size_t>(free[static_cast<std::size_t>(c)])];
     double* slot = nullptr;

@@ -14,7 +14,9 @@
 // autocorrelation-consistent estimate; Σ_k J_kᵀ r_k = 0 at the optimum) replaces it where it
 // is larger. B is four times the lag at which the residuals' autocorrelation first falls
 // below kDecorrelated on both channels (powers of two), at least 16 samples and at most
-// an eighth of the record.
+// an eighth of the record; at that cap (a residual correlated over much of the record:
+// output error under a disturbance) it still understates the errors, and the review's
+// note says so.
 
 #include <cstddef>
 #include <map>

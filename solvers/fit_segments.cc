@@ -100,8 +100,8 @@ std::vector<SegmentStart> SegmentStartsFromAngles(const OutputErrorData& data, d
 }
 
 double SegmentedResidualRms(const OutputErrorData& data, const Parameters& p, const State4d& x0, int substeps,
-                            std::span<const SegmentStart> segments) {
-  const std::vector<double> r = OutputErrorResiduals(data, p, x0, substeps, segments);
+                            std::span<const SegmentStart> segments, const std::optional<Eigen::Vector2d>& disturbance) {
+  const std::vector<double> r = OutputErrorResiduals(data, p, x0, substeps, segments, disturbance);
   if (r.empty()) return std::numeric_limits<double>::infinity();
   double squares = 0.0;
   std::size_t counted = 0;

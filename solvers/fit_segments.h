@@ -42,10 +42,11 @@ std::vector<FitRecord> SplitIntoSegments(std::span<const FitRecord> records, dou
 /// [0, N)), each x from StateFromAngles with p's offsets; empty for segment_s ≤ 0.
 std::vector<SegmentStart> SegmentStartsFromAngles(const OutputErrorData& data, double segment_s, const Parameters& p);
 
-/// RMS of the residuals of OutputErrorResiduals(data, p, x0, substeps, segments) over the
-/// included samples, rad; +∞ if the model diverges.
+/// RMS of the residuals of OutputErrorResiduals(data, p, x0, substeps, segments,
+/// disturbance) over the included samples, rad; +∞ if the model diverges.
 double SegmentedResidualRms(const OutputErrorData& data, const Parameters& p, const State4d& x0, int substeps,
-                            std::span<const SegmentStart> segments);
+                            std::span<const SegmentStart> segments,
+                            const std::optional<Eigen::Vector2d>& disturbance = std::nullopt);
 
 }  // namespace hosmid
 
