@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/differentiate_recording.h"
+#include "core/savitzky_golay.h"
 
 namespace hosmid {
 namespace {
@@ -81,6 +82,10 @@ bool OutlierScreeningOptions::IsValid(std::string* why) const {
     return false;
   }
   return true;
+}
+
+double AngleNoiseSigma(std::span<const double> y) {
+  return std::max(EstimateNoiseSigma(y), QuantizationStep(y) / std::sqrt(12.0));
 }
 
 double QuantizationStep(std::span<const double> y) {

@@ -59,6 +59,11 @@ struct SpikeScreen {
 /// samples, glitches replaced) are allowed; 0 for a record that is not quantized.
 double QuantizationStep(std::span<const double> y);
 
+/// The noise level of a measured angle: EstimateNoiseSigma (core/savitzky_golay.h), at
+/// least the quantization's q/√12 — also where the angle moves too slowly for the 6th
+/// differences to see it (an encoder at rest reads one count: σ̂ ≈ 0).
+double AngleNoiseSigma(std::span<const double> y);
+
 /// Screens y (≥ 7 samples; shorter signals are returned unchanged).
 SpikeScreen ScreenSpikes(std::span<const double> y, const OutlierScreeningOptions& options = {});
 

@@ -380,9 +380,7 @@ void OutputErrorRun::InertiaRestarts(OutputErrorFitResult* fit) {
 void OutputErrorRun::MeasureAngleNoise() {
   // A quantized record's noise is at least the quantization's q/√12, also where the
   // angles move too slowly for the 6th differences to see it.
-  noise_floor_rad_ = std::max({EstimateNoiseSigma(data_.theta_measured), EstimateNoiseSigma(data_.psi_measured),
-                               QuantizationStep(data_.theta_measured) / std::sqrt(12.0),
-                               QuantizationStep(data_.psi_measured) / std::sqrt(12.0),
+  noise_floor_rad_ = std::max({AngleNoiseSigma(data_.theta_measured), AngleNoiseSigma(data_.psi_measured),
                                OutputErrorEstimator::kMinAngleNoiseRad});
   details_.angle_noise_sigma_rad = noise_floor_rad_;
 }

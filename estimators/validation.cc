@@ -56,7 +56,7 @@ ChannelValidation ChannelFigures(const std::vector<double>& y, const std::vector
   }
   c.fit_percent = spread > 0.0 ? 100.0 * (1.0 - std::sqrt(error / spread)) : std::nan("");
   c.residual_rms_rad = std::sqrt(error / static_cast<double>(std::max<std::size_t>(n, 1)));
-  c.noise_sigma_rad = EstimateNoiseSigma(screened);
+  c.noise_sigma_rad = AngleNoiseSigma(screened);
   return c;
 }
 

@@ -103,4 +103,19 @@ TEST(QuantizationStepTest, FindsTheGridStepDespiteAFewSamplesOffIt) {
 }
 
 }  // namespace
+// A quantized angle that barely moves reads one or two counts: its 6th differences see
+// almost nothing, its noise is still at least the quantization's q/√12.
+TEST(AngleNoiseSigmaTest, AQuantizedAngleAtRestHasTheQuantizationsNoise) {
+  const double q = 2.0 * M_PI / 4096.0;
+  std::vector<double> y(2000, 0.0);
+  for (std::size_t k = 0; k < y.size(); ++k) y[k] = q * std::round(1e-3 * std::sin(1e-3 * static_cast<double>(k)) / q);
+  for (std::size_t k = 500; k < 1500; ++k) y[k] += q;  // one step up and back
+  EXPECT_NEAR(AngleNoiseSigma(y), q / std::sqrt(12.0), 1e-6 * q);
+  // Gaussian noise above the quantization: its own σ.
+  std::mt19937_64 generator(3);
+  std::normal_distribution<double> normal(0.0, 1e-3);
+  for (double& v : y) v = normal(generator);
+  EXPECT_NEAR(AngleNoiseSigma(y), 1e-3, 0.1e-3);
+}
+
 }  // namespace hosmid
