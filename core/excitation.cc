@@ -2,11 +2,13 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
 #include "core/dynamics.h"
+#include "core/noise.h"
 
 namespace hosmid {
 namespace {
@@ -131,6 +133,14 @@ TorqueProfile MakeExcitation(std::string_view name, const std::vector<double>& t
   if (name == "large-deflection") return LargeDeflectionExcitation(t, p);
   throw std::invalid_argument(fmt::format("unknown excitation '{}' (known: {}, or a CSV file)",
                                           name, fmt::join(KnownExcitationNames(), ", ")));
+}
+
+TorqueProfile WithWhiteTorqueDisturbance(const TorqueProfile& logged, double fraction, std::uint64_t seed) {
+  TorqueProfile applied = logged;
+  std::mt19937_64 generator(seed);
+  AddRelativeWhiteNoise(fraction, &generator, &applied.tau1);
+  AddRelativeWhiteNoise(fraction, &generator, &applied.tau2);
+  return applied;
 }
 
 }  // namespace hosmid

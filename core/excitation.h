@@ -5,6 +5,7 @@
 // [t_k, t_{k+1}) (docs/conventions.md §1): the simulator, the output-error fit and the regressions all
 // read torques this way.
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -21,6 +22,12 @@ struct TorqueProfile {
   std::vector<double> tau2;
   std::size_t size() const { return t.size(); }
 };
+
+/// The torques applied under an unmeasured white torque disturbance (docs/output_error.md,
+/// "The noise model"): `logged` with AddRelativeWhiteNoise(fraction) (core/noise.h) on each
+/// channel, τ1 first, from a generator seeded with `seed` (`hosmid simulate --disturbance`
+/// uses its --seed + 2). The record keeps `logged`.
+TorqueProfile WithWhiteTorqueDisturbance(const TorqueProfile& logged, double fraction, std::uint64_t seed);
 
 /// t_k = start_s + k / rate_hz, k = 0 … round(duration_s · rate_hz) (both ends included).
 /// Throws std::invalid_argument on a non-positive duration or rate.

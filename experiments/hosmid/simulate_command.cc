@@ -212,10 +212,7 @@ void RunSimulate(const SimulateArguments& a) {
   // 3. Simulate (under the disturbed torques, if asked: a generator of its own, seed + 2,
   // so that the noise and the glitches stay the same) and write the logged ones.
   const double disturbance = NonNegative("--disturbance", a.disturbance, "(fraction of the command RMS)");
-  TorqueProfile applied = u;
-  std::mt19937_64 disturbance_generator(options.seed + 2);
-  AddRelativeWhiteNoise(disturbance, &disturbance_generator, &applied.tau1);
-  AddRelativeWhiteNoise(disturbance, &disturbance_generator, &applied.tau2);
+  const TorqueProfile applied = WithWhiteTorqueDisturbance(u, disturbance, options.seed + 2);
   const auto started = std::chrono::steady_clock::now();
   SimulationResult result = Simulate(p, applied, options);
   result.recording.tau1 = u.tau1;

@@ -30,10 +30,7 @@ namespace {
 // torques disturbed by white noise of `fraction` × each command's RMS (the logged ones kept).
 Recording Disturbed(double fraction, std::uint64_t seed) {
   const TorqueProfile u = MultisineExcitation(UniformTimeGrid(4.0, 3000.0));
-  TorqueProfile applied = u;
-  std::mt19937_64 generator(seed + 2);
-  AddRelativeWhiteNoise(fraction, &generator, &applied.tau1);
-  AddRelativeWhiteNoise(fraction, &generator, &applied.tau2);
+  const TorqueProfile applied = WithWhiteTorqueDisturbance(u, fraction, seed + 2);
   SimulationOptions options;
   options.noise_sigma_rad = 1e-6;
   options.seed = seed;

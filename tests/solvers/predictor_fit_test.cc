@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -26,10 +27,7 @@ namespace {
 OutputErrorData Disturbed(double seconds, double rate_hz, double sigma, double disturbance, unsigned seed) {
   const Parameters p = Parameters::Paper();
   const TorqueProfile u = MultisineExcitation(UniformTimeGrid(seconds, rate_hz));
-  TorqueProfile applied = u;
-  std::mt19937_64 generator(seed + 2);
-  AddRelativeWhiteNoise(disturbance, &generator, &applied.tau1);
-  AddRelativeWhiteNoise(disturbance, &generator, &applied.tau2);
+  const TorqueProfile applied = WithWhiteTorqueDisturbance(u, disturbance, seed + 2);
   SimulationOptions options;
   options.noise_sigma_rad = sigma;
   options.seed = seed;
@@ -89,6 +87,14 @@ TEST(PredictorTest, ZeroGainIsTheSimulationAndItsSensitivitiesAreTheFiniteDiffer
   EXPECT_LE((fd - jet.jacobian.col(2)).cwiseAbs().maxCoeff(), 1e-5 * jet.jacobian.col(2).cwiseAbs().maxCoeff());
 }
 
+// The fits of d from the truth with each noise model: {output, process}.
+std::pair<OutputErrorFitResult, OutputErrorFitResult> BothNoiseModels(const OutputErrorData& d, const Parameters& truth) {
+  OutputErrorFitOptions options;
+  OutputErrorFitResult output = FitOutputError(d, truth, State4d::Zero(), options);
+  options.noise_model = NoiseModel::kProcess;
+  return {std::move(output), FitOutputError(d, truth, State4d::Zero(), options)};
+}
+
 double RelativeError(double estimate, double truth) { return std::abs(estimate - truth) / std::abs(truth); }
 
 // The intensity the record was made with: (fraction × command RMS / σ)², per channel.
@@ -101,10 +107,7 @@ Eigen::Vector2d TrueDisturbance(const OutputErrorData& d, double fraction, doubl
 TEST(PredictorFitTest, ADisturbedRecordIsFittedByItsPredictorNotItsSimulation) {
   const OutputErrorData d = Disturbed(10.0, 3000.0, 1e-6, 0.02, 7);
   const Parameters truth = Parameters::Paper();
-  OutputErrorFitOptions options;
-  const OutputErrorFitResult output = FitOutputError(d, truth, State4d::Zero(), options);
-  options.noise_model = NoiseModel::kProcess;
-  const OutputErrorFitResult process = FitOutputError(d, truth, State4d::Zero(), options);
+  const auto [output, process] = BothNoiseModels(d, truth);
   ASSERT_TRUE(output.status.succeeded()) << output.status.message;
   ASSERT_TRUE(process.status.succeeded()) << process.status.message;
   EXPECT_EQ(process.noise_model, NoiseModel::kProcess);
@@ -131,10 +134,7 @@ TEST(PredictorFitTest, ADisturbedRecordIsFittedByItsPredictorNotItsSimulation) {
 TEST(PredictorFitTest, OnAWhiteNoiseRecordThePredictorIsTheSimulation) {
   const OutputErrorData d = Disturbed(4.0, 3000.0, 1e-6, 0.0, 11);
   const Parameters truth = Parameters::Paper();
-  OutputErrorFitOptions options;
-  const OutputErrorFitResult output = FitOutputError(d, truth, State4d::Zero(), options);
-  options.noise_model = NoiseModel::kProcess;
-  const OutputErrorFitResult process = FitOutputError(d, truth, State4d::Zero(), options);
+  const auto [output, process] = BothNoiseModels(d, truth);
   ASSERT_TRUE(output.status.usable() && process.status.usable()) << process.status.message;
   ASSERT_TRUE(output.crlb_standard_deviations && process.standard_errors) << process.covariance_message;
   // No disturbance: q far below the start's, the estimates within 0.1 CRLB of output error's.
