@@ -122,6 +122,17 @@ def test_two_records_are_fitted_together(cli, tmp_path):
         assert result.parameters[name] == pytest.approx(value, rel=1e-12)
 
 
+def test_segments_and_noise_model_are_the_cli_flags(cli, tmp_path, record_csv):
+    expected = cli_identify(cli, tmp_path, record_csv, "--noise-model", "process", "--segments", "off",
+                            "--model", "nominal")
+    result = hosmid.identify(hosmid.read_recording(str(record_csv)), noise_model="process", segments="off",
+                             model="nominal")
+    assert result.document["model"]["noise_model"] == expected["model"]["noise_model"] == "process"
+    assert_close(result.parameters, expected["parameters"])
+    with pytest.raises(ValueError, match="noise_model"):
+        hosmid.identify(hosmid.read_recording(str(record_csv)), noise_model="white")
+
+
 def test_errors_are_the_clis(cli, tmp_path, record_csv):
     record = hosmid.read_recording(str(record_csv))
     run = cli("identify", "--input", record_csv, "--output", tmp_path / "x.json", "--estimator", "nope")
