@@ -40,6 +40,7 @@ if(HOSMID_BUILD_EXPERIMENTS)
       rmse_bars.png)
   set(expected_exp_order_sweep order_sweep.md derivatives.csv parameters.csv order_sweep.csv
       order_sweep.png)
+  set(expected_exp_disturbance summary.md summary.csv trials.csv honesty.csv honesty.png)
   foreach(name IN LISTS HOSMID_EXPERIMENT_NAMES)
     # Commas: a ';' list would be split into separate arguments by add_test.
     string(REPLACE ";" "," expected "${expected_${name}}")
