@@ -324,7 +324,12 @@ bool AutoSegmentsMayApply(const std::string& segments, const DifferentiatedDatas
 
 Summary OutputErrorEstimator::ChooseNoiseModel(const DifferentiatedDataset& dataset, const ModelStructure& structure,
                                                Summary output, FitPlan* plan) const {
-  if (ParseNoiseModel(options_.noise_model) || plan->noise != NoiseModel::kOutput) return output;
+  // With segments the predictor is not tried: the segments' states and its corrections
+  // explain the same drift, and together they leave the information singular (the Quanser
+  // logs: reciprocal condition 1e-29).
+  if (ParseNoiseModel(options_.noise_model) || plan->noise != NoiseModel::kOutput || plan->segment_s > 0.0) {
+    return output;
+  }
   // White residuals at the noise are the measurement noise: nothing to model.
   if (output.IsUsable() && !(NoiseRatioOf(output) > options_.nominal_residual_ratio)) return output;
   if (output.IsUsable()) {
