@@ -330,8 +330,13 @@ Summary OutputErrorEstimator::ChooseNoiseModel(const DifferentiatedDataset& data
   if (ParseNoiseModel(options_.noise_model) || plan->noise != NoiseModel::kOutput || plan->segment_s > 0.0) {
     return output;
   }
-  // White residuals at the noise are the measurement noise: nothing to model.
-  if (output.IsUsable() && !(NoiseRatioOf(output) > options_.nominal_residual_ratio)) return output;
+  // White residuals at the noise are the measurement noise: nothing to model. A fit
+  // beyond kInsufficientDataResidualRatio × the noise misses an effect or drifts (the
+  // rounds' groups, the segments come first): a predictor would only track what it misses.
+  const double ratio = NoiseRatioOf(output);
+  if (output.IsUsable() && !(ratio > options_.nominal_residual_ratio && ratio <= kInsufficientDataResidualRatio)) {
+    return output;
+  }
   if (output.IsUsable()) {
     const ResidualDiagnostics d = DiagnoseResiduals(dataset, output.estimate);
     if (d.available && d.theta.whiteness.passed && d.psi.whiteness.passed) return output;
