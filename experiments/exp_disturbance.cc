@@ -349,16 +349,23 @@ std::vector<Criterion<CellRows>> Criteria() {
 
 // --- report ---------------------------------------------------------------------------
 
-// summary.csv: long format, one row per (level, noise model, parameter).
-void WriteSummary(const CommonOptions& common, const CellRows& cells) {
-  struct Entry {
-    const Cell* cell;
-    int k;
-  };
+// One (cell, parameter) of the long tables.
+struct Entry {
+  const Cell* cell;
+  int k;
+};
+
+std::vector<Entry> ParameterEntries(const CellRows& cells) {
   std::vector<Entry> entries;
   for (const Cell& c : cells) {
     for (int k = 0; k < 7; ++k) entries.push_back({&c, k});
   }
+  return entries;
+}
+
+// summary.csv: long format, one row per (level, noise model, parameter).
+void WriteSummary(const CommonOptions& common, const CellRows& cells) {
+  const std::vector<Entry> entries = ParameterEntries(cells);
   auto value = [](ParameterVector Cell::*field) {
     return [field](const Entry& e) { return CsvNumber((e.cell->*field)[e.k]); };
   };
@@ -474,14 +481,7 @@ std::string Tables(const CellRows& cells) {
        }}};
   std::vector<Cell> process;
   for (const Cell* c : ProcessCells(cells)) process.push_back(*c);
-  struct Entry {
-    const Cell* cell;
-    int k;
-  };
-  std::vector<Entry> entries;
-  for (const Cell& c : cells) {
-    for (int k = 0; k < 7; ++k) entries.push_back({&c, k});
-  }
+  const std::vector<Entry> entries = ParameterEntries(cells);
   const Columns<Entry> details{
       {"level", [](const Entry& e) { return FormatNumber(e.cell->level); }},
       {"noise model", [](const Entry& e) { return std::string(e.cell->name()); }},
