@@ -552,6 +552,7 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   // An extended structure starts from the extended equation-error regression when it
   // solves (the nominal start knows nothing of the extensions), else from `start`.
   hosmid::Estimate extended;
+  const hosmid::Estimate* given = start;
   const bool extended_start = !structure.IsNominal() || !structure.springs;
   if (extended_start && (start == nullptr || !start->initial_state)) {
     const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
@@ -564,9 +565,19 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
       }
     }
   }
-  OutputErrorRun run(o, dataset);
-  if (!run.CheckData()) return run.TakeSummary();
-  run.ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
+  OutputErrorRun first(o, dataset);
+  if (!first.CheckData()) return first.TakeSummary();
+  first.ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
+  // The extended regression's start can diverge (a gain or a limit far off, Quanser R002):
+  // the given or nominal start with the extensions' neutral values before a global search.
+  std::optional<OutputErrorRun> retry;
+  if (first.StartIsUnusable() && start == &extended) {
+    retry.emplace(o, dataset);
+    retry->CheckData();
+    retry->ChooseStart(given, given == nullptr ? start_estimator_.get() : nullptr);
+    if (retry->StartIsUnusable()) retry.reset();
+  }
+  OutputErrorRun& run = retry ? *retry : first;
   if (run.StartIsUnusable() || o.force_global_search) {
     if (!run.GlobalStart()) return run.GlobalSearchFailed();
   }
