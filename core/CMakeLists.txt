@@ -4,7 +4,7 @@ file(GLOB HOSMID_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
      ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cc)
 hosmid_add_library(core
   SOURCES ${HOSMID_CORE_SOURCES}
-  PUBLIC_DEPS Eigen3::Eigen
+  PUBLIC_DEPS Eigen3::Eigen Threads::Threads
   PRIVATE_DEPS nlohmann_json::nlohmann_json fmt::fmt)
 # What the fuzz targets parse (fuzz/): the recording CSV and parameters JSON readers and
 # the differentiator options and their JSON.

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "core/kalman_tuning.h"
+#include "core/parallel.h"
 #include "core/rts_smoother.h"
 
 namespace hosmid {
@@ -92,9 +93,13 @@ OfflineChoice ChooseOfflineDifferentiator(const Recording& recording,
   choice.order_choice = order_choice;
   const double tau = recording.sample_time_s();
   double best = std::numeric_limits<double>::infinity();
+  // (candidate, channel) pairs scored side by side: 2c theta, 2c + 1 psi.
+  std::vector<double> held_out(2 * candidates.size());
+  ParallelFor(held_out.size(), [&](std::size_t i) {
+    held_out[i] = HeldOutResidualOf(candidates[i / 2], i % 2 == 0 ? recording.theta : recording.psi, tau);
+  });
   for (std::size_t c = 0; c < candidates.size(); ++c) {
-    const double r = HeldOutResidualOf(candidates[c], recording.theta, tau) *
-                     HeldOutResidualOf(candidates[c], recording.psi, tau);
+    const double r = held_out[2 * c] * held_out[2 * c + 1];
     choice.candidates.push_back(MakeDifferentiator(candidates[c])->Describe());
     choice.residuals.push_back(std::sqrt(r));
     if (r < best) {
@@ -361,8 +366,14 @@ DifferentiatedDataset DifferentiateRecording(const Recording& recording,
   const std::unique_ptr<Differentiator> differentiator = MakeDifferentiator(setting);
   const double tau = recording.sample_time_s();
   if (!is_best) {
-    theta = differentiator->Differentiate(recording.theta, tau);
-    psi = differentiator->Differentiate(recording.psi, tau);
+    // The two channels side by side, each with its own differentiator.
+    ParallelFor(2, [&](std::size_t channel) {
+      if (channel == 0) {
+        theta = differentiator->Differentiate(recording.theta, tau);
+      } else {
+        psi = MakeDifferentiator(setting)->Differentiate(recording.psi, tau);
+      }
+    });
   }
   const std::size_t n = recording.size();
   DifferentiatedDataset d;

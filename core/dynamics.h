@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <iterator>
 #include <limits>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -73,6 +74,19 @@ T& ModelSlot(ModelParameters<T>& m, std::size_t row) {
                                      &M::tau1_gain,  &M::tau2_gain,  &M::tau1_limit,  &M::tau2_limit};
   static_assert(std::size(kSlots) == kParameterTable.size(), "one slot per row of the parameter table");
   return m.*kSlots[row];
+}
+
+/// Appends m's numbers (every parameter-table slot, D, v_s) and group flags to `key`:
+/// what a remembered answer about the model (core/memo.h) is keyed by.
+inline void AppendModelKey(const ModelParameters<double>& m, std::vector<double>* key) {
+  ModelParameters<double> copy = m;
+  for (std::size_t row = 0; row < kParameterTable.size(); ++row) key->push_back(ModelSlot(copy, row));
+  for (bool flag : {m.has_bias, m.has_friction, m.has_lag, m.has_offsets, m.has_delay, m.has_gain,
+                    m.has_saturation}) {
+    key->push_back(flag ? 1.0 : 0.0);
+  }
+  key->push_back(m.D);
+  key->push_back(m.friction_velocity);
 }
 
 /// The on-flag of an extension group in ModelParameters<T>.

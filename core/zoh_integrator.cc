@@ -2,9 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include <fmt/format.h>
+
+#include "core/memo.h"
+#include "core/parallel.h"
 
 namespace hosmid {
 
@@ -36,20 +40,38 @@ std::vector<double> Angles(const ModelParameters<double>& m, const State4d& x0, 
   return y;
 }
 
-}  // namespace
+// AccurateSubsteps' answers: the pipeline asks the same question several times (the
+// start's residual, the fit's substeps, the residual tests), each asking three passes over
+// the record. The key: the model's numbers and flags, x0, the tolerance, the record.
+std::vector<double> SubstepsKey(const ModelParameters<double>& m, const State4d& x0, const std::vector<double>& t,
+                                const std::vector<Eigen::Vector2d>& torque, double tolerance_rad) {
+  std::vector<double> key;
+  AppendModelKey(m, &key);
+  key.insert(key.end(), {x0[0], x0[1], x0[2], x0[3], tolerance_rad, static_cast<double>(t.size())});
+  key.push_back(HashKey(HashBytes(torque.data(), torque.size() * sizeof(Eigen::Vector2d),
+                                  HashBytes(t.data(), t.size() * sizeof(double)))));
+  return key;
+}
 
-int AccurateSubsteps(const Parameters& p, const State4d& x0, const std::vector<double>& t,
-                     const std::vector<Eigen::Vector2d>& torque, double tolerance_rad) {
-  if (t.size() < 2 || torque.size() != t.size()) {
-    throw std::invalid_argument("AccurateSubsteps needs >= 2 samples and one torque each");
-  }
+RecentResults<int>& SubstepsMemo() {
+  static RecentResults<int> memo(16);
+  return memo;
+}
+
+int AccurateSubstepsUncached(const ModelParameters<double>& model, int m, const State4d& x0,
+                             const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
+                             double tolerance_rad) {
   constexpr int kMaxSubsteps = 64;
-  int m = AutomaticSubsteps(p, (t.back() - t.front()) / static_cast<double>(t.size() - 1));
-  const ModelParameters<double> model = ToModel(p);
-  std::vector<double> coarse = Angles(model, x0, t, torque, m);
+  // The first pair of passes side by side (most records stop there).
+  std::vector<double> coarse, finer;
+  ParallelFor(2, [&](std::size_t i) {
+    (i == 0 ? coarse : finer) = Angles(model, x0, t, torque, i == 0 ? m : std::min(2 * m, kMaxSubsteps));
+  });
+  bool first = true;
   while (!coarse.empty() && m < kMaxSubsteps) {
     const int finer_m = std::min(2 * m, kMaxSubsteps);
-    std::vector<double> finer = Angles(model, x0, t, torque, finer_m);
+    if (!first) finer = Angles(model, x0, t, torque, finer_m);
+    first = false;
     if (finer.empty()) return m;
     double difference = 0.0;
     for (std::size_t i = 0; i < coarse.size(); ++i) difference = std::max(difference, std::abs(coarse[i] - finer[i]));
@@ -58,6 +80,22 @@ int AccurateSubsteps(const Parameters& p, const State4d& x0, const std::vector<d
     coarse = std::move(finer);
   }
   return m;
+}
+
+}  // namespace
+
+int AccurateSubsteps(const Parameters& p, const State4d& x0, const std::vector<double>& t,
+                     const std::vector<Eigen::Vector2d>& torque, double tolerance_rad) {
+  if (t.size() < 2 || torque.size() != t.size()) {
+    throw std::invalid_argument("AccurateSubsteps needs >= 2 samples and one torque each");
+  }
+  const int m = AutomaticSubsteps(p, (t.back() - t.front()) / static_cast<double>(t.size() - 1));
+  const ModelParameters<double> model = ToModel(p);
+  std::vector<double> key = SubstepsKey(model, x0, t, torque, tolerance_rad);
+  if (const std::optional<int> known = SubstepsMemo().Find(key)) return *known;
+  const int substeps = AccurateSubstepsUncached(model, m, x0, t, torque, tolerance_rad);
+  SubstepsMemo().Remember(std::move(key), substeps);
+  return substeps;
 }
 
 std::vector<State4d> IntegrateHeldTorques(const Parameters& p, const TorqueProfile& u,

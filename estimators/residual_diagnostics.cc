@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "core/memo.h"
 #include "core/outlier_screening.h"
 #include "core/zoh_integrator.h"
 #include "estimators/output_error.h"
@@ -13,10 +15,45 @@
 
 namespace hosmid {
 
+namespace {
+
+// DiagnoseResiduals' key (core/memo.h): its residuals' and the options.
+std::vector<double> DiagnosisKey(const DifferentiatedDataset& data, const Estimate& estimate,
+                                 const ResidualTestOptions& options) {
+  std::vector<double> key = OutputErrorResidualsKey(ToOutputErrorData(data), estimate.parameters,
+                                                    *estimate.initial_state, estimate.segment_starts,
+                                                    estimate.disturbance);
+  key.insert(key.end(), {static_cast<double>(options.max_lag), options.significance, options.heteroscedastic ? 1.0 : 0.0});
+  return key;
+}
+
+// The pipeline diagnoses one estimate several times (the structure's rounds, the
+// uncertainty review, the report): remembered.
+RecentResults<ResidualDiagnostics>& DiagnosisMemo() {
+  static RecentResults<ResidualDiagnostics> memo(8);
+  return memo;
+}
+
+ResidualDiagnostics Diagnose(const DifferentiatedDataset& data, const Estimate& estimate,
+                             const ResidualTestOptions& options);
+
+}  // namespace
+
 ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const Estimate& estimate,
                                       const ResidualTestOptions& options) {
+  if (!estimate.initial_state || !estimate.parameters.IsValid(nullptr)) return ResidualDiagnostics{};
+  std::vector<double> key = DiagnosisKey(data, estimate, options);
+  if (std::optional<ResidualDiagnostics> known = DiagnosisMemo().Find(key)) return *std::move(known);
+  ResidualDiagnostics d = Diagnose(data, estimate, options);
+  DiagnosisMemo().Remember(std::move(key), d);
+  return d;
+}
+
+namespace {
+
+ResidualDiagnostics Diagnose(const DifferentiatedDataset& data, const Estimate& estimate,
+                             const ResidualTestOptions& options) {
   ResidualDiagnostics d;
-  if (!estimate.initial_state || !estimate.parameters.IsValid(nullptr)) return d;
   const std::vector<double> r = OutputErrorResiduals(ToOutputErrorData(data), estimate.parameters, *estimate.initial_state, 0,
                                                    estimate.segment_starts, estimate.disturbance);
   if (r.empty()) return d;
@@ -27,8 +64,6 @@ ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const E
   }
   return TestResiduals(r, data.torque, data.excluded, options, measured);
 }
-
-namespace {
 
 // RMS of e over the included samples.
 double RootMeanSquare(const std::vector<double>& e, std::span<const unsigned char> excluded) {

@@ -45,6 +45,20 @@ bool TrajectoryCost::Evaluate(double const* const* parameters, double* residuals
       Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
       return true;
     }
+    if (jacobian_substeps_ == substeps_) {
+      // Levenberg–Marquardt asks for the residuals at a trial point and, when it accepts
+      // the step (most steps), the Jacobian there next, and the covariance wants it at the
+      // solution: the Jet pass gives both at once (its residuals are the residual pass's,
+      // bit for bit) for about the cost of the two passes' difference, and is kept.
+      last_jacobian_.resize(rows, m);
+      if (!JetPass(z, substeps_, residuals, last_jacobian_.data())) {
+        last_z_.resize(0);
+        return false;
+      }
+      last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+      last_residuals_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
+      return true;
+    }
     if (!ResidualPass(z, residuals)) return false;
     residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
     residual_values_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
@@ -122,6 +136,7 @@ bool TrajectoryCost::ResidualPass(const double* z, double* residuals) const {
 
 bool TrajectoryCost::JetPass(const double* z, int substeps, double* residuals, double* jacobian) const {
   const int m = coordinates_.size();
+  const auto width = static_cast<std::size_t>(m);
   Eigen::VectorXd q, dq_dz;
   coordinates_.ToPhysical(z, &q, &dq_dz);
   RowBlockQr factor(m);
@@ -131,27 +146,34 @@ bool TrajectoryCost::JetPass(const double* z, int substeps, double* residuals, d
   predictor.excluded = excluded_.empty() ? nullptr : excluded_.data();
   predictor.disturbance = coordinates_.Disturbance(q);
   predictor.sample_time_s = sample_time_s_;
-  const bool finite = StreamOutputSensitivities(
-      coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps, coordinates_.layout,
-      [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
-        if (Excluded(k)) {
-          residuals[2 * k] = residuals[2 * k + 1] = 0.0;
-          if (jacobian != nullptr) std::fill_n(jacobian + 2 * k * static_cast<std::size_t>(m), 2 * m, 0.0);
-          return;
-        }
-        residuals[2 * k] = theta - measured_[static_cast<Eigen::Index>(2 * k)];
-        residuals[2 * k + 1] = psi - measured_[static_cast<Eigen::Index>(2 * k + 1)];
-        factor.AddRow(dtheta);
-        factor.AddRow(dpsi);
-        if (jacobian != nullptr) {
-          double* row = jacobian + 2 * k * static_cast<std::size_t>(m);
-          for (int i = 0; i < m; ++i) {
-            row[i] = dtheta[i] * dq_dz[i];
-            row[m + i] = dpsi[i] * dq_dz[i];
-          }
-        }
-      },
-      coordinates_.layout.with_disturbance ? &predictor : nullptr);
+  // The sensitivities (physical columns) into the Jacobian Ceres gave, or a buffer, then
+  // row by row: the residuals, the square-root information, the chain rule to z.
+  const std::size_t rows = 2 * t_.size();
+  double* sensitivities = jacobian;
+  if (sensitivities == nullptr) {
+    sensitivity_buffer_.resize(rows * width);
+    sensitivities = sensitivity_buffer_.data();
+  }
+  const bool finite = ComputeOutputSensitivities(coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_,
+                                                 substeps, coordinates_.layout, residuals, sensitivities,
+                                                 coordinates_.layout.with_disturbance ? &predictor : nullptr);
+  if (finite) {
+    for (std::size_t row = 0; row < rows; ++row) {
+      double* s_row = sensitivities + row * width;
+      if (Excluded(row / 2)) {
+        residuals[row] = 0.0;
+        std::fill_n(s_row, width, 0.0);
+        continue;
+      }
+      residuals[row] -= measured_[static_cast<Eigen::Index>(row)];
+      factor.AddRow(s_row);
+      for (int i = 0; i < m; ++i) s_row[i] *= dq_dz[i];
+    }
+  }
+  if (jacobian == nullptr) {
+    sensitivity_buffer_.clear();
+    sensitivity_buffer_.shrink_to_fit();
+  }
   if (!finite) return false;
   // Replace the older entry: Ceres may return to the previous point (a step rejected by
   // the function tolerance), so two entries are kept.
@@ -219,15 +241,21 @@ bool RecordCost::Evaluate(double const* const* parameters, double* residuals, do
   for (int b = 0; b < blocks; ++b) {
     if (jacobians[b] != nullptr) std::fill_n(jacobians[b], static_cast<std::size_t>(rows) * widths[b], 0.0);
   }
+  // Row by row (both sides row-major): each column to its block's place.
+  HOSMID_CHECK(m <= kMaxSensitivityColumns);
+  int block_of[kMaxSensitivityColumns];
   for (int i = 0; i < m; ++i) {
     const ColumnHome& c = columns_[static_cast<std::size_t>(i)];
-    const int b = c.block == ColumnHome::Block::kShared ? 0 : c.block == ColumnHome::Block::kLog ? 1 : blocks - 1;
-    double* out = jacobians[b];
-    if (out == nullptr) continue;
-    const std::size_t width = static_cast<std::size_t>(widths[b]);
-    const double* in = jacobian_.data() + i;
-    out += c.index;
-    for (int k = 0; k < rows; ++k) out[static_cast<std::size_t>(k) * width] = weight_ * in[static_cast<std::size_t>(k) * m];
+    block_of[i] = c.block == ColumnHome::Block::kShared ? 0 : c.block == ColumnHome::Block::kLog ? 1 : blocks - 1;
+  }
+  for (int k = 0; k < rows; ++k) {
+    const double* in = jacobian_.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(m);
+    for (int i = 0; i < m; ++i) {
+      double* out = jacobians[block_of[i]];
+      if (out == nullptr) continue;
+      out[static_cast<std::size_t>(k) * static_cast<std::size_t>(widths[block_of[i]]) +
+          static_cast<std::size_t>(columns_[static_cast<std::size_t>(i)].index)] = weight_ * in[i];
+    }
   }
   return true;
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -10,6 +11,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "core/memo.h"
+#include "core/parallel.h"
 #include "core/zoh_integrator.h"
 #include "solvers/fit_coordinates.h"
 #include "solvers/fit_segments.h"
@@ -123,7 +126,10 @@ ceres::Solver::Options LevenbergMarquardtOptions(const OutputErrorFitOptions& op
     o.parameter_tolerance = std::max(options.parameter_tolerance, kBasinTolerance);
   }
   o.gradient_tolerance = 0.0;
-  o.num_threads = 1;
+  o.max_num_line_search_step_size_iterations = 0;
+  // Residual blocks (records, segments) evaluated side by side; one block is one thread's
+  // work, so the figures are those of one thread, bit for bit.
+  o.num_threads = WorkerThreads();
   ApplySolverLogging(&o);  // quiet unless --verbose (solvers/solver_logging.h)
   return o;
 }
@@ -446,10 +452,62 @@ bool OutputErrorFitOptions::IsValid(std::string* why) const {
   return true;
 }
 
+std::vector<double> OutputErrorResidualsKey(const OutputErrorData& data, const Parameters& p, const State4d& x0,
+                                            std::span<const SegmentStart> segments,
+                                            const std::optional<Eigen::Vector2d>& disturbance) {
+  std::vector<double> key;
+  AppendModelKey(ToModel(p), &key);
+  key.insert(key.end(), {x0[0], x0[1], x0[2], x0[3]});
+  for (const SegmentStart& s : segments) {
+    key.push_back(static_cast<double>(s.begin));
+    for (int i = 0; i < 4; ++i) key.push_back(s.state[i]);
+  }
+  key.push_back(static_cast<double>(segments.size()));
+  key.push_back(disturbance ? 1.0 : 0.0);
+  if (disturbance) key.insert(key.end(), {(*disturbance)[0], (*disturbance)[1]});
+  key.push_back(static_cast<double>(data.size()));
+  std::uint64_t h = HashBytes(data.t.data(), data.t.size() * sizeof(double));
+  h = HashBytes(data.theta_measured.data(), data.theta_measured.size() * sizeof(double), h);
+  h = HashBytes(data.psi_measured.data(), data.psi_measured.size() * sizeof(double), h);
+  h = HashBytes(data.torque.data(), data.torque.size() * sizeof(Eigen::Vector2d), h);
+  h = HashBytes(data.excluded.data(), data.excluded.size(), h);
+  key.push_back(HashKey(h));
+  return key;
+}
+
+namespace {
+
+std::vector<double> ComputeOutputErrorResiduals(const OutputErrorData& data, const Parameters& p, const State4d& x0,
+                                                int substeps, std::span<const SegmentStart> segments,
+                                                const std::optional<Eigen::Vector2d>& disturbance);
+
+RecentResults<std::vector<double>>& ResidualsMemo() {
+  static RecentResults<std::vector<double>> memo(4);
+  return memo;
+}
+
+}  // namespace
+
 std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
                                          const State4d& x0, int substeps, std::span<const SegmentStart> segments,
                                          const std::optional<Eigen::Vector2d>& disturbance) {
   if (data.size() < 2 || !p.IsValid(nullptr) || !x0.allFinite() || substeps < 0) return {};
+  // Automatic substeps over a single shooting are one count (AccurateSubsteps remembers it):
+  // resolved, so that the callers asking with 0 and with that count share the answer.
+  if (substeps == 0 && segments.empty()) substeps = AccurateSubsteps(p, x0, data.t, data.torque);
+  std::vector<double> key = OutputErrorResidualsKey(data, p, x0, segments, disturbance);
+  key.push_back(static_cast<double>(substeps));
+  if (std::optional<std::vector<double>> known = ResidualsMemo().Find(key)) return *std::move(known);
+  std::vector<double> r = ComputeOutputErrorResiduals(data, p, x0, substeps, segments, disturbance);
+  ResidualsMemo().Remember(std::move(key), r);
+  return r;
+}
+
+namespace {
+
+std::vector<double> ComputeOutputErrorResiduals(const OutputErrorData& data, const Parameters& p, const State4d& x0,
+                                                int substeps, std::span<const SegmentStart> segments,
+                                                const std::optional<Eigen::Vector2d>& disturbance) {
   std::vector<double> r(2 * data.size());
   const ModelParameters<double> model = ToModel(p);
   // Piece j: samples [from, to) simulated from its state.
@@ -482,6 +540,8 @@ std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Para
   }
   return r;
 }
+
+}  // namespace
 
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p, const State4d& x0,
                               int substeps, std::size_t samples) {

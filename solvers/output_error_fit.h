@@ -277,11 +277,20 @@ StructureDefaults FitStartDefaults(const OutputErrorData& data);
 double OutputErrorResidualRms(const OutputErrorData& data, const Parameters& p,
                               const State4d& x0, int substeps, std::size_t samples = 0);
 
+/// What an answer about the residuals of p from x0 on `data` is remembered by (core/memo.h):
+/// the model's numbers and flags, x0, the segments' starts, the disturbance and the record
+/// (its length and a hash of its time stamps, torques, angles and exclusions).
+std::vector<double> OutputErrorResidualsKey(const OutputErrorData& data, const Parameters& p, const State4d& x0,
+                                            std::span<const SegmentStart> segments,
+                                            const std::optional<Eigen::Vector2d>& disturbance);
+
 /// The residuals y_k(p, x0) − ỹ_k, [θ_0, ψ_0, θ_1, …] (2N; excluded samples included),
 /// rad; empty if the model diverges. A multiple-shooting fit's (`segments`, increasing
 /// `begin` > 0): restarted from each segment's state at its first sample. With
 /// `disturbance` (a process noise model's q1, q2): the one-step prediction errors
 /// ŷ_k − ỹ_k of the predictor (core/predictor.h), the innovations with their sign reversed.
+/// The last few answers are remembered (OutputErrorResidualsKey and `substeps`): the pipeline
+/// asks for the same estimate's residuals several times (outliers, tests, review).
 std::vector<double> OutputErrorResiduals(const OutputErrorData& data, const Parameters& p,
                                          const State4d& x0, int substeps,
                                          std::span<const SegmentStart> segments = {},

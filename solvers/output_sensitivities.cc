@@ -1,28 +1,34 @@
 #include "solvers/output_sensitivities.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include <ceres/jet.h>
 
 #include "core/check.h"
+#include "core/parallel.h"
 #include "core/zoh_integrator.h"
 
 namespace hosmid {
 namespace {
 
-// Forward-mode sensitivities with N ≥ layout.size() dual parts (the extra ones stay 0).
+// Forward-mode sensitivities of the columns [first, first + N) of the layout (dual part j
+// is column first + j; parts beyond layout.size() stay 0; the other columns are constants).
+// Each dual part is computed from the values and its own column's parts only, so a column's
+// figures do not depend on which other columns ride along.
 template <int N>
 bool JetTrajectory(const ModelParameters<double>& model, const State4d& x0,
                    const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
                    int substeps, const SensitivityLayout& layout, const SensitivitySink& sink,
-                   const PredictorInput* predictor) {
+                   const PredictorInput* predictor, int first = 0) {
   using Jet = ceres::Jet<double, N>;
-  // a + ε_i (the i-th dual part set), CHECKed to exist.
-  auto dual = [](double a, int i) {
-    HOSMID_CHECK(i >= 0 && i < N);
+  HOSMID_CHECK(first >= 0 && first < std::max(layout.size(), 1));
+  // a + ε_i (column i's dual part set when this pass carries it).
+  auto dual = [first](double a, int i) {
+    HOSMID_CHECK(i >= 0 && i < kMaxSensitivityColumns);
     Jet j(a);
-    if (i >= 0 && i < N) j.v[i] = 1.0;
+    if (i >= first && i < first + N) j.v[i - first] = 1.0;
     return j;
   };
   // Seed the dual parts: column i of the Jacobian is the derivative along e_i.
@@ -126,19 +132,9 @@ OutputTrajectory ComputeOutputTrajectory(const ModelParameters<double>& model,
   }
 
   const auto rows = static_cast<Eigen::Index>(2 * n);
-  const int columns = layout.size();
-  result.jacobian.setZero(rows, columns);
-  result.finite = StreamOutputSensitivities(
-      model, x0, t, torque, substeps, layout,
-      [&result, columns](std::size_t k, double theta, double psi, const double* dtheta,
-                         const double* dpsi) {
-        const auto row = static_cast<Eigen::Index>(2 * k);
-        result.outputs[row] = theta;
-        result.outputs[row + 1] = psi;
-        result.jacobian.row(row) = Eigen::Map<const Eigen::RowVectorXd>(dtheta, columns);
-        result.jacobian.row(row + 1) = Eigen::Map<const Eigen::RowVectorXd>(dpsi, columns);
-      },
-      predictor);
+  result.jacobian.setZero(rows, layout.size());
+  result.finite = ComputeOutputSensitivities(model, x0, t, torque, substeps, layout, result.outputs.data(),
+                                             result.jacobian.data(), predictor);
   return result;
 }
 
@@ -159,6 +155,50 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
   if (layout.size() <= 24) return JetTrajectory<24>(model, x0, t, torque, substeps, layout, sink, predictor);
   HOSMID_CHECK(layout.size() <= kMaxSensitivityColumns);
   return JetTrajectory<26>(model, x0, t, torque, substeps, layout, sink, predictor);
+}
+
+bool ComputeOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
+                                const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
+                                int substeps, const SensitivityLayout& layout, double* outputs, double* jacobian,
+                                const PredictorInput* predictor) {
+  HOSMID_CHECK(t.size() == torque.size());
+  HOSMID_CHECK(!layout.with_disturbance || predictor != nullptr);
+  HOSMID_CHECK(substeps >= 1);
+  const int m = layout.size();
+  const auto width = static_cast<std::size_t>(m);
+  // One thread, or too few columns to share: the streamed pass.
+  if (WorkerThreads() < 2 || m < kMinSplitColumns) {
+    return StreamOutputSensitivities(
+        model, x0, t, torque, substeps, layout,
+        [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
+          outputs[2 * k] = theta;
+          outputs[2 * k + 1] = psi;
+          std::copy_n(dtheta, width, jacobian + 2 * k * width);
+          std::copy_n(dpsi, width, jacobian + (2 * k + 1) * width);
+        },
+        predictor);
+  }
+  // Two passes side by side: columns [0, half) with the outputs, and [half, m).
+  const int half = (m + 1) / 2;
+  bool finite[2] = {true, true};
+  ParallelFor(2, [&](std::size_t part) {
+    const int first = part == 0 ? 0 : half;
+    const int count = part == 0 ? half : m - half;
+    const SensitivitySink sink = [&, first, count, part](std::size_t k, double theta, double psi, const double* dtheta,
+                                                        const double* dpsi) {
+      if (part == 0) {
+        outputs[2 * k] = theta;
+        outputs[2 * k + 1] = psi;
+      }
+      std::copy_n(dtheta, count, jacobian + 2 * k * width + static_cast<std::size_t>(first));
+      std::copy_n(dpsi, count, jacobian + (2 * k + 1) * width + static_cast<std::size_t>(first));
+    };
+    finite[part] = count <= 6    ? JetTrajectory<6>(model, x0, t, torque, substeps, layout, sink, predictor, first)
+                   : count <= 8  ? JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink, predictor, first)
+                   : count <= 12 ? JetTrajectory<12>(model, x0, t, torque, substeps, layout, sink, predictor, first)
+                                 : JetTrajectory<16>(model, x0, t, torque, substeps, layout, sink, predictor, first);
+  });
+  return finite[0] && finite[1];
 }
 
 std::vector<std::size_t> SensitivityLayout::ParameterRows() const {

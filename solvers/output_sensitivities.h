@@ -103,6 +103,21 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
                                const SensitivityLayout& layout, const SensitivitySink& sink,
                                const PredictorInput* predictor = nullptr);
 
+/// The fewest columns ComputeOutputSensitivities shares between two threads.
+inline constexpr int kMinSplitColumns = 8;
+
+/// The same pass as StreamOutputSensitivities, into arrays: outputs [θ_0, ψ_0, θ_1, …] (2N
+/// values) and jacobian (2N × layout.size(), row-major, rows as ComputeOutputTrajectory's).
+/// With two or more worker threads (core/parallel.h) and at least kMinSplitColumns columns,
+/// two passes run side by side, each integrating the values and carrying half of the
+/// columns: the figures are the one-thread pass's (each column's dual part depends only on
+/// the values and its own column), at a little over half its wall time. Returns false if
+/// the model diverged.
+bool ComputeOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
+                                const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
+                                int substeps, const SensitivityLayout& layout, double* outputs, double* jacobian,
+                                const PredictorInput* predictor = nullptr);
+
 }  // namespace hosmid
 
 #endif  // HOSMID_SOLVERS_OUTPUT_SENSITIVITIES_H_

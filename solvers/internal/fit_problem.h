@@ -85,6 +85,7 @@ class TrajectoryCost final : public ceres::CostFunction {
   mutable Eigen::VectorXd residual_z_;
   mutable Eigen::VectorXd residual_values_;
   mutable Eigen::VectorXd scratch_;
+  mutable std::vector<double> sensitivity_buffer_;  // JetPass's rows when Ceres gave no Jacobian
 };
 
 // Where column i of a record's coordinates lives in the problem.
