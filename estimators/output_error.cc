@@ -6,13 +6,16 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "core/outlier_screening.h"
+#include "core/parallel.h"
 #include "core/savitzky_golay.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
@@ -145,13 +148,17 @@ class OutputErrorRun {
   // The residual RMS of p from x0 as the fit will simulate it: the whole record from x0,
   // or with segments each from its state estimated from the angles, rad.
   // A process fit's: its predictor's, at the start's disturbance intensities.
+  double MeanStep() const { return (data_.t.back() - data_.t.front()) / static_cast<double>(data_.size() - 1); }
   double StartResidualRms(const Parameters& p, const State4d& x0) const {
     std::optional<Eigen::Vector2d> disturbance;
     if (o_.fit.noise_model == NoiseModel::kProcess) {
-      const double sample_time_s = (data_.t.back() - data_.t.front()) / static_cast<double>(data_.size() - 1);
-      disturbance = o_.fit.disturbance.value_or(DefaultDisturbanceStart(ToModel(p), sample_time_s));
+      disturbance = o_.fit.disturbance.value_or(DefaultDisturbanceStart(ToModel(p), MeanStep()));
     }
-    return SegmentedResidualRms(data_, p, x0, o_.fit.substeps, SegmentStartsFromAngles(data_, o_.fit.segment_s, p),
+    // The automatic substeps, not the accurate count (three passes per candidate): a start is
+    // judged at residuals far above their difference (docs/output_error.md, "Starts and the global fallback").
+    if (!p.IsValid(nullptr)) return std::numeric_limits<double>::infinity();
+    const int substeps = o_.fit.substeps > 0 ? o_.fit.substeps : AutomaticSubsteps(p, MeanStep());
+    return SegmentedResidualRms(data_, p, x0, substeps, SegmentStartsFromAngles(data_, o_.fit.segment_s, p),
                                 disturbance);
   }
   // σ̂ over the level the fit's residuals have at the angles' noise: the noise itself for
@@ -248,8 +255,10 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     x0_[2] -= start_parameters_.psi_offset.value_or(0.0);
     const State4d at_rest(data_.theta_measured[0] - start_parameters_.theta_offset.value_or(0.0), 0.0,
                           data_.psi_measured[0] - start_parameters_.psi_offset.value_or(0.0), 0.0);
-    rms = StartResidualRms(start_parameters_, x0_);
-    const double rms_rest = StartResidualRms(start_parameters_, at_rest);
+    double both[2];
+    ParallelFor(2, [&](std::size_t i) { both[i] = StartResidualRms(start_parameters_, i == 0 ? x0_ : at_rest); });
+    rms = both[0];
+    const double rms_rest = both[1];
     if (!(rms <= rms_rest)) {
       x0_ = at_rest;
       rms = rms_rest;
@@ -279,28 +288,26 @@ constexpr std::array<double, 8> kLimitScanFractions = {1.0, 0.85, 0.7, 0.6, 0.5,
 
 double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
   double best = std::isfinite(rms) ? rms : std::numeric_limits<double>::infinity();
-  auto try_value = [&](std::optional<double> Parameters::*slot, double value) {
-    Parameters p = start_parameters_;
-    p.*slot = value;
-    const double r = StartResidualRms(p, x0_);
-    if (r < best) {
-      best = r;
-      start_parameters_ = p;
+  // One slot's candidates side by side (each from the same start but for the slot); the
+  // first of the smallest, as one after the other would keep it.
+  auto scan = [&](std::optional<double> Parameters::*slot, std::span<const double> fractions, double unit) {
+    std::vector<double> r(fractions.size());
+    ParallelFor(fractions.size(), [&](std::size_t i) {
+      Parameters p = start_parameters_;
+      p.*slot = fractions[i] * unit;
+      r[i] = StartResidualRms(p, x0_);
+    });
+    for (std::size_t i = 0; i < fractions.size(); ++i) {
+      if (r[i] < best) {
+        best = r[i];
+        start_parameters_.*slot = fractions[i] * unit;
+      }
     }
   };
-  if (delay) {
-    const double sample_time_s = (data_.t.back() - data_.t.front()) / static_cast<double>(data_.size() - 1);
-    for (double samples : kDelayScanSamples) try_value(&Parameters::input_delay, samples * sample_time_s);
-  }
-  if (limits) {
-    const StructureDefaults largest = FitStartDefaults(data_);
-    if (!o_.fixed.count("tau1_limit")) {
-      for (double fraction : kLimitScanFractions) try_value(&Parameters::tau1_limit, fraction * largest.tau1_limit);
-    }
-    if (!o_.fixed.count("tau2_limit")) {
-      for (double fraction : kLimitScanFractions) try_value(&Parameters::tau2_limit, fraction * largest.tau2_limit);
-    }
-  }
+  if (delay) scan(&Parameters::input_delay, kDelayScanSamples, MeanStep());
+  const StructureDefaults largest = FitStartDefaults(data_);
+  if (limits && !o_.fixed.count("tau1_limit")) scan(&Parameters::tau1_limit, kLimitScanFractions, largest.tau1_limit);
+  if (limits && !o_.fixed.count("tau2_limit")) scan(&Parameters::tau2_limit, kLimitScanFractions, largest.tau2_limit);
   return best;
 }
 
