@@ -357,6 +357,17 @@ Summary OutputErrorEstimator::ChooseNoiseModel(const DifferentiatedDataset& data
 
 Summary OutputErrorEstimator::FitGivenStructure(const DifferentiatedDataset& dataset, const hosmid::Estimate* start,
                                                 const ModelStructure& structure, FitPlan plan) const {
+  Summary s = FitGivenStructureAnyPlan(dataset, start, structure, plan);
+  // A given structure that misses the noise: say what its residuals point to.
+  if (s.IsUsable() && NoiseRatioOf(s) > options_.max_residual_to_noise_ratio) {
+    s.message += "; the residuals point to " + WhatTheResidualsPointTo(dataset, s);
+  }
+  return s;
+}
+
+Summary OutputErrorEstimator::FitGivenStructureAnyPlan(const DifferentiatedDataset& dataset,
+                                                       const hosmid::Estimate* start, const ModelStructure& structure,
+                                                       FitPlan plan) const {
   Summary s = ChooseNoiseModel(dataset, structure, FitStructure(dataset, start, structure, plan), &plan);
   const bool drifts = !s.IsUsable() || NoiseRatioOf(s) > kInsufficientDataResidualRatio;
   // A record whose commands cannot support any model (insufficient-data) is not retried.

@@ -249,9 +249,12 @@ class OutputErrorEstimator final : public Estimator {
   // A given structure (--model): FitStructure, and under "auto" a single-shooting fit of
   // a record of 8 s or more that failed or stopped beyond kInsufficientDataResidualRatio
   // × the noise, on commands that can support a model, refitted once with kAutoSegmentS
-  // segments, kept where its BIC is lower by min_bic_decrease.
+  // segments, kept where its BIC is lower by min_bic_decrease. A fit that still misses the
+  // noise says in its message what its residuals point to.
   Summary FitGivenStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start,
                             const ModelStructure& structure, FitPlan plan) const;
+  Summary FitGivenStructureAnyPlan(const DifferentiatedDataset& data, const hosmid::Estimate* start,
+                                   const ModelStructure& structure, FitPlan plan) const;
 
   Options options_;
   std::unique_ptr<Estimator> start_estimator_;

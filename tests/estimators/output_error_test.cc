@@ -435,6 +435,14 @@ TEST(OutputErrorEstimatorTest, ResidualAboveTheNoiseIsNotASuccess) {
   EXPECT_EQ(vibrating.status, StatusCode::kNotConverged) << vibrating.BriefReport();
   EXPECT_GT(*Details(vibrating).residual_to_noise_ratio, 1.5);
   EXPECT_NE(vibrating.message.find("does not fit"), std::string::npos) << vibrating.message;
+  // A given structure says what its residuals point to: a vibration uncorrelated with the
+  // torques leaves residuals that are not white.
+  OutputErrorEstimator::Options given;
+  given.model = "nominal";
+  const Summary nominal = OutputErrorEstimator(given).Estimate(p.data, &start);
+  EXPECT_EQ(nominal.status, StatusCode::kNotConverged) << nominal.BriefReport();
+  EXPECT_NE(nominal.message.find("the residuals point to the residuals are not white"), std::string::npos)
+      << nominal.message;
 }
 
 }  // namespace
