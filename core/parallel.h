@@ -17,9 +17,17 @@
 
 namespace hosmid {
 
-/// The number of threads parallel work uses: the environment variable HOSMID_THREADS
+/// How deep the calling thread is in ParallelFor tasks (0: not in one).
+inline int& ParallelDepth() {
+  thread_local int depth = 0;
+  return depth;
+}
+
+/// The number of threads parallel work uses: 1 inside a ParallelFor task (the outer level
+/// has the cores; Ceres' threads count too), else the environment variable HOSMID_THREADS
 /// (≥ 1) if set, else the hardware's concurrency (at least 1).
 inline int WorkerThreads() {
+  if (ParallelDepth() > 0) return 1;
   if (const char* v = std::getenv("HOSMID_THREADS"); v != nullptr && *v != '\0') {
     try {
       const int n = std::stoi(v);
@@ -31,7 +39,8 @@ inline int WorkerThreads() {
 }
 
 /// Calls task(i) for i = 0 … n−1, on up to WorkerThreads() threads (the calling thread
-/// one of them), each index exactly once; returns when all are done. The first exception
+/// one of them), each index exactly once; returns when all are done. Nested calls run
+/// their tasks on the thread that calls them. The first exception
 /// a task throws is rethrown here (the other tasks still run to their end).
 template <typename Task>
 void ParallelFor(std::size_t n, const Task& task) {
@@ -44,6 +53,7 @@ void ParallelFor(std::size_t n, const Task& task) {
   std::exception_ptr failure;
   std::mutex failure_mutex;
   auto work = [&] {
+    ++ParallelDepth();
     for (std::size_t i = next++; i < n; i = next++) {
       try {
         task(i);
@@ -52,6 +62,7 @@ void ParallelFor(std::size_t n, const Task& task) {
         if (!failure) failure = std::current_exception();
       }
     }
+    --ParallelDepth();
   };
   std::vector<std::thread> pool;
   pool.reserve(threads - 1);

@@ -31,6 +31,21 @@ TEST(ParallelForTest, RunsEveryIndexExactlyOnceOnEveryThreadCount) {
   ParallelFor(0, [](std::size_t) { FAIL() << "no task for n = 0"; });
 }
 
+TEST(ParallelForTest, NestedCallsRunOnTheTaskThread) {
+  ThreadsVariable v("2");
+  std::vector<int> inner_threads(4, 0);
+  std::vector<std::vector<int>> inner(4, std::vector<int>(3, 0));
+  ParallelFor(4, [&](std::size_t i) {
+    inner_threads[i] = WorkerThreads();
+    ParallelFor(3, [&](std::size_t j) { inner[i][j] += 1; });
+  });
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(inner_threads[i], 1);
+    EXPECT_EQ(inner[i], std::vector<int>(3, 1));
+  }
+  EXPECT_EQ(WorkerThreads(), 2);  // back at the outer level
+}
+
 TEST(ParallelForTest, ATaskExceptionReachesTheCallerAfterTheOthersRan) {
   ThreadsVariable v("2");
   std::atomic<int> ran{0};
