@@ -407,6 +407,9 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
   hold(z_shared_.data(), shared_size_, fixed_shared);
   for (Eigen::VectorXd& log : z_log_) hold(log.data(), log_size_, fixed_log);
   ceres::Solver::Options options = solver;
+  // Ceres evaluates residual blocks side by side, each thread with its own scratch of a
+  // block's Jacobian (2N × m): no more threads than blocks (one record: one).
+  options.num_threads = std::max(1, std::min(options.num_threads, static_cast<int>(records_.size())));
   if (records_.size() >= kSchurRecords) {
     // The states first (each in one residual block), then the shared and the logs' blocks.
     options.linear_solver_type = ceres::DENSE_SCHUR;
