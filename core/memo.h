@@ -29,13 +29,13 @@ inline std::uint64_t HashBytes(const void* data, std::size_t bytes, std::uint64_
     h ^= h >> 29;
   };
   std::size_t i = 0;
-  for (; i + 8 <= bytes; i += 8) {
+  for (; bytes >= 8 && i <= bytes - 8; i += 8) {
     std::uint64_t w = 0;
     std::memcpy(&w, p + i, 8);
     mix(w);
   }
   std::uint64_t tail = 0;
-  std::memcpy(&tail, p + i, bytes - i);
+  if (bytes > i) std::memcpy(&tail, p + i, bytes - i);  // (an empty array's data() may be null)
   mix(tail ^ 0x8000000000000000ULL);
   return h;
 }

@@ -75,6 +75,10 @@ TEST(MemoTest, HashTellsOneChangedValueAndTheLengthApart) {
   EXPECT_NE(h, HashBytes(a.data(), (a.size() - 1) * sizeof(double)));
   EXPECT_NE(HashBytes(a.data(), 3), HashBytes(a.data(), 5));  // tails of odd lengths
   EXPECT_NE(h, HashBytes(a.data(), a.size() * sizeof(double), 17));
+  // An empty array (whose data() may be null) hashes as nothing at all.
+  const std::vector<unsigned char> none;
+  EXPECT_EQ(HashBytes(none.data(), 0), HashBytes(nullptr, 0));
+  EXPECT_NE(HashBytes(nullptr, 0), HashBytes(a.data(), 1));
 }
 
 TEST(MemoTest, FindsOnlyTheExactKeyAndForgetsTheOldest) {
