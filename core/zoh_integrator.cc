@@ -62,22 +62,21 @@ int AccurateSubstepsUncached(const ModelParameters<double>& model, int m, const 
                              const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
                              double tolerance_rad) {
   constexpr int kMaxSubsteps = 64;
-  // The first pair of passes side by side (most records stop there).
+  if (m >= kMaxSubsteps) return m;
+  // The first pair of passes side by side (most records stop there), then one finer pass
+  // at a time.
   std::vector<double> coarse, finer;
   ParallelFor(2, [&](std::size_t i) {
     (i == 0 ? coarse : finer) = Angles(model, x0, t, torque, i == 0 ? m : std::min(2 * m, kMaxSubsteps));
   });
-  bool first = true;
-  while (!coarse.empty() && m < kMaxSubsteps) {
-    const int finer_m = std::min(2 * m, kMaxSubsteps);
-    if (!first) finer = Angles(model, x0, t, torque, finer_m);
-    first = false;
-    if (finer.empty()) return m;
+  while (!coarse.empty() && !finer.empty()) {
     double difference = 0.0;
     for (std::size_t i = 0; i < coarse.size(); ++i) difference = std::max(difference, std::abs(coarse[i] - finer[i]));
     if (!(difference > tolerance_rad)) return m;
-    m = finer_m;
+    m = std::min(2 * m, kMaxSubsteps);
+    if (m >= kMaxSubsteps) return m;
     coarse = std::move(finer);
+    finer = Angles(model, x0, t, torque, std::min(2 * m, kMaxSubsteps));
   }
   return m;
 }

@@ -255,13 +255,12 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     x0_[2] -= start_parameters_.psi_offset.value_or(0.0);
     const State4d at_rest(data_.theta_measured[0] - start_parameters_.theta_offset.value_or(0.0), 0.0,
                           data_.psi_measured[0] - start_parameters_.psi_offset.value_or(0.0), 0.0);
-    double both[2];
+    double both[2];  // from x̂(t_0), at rest
     ParallelFor(2, [&](std::size_t i) { both[i] = StartResidualRms(start_parameters_, i == 0 ? x0_ : at_rest); });
     rms = both[0];
-    const double rms_rest = both[1];
-    if (!(rms <= rms_rest)) {
+    if (!(rms <= both[1])) {
       x0_ = at_rest;
-      rms = rms_rest;
+      rms = both[1];
     }
   }
   // The delay does not enter the equation-error regression, and a start from another
@@ -305,9 +304,10 @@ double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
     }
   };
   if (delay) scan(&Parameters::input_delay, kDelayScanSamples, MeanStep());
+  if (!limits) return best;
   const StructureDefaults largest = FitStartDefaults(data_);
-  if (limits && !o_.fixed.count("tau1_limit")) scan(&Parameters::tau1_limit, kLimitScanFractions, largest.tau1_limit);
-  if (limits && !o_.fixed.count("tau2_limit")) scan(&Parameters::tau2_limit, kLimitScanFractions, largest.tau2_limit);
+  if (!o_.fixed.count("tau1_limit")) scan(&Parameters::tau1_limit, kLimitScanFractions, largest.tau1_limit);
+  if (!o_.fixed.count("tau2_limit")) scan(&Parameters::tau2_limit, kLimitScanFractions, largest.tau2_limit);
   return best;
 }
 

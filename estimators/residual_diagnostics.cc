@@ -17,44 +17,26 @@ namespace hosmid {
 
 namespace {
 
-// DiagnoseResiduals' key (core/memo.h): its residuals' and the options.
-std::vector<double> DiagnosisKey(const DifferentiatedDataset& data, const Estimate& estimate,
-                                 const ResidualTestOptions& options) {
-  std::vector<double> key = OutputErrorResidualsKey(ToOutputErrorData(data), estimate.parameters,
-                                                    *estimate.initial_state, estimate.segment_starts,
-                                                    estimate.disturbance);
-  key.insert(key.end(), {static_cast<double>(options.max_lag), options.significance, options.heteroscedastic ? 1.0 : 0.0});
-  return key;
-}
-
 // The pipeline diagnoses one estimate several times (the structure's rounds, the
-// uncertainty review, the report): remembered.
+// uncertainty review, the report): remembered, keyed by its residuals' key
+// (OutputErrorResidualsKey) and the options.
 RecentResults<ResidualDiagnostics>& DiagnosisMemo() {
   static RecentResults<ResidualDiagnostics> memo(8);
   return memo;
 }
 
-ResidualDiagnostics Diagnose(const DifferentiatedDataset& data, const Estimate& estimate,
-                             const ResidualTestOptions& options);
-
 }  // namespace
 
 ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const Estimate& estimate,
                                       const ResidualTestOptions& options) {
-  if (!estimate.initial_state || !estimate.parameters.IsValid(nullptr)) return ResidualDiagnostics{};
-  std::vector<double> key = DiagnosisKey(data, estimate, options);
-  if (std::optional<ResidualDiagnostics> known = DiagnosisMemo().Find(key)) return *std::move(known);
-  ResidualDiagnostics d = Diagnose(data, estimate, options);
-  DiagnosisMemo().Remember(std::move(key), d);
-  return d;
-}
-
-namespace {
-
-ResidualDiagnostics Diagnose(const DifferentiatedDataset& data, const Estimate& estimate,
-                             const ResidualTestOptions& options) {
   ResidualDiagnostics d;
-  const std::vector<double> r = OutputErrorResiduals(ToOutputErrorData(data), estimate.parameters, *estimate.initial_state, 0,
+  if (!estimate.initial_state || !estimate.parameters.IsValid(nullptr)) return d;
+  const OutputErrorData record = ToOutputErrorData(data);
+  std::vector<double> key = OutputErrorResidualsKey(record, estimate.parameters, *estimate.initial_state,
+                                                    estimate.segment_starts, estimate.disturbance);
+  key.insert(key.end(), {static_cast<double>(options.max_lag), options.significance, options.heteroscedastic ? 1.0 : 0.0});
+  if (std::optional<ResidualDiagnostics> known = DiagnosisMemo().Find(key)) return *std::move(known);
+  const std::vector<double> r = OutputErrorResiduals(record, estimate.parameters, *estimate.initial_state, 0,
                                                    estimate.segment_starts, estimate.disturbance);
   if (r.empty()) return d;
   std::vector<double> measured(2 * data.size());
@@ -62,8 +44,12 @@ ResidualDiagnostics Diagnose(const DifferentiatedDataset& data, const Estimate& 
     measured[2 * k] = data.theta_measured[k];
     measured[2 * k + 1] = data.psi_measured[k];
   }
-  return TestResiduals(r, data.torque, data.excluded, options, measured);
+  d = TestResiduals(r, data.torque, data.excluded, options, measured);
+  DiagnosisMemo().Remember(std::move(key), d);
+  return d;
 }
+
+namespace {
 
 // RMS of e over the included samples.
 double RootMeanSquare(const std::vector<double>& e, std::span<const unsigned char> excluded) {

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/check.h"
+#include "core/parallel.h"
 #include "core/zoh_integrator.h"
 #include "solvers/internal/ceres_logging.h"
 #include "solvers/output_sensitivities.h"
@@ -43,20 +44,6 @@ bool TrajectoryCost::Evaluate(double const* const* parameters, double* residuals
   if (jacobians == nullptr || jacobians[0] == nullptr) {
     if (same(last_z_)) {
       Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
-      return true;
-    }
-    if (jacobian_substeps_ == substeps_) {
-      // Levenberg–Marquardt asks for the residuals at a trial point and, when it accepts
-      // the step (most steps), the Jacobian there next, and the covariance wants it at the
-      // solution: the Jet pass gives both at once (its residuals are the residual pass's,
-      // bit for bit) for about the cost of the two passes' difference, and is kept.
-      last_jacobian_.resize(rows, m);
-      if (!JetPass(z, substeps_, residuals, last_jacobian_.data())) {
-        last_z_.resize(0);
-        return false;
-      }
-      last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-      last_residuals_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
       return true;
     }
     if (!ResidualPass(z, residuals)) return false;
@@ -407,9 +394,11 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
   hold(z_shared_.data(), shared_size_, fixed_shared);
   for (Eigen::VectorXd& log : z_log_) hold(log.data(), log_size_, fixed_log);
   ceres::Solver::Options options = solver;
-  // Ceres evaluates residual blocks side by side, each thread with its own scratch of a
-  // block's Jacobian (2N × m): no more threads than blocks (one record: one).
-  options.num_threads = std::max(1, std::min(options.num_threads, static_cast<int>(records_.size())));
+  // Ceres evaluates residual blocks (records, segments) side by side, each thread with its
+  // own scratch of a block's Jacobian (2N × m): no more threads than blocks (one record:
+  // one). It sums the blocks' costs and gradients per thread, so the last bits may differ
+  // from one thread's (tests/solvers/parallel_fit_test.cc).
+  options.num_threads = std::max(1, std::min(WorkerThreads(), static_cast<int>(records_.size())));
   if (records_.size() >= kSchurRecords) {
     // The states first (each in one residual block), then the shared and the logs' blocks.
     options.linear_solver_type = ceres::DENSE_SCHUR;

@@ -12,7 +12,6 @@
 #include <fmt/ranges.h>
 
 #include "core/memo.h"
-#include "core/parallel.h"
 #include "core/zoh_integrator.h"
 #include "solvers/fit_coordinates.h"
 #include "solvers/fit_segments.h"
@@ -127,9 +126,7 @@ ceres::Solver::Options LevenbergMarquardtOptions(const OutputErrorFitOptions& op
   }
   o.gradient_tolerance = 0.0;
   o.max_num_line_search_step_size_iterations = 0;
-  // Residual blocks (records, segments) evaluated side by side; one block is one thread's
-  // work, so the figures are those of one thread, bit for bit.
-  o.num_threads = WorkerThreads();
+  o.num_threads = 1;  // FitProblem::Run gives it the cores when there are several blocks
   ApplySolverLogging(&o);  // quiet unless --verbose (solvers/solver_logging.h)
   return o;
 }
