@@ -41,6 +41,7 @@
 
 #include <benchmark/benchmark.h>
 #include "core/dynamics.h"
+#include "core/process_heap.h"
 #include "core/excitation.h"
 #include "core/parameters.h"
 #include "core/recording.h"
@@ -90,6 +91,7 @@ using ChildTask = int (*)(std::string_view task);
 /// HOSMID_BENCH_SPAWN_RESULT set, acts as the spawner of RunChildMeasuringPeak.
 inline int BenchmarkMain(int argc, char** argv, void (*register_all)(const BenchConfig&),
                          ChildTask child = nullptr) {
+  PrepareProcessHeap();
   if (const char* result = std::getenv("HOSMID_BENCH_SPAWN_RESULT"); result != nullptr) {
     return RunSpawner(argc, argv, result);
   }

@@ -12,9 +12,11 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/process_heap.h"
 #include "experiments/hosmid/commands.h"
 
 int main(int argc, char** argv) {
+  hosmid::PrepareProcessHeap();  // docs/architecture.md, "The process heap"
   CLI::App app{"hosmid: identification of gimbaled gyroscopes with higher-order sliding-mode "
                "differentiators"};
   hosmid::cli::AddCommands(app);

@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "core/process_heap.h"
 #include "core/recording.h"
 #include "experiments/support/cluster.h"
 
@@ -358,6 +359,7 @@ int FinishExperiment(const CommonOptions& common, nlohmann::json json, const Ver
 }
 
 int RunMain(std::string_view name, const std::function<int()>& body) {
+  PrepareProcessHeap();  // before MPI's and the workers' threads
   Cluster::Start();
   const Cluster& cluster = Cluster::Get();
   // "exp_x (rank 3 of 8)" in a job of several ranks: the error may be on one rank only.
