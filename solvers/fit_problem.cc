@@ -32,56 +32,67 @@ TrajectoryCost::TrajectoryCost(const OutputErrorData& data, std::size_t begin, s
   }
   if (!data.excluded.empty()) excluded_.assign(data.excluded.begin() + first, data.excluded.begin() + last);
   sample_time_s_ = samples >= 2 ? (t_.back() - t_.front()) / static_cast<double>(samples - 1) : 0.0;
-  set_num_residuals(static_cast<int>(2 * samples));
+  set_num_residuals(coordinates.size() + 1);
   mutable_parameter_block_sizes()->push_back(coordinates.size());
 }
 
 bool TrajectoryCost::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double* z = parameters[0];
-  const Eigen::Index rows = measured_.size();
   const int m = coordinates_.size();
   auto same = [m, z](const Eigen::VectorXd& at) { return at.size() == m && std::equal(at.data(), at.data() + m, z); };
   if (jacobians == nullptr || jacobians[0] == nullptr) {
-    if (same(last_z_)) {
-      Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
-      return true;
+    // The cost alone (Ceres' trial points): ‖r‖ in the first entry.
+    if (!same(residual_z_)) {
+      residual_z_.resize(0);
+      residual_values_.resize(measured_.size());
+      if (!ResidualPass(z, residual_values_.data())) return false;
+      residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
     }
-    if (!ResidualPass(z, residuals)) return false;
-    residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-    residual_values_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
+    Eigen::Map<Eigen::VectorXd> out(residuals, m + 1);
+    out.setZero();
+    out[0] = residual_values_.norm();
     return true;
   }
-  // Ceres asks for the Jacobian at the same point more than once (e.g. at the start and
-  // after a step it first tried): the last one is kept.
-  if (same(last_z_)) {
-    Eigen::Map<Eigen::VectorXd>(residuals, rows) = last_residuals_;
-    Eigen::Map<RowMajorMatrix>(jacobians[0], rows, m) = last_jacobian_;
-    return true;
-  }
-  if (jacobian_substeps_ == substeps_) {
-    // The Jet pass's values are the residual pass's, bit for bit.
-    if (!JetPass(z, substeps_, residuals, jacobians[0])) return false;
-  } else {
-    // Residuals at `substeps` (usually those of the trial step Ceres just accepted), the
-    // Jacobian from the cheaper pass.
-    if (same(residual_z_)) {
-      Eigen::Map<Eigen::VectorXd>(residuals, rows) = residual_values_;
-    } else if (!ResidualPass(z, residuals)) {
-      return false;
+  // Ceres asks for the Jacobian at the same point more than once (the first point of a
+  // stage that continues the last): the last compressed pair is kept.
+  if (!same(last_z_)) {
+    const double* accurate = nullptr;
+    if (jacobian_substeps_ != substeps_) {
+      // Residuals at `substeps` (usually those of the trial step Ceres just accepted), the
+      // sensitivities from the cheaper pass. With equal counts the Jet pass's values are
+      // the residual pass's, bit for bit.
+      if (!same(residual_z_)) {
+        residual_z_.resize(0);
+        residual_values_.resize(measured_.size());
+        if (!ResidualPass(z, residual_values_.data())) return false;
+        residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+      }
+      accurate = residual_values_.data();
     }
-    scratch_.resize(rows);
-    if (!JetPass(z, jacobian_substeps_, scratch_.data(), jacobians[0])) return false;
+    last_z_.resize(0);
+    if (!JetPass(z, jacobian_substeps_, accurate, &last_compressed_)) return false;
+    last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
   }
-  last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-  last_residuals_ = Eigen::Map<const Eigen::VectorXd>(residuals, rows);
-  last_jacobian_ = Eigen::Map<const RowMajorMatrix>(jacobians[0], rows, m);
+  Eigen::VectorXd q, dq_dz;
+  coordinates_.ToPhysical(z, &q, &dq_dz);
+  // r̃ = [Q₁ᵀr; ρ], J̃ = [R diag(dq/dz); 0] (the class comment).
+  const Eigen::MatrixXd& a = last_compressed_;
+  Eigen::Map<Eigen::VectorXd>(residuals, m + 1) = a.col(m);
+  Eigen::Map<RowMajorMatrix> jacobian(jacobians[0], m + 1, m);
+  jacobian.setZero();
+  jacobian.topRows(m) = a.topLeftCorner(m, m) * dq_dz.asDiagonal();
   return true;
 }
 
 Eigen::MatrixXd TrajectoryCost::SquareRootInformationAt(const Eigen::VectorXd& z) const {
   if (const CacheEntry* hit = Find(z.data(), substeps_)) return hit->factor;
-  Eigen::VectorXd residuals(measured_.size());
-  if (!JetPass(z.data(), substeps_, residuals.data(), nullptr)) return Eigen::MatrixXd();
+  // The last Jacobian pass of a fit is at its solution, with the iterations' substeps: its
+  // sensitivities are within ~1e-5 of their size of the accurate ones (solvers/
+  // output_error_fit.cc, JacobianSubsteps), far inside the standard errors' own sampling
+  // error (√(2/N) relative), so the factor is taken from it rather than from a new pass.
+  if (const CacheEntry* hit = Find(z.data(), jacobian_substeps_)) return hit->factor;
+  Eigen::MatrixXd compressed;
+  if (!JetPass(z.data(), substeps_, nullptr, &compressed)) return Eigen::MatrixXd();
   const CacheEntry* entry = Find(z.data(), substeps_);
   return entry != nullptr ? entry->factor : Eigen::MatrixXd();
 }
@@ -121,54 +132,62 @@ bool TrajectoryCost::ResidualPass(const double* z, double* residuals) const {
   return finite && Eigen::Map<const Eigen::VectorXd>(residuals, measured_.size()).allFinite();
 }
 
-bool TrajectoryCost::JetPass(const double* z, int substeps, double* residuals, double* jacobian) const {
+bool TrajectoryCost::JetPass(const double* z, int substeps, const double* accurate_residuals,
+                             Eigen::MatrixXd* compressed) const {
   const int m = coordinates_.size();
   const auto width = static_cast<std::size_t>(m);
   Eigen::VectorXd q, dq_dz;
   coordinates_.ToPhysical(z, &q, &dq_dz);
-  RowBlockQr factor(m);
   ++jet_passes_;
   PredictorInput predictor;
   predictor.measured = measured_.data();
   predictor.excluded = excluded_.empty() ? nullptr : excluded_.data();
   predictor.disturbance = coordinates_.Disturbance(q);
   predictor.sample_time_s = sample_time_s_;
-  // The sensitivities (physical columns) into the Jacobian Ceres gave, or a buffer, then
-  // row by row: the residuals, the square-root information, the chain rule to z.
+  const PredictorInput* with_predictor = coordinates_.layout.with_disturbance ? &predictor : nullptr;
+  // Rows [S_k | r_k] (physical sensitivities, the residual) folded into the QR as they
+  // come (one thread), or from the two halves' buffer (ComputeOutputSensitivities).
+  RowBlockQr factor(m + 1);
+  double row[kMaxSensitivityColumns + 1];
+  HOSMID_CHECK(m <= kMaxSensitivityColumns);
+  bool finite = true;
+  auto fold = [&](std::size_t r, double output, const double* s) {
+    if (Excluded(r / 2)) return;
+    const double residual = accurate_residuals != nullptr ? accurate_residuals[r]
+                                                          : output - measured_[static_cast<Eigen::Index>(r)];
+    std::copy_n(s, width, row);
+    row[m] = residual;
+    finite = finite && std::isfinite(residual);
+    factor.AddRow(row);
+  };
   const std::size_t rows = 2 * t_.size();
-  double* sensitivities = jacobian;
-  if (sensitivities == nullptr) {
+  if (SplitsOutputSensitivities(m)) {
     sensitivity_buffer_.resize(rows * width);
-    sensitivities = sensitivity_buffer_.data();
-  }
-  const bool finite = ComputeOutputSensitivities(coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_,
-                                                 substeps, coordinates_.layout, residuals, sensitivities,
-                                                 coordinates_.layout.with_disturbance ? &predictor : nullptr);
-  if (finite) {
-    for (std::size_t row = 0; row < rows; ++row) {
-      double* s_row = sensitivities + row * width;
-      if (Excluded(row / 2)) {
-        residuals[row] = 0.0;
-        std::fill_n(s_row, width, 0.0);
-        continue;
-      }
-      residuals[row] -= measured_[static_cast<Eigen::Index>(row)];
-      factor.AddRow(s_row);
-      for (int i = 0; i < m; ++i) s_row[i] *= dq_dz[i];
-    }
-  }
-  if (jacobian == nullptr) {
-    sensitivity_buffer_.clear();
-    sensitivity_buffer_.shrink_to_fit();
+    output_buffer_.resize(rows);
+    finite = ComputeOutputSensitivities(coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps,
+                                        coordinates_.layout, output_buffer_.data(), sensitivity_buffer_.data(),
+                                        with_predictor);
+    for (std::size_t r = 0; finite && r < rows; ++r) fold(r, output_buffer_[r], sensitivity_buffer_.data() + r * width);
+  } else {
+    finite = StreamOutputSensitivities(
+                 coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps, coordinates_.layout,
+                 [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
+                   fold(2 * k, theta, dtheta);
+                   fold(2 * k + 1, psi, dpsi);
+                 },
+                 with_predictor) &&
+             finite;
   }
   if (!finite) return false;
+  *compressed = factor.R();
+  if (!compressed->allFinite()) return false;
   // Replace the older entry: Ceres may return to the previous point (a step rejected by
   // the function tolerance), so two entries are kept.
   CacheEntry& slot = cache_[next_slot_];
   next_slot_ = 1 - next_slot_;
   slot.z = Eigen::Map<const Eigen::VectorXd>(z, m);
   slot.substeps = substeps;
-  slot.factor = factor.R();
+  slot.factor = compressed->topLeftCorner(m, m);
   return true;
 }
 

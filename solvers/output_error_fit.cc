@@ -29,8 +29,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // nutation phase per step ≤ kMaxJacobianPhasePerStepRad (4× the residuals' allowance,
 // core/zoh_integrator.h: RK4's error grows as the 4th power, so the sensitivities carry
 // ~256× the outputs' integrator error, ~1e-5 of their size on the docs/conventions.md §4 record). They
-// only steer Levenberg–Marquardt; the residuals, hence the optimum, keep `substeps`, and
-// the covariance and the CRLB at the solution come from a pass with `substeps`.
+// only steer Levenberg–Marquardt; the residuals, hence the optimum, keep `substeps`; the
+// covariance and the CRLB at the solution reuse the last of these passes (at the solution:
+// standard errors within ~1e-5 of themselves, TrajectoryCost::SquareRootInformationAt).
 constexpr double kMaxJacobianPhasePerStepRad = 4.0 * kMaxNutationPhasePerStepRad;
 int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, double nutation_phase_per_sample) {
   const int automatic = std::max(1, static_cast<int>(std::ceil(nutation_phase_per_sample /

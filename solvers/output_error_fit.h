@@ -103,7 +103,8 @@ struct OutputErrorFitOptions {
   // RK4 steps per interval of the Jacobian (Jet) passes during the iterations, at most
   // `substeps`; 0 = the fewest keeping the start's nutation phase per step ≤ 0.25 rad (1
   // for the paper's gyroscope at 3 kHz). The residuals, hence the optimum, keep
-  // `substeps`; the covariance and the CRLB at the solution use a pass with `substeps`.
+  // `substeps`; the covariance and the CRLB at the solution take the last of these passes
+  // (at the solution; standard errors within ~1e-5 of themselves).
   int jacobian_substeps = 0;
   // Fit D (docs/conventions.md §1) too; else D = Jy.
   bool estimate_inertia_difference = false;

@@ -167,7 +167,7 @@ bool ComputeOutputSensitivities(const ModelParameters<double>& model, const Stat
   const int m = layout.size();
   const auto width = static_cast<std::size_t>(m);
   // One thread, or too few columns to share: the streamed pass.
-  if (WorkerThreads() < 2 || m < kMinSplitColumns) {
+  if (!SplitsOutputSensitivities(m)) {
     return StreamOutputSensitivities(
         model, x0, t, torque, substeps, layout,
         [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {

@@ -17,6 +17,7 @@
 
 #include "core/dynamics.h"
 #include "core/model_structure.h"
+#include "core/parallel.h"
 #include "core/parameters.h"
 #include "core/predictor.h"
 
@@ -105,6 +106,9 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
 
 /// The fewest columns ComputeOutputSensitivities shares between two threads.
 inline constexpr int kMinSplitColumns = 8;
+/// Whether ComputeOutputSensitivities splits a pass of `columns` columns in two halves
+/// (two or more worker threads and at least kMinSplitColumns columns).
+inline bool SplitsOutputSensitivities(int columns) { return WorkerThreads() >= 2 && columns >= kMinSplitColumns; }
 
 /// The same pass as StreamOutputSensitivities, into arrays: outputs [θ_0, ψ_0, θ_1, …] (2N
 /// values) and jacobian (2N × layout.size(), row-major, rows as ComputeOutputTrajectory's).

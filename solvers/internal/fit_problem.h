@@ -15,7 +15,7 @@
 // One residual block per record, r_k = w (y_k(p, offsets, x0) − ỹ_k) over its samples
 // (or a prefix of them: the horizon stages of a continuation), from TrajectoryCost: the
 // RK4 pass of core/zoh_integrator.h for the residuals and the Jet sensitivity pass of
-// solvers/output_sensitivities.h for the Jacobian. The next unknowns and residuals
+// solvers/output_sensitivities.h for the Jacobian, compressed to m + 1 rows per record. The next unknowns and residuals
 // (several initial states per record, a predictor's residual) are added here.
 
 #include <cstddef>
@@ -32,11 +32,20 @@
 namespace hosmid::internal {
 
 // One record's residuals over its first `samples` samples from `begin`: r_k = y_k(q) − ỹ_k
-// in one z (the record's Coordinates). The Jacobian pass streams each sample's sensitivity
-// rows straight into Ceres' Jacobian (in z coordinates) and into a RowBlockQr of the
-// physical rows, so that nothing of size 2N × m is held here: the triangular factor R
-// (RᵀR = Σ S_kᵀ S_k) is kept with the z it was taken at, and the covariance and the CRLB
-// at the solution reuse it.
+// in one z (the record's Coordinates), handed to Ceres compressed (docs/output_error.md,
+// "The fit problem"). Each Jacobian pass folds the rows [S_k | r_k] of the physical
+// sensitivities and the residuals, as they are computed, into a RowBlockQr:
+//
+//   [S r] = Q [R  c; 0  ρ; 0  0],   so that for every step δ (physical)
+//   ‖r + S δ‖² = ‖c + R δ‖² + ρ²,
+//
+// and Ceres sees m + 1 residuals r̃ = [c; ρ] with the Jacobian J̃ = [R diag(dq/dz); 0]:
+// the same cost, gradient J̃ᵀr̃ = Jᵀr, Gauss–Newton matrix J̃ᵀJ̃ = JᵀJ and model cost of
+// every step as the 2N residuals, hence Levenberg–Marquardt's steps, up to rounding, for
+// O(m²) memory instead of the 2N × m Jacobian (and Ceres' copies of it). A residual-only
+// evaluation (Ceres' trial points, which use the cost alone) returns r̃ = [‖r‖, 0, …].
+// R is kept with the z it was taken at: the covariance and the CRLB at the solution
+// reuse it.
 class TrajectoryCost final : public ceres::CostFunction {
  public:
   // `substeps`: RK4 steps per interval of the residuals (the model's outputs);
@@ -48,8 +57,9 @@ class TrajectoryCost final : public ceres::CostFunction {
 
   int jet_passes() const { return jet_passes_; }
   int double_passes() const { return double_passes_; }
-  // R (physical units, m × m) with RᵀR = Σ S_kᵀ S_k at z from a pass with the residuals'
-  // substeps (computed if not cached); empty if the model diverges there.
+  // R (physical units, m × m) with RᵀR = Σ S_kᵀ S_k at z: the cached factor of a pass at z
+  // (with the residuals' substeps, else the Jacobian passes'), or one computed with the
+  // residuals' substeps; empty if the model diverges there.
   Eigen::MatrixXd SquareRootInformationAt(const Eigen::VectorXd& z) const;
 
  private:
@@ -60,9 +70,10 @@ class TrajectoryCost final : public ceres::CostFunction {
   };
   const CacheEntry* Find(const double* z, int substeps) const;
   bool ResidualPass(const double* z, double* residuals) const;
-  // Residuals and (if jacobian ≠ nullptr) the row-major 2N × m Jacobian in z coordinates,
-  // dr/dz = S diag(dq/dz), with `substeps` RK4 steps per interval; caches R of S.
-  bool JetPass(const double* z, int substeps, double* residuals, double* jacobian) const;
+  // The Jet pass with `substeps` RK4 steps per interval: *compressed = the (m + 1)² factor
+  // [R c; 0 ρ] of the rows [S_k | r_k], r_k from `accurate_residuals` if given, else the
+  // pass's own outputs; caches R. False if the model diverges.
+  bool JetPass(const double* z, int substeps, const double* accurate_residuals, Eigen::MatrixXd* compressed) const;
   bool Excluded(std::size_t k) const { return !excluded_.empty() && excluded_[k] != 0; }
 
   Coordinates coordinates_;
@@ -77,15 +88,15 @@ class TrajectoryCost final : public ceres::CostFunction {
   mutable int double_passes_ = 0;
   mutable CacheEntry cache_[2];
   mutable int next_slot_ = 0;
-  // The last Jacobian evaluation (z coordinates, row-major 2N × m) and the last
-  // residual-only one.
+  // The last Jacobian evaluation's z and factor [R c; 0 ρ], and the last residual pass
+  // (z and the 2N residuals at `substeps`).
   mutable Eigen::VectorXd last_z_;
-  mutable Eigen::VectorXd last_residuals_;
-  mutable RowMajorMatrix last_jacobian_;
+  mutable Eigen::MatrixXd last_compressed_;
   mutable Eigen::VectorXd residual_z_;
   mutable Eigen::VectorXd residual_values_;
-  mutable Eigen::VectorXd scratch_;
-  mutable std::vector<double> sensitivity_buffer_;  // JetPass's rows when Ceres gave no Jacobian
+  // The two halves' rows (ComputeOutputSensitivities), when the pass is split.
+  mutable std::vector<double> sensitivity_buffer_;
+  mutable std::vector<double> output_buffer_;
 };
 
 // Where column i of a record's coordinates lives in the problem.

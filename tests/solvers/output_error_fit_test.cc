@@ -110,9 +110,10 @@ TEST(OutputErrorFitTest, StandardErrorsAreTheGaussNewtonCovarianceOfTheWholeReco
   }
 }
 
-// The Jacobian passes take half the substeps (they only steer Levenberg–Marquardt): the
-// optimum and the standard errors are those of the fit with exact Jacobians, to a
-// negligible fraction of a standard error.
+// The Jacobian passes take fewer substeps (they only steer Levenberg–Marquardt): the
+// optimum is the fit's with exact Jacobians, to a negligible fraction of a standard error;
+// the standard errors, from the last of these passes, agree to 1e-4 of themselves (~3e-6
+// here; their own sampling error is √(2/N) ≈ 1e-2).
 TEST(OutputErrorFitTest, CheaperJacobianPassesLeaveTheOptimum) {
   const Parameters truth = Parameters::Paper();
   const OutputErrorData data = NoisyMultisine(5);
@@ -127,7 +128,7 @@ TEST(OutputErrorFitTest, CheaperJacobianPassesLeaveTheOptimum) {
   for (int i = 0; i < 7; ++i) {
     const double se = (*a.standard_errors)[i];
     EXPECT_LE(std::abs(ToVector(a.parameters)[i] - ToVector(b.parameters)[i]), 1e-3 * se) << kParameterNames[i];
-    EXPECT_NEAR((*b.standard_errors)[i], se, 1e-6 * se) << kParameterNames[i];
+    EXPECT_NEAR((*b.standard_errors)[i], se, 1e-4 * se) << kParameterNames[i];
   }
 }
 
