@@ -145,8 +145,8 @@ bool TrajectoryCost::JetPass(const double* z, int substeps, const double* accura
   predictor.disturbance = coordinates_.Disturbance(q);
   predictor.sample_time_s = sample_time_s_;
   const PredictorInput* with_predictor = coordinates_.layout.with_disturbance ? &predictor : nullptr;
-  // Rows [S_k | r_k] (physical sensitivities, the residual) folded into the QR as they
-  // come (one thread), or from the two halves' buffer (ComputeOutputSensitivities).
+  // Rows [S_k | r_k] (physical sensitivities, the residual) folded into the QR a chunk at a
+  // time, as the pass (one thread or two) hands them over.
   RowBlockQr factor(m + 1);
   double row[kMaxSensitivityColumns + 1];
   HOSMID_CHECK(m <= kMaxSensitivityColumns);
@@ -160,24 +160,13 @@ bool TrajectoryCost::JetPass(const double* z, int substeps, const double* accura
     finite = finite && std::isfinite(residual);
     factor.AddRow(row);
   };
-  const std::size_t rows = 2 * t_.size();
-  if (SplitsOutputSensitivities(m)) {
-    sensitivity_buffer_.resize(rows * width);
-    output_buffer_.resize(rows);
-    finite = ComputeOutputSensitivities(coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps,
-                                        coordinates_.layout, output_buffer_.data(), sensitivity_buffer_.data(),
-                                        with_predictor);
-    for (std::size_t r = 0; finite && r < rows; ++r) fold(r, output_buffer_[r], sensitivity_buffer_.data() + r * width);
-  } else {
-    finite = StreamOutputSensitivities(
-                 coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps, coordinates_.layout,
-                 [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
-                   fold(2 * k, theta, dtheta);
-                   fold(2 * k + 1, psi, dpsi);
-                 },
-                 with_predictor) &&
-             finite;
-  }
+  const bool passed = ChunkOutputSensitivities(
+      coordinates_.Model(q), coordinates_.InitialState(q), t_, torque_, substeps, coordinates_.layout,
+      [&](std::size_t first, std::size_t count, const double* outputs, const double* rows) {
+        for (std::size_t i = 0; i < 2 * count; ++i) fold(2 * first + i, outputs[i], rows + i * width);
+      },
+      with_predictor);
+  finite = passed && finite;
   if (!finite) return false;
   *compressed = factor.R();
   if (!compressed->allFinite()) return false;

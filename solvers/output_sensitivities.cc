@@ -1,6 +1,7 @@
 #include "solvers/output_sensitivities.h"
 
 #include <algorithm>
+#include <barrier>
 #include <cmath>
 #include <limits>
 
@@ -157,48 +158,104 @@ bool StreamOutputSensitivities(const ModelParameters<double>& model, const State
   return JetTrajectory<26>(model, x0, t, torque, substeps, layout, sink, predictor);
 }
 
-bool ComputeOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
-                                const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
-                                int substeps, const SensitivityLayout& layout, double* outputs, double* jacobian,
-                                const PredictorInput* predictor) {
+namespace {
+
+// One half of a split pass: columns [first, first + count) with the smallest Jet that holds them.
+bool HalfPass(const ModelParameters<double>& model, const State4d& x0, const std::vector<double>& t,
+              const std::vector<Eigen::Vector2d>& torque, int substeps, const SensitivityLayout& layout,
+              const SensitivitySink& sink, const PredictorInput* predictor, int first, int count) {
+  if (count <= 6) return JetTrajectory<6>(model, x0, t, torque, substeps, layout, sink, predictor, first);
+  if (count <= 8) return JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink, predictor, first);
+  if (count <= 12) return JetTrajectory<12>(model, x0, t, torque, substeps, layout, sink, predictor, first);
+  return JetTrajectory<16>(model, x0, t, torque, substeps, layout, sink, predictor, first);
+}
+
+}  // namespace
+
+bool ChunkOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
+                              const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque, int substeps,
+                              const SensitivityLayout& layout, const SensitivityChunkSink& sink,
+                              const PredictorInput* predictor) {
   HOSMID_CHECK(t.size() == torque.size());
   HOSMID_CHECK(!layout.with_disturbance || predictor != nullptr);
   HOSMID_CHECK(substeps >= 1);
   const int m = layout.size();
   const auto width = static_cast<std::size_t>(m);
-  // One thread, or too few columns to share: the streamed pass.
+  const std::size_t n = t.size();
+  constexpr std::size_t kChunk = kSensitivityChunkSamples;
+  // Two chunk slots: one being filled while the other is handed to the sink.
+  std::vector<double> rows(2 * 2 * kChunk * width), outputs(2 * 2 * kChunk);
+  auto rows_of = [&](std::size_t c) { return rows.data() + (c % 2) * 2 * kChunk * width; };
+  auto outputs_of = [&](std::size_t c) { return outputs.data() + (c % 2) * 2 * kChunk; };
+  auto hand_over_last = [&] {
+    if (n % kChunk != 0) sink(n - n % kChunk, n % kChunk, outputs_of(n / kChunk), rows_of(n / kChunk));
+  };
   if (!SplitsOutputSensitivities(m)) {
-    return StreamOutputSensitivities(
+    const bool finite = StreamOutputSensitivities(
         model, x0, t, torque, substeps, layout,
         [&](std::size_t k, double theta, double psi, const double* dtheta, const double* dpsi) {
-          outputs[2 * k] = theta;
-          outputs[2 * k + 1] = psi;
-          std::copy_n(dtheta, width, jacobian + 2 * k * width);
-          std::copy_n(dpsi, width, jacobian + (2 * k + 1) * width);
+          const std::size_t c = k / kChunk, i = k % kChunk;
+          outputs_of(c)[2 * i] = theta;
+          outputs_of(c)[2 * i + 1] = psi;
+          std::copy_n(dtheta, width, rows_of(c) + 2 * i * width);
+          std::copy_n(dpsi, width, rows_of(c) + (2 * i + 1) * width);
+          if (i + 1 == kChunk) sink(c * kChunk, kChunk, outputs_of(c), rows_of(c));
         },
         predictor);
+    if (finite) hand_over_last();
+    return finite;
   }
-  // Two passes side by side: columns [0, half) with the outputs, and [half, m).
+  // Two passes side by side: columns [0, half) with the outputs, and [half, m). Both write
+  // their columns of a chunk into its slot and meet at its end; then the first hands it to
+  // the sink while the second fills the next slot (which the sink is done with: the first
+  // fills its columns of a chunk only after handing over the one before). A pass that ends
+  // (the last sample, a divergence, an exception) leaves the meeting, so the other never
+  // waits for it.
   const int half = (m + 1) / 2;
+  std::barrier<> meet(2);
   bool finite[2] = {true, true};
   ParallelFor(2, [&](std::size_t part) {
     const int first = part == 0 ? 0 : half;
     const int count = part == 0 ? half : m - half;
-    const SensitivitySink sink = [&, first, count, part](std::size_t k, double theta, double psi, const double* dtheta,
-                                                        const double* dpsi) {
+    const SensitivitySink write = [&, first, count, part](std::size_t k, double theta, double psi,
+                                                         const double* dtheta, const double* dpsi) {
+      const std::size_t c = k / kChunk, i = k % kChunk;
       if (part == 0) {
-        outputs[2 * k] = theta;
-        outputs[2 * k + 1] = psi;
+        outputs_of(c)[2 * i] = theta;
+        outputs_of(c)[2 * i + 1] = psi;
       }
-      std::copy_n(dtheta, count, jacobian + 2 * k * width + static_cast<std::size_t>(first));
-      std::copy_n(dpsi, count, jacobian + (2 * k + 1) * width + static_cast<std::size_t>(first));
+      std::copy_n(dtheta, count, rows_of(c) + 2 * i * width + static_cast<std::size_t>(first));
+      std::copy_n(dpsi, count, rows_of(c) + (2 * i + 1) * width + static_cast<std::size_t>(first));
+      if (i + 1 == kChunk) {
+        meet.arrive_and_wait();
+        if (part == 0) sink(c * kChunk, kChunk, outputs_of(c), rows_of(c));
+      }
     };
-    finite[part] = count <= 6    ? JetTrajectory<6>(model, x0, t, torque, substeps, layout, sink, predictor, first)
-                   : count <= 8  ? JetTrajectory<8>(model, x0, t, torque, substeps, layout, sink, predictor, first)
-                   : count <= 12 ? JetTrajectory<12>(model, x0, t, torque, substeps, layout, sink, predictor, first)
-                                 : JetTrajectory<16>(model, x0, t, torque, substeps, layout, sink, predictor, first);
+    try {
+      finite[part] = HalfPass(model, x0, t, torque, substeps, layout, write, predictor, first, count);
+    } catch (...) {
+      meet.arrive_and_drop();
+      throw;
+    }
+    meet.arrive_and_drop();
   });
-  return finite[0] && finite[1];
+  if (!finite[0] || !finite[1]) return false;
+  hand_over_last();  // both passes have written it (ParallelFor has joined them)
+  return true;
+}
+
+bool ComputeOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
+                                const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque,
+                                int substeps, const SensitivityLayout& layout, double* outputs, double* jacobian,
+                                const PredictorInput* predictor) {
+  const auto width = static_cast<std::size_t>(layout.size());
+  return ChunkOutputSensitivities(
+      model, x0, t, torque, substeps, layout,
+      [&](std::size_t first, std::size_t count, const double* chunk_outputs, const double* chunk_rows) {
+        std::copy_n(chunk_outputs, 2 * count, outputs + 2 * first);
+        std::copy_n(chunk_rows, 2 * count * width, jacobian + 2 * first * width);
+      },
+      predictor);
 }
 
 std::vector<std::size_t> SensitivityLayout::ParameterRows() const {

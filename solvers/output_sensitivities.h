@@ -110,6 +110,26 @@ inline constexpr int kMinSplitColumns = 8;
 /// (two or more worker threads and at least kMinSplitColumns columns).
 inline bool SplitsOutputSensitivities(int columns) { return WorkerThreads() >= 2 && columns >= kMinSplitColumns; }
 
+/// Receives the samples [first, first + count) of a pass: their outputs [θ, ψ, …] (2 count
+/// values) and sensitivity rows (2 count × layout.size(), row-major, rows as
+/// ComputeOutputTrajectory's), in order of `first`, one call at a time; the arrays are
+/// valid during the call only.
+using SensitivityChunkSink = std::function<void(std::size_t first, std::size_t count, const double* outputs,
+                                                const double* rows)>;
+/// Samples per chunk of ChunkOutputSensitivities (the last may have fewer).
+inline constexpr std::size_t kSensitivityChunkSamples = 512;
+
+/// The pass of StreamOutputSensitivities in chunks of kSensitivityChunkSamples samples, on
+/// two threads as ComputeOutputSensitivities when SplitsOutputSensitivities: the halves
+/// meet at each chunk's end and the sink gets it while they fill the next, so memory is
+/// two chunks whatever the record's length (the output-error fit folds them into its QR,
+/// solvers/internal/fit_problem.h). The rows are those of the one-thread pass, bit for
+/// bit. Returns false if the model diverged (the sink has then seen chunks before).
+bool ChunkOutputSensitivities(const ModelParameters<double>& model, const State4d& x0,
+                              const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque, int substeps,
+                              const SensitivityLayout& layout, const SensitivityChunkSink& sink,
+                              const PredictorInput* predictor = nullptr);
+
 /// The same pass as StreamOutputSensitivities, into arrays: outputs [θ_0, ψ_0, θ_1, …] (2N
 /// values) and jacobian (2N × layout.size(), row-major, rows as ComputeOutputTrajectory's).
 /// With two or more worker threads (core/parallel.h) and at least kMinSplitColumns columns,

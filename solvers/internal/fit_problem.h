@@ -42,7 +42,8 @@ namespace hosmid::internal {
 // and Ceres sees m + 1 residuals r̃ = [c; ρ] with the Jacobian J̃ = [R diag(dq/dz); 0]:
 // the same cost, gradient J̃ᵀr̃ = Jᵀr, Gauss–Newton matrix J̃ᵀJ̃ = JᵀJ and model cost of
 // every step as the 2N residuals, hence Levenberg–Marquardt's steps, up to rounding, for
-// O(m²) memory instead of the 2N × m Jacobian (and Ceres' copies of it). A residual-only
+// O(m²) memory (and the pass's two chunks) instead of the 2N × m Jacobian and Ceres'
+// copies of it. A residual-only
 // evaluation (Ceres' trial points, which use the cost alone) returns r̃ = [‖r‖, 0, …].
 // R is kept with the z it was taken at: the covariance and the CRLB at the solution
 // reuse it.
@@ -94,9 +95,6 @@ class TrajectoryCost final : public ceres::CostFunction {
   mutable Eigen::MatrixXd last_compressed_;
   mutable Eigen::VectorXd residual_z_;
   mutable Eigen::VectorXd residual_values_;
-  // The two halves' rows (ComputeOutputSensitivities), when the pass is split.
-  mutable std::vector<double> sensitivity_buffer_;
-  mutable std::vector<double> output_buffer_;
 };
 
 // Where column i of a record's coordinates lives in the problem.

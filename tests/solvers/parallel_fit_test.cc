@@ -1,6 +1,6 @@
 // Both cores in the output-error fit (docs/architecture.md, "Threads and remembered
 // answers"): the sensitivity pass shared between two threads is the one-thread pass bit for
-// bit (extensions and the predictor's columns included); a multiple-shooting fit, whose
+// bit (extensions and the predictor's columns included), and so are its chunks; a multiple-shooting fit, whose
 // segments Ceres evaluates side by side, lands where one thread does (Ceres sums the
 // segments' costs and gradients per thread: the last bits may differ, so within 1e-10
 // relative and 1e-6 standard errors); the remembered residuals are the computed ones.
@@ -92,6 +92,56 @@ TEST(ParallelSensitivitiesTest, TwoThreadsAreOneThreadBitForBit) {
       },
       &predictor));
   EXPECT_EQ(std::vector<double>(two.begin() + static_cast<std::ptrdiff_t>(2 * p.t.size()), two.end()), streamed);
+}
+
+// The chunked pass (the fit's): chunks in order, covering the record once, their rows the
+// array pass's bit for bit, on one thread and on two, whether or not the record ends on a
+// chunk's end.
+TEST(ParallelSensitivitiesTest, ChunksArriveInOrderAndAreTheArrayPassBitForBit) {
+  Problem p = Extended();
+  const std::size_t width = static_cast<std::size_t>(p.layout.size());
+  for (std::size_t samples : {p.t.size(), kSensitivityChunkSamples}) {
+    ASSERT_LE(samples, p.t.size());
+    p.t.resize(samples);
+    p.torque.resize(samples);
+    const std::vector<double> reference = Pass(p, p.layout, nullptr, "1");
+    for (const char* threads : {"1", "2"}) {
+      SCOPED_TRACE(threads);
+      ThreadsVariable v(threads);
+      std::vector<double> outputs, rows;
+      std::size_t next = 0;
+      ASSERT_TRUE(ChunkOutputSensitivities(
+          p.model, State4d(1e-3, 0.0, -2e-3, 1e-2), p.t, p.torque, 2, p.layout,
+          [&](std::size_t first, std::size_t count, const double* o, const double* r) {
+            EXPECT_EQ(first, next);
+            EXPECT_LE(count, kSensitivityChunkSamples);
+            next = first + count;
+            outputs.insert(outputs.end(), o, o + 2 * count);
+            rows.insert(rows.end(), r, r + 2 * count * width);
+          }));
+      EXPECT_EQ(next, samples);
+      outputs.insert(outputs.end(), rows.begin(), rows.end());
+      EXPECT_EQ(outputs, reference);
+    }
+  }
+}
+
+// A model that diverges ends the pass on both threads (neither waits for the other at a
+// chunk's end) and reports it.
+TEST(ParallelSensitivitiesTest, ADivergingPassEndsOnBothThreads) {
+  Problem p = Extended();
+  p.model.k1 = -1e4;  // a spring pushing away: exponential growth until overflow
+  p.model.k3 = -1e4;
+  for (const char* threads : {"1", "2"}) {
+    SCOPED_TRACE(threads);
+    ThreadsVariable v(threads);
+    std::size_t seen = 0;
+    EXPECT_FALSE(ChunkOutputSensitivities(p.model, State4d(1e-3, 0.0, -2e-3, 1e-2), p.t, p.torque, 1, p.layout,
+                                          [&](std::size_t, std::size_t count, const double*, const double*) {
+                                            seen += count;
+                                          }));
+    EXPECT_LT(seen, p.t.size());
+  }
 }
 
 TEST(ParallelFitTest, SegmentedFitOnTwoThreadsLandsWhereOneDoes) {
