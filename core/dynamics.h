@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 
 #include "core/parameters.h"
+#include "core/sin_cos.h"
 
 namespace hosmid {
 
@@ -194,14 +195,12 @@ Eigen::Matrix<T, 2, 1> NetTorques(const T& theta_d, const T& psi_d, const T& tau
 template <typename T>
 Eigen::Matrix<T, 2, 1> NominalAccelerations(const State<T>& x, const T& tau1, const T& tau2,
                                             const ModelParameters<T>& p) {
-  using std::cos;
-  using std::sin;
   const T& theta = x[0];
   const T& theta_d = x[1];
   const T& psi = x[2];
   const T& psi_d = x[3];
-  const T c = cos(theta);
-  const T s = sin(theta);
+  T s, c;
+  SinCos(theta, &s, &c);  // core/sin_cos.h
   Eigen::Matrix<T, 2, 1> acc;
   acc[0] = (tau1 - p.k1 * theta - p.k2 * theta_d - p.h * psi_d * c - p.D * psi_d * psi_d * s * c) /
            p.Jy;
