@@ -4,10 +4,13 @@
 #include <array>
 #include <cmath>
 #include <numeric>
+#include <optional>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "core/differentiate_recording.h"
+#include "core/memo.h"
 #include "core/savitzky_golay.h"
 
 namespace hosmid {
@@ -88,7 +91,32 @@ double AngleNoiseSigma(std::span<const double> y) {
   return std::max(EstimateNoiseSigma(y), QuantizationStep(y) / std::sqrt(12.0));
 }
 
+namespace {
+
+// QuantizationStep's answers: the pipeline asks it of the same angles several times (the
+// spike screen, the noise floor, the residual tests), each a sort of every step. Keyed by
+// the samples' count and a 64-bit hash of their bytes (core/memo.h).
+RecentResults<double>& QuantizationMemo() {
+  static RecentResults<double> memo(8);
+  return memo;
+}
+
+double QuantizationStepUncached(std::span<const double> y);
+
+}  // namespace
+
 double QuantizationStep(std::span<const double> y) {
+  std::vector<double> key = {static_cast<double>(y.size()),
+                             HashKey(HashBytes(y.data(), y.size() * sizeof(double)))};
+  if (const std::optional<double> known = QuantizationMemo().Find(key)) return *known;
+  const double q = QuantizationStepUncached(y);
+  QuantizationMemo().Remember(std::move(key), q);
+  return q;
+}
+
+namespace {
+
+double QuantizationStepUncached(std::span<const double> y) {
   // Steps within rounding of zero (an interpolated sample on a level stretch differs from
   // its neighbours by a few ulps) count as no step.
   double peak = 0.0;
@@ -127,6 +155,8 @@ double QuantizationStep(std::span<const double> y) {
   }
   return 0.0;
 }
+
+}  // namespace
 
 SpikeScreen ScreenSpikes(std::span<const double> y, const OutlierScreeningOptions& options) {
   SpikeScreen out;

@@ -9,6 +9,7 @@
 
 #include "core/memo.h"
 #include "core/outlier_screening.h"
+#include "core/parallel.h"
 #include "core/zoh_integrator.h"
 #include "estimators/output_error.h"
 #include "solvers/output_error_fit.h"
@@ -155,7 +156,9 @@ ResidualDiagnostics TestResiduals(std::span<const double> r, std::span<const Eig
     }
   }
   ChannelResidualTests* channels[2] = {&d.theta, &d.psi};
-  for (int c = 0; c < 2; ++c) {
+  // The two channels side by side (each writes its own tests: bit for bit one thread's).
+  ParallelFor(2, [&](std::size_t channel) {
+    const auto c = static_cast<int>(channel);
     channels[c]->exact = RootMeanSquare(e[c], excluded) <= kIntegratorToleranceRad;
     if (!measured.empty() && !channels[c]->exact) {
       channels[c]->quantization_step = ConditionOnQuantization(&e[c], measured, c, excluded);
@@ -173,7 +176,7 @@ ResidualDiagnostics TestResiduals(std::span<const double> r, std::span<const Eig
       // numerical error, not a property of the model.
       channels[c]->whiteness.passed = channels[c]->input_correlation.passed = true;
     }
-  }
+  });
   d.available = true;
   return d;
 }

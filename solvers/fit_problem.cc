@@ -41,7 +41,14 @@ bool TrajectoryCost::Evaluate(double const* const* parameters, double* residuals
   const int m = coordinates_.size();
   auto same = [m, z](const Eigen::VectorXd& at) { return at.size() == m && std::equal(at.data(), at.data() + m, z); };
   if (jacobians == nullptr || jacobians[0] == nullptr) {
-    // The cost alone (Ceres' trial points): ‖r‖ in the first entry.
+    // The cost alone (Ceres' trial points, the fit's cost at its solution): ‖r‖ in the
+    // first entry — from the last Jacobian point's factor, ‖[c; ρ]‖, when it is that point.
+    if (same(last_z_)) {
+      Eigen::Map<Eigen::VectorXd> out(residuals, m + 1);
+      out.setZero();
+      out[0] = last_compressed_.col(m).norm();
+      return true;
+    }
     if (!same(residual_z_)) {
       residual_z_.resize(0);
       residual_values_.resize(measured_.size());
