@@ -19,6 +19,10 @@
 //                                       DefaultIdentifyDifferentiatorOptions() (levant
 //                                       order 4, forward–backward), then the default
 //                                       estimator, which runs its own start. Target ≤ 1 s.
+//   BM_IdentifyPipelineScaling/<N>      the same pipeline on N = 10k, 30k, 100k, 300k
+//                                       samples of the reference gyroscope at 3 kHz
+//                                       (1e-6 rad): ns_per_sample should stay within
+//                                       ±25 % from 30k to 300k (cost linear in samples)
 //   BM_EstimatorScaling/<name>/<N>      N = 1e3 … 1e6 samples (excited throughout, true
 //                                       derivatives, so only the estimator is timed),
 //                                       complexity fit O(N)
@@ -28,9 +32,11 @@
 //                                       ru_maxrss), and of one that only simulates it;
 //                                       fit_rss_MB, fit_uncertainty_rss_MB: FitOutputError
 //                                       alone without/with uncertainty, above that
-//   BM_IdentifyCliPeakMemory            peak resident set of `build/bin/hosmid identify`
-//                                       on the same record as a CSV (wait4 ru_maxrss).
-//                                       Target ≤ 50 MB.
+//   BM_IdentifyCliPeakMemory/<N>        peak resident set of `build/bin/hosmid identify`
+//                                       on the reference record of N samples (30 001:
+//                                       the record above; 180 001: 60 s) as a CSV (wait4
+//                                       ru_maxrss), and kB_per_sample. Targets ≤ 50 MB at
+//                                       30 001, ≤ 0.5 kB per sample at 180 001.
 //
 // Counters: err_h … err_k4, err_max (relative errors against the truth), converged,
 // usable, iterations, samples_used; peak_rss_MB (whole child process: binary, shared
@@ -163,6 +169,24 @@ void BM_IdentifyPipeline(benchmark::State& state) {
   state.SetLabel(summary.estimator);
 }
 
+// The pipeline on `samples` samples (the reference record of that length, from rest).
+void BM_IdentifyPipelineScaling(benchmark::State& state) {
+  const auto samples = state.range(0);
+  const Recording& recording = ReferenceSimulation(DurationForSamples(samples), kReferenceSigmaRad).recording;
+  Summary summary;
+  for (auto _ : state) {
+    summary = RunPipeline(recording);
+    KeepAlive(summary);
+  }
+  if (!summary.IsUsable()) state.SkipWithError(("not usable: " + summary.message).c_str());
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(recording.size()));
+  state.counters["samples"] = static_cast<double>(recording.size());
+  state.counters["ns_per_sample"] =
+      benchmark::Counter(static_cast<double>(recording.size()) * 1e-9,
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  SetRelativeErrorCounters(state, summary.estimate.parameters, Parameters::Paper());
+}
+
 // `hosmid identify`'s pipeline (glitch screen, offline differentiation, output-error) on
 // a record of the paper's gyroscope with 1e-6 rad noise, nominal or with Coulomb friction
 // 1e-4 N·m on both gimbals and a 0.5 ms actuator lag, under output_error.model = `model`.
@@ -261,7 +285,8 @@ void BM_IdentifyCliPeakMemory(benchmark::State& state) {
     state.SkipWithError(("no " + hosmid.string() + " (build the hosmid target)").c_str());
     return;
   }
-  const Recording& recording = ReferenceSimulation(kDurationS, kReferenceSigmaRad).recording;
+  const Recording& recording =
+      ReferenceSimulation(DurationForSamples(state.range(0)), kReferenceSigmaRad).recording;
   const std::filesystem::path folder =
       std::filesystem::temp_directory_path() / ("hosmid_bench_" + std::to_string(getpid()));
   std::filesystem::create_directories(folder);
@@ -282,6 +307,7 @@ void BM_IdentifyCliPeakMemory(benchmark::State& state) {
   }
   state.counters["samples"] = static_cast<double>(recording.size());
   state.counters["peak_rss_MB"] = peak / 1e6;
+  state.counters["kB_per_sample"] = peak / 1e3 / static_cast<double>(recording.size());
 }
 
 void RegisterAll(const BenchConfig& config) {
@@ -302,6 +328,14 @@ void RegisterAll(const BenchConfig& config) {
   if (!config.smoke) fit->Args({0, 0})->Args({1, 0})->Args({2, 1});
   benchmark::RegisterBenchmark("BM_IdentifyPipeline", BM_IdentifyPipeline)
       ->Unit(benchmark::kMillisecond);
+  auto* scaling = benchmark::RegisterBenchmark("BM_IdentifyPipelineScaling", BM_IdentifyPipelineScaling)
+                      ->UseRealTime()
+                      ->Unit(benchmark::kMillisecond);
+  if (config.smoke) {
+    scaling->Arg(10'000)->Iterations(1);
+  } else {
+    scaling->Arg(10'000)->Arg(30'000)->Arg(100'000)->Arg(300'000)->Repetitions(3)->ReportAggregatesOnly(true);
+  }
 
   // The smoke run keeps the records short (the friction+lag search takes ~9 s at 10 s).
   const double selection_s = config.smoke ? 2.0 : kDurationS;
@@ -330,10 +364,12 @@ void RegisterAll(const BenchConfig& config) {
       ->Iterations(1)
       ->UseRealTime()
       ->Unit(benchmark::kMillisecond);
-  benchmark::RegisterBenchmark("BM_IdentifyCliPeakMemory", BM_IdentifyCliPeakMemory)
-      ->Iterations(1)
-      ->UseRealTime()
-      ->Unit(benchmark::kMillisecond);
+  auto* cli = benchmark::RegisterBenchmark("BM_IdentifyCliPeakMemory", BM_IdentifyCliPeakMemory)
+                  ->Arg(30'001)
+                  ->Iterations(1)
+                  ->UseRealTime()
+                  ->Unit(benchmark::kMillisecond);
+  if (!config.smoke) cli->Arg(180'001);
 }
 
 }  // namespace
