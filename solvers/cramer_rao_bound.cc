@@ -1,5 +1,6 @@
 #include "solvers/cramer_rao_bound.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -65,20 +66,26 @@ CramerRaoBoundResult CramerRaoBound(const Parameters& p, const std::vector<doubl
   layout.with_initial_state = options.estimate_initial_state;
   layout.with_inertia_difference = options.estimate_inertia_difference;
   layout.inertia_difference_is_Jy = !p.D.has_value();
-  // Σ S_kᵀ S_k = RᵀR, the sensitivity rows streamed into a RowBlockQr.
+  // Σ S_kᵀ S_k = RᵀR, the sensitivity rows handed over in chunks (on two threads when
+  // there are two: the rows and their order are the one-thread pass's) into a RowBlockQr.
   const int columns = layout.size();
+  const auto width = static_cast<std::size_t>(columns);
   RowBlockQr factor(columns);
-  const bool finite = StreamOutputSensitivities(
+  double peak = 0.0;
+  const bool finite = ChunkOutputSensitivities(
       ToModel(p), initial_state, t, torque,
       options.substeps > 0 ? options.substeps
                            : AutomaticSubsteps(p, (t.back() - t.front()) / static_cast<double>(t.size() - 1)),
-      layout, [&factor](std::size_t, double, double, const double* dtheta, const double* dpsi) {
-        factor.AddRow(dtheta);
-        factor.AddRow(dpsi);
+      layout, [&](std::size_t, std::size_t count, const double* outputs, const double* rows) {
+        for (std::size_t i = 0; i < 2 * count; ++i) {
+          peak = std::max(peak, std::abs(outputs[i]));
+          factor.AddRow(rows + i * width);
+        }
       });
 
   CramerRaoBoundResult result;
   if (!finite) return result;
+  result.peak_angle_rad = peak;
   result.regular = InverseFisherInformation(factor.R(), sigma_rad, &result.covariance,
                                             &result.reciprocal_condition_number);
   if (!result.regular) return result;

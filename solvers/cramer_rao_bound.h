@@ -47,6 +47,9 @@ struct CramerRaoBoundResult {
   std::optional<State4d> initial_state_standard_deviations;
   // Reciprocal condition number of the column-equilibrated F (0 = singular).
   double reciprocal_condition_number = 0.0;
+  // max |θ_k|, |ψ_k| of the model's response over the record, rad (the sensitivity pass's
+  // own outputs, bit for bit the RK4 pass at the same substeps); 0 if it diverged.
+  double peak_angle_rad = 0.0;
   // False if the model diverged or F is numerically singular; the fields above are
   // then NaN.
   bool regular = false;

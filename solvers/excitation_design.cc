@@ -51,20 +51,10 @@ Pass BoundAndPeak(const Parameters& p, const TorqueProfile& u) {
   Pass pass;
   std::vector<Eigen::Vector2d> torque(u.size());
   for (std::size_t k = 0; k < u.size(); ++k) torque[k] = {u.tau1[k], u.tau2[k]};
+  // The bound's own pass gives the nonlinear response of the RK4 model (its outputs at the
+  // automatic substeps, bit for bit the outputs-only pass this used to run as well).
   pass.bound = CramerRaoBound(p, u.t, torque, State4d::Zero(), 1.0);
-  // The nonlinear response of the same RK4 model (outputs only, no sensitivities).
-  SensitivityLayout layout;
-  layout.inertia_difference_is_Jy = !p.D.has_value();
-  const double dt = (u.t.back() - u.t.front()) / static_cast<double>(u.size() - 1);
-  const OutputTrajectory y = ComputeOutputTrajectory(
-      ToModel(p), State4d::Zero(), u.t, torque, AutomaticSubsteps(p, dt), layout, false);
-  if (!y.finite) {
-    pass.bound.regular = false;
-    return pass;
-  }
-  for (std::size_t k = 0; k < 2 * u.size(); ++k) {
-    pass.peak_angle = std::max(pass.peak_angle, std::abs(y.outputs[static_cast<Eigen::Index>(k)]));
-  }
+  pass.peak_angle = pass.bound.peak_angle_rad;
   if (pass.bound.regular) {
     const ParameterVector values = ToVector(p);
     const Eigen::MatrixXd relative = values.cwiseAbs().cwiseInverse().asDiagonal() *
