@@ -14,6 +14,7 @@
 
 #include "core/check.h"
 #include "core/dynamics.h"
+#include "core/parallel.h"
 #include "core/zoh_integrator.h"
 #include "solvers/output_sensitivities.h"
 
@@ -106,12 +107,26 @@ double FadeWindow(double s, double length, double fade) {
   return rise(s) * rise(length - s);
 }
 
+// Two lanes: the 16 sequences of Responses and ResponseAdjoints are split between two
+// threads (sequence q to lane q mod 2), each lane with its own FFT (an Eigen::FFT builds
+// its plans on first use: not to be shared between threads) and buffers. Each sequence is
+// computed as on one thread, and the adjoints are summed over the sequences in their order,
+// so the objective and its gradient are the one-thread ones bit for bit.
+constexpr int kLanes = 2;
+
 struct ExcitationDictionary::Work {
   Eigen::FFT<double> fft;
   std::vector<double> padded;
   std::vector<Spectrum> trains, back;
-  Spectrum sum, w;
-  Work() { fft.SetFlag(Eigen::FFT<double>::HalfSpectrum); }
+
+  Eigen::FFT<double> lane_fft[kLanes];
+  std::vector<double> lane_padded[kLanes];
+  Spectrum lane_sum[kLanes];
+  std::vector<Spectrum> sequence_w;  // ResponseAdjoints: per sequence, its FFT
+  Work() {
+    fft.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+    for (Eigen::FFT<double>& f : lane_fft) f.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+  }
 };
 
 ExcitationDictionary::~ExcitationDictionary() = default;
@@ -272,55 +287,62 @@ struct ExcitationDictionary::Forward {
 void ExcitationDictionary::TrainSpectra(const Eigen::VectorXd& c) const {
   const int length = fft_length_, bins = length / 2 + 1;
   Work& work = *work_;
-  std::vector<double>& padded = work.padded;
   std::vector<Spectrum>& trains = work.trains;
   trains.resize(atoms_.size());
   for (Spectrum& x : trains) x.resize(bins);
-  for (std::size_t a = 0; a < atoms_.size(); ++a) {
-    const Atom& atom = atoms_[a];
-    std::fill(padded.begin(), padded.end(), 0.0);
-    for (int j = atom.first_shift; j <= atom.last_shift; ++j) {
-      const double x = c[atom.offset + j - atom.first_shift];
-      padded[j * stride_] = x;
+  ParallelFor(kLanes, [&](std::size_t lane) {
+    std::vector<double>& padded = work.lane_padded[lane];
+    padded.resize(length);
+    for (std::size_t a = lane; a < atoms_.size(); a += kLanes) {
+      const Atom& atom = atoms_[a];
+      std::fill(padded.begin(), padded.end(), 0.0);
+      for (int j = atom.first_shift; j <= atom.last_shift; ++j) {
+        const double x = c[atom.offset + j - atom.first_shift];
+        padded[j * stride_] = x;
+      }
+      work.lane_fft[lane].fwd(trains[a].data(), padded.data(), length);
     }
-    work.fft.fwd(trains[a].data(), padded.data(), length);
-  }
+  });
 }
 
 bool ExcitationDictionary::Responses(DesignCriterion criterion, const Smoothing* smoothing,
                                      Forward* forward) const {
   const int n = samples_, length = fft_length_, bins = length / 2 + 1;
   Work& work = *work_;
-  std::vector<double>& padded = work.padded;
   const std::vector<Spectrum>& trains = work.trains;
   const int vector_count = static_cast<int>(vectors_.size());
   forward->sensitivities.resize(vector_count);
   forward->inverses.resize(vector_count);
   forward->criteria.resize(vector_count);
   forward->exact_criteria.resize(vector_count);
-  Spectrum& sum = work.sum;
-  sum.resize(bins);
   for (int v = 0; v < vector_count; ++v) {
     const Vector& vec = vectors_[v];
     Eigen::MatrixXd s(2 * n, 7);
     // The angle limit is the prior's (v = 0): the other vectors enter the criterion only.
     if (v == 0) forward->angles.resize(2 * n);
-    for (int q = v == 0 ? 0 : 2; q < kSequences; ++q) {
-      std::fill(sum.begin(), sum.end(), std::complex<double>(0.0));
-      for (std::size_t a = 0; a < atoms_.size(); ++a) {
-        const Spectrum& r = vec.spectra[a][q];
-        const Spectrum& x = trains[a];
-        for (int b = 0; b < bins; ++b) sum[b] += x[b] * r[b];
+    const int first = v == 0 ? 0 : 2;
+    ParallelFor(kLanes, [&](std::size_t lane) {
+      Spectrum& lane_sum = work.lane_sum[lane];
+      std::vector<double>& lane_padded = work.lane_padded[lane];
+      lane_sum.resize(bins);
+      lane_padded.resize(length);
+      for (int q = first + static_cast<int>(lane); q < kSequences; q += kLanes) {
+        std::fill(lane_sum.begin(), lane_sum.end(), std::complex<double>(0.0));
+        for (std::size_t a = 0; a < atoms_.size(); ++a) {
+          const Spectrum& r = vec.spectra[a][q];
+          const Spectrum& x = trains[a];
+          for (int b = 0; b < bins; ++b) lane_sum[b] += x[b] * r[b];
+        }
+        work.lane_fft[lane].inv(lane_padded.data(), lane_sum.data(), length);
+        const int row = q % 2;
+        if (q < 2) {
+          for (int k = 0; k < n; ++k) forward->angles[2 * k + row] = lane_padded[k];
+        } else {
+          const int i = (q - 2) / 2;
+          for (int k = 0; k < n; ++k) s(2 * k + row, i) = lane_padded[k] * vec.scale[i];
+        }
       }
-      work.fft.inv(padded.data(), sum.data(), length);
-      const int row = q % 2;
-      if (q < 2) {
-        for (int k = 0; k < n; ++k) forward->angles[2 * k + row] = padded[k];
-      } else {
-        const int i = (q - 2) / 2;
-        for (int k = 0; k < n; ++k) s(2 * k + row, i) = padded[k] * vec.scale[i];
-      }
-    }
+    });
     s -= vec.initial_state_basis * (vec.initial_state_basis.transpose() * s);
     const Eigen::Matrix<double, 7, 7> fisher = s.transpose() * s;
     const Eigen::LLT<Eigen::Matrix<double, 7, 7>> llt(fisher);
@@ -400,12 +422,9 @@ void ExcitationDictionary::ResponseAdjoints(DesignCriterion criterion, const Smo
                                             const Eigen::VectorXd& limit_weights) const {
   const int n = samples_, length = fft_length_, bins = length / 2 + 1;
   Work& work = *work_;
-  std::vector<double>& padded = work.padded;
   std::vector<Spectrum>& back = work.back;
   back.resize(atoms_.size());
   for (Spectrum& x : back) x.assign(bins, std::complex<double>(0.0));
-  Spectrum& w = work.w;
-  w.resize(bins);
   const int vector_count = static_cast<int>(vectors_.size());
   for (int v = 0; v < vector_count; ++v) {
     const Vector& vec = vectors_[v];
@@ -414,24 +433,37 @@ void ExcitationDictionary::ResponseAdjoints(DesignCriterion criterion, const Smo
     g *= dlogc;
     Eigen::MatrixXd ds = 2.0 * forward.sensitivities[v] * g;
     ds -= vec.initial_state_basis * (vec.initial_state_basis.transpose() * ds);
-    for (int q = v == 0 ? 0 : 2; q < kSequences; ++q) {
-      const int row = q % 2;
-      std::fill(padded.begin(), padded.end(), 0.0);
-      if (q < 2) {
-        for (int k = 0; k < n; ++k) {
-          padded[k] = limit_weights[2 * k + row] / options_.max_angle_rad;
+    const int first = v == 0 ? 0 : 2;
+    // Each sequence's FFT (lanes), then each atom's sum over the sequences in their order.
+    work.sequence_w.resize(kSequences);
+    ParallelFor(kLanes, [&](std::size_t lane) {
+      std::vector<double>& lane_padded = work.lane_padded[lane];
+      lane_padded.resize(length);
+      for (int q = first + static_cast<int>(lane); q < kSequences; q += kLanes) {
+        const int row = q % 2;
+        std::fill(lane_padded.begin(), lane_padded.end(), 0.0);
+        if (q < 2) {
+          for (int k = 0; k < n; ++k) {
+            lane_padded[k] = limit_weights[2 * k + row] / options_.max_angle_rad;
+          }
+        } else {
+          const int i = (q - 2) / 2;
+          for (int k = 0; k < n; ++k) lane_padded[k] = ds(2 * k + row, i) * vec.scale[i];
         }
-      } else {
-        const int i = (q - 2) / 2;
-        for (int k = 0; k < n; ++k) padded[k] = ds(2 * k + row, i) * vec.scale[i];
+        work.sequence_w[q].resize(bins);
+        work.lane_fft[lane].fwd(work.sequence_w[q].data(), lane_padded.data(), length);
       }
-      work.fft.fwd(w.data(), padded.data(), length);
-      for (std::size_t a = 0; a < atoms_.size(); ++a) {
-        const Spectrum& r = vec.spectra[a][q];
+    });
+    ParallelFor(kLanes, [&](std::size_t lane) {
+      for (std::size_t a = lane; a < atoms_.size(); a += kLanes) {
         Spectrum& out = back[a];
-        for (int b = 0; b < bins; ++b) out[b] += w[b] * std::conj(r[b]);
+        for (int q = first; q < kSequences; ++q) {
+          const Spectrum& r = vec.spectra[a][q];
+          const Spectrum& wq = work.sequence_w[q];
+          for (int b = 0; b < bins; ++b) out[b] += wq[b] * std::conj(r[b]);
+        }
       }
-    }
+    });
   }
 }
 
