@@ -9,6 +9,7 @@
 #include "core/excitation.h"
 #include "core/parameters.h"
 #include "solvers/cramer_rao_bound.h"
+#include "tests/support/threads_variable.h"
 
 namespace hosmid {
 namespace {
@@ -72,6 +73,23 @@ TEST(ExcitationDictionaryTest, GradientMatchesFiniteDifferences) {
       EXPECT_GT(checked, 10);
     }
   }
+}
+
+// The sequences' FFTs run in two lanes on two threads: objective and gradient are the one-
+// thread ones bit for bit (each sequence computed alike, the adjoints summed in order).
+TEST(ExcitationDictionaryTest, TwoThreadsAreOneThreadBitForBit) {
+  const ExcitationDictionary &d = RobustDictionary();
+  const Eigen::VectorXd c = d.Start(0.4, 0.2, 3);
+  const ExcitationDictionary::Smoothing smoothing{8.0, 16.0};
+  auto run = [&](const char *threads, Eigen::VectorXd *gradient) {
+    testing::ThreadsVariable v(threads);
+    return d.Objective(c, DesignCriterion::kMinimax, smoothing, gradient);
+  };
+  Eigen::VectorXd one, two;
+  const double a = run("1", &one), b = run("2", &two);
+  ASSERT_TRUE(std::isfinite(a));
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(one, two);
 }
 
 // The objective does not change when the torques are scaled (F(sc) = s² F(c)).
