@@ -34,6 +34,24 @@ constexpr int kSequences = 16;  // θ, ψ, ∂θ/∂p_i, ∂ψ/∂p_i (i = 0 …
 using Spectrum = std::vector<std::complex<double>>;
 
 // Smallest 2^a 3^b 5^c ≥ n (a ≥ 1): a fast length for the FFT.
+// out[b] += x[b] · r[b] (conjugate: x[b] · r̄[b]) for b < bins, in real arithmetic:
+// std::complex's operator* guards against NaN results (C99 Annex G) with a branch and a
+// library call per product, which keeps these loops — most of a design's time — scalar.
+// (The standard lets a complex<double> array be read as its interleaved real and imaginary
+// parts.)
+void AddProducts(std::complex<double>* out, const std::complex<double>* x, const std::complex<double>* r, int bins,
+                 bool conjugate) {
+  double* o = reinterpret_cast<double*>(out);
+  const double* a = reinterpret_cast<const double*>(x);
+  const double* c = reinterpret_cast<const double*>(r);
+  const double sign = conjugate ? -1.0 : 1.0;
+  for (int b = 0; b < bins; ++b) {
+    const double ar = a[2 * b], ai = a[2 * b + 1], cr = c[2 * b], ci = sign * c[2 * b + 1];
+    o[2 * b] += ar * cr - ai * ci;
+    o[2 * b + 1] += ar * ci + ai * cr;
+  }
+}
+
 int FftLength(int n) {
   for (int length = std::max(2, n);; ++length) {
     int m = length;
@@ -329,9 +347,7 @@ bool ExcitationDictionary::Responses(DesignCriterion criterion, const Smoothing*
       for (int q = first + static_cast<int>(lane); q < kSequences; q += kLanes) {
         std::fill(lane_sum.begin(), lane_sum.end(), std::complex<double>(0.0));
         for (std::size_t a = 0; a < atoms_.size(); ++a) {
-          const Spectrum& r = vec.spectra[a][q];
-          const Spectrum& x = trains[a];
-          for (int b = 0; b < bins; ++b) lane_sum[b] += x[b] * r[b];
+          AddProducts(lane_sum.data(), trains[a].data(), vec.spectra[a][q].data(), bins, false);
         }
         work.lane_fft[lane].inv(lane_padded.data(), lane_sum.data(), length);
         const int row = q % 2;
@@ -458,9 +474,7 @@ void ExcitationDictionary::ResponseAdjoints(DesignCriterion criterion, const Smo
       for (std::size_t a = lane; a < atoms_.size(); a += kLanes) {
         Spectrum& out = back[a];
         for (int q = first; q < kSequences; ++q) {
-          const Spectrum& r = vec.spectra[a][q];
-          const Spectrum& wq = work.sequence_w[q];
-          for (int b = 0; b < bins; ++b) out[b] += wq[b] * std::conj(r[b]);
+          AddProducts(out.data(), work.sequence_w[q].data(), vec.spectra[a][q].data(), bins, true);
         }
       }
     });
