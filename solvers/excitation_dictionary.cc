@@ -486,7 +486,6 @@ void ExcitationDictionary::CoefficientGradient(const Eigen::VectorXd& limit_weig
   const int n = samples_, length = fft_length_;
   const Eigen::Index m = torque_envelope_.size();
   Work& work = *work_;
-  std::vector<double>& padded = work.padded;
   // The torque ratios: ∂J/∂c += Tᵀ (∂J/∂τ).
   for (int ch = 0; ch < 2; ++ch) {
     Eigen::VectorXd dtau = limit_weights.segment(2 * n + ch * m, m);
@@ -499,14 +498,19 @@ void ExcitationDictionary::CoefficientGradient(const Eigen::VectorXd& limit_weig
       *gradient += torque_matrix_[1].transpose() * dtau;
     }
   }
-  // The responses: each atom's adjoint spectrum back to its shifts' coefficients.
-  for (std::size_t a = 0; a < atoms_.size(); ++a) {
-    const Atom& atom = atoms_[a];
-    work.fft.inv(padded.data(), work.back[a].data(), length);
-    for (int j = atom.first_shift; j <= atom.last_shift; ++j) {
-      (*gradient)[atom.offset + j - atom.first_shift] += padded[j * stride_];
+  // The responses: each atom's adjoint spectrum back to its shifts' coefficients (each
+  // atom its own coefficients: the lanes write disjoint entries).
+  ParallelFor(kLanes, [&](std::size_t lane) {
+    std::vector<double>& padded = work.lane_padded[lane];
+    padded.resize(length);
+    for (std::size_t a = lane; a < atoms_.size(); a += kLanes) {
+      const Atom& atom = atoms_[a];
+      work.lane_fft[lane].inv(padded.data(), work.back[a].data(), length);
+      for (int j = atom.first_shift; j <= atom.last_shift; ++j) {
+        (*gradient)[atom.offset + j - atom.first_shift] += padded[j * stride_];
+      }
     }
-  }
+  });
 }
 
 void ExcitationDictionary::Torques(const Eigen::VectorXd& c, const std::vector<double>& t,
