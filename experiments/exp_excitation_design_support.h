@@ -17,6 +17,7 @@
 #include "core/parameters.h"
 #include "experiments/support/experiment.h"
 #include "experiments/support/pipelines.h"
+#include "solvers/excitation_design.h"
 #include "experiments/support/study.h"
 #include "solvers/excitation_design.h"
 #include "solvers/simulator.h"
@@ -34,7 +35,7 @@ struct Spec {
   double duration_s = 10.0;                // record length, s
   double rate_hz = 3000.0;                 // sample rate, Hz
   std::vector<double> sigmas{1e-6, 1e-5};  // noise levels 1σ of the Monte Carlo fits, rad
-  int evaluations = 450;                   // design budget per design (the command's default)
+  int evaluations = ExcitationDesignOptions{}.max_evaluations;  // design budget per design (the command's default)
   int paper_seeds = 10;                    // noise seeds of part 3 at σ = 1e-6 (median)
   std::uint64_t phase_seed = 7;            // seed of the random-phase multisine's phases
   double plot_seconds = 3.0;               // length of the time-series plots, s

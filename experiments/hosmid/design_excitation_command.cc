@@ -56,7 +56,7 @@ struct DesignArguments {
   std::string prior_spread = "0";
   std::string report;
   std::string assess_at;  // "" = only the prior; else 'paper' or a parameters JSON
-  std::string evaluations = "900";
+  std::string evaluations = std::to_string(ExcitationDesignOptions{}.max_evaluations);
   std::string frequencies = "6";
   std::string min_frequency_hz;  // "" = 0.5 × the nutation frequency
   std::string spacing_s = "0";
