@@ -205,6 +205,7 @@ StudyResults<Fit> RunFits(const CommonOptions& common, const Spec& spec, const R
                  f.usable = id.usable();
                  f.converged = f.usable && id.summary.status == StatusCode::kSuccess;
                  f.status = std::string(ToString(id.summary.status));
+                 f.message = id.summary.message;
                  if (f.usable) f.estimate = ToVector(id.summary.estimate.parameters);
                  return f;
                },

@@ -312,7 +312,7 @@ Assessment AssessmentFromJson(const nlohmann::json& j) {
 
 nlohmann::json FitToJson(const Fit& f) {
   return {{"estimate", ParameterVectorJson(f.estimate)}, {"usable", f.usable},
-          {"converged", f.converged}, {"status", f.status},
+          {"converged", f.converged}, {"status", f.status}, {"message", f.message},
           {"seconds", f.seconds}};
 }
 Fit FitFromJson(const nlohmann::json& j) {
@@ -321,6 +321,7 @@ Fit FitFromJson(const nlohmann::json& j) {
   f.usable = j.at("usable").get<bool>();
   f.converged = j.at("converged").get<bool>();
   f.status = j.at("status").get<std::string>();
+  f.message = j.value("message", std::string());  // absent in trial files before 2026-12-24
   f.seconds = TrialDouble(j.at("seconds"));
   return f;
 }

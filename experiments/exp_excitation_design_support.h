@@ -100,6 +100,7 @@ struct Fit {  // one output-error fit
   bool usable = false;     // Summary::IsUsable (kSuccess or kNotConverged)
   bool converged = false;  // kSuccess: the fit reached the noise level (the RMSE's fits)
   std::string status;
+  std::string message;   // the Summary's message (why a fit did not converge)
   double seconds = 0.0;  // wall time: differs from run to run
 };
 nlohmann::json FitToJson(const Fit& f);
