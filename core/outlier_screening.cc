@@ -11,6 +11,7 @@
 
 #include "core/differentiate_recording.h"
 #include "core/memo.h"
+#include "core/parallel.h"
 #include "core/savitzky_golay.h"
 
 namespace hosmid {
@@ -214,8 +215,10 @@ OutlierReport ScreenRecording(Recording* recording, const OutlierScreeningOption
   std::string why;
   if (!options.IsValid(&why)) throw std::invalid_argument(why);
   OutlierReport report;
-  SpikeScreen theta = ScreenSpikes(recording->theta, options);
-  SpikeScreen psi = ScreenSpikes(recording->psi, options);
+  SpikeScreen theta, psi;
+  ParallelFor(2, [&](std::size_t c) {  // the channels side by side (each its own screen)
+    (c == 0 ? theta : psi) = ScreenSpikes(c == 0 ? recording->theta : recording->psi, options);
+  });
   report.too_many = theta.too_many || psi.too_many;
   report.theta = theta.indices;
   report.psi = psi.indices;

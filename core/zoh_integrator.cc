@@ -23,10 +23,8 @@ int AutomaticSubsteps(const Parameters& p, double sample_time_s) {
 
 namespace {
 
-// The measured angles [θ_0, ψ_0, θ_1, …] of the model from x0 with `substeps` steps per
-// interval; empty if it diverges.
-std::vector<double> Angles(const ModelParameters<double>& m, const State4d& x0, const std::vector<double>& t,
-                           const std::vector<Eigen::Vector2d>& torque, int substeps) {
+std::vector<double> ComputeAngles(const ModelParameters<double>& m, const State4d& x0, const std::vector<double>& t,
+                                  const std::vector<Eigen::Vector2d>& torque, int substeps) {
   std::vector<double> y(2 * t.size());
   const bool finite = IntegrateHeldTorques<double>(
       m, x0, t, torque, substeps,
@@ -40,6 +38,31 @@ std::vector<double> Angles(const ModelParameters<double>& m, const State4d& x0, 
   return y;
 }
 
+RecentResults<std::vector<double>>& AnglesMemo() {
+  static RecentResults<std::vector<double>> memo(2);
+  return memo;
+}
+
+std::uint64_t RecordHash(const std::vector<double>& t, const std::vector<Eigen::Vector2d>& torque) {
+  return HashBytes(torque.data(), torque.size() * sizeof(Eigen::Vector2d), HashBytes(t.data(), t.size() * sizeof(double)));
+}
+
+}  // namespace
+
+std::vector<double> ModelAngles(const ModelParameters<double>& m, const State4d& x0, const std::vector<double>& t,
+                                const std::vector<Eigen::Vector2d>& torque, int substeps) {
+  std::vector<double> key;
+  AppendModelKey(m, &key);
+  key.insert(key.end(), {x0[0], x0[1], x0[2], x0[3], static_cast<double>(substeps), static_cast<double>(t.size()),
+                         HashKey(RecordHash(t, torque))});
+  if (std::optional<std::vector<double>> known = AnglesMemo().Find(key)) return *std::move(known);
+  std::vector<double> y = ComputeAngles(m, x0, t, torque, substeps);
+  AnglesMemo().Remember(std::move(key), y);
+  return y;
+}
+
+namespace {
+
 // AccurateSubsteps' answers: the pipeline asks the same question several times (the
 // start's residual, the fit's substeps, the residual tests), each asking three passes over
 // the record. The key: the model's numbers and flags, x0, the tolerance, the record.
@@ -48,8 +71,7 @@ std::vector<double> SubstepsKey(const ModelParameters<double>& m, const State4d&
   std::vector<double> key;
   AppendModelKey(m, &key);
   key.insert(key.end(), {x0[0], x0[1], x0[2], x0[3], tolerance_rad, static_cast<double>(t.size())});
-  key.push_back(HashKey(HashBytes(torque.data(), torque.size() * sizeof(Eigen::Vector2d),
-                                  HashBytes(t.data(), t.size() * sizeof(double)))));
+  key.push_back(HashKey(RecordHash(t, torque)));
   return key;
 }
 
@@ -67,7 +89,7 @@ int AccurateSubstepsUncached(const ModelParameters<double>& model, int m, const 
   // at a time.
   std::vector<double> coarse, finer;
   ParallelFor(2, [&](std::size_t i) {
-    (i == 0 ? coarse : finer) = Angles(model, x0, t, torque, i == 0 ? m : std::min(2 * m, kMaxSubsteps));
+    (i == 0 ? coarse : finer) = ModelAngles(model, x0, t, torque, i == 0 ? m : std::min(2 * m, kMaxSubsteps));
   });
   while (!coarse.empty() && !finer.empty()) {
     double difference = 0.0;
@@ -76,7 +98,7 @@ int AccurateSubstepsUncached(const ModelParameters<double>& model, int m, const 
     m = std::min(2 * m, kMaxSubsteps);
     if (m >= kMaxSubsteps) return m;
     coarse = std::move(finer);
-    finer = Angles(model, x0, t, torque, std::min(2 * m, kMaxSubsteps));
+    finer = ModelAngles(model, x0, t, torque, std::min(2 * m, kMaxSubsteps));
   }
   return m;
 }

@@ -218,6 +218,14 @@ inline constexpr double kIntegratorToleranceRad = 1e-9;
 int AccurateSubsteps(const Parameters& p, const State4d& x0, const std::vector<double>& t,
                      const std::vector<Eigen::Vector2d>& torque, double tolerance_rad = kIntegratorToleranceRad);
 
+/// The measured angles [θ_0, ψ_0, θ_1, …] of the model `m` from x(t_0) = x0 on the grid t
+/// under the held torques, RK4 with `substeps` steps per interval; empty if it diverges.
+/// The last two answers are remembered (keyed bit for bit by the model, x0, the substeps
+/// and a hash of t and the torques): AccurateSubsteps asks through it, so the residuals
+/// of an estimate whose substeps it has just checked cost no further pass.
+std::vector<double> ModelAngles(const ModelParameters<double>& m, const State4d& x0, const std::vector<double>& t,
+                                const std::vector<Eigen::Vector2d>& torque, int substeps);
+
 /// The states x(t_k) of the nonlinear model for `p` under the zero-order-held profile
 /// `u` from x(t_0) = x0, in double precision. The result stops at the first non-finite
 /// state (so it may be shorter than u when the model diverges). Throws

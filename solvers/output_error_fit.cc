@@ -519,17 +519,25 @@ std::vector<double> ComputeOutputErrorResiduals(const OutputErrorData& data, con
     const std::vector<Eigen::Vector2d> u(data.torque.begin() + static_cast<std::ptrdiff_t>(from),
                                          data.torque.begin() + static_cast<std::ptrdiff_t>(to));
     const int steps = substeps > 0 ? substeps : t.size() >= 2 ? AccurateSubsteps(p, x, t, u) : 1;
-    std::vector<double> measured;
-    PredictorInput predictor;
-    if (disturbance) {
-      for (std::size_t k = from; k < to; ++k) measured.insert(measured.end(), {data.theta_measured[k], data.psi_measured[k]});
-      predictor.measured = measured.data();
-      predictor.excluded = data.excluded.empty() ? nullptr : data.excluded.data() + from;
-      predictor.disturbance = *disturbance;
-      predictor.sample_time_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+    if (!disturbance) {
+      // The angles through ModelAngles (remembered: AccurateSubsteps has usually just
+      // integrated this model at these substeps).
+      const std::vector<double> y = ModelAngles(model, x, t, u, steps);
+      if (y.empty()) return {};
+      for (std::size_t k = from; k < to; ++k) {
+        r[2 * k] = y[2 * (k - from)] - data.theta_measured[k];
+        r[2 * k + 1] = y[2 * (k - from) + 1] - data.psi_measured[k];
+      }
+      continue;
     }
-    const OutputTrajectory y = ComputeOutputTrajectory(model, x, t, u, steps, SensitivityLayout{}, false,
-                                                       disturbance ? &predictor : nullptr);
+    std::vector<double> measured;
+    for (std::size_t k = from; k < to; ++k) measured.insert(measured.end(), {data.theta_measured[k], data.psi_measured[k]});
+    PredictorInput predictor;
+    predictor.measured = measured.data();
+    predictor.excluded = data.excluded.empty() ? nullptr : data.excluded.data() + from;
+    predictor.disturbance = *disturbance;
+    predictor.sample_time_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+    const OutputTrajectory y = ComputeOutputTrajectory(model, x, t, u, steps, SensitivityLayout{}, false, &predictor);
     if (!y.finite) return {};
     for (std::size_t k = from; k < to; ++k) {
       r[2 * k] = y.outputs[static_cast<Eigen::Index>(2 * (k - from))] - data.theta_measured[k];

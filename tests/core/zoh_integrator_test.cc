@@ -139,5 +139,28 @@ TEST(ZohIntegratorTest, StopsAtDivergence) {
   for (const State4d& s : x) EXPECT_TRUE(s.allFinite());
 }
 
+// ModelAngles (remembered): the angles of the double-precision integration bit for bit,
+// the same when asked again, other substeps or another x0 a different answer.
+TEST(ZohIntegratorTest, ModelAnglesAreTheIntegrationsAnglesAndRememberedOnesAreToo) {
+  const Parameters p = Parameters::Paper();
+  const std::vector<double> t = UniformTimeGrid(0.5, 3000.0);
+  const TorqueProfile u = MultisineExcitation(t);
+  std::vector<Eigen::Vector2d> torque;
+  for (std::size_t k = 0; k < t.size(); ++k) torque.push_back({u.tau1[k], u.tau2[k]});
+  const State4d x0(1e-3, 0.0, -2e-3, 0.1);
+  const std::vector<State4d> states = IntegrateHeldTorques(p, u, x0, 2);
+  std::vector<double> expected;
+  const ModelParameters<double> m = ToModel(p);
+  for (const State4d& x : states) {
+    const Eigen::Vector2d y = MeasuredAngles<double>(x, m);
+    expected.insert(expected.end(), {y[0], y[1]});
+  }
+  EXPECT_EQ(ModelAngles(m, x0, t, torque, 2), expected);
+  EXPECT_EQ(ModelAngles(m, x0, t, torque, 2), expected);  // remembered
+  EXPECT_NE(ModelAngles(m, x0, t, torque, 3), expected);
+  EXPECT_NE(ModelAngles(m, State4d(1e-3, 0.0, -2e-3, 0.2), t, torque, 2), expected);
+  EXPECT_EQ(ModelAngles(m, x0, t, torque, 2), expected);
+}
+
 }  // namespace
 }  // namespace hosmid
