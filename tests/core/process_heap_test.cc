@@ -11,17 +11,26 @@
 
 #include <gtest/gtest.h>
 
+// The sanitizers replace malloc (GCC says so with __SANITIZE_*__, clang with __has_feature).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define HOSMID_SANITIZER_ALLOCATOR 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define HOSMID_SANITIZER_ALLOCATOR 1
+#endif
+#endif
+
 namespace hosmid {
 namespace {
 
-long MinorFaults() {
+[[maybe_unused]] long MinorFaults() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_minflt;
 }
 
 // Page faults of allocating, writing and freeing `bytes`.
-long FaultsOfOneArray(std::size_t bytes) {
+[[maybe_unused]] long FaultsOfOneArray(std::size_t bytes) {
   const long before = MinorFaults();
   auto* p = static_cast<unsigned char*>(std::malloc(bytes));
   EXPECT_NE(p, nullptr);
@@ -33,7 +42,7 @@ long FaultsOfOneArray(std::size_t bytes) {
 }
 
 TEST(ProcessHeapTest, FreedArraysAreServedAgainWithoutPageFaults) {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if defined(HOSMID_SANITIZER_ALLOCATOR)
   GTEST_SKIP() << "the sanitizers' allocator is not glibc's";
 #elif !defined(__GLIBC__)
   GTEST_SKIP() << "not glibc";
