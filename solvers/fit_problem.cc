@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -36,50 +37,69 @@ TrajectoryCost::TrajectoryCost(const OutputErrorData& data, std::size_t begin, s
   mutable_parameter_block_sizes()->push_back(coordinates.size());
 }
 
+namespace {
+
+bool SameZ(const Eigen::VectorXd& at, const double* z, int m) {
+  return at.size() == m && std::equal(at.data(), at.data() + m, z);
+}
+
+}  // namespace
+
+bool TrajectoryCost::EnsureResiduals(const double* z) const {
+  const int m = coordinates_.size();
+  if (SameZ(residual_z_, z, m)) return true;
+  residual_z_.resize(0);
+  residual_values_.resize(measured_.size());
+  if (!ResidualPass(z, residual_values_.data())) return false;
+  residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+  return true;
+}
+
+bool TrajectoryCost::EnsureJacobian(const double* z) const {
+  const int m = coordinates_.size();
+  // Ceres asks for the Jacobian at the same point more than once (the first point of a
+  // stage that continues the last): the last compressed pair is kept.
+  if (SameZ(last_z_, z, m)) return true;
+  const double* accurate = nullptr;
+  if (jacobian_substeps_ != substeps_) {
+    // Residuals at `substeps` (usually those of the trial step Ceres just accepted), the
+    // sensitivities from the cheaper pass. With equal counts the Jet pass's values are
+    // the residual pass's, bit for bit.
+    if (!EnsureResiduals(z)) return false;
+    accurate = residual_values_.data();
+  }
+  last_z_.resize(0);
+  if (!JetPass(z, jacobian_substeps_, accurate, &last_compressed_)) return false;
+  last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
+  return true;
+}
+
+void TrajectoryCost::Prepare(const Eigen::VectorXd& z, bool jacobian) const {
+  if (jacobian) {
+    EnsureJacobian(z.data());
+  } else if (!SameZ(last_z_, z.data(), coordinates_.size())) {
+    EnsureResiduals(z.data());
+  }
+}
+
 bool TrajectoryCost::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double* z = parameters[0];
   const int m = coordinates_.size();
-  auto same = [m, z](const Eigen::VectorXd& at) { return at.size() == m && std::equal(at.data(), at.data() + m, z); };
   if (jacobians == nullptr || jacobians[0] == nullptr) {
     // The cost alone (Ceres' trial points, the fit's cost at its solution): ‖r‖ in the
     // first entry — from the last Jacobian point's factor, ‖[c; ρ]‖, when it is that point.
-    if (same(last_z_)) {
-      Eigen::Map<Eigen::VectorXd> out(residuals, m + 1);
+    Eigen::Map<Eigen::VectorXd> out(residuals, m + 1);
+    if (SameZ(last_z_, z, m)) {
       out.setZero();
       out[0] = last_compressed_.col(m).norm();
       return true;
     }
-    if (!same(residual_z_)) {
-      residual_z_.resize(0);
-      residual_values_.resize(measured_.size());
-      if (!ResidualPass(z, residual_values_.data())) return false;
-      residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-    }
-    Eigen::Map<Eigen::VectorXd> out(residuals, m + 1);
+    if (!EnsureResiduals(z)) return false;
     out.setZero();
     out[0] = residual_values_.norm();
     return true;
   }
-  // Ceres asks for the Jacobian at the same point more than once (the first point of a
-  // stage that continues the last): the last compressed pair is kept.
-  if (!same(last_z_)) {
-    const double* accurate = nullptr;
-    if (jacobian_substeps_ != substeps_) {
-      // Residuals at `substeps` (usually those of the trial step Ceres just accepted), the
-      // sensitivities from the cheaper pass. With equal counts the Jet pass's values are
-      // the residual pass's, bit for bit.
-      if (!same(residual_z_)) {
-        residual_z_.resize(0);
-        residual_values_.resize(measured_.size());
-        if (!ResidualPass(z, residual_values_.data())) return false;
-        residual_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-      }
-      accurate = residual_values_.data();
-    }
-    last_z_.resize(0);
-    if (!JetPass(z, jacobian_substeps_, accurate, &last_compressed_)) return false;
-    last_z_ = Eigen::Map<const Eigen::VectorXd>(z, m);
-  }
+  if (!EnsureJacobian(z)) return false;
   Eigen::VectorXd q, dq_dz;
   coordinates_.ToPhysical(z, &q, &dq_dz);
   // r̃ = [Q₁ᵀr; ρ], J̃ = [R diag(dq/dz); 0] (the class comment).
@@ -351,10 +371,32 @@ State4d FitProblem::RecordInitialState(std::size_t r) const {
   return points_[r].coordinates.InitialState(RecordQ(r));
 }
 
+class FitProblem::PrepareRecords final : public ceres::EvaluationCallback {
+ public:
+  explicit PrepareRecords(FitProblem* problem) : problem_(*problem) {}
+  void PrepareForEvaluation(bool evaluate_jacobians, bool /*new_evaluation_point*/) override {
+    FitProblem& p = problem_;
+    const std::size_t lanes = std::min<std::size_t>(p.costs_.size(), static_cast<std::size_t>(WorkerThreads()));
+    ParallelFor(lanes, [&](std::size_t lane) {
+      for (std::size_t r = lane; r < p.costs_.size(); r += lanes) {
+        const double* log = p.log_size_ > 0 ? p.z_log_[static_cast<std::size_t>(p.records_[r].log)].data() : nullptr;
+        p.costs_[r]->Prepare(p.z_shared_.data(), log, p.z_state_[r].data(), evaluate_jacobians);
+      }
+    });
+  }
+
+ private:
+  FitProblem& problem_;
+};
+
+FitProblem::~FitProblem() = default;
+
 bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<int>& substeps,
                      const std::vector<int>& jacobian_substeps, const ceres::Solver::Options& solver,
                      OutputErrorFitResult* result) {
   ceres::Problem::Options problem_options;
+  if (prepare_ == nullptr) prepare_ = std::make_unique<PrepareRecords>(this);
+  problem_options.evaluation_callback = prepare_.get();
   problem_ = std::make_unique<ceres::Problem>(problem_options);
   costs_.clear();
   blocks_.clear();
@@ -409,11 +451,11 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
   hold(z_shared_.data(), shared_size_, fixed_shared);
   for (Eigen::VectorXd& log : z_log_) hold(log.data(), log_size_, fixed_log);
   ceres::Solver::Options options = solver;
-  // Ceres evaluates residual blocks (records, segments) side by side, each thread with its
-  // own scratch of a block's Jacobian (2N × m): no more threads than blocks (one record:
-  // one). It sums the blocks' costs and gradients per thread, so the last bits may differ
-  // from one thread's (tests/solvers/parallel_fit_test.cc).
-  options.num_threads = std::max(1, std::min(WorkerThreads(), static_cast<int>(records_.size())));
+  // The records' passes run side by side in the evaluation callback (PrepareRecords);
+  // Ceres itself evaluates and sums the blocks on one thread. (With Ceres' own threads its
+  // per-thread sums of costs and gradients depended on which thread took which block:
+  // rank-deficient fits of the Quanser runs landed in a different place on every run.)
+  options.num_threads = 1;
   if (records_.size() >= kSchurRecords) {
     // The states first (each in one residual block), then the shared and the logs' blocks.
     options.linear_solver_type = ceres::DENSE_SCHUR;

@@ -55,6 +55,11 @@ class TrajectoryCost final : public ceres::CostFunction {
                  int substeps, int jacobian_substeps);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  // Computes what Evaluate at z will ask for (the residual pass, and with `jacobian` the
+  // Jet pass) into the caches, so that Evaluate only copies: FitProblem's evaluation
+  // callback runs this for every record side by side before Ceres evaluates them in order.
+  // A pass that diverges leaves the cache as it was (Evaluate then reports it).
+  void Prepare(const Eigen::VectorXd& z, bool jacobian) const;
 
   int jet_passes() const { return jet_passes_; }
   int double_passes() const { return double_passes_; }
@@ -71,6 +76,10 @@ class TrajectoryCost final : public ceres::CostFunction {
   };
   const CacheEntry* Find(const double* z, int substeps) const;
   bool ResidualPass(const double* z, double* residuals) const;
+  // The residuals at z at `substeps` into residual_values_ (kept if already there).
+  bool EnsureResiduals(const double* z) const;
+  // The compressed factor at z into last_compressed_ (kept if already there).
+  bool EnsureJacobian(const double* z) const;
   // The Jet pass with `substeps` RK4 steps per interval: *compressed = the (m + 1)² factor
   // [R c; 0 ρ] of the rows [S_k | r_k], r_k from `accurate_residuals` if given, else the
   // pass's own outputs; caches R. False if the model diverges.
@@ -112,6 +121,10 @@ class RecordCost final : public ceres::CostFunction {
              int log_size, double weight);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  // TrajectoryCost::Prepare at the record's z in these blocks.
+  void Prepare(const double* shared, const double* log, const double* state, bool jacobian) const {
+    inner_->Prepare(Gather(shared, log, state), jacobian);
+  }
 
   // The record's z from its blocks (log = nullptr when there is no log block).
   Eigen::VectorXd Gather(const double* shared, const double* log, const double* state) const;
@@ -141,6 +154,9 @@ class FitProblem {
   // `logs[r]` the index of its log. The shared columns take the first record's scales,
   // the log columns the scales of the log's first record, so that one z means one p.
   FitProblem(std::span<const FitRecord> records, std::vector<StartPoint> points);
+  ~FitProblem();
+  FitProblem(const FitProblem&) = delete;  // its evaluation callback points to it
+  FitProblem& operator=(const FitProblem&) = delete;
 
   std::size_t records() const { return records_.size(); }
   const Coordinates& coordinates(std::size_t r) const { return points_[r].coordinates; }
@@ -185,6 +201,12 @@ class FitProblem {
   // The blocks (the problems hold their data(): never resized after construction).
   Eigen::VectorXd z_shared_;
   std::vector<Eigen::VectorXd> z_log_, z_state_;
+  // Before each of Ceres' evaluations: every record's passes side by side (ParallelFor),
+  // each into its own cost's caches; Ceres then evaluates the blocks in order on one
+  // thread, so that its sums of costs and gradients — and the fit — do not depend on the
+  // threads' timing.
+  class PrepareRecords;
+  std::unique_ptr<PrepareRecords> prepare_;
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<const RecordCost*> costs_;  // owned by problem_
   std::vector<ceres::ResidualBlockId> blocks_;

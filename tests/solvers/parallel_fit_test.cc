@@ -126,6 +126,20 @@ TEST(ParallelSensitivitiesTest, ChunksArriveInOrderAndAreTheArrayPassBitForBit) 
   }
 }
 
+// The split pass gives the same rows on every call (no race between the halves), short
+// records (one partial chunk) and long ones alike.
+TEST(ParallelSensitivitiesTest, TheSplitPassIsTheSameOnEveryCall) {
+  Problem p = Extended();
+  for (std::size_t samples : {std::size_t{100}, p.t.size()}) {
+    Problem q = p;
+    q.t.resize(samples);
+    q.torque.resize(samples);
+    const std::vector<double> first = Pass(q, q.layout, nullptr, "2");
+    for (int i = 0; i < 20; ++i) ASSERT_EQ(Pass(q, q.layout, nullptr, "2"), first) << samples << " samples, call " << i;
+    EXPECT_EQ(Pass(q, q.layout, nullptr, "1"), first);
+  }
+}
+
 // A model that diverges ends the pass on both threads (neither waits for the other at a
 // chunk's end) and reports it.
 TEST(ParallelSensitivitiesTest, ADivergingPassEndsOnBothThreads) {
