@@ -402,7 +402,6 @@ double ExcitationDictionary::Evaluate(const Eigen::VectorXd& c, DesignCriterion 
                                       const Smoothing* smoothing, Eigen::VectorXd* gradient,
                                       Exact* exact) const {
   HOSMID_CHECK(c.size() == coefficients_);
-  work_->padded.assign(fft_length_, 0.0);
 
   // The spectra of the coefficient trains, the responses per vector (the 16 sequences,
   // then the projected relative sensitivities and F⁻¹), the limit ratios.

@@ -127,7 +127,7 @@ ceres::Solver::Options LevenbergMarquardtOptions(const OutputErrorFitOptions& op
   }
   o.gradient_tolerance = 0.0;
   o.max_num_line_search_step_size_iterations = 0;
-  o.num_threads = 1;  // FitProblem::Run gives it the cores when there are several blocks
+  o.num_threads = 1;  // the records' passes share the cores in FitProblem's evaluation callback
   ApplySolverLogging(&o);  // quiet unless --verbose (solvers/solver_logging.h)
   return o;
 }
@@ -519,15 +519,19 @@ std::vector<double> ComputeOutputErrorResiduals(const OutputErrorData& data, con
     const std::vector<Eigen::Vector2d> u(data.torque.begin() + static_cast<std::ptrdiff_t>(from),
                                          data.torque.begin() + static_cast<std::ptrdiff_t>(to));
     const int steps = substeps > 0 ? substeps : t.size() >= 2 ? AccurateSubsteps(p, x, t, u) : 1;
+    // The piece's residuals from its outputs y [θ, ψ, …].
+    auto subtract = [&](const double* y) {
+      for (std::size_t k = from; k < to; ++k) {
+        r[2 * k] = y[2 * (k - from)] - data.theta_measured[k];
+        r[2 * k + 1] = y[2 * (k - from) + 1] - data.psi_measured[k];
+      }
+    };
     if (!disturbance) {
       // The angles through ModelAngles (remembered: AccurateSubsteps has usually just
       // integrated this model at these substeps).
       const std::vector<double> y = ModelAngles(model, x, t, u, steps);
       if (y.empty()) return {};
-      for (std::size_t k = from; k < to; ++k) {
-        r[2 * k] = y[2 * (k - from)] - data.theta_measured[k];
-        r[2 * k + 1] = y[2 * (k - from) + 1] - data.psi_measured[k];
-      }
+      subtract(y.data());
       continue;
     }
     std::vector<double> measured;
@@ -539,10 +543,7 @@ std::vector<double> ComputeOutputErrorResiduals(const OutputErrorData& data, con
     predictor.sample_time_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
     const OutputTrajectory y = ComputeOutputTrajectory(model, x, t, u, steps, SensitivityLayout{}, false, &predictor);
     if (!y.finite) return {};
-    for (std::size_t k = from; k < to; ++k) {
-      r[2 * k] = y.outputs[static_cast<Eigen::Index>(2 * (k - from))] - data.theta_measured[k];
-      r[2 * k + 1] = y.outputs[static_cast<Eigen::Index>(2 * (k - from) + 1)] - data.psi_measured[k];
-    }
+    subtract(y.outputs.data());
   }
   return r;
 }

@@ -15,8 +15,9 @@
 // One residual block per record, r_k = w (y_k(p, offsets, x0) − ỹ_k) over its samples
 // (or a prefix of them: the horizon stages of a continuation), from TrajectoryCost: the
 // RK4 pass of core/zoh_integrator.h for the residuals and the Jet sensitivity pass of
-// solvers/output_sensitivities.h for the Jacobian, compressed to m + 1 rows per record. The next unknowns and residuals
-// (several initial states per record, a predictor's residual) are added here.
+// solvers/output_sensitivities.h for the Jacobian, compressed to m + 1 rows per record.
+// The next unknowns and residuals (several initial states per record, a predictor's
+// residual) are added here.
 
 #include <cstddef>
 #include <memory>
@@ -43,8 +44,8 @@ namespace hosmid::internal {
 // the same cost, gradient J̃ᵀr̃ = Jᵀr, Gauss–Newton matrix J̃ᵀJ̃ = JᵀJ and model cost of
 // every step as the 2N residuals, hence Levenberg–Marquardt's steps, up to rounding, for
 // O(m²) memory (and the pass's two chunks) instead of the 2N × m Jacobian and Ceres'
-// copies of it. A residual-only
-// evaluation (Ceres' trial points, which use the cost alone) returns r̃ = [‖r‖, 0, …].
+// copies of it. A residual-only evaluation (Ceres' trial points, which use the cost
+// alone) returns r̃ = [‖r‖, 0, …].
 // R is kept with the z it was taken at: the covariance and the CRLB at the solution
 // reuse it.
 class TrajectoryCost final : public ceres::CostFunction {
