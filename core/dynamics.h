@@ -25,6 +25,7 @@
 
 #include "core/parameters.h"
 #include "core/sin_cos.h"
+#include "core/tanh.h"
 
 namespace hosmid {
 
@@ -177,7 +178,6 @@ Eigen::Matrix<T, 2, 1> MeasuredAngles(const Eigen::Matrix<T, 4, 1>& x, const Mod
 template <typename T>
 Eigen::Matrix<T, 2, 1> NetTorques(const T& theta_d, const T& psi_d, const T& tau1, const T& tau2,
                                   const ModelParameters<T>& p) {
-  using std::tanh;
   Eigen::Matrix<T, 2, 1> u(tau1, tau2);
   if (p.has_bias) {
     u[0] += p.tau1_bias;
@@ -185,8 +185,8 @@ Eigen::Matrix<T, 2, 1> NetTorques(const T& theta_d, const T& psi_d, const T& tau
   }
   if (p.has_friction) {
     const double inverse_velocity = 1.0 / p.friction_velocity;
-    u[0] -= p.coulomb1 * tanh(theta_d * inverse_velocity);
-    u[1] -= p.coulomb2 * tanh(psi_d * inverse_velocity);
+    u[0] -= p.coulomb1 * Tanh(T(theta_d * inverse_velocity));
+    u[1] -= p.coulomb2 * Tanh(T(psi_d * inverse_velocity));
   }
   return u;
 }
