@@ -16,10 +16,12 @@
 #include <fmt/format.h>
 
 #include "core/model_structure.h"
+#include "core/parallel.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
 #include "estimators/output_error.h"
 #include "estimators/residual_diagnostics.h"
+#include "estimators/structure_screening.h"
 #include "solvers/output_error_fit.h"
 
 namespace hosmid {
@@ -115,11 +117,15 @@ double NoiseRatioOf(const Summary& s) {
                                                     : std::numeric_limits<double>::quiet_NaN();
 }
 
-// A candidate's record; `begin`: when its fit started.
-ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s,
-                           std::chrono::steady_clock::time_point begin) {
+// Seconds since `begin`.
+double SecondsSince(std::chrono::steady_clock::time_point begin) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+}
+
+// A candidate's record; wall_time_s: its fit's.
+ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s, double wall_time_s) {
   ModelCandidate c;
-  c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  c.wall_time_s = wall_time_s;
   c.structure = structure.ToString();
   const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
   if (d != nullptr && d->noise_model != "output") c.structure += " (" + d->noise_model + " noise)";
@@ -163,17 +169,6 @@ std::string WhatTheResidualsPointTo(const DifferentiatedDataset& dataset, const 
   return "the residuals are white and uncorrelated with the torques: noise that is larger than the angles' "
          "own noise estimate (not white or not Gaussian), rather than a missing effect";
 }
-
-// Groups the data can hardly tell apart, the first preferred: offsets and biases at small
-// deflections (b ≈ k·offset; a sensor zero is the commoner cause), a lag and a delay of
-// the same size (both shift the torque in time; a leading delay, which no lag can mimic,
-// wins clearly anyway). Which of the lag and the delay is preferred depends on the shift
-// (PreferredFirst): within a sample it is the logger's timing, a delay; longer, the
-// amplifier's dynamics, a lag.
-constexpr std::pair<ModelExtension, ModelExtension> kNearlyCollinearGroups[] = {
-    {ModelExtension::kOffsets, ModelExtension::kBias},
-    {ModelExtension::kLag, ModelExtension::kDelay},
-};
 
 // The pair in preference order, given the fit with the delay (if any): the delay first
 // when its |input_delay| is within one sample time T.
@@ -220,94 +215,14 @@ bool SpringsLookZero(const Summary& s) {
          IsIndistinguishableFromZero(s.estimate.parameters.k3, se[5]);
 }
 
-// A structure's score on the extended equation-error regression: Σ over the channels of
-// rows · ln(RSS / rows) (a BIC without its penalty; the equation errors are coloured by
-// the differentiation, so the penalty is an effect size instead); +∞ if it does not solve.
-double EquationErrorScore(const EquationErrorData& window, const ModelStructure& structure,
-                          const std::map<std::string, double>& fixed) {
-  const ExtendedRegressionResult r =
-      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
-  if (!r.status.usable() || r.rows == 0) return std::numeric_limits<double>::infinity();
-  double score = 0.0;
-  const double rows = static_cast<double>(r.rows);
-  for (double rss : r.residual_sum_squares) score += rows * std::log(std::max(rss, 1e-300) / rows);
-  return score;
-}
-
-// The structure a forward selection on the extended equation-error regression suggests,
-// from `from`: each round adds the group that lowers the score most, while it lowers it
-// by at least kEquationErrorGain × rows (about a 5 % smaller RSS in each channel). The
-// regression cannot see a delay (it is not linear in it) and cannot tell offsets from
-// biases (one constant per row): those are left to the output-error rounds (the bias
-// stands for both without springs, where an offset does nothing in the regression).
-// Last, springs the regression finds zero are removed (below).
-constexpr double kEquationErrorGain = 0.1;
-constexpr double kSpringEvidence = 20.0;
-
-// Whether the regression of `structure` clearly sees springs: k1 or k3 at least
-// kSpringEvidence of its standard error (below).
-bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structure,
-                 const std::map<std::string, double>& fixed) {
-  const ExtendedRegressionResult r =
-      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
-  if (!r.status.usable() || r.rows == 0) return true;
-  const double rows = static_cast<double>(r.rows);
-  const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
-  const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
-  return t1 >= kSpringEvidence || t3 >= kSpringEvidence;
-}
-
-ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
-                                       const std::map<std::string, double>& fixed) {
-  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
-  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return from;
-  ModelStructure current = from;
-  double score = EquationErrorScore(window, current, fixed);
-  const double gain = kEquationErrorGain * static_cast<double>(window.size());
-  while (true) {
-    ModelExtension winner = ModelExtension::kOffsets;
-    double round = std::numeric_limits<double>::infinity();
-    for (ModelExtension e : kAllModelExtensions) {
-      const bool constant = e == ModelExtension::kOffsets || e == ModelExtension::kBias;
-      if (current.Has(e) || e == ModelExtension::kDelay ||
-          (constant && (current.Has(ModelExtension::kOffsets) || current.Has(ModelExtension::kBias) ||
-                        e != (current.springs ? ModelExtension::kOffsets : ModelExtension::kBias))) ||
-          (e == ModelExtension::kGain && !GainsIdentifiable(fixed))) {
-        continue;
-      }
-      ModelStructure trial = current;
-      trial.Set(e);
-      const double value = EquationErrorScore(window, trial, fixed);
-      if (value < round) {
-        round = value;
-        winner = e;
-      }
-    }
-    if (!(round < score - gain)) break;
-    current.Set(winner);
-    score = round;
-  }
-  // Springs the regression does not clearly see (a spring-free gyroscope), with the
-  // groups above in (the nominal regression's springs absorb what a saturation or a gain
-  // does): removed, which conditions the fits of a drifting record far better; the
-  // output-error fit puts them back if its BIC wants them. Clearly: k1 or k3 at least
-  // kSpringEvidence of its standard error σ_e / √Σ angle² (σ_e the channel's
-  // equation-error RMS; a negative spring counts as none). The equation errors are
-  // coloured and biased by the derivative estimates, so this is an effect size, not a
-  // test: on the studies' records the paper's springs stand at 250–970, the spring-free
-  // gyroscopes' at −22…5.4.
-  if (current.springs && !fixed.count("k1") && !fixed.count("k3") && !SpringsSeen(window, current, fixed)) {
-    current.springs = false;
-  }
-  return current;
-}
-
 }  // namespace
 
 bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelStructure& structure,
                              const std::map<std::string, double>& fixed) {
-  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
-  return window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples) || SpringsSeen(window, structure, fixed);
+  // A missing effect biases the nominal regression's springs (a torque bias five times the
+  // spring torque: the bench-top record of docs/output_error.md): the groups it suggests
+  // are in when it looks at the springs.
+  return EquationErrorSuggestion(dataset, structure, fixed).springs;
 }
 
 namespace {
@@ -397,7 +312,54 @@ double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& da
   return SegmentLength(options_.segments, marginally_stable, Duration(dataset));
 }
 
+
 namespace {
+
+// Appends `text` to the note (once).
+void AddNote(std::string* note, const std::string& text) {
+  if (note->find(text) != std::string::npos) return;
+  *note += (note->empty() ? "" : "; ") + text;
+}
+
+// The other group of each nearly collinear pair (kNearlyCollinearGroups) in place of the
+// one the structure has, where the BIC says so; the preferred one kept when they cannot be
+// told apart (the note says so). `warm`: the swapped fit starts from *best's estimate (the
+// other group at its neutral value), else from the extended regression (`fit`: a
+// candidate's fit).
+template <typename Fit, typename Bic>
+void SwapNearlyCollinear(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
+                         const ModelStructure& forced, double sample_time_s, bool warm,
+                         const std::vector<ModelCandidate>& tried, const Fit& fit, const Bic& bic,
+                         ModelStructure* current, Summary* best, std::string* note) {
+  for (const auto& pair : kNearlyCollinearGroups) {
+    for (const auto& [has, swap] : {pair, std::pair{pair.second, pair.first}}) {
+      if (!current->Has(has) || current->Has(swap) || forced.Has(has)) continue;
+      ModelStructure trial = *current;
+      trial.Set(has, false);
+      trial.Set(swap);
+      // Compared already (a round fitted both of the pair on this structure).
+      const std::string name = trial.ToString();
+      if (std::any_of(tried.begin(), tried.end(), [&](const ModelCandidate& c) { return c.structure == name; })) {
+        break;
+      }
+      const hosmid::Estimate from = EquivalentStart(best->estimate, has, swap, trial, FitStartDefaults(ToOutputErrorData(dataset)));
+      Summary swapped = fit(trial, warm && best->IsUsable() ? &from : nullptr);
+      const Summary* delay_fit = has == ModelExtension::kDelay ? best : swap == ModelExtension::kDelay ? &swapped
+                                                                                                     : nullptr;
+      const ModelExtension preferred = PreferredFirst(pair, delay_fit, sample_time_s).first;
+      const double a = bic(swapped), b = bic(*best);
+      if (std::abs(a - b) < options.min_bic_decrease && swapped.IsUsable() && best->IsUsable()) {
+        AddNote(note, CannotTellApart(preferred, preferred == swap ? a : b, preferred == swap ? b : a));
+      }
+      const double margin = swap == preferred ? options.min_bic_decrease : -options.min_bic_decrease;
+      if (a < b + margin) {
+        *current = trial;
+        *best = std::move(swapped);
+      }
+      break;
+    }
+  }
+}
 
 // Effects that need each other (a gain and a saturation: neither alone fits) defeat a
 // selection one group at a time: the structure the equation-error regression suggests,
@@ -412,8 +374,8 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 template <typename Fit, typename Bic>
 ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
-                     const ModelStructure& forced, double sample_time_s, const Fit& fit, const Bic& bic,
-                     ModelStructure* current, Summary* best, std::string* note) {
+                     const ModelStructure& forced, double sample_time_s, const std::vector<ModelCandidate>* tried,
+                     const Fit& fit, const Bic& bic, ModelStructure* current, Summary* best, std::string* note) {
   const ModelStructure suggested = EquationErrorSuggestion(dataset, *current, options.fixed);
   const auto changes = [](const ModelStructure& s) { return s.Names().size() + (s.springs ? 0 : 1); };
   if (changes(suggested) >= changes(*current) + 2) {
@@ -428,31 +390,8 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
       *current = suggested;
       *best = std::move(s);
       // The regression sees a delay as a lag and offsets as biases: the other of each
-      // nearly collinear pair replaces the suggested one where the BIC says so (the
-      // preferred one kept when they cannot be told apart).
-      for (const auto& pair : kNearlyCollinearGroups) {
-        for (const auto& [has, swap] : {pair, std::pair{pair.second, pair.first}}) {
-          if (!current->Has(has) || current->Has(swap) || forced.Has(has)) continue;
-          ModelStructure trial = *current;
-          trial.Set(has, false);
-          trial.Set(swap);
-          Summary swapped = fit(trial, nullptr);
-          const Summary* delay_fit = has == ModelExtension::kDelay ? best : swap == ModelExtension::kDelay ? &swapped
-                                                                                                         : nullptr;
-          const ModelExtension preferred = PreferredFirst(pair, delay_fit, sample_time_s).first;
-          const double a = bic(swapped), b = bic(*best);
-          if (std::abs(a - b) < options.min_bic_decrease && swapped.IsUsable() && best->IsUsable()) {
-            *note += (note->empty() ? "" : "; ") + CannotTellApart(preferred, preferred == swap ? a : b,
-                                                                 preferred == swap ? b : a);
-          }
-          const double margin = swap == preferred ? options.min_bic_decrease : -options.min_bic_decrease;
-          if (a < b + margin) {
-            *current = trial;
-            *best = std::move(swapped);
-          }
-          break;
-        }
-      }
+      // nearly collinear pair replaces the suggested one where the BIC says so.
+      SwapNearlyCollinear(dataset, options, forced, sample_time_s, false, *tried, fit, bic, current, best, note);
       for (ModelExtension e : kAllModelExtensions) {
         if (!current->Has(e) || forced.Has(e)) continue;
         ModelStructure trial = *current;
@@ -483,6 +422,43 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
 
 }  // namespace
 
+
+std::vector<std::pair<Summary, double>> OutputErrorEstimator::FitEachAdded(
+    const DifferentiatedDataset& dataset, const Summary& best, const ModelStructure& current, bool warm,
+    const std::vector<ModelExtension>& groups, const FitPlan& plan) const {
+  std::vector<std::pair<Summary, double>> fitted(groups.size());
+  ParallelFor(groups.size(), [&](std::size_t i) {
+    const auto begin = std::chrono::steady_clock::now();
+    ModelStructure trial = current;
+    trial.Set(groups[i]);
+    // Where the first start fails, the other (not where the fit is ill-conditioned: the
+    // group is then collinear with the structure, whatever the start).
+    hosmid::Estimate from = best.estimate;
+    Summary s = FitStructure(dataset, warm ? &from : nullptr, trial, plan, Effort::kCandidate);
+    if (!s.IsUsable() && s.status != StatusCode::kIllConditioned && best.IsUsable()) {
+      s = FitStructure(dataset, warm ? nullptr : &from, trial, plan, Effort::kCandidate);
+    }
+    fitted[i] = {std::move(s), SecondsSince(begin)};
+  });
+  return fitted;
+}
+
+namespace {
+
+// The groups with a fixed parameter: in every structure model selection tries.
+ModelStructure GroupsOfFixedParameters(const std::map<std::string, double>& fixed) {
+  ModelStructure forced;
+  for (const auto& [name, value] : fixed) {
+    for (ModelExtension e : kAllModelExtensions) {
+      const std::vector<std::string_view> names = ExtensionParameterNames(e);
+      if (std::find(names.begin(), names.end(), name) != names.end()) forced.Set(e);
+    }
+  }
+  return forced;
+}
+
+}  // namespace
+
 // Forward selection: from the nominal fit (kept at once when its residual is at the
 // noise), add in each round the group that lowers the BIC most, while it lowers it by
 // at least min_bic_decrease. Nearly collinear groups (kNearlyCollinearGroups: offsets
@@ -491,20 +467,17 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
 // told apart. Last, springs that look zero are removed when the BIC says so.
 Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& dataset,
                                               const hosmid::Estimate* start, FitPlan plan) const {
-  ModelStructure forced;
-  for (const auto& [name, value] : options_.fixed) {
-    for (ModelExtension e : kAllModelExtensions) {
-      const std::vector<std::string_view> names = ExtensionParameterNames(e);
-      if (std::find(names.begin(), names.end(), name) != names.end()) forced.Set(e);
-    }
-  }
+  const ModelStructure forced = GroupsOfFixedParameters(options_.fixed);
   std::vector<ModelCandidate> candidates;
   // Fits one candidate, records it, returns its Summary.
   auto fit = [&](const ModelStructure& structure, const hosmid::Estimate* from, Effort effort) {
     const auto begin = std::chrono::steady_clock::now();
     Summary s = FitStructure(dataset, from, structure, plan, effort);
-    candidates.push_back(CandidateOf(structure, s, begin));
+    candidates.push_back(CandidateOf(structure, s, SecondsSince(begin)));
     return s;
+  };
+  auto candidate = [&](const ModelStructure& structure, const hosmid::Estimate* from) {
+    return fit(structure, from, Effort::kCandidate);
   };
   auto at_noise = [&](const Summary& s, double ratio) { return s.IsUsable() && NoiseRatioOf(s) <= ratio; };
   ModelStructure current = forced;
@@ -512,7 +485,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   auto with_noise_model = [&](Summary output) {
     const auto begin = std::chrono::steady_clock::now();
     Summary s = ChooseNoiseModel(dataset, current, std::move(output), &plan);
-    if (plan.noise == NoiseModel::kProcess) candidates.push_back(CandidateOf(current, s, begin));
+    if (plan.noise == NoiseModel::kProcess) candidates.push_back(CandidateOf(current, s, SecondsSince(begin)));
     return s;
   };
   auto bic = [&](const Summary& s) {
@@ -530,11 +503,8 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   std::string note;
   bool base_thorough = false;  // the base structure's thorough fit has run
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
-    auto candidate = [&](const ModelStructure& structure, const hosmid::Estimate* from) {
-      return fit(structure, from, Effort::kCandidate);
-    };
     const ModelStructure suggested =
-        AdoptSuggestion(dataset, options_, forced, sample_time_s, candidate, bic, &current, &best, &note);
+        AdoptSuggestion(dataset, options_, forced, sample_time_s, &candidates, candidate, bic, &current, &best, &note);
     if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio)) {
       // The regression sees no effect beyond the base structure, whose fit misses the
       // noise: a local minimum (or an effect no group models) — the base's thorough fit
@@ -551,22 +521,26 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
                         !at_noise(best, kInsufficientDataResidualRatio);
   if (!hopeless && !(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     while (true) {
-      // Every group not in the structure yet, each fitted added to it.
-      std::map<ModelExtension, Summary> tried;
+      // Every group not in the structure yet (the gains are identifiable only as gain/h:
+      // tried when h or a gain is fixed), those the score test finds promising first
+      // (PromisingGroups), each fitted added to the structure, side by side on the cores.
+      std::vector<ModelExtension> groups;
       for (ModelExtension e : kAllModelExtensions) {
-        // The gains are identifiable only as gain/h: tried when h or a gain is fixed.
-        if (current.Has(e) || (e == ModelExtension::kGain && !GainsIdentifiable(options_.fixed))) continue;
+        if (!current.Has(e) && (e != ModelExtension::kGain || GainsIdentifiable(options_.fixed))) groups.push_back(e);
+      }
+      groups = PromisingGroups(dataset, best, current, groups, plan, options_);
+      if (groups.empty()) break;
+      // The first round starts from the extended equation-error regression (the base
+      // fit's parameters are biased by the missing effect); later rounds from the current
+      // fit (its extensions kept, the new group's at 0).
+      std::vector<std::pair<Summary, double>> fitted =
+          FitEachAdded(dataset, best, current, best.IsUsable() && current != forced, groups, plan);
+      std::map<ModelExtension, Summary> tried;
+      for (std::size_t i = 0; i < groups.size(); ++i) {
         ModelStructure trial = current;
-        trial.Set(e);
-        // The first round starts from the extended equation-error regression (the base
-        // fit's parameters are biased by the missing effect); later rounds from the
-        // current fit (its extensions kept, the new group's at 0), and from the
-        // regression when that fails.
-        hosmid::Estimate warm = best.estimate;
-        const bool use_warm = best.IsUsable() && current != forced;
-        Summary s = fit(trial, use_warm ? &warm : nullptr, Effort::kCandidate);
-        if (use_warm && !s.IsUsable()) s = fit(trial, nullptr, Effort::kCandidate);
-        tried.emplace(e, std::move(s));
+        trial.Set(groups[i]);
+        candidates.push_back(CandidateOf(trial, fitted[i].first, fitted[i].second));
+        tried.emplace(groups[i], std::move(fitted[i].first));
       }
       ModelExtension winner = ModelExtension::kOffsets;
       double round_bic = std::numeric_limits<double>::infinity();
@@ -592,6 +566,12 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
       best = std::move(tried.at(winner));
       if (at_noise(best, options_.nominal_residual_ratio)) break;
     }
+  }
+  // Forward selection adds one group at a time to a structure that lacks the others, so a
+  // nearly collinear pair (offsets or biases, a delay or a lag) is decided on a poorer fit
+  // than the final one: each decided again there.
+  if (!hopeless && current != forced && best.IsUsable()) {
+    SwapNearlyCollinear(dataset, options_, forced, sample_time_s, true, candidates, candidate, bic, &current, &best, &note);
   }
   // Springs that the record says are zero: the group removed when the BIC says so.
   if (current.springs && SpringsLookZero(best)) {

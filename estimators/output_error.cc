@@ -20,6 +20,7 @@
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
 #include "estimators/sandwich_uncertainty.h"
+#include "solvers/extension_scores.h"
 #include "solvers/fit_segments.h"
 
 namespace hosmid {
@@ -119,6 +120,8 @@ class OutputErrorRun {
   // The global search replaces the start; false if it found no finite residual.
   bool GlobalStart();
   Summary GlobalSearchFailed();
+  // A candidate structure's fit whose start is unusable: a failure (no global search).
+  Summary CandidateStartFailed();
   // Levenberg–Marquardt from the start on the whole record, with a short iteration
   // budget (from a good start it converges in well under 10).
   // (whole_budget: up to fit.max_iterations, for a continuation.)
@@ -283,7 +286,6 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
 // The candidates of the scans: the delay in samples, the limits as fractions of the
 // channel's largest command.
 constexpr std::array<double, 9> kDelayScanSamples = {0.0, -0.25, 0.25, -0.5, 0.5, -0.75, 0.75, -1.0, 1.0};
-constexpr std::array<double, 8> kLimitScanFractions = {1.0, 0.85, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2};
 
 double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
   double best = std::isfinite(rms) ? rms : std::numeric_limits<double>::infinity();
@@ -332,6 +334,12 @@ Summary OutputErrorRun::GlobalSearchFailed() {
   summary_.message = fmt::format("{}; the global search found no finite residual",
                                  start_problem_.empty() ? "global search forced" : start_problem_);
   details_.used_global_search = true;
+  return TakeSummary();
+}
+
+Summary OutputErrorRun::CandidateStartFailed() {
+  summary_.status = StatusCode::kFailure;
+  summary_.message = fmt::format("{}; a candidate structure's fit runs no global search", start_problem_);
   return TakeSummary();
 }
 
@@ -488,36 +496,6 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
 
 }  // namespace
 
-OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data) {
-  OutputErrorData d;
-  d.t = data.t;
-  d.torque = data.torque;
-  d.theta_measured = data.theta_measured;
-  d.psi_measured = data.psi_measured;
-  d.excluded = data.excluded;
-  return d;
-}
-
-Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed) {
-  Estimate e;
-  e.parameters = fit.parameters;
-  for (const auto& [name, value] : fixed) {
-    if (FindParameter(e.parameters, name).has_value()) SetParameter(&e.parameters, name, value);
-  }
-  e.initial_state = fit.initial_state;
-  if (!fit.records.empty()) e.segment_starts = fit.records.front().segment_starts;
-  e.disturbance = fit.disturbance;
-  e.standard_errors = fit.standard_errors;
-  e.crlb_standard_deviations = fit.crlb_standard_deviations;
-  for (const auto& [name, value] : fit.standard_errors_by_name) {
-    if (!IsCoreParameter(name)) e.extension_standard_errors[name] = value;
-  }
-  for (const auto& [name, value] : fit.crlb_by_name) {
-    if (!IsCoreParameter(name)) e.extension_crlb[name] = value;
-  }
-  return e;
-}
-
 OutputErrorEstimator::OutputErrorEstimator(const Options& options,
                                            std::unique_ptr<Estimator> start_estimator)
     : options_(options), start_estimator_(std::move(start_estimator)) {
@@ -585,6 +563,11 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
     if (retry->StartIsUnusable()) retry.reset();
   }
   OutputErrorRun& run = retry ? *retry : first;
+  // A candidate of model selection is one of several structures tried from one start: a
+  // global search for it would cost more than the whole selection (it fails instead).
+  if (run.StartIsUnusable() && effort == Effort::kCandidate && !o.force_global_search) {
+    return run.CandidateStartFailed();
+  }
   if (run.StartIsUnusable() || o.force_global_search) {
     if (!run.GlobalStart()) return run.GlobalSearchFailed();
   }

@@ -82,9 +82,10 @@ struct FitPlan {
 /// Whether `structure` has no springs: removed, or k1 and k3 fixed at 0.
 bool HasNoSprings(const ModelStructure& structure, const std::map<std::string, double>& fixed);
 
-/// Whether the nominal equation-error regression of `structure` on the record clearly sees
-/// springs (estimators/model_selection.cc: k1 or k3 at ≥ 20 of its standard error; a
-/// record too short to regress counts as having them).
+/// Whether the equation-error regression on the record clearly sees springs, with the
+/// extension groups its forward selection from `structure` adds (estimators/
+/// model_selection.cc: k1 or k3 at ≥ 20 of its standard error; a record too short to
+/// regress counts as having them).
 bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelStructure& structure,
                              const std::map<std::string, double>& fixed);
 
@@ -235,6 +236,14 @@ class OutputErrorEstimator final : public Estimator {
                            const ModelStructure& structure, const FitPlan& plan, Effort effort) const;
   // "auto": forward selection over the extension groups by BIC (docs/model.md).
   Summary SelectStructure(const DifferentiatedDataset& data, const hosmid::Estimate* start, FitPlan plan) const;
+  // A round of SelectStructure: each of `groups` added to `current` and fitted (kCandidate),
+  // side by side on the cores (core/parallel.h: each fit on one thread), from best's
+  // estimate (`warm`) or from the extended regression, the other where that fails. Each
+  // fit's Summary and wall time, s, in the order of `groups`.
+  std::vector<std::pair<Summary, double>> FitEachAdded(const DifferentiatedDataset& data, const Summary& best,
+                                                       const ModelStructure& current, bool warm,
+                                                       const std::vector<ModelExtension>& groups,
+                                                       const FitPlan& plan) const;
   // noise_model "auto": `output` (plan->noise kOutput) kept, or — when it misses the noise
   // and its residuals are not white — the process fit of the same structure from its
   // estimate where its BIC is lower by min_bic_decrease (plan->noise becomes kProcess).

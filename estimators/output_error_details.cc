@@ -6,6 +6,36 @@
 
 namespace hosmid {
 
+OutputErrorData ToOutputErrorData(const DifferentiatedDataset& data) {
+  OutputErrorData d;
+  d.t = data.t;
+  d.torque = data.torque;
+  d.theta_measured = data.theta_measured;
+  d.psi_measured = data.psi_measured;
+  d.excluded = data.excluded;
+  return d;
+}
+
+Estimate EstimateOfFit(const OutputErrorFitResult& fit, const std::map<std::string, double>& fixed) {
+  Estimate e;
+  e.parameters = fit.parameters;
+  for (const auto& [name, value] : fixed) {
+    if (FindParameter(e.parameters, name).has_value()) SetParameter(&e.parameters, name, value);
+  }
+  e.initial_state = fit.initial_state;
+  if (!fit.records.empty()) e.segment_starts = fit.records.front().segment_starts;
+  e.disturbance = fit.disturbance;
+  e.standard_errors = fit.standard_errors;
+  e.crlb_standard_deviations = fit.crlb_standard_deviations;
+  for (const auto& [name, value] : fit.standard_errors_by_name) {
+    if (!IsCoreParameter(name)) e.extension_standard_errors[name] = value;
+  }
+  for (const auto& [name, value] : fit.crlb_by_name) {
+    if (!IsCoreParameter(name)) e.extension_crlb[name] = value;
+  }
+  return e;
+}
+
 void OutputErrorDetails::VisitFigures(const FigureVisitor& figure) const {
   auto optional = [&](const char* key, const auto& value) {
     if (value) figure(key, static_cast<double>(*value));

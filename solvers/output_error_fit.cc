@@ -34,9 +34,8 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // standard errors within ~1e-5 of themselves, TrajectoryCost::SquareRootInformationAt).
 constexpr double kMaxJacobianPhasePerStepRad = 4.0 * kMaxNutationPhasePerStepRad;
 int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, double nutation_phase_per_sample) {
-  const int automatic = std::max(1, static_cast<int>(std::ceil(nutation_phase_per_sample /
-                                                              kMaxJacobianPhasePerStepRad)));
-  return std::min(substeps, o.jacobian_substeps > 0 ? o.jacobian_substeps : automatic);
+  return o.jacobian_substeps > 0 ? std::min(substeps, o.jacobian_substeps)
+                                 : AutomaticJacobianSubsteps(substeps, nutation_phase_per_sample);
 }
 
 // A horizon (initial_horizon_s × growth^j) ending on a sample includes it despite the
@@ -382,6 +381,12 @@ OutputErrorData OutputErrorDataOf(const Recording& record) {
   d.torque.resize(record.size());
   for (std::size_t k = 0; k < record.size(); ++k) d.torque[k] = {record.tau1[k], record.tau2[k]};
   return d;
+}
+
+int AutomaticJacobianSubsteps(int substeps, double nutation_phase_per_sample) {
+  const int automatic = std::max(1, static_cast<int>(std::ceil(nutation_phase_per_sample /
+                                                              kMaxJacobianPhasePerStepRad)));
+  return std::min(substeps, automatic);
 }
 
 std::size_t OutputErrorData::included() const {

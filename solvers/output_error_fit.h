@@ -81,6 +81,11 @@ struct OutputErrorData {
   void Validate() const;
 };
 
+/// The Jacobian passes' RK4 substeps of the fit's automatic choice (jacobian_substeps = 0):
+/// the fewest keeping the nutation phase per step ≤ 0.25 rad, at most `substeps` (the
+/// residuals'); nutation_phase_per_sample = ω_n Δt, rad.
+int AutomaticJacobianSubsteps(int substeps, double nutation_phase_per_sample);
+
 /// A record's samples as the fit takes them (torque k = [τ1, τ2] of row k), none excluded.
 OutputErrorData OutputErrorDataOf(const Recording& record);
 

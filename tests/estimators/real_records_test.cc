@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -120,6 +121,39 @@ TEST(AutomaticModelStructureTest, GlitchesAreReportedAndNeitherBiasNorBlockTheFi
   for (int i = 0; i < 7; ++i) {
     EXPECT_LE((*s.estimate.standard_errors)[i], 2.0 * (*s.estimate.crlb_standard_deviations)[i]) << i;
   }
+}
+
+TEST(AutomaticModelStructureTest, BenchTopRecordNeedsBiasFrictionAndLag) {
+  // The bench-top gyroscope of docs/output_error.md ("Model structure"): biases five times
+  // the spring torque, Coulomb friction, a 1 ms lag, 16-bit encoders, glitches, 2 kHz. The
+  // score test must lead the selection to these three groups in a few fits (it took 26
+  // structures before, and chose offsets for the biases).
+  Parameters truth = Parameters::Paper();
+  truth.h = 0.3;
+  truth.Jy = 1.2e-3;
+  truth.Jz = 1.6e-3;
+  truth.k1 = 6e-3;
+  truth.k2 = 2e-3;
+  truth.k3 = 5e-3;
+  truth.k4 = 2.5e-3;
+  truth.tau1_bias = 4e-4;
+  truth.tau2_bias = -3e-4;
+  truth.coulomb1 = 3e-4;
+  truth.coulomb2 = 2e-4;
+  truth.actuator_lag = 1e-3;
+  SimulationOptions so;
+  so.quantization_step_rad = 2.0 * std::numbers::pi / 65536.0;
+  so.seed = 7;
+  Recording r = Simulate(truth, MultisineExcitation(UniformTimeGrid(12.0, 2000.0)), so).recording;
+  std::mt19937_64 generator(8);
+  AddGlitches(15, 2e-4, &generator, &r.theta);
+  AddGlitches(15, 2e-4, &generator, &r.psi);
+  const DifferentiatedDataset data = DifferentiateScreened(r, DefaultIdentifyDifferentiatorOptions());
+  const Summary s = MakeEstimator("output-error", EstimatorOptions{})->Estimate(data);
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.BriefReport();
+  EXPECT_EQ(s.model_extensions, ModelStructure::Parse("bias,friction,lag").Names()) << s.message;
+  EXPECT_LE(CandidatesOf(s), 12u);
+  EXPECT_LE(WorstCrlbRatio(s, truth), 4.0) << s.BriefReport();
 }
 
 TEST(AutomaticModelStructureTest, OffsetsAndBiasesTogetherAreReportedAsIndistinguishable) {

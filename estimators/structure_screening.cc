@@ -1,0 +1,211 @@
+#include "estimators/structure_screening.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string_view>
+
+#include "estimators/equation_error_data.h"
+#include "estimators/extended_regression.h"
+#include "solvers/extension_scores.h"
+#include "solvers/output_error_fit.h"
+
+namespace hosmid {
+namespace {
+
+// A structure's score on the extended equation-error regression: Σ over the channels of
+// rows · ln(RSS / rows) (a BIC without its penalty; the equation errors are coloured by
+// the differentiation, so the penalty is an effect size instead); +∞ if it does not solve.
+double EquationErrorScore(const EquationErrorData& window, const ModelStructure& structure,
+                          const std::map<std::string, double>& fixed) {
+  const ExtendedRegressionResult r =
+      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
+  if (!r.status.usable() || r.rows == 0) return std::numeric_limits<double>::infinity();
+  double score = 0.0;
+  const double rows = static_cast<double>(r.rows);
+  for (double rss : r.residual_sum_squares) score += rows * std::log(std::max(rss, 1e-300) / rows);
+  return score;
+}
+
+constexpr double kEquationErrorGain = 0.1;
+constexpr double kSpringEvidence = 20.0;
+constexpr double kUninformativeShare = 0.5;
+
+// Whether the regression of `structure` clearly sees springs: k1 or k3 at least
+// kSpringEvidence of its standard error (below); true also where its equation errors keep
+// more than kUninformativeShare of a channel's Σ τ² (it cannot tell).
+bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structure,
+                 const std::map<std::string, double>& fixed) {
+  const ExtendedRegressionResult r =
+      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
+  if (!r.status.usable() || r.rows == 0) return true;
+  // A regression that leaves most of a channel's torque unexplained (derivatives of
+  // quantized angles at a high rate, effects it lacks) cannot tell: springs assumed.
+  if (r.residual_sum_squares[0] > kUninformativeShare * window.tau1.squaredNorm() ||
+      r.residual_sum_squares[1] > kUninformativeShare * window.tau2.squaredNorm()) {
+    return true;
+  }
+  const double rows = static_cast<double>(r.rows);
+  const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
+  const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
+  return t1 >= kSpringEvidence || t3 >= kSpringEvidence;
+}
+
+}  // namespace
+
+ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                                       const std::map<std::string, double>& fixed) {
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return from;
+  ModelStructure current = from;
+  double score = EquationErrorScore(window, current, fixed);
+  const double gain = kEquationErrorGain * static_cast<double>(window.size());
+  while (true) {
+    ModelExtension winner = ModelExtension::kOffsets;
+    double round = std::numeric_limits<double>::infinity();
+    for (ModelExtension e : kAllModelExtensions) {
+      const bool constant = e == ModelExtension::kOffsets || e == ModelExtension::kBias;
+      if (current.Has(e) || e == ModelExtension::kDelay ||
+          (constant && (current.Has(ModelExtension::kOffsets) || current.Has(ModelExtension::kBias) ||
+                        e != (current.springs ? ModelExtension::kOffsets : ModelExtension::kBias))) ||
+          (e == ModelExtension::kGain && !GainsIdentifiable(fixed))) {
+        continue;
+      }
+      ModelStructure trial = current;
+      trial.Set(e);
+      const double value = EquationErrorScore(window, trial, fixed);
+      if (value < round) {
+        round = value;
+        winner = e;
+      }
+    }
+    if (!(round < score - gain)) break;
+    current.Set(winner);
+    score = round;
+  }
+  // Springs the regression does not clearly see (a spring-free gyroscope), with the
+  // groups above in (the nominal regression's springs absorb what a saturation or a gain
+  // does): removed, which conditions the fits of a drifting record far better; the
+  // output-error fit puts them back if its BIC wants them. Clearly: k1 or k3 at least
+  // kSpringEvidence of its standard error σ_e / √Σ angle² (σ_e the channel's
+  // equation-error RMS; a negative spring counts as none). The equation errors are
+  // coloured and biased by the derivative estimates, so this is an effect size, not a
+  // test: on the studies' records the paper's springs stand at 250–970, the spring-free
+  // gyroscopes' at −22…5.4.
+  if (current.springs && !fixed.count("k1") && !fixed.count("k3") && !SpringsSeen(window, current, fixed)) {
+    current.springs = false;
+  }
+  return current;
+}
+
+namespace {
+
+
+// The score test of `groups` at p (an estimate of `structure`, or one with a group
+// dropped) with the fit `fit`'s initial states (of its segments, if any), substeps and
+// left-out samples; nullopt where the test does not apply (the predictor, no estimate).
+std::optional<ExtensionScores> ScoreAt(const DifferentiatedDataset& dataset, const Summary& fit, const Parameters& p,
+                                       const ModelStructure& structure, const std::vector<ModelExtension>& groups,
+                                       const FitPlan& plan, const OutputErrorEstimator::Options& options) {
+  const OutputErrorDetails* d = fit.Details<OutputErrorDetails>();
+  if (plan.noise != NoiseModel::kOutput || !fit.IsUsable() || d == nullptr || !fit.estimate.initial_state ||
+      fit.estimate.disturbance || d->substeps <= 0) {
+    return std::nullopt;
+  }
+  OutputErrorData data = ToOutputErrorData(dataset);
+  if (!d->outlier_samples.empty()) {
+    if (data.excluded.empty()) data.excluded.assign(data.size(), 0);
+    for (std::size_t k : d->outlier_samples) data.excluded[k] = 1;
+  }
+  std::vector<std::string> fixed;
+  for (const auto& [name, value] : options.fixed) fixed.push_back(name);
+  const std::optional<ExtensionScores> scores = ScoreExtensions(data, p, *fit.estimate.initial_state,
+                                                                fit.estimate.segment_starts, d->substeps,
+                                                                structure, groups, fixed,
+                                                                options.fit.estimate_inertia_difference);
+  if (!scores || !(scores->rss > 0.0)) return std::nullopt;
+  return scores;
+}
+
+// The group's parameters that are fitted (not fixed).
+int FreeParameters(ModelExtension e, const OutputErrorEstimator::Options& options) {
+  int free = 0;
+  for (std::string_view name : ExtensionParameterNames(e)) free += options.fixed.count(std::string(name)) ? 0 : 1;
+  return free;
+}
+
+// n ln((RSS − ΔRSS)/RSS) + Δp ln n: the BIC change of an RSS decrease and Δp more unknowns.
+double BicChange(const ExtensionScores& s, double rss_decrease, int more_unknowns) {
+  const double n = static_cast<double>(s.residual_count);
+  return n * std::log1p(-std::min(rss_decrease / s.rss, 1.0 - 1e-15)) + more_unknowns * std::log(n);
+}
+
+
+}  // namespace
+
+std::vector<ModelExtension> PromisingGroups(const DifferentiatedDataset& dataset, const Summary& best,
+                                            const ModelStructure& current, const std::vector<ModelExtension>& groups,
+                                            const FitPlan& plan, const OutputErrorEstimator::Options& options) {
+  const std::optional<ExtensionScores> scores =
+      ScoreAt(dataset, best, best.estimate.parameters, current, groups, plan, options);
+  if (!scores) return groups;
+  std::vector<std::pair<double, ModelExtension>> ranked;
+  for (ModelExtension e : groups) {
+    const double change = BicChange(*scores, scores->rss_decrease.at(e), FreeParameters(e, options));
+    if (change < -options.min_bic_decrease) ranked.emplace_back(change, e);
+  }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  // The best, with the other of its nearly collinear pair where it has one (the fits tell
+  // them apart), else with the second best: one fit per core.
+  std::vector<ModelExtension> out;
+  if (ranked.empty()) {
+    // The saturation's score is a lower bound (its scan holds the other parameters): where
+    // nothing is promising, it is fitted.
+    if (std::find(groups.begin(), groups.end(), ModelExtension::kSaturation) != groups.end()) {
+      out.push_back(ModelExtension::kSaturation);
+    }
+    return out;
+  }
+  const ModelExtension top = ranked.front().second;
+  out.push_back(top);
+  for (const auto& [a, b] : kNearlyCollinearGroups) {
+    const ModelExtension other = top == a ? b : top == b ? a : top;
+    if (other != top && std::find(groups.begin(), groups.end(), other) != groups.end()) out.push_back(other);
+  }
+  if (out.size() == 1 && ranked.size() > 1) out.push_back(ranked[1].second);
+  return out;
+}
+
+hosmid::Estimate EquivalentStart(hosmid::Estimate e, ModelExtension has, ModelExtension swap,
+                                 const ModelStructure& trial, const StructureDefaults& defaults) {
+  Parameters& p = e.parameters;
+  const Parameters before = p;
+  p = WithStructure(p, trial, defaults);
+  // The measured-angle shifts of θ and ψ from `e` to the result.
+  double shift_theta = 0.0, shift_psi = 0.0;
+  if (has == ModelExtension::kOffsets && swap == ModelExtension::kBias) {
+    shift_theta = before.theta_offset.value_or(0.0);
+    shift_psi = before.psi_offset.value_or(0.0);
+    p.tau1_bias = before.k1 * shift_theta;
+    p.tau2_bias = before.k3 * shift_psi;
+  } else if (has == ModelExtension::kBias && swap == ModelExtension::kOffsets) {
+    p.theta_offset = before.k1 > 0.0 ? before.tau1_bias.value_or(0.0) / before.k1 : 0.0;
+    p.psi_offset = before.k3 > 0.0 ? before.tau2_bias.value_or(0.0) / before.k3 : 0.0;
+    shift_theta = -*p.theta_offset;
+    shift_psi = -*p.psi_offset;
+  } else if (has == ModelExtension::kDelay && swap == ModelExtension::kLag) {
+    if (before.input_delay.value_or(0.0) > 0.0) p.actuator_lag = before.input_delay;
+  } else if (has == ModelExtension::kLag && swap == ModelExtension::kDelay) {
+    p.input_delay = before.actuator_lag;
+  }
+  auto move = [&](State4d* x) {
+    (*x)[0] += shift_theta;
+    (*x)[2] += shift_psi;
+  };
+  if (e.initial_state) move(&*e.initial_state);
+  for (SegmentStart& s : e.segment_starts) move(&s.state);
+  return e;
+}
+
+}  // namespace hosmid

@@ -1,0 +1,60 @@
+#ifndef HOSMID_ESTIMATORS_STRUCTURE_SCREENING_H_
+#define HOSMID_ESTIMATORS_STRUCTURE_SCREENING_H_
+
+// Cheap looks at the model structure a record needs, which decide what model selection
+// (estimators/model_selection.cc, docs/output_error.md "Model structure") fits: the
+// extended equation-error regression's forward selection, before any output-error fit;
+// the score test of extension groups at a fit (solvers/extension_scores.h), between them.
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/model_structure.h"
+#include "estimators/estimator.h"
+#include "estimators/output_error.h"
+
+namespace hosmid {
+
+/// Groups the data can hardly tell apart, the first preferred: offsets and biases at small
+/// deflections (b ≈ k·offset; a sensor zero is the commoner cause), a lag and a delay of
+/// the same size (both shift the torque in time; a leading delay, which no lag can mimic,
+/// wins clearly anyway). Which of the lag and the delay is preferred depends on the shift
+/// (PreferredFirst): within a sample it is the logger's timing, a delay; longer, the
+/// amplifier's dynamics, a lag.
+constexpr std::pair<ModelExtension, ModelExtension> kNearlyCollinearGroups[] = {
+    {ModelExtension::kOffsets, ModelExtension::kBias},
+    {ModelExtension::kLag, ModelExtension::kDelay},
+};
+
+/// The structure a forward selection on the extended equation-error regression suggests,
+/// from `from`: each round adds the group that lowers the score most, while it lowers it
+/// by at least kEquationErrorGain × rows (about a 5 % smaller RSS in each channel). The
+/// regression cannot see a delay (it is not linear in it) and cannot tell offsets from
+/// biases (one constant per row): those are left to the output-error rounds (the bias
+/// stands for both without springs, where an offset does nothing in the regression).
+/// Last, springs the regression finds zero are removed (below).
+ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                                       const std::map<std::string, double>& fixed);
+
+/// Of `groups` (not in `current`), those the score test at `best` (solvers/extension_scores.h)
+/// predicts to lower the BIC by at least min_bic_decrease: the best, with the other of its
+/// nearly collinear pair where it has one, else with the second best (one fit per core). The test is
+/// local (one Gauss–Newton step from the current fit): it orders and prunes, the fits
+/// decide. All of `groups` where it does not apply: the predictor, no estimate.
+std::vector<ModelExtension> PromisingGroups(const DifferentiatedDataset& dataset, const Summary& best,
+                                            const ModelStructure& current, const std::vector<ModelExtension>& groups,
+                                            const FitPlan& plan, const OutputErrorEstimator::Options& options);
+
+/// `e` (an estimate with group `has`) moved to the structure `trial` (`swap` in place of
+/// `has`) at the point that mimics it at small angles: a sensor offset o as the torque
+/// bias b = k·o that holds the gimbal at the same measured angle (b1 = k1·θ_offset,
+/// b2 = k3·ψ_offset; the states move by the offsets) and back; a delay as a lag of the
+/// same size (a lag cannot lead: a negative delay gives the lag's default start) and back.
+Estimate EquivalentStart(Estimate e, ModelExtension has, ModelExtension swap, const ModelStructure& trial,
+                         const StructureDefaults& defaults);
+
+}  // namespace hosmid
+
+#endif  // HOSMID_ESTIMATORS_STRUCTURE_SCREENING_H_
