@@ -46,7 +46,9 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <numbers>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -57,6 +59,7 @@
 #include "core/differentiate_recording.h"
 #include "core/excitation.h"
 #include "core/model_structure.h"
+#include "core/noise.h"
 #include "core/outlier_screening.h"
 #include "core/parameters.h"
 #include "core/recording.h"
@@ -187,38 +190,86 @@ void BM_IdentifyPipelineScaling(benchmark::State& state) {
   SetRelativeErrorCounters(state, summary.estimate.parameters, Parameters::Paper());
 }
 
-// `hosmid identify`'s pipeline (glitch screen, offline differentiation, output-error) on
-// a record of the paper's gyroscope with 1e-6 rad noise, nominal or with Coulomb friction
-// 1e-4 N·m on both gimbals and a 0.5 ms actuator lag, under output_error.model = `model`.
-// Targets (docs/output_error.md, "Model structure"): auto on a nominal record ≤ 1.5×
-// nominal; auto on the friction+lag record ≤ 10 s at 10 s, 3 kHz.
-void BM_ModelSelection(benchmark::State& state, bool extended, const std::string& model, double duration_s) {
-  Parameters truth = Parameters::Paper();
-  if (extended) {
-    truth.coulomb1 = 1e-4;
-    truth.coulomb2 = 1e-4;
-    truth.actuator_lag = 5e-4;
-  }
+// The records of BM_ModelSelection (`duration_s` long):
+//   nominal       the paper's gyroscope, multisine, 3 kHz, 1e-6 rad;
+//   friction-lag  the same with Coulomb friction 1e-4 N·m on both gimbals and a 0.5 ms lag;
+//   disturbed     nominal with a white torque disturbance of 2 % of each command's RMS
+//                 (`hosmid simulate --disturbance 0.02`; the predictor's record);
+//   bench-top     h 0.3, Jy 1.2e-3, Jz 1.6e-3 with torque biases 4e-4 / −3e-4 N·m, Coulomb
+//                 friction 3e-4 / 2e-4 N·m and a 1 ms lag, 16-bit encoders, 15 glitches per
+//                 channel, 2 kHz (tests/estimators/real_records_test.cc).
+struct SelectionRecord {
+  Parameters truth;
+  Recording recording;
+};
+
+SelectionRecord MakeSelectionRecord(const std::string& record, double duration_s) {
+  SelectionRecord r;
+  r.truth = Parameters::Paper();
   SimulationOptions so;
   so.noise_sigma_rad = kReferenceSigmaRad;
   so.seed = 10;
-  const Recording recording = Simulate(truth, MultisineExcitation(UniformTimeGrid(duration_s, 3000.0)), so).recording;
+  double rate_hz = 3000.0;
+  if (record == "friction-lag") {
+    r.truth.coulomb1 = 1e-4;
+    r.truth.coulomb2 = 1e-4;
+    r.truth.actuator_lag = 5e-4;
+  } else if (record == "bench-top") {
+    r.truth.h = 0.3;
+    r.truth.Jy = 1.2e-3;
+    r.truth.Jz = 1.6e-3;
+    r.truth.k1 = 6e-3;
+    r.truth.k2 = 2e-3;
+    r.truth.k3 = 5e-3;
+    r.truth.k4 = 2.5e-3;
+    r.truth.tau1_bias = 4e-4;
+    r.truth.tau2_bias = -3e-4;
+    r.truth.coulomb1 = 3e-4;
+    r.truth.coulomb2 = 2e-4;
+    r.truth.actuator_lag = 1e-3;
+    so.noise_sigma_rad = 0.0;
+    so.quantization_step_rad = 2.0 * std::numbers::pi / 65536.0;
+    so.seed = 7;
+    rate_hz = 2000.0;
+  }
+  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(duration_s, rate_hz));
+  const TorqueProfile applied = record == "disturbed" ? WithWhiteTorqueDisturbance(u, 0.02, so.seed + 2) : u;
+  r.recording = Simulate(r.truth, applied, so).recording;
+  r.recording.tau1 = u.tau1;
+  r.recording.tau2 = u.tau2;
+  if (record == "bench-top") {
+    std::mt19937_64 generator(8);
+    AddGlitches(15, 2e-4, &generator, &r.recording.theta);
+    AddGlitches(15, 2e-4, &generator, &r.recording.psi);
+  }
+  return r;
+}
+
+// `hosmid identify`'s pipeline (glitch screen, offline differentiation, output-error) on
+// one of the records above under output_error.model = `model`. Targets (docs/output_error.md,
+// "Model structure"): auto on a nominal record ≤ 1.5× nominal; auto on the friction+lag
+// record ≤ 10 s at 10 s, 3 kHz; bench-top ≤ 4 s at 12 s; disturbed ≤ 3 s at 10 s.
+void BM_ModelSelection(benchmark::State& state, const std::string& record, const std::string& model,
+                       double duration_s) {
+  const SelectionRecord r = MakeSelectionRecord(record, duration_s);
   EstimatorOptions options;
   options.output_error.model = model;
   Summary summary;
   for (auto _ : state) {
-    const DifferentiatedDataset data = DifferentiateScreened(recording, DefaultIdentifyDifferentiatorOptions());
+    const DifferentiatedDataset data = DifferentiateScreened(r.recording, DefaultIdentifyDifferentiatorOptions());
     summary = MakeEstimator(std::string(OutputErrorEstimator::kName), options)->Estimate(data);
     KeepAlive(summary);
   }
-  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(recording.size()));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(r.recording.size()));
   SetSummaryCounters(state, summary);
-  SetRelativeErrorCounters(state, summary.estimate.parameters, truth);
+  SetRelativeErrorCounters(state, summary.estimate.parameters, r.truth);
   const OutputErrorDetails* details = summary.Details<OutputErrorDetails>();
   state.counters["candidates"] = static_cast<double>(details != nullptr ? details->model_candidates.size() : 0);
   state.counters["extensions"] = static_cast<double>(summary.model_extensions.size());
-  state.SetLabel(summary.model_extensions.empty() ? std::string("nominal")
-                                                  : StructureOf(summary.estimate.parameters).ToString());
+  std::string label = summary.model_extensions.empty() ? std::string("nominal")
+                                                       : StructureOf(summary.estimate.parameters).ToString();
+  if (details != nullptr && details->noise_model != "output") label += " (" + details->noise_model + " noise)";
+  state.SetLabel(label + ", " + std::string(ToString(summary.status)));
 }
 
 void BM_EstimatorScaling(benchmark::State& state, const std::string& name) {
@@ -337,14 +388,15 @@ void RegisterAll(const BenchConfig& config) {
     scaling->Arg(10'000)->Arg(30'000)->Arg(100'000)->Arg(300'000)->Repetitions(3)->ReportAggregatesOnly(true);
   }
 
-  // The smoke run keeps the records short (the friction+lag search takes ~9 s at 10 s).
-  const double selection_s = config.smoke ? 2.0 : kDurationS;
-  for (const auto& [record, extended] : {std::pair{"nominal", false}, std::pair{"friction-lag", true}}) {
+  // The smoke run keeps the records short.
+  for (const auto& [record, duration_s] : {std::pair{"nominal", kDurationS}, std::pair{"friction-lag", kDurationS},
+                                           std::pair{"disturbed", kDurationS}, std::pair{"bench-top", 12.0}}) {
     for (const std::string model : {"nominal", "auto"}) {
-      if (extended && model == "nominal") continue;
+      const bool reference = std::string(record) == "nominal";
+      if (!reference && model == "nominal") continue;
       benchmark::RegisterBenchmark(("BM_ModelSelection/" + std::string(record) + "/" + model).c_str(),
-                                   BM_ModelSelection, extended, model, selection_s)
-          ->Iterations(extended ? 1 : (config.smoke ? 1 : 3))
+                                   BM_ModelSelection, std::string(record), model, config.smoke ? 2.0 : duration_s)
+          ->Iterations(reference && !config.smoke ? 3 : 1)
           ->UseRealTime()
           ->Unit(benchmark::kMillisecond);
     }

@@ -445,6 +445,16 @@ std::vector<std::pair<Summary, double>> OutputErrorEstimator::FitEachAdded(
 
 namespace {
 
+// The groups not in `current` (the gains are identifiable only as gain/h: when h or a gain
+// is fixed).
+std::vector<ModelExtension> AddableGroups(const ModelStructure& current, const std::map<std::string, double>& fixed) {
+  std::vector<ModelExtension> groups;
+  for (ModelExtension e : kAllModelExtensions) {
+    if (!current.Has(e) && (e != ModelExtension::kGain || GainsIdentifiable(fixed))) groups.push_back(e);
+  }
+  return groups;
+}
+
 // The groups with a fixed parameter: in every structure model selection tries.
 ModelStructure GroupsOfFixedParameters(const std::map<std::string, double>& fixed) {
   ModelStructure forced;
@@ -505,10 +515,11 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     const ModelStructure suggested =
         AdoptSuggestion(dataset, options_, forced, sample_time_s, &candidates, candidate, bic, &current, &best, &note);
-    if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio)) {
-      // The regression sees no effect beyond the base structure, whose fit misses the
-      // noise: a local minimum (or an effect no group models) — the base's thorough fit
-      // (global fallback) before any group is tried from it.
+    if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio) &&
+        PromisingGroups(dataset, best, current, AddableGroups(current, options_.fixed), plan, options_).empty()) {
+      // Neither the regression nor the score test sees an effect beyond the base
+      // structure, whose fit misses the noise: a local minimum (or an effect no group
+      // models) — the base's thorough fit (global fallback) before any group is tried.
       Summary thorough = fit(current, start, Effort::kFull);
       if (bic(thorough) < bic(best)) best = std::move(thorough);
       base_thorough = true;
@@ -521,14 +532,9 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
                         !at_noise(best, kInsufficientDataResidualRatio);
   if (!hopeless && !(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     while (true) {
-      // Every group not in the structure yet (the gains are identifiable only as gain/h:
-      // tried when h or a gain is fixed), those the score test finds promising first
-      // (PromisingGroups), each fitted added to the structure, side by side on the cores.
-      std::vector<ModelExtension> groups;
-      for (ModelExtension e : kAllModelExtensions) {
-        if (!current.Has(e) && (e != ModelExtension::kGain || GainsIdentifiable(options_.fixed))) groups.push_back(e);
-      }
-      groups = PromisingGroups(dataset, best, current, groups, plan, options_);
+      // The groups the score test finds promising (PromisingGroups), each fitted added to
+      // the structure, side by side on the cores.
+      const std::vector<ModelExtension> groups = PromisingGroups(dataset, best, current, AddableGroups(current, options_.fixed), plan, options_);
       if (groups.empty()) break;
       // The first round starts from the extended equation-error regression (the base
       // fit's parameters are biased by the missing effect); later rounds from the current

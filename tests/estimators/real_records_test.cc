@@ -27,6 +27,7 @@
 #include "estimators/result_json.h"
 #include "solvers/simulator.h"
 #include "tests/support/extended_gyroscope.h"
+#include "tests/support/threads_variable.h"
 
 namespace hosmid {
 namespace {
@@ -154,6 +155,28 @@ TEST(AutomaticModelStructureTest, BenchTopRecordNeedsBiasFrictionAndLag) {
   EXPECT_EQ(s.model_extensions, ModelStructure::Parse("bias,friction,lag").Names()) << s.message;
   EXPECT_LE(CandidatesOf(s), 12u);
   EXPECT_LE(WorstCrlbRatio(s, truth), 4.0) << s.BriefReport();
+}
+
+TEST(AutomaticModelStructureTest, SelectionIsTheSameOnOneThreadAndOnTwo) {
+  // A round's two candidates are fitted side by side (each on one thread): the selection
+  // and its estimate are those of one thread, bit for bit.
+  const Parameters truth = testing::ExtendedPaperGyroscope("friction,lag");
+  Summary one, two;
+  {
+    const testing::ThreadsVariable threads("1");
+    one = Identify(truth, 4.0, 1e-6, 21, EstimatorOptions{});
+  }
+  {
+    const testing::ThreadsVariable threads("2");
+    two = Identify(truth, 4.0, 1e-6, 21, EstimatorOptions{});
+  }
+  ASSERT_TRUE(one.IsUsable() && two.IsUsable()) << one.BriefReport() << two.BriefReport();
+  EXPECT_GT(CandidatesOf(one), 2u);
+  EXPECT_EQ(one.model_extensions, two.model_extensions);
+  EXPECT_EQ(CandidatesOf(one), CandidatesOf(two));
+  EXPECT_EQ(ToVector(one.estimate.parameters), ToVector(two.estimate.parameters));
+  EXPECT_EQ(one.estimate.parameters.coulomb1, two.estimate.parameters.coulomb1);
+  EXPECT_EQ(one.estimate.parameters.actuator_lag, two.estimate.parameters.actuator_lag);
 }
 
 TEST(AutomaticModelStructureTest, OffsetsAndBiasesTogetherAreReportedAsIndistinguishable) {
