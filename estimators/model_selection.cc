@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -498,9 +499,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     if (plan.noise == NoiseModel::kProcess) candidates.push_back(CandidateOf(current, s, SecondsSince(begin)));
     return s;
   };
-  auto bic = [&](const Summary& s) {
-    return s.IsUsable() ? BicOf(s) : std::numeric_limits<double>::infinity();
-  };
+  auto bic = [&](const Summary& s) { return s.IsUsable() ? BicOf(s) : std::numeric_limits<double>::infinity(); };
   const double sample_time_s = dataset.size() > 1 ? (dataset.t.back() - dataset.t.front()) /
                                                         static_cast<double>(dataset.size() - 1)
                                                   : 0.0;
@@ -512,17 +511,21 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   }
   std::string note;
   bool base_thorough = false;  // the base structure's thorough fit has run
+  std::optional<std::vector<ModelExtension>> first_round;  // PromisingGroups at the base fit
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     const ModelStructure suggested =
         AdoptSuggestion(dataset, options_, forced, sample_time_s, &candidates, candidate, bic, &current, &best, &note);
-    if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio) &&
-        PromisingGroups(dataset, best, current, AddableGroups(current, options_.fixed), plan, options_).empty()) {
+    if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio)) {
+      first_round = PromisingGroups(dataset, best, current, AddableGroups(current, options_.fixed), plan, options_);
+    }
+    if (first_round && first_round->empty()) {
       // Neither the regression nor the score test sees an effect beyond the base
       // structure, whose fit misses the noise: a local minimum (or an effect no group
       // models) — the base's thorough fit (global fallback) before any group is tried.
       Summary thorough = fit(current, start, Effort::kFull);
       if (bic(thorough) < bic(best)) best = std::move(thorough);
       base_thorough = true;
+      first_round.reset();
     }
   }
   // On a record that cannot support the model (a chattering loop) the rounds would only
@@ -532,13 +535,14 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
                         !at_noise(best, kInsufficientDataResidualRatio);
   if (!hopeless && !(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     while (true) {
-      // The groups the score test finds promising (PromisingGroups), each fitted added to
-      // the structure, side by side on the cores.
-      const std::vector<ModelExtension> groups = PromisingGroups(dataset, best, current, AddableGroups(current, options_.fixed), plan, options_);
+      // The groups the score test finds promising (PromisingGroups; asked above for the
+      // base fit), each fitted added to the structure, side by side on the cores.
+      const std::vector<ModelExtension> groups =
+          first_round ? *std::exchange(first_round, std::nullopt)
+                      : PromisingGroups(dataset, best, current, AddableGroups(current, options_.fixed), plan, options_);
       if (groups.empty()) break;
-      // The first round starts from the extended equation-error regression (the base
-      // fit's parameters are biased by the missing effect); later rounds from the current
-      // fit (its extensions kept, the new group's at 0).
+      // The first round starts from the extended regression (the base fit's parameters are
+      // biased by the missing effect); later rounds from the current fit.
       std::vector<std::pair<Summary, double>> fitted =
           FitEachAdded(dataset, best, current, best.IsUsable() && current != forced, groups, plan);
       std::map<ModelExtension, Summary> tried;

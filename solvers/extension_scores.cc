@@ -1,6 +1,7 @@
 #include "solvers/extension_scores.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -9,6 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/QR>
 
+#include "core/parallel.h"
 #include "core/zoh_integrator.h"
 #include "solvers/output_sensitivities.h"
 #include "solvers/row_block_qr.h"
@@ -97,6 +99,44 @@ double ResidualSumOfSquares(const std::vector<std::pair<OutputErrorData, State4d
     rss += rms * rms * static_cast<double>(2 * piece.included());
   }
   return rss;
+}
+
+// The saturation's score: the largest RSS decrease of the limits' scan (each free limit in
+// turn over kLimitScanFractions of the channel's largest command, the other parameters
+// held) from `rss`, the structure's.
+double SaturationDecrease(const OutputErrorData& data, const Parameters& p, const State4d& x0,
+                          std::span<const SegmentStart> segments, int substeps, const ModelStructure& structure,
+                          std::span<const std::string> fixed, double rss_at_p) {
+  ModelStructure with = structure;
+  with.Set(ModelExtension::kSaturation);
+  const StructureDefaults largest = FitStartDefaults(data);
+  Parameters best = WithStructure(p, with, largest);
+  double best_rss = rss_at_p;
+  const std::vector<std::pair<OutputErrorData, State4d>> pieces = Pieces(data, x0, segments);
+  for (const auto& [slot, limit, name] :
+       {std::tuple{&Parameters::tau1_limit, largest.tau1_limit, "tau1_limit"},
+        std::tuple{&Parameters::tau2_limit, largest.tau2_limit, "tau2_limit"}}) {
+    if (IsFixed(fixed, name)) continue;
+    // The fractions below 1 (1 clips nothing: rss_at_p) side by side; the first of
+    // the smallest, as one after the other.
+    std::array<double, kLimitScanFractions.size()> rss;
+    rss.fill(kInfinity);
+    const Parameters from = best;
+    ParallelFor(kLimitScanFractions.size(), [&](std::size_t i) {
+      if (!(kLimitScanFractions[i] < 1.0)) return;
+      Parameters trial = from;
+      trial.*slot = kLimitScanFractions[i] * limit;
+      rss[i] = ResidualSumOfSquares(pieces, trial, substeps);
+    });
+    for (std::size_t i = 0; i < rss.size(); ++i) {
+      if (rss[i] < best_rss) {
+        best_rss = rss[i];
+        best = from;
+        best.*slot = kLimitScanFractions[i] * limit;
+      }
+    }
+  }
+  return std::max(0.0, rss_at_p - best_rss);
 }
 
 }  // namespace
@@ -224,27 +264,8 @@ std::optional<ExtensionScores> ScoreExtensions(const OutputErrorData& data, cons
   }
 
   if (std::find(candidates.begin(), candidates.end(), ModelExtension::kSaturation) != candidates.end()) {
-    ModelStructure with = structure;
-    with.Set(ModelExtension::kSaturation);
-    const StructureDefaults largest = FitStartDefaults(data);
-    Parameters best = WithStructure(p, with, largest);
-    double best_rss = scores.rss;
-    const std::vector<std::pair<OutputErrorData, State4d>> pieces = Pieces(data, x0, segments);
-    for (const auto& [slot, limit, name] :
-         {std::tuple{&Parameters::tau1_limit, largest.tau1_limit, "tau1_limit"},
-          std::tuple{&Parameters::tau2_limit, largest.tau2_limit, "tau2_limit"}}) {
-      if (IsFixed(fixed, name)) continue;
-      Parameters trial = best;
-      for (double fraction : kLimitScanFractions) {
-        trial.*slot = fraction * limit;
-        const double rss = ResidualSumOfSquares(pieces, trial, substeps);
-        if (rss < best_rss) {
-          best_rss = rss;
-          best = trial;
-        }
-      }
-    }
-    scores.rss_decrease[ModelExtension::kSaturation] = std::max(0.0, scores.rss - best_rss);
+    scores.rss_decrease[ModelExtension::kSaturation] =
+        SaturationDecrease(data, p, x0, segments, substeps, structure, fixed, scores.rss);
   }
   return scores;
 }
