@@ -128,6 +128,9 @@ class OutputErrorRun {
   OutputErrorFitResult DirectFit(bool whole_budget = false) const;
   // Refits a prefix from the start with the inertias scaled; the better whole-record fit.
   void InertiaRestarts(OutputErrorFitResult* fit);
+  // A fit that ran out of iterations with its residual at the noise: continued from its
+  // estimate with the whole iteration budget (kept unless its cost is higher).
+  void ContinueAtTheNoise(OutputErrorFitResult* fit) const;
   // The angles' own noise level, against which the fit's residual is judged.
   void MeasureAngleNoise();
   // A fit that failed or stopped above the noise, and the global search has not run: it
@@ -390,6 +393,16 @@ void OutputErrorRun::InertiaRestarts(OutputErrorFitResult* fit) {
   fit->iterations += iterations_spent;
 }
 
+void OutputErrorRun::ContinueAtTheNoise(OutputErrorFitResult* fit) const {
+  if (!fit->status.usable() || fit->status.succeeded() || Misfits(*fit)) return;
+  OutputErrorFitOptions whole = fit_options_;
+  whole.initial_horizon_s = 0.0;
+  OutputErrorFitResult again = FitOutputError(data_, fit->parameters, fit->initial_state, whole);
+  if (!again.status.usable() || again.final_cost > fit->final_cost) return;
+  again.iterations += fit->iterations;
+  *fit = std::move(again);
+}
+
 // The residual of the maximum-likelihood fit is the noise: one well above the noise of
 // the angles themselves means a local minimum (or a model that does not fit).
 void OutputErrorRun::MeasureAngleNoise() {
@@ -505,8 +518,8 @@ OutputErrorEstimator::OutputErrorEstimator(const Options& options,
 
 // The steps, in order: the data; the start (given, or the start estimator's); the global
 // search if the start is unusable (or forced); the direct fit; the inertia restarts if
-// that did not converge; the global fallback if the fit failed or stopped above the
-// noise; the status.
+// that did not converge; the continuation of a fit out of iterations at the noise; the
+// global fallback if the fit failed or stopped above the noise; the status.
 Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset,
                                                const hosmid::Estimate* start,
                                                const ModelStructure& structure, const FitPlan& plan,
@@ -580,6 +593,8 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
     run.InertiaRestarts(&fit);
   }
   run.MeasureAngleNoise();
+  // (Segments had the whole budget already.)
+  if ((effort == Effort::kBase || effort == Effort::kFull) && !segmented) run.ContinueAtTheNoise(&fit);
   if (effort == Effort::kFull && !segmented) run.GlobalFallback(&fit);
   Summary s = run.Classify(fit);
   if (s.status == StatusCode::kIllConditioned && structure.Has(ModelExtension::kOffsets) &&

@@ -33,7 +33,6 @@ constexpr int kSequences = 16;  // θ, ψ, ∂θ/∂p_i, ∂ψ/∂p_i (i = 0 …
 
 using Spectrum = std::vector<std::complex<double>>;
 
-// Smallest 2^a 3^b 5^c ≥ n (a ≥ 1): a fast length for the FFT.
 // out[b] += x[b] · r[b] (conjugate: x[b] · r̄[b]) for b < bins, in real arithmetic:
 // std::complex's operator* guards against NaN results (C99 Annex G) with a branch and a
 // library call per product, which keeps these loops — most of a design's time — scalar.
@@ -52,10 +51,14 @@ void AddProducts(std::complex<double>* out, const std::complex<double>* x, const
   }
 }
 
+// The shortest FFT length ≥ n whose only prime factors are 2, 3 and 5 and that is a
+// multiple of 4: Eigen's KissFFT computes a real transform as a complex one of half the
+// length, and an odd half has no radix-2 or radix-4 stage (the 10 s record's 2N = 60 002
+// gave 60 750 = 2·3⁵·5³, whose forward and inverse ran 1.7–2.5× slower than 61 440's).
 int FftLength(int n) {
-  for (int length = std::max(2, n);; ++length) {
+  for (int length = std::max(4, n);; ++length) {
     int m = length;
-    if (m % 2 != 0) continue;
+    if (m % 4 != 0) continue;
     for (int f : {2, 3, 5}) {
       while (m % f == 0) m /= f;
     }

@@ -13,15 +13,13 @@
 #include <gtest/gtest.h>
 #include <Eigen/Core>
 
+#include "tests/support/ulps.h"
+
 namespace hosmid {
 namespace {
 
-// Distance in units in the last place of the reference.
-double Ulps(double value, double reference) {
-  if (value == reference) return 0.0;
-  const double ulp = std::nextafter(std::fabs(reference), std::numeric_limits<double>::infinity()) - std::fabs(reference);
-  return std::fabs(value - reference) / ulp;
-}
+using testing::Dual;
+using testing::Ulps;
 
 double WorstUlps(double lo, double hi, int samples, std::uint32_t seed) {
   std::mt19937 g(seed);
@@ -71,14 +69,6 @@ TEST(SinCosTest, ExactAtZeroOddAndEvenLibmBeyond) {
   SinCos(std::numeric_limits<double>::quiet_NaN(), &sn, &cn);
   EXPECT_TRUE(std::isnan(sn) && std::isnan(cn));
 }
-
-// A minimal dual number: value a, derivatives v.
-struct Dual {
-  double a;
-  Eigen::Vector2d v;
-  Dual() = default;
-  Dual(double value, const Eigen::Vector2d& derivative) : a(value), v(derivative) {}
-};
 
 TEST(SinCosTest, DualNumbersTakeTheDoublePathAndTheChainRule) {
   const Dual x(1.3, Eigen::Vector2d(2.0, -0.5));
