@@ -113,10 +113,13 @@ double SaturationDecrease(const OutputErrorData& data, const Parameters& p, cons
   Parameters best = WithStructure(p, with, largest);
   double best_rss = rss_at_p;
   const std::vector<std::pair<OutputErrorData, State4d>> pieces = Pieces(data, x0, segments);
-  for (const auto& [slot, limit, name] :
+  for (const auto& [limit_slot, largest_command, name] :
        {std::tuple{&Parameters::tau1_limit, largest.tau1_limit, "tau1_limit"},
         std::tuple{&Parameters::tau2_limit, largest.tau2_limit, "tau2_limit"}}) {
     if (IsFixed(fixed, name)) continue;
+    // (Copies: clang 14 cannot capture a structured binding in a lambda.)
+    const auto slot = limit_slot;
+    const double limit = largest_command;
     // The fractions below 1 (1 clips nothing: rss_at_p) side by side; the first of
     // the smallest, as one after the other.
     std::array<double, kLimitScanFractions.size()> rss;
