@@ -8,7 +8,6 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <random>
 
 #include <gtest/gtest.h>
 #include <Eigen/Core>
@@ -22,20 +21,15 @@ using testing::Dual;
 using testing::Ulps;
 
 double WorstUlps(double lo, double hi, int samples, std::uint32_t seed) {
-  std::mt19937 g(seed);
-  std::uniform_real_distribution<double> x_of(lo, hi);
-  double worst = 0.0;
-  for (int i = 0; i < samples; ++i) {
-    const double x = x_of(g);
+  return testing::WorstOverUniform(lo, hi, samples, seed, [](double x) {
     double s = 0.0, c = 0.0;
     SinCos(x, &s, &c);
     // Near a zero of sin or cos an ulp of the result is tiny against the argument's own
     // rounding: compare there in absolute terms (≤ 2^-60 of the argument's scale).
     const double rs = std::sin(x), rc = std::cos(x);
-    worst = std::max(worst, std::fabs(rs) > 1e-3 ? Ulps(s, rs) : std::fabs(s - rs) / 0x1p-60);
-    worst = std::max(worst, std::fabs(rc) > 1e-3 ? Ulps(c, rc) : std::fabs(c - rc) / 0x1p-60);
-  }
-  return worst;
+    return std::max(std::fabs(rs) > 1e-3 ? Ulps(s, rs) : std::fabs(s - rs) / 0x1p-60,
+                    std::fabs(rc) > 1e-3 ? Ulps(c, rc) : std::fabs(c - rc) / 0x1p-60);
+  });
 }
 
 TEST(SinCosTest, WithinAnUlpOfLibmOnTheKernelsRange) {

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <random>
 
 #include <gtest/gtest.h>
 #include <Eigen/Core>
@@ -21,14 +20,7 @@ using testing::Dual;
 using testing::Ulps;
 
 double WorstUlps(double lo, double hi, int samples, std::uint32_t seed) {
-  std::mt19937 g(seed);
-  std::uniform_real_distribution<double> x_of(lo, hi);
-  double worst = 0.0;
-  for (int i = 0; i < samples; ++i) {
-    const double x = x_of(g);
-    worst = std::max(worst, Ulps(Tanh(x), std::tanh(x)));
-  }
-  return worst;
+  return testing::WorstOverUniform(lo, hi, samples, seed, [](double x) { return Ulps(Tanh(x), std::tanh(x)); });
 }
 
 TEST(TanhTest, WithinTwoUlpsOfLibm) {
