@@ -126,9 +126,10 @@ TEST(AutomaticModelStructureTest, GlitchesAreReportedAndNeitherBiasNorBlockTheFi
 
 TEST(AutomaticModelStructureTest, BenchTopRecordNeedsBiasFrictionAndLag) {
   // The bench-top gyroscope of docs/output_error.md ("Model structure"): biases five times
-  // the spring torque, Coulomb friction, a 1 ms lag, 16-bit encoders, glitches, 2 kHz. The
-  // score test must lead the selection to these three groups in a few fits (it took 26
-  // structures before, and chose offsets for the biases).
+  // the spring torque, Coulomb friction, a 1 ms lag, 16-bit encoders, glitches, 2 kHz; 8 s
+  // (the bench's is 12 s; at 6 s the fit no longer reaches the noise). The score test must
+  // lead the selection to these three groups in a few fits (on 12 s it took 26 structures
+  // before, and chose offsets for the biases).
   Parameters truth = Parameters::Paper();
   truth.h = 0.3;
   truth.Jy = 1.2e-3;
@@ -145,7 +146,7 @@ TEST(AutomaticModelStructureTest, BenchTopRecordNeedsBiasFrictionAndLag) {
   SimulationOptions so;
   so.quantization_step_rad = 2.0 * std::numbers::pi / 65536.0;
   so.seed = 7;
-  Recording r = Simulate(truth, MultisineExcitation(UniformTimeGrid(12.0, 2000.0)), so).recording;
+  Recording r = Simulate(truth, MultisineExcitation(UniformTimeGrid(8.0, 2000.0)), so).recording;
   std::mt19937_64 generator(8);
   AddGlitches(15, 2e-4, &generator, &r.theta);
   AddGlitches(15, 2e-4, &generator, &r.psi);
