@@ -18,8 +18,6 @@
 
 #include "core/model_structure.h"
 #include "core/parallel.h"
-#include "estimators/equation_error_data.h"
-#include "estimators/extended_regression.h"
 #include "estimators/output_error.h"
 #include "estimators/residual_diagnostics.h"
 #include "estimators/structure_screening.h"
