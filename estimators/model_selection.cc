@@ -311,7 +311,6 @@ double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& da
   return SegmentLength(options_.segments, marginally_stable, Duration(dataset));
 }
 
-
 namespace {
 
 // Appends `text` to the note (once).
@@ -322,9 +321,9 @@ void AddNote(std::string* note, const std::string& text) {
 
 // The other group of each nearly collinear pair (kNearlyCollinearGroups) in place of the
 // one the structure has, where the BIC says so; the preferred one kept when they cannot be
-// told apart (the note says so). `warm`: the swapped fit starts from *best's estimate (the
-// other group at its neutral value), else from the extended regression (`fit`: a
-// candidate's fit).
+// told apart (the note says so). `warm`: the swapped fit starts from *best's estimate moved
+// to the point that mimics it (EquivalentStart), else from the extended regression (`fit`:
+// a candidate's fit); a structure in `tried` is not fitted again.
 template <typename Fit, typename Bic>
 void SwapNearlyCollinear(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
                          const ModelStructure& forced, double sample_time_s, bool warm,
@@ -341,8 +340,11 @@ void SwapNearlyCollinear(const DifferentiatedDataset& dataset, const OutputError
       if (std::any_of(tried.begin(), tried.end(), [&](const ModelCandidate& c) { return c.structure == name; })) {
         break;
       }
-      const hosmid::Estimate from = EquivalentStart(best->estimate, has, swap, trial, FitStartDefaults(ToOutputErrorData(dataset)));
-      Summary swapped = fit(trial, warm && best->IsUsable() ? &from : nullptr);
+      std::optional<hosmid::Estimate> from;
+      if (warm && best->IsUsable()) {
+        from = EquivalentStart(best->estimate, has, swap, trial, FitStartDefaults(ToOutputErrorData(dataset)));
+      }
+      Summary swapped = fit(trial, from ? &*from : nullptr);
       const Summary* delay_fit = has == ModelExtension::kDelay ? best : swap == ModelExtension::kDelay ? &swapped
                                                                                                      : nullptr;
       const ModelExtension preferred = PreferredFirst(pair, delay_fit, sample_time_s).first;
@@ -373,7 +375,7 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
 template <typename Fit, typename Bic>
 ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
-                     const ModelStructure& forced, double sample_time_s, const std::vector<ModelCandidate>* tried,
+                     const ModelStructure& forced, double sample_time_s, const std::vector<ModelCandidate>& tried,
                      const Fit& fit, const Bic& bic, ModelStructure* current, Summary* best, std::string* note) {
   const ModelStructure suggested = EquationErrorSuggestion(dataset, *current, options.fixed);
   const auto changes = [](const ModelStructure& s) { return s.Names().size() + (s.springs ? 0 : 1); };
@@ -390,7 +392,7 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
       *best = std::move(s);
       // The regression sees a delay as a lag and offsets as biases: the other of each
       // nearly collinear pair replaces the suggested one where the BIC says so.
-      SwapNearlyCollinear(dataset, options, forced, sample_time_s, false, *tried, fit, bic, current, best, note);
+      SwapNearlyCollinear(dataset, options, forced, sample_time_s, false, tried, fit, bic, current, best, note);
       for (ModelExtension e : kAllModelExtensions) {
         if (!current->Has(e) || forced.Has(e)) continue;
         ModelStructure trial = *current;
@@ -420,7 +422,6 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
 }
 
 }  // namespace
-
 
 std::vector<std::pair<Summary, double>> OutputErrorEstimator::FitEachAdded(
     const DifferentiatedDataset& dataset, const Summary& best, const ModelStructure& current, bool warm,
@@ -512,7 +513,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   std::optional<std::vector<ModelExtension>> first_round;  // PromisingGroups at the base fit
   if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
     const ModelStructure suggested =
-        AdoptSuggestion(dataset, options_, forced, sample_time_s, &candidates, candidate, bic, &current, &best, &note);
+        AdoptSuggestion(dataset, options_, forced, sample_time_s, candidates, candidate, bic, &current, &best, &note);
     if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio)) {
       first_round = PromisingGroups(dataset, best, current, AddableGroups(current, options_.fixed), plan, options_);
     }

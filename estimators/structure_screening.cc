@@ -101,11 +101,10 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
 
 namespace {
 
-
-// The score test of `groups` at p (an estimate of `structure`, or one with a group
-// dropped) with the fit `fit`'s initial states (of its segments, if any), substeps and
-// left-out samples; nullopt where the test does not apply (the predictor, no estimate).
-std::optional<ExtensionScores> ScoreAt(const DifferentiatedDataset& dataset, const Summary& fit, const Parameters& p,
+// The score test of `groups` at the fit `fit` of `structure`: its estimate, initial states
+// (of its segments, if any), substeps and left-out samples; nullopt where the test does not
+// apply (the predictor, no estimate).
+std::optional<ExtensionScores> ScoreAt(const DifferentiatedDataset& dataset, const Summary& fit,
                                        const ModelStructure& structure, const std::vector<ModelExtension>& groups,
                                        const FitPlan& plan, const OutputErrorEstimator::Options& options) {
   const OutputErrorDetails* d = fit.Details<OutputErrorDetails>();
@@ -120,7 +119,7 @@ std::optional<ExtensionScores> ScoreAt(const DifferentiatedDataset& dataset, con
   }
   std::vector<std::string> fixed;
   for (const auto& [name, value] : options.fixed) fixed.push_back(name);
-  const std::optional<ExtensionScores> scores = ScoreExtensions(data, p, *fit.estimate.initial_state,
+  const std::optional<ExtensionScores> scores = ScoreExtensions(data, fit.estimate.parameters, *fit.estimate.initial_state,
                                                                 fit.estimate.segment_starts, d->substeps,
                                                                 structure, groups, fixed,
                                                                 options.fit.estimate_inertia_difference);
@@ -141,14 +140,13 @@ double BicChange(const ExtensionScores& s, double rss_decrease, int more_unknown
   return n * std::log1p(-std::min(rss_decrease / s.rss, 1.0 - 1e-15)) + more_unknowns * std::log(n);
 }
 
-
 }  // namespace
 
 std::vector<ModelExtension> PromisingGroups(const DifferentiatedDataset& dataset, const Summary& best,
                                             const ModelStructure& current, const std::vector<ModelExtension>& groups,
                                             const FitPlan& plan, const OutputErrorEstimator::Options& options) {
   const std::optional<ExtensionScores> scores =
-      ScoreAt(dataset, best, best.estimate.parameters, current, groups, plan, options);
+      ScoreAt(dataset, best, current, groups, plan, options);
   if (!scores) return groups;
   std::vector<std::pair<double, ModelExtension>> ranked;
   for (ModelExtension e : groups) {

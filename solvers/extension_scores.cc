@@ -102,17 +102,15 @@ double ResidualSumOfSquares(const std::vector<std::pair<OutputErrorData, State4d
 }
 
 // The saturation's score: the largest RSS decrease of the limits' scan (each free limit in
-// turn over kLimitScanFractions of the channel's largest command, the other parameters
-// held) from `rss`, the structure's.
-double SaturationDecrease(const OutputErrorData& data, const Parameters& p, const State4d& x0,
-                          std::span<const SegmentStart> segments, int substeps, const ModelStructure& structure,
-                          std::span<const std::string> fixed, double rss_at_p) {
+// turn over kLimitScanFractions of the channel's largest command, `largest`, the other
+// parameters held) from rss_at_p, the structure's, on the record's shooting pieces.
+double SaturationDecrease(const std::vector<std::pair<OutputErrorData, State4d>>& pieces,
+                          const StructureDefaults& largest, const Parameters& p, int substeps,
+                          const ModelStructure& structure, std::span<const std::string> fixed, double rss_at_p) {
   ModelStructure with = structure;
   with.Set(ModelExtension::kSaturation);
-  const StructureDefaults largest = FitStartDefaults(data);
   Parameters best = WithStructure(p, with, largest);
   double best_rss = rss_at_p;
-  const std::vector<std::pair<OutputErrorData, State4d>> pieces = Pieces(data, x0, segments);
   for (const auto& [limit_slot, largest_command, name] :
        {std::tuple{&Parameters::tau1_limit, largest.tau1_limit, "tau1_limit"},
         std::tuple{&Parameters::tau2_limit, largest.tau2_limit, "tau2_limit"}}) {
@@ -164,6 +162,7 @@ std::optional<ExtensionScores> ScoreExtensions(const OutputErrorData& data, cons
     scores.residual_count += 2;
   }
   if (scores.residual_count == 0 || !std::isfinite(scores.rss)) return std::nullopt;
+  for (ModelExtension e : candidates) scores.rss_decrease[e] = 0.0;  // groups without a column of their own
 
   // The union: the structure and every candidate with a sensitivity at its neutral value
   // (the lag through the delay's column; the saturation by its scan below).
@@ -178,7 +177,9 @@ std::optional<ExtensionScores> ScoreExtensions(const OutputErrorData& data, cons
     }
     all.Set(e);
   }
-  const Parameters neutral = WithStructure(p, all, FitStartDefaults(data));
+  const StructureDefaults defaults = FitStartDefaults(data);
+  const Parameters neutral = WithStructure(p, all, defaults);
+  const std::vector<std::pair<OutputErrorData, State4d>> pieces = Pieces(data, x0, segments);
   SensitivityLayout layout;
   layout.with_inertia_difference = with_inertia_difference;
   layout.with_initial_state = true;
@@ -214,17 +215,11 @@ std::optional<ExtensionScores> ScoreExtensions(const OutputErrorData& data, cons
     const int jacobian_substeps = AutomaticJacobianSubsteps(substeps, NutationFrequency(neutral) * sample_time_s);
     const ModelParameters<double> model = ToModel(neutral);
     Eigen::VectorXd row(4 + shared);
-    for (std::size_t j = 0; j <= segments.size(); ++j) {
-      const std::size_t from = j == 0 ? 0 : segments[j - 1].begin;
-      const std::size_t to = j < segments.size() ? segments[j].begin : data.size();
-      if (!(from < to && to <= data.size())) return std::nullopt;
-      const std::vector<double> t(data.t.begin() + static_cast<std::ptrdiff_t>(from),
-                                  data.t.begin() + static_cast<std::ptrdiff_t>(to));
-      const std::vector<Eigen::Vector2d> u(data.torque.begin() + static_cast<std::ptrdiff_t>(from),
-                                           data.torque.begin() + static_cast<std::ptrdiff_t>(to));
+    std::size_t from = 0;  // the piece's first sample in the record
+    for (const auto& [data_j, x_j] : pieces) {
       RowBlockQr piece(4 + shared);
       const bool finite = ChunkOutputSensitivities(
-          model, j == 0 ? x0 : segments[j - 1].state, t, u, jacobian_substeps, layout,
+          model, x_j, data_j.t, data_j.torque, jacobian_substeps, layout,
           [&](std::size_t first, std::size_t count, const double*, const double* rows) {
             for (std::size_t i = 0; i < count; ++i) {
               const std::size_t k = from + first + i;
@@ -239,6 +234,7 @@ std::optional<ExtensionScores> ScoreExtensions(const OutputErrorData& data, cons
               }
             }
           });
+      from += data_j.size();
       if (!finite) return std::nullopt;
       if (piece.rows() > 0) qr.AddRows(piece.R().bottomRightCorner(shared, shared));
     }
@@ -259,16 +255,13 @@ std::optional<ExtensionScores> ScoreExtensions(const OutputErrorData& data, cons
           if (e == ModelExtension::kLag) nonnegative[static_cast<std::size_t>(j)] = true;
         }
       }
-      scores.rss_decrease[e] = use.empty() ? 0.0 : ProjectedDecrease(r22, c2, norms, use, nonnegative);
+      if (!use.empty()) scores.rss_decrease[e] = ProjectedDecrease(r22, c2, norms, use, nonnegative);
     }
-  }
-  for (ModelExtension e : candidates) {
-    if (e == ModelExtension::kLag && !lag_by_delay) scores.rss_decrease[e] = 0.0;
   }
 
   if (std::find(candidates.begin(), candidates.end(), ModelExtension::kSaturation) != candidates.end()) {
     scores.rss_decrease[ModelExtension::kSaturation] =
-        SaturationDecrease(data, p, x0, segments, substeps, structure, fixed, scores.rss);
+        SaturationDecrease(pieces, defaults, p, substeps, structure, fixed, scores.rss);
   }
   return scores;
 }
