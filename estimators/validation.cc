@@ -141,6 +141,13 @@ bool ValidationOptions::IsValid(std::string* why) const {
     return fail(fmt::format("horizon must be finite and >= 0 s (0 = the whole record), got {}", horizon_s));
   }
   if (horizon_s > 0.0 && !fit_initial_state) return fail("a horizon needs the windows' states fitted");
+  if (!segment_starts.empty() && fit_initial_state) return fail("segment starts are simulated from, not fitted");
+  for (std::size_t i = 0; i < segment_starts.size(); ++i) {
+    if (segment_starts[i].begin == 0 || (i > 0 && segment_starts[i].begin <= segment_starts[i - 1].begin)) {
+      return fail("segment starts must begin after sample 0, in increasing order");
+    }
+    if (!segment_starts[i].state.allFinite()) return fail("a segment's initial state is not finite");
+  }
   if (substeps < 0 || substeps > kMaxOutputErrorSubsteps) {
     return fail(fmt::format("substeps must be in [0, {}], got {}", kMaxOutputErrorSubsteps, substeps));
   }
@@ -191,6 +198,12 @@ Validation ValidateModel(const Parameters& model, const std::optional<State4d>& 
     }
     v.initial_state = r.initial_state;
     v.parameters = r.parameters;
+  } else if (!options.segment_starts.empty()) {
+    if (options.segment_starts.back().begin >= record.size()) {
+      throw std::invalid_argument("validation: a segment starts after the record's last sample");
+    }
+    v.window_starts = options.segment_starts;
+    v.windows = static_cast<int>(v.window_starts.size()) + 1;
   }
 
   const std::vector<double> residuals =

@@ -50,6 +50,10 @@ struct ValidationOptions {
   // angles of its first quarter, the figures over all windows together — for models whose
   // free simulation drifts (a spring-free gyroscope). 0 = the whole record from x(t_0).
   double horizon_s = 0.0;
+  // With fit_initial_state = false: where each later segment of a multiple-shooting fit
+  // starts, with its fitted state (identify --plot of a segmented fit: the figure shows
+  // what the fit saw, each segment simulated from its own state). Increasing begins.
+  std::vector<SegmentStart> segment_starts;
 
   bool IsValid(std::string* why) const;
 };

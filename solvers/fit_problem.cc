@@ -388,6 +388,40 @@ class FitProblem::PrepareRecords final : public ceres::EvaluationCallback {
   FitProblem& problem_;
 };
 
+// Keeps the minimizer's last accepted point. Ceres leaves the parameter blocks where they
+// are when it ends in FAILURE — with an evaluation callback, at its last trial point — so a
+// fit whose Jacobian turned non-finite after good steps (five invalid steps in a row) would
+// otherwise lose them all.
+class FitProblem::LastAcceptedPoint final : public ceres::IterationCallback {
+ public:
+  explicit LastAcceptedPoint(FitProblem* problem) : problem_(*problem) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    // With update_state_every_iteration the blocks hold the accepted point here.
+    if (summary.iteration == 0 || summary.step_is_successful) {
+      shared_ = problem_.z_shared_;
+      log_ = problem_.z_log_;
+      state_ = problem_.z_state_;
+      accepted_ = summary.iteration > 0;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  // Puts the last accepted point back; false when no step was accepted.
+  bool Restore() const {
+    if (!accepted_) return false;
+    // Element-wise copies of equal sizes: the blocks keep their storage (Ceres holds it).
+    problem_.z_shared_ = shared_;
+    problem_.z_log_ = log_;
+    problem_.z_state_ = state_;
+    return true;
+  }
+
+ private:
+  FitProblem& problem_;
+  Eigen::VectorXd shared_;
+  std::vector<Eigen::VectorXd> log_, state_;
+  bool accepted_ = false;
+};
+
 FitProblem::~FitProblem() = default;
 
 bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<int>& substeps,
@@ -466,7 +500,15 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
     }
     options.linear_solver_ordering = ordering;
   }
+  LastAcceptedPoint last_accepted(this);
+  options.update_state_every_iteration = true;
+  options.callbacks.push_back(&last_accepted);
   ceres::Solve(options, problem_.get(), &summary_);
+  if (summary_.termination_type == ceres::FAILURE && last_accepted.Restore()) {
+    // Not a failure of the estimate: the fit stops where its last good step left it.
+    summary_.termination_type = ceres::NO_CONVERGENCE;
+    summary_.message = "stopped at the last accepted step (" + summary_.message + ")";
+  }
   std::size_t samples = 0;
   for (std::size_t n : prefix) samples += n;
   ReportSolve(summary_, fmt::format("output-error fit, {} record{}, {} samples", records_.size(),

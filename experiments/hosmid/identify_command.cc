@@ -14,6 +14,7 @@
 // atomically (estimators/result_json.h) and only when the estimate is usable — otherwise
 // one line names the estimator's status and its cause; a short table goes to stdout.
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -45,6 +46,21 @@
 
 namespace hosmid::cli {
 namespace {
+
+// A multiple-shooting fit's segment starts, indices of the fit's time axis (missed samples
+// inserted, core/time_axis.h), as indices of the logged rows `logged_t` (the validation
+// figure's); a segment that begins at an inserted sample is left to the one before it.
+std::vector<SegmentStart> OnLoggedRows(const std::vector<SegmentStart>& starts, const std::vector<double>& fit_t,
+                                       const std::vector<double>& logged_t) {
+  std::vector<SegmentStart> out;
+  for (const SegmentStart& s : starts) {
+    if (s.begin >= fit_t.size()) break;
+    const auto at = std::lower_bound(logged_t.begin(), logged_t.end(), fit_t[s.begin]);
+    if (at == logged_t.end() || *at != fit_t[s.begin] || at == logged_t.begin()) continue;
+    out.push_back({static_cast<std::size_t>(at - logged_t.begin()), s.state});
+  }
+  return out;
+}
 
 struct IdentifyArguments {
   std::vector<std::string> inputs;  // --input, repeatable
@@ -137,8 +153,15 @@ void RunIdentify(const IdentifyArguments& a) {
     const Recording first = PiecesOfLog(recordings.front(), a.inputs.front(), {.insert_missed_samples = false})
                                 .front()
                                 .recording;
+    std::string title = std::filesystem::path(a.inputs.front()).filename().string() + " (fitted record)";
+    if (!e.segment_starts.empty() && e.initial_state) {
+      const Recording fitted = PiecesOfLog(recordings.front(), a.inputs.front()).front().recording;
+      o.segment_starts = OnLoggedRows(e.segment_starts, fitted.t, first.t);
+      title = fmt::format("{} (fitted record, {} segments, each from its fitted state)",
+                          std::filesystem::path(a.inputs.front()).filename().string(), o.segment_starts.size() + 1);
+    }
     const Validation v = ValidateModel(e.parameters, e.initial_state, first, o);
-    if (PlotValidation(v, std::filesystem::path(a.inputs.front()).filename().string() + " (fitted record)", a.plot)) {
+    if (PlotValidation(v, title, a.plot)) {
       std::cout << "  wrote " << a.plot << "\n";
     }
   }

@@ -208,6 +208,7 @@ class FitProblem {
   // threads' timing.
   class PrepareRecords;
   std::unique_ptr<PrepareRecords> prepare_;
+  class LastAcceptedPoint;  // Run's iteration callback: a FAILURE after good steps keeps them
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<const RecordCost*> costs_;  // owned by problem_
   std::vector<ceres::ResidualBlockId> blocks_;

@@ -327,6 +327,38 @@ TEST(ValidateModelTest, GivenInitialStateIsSimulatedAsIs) {
   EXPECT_THROW(ValidateModel(Parameters::Paper(), std::nullopt, r, o), std::invalid_argument);
 }
 
+// identify --plot of a multiple-shooting fit: each later segment from its own given state.
+TEST(ValidateModelTest, GivenSegmentStartsAreSimulatedFrom) {
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-6;
+  so.seed = 8;
+  const SimulationResult truth = Simulate(Parameters::Paper(), MultisineExcitation(UniformTimeGrid(2.0, 3000.0)), so);
+  const Recording& r = truth.recording;
+  State4d off = State4d::Zero();
+  off[1] = 0.1;  // the first segment's state is wrong ...
+  ValidationOptions o;
+  o.fit_initial_state = false;
+  o.segment_starts = {{3000, truth.states[3000]}};  // ... the second one's right
+  const Validation v = ValidateModel(Parameters::Paper(), off, r, o);
+  ASSERT_TRUE(v.status.succeeded()) << v.status.message;
+  EXPECT_EQ(v.windows, 2);
+  double first = 0.0, second = 0.0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    const double e = std::abs(v.theta_simulated[k] - truth.states[k][0]);
+    double& worst = k < 3000 ? first : second;
+    worst = std::max(worst, e);
+  }
+  EXPECT_GT(first, 1e-5);   // 0.1 rad/s of rate the record does not have (about 2e-4 rad)
+  EXPECT_LT(second, 1e-8);  // the true state: the truth's trajectory
+  o.segment_starts = {{0, truth.states[0]}};
+  EXPECT_THROW(ValidateModel(Parameters::Paper(), off, r, o), std::invalid_argument);
+  o.segment_starts = {{r.size(), truth.states[0]}};
+  EXPECT_THROW(ValidateModel(Parameters::Paper(), off, r, o), std::invalid_argument);
+  o.segment_starts = {{3000, truth.states[3000]}};
+  o.fit_initial_state = true;
+  EXPECT_THROW(ValidateModel(Parameters::Paper(), off, r, o), std::invalid_argument);
+}
+
 TEST(ValidateModelTest, BadInputThrows) {
   const Recording r = Record(Parameters::Paper(), MultisineExcitation(UniformTimeGrid(1.0, 1000.0)), 1e-6, 9);
   ValidationOptions bad;

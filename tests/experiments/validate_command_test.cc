@@ -163,6 +163,21 @@ TEST_F(ValidateCommandTest, IdentifyPlotWritesTheFigureOfTheFittedRecord) {
   EXPECT_NE(script.find("consistent"), std::string::npos) << "the fit on its own record passes";
 }
 
+// A multiple-shooting fit's figure shows what the fit saw: each segment from its own state
+// (a free simulation over the whole record would show the drift the segments remove).
+TEST_F(ValidateCommandTest, IdentifyPlotOfASegmentedFitSimulatesEachSegmentFromItsState) {
+  if (!HaveGnuplot()) GTEST_SKIP() << "gnuplot not installed";
+  const fs::path png = Directory() / "identify_segments.png";
+  const CommandRun r =
+      Hosmid(fmt::format("identify --input {} --output {} --segments 1 --model nominal --plot {}", GoodCsv().string(),
+                         (Directory() / "identified_segments.json").string(), png.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_TRUE(fs::exists(png)) << r.out << r.err;
+  const std::string script = ReadText(Directory() / "identify_segments.gp");
+  EXPECT_NE(script.find("(fitted record, 2 segments, each from its fitted state)"), std::string::npos) << r.out;
+  EXPECT_NE(script.find("consistent"), std::string::npos) << "the fit on its own record passes";
+}
+
 TEST_F(ValidateCommandTest, IdentifyResultIsAcceptedAsTheModel) {
   const fs::path result = Directory() / "id_result.json";
   ASSERT_EQ(Hosmid(fmt::format("identify --input {} --output {}", GoodCsv().string(), result.string())).exit_code, 0);
