@@ -80,6 +80,10 @@ std::string ParameterLines(const Summary& s, const std::map<std::string, double>
     out += fmt::format("  {}: indistinguishable from zero (within {} standard errors)\n", fmt::join(zero, ", "),
                        kZeroStandardErrors);
   }
+  if (details != nullptr && !details->unidentified_parameters.empty()) {
+    out += fmt::format("  {}: not identified by these data (no sensitivity: a limit above every command), held\n",
+                       fmt::join(details->unidentified_parameters, ", "));
+  }
   return out;
 }
 

@@ -373,6 +373,30 @@ void SwapNearlyCollinear(const DifferentiatedDataset& dataset, const OutputError
 constexpr double kSuggestionMisfitShare = 0.5;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
+// A fit at the noise that is ill-conditioned: a group of its structure carries no
+// information (a saturation limit above every command, a lag at its bound 0). The
+// structure without each group in turn, warm from that fit; the best usable one by BIC
+// replaces *structure and *s (unchanged when none is usable).
+template <typename Fit, typename Bic>
+void WithoutAnUninformedGroup(const DifferentiatedDataset& dataset, const ModelStructure& forced, const Fit& fit,
+                              const Bic& bic, ModelStructure* structure, Summary* s) {
+  std::optional<std::pair<ModelStructure, Summary>> chosen;
+  for (ModelExtension e : kAllModelExtensions) {
+    if (!structure->Has(e) || forced.Has(e)) continue;
+    ModelStructure trial = *structure;
+    trial.Set(e, false);
+    hosmid::Estimate warm = s->estimate;
+    warm.parameters = WithStructure(warm.parameters, trial, FitStartDefaults(ToOutputErrorData(dataset)));
+    Summary without = fit(trial, &warm);
+    if (without.IsUsable() && (!chosen || bic(without) < bic(chosen->second))) {
+      chosen.emplace(trial, std::move(without));
+    }
+  }
+  if (!chosen) return;
+  *structure = chosen->first;
+  *s = std::move(chosen->second);
+}
+
 template <typename Fit, typename Bic>
 ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
                      const ModelStructure& forced, double sample_time_s, const std::vector<ModelCandidate>& tried,
@@ -381,6 +405,10 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
   const auto changes = [](const ModelStructure& s) { return s.Names().size() + (s.springs ? 0 : 1); };
   if (changes(suggested) >= changes(*current) + 2) {
     Summary s = fit(suggested, nullptr);
+    ModelStructure adopted = suggested;
+    if (s.status == StatusCode::kIllConditioned && NoiseRatioOf(s) <= options.max_residual_to_noise_ratio) {
+      WithoutAnUninformedGroup(dataset, forced, fit, bic, &adopted, &s);
+    }
     // Adopted when it fits markedly better: at the noise, or at most half the misfit of
     // the structure it replaces (coloured residuals — a vibration, a disturbance — lower
     // the BIC of any extra group without bringing the fit nearer the noise).
@@ -388,7 +416,7 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
     const bool markedly = s.IsUsable() && std::isfinite(ratio) && (ratio <= options.max_residual_to_noise_ratio ||
                                            !(ratio > kSuggestionMisfitShare * before));
     if (markedly && bic(s) < bic(*best) - options.min_bic_decrease) {
-      *current = suggested;
+      *current = adopted;
       *best = std::move(s);
       // The regression sees a delay as a lag and offsets as biases: the other of each
       // nearly collinear pair replaces the suggested one where the BIC says so.
@@ -443,31 +471,6 @@ std::vector<std::pair<Summary, double>> OutputErrorEstimator::FitEachAdded(
   return fitted;
 }
 
-namespace {
-
-// The groups not in `current` (the gains are identifiable only as gain/h: when h or a gain
-// is fixed).
-std::vector<ModelExtension> AddableGroups(const ModelStructure& current, const std::map<std::string, double>& fixed) {
-  std::vector<ModelExtension> groups;
-  for (ModelExtension e : kAllModelExtensions) {
-    if (!current.Has(e) && (e != ModelExtension::kGain || GainsIdentifiable(fixed))) groups.push_back(e);
-  }
-  return groups;
-}
-
-// The groups with a fixed parameter: in every structure model selection tries.
-ModelStructure GroupsOfFixedParameters(const std::map<std::string, double>& fixed) {
-  ModelStructure forced;
-  for (const auto& [name, value] : fixed) {
-    for (ModelExtension e : kAllModelExtensions) {
-      const std::vector<std::string_view> names = ExtensionParameterNames(e);
-      if (std::find(names.begin(), names.end(), name) != names.end()) forced.Set(e);
-    }
-  }
-  return forced;
-}
-
-}  // namespace
 
 // Forward selection: from the nominal fit (kept at once when its residual is at the
 // noise), add in each round the group that lowers the BIC most, while it lowers it by

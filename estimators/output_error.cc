@@ -440,6 +440,7 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   summary_.model_extensions = o_.fit.extensions.Names();
   summary_.model_removed = o_.fit.extensions.Removed();
   details_.bic = Bic(fit);
+  details_.unidentified_parameters = fit.unidentified;
   details_.inertia_difference_standard_error = fit.inertia_difference_standard_error;
   details_.initial_state_standard_errors = fit.initial_state_standard_errors;
   if (std::isfinite(fit.crlb_reciprocal_condition)) details_.crlb_reciprocal_condition = fit.crlb_reciprocal_condition;

@@ -99,6 +99,10 @@ struct OutputErrorDetails {
   // Free parameters that may be zero and are within kZeroStandardErrors (2) standard
   // errors of it, in table order (e.g. k1, k3 of a spring-free gyroscope).
   std::vector<std::string> zero_parameters;
+  // Free parameters whose sensitivity vanishes at the estimate (a saturation limit above
+  // every command: OutputErrorFitResult::unidentified): no standard error, held in the
+  // others' uncertainty.
+  std::vector<std::string> unidentified_parameters;
   // A fit over several records: each record's part, and the scale factor ŝ of the
   // weighted residuals.
   std::vector<RecordReport> records;

@@ -177,6 +177,7 @@ std::string ResultToJson(const Identification& id) {
   }
   diagnostics["outlier_samples"] = outlier_samples;
   diagnostics["zero_parameters"] = d.zero_parameters;
+  diagnostics["unidentified_parameters"] = d.unidentified_parameters;
   // The standard errors' assumption and what was done where it failed.
   diagnostics["uncertainty"] = {{"method", d.uncertainty.method},
                                 {"residuals_white", d.uncertainty.residuals_white},

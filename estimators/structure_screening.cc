@@ -206,4 +206,23 @@ hosmid::Estimate EquivalentStart(hosmid::Estimate e, ModelExtension has, ModelEx
   return e;
 }
 
+std::vector<ModelExtension> AddableGroups(const ModelStructure& current, const std::map<std::string, double>& fixed) {
+  std::vector<ModelExtension> groups;
+  for (ModelExtension e : kAllModelExtensions) {
+    if (!current.Has(e) && (e != ModelExtension::kGain || GainsIdentifiable(fixed))) groups.push_back(e);
+  }
+  return groups;
+}
+
+ModelStructure GroupsOfFixedParameters(const std::map<std::string, double>& fixed) {
+  ModelStructure forced;
+  for (const auto& [name, value] : fixed) {
+    for (ModelExtension e : kAllModelExtensions) {
+      const std::vector<std::string_view> names = ExtensionParameterNames(e);
+      if (std::find(names.begin(), names.end(), name) != names.end()) forced.Set(e);
+    }
+  }
+  return forced;
+}
+
 }  // namespace hosmid

@@ -55,6 +55,12 @@ std::vector<ModelExtension> PromisingGroups(const DifferentiatedDataset& dataset
 Estimate EquivalentStart(Estimate e, ModelExtension has, ModelExtension swap, const ModelStructure& trial,
                          const StructureDefaults& defaults);
 
+/// The groups not in `current` (the gains only when they are identifiable: h or a gain fixed).
+std::vector<ModelExtension> AddableGroups(const ModelStructure& current, const std::map<std::string, double>& fixed);
+
+/// The groups with a fixed parameter: in every structure model selection tries.
+ModelStructure GroupsOfFixedParameters(const std::map<std::string, double>& fixed);
+
 }  // namespace hosmid
 
 #endif  // HOSMID_ESTIMATORS_STRUCTURE_SCREENING_H_

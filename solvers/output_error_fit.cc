@@ -213,12 +213,37 @@ class Fit {
         ComputeUncertainty(problem_.coordinates(0), problem_.RecordZ(0), r, without, &held);
         if (held.standard_errors) result_ = std::move(held);
       }
+      if (!result_.standard_errors) HoldUnidentified(r, free);
     }
   }
 
   OutputErrorFitResult& result() { return result_; }
 
  private:
+  // A free parameter whose sensitivity vanishes at the estimate carries no information —
+  // a saturation limit above every command (hard clipping has no derivative there): the
+  // others' uncertainty with it held, the parameter listed in result_.unidentified.
+  void HoldUnidentified(const Eigen::MatrixXd& r, const std::vector<int>& free) {
+    const Coordinates& c = problem_.coordinates(0);
+    std::vector<int> informed;
+    std::vector<std::string> unidentified;
+    for (int i : free) {
+      const bool parameter = i < c.layout.initial_state_offset();
+      if (parameter && r.col(i).norm() == 0.0) {
+        unidentified.push_back(c.names[static_cast<std::size_t>(i)]);
+      } else {
+        informed.push_back(i);
+      }
+    }
+    if (unidentified.empty() || r.size() == 0) return;
+    OutputErrorFitResult held = result_;
+    held.covariance_message.clear();
+    ComputeUncertainty(c, problem_.RecordZ(0), r, informed, &held);
+    if (!held.standard_errors) return;
+    held.unidentified = std::move(unidentified);
+    result_ = std::move(held);
+  }
+
   // The substeps that keep record r's integration within kIntegratorToleranceRad of the
   // truth for p from x0 (AccurateSubsteps, core/zoh_integrator.h).
   int RecordSubsteps(std::size_t r, const Parameters& p, const State4d& x0) const {

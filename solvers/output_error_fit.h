@@ -211,6 +211,10 @@ struct OutputErrorFitResult {
   int free_unknowns = 0;
   double crlb_reciprocal_condition = std::nan("");
   std::string covariance_message;  // why the standard errors are missing, if they are
+  // Free parameters whose sensitivity vanishes at the estimate (a saturation limit above
+  // every command): no information in the data, held in the uncertainty of the others,
+  // no standard error.
+  std::vector<std::string> unidentified;
   // Each record's own unknowns and residual, in the order given (one for a single record).
   std::vector<FitRecordResult> records;
   // Shooting intervals over all records (= the records without segments) and their mean

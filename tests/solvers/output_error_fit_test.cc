@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <Eigen/LU>
 #include <Eigen/QR>
@@ -176,6 +178,30 @@ TEST(OutputErrorFitTest, NonPositiveStartSpringIsLifted) {
   const OutputErrorFitResult r = FitOutputError(FromSimulation(sim), start, State4d::Zero());
   ASSERT_TRUE(r.status.usable()) << r.status.message;
   EXPECT_NEAR(r.parameters.k3 / truth.k3, 1.0, 1e-6);
+}
+
+// A limit above every command: hard clipping has no derivative there, so the limit's
+// column vanishes — held in the others' uncertainty and listed, not a rank-deficient fit
+// without standard errors.
+TEST(OutputErrorFitTest, ALimitAboveEveryCommandIsHeldAndListed) {
+  Parameters truth = Parameters::Paper();
+  truth.tau1_limit = 0.05;   // the multisine's τ1 stays below 1e-2 N·m
+  truth.tau2_limit = 0.006;  // clips τ2's peaks
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-6;
+  so.seed = 4;
+  const OutputErrorData data =
+      FromSimulation(Simulate(truth, MultisineExcitation(UniformTimeGrid(3.0, 3000.0)), so));
+  OutputErrorFitOptions o;
+  o.extensions.Set(ModelExtension::kSaturation);
+  const OutputErrorFitResult fit = FitOutputError(data, truth, State4d::Zero(), o);
+  ASSERT_TRUE(fit.status.usable()) << fit.status.message;
+  ASSERT_TRUE(fit.standard_errors.has_value()) << fit.covariance_message;
+  EXPECT_EQ(fit.unidentified, std::vector<std::string>{"tau1_limit"});
+  EXPECT_EQ(fit.standard_errors_by_name.count("tau1_limit"), 0u);
+  ASSERT_EQ(fit.standard_errors_by_name.count("tau2_limit"), 1u);
+  EXPECT_LT(std::abs(*fit.parameters.tau2_limit - 0.006), 4.0 * fit.standard_errors_by_name.at("tau2_limit"));
+  EXPECT_LT(std::abs(fit.parameters.Jy - truth.Jy), 4.0 * (*fit.standard_errors)[1]);
 }
 
 TEST(OutputErrorFitTest, RejectsBadInput) {
