@@ -397,6 +397,22 @@ void WithoutAnUninformedGroup(const DifferentiatedDataset& dataset, const ModelS
   *s = std::move(chosen->second);
 }
 
+// Springs that the record says are zero (SpringsLookZero): the group removed when the BIC
+// says so.
+template <typename Fit, typename Bic>
+void WithoutZeroSprings(const Fit& fit, const Bic& bic, double min_bic_decrease, ModelStructure* current,
+                        Summary* best) {
+  if (!current->springs || !SpringsLookZero(*best)) return;
+  ModelStructure trial = *current;
+  trial.springs = false;
+  hosmid::Estimate warm = best->estimate;
+  Summary s = fit(trial, &warm);
+  if (bic(s) < bic(*best) - min_bic_decrease) {
+    *current = trial;
+    *best = std::move(s);
+  }
+}
+
 template <typename Fit, typename Bic>
 ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const OutputErrorEstimator::Options& options,
                      const ModelStructure& forced, double sample_time_s, const std::vector<ModelCandidate>& tried,
@@ -493,6 +509,14 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     return fit(structure, from, Effort::kCandidate);
   };
   auto at_noise = [&](const Summary& s, double ratio) { return s.IsUsable() && NoiseRatioOf(s) <= ratio; };
+  // Converged at the noise, and no torque left in the residuals: a fit at the noise level
+  // whose residuals still correlate with a torque lacks an input effect (a delay of a
+  // sample at 2 kHz under 1e-5 rad of noise: 0.89 × the noise, input correlation 97).
+  auto settled = [&](const Summary& s) {
+    if (!(s.converged() && at_noise(s, options_.nominal_residual_ratio))) return false;
+    const ResidualDiagnostics d = DiagnoseResiduals(dataset, s.estimate);
+    return !d.available || (d.theta.input_correlation.passed && d.psi.input_correlation.passed);
+  };
   ModelStructure current = forced;
   // ChooseNoiseModel on the current structure's fit, the predictor recorded if chosen.
   auto with_noise_model = [&](Summary output) {
@@ -514,7 +538,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   std::string note;
   bool base_thorough = false;  // the base structure's thorough fit has run
   std::optional<std::vector<ModelExtension>> first_round;  // PromisingGroups at the base fit
-  if (!(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
+  if (!settled(best)) {
     const ModelStructure suggested =
         AdoptSuggestion(dataset, options_, forced, sample_time_s, candidates, candidate, bic, &current, &best, &note);
     if (suggested == forced && !at_noise(best, options_.max_residual_to_noise_ratio)) {
@@ -535,7 +559,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   // here (EstimateOne reports it as insufficient data).
   const bool hopeless = !WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty() &&
                         !at_noise(best, kInsufficientDataResidualRatio);
-  if (!hopeless && !(best.converged() && at_noise(best, options_.nominal_residual_ratio))) {
+  if (!hopeless && !settled(best)) {
     while (true) {
       // The groups the score test finds promising (PromisingGroups; asked above for the
       // base fit), each fitted added to the structure, side by side on the cores.
@@ -576,7 +600,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
       winner = PreferredOfNearlyCollinear(tried, winner, options_.min_bic_decrease, sample_time_s, bic, &note);
       current.Set(winner);
       best = std::move(tried.at(winner));
-      if (at_noise(best, options_.nominal_residual_ratio)) break;
+      if (settled(best)) break;
     }
   }
   // Forward selection adds one group at a time to a structure that lacks the others, so a
@@ -585,17 +609,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
   if (!hopeless && current != forced && best.IsUsable()) {
     SwapNearlyCollinear(dataset, options_, forced, sample_time_s, true, candidates, candidate, bic, &current, &best, &note);
   }
-  // Springs that the record says are zero: the group removed when the BIC says so.
-  if (current.springs && SpringsLookZero(best)) {
-    ModelStructure trial = current;
-    trial.springs = false;
-    hosmid::Estimate warm = best.estimate;
-    Summary s = fit(trial, &warm, Effort::kCandidate);
-    if (bic(s) < bic(best) - options_.min_bic_decrease) {
-      current = trial;
-      best = std::move(s);
-    }
-  }
+  WithoutZeroSprings(candidate, bic, options_.min_bic_decrease, &current, &best);
   // A structure that still misses the noise with coloured residuals: its predictor, if that
   // whitens them (an unmeasured disturbance on top of the effects the rounds found).
   if (plan.noise == NoiseModel::kOutput && current != forced && best.IsUsable() &&

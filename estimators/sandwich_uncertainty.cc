@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
@@ -51,11 +52,6 @@ UncertaintyReview ReviewUncertainty(const DifferentiatedDataset& dataset, const 
   const ResidualDiagnostics tests = DiagnoseResiduals(dataset, *e);
   review.residuals_white = !tests.available || (tests.theta.whiteness.passed && tests.psi.whiteness.passed);
   if (review.residuals_white) return review;
-  if (!e->segment_starts.empty()) {
-    review.note = "the residuals are not white: the standard errors assume they are and understate the errors "
-                  "(not corrected for multiple-shooting fits)";
-    return review;
-  }
   const OutputErrorData data = ToOutputErrorData(dataset);
   SensitivityLayout layout;
   layout.with_inertia_difference = estimate_d;
@@ -63,30 +59,75 @@ UncertaintyReview ReviewUncertainty(const DifferentiatedDataset& dataset, const 
   layout.with_disturbance = e->disturbance.has_value();
   std::vector<double> measured;
   for (std::size_t k = 0; k < data.size(); ++k) measured.insert(measured.end(), {data.theta_measured[k], data.psi_measured[k]});
-  PredictorInput predictor;
-  predictor.measured = measured.data();
-  predictor.excluded = data.excluded.empty() ? nullptr : data.excluded.data();
-  predictor.disturbance = e->disturbance.value_or(Eigen::Vector2d::Zero());
-  predictor.sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
-  const OutputTrajectory y = ComputeOutputTrajectory(ToModel(e->parameters), *e->initial_state, data.t, data.torque,
-                                                     std::max(substeps, 1), layout, true,
-                                                     e->disturbance ? &predictor : nullptr);
-  if (!y.finite) return review;
-  // The free columns, the residuals (excluded samples: zero rows).
+  // The free columns but the states (each shooting piece's own nuisances).
   const std::vector<std::string> names = layout.ColumnNames();
+  const int state = layout.initial_state_offset();
   std::vector<Eigen::Index> free;
   for (std::size_t i = 0; i < names.size(); ++i) {
     const bool held = fixed.count(names[i]) != 0 || (no_springs && (names[i] == "k1" || names[i] == "k3"));
-    if (!held) free.push_back(static_cast<Eigen::Index>(i));
+    const bool own = static_cast<int>(i) >= state && static_cast<int>(i) < state + 4;
+    if (!held && !own) free.push_back(static_cast<Eigen::Index>(i));
   }
-  const auto m = static_cast<Eigen::Index>(free.size());
-  Eigen::MatrixXd j(y.jacobian.rows(), m);
-  for (Eigen::Index c = 0; c < m; ++c) j.col(c) = y.jacobian.col(free[static_cast<std::size_t>(c)]);
-  Eigen::VectorXd r = y.outputs - Eigen::Map<const Eigen::VectorXd>(measured.data(), y.outputs.size());
-  for (std::size_t k = 0; k < data.excluded.size(); ++k) {
-    if (data.excluded[k] == 0) continue;
-    r.segment<2>(static_cast<Eigen::Index>(2 * k)).setZero();
-    j.middleRows<2>(static_cast<Eigen::Index>(2 * k)).setZero();
+  auto m = static_cast<Eigen::Index>(free.size());
+  const auto rows_all = static_cast<Eigen::Index>(2 * data.size());
+  Eigen::MatrixXd j = Eigen::MatrixXd::Zero(rows_all, m);
+  Eigen::VectorXd r = Eigen::VectorXd::Zero(rows_all);
+  // Piece by piece (one without segments), each from its state: its rows with its own
+  // x(t_begin) columns projected out (Frisch–Waugh–Lovell: the parameters' block of the
+  // sandwich is the one of the projected columns, the states' batches folded in).
+  std::vector<SegmentStart> pieces{{0, *e->initial_state}};
+  pieces.insert(pieces.end(), e->segment_starts.begin(), e->segment_starts.end());
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    const std::size_t from = pieces[p].begin, to = p + 1 < pieces.size() ? pieces[p + 1].begin : data.size();
+    if (!(from < to && to <= data.size())) return review;
+    const auto first = static_cast<std::ptrdiff_t>(from), last = static_cast<std::ptrdiff_t>(to);
+    const std::vector<double> t(data.t.begin() + first, data.t.begin() + last);
+    const std::vector<Eigen::Vector2d> u(data.torque.begin() + first, data.torque.begin() + last);
+    PredictorInput predictor;  // a process noise model's fit has no segments
+    predictor.measured = measured.data();
+    predictor.excluded = data.excluded.empty() ? nullptr : data.excluded.data();
+    predictor.disturbance = e->disturbance.value_or(Eigen::Vector2d::Zero());
+    predictor.sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+    const OutputTrajectory y = ComputeOutputTrajectory(ToModel(e->parameters), pieces[p].state, t, u,
+                                                       std::max(substeps, 1), layout, true,
+                                                       e->disturbance && pieces.size() == 1 ? &predictor : nullptr);
+    if (!y.finite) return review;
+    const auto rows = static_cast<Eigen::Index>(2 * (to - from)), top = static_cast<Eigen::Index>(2 * from);
+    Eigen::MatrixXd jp(rows, m);
+    for (Eigen::Index c = 0; c < m; ++c) jp.col(c) = y.jacobian.col(free[static_cast<std::size_t>(c)]);
+    Eigen::MatrixXd jx = y.jacobian.middleCols(state, 4);
+    Eigen::VectorXd rp = y.outputs - Eigen::Map<const Eigen::VectorXd>(measured.data() + top, rows);
+    for (std::size_t k = from; k < to && !data.excluded.empty(); ++k) {
+      if (data.excluded[k] == 0) continue;
+      const auto row = static_cast<Eigen::Index>(2 * (k - from));
+      jp.middleRows<2>(row).setZero();
+      jx.middleRows<2>(row).setZero();
+      rp.segment<2>(row).setZero();
+    }
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(jx);
+    // The thin Q (rows × rank): the full one would be rows × rows.
+    const Eigen::MatrixXd q = qr.householderQ() * Eigen::MatrixXd::Identity(rows, qr.rank());
+    j.middleRows(top, rows) = jp - q * (q.transpose() * jp);
+    r.segment(top, rows) = rp;
+  }
+  // A column that vanishes (a limit above every command: OutputErrorFitResult::unidentified)
+  // is held, as in the fit's covariance.
+  {
+    std::vector<Eigen::Index> informed;
+    for (Eigen::Index c = 0; c < m; ++c) {
+      if (j.col(c).norm() > 0.0) informed.push_back(c);
+    }
+    if (static_cast<Eigen::Index>(informed.size()) < m) {
+      Eigen::MatrixXd kept(rows_all, static_cast<Eigen::Index>(informed.size()));
+      std::vector<Eigen::Index> columns;
+      for (std::size_t c = 0; c < informed.size(); ++c) {
+        kept.col(static_cast<Eigen::Index>(c)) = j.col(informed[c]);
+        columns.push_back(free[static_cast<std::size_t>(informed[c])]);
+      }
+      j = std::move(kept);
+      free = std::move(columns);
+      m = static_cast<Eigen::Index>(free.size());
+    }
   }
   // Equilibrated: Ĵ = J D⁻¹ of unit columns; Cov = D⁻¹ (ĴᵀĴ)⁻¹ Ω̂ (ĴᵀĴ)⁻¹ D⁻¹.
   const Eigen::VectorXd norms = j.colwise().norm().transpose();

@@ -172,6 +172,12 @@ std::vector<ModelExtension> PromisingGroups(const DifferentiatedDataset& dataset
     if (other != top && std::find(groups.begin(), groups.end(), other) != groups.end()) out.push_back(other);
   }
   if (out.size() == 1 && ranked.size() > 1) out.push_back(ranked[1].second);
+  // The saturation's score is a lower bound: promising at all, it is fitted too.
+  const bool saturation = std::any_of(ranked.begin(), ranked.end(),
+                                      [](const auto& r) { return r.second == ModelExtension::kSaturation; });
+  if (saturation && std::find(out.begin(), out.end(), ModelExtension::kSaturation) == out.end()) {
+    out.push_back(ModelExtension::kSaturation);
+  }
   return out;
 }
 

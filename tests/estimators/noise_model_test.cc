@@ -6,6 +6,7 @@
 // standard errors raised by the sandwich.
 
 #include <cmath>
+#include <iostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -131,6 +132,31 @@ TEST(NoiseModelTest, ColouredResidualsRaiseTheStandardErrorsToTheSandwich) {
   for (int i = 0; i < 7; ++i) worst = std::max(worst, std::abs(e[i] - truth[i]) / (*id.summary.estimate.standard_errors)[i]);
   EXPECT_LT(worst, 20.0);  // 11 here; with the Gauss–Newton errors ~100
   EXPECT_NE(id.Report().find("sandwich"), std::string::npos);
+}
+
+// Multiple shooting too: each segment's own state is a nuisance of the sandwich (its
+// columns projected out of the segment's rows), not a reason to leave the errors
+// uncorrected.
+TEST(NoiseModelTest, ASegmentedFitsStandardErrorsAreRaisedToTheSandwichToo) {
+  const Recording r = Disturbed(0.02, 5);
+  IdentifyRequest request;
+  request.noise_model = "output";
+  request.model = "nominal";
+  request.segments = "1";
+  const std::vector<std::string> names{"record"};
+  const Identification id = Identify(std::span<const Recording>(&r, 1), names, request);
+  ASSERT_TRUE(id.summary.IsUsable()) << id.summary.BriefReport();
+  ASSERT_FALSE(id.summary.estimate.segment_starts.empty());
+  const OutputErrorDetails& d = Details(id);
+  EXPECT_FALSE(d.uncertainty.residuals_white);
+  EXPECT_EQ(d.uncertainty.method, "sandwich") << d.uncertainty.note;
+  EXPECT_GT(d.uncertainty.largest_inflation, 2.0);
+  ASSERT_TRUE(id.summary.estimate.standard_errors.has_value());
+  const ParameterVector truth = ToVector(Parameters::Paper()), e = ToVector(id.summary.estimate.parameters);
+  double worst = 0.0;
+  for (int i = 0; i < 7; ++i) worst = std::max(worst, std::abs(e[i] - truth[i]) / (*id.summary.estimate.standard_errors)[i]);
+  EXPECT_LT(worst, 20.0);
+  std::cout << "segmented: inflation " << d.uncertainty.largest_inflation << ", worst error " << worst << " SE\n";
 }
 
 }  // namespace
