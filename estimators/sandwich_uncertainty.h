@@ -43,7 +43,9 @@ struct UncertaintyReview {
 /// `estimate_d`; the extension groups of its parameters; x(t_0) and a process noise
 /// model's intensities as nuisances), RK4 with `substeps`. Where the residuals fail the
 /// whiteness test the standard errors of `e` (the seven and the extensions') are raised to
-/// the sandwich's. Multiple-shooting estimates are only flagged.
+/// the sandwich's. A multiple-shooting estimate's pieces (e->segment_starts) are simulated
+/// each from its state, whose columns are projected out of the piece's rows (each piece's
+/// own nuisances); a column that vanishes (a limit above every command) is held.
 UncertaintyReview ReviewUncertainty(const DifferentiatedDataset& dataset, const std::map<std::string, double>& fixed,
                                     bool no_springs, bool estimate_d, int substeps, Estimate* e);
 
