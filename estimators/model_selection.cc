@@ -373,6 +373,18 @@ void SwapNearlyCollinear(const DifferentiatedDataset& dataset, const OutputError
 constexpr double kSuggestionMisfitShare = 0.5;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
+// `structure` without group e, fitted warm from `from` (e's parameters dropped).
+template <typename Fit>
+std::pair<ModelStructure, Summary> FitWithout(const DifferentiatedDataset& dataset, const Fit& fit,
+                                              const ModelStructure& structure, const Summary& from, ModelExtension e) {
+  ModelStructure trial = structure;
+  trial.Set(e, false);
+  hosmid::Estimate warm = from.estimate;
+  warm.parameters = WithStructure(warm.parameters, trial, FitStartDefaults(ToOutputErrorData(dataset)));
+  Summary without = fit(trial, &warm);
+  return {trial, std::move(without)};
+}
+
 // A fit at the noise that is ill-conditioned: a group of its structure carries no
 // information (a saturation limit above every command, a lag at its bound 0). The
 // structure without each group in turn, warm from that fit; the best usable one by BIC
@@ -383,11 +395,7 @@ void WithoutAnUninformedGroup(const DifferentiatedDataset& dataset, const ModelS
   std::optional<std::pair<ModelStructure, Summary>> chosen;
   for (ModelExtension e : kAllModelExtensions) {
     if (!structure->Has(e) || forced.Has(e)) continue;
-    ModelStructure trial = *structure;
-    trial.Set(e, false);
-    hosmid::Estimate warm = s->estimate;
-    warm.parameters = WithStructure(warm.parameters, trial, FitStartDefaults(ToOutputErrorData(dataset)));
-    Summary without = fit(trial, &warm);
+    auto [trial, without] = FitWithout(dataset, fit, *structure, *s, e);
     if (without.IsUsable() && (!chosen || bic(without) < bic(chosen->second))) {
       chosen.emplace(trial, std::move(without));
     }
@@ -439,11 +447,7 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
       SwapNearlyCollinear(dataset, options, forced, sample_time_s, false, tried, fit, bic, current, best, note);
       for (ModelExtension e : kAllModelExtensions) {
         if (!current->Has(e) || forced.Has(e)) continue;
-        ModelStructure trial = *current;
-        trial.Set(e, false);
-        hosmid::Estimate warm = best->estimate;
-        warm.parameters = WithStructure(warm.parameters, trial, FitStartDefaults(ToOutputErrorData(dataset)));
-        Summary without = fit(trial, &warm);
+        auto [trial, without] = FitWithout(dataset, fit, *current, *best, e);
         if (bic(without) < bic(*best) + options.min_bic_decrease) {
           *current = trial;
           *best = std::move(without);
