@@ -221,7 +221,7 @@ bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelSt
   // A missing effect biases the nominal regression's springs (a torque bias five times the
   // spring torque: the bench-top record of docs/output_error.md): the groups it suggests
   // are in when it looks at the springs.
-  return EquationErrorSuggestion(dataset, structure, fixed).springs;
+  return SuggestionKeepsSprings(dataset, structure, fixed);
 }
 
 namespace {
@@ -513,9 +513,9 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     return fit(structure, from, Effort::kCandidate);
   };
   auto at_noise = [&](const Summary& s, double ratio) { return s.IsUsable() && NoiseRatioOf(s) <= ratio; };
-  // Converged at the noise, and no torque left in the residuals: a fit at the noise level
-  // whose residuals still correlate with a torque lacks an input effect (a delay of a
-  // sample at 2 kHz under 1e-5 rad of noise: 0.89 × the noise, input correlation 97).
+  // Converged at the noise with no torque left in the residuals (a 1-sample delay at 2 kHz
+  // under 1e-5 rad: 0.89 × the noise, input correlation 97). The rounds still end at the
+  // noise: a quantized record's true structure may fail that test too (bench-top: 6.7).
   auto settled = [&](const Summary& s) {
     if (!(s.converged() && at_noise(s, options_.nominal_residual_ratio))) return false;
     const ResidualDiagnostics d = DiagnoseResiduals(dataset, s.estimate);
@@ -604,7 +604,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
       winner = PreferredOfNearlyCollinear(tried, winner, options_.min_bic_decrease, sample_time_s, bic, &note);
       current.Set(winner);
       best = std::move(tried.at(winner));
-      if (settled(best)) break;
+      if (at_noise(best, options_.nominal_residual_ratio)) break;
     }
   }
   // Forward selection adds one group at a time to a structure that lacks the others, so a

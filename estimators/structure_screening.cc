@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <string_view>
 
+#include "core/memo.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
 #include "solvers/extension_scores.h"
@@ -32,25 +34,41 @@ constexpr double kEquationErrorGain = 0.1;
 constexpr double kSpringEvidence = 20.0;
 constexpr double kUninformativeShare = 0.5;
 
-// Whether the regression of `structure` clearly sees springs: k1 or k3 at least
-// kSpringEvidence of its standard error (below); true also where its equation errors keep
-// more than kUninformativeShare of a channel's Σ τ² (it cannot tell).
-bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structure,
-                 const std::map<std::string, double>& fixed) {
+// Beyond doubt: 10 × kSpringEvidence, where a spring-free rig's nominal regression has
+// stood at most at 51 (the Quanser runs' closed loop) and 40 (the hardware stand-ins), the
+// paper's gyroscope at 1464 / 2203 on the README record.
+constexpr double kClearSpringEvidence = 10.0 * kSpringEvidence;
+
+// The springs' evidence in the regression of `structure`: max over k1, k3 of the estimate
+// over its standard error σ_e / √Σ angle² (σ_e the channel's equation-error RMS; a negative
+// spring counts as none); +∞ where the regression does not solve or leaves more than
+// kUninformativeShare of a channel's Σ τ² unexplained (derivatives of quantized angles at a
+// high rate, effects it lacks: it cannot tell, springs assumed).
+double SpringEvidence(const EquationErrorData& window, const ModelStructure& structure,
+                      const std::map<std::string, double>& fixed) {
+  constexpr double kInfinity = std::numeric_limits<double>::infinity();
   const ExtendedRegressionResult r =
       SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
-  if (!r.status.usable() || r.rows == 0) return true;
-  // A regression that leaves most of a channel's torque unexplained (derivatives of
-  // quantized angles at a high rate, effects it lacks) cannot tell: springs assumed.
+  if (!r.status.usable() || r.rows == 0) return kInfinity;
   if (r.residual_sum_squares[0] > kUninformativeShare * window.tau1.squaredNorm() ||
       r.residual_sum_squares[1] > kUninformativeShare * window.tau2.squaredNorm()) {
-    return true;
+    return kInfinity;
   }
   const double rows = static_cast<double>(r.rows);
   const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
   const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
-  return t1 >= kSpringEvidence || t3 >= kSpringEvidence;
+  return std::fmax(t1, t3);  // a NaN side counts as none
 }
+
+// Whether the regression of `structure` clearly sees springs: an evidence of at least
+// kSpringEvidence (or it cannot tell).
+bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structure,
+                 const std::map<std::string, double>& fixed) {
+  return SpringEvidence(window, structure, fixed) >= kSpringEvidence;
+}
+
+ModelStructure SuggestionOn(const EquationErrorData& window, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed);
 
 }  // namespace
 
@@ -58,6 +76,50 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
                                        const std::map<std::string, double>& fixed) {
   const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
   if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return from;
+  return SuggestionOn(window, from, fixed);
+}
+
+bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed) {
+  if (!from.springs) return false;
+  if (fixed.count("k1") || fixed.count("k3")) return true;
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
+  const double evidence = SpringEvidence(window, from, fixed);
+  if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
+  return SuggestionOn(window, from, fixed).springs;
+}
+
+namespace {
+
+ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStructure& from,
+                                 const std::map<std::string, double>& fixed);
+
+// The forward selection of EquationErrorSuggestion on its window, remembered: the
+// segments' decision and model selection ask it of one record (core/memo.h).
+ModelStructure SuggestionOn(const EquationErrorData& window, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed) {
+  static RecentResults<ModelStructure> memo(4);
+  std::vector<double> key{static_cast<double>(window.size()), from.springs ? 1.0 : 0.0};
+  for (bool on : from.on) key.push_back(on ? 1.0 : 0.0);
+  std::uint64_t h = 0x9E3779B97F4A7C15ULL;
+  for (const Eigen::VectorXd* c : {&window.theta, &window.theta_d, &window.psi, &window.psi_d, &window.theta_dd,
+                                   &window.psi_dd, &window.tau1, &window.tau2}) {
+    h = HashBytes(c->data(), static_cast<std::size_t>(c->size()) * sizeof(double), h);
+  }
+  for (const auto& [name, value] : fixed) {
+    h = HashBytes(name.data(), name.size(), h);
+    h = HashBytes(&value, sizeof value, h);
+  }
+  key.push_back(HashKey(h));
+  if (std::optional<ModelStructure> known = memo.Find(key)) return *known;
+  ModelStructure suggested = ComputeSuggestion(window, from, fixed);
+  memo.Remember(std::move(key), suggested);
+  return suggested;
+}
+
+ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStructure& from,
+                                 const std::map<std::string, double>& fixed) {
   ModelStructure current = from;
   double score = EquationErrorScore(window, current, fixed);
   const double gain = kEquationErrorGain * static_cast<double>(window.size());
@@ -98,6 +160,8 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
   }
   return current;
 }
+
+}  // namespace
 
 namespace {
 

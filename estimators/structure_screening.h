@@ -38,6 +38,13 @@ constexpr std::pair<ModelExtension, ModelExtension> kNearlyCollinearGroups[] = {
 ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
                                        const std::map<std::string, double>& fixed);
 
+/// EquationErrorSuggestion(dataset, from, fixed).springs, without the forward selection
+/// where the nominal regression alone sees the springs beyond doubt (10 × the evidence the
+/// suggestion asks for: the paper's gyroscope; the segments' decision of --segments auto
+/// then costs one regression).
+bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed);
+
 /// Of `groups` (not in `current`), those the score test at `best` (solvers/extension_scores.h)
 /// predicts to lower the BIC by at least min_bic_decrease: the best, with the other of its
 /// nearly collinear pair where it has one, else with the second best (one fit per core). The test is
