@@ -77,17 +77,17 @@ UncertaintyReview ReviewUncertainty(const DifferentiatedDataset& dataset, const 
   // sandwich is the one of the projected columns, the states' batches folded in).
   std::vector<SegmentStart> pieces{{0, *e->initial_state}};
   pieces.insert(pieces.end(), e->segment_starts.begin(), e->segment_starts.end());
+  PredictorInput predictor;  // a process noise model's fit has no segments
+  predictor.measured = measured.data();
+  predictor.excluded = data.excluded.empty() ? nullptr : data.excluded.data();
+  predictor.disturbance = e->disturbance.value_or(Eigen::Vector2d::Zero());
+  predictor.sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
   for (std::size_t p = 0; p < pieces.size(); ++p) {
     const std::size_t from = pieces[p].begin, to = p + 1 < pieces.size() ? pieces[p + 1].begin : data.size();
     if (!(from < to && to <= data.size())) return review;
     const auto first = static_cast<std::ptrdiff_t>(from), last = static_cast<std::ptrdiff_t>(to);
     const std::vector<double> t(data.t.begin() + first, data.t.begin() + last);
     const std::vector<Eigen::Vector2d> u(data.torque.begin() + first, data.torque.begin() + last);
-    PredictorInput predictor;  // a process noise model's fit has no segments
-    predictor.measured = measured.data();
-    predictor.excluded = data.excluded.empty() ? nullptr : data.excluded.data();
-    predictor.disturbance = e->disturbance.value_or(Eigen::Vector2d::Zero());
-    predictor.sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
     const OutputTrajectory y = ComputeOutputTrajectory(ToModel(e->parameters), pieces[p].state, t, u,
                                                        std::max(substeps, 1), layout, true,
                                                        e->disturbance && pieces.size() == 1 ? &predictor : nullptr);

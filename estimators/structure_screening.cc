@@ -67,57 +67,7 @@ bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structur
   return SpringEvidence(window, structure, fixed) >= kSpringEvidence;
 }
 
-ModelStructure SuggestionOn(const EquationErrorData& window, const ModelStructure& from,
-                            const std::map<std::string, double>& fixed);
-
-}  // namespace
-
-ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
-                                       const std::map<std::string, double>& fixed) {
-  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
-  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return from;
-  return SuggestionOn(window, from, fixed);
-}
-
-bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
-                            const std::map<std::string, double>& fixed) {
-  if (!from.springs) return false;
-  if (fixed.count("k1") || fixed.count("k3")) return true;
-  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
-  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
-  const double evidence = SpringEvidence(window, from, fixed);
-  if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
-  return SuggestionOn(window, from, fixed).springs;
-}
-
-namespace {
-
-ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStructure& from,
-                                 const std::map<std::string, double>& fixed);
-
-// The forward selection of EquationErrorSuggestion on its window, remembered: the
-// segments' decision and model selection ask it of one record (core/memo.h).
-ModelStructure SuggestionOn(const EquationErrorData& window, const ModelStructure& from,
-                            const std::map<std::string, double>& fixed) {
-  static RecentResults<ModelStructure> memo(4);
-  std::vector<double> key{static_cast<double>(window.size()), from.springs ? 1.0 : 0.0};
-  for (bool on : from.on) key.push_back(on ? 1.0 : 0.0);
-  std::uint64_t h = 0x9E3779B97F4A7C15ULL;
-  for (const Eigen::VectorXd* c : {&window.theta, &window.theta_d, &window.psi, &window.psi_d, &window.theta_dd,
-                                   &window.psi_dd, &window.tau1, &window.tau2}) {
-    h = HashBytes(c->data(), static_cast<std::size_t>(c->size()) * sizeof(double), h);
-  }
-  for (const auto& [name, value] : fixed) {
-    h = HashBytes(name.data(), name.size(), h);
-    h = HashBytes(&value, sizeof value, h);
-  }
-  key.push_back(HashKey(h));
-  if (std::optional<ModelStructure> known = memo.Find(key)) return *known;
-  ModelStructure suggested = ComputeSuggestion(window, from, fixed);
-  memo.Remember(std::move(key), suggested);
-  return suggested;
-}
-
+// The forward selection of EquationErrorSuggestion on its window.
 ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStructure& from,
                                  const std::map<std::string, double>& fixed) {
   ModelStructure current = from;
@@ -161,7 +111,48 @@ ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStr
   return current;
 }
 
+// ComputeSuggestion, remembered: the
+// segments' decision and model selection ask it of one record (core/memo.h).
+ModelStructure SuggestionOn(const EquationErrorData& window, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed) {
+  static RecentResults<ModelStructure> memo(4);
+  std::vector<double> key{static_cast<double>(window.size()), from.springs ? 1.0 : 0.0};
+  for (bool on : from.on) key.push_back(on ? 1.0 : 0.0);
+  std::uint64_t h = 0x9E3779B97F4A7C15ULL;
+  for (const Eigen::VectorXd* c : {&window.theta, &window.theta_d, &window.psi, &window.psi_d, &window.theta_dd,
+                                   &window.psi_dd, &window.tau1, &window.tau2}) {
+    h = HashBytes(c->data(), static_cast<std::size_t>(c->size()) * sizeof(double), h);
+  }
+  for (const auto& [name, value] : fixed) {
+    h = HashBytes(name.data(), name.size(), h);
+    h = HashBytes(&value, sizeof value, h);
+  }
+  key.push_back(HashKey(h));
+  if (std::optional<ModelStructure> known = memo.Find(key)) return *known;
+  ModelStructure suggested = ComputeSuggestion(window, from, fixed);
+  memo.Remember(std::move(key), suggested);
+  return suggested;
+}
+
 }  // namespace
+
+ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                                       const std::map<std::string, double>& fixed) {
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return from;
+  return SuggestionOn(window, from, fixed);
+}
+
+bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed) {
+  if (!from.springs) return false;
+  if (fixed.count("k1") || fixed.count("k3")) return true;
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
+  const double evidence = SpringEvidence(window, from, fixed);
+  if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
+  return SuggestionOn(window, from, fixed).springs;
+}
 
 namespace {
 

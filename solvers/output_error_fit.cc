@@ -208,10 +208,7 @@ class Fit {
         for (int i : free) {
           if (i < layout.predictor_offset()) without.push_back(i);
         }
-        OutputErrorFitResult held = result_;
-        held.covariance_message.clear();
-        ComputeUncertainty(problem_.coordinates(0), problem_.RecordZ(0), r, without, &held);
-        if (held.standard_errors) result_ = std::move(held);
+        UncertaintyWithOnly(r, without);
       }
       if (!result_.standard_errors) HoldUnidentified(r, free);
     }
@@ -224,6 +221,7 @@ class Fit {
   // a saturation limit above every command (hard clipping has no derivative there): the
   // others' uncertainty with it held, the parameter listed in result_.unidentified.
   void HoldUnidentified(const Eigen::MatrixXd& r, const std::vector<int>& free) {
+    if (r.size() == 0) return;  // the model diverges at the estimate
     const Coordinates& c = problem_.coordinates(0);
     std::vector<int> informed;
     std::vector<std::string> unidentified;
@@ -235,13 +233,18 @@ class Fit {
         informed.push_back(i);
       }
     }
-    if (unidentified.empty() || r.size() == 0) return;
+    if (!unidentified.empty() && UncertaintyWithOnly(r, informed)) result_.unidentified = std::move(unidentified);
+  }
+
+  // The uncertainty with only `columns` free (the others held where the fit ended) replaces
+  // result_'s where it has standard errors; returns whether it did.
+  bool UncertaintyWithOnly(const Eigen::MatrixXd& r, const std::vector<int>& columns) {
     OutputErrorFitResult held = result_;
     held.covariance_message.clear();
-    ComputeUncertainty(c, problem_.RecordZ(0), r, informed, &held);
-    if (!held.standard_errors) return;
-    held.unidentified = std::move(unidentified);
+    ComputeUncertainty(problem_.coordinates(0), problem_.RecordZ(0), r, columns, &held);
+    if (!held.standard_errors) return false;
     result_ = std::move(held);
+    return true;
   }
 
   // The substeps that keep record r's integration within kIntegratorToleranceRad of the
