@@ -92,10 +92,15 @@ void ZeroPhaseLowPass(double cutoff_hz, double sample_time_s, Eigen::Ref<Eigen::
 /// for the rows k ∈ [0, w.size()) of `w`. With cutoff_hz > 0 each channel's columns are
 /// time series zero-phase low-passed (ZeroPhaseLowPass) within each of w's pieces before
 /// the factorization; otherwise the rows stream into the factors and no regressor matrix
-/// is ever held.
+/// is ever held. With `keep`, a channel's row k whose flag keep[ch][k] is 0 is left out
+/// (a zero row) after the filtering; an empty flag vector keeps every row.
 template <typename Fill>
 std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(const EquationErrorData& w, int columns,
-                                                          double cutoff_hz, Fill fill) {
+                                                          double cutoff_hz, Fill fill,
+                                                          const std::vector<unsigned char> (*keep)[2] = nullptr) {
+  auto dropped = [keep](int ch, Eigen::Index k) {
+    return keep != nullptr && !(*keep)[ch].empty() && (*keep)[ch][static_cast<std::size_t>(k)] == 0;
+  };
   const Eigen::Index rows = w.size();
   if (cutoff_hz > 0.0) {
     Eigen::MatrixXd pitch(rows, columns), yaw(rows, columns);
@@ -104,11 +109,15 @@ std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(const EquationErrorDa
       auto yaw_row = yaw.row(k);
       fill(k, pitch_row, yaw_row);
     }
-    for (Eigen::MatrixXd* channel : {&pitch, &yaw}) {
+    Eigen::MatrixXd* channels[2] = {&pitch, &yaw};
+    for (int ch = 0; ch < 2; ++ch) {
       for (const EquationErrorData::Piece& piece : w.pieces) {
         for (int j = 0; j < columns; ++j) {
-          ZeroPhaseLowPass(cutoff_hz, piece.sample_time_s, channel->col(j).segment(piece.begin, piece.end - piece.begin));
+          ZeroPhaseLowPass(cutoff_hz, piece.sample_time_s, channels[ch]->col(j).segment(piece.begin, piece.end - piece.begin));
         }
+      }
+      for (Eigen::Index k = 0; k < rows; ++k) {
+        if (dropped(ch, k)) channels[ch]->row(k).setZero();
       }
     }
     return {AugmentedFactor(pitch.leftCols(columns - 1), pitch.rightCols(1)),
@@ -118,6 +127,9 @@ std::pair<Eigen::MatrixXd, Eigen::MatrixXd> ChannelFactors(const EquationErrorDa
   RowBlockQr yaw_qr(columns);
   Eigen::MatrixXd pitch_factor = StreamedFactor(rows, columns, [&](Eigen::Index k, auto& pitch_row) {
     fill(k, pitch_row, yaw_row);
+    // A zero row adds nothing to a factor.
+    if (dropped(0, k)) pitch_row.setZero();
+    if (dropped(1, k)) yaw_row.setZero();
     yaw_qr.AddRow(yaw_row);
   });
   return {std::move(pitch_factor), yaw_qr.R()};

@@ -157,7 +157,10 @@ class Regression {
 
   // Column-scaled least squares over the rows whose `use` flag is set (per channel; all
   // rows when empty), each channel re-weighted by its first-pass residual RMS.
-  LeastSquaresSolution Solve(const std::vector<unsigned char> (&use)[2], double max_condition_number) const {
+  // With cutoff_hz > 0 every column and the torque side are zero-phase low-passed
+  // (exact: the equation is linear in the coefficients) before the rows are left out.
+  LeastSquaresSolution Solve(const std::vector<unsigned char> (&use)[2], double max_condition_number,
+                             double cutoff_hz) const {
     const int columns = this->columns();
     auto fill = [&](Eigen::Index k, auto& pitch, auto& yaw) {
       const Regressors g = At(k);
@@ -167,13 +170,10 @@ class Regression {
       }
       pitch[columns] = g.torque[0];
       yaw[columns] = g.torque[1];
-      // A row left out is a zero row: it adds nothing to the factor.
-      if (!use[0].empty() && use[0][static_cast<std::size_t>(k)] == 0) pitch.setZero();
-      if (!use[1].empty() && use[1][static_cast<std::size_t>(k)] == 0) yaw.setZero();
     };
     // Named references, not a structured binding: clang 14 (the sanitizer and fuzz
     // builds) cannot capture a binding in the lambda below.
-    const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors = ChannelFactors(w_, columns + 1, 0.0, fill);
+    const std::pair<Eigen::MatrixXd, Eigen::MatrixXd> factors = ChannelFactors(w_, columns + 1, cutoff_hz, fill, &use);
     const Eigen::MatrixXd& pitch_factor = factors.first;
     const Eigen::MatrixXd& yaw_factor = factors.second;
     return SolveChannelFactors(pitch_factor, yaw_factor, columns, max_condition_number, 2 * w_.size(), true);
@@ -223,15 +223,25 @@ constexpr double kSaturationFirstThreshold = 0.3;
 constexpr double kSaturationSecondThreshold = 0.9;  // × the first pass's limit
 constexpr int kLimitGridPoints = 200;
 
+// The guard of a prefiltered regression: its zero-phase low-pass (a second-order
+// Butterworth section run both ways) spreads a row over about 1 / (2 f_c) on each side.
+Eigen::Index GuardSamples(double cutoff_hz, double sample_time_s) {
+  if (!(cutoff_hz > 0.0)) return kSaturationGuardSamples;
+  const double spread = 0.5 / (cutoff_hz * sample_time_s);
+  return std::max(kSaturationGuardSamples, static_cast<Eigen::Index>(std::ceil(std::min(spread, 1e6))));
+}
+
 // The rows whose |command| stays ≤ threshold from k − guard to k + guard within its piece.
-std::vector<unsigned char> RowsBelow(const EquationErrorData& w, const Eigen::VectorXd& tau, double threshold) {
+std::vector<unsigned char> RowsBelow(const EquationErrorData& w, const Eigen::VectorXd& tau, double threshold,
+                                     double cutoff_hz) {
   const Eigen::Index n = w.size();
   std::vector<unsigned char> use(static_cast<std::size_t>(n), 0);
   for (const EquationErrorData::Piece& piece : w.pieces) {
+    const Eigen::Index guard = GuardSamples(cutoff_hz, piece.sample_time_s);
     for (Eigen::Index k = piece.begin; k < piece.end; ++k) {
       bool below = true;
-      const Eigen::Index a = std::max(piece.begin, k - kSaturationGuardSamples);
-      const Eigen::Index b = std::min(piece.end - 1, k + kSaturationGuardSamples);
+      const Eigen::Index a = std::max(piece.begin, k - guard);
+      const Eigen::Index b = std::min(piece.end - 1, k + guard);
       for (Eigen::Index j = a; j <= b && below; ++j) below = std::abs(tau[j]) <= threshold;
       use[static_cast<std::size_t>(k)] = below ? 1 : 0;
     }
@@ -275,14 +285,32 @@ double FitLimit(const Eigen::VectorXd& tau, const std::vector<double>& needed, d
   return std::min(0.5 * (a + b), peak);
 }
 
+// Σ v² of a series of w's rows, zero-phase low-passed within each piece first when
+// cutoff_hz > 0.
+double FilteredSumOfSquares(const EquationErrorData& w, Eigen::VectorXd v, double cutoff_hz) {
+  if (cutoff_hz > 0.0) {
+    for (const EquationErrorData::Piece& piece : w.pieces) {
+      ZeroPhaseLowPass(cutoff_hz, piece.sample_time_s, v.segment(piece.begin, piece.end - piece.begin));
+    }
+  }
+  return v.squaredNorm();
+}
+
 double Peak(const Eigen::VectorXd& tau) { return tau.size() > 0 ? std::max(tau.cwiseAbs().maxCoeff(), 1e-300) : 1.0; }
 
 }  // namespace
 
 ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, const ModelStructure& structure,
                                                  double friction_velocity, double max_condition_number,
-                                                 const std::map<std::string, double>& known) {
+                                                 const std::map<std::string, double>& known,
+                                                 double prefilter_cutoff_hz) {
   ExtendedRegressionResult r;
+  if (prefilter_cutoff_hz > 0.0 && !(prefilter_cutoff_hz * w.sample_time_s < 0.5)) {
+    r.status = Status(StatusCode::kInvalidData,
+                      fmt::format("the extended regression's prefilter cutoff {} Hz is above the Nyquist frequency {} Hz",
+                                  prefilter_cutoff_hz, 0.5 / w.sample_time_s));
+    return r;
+  }
   const Regression regression(w, structure, friction_velocity, known);
   const int columns = regression.columns();
   const Eigen::Index n = w.size();
@@ -306,7 +334,7 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, con
   std::vector<unsigned char> use[2];
   // Enough rows below a threshold to solve on (else all rows: the limit stays the peak).
   auto rows_below = [&](int ch, double threshold) {
-    std::vector<unsigned char> rows = RowsBelow(w, *tau[ch], threshold);
+    std::vector<unsigned char> rows = RowsBelow(w, *tau[ch], threshold, prefilter_cutoff_hz);
     const auto count = static_cast<Eigen::Index>(std::count(rows.begin(), rows.end(), 1));
     if (count < std::max<Eigen::Index>(2 * (columns + 2), n / 20)) rows.clear();
     return rows;
@@ -314,7 +342,7 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, con
   for (int ch = 0; ch < 2; ++ch) {
     if (saturation) use[ch] = rows_below(ch, fit_limit[ch] ? kSaturationFirstThreshold * peak[ch] : limit[ch]);
   }
-  LeastSquaresSolution ls = regression.Solve(use, max_condition_number);
+  LeastSquaresSolution ls = regression.Solve(use, max_condition_number, prefilter_cutoff_hz);
   for (int pass = 0; pass < 2 && (fit_limit[0] || fit_limit[1]) && ls.usable(); ++pass) {
     for (int ch = 0; ch < 2; ++ch) {
       if (!fit_limit[ch] || use[ch].empty()) continue;
@@ -329,7 +357,7 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, con
         use[ch] = rows_below(ch, std::max(kSaturationSecondThreshold * limit[ch], kSaturationFirstThreshold * peak[ch]));
       }
     }
-    ls = regression.Solve(use, max_condition_number);
+    ls = regression.Solve(use, max_condition_number, prefilter_cutoff_hz);
   }
   r.condition_number = ls.condition_number;
   if (!ls.usable()) {
@@ -353,15 +381,16 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, con
       return r;
     }
   }
-  // The equation errors of every row in torque units, the clipped commands applied.
+  // The equation errors of every row in torque units, the clipped commands applied (with
+  // a prefilter, filtered as the regression's rows were).
   const double gains[2] = {q.tau1_gain.value_or(1.0), q.tau2_gain.value_or(1.0)};
   for (int ch = 0; ch < 2; ++ch) {
-    double sum = 0.0;
+    Eigen::VectorXd e(n);
     for (Eigen::Index k = 0; k < n; ++k) {
-      const double e = gains[ch] * (regression.Needed(ls.coefficients, k, ch) - Clip((*tau[ch])[k], limit[ch]));
-      sum += e * e;
+      e[k] = gains[ch] * (regression.Needed(ls.coefficients, k, ch) - Clip((*tau[ch])[k], limit[ch]));
     }
-    r.residual_sum_squares[ch] = sum;
+    r.residual_sum_squares[ch] = FilteredSumOfSquares(w, std::move(e), prefilter_cutoff_hz);
+    r.torque_sum_squares[ch] = FilteredSumOfSquares(w, *tau[ch], prefilter_cutoff_hz);
   }
   r.rows = n;
   r.unknowns = columns + (fit_limit[0] ? 1 : 0) + (fit_limit[1] ? 1 : 0);

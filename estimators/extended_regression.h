@@ -40,6 +40,10 @@ struct ExtendedRegressionResult {
   // in N·m with the structure's clipped commands and gains applied (comparable across
   // structures); the rows and the unknowns (the limits fitted included).
   double residual_sum_squares[2] = {0.0, 0.0};
+  // Σ_k τ_k² of the logged commands per channel over the same rows: what the residual
+  // sums leave unexplained is judged against it. With a prefilter both sums are of the
+  // filtered series (the equation errors of the filtered equation).
+  double torque_sum_squares[2] = {0.0, 0.0};
   Eigen::Index rows = 0;
   int unknowns = 0;
 };
@@ -47,12 +51,17 @@ struct ExtendedRegressionResult {
 /// The regression on `window` for `structure` (v_s = friction_velocity, rad/s), with the
 /// `known` parameter values (names of the table: h, Jy, Jz, k1..k4, tau1_gain,
 /// tau2_gain). Column-scaled least squares, each channel re-weighted by its first-pass
-/// residual RMS.
+/// residual RMS. With prefilter_cutoff_hz > 0 (below the Nyquist frequency, else
+/// kInvalidData) every regressor column and the torque side are zero-phase low-passed
+/// first (ZeroPhaseLowPass: exact, and it removes the derivative noise above the cutoff,
+/// which otherwise biases the coefficients of noisy regressors — θ̈, ψ̈ — toward zero);
+/// the saturation's guard then widens to the filter's spread.
 ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& window,
                                                  const ModelStructure& structure,
                                                  double friction_velocity,
                                                  double max_condition_number = 1e12,
-                                                 const std::map<std::string, double>& known = {});
+                                                 const std::map<std::string, double>& known = {},
+                                                 double prefilter_cutoff_hz = 0.0);
 
 }  // namespace hosmid
 

@@ -18,7 +18,7 @@
 #include "core/parallel.h"
 #include "core/savitzky_golay.h"
 #include "estimators/equation_error_data.h"
-#include "estimators/extended_regression.h"
+#include "estimators/output_error_starts.h"
 #include "estimators/sandwich_uncertainty.h"
 #include "solvers/extension_scores.h"
 #include "solvers/fit_segments.h"
@@ -26,73 +26,8 @@
 namespace hosmid {
 namespace {
 
-// The global search's penalty on models whose nutation the sampling cannot resolve:
-// this slope × log(ω_n τ / kMaxResolvedNutationPhaseRad) added to the log RMS beyond the
-// limit (dimensionless; continuous at the limit, steep enough to push BOBYQA back).
-constexpr double kUnresolvedNutationPenaltySlope = 20.0;
 // Iteration limit of each inertia-restart prefix fit: only the basin matters there.
 constexpr int kInertiaRestartMaxIterations = 15;
-
-// The first `samples` samples of d.
-OutputErrorData Prefix(const OutputErrorData& d, std::size_t samples) {
-  const auto n = static_cast<std::ptrdiff_t>(samples);
-  OutputErrorData prefix;
-  prefix.t.assign(d.t.begin(), d.t.begin() + n);
-  prefix.torque.assign(d.torque.begin(), d.torque.begin() + n);
-  prefix.theta_measured.assign(d.theta_measured.begin(), d.theta_measured.begin() + n);
-  prefix.psi_measured.assign(d.psi_measured.begin(), d.psi_measured.begin() + n);
-  if (!d.excluded.empty()) prefix.excluded.assign(d.excluded.begin(), d.excluded.begin() + n);
-  return prefix;
-}
-
-// Samples with t_k − t_0 ≤ duration_s.
-std::size_t SamplesWithin(const OutputErrorData& d, double duration_s) {
-  std::size_t samples = 0;
-  while (samples < d.size() && d.t[samples] - d.t[0] <= duration_s) ++samples;
-  return samples;
-}
-
-// RMS of the angles about their first sample, rad: the residual of a model that
-// predicts no motion at all.
-double MotionRms(const OutputErrorData& d) {
-  double sum = 0.0;
-  for (std::size_t k = 0; k < d.size(); ++k) {
-    const double a = d.theta_measured[k] - d.theta_measured[0];
-    const double b = d.psi_measured[k] - d.psi_measured[0];
-    sum += a * a + b * b;
-  }
-  return std::sqrt(sum / static_cast<double>(2 * d.size()));
-}
-
-// Global search on z = log q, q = [h, Jy, Jz, k1..k4], minimizing log RMS(y(q) − ỹ)
-// over the first global_search_duration_s seconds with x(t_0) held at x0. Nothing if it
-// found no finite residual.
-std::optional<Parameters> RunGlobalSearch(const OutputErrorData& data, const State4d& x0,
-                                          const OutputErrorEstimator::Options& o, OutputErrorDetails* details) {
-  const std::size_t samples = std::max(SamplesWithin(data, o.global_search_duration_s),
-                                       std::min(data.size(), kMinOutputErrorSamples));
-  const ParameterVector lower = ToVector(o.global_lower).array().log();
-  const ParameterVector upper = ToVector(o.global_upper).array().log();
-  // Models whose nutation the sampling cannot resolve (ω_n τ > kMaxResolvedNutationPhaseRad)
-  // can follow the noise with an aliased nutation, and the fit rejects them: pushed back
-  // by a penalty that is continuous at the limit.
-  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
-  const GlobalObjective objective = [&](const Eigen::VectorXd& z) {
-    const Parameters p = FromVector(ParameterVector(z.array().exp()));
-    const double log_rms = std::log(OutputErrorResidualRms(data, p, x0, o.global_search_substeps, samples));
-    const double phase = NutationFrequency(p) * sample_time_s;
-    return phase > kMaxResolvedNutationPhaseRad
-               ? log_rms + kUnresolvedNutationPenaltySlope * std::log(phase / kMaxResolvedNutationPhaseRad)
-               : log_rms;
-  };
-  const GlobalSearchResult g = MinimizeGlobally(objective, lower, upper, o.global);
-  details->global_search_evaluations = g.evaluations;
-  details->global_search_samples = static_cast<double>(samples);
-  details->global_search_best_start = g.best_start;
-  if (!g.status.usable()) return std::nullopt;
-  details->global_search_residual_rms_rad = std::exp(g.value);
-  return FromVector(ParameterVector(g.x.array().exp()));
-}
 
 // The Bayesian information criterion of a fit: n ln(RSS/n) + p ln n, n residuals, p
 // unknowns (free parameters and x(t_0)); nothing for an unusable fit.
@@ -116,6 +51,10 @@ class OutputErrorRun {
   // The start: `start`, else the start estimator's estimate; x(t_0); why it is unusable
   // (StartIsUnusable).
   void ChooseStart(const hosmid::Estimate* start, const Estimator* start_estimator);
+  // The start among several estimates (the extended regression with and without its
+  // prefilters): the one whose simulation fits the record best (before the actuator
+  // scans, every candidate on the same footing); then as ChooseStart.
+  void ChooseStartAmong(std::span<const hosmid::Estimate> starts);
   bool StartIsUnusable() const { return !start_problem_.empty(); }
   // The global search replaces the start; false if it found no finite residual.
   bool GlobalStart();
@@ -147,6 +86,9 @@ class OutputErrorRun {
 
  private:
   void CheckStart(const hosmid::Estimate& start);
+  // The start's parameters in the fit's structure (fixed values applied) and x(t_0), and
+  // the residual RMS of their simulation (infinite for invalid parameters).
+  double SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const;
   // The start's delay over ±1 sample and its saturation limits over fractions of the
   // largest commands (channel by channel), by the residual RMS from x0_ (a double pass
   // each); keeps the best in start_parameters_ and returns its RMS (`rms` now).
@@ -236,6 +178,49 @@ void OutputErrorRun::ChooseStart(const hosmid::Estimate* start, const Estimator*
   CheckStart(*start);
 }
 
+double OutputErrorRun::SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const {
+  if (!start.parameters.IsValid(nullptr)) return std::numeric_limits<double>::infinity();
+  *p = WithStructure(start.parameters, o_.fit.extensions, FitStartDefaults(data_));
+  if (!o_.fit.estimate_inertia_difference) p->D.reset();
+  for (const auto& [name, value] : o_.fixed) {
+    if (FindParameter(*p, name).has_value() || name == "D") SetParameter(p, name, value);
+  }
+  if (start.initial_state && start.initial_state->allFinite()) {
+    *x0 = *start.initial_state;
+    return StartResidualRms(*p, *x0);
+  }
+  // x̂(t_0) of a causal differentiator is its initial guess, not an estimate: take the
+  // better of it and "at rest at the measured angles". The true angles are the measured
+  // ones less the offsets.
+  *x0 = dataset_.x[0];
+  (*x0)[0] -= p->theta_offset.value_or(0.0);
+  (*x0)[2] -= p->psi_offset.value_or(0.0);
+  const State4d at_rest(data_.theta_measured[0] - p->theta_offset.value_or(0.0), 0.0,
+                        data_.psi_measured[0] - p->psi_offset.value_or(0.0), 0.0);
+  double both[2];  // from x̂(t_0), at rest
+  ParallelFor(2, [&](std::size_t i) { both[i] = StartResidualRms(*p, i == 0 ? *x0 : at_rest); });
+  if (!(both[0] <= both[1])) {
+    *x0 = at_rest;
+    return both[1];
+  }
+  return both[0];
+}
+
+void OutputErrorRun::ChooseStartAmong(std::span<const hosmid::Estimate> starts) {
+  std::size_t best = 0;
+  double best_rms = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < starts.size() && starts.size() > 1; ++i) {
+    Parameters p;
+    State4d x0;
+    const double rms = SimulateStart(starts[i], &p, &x0);
+    if (rms < best_rms) {
+      best_rms = rms;
+      best = i;
+    }
+  }
+  ChooseStart(&starts[best], nullptr);
+}
+
 // The start is usable if its simulated response is: valid parameters, a model that does
 // not diverge, a residual RMS within max_start_residual_ratio × the motion RMS.
 void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
@@ -244,31 +229,7 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     start_problem_ = "start estimate is invalid: " + why;
     return;
   }
-  start_parameters_ = WithStructure(start.parameters, o_.fit.extensions, FitStartDefaults(data_));
-  if (!o_.fit.estimate_inertia_difference) start_parameters_.D.reset();
-  for (const auto& [name, value] : o_.fixed) {
-    if (FindParameter(start_parameters_, name).has_value() || name == "D") SetParameter(&start_parameters_, name, value);
-  }
-  double rms = 0.0;
-  if (start.initial_state && start.initial_state->allFinite()) {
-    x0_ = *start.initial_state;
-    rms = StartResidualRms(start_parameters_, x0_);
-  } else {
-    // x̂(t_0) of a causal differentiator is its initial guess, not an estimate: take
-    // the better of it and "at rest at the measured angles". The true angles are the
-    // measured ones less the offsets.
-    x0_[0] -= start_parameters_.theta_offset.value_or(0.0);
-    x0_[2] -= start_parameters_.psi_offset.value_or(0.0);
-    const State4d at_rest(data_.theta_measured[0] - start_parameters_.theta_offset.value_or(0.0), 0.0,
-                          data_.psi_measured[0] - start_parameters_.psi_offset.value_or(0.0), 0.0);
-    double both[2];  // from x̂(t_0), at rest
-    ParallelFor(2, [&](std::size_t i) { both[i] = StartResidualRms(start_parameters_, i == 0 ? x0_ : at_rest); });
-    rms = both[0];
-    if (!(rms <= both[1])) {
-      x0_ = at_rest;
-      rms = both[1];
-    }
-  }
+  double rms = SimulateStart(start, &start_parameters_, &x0_);
   // The delay does not enter the equation-error regression, and a start from another
   // structure's fit has no limits: the start's delay and limits are scanned (a scanned
   // value replaces the start's only where it simulates closer to the record).
@@ -549,31 +510,35 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
     it = bounded ? std::next(it) : o.fit.bounds.erase(it);
   }
   // An extended structure starts from the extended equation-error regression when it
-  // solves (the nominal start knows nothing of the extensions), else from `start`.
-  hosmid::Estimate extended;
-  const hosmid::Estimate* given = start;
+  // solves (the nominal start knows nothing of the extensions), else from `start`: the
+  // one of ExtendedRegressionStarts that simulates closest to the record
+  // (docs/output_error.md, "Starts and the global fallback").
+  std::vector<hosmid::Estimate> extended;
   const bool extended_start = !structure.IsNominal() || !structure.springs;
   if (extended_start && (start == nullptr || !start->initial_state)) {
     const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
     if (window.size() >= static_cast<Eigen::Index>(kMinEquationErrorSamples)) {
       const double v_s = start != nullptr ? start->parameters.friction_velocity : Parameters::kDefaultFrictionVelocity;
-      const ExtendedRegressionResult r = SolveExtendedRegression(window, structure, v_s, 1e12, options_.fixed);
-      if (r.status.usable()) {
-        extended.parameters = r.parameters;
-        start = &extended;
+      for (Parameters& p : ExtendedRegressionStarts(window, structure, v_s, options_.fixed)) {
+        extended.emplace_back();
+        extended.back().parameters = std::move(p);
       }
     }
   }
   OutputErrorRun first(o, dataset);
   if (!first.CheckData()) return first.TakeSummary();
-  first.ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
+  if (extended.empty()) {
+    first.ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
+  } else {
+    first.ChooseStartAmong(extended);
+  }
   // The extended regression's start can diverge (a gain or a limit far off, Quanser R002):
   // the given or nominal start with the extensions' neutral values before a global search.
   std::optional<OutputErrorRun> retry;
-  if (first.StartIsUnusable() && start == &extended) {
+  if (first.StartIsUnusable() && !extended.empty()) {
     retry.emplace(o, dataset);
     retry->CheckData();
-    retry->ChooseStart(given, given == nullptr ? start_estimator_.get() : nullptr);
+    retry->ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
     if (retry->StartIsUnusable()) retry.reset();
   }
   OutputErrorRun& run = retry ? *retry : first;

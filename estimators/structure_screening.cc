@@ -20,9 +20,9 @@ namespace {
 // rows · ln(RSS / rows) (a BIC without its penalty; the equation errors are coloured by
 // the differentiation, so the penalty is an effect size instead); +∞ if it does not solve.
 double EquationErrorScore(const EquationErrorData& window, const ModelStructure& structure,
-                          const std::map<std::string, double>& fixed) {
+                          const std::map<std::string, double>& fixed, double cutoff_hz) {
   const ExtendedRegressionResult r =
-      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
+      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed, cutoff_hz);
   if (!r.status.usable() || r.rows == 0) return std::numeric_limits<double>::infinity();
   double score = 0.0;
   const double rows = static_cast<double>(r.rows);
@@ -44,16 +44,18 @@ constexpr double kClearSpringEvidence = 10.0 * kSpringEvidence;
 // spring counts as none); +∞ where the regression does not solve or leaves more than
 // kUninformativeShare of a channel's Σ τ² unexplained (derivatives of quantized angles at a
 // high rate, effects it lacks: it cannot tell, springs assumed).
+// Whether regression r explains at least 1 − kUninformativeShare of each channel's Σ τ².
+bool Informative(const ExtendedRegressionResult& r) {
+  return r.status.usable() && r.rows > 0 && r.residual_sum_squares[0] <= kUninformativeShare * r.torque_sum_squares[0] &&
+         r.residual_sum_squares[1] <= kUninformativeShare * r.torque_sum_squares[1];
+}
+
 double SpringEvidence(const EquationErrorData& window, const ModelStructure& structure,
-                      const std::map<std::string, double>& fixed) {
+                      const std::map<std::string, double>& fixed, double cutoff_hz) {
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
   const ExtendedRegressionResult r =
-      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed);
-  if (!r.status.usable() || r.rows == 0) return kInfinity;
-  if (r.residual_sum_squares[0] > kUninformativeShare * window.tau1.squaredNorm() ||
-      r.residual_sum_squares[1] > kUninformativeShare * window.tau2.squaredNorm()) {
-    return kInfinity;
-  }
+      SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed, cutoff_hz);
+  if (!Informative(r)) return kInfinity;
   const double rows = static_cast<double>(r.rows);
   const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
   const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
@@ -63,15 +65,53 @@ double SpringEvidence(const EquationErrorData& window, const ModelStructure& str
 // Whether the regression of `structure` clearly sees springs: an evidence of at least
 // kSpringEvidence (or it cannot tell).
 bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structure,
-                 const std::map<std::string, double>& fixed) {
-  return SpringEvidence(window, structure, fixed) >= kSpringEvidence;
+                 const std::map<std::string, double>& fixed, double cutoff_hz) {
+  return SpringEvidence(window, structure, fixed, cutoff_hz) >= kSpringEvidence;
+}
+
+// The screening's prefilter cutoffs as fractions of the sampling rate, in the order tried.
+constexpr double kScreeningPrefilterFractions[] = {0.0, 0.03, 0.01, 0.003, 0.001};
+// Two regressions agree when Jy and Jz differ by at most this share of the larger.
+constexpr double kPrefilterAgreement = 0.35;
+
+// The prefilter of the screening's regressions. The prefilter leaves the equation exact,
+// so without derivative noise every cutoff gives the same estimate; noise biases the
+// coefficients of the noisy accelerations (Jy, Jz) toward zero, less the lower the cutoff.
+// So: the first cutoff of kScreeningPrefilterFractions whose inertias agree with the next
+// one's (none where the unfiltered regression agrees with the first prefilter: the
+// records whose derivatives the differentiator resolves), none if no two agree. The
+// regression is of `from` with the actuator's groups (below).
+double ScreeningCutoff(const EquationErrorData& window, const ModelStructure& from,
+                       const std::map<std::string, double>& fixed) {
+  // With the actuator's gain (where identifiable) and saturation: a structure that misses
+  // them is misfitted, and its estimates then move with the cutoff for that reason.
+  ModelStructure structure = from;
+  structure.Set(ModelExtension::kSaturation);
+  if (GainsIdentifiable(fixed)) structure.Set(ModelExtension::kGain);
+  std::optional<Parameters> previous;
+  double previous_cutoff = 0.0;
+  for (const double fraction : kScreeningPrefilterFractions) {
+    const double cutoff_hz = fraction / window.sample_time_s;
+    const ExtendedRegressionResult r =
+        SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed, cutoff_hz);
+    if (!r.status.usable()) {
+      previous.reset();
+      continue;
+    }
+    auto agree = [](double a, double b) { return std::abs(a - b) <= kPrefilterAgreement * std::max(std::abs(a), std::abs(b)); };
+    if (previous && agree(previous->Jy, r.parameters.Jy) && agree(previous->Jz, r.parameters.Jz)) return previous_cutoff;
+    previous = r.parameters;
+    previous_cutoff = cutoff_hz;
+  }
+  return 0.0;
 }
 
 // The forward selection of EquationErrorSuggestion on its window.
 ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStructure& from,
                                  const std::map<std::string, double>& fixed) {
   ModelStructure current = from;
-  double score = EquationErrorScore(window, current, fixed);
+  const double cutoff_hz = ScreeningCutoff(window, from, fixed);
+  double score = EquationErrorScore(window, current, fixed, cutoff_hz);
   const double gain = kEquationErrorGain * static_cast<double>(window.size());
   while (true) {
     ModelExtension winner = ModelExtension::kOffsets;
@@ -86,7 +126,7 @@ ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStr
       }
       ModelStructure trial = current;
       trial.Set(e);
-      const double value = EquationErrorScore(window, trial, fixed);
+      const double value = EquationErrorScore(window, trial, fixed, cutoff_hz);
       if (value < round) {
         round = value;
         winner = e;
@@ -105,7 +145,7 @@ ModelStructure ComputeSuggestion(const EquationErrorData& window, const ModelStr
   // coloured and biased by the derivative estimates, so this is an effect size, not a
   // test: on the studies' records the paper's springs stand at 250–970, the spring-free
   // gyroscopes' at −22…5.4.
-  if (current.springs && !fixed.count("k1") && !fixed.count("k3") && !SpringsSeen(window, current, fixed)) {
+  if (current.springs && !fixed.count("k1") && !fixed.count("k3") && !SpringsSeen(window, current, fixed, cutoff_hz)) {
     current.springs = false;
   }
   return current;
@@ -149,7 +189,7 @@ bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStr
   if (fixed.count("k1") || fixed.count("k3")) return true;
   const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
   if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
-  const double evidence = SpringEvidence(window, from, fixed);
+  const double evidence = SpringEvidence(window, from, fixed, 0.0);
   if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
   return SuggestionOn(window, from, fixed).springs;
 }

@@ -1,0 +1,84 @@
+#include "estimators/output_error_starts.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "estimators/extended_regression.h"
+#include "solvers/global_search.h"
+
+namespace hosmid {
+namespace {
+
+// The global search's penalty on models whose nutation the sampling cannot resolve:
+// this slope × log(ω_n τ / kMaxResolvedNutationPhaseRad) added to the log RMS beyond the
+// limit (dimensionless; continuous at the limit, steep enough to push BOBYQA back).
+constexpr double kUnresolvedNutationPenaltySlope = 20.0;
+
+}  // namespace
+
+std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window, const ModelStructure& structure,
+                                                 double friction_velocity, const std::map<std::string, double>& known) {
+  std::vector<Parameters> starts;
+  for (const double fraction : kStartPrefilterFractions) {
+    const ExtendedRegressionResult r =
+        SolveExtendedRegression(window, structure, friction_velocity, 1e12, known, fraction / window.sample_time_s);
+    if (r.status.usable()) starts.push_back(r.parameters);
+  }
+  return starts;
+}
+
+OutputErrorData Prefix(const OutputErrorData& d, std::size_t samples) {
+  const auto n = static_cast<std::ptrdiff_t>(samples);
+  OutputErrorData prefix;
+  prefix.t.assign(d.t.begin(), d.t.begin() + n);
+  prefix.torque.assign(d.torque.begin(), d.torque.begin() + n);
+  prefix.theta_measured.assign(d.theta_measured.begin(), d.theta_measured.begin() + n);
+  prefix.psi_measured.assign(d.psi_measured.begin(), d.psi_measured.begin() + n);
+  if (!d.excluded.empty()) prefix.excluded.assign(d.excluded.begin(), d.excluded.begin() + n);
+  return prefix;
+}
+
+std::size_t SamplesWithin(const OutputErrorData& d, double duration_s) {
+  std::size_t samples = 0;
+  while (samples < d.size() && d.t[samples] - d.t[0] <= duration_s) ++samples;
+  return samples;
+}
+
+double MotionRms(const OutputErrorData& d) {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < d.size(); ++k) {
+    const double a = d.theta_measured[k] - d.theta_measured[0];
+    const double b = d.psi_measured[k] - d.psi_measured[0];
+    sum += a * a + b * b;
+  }
+  return std::sqrt(sum / static_cast<double>(2 * d.size()));
+}
+
+std::optional<Parameters> RunGlobalSearch(const OutputErrorData& data, const State4d& x0,
+                                          const OutputErrorEstimator::Options& o, OutputErrorDetails* details) {
+  const std::size_t samples = std::max(SamplesWithin(data, o.global_search_duration_s),
+                                       std::min(data.size(), kMinOutputErrorSamples));
+  const ParameterVector lower = ToVector(o.global_lower).array().log();
+  const ParameterVector upper = ToVector(o.global_upper).array().log();
+  // Models whose nutation the sampling cannot resolve (ω_n τ > kMaxResolvedNutationPhaseRad)
+  // can follow the noise with an aliased nutation, and the fit rejects them: pushed back
+  // by a penalty that is continuous at the limit.
+  const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+  const GlobalObjective objective = [&](const Eigen::VectorXd& z) {
+    const Parameters p = FromVector(ParameterVector(z.array().exp()));
+    const double log_rms = std::log(OutputErrorResidualRms(data, p, x0, o.global_search_substeps, samples));
+    const double phase = NutationFrequency(p) * sample_time_s;
+    return phase > kMaxResolvedNutationPhaseRad
+               ? log_rms + kUnresolvedNutationPenaltySlope * std::log(phase / kMaxResolvedNutationPhaseRad)
+               : log_rms;
+  };
+  const GlobalSearchResult g = MinimizeGlobally(objective, lower, upper, o.global);
+  details->global_search_evaluations = g.evaluations;
+  details->global_search_samples = static_cast<double>(samples);
+  details->global_search_best_start = g.best_start;
+  if (!g.status.usable()) return std::nullopt;
+  details->global_search_residual_rms_rad = std::exp(g.value);
+  return FromVector(ParameterVector(g.x.array().exp()));
+}
+
+}  // namespace hosmid
