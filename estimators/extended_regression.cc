@@ -300,6 +300,13 @@ double Peak(const Eigen::VectorXd& tau) { return tau.size() > 0 ? std::max(tau.c
 
 }  // namespace
 
+bool InertiasAgree(const Parameters& a, const Parameters& b) {
+  auto agree = [](double x, double y) {
+    return std::abs(x - y) <= kPrefilterAgreement * std::max(std::abs(x), std::abs(y));
+  };
+  return agree(a.Jy, b.Jy) && agree(a.Jz, b.Jz);
+}
+
 ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& w, const ModelStructure& structure,
                                                  double friction_velocity, double max_condition_number,
                                                  const std::map<std::string, double>& known,

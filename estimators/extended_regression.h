@@ -63,6 +63,14 @@ ExtendedRegressionResult SolveExtendedRegression(const EquationErrorData& window
                                                  const std::map<std::string, double>& known = {},
                                                  double prefilter_cutoff_hz = 0.0);
 
+/// Two regressions' inertias agree when Jy and Jz each differ by at most this share of
+/// the larger. The prefilter leaves the equation exact, so without derivative noise every
+/// cutoff gives the same estimate; noise biases Jy and Jz (the coefficients of the noisy
+/// accelerations) toward zero, the less the lower the cutoff: an unfiltered estimate that
+/// agrees with a prefiltered one is not noise-biased.
+inline constexpr double kPrefilterAgreement = 0.35;
+bool InertiasAgree(const Parameters& a, const Parameters& b);
+
 }  // namespace hosmid
 
 #endif  // HOSMID_ESTIMATORS_EXTENDED_REGRESSION_H_

@@ -22,7 +22,12 @@ std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window
   for (const double fraction : kStartPrefilterFractions) {
     const ExtendedRegressionResult r =
         SolveExtendedRegression(window, structure, friction_velocity, 1e12, known, fraction / window.sample_time_s);
-    if (r.status.usable()) starts.push_back(r.parameters);
+    if (!r.status.usable()) continue;
+    // An unfiltered estimate the first prefilter agrees with is not noise-biased: alone.
+    if (starts.size() == 1 && fraction == kStartPrefilterFractions[1] && InertiasAgree(starts.front(), r.parameters)) {
+      return starts;
+    }
+    starts.push_back(r.parameters);
   }
   return starts;
 }

@@ -27,7 +27,9 @@ namespace hosmid {
 inline constexpr double kStartPrefilterFractions[] = {0.0, 0.03, 0.01, 0.003};
 
 /// The extended regression of `structure` on `window` at each of kStartPrefilterFractions:
-/// the usable estimates, in that order (the unfiltered one first).
+/// the usable estimates, in that order (the unfiltered one first) — or the unfiltered one
+/// alone where the first prefilter's inertias agree with it (InertiasAgree: the
+/// differentiator resolves the accelerations; no simulation is spent on the others).
 std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window, const ModelStructure& structure,
                                                  double friction_velocity, const std::map<std::string, double>& known);
 

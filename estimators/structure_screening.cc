@@ -71,35 +71,38 @@ bool SpringsSeen(const EquationErrorData& window, const ModelStructure& structur
 
 // The screening's prefilter cutoffs as fractions of the sampling rate, in the order tried.
 constexpr double kScreeningPrefilterFractions[] = {0.0, 0.03, 0.01, 0.003, 0.001};
-// Two regressions agree when Jy and Jz differ by at most this share of the larger.
-constexpr double kPrefilterAgreement = 0.35;
+constexpr double kAgreementRowsBelow = 0.3;
 
-// The prefilter of the screening's regressions. The prefilter leaves the equation exact,
-// so without derivative noise every cutoff gives the same estimate; noise biases the
-// coefficients of the noisy accelerations (Jy, Jz) toward zero, less the lower the cutoff.
-// So: the first cutoff of kScreeningPrefilterFractions whose inertias agree with the next
-// one's (none where the unfiltered regression agrees with the first prefilter: the
+// The prefilter of the screening's regressions: the first cutoff of
+// kScreeningPrefilterFractions whose inertias agree with the next one's (InertiasAgree;
+// none where the unfiltered regression agrees with the first prefilter: the
 // records whose derivatives the differentiator resolves), none if no two agree. The
 // regression is of `from` with the actuator's groups (below).
 double ScreeningCutoff(const EquationErrorData& window, const ModelStructure& from,
                        const std::map<std::string, double>& fixed) {
-  // With the actuator's gain (where identifiable) and saturation: a structure that misses
+  // With the actuator's gain (where identifiable) and on the rows whose commands stay
+  // below kAgreementRowsBelow of their largest (saturation with that limit given: no limit
+  // fitted, and below any limit a record is expected to have): a structure that misses
   // them is misfitted, and its estimates then move with the cutoff for that reason.
   ModelStructure structure = from;
   structure.Set(ModelExtension::kSaturation);
   if (GainsIdentifiable(fixed)) structure.Set(ModelExtension::kGain);
+  std::map<std::string, double> known = fixed;
+  if (window.size() > 0) {
+    known.emplace("tau1_limit", kAgreementRowsBelow * window.tau1.cwiseAbs().maxCoeff());
+    known.emplace("tau2_limit", kAgreementRowsBelow * window.tau2.cwiseAbs().maxCoeff());
+  }
   std::optional<Parameters> previous;
   double previous_cutoff = 0.0;
   for (const double fraction : kScreeningPrefilterFractions) {
     const double cutoff_hz = fraction / window.sample_time_s;
     const ExtendedRegressionResult r =
-        SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed, cutoff_hz);
+        SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, known, cutoff_hz);
     if (!r.status.usable()) {
       previous.reset();
       continue;
     }
-    auto agree = [](double a, double b) { return std::abs(a - b) <= kPrefilterAgreement * std::max(std::abs(a), std::abs(b)); };
-    if (previous && agree(previous->Jy, r.parameters.Jy) && agree(previous->Jz, r.parameters.Jz)) return previous_cutoff;
+    if (previous && InertiasAgree(*previous, r.parameters)) return previous_cutoff;
     previous = r.parameters;
     previous_cutoff = cutoff_hz;
   }

@@ -103,6 +103,54 @@ TEST(ActuatorRecordsTest, SpringFreeGyroscopeWithGainSaturationAndALeadingHalfSa
   EXPECT_EQ(r.records.front().time_axis.bridged_samples, record.missed_samples);
 }
 
+// The paper's gyroscope at 3 kHz behind a 16-bit encoder, with unknown gains, heavy
+// clipping on the yaw channel (44 % of its peak) and a 0.85-sample delay: the unfiltered
+// regression's inertias are near zero (derivative noise), and its start used to send the
+// fit to an aliased nutation. The prefiltered start (docs/output_error.md, "Starts and the
+// global fallback") brings every value back.
+TEST(ActuatorRecordsTest, PaperGyroscopeAt3kHzBehindA16BitEncoderWithHeavyClipping) {
+  HardwareRecordOptions o;
+  o.parameters = Parameters::Paper();
+  o.excitation = HardwareExcitation::kMultisine;
+  o.sampling.rate_hz = 3000.0;
+  o.sampling.duration_s = 10.0;
+  o.sampling.jitter_fraction = 0.03;
+  o.sampling.missed_sample_probability = 0.004;
+  o.actuator.input_delay = 0.85 / o.sampling.rate_hz;
+  o.actuator.tau1_gain = 0.68;
+  o.actuator.tau2_gain = 1.21;
+  o.actuator.tau1_command_limit = o.actuator.tau2_command_limit = 0.0;
+  o.actuator.tau1_limit = o.actuator.tau2_limit = 0.0;
+  o.sensor.quantum = 2.0 * std::numbers::pi / 65536.0;
+  o.sensor.noise_sigma = 1e-6;
+  o.seed = 525798;
+  const auto [peak1, peak2] = PeakCommands(Generate(o).recording);
+  o.actuator.tau1_limit = 0.88 * peak1;
+  o.actuator.tau2_limit = 0.44 * peak2;
+  const HardwareRecord record = Generate(o);
+
+  IdentifyRequest request;
+  request.fixed["h"] = o.parameters.h;
+  request.model = "delay,gain,saturation";
+  const Identifier identifier(request);
+  const std::string name = "paper-16-bit";
+  const Identification r =
+      identifier.Run(std::span<const Recording>(&record.recording, 1), std::span<const std::string>(&name, 1));
+  const Summary& s = r.summary;
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.message;
+  const Parameters& p = s.estimate.parameters;
+  ASSERT_TRUE(p.tau1_gain && p.tau2_gain && p.tau1_limit && p.tau2_limit && p.input_delay);
+  EXPECT_NEAR(*p.tau1_gain, o.actuator.tau1_gain, 0.02 * o.actuator.tau1_gain);
+  EXPECT_NEAR(*p.tau2_gain, o.actuator.tau2_gain, 0.02 * o.actuator.tau2_gain);
+  EXPECT_NEAR(*p.tau1_limit, o.actuator.tau1_limit, 0.05 * o.actuator.tau1_limit);
+  EXPECT_NEAR(*p.tau2_limit, o.actuator.tau2_limit, 0.05 * o.actuator.tau2_limit);
+  EXPECT_NEAR(*p.input_delay, o.actuator.input_delay, 1e-3);
+  ASSERT_TRUE(s.estimate.standard_errors.has_value());
+  const ParameterVector se = *s.estimate.standard_errors;
+  const ParameterVector e = ToVector(p), t = ToVector(o.parameters);
+  for (int i = 1; i < 7; ++i) EXPECT_LE(std::abs(e[i] - t[i]), 4.0 * se[i]) << "parameter " << i << " " << e[i];
+}
+
 // A stand-in for a loop chattering at the sample rate (the Quanser logs at 20 Hz): the
 // gyroscope moves under a smooth torque, while the log holds commands at ±their extreme
 // whose sign flips in about 30 % of the rows — nothing the model can follow. identify
