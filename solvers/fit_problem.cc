@@ -314,9 +314,16 @@ FitProblem::FitProblem(std::span<const FitRecord> records, std::vector<StartPoin
   }
   homes_.assign(records_.size(), homes);
   for (const FitRecord& r : records_) log_count_ = std::max(log_count_, static_cast<std::size_t>(r.log) + 1);
-  z_shared_.resize(shared_size_);
-  z_log_.assign(log_count_, Eigen::VectorXd(log_size_));
-  z_state_.assign(records_.size(), Eigen::VectorXd(state_size));
+  storage_.assign(static_cast<std::size_t>(shared_size_) + log_count_ * static_cast<std::size_t>(log_size_) +
+                      records_.size() * static_cast<std::size_t>(state_size),
+                  0.0);
+  double* at = storage_.data();
+  new (&z_shared_) Eigen::Map<Eigen::VectorXd>(at, shared_size_);  // Eigen's way to rebind a Map
+  at += shared_size_;
+  z_log_.clear();
+  for (std::size_t l = 0; l < log_count_; ++l, at += log_size_) z_log_.emplace_back(at, log_size_);
+  z_state_.clear();
+  for (std::size_t r = 0; r < records_.size(); ++r, at += state_size) z_state_.emplace_back(at, state_size);
   std::vector<int> first_of_log(log_count_, -1);
   for (std::size_t r = 0; r < records_.size(); ++r) {
     const auto log = static_cast<std::size_t>(records_[r].log);
@@ -399,8 +406,8 @@ class FitProblem::LastAcceptedPoint final : public ceres::IterationCallback {
     // With update_state_every_iteration the blocks hold the accepted point here.
     if (summary.iteration == 0 || summary.step_is_successful) {
       shared_ = problem_.z_shared_;
-      log_ = problem_.z_log_;
-      state_ = problem_.z_state_;
+      log_.assign(problem_.z_log_.begin(), problem_.z_log_.end());
+      state_.assign(problem_.z_state_.begin(), problem_.z_state_.end());
       accepted_ = summary.iteration > 0;
     }
     return ceres::SOLVER_CONTINUE;
@@ -410,8 +417,8 @@ class FitProblem::LastAcceptedPoint final : public ceres::IterationCallback {
     if (!accepted_) return false;
     // Element-wise copies of equal sizes: the blocks keep their storage (Ceres holds it).
     problem_.z_shared_ = shared_;
-    problem_.z_log_ = log_;
-    problem_.z_state_ = state_;
+    for (std::size_t i = 0; i < log_.size(); ++i) problem_.z_log_[i] = log_[i];
+    for (std::size_t i = 0; i < state_.size(); ++i) problem_.z_state_[i] = state_[i];
     return true;
   }
 
@@ -482,7 +489,7 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
     }
   };
   hold(z_shared_.data(), shared_size_, fixed_shared);
-  for (Eigen::VectorXd& log : z_log_) hold(log.data(), log_size_, fixed_log);
+  for (Eigen::Map<Eigen::VectorXd>& log : z_log_) hold(log.data(), log_size_, fixed_log);
   ceres::Solver::Options options = solver;
   // The records' passes run side by side in the evaluation callback (PrepareRecords);
   // Ceres itself evaluates and sums the blocks on one thread. (With Ceres' own threads its
@@ -493,10 +500,10 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
     // The states first (each in one residual block), then the shared and the logs' blocks.
     options.linear_solver_type = ceres::DENSE_SCHUR;
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (Eigen::VectorXd& state : z_state_) ordering->AddElementToGroup(state.data(), 0);
+    for (Eigen::Map<Eigen::VectorXd>& state : z_state_) ordering->AddElementToGroup(state.data(), 0);
     ordering->AddElementToGroup(z_shared_.data(), 1);
     if (log_size_ > 0) {
-      for (Eigen::VectorXd& log : z_log_) ordering->AddElementToGroup(log.data(), 1);
+      for (Eigen::Map<Eigen::VectorXd>& log : z_log_) ordering->AddElementToGroup(log.data(), 1);
     }
     options.linear_solver_ordering = ordering;
   }
@@ -523,8 +530,8 @@ bool FitProblem::Run(const std::vector<std::size_t>& prefix, const std::vector<i
   result->jacobian_time_s += summary_.jacobian_evaluation_time_in_seconds;
   ++result->horizon_stages;
   bool finite = summary_.IsSolutionUsable() && z_shared_.allFinite();
-  for (const Eigen::VectorXd& z : z_log_) finite = finite && z.allFinite();
-  for (const Eigen::VectorXd& z : z_state_) finite = finite && z.allFinite();
+  for (const Eigen::Map<Eigen::VectorXd>& z : z_log_) finite = finite && z.allFinite();
+  for (const Eigen::Map<Eigen::VectorXd>& z : z_state_) finite = finite && z.allFinite();
   return finite;
 }
 

@@ -199,9 +199,14 @@ class FitProblem {
   std::vector<std::vector<ColumnHome>> homes_;  // per record, per column
   int shared_size_ = 0, log_size_ = 0;
   std::size_t log_count_ = 0;
-  // The blocks (the problems hold their data(): never resized after construction).
-  Eigen::VectorXd z_shared_;
-  std::vector<Eigen::VectorXd> z_log_, z_state_;
+  // The blocks, views of one buffer laid out [shared | the logs' | the states'] (the
+  // problems hold their data(): never resized after construction). One buffer in that
+  // order because Ceres orders the blocks of an ordering group by their addresses: with a
+  // heap allocation each, the Jacobian's column order — and so the last bits of every
+  // fit — followed the heap's layout (the input file's name moved a Quanser fit).
+  std::vector<double> storage_;
+  Eigen::Map<Eigen::VectorXd> z_shared_{nullptr, 0};
+  std::vector<Eigen::Map<Eigen::VectorXd>> z_log_, z_state_;
   // Before each of Ceres' evaluations: every record's passes side by side (ParallelFor),
   // each into its own cost's caches; Ceres then evaluates the blocks in order on one
   // thread, so that its sums of costs and gradients — and the fit — do not depend on the
