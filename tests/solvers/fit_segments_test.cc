@@ -3,7 +3,9 @@
 // exact on a noiseless spring-free record and its residuals reproduced piece by piece,
 // and the drift of an unmeasured torque that a single shooting interval cannot follow.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <string>
 #include <vector>
@@ -136,6 +138,37 @@ TEST(SegmentedFitTest, FollowsAnUnmeasuredTorqueThatSingleShootingCannot) {
   if (single.status.usable()) {
     EXPECT_GT(std::abs(single.parameters.Jz / truth.Jz - 1.0), 2.0 * std::abs(segmented.parameters.Jz / truth.Jz - 1.0));
   }
+}
+
+// The same fit twice, with the heap's free lists reordered in between (small blocks the
+// size of a segment's state freed in increasing address order come back highest first):
+// bit for bit the same estimate. Ceres orders the blocks of an ordering group by address;
+// with a separate allocation per block the states' order followed the heap and the
+// estimate's last bits with it (a rank-deficient Quanser fit moved with the input file's
+// name).
+TEST(SegmentedFitTest, TheEstimateDoesNotDependOnTheHeapLayout) {
+  Parameters truth = SpringFree();
+  truth.tau1_bias = 5e-4;
+  truth.tau2_bias = -7e-4;
+  const OutputErrorData d = Simulated(truth, 12.0, 50.0);
+  OutputErrorFitOptions o;
+  o.extensions = ModelStructure::Parse("no-springs");
+  o.fixed = {"h"};
+  o.segment_s = 1.0;  // 12 records: the Schur solver
+  o.max_iterations = 6;
+  const OutputErrorFitResult first = FitOutputError(d, SpringFree(), State4d::Zero(), o);
+  std::vector<void*> blocks;
+  for (int i = 0; i < 256; ++i) blocks.push_back(std::malloc(32));
+  std::sort(blocks.begin(), blocks.end());
+  for (void* b : blocks) std::free(b);
+  const OutputErrorFitResult again = FitOutputError(d, SpringFree(), State4d::Zero(), o);
+  ASSERT_TRUE(first.status.usable() && again.status.usable());
+  EXPECT_EQ(first.iterations, again.iterations);
+  EXPECT_EQ(first.final_cost, again.final_cost);
+  EXPECT_EQ(first.parameters.Jy, again.parameters.Jy);
+  EXPECT_EQ(first.parameters.Jz, again.parameters.Jz);
+  EXPECT_EQ(first.parameters.k2, again.parameters.k2);
+  EXPECT_EQ(first.parameters.k4, again.parameters.k4);
 }
 
 TEST(SegmentedFitTest, OptionsRefuseANegativeLength) {
