@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <random>
 #include <span>
 #include <string>
@@ -26,6 +25,7 @@
 #include "estimators/identify.h"
 #include "solvers/hardware_record.h"
 #include "solvers/simulator.h"
+#include "tests/support/actuator_stand_ins.h"
 
 namespace hosmid {
 namespace {
@@ -33,14 +33,15 @@ namespace {
 using ::testing::Contains;
 using ::testing::HasSubstr;
 
-// The largest |logged command| of each channel of a record.
-std::pair<double, double> PeakCommands(const Recording& r) {
-  double a = 0.0, b = 0.0;
-  for (std::size_t k = 0; k < r.size(); ++k) {
-    a = std::max(a, std::abs(r.tau1[k]));
-    b = std::max(b, std::abs(r.tau2[k]));
-  }
-  return {a, b};
+// The real-logs issue's bar for the actuator: gains within 2 %, limits within 5 %, the
+// delay within 1 ms.
+void ExpectTheActuator(const Parameters& p, const HardwareRecordOptions& o) {
+  ASSERT_TRUE(p.tau1_gain && p.tau2_gain && p.tau1_limit && p.tau2_limit && p.input_delay);
+  EXPECT_NEAR(*p.tau1_gain, o.actuator.tau1_gain, 0.02 * o.actuator.tau1_gain);
+  EXPECT_NEAR(*p.tau2_gain, o.actuator.tau2_gain, 0.02 * o.actuator.tau2_gain);
+  EXPECT_NEAR(*p.tau1_limit, o.actuator.tau1_limit, 0.05 * o.actuator.tau1_limit);
+  EXPECT_NEAR(*p.tau2_limit, o.actuator.tau2_limit, 0.05 * o.actuator.tau2_limit);
+  EXPECT_NEAR(*p.input_delay, o.actuator.input_delay, 1e-3);
 }
 
 Identification IdentifyWithH(const Recording& record, double h) {
@@ -55,22 +56,20 @@ Identification IdentifyWithH(const Recording& record, double h) {
 // 65 % and 80 % of the logged peaks, the command leading its row by half a sample, 1.7 %
 // stamp jitter with missed samples, a 14-bit encoder and 1e-5 rad of noise; 50 Hz, 10 s.
 TEST(ActuatorRecordsTest, SpringFreeGyroscopeWithGainSaturationAndALeadingHalfSampleDelay) {
-  HardwareRecordOptions o;
-  o.excitation = HardwareExcitation::kMultisine;
-  o.sampling.rate_hz = 50.0;
-  o.sampling.duration_s = 10.0;
-  o.sampling.missed_sample_probability = 0.005;
-  o.actuator.input_delay = -0.5 / o.sampling.rate_hz;
-  o.actuator.tau1_gain = 1.2;
-  o.actuator.tau2_gain = 0.8;
-  o.actuator.tau1_command_limit = o.actuator.tau2_command_limit = 0.0;
-  o.actuator.tau1_limit = o.actuator.tau2_limit = 0.0;
-  o.sensor.quantum = 2.0 * std::numbers::pi / 16384.0;
-  o.sensor.noise_sigma = 1e-5;
-  o.seed = 4;
-  const auto [peak1, peak2] = PeakCommands(Generate(o).recording);  // the same commands, unclipped
-  o.actuator.tau1_limit = 0.65 * peak1;
-  o.actuator.tau2_limit = 0.8 * peak2;
+  testing::ActuatorStandIn stand_in;
+  stand_in.parameters = HardwareRecordOptions{}.parameters;  // spring-free, the Quanser's inertias
+  stand_in.rate_hz = 50.0;
+  stand_in.jitter_fraction = HardwareRecordOptions{}.sampling.jitter_fraction;
+  stand_in.missed_sample_probability = 0.005;
+  stand_in.input_delay_samples = -0.5;
+  stand_in.tau1_gain = 1.2;
+  stand_in.tau2_gain = 0.8;
+  stand_in.tau1_limit_share = 0.65;
+  stand_in.tau2_limit_share = 0.8;
+  stand_in.encoder_bits = 14.0;
+  stand_in.noise_sigma = 1e-5;
+  stand_in.seed = 4;
+  const HardwareRecordOptions o = testing::ActuatorStandInOptions(stand_in);
   const HardwareRecord record = Generate(o);
 
   const Identification r = IdentifyWithH(record.recording, o.parameters.h);
@@ -81,12 +80,7 @@ TEST(ActuatorRecordsTest, SpringFreeGyroscopeWithGainSaturationAndALeadingHalfSa
   EXPECT_THAT(s.model_extensions, Contains("saturation"));
   EXPECT_THAT(s.model_removed, Contains("springs"));
   const Parameters& p = s.estimate.parameters;
-  ASSERT_TRUE(p.tau1_gain && p.tau2_gain && p.tau1_limit && p.tau2_limit && p.input_delay);
-  EXPECT_NEAR(*p.tau1_gain, o.actuator.tau1_gain, 0.02 * o.actuator.tau1_gain);
-  EXPECT_NEAR(*p.tau2_gain, o.actuator.tau2_gain, 0.02 * o.actuator.tau2_gain);
-  EXPECT_NEAR(*p.tau1_limit, o.actuator.tau1_limit, 0.05 * o.actuator.tau1_limit);
-  EXPECT_NEAR(*p.tau2_limit, o.actuator.tau2_limit, 0.05 * o.actuator.tau2_limit);
-  EXPECT_NEAR(*p.input_delay, o.actuator.input_delay, 1e-3);
+  ExpectTheActuator(p, o);
   EXPECT_EQ(p.k1, 0.0);
   EXPECT_EQ(p.k3, 0.0);
   // The free physical parameters within 4 of their standard errors.
@@ -109,24 +103,16 @@ TEST(ActuatorRecordsTest, SpringFreeGyroscopeWithGainSaturationAndALeadingHalfSa
 // fit to an aliased nutation. The prefiltered start (docs/output_error.md, "Starts and the
 // global fallback") brings every value back.
 TEST(ActuatorRecordsTest, PaperGyroscopeAt3kHzBehindA16BitEncoderWithHeavyClipping) {
-  HardwareRecordOptions o;
-  o.parameters = Parameters::Paper();
-  o.excitation = HardwareExcitation::kMultisine;
-  o.sampling.rate_hz = 3000.0;
-  o.sampling.duration_s = 10.0;
-  o.sampling.jitter_fraction = 0.03;
-  o.sampling.missed_sample_probability = 0.004;
-  o.actuator.input_delay = 0.85 / o.sampling.rate_hz;
-  o.actuator.tau1_gain = 0.68;
-  o.actuator.tau2_gain = 1.21;
-  o.actuator.tau1_command_limit = o.actuator.tau2_command_limit = 0.0;
-  o.actuator.tau1_limit = o.actuator.tau2_limit = 0.0;
-  o.sensor.quantum = 2.0 * std::numbers::pi / 65536.0;
-  o.sensor.noise_sigma = 1e-6;
-  o.seed = 525798;
-  const auto [peak1, peak2] = PeakCommands(Generate(o).recording);
-  o.actuator.tau1_limit = 0.88 * peak1;
-  o.actuator.tau2_limit = 0.44 * peak2;
+  testing::ActuatorStandIn stand_in;
+  stand_in.jitter_fraction = 0.03;
+  stand_in.missed_sample_probability = 0.004;
+  stand_in.input_delay_samples = 0.85;
+  stand_in.tau1_gain = 0.68;
+  stand_in.tau2_gain = 1.21;
+  stand_in.tau1_limit_share = 0.88;
+  stand_in.tau2_limit_share = 0.44;
+  stand_in.seed = 525798;
+  const HardwareRecordOptions o = testing::ActuatorStandInOptions(stand_in);
   const HardwareRecord record = Generate(o);
 
   IdentifyRequest request;
@@ -139,12 +125,7 @@ TEST(ActuatorRecordsTest, PaperGyroscopeAt3kHzBehindA16BitEncoderWithHeavyClippi
   const Summary& s = r.summary;
   ASSERT_EQ(s.status, StatusCode::kSuccess) << s.message;
   const Parameters& p = s.estimate.parameters;
-  ASSERT_TRUE(p.tau1_gain && p.tau2_gain && p.tau1_limit && p.tau2_limit && p.input_delay);
-  EXPECT_NEAR(*p.tau1_gain, o.actuator.tau1_gain, 0.02 * o.actuator.tau1_gain);
-  EXPECT_NEAR(*p.tau2_gain, o.actuator.tau2_gain, 0.02 * o.actuator.tau2_gain);
-  EXPECT_NEAR(*p.tau1_limit, o.actuator.tau1_limit, 0.05 * o.actuator.tau1_limit);
-  EXPECT_NEAR(*p.tau2_limit, o.actuator.tau2_limit, 0.05 * o.actuator.tau2_limit);
-  EXPECT_NEAR(*p.input_delay, o.actuator.input_delay, 1e-3);
+  ExpectTheActuator(p, o);
   ASSERT_TRUE(s.estimate.standard_errors.has_value());
   const ParameterVector se = *s.estimate.standard_errors;
   const ParameterVector e = ToVector(p), t = ToVector(o.parameters);

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <numbers>
 #include <string>
 #include <utility>
 
@@ -24,6 +23,7 @@
 #include "estimators/output_error_starts.h"
 #include "solvers/hardware_record.h"
 #include "solvers/simulator.h"
+#include "tests/support/actuator_stand_ins.h"
 
 namespace hosmid {
 namespace {
@@ -71,29 +71,13 @@ TEST(ExtendedRegressionTest, ACutoffAtOrAboveTheNyquistFrequencyIsRefused) {
 // regression's Jy and Jz collapse toward zero (and the gains with them); prefiltered at
 // 0.003 of the sampling rate (9 Hz) every value comes back.
 TEST(ExtendedRegressionTest, APrefilterRemovesTheBiasOfNoisyAccelerations) {
-  HardwareRecordOptions o;
-  o.parameters = Parameters::Paper();
-  o.excitation = HardwareExcitation::kMultisine;
-  o.sampling.rate_hz = 3000.0;
-  o.sampling.duration_s = 10.0;
-  o.sampling.jitter_fraction = 0.0;
-  o.sampling.missed_sample_probability = 0.0;
-  o.actuator.input_delay = 0.0;
-  o.actuator.tau1_gain = 0.68;
-  o.actuator.tau2_gain = 1.21;
-  o.actuator.tau1_command_limit = o.actuator.tau2_command_limit = 0.0;
-  o.actuator.tau1_limit = o.actuator.tau2_limit = 0.0;
-  o.sensor.quantum = 2.0 * std::numbers::pi / 65536.0;
-  o.sensor.noise_sigma = 1e-6;
-  o.seed = 7;
-  double peak[2] = {0.0, 0.0};
-  const Recording unclipped = Generate(o).recording;
-  for (std::size_t k = 0; k < unclipped.size(); ++k) {
-    peak[0] = std::max(peak[0], std::abs(unclipped.tau1[k]));
-    peak[1] = std::max(peak[1], std::abs(unclipped.tau2[k]));
-  }
-  o.actuator.tau1_limit = 0.88 * peak[0];
-  o.actuator.tau2_limit = 0.44 * peak[1];
+  testing::ActuatorStandIn stand_in;
+  stand_in.tau1_gain = 0.68;
+  stand_in.tau2_gain = 1.21;
+  stand_in.tau1_limit_share = 0.88;
+  stand_in.tau2_limit_share = 0.44;
+  stand_in.seed = 7;
+  const HardwareRecordOptions o = testing::ActuatorStandInOptions(stand_in);
   const HardwareRecord record = Generate(o);
   const DifferentiatedDataset data = DifferentiateRecording(record.recording, DefaultIdentifyDifferentiatorOptions());
   const EquationErrorData window = ExtractValidWindow(data, TorqueAlignment::kAutomatic);
