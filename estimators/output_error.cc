@@ -86,6 +86,9 @@ class OutputErrorRun {
 
  private:
   void CheckStart(const hosmid::Estimate& start);
+  // CheckStart's rest, the start (start_parameters_, x0_) simulated to `rms`: the actuator
+  // scans, then whether the start is usable.
+  void CheckSimulatedStart(double rms);
   // The start's parameters in the fit's structure (fixed values applied) and x(t_0), and
   // the residual RMS of their simulation (infinite for invalid parameters).
   double SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const;
@@ -209,6 +212,8 @@ double OutputErrorRun::SimulateStart(const hosmid::Estimate& start, Parameters* 
 void OutputErrorRun::ChooseStartAmong(std::span<const hosmid::Estimate> starts) {
   std::size_t best = 0;
   double best_rms = std::numeric_limits<double>::infinity();
+  Parameters best_parameters;
+  State4d best_x0 = State4d::Zero();
   for (std::size_t i = 0; i < starts.size() && starts.size() > 1; ++i) {
     Parameters p;
     State4d x0;
@@ -216,9 +221,17 @@ void OutputErrorRun::ChooseStartAmong(std::span<const hosmid::Estimate> starts) 
     if (rms < best_rms) {
       best_rms = rms;
       best = i;
+      best_parameters = std::move(p);
+      best_x0 = x0;
     }
   }
-  ChooseStart(&starts[best], nullptr);
+  // One candidate, or none that simulates: ChooseStart (and its reason if unusable).
+  if (!std::isfinite(best_rms)) return ChooseStart(&starts[best], nullptr);
+  // The best one's simulation is not repeated.
+  summary_.stages.emplace_back("start", starts[best]);
+  start_parameters_ = std::move(best_parameters);
+  x0_ = best_x0;
+  CheckSimulatedStart(best_rms);
 }
 
 // The start is usable if its simulated response is: valid parameters, a model that does
@@ -229,7 +242,10 @@ void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
     start_problem_ = "start estimate is invalid: " + why;
     return;
   }
-  double rms = SimulateStart(start, &start_parameters_, &x0_);
+  CheckSimulatedStart(SimulateStart(start, &start_parameters_, &x0_));
+}
+
+void OutputErrorRun::CheckSimulatedStart(double rms) {
   // The delay does not enter the equation-error regression, and a start from another
   // structure's fit has no limits: the start's delay and limits are scanned (a scanned
   // value replaces the start's only where it simulates closer to the record).

@@ -44,18 +44,16 @@ constexpr double kClearSpringEvidence = 10.0 * kSpringEvidence;
 // spring counts as none); +∞ where the regression does not solve or leaves more than
 // kUninformativeShare of a channel's Σ τ² unexplained (derivatives of quantized angles at a
 // high rate, effects it lacks: it cannot tell, springs assumed).
-// Whether regression r explains at least 1 − kUninformativeShare of each channel's Σ τ².
-bool Informative(const ExtendedRegressionResult& r) {
-  return r.status.usable() && r.rows > 0 && r.residual_sum_squares[0] <= kUninformativeShare * r.torque_sum_squares[0] &&
-         r.residual_sum_squares[1] <= kUninformativeShare * r.torque_sum_squares[1];
-}
-
 double SpringEvidence(const EquationErrorData& window, const ModelStructure& structure,
                       const std::map<std::string, double>& fixed, double cutoff_hz) {
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
   const ExtendedRegressionResult r =
       SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed, cutoff_hz);
-  if (!Informative(r)) return kInfinity;
+  if (!r.status.usable() || r.rows == 0) return kInfinity;
+  if (r.residual_sum_squares[0] > kUninformativeShare * r.torque_sum_squares[0] ||
+      r.residual_sum_squares[1] > kUninformativeShare * r.torque_sum_squares[1]) {
+    return kInfinity;
+  }
   const double rows = static_cast<double>(r.rows);
   const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
   const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
