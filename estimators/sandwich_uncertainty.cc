@@ -129,6 +129,8 @@ UncertaintyReview ReviewUncertainty(const DifferentiatedDataset& dataset, const 
       m = static_cast<Eigen::Index>(free.size());
     }
   }
+  // Every parameter fixed (only the states fitted): no standard error to review.
+  if (m == 0) return review;
   // Equilibrated: Ĵ = J D⁻¹ of unit columns; Cov = D⁻¹ (ĴᵀĴ)⁻¹ Ω̂ (ĴᵀĴ)⁻¹ D⁻¹.
   const Eigen::VectorXd norms = j.colwise().norm().transpose();
   if ((norms.array() <= 0.0).any()) return review;

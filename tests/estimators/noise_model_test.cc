@@ -159,5 +159,24 @@ TEST(NoiseModelTest, ASegmentedFitsStandardErrorsAreRaisedToTheSandwichToo) {
   std::cout << "segmented: inflation " << d.uncertainty.largest_inflation << ", worst error " << worst << " SE\n";
 }
 
+// Every parameter fixed, only the initial state fitted, on a record whose residuals stay
+// coloured (the disturbance): nothing is left for the sandwich to correct — the review
+// says so instead of decomposing an empty matrix (it used to crash there).
+TEST(NoiseModelTest, AFitWithEveryParameterFixedHasNoStandardErrorToReview) {
+  const Recording r = Disturbed(0.02, 5);
+  IdentifyRequest request;
+  request.noise_model = "output";
+  request.model = "nominal";
+  const Parameters truth = Parameters::Paper();
+  for (int i = 0; i < 7; ++i) request.fixed[std::string(kParameterNames[i])] = ToVector(truth)[i];
+  const std::vector<std::string> names{"record"};
+  const Identification id = Identify(std::span<const Recording>(&r, 1), names, request);
+  ASSERT_TRUE(id.summary.IsUsable()) << id.summary.BriefReport();
+  const OutputErrorDetails& d = Details(id);
+  EXPECT_FALSE(d.uncertainty.residuals_white);
+  EXPECT_NE(d.uncertainty.method, "sandwich");
+  EXPECT_EQ(ToVector(id.summary.estimate.parameters), ToVector(truth));
+}
+
 }  // namespace
 }  // namespace hosmid
