@@ -12,13 +12,27 @@
 
 namespace hosmid {
 
+double DampingRate(const Parameters& p) {
+  const double yaw_inertia = p.Jz - std::max(p.D.value_or(p.Jy), 0.0);
+  const double pitch = (std::max(p.k2, 0.0) + p.coulomb1.value_or(0.0) / p.friction_velocity) / p.Jy;
+  const double yaw = (std::max(p.k4, 0.0) + p.coulomb2.value_or(0.0) / p.friction_velocity) / yaw_inertia;
+  return std::max(pitch, yaw);
+}
+
+int DampingSubsteps(const Parameters& p, double sample_time_s, double max_decay_per_step) {
+  const double steps = std::ceil(DampingRate(p) * sample_time_s / max_decay_per_step);
+  // NaN or beyond any count the callers allow: their cap applies.
+  return std::isfinite(steps) && steps < 1e6 ? std::max(1, static_cast<int>(steps)) : 1000000;
+}
+
 int AutomaticSubsteps(const Parameters& p, double sample_time_s) {
   p.Validate();
   if (!(sample_time_s > 0.0 && std::isfinite(sample_time_s))) {
     throw std::invalid_argument(fmt::format("sample time must be positive, got {}", sample_time_s));
   }
   const double phase = NutationFrequency(p) * sample_time_s;
-  return std::clamp(static_cast<int>(std::ceil(phase / kMaxNutationPhasePerStepRad)), 1, 64);
+  const int nutation = static_cast<int>(std::ceil(phase / kMaxNutationPhasePerStepRad));
+  return std::clamp(std::max(nutation, DampingSubsteps(p, sample_time_s)), 1, 64);
 }
 
 namespace {

@@ -196,10 +196,29 @@ bool IntegrateHeldTorques(const ModelParameters<T>& p, const State<T>& x0,
 /// keep it within 1e-9 rad of the CVODE truth over 10 s, also when started in motion.
 inline constexpr double kMaxNutationPhasePerStepRad = 1.0 / 16.0;
 
+/// Largest decay of the gimbal rates per RK4 step, λ Δt / m, that the automatic substeps
+/// allow, λ the damping rate (DampingRate). RK4 is stable on the negative real axis to
+/// 2.79; at 2 a step still damps (its factor 1/3, the exact one e⁻² = 0.14). Beyond 2.79
+/// the pass is unstable where a rate crosses zero under Coulomb friction: the rate chatters
+/// within a few v_s — the angles hardly notice — but its sensitivities grow by orders of
+/// magnitude every step (a 50 Hz record with c/(v_s J) = 1400 s⁻¹ at one step per sample:
+/// gradients of 1e19 and a fit that stalls).
+inline constexpr double kMaxDampingPerStep = 2.0;
+
+/// The fastest decay rate of a gimbal rate, s⁻¹: max over the channels of
+/// (k_viscous + c / v_s) / J, the Coulomb torque's slope at rest c/v_s, J the smallest
+/// inertia the channel reaches (Jy; Jz − max(D, 0) for yaw). 0 without damping.
+double DampingRate(const Parameters& p);
+
+/// The fewest RK4 steps per interval of length sample_time_s keeping
+/// DampingRate(p) · sample_time_s / m ≤ max_decay_per_step (at least 1).
+int DampingSubsteps(const Parameters& p, double sample_time_s, double max_decay_per_step = kMaxDampingPerStep);
+
 /// Substeps per ZOH interval of length sample_time_s for a model with parameters p:
 /// ⌈ω_n Δt / kMaxNutationPhasePerStepRad⌉ (at least 1), ω_n = h/√(Jy Jz), so that the
-/// RK4 phase error of the nutation, the fastest mode, stays at the level measured for
-/// the paper's record whatever the gyroscope or the sample rate. Throws
+/// RK4 phase error of the nutation, the fastest oscillation, stays at the level measured
+/// for the paper's record whatever the gyroscope or the sample rate — and at least
+/// DampingSubsteps, so that the fastest decay stays within RK4's stability (at most 64). Throws
 /// std::invalid_argument on invalid parameters or a non-positive sample time.
 int AutomaticSubsteps(const Parameters& p, double sample_time_s);
 

@@ -212,7 +212,7 @@ std::optional<ExtensionScores> ScoreExtensions(const OutputErrorData& data, cons
     const int width = layout.size();
     const int state = layout.initial_state_offset();
     const double sample_time_s = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
-    const int jacobian_substeps = AutomaticJacobianSubsteps(substeps, NutationFrequency(neutral) * sample_time_s);
+    const int jacobian_substeps = AutomaticJacobianSubsteps(substeps, neutral, sample_time_s);
     const ModelParameters<double> model = ToModel(neutral);
     Eigen::VectorXd row(4 + shared);
     std::size_t from = 0;  // the piece's first sample in the record

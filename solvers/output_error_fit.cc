@@ -25,17 +25,17 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// RK4 substeps of the Jacobian passes: the option, else the fewest that keep the
-// nutation phase per step ≤ kMaxJacobianPhasePerStepRad (4× the residuals' allowance,
-// core/zoh_integrator.h: RK4's error grows as the 4th power, so the sensitivities carry
-// ~256× the outputs' integrator error, ~1e-5 of their size on the docs/conventions.md §4 record). They
-// only steer Levenberg–Marquardt; the residuals, hence the optimum, keep `substeps`; the
-// covariance and the CRLB at the solution reuse the last of these passes (at the solution:
-// standard errors within ~1e-5 of themselves, TrajectoryCost::SquareRootInformationAt).
+// RK4 substeps of the Jacobian passes: the option, else the fewest that keep the decay of
+// the rates stable (DampingSubsteps) and the nutation phase per step ≤
+// kMaxJacobianPhasePerStepRad (4× the residuals' allowance, core/zoh_integrator.h: the
+// sensitivities carry ~256× the outputs' integrator error, ~1e-5 of their size on the
+// docs/conventions.md §4 record). They only steer Levenberg–Marquardt; the residuals,
+// hence the optimum, keep `substeps`; the covariance and the CRLB reuse the last pass
+// (standard errors within ~1e-5 of themselves, TrajectoryCost::SquareRootInformationAt).
 constexpr double kMaxJacobianPhasePerStepRad = 4.0 * kMaxNutationPhasePerStepRad;
-int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, double nutation_phase_per_sample) {
+int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, const Parameters& p, double sample_time_s) {
   return o.jacobian_substeps > 0 ? std::min(substeps, o.jacobian_substeps)
-                                 : AutomaticJacobianSubsteps(substeps, nutation_phase_per_sample);
+                                 : AutomaticJacobianSubsteps(substeps, p, sample_time_s);
 }
 
 // A horizon (initial_horizon_s × growth^j) ending on a sample includes it despite the
@@ -158,9 +158,8 @@ class Fit {
       sample_time_.push_back(SampleTime(records[r]));
       const Parameters& p0 = problem_.start(r).parameters;
       substeps_.push_back(options.substeps > 0 ? options.substeps : RecordSubsteps(r, p0, records[r].start_state));
-      // The Jacobian passes' substeps follow the start's nutation phase per sample, rad.
-      jacobian_substeps_.push_back(
-          JacobianSubsteps(options, substeps_.back(), NutationFrequency(p0) * sample_time_.back()));
+      // The Jacobian passes' substeps follow the start's nutation and damping.
+      jacobian_substeps_.push_back(JacobianSubsteps(options, substeps_.back(), p0, sample_time_.back()));
     }
     result_.substeps = *std::max_element(substeps_.begin(), substeps_.end());
   }
@@ -269,11 +268,10 @@ class Fit {
     return points;
   }
 
-  // The substeps were chosen for the start's nutation ω_n = h/√(Jy Jz). If the
-  // estimate's is faster (the start's inertias were too large) and still resolved by the
-  // sampling, the integrator would be less accurate there than promised
-  // (core/zoh_integrator.h): refit every record whole once with the substeps the
-  // estimate needs. Returns whether the fit is still usable.
+  // The substeps were chosen for the start's nutation ω_n = h/√(Jy Jz) and damping. If the
+  // estimate's are faster and the nutation still resolved, the integrator would be less
+  // accurate than promised (core/zoh_integrator.h): refit every record whole once with the
+  // substeps the estimate needs. Returns whether the fit is still usable.
   bool RefitWithTheEstimatesSubsteps() {
     if (options_.substeps != 0) return true;
     bool more = false;
@@ -282,11 +280,13 @@ class Fit {
       const Parameters p = problem_.RecordParameters(r);
       const double phase = NutationPhasePerSample(p, sample_time_[r]);
       if (!(phase <= kMaxResolvedNutationPhaseRad)) return true;
-      const int needed = RecordSubsteps(r, p, problem_.RecordInitialState(r));
-      if (needed <= substeps[r]) continue;
+      const int needed = std::max(substeps[r], RecordSubsteps(r, p, problem_.RecordInitialState(r)));
+      // A damping grown since the start may need more Jacobian substeps (a stable Jet pass).
+      const int jacobian_needed = JacobianSubsteps(options_, needed, p, sample_time_[r]);
+      if (needed <= substeps[r] && jacobian_needed <= jacobian[r]) continue;
       more = true;
       substeps[r] = needed;
-      jacobian[r] = JacobianSubsteps(options_, needed, phase);
+      jacobian[r] = jacobian_needed;
     }
     if (!more) return true;
     substeps_ = substeps;
@@ -411,10 +411,10 @@ OutputErrorData OutputErrorDataOf(const Recording& record) {
   return d;
 }
 
-int AutomaticJacobianSubsteps(int substeps, double nutation_phase_per_sample) {
-  const int automatic = std::max(1, static_cast<int>(std::ceil(nutation_phase_per_sample /
-                                                              kMaxJacobianPhasePerStepRad)));
-  return std::min(substeps, automatic);
+int AutomaticJacobianSubsteps(int substeps, const Parameters& p, double sample_time_s) {
+  const double phase = NutationFrequency(p) * sample_time_s;
+  const int automatic = std::max(1, static_cast<int>(std::ceil(phase / kMaxJacobianPhasePerStepRad)));
+  return std::min(substeps, std::max(automatic, DampingSubsteps(p, sample_time_s)));
 }
 
 std::size_t OutputErrorData::included() const {

@@ -81,10 +81,12 @@ struct OutputErrorData {
   void Validate() const;
 };
 
-/// The Jacobian passes' RK4 substeps of the fit's automatic choice (jacobian_substeps = 0):
-/// the fewest keeping the nutation phase per step ≤ 0.25 rad, at most `substeps` (the
-/// residuals'); nutation_phase_per_sample = ω_n Δt, rad.
-int AutomaticJacobianSubsteps(int substeps, double nutation_phase_per_sample);
+/// The Jacobian passes' RK4 substeps of the fit's automatic choice (jacobian_substeps = 0)
+/// for parameters p on steps of sample_time_s: the fewest keeping the nutation phase per
+/// step ≤ 0.25 rad and the decay of the rates within RK4's stability (DampingSubsteps,
+/// core/zoh_integrator.h: an unstable Jet pass gives sensitivities orders of magnitude
+/// off), at most `substeps` (the residuals').
+int AutomaticJacobianSubsteps(int substeps, const Parameters& p, double sample_time_s);
 
 /// A record's samples as the fit takes them (torque k = [τ1, τ2] of row k), none excluded.
 OutputErrorData OutputErrorDataOf(const Recording& record);

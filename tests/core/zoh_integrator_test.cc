@@ -100,6 +100,25 @@ TEST(ZohIntegratorTest, AutomaticSubstepsFollowNutationPhasePerSample) {
   EXPECT_THROW(AutomaticSubsteps(p, 0.0), std::invalid_argument);
 }
 
+// A spring-free gyroscope behind a slow logger (Quanser-like, 50 Hz) with Coulomb
+// friction: the torque's slope at rest c/v_s makes the rates decay at 1440 s⁻¹, 29 per
+// sample — one RK4 step per sample, which the nutation alone asks for (4 here), would be
+// unstable (docs/output_error.md, "Substeps and resolvability").
+TEST(ZohIntegratorTest, AutomaticSubstepsKeepTheFrictionsDecayStable) {
+  Parameters p{0.116, 4.1e-3, 2.34e-2, 0.0, 1e-3, 0.0, 1e-3, std::nullopt};
+  EXPECT_EQ(AutomaticSubsteps(p, 0.02), 4);  // the nutation: ω_n Δt = 0.24 rad
+  EXPECT_NEAR(DampingRate(p), 1e-3 / 4.1e-3, 1e-12);
+  p.coulomb1 = 5.9e-3;
+  p.coulomb2 = 3.1e-3;
+  const double rate = (1e-3 + 5.9e-3 / p.friction_velocity) / 4.1e-3;  // the pitch's; yaw: 160 s⁻¹
+  EXPECT_NEAR(DampingRate(p), rate, 1e-9 * rate);
+  EXPECT_EQ(DampingSubsteps(p, 0.02), static_cast<int>(std::ceil(rate * 0.02 / kMaxDampingPerStep)));  // 15
+  EXPECT_EQ(AutomaticSubsteps(p, 0.02), DampingSubsteps(p, 0.02));
+  EXPECT_EQ(AutomaticSubsteps(p, 1.0 / 3000.0), 1);  // 0.48 per sample at 3 kHz: stable in one step
+  p.coulomb1 = 1.0;  // beyond the cap
+  EXPECT_EQ(AutomaticSubsteps(p, 0.02), 64);
+}
+
 // Another gyroscope at another sample rate, started in motion: the automatic substep
 // count keeps the integrator within 1e-9 rad of the truth (10 s at 1 kHz). The error
 // is proportional to the nutation amplitude: initial rates of 0.05 rad/s (a 4e-5 rad

@@ -1,12 +1,19 @@
 #include "solvers/cramer_rao_bound.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
+#include <limits>
 #include <random>
+#include <string>
+#include <vector>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
 
 #include "core/excitation.h"
+#include "core/zoh_integrator.h"
+#include "solvers/output_error_fit.h"
 #include "solvers/output_sensitivities.h"
 
 namespace hosmid {
@@ -82,6 +89,55 @@ TEST(OutputSensitivitiesTest, MatchFiniteDifferences) {
     const double scale = fd.cwiseAbs().maxCoeff();
     EXPECT_LT((fd - y.jacobian.col(c)).cwiseAbs().maxCoeff(), 1e-5 * scale + 1e-12) << "column " << c;
   }
+}
+
+// Coulomb friction on a slow record (Quanser-like, 50 Hz, c/(v_s Jy) = 1440 s⁻¹): at the
+// fit's automatic Jacobian substeps the Jet pass is stable and its sensitivities match
+// central differences of the accurate double pass; at one step per sample — the nutation's
+// own count, the fit's choice before the damping was counted — RK4 is unstable where
+// the rates cross zero and the sensitivities are off by orders of magnitude (the gradients
+// of 1e19 that stalled the Quanser fits).
+TEST(OutputSensitivitiesTest, FrictionSensitivitiesAreStableAtTheAutomaticJacobianSubsteps) {
+  Parameters p{0.116, 4.1e-3, 2.34e-2, 0.0, 1e-3, 0.0, 1e-3, std::nullopt};
+  p.coulomb1 = 5.9e-3;
+  p.coulomb2 = 3.1e-3;
+  const std::vector<double> t = UniformTimeGrid(4.0, 50.0);
+  std::vector<Eigen::Vector2d> torque;
+  for (double tk : t) torque.push_back({0.012 * std::sin(2.0 * M_PI * 0.5 * tk), 0.01 * std::cos(2.0 * M_PI * 0.4 * tk)});
+  const State4d x0 = State4d::Zero();
+  SensitivityLayout layout;
+  layout.extensions.Set(ModelExtension::kFriction);
+  const std::vector<std::string> names = layout.ColumnNames();
+  const int c1 = static_cast<int>(std::find(names.begin(), names.end(), "coulomb1") - names.begin());
+  ASSERT_LT(c1, static_cast<int>(names.size()));
+  auto outputs = [&](const Parameters& q) {
+    SensitivityLayout plain;
+    plain.with_initial_state = false;
+    return ComputeOutputTrajectory(ToModel(q), x0, t, torque, 64, plain, false).outputs;
+  };
+  // Columns Jy and coulomb1 by central differences of the 64-substep pass.
+  const double jy_step = 1e-6 * p.Jy, c_step = 1e-6 * *p.coulomb1;
+  Parameters a = p, b = p;
+  a.Jy += jy_step;
+  b.Jy -= jy_step;
+  const Eigen::VectorXd fd_jy = (outputs(a) - outputs(b)) / (2.0 * jy_step);
+  a = p;
+  b = p;
+  *a.coulomb1 += c_step;
+  *b.coulomb1 -= c_step;
+  const Eigen::VectorXd fd_c = (outputs(a) - outputs(b)) / (2.0 * c_step);
+  auto worst = [&](int substeps) {
+    const OutputTrajectory y = ComputeOutputTrajectory(ToModel(p), x0, t, torque, substeps, layout, true);
+    if (!y.finite) return std::numeric_limits<double>::infinity();
+    return std::max((y.jacobian.col(1) - fd_jy).cwiseAbs().maxCoeff() / fd_jy.cwiseAbs().maxCoeff(),
+                    (y.jacobian.col(c1) - fd_c).cwiseAbs().maxCoeff() / fd_c.cwiseAbs().maxCoeff());
+  };
+  const int automatic = AutomaticJacobianSubsteps(64, p, 0.02);
+  EXPECT_GE(automatic, 15);
+  EXPECT_LT(worst(automatic), 0.05);
+  EXPECT_GT(worst(1), 10.0);
+  std::cout << "friction sensitivities: " << automatic << " substeps " << worst(automatic) << ", one " << worst(1)
+            << " (relative to the largest)\n";
 }
 
 TEST(CramerRaoBoundTest, RejectsBadInput) {
