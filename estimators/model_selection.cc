@@ -216,14 +216,6 @@ bool SpringsLookZero(const Summary& s) {
 
 }  // namespace
 
-bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelStructure& structure,
-                             const std::map<std::string, double>& fixed) {
-  // A missing effect biases the nominal regression's springs (a torque bias five times the
-  // spring torque: the bench-top record of docs/output_error.md): the groups it suggests
-  // are in when it looks at the springs.
-  return SuggestionKeepsSprings(dataset, structure, fixed);
-}
-
 namespace {
 
 // The record's duration, s.
@@ -305,8 +297,10 @@ double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& da
   if (AutoSegmentsMayApply(options_.segments, dataset) &&
       WhyTheRecordCannotSupportTheModel(ToOutputErrorData(dataset)).empty()) {
     const ModelStructure given = options_.model == "auto" ? ModelStructure{} : ModelStructure::Parse(options_.model);
+    // One spring-free gimbal suffices: its angle has no restoring torque (a zero mode).
     marginally_stable = HasNoSprings(given, options_.fixed) ||
-                        (options_.model == "auto" && !SpringsSeenByRegression(dataset, given, options_.fixed));
+                        (options_.model == "auto" && (!RegressionSeesBothSprings(dataset, given, options_.fixed) ||
+                                                      !SuggestionKeepsSprings(dataset, given, options_.fixed)));
   }
   return SegmentLength(options_.segments, marginally_stable, Duration(dataset));
 }

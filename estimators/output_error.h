@@ -82,13 +82,6 @@ struct FitPlan {
 /// Whether `structure` has no springs: removed, or k1 and k3 fixed at 0.
 bool HasNoSprings(const ModelStructure& structure, const std::map<std::string, double>& fixed);
 
-/// Whether the equation-error regression on the record clearly sees springs, with the
-/// extension groups its forward selection from `structure` adds (estimators/
-/// model_selection.cc: k1 or k3 at ≥ 20 of its standard error; a record too short to
-/// regress counts as having them).
-bool SpringsSeenByRegression(const DifferentiatedDataset& dataset, const ModelStructure& structure,
-                             const std::map<std::string, double>& fixed);
-
 /// Whether `fixed` makes the torque gains identifiable: only gain/h is, so h or one of
 /// the gains must be held.
 bool GainsIdentifiable(const std::map<std::string, double>& fixed);
@@ -252,7 +245,9 @@ class OutputErrorEstimator final : public Estimator {
   // The segment length of a record, s (0 = one shooting interval): the option's, or
   // under "auto" SegmentLength with the record's gyroscope marginally stable when the
   // given structure has no springs, k1 and k3 are fixed at 0, or (model "auto") the
-  // equation-error regression does not clearly see springs (SpringsSeenByRegression);
+  // nominal regression does not see a spring on each gimbal (RegressionSeesBothSprings:
+  // one spring-free gimbal leaves a zero mode) or the suggestion drops the springs
+  // (SuggestionKeepsSprings);
   // none under "auto" on a record whose commands cannot support the model.
   double RecordSegmentLength(const DifferentiatedDataset& data) const;
   // A given structure (--model): FitStructure, and under "auto" a single-shooting fit of

@@ -1,6 +1,7 @@
 #include "estimators/structure_screening.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -39,25 +40,35 @@ constexpr double kUninformativeShare = 0.5;
 // paper's gyroscope at 1464 / 2203 on the README record.
 constexpr double kClearSpringEvidence = 10.0 * kSpringEvidence;
 
+// A spring's evidence below this share of the other gimbal's: that gimbal is spring-free
+// (RegressionSeesBothSprings).
+constexpr double kMarginalSpringShare = 0.25;
+
 // The springs' evidence in the regression of `structure`: max over k1, k3 of the estimate
 // over its standard error σ_e / √Σ angle² (σ_e the channel's equation-error RMS; a negative
 // spring counts as none); +∞ where the regression does not solve or leaves more than
 // kUninformativeShare of a channel's Σ τ² unexplained (derivatives of quantized angles at a
 // high rate, effects it lacks: it cannot tell, springs assumed).
-double SpringEvidence(const EquationErrorData& window, const ModelStructure& structure,
-                      const std::map<std::string, double>& fixed, double cutoff_hz) {
+// Each spring's evidence (k1's, k3's; NaN: none), both +∞ where the regression cannot tell.
+std::array<double, 2> SpringEvidences(const EquationErrorData& window, const ModelStructure& structure,
+                                      const std::map<std::string, double>& fixed, double cutoff_hz) {
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
   const ExtendedRegressionResult r =
       SolveExtendedRegression(window, structure, Parameters::kDefaultFrictionVelocity, 1e12, fixed, cutoff_hz);
-  if (!r.status.usable() || r.rows == 0) return kInfinity;
+  if (!r.status.usable() || r.rows == 0) return {kInfinity, kInfinity};
   if (r.residual_sum_squares[0] > kUninformativeShare * r.torque_sum_squares[0] ||
       r.residual_sum_squares[1] > kUninformativeShare * r.torque_sum_squares[1]) {
-    return kInfinity;
+    return {kInfinity, kInfinity};
   }
   const double rows = static_cast<double>(r.rows);
-  const double t1 = r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows);
-  const double t3 = r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows);
-  return std::fmax(t1, t3);  // a NaN side counts as none
+  return {r.parameters.k1 * window.theta.norm() / std::sqrt(r.residual_sum_squares[0] / rows),
+          r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows)};
+}
+
+double SpringEvidence(const EquationErrorData& window, const ModelStructure& structure,
+                      const std::map<std::string, double>& fixed, double cutoff_hz) {
+  const std::array<double, 2> t = SpringEvidences(window, structure, fixed, cutoff_hz);
+  return std::fmax(t[0], t[1]);  // a NaN side counts as none
 }
 
 // Whether the regression of `structure` clearly sees springs: an evidence of at least
@@ -193,6 +204,25 @@ bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStr
   const double evidence = SpringEvidence(window, from, fixed, 0.0);
   if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
   return SuggestionOn(window, from, fixed).springs;
+}
+
+bool RegressionSeesBothSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                               const std::map<std::string, double>& fixed) {
+  if (!from.springs) return false;
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
+  const std::array<double, 2> t = SpringEvidences(window, from, fixed, 0.0);
+  // A gimbal without a spring: its evidence below half the suggestion's and below a
+  // quarter of the other gimbal's (a NaN one counts as none). The records measured: the
+  // Quanser NR002 and R002 at 1.6 and 7.7 against their yaw springs' 51 and 50; the
+  // paper's gyroscope's weaker spring at 17.7 (x0 at rest, OutputErrorEstimatorTest).
+  auto spring_free = [&](int i, const char* name) {
+    const auto it = fixed.find(name);
+    if (it != fixed.end()) return it->second == 0.0;
+    const double own = t[static_cast<std::size_t>(i)], other = t[static_cast<std::size_t>(1 - i)];
+    return !(own >= 0.5 * kSpringEvidence) && !(own >= kMarginalSpringShare * other);
+  };
+  return !spring_free(0, "k1") && !spring_free(1, "k3");
 }
 
 namespace {

@@ -45,6 +45,13 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
 bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
                             const std::map<std::string, double>& fixed);
 
+/// Whether the nominal regression of `from` sees a spring on each gimbal (each evidence —
+/// estimate over standard error — at least the one the suggestion asks for; a fixed k1 or
+/// k3 counts by its value; springs assumed where the regression cannot tell). A gyroscope
+/// with one spring-free gimbal is still marginally stable: the segments' decision.
+bool RegressionSeesBothSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                               const std::map<std::string, double>& fixed);
+
 /// Of `groups` (not in `current`), those the score test at `best` (solvers/extension_scores.h)
 /// predicts to lower the BIC by at least min_bic_decrease: the best, with the other of its
 /// nearly collinear pair where it has one, else with the second best (one fit per core). The test is

@@ -11,12 +11,14 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/differentiate_recording.h"
 #include "core/excitation.h"
 #include "core/model_structure.h"
 #include "core/parameters.h"
 #include "estimators/identification.h"
 #include "estimators/identify.h"
 #include "estimators/output_error.h"
+#include "estimators/structure_screening.h"
 #include "estimators/validation.h"
 #include "solvers/simulator.h"
 
@@ -75,6 +77,40 @@ TEST(SegmentsIdentifyTest, RequestedSegmentsAreFittedAndReported) {
 
   request.segments = "sometimes";
   EXPECT_THROW(Identifier{request}, std::invalid_argument);
+}
+
+// One spring-free gimbal is enough to drift: a slow gyroscope with a yaw spring only (the
+// Quanser's pitch has none, its yaw a restoring torque: docs/real_gyroscope.md), 20 s at
+// 50 Hz, 1e-5 rad noise. The nominal regression sees the yaw spring clearly, the pitch's
+// not at all; default identify (model and segments automatic, h fixed) cuts the record
+// into 2 s segments — it used to treat the rig as sprung and fit one shooting interval.
+// With both springs it does not.
+TEST(SegmentsIdentifyTest, AutoSegmentsAGyroscopeWithOneSpringFreeGimbal) {
+  const TorqueProfile u = MultisineExcitation(UniformTimeGrid(20.0, 50.0));
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-5;
+  so.seed = 3;
+  Parameters yaw_spring = SpringFree();
+  yaw_spring.k3 = 0.03;
+  Parameters both = yaw_spring;
+  both.k1 = 0.02;
+  const ModelStructure nominal = ModelStructure::Parse("nominal");
+  const DifferentiatedDataset one = DifferentiateRecording(Simulate(yaw_spring, u, so).recording, DefaultIdentifyDifferentiatorOptions());
+  const DifferentiatedDataset two = DifferentiateRecording(Simulate(both, u, so).recording, DefaultIdentifyDifferentiatorOptions());
+  EXPECT_FALSE(RegressionSeesBothSprings(one, nominal, {}));
+  EXPECT_TRUE(RegressionSeesBothSprings(two, nominal, {}));
+  EXPECT_FALSE(RegressionSeesBothSprings(two, nominal, {{"k1", 0.0}}));
+
+  IdentifyRequest request;
+  request.fixed["h"] = 0.116;
+  const std::string name = "yaw spring";
+  const Recording record = Simulate(yaw_spring, u, so).recording;
+  const Identification id =
+      Identifier(request).Run(std::span<const Recording>(&record, 1), std::span<const std::string>(&name, 1));
+  ASSERT_TRUE(id.usable()) << id.FailureMessage();
+  EXPECT_FALSE(id.summary.estimate.segment_starts.empty()) << id.Report();
+  EXPECT_NEAR(id.summary.estimate.parameters.Jy / 0.0037, 1.0, 0.02) << id.Report();
+  EXPECT_NEAR(id.summary.estimate.parameters.k3 / 0.03, 1.0, 0.02) << id.Report();
 }
 
 // A spring-free gyroscope under an unmeasured torque bias: simulated from one state the
