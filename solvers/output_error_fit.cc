@@ -25,14 +25,14 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// RK4 substeps of the Jacobian passes: the option, else the fewest that keep the decay of
-// the rates stable (DampingSubsteps) and the nutation phase per step ≤
+// RK4 substeps of the Jacobian passes: the option, else the fewest that keep the rates'
+// decay per step ≤ 2.5 (stable: RK4 to 2.79) and the nutation phase per step ≤
 // kMaxJacobianPhasePerStepRad (4× the residuals' allowance, core/zoh_integrator.h: the
 // sensitivities carry ~256× the outputs' integrator error, ~1e-5 of their size on the
 // docs/conventions.md §4 record). They only steer Levenberg–Marquardt; the residuals,
-// hence the optimum, keep `substeps`; the covariance and the CRLB reuse the last pass
-// (standard errors within ~1e-5 of themselves, TrajectoryCost::SquareRootInformationAt).
+// hence the optimum, keep `substeps`; the covariance and the CRLB reuse the last pass.
 constexpr double kMaxJacobianPhasePerStepRad = 4.0 * kMaxNutationPhasePerStepRad;
+constexpr double kMaxJacobianDampingPerStep = 2.5;
 int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, const Parameters& p, double sample_time_s) {
   return o.jacobian_substeps > 0 ? std::min(substeps, o.jacobian_substeps)
                                  : AutomaticJacobianSubsteps(substeps, p, sample_time_s);
@@ -414,7 +414,7 @@ OutputErrorData OutputErrorDataOf(const Recording& record) {
 int AutomaticJacobianSubsteps(int substeps, const Parameters& p, double sample_time_s) {
   const double phase = NutationFrequency(p) * sample_time_s;
   const int automatic = std::max(1, static_cast<int>(std::ceil(phase / kMaxJacobianPhasePerStepRad)));
-  return std::min(substeps, std::max(automatic, DampingSubsteps(p, sample_time_s)));
+  return std::min(substeps, std::max(automatic, DampingSubsteps(p, sample_time_s, kMaxJacobianDampingPerStep)));
 }
 
 std::size_t OutputErrorData::included() const {

@@ -83,7 +83,7 @@ struct OutputErrorData {
 
 /// The Jacobian passes' RK4 substeps of the fit's automatic choice (jacobian_substeps = 0)
 /// for parameters p on steps of sample_time_s: the fewest keeping the nutation phase per
-/// step ≤ 0.25 rad and the decay of the rates within RK4's stability (DampingSubsteps,
+/// step ≤ 0.25 rad and the decay of the rates per step ≤ 2.5, within RK4's stability (DampingSubsteps,
 /// core/zoh_integrator.h: an unstable Jet pass gives sensitivities orders of magnitude
 /// off), at most `substeps` (the residuals').
 int AutomaticJacobianSubsteps(int substeps, const Parameters& p, double sample_time_s);

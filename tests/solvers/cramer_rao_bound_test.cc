@@ -133,7 +133,7 @@ TEST(OutputSensitivitiesTest, FrictionSensitivitiesAreStableAtTheAutomaticJacobi
                     (y.jacobian.col(c1) - fd_c).cwiseAbs().maxCoeff() / fd_c.cwiseAbs().maxCoeff());
   };
   const int automatic = AutomaticJacobianSubsteps(64, p, 0.02);
-  EXPECT_GE(automatic, 15);
+  EXPECT_GE(automatic, 12);  // λ Δt = 29 at 2.5 per step
   EXPECT_LT(worst(automatic), 0.05);
   EXPECT_GT(worst(1), 10.0);
   std::cout << "friction sensitivities: " << automatic << " substeps " << worst(automatic) << ", one " << worst(1)
