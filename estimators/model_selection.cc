@@ -299,8 +299,7 @@ double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& da
     const ModelStructure given = options_.model == "auto" ? ModelStructure{} : ModelStructure::Parse(options_.model);
     // One spring-free gimbal suffices: its angle has no restoring torque (a zero mode).
     marginally_stable = HasNoSprings(given, options_.fixed) ||
-                        (options_.model == "auto" && (!RegressionSeesBothSprings(dataset, given, options_.fixed) ||
-                                                      !SuggestionKeepsSprings(dataset, given, options_.fixed)));
+                        (options_.model == "auto" && !SpringsHoldBothGimbals(dataset, given, options_.fixed));
   }
   return SegmentLength(options_.segments, marginally_stable, Duration(dataset));
 }

@@ -245,9 +245,8 @@ class OutputErrorEstimator final : public Estimator {
   // The segment length of a record, s (0 = one shooting interval): the option's, or
   // under "auto" SegmentLength with the record's gyroscope marginally stable when the
   // given structure has no springs, k1 and k3 are fixed at 0, or (model "auto") the
-  // nominal regression does not see a spring on each gimbal (RegressionSeesBothSprings:
-  // one spring-free gimbal leaves a zero mode) or the suggestion drops the springs
-  // (SuggestionKeepsSprings);
+  // nominal regression does not see a spring on each gimbal (one spring-free gimbal leaves
+  // a zero mode) or the suggestion drops the springs (SpringsHoldBothGimbals);
   // none under "auto" on a record whose commands cannot support the model.
   double RecordSegmentLength(const DifferentiatedDataset& data) const;
   // A given structure (--model): FitStructure, and under "auto" a single-shooting fit of

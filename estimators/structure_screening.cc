@@ -41,15 +41,14 @@ constexpr double kUninformativeShare = 0.5;
 constexpr double kClearSpringEvidence = 10.0 * kSpringEvidence;
 
 // A spring's evidence below this share of the other gimbal's: that gimbal is spring-free
-// (RegressionSeesBothSprings).
+// (BothSprung).
 constexpr double kMarginalSpringShare = 0.25;
 
-// The springs' evidence in the regression of `structure`: max over k1, k3 of the estimate
-// over its standard error σ_e / √Σ angle² (σ_e the channel's equation-error RMS; a negative
-// spring counts as none); +∞ where the regression does not solve or leaves more than
+// Each spring's evidence in the regression of `structure` (k1's, k3's): the estimate over
+// its standard error σ_e / √Σ angle² (σ_e the channel's equation-error RMS; a negative
+// spring counts as none); both +∞ where the regression does not solve or leaves more than
 // kUninformativeShare of a channel's Σ τ² unexplained (derivatives of quantized angles at a
 // high rate, effects it lacks: it cannot tell, springs assumed).
-// Each spring's evidence (k1's, k3's; NaN: none), both +∞ where the regression cannot tell.
 std::array<double, 2> SpringEvidences(const EquationErrorData& window, const ModelStructure& structure,
                                       const std::map<std::string, double>& fixed, double cutoff_hz) {
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
@@ -65,6 +64,7 @@ std::array<double, 2> SpringEvidences(const EquationErrorData& window, const Mod
           r.parameters.k3 * window.psi.norm() / std::sqrt(r.residual_sum_squares[1] / rows)};
 }
 
+// The springs' evidence: the larger of the two.
 double SpringEvidence(const EquationErrorData& window, const ModelStructure& structure,
                       const std::map<std::string, double>& fixed, double cutoff_hz) {
   const std::array<double, 2> t = SpringEvidences(window, structure, fixed, cutoff_hz);
@@ -195,27 +195,15 @@ ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, con
   return SuggestionOn(window, from, fixed);
 }
 
-bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
-                            const std::map<std::string, double>& fixed) {
-  if (!from.springs) return false;
-  if (fixed.count("k1") || fixed.count("k3")) return true;
-  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
-  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
-  const double evidence = SpringEvidence(window, from, fixed, 0.0);
-  if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
-  return SuggestionOn(window, from, fixed).springs;
-}
+namespace {
 
-bool RegressionSeesBothSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
-                               const std::map<std::string, double>& fixed) {
-  if (!from.springs) return false;
-  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
-  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
-  const std::array<double, 2> t = SpringEvidences(window, from, fixed, 0.0);
-  // A gimbal without a spring: its evidence below half the suggestion's and below a
-  // quarter of the other gimbal's (a NaN one counts as none). The records measured: the
-  // Quanser NR002 and R002 at 1.6 and 7.7 against their yaw springs' 51 and 50; the
-  // paper's gyroscope's weaker spring at 17.7 (x0 at rest, OutputErrorEstimatorTest).
+// Whether both gimbals have a spring by the regression's evidences t (k1's, k3's): a
+// gimbal is spring-free when its evidence is below half the suggestion's and below
+// kMarginalSpringShare of the other gimbal's (a NaN one counts as none), or its k is fixed
+// at 0. The records measured: the Quanser NR002 and R002 at 1.6 and 7.7 against their yaw
+// springs' 51 and 50; the paper's gyroscope's weaker spring at 17.7 (x0 at rest,
+// OutputErrorEstimatorTest).
+bool BothSprung(const std::array<double, 2>& t, const std::map<std::string, double>& fixed) {
   auto spring_free = [&](int i, const char* name) {
     const auto it = fixed.find(name);
     if (it != fixed.end()) return it->second == 0.0;
@@ -223,6 +211,30 @@ bool RegressionSeesBothSprings(const DifferentiatedDataset& dataset, const Model
     return !(own >= 0.5 * kSpringEvidence) && !(own >= kMarginalSpringShare * other);
   };
   return !spring_free(0, "k1") && !spring_free(1, "k3");
+}
+
+}  // namespace
+
+bool RegressionSeesBothSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                               const std::map<std::string, double>& fixed) {
+  if (!from.springs) return false;
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
+  return BothSprung(SpringEvidences(window, from, fixed, 0.0), fixed);
+}
+
+bool SpringsHoldBothGimbals(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed) {
+  if (!from.springs) return false;
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return true;
+  // One regression for both verdicts: each gimbal's spring, then the suggestion's.
+  const std::array<double, 2> t = SpringEvidences(window, from, fixed, 0.0);
+  if (!BothSprung(t, fixed)) return false;
+  if (fixed.count("k1") || fixed.count("k3")) return true;
+  const double evidence = std::fmax(t[0], t[1]);  // a NaN side counts as none
+  if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
+  return SuggestionOn(window, from, fixed).springs;
 }
 
 namespace {

@@ -38,19 +38,21 @@ constexpr std::pair<ModelExtension, ModelExtension> kNearlyCollinearGroups[] = {
 ModelStructure EquationErrorSuggestion(const DifferentiatedDataset& dataset, const ModelStructure& from,
                                        const std::map<std::string, double>& fixed);
 
-/// EquationErrorSuggestion(dataset, from, fixed).springs, without the forward selection
-/// where the nominal regression alone sees the springs beyond doubt (10 × the evidence the
-/// suggestion asks for: the paper's gyroscope; the segments' decision of --segments auto
-/// then costs one regression).
-bool SuggestionKeepsSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
-                            const std::map<std::string, double>& fixed);
-
-/// Whether the nominal regression of `from` sees a spring on each gimbal (each evidence —
-/// estimate over standard error — at least the one the suggestion asks for; a fixed k1 or
-/// k3 counts by its value; springs assumed where the regression cannot tell). A gyroscope
-/// with one spring-free gimbal is still marginally stable: the segments' decision.
+/// Whether the nominal regression of `from` sees a spring on each gimbal: a gimbal is
+/// spring-free when its spring's evidence (estimate over standard error) is below half the
+/// suggestion's and below a quarter of the other gimbal's, or its k is fixed at 0; springs
+/// assumed where the regression cannot tell. A gyroscope with one spring-free gimbal is
+/// still marginally stable (a zero mode).
 bool RegressionSeesBothSprings(const DifferentiatedDataset& dataset, const ModelStructure& from,
                                const std::map<std::string, double>& fixed);
+
+/// The segments' decision of --segments auto, from one regression: RegressionSeesBothSprings,
+/// and EquationErrorSuggestion(dataset, from, fixed).springs — without the forward selection
+/// where the nominal regression alone sees the springs beyond doubt (10 × the evidence the
+/// suggestion asks for: the paper's gyroscope), and true where k1 or k3 is fixed (at a
+/// value other than 0).
+bool SpringsHoldBothGimbals(const DifferentiatedDataset& dataset, const ModelStructure& from,
+                            const std::map<std::string, double>& fixed);
 
 /// Of `groups` (not in `current`), those the score test at `best` (solvers/extension_scores.h)
 /// predicts to lower the BIC by at least min_bic_decrease: the best, with the other of its
