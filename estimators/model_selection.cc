@@ -139,36 +139,6 @@ ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s, do
 
 namespace {
 
-// The effect the residuals of a fit that misses the noise point to, from their tests:
-// correlated with a torque → an actuator effect the lag does not cover; not white but
-// uncorrelated with the torques → dynamics or a disturbance outside the model (a
-// resonance, vibration, another friction law); neither → noise that is not white or
-// Gaussian beyond what the screening removed.
-std::string WhatTheResidualsPointTo(const DifferentiatedDataset& dataset, const Summary& s) {
-  const ResidualDiagnostics d = DiagnoseResiduals(dataset, s.estimate);
-  if (!d.available) return "the record holds an effect outside the model (see model.candidates)";
-  const ChannelResidualTests& worse =
-      d.theta.input_correlation.statistic >= d.psi.input_correlation.statistic ? d.theta : d.psi;
-  const char* channel = &worse == &d.theta ? "theta" : "psi";
-  if (!d.theta.input_correlation.passed || !d.psi.input_correlation.passed) {
-    return fmt::format("the {} residual is correlated with {} at lag {} (statistic {:.1f} > {:.1f}): an "
-                       "actuator effect outside the model (a lag of another form, a torque nonlinearity, a gain "
-                       "or limit the structure lacks)",
-                       channel, worse.input, worse.input_correlation.worst_lag, worse.input_correlation.statistic,
-                       worse.input_correlation.threshold);
-  }
-  if (!d.theta.whiteness.passed || !d.psi.whiteness.passed) {
-    const ChannelResidualTests& w = d.theta.whiteness.statistic >= d.psi.whiteness.statistic ? d.theta : d.psi;
-    return fmt::format("the residuals are not white ({} autocorrelation {:.1f} > {:.1f} at lag {}) but "
-                       "uncorrelated with the torques: dynamics or a disturbance outside the model "
-                       "(a resonance, vibration, another friction law)",
-                       &w == &d.theta ? "theta" : "psi", w.whiteness.statistic, w.whiteness.threshold,
-                       w.whiteness.worst_lag);
-  }
-  return "the residuals are white and uncorrelated with the torques: noise that is larger than the angles' "
-         "own noise estimate (not white or not Gaussian), rather than a missing effect";
-}
-
 // The pair in preference order, given the fit with the delay (if any): the delay first
 // when its |input_delay| is within one sample time T.
 std::pair<ModelExtension, ModelExtension> PreferredFirst(std::pair<ModelExtension, ModelExtension> pair,
@@ -266,7 +236,7 @@ Summary OutputErrorEstimator::FitGivenStructure(const DifferentiatedDataset& dat
   Summary s = FitGivenStructureAnyPlan(dataset, start, structure, plan);
   // A given structure that misses the noise: say what its residuals point to.
   if (s.IsUsable() && NoiseRatioOf(s) > options_.max_residual_to_noise_ratio) {
-    s.message += "; the residuals point to " + WhatTheResidualsPointTo(dataset, s);
+    s.message += "; the residuals point to " + WhatTheResidualsPointTo(DiagnoseResiduals(dataset, s.estimate));
   }
   return s;
 }
@@ -409,6 +379,36 @@ void WithoutZeroSprings(const Fit& fit, const Bic& bic, double min_bic_decrease,
   hosmid::Estimate warm = best->estimate;
   Summary s = fit(trial, &warm);
   if (bic(s) < bic(*best) - min_bic_decrease) {
+    *current = trial;
+    *best = std::move(s);
+  }
+}
+
+// Step 6b of the selection (docs/output_error.md, "Model structure"): a chosen fit not at
+// the noise was reached through warm starts, each from a fit biased by what its structure
+// lacked, and may sit in such a basin (a saturated 1 kHz record behind a 0.09° encoder:
+// 1.44 × the noise, Jz 2.7 × off; its structure from its own regression 1.00 ×). A gain and
+// a saturation need each other, and a warm start scans a limit with the gain that made up
+// for it: where only one of the two is in, the other is added. The structure is fitted
+// from its extended regression (`fit`: base effort, no start) where near the noise (within
+// options.max_residual_to_noise_ratio) or with
+// the other added, and kept where the BIC says so. Nothing unless `may` (a record that can
+// support the model, a structure beyond the forced one), or where *best is at the noise
+// (options.nominal_residual_ratio) or not usable.
+template <typename Fit, typename Bic>
+void FromTheRegressionAgain(const Fit& fit, const Bic& bic, const OutputErrorEstimator::Options& options,
+                            bool may, ModelStructure* current, Summary* best) {
+  if (!may || !best->IsUsable() || NoiseRatioOf(*best) <= options.nominal_residual_ratio) return;
+  const bool near_noise = NoiseRatioOf(*best) <= options.max_residual_to_noise_ratio;
+  ModelStructure trial = *current;
+  const std::vector<ModelExtension> addable = AddableGroups(*current, options.fixed);
+  for (const auto& [have, other] : {std::pair{ModelExtension::kGain, ModelExtension::kSaturation},
+                                    std::pair{ModelExtension::kSaturation, ModelExtension::kGain}}) {
+    if (current->Has(have) && std::find(addable.begin(), addable.end(), other) != addable.end()) trial.Set(other);
+  }
+  if (trial == *current && !near_noise) return;
+  Summary s = fit(trial);
+  if (bic(s) < bic(*best) - options.min_bic_decrease) {
     *current = trial;
     *best = std::move(s);
   }
@@ -613,6 +613,8 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
       !at_noise(best, options_.max_residual_to_noise_ratio)) {
     best = with_noise_model(std::move(best));
   }
+  FromTheRegressionAgain([&](const ModelStructure& st) { return fit(st, nullptr, Effort::kBase); }, bic, options_,
+                         !hopeless && current != forced, &current, &best);
   // A candidate's fit has a short iteration budget: the chosen one at the noise continues
   // from where it stopped with the whole budget.
   if (best.IsUsable() && best.status == StatusCode::kNotConverged &&
@@ -631,7 +633,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     best.status = StatusCode::kNotConverged;
     best.message += fmt::format(
         "; no model structure tried brings the residual to the noise (best: {}, {:.3g} × the angles' noise): {}",
-        current.ToString(), NoiseRatioOf(best), WhatTheResidualsPointTo(dataset, best));
+        current.ToString(), NoiseRatioOf(best), WhatTheResidualsPointTo(DiagnoseResiduals(dataset, best.estimate)));
   }
   MutableDetails(&best).model_candidates = std::move(candidates);
   best.model_extensions = current.Names();

@@ -19,6 +19,7 @@
 #include "core/savitzky_golay.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/output_error_starts.h"
+#include "estimators/residual_diagnostics.h"
 #include "estimators/sandwich_uncertainty.h"
 #include "solvers/extension_scores.h"
 #include "solvers/fit_segments.h"
@@ -613,6 +614,13 @@ Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, 
                                                          *d->residual_to_noise_ratio)
                                            : fmt::format("failed ({})", s.message));
       s.status = StatusCode::kInsufficientData;
+    }
+  }
+  if (s.status == StatusCode::kSuccess) {
+    const std::string misfit = ResidualsFollowThemselves(DiagnoseResiduals(dataset, s.estimate), kMisfitCorrelation);
+    if (!misfit.empty()) {
+      s.status = StatusCode::kNotConverged;
+      s.message += "; " + misfit + ": a misfit as large as the noise — a local minimum, or an effect the model lacks";
     }
   }
   if (OutputErrorDetails* details = s.details.GetMutable<OutputErrorDetails>(); details != nullptr && s.IsUsable()) {

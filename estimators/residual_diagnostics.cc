@@ -50,6 +50,43 @@ ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const E
   return d;
 }
 
+std::string WhatTheResidualsPointTo(const ResidualDiagnostics& d) {
+  if (!d.available) return "the record holds an effect outside the model (see model.candidates)";
+  const ChannelResidualTests& worse =
+      d.theta.input_correlation.statistic >= d.psi.input_correlation.statistic ? d.theta : d.psi;
+  const char* channel = &worse == &d.theta ? "theta" : "psi";
+  if (!d.theta.input_correlation.passed || !d.psi.input_correlation.passed) {
+    return fmt::format("the {} residual is correlated with {} at lag {} (statistic {:.1f} > {:.1f}): an "
+                       "actuator effect outside the model (a lag of another form, a torque nonlinearity, a gain "
+                       "or limit the structure lacks)",
+                       channel, worse.input, worse.input_correlation.worst_lag, worse.input_correlation.statistic,
+                       worse.input_correlation.threshold);
+  }
+  if (!d.theta.whiteness.passed || !d.psi.whiteness.passed) {
+    const ChannelResidualTests& w = d.theta.whiteness.statistic >= d.psi.whiteness.statistic ? d.theta : d.psi;
+    return fmt::format("the residuals are not white ({} autocorrelation {:.1f} > {:.1f} at lag {}) but "
+                       "uncorrelated with the torques: dynamics or a disturbance outside the model "
+                       "(a resonance, vibration, another friction law)",
+                       &w == &d.theta ? "theta" : "psi", w.whiteness.statistic, w.whiteness.threshold,
+                       w.whiteness.worst_lag);
+  }
+  return "the residuals are white and uncorrelated with the torques: noise that is larger than the angles' "
+         "own noise estimate (not white or not Gaussian), rather than a missing effect";
+}
+
+std::string ResidualsFollowThemselves(const ResidualDiagnostics& d, double min_correlation) {
+  if (!d.available) return "";
+  for (const auto& [name, channel] : {std::pair{"theta", &d.theta}, std::pair{"psi", &d.psi}}) {
+    const CorrelationTest& w = channel->whiteness;
+    double r = 0.0;
+    for (double v : w.values) r = std::max(r, std::abs(v));
+    if (w.passed || !(r >= min_correlation)) continue;
+    return fmt::format("the {} residual follows itself (correlation {:.2f} at lag {}, whiteness {:.1f} > {:.1f})",
+                       name, r, w.worst_lag, w.statistic, w.threshold);
+  }
+  return "";
+}
+
 namespace {
 
 // RMS of e over the included samples.

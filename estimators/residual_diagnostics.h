@@ -48,6 +48,19 @@ struct ResidualDiagnostics {
 ResidualDiagnostics DiagnoseResiduals(const DifferentiatedDataset& data, const Estimate& estimate,
                                       const ResidualTestOptions& options = {});
 
+/// What the residuals of a fit that misses the noise point to, from their tests `d`:
+/// correlated with a torque → an actuator effect the lag does not cover; not white but
+/// uncorrelated with the torques → dynamics or a disturbance outside the model (a
+/// resonance, vibration, another friction law); neither → noise that is not white or
+/// Gaussian beyond what the screening removed.
+/// ("the record holds an effect outside the model" when the tests are not available).
+std::string WhatTheResidualsPointTo(const ResidualDiagnostics& d);
+
+/// The first channel whose whiteness test failed with a lag correlation |r| of at least
+/// `min_correlation`, described ("the theta residual follows itself (correlation 0.59 at
+/// lag 1, whiteness 58.6 > 3.5)"); "" when none did or the tests are not available.
+std::string ResidualsFollowThemselves(const ResidualDiagnostics& d, double min_correlation);
+
 /// The tests on given residuals r = [θ_0, ψ_0, θ_1, ψ_1, …] (2N, rad, model − measured)
 /// of a record with the torques u_k = [τ1, τ2] and the measured angles ỹ in the same
 /// layout (empty: no quantization conditioning); samples marked in `excluded` (empty =
