@@ -76,6 +76,7 @@ void Fields(V& v, OutputErrorEstimator::Options& o) {
   v.Number("outlier_threshold", o.outlier_threshold);
   v.String("segments", o.segments);
   v.String("noise_model", o.noise_model);
+  v.Number("friction_velocity", o.friction_velocity);
   // The same syntax as identify's --fix and --bound, comma-separated:
   // "fixed": "Jz=9e-4,k1=4e-3", "bounds": "k1=0:1e-2".
   std::string fixed = FormatFixedParameters(o.fixed);

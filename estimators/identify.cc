@@ -102,6 +102,18 @@ ResolvedRequest Resolve(const IdentifyRequest& request) {
     ParseNoiseModel(request.noise_model);  // throws naming the value
     o.noise_model = request.noise_model;
   }
+  if (request.friction_velocity != 0.0) {
+    if (!(request.friction_velocity > 0.0) || !std::isfinite(request.friction_velocity)) {
+      throw std::invalid_argument(
+          fmt::format("friction velocity {} rad/s: must be positive and finite", request.friction_velocity));
+    }
+    o.friction_velocity = request.friction_velocity;
+  }
+  if (!(o.friction_velocity >= 0.0) || !std::isfinite(o.friction_velocity)) {
+    throw std::invalid_argument(fmt::format("output_error.friction_velocity {} rad/s: must be positive and finite (0: "
+                                            "the start's own)",
+                                            o.friction_velocity));
+  }
   for (const auto& [name, value] : request.fixed) o.fixed[name] = value;
   for (const auto& [name, range] : request.bounds) o.fit.bounds[name] = range;
   out.differentiator = WithExplicitDifferentiatorChoice(request.differentiator, request.differentiator_named,

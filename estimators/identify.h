@@ -50,6 +50,8 @@ struct IdentifyRequest {
   std::string segments;
   // `--noise-model`: "auto", "output" or "process"; "" = the options' own.
   std::string noise_model;
+  // `--friction-velocity`: v_s of the Coulomb friction, rad/s (> 0); 0 = the options' own.
+  double friction_velocity = 0.0;
   // `--fix NAME=VALUE`, `--bound NAME=LO:HI` (SI units; kAllParameterNames): added to
   // the options' output_error.fixed and .bounds.
   std::map<std::string, double> fixed;

@@ -185,6 +185,7 @@ void OutputErrorRun::ChooseStart(const hosmid::Estimate* start, const Estimator*
 double OutputErrorRun::SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const {
   if (!start.parameters.IsValid(nullptr)) return std::numeric_limits<double>::infinity();
   *p = WithStructure(start.parameters, o_.fit.extensions, FitStartDefaults(data_));
+  if (o_.friction_velocity > 0.0) p->friction_velocity = o_.friction_velocity;
   if (!o_.fit.estimate_inertia_difference) p->D.reset();
   for (const auto& [name, value] : o_.fixed) {
     if (FindParameter(*p, name).has_value() || name == "D") SetParameter(p, name, value);
@@ -305,6 +306,7 @@ bool OutputErrorRun::GlobalStart() {
   e.initial_state = x0_;
   summary_.stages.emplace_back("global-search", e);
   start_parameters_ = *found;
+  if (o_.friction_velocity > 0.0) start_parameters_.friction_velocity = o_.friction_velocity;
   // Grow the horizon from the prefix the global search fitted.
   fit_options_.initial_horizon_s = std::max(o_.fit.initial_horizon_s, o_.global_search_duration_s);
   return true;
@@ -535,7 +537,9 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   if (extended_start && (start == nullptr || !start->initial_state)) {
     const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
     if (window.size() >= static_cast<Eigen::Index>(kMinEquationErrorSamples)) {
-      const double v_s = start != nullptr ? start->parameters.friction_velocity : Parameters::kDefaultFrictionVelocity;
+      const double v_s = options_.friction_velocity > 0.0 ? options_.friction_velocity
+                         : start != nullptr              ? start->parameters.friction_velocity
+                                                         : Parameters::kDefaultFrictionVelocity;
       for (Parameters& p : ExtendedRegressionStarts(window, structure, v_s, options_.fixed)) {
         extended.emplace_back();
         extended.back().parameters = std::move(p);

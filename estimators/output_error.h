@@ -137,6 +137,11 @@ class OutputErrorEstimator final : public Estimator {
     bool inertia_restarts = true;
     // Prefix of the inertia restarts, s.
     double inertia_restart_horizon_s = 0.5;
+    // v_s of the Coulomb friction −c·tanh(rate / v_s), rad/s, for every fit (> 0); 0 = the
+    // start's own (Parameters::kDefaultFrictionVelocity unless the start says otherwise).
+    // On real logs a v_s near the rate resolution (the encoder's step over a sample) eases
+    // the fit: docs/output_error.md, "Friction velocity".
+    double friction_velocity = 0.0;
     // A start whose residual RMS exceeds this fraction of the RMS motion of the angles
     // (about their first sample) is unusable: the global search is run instead.
     double max_start_residual_ratio = 1.0;

@@ -70,6 +70,7 @@ struct IdentifyArguments {
   std::string model;      // --model (empty = the options' own, default auto)
   std::string segments;   // --segments (empty = the options' own, default auto)
   std::string noise_model;  // --noise-model (empty = the options' own, default auto)
+  double friction_velocity = 0.0;  // --friction-velocity, rad/s (0 = the options' own)
   std::vector<std::string> fix;    // NAME=VALUE
   std::vector<std::string> bound;  // NAME=LO:HI
   std::string plot;                // --plot FILE.png (empty = none)
@@ -87,6 +88,7 @@ IdentifyRequest RequestOf(const IdentifyArguments& a) {
   request.model = a.model;
   request.segments = a.segments;
   request.noise_model = a.noise_model;
+  request.friction_velocity = a.friction_velocity;
   for (const std::string& f : a.fix) {
     for (const auto& [name, value] : ParseFixedParameters(f)) request.fixed[name] = value;
   }
@@ -198,6 +200,10 @@ void AddIdentifyCommand(CLI::App& app, IdentifyAction action) {
                   "Residuals (output-error; docs/output_error.md, 'The noise model'): auto (default: output error, "
                   "and where its residuals miss the noise and are not white, the one-step predictor of an unmeasured "
                   "torque disturbance when its BIC is lower), output, or process");
+  cmd->add_option("--friction-velocity", args->friction_velocity,
+                  "v_s of the Coulomb friction -c tanh(rate / v_s), rad/s (output-error; docs/output_error.md, "
+                  "'Friction velocity'): default 1e-3; on real logs the encoder's step over a sample eases the fit")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--fix", args->fix, "Hold a parameter at a value, NAME=VALUE (SI units; repeatable)");
   AddColumnsFlag(cmd, &args->columns, "the inputs (over the config's \"columns\")");
   cmd->add_option("--rotor-inertia", args->rotor_inertia_kg_m2,

@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "core/parameters.h"
 #include "estimators/result_json.h"
@@ -276,6 +277,40 @@ TEST_F(IdentifyCommandTest, SeveralRecordsAreFittedTogether) {
   EXPECT_NE(e.err.find("eq9 estimates from one record and cannot use 2 records together"), std::string::npos)
       << e.err;
   EXPECT_FALSE(fs::exists(refused));
+}
+
+// --friction-velocity: the v_s of every fit. A record whose friction rounds off at
+// v_s = 0.02 rad/s is fitted at the noise with it; with the default 1e-3 the friction
+// law is another one, and the fit misses the noise (1.9 ×, coulomb1 18 × too small).
+TEST_F(IdentifyCommandTest, FrictionVelocityIsTheFitsAndRecorded) {
+  const fs::path params = Directory() / "friction_velocity_params.json";
+  {
+    std::ofstream out(params);
+    out << R"({"h": 0.44, "Jy": 7e-4, "Jz": 9e-4, "k1": 4e-3, "k2": 3.1e-3, "k3": 4e-3, "k4": 3.1e-3, )"
+        << R"("coulomb1": 3e-4, "coulomb2": 2e-4, "friction_velocity": 0.02})";
+  }
+  const fs::path csv = Directory() / "friction_velocity.csv";
+  ASSERT_EQ(Hosmid(fmt::format("simulate --params {} --duration 4 --noise 1e-6 --seed 3 --output {}", params.string(),
+                               csv.string()))
+                .exit_code,
+            0);
+  const fs::path with = Directory() / "friction_velocity_with.json", without = Directory() / "friction_velocity.json";
+  const CommandRun r = Hosmid(fmt::format("identify --input {} --model friction --friction-velocity 0.02 --output {}",
+                                          csv.string(), with.string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json a = nlohmann::json::parse(ReadText(with));
+  EXPECT_EQ(a["status"], "success") << r.out;
+  EXPECT_EQ(a["parameters"]["friction_velocity"].get<double>(), 0.02);
+  EXPECT_NEAR(a["parameters"]["coulomb1"].get<double>(), 3e-4, 1.5e-5);
+  EXPECT_NEAR(a["parameters"]["coulomb2"].get<double>(), 2e-4, 1e-5);
+  ASSERT_EQ(Hosmid(fmt::format("identify --input {} --model friction --output {}", csv.string(), without.string()))
+                .exit_code,
+            0);
+  const nlohmann::json b = nlohmann::json::parse(ReadText(without));
+  EXPECT_EQ(b["parameters"]["friction_velocity"].get<double>(), Parameters::kDefaultFrictionVelocity);
+  EXPECT_GT(b["diagnostics"]["residual_to_noise_ratio"].get<double>(),
+            1.3 * a["diagnostics"]["residual_to_noise_ratio"].get<double>());
+  ExpectRejected(csv, {"friction-velocity"}, "--friction-velocity -1");
 }
 
 }  // namespace
