@@ -562,28 +562,42 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
     retry->ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
     if (retry->StartIsUnusable()) retry.reset();
   }
-  OutputErrorRun& run = retry ? *retry : first;
+  OutputErrorRun* run = retry ? &*retry : &first;
   // A candidate of model selection is one of several structures tried from one start: a
   // global search for it would cost more than the whole selection (it fails instead).
-  if (run.StartIsUnusable() && effort == Effort::kCandidate && !o.force_global_search) {
-    return run.CandidateStartFailed();
+  if (run->StartIsUnusable() && effort == Effort::kCandidate && !o.force_global_search) {
+    return run->CandidateStartFailed();
   }
-  if (run.StartIsUnusable() || o.force_global_search) {
-    if (!run.GlobalStart()) return run.GlobalSearchFailed();
+  if (run->StartIsUnusable() || o.force_global_search) {
+    if (!run->GlobalStart()) return run->GlobalSearchFailed();
   }
   // Segments: the whole iteration budget at once; the inertia restarts and the global
   // fallback fit a prefix shorter than a segment, which says little about the segments.
   const bool segmented = o.fit.segment_s > 0.0;
-  OutputErrorFitResult fit = run.DirectFit(effort == Effort::kContinuation || segmented);
-  if ((effort == Effort::kBase || effort == Effort::kFull) && !run.used_global_search() && !fit.status.succeeded() &&
-      o.inertia_restarts && !segmented) {
-    run.InertiaRestarts(&fit);
+  OutputErrorFitResult fit = run->DirectFit(effort == Effort::kContinuation || segmented);
+  // A usable start whose every step is non-finite (Quanser NR002 with its rotor column, the
+  // extended regression's start at 0.21 rad RMS): the other start then, as for an unusable one.
+  if (!fit.status.usable() && run == &first && !extended.empty() && !run->used_global_search()) {
+    retry.emplace(o, dataset);
+    retry->CheckData();
+    retry->ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
+    if (!retry->StartIsUnusable()) {
+      OutputErrorFitResult again = retry->DirectFit(effort == Effort::kContinuation || segmented);
+      if (again.status.usable()) {
+        run = &*retry;
+        fit = std::move(again);
+      }
+    }
   }
-  run.MeasureAngleNoise();
+  if ((effort == Effort::kBase || effort == Effort::kFull) && !run->used_global_search() && !fit.status.succeeded() &&
+      o.inertia_restarts && !segmented) {
+    run->InertiaRestarts(&fit);
+  }
+  run->MeasureAngleNoise();
   // (Segments had the whole budget already.)
-  if ((effort == Effort::kBase || effort == Effort::kFull) && !segmented) run.ContinueAtTheNoise(&fit);
-  if (effort == Effort::kFull && !segmented) run.GlobalFallback(&fit);
-  Summary s = run.Classify(fit);
+  if ((effort == Effort::kBase || effort == Effort::kFull) && !segmented) run->ContinueAtTheNoise(&fit);
+  if (effort == Effort::kFull && !segmented) run->GlobalFallback(&fit);
+  Summary s = run->Classify(fit);
   if (s.status == StatusCode::kIllConditioned && structure.Has(ModelExtension::kOffsets) &&
       structure.Has(ModelExtension::kBias)) {
     // b ≈ k·offset at small angles (docs/model.md, "Model extensions"): say so.
@@ -620,13 +634,7 @@ Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, 
       s.status = StatusCode::kInsufficientData;
     }
   }
-  if (s.status == StatusCode::kSuccess) {
-    const std::string misfit = ResidualsFollowThemselves(DiagnoseResiduals(dataset, s.estimate), kMisfitCorrelation);
-    if (!misfit.empty()) {
-      s.status = StatusCode::kNotConverged;
-      s.message += "; " + misfit + ": a misfit as large as the noise — a local minimum, or an effect the model lacks";
-    }
-  }
+  NoSuccessThatFollowsItself(dataset, &s);
   if (OutputErrorDetails* details = s.details.GetMutable<OutputErrorDetails>(); details != nullptr && s.IsUsable()) {
     details->uncertainty = ReviewUncertainty(dataset, options_.fixed, !s.model_removed.empty(),
                                              options_.fit.estimate_inertia_difference, details->substeps, &s.estimate);

@@ -74,6 +74,14 @@ std::string WhatTheResidualsPointTo(const ResidualDiagnostics& d) {
          "own noise estimate (not white or not Gaussian), rather than a missing effect";
 }
 
+void NoSuccessThatFollowsItself(const DifferentiatedDataset& data, Summary* s) {
+  if (s->status != StatusCode::kSuccess) return;
+  const std::string misfit = ResidualsFollowThemselves(DiagnoseResiduals(data, s->estimate), kMisfitCorrelation);
+  if (misfit.empty()) return;
+  s->status = StatusCode::kNotConverged;
+  s->message += "; " + misfit + ": a misfit as large as the noise — a local minimum, or an effect the model lacks";
+}
+
 std::string ResidualsFollowThemselves(const ResidualDiagnostics& d, double min_correlation) {
   if (!d.available) return "";
   for (const auto& [name, channel] : {std::pair{"theta", &d.theta}, std::pair{"psi", &d.psi}}) {

@@ -61,6 +61,11 @@ std::string WhatTheResidualsPointTo(const ResidualDiagnostics& d);
 /// lag 1, whiteness 58.6 > 3.5)"); "" when none did or the tests are not available.
 std::string ResidualsFollowThemselves(const ResidualDiagnostics& d, double min_correlation);
 
+/// A `success` whose residuals follow themselves (ResidualsFollowThemselves at
+/// kMisfitCorrelation, estimators/output_error.h) on the record it was fitted to becomes
+/// kNotConverged, the message saying why; any other status is left alone.
+void NoSuccessThatFollowsItself(const DifferentiatedDataset& data, Summary* s);
+
 /// The tests on given residuals r = [θ_0, ψ_0, θ_1, ψ_1, …] (2N, rad, model − measured)
 /// of a record with the torques u_k = [τ1, τ2] and the measured angles ỹ in the same
 /// layout (empty: no quantization conditioning); samples marked in `excluded` (empty =
