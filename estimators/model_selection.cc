@@ -139,24 +139,6 @@ ModelCandidate CandidateOf(const ModelStructure& structure, const Summary& s, do
 
 namespace {
 
-// The pair in preference order, given the fit with the delay (if any): the delay first
-// when its |input_delay| is within one sample time T.
-std::pair<ModelExtension, ModelExtension> PreferredFirst(std::pair<ModelExtension, ModelExtension> pair,
-                                                         const Summary* delay_fit, double sample_time_s) {
-  if (pair.second != ModelExtension::kDelay || delay_fit == nullptr) return pair;
-  const std::optional<double> d = delay_fit->estimate.parameters.input_delay;
-  if (d && std::abs(*d) <= sample_time_s) return {pair.second, pair.first};
-  return pair;
-}
-
-std::string CannotTellApart(ModelExtension preferred, double a, double b) {
-  const bool constant = preferred == ModelExtension::kOffsets || preferred == ModelExtension::kBias;
-  return fmt::format("{} (BIC {:.1f} and {:.1f}); {} kept",
-                     constant ? "offsets and torque biases cannot be told apart at these deflections"
-                              : "an actuator lag and an input delay cannot be told apart on this record",
-                     a, b, ToString(preferred));
-}
-
 // The round's winner, or the preferred group of a nearly collinear pair when the winner
 // is the other one and beats it by less than `min_bic_decrease`; *note says so.
 template <typename Bic>
@@ -183,10 +165,6 @@ bool SpringsLookZero(const Summary& s) {
   return IsIndistinguishableFromZero(s.estimate.parameters.k1, se[3]) &&
          IsIndistinguishableFromZero(s.estimate.parameters.k3, se[5]);
 }
-
-}  // namespace
-
-namespace {
 
 // The record's duration, s.
 double Duration(const DifferentiatedDataset& d) { return d.t.empty() ? 0.0 : d.t.back() - d.t.front(); }
@@ -392,12 +370,16 @@ void WithoutZeroSprings(const Fit& fit, const Bic& bic, double min_bic_decrease,
 // for it: where only one of the two is in, the other is added. The structure is fitted
 // from its extended regression (`fit`: base effort, no start) where near the noise (within
 // options.max_residual_to_noise_ratio) or with
-// the other added, and kept where the BIC says so. Nothing unless `may` (a record that can
-// support the model, a structure beyond the forced one), or where *best is at the noise
-// (options.nominal_residual_ratio) or not usable.
+// the other added, and kept where the BIC says so. With the other added, the groups that
+// may have stood in for it are dropped in a second fit (the forced ones, the gain, the
+// saturation and a delay or lag of the structure kept): a bias and a friction had come in
+// before the saturation on a 1 kHz record behind a 0.09° encoder, and with them its
+// regression's start stops at 2.1 × the noise. The lowest BIC of the fits is kept. Nothing
+// unless `may` (a record that can support the model, a structure beyond `forced`), or
+// where *best is at the noise (options.nominal_residual_ratio) or not usable.
 template <typename Fit, typename Bic>
 void FromTheRegressionAgain(const Fit& fit, const Bic& bic, const OutputErrorEstimator::Options& options,
-                            bool may, ModelStructure* current, Summary* best) {
+                            const ModelStructure& forced, bool may, ModelStructure* current, Summary* best) {
   if (!may || !best->IsUsable() || NoiseRatioOf(*best) <= options.nominal_residual_ratio) return;
   const bool near_noise = NoiseRatioOf(*best) <= options.max_residual_to_noise_ratio;
   ModelStructure trial = *current;
@@ -407,10 +389,22 @@ void FromTheRegressionAgain(const Fit& fit, const Bic& bic, const OutputErrorEst
     if (current->Has(have) && std::find(addable.begin(), addable.end(), other) != addable.end()) trial.Set(other);
   }
   if (trial == *current && !near_noise) return;
-  Summary s = fit(trial);
-  if (bic(s) < bic(*best) - options.min_bic_decrease) {
-    *current = trial;
-    *best = std::move(s);
+  std::vector<ModelStructure> trials = {trial};
+  if (trial != *current) {
+    ModelStructure actuator = forced;
+    actuator.springs = current->springs;
+    for (ModelExtension e : {ModelExtension::kGain, ModelExtension::kSaturation, ModelExtension::kDelay,
+                             ModelExtension::kLag}) {
+      if (trial.Has(e)) actuator.Set(e);
+    }
+    if (actuator != trial) trials.push_back(actuator);
+  }
+  for (const ModelStructure& t : trials) {
+    Summary s = fit(t);
+    if (bic(s) < bic(*best) - options.min_bic_decrease) {
+      *current = t;
+      *best = std::move(s);
+    }
   }
 }
 
@@ -614,7 +608,7 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
     best = with_noise_model(std::move(best));
   }
   FromTheRegressionAgain([&](const ModelStructure& st) { return fit(st, nullptr, Effort::kBase); }, bic, options_,
-                         !hopeless && current != forced, &current, &best);
+                         forced, !hopeless && current != forced, &current, &best);
   // A candidate's fit has a short iteration budget: the chosen one at the noise continues
   // from where it stopped with the whole budget.
   if (best.IsUsable() && best.status == StatusCode::kNotConverged &&

@@ -8,6 +8,8 @@
 #include <optional>
 #include <string_view>
 
+#include <fmt/format.h>
+
 #include "core/memo.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
@@ -348,6 +350,22 @@ hosmid::Estimate EquivalentStart(hosmid::Estimate e, ModelExtension has, ModelEx
   if (e.initial_state) move(&*e.initial_state);
   for (SegmentStart& s : e.segment_starts) move(&s.state);
   return e;
+}
+
+std::pair<ModelExtension, ModelExtension> PreferredFirst(std::pair<ModelExtension, ModelExtension> pair,
+                                                         const Summary* delay_fit, double sample_time_s) {
+  if (pair.second != ModelExtension::kDelay || delay_fit == nullptr) return pair;
+  const std::optional<double> d = delay_fit->estimate.parameters.input_delay;
+  if (d && std::abs(*d) <= sample_time_s) return {pair.second, pair.first};
+  return pair;
+}
+
+std::string CannotTellApart(ModelExtension preferred, double a, double b) {
+  const bool constant = preferred == ModelExtension::kOffsets || preferred == ModelExtension::kBias;
+  return fmt::format("{} (BIC {:.1f} and {:.1f}); {} kept",
+                     constant ? "offsets and torque biases cannot be told apart at these deflections"
+                              : "an actuator lag and an input delay cannot be told apart on this record",
+                     a, b, ToString(preferred));
 }
 
 std::vector<ModelExtension> AddableGroups(const ModelStructure& current, const std::map<std::string, double>& fixed) {

@@ -71,6 +71,14 @@ std::vector<ModelExtension> PromisingGroups(const DifferentiatedDataset& dataset
 Estimate EquivalentStart(Estimate e, ModelExtension has, ModelExtension swap, const ModelStructure& trial,
                          const StructureDefaults& defaults);
 
+/// A nearly collinear pair (kNearlyCollinearGroups) in preference order, given the fit with
+/// the delay (if any): the delay first when its |input_delay| is within one sample time.
+std::pair<ModelExtension, ModelExtension> PreferredFirst(std::pair<ModelExtension, ModelExtension> pair,
+                                                         const Summary* delay_fit, double sample_time_s);
+
+/// The note that the pair of `preferred` could not be told apart (BICs a and b).
+std::string CannotTellApart(ModelExtension preferred, double a, double b);
+
 /// The groups not in `current` (the gains only when they are identifiable: h or a gain fixed).
 std::vector<ModelExtension> AddableGroups(const ModelStructure& current, const std::map<std::string, double>& fixed);
 
