@@ -69,8 +69,8 @@ std::string ParameterLines(const Summary& s, const std::map<std::string, double>
     } else if (info.kind == ParameterKind::kInertiaDifference) {
       out += fmt::format("  {:<4} {:>15.8e}\n", name, *value);
       continue;
-    } else if (info.kind == ParameterKind::kCore) {
-      se = "—";
+    } else if (info.kind == ParameterKind::kCore || !s.estimate.standard_errors) {
+      se = "—";  // (no standard error at all: every fitted parameter's is unknown)
     } else {
       continue;  // an extension parameter without a standard error: not fitted here
     }

@@ -380,7 +380,12 @@ void WithoutZeroSprings(const Fit& fit, const Bic& bic, double min_bic_decrease,
 template <typename Fit, typename Bic>
 void FromTheRegressionAgain(const Fit& fit, const Bic& bic, const OutputErrorEstimator::Options& options,
                             const ModelStructure& forced, bool may, ModelStructure* current, Summary* best) {
-  if (!may || !best->IsUsable() || NoiseRatioOf(*best) <= options.nominal_residual_ratio) return;
+  // Beyond kInsufficientDataResidualRatio the record lacks more than one group (the Quanser
+  // logs: 18–42 ×), and these fits would only cost.
+  if (!may || !best->IsUsable() || NoiseRatioOf(*best) <= options.nominal_residual_ratio ||
+      NoiseRatioOf(*best) > kInsufficientDataResidualRatio) {
+    return;
+  }
   const bool near_noise = NoiseRatioOf(*best) <= options.max_residual_to_noise_ratio;
   ModelStructure trial = *current;
   const std::vector<ModelExtension> addable = AddableGroups(*current, options.fixed);

@@ -127,6 +127,22 @@ TEST(ResultJsonTest, UnknownUncertaintiesStayUnknown) {
   EXPECT_FALSE(e.initial_state.has_value());
 }
 
+// A fit without any standard error (no covariance) still shows every fitted extension
+// parameter in the report, "—" for its error; with the core errors known, an extension
+// value without its own error is not shown (not fitted there).
+TEST(ResultJsonTest, ReportShowsTheExtensionsOfAFitWithoutStandardErrors) {
+  Summary s = FullSummary();
+  s.estimate.standard_errors.reset();
+  s.estimate.parameters.coulomb1 = 3.5e-3;
+  s.estimate.parameters.tau2_limit = 0.45;
+  const std::string report = Document(s).Report();
+  EXPECT_NE(report.find("coulomb1  3.50000000e-03             —"), std::string::npos) << report;
+  EXPECT_NE(report.find("tau2_limit  4.50000000e-01             —"), std::string::npos) << report;
+  Summary known = FullSummary();
+  known.estimate.parameters.coulomb1 = 3.5e-3;
+  EXPECT_EQ(Document(known).Report().find("coulomb1"), std::string::npos) << Document(known).Report();
+}
+
 TEST(ResultJsonTest, RejectsMalformedResults) {
   auto expect_rejected = [](const std::string& text, const std::string& fragment) {
     try {
