@@ -634,7 +634,7 @@ Summary OutputErrorEstimator::EstimateOne(const DifferentiatedDataset& dataset, 
       s.status = StatusCode::kInsufficientData;
     }
   }
-  NoSuccessThatFollowsItself(dataset, &s);
+  NoSuccessThatFollowsItself(dataset, options_.nominal_residual_ratio, &s);
   if (OutputErrorDetails* details = s.details.GetMutable<OutputErrorDetails>(); details != nullptr && s.IsUsable()) {
     details->uncertainty = ReviewUncertainty(dataset, options_.fixed, !s.model_removed.empty(),
                                              options_.fit.estimate_inertia_difference, details->substeps, &s.estimate);

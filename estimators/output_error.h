@@ -91,10 +91,10 @@ bool GainsIdentifiable(const std::map<std::string, double>& fixed);
 /// kInsufficientData.
 inline constexpr double kInsufficientDataResidualRatio = 10.0;
 
-/// A successful fit's residuals (simulated, or the predictor's innovations) whose
-/// whiteness test fails with a lag correlation of at least this: a misfit about as large
-/// as the noise itself (r ≈ M/(M + σ²) for a slow misfit of power M), whatever the
-/// ratio to the noise's estimate says. The status becomes kNotConverged.
+/// A successful fit above nominal_residual_ratio × the noise whose residuals (simulated, or
+/// the predictor's innovations) fail whiteness with a lag correlation of at least this: a
+/// misfit about as large as the noise itself (r ≈ M/(M + σ²) for a slow misfit of power M),
+/// however close the ratio to the noise's estimate. The status becomes kNotConverged.
 inline constexpr double kMisfitCorrelation = 0.3;
 
 /// Why the record's torques cannot support the model, or "" when they can: on a channel

@@ -74,8 +74,12 @@ std::string WhatTheResidualsPointTo(const ResidualDiagnostics& d) {
          "own noise estimate (not white or not Gaussian), rather than a missing effect";
 }
 
-void NoSuccessThatFollowsItself(const DifferentiatedDataset& data, Summary* s) {
+void NoSuccessThatFollowsItself(const DifferentiatedDataset& data, double at_noise_ratio, Summary* s) {
   if (s->status != StatusCode::kSuccess) return;
+  const OutputErrorDetails* details = s->Details<OutputErrorDetails>();
+  if (details == nullptr || !details->residual_to_noise_ratio || *details->residual_to_noise_ratio <= at_noise_ratio) {
+    return;
+  }
   const std::string misfit = ResidualsFollowThemselves(DiagnoseResiduals(data, s->estimate), kMisfitCorrelation);
   if (misfit.empty()) return;
   s->status = StatusCode::kNotConverged;

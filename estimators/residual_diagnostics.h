@@ -61,10 +61,13 @@ std::string WhatTheResidualsPointTo(const ResidualDiagnostics& d);
 /// lag 1, whiteness 58.6 > 3.5)"); "" when none did or the tests are not available.
 std::string ResidualsFollowThemselves(const ResidualDiagnostics& d, double min_correlation);
 
-/// A `success` whose residuals follow themselves (ResidualsFollowThemselves at
-/// kMisfitCorrelation, estimators/output_error.h) on the record it was fitted to becomes
-/// kNotConverged, the message saying why; any other status is left alone.
-void NoSuccessThatFollowsItself(const DifferentiatedDataset& data, Summary* s);
+/// A `success` above `at_noise_ratio` × the angles' noise whose residuals follow themselves
+/// (ResidualsFollowThemselves at kMisfitCorrelation, estimators/output_error.h) on the
+/// record it was fitted to becomes kNotConverged, the message saying why; any other
+/// status is left alone. At the noise the rule does not apply: a coarsely quantized record
+/// sampled fast leaves runs in the conditioned residual of a correct fit (0.09° at 3 kHz:
+/// |r| = 0.67 at 1.0003 × the noise).
+void NoSuccessThatFollowsItself(const DifferentiatedDataset& data, double at_noise_ratio, Summary* s);
 
 /// The tests on given residuals r = [θ_0, ψ_0, θ_1, ψ_1, …] (2N, rad, model − measured)
 /// of a record with the torques u_k = [τ1, τ2] and the measured angles ỹ in the same
