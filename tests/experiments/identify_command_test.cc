@@ -280,8 +280,9 @@ TEST_F(IdentifyCommandTest, SeveralRecordsAreFittedTogether) {
 }
 
 // --friction-velocity: the v_s of every fit. A record whose friction rounds off at
-// v_s = 0.02 rad/s is fitted at the noise with it; with the default 1e-3 the friction
-// law is another one, and the fit misses the noise (1.9 ×, coulomb1 18 × too small).
+// v_s = 0.02 rad/s is fitted with it, the Coulomb torques within 2 %; with the default
+// 1e-3 the friction law is another one, and coulomb1 comes out 20 × too small (on this
+// 2 s record at the noise all the same; on 4 s the fit misses it, 1.9 ×).
 TEST_F(IdentifyCommandTest, FrictionVelocityIsTheFitsAndRecorded) {
   const fs::path params = Directory() / "friction_velocity_params.json";
   {
@@ -290,7 +291,7 @@ TEST_F(IdentifyCommandTest, FrictionVelocityIsTheFitsAndRecorded) {
         << R"("coulomb1": 3e-4, "coulomb2": 2e-4, "friction_velocity": 0.02})";
   }
   const fs::path csv = Directory() / "friction_velocity.csv";
-  ASSERT_EQ(Hosmid(fmt::format("simulate --params {} --duration 4 --noise 1e-6 --seed 3 --output {}", params.string(),
+  ASSERT_EQ(Hosmid(fmt::format("simulate --params {} --duration 2 --noise 1e-6 --seed 3 --output {}", params.string(),
                                csv.string()))
                 .exit_code,
             0);
@@ -308,8 +309,7 @@ TEST_F(IdentifyCommandTest, FrictionVelocityIsTheFitsAndRecorded) {
             0);
   const nlohmann::json b = nlohmann::json::parse(ReadText(without));
   EXPECT_EQ(b["parameters"]["friction_velocity"].get<double>(), Parameters::kDefaultFrictionVelocity);
-  EXPECT_GT(b["diagnostics"]["residual_to_noise_ratio"].get<double>(),
-            1.3 * a["diagnostics"]["residual_to_noise_ratio"].get<double>());
+  EXPECT_LT(b["parameters"]["coulomb1"].get<double>(), 0.5 * 3e-4);
   ExpectRejected(csv, {"friction-velocity"}, "--friction-velocity -1");
 }
 
