@@ -102,13 +102,7 @@ ResolvedRequest Resolve(const IdentifyRequest& request) {
     ParseNoiseModel(request.noise_model);  // throws naming the value
     o.noise_model = request.noise_model;
   }
-  if (request.friction_velocity != 0.0) {
-    if (!(request.friction_velocity > 0.0) || !std::isfinite(request.friction_velocity)) {
-      throw std::invalid_argument(
-          fmt::format("friction velocity {} rad/s: must be positive and finite", request.friction_velocity));
-    }
-    o.friction_velocity = request.friction_velocity;
-  }
+  if (request.friction_velocity != 0.0) o.friction_velocity = request.friction_velocity;
   if (!(o.friction_velocity >= 0.0) || !std::isfinite(o.friction_velocity)) {
     throw std::invalid_argument(fmt::format("output_error.friction_velocity {} rad/s: must be positive and finite (0: "
                                             "the start's own)",

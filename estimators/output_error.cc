@@ -556,12 +556,14 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   // The extended regression's start can diverge (a gain or a limit far off, Quanser R002):
   // the given or nominal start with the extensions' neutral values before a global search.
   std::optional<OutputErrorRun> retry;
-  if (first.StartIsUnusable() && !extended.empty()) {
+  auto retry_start = [&] {
     retry.emplace(o, dataset);
     retry->CheckData();
     retry->ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
     if (retry->StartIsUnusable()) retry.reset();
-  }
+    return retry.has_value();
+  };
+  if (first.StartIsUnusable() && !extended.empty()) retry_start();
   OutputErrorRun* run = retry ? &*retry : &first;
   // A candidate of model selection is one of several structures tried from one start: a
   // global search for it would cost more than the whole selection (it fails instead).
@@ -577,16 +579,11 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   OutputErrorFitResult fit = run->DirectFit(effort == Effort::kContinuation || segmented);
   // A usable start whose every step is non-finite (Quanser NR002 with its rotor column, the
   // extended regression's start at 0.21 rad RMS): the other start then, as for an unusable one.
-  if (!fit.status.usable() && run == &first && !extended.empty() && !run->used_global_search()) {
-    retry.emplace(o, dataset);
-    retry->CheckData();
-    retry->ChooseStart(start, start == nullptr ? start_estimator_.get() : nullptr);
-    if (!retry->StartIsUnusable()) {
-      OutputErrorFitResult again = retry->DirectFit(effort == Effort::kContinuation || segmented);
-      if (again.status.usable()) {
-        run = &*retry;
-        fit = std::move(again);
-      }
+  if (!fit.status.usable() && run == &first && !extended.empty() && !run->used_global_search() && retry_start()) {
+    OutputErrorFitResult again = retry->DirectFit(effort == Effort::kContinuation || segmented);
+    if (again.status.usable()) {
+      run = &*retry;
+      fit = std::move(again);
     }
   }
   if ((effort == Effort::kBase || effort == Effort::kFull) && !run->used_global_search() && !fit.status.succeeded() &&
