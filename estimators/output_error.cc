@@ -8,6 +8,7 @@
 #include <optional>
 #include <span>
 #include <stdexcept>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -49,12 +50,10 @@ class OutputErrorRun {
 
   // Enough valid samples, torques and motion; else false with the status set.
   bool CheckData();
-  // The start: `start`, else the start estimator's estimate; x(t_0); why it is unusable
-  // (StartIsUnusable).
+  // The start: `start`, else the start estimator's estimate; x(t_0); why it is unusable.
   void ChooseStart(const hosmid::Estimate* start, const Estimator* start_estimator);
-  // The start among several estimates (the extended regression with and without its
-  // prefilters): the one whose simulation fits the record best (before the actuator
-  // scans, every candidate on the same footing); then as ChooseStart.
+  // The start among several estimates (the extended regression with and without its prefilters):
+  // the one whose simulation fits best (before the actuator scans); then as ChooseStart.
   void ChooseStartAmong(std::span<const hosmid::Estimate> starts);
   bool StartIsUnusable() const { return !start_problem_.empty(); }
   // The global search replaces the start; false if it found no finite residual.
@@ -62,9 +61,8 @@ class OutputErrorRun {
   Summary GlobalSearchFailed();
   // A candidate structure's fit whose start is unusable: a failure (no global search).
   Summary CandidateStartFailed();
-  // Levenberg–Marquardt from the start on the whole record, with a short iteration
-  // budget (from a good start it converges in well under 10).
-  // (whole_budget: up to fit.max_iterations, for a continuation.)
+  // Levenberg–Marquardt from the start on the whole record, with a short iteration budget (from
+  // a good start it converges in well under 10); whole_budget: fit.max_iterations (a continuation).
   OutputErrorFitResult DirectFit(bool whole_budget = false) const;
   // Refits a prefix from the start with the inertias scaled; the better whole-record fit.
   void InertiaRestarts(OutputErrorFitResult* fit);
@@ -73,8 +71,7 @@ class OutputErrorRun {
   void ContinueAtTheNoise(OutputErrorFitResult* fit) const;
   // The angles' own noise level, against which the fit's residual is judged.
   void MeasureAngleNoise();
-  // A fit that failed or stopped above the noise, and the global search has not run: it
-  // runs, and the better of the two fits is kept.
+  // A fit that failed or stopped above the noise before any global search: it runs, the better kept.
   void GlobalFallback(OutputErrorFitResult* fit);
   // The Summary of `fit`: status and message.
   Summary Classify(const OutputErrorFitResult& fit);
@@ -87,19 +84,17 @@ class OutputErrorRun {
 
  private:
   void CheckStart(const hosmid::Estimate& start);
-  // CheckStart's rest, the start (start_parameters_, x0_) simulated to `rms`: the actuator
-  // scans, then whether the start is usable.
+  // CheckStart's rest, the start simulated to `rms`: the actuator scans, then whether it is usable.
   void CheckSimulatedStart(double rms);
   // The start's parameters in the fit's structure (fixed values applied) and x(t_0), and
   // the residual RMS of their simulation (infinite for invalid parameters).
   double SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const;
-  // The start's delay over ±1 sample and its saturation limits over fractions of the
-  // largest commands (channel by channel), by the residual RMS from x0_ (a double pass
-  // each); keeps the best in start_parameters_ and returns its RMS (`rms` now).
+  // The start's delay over ±1 sample and its saturation limits over fractions of the largest
+  // commands (channel by channel, at most kLimitStartCeiling), by the residual RMS from x0_;
+  // keeps the best in start_parameters_ and returns its RMS (`rms` now).
   double ScanActuatorStart(bool delay, bool limits, double rms);
-  // The residual RMS of p from x0 as the fit will simulate it: the whole record from x0,
-  // or with segments each from its state estimated from the angles, rad.
-  // A process fit's: its predictor's, at the start's disturbance intensities.
+  // The residual RMS of p from x0 as the fit will simulate it, rad: the whole record from x0, or
+  // segments each from its state from the angles; a process fit's predictor's at the start's intensities.
   double MeanStep() const { return (data_.t.back() - data_.t.front()) / static_cast<double>(data_.size() - 1); }
   double StartResidualRms(const Parameters& p, const State4d& x0) const {
     std::optional<Eigen::Vector2d> disturbance;
@@ -290,8 +285,16 @@ double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
   if (delay) scan(&Parameters::input_delay, kDelayScanSamples, MeanStep());
   if (!limits) return best;
   const StructureDefaults largest = FitStartDefaults(data_);
-  if (!o_.fixed.count("tau1_limit")) scan(&Parameters::tau1_limit, kLimitScanFractions, largest.tau1_limit);
-  if (!o_.fixed.count("tau2_limit")) scan(&Parameters::tau2_limit, kLimitScanFractions, largest.tau2_limit);
+  for (const auto& [slot, peak, name] : {std::tuple{&Parameters::tau1_limit, largest.tau1_limit, "tau1_limit"},
+                                         std::tuple{&Parameters::tau2_limit, largest.tau2_limit, "tau2_limit"}}) {
+    if (o_.fixed.count(name)) continue;
+    scan(slot, kLimitScanFractions, peak);
+    // A limit that clips nothing has no sensitivity: the start is kept just inside.
+    if (!(start_parameters_.*slot) || *(start_parameters_.*slot) > kLimitStartCeiling * peak) {
+      start_parameters_.*slot = kLimitStartCeiling * peak;
+      best = StartResidualRms(start_parameters_, x0_);
+    }
+  }
   return best;
 }
 

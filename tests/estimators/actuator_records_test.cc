@@ -132,6 +132,40 @@ TEST(ActuatorRecordsTest, PaperGyroscopeAt3kHzBehindA16BitEncoderWithHeavyClippi
   for (int i = 1; i < 7; ++i) EXPECT_LE(std::abs(e[i] - t[i]), 4.0 * se[i]) << "parameter " << i << " " << e[i];
 }
 
+// A limit just below the largest command (93 %): the start's scan keeps τ1's at the
+// largest command, where it clips nothing and no residual depends on it. Started there,
+// the fit could not move it and stopped at 20 × the truth's residual; the start is now kept
+// just inside (kLimitStartCeiling, docs/output_error.md "Model structure").
+TEST(ActuatorRecordsTest, ALimitJustBelowTheLargestCommandIsFound) {
+  testing::ActuatorStandIn stand_in;
+  stand_in.parameters = HardwareRecordOptions{}.parameters;
+  stand_in.parameters.k1 = 0.02;
+  stand_in.parameters.k3 = 0.03;
+  stand_in.rate_hz = 50.0;
+  stand_in.duration_s = 60.0;
+  stand_in.jitter_fraction = 0.024;
+  stand_in.missed_sample_probability = 0.005;
+  stand_in.input_delay_samples = -0.52;
+  stand_in.tau1_gain = 0.72;
+  stand_in.tau2_gain = 1.74;
+  stand_in.tau1_limit_share = 0.93;
+  stand_in.tau2_limit_share = 0.79;
+  stand_in.seed = 108121;
+  const HardwareRecordOptions o = testing::ActuatorStandInOptions(stand_in);
+  const HardwareRecord record = Generate(o);
+
+  IdentifyRequest request;
+  request.fixed["h"] = o.parameters.h;
+  request.model = "delay,gain,saturation";
+  const Identifier identifier(request);
+  const std::string name = "limit-at-93-percent";
+  const Identification r =
+      identifier.Run(std::span<const Recording>(&record.recording, 1), std::span<const std::string>(&name, 1));
+  const Summary& s = r.summary;
+  ASSERT_EQ(s.status, StatusCode::kSuccess) << s.message;
+  ExpectTheActuator(s.estimate.parameters, o);
+}
+
 // A stand-in for a loop chattering at the sample rate (the Quanser logs at 20 Hz): the
 // gyroscope moves under a smooth torque, while the log holds commands at ±their extreme
 // whose sign flips in about 30 % of the rows — nothing the model can follow. identify
