@@ -248,6 +248,10 @@ double OutputErrorEstimator::RecordSegmentLength(const DifferentiatedDataset& da
     // One spring-free gimbal suffices: its angle has no restoring torque (a zero mode).
     marginally_stable = HasNoSprings(given, options_.fixed) ||
                         (options_.model == "auto" && !SpringsHoldBothGimbals(dataset, given, options_.fixed));
+    // Springs or not, a regression start that drifts off in one piece but not in segments.
+    const double v_s = options_.friction_velocity > 0.0 ? options_.friction_velocity
+                                                        : Parameters::kDefaultFrictionVelocity;
+    if (!marginally_stable) marginally_stable = OneShootingIntervalDrifts(dataset, given, options_.fixed, v_s);
   }
   return SegmentLength(options_.segments, marginally_stable, Duration(dataset));
 }

@@ -8,7 +8,6 @@
 #include <optional>
 #include <span>
 #include <stdexcept>
-#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -63,7 +62,11 @@ class OutputErrorRun {
   Summary CandidateStartFailed();
   // Levenberg–Marquardt from the start on the whole record, with a short iteration budget (from
   // a good start it converges in well under 10); whole_budget: fit.max_iterations (a continuation).
-  OutputErrorFitResult DirectFit(bool whole_budget = false) const;
+  OutputErrorFitResult DirectFit(bool whole = false) const { return DirectFit(start_parameters_, x0_, whole); }
+  OutputErrorFitResult DirectFit(const Parameters& p, const State4d& x0, bool whole_budget) const;
+  // A free limit that ended clipping nothing has no sensitivity (the fit could not move it):
+  // refitted once from kLimitStartCeiling of its largest command, kept where the cost is lower.
+  void RefitIdleLimits(OutputErrorFitResult* fit, bool whole_budget) const;
   // Refits a prefix from the start with the inertias scaled; the better whole-record fit.
   void InertiaRestarts(OutputErrorFitResult* fit);
   // A fit that ran out of iterations with its residual at the noise: continued from its
@@ -84,14 +87,12 @@ class OutputErrorRun {
 
  private:
   void CheckStart(const hosmid::Estimate& start);
-  // CheckStart's rest, the start simulated to `rms`: the actuator scans, then whether it is usable.
-  void CheckSimulatedStart(double rms);
+  void CheckSimulatedStart(double rms);  // CheckStart's rest, the start simulated to `rms`
   // The start's parameters in the fit's structure (fixed values applied) and x(t_0), and
   // the residual RMS of their simulation (infinite for invalid parameters).
   double SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const;
-  // The start's delay over ±1 sample and its saturation limits over fractions of the largest
-  // commands (channel by channel, at most kLimitStartCeiling), by the residual RMS from x0_;
-  // keeps the best in start_parameters_ and returns its RMS (`rms` now).
+  // The start's delay over ±1 sample and its saturation limits over fractions of the largest commands
+  // (channel by channel), by the residual RMS from x0_; the best kept in start_parameters_, its RMS returned.
   double ScanActuatorStart(bool delay, bool limits, double rms);
   // The residual RMS of p from x0 as the fit will simulate it, rad: the whole record from x0, or
   // segments each from its state from the angles; a process fit's predictor's at the start's intensities.
@@ -285,16 +286,8 @@ double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
   if (delay) scan(&Parameters::input_delay, kDelayScanSamples, MeanStep());
   if (!limits) return best;
   const StructureDefaults largest = FitStartDefaults(data_);
-  for (const auto& [slot, peak, name] : {std::tuple{&Parameters::tau1_limit, largest.tau1_limit, "tau1_limit"},
-                                         std::tuple{&Parameters::tau2_limit, largest.tau2_limit, "tau2_limit"}}) {
-    if (o_.fixed.count(name)) continue;
-    scan(slot, kLimitScanFractions, peak);
-    // A limit that clips nothing has no sensitivity: the start is kept just inside.
-    if (!(start_parameters_.*slot) || *(start_parameters_.*slot) > kLimitStartCeiling * peak) {
-      start_parameters_.*slot = kLimitStartCeiling * peak;
-      best = StartResidualRms(start_parameters_, x0_);
-    }
-  }
+  if (!o_.fixed.count("tau1_limit")) scan(&Parameters::tau1_limit, kLimitScanFractions, largest.tau1_limit);
+  if (!o_.fixed.count("tau2_limit")) scan(&Parameters::tau2_limit, kLimitScanFractions, largest.tau2_limit);
   return best;
 }
 
@@ -329,10 +322,20 @@ Summary OutputErrorRun::CandidateStartFailed() {
   return TakeSummary();
 }
 
-OutputErrorFitResult OutputErrorRun::DirectFit(bool whole_budget) const {
+OutputErrorFitResult OutputErrorRun::DirectFit(const Parameters& p, const State4d& x0, bool whole_budget) const {
   OutputErrorFitOptions first = fit_options_;
   if (!whole_budget) first.max_iterations = std::min(o_.fit.max_iterations, o_.direct_fit_max_iterations);
-  return FitOutputError(data_, start_parameters_, x0_, first);
+  return FitOutputError(data_, p, x0, first);
+}
+
+void OutputErrorRun::RefitIdleLimits(OutputErrorFitResult* fit, bool whole_budget) const {
+  const std::optional<Parameters> inside =
+      fit->status.usable() ? WithIdleLimitsInside(fit->parameters, FitStartDefaults(data_), o_.fixed) : std::nullopt;
+  if (!inside) return;
+  OutputErrorFitResult again = DirectFit(*inside, fit->initial_state, whole_budget);
+  if (!again.status.usable() || !(again.final_cost < fit->final_cost)) return;
+  again.iterations += fit->iterations;
+  *fit = std::move(again);
 }
 
 // Equation-error inertias can be off by several times (the nutation they predict is then
@@ -476,10 +479,7 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
   for (int i = 0; i < 7; ++i) {
     const std::string name(kParameterNames[i]);
     if (o_.fixed.count(name) || !fit.standard_errors_by_name.count(name)) continue;
-    if (std::find(details_.zero_parameters.begin(), details_.zero_parameters.end(), name) !=
-        details_.zero_parameters.end()) {
-      continue;
-    }
+    if (std::ranges::find(details_.zero_parameters, name) != details_.zero_parameters.end()) continue;
     const double relative = (*fit.standard_errors)[i] / std::abs(value[i]);
     if (!(relative <= o_.max_relative_standard_error)) {
       summary_.status = StatusCode::kInsufficientExcitation;
@@ -493,19 +493,18 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
 
 }  // namespace
 
-OutputErrorEstimator::OutputErrorEstimator(const Options& options,
-                                           std::unique_ptr<Estimator> start_estimator)
+OutputErrorEstimator::OutputErrorEstimator(const Options& options, std::unique_ptr<Estimator> start_estimator)
     : options_(options), start_estimator_(std::move(start_estimator)) {
   std::string why;
   if (!options_.IsValid(&why)) throw std::invalid_argument("output-error options: " + why);
 }
 
 // The steps, in order: the data; the start (given, or the start estimator's); the global
-// search if the start is unusable (or forced); the direct fit; the inertia restarts if
-// that did not converge; the continuation of a fit out of iterations at the noise; the
-// global fallback if the fit failed or stopped above the noise; the status.
-Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset,
-                                               const hosmid::Estimate* start,
+// search if the start is unusable (or forced); the direct fit (again where a limit ended
+// idle); the inertia restarts if that did not converge; the continuation of a fit out of
+// iterations at the noise; the global fallback if the fit failed or stopped above the
+// noise; the status.
+Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& dataset, const hosmid::Estimate* start,
                                                const ModelStructure& structure, const FitPlan& plan,
                                                Effort effort) const {
   Options o = options_;
@@ -589,6 +588,7 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
       fit = std::move(again);
     }
   }
+  run->RefitIdleLimits(&fit, effort == Effort::kContinuation || segmented);
   if ((effort == Effort::kBase || effort == Effort::kFull) && !run->used_global_search() && !fit.status.succeeded() &&
       o.inertia_restarts && !segmented) {
     run->InertiaRestarts(&fit);

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "estimators/extended_regression.h"
+#include "solvers/extension_scores.h"
 #include "solvers/global_search.h"
 
 namespace hosmid {
@@ -30,6 +32,21 @@ std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window
     starts.push_back(r.parameters);
   }
   return starts;
+}
+
+std::optional<Parameters> WithIdleLimitsInside(const Parameters& p, const StructureDefaults& largest,
+                                               const std::map<std::string, double>& fixed) {
+  Parameters inside = p;
+  bool idle = false;
+  for (const auto& [slot, peak, name] : {std::tuple{&Parameters::tau1_limit, largest.tau1_limit, "tau1_limit"},
+                                         std::tuple{&Parameters::tau2_limit, largest.tau2_limit, "tau2_limit"}}) {
+    const std::optional<double>& limit = p.*slot;
+    if (!limit || fixed.count(name) || !(peak > 0.0) || *limit < peak) continue;
+    inside.*slot = kLimitStartCeiling * peak;
+    idle = true;
+  }
+  if (!idle) return std::nullopt;
+  return inside;
 }
 
 OutputErrorData Prefix(const OutputErrorData& d, std::size_t samples) {

@@ -33,6 +33,12 @@ inline constexpr double kStartPrefilterFractions[] = {0.0, 0.03, 0.01, 0.003};
 std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window, const ModelStructure& structure,
                                                  double friction_velocity, const std::map<std::string, double>& known);
 
+/// `p` with each saturation limit not in `fixed` that clips nothing (at or above its
+/// channel's largest command, `largest`) at kLimitStartCeiling of that command; nothing if
+/// no limit is idle.
+std::optional<Parameters> WithIdleLimitsInside(const Parameters& p, const StructureDefaults& largest,
+                                               const std::map<std::string, double>& fixed);
+
 /// The first `samples` samples of d.
 OutputErrorData Prefix(const OutputErrorData& d, std::size_t samples);
 /// Samples with t_k − t_0 ≤ duration_s.

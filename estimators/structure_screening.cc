@@ -13,7 +13,9 @@
 #include "core/memo.h"
 #include "estimators/equation_error_data.h"
 #include "estimators/extended_regression.h"
+#include "estimators/output_error_starts.h"
 #include "solvers/extension_scores.h"
+#include "solvers/fit_segments.h"
 #include "solvers/output_error_fit.h"
 
 namespace hosmid {
@@ -237,6 +239,32 @@ bool SpringsHoldBothGimbals(const DifferentiatedDataset& dataset, const ModelStr
   const double evidence = std::fmax(t[0], t[1]);  // a NaN side counts as none
   if (std::isfinite(evidence) && evidence >= kClearSpringEvidence) return true;
   return SuggestionOn(window, from, fixed).springs;
+}
+
+bool OneShootingIntervalDrifts(const DifferentiatedDataset& dataset, const ModelStructure& structure,
+                               const std::map<std::string, double>& fixed, double friction_velocity) {
+  const EquationErrorData window = ExtractValidWindow(dataset, TorqueAlignment::kAutomatic);
+  if (window.size() < static_cast<Eigen::Index>(kMinEquationErrorSamples)) return false;
+  const OutputErrorData data = ToOutputErrorData(dataset);
+  const double motion = MotionRms(data);
+  const double step = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
+  double whole = std::numeric_limits<double>::infinity(), segmented = whole;
+  for (Parameters p : ExtendedRegressionStarts(window, structure, friction_velocity, fixed)) {
+    p = WithStructure(p, structure, FitStartDefaults(data));
+    p.D.reset();
+    for (const auto& [name, value] : fixed) {
+      if (FindParameter(p, name).has_value()) SetParameter(&p, name, value);
+    }
+    if (!p.IsValid(nullptr)) continue;
+    const State4d x0 = StateFromAngles(data, 0, data.size(), p.theta_offset.value_or(0.0), p.psi_offset.value_or(0.0));
+    const int substeps = AutomaticSubsteps(p, step);
+    whole = std::min(whole, SegmentedResidualRms(data, p, x0, substeps, {}));
+    if (!(whole <= motion)) {
+      segmented = std::min(segmented, SegmentedResidualRms(data, p, x0, substeps,
+                                                           SegmentStartsFromAngles(data, kAutoSegmentS, p)));
+    }
+  }
+  return motion > 0.0 && whole > motion && segmented <= motion;
 }
 
 namespace {

@@ -54,6 +54,16 @@ bool RegressionSeesBothSprings(const DifferentiatedDataset& dataset, const Model
 bool SpringsHoldBothGimbals(const DifferentiatedDataset& dataset, const ModelStructure& from,
                             const std::map<std::string, double>& fixed);
 
+/// Whether one shooting interval drifts off the record where 2 s segments follow it: the
+/// extended regression of `structure` (each of ExtendedRegressionStarts, the fixed values
+/// applied) simulated whole from the angles' first state is everywhere worse than predicting
+/// no motion (residual RMS above MotionRms: the start check refuses every such start), while
+/// one of them in kAutoSegmentS segments is not. --segments auto then fits in segments from
+/// the start (docs/output_error.md, "Segments"): the Quanser logs, whose closed loop the
+/// regression reads as springs.
+bool OneShootingIntervalDrifts(const DifferentiatedDataset& dataset, const ModelStructure& structure,
+                               const std::map<std::string, double>& fixed, double friction_velocity);
+
 /// Of `groups` (not in `current`), those the score test at `best` (solvers/extension_scores.h)
 /// predicts to lower the BIC by at least min_bic_decrease: the best, with the other of its
 /// nearly collinear pair where it has one, else with the second best (one fit per core). The test is

@@ -39,8 +39,8 @@ namespace hosmid {
 /// Fractions of the largest command |τ_i| a saturation limit is scanned over (1: clips
 /// nothing), by the fit's start and by ScoreExtensions.
 inline constexpr std::array<double, 8> kLimitScanFractions = {1.0, 0.85, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2};
-// A fit's start keeps each free limit at most this fraction of its channel's largest
-// command: a limit that clips nothing has no sensitivity, and the fit could not move it.
+// A free limit that a fit left clipping nothing (at or above its channel's largest command,
+// where no residual depends on it) is refitted from this fraction of that command.
 inline constexpr double kLimitStartCeiling = 0.98;
 
 struct ExtensionScores {

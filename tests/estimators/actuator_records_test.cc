@@ -133,9 +133,9 @@ TEST(ActuatorRecordsTest, PaperGyroscopeAt3kHzBehindA16BitEncoderWithHeavyClippi
 }
 
 // A limit just below the largest command (93 %): the start's scan keeps τ1's at the
-// largest command, where it clips nothing and no residual depends on it. Started there,
-// the fit could not move it and stopped at 20 × the truth's residual; the start is now kept
-// just inside (kLimitStartCeiling, docs/output_error.md "Model structure").
+// largest command, where it clips nothing and no residual depends on it, so the fit could
+// not move it and stopped at 20 × the truth's residual; such a fit is now refitted with the
+// limit just inside (docs/output_error.md "Model structure", "A limit left idle").
 TEST(ActuatorRecordsTest, ALimitJustBelowTheLargestCommandIsFound) {
   testing::ActuatorStandIn stand_in;
   stand_in.parameters = HardwareRecordOptions{}.parameters;

@@ -20,6 +20,7 @@
 #include "estimators/output_error.h"
 #include "estimators/structure_screening.h"
 #include "estimators/validation.h"
+#include "solvers/hardware_record.h"
 #include "solvers/simulator.h"
 
 namespace hosmid {
@@ -53,6 +54,35 @@ TEST(SegmentsOptionTest, AutoSegmentsMarginallyStableModelsOnLongRecordsOnly) {
   EXPECT_TRUE(HasNoSprings(nominal, {{"k1", 0.0}, {"k3", 0.0}}));
   EXPECT_FALSE(HasNoSprings(nominal, {{"k1", 0.0}}));
   EXPECT_FALSE(HasNoSprings(nominal, {}));
+}
+
+// A closed loop holding a spring-free gyroscope under torque biases the structure lacks (a
+// Quanser-like stand-in in step tracking, 60 s at 50 Hz, its amplifier's gain, limits and
+// delay; biases 4e-3 / −6e-3 N·m): the extended regression of a structure with springs,
+// simulated in one piece from the first state, is worse than no motion at all (3.0 rad
+// against 0.52), while in 2 s segments it follows the record (0.07 rad) — --segments auto
+// then cuts the record whatever springs the regression reads (OneShootingIntervalDrifts).
+// The paper gyroscope's multisine record does not drift.
+TEST(SegmentsOptionTest, AStartThatDriftsOffInOnePieceAsksForSegments) {
+  HardwareRecordOptions o;
+  o.sampling.jitter_fraction = 0.0;
+  o.sampling.missed_sample_probability = 0.0;
+  o.sampling.stamp_resolution_s = 0.0;
+  o.parameters.tau1_bias = 4e-3;
+  o.parameters.tau2_bias = -6e-3;
+  const DifferentiatedDataset looped =
+      DifferentiateRecording(Generate(o).recording, DefaultIdentifyDifferentiatorOptions());
+  const ModelStructure actuator = ModelStructure::Parse("delay,gain,saturation");
+  const double v_s = Parameters::kDefaultFrictionVelocity;
+  EXPECT_TRUE(OneShootingIntervalDrifts(looped, actuator, {{"h", o.parameters.h}}, v_s));
+
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-6;
+  const DifferentiatedDataset paper =
+      DifferentiateRecording(Simulate(Parameters::Paper(), MultisineExcitation(UniformTimeGrid(10.0, 3000.0)), so)
+                                 .recording,
+                             DefaultIdentifyDifferentiatorOptions());
+  EXPECT_FALSE(OneShootingIntervalDrifts(paper, ModelStructure::Parse("nominal"), {}, v_s));
 }
 
 // identify --segments 2 on a noiseless spring-free record: exact, and the document says
