@@ -418,7 +418,6 @@ void OutputErrorRun::ReportFit(const OutputErrorFitResult& fit) {
   details_.used_global_search = used_global_search_;
   ReportFitFigures(fit, &summary_, &details_);
   if (!fit.status.usable()) return;
-
   summary_.residual_rms_rad = fit.residual_rms_rad;
   summary_.noise_sigma_rad = fit.noise_sigma_rad;
   summary_.estimate = EstimateOfFit(fit, o_.fixed);
@@ -575,8 +574,8 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   if (run->StartIsUnusable() || o.force_global_search) {
     if (!run->GlobalStart()) return run->GlobalSearchFailed();
   }
-  // Segments: the whole iteration budget at once; the inertia restarts and the global
-  // fallback fit a prefix shorter than a segment, which says little about the segments.
+  // Segments: the whole iteration budget at once; the inertia restarts and the global fallback
+  // fit a prefix shorter than a segment, which says little about the segments.
   const bool segmented = o.fit.segment_s > 0.0;
   OutputErrorFitResult fit = run->DirectFit(effort == Effort::kContinuation || segmented);
   // A usable start whose every step is non-finite (Quanser NR002 with its rotor column, the
@@ -588,7 +587,8 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
       fit = std::move(again);
     }
   }
-  run->RefitIdleLimits(&fit, effort == Effort::kContinuation || segmented);
+  // (A candidate's with the short budget: where the selection's time goes on the Quanser logs.)
+  run->RefitIdleLimits(&fit, effort != Effort::kCandidate && (effort == Effort::kContinuation || segmented));
   if ((effort == Effort::kBase || effort == Effort::kFull) && !run->used_global_search() && !fit.status.succeeded() &&
       o.inertia_restarts && !segmented) {
     run->InertiaRestarts(&fit);

@@ -44,9 +44,11 @@ void ExpectTheActuator(const Parameters& p, const HardwareRecordOptions& o) {
   EXPECT_NEAR(*p.input_delay, o.actuator.input_delay, 1e-3);
 }
 
-Identification IdentifyWithH(const Recording& record, double h) {
+// Default identify with h fixed, or with the structure `model` given.
+Identification IdentifyWithH(const Recording& record, double h, const std::string& model = "") {
   IdentifyRequest request;
   request.fixed["h"] = h;
+  if (!model.empty()) request.model = model;
   const Identifier identifier(request);
   const std::string name = "rig";
   return identifier.Run(std::span<const Recording>(&record, 1), std::span<const std::string>(&name, 1));
@@ -115,14 +117,7 @@ TEST(ActuatorRecordsTest, PaperGyroscopeAt3kHzBehindA16BitEncoderWithHeavyClippi
   const HardwareRecordOptions o = testing::ActuatorStandInOptions(stand_in);
   const HardwareRecord record = Generate(o);
 
-  IdentifyRequest request;
-  request.fixed["h"] = o.parameters.h;
-  request.model = "delay,gain,saturation";
-  const Identifier identifier(request);
-  const std::string name = "paper-16-bit";
-  const Identification r =
-      identifier.Run(std::span<const Recording>(&record.recording, 1), std::span<const std::string>(&name, 1));
-  const Summary& s = r.summary;
+  const Summary s = IdentifyWithH(record.recording, o.parameters.h, "delay,gain,saturation").summary;
   ASSERT_EQ(s.status, StatusCode::kSuccess) << s.message;
   const Parameters& p = s.estimate.parameters;
   ExpectTheActuator(p, o);
@@ -154,14 +149,7 @@ TEST(ActuatorRecordsTest, ALimitJustBelowTheLargestCommandIsFound) {
   const HardwareRecordOptions o = testing::ActuatorStandInOptions(stand_in);
   const HardwareRecord record = Generate(o);
 
-  IdentifyRequest request;
-  request.fixed["h"] = o.parameters.h;
-  request.model = "delay,gain,saturation";
-  const Identifier identifier(request);
-  const std::string name = "limit-at-93-percent";
-  const Identification r =
-      identifier.Run(std::span<const Recording>(&record.recording, 1), std::span<const std::string>(&name, 1));
-  const Summary& s = r.summary;
+  const Summary s = IdentifyWithH(record.recording, o.parameters.h, "delay,gain,saturation").summary;
   ASSERT_EQ(s.status, StatusCode::kSuccess) << s.message;
   ExpectTheActuator(s.estimate.parameters, o);
 }
