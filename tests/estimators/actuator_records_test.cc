@@ -129,7 +129,7 @@ TEST(ActuatorRecordsTest, PaperGyroscopeAt3kHzBehindA16BitEncoderWithHeavyClippi
 
 // A limit just below the largest command (93 %): the start's scan keeps τ1's at the
 // largest command, where it clips nothing and no residual depends on it, so the fit could
-// not move it and stopped at 20 × the truth's residual; such a fit is now refitted with the
+// not move it and stopped at 21 × the truth's residual; such a fit is now refitted with the
 // limit just inside (docs/output_error.md "Model structure", "A limit left idle").
 TEST(ActuatorRecordsTest, ALimitJustBelowTheLargestCommandIsFound) {
   testing::ActuatorStandIn stand_in;
