@@ -574,21 +574,21 @@ Summary OutputErrorEstimator::FitStructureOnce(const DifferentiatedDataset& data
   if (run->StartIsUnusable() || o.force_global_search) {
     if (!run->GlobalStart()) return run->GlobalSearchFailed();
   }
-  // Segments: the whole iteration budget at once; the inertia restarts and the global fallback
-  // fit a prefix shorter than a segment, which says little about the segments.
+  // Segments: the whole budget at once (but a candidate's: where a selection's time goes) — the
+  // inertia restarts and the global fallback fit a prefix shorter than a segment.
   const bool segmented = o.fit.segment_s > 0.0;
-  OutputErrorFitResult fit = run->DirectFit(effort == Effort::kContinuation || segmented);
+  const bool whole = effort == Effort::kContinuation || (segmented && effort != Effort::kCandidate);
+  OutputErrorFitResult fit = run->DirectFit(whole);
   // A usable start whose every step is non-finite (Quanser NR002 with its rotor column, the
   // extended regression's start at 0.21 rad RMS): the other start then, as for an unusable one.
   if (!fit.status.usable() && run == &first && !extended.empty() && !run->used_global_search() && retry_start()) {
-    OutputErrorFitResult again = retry->DirectFit(effort == Effort::kContinuation || segmented);
+    OutputErrorFitResult again = retry->DirectFit(whole);
     if (again.status.usable()) {
       run = &*retry;
       fit = std::move(again);
     }
   }
-  // (A candidate's with the short budget: where the selection's time goes on the Quanser logs.)
-  run->RefitIdleLimits(&fit, effort != Effort::kCandidate && (effort == Effort::kContinuation || segmented));
+  run->RefitIdleLimits(&fit, whole);
   if ((effort == Effort::kBase || effort == Effort::kFull) && !run->used_global_search() && !fit.status.succeeded() &&
       o.inertia_restarts && !segmented) {
     run->InertiaRestarts(&fit);
