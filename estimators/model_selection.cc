@@ -374,9 +374,9 @@ void WithoutZeroSprings(const Fit& fit, const Bic& bic, double min_bic_decrease,
 // for it: where only one of the two is in, the other is added. The structure is fitted
 // from its extended regression (`fit`: base effort, no start) where near the noise (within
 // options.max_residual_to_noise_ratio) or with the other added, and kept where the BIC
-// says so. With the other added, the groups that
-// may have stood in for it are dropped in a second fit (the forced ones, the gain, the
-// saturation and a delay or lag of the structure kept): a bias and a friction had come in
+// says so. With the other added, the groups that may have stood in for it are dropped in a
+// second fit (the forced ones, the gain, the saturation and a delay or lag of the structure
+// kept): a bias and a friction had come in
 // before the saturation on a 1 kHz record behind a 0.09° encoder, and with them its
 // regression's start stops at 2.1 × the noise. The lowest BIC of the fits is kept. Nothing
 // unless `may` (a record that can support the model, a structure beyond `forced`), or

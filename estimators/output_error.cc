@@ -180,12 +180,8 @@ void OutputErrorRun::ChooseStart(const hosmid::Estimate* start, const Estimator*
 
 double OutputErrorRun::SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const {
   if (!start.parameters.IsValid(nullptr)) return std::numeric_limits<double>::infinity();
-  *p = WithStructure(start.parameters, o_.fit.extensions, FitStartDefaults(data_));
-  if (o_.friction_velocity > 0.0) p->friction_velocity = o_.friction_velocity;
-  if (!o_.fit.estimate_inertia_difference) p->D.reset();
-  for (const auto& [name, value] : o_.fixed) {
-    if (FindParameter(*p, name).has_value() || name == "D") SetParameter(p, name, value);
-  }
+  *p = StartInStructure(start.parameters, o_.fit.extensions, data_, o_.fixed, o_.friction_velocity,
+                        o_.fit.estimate_inertia_difference);
   if (start.initial_state && start.initial_state->allFinite()) {
     *x0 = *start.initial_state;
     return StartResidualRms(*p, *x0);

@@ -34,6 +34,17 @@ std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window
   return starts;
 }
 
+Parameters StartInStructure(const Parameters& start, const ModelStructure& structure, const OutputErrorData& data,
+                            const std::map<std::string, double>& fixed, double friction_velocity, bool estimate_D) {
+  Parameters p = WithStructure(start, structure, FitStartDefaults(data));
+  if (friction_velocity > 0.0) p.friction_velocity = friction_velocity;
+  if (!estimate_D) p.D.reset();
+  for (const auto& [name, value] : fixed) {
+    if (FindParameter(p, name).has_value() || name == "D") SetParameter(&p, name, value);
+  }
+  return p;
+}
+
 std::optional<Parameters> WithIdleLimitsInside(const Parameters& p, const StructureDefaults& largest,
                                                const std::map<std::string, double>& fixed) {
   Parameters inside = p;

@@ -33,6 +33,12 @@ inline constexpr double kStartPrefilterFractions[] = {0.0, 0.03, 0.01, 0.003};
 std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window, const ModelStructure& structure,
                                                  double friction_velocity, const std::map<std::string, double>& known);
 
+/// A start's parameters in `structure` as a fit of `data` takes them: the structure's
+/// extensions at their defaults where `start` lacks them (WithStructure), v_s set where
+/// friction_velocity > 0, D dropped unless estimate_D, the `fixed` values applied.
+Parameters StartInStructure(const Parameters& start, const ModelStructure& structure, const OutputErrorData& data,
+                            const std::map<std::string, double>& fixed, double friction_velocity, bool estimate_D);
+
 /// `p` with each saturation limit not in `fixed` that clips nothing (at or above its
 /// channel's largest command, `largest`) at kLimitStartCeiling of that command; nothing if
 /// no limit is idle.

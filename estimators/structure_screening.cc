@@ -249,12 +249,8 @@ bool OneShootingIntervalDrifts(const DifferentiatedDataset& dataset, const Model
   const double motion = MotionRms(data);
   const double step = (data.t.back() - data.t.front()) / static_cast<double>(data.size() - 1);
   double whole = std::numeric_limits<double>::infinity(), segmented = whole;
-  for (Parameters p : ExtendedRegressionStarts(window, structure, friction_velocity, fixed)) {
-    p = WithStructure(p, structure, FitStartDefaults(data));
-    p.D.reset();
-    for (const auto& [name, value] : fixed) {
-      if (FindParameter(p, name).has_value()) SetParameter(&p, name, value);
-    }
+  for (const Parameters& start : ExtendedRegressionStarts(window, structure, friction_velocity, fixed)) {
+    const Parameters p = StartInStructure(start, structure, data, fixed, friction_velocity, false);
     if (!p.IsValid(nullptr)) continue;
     const State4d x0 = StateFromAngles(data, 0, data.size(), p.theta_offset.value_or(0.0), p.psi_offset.value_or(0.0));
     const int substeps = AutomaticSubsteps(p, step);
