@@ -318,14 +318,14 @@ void SwapNearlyCollinear(const DifferentiatedDataset& dataset, const OutputError
 constexpr double kSuggestionMisfitShare = 0.5;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-// `structure` without group e, fitted warm from `from` (e's parameters dropped).
+// `structure` without group e, fitted warm from `from` (the fit's start drops e's parameters
+// and moves the states with the offsets it drops).
 template <typename Fit>
-std::pair<ModelStructure, Summary> FitWithout(const DifferentiatedDataset& dataset, const Fit& fit,
-                                              const ModelStructure& structure, const Summary& from, ModelExtension e) {
+std::pair<ModelStructure, Summary> FitWithout(const Fit& fit, const ModelStructure& structure, const Summary& from,
+                                              ModelExtension e) {
   ModelStructure trial = structure;
   trial.Set(e, false);
   hosmid::Estimate warm = from.estimate;
-  warm.parameters = WithStructure(warm.parameters, trial, FitStartDefaults(ToOutputErrorData(dataset)));
   Summary without = fit(trial, &warm);
   return {trial, std::move(without)};
 }
@@ -335,12 +335,12 @@ std::pair<ModelStructure, Summary> FitWithout(const DifferentiatedDataset& datas
 // structure without each group in turn, warm from that fit; the best usable one by BIC
 // replaces *structure and *s (unchanged when none is usable).
 template <typename Fit, typename Bic>
-void WithoutAnUninformedGroup(const DifferentiatedDataset& dataset, const ModelStructure& forced, const Fit& fit,
-                              const Bic& bic, ModelStructure* structure, Summary* s) {
+void WithoutAnUninformedGroup(const ModelStructure& forced, const Fit& fit, const Bic& bic, ModelStructure* structure,
+                              Summary* s) {
   std::optional<std::pair<ModelStructure, Summary>> chosen;
   for (ModelExtension e : kAllModelExtensions) {
     if (!structure->Has(e) || forced.Has(e)) continue;
-    auto [trial, without] = FitWithout(dataset, fit, *structure, *s, e);
+    auto [trial, without] = FitWithout(fit, *structure, *s, e);
     if (without.IsUsable() && (!chosen || bic(without) < bic(chosen->second))) {
       chosen.emplace(trial, std::move(without));
     }
@@ -427,7 +427,7 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
     Summary s = fit(suggested, nullptr);
     ModelStructure adopted = suggested;
     if (s.status == StatusCode::kIllConditioned && NoiseRatioOf(s) <= options.max_residual_to_noise_ratio) {
-      WithoutAnUninformedGroup(dataset, forced, fit, bic, &adopted, &s);
+      WithoutAnUninformedGroup(forced, fit, bic, &adopted, &s);
     }
     // Adopted when it fits markedly better: at the noise, or at most half the misfit of
     // the structure it replaces (coloured residuals — a vibration, a disturbance — lower
@@ -443,7 +443,7 @@ ModelStructure AdoptSuggestion(const DifferentiatedDataset& dataset, const Outpu
       SwapNearlyCollinear(dataset, options, forced, sample_time_s, false, tried, fit, bic, current, best, note);
       for (ModelExtension e : kAllModelExtensions) {
         if (!current->Has(e) || forced.Has(e)) continue;
-        auto [trial, without] = FitWithout(dataset, fit, *current, *best, e);
+        auto [trial, without] = FitWithout(fit, *current, *best, e);
         if (bic(without) < bic(*best) + options.min_bic_decrease) {
           *current = trial;
           *best = std::move(without);
@@ -592,7 +592,6 @@ Summary OutputErrorEstimator::SelectStructure(const DifferentiatedDataset& datas
         // group with what a better base fit explains: refit the base structure from the
         // winner's parameters (the group dropped) and compare again.
         hosmid::Estimate from = tried.at(winner).estimate;
-        from.parameters = WithStructure(from.parameters, current, FitStartDefaults(ToOutputErrorData(dataset)));
         Summary base = fit(current, &from, Effort::kCandidate);
         if (bic(base) < bic(best)) best = std::move(base);
         if (!(round_bic < bic(best) - options_.min_bic_decrease)) break;

@@ -18,6 +18,7 @@
 #include "core/parallel.h"
 #include "core/savitzky_golay.h"
 #include "estimators/equation_error_data.h"
+#include "estimators/output_error_run.h"
 #include "estimators/output_error_starts.h"
 #include "estimators/residual_diagnostics.h"
 #include "estimators/sandwich_uncertainty.h"
@@ -39,100 +40,9 @@ std::optional<double> Bic(const OutputErrorFitResult& fit) {
   return n * std::log(std::max(rss, 1e-300) / n) + static_cast<double>(fit.free_unknowns) * std::log(n);
 }
 
-// One OutputErrorEstimator::Estimate call: the steps of DoEstimate and what they share.
-class OutputErrorRun {
- public:
-  using Options = OutputErrorEstimator::Options;
+}  // namespace
 
-  OutputErrorRun(const Options& options, const DifferentiatedDataset& dataset)
-      : o_(options), dataset_(dataset), data_(ToOutputErrorData(dataset)), fit_options_(options.fit) {}
-
-  // Enough valid samples, torques and motion; else false with the status set.
-  bool CheckData();
-  // The start: `start`, else the start estimator's estimate; x(t_0); why it is unusable.
-  void ChooseStart(const hosmid::Estimate* start, const Estimator* start_estimator);
-  // The start among several estimates (the extended regression with and without its prefilters):
-  // the one whose simulation fits best (before the actuator scans); then as ChooseStart.
-  void ChooseStartAmong(std::span<const hosmid::Estimate> starts);
-  bool StartIsUnusable() const { return !start_problem_.empty(); }
-  // The global search replaces the start; false if it found no finite residual.
-  bool GlobalStart();
-  Summary GlobalSearchFailed();
-  // A candidate structure's fit whose start is unusable: a failure (no global search).
-  Summary CandidateStartFailed();
-  // Levenberg–Marquardt from the start on the whole record, with a short iteration budget (from
-  // a good start it converges in well under 10); whole_budget: fit.max_iterations (a continuation).
-  OutputErrorFitResult DirectFit(bool whole = false) const { return DirectFit(start_parameters_, x0_, whole); }
-  OutputErrorFitResult DirectFit(const Parameters& p, const State4d& x0, bool whole_budget) const;
-  // A free limit that ended clipping nothing has no sensitivity (the fit could not move it):
-  // refitted once from kLimitStartCeiling of its largest command, kept where the cost is lower.
-  void RefitIdleLimits(OutputErrorFitResult* fit, bool whole_budget) const;
-  // Refits a prefix from the start with the inertias scaled; the better whole-record fit.
-  void InertiaRestarts(OutputErrorFitResult* fit);
-  // A fit that ran out of iterations with its residual at the noise: continued from its
-  // estimate with the whole iteration budget (kept unless its cost is higher).
-  void ContinueAtTheNoise(OutputErrorFitResult* fit) const;
-  // The angles' own noise level, against which the fit's residual is judged.
-  void MeasureAngleNoise();
-  // A fit that failed or stopped above the noise before any global search: it runs, the better kept.
-  void GlobalFallback(OutputErrorFitResult* fit);
-  // The Summary of `fit`: status and message.
-  Summary Classify(const OutputErrorFitResult& fit);
-
-  bool used_global_search() const { return used_global_search_; }
-  Summary TakeSummary() {
-    summary_.details.Set(std::move(details_));
-    return std::move(summary_);
-  }
-
- private:
-  void CheckStart(const hosmid::Estimate& start);
-  void CheckSimulatedStart(double rms);  // CheckStart's rest, the start simulated to `rms`
-  // The start's parameters in the fit's structure (fixed values applied) and x(t_0), and
-  // the residual RMS of their simulation (infinite for invalid parameters).
-  double SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const;
-  // The start's delay over ±1 sample and its saturation limits over fractions of the largest commands
-  // (channel by channel), by the residual RMS from x0_; the best kept in start_parameters_, its RMS returned.
-  double ScanActuatorStart(bool delay, bool limits, double rms);
-  // The residual RMS of p from x0 as the fit will simulate it, rad: the whole record from x0, or
-  // segments each from its state from the angles; a process fit's predictor's at the start's intensities.
-  double MeanStep() const { return (data_.t.back() - data_.t.front()) / static_cast<double>(data_.size() - 1); }
-  double StartResidualRms(const Parameters& p, const State4d& x0) const {
-    std::optional<Eigen::Vector2d> disturbance;
-    if (o_.fit.noise_model == NoiseModel::kProcess) {
-      disturbance = o_.fit.disturbance.value_or(DefaultDisturbanceStart(ToModel(p), MeanStep()));
-    }
-    // The automatic substeps, not the accurate count (three passes per candidate): a start is
-    // judged at residuals far above their difference (docs/output_error.md, "Starts and the global fallback").
-    if (!p.IsValid(nullptr)) return std::numeric_limits<double>::infinity();
-    const int substeps = o_.fit.substeps > 0 ? o_.fit.substeps : AutomaticSubsteps(p, MeanStep());
-    return SegmentedResidualRms(data_, p, x0, substeps, SegmentStartsFromAngles(data_, o_.fit.segment_s, p),
-                                disturbance);
-  }
-  // σ̂ over the level the fit's residuals have at the angles' noise: the noise itself for
-  // output error, the innovations' predicted RMS for a process model.
-  double NoiseRatio(const OutputErrorFitResult& r) const {
-    return r.noise_sigma_rad / (noise_floor_rad_ * r.innovation_scale);
-  }
-  bool Misfits(const OutputErrorFitResult& r) const {
-    return r.status.usable() && NoiseRatio(r) > o_.max_residual_to_noise_ratio;
-  }
-  void ReportFit(const OutputErrorFitResult& fit);
-
-  const Options& o_;
-  const DifferentiatedDataset& dataset_;
-  const OutputErrorData data_;
-  OutputErrorFitOptions fit_options_;  // o_.fit, continuing from the global search's prefix
-  Summary summary_;
-  OutputErrorDetails details_;
-  double motion_rms_rad_ = 0.0;
-  double noise_floor_rad_ = 0.0;
-  Summary chained_;  // the start estimator's result, if it ran
-  State4d x0_ = State4d::Zero();
-  Parameters start_parameters_;
-  std::string start_problem_;  // why the start is unusable ("" if it is not)
-  bool used_global_search_ = false;
-};
+namespace internal {
 
 bool OutputErrorRun::CheckData() {
   summary_.samples_used = data_.size();
@@ -157,178 +67,20 @@ bool OutputErrorRun::CheckData() {
   return true;
 }
 
-void OutputErrorRun::ChooseStart(const hosmid::Estimate* start, const Estimator* start_estimator) {
-  x0_ = dataset_.x[0];
-  if (start == nullptr && start_estimator != nullptr) {
-    chained_ = start_estimator->Estimate(dataset_, nullptr);
-    for (const auto& stage : chained_.stages) summary_.stages.push_back(stage);
-    details_.start_estimator_wall_time_s = chained_.wall_time_s;
-    if (chained_.IsUsable()) {
-      start = &chained_.estimate;
-    } else {
-      start_problem_ = fmt::format("the start estimator {} failed ({}: {})", chained_.estimator,
-                                   ToString(chained_.status), chained_.message);
-    }
-  }
-  if (start == nullptr) {
-    if (start_problem_.empty()) start_problem_ = "no start estimate";
-    return;
-  }
-  if (start != &chained_.estimate) summary_.stages.emplace_back("start", *start);
-  CheckStart(*start);
-}
-
-double OutputErrorRun::SimulateStart(const hosmid::Estimate& start, Parameters* p, State4d* x0) const {
-  if (!start.parameters.IsValid(nullptr)) return std::numeric_limits<double>::infinity();
-  *p = StartInStructure(start.parameters, o_.fit.extensions, data_, o_.fixed, o_.friction_velocity,
-                        o_.fit.estimate_inertia_difference);
-  if (start.initial_state && start.initial_state->allFinite()) {
-    *x0 = *start.initial_state;
-    return StartResidualRms(*p, *x0);
-  }
-  // x̂(t_0) of a causal differentiator is its initial guess, not an estimate: take the
-  // better of it and "at rest at the measured angles". The true angles are the measured
-  // ones less the offsets.
-  *x0 = dataset_.x[0];
-  (*x0)[0] -= p->theta_offset.value_or(0.0);
-  (*x0)[2] -= p->psi_offset.value_or(0.0);
-  const State4d at_rest(data_.theta_measured[0] - p->theta_offset.value_or(0.0), 0.0,
-                        data_.psi_measured[0] - p->psi_offset.value_or(0.0), 0.0);
-  double both[2];  // from x̂(t_0), at rest
-  ParallelFor(2, [&](std::size_t i) { both[i] = StartResidualRms(*p, i == 0 ? *x0 : at_rest); });
-  if (!(both[0] <= both[1])) {
-    *x0 = at_rest;
-    return both[1];
-  }
-  return both[0];
-}
-
-void OutputErrorRun::ChooseStartAmong(std::span<const hosmid::Estimate> starts) {
-  std::size_t best = 0;
-  double best_rms = std::numeric_limits<double>::infinity();
-  Parameters best_parameters;
-  State4d best_x0 = State4d::Zero();
-  for (std::size_t i = 0; i < starts.size() && starts.size() > 1; ++i) {
-    Parameters p;
-    State4d x0;
-    const double rms = SimulateStart(starts[i], &p, &x0);
-    if (rms < best_rms) {
-      best_rms = rms;
-      best = i;
-      best_parameters = std::move(p);
-      best_x0 = x0;
-    }
-  }
-  // One candidate, or none that simulates: ChooseStart (and its reason if unusable).
-  if (!std::isfinite(best_rms)) return ChooseStart(&starts[best], nullptr);
-  // The best one's simulation is not repeated.
-  summary_.stages.emplace_back("start", starts[best]);
-  start_parameters_ = std::move(best_parameters);
-  x0_ = best_x0;
-  CheckSimulatedStart(best_rms);
-}
-
-// The start is usable if its simulated response is: valid parameters, a model that does
-// not diverge, a residual RMS within max_start_residual_ratio × the motion RMS.
-void OutputErrorRun::CheckStart(const hosmid::Estimate& start) {
-  std::string why;
-  if (!start.parameters.IsValid(&why)) {
-    start_problem_ = "start estimate is invalid: " + why;
-    return;
-  }
-  CheckSimulatedStart(SimulateStart(start, &start_parameters_, &x0_));
-}
-
-void OutputErrorRun::CheckSimulatedStart(double rms) {
-  // The delay does not enter the equation-error regression, and a start from another
-  // structure's fit has no limits: the start's delay and limits are scanned (a scanned
-  // value replaces the start's only where it simulates closer to the record).
-  const bool scan_delay = o_.fit.extensions.Has(ModelExtension::kDelay) && !o_.fixed.count("input_delay");
-  const bool scan_limits = o_.fit.extensions.Has(ModelExtension::kSaturation) &&
-                           !(o_.fixed.count("tau1_limit") && o_.fixed.count("tau2_limit"));
-  if (scan_delay || scan_limits) rms = ScanActuatorStart(scan_delay, scan_limits, rms);
-  details_.start_residual_rms_rad = rms;
-  details_.start_residual_ratio = rms / motion_rms_rad_;
-  if (!std::isfinite(rms)) {
-    start_problem_ = "the start model diverges";
-  } else if (rms > o_.max_start_residual_ratio * motion_rms_rad_) {
-    start_problem_ = fmt::format("the start's residual RMS {:.3g} rad exceeds {} × the motion RMS {:.3g} rad",
-                                 rms, o_.max_start_residual_ratio, motion_rms_rad_);
-  }
-}
-
-// The candidates of the scans: the delay in samples, the limits as fractions of the
-// channel's largest command.
-constexpr std::array<double, 9> kDelayScanSamples = {0.0, -0.25, 0.25, -0.5, 0.5, -0.75, 0.75, -1.0, 1.0};
-
-double OutputErrorRun::ScanActuatorStart(bool delay, bool limits, double rms) {
-  double best = std::isfinite(rms) ? rms : std::numeric_limits<double>::infinity();
-  // One slot's candidates side by side (each from the same start but for the slot); the
-  // first of the smallest, as one after the other would keep it.
-  auto scan = [&](std::optional<double> Parameters::*slot, std::span<const double> fractions, double unit) {
-    std::vector<double> r(fractions.size());
-    ParallelFor(fractions.size(), [&](std::size_t i) {
-      Parameters p = start_parameters_;
-      p.*slot = fractions[i] * unit;
-      r[i] = StartResidualRms(p, x0_);
-    });
-    for (std::size_t i = 0; i < fractions.size(); ++i) {
-      if (r[i] < best) {
-        best = r[i];
-        start_parameters_.*slot = fractions[i] * unit;
-      }
-    }
-  };
-  if (delay) scan(&Parameters::input_delay, kDelayScanSamples, MeanStep());
-  if (!limits) return best;
-  const StructureDefaults largest = FitStartDefaults(data_);
-  if (!o_.fixed.count("tau1_limit")) scan(&Parameters::tau1_limit, kLimitScanFractions, largest.tau1_limit);
-  if (!o_.fixed.count("tau2_limit")) scan(&Parameters::tau2_limit, kLimitScanFractions, largest.tau2_limit);
-  return best;
-}
-
-bool OutputErrorRun::GlobalStart() {
-  used_global_search_ = true;
-  // x(t_0) held during the search: the start check's choice if a start was examined
-  // (x̂(t_0) or at rest, whichever fitted better), else x̂(t_0).
-  const std::optional<Parameters> found = RunGlobalSearch(data_, x0_, o_, &details_);
-  if (!found) return false;
-  hosmid::Estimate e;
-  e.parameters = *found;
-  e.initial_state = x0_;
-  summary_.stages.emplace_back("global-search", e);
-  start_parameters_ = *found;
-  if (o_.friction_velocity > 0.0) start_parameters_.friction_velocity = o_.friction_velocity;
-  // Grow the horizon from the prefix the global search fitted.
-  fit_options_.initial_horizon_s = std::max(o_.fit.initial_horizon_s, o_.global_search_duration_s);
-  return true;
-}
-
-Summary OutputErrorRun::GlobalSearchFailed() {
-  summary_.status = StatusCode::kFailure;
-  summary_.message = fmt::format("{}; the global search found no finite residual",
-                                 start_problem_.empty() ? "global search forced" : start_problem_);
-  details_.used_global_search = true;
-  return TakeSummary();
-}
-
-Summary OutputErrorRun::CandidateStartFailed() {
-  summary_.status = StatusCode::kFailure;
-  summary_.message = fmt::format("{}; a candidate structure's fit runs no global search", start_problem_);
-  return TakeSummary();
-}
-
-OutputErrorFitResult OutputErrorRun::DirectFit(const Parameters& p, const State4d& x0, bool whole_budget) const {
+OutputErrorFitResult OutputErrorRun::DirectFit(const Parameters& p, const State4d& x0,
+                                               std::span<const SegmentStart> segments, bool whole_budget) const {
   OutputErrorFitOptions first = fit_options_;
   if (!whole_budget) first.max_iterations = std::min(o_.fit.max_iterations, o_.direct_fit_max_iterations);
-  return FitOutputError(data_, p, x0, first);
+  return FitOutputError(data_, p, x0, first, segments);
 }
 
 void OutputErrorRun::RefitIdleLimits(OutputErrorFitResult* fit, bool whole_budget) const {
   const std::optional<Parameters> inside =
       fit->status.usable() ? WithIdleLimitsInside(fit->parameters, FitStartDefaults(data_), o_.fixed) : std::nullopt;
   if (!inside) return;
-  OutputErrorFitResult again = DirectFit(*inside, fit->initial_state, whole_budget);
+  const std::vector<SegmentStart> own = fit->records.empty() ? std::vector<SegmentStart>{}
+                                                              : fit->records.front().segment_starts;
+  OutputErrorFitResult again = DirectFit(*inside, fit->initial_state, own, whole_budget);
   if (!again.status.usable() || !(again.final_cost < fit->final_cost)) return;
   again.iterations += fit->iterations;
   *fit = std::move(again);
@@ -486,7 +238,9 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
   return TakeSummary();
 }
 
-}  // namespace
+}  // namespace internal
+
+using internal::OutputErrorRun;
 
 OutputErrorEstimator::OutputErrorEstimator(const Options& options, std::unique_ptr<Estimator> start_estimator)
     : options_(options), start_estimator_(std::move(start_estimator)) {

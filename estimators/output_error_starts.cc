@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "estimators/extended_regression.h"
+#include "solvers/fit_segments.h"
 #include "solvers/extension_scores.h"
 #include "solvers/global_search.h"
 
@@ -43,6 +44,24 @@ Parameters StartInStructure(const Parameters& start, const ModelStructure& struc
     if (FindParameter(p, name).has_value() || name == "D") SetParameter(&p, name, value);
   }
   return p;
+}
+
+State4d InStructureOffsets(State4d x, const Parameters& from, const Parameters& to) {
+  x[0] += from.theta_offset.value_or(0.0) - to.theta_offset.value_or(0.0);
+  x[2] += from.psi_offset.value_or(0.0) - to.psi_offset.value_or(0.0);
+  return x;
+}
+
+std::vector<SegmentStart> WarmSegmentStates(const Estimate& start, const Parameters& p, const OutputErrorData& data,
+                                            double segment_s) {
+  const std::vector<SegmentStart> cut = SegmentStartsFromAngles(data, segment_s, p);
+  std::vector<SegmentStart> warm = start.segment_starts;
+  if (cut.empty() || warm.size() != cut.size()) return {};
+  for (std::size_t i = 0; i < warm.size(); ++i) {
+    if (warm[i].begin != cut[i].begin || !warm[i].state.allFinite()) return {};
+    warm[i].state = InStructureOffsets(warm[i].state, start.parameters, p);
+  }
+  return warm;
 }
 
 std::optional<Parameters> WithIdleLimitsInside(const Parameters& p, const StructureDefaults& largest,

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/dynamics.h"
 #include "core/model_structure.h"
 #include "core/parameters.h"
 #include "estimators/equation_error_data.h"
@@ -38,6 +39,16 @@ std::vector<Parameters> ExtendedRegressionStarts(const EquationErrorData& window
 /// friction_velocity > 0, D dropped unless estimate_D, the `fixed` values applied.
 Parameters StartInStructure(const Parameters& start, const ModelStructure& structure, const OutputErrorData& data,
                             const std::map<std::string, double>& fixed, double friction_velocity, bool estimate_D);
+
+/// A state x(t) of a fit with `from`'s sensor offsets moved to `to`'s: the measured angles
+/// it predicts kept (x = measured − offset).
+State4d InStructureOffsets(State4d x, const Parameters& from, const Parameters& to);
+
+/// A warm start's segment states (start.segment_starts, InStructureOffsets to `p`) where
+/// they begin where the segments of `data` at segment_s do; empty otherwise (the segments
+/// then start from their angles).
+std::vector<SegmentStart> WarmSegmentStates(const Estimate& start, const Parameters& p, const OutputErrorData& data,
+                                            double segment_s);
 
 /// `p` with each saturation limit not in `fixed` that clips nothing (at or above its
 /// channel's largest command, `largest`) at kLimitStartCeiling of that command; nothing if

@@ -104,12 +104,15 @@ StartPoint MakeStartPoint(const FitRecord& record, const Parameters& start, cons
   double k_mean = 0.0;
   const char* k_names[4] = {"k1", "k2", "k3", "k4"};
   for (int i = 0; i < 4; ++i) {
-    // Held values (fixed, or k1 = k3 = 0 without springs) stay as given, 0 included;
-    // fitted ones start at least at the floor (the bound z ≥ 0 and a sensible scale).
+    // Held values (fixed, or k1 = k3 = 0 without springs) stay as given, 0 included; fitted
+    // negative ones (an equation-error start) start at the floor (the bound z ≥ 0), 0 or more
+    // as given: a fit's k at its bound 0, lifted, moved a warm start off its optimum (a
+    // spring of 1 % of k4 on Quanser NR002's spring-free pitch: 21 × the fit's residual RMS).
+    // The scale is at least the floor.
     const bool held = std::find(options.fixed.begin(), options.fixed.end(), k_names[i]) != options.fixed.end() ||
                       (!options.extensions.springs && (i == 0 || i == 2));
     if (!options.extensions.springs && (i == 0 || i == 2)) *k[i] = 0.0;
-    if (!held && !(*k[i] > k_floor)) *k[i] = k_floor;
+    if (!held && !(*k[i] >= 0.0)) *k[i] = k_floor;
     coordinates.scale[3 + i] = std::max(std::abs(*k[i]), k_floor);
     coordinates.nonnegative[static_cast<std::size_t>(3 + i)] = true;
     k_mean += 0.25 * coordinates.scale[3 + i];

@@ -100,9 +100,9 @@ struct Coordinates {
   }
 };
 
-// k1..k4 start: a non-positive (or tiny) equation-error value is lifted to this fraction
-// of the largest |k| (or of h, in N·m·s/rad, if all vanish) so that the bound z ≥ 0 holds
-// and the coordinate scale s_i is sensible.
+// k1..k4 start: a negative equation-error value is lifted to this fraction of the largest
+// |k| (or of h, in N·m·s/rad, if all vanish) so that the bound z ≥ 0 holds; every k's
+// coordinate scale s_i is at least that much (0 stays 0: a fit's k at its bound).
 inline constexpr double kSpringFloorFraction = 1e-2;
 // Motion amplitude a of the state scales c_i when the angles do not move at all, rad.
 inline constexpr double kStillMotionScaleRad = 1e-3;

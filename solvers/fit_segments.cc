@@ -77,8 +77,13 @@ std::vector<FitRecord> SplitIntoSegments(std::span<const FitRecord> records, dou
       piece.begin = begin;
       piece.end = end;
       piece.motion_scale_rad = motion;
+      piece.segment_states.clear();
+      const auto warm = std::find_if(record.segment_states.begin(), record.segment_states.end(),
+                                     [&](const SegmentStart& s) { return s.begin == begin; });
       if (begin != record.begin) {
-        piece.start_state = StateFromAngles(*record.data, begin, end, theta_offset, psi_offset);
+        piece.start_state = warm != record.segment_states.end()
+                                ? warm->state
+                                : StateFromAngles(*record.data, begin, end, theta_offset, psi_offset);
       }
       pieces.push_back(piece);
       owner->push_back(r);

@@ -33,8 +33,9 @@ State4d StateFromAngles(const OutputErrorData& data, std::size_t begin, std::siz
 
 /// The records cut into their segments (SegmentBounds), in order: each segment keeps its
 /// record's log, weight and offsets' start; the first of a record starts from the
-/// record's start_state, the others from StateFromAngles (offsets of `start` or the
-/// record's). `owner[i]` is the index of segment i's record.
+/// record's start_state, the others from the record's segment_states where one begins
+/// there, else from StateFromAngles (offsets of `start` or the record's). `owner[i]` is
+/// the index of segment i's record.
 std::vector<FitRecord> SplitIntoSegments(std::span<const FitRecord> records, double segment_s,
                                          const Parameters& start, std::vector<std::size_t>* owner);
 

@@ -25,12 +25,11 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// RK4 substeps of the Jacobian passes: the option, else the fewest that keep the rates'
-// decay per step ≤ 2.5 (stable: RK4 to 2.79) and the nutation phase per step ≤
-// kMaxJacobianPhasePerStepRad (4× the residuals' allowance, core/zoh_integrator.h: the
-// sensitivities carry ~256× the outputs' integrator error, ~1e-5 of their size on the
-// docs/conventions.md §4 record). They only steer Levenberg–Marquardt; the residuals,
-// hence the optimum, keep `substeps`; the covariance and the CRLB reuse the last pass.
+// RK4 substeps of the Jacobian passes: the option, else the fewest that keep the rates' decay per
+// step ≤ 2.5 (stable: RK4 to 2.79) and the nutation phase per step ≤ kMaxJacobianPhasePerStepRad (4×
+// the residuals' allowance, core/zoh_integrator.h: the sensitivities carry ~256× the outputs'
+// integrator error, ~1e-5 of their size on the docs/conventions.md §4 record). They only steer
+// Levenberg–Marquardt; the residuals, hence the optimum, keep `substeps`; covariance and CRLB reuse the last pass.
 constexpr double kMaxJacobianPhasePerStepRad = 4.0 * kMaxNutationPhasePerStepRad;
 constexpr double kMaxJacobianDampingPerStep = 2.5;
 int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, const Parameters& p, double sample_time_s) {
@@ -38,8 +37,7 @@ int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, const Paramet
                                  : AutomaticJacobianSubsteps(substeps, p, sample_time_s);
 }
 
-// A horizon (initial_horizon_s × growth^j) ending on a sample includes it despite the
-// rounding of t: relative slack on the horizon.
+// Relative slack on a horizon (initial_horizon_s × growth^j): one ending on a sample includes it.
 constexpr double kHorizonSlack = 1e-12;
 // Iteration limit of the intermediate horizons (at most the options' max_iterations).
 constexpr int kIntermediateHorizonMaxIterations = 20;
@@ -108,8 +106,8 @@ void ValidateFitArguments(std::span<const FitRecord> records, const Parameters& 
   }
 }
 
-// Levenberg–Marquardt with dense normal equations (m ≤ ~30 unknowns); `loose` for the
-// fits that only have to land in the basin of a later one.
+// Levenberg–Marquardt with dense normal equations (m ≤ ~30 unknowns); `loose` for the fits that only
+// have to land in the basin of a later one.
 ceres::Solver::Options LevenbergMarquardtOptions(const OutputErrorFitOptions& options, bool loose) {
   ceres::Solver::Options o;
   o.minimizer_type = ceres::TRUST_REGION;
@@ -365,8 +363,8 @@ OutputErrorFitResult FitRecords(std::span<const FitRecord> records, const Parame
   return std::move(fit.result());
 }
 
-// Multiple shooting: the records' segments fitted as records of one fit, each record's
-// own results gathered from its segments (the first's x(t_0), the segments' RMS together).
+// Multiple shooting: the records' segments fitted as records of one fit, each record's own results
+// gathered from its segments (the first's x(t_0), the segments' RMS together).
 OutputErrorFitResult FitSegments(std::span<const FitRecord> records, const Parameters& start,
                                  const OutputErrorFitOptions& options) {
   std::vector<std::size_t> owner;
@@ -640,10 +638,12 @@ OutputErrorFitResult FitOutputError(std::span<const FitRecord> records, const Pa
 }
 
 OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,
-                                    const State4d& start_state, const OutputErrorFitOptions& options) {
+                                    const State4d& start_state, const OutputErrorFitOptions& options,
+                                    std::span<const SegmentStart> segment_states) {
   FitRecord record;
   record.data = &data;
   record.start_state = start_state;
+  record.segment_states.assign(segment_states.begin(), segment_states.end());
   return FitOutputError(std::span<const FitRecord>(&record, 1), start, options);
 }
 

@@ -235,6 +235,9 @@ struct FitRecord {
   std::size_t begin = 0;  // first sample
   std::size_t end = 0;    // one past the last; 0 = data->size()
   State4d start_state = State4d::Zero();  // x(t_begin) to start from, rad, rad/s
+  // Multiple shooting from a warm start: the states its segments start from, by their first
+  // sample (a fit's own segment_starts); a segment not listed starts from its angles.
+  std::vector<SegmentStart> segment_states;
   int log = 0;
   // Start of the log's offsets (the offsets group; the log's first record gives them);
   // nullopt = the start parameters' own.
@@ -268,10 +271,11 @@ OutputErrorFitResult FitOutputError(std::span<const FitRecord> records, const Pa
                                     const OutputErrorFitOptions& options = {});
 
 /// The fit of one whole record from (start, start_state): FitOutputError of one
-/// FitRecord with weight 1, its offsets started from `start`.
+/// FitRecord with weight 1, its offsets started from `start`, its segments (if any) from
+/// `segment_states` where listed (FitRecord::segment_states).
 OutputErrorFitResult FitOutputError(const OutputErrorData& data, const Parameters& start,
-                                    const State4d& start_state,
-                                    const OutputErrorFitOptions& options = {});
+                                    const State4d& start_state, const OutputErrorFitOptions& options = {},
+                                    std::span<const SegmentStart> segment_states = {});
 
 /// The start of a process noise model's q1, q2 when none is given: the intensities
 /// whose one-sample response of the angles at rest equals the angle noise (q_i ‖Γ_i‖² = 1

@@ -18,6 +18,8 @@
 #include "estimators/identification.h"
 #include "estimators/identify.h"
 #include "estimators/output_error.h"
+#include "estimators/output_error_details.h"
+#include "estimators/output_error_starts.h"
 #include "estimators/structure_screening.h"
 #include "estimators/validation.h"
 #include "solvers/hardware_record.h"
@@ -141,6 +143,52 @@ TEST(SegmentsIdentifyTest, AutoSegmentsAGyroscopeWithOneSpringFreeGimbal) {
   EXPECT_FALSE(id.summary.estimate.segment_starts.empty()) << id.Report();
   EXPECT_NEAR(id.summary.estimate.parameters.Jy / 0.0037, 1.0, 0.02) << id.Report();
   EXPECT_NEAR(id.summary.estimate.parameters.k3 / 0.03, 1.0, 0.02) << id.Report();
+}
+
+// Model selection's next candidate starts from the current fit: a segmented fit (2 s
+// segments, stopped short as a candidate is) warm-started into a structure with one more
+// group (biases) begins where it ended — its segments' states carried over
+// (WarmSegmentStates), the new group at its neutral value — and ends no worse. From the
+// angles' states it began at many times that residual and, on a candidate's short budget,
+// ended above its parent (Quanser NR002: 21.0 × against 20.5 × the floor). The states move
+// with the sensor offsets a structure drops, and a start cut elsewhere is not carried over.
+TEST(SegmentsIdentifyTest, AWarmStartIntoAnotherStructureKeepsTheSegmentsStates) {
+  Parameters truth = SpringFree();
+  truth.tau1_bias = 5e-4;  // N·m: the drift the first structure lacks
+  truth.tau2_bias = -7e-4;
+  SimulationOptions so;
+  so.noise_sigma_rad = 1e-4;
+  so.seed = 5;
+  const DifferentiatedDataset data = DifferentiateRecording(
+      Simulate(truth, MultisineExcitation(UniformTimeGrid(12.0, 50.0)), so).recording,
+      DefaultIdentifyDifferentiatorOptions());
+  OutputErrorEstimator::Options o;
+  o.model = "no-springs";
+  o.segments = "2";
+  o.fixed["h"] = 0.116;
+  o.fit.max_iterations = 4;
+  const Summary first = OutputErrorEstimator(o).Estimate(data, nullptr);
+  ASSERT_TRUE(first.IsUsable()) << first.BriefReport();
+  ASSERT_EQ(first.estimate.segment_starts.size(), 5u);
+  o.model = "no-springs,bias";
+  const Summary next = OutputErrorEstimator(o).Estimate(data, &first.estimate);
+  ASSERT_TRUE(next.IsUsable()) << next.BriefReport();
+  const OutputErrorDetails* d = next.Details<OutputErrorDetails>();
+  ASSERT_NE(d, nullptr);
+  ASSERT_TRUE(d->start_residual_rms_rad.has_value());
+  EXPECT_NEAR(*d->start_residual_rms_rad / first.residual_rms_rad, 1.0, 0.02);
+  EXPECT_LE(next.residual_rms_rad, first.residual_rms_rad * (1.0 + 1e-9));
+
+  const OutputErrorData whole = ToOutputErrorData(data);
+  Estimate with_offsets = first.estimate;
+  with_offsets.parameters.theta_offset = 0.02;
+  with_offsets.parameters.psi_offset = -0.01;
+  const std::vector<SegmentStart> moved = WarmSegmentStates(with_offsets, first.estimate.parameters, whole, 2.0);
+  ASSERT_EQ(moved.size(), 5u);
+  EXPECT_DOUBLE_EQ(moved[2].state[0], first.estimate.segment_starts[2].state[0] + 0.02);
+  EXPECT_DOUBLE_EQ(moved[2].state[2], first.estimate.segment_starts[2].state[2] - 0.01);
+  EXPECT_DOUBLE_EQ(moved[2].state[1], first.estimate.segment_starts[2].state[1]);
+  EXPECT_TRUE(WarmSegmentStates(first.estimate, first.estimate.parameters, whole, 3.0).empty());
 }
 
 // A spring-free gyroscope under an unmeasured torque bias: simulated from one state the

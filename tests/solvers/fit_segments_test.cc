@@ -171,6 +171,43 @@ TEST(SegmentedFitTest, TheEstimateDoesNotDependOnTheHeapLayout) {
   EXPECT_EQ(first.parameters.k4, again.parameters.k4);
 }
 
+// A warm start (model selection's next candidate, a refit): a segmented fit restarted from
+// its own estimate, its segments from their fitted states (FitRecord::segment_states),
+// begins at the cost it ended with — springs at their bound 0 included. From the angles'
+// states, or with k1 and k3 lifted off 0, it began 1–2 orders of magnitude higher (Quanser
+// NR002: 359 against 0.79), and a candidate's short budget ended it above its parent.
+TEST(SegmentedFitTest, AWarmStartBeginsAtTheCostItEndedWith) {
+  Parameters truth = SpringFree();
+  truth.tau1_bias = 5e-4;  // the drift a spring-free gimbal cannot follow in one piece
+  truth.tau2_bias = -7e-4;
+  const OutputErrorData d = Simulated(truth, 12.0, 50.0);
+  OutputErrorFitOptions o;
+  o.fixed = {"h"};  // springs fitted: k1, k3 end at (or near) their bound 0
+  o.segment_s = 2.0;
+  o.max_iterations = 10;
+  o.compute_uncertainty = false;
+  Parameters start = SpringFree();
+  start.k1 = 0.0;
+  start.k3 = 0.0;
+  const OutputErrorFitResult first = FitOutputError(d, start, State4d::Zero(), o);
+  ASSERT_TRUE(first.status.usable()) << first.status.message;
+  ASSERT_EQ(first.records.size(), 1u);
+  ASSERT_EQ(first.records[0].segment_starts.size(), 5u);
+  Parameters from = first.parameters;
+  from.k1 = 0.0;  // at the bound, as a fit leaves it
+  const std::vector<double> r =
+      OutputErrorResiduals(d, from, first.initial_state, first.substeps, first.records[0].segment_starts);
+  double half_squares = 0.0;
+  for (double e : r) half_squares += 0.5 * e * e;
+  o.substeps = first.substeps;
+  const OutputErrorFitResult warm = FitOutputError(d, from, first.initial_state, o, first.records[0].segment_starts);
+  ASSERT_TRUE(warm.status.usable()) << warm.status.message;
+  EXPECT_NEAR(warm.initial_cost / half_squares, 1.0, 1e-9);
+  EXPECT_LE(warm.final_cost, warm.initial_cost);
+  const OutputErrorFitResult cold = FitOutputError(d, from, first.initial_state, o);
+  EXPECT_GT(cold.initial_cost, 2.0 * half_squares);  // the states from the angles
+}
+
 TEST(SegmentedFitTest, OptionsRefuseANegativeLength) {
   OutputErrorFitOptions o;
   o.segment_s = -1.0;
