@@ -60,6 +60,9 @@ std::string ParameterLines(const Summary& s, const std::map<std::string, double>
     std::string se;
     if (fixed.count(name)) {
       se = "fixed";
+    } else if (details != nullptr && std::ranges::find(details->unidentified_parameters, name) !=
+                                         details->unidentified_parameters.end()) {
+      se = "held";  // (listed below the table)
     } else if (springs_removed && (name == "k1" || name == "k3")) {
       se = "no springs";
     } else if (info.kind == ParameterKind::kCore && s.estimate.standard_errors) {
@@ -81,7 +84,8 @@ std::string ParameterLines(const Summary& s, const std::map<std::string, double>
                        kZeroStandardErrors);
   }
   if (details != nullptr && !details->unidentified_parameters.empty()) {
-    out += fmt::format("  {}: not identified by these data (no sensitivity: a limit above every command), held\n",
+    out += fmt::format("  {}: not identified by these data (no sensitivity — a limit above every command — or "
+                       "collinear with others); the standard errors hold it where the fit ended\n",
                        fmt::join(details->unidentified_parameters, ", "));
   }
   return out;

@@ -206,6 +206,10 @@ Summary OutputErrorRun::Classify(const OutputErrorFitResult& fit) {
         summary_.message, fit.noise_sigma_rad, NoiseRatio(fit),
         fit.noise_model == NoiseModel::kProcess ? "the innovations' level at the angles' noise" : "the angles' noise",
         noise_floor_rad_ * fit.innovation_scale, o_.max_residual_to_noise_ratio);
+    // No standard errors either: say why (the table prints "—").
+    if (o_.fit.compute_uncertainty && !fit.standard_errors && !fit.covariance_message.empty()) {
+      summary_.message += "; no standard errors: " + fit.covariance_message;
+    }
     return TakeSummary();
   }
   if (!o_.fit.compute_uncertainty || !(fit.noise_sigma_rad > 0.0)) return TakeSummary();

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "core/model_structure.h"
+#include "core/parameters.h"
 #include "estimators/output_error.h"
 #include "estimators/residual_diagnostics.h"
 #include "solvers/output_sensitivities.h"
@@ -64,7 +65,13 @@ UncertaintyReview ReviewUncertainty(const DifferentiatedDataset& dataset, const 
   const int state = layout.initial_state_offset();
   std::vector<Eigen::Index> free;
   for (std::size_t i = 0; i < names.size(); ++i) {
-    const bool held = fixed.count(names[i]) != 0 || (no_springs && (names[i] == "k1" || names[i] == "k3"));
+    // Held too: an extension parameter the fit's covariance held (no standard error: it
+    // carries no information or is collinear with others, OutputErrorFitResult::unidentified).
+    const bool unreported = static_cast<int>(i) < state &&
+                            ParameterInfoOf(names[i]).kind == ParameterKind::kExtension &&
+                            e->extension_standard_errors.count(names[i]) == 0;
+    const bool held =
+        unreported || fixed.count(names[i]) != 0 || (no_springs && (names[i] == "k1" || names[i] == "k3"));
     const bool own = static_cast<int>(i) >= state && static_cast<int>(i) < state + 4;
     if (!held && !own) free.push_back(static_cast<Eigen::Index>(i));
   }

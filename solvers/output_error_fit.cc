@@ -41,6 +41,8 @@ int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, const Paramet
 constexpr double kHorizonSlack = 1e-12;
 // Iteration limit of the intermediate horizons (at most the options' max_iterations).
 constexpr int kIntermediateHorizonMaxIterations = 20;
+// Columns an uncertainty holds, at most (Fit::HoldUnidentified), one round each.
+constexpr int kMaxHeldColumns = 3;
 
 // The horizon stages: per stage, each record's prefix (samples within the horizon of its
 // start, at least kMinOutputErrorSamples, at most all). A stage enters when it adds
@@ -214,23 +216,21 @@ class Fit {
   OutputErrorFitResult& result() { return result_; }
 
  private:
-  // A free parameter whose sensitivity vanishes at the estimate carries no information —
-  // a saturation limit above every command (hard clipping has no derivative there): the
-  // others' uncertainty with it held, the parameter listed in result_.unidentified.
-  void HoldUnidentified(const Eigen::MatrixXd& r, const std::vector<int>& free) {
-    if (r.size() == 0) return;  // the model diverges at the estimate
+  // A free parameter without information at the estimate (a saturation limit above every
+  // command) or exactly collinear with others (ColumnsToHold): the others' uncertainty with
+  // it held, the parameter listed in result_.unidentified — at most kMaxHeldColumns rounds.
+  void HoldUnidentified(const Eigen::MatrixXd& r, std::vector<int> informed) {
     const Coordinates& c = problem_.coordinates(0);
-    std::vector<int> informed;
     std::vector<std::string> unidentified;
-    for (int i : free) {
-      const bool parameter = i < c.layout.initial_state_offset();
-      if (parameter && r.col(i).norm() == 0.0) {
+    for (int round = 0; round < kMaxHeldColumns && r.size() > 0; ++round) {
+      const std::vector<int> held = ColumnsToHold(r, c, informed);
+      for (int i : held) {
         unidentified.push_back(c.names[static_cast<std::size_t>(i)]);
-      } else {
-        informed.push_back(i);
+        std::erase(informed, i);
       }
+      if (held.empty() || UncertaintyWithOnly(r, informed)) break;
     }
-    if (!unidentified.empty() && UncertaintyWithOnly(r, informed)) result_.unidentified = std::move(unidentified);
+    if (result_.standard_errors && !unidentified.empty()) result_.unidentified = std::move(unidentified);
   }
 
   // The uncertainty with only `columns` free (the others held where the fit ended) replaces

@@ -1,12 +1,18 @@
 #include "solvers/output_error_uncertainty.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <ceres/ceres.h>
+#include <Eigen/SVD>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "solvers/cramer_rao_bound.h"
 #include "solvers/solver_logging.h"
@@ -66,6 +72,50 @@ void StoreByColumn(const Coordinates& c, const std::vector<int>& free, const Eig
   *seven = v;
 }
 
+// Components of a unit direction at least this large are named as the ones the data do not see.
+constexpr double kNullDirectionComponent = 0.25;
+
+// The name of column i: a parameter's, or the first record's initial state's.
+std::string ColumnName(const Coordinates& c, int i) {
+  static const char* kState[4] = {"theta(t0)", "theta_d(t0)", "psi(t0)", "psi_d(t0)"};
+  return i < c.layout.initial_state_offset() ? c.names[static_cast<std::size_t>(i)]
+                                             : std::string(kState[(i - c.layout.initial_state_offset()) % 4]);
+}
+
+// The unit direction of least information of R(:, free) with its columns equilibrated (the
+// last right singular vector); empty where a column is zero or not finite.
+Eigen::VectorXd LeastInformedDirection(const Eigen::MatrixXd& r_free) {
+  Eigen::MatrixXd a = r_free;
+  for (Eigen::Index j = 0; j < a.cols(); ++j) {
+    const double norm = a.col(j).norm();
+    if (!(norm > 0.0) || !std::isfinite(norm)) return {};
+    a.col(j) /= norm;
+  }
+  if (a.cols() == 0 || !a.allFinite()) return {};
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinV);
+  return svd.matrixV().col(a.cols() - 1);
+}
+
+// What a rank-deficient information leaves unseen, for the message: the free columns with
+// no information, else the largest components of the least informed direction.
+std::string UnseenDirection(const Eigen::MatrixXd& r_free, const Coordinates& c, const std::vector<int>& free) {
+  std::vector<std::string> none;
+  for (std::size_t j = 0; j < free.size(); ++j) {
+    const double norm = r_free.col(static_cast<Eigen::Index>(j)).norm();
+    if (!(norm > 0.0) || !std::isfinite(norm)) none.push_back(ColumnName(c, free[j]));
+  }
+  if (!none.empty()) return fmt::format(": {} carry no information at the estimate", fmt::join(none, ", "));
+  const Eigen::VectorXd v = LeastInformedDirection(r_free);
+  std::vector<std::pair<double, std::string>> big;
+  for (Eigen::Index j = 0; j < v.size(); ++j) {
+    if (std::abs(v[j]) >= kNullDirectionComponent) big.emplace_back(-std::abs(v[j]), ColumnName(c, free[static_cast<std::size_t>(j)]));
+  }
+  std::sort(big.begin(), big.end());
+  std::vector<std::string> direction;
+  for (const auto& [size, name] : big) direction.push_back(name);
+  return direction.empty() ? "" : fmt::format(": the data do not tell apart {}", fmt::join(direction, ", "));
+}
+
 // Cramér–Rao bound at the estimate: F = R_freeᵀR_free / σ̂² (solvers/cramer_rao_bound.h),
 // R the square-root information in physical units. Returns F's reciprocal condition.
 double CramerRaoBoundAtEstimate(const Eigen::MatrixXd& r_free, const Coordinates& c,
@@ -81,6 +131,28 @@ double CramerRaoBoundAtEstimate(const Eigen::MatrixXd& r_free, const Coordinates
 }
 
 }  // namespace
+
+std::vector<int> ColumnsToHold(const Eigen::MatrixXd& r_physical, const Coordinates& coordinates,
+                               const std::vector<int>& free) {
+  const Eigen::MatrixXd r_free = FreeColumns(r_physical, free);
+  const int parameters = coordinates.layout.initial_state_offset();
+  std::vector<int> zero;
+  for (std::size_t j = 0; j < free.size(); ++j) {
+    if (free[j] < parameters && r_free.col(static_cast<Eigen::Index>(j)).norm() == 0.0) zero.push_back(free[j]);
+  }
+  if (!zero.empty()) return zero;
+  // ψ enters the model only through k3 ψ: its offset o shifts the spring torque by k3 o,
+  // which a yaw bias (or, with k3 held at 0, the initial yaw) absorbs exactly.
+  auto is_free = [&](std::string_view name) {
+    const int i = coordinates.Column(name);
+    return i >= 0 && std::find(free.begin(), free.end(), i) != free.end();
+  };
+  const bool yaw_spring_held_at_zero = !is_free("k3") && coordinates.base.k3 == 0.0;
+  if (is_free("psi_offset") && (is_free("tau2_bias") || yaw_spring_held_at_zero)) {
+    return {coordinates.Column("psi_offset")};
+  }
+  return {};
+}
 
 // Standard errors: ceres::Covariance on the σ̂-whitened problem of the free coordinates,
 // in its square-root information form r(z) = R_z (z − ẑ) / σ̂ with R_z = R(:, free)
@@ -127,7 +199,8 @@ void ComputeUncertainty(const Coordinates& coordinates, const Eigen::VectorXd& z
   const std::vector<std::pair<const double*, const double*>> blocks = {{z_at.data(), z_at.data()}};
   if (!(rcond >= kMinCovarianceReciprocalCondition)) {
     result->covariance_message = fmt::format(
-        "the Fisher information is rank deficient (reciprocal condition {:.2g})", rcond);
+        "the Fisher information is rank deficient (reciprocal condition {:.2g}){}", rcond,
+        UnseenDirection(r_free, coordinates, free));
   } else if (covariance.Compute(blocks, &small)) {
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> cov_z(m, m);
     covariance.GetCovarianceBlock(z_at.data(), z_at.data(), cov_z.data());

@@ -23,6 +23,15 @@ void ComputeUncertainty(const Coordinates& coordinates, const Eigen::VectorXd& z
                         const Eigen::MatrixXd& r_physical, const std::vector<int>& free,
                         OutputErrorFitResult* result);
 
+/// Of the free columns `free` of R (as above), those an uncertainty has to hold where the
+/// fit ended for the rest to have one: the parameters without information at the estimate
+/// (a zero column: a saturation limit above every command), else the yaw offset where it
+/// is exactly collinear with others — ψ enters the model only through k3 ψ, so with a yaw
+/// bias free (or k3 held at 0, with the initial yaw) its effect is absorbed exactly. Empty
+/// if there is none.
+std::vector<int> ColumnsToHold(const Eigen::MatrixXd& r_physical, const Coordinates& coordinates,
+                               const std::vector<int>& free);
+
 }  // namespace hosmid
 
 #endif  // HOSMID_SOLVERS_OUTPUT_ERROR_UNCERTAINTY_H_

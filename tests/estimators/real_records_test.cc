@@ -180,12 +180,25 @@ TEST(AutomaticModelStructureTest, SelectionIsTheSameOnOneThreadAndOnTwo) {
   EXPECT_EQ(one.estimate.parameters.actuator_lag, two.estimate.parameters.actuator_lag);
 }
 
-TEST(AutomaticModelStructureTest, OffsetsAndBiasesTogetherAreReportedAsIndistinguishable) {
+// Offsets and biases together on the paper's gyroscope at small angles (3 s, 1e-6 rad):
+// the yaw offset is exactly collinear with the yaw bias (ψ enters the model only through
+// k3 ψ), so the uncertainty holds it where the fit ended and says so; the pitch pair,
+// which the coupling's cos θ tells apart, gets standard errors that cover the truth. Until
+// 2026-12-25 the exact yaw pair left the whole information singular: ill-conditioned, no
+// standard error for anything, blamed on the small deflections.
+TEST(AutomaticModelStructureTest, OffsetsAndBiasesTogetherHoldTheYawOffset) {
   EstimatorOptions options;
   options.output_error.model = "offsets,bias";
-  const Summary s = Identify(testing::ExtendedPaperGyroscope("offsets"), 3.0, 1e-6, 6, options);
-  EXPECT_EQ(s.status, StatusCode::kIllConditioned) << s.BriefReport();
-  EXPECT_NE(s.message.find("cannot be told apart"), std::string::npos) << s.message;
+  const Parameters truth = testing::ExtendedPaperGyroscope("offsets");
+  const Summary s = Identify(truth, 3.0, 1e-6, 6, options);
+  ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
+  const OutputErrorDetails* d = s.Details<OutputErrorDetails>();
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(d->unidentified_parameters, std::vector<std::string>{"psi_offset"});
+  const auto& se = s.estimate.extension_standard_errors;
+  ASSERT_TRUE(se.count("theta_offset") && se.count("tau1_bias") && !se.count("psi_offset"));
+  EXPECT_LT(std::abs(*s.estimate.parameters.theta_offset - *truth.theta_offset), 3.0 * se.at("theta_offset"));
+  EXPECT_LT(std::abs(*s.estimate.parameters.tau1_bias - truth.tau1_bias.value_or(0.0)), 3.0 * se.at("tau1_bias"));
 }
 
 TEST(FixedAndBoundedParametersTest, FixedStayPutAndTheBoundCoversOnlyTheFree) {
