@@ -84,8 +84,8 @@ std::string ParameterLines(const Summary& s, const std::map<std::string, double>
                        kZeroStandardErrors);
   }
   if (details != nullptr && !details->unidentified_parameters.empty()) {
-    out += fmt::format("  {}: not identified by these data (no sensitivity — a limit above every command — or "
-                       "collinear with others); the standard errors hold it where the fit ended\n",
+    out += fmt::format("  {}: not identified by these data (no sensitivity: a limit above every command, a lag at "
+                       "0; or collinear with others); the standard errors hold it where the fit ended\n",
                        fmt::join(details->unidentified_parameters, ", "));
   }
   return out;
