@@ -78,8 +78,9 @@ std::vector<FitRecord> SplitIntoSegments(std::span<const FitRecord> records, dou
       piece.end = end;
       piece.motion_scale_rad = motion;
       piece.segment_states.clear();
+      const std::size_t first = begin;  // (clang before 16 cannot capture a structured binding)
       const auto warm = std::find_if(record.segment_states.begin(), record.segment_states.end(),
-                                     [&](const SegmentStart& s) { return s.begin == begin; });
+                                     [first](const SegmentStart& s) { return s.begin == first; });
       if (begin != record.begin) {
         piece.start_state = warm != record.segment_states.end()
                                 ? warm->state
