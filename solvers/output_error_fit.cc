@@ -41,8 +41,7 @@ int JacobianSubsteps(const OutputErrorFitOptions& o, int substeps, const Paramet
 constexpr double kHorizonSlack = 1e-12;
 // Iteration limit of the intermediate horizons (at most the options' max_iterations).
 constexpr int kIntermediateHorizonMaxIterations = 20;
-// Columns an uncertainty holds, at most (Fit::HoldUnidentified), one round each.
-constexpr int kMaxHeldColumns = 3;
+constexpr int kMaxHeldColumns = 3;  // rounds of Fit::HoldUnidentified, each holding columns
 
 // The horizon stages: per stage, each record's prefix (samples within the horizon of its
 // start, at least kMinOutputErrorSamples, at most all). A stage enters when it adds
@@ -234,14 +233,15 @@ class Fit {
   }
 
   // The uncertainty with only `columns` free (the others held where the fit ended) replaces
-  // result_'s where it has standard errors; returns whether it did.
+  // result_'s where it has standard errors, else only its message (why not, even so);
+  // returns whether it did.
   bool UncertaintyWithOnly(const Eigen::MatrixXd& r, const std::vector<int>& columns) {
     OutputErrorFitResult held = result_;
     held.covariance_message.clear();
     ComputeUncertainty(problem_.coordinates(0), problem_.RecordZ(0), r, columns, &held);
-    if (!held.standard_errors) return false;
-    result_ = std::move(held);
-    return true;
+    result_.covariance_message = held.covariance_message;
+    if (held.standard_errors) result_ = std::move(held);
+    return result_.standard_errors.has_value();
   }
 
   // The substeps that keep record r's integration within kIntegratorToleranceRad of the
