@@ -91,9 +91,10 @@ class OutputErrorRun {
     // judged at residuals far above their difference (docs/output_error.md, "Starts and the global fallback").
     if (!p.IsValid(nullptr)) return std::numeric_limits<double>::infinity();
     const int substeps = o_.fit.substeps > 0 ? o_.fit.substeps : AutomaticSubsteps(p, MeanStep());
-    const std::vector<SegmentStart> cut = warm.empty() ? SegmentStartsFromAngles(data_, o_.fit.segment_s, p)
-                                                       : std::vector<SegmentStart>(warm.begin(), warm.end());
-    return SegmentedResidualRms(data_, p, x0, substeps, cut, disturbance);
+    const std::vector<SegmentStart> cut =
+        warm.empty() ? SegmentStartsFromAngles(data_, o_.fit.segment_s, p) : std::vector<SegmentStart>{};
+    return SegmentedResidualRms(data_, p, x0, substeps, warm.empty() ? std::span<const SegmentStart>(cut) : warm,
+                                disturbance);
   }
   // σ̂ over the level the fit's residuals have at the angles' noise: the noise itself for
   // output error, the innovations' predicted RMS for a process model.

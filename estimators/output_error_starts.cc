@@ -54,11 +54,13 @@ State4d InStructureOffsets(State4d x, const Parameters& from, const Parameters& 
 
 std::vector<SegmentStart> WarmSegmentStates(const Estimate& start, const Parameters& p, const OutputErrorData& data,
                                             double segment_s) {
-  const std::vector<SegmentStart> cut = SegmentStartsFromAngles(data, segment_s, p);
+  FitRecord whole;
+  whole.data = &data;
+  const auto bounds = SegmentBounds(whole, segment_s);  // the first segment is x(t_0)'s
   std::vector<SegmentStart> warm = start.segment_starts;
-  if (cut.empty() || warm.size() != cut.size()) return {};
+  if (!(segment_s > 0.0) || warm.size() + 1 != bounds.size()) return {};
   for (std::size_t i = 0; i < warm.size(); ++i) {
-    if (warm[i].begin != cut[i].begin || !warm[i].state.allFinite()) return {};
+    if (warm[i].begin != bounds[i + 1].first || !warm[i].state.allFinite()) return {};
     warm[i].state = InStructureOffsets(warm[i].state, start.parameters, p);
   }
   return warm;

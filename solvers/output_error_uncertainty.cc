@@ -75,13 +75,6 @@ void StoreByColumn(const Coordinates& c, const std::vector<int>& free, const Eig
 // Components of a unit direction at least this large are named as the ones the data do not see.
 constexpr double kNullDirectionComponent = 0.25;
 
-// The name of column i: a parameter's, or the first record's initial state's.
-std::string ColumnName(const Coordinates& c, int i) {
-  static const char* kState[4] = {"theta(t0)", "theta_d(t0)", "psi(t0)", "psi_d(t0)"};
-  return i < c.layout.initial_state_offset() ? c.names[static_cast<std::size_t>(i)]
-                                             : std::string(kState[(i - c.layout.initial_state_offset()) % 4]);
-}
-
 // The unit direction of least information of R(:, free) with its columns equilibrated (the
 // last right singular vector); empty where a column is zero or not finite.
 Eigen::VectorXd LeastInformedDirection(const Eigen::MatrixXd& r_free) {
@@ -102,13 +95,14 @@ std::string UnseenDirection(const Eigen::MatrixXd& r_free, const Coordinates& c,
   std::vector<std::string> none;
   for (std::size_t j = 0; j < free.size(); ++j) {
     const double norm = r_free.col(static_cast<Eigen::Index>(j)).norm();
-    if (!(norm > 0.0) || !std::isfinite(norm)) none.push_back(ColumnName(c, free[j]));
+    if (!(norm > 0.0) || !std::isfinite(norm)) none.push_back(c.names[static_cast<std::size_t>(free[j])]);
   }
   if (!none.empty()) return fmt::format(": {} carry no information at the estimate", fmt::join(none, ", "));
   const Eigen::VectorXd v = LeastInformedDirection(r_free);
   std::vector<std::pair<double, std::string>> big;
   for (Eigen::Index j = 0; j < v.size(); ++j) {
-    if (std::abs(v[j]) >= kNullDirectionComponent) big.emplace_back(-std::abs(v[j]), ColumnName(c, free[static_cast<std::size_t>(j)]));
+    if (std::abs(v[j]) < kNullDirectionComponent) continue;
+    big.emplace_back(-std::abs(v[j]), c.names[static_cast<std::size_t>(free[static_cast<std::size_t>(j)])]);
   }
   std::sort(big.begin(), big.end());
   std::vector<std::string> direction;
